@@ -1,0 +1,163 @@
+! The f2py face of the kernel: plain subroutines over explicit-shape arrays.
+!
+! f2py cannot wrap derived types, so every call hands over the case as namelist
+! text; `read_config` and `build_model` (the same code the standalone solver
+! runs) turn it into the model each time.  Errors come back as (ierr, msg),
+! never as a STOP.  Types are spelled double precision / integer(kind=8) here
+! because f2py reads this file.
+
+!> Derived model quantities (names: gd_names('info')) for a namelist text.
+subroutine gd_prepare(text, info, ierr, msg)
+  use gd_errors, only: error_t
+  use gd_config, only: config_t, read_config
+  use gd_model, only: model_t, build_model, model_info, n_info
+  implicit none
+  character(len=*), intent(in) :: text
+  double precision, intent(out) :: info(24)
+  integer, intent(out) :: ierr
+  character(len=512), intent(out) :: msg
+  type(config_t) :: cfg
+  type(model_t) :: m
+  type(error_t) :: err
+  info = 0
+  call read_config(text, cfg, err)
+  if (err%code == 0) call build_model(cfg, m, err)
+  if (err%code == 0) info(1:n_info) = model_info(m)
+  ierr = err%code; msg = err%message
+end subroutine gd_prepare
+
+!> Space-separated names: which = 'series', 'energy', 'info', 'granules', or one of
+!! these with '_units' appended for their SI units.
+subroutine gd_names(which, names)
+  use gd_model, only: series_names, energy_names, info_names, series_units, energy_units, &
+    info_units, granule_names, granule_units
+  implicit none
+  character(len=*), intent(in) :: which
+  character(len=1024), intent(out) :: names
+  select case (which)
+  case ('series'); names = series_names
+  case ('energy'); names = energy_names
+  case ('info'); names = info_names
+  case ('granules'); names = granule_names
+  case ('series_units'); names = series_units
+  case ('energy_units'); names = energy_units
+  case ('info_units'); names = info_units
+  case ('granules_units'); names = granule_units
+  case default; names = ''
+  end select
+end subroutine gd_names
+
+!> Every field with its value after reading `text` (defaults where absent).
+subroutine gd_echo(text, out, ierr, msg)
+  use gd_errors, only: error_t
+  use gd_config, only: config_t, read_config, write_config
+  implicit none
+  character(len=*), intent(in) :: text
+  character(len=16384), intent(out) :: out
+  integer, intent(out) :: ierr
+  character(len=512), intent(out) :: msg
+  type(config_t) :: cfg
+  type(error_t) :: err
+  character(len=:), allocatable :: buf
+  out = ''
+  call read_config(text, cfg, err)
+  if (err%code == 0) then
+    call write_config(cfg, buf)
+    out = buf
+  end if
+  ierr = err%code; msg = err%message
+end subroutine gd_echo
+
+!> The initial grid layout (MODEL.md Sect. 1), unsettled, as a state vector.
+subroutine gd_initial_state(text, ny, y, ierr, msg)
+  use gd_errors, only: error_t, set_error, GD_BAD_INPUT
+  use gd_config, only: config_t, read_config
+  use gd_model, only: model_t, build_model, initial_state, state_size
+  implicit none
+  character(len=*), intent(in) :: text
+  integer, intent(in) :: ny
+  double precision, intent(out) :: y(ny)
+  integer, intent(out) :: ierr
+  character(len=512), intent(out) :: msg
+  type(config_t) :: cfg
+  type(model_t) :: m
+  type(error_t) :: err
+  y = 0
+  call read_config(text, cfg, err)
+  if (err%code == 0) call build_model(cfg, m, err)
+  if (err%code == 0) then
+    if (ny /= state_size(m%n)) then
+      call set_error(err, GD_BAD_INPUT, 'state vector has the wrong length')
+    else
+      call initial_state(m, y)
+    end if
+  end if
+  ierr = err%code; msg = err%message
+end subroutine gd_initial_state
+
+!> Settle the granules under gravity in the resting container (MODEL.md Sect. 4).
+subroutine gd_settle(text, ny, y, t_used, ierr, msg)
+  use gd_errors, only: error_t, set_error, GD_BAD_INPUT
+  use gd_config, only: config_t, read_config
+  use gd_model, only: model_t, build_model, settle, state_size
+  implicit none
+  character(len=*), intent(in) :: text
+  integer, intent(in) :: ny
+  double precision, intent(inout) :: y(ny)
+  double precision, intent(out) :: t_used
+  integer, intent(out) :: ierr
+  character(len=512), intent(out) :: msg
+  type(config_t) :: cfg
+  type(model_t) :: m
+  type(error_t) :: err
+  t_used = 0
+  call read_config(text, cfg, err)
+  if (err%code == 0) call build_model(cfg, m, err)
+  if (err%code == 0) then
+    if (ny /= state_size(m%n)) then
+      call set_error(err, GD_BAD_INPUT, 'state vector has the wrong length')
+    else
+      call settle(m, y, t_used)
+    end if
+  end if
+  ierr = err%code; msg = err%message
+end subroutine gd_settle
+
+!> Advance `nsamp` samples of `every` steps each from step `istep`; see gd_run.
+subroutine gd_advance(text, ny, n, nsamp, every, y, istep, series, energy, gran, &
+                      n_violations, ndone, ierr, msg)
+  use gd_kinds, only: i8
+  use gd_errors, only: error_t, set_error, GD_BAD_INPUT
+  use gd_config, only: config_t, read_config
+  use gd_model, only: model_t, build_model, state_size
+  use gd_run, only: advance
+  implicit none
+  character(len=*), intent(in) :: text
+  integer, intent(in) :: ny, n, nsamp, every
+  double precision, intent(inout) :: y(ny)
+  integer(kind=8), intent(inout) :: istep
+  double precision, intent(inout) :: series(nsamp, 8)
+  double precision, intent(inout) :: energy(nsamp, 14)
+  double precision, intent(inout) :: gran(nsamp, n, 6)
+  integer, intent(inout) :: n_violations
+  integer, intent(out) :: ndone
+  integer, intent(out) :: ierr
+  character(len=512), intent(out) :: msg
+  type(config_t) :: cfg
+  type(model_t) :: m
+  type(error_t) :: err
+  integer(i8) :: step
+  ndone = 0
+  call read_config(text, cfg, err)
+  if (err%code == 0) call build_model(cfg, m, err)
+  if (err%code == 0) then
+    if (ny /= state_size(m%n) .or. n /= m%n) then
+      call set_error(err, GD_BAD_INPUT, 'state vector has the wrong length')
+    else
+      step = istep
+      call advance(m, y, step, nsamp, every, series, energy, gran, n_violations, ndone, err)
+      istep = step
+    end if
+  end if
+  ierr = err%code; msg = err%message
+end subroutine gd_advance

@@ -1,0 +1,409 @@
+!> The granudamp configuration: the namelist groups of MODEL.md, their defaults
+!! (the built-in default case) and the one reader used by both front doors.
+!!
+!! The Python API hands the kernel the namelist text that `Config.to_namelist`
+!! writes; the standalone solver reads the same text from a file.  Both go
+!! through `read_config`, so the two can never parse a case differently.
+module gd_config
+  use gd_kinds, only: wp
+  use gd_errors, only: error_t, set_error, GD_BAD_INPUT, msg_len
+  implicit none
+  private
+  public :: config_t, read_config, write_config, real_str, int_str, name_len, path_len
+
+  integer, parameter :: name_len = 32
+  integer, parameter :: path_len = 1024
+  integer, parameter :: line_len = 2048
+
+  !> Every field of every group, with its default.  Units are SI.
+  type :: config_t
+    ! &primary
+    real(wp) :: mass = 20.0_wp                 !! M, container (primary) mass [kg]
+    real(wp) :: stiffness = 7.1e5_wp           !! K [N/m] (30 Hz with M = 20 kg)
+    real(wp) :: damping = 37.7_wp              !! C [N s/m] (0.5 % bare damping ratio)
+    ! &container
+    real(wp) :: width = 0.201_wp               !! inner width l [m]
+    real(wp) :: lid_height = 0.0_wp            !! lid height h [m]; <= 0: open top
+    real(wp) :: wall_youngs_modulus = 206.0e9_wp   !! [Pa]
+    real(wp) :: wall_poisson_ratio = 0.3_wp        !! [-]
+    ! &granules
+    integer :: number = -1                     !! n; < 0: from total_mass
+    real(wp) :: total_mass = 5.0_wp            !! m [kg], used when number < 0
+    real(wp) :: radius = 0.005_wp              !! r [m]
+    real(wp) :: length = 0.05_wp               !! L, axial length [m]
+    real(wp) :: density = 7850.0_wp            !! rho [kg/m^3]
+    real(wp) :: youngs_modulus = 206.0e9_wp    !! [Pa]
+    real(wp) :: poisson_ratio = 0.3_wp         !! [-]
+    integer :: columns = 20                    !! q, granules per row [-]
+    ! &contact
+    character(len=name_len) :: damping_law = 'linear'   !! 'linear' | 'hertz'
+    real(wp) :: c_wall = -1.0_wp               !! linear law [N s/m]; < 0: from restitution_wall
+    real(wp) :: c_granule = -1.0_wp            !! linear law [N s/m]; < 0: from restitution_granule
+    real(wp) :: restitution_wall = 0.6_wp      !! e granule-wall [-]
+    real(wp) :: restitution_granule = 0.6_wp   !! e granule-granule [-]
+    real(wp) :: k_wall = 0.0_wp                !! [N/m^1.5]; 0: Hertz from materials
+    real(wp) :: k_granule = 0.0_wp             !! [N/m^1.5]; 0: Hertz from materials
+    real(wp) :: mu_wall = 0.3_wp               !! mu_a [-]
+    real(wp) :: mu_granule = 0.3_wp            !! mu_b [-]
+    character(len=name_len) :: friction_law = 'regularized'  !! 'regularized' | 'sgn'
+    logical :: no_tension = .true.             !! F_n = max(F_n, 0)
+    real(wp) :: reference_velocity = 0.1_wp    !! impact speed at which e fixes a linear c [m/s]
+    real(wp) :: slip_velocity = 2.0e-4_wp      !! tanh scale of 'regularized' friction [m/s]
+    ! &excitation
+    real(wp) :: base_acceleration = 1.0_wp     !! a_b [m/s^2]
+    real(wp) :: frequency = 0.0_wp             !! [Hz]; 0: natural frequency with rigid granules
+    real(wp) :: ramp_cycles = 5.0_wp           !! smooth start over this many cycles [-]
+    ! &run
+    real(wp) :: dt = 0.0_wp                    !! [s]; 0: t_c/50 (MODEL.md Sect. 4)
+    integer :: cycles = 60                     !! excitation cycles [-]
+    real(wp) :: duration = 0.0_wp              !! [s]; > 0 overrides cycles
+    real(wp) :: settle_time = 0.2_wp           !! longest settling under gravity [s]; 0: none
+    integer :: output_every = 0                !! steps per sample; 0: about 100 samples per cycle
+    character(len=name_len) :: topology = 'lattice'     !! 'lattice'
+    real(wp) :: gravity = 9.81_wp              !! g [m/s^2]
+    ! &output
+    character(len=path_len) :: file = 'granudamp_run.h5'  !! HDF5 result of granudamp-solve
+  end type config_t
+
+  character(len=*), parameter :: groups = 'primary container granules contact excitation run output'
+
+contains
+
+  !> Parse namelist text (lines separated by newline characters) into `cfg`.
+  !! Absent groups and fields keep their defaults; an unknown group or name is an error.
+  subroutine read_config(text, cfg, err)
+    character(len=*), intent(in) :: text
+    type(config_t), intent(out) :: cfg
+    type(error_t), intent(inout) :: err
+    character(len=line_len), allocatable :: lines(:)
+    call split_lines(text, lines)
+    call check_groups(lines, err)
+    if (err%code /= 0) return
+    call group_primary(cfg, err, lines=lines)
+    call group_container(cfg, err, lines=lines)
+    call group_granules(cfg, err, lines=lines)
+    call group_contact(cfg, err, lines=lines)
+    call group_excitation(cfg, err, lines=lines)
+    call group_run(cfg, err, lines=lines)
+    call group_output(cfg, err, lines=lines)
+  end subroutine read_config
+
+  !> Write every field as namelist text (used to compare defaults with Python).
+  !! Each `group_*` routine declares its namelist once and serves both directions.
+  subroutine write_config(cfg, text)
+    type(config_t), intent(in) :: cfg
+    character(len=:), allocatable, intent(out) :: text
+    integer :: u
+    character(len=line_len) :: line
+    integer :: ios
+    type(config_t) :: c
+    type(error_t) :: err
+    open (newunit=u, status='scratch', action='readwrite', form='formatted', delim='apostrophe')
+    c = cfg
+    call group_primary(c, err, unit=u)
+    call group_container(c, err, unit=u)
+    call group_granules(c, err, unit=u)
+    call group_contact(c, err, unit=u)
+    call group_excitation(c, err, unit=u)
+    call group_run(c, err, unit=u)
+    call group_output(c, err, unit=u)
+    rewind (u)
+    text = ''
+    do
+      read (u, '(a)', iostat=ios) line
+      if (ios /= 0) exit
+      text = text//trim(line)//new_line('a')
+    end do
+    close (u)
+  end subroutine write_config
+
+  ! ---------------------------------------------------------------- reading
+
+  subroutine split_lines(text, lines)
+    character(len=*), intent(in) :: text
+    character(len=line_len), allocatable, intent(out) :: lines(:)
+    integer :: i, start, nl, k
+    nl = 1
+    do i = 1, len(text)
+      if (text(i:i) == new_line('a')) nl = nl + 1
+    end do
+    allocate (lines(nl))
+    lines = ''
+    k = 1; start = 1
+    do i = 1, len(text)
+      if (text(i:i) == new_line('a')) then
+        lines(k) = text(start:i - 1); k = k + 1; start = i + 1
+      end if
+    end do
+    if (start <= len(text)) lines(k) = text(start:)
+    do k = 1, nl   ! tabs and carriage returns are blanks to the namelist reader
+      do i = 1, len_trim(lines(k))
+        if (lines(k) (i:i) == achar(9) .or. lines(k) (i:i) == achar(13)) lines(k) (i:i) = ' '
+      end do
+    end do
+  end subroutine split_lines
+
+  !> An unknown group would be skipped silently by the namelist reader: reject it.
+  subroutine check_groups(lines, err)
+    character(len=*), intent(in) :: lines(:)
+    type(error_t), intent(inout) :: err
+    integer :: k, i, j
+    character(len=line_len) :: s
+    character(len=name_len) :: g
+    do k = 1, size(lines)
+      s = adjustl(lines(k))
+      if (s(1:1) /= '&' .and. s(1:1) /= '$') cycle
+      i = 2
+      j = scan(s(i:), ' /')
+      if (j == 0) then
+        g = lower(s(i:))
+      else
+        g = lower(s(i:i + j - 2))
+      end if
+      if (len_trim(g) == 0 .or. lower(trim(g)) == 'end') cycle
+      if (index(' '//groups//' ', ' '//trim(g)//' ') == 0) then
+        call set_error(err, GD_BAD_INPUT, 'unknown namelist group &'//trim(g)// &
+          ' (allowed: &primary, &container, &granules, &contact, &excitation, &run, &output)')
+        return
+      end if
+    end do
+  end subroutine check_groups
+
+  !> Turn the reader's status into one clear sentence naming the group.
+  subroutine nml_status(group, allowed, ios, iomsg, err)
+    character(len=*), intent(in) :: group, allowed, iomsg
+    integer, intent(in) :: ios
+    type(error_t), intent(inout) :: err
+    integer :: i
+    if (ios <= 0) return   ! 0: read; < 0: group absent, defaults stand
+    i = index(iomsg, 'name ')
+    if (index(iomsg, 'Cannot match namelist object name') > 0 .and. i > 0) then
+      call set_error(err, GD_BAD_INPUT, 'unknown name '''//trim(iomsg(i + 5:))// &
+        ''' in namelist group &'//group//' (allowed: '//allowed//')')
+    else
+      call set_error(err, GD_BAD_INPUT, 'cannot read namelist group &'//group//': '// &
+        trim(iomsg)//' (allowed names: '//allowed//')')
+    end if
+  end subroutine nml_status
+
+  subroutine group_primary(cfg, err, lines, unit)
+    type(config_t), intent(inout) :: cfg
+    type(error_t), intent(inout) :: err
+    character(len=*), intent(in), optional :: lines(:)   !! read from these
+    integer, intent(in), optional :: unit                !! or write to this unit
+    real(wp) :: mass, stiffness, damping
+    integer :: ios
+    character(len=msg_len) :: iomsg
+    namelist /primary/ mass, stiffness, damping
+    mass = cfg%mass; stiffness = cfg%stiffness; damping = cfg%damping
+    iomsg = ''
+    if (present(unit)) then
+      write (unit, nml=primary)
+      return
+    end if
+    read (lines, nml=primary, iostat=ios, iomsg=iomsg)
+    call nml_status('primary', 'mass, stiffness, damping', ios, iomsg, err)
+    cfg%mass = mass; cfg%stiffness = stiffness; cfg%damping = damping
+  end subroutine group_primary
+
+  subroutine group_container(cfg, err, lines, unit)
+    type(config_t), intent(inout) :: cfg
+    type(error_t), intent(inout) :: err
+    character(len=*), intent(in), optional :: lines(:)   !! read from these
+    integer, intent(in), optional :: unit                !! or write to this unit
+    real(wp) :: width, lid_height, youngs_modulus, poisson_ratio
+    integer :: ios
+    character(len=msg_len) :: iomsg
+    namelist /container/ width, lid_height, youngs_modulus, poisson_ratio
+    width = cfg%width; lid_height = cfg%lid_height
+    youngs_modulus = cfg%wall_youngs_modulus; poisson_ratio = cfg%wall_poisson_ratio
+    iomsg = ''
+    if (present(unit)) then
+      write (unit, nml=container)
+      return
+    end if
+    read (lines, nml=container, iostat=ios, iomsg=iomsg)
+    call nml_status('container', 'width, lid_height, youngs_modulus, poisson_ratio', ios, iomsg, err)
+    cfg%width = width; cfg%lid_height = lid_height
+    cfg%wall_youngs_modulus = youngs_modulus; cfg%wall_poisson_ratio = poisson_ratio
+  end subroutine group_container
+
+  subroutine group_granules(cfg, err, lines, unit)
+    type(config_t), intent(inout) :: cfg
+    type(error_t), intent(inout) :: err
+    character(len=*), intent(in), optional :: lines(:)   !! read from these
+    integer, intent(in), optional :: unit                !! or write to this unit
+    integer :: number, columns
+    real(wp) :: total_mass, radius, length, density, youngs_modulus, poisson_ratio
+    integer :: ios
+    character(len=msg_len) :: iomsg
+    namelist /granules/ number, total_mass, radius, length, density, youngs_modulus, &
+      poisson_ratio, columns
+    number = cfg%number; total_mass = cfg%total_mass; radius = cfg%radius
+    length = cfg%length; density = cfg%density; youngs_modulus = cfg%youngs_modulus
+    poisson_ratio = cfg%poisson_ratio; columns = cfg%columns
+    iomsg = ''
+    if (present(unit)) then
+      write (unit, nml=granules)
+      return
+    end if
+    read (lines, nml=granules, iostat=ios, iomsg=iomsg)
+    call nml_status('granules', 'number, total_mass, radius, length, density, '// &
+      'youngs_modulus, poisson_ratio, columns', ios, iomsg, err)
+    cfg%number = number; cfg%total_mass = total_mass; cfg%radius = radius
+    cfg%length = length; cfg%density = density; cfg%youngs_modulus = youngs_modulus
+    cfg%poisson_ratio = poisson_ratio; cfg%columns = columns
+  end subroutine group_granules
+
+  subroutine group_contact(cfg, err, lines, unit)
+    type(config_t), intent(inout) :: cfg
+    type(error_t), intent(inout) :: err
+    character(len=*), intent(in), optional :: lines(:)   !! read from these
+    integer, intent(in), optional :: unit                !! or write to this unit
+    character(len=name_len) :: damping_law, friction_law
+    real(wp) :: c_wall, c_granule, restitution_wall, restitution_granule, k_wall, k_granule
+    real(wp) :: mu_wall, mu_granule, reference_velocity, slip_velocity
+    logical :: no_tension
+    integer :: ios
+    character(len=msg_len) :: iomsg
+    namelist /contact/ damping_law, c_wall, c_granule, restitution_wall, restitution_granule, &
+      k_wall, k_granule, mu_wall, mu_granule, friction_law, no_tension, reference_velocity, &
+      slip_velocity
+    damping_law = cfg%damping_law; c_wall = cfg%c_wall; c_granule = cfg%c_granule
+    restitution_wall = cfg%restitution_wall; restitution_granule = cfg%restitution_granule
+    k_wall = cfg%k_wall; k_granule = cfg%k_granule; mu_wall = cfg%mu_wall
+    mu_granule = cfg%mu_granule; friction_law = cfg%friction_law; no_tension = cfg%no_tension
+    reference_velocity = cfg%reference_velocity; slip_velocity = cfg%slip_velocity
+    iomsg = ''
+    if (present(unit)) then
+      write (unit, nml=contact)
+      return
+    end if
+    read (lines, nml=contact, iostat=ios, iomsg=iomsg)
+    call nml_status('contact', 'damping_law, c_wall, c_granule, restitution_wall, '// &
+      'restitution_granule, k_wall, k_granule, mu_wall, mu_granule, friction_law, '// &
+      'no_tension, reference_velocity, slip_velocity', ios, iomsg, err)
+    cfg%damping_law = lower(damping_law); cfg%c_wall = c_wall; cfg%c_granule = c_granule
+    cfg%restitution_wall = restitution_wall; cfg%restitution_granule = restitution_granule
+    cfg%k_wall = k_wall; cfg%k_granule = k_granule; cfg%mu_wall = mu_wall
+    cfg%mu_granule = mu_granule; cfg%friction_law = lower(friction_law)
+    cfg%no_tension = no_tension; cfg%reference_velocity = reference_velocity
+    cfg%slip_velocity = slip_velocity
+  end subroutine group_contact
+
+  subroutine group_excitation(cfg, err, lines, unit)
+    type(config_t), intent(inout) :: cfg
+    type(error_t), intent(inout) :: err
+    character(len=*), intent(in), optional :: lines(:)   !! read from these
+    integer, intent(in), optional :: unit                !! or write to this unit
+    real(wp) :: base_acceleration, frequency, ramp_cycles
+    integer :: ios
+    character(len=msg_len) :: iomsg
+    namelist /excitation/ base_acceleration, frequency, ramp_cycles
+    base_acceleration = cfg%base_acceleration; frequency = cfg%frequency
+    ramp_cycles = cfg%ramp_cycles
+    iomsg = ''
+    if (present(unit)) then
+      write (unit, nml=excitation)
+      return
+    end if
+    read (lines, nml=excitation, iostat=ios, iomsg=iomsg)
+    call nml_status('excitation', 'base_acceleration, frequency, ramp_cycles', ios, iomsg, err)
+    cfg%base_acceleration = base_acceleration; cfg%frequency = frequency
+    cfg%ramp_cycles = ramp_cycles
+  end subroutine group_excitation
+
+  subroutine group_run(cfg, err, lines, unit)
+    type(config_t), intent(inout) :: cfg
+    type(error_t), intent(inout) :: err
+    character(len=*), intent(in), optional :: lines(:)   !! read from these
+    integer, intent(in), optional :: unit                !! or write to this unit
+    real(wp) :: dt, duration, settle_time, gravity
+    integer :: cycles, output_every
+    character(len=name_len) :: topology
+    integer :: ios
+    character(len=msg_len) :: iomsg
+    namelist /run/ dt, cycles, duration, settle_time, output_every, topology, gravity
+    dt = cfg%dt; cycles = cfg%cycles; duration = cfg%duration; settle_time = cfg%settle_time
+    output_every = cfg%output_every; topology = cfg%topology; gravity = cfg%gravity
+    iomsg = ''
+    if (present(unit)) then
+      write (unit, nml=run)
+      return
+    end if
+    read (lines, nml=run, iostat=ios, iomsg=iomsg)
+    call nml_status('run', 'dt, cycles, duration, settle_time, output_every, topology, gravity', &
+      ios, iomsg, err)
+    cfg%dt = dt; cfg%cycles = cycles; cfg%duration = duration; cfg%settle_time = settle_time
+    cfg%output_every = output_every; cfg%topology = lower(topology); cfg%gravity = gravity
+  end subroutine group_run
+
+  subroutine group_output(cfg, err, lines, unit)
+    type(config_t), intent(inout) :: cfg
+    type(error_t), intent(inout) :: err
+    character(len=*), intent(in), optional :: lines(:)   !! read from these
+    integer, intent(in), optional :: unit                !! or write to this unit
+    character(len=path_len) :: file
+    integer :: ios
+    character(len=msg_len) :: iomsg
+    namelist /output/ file
+    file = cfg%file
+    iomsg = ''
+    if (present(unit)) then
+      write (unit, nml=output)
+      return
+    end if
+    read (lines, nml=output, iostat=ios, iomsg=iomsg)
+    call nml_status('output', 'file', ios, iomsg, err)
+    cfg%file = file
+  end subroutine group_output
+
+  ! ---------------------------------------------------------------- text helpers
+
+  pure function lower(s) result(t)
+    character(len=*), intent(in) :: s
+    character(len=len(s)) :: t
+    integer :: i, c
+    t = s
+    do i = 1, len(s)
+      c = iachar(s(i:i))
+      if (c >= iachar('A') .and. c <= iachar('Z')) t(i:i) = achar(c + 32)
+    end do
+  end function lower
+
+  !> Shortest readable form of a real for error messages.
+  function real_str(x) result(s)
+    real(wp), intent(in) :: x
+    character(len=:), allocatable :: s
+    character(len=40) :: buf
+    write (buf, '(es15.6e3)') x
+    s = trim(adjustl(buf))
+    block
+      integer :: ie, k
+      ie = index(s, 'E')
+      k = ie - 1
+      do while (k > 1 .and. s(k:k) == '0')
+        k = k - 1
+      end do
+      if (s(k:k) == '.') k = k - 1
+      if (s(ie + 1:) == '+000') then
+        s = s(1:k)
+      else
+        s = s(1:k)//'e'//trim(adjustl(int_str(read_int(s(ie + 1:)))))
+      end if
+    end block
+  contains
+    integer function read_int(t)
+      character(len=*), intent(in) :: t
+      read (t, *) read_int
+    end function read_int
+  end function real_str
+
+  function int_str(i) result(s)
+    integer, intent(in) :: i
+    character(len=:), allocatable :: s
+    character(len=24) :: buf
+    write (buf, '(i0)') i
+    s = trim(buf)
+  end function int_str
+end module gd_config

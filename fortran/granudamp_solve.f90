@@ -1,0 +1,109 @@
+!> granudamp-solve: run one case from a namelist file and write the HDF5 result.
+!!
+!!   granudamp-solve case.nml [result.h5]
+!!
+!! The output file is the second argument, or &output file = ... of the case.
+!! Exit status: 0 done; 1 the run failed (the samples computed so far are
+!! written); 2 bad input or usage; 3 the result file could not be written.
+program granudamp_solve
+  use, intrinsic :: iso_fortran_env, only: error_unit, output_unit
+  use gd_kinds, only: wp, i8
+  use gd_errors, only: error_t
+  use gd_config, only: config_t, read_config, path_len
+  use gd_model, only: model_t, build_model, state_size, initial_state, settle, model_info, &
+    n_series, n_energy, series_names, series_units, energy_names, energy_units, info_names, &
+    info_units, granule_names, granule_units
+  use gd_run, only: advance
+  use gd_hdf5, only: write_result
+  implicit none
+
+  character(len=path_len) :: arg, out_path
+  character(len=:), allocatable :: text
+  type(config_t) :: cfg
+  type(model_t) :: m
+  type(error_t) :: err
+  real(wp), allocatable :: y(:), series(:, :), energy(:, :), gran(:, :, :)
+  integer(i8) :: istep
+  integer :: nviol, ndone, done, chunk, nxt, last_pct, pct
+  real(wp) :: settle_used
+  logical :: ok
+
+  if (command_argument_count() < 1) call usage(2)
+  call get_command_argument(1, arg)
+  if (arg == '-h' .or. arg == '--help') call usage(0)
+  call read_text(trim(arg), text)
+  call read_config(text, cfg, err)
+  if (err%code == 0) call build_model(cfg, m, err)
+  if (err%code /= 0) call fail(trim(arg)//': '//trim(err%message), 2)
+  out_path = cfg%file
+  if (command_argument_count() >= 2) call get_command_argument(2, out_path)
+
+  allocate (y(state_size(m%n)))
+  call initial_state(m, y)
+  call settle(m, y, settle_used)
+  allocate (series(m%nsamples, n_series), energy(m%nsamples, n_energy))
+  allocate (gran(m%nsamples, m%n, 6))
+
+  istep = 0; nviol = 0
+  call advance(m, y, istep, 1, 0, series(1:1, :), energy(1:1, :), gran(1:1, :, :), nviol, &
+               ndone, err)
+  done = ndone
+  chunk = max(1, m%nsamples/100)
+  last_pct = -1
+  do while (done < m%nsamples .and. err%code == 0)
+    nxt = min(m%nsamples, done + chunk)
+    call advance(m, y, istep, nxt - done, m%every, series(done + 1:nxt, :), &
+                 energy(done + 1:nxt, :), gran(done + 1:nxt, :, :), nviol, ndone, err)
+    done = done + ndone
+    pct = int(100.0_wp*done/m%nsamples)
+    if (pct /= last_pct) then
+      write (error_unit, '(a,i3,a)', advance='no') achar(13)//'granudamp-solve: ', pct, ' %'
+      flush (error_unit)
+      last_pct = pct
+    end if
+  end do
+  write (error_unit, '(a)') ''
+
+  call write_result(trim(out_path), text, model_info(m), info_names, info_units, &
+    series(1:done, :), series_names, series_units, gran(1:done, :, :), granule_names, &
+    granule_units, energy(1:done, :), energy_names, energy_units, y, real(istep, wp), &
+    settle_used, nviol, err%code /= 0, trim(err%message), ok)
+  if (.not. ok) call fail('cannot write '//trim(out_path), 3)
+  if (nviol > 0) write (error_unit, '(a,i0,a)') 'granudamp-solve: warning: ', nviol, &
+    ' sampled overlaps between lattice non-neighbours: the lattice topology assumption failed'
+  if (err%code /= 0) call fail(trim(err%message)//' (samples so far written to '// &
+                               trim(out_path)//')', 1)
+  write (output_unit, '(a)') trim(out_path)
+
+contains
+
+  subroutine read_text(path, text)
+    character(len=*), intent(in) :: path
+    character(len=:), allocatable, intent(out) :: text
+    integer :: u, ios, nbytes
+    character(len=256) :: iomsg
+    open (newunit=u, file=path, access='stream', form='unformatted', status='old', &
+          action='read', iostat=ios, iomsg=iomsg)
+    if (ios /= 0) call fail('cannot open the namelist file '//path//': '//trim(iomsg), 2)
+    inquire (unit=u, size=nbytes)
+    allocate (character(len=nbytes) :: text)
+    if (nbytes > 0) read (u, iostat=ios) text
+    close (u)
+    if (ios /= 0) call fail('cannot read the namelist file '//path, 2)
+  end subroutine read_text
+
+  subroutine usage(status)
+    integer, intent(in) :: status
+    write (error_unit, '(a)') 'usage: granudamp-solve case.nml [result.h5]'
+    write (error_unit, '(a)') '  Runs one granular damper case (namelist groups &primary '// &
+      '&container &granules &contact &excitation &run &output) and writes an HDF5 result.'
+    stop status, quiet=.true.
+  end subroutine usage
+
+  subroutine fail(message, status)
+    character(len=*), intent(in) :: message
+    integer, intent(in) :: status
+    write (error_unit, '(a)') 'granudamp-solve: error: '//message
+    stop status, quiet=.true.
+  end subroutine fail
+end program granudamp_solve

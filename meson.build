@@ -1,0 +1,71 @@
+# granudamp: one Fortran kernel (static library) linked into the f2py extension
+# granudamp._kernel and into the standalone solver granudamp-solve.
+project('granudamp', ['c', 'fortran'],
+  version: '0.1.0',
+  license: 'MIT',
+  meson_version: '>= 1.1.0',
+  default_options: ['buildtype=release', 'warning_level=1', 'fortran_std=f2018', 'c_std=c99'],
+)
+
+fc = meson.get_compiler('fortran')
+kernel_args = fc.get_supported_arguments(['-O3', '-fno-range-check'])
+
+py = import('python').find_installation(pure: false)
+py_dep = py.dependency()
+
+incdir_numpy = run_command(py, ['-c', 'import numpy; print(numpy.get_include())'],
+  check: true).stdout().strip()
+incdir_f2py = run_command(py, ['-c', 'import numpy.f2py; print(numpy.f2py.get_include())'],
+  check: true).stdout().strip()
+inc_np = include_directories(incdir_numpy, incdir_f2py)
+
+# ---- the kernel: physics only, no I/O library
+kernel_lib = static_library('granudamp_kernel',
+  'fortran/gd_kinds.f90',
+  'fortran/gd_errors.f90',
+  'fortran/gd_contact.f90',
+  'fortran/gd_config.f90',
+  'fortran/gd_model.f90',
+  'fortran/gd_run.f90',
+  fortran_args: kernel_args,
+  pic: true,
+)
+
+# ---- the Python extension (HDF5 stays out of it: h5py brings its own libhdf5)
+kernel_wrap = custom_target('_kernelmodule',
+  input: 'fortran/gd_api.f90',
+  output: ['_kernelmodule.c', '_kernel-f2pywrappers.f'],
+  command: [py, '-m', 'numpy.f2py', '@INPUT@', '-m', '_kernel', '--lower',
+            '--build-dir', '@OUTDIR@'],
+)
+py.extension_module('_kernel',
+  'fortran/gd_api.f90', kernel_wrap,
+  incdir_f2py / 'fortranobject.c',
+  include_directories: inc_np,
+  link_with: kernel_lib,
+  fortran_args: kernel_args,
+  dependencies: py_dep,
+  link_language: 'fortran',
+  install: true,
+  subdir: 'granudamp',
+)
+
+# ---- the standalone solver: same kernel, HDF5 Fortran API for output
+hdf5_dep = dependency('hdf5', language: 'fortran', required: false)
+if not hdf5_dep.found()
+  error('granudamp-solve needs the HDF5 Fortran library. On Debian/Ubuntu: ' +
+        'apt-get install gfortran libhdf5-dev pkg-config (or run ./scripts/setup.sh)')
+endif
+executable('granudamp-solve',
+  'fortran/gd_hdf5.f90', 'fortran/granudamp_solve.f90',
+  link_with: kernel_lib,
+  dependencies: hdf5_dep,
+  fortran_args: kernel_args,
+  install: true,
+)
+
+# ---- the Python package (pure Python files and the built-in cases)
+install_subdir('python/granudamp',
+  install_dir: py.get_install_dir(),
+  exclude_directories: ['__pycache__'],
+)

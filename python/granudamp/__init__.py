@@ -1,0 +1,21 @@
+"""granudamp: simulation and analysis of granular (particle) dampers.
+
+A one-degree-of-freedom primary system (M, K, C, base excitation) carries a
+container of cylindrical granules; every granule is simulated (horizontal,
+vertical, rotation) with Hertz contacts, Coulomb friction and RK4 in a Fortran
+kernel.  The analysis finds the equivalent added mass ``m_eq``, the relative
+motion mass ``m_rel = m - m_eq`` and the damping ratio ``xi`` from the Lissajous
+loop of the internal force.  SI units throughout.
+"""
+
+from .config import Config, ConfigError, default_config, field_reference
+from .kernel import SimulationError
+from .result import Result, State, load
+from .simulate import initial_state, simulate
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Config", "ConfigError", "default_config", "field_reference",
+    "SimulationError", "Result", "State", "load", "initial_state", "simulate",
+]

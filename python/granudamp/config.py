@@ -1,0 +1,288 @@
+"""The one configuration model of granudamp: namelist groups as dataclasses.
+
+Every field has a default (together they are the built-in default case, the
+paper's setting) and a unit.  The Fortran kernel reads the same groups from the
+namelist text that :meth:`Config.to_namelist_text` writes, so the Python API and
+the standalone ``granudamp-solve`` parse a case with the same code; range checks
+(masses > 0, granules that fit, a stable ``dt``...) are done there, once, and
+reach Python as :class:`ConfigError` with one sentence naming the field.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import io
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+import f90nml
+
+__all__ = ["Config", "ConfigError", "default_config", "field_reference"]
+
+
+class ConfigError(ValueError):
+    """A configuration field is unknown or out of range (the message names it)."""
+
+
+def _f(default: Any, unit: str, doc: str):
+    return field(default=default, metadata={"unit": unit, "doc": doc})
+
+
+@dataclass
+class Primary:
+    """Primary system of the paper's Eq. 1: container mass on a spring and damper."""
+
+    mass: float = _f(20.0, "kg", "M, mass of the primary system (the container)")
+    stiffness: float = _f(7.1e5, "N/m", "K, spring between base and container (29.99 Hz empty)")
+    damping: float = _f(37.7, "N s/m", "C, viscous damper between base and container (0.50 % empty)")
+
+
+@dataclass
+class Container:
+    """Container (inner dimensions) and its wall material."""
+
+    width: float = _f(0.201, "m", "l, inner width; must be >= 2*radius*columns")
+    lid_height: float = _f(0.0, "m", "h, height of the lid above the bottom; <= 0: open top")
+    youngs_modulus: float = _f(206e9, "Pa", "E of the walls")
+    poisson_ratio: float = _f(0.3, "-", "nu of the walls")
+
+
+@dataclass
+class Granules:
+    """Identical solid cylinders, axis along z, on the paper's square grid."""
+
+    number: int = _f(-1, "-", "n; < 0: round(total_mass/m_p)")
+    total_mass: float = _f(5.0, "kg", "m, total granular mass (used when number < 0)")
+    radius: float = _f(0.005, "m", "r")
+    length: float = _f(0.05, "m", "L, axial length (container depth)")
+    density: float = _f(7850.0, "kg/m^3", "rho; m_p = rho*pi*r^2*L")
+    youngs_modulus: float = _f(206e9, "Pa", "E of the granules")
+    poisson_ratio: float = _f(0.3, "-", "nu of the granules")
+    columns: int = _f(20, "-", "q, granules per row; rows fill from the bottom")
+
+
+@dataclass
+class Contact:
+    """Hertz springs and dampers, Coulomb friction (MODEL.md Sect. 2)."""
+
+    damping_law: str = _f("linear", "-", "'linear' (paper: F = k d^1.5 + c dd) or 'hertz' (Tsuji: c ~ d^0.25)")
+    c_wall: float = _f(-1.0, "N s/m", "linear law: granule-wall c; < 0: from restitution_wall")
+    c_granule: float = _f(-1.0, "N s/m", "linear law: granule-granule c; < 0: from restitution_granule")
+    restitution_wall: float = _f(0.6, "-", "e granule-wall (linear law: at reference_velocity)")
+    restitution_granule: float = _f(0.6, "-", "e granule-granule (linear law: at reference_velocity)")
+    k_wall: float = _f(0.0, "N/m^1.5", "k_a; 0: (4/3) E_eff sqrt(r)")
+    k_granule: float = _f(0.0, "N/m^1.5", "k_b; 0: (4/3) E_eff sqrt(r/2)")
+    mu_wall: float = _f(0.3, "-", "mu_a, granule-wall friction coefficient")
+    mu_granule: float = _f(0.3, "-", "mu_b, granule-granule friction coefficient")
+    friction_law: str = _f("regularized", "-", "'regularized' (tanh(s/slip_velocity)) or 'sgn' (paper, sgn(0) = 0; stick chatters)")
+    no_tension: bool = _f(True, "-", "F_n = max(F_n, 0): a contact pushes, never pulls")
+    reference_velocity: float = _f(0.1, "m/s", "impact speed at which e fixes a linear c; floor of the dt impact speed")
+    slip_velocity: float = _f(2e-4, "m/s", "slip scale of friction_law = 'regularized'")
+
+
+@dataclass
+class Excitation:
+    """Base acceleration a_b sin(w t) (paper: a_b = 1.0 m/s^2)."""
+
+    base_acceleration: float = _f(1.0, "m/s^2", "a_b, amplitude of the base acceleration")
+    frequency: float = _f(0.0, "Hz", "excitation frequency; 0: natural frequency with rigid granules")
+    ramp_cycles: float = _f(5.0, "-", "cycles of smooth (quintic) amplitude ramp at the start")
+
+
+@dataclass
+class Run:
+    """Integration and sampling."""
+
+    dt: float = _f(0.0, "s", "RK4 step; 0: Hertz contact time / 50 (MODEL.md Sect. 4)")
+    cycles: int = _f(60, "-", "excitation cycles to run (after settling)")
+    duration: float = _f(0.0, "s", "> 0: run this long instead of `cycles`")
+    settle_time: float = _f(0.2, "s", "longest settling under gravity before excitation; 0: none")
+    output_every: int = _f(0, "-", "RK4 steps per sample; 0: about 100 samples per cycle")
+    topology: str = _f("lattice", "-", "'lattice': grid neighbours and walls (the paper)")
+    gravity: float = _f(9.81, "m/s^2", "g")
+
+
+@dataclass
+class Output:
+    """Where granudamp-solve writes its result."""
+
+    file: str = _f("granudamp_run.h5", "-", "HDF5 result file of granudamp-solve")
+
+
+_SECTIONS = {
+    "primary": Primary,
+    "container": Container,
+    "granules": Granules,
+    "contact": Contact,
+    "excitation": Excitation,
+    "run": Run,
+    "output": Output,
+}
+
+
+@dataclass
+class Config:
+    """A complete granudamp case.  Sections as attributes: ``cfg.primary.mass``."""
+
+    primary: Primary = field(default_factory=Primary)
+    container: Container = field(default_factory=Container)
+    granules: Granules = field(default_factory=Granules)
+    contact: Contact = field(default_factory=Contact)
+    excitation: Excitation = field(default_factory=Excitation)
+    run: Run = field(default_factory=Run)
+    output: Output = field(default_factory=Output)
+
+    # ------------------------------------------------------------ build
+    @classmethod
+    def from_dict(cls, data: dict) -> "Config":
+        """Build from ``{group: {name: value}}``; unknown names raise ConfigError."""
+        cfg = cls()
+        for group, values in data.items():
+            for name, value in (values or {}).items():
+                cfg.set(f"{group}.{name}", value)
+        return cfg
+
+    @classmethod
+    def from_namelist_text(cls, text: str) -> "Config":
+        try:
+            nml = f90nml.reads(text)
+        except Exception as exc:  # f90nml raises several types
+            raise ConfigError(f"cannot parse the namelist: {exc}") from None
+        data: dict = {}
+        for group, values in nml.items():
+            if isinstance(values, list):
+                raise ConfigError(f"namelist group &{group} appears more than once")
+            data.setdefault(group, {}).update(dict(values))
+        return cls.from_dict(data)
+
+    @classmethod
+    def from_namelist(cls, path: str | Path) -> "Config":
+        """Read a namelist file (the format of ``granudamp-solve``)."""
+        path = Path(path)
+        try:
+            text = path.read_text()
+        except OSError as exc:
+            raise ConfigError(f"cannot read the namelist file {path}: {exc.strerror}") from None
+        try:
+            return cls.from_namelist_text(text)
+        except ConfigError as exc:
+            raise ConfigError(f"{path}: {exc}") from None
+
+    # ------------------------------------------------------------ edit
+    def set(self, key: str, value: Any) -> "Config":
+        """Set ``section.field`` in place (value may be a string, as from the CLI)."""
+        section, name = _split_key(key)
+        sec = getattr(self, section)
+        ftype = {f.name: f.type for f in fields(sec)}[name]
+        setattr(sec, name, _coerce(key, value, ftype))
+        return self
+
+    def get(self, key: str) -> Any:
+        section, name = _split_key(key)
+        return getattr(getattr(self, section), name)
+
+    def replace(self, **changes: Any) -> "Config":
+        """A copy with changes, keys ``section__field`` or ``{"section.field": v}``."""
+        new = self.copy()
+        for key, value in changes.items():
+            new.set(key.replace("__", "."), value)
+        return new
+
+    def copy(self) -> "Config":
+        return copy.deepcopy(self)
+
+    def to_dict(self) -> dict:
+        return {s: dataclasses.asdict(getattr(self, s)) for s in _SECTIONS}
+
+    # ------------------------------------------------------------ write
+    def to_namelist_text(self) -> str:
+        """Every field, floats in round-trip precision (the kernel's input)."""
+        nml = f90nml.Namelist()
+        for s in _SECTIONS:
+            nml[s] = f90nml.Namelist(dataclasses.asdict(getattr(self, s)))
+        buf = io.StringIO()
+        nml.write(buf, sort=False)
+        return buf.getvalue()
+
+    def to_namelist(self, path: str | Path) -> Path:
+        path = Path(path)
+        path.write_text(self.to_namelist_text())
+        return path
+
+    # ------------------------------------------------------------ check
+    def validate(self) -> dict:
+        """Check every range in the kernel; returns the derived model quantities."""
+        from . import kernel
+
+        return kernel.prepare(self.to_namelist_text())
+
+
+def _split_key(key: str) -> tuple[str, str]:
+    parts = key.strip().lower().split(".")
+    if len(parts) != 2:
+        raise ConfigError(f"'{key}' is not a field: write section.field, e.g. run.cycles")
+    section, name = parts
+    if section not in _SECTIONS:
+        raise ConfigError(
+            f"unknown namelist group &{section} (allowed: {', '.join('&' + s for s in _SECTIONS)})"
+        )
+    allowed = [f.name for f in fields(_SECTIONS[section])]
+    if name not in allowed:
+        raise ConfigError(
+            f"unknown name '{name}' in namelist group &{section} (allowed: {', '.join(allowed)})"
+        )
+    return section, name
+
+
+def _coerce(key: str, value: Any, ftype: Any) -> Any:
+    ftype = {"float": float, "int": int, "str": str, "bool": bool}.get(ftype, ftype)
+    if ftype is bool:
+        if isinstance(value, str):
+            v = value.strip().lower().strip(".")
+            if v in ("t", "true", "1", "yes", "on"):
+                return True
+            if v in ("f", "false", "0", "no", "off"):
+                return False
+            raise ConfigError(f"{key} = {value!r} is not allowed: it must be true or false")
+        return bool(value)
+    if ftype is int:
+        try:
+            f = float(value)
+        except (TypeError, ValueError):
+            raise ConfigError(f"{key} = {value!r} is not allowed: it must be an integer") from None
+        if not f.is_integer():
+            raise ConfigError(f"{key} = {value!r} is not allowed: it must be an integer")
+        return int(f)
+    if ftype is float:
+        try:
+            return float(value)
+        except (TypeError, ValueError):
+            raise ConfigError(f"{key} = {value!r} is not allowed: it must be a number") from None
+    return str(value)
+
+
+def default_config(total_mass: float = 5.0) -> Config:
+    """The built-in default case (the paper's setting), with ``total_mass`` [kg] of granules.
+
+    A small-amplitude primary system with a relatively high natural frequency:
+    M = 20 kg, K = 7.1e5 N/m (29.99 Hz empty), C = 37.7 N s/m (0.50 % bare
+    damping); steel cylinders r = 5 mm, L = 50 mm in 20 columns, a container
+    1 mm wider than 20 diameters, open top; mu = 0.3, e = 0.6; base acceleration
+    1.0 m/s^2 at the natural frequency of the system with the granules rigid.
+    See ``cases/paper_sweep.nml`` for the reasons, field by field.
+    """
+    cfg = Config()
+    cfg.granules.total_mass = float(total_mass)
+    cfg.granules.number = -1
+    return cfg
+
+
+def field_reference() -> list[tuple[str, str, Any, str, str]]:
+    """(group, name, default, unit, meaning) for every field, for docs and checks."""
+    rows = []
+    for s, cls in _SECTIONS.items():
+        for f in fields(cls):
+            rows.append((s, f.name, f.default, f.metadata["unit"], f.metadata["doc"]))
+    return rows

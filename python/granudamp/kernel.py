@@ -1,0 +1,96 @@
+"""Thin access to the compiled Fortran kernel (``granudamp._kernel``, built by f2py).
+
+Every call passes the case as namelist text; the kernel parses and validates it
+with the same code as the standalone solver.  Error codes become exceptions.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import _kernel as _k
+from .config import ConfigError
+
+__all__ = ["SimulationError", "prepare", "names", "units", "state_size"]
+
+N_LEDGER = 6  # input, primary_damper, normal_wall, normal_granule, friction_wall, friction_granule
+
+
+class SimulationError(RuntimeError):
+    """The run failed (blow-up); ``.result`` holds the samples computed before it."""
+
+    def __init__(self, message: str, result=None):
+        super().__init__(message)
+        self.result = result
+
+
+def _text(raw) -> str:
+    if isinstance(raw, bytes):
+        return raw.decode("utf-8", "replace").rstrip("\x00 ").strip()
+    return str(np.asarray(raw).tobytes().decode("utf-8", "replace")).rstrip("\x00 ").strip()
+
+
+def _check(ierr: int, msg) -> None:
+    if ierr == 0:
+        return
+    text = _text(msg)
+    if ierr in (1, 2):
+        raise ConfigError(text)
+    raise SimulationError(text)
+
+
+def names(which: str) -> list[str]:
+    """Column names defined by the kernel: 'series', 'energy', 'info', 'granules'."""
+    return _text(_k.gd_names(which)).split()
+
+
+def units(which: str) -> dict[str, str]:
+    """SI units of the columns of `which`, keyed by name."""
+    return dict(zip(names(which), _text(_k.gd_names(which + "_units")).split()))
+
+
+SERIES = names("series")
+ENERGY = names("energy")
+INFO = names("info")
+GRANULE = names("granules")
+
+
+def state_size(n: int) -> int:
+    return 2 + 6 * n + N_LEDGER
+
+
+def prepare(text: str) -> dict:
+    """Validate a case and return the derived quantities (SI) keyed by name."""
+    info, ierr, msg = _k.gd_prepare(text)
+    _check(ierr, msg)
+    out = dict(zip(INFO, info[: len(INFO)].tolist()))
+    for key in ("number", "columns", "rows", "nsteps", "output_every", "nsamples", "npairs"):
+        out[key] = int(round(out[key]))
+    return out
+
+
+def echo(text: str) -> str:
+    """The full namelist the kernel reads from `text` (defaults where absent)."""
+    out, ierr, msg = _k.gd_echo(text)
+    _check(ierr, msg)
+    return _text(out)
+
+
+def initial_state(text: str, n: int) -> np.ndarray:
+    y, ierr, msg = _k.gd_initial_state(text, state_size(n))
+    _check(ierr, msg)
+    return y
+
+
+def settle(text: str, y: np.ndarray) -> float:
+    """Settle in place; returns the settling time used [s]."""
+    t_used, ierr, msg = _k.gd_settle(text, y)
+    _check(ierr, msg)
+    return float(t_used)
+
+
+def advance(text, y, istep, nsamp, every, series, energy, gran, violations):
+    """Advance in place; returns the number of samples recorded (errors raise after)."""
+    ndone, ierr, msg = _k.gd_advance(text, every, y, istep, series, energy, gran, violations,
+                                     nsamp=nsamp)
+    return int(ndone), int(ierr), _text(msg)

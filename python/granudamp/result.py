@@ -1,0 +1,186 @@
+"""Simulation results: named arrays, the energy ledger, HDF5 round trip.
+
+The HDF5 layout is the one ``granudamp-solve`` writes through the HDF5 Fortran
+API (see ``fortran/gd_hdf5.f90``); :func:`load` reads both writers' files.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from . import kernel
+from .config import Config
+
+__all__ = ["State", "Result", "load", "FORMAT"]
+
+FORMAT = "granudamp-result"
+SERIES_UNITS = kernel.units("series")
+ENERGY_UNITS = kernel.units("energy")
+GRANULE_UNITS = kernel.units("granules")
+INFO_UNITS = kernel.units("info")
+
+
+@dataclass
+class State:
+    """An editable state of the system (SI units).
+
+    ``x_m`` [m], ``v_m`` [m/s]: container; per granule ``z_h z_v`` [m],
+    ``theta`` [rad], ``v_h v_v`` [m/s], ``omega`` [rad/s] (counter-clockwise
+    positive); ``ledger`` [J]: the energy accumulators (input, primary_damper,
+    normal_wall, normal_granule, friction_wall, friction_granule); ``step``:
+    excitation steps already taken (t = step*dt).
+    """
+
+    x_m: float
+    v_m: float
+    z_h: np.ndarray
+    z_v: np.ndarray
+    theta: np.ndarray
+    v_h: np.ndarray
+    v_v: np.ndarray
+    omega: np.ndarray
+    ledger: np.ndarray = field(default_factory=lambda: np.zeros(kernel.N_LEDGER))
+    step: int = 0
+
+    @property
+    def n(self) -> int:
+        return int(np.size(self.z_h))
+
+    def to_vector(self) -> np.ndarray:
+        parts = [np.atleast_1d(np.asarray(getattr(self, k), dtype=float)) for k in kernel.GRANULE]
+        n = self.n
+        for name, p in zip(kernel.GRANULE, parts):
+            if p.size != n:
+                raise ValueError(f"State.{name} has {p.size} entries, expected {n} (one per granule)")
+        ledger = np.asarray(self.ledger, dtype=float)
+        if ledger.size != kernel.N_LEDGER:
+            raise ValueError(f"State.ledger has {ledger.size} entries, expected {kernel.N_LEDGER}")
+        return np.concatenate([[float(self.x_m), float(self.v_m)], *parts, ledger])
+
+    @classmethod
+    def from_vector(cls, y: np.ndarray, step: int = 0) -> "State":
+        y = np.asarray(y, dtype=float)
+        n = (y.size - 2 - kernel.N_LEDGER) // 6
+        g = {k: y[2 + i * n: 2 + (i + 1) * n].copy() for i, k in enumerate(kernel.GRANULE)}
+        return cls(x_m=float(y[0]), v_m=float(y[1]), ledger=y[2 + 6 * n:].copy(), step=int(step), **g)
+
+    def copy(self) -> "State":
+        return State.from_vector(self.to_vector(), self.step)
+
+
+@dataclass
+class Result:
+    """One run: 1-D series, 2-D granule arrays ``[sample, granule]``, energy ledger.
+
+    Series (SI): ``t`` [s] (excitation time), ``x_b xd_b xdd_b`` base motion,
+    ``x_m xd_m xdd_m`` container (``xdd_m`` from Eq. 1 at each sample),
+    ``F_gx`` [N] x force of the granules on the container.  ``energy`` maps
+    names to 1-D arrays [J]: ``input`` (work of the base), ``dissipated``,
+    ``stored`` and the breakdown (see ``ENERGY_UNITS``);
+    ``stored - stored[0] = input - dissipated`` to integration accuracy.
+    """
+
+    config: Config
+    series: dict
+    granules: dict
+    energy: dict
+    info: dict
+    final_state: State
+    namelist: str = ""
+    settle_time_used: float = 0.0
+    lattice_violations: int = 0
+    interrupted: bool = False
+    error: str = ""
+
+    def __getattr__(self, name):
+        # t, x_m, ..., z_h, ... as attributes
+        for d in ("series", "granules"):
+            store = self.__dict__.get(d)
+            if store is not None and name in store:
+                return store[name]
+        raise AttributeError(name)
+
+    @property
+    def n(self) -> int:
+        return int(self.info["number"])
+
+    @property
+    def complete(self) -> bool:
+        return not self.interrupted and not self.error and len(self.t) == self.info["nsamples"]
+
+    def energy_residual(self) -> np.ndarray:
+        """(E(t) - E(0)) - (W_in - D) [J]: zero to integration accuracy."""
+        e = self.energy
+        return (e["stored"] - e["stored"][0]) - (e["input"] - e["input"][0]) + (
+            e["dissipated"] - e["dissipated"][0])
+
+    # ------------------------------------------------------------ HDF5
+    def to_hdf5(self, path: str | Path) -> Path:
+        """Write the result (same layout as granudamp-solve); returns the path."""
+        path = Path(path)
+        tmp = path.with_name(path.name + ".part")
+        with h5py.File(tmp, "w") as f:
+            f.attrs["namelist"] = self.namelist or self.config.to_namelist_text()
+            f.attrs["format"] = FORMAT
+            f.attrs["writer"] = "granudamp (Python)"
+            f.attrs["error"] = self.error
+            f.attrs["format_version"] = 1.0
+            f.attrs["interrupted"] = float(self.interrupted)
+            f.attrs["settle_time_used"] = float(self.settle_time_used)
+            f.attrs["lattice_violations"] = float(self.lattice_violations)
+            g = f.create_group("info")
+            for k, v in self.info.items():
+                g.create_dataset(k, data=float(v)).attrs["units"] = INFO_UNITS.get(k, "-")
+            for gname, store, units in (("series", self.series, SERIES_UNITS),
+                                        ("granules", self.granules, GRANULE_UNITS),
+                                        ("energy", self.energy, ENERGY_UNITS)):
+                g = f.create_group(gname)
+                for k, v in store.items():
+                    g.create_dataset(k, data=np.ascontiguousarray(v)).attrs["units"] = units.get(k, "-")
+            g = f.create_group("state")
+            g.create_dataset("y", data=self.final_state.to_vector()).attrs["units"] = (
+                "SI (x_m v_m z_h z_v theta v_h v_v omega ledger)")
+            g.create_dataset("istep", data=float(self.final_state.step)).attrs["units"] = "-"
+        tmp.replace(path)
+        return path
+
+
+def _attr_str(v) -> str:
+    if isinstance(v, bytes):
+        return v.decode("utf-8", "replace").rstrip("\x00 ")
+    if isinstance(v, np.ndarray):
+        return _attr_str(v.item() if v.size == 1 else v.tobytes())
+    return str(v).rstrip("\x00 ")
+
+
+def load(path: str | Path) -> Result:
+    """Read a result file written by :meth:`Result.to_hdf5` or ``granudamp-solve``."""
+    path = Path(path)
+    with h5py.File(path, "r") as f:
+        fmt = _attr_str(f.attrs.get("format", b""))
+        if fmt != FORMAT:
+            raise ValueError(f"{path} is not a granudamp result file (format attribute {fmt!r})")
+        text = _attr_str(f.attrs["namelist"])
+        info = {k: f["info"][k][()] for k in f["info"]}
+        for k in ("number", "columns", "rows", "nsteps", "output_every", "nsamples", "npairs"):
+            if k in info:
+                info[k] = int(round(float(info[k])))
+        series = {k: f["series"][k][()] for k in kernel.SERIES if k in f["series"]}
+        granules = {k: f["granules"][k][()] for k in kernel.GRANULE if k in f["granules"]}
+        energy = {k: f["energy"][k][()] for k in f["energy"]}
+        y = f["state"]["y"][()]
+        istep = int(round(float(f["state"]["istep"][()])))
+        res = Result(
+            config=Config.from_namelist_text(text),
+            series=series, granules=granules, energy=energy, info=info,
+            final_state=State.from_vector(y, istep), namelist=text,
+            settle_time_used=float(f.attrs.get("settle_time_used", 0.0)),
+            lattice_violations=int(round(float(f.attrs.get("lattice_violations", 0)))),
+            interrupted=bool(float(f.attrs.get("interrupted", 0.0))),
+            error=_attr_str(f.attrs.get("error", "")),
+        )
+    return res
