@@ -13,7 +13,7 @@ subroutine gd_prepare(text, info, ierr, msg)
   use gd_model, only: model_t, build_model, model_info, n_info
   implicit none
   character(len=*), intent(in) :: text
-  double precision, intent(out) :: info(24)
+  double precision, intent(out) :: info(32)
   integer, intent(out) :: ierr
   character(len=512), intent(out) :: msg
   type(config_t) :: cfg
@@ -68,73 +68,62 @@ subroutine gd_echo(text, out, ierr, msg)
   ierr = err%code; msg = err%message
 end subroutine gd_echo
 
-!> The initial grid layout (MODEL.md Sect. 1), unsettled, as a state vector.
-subroutine gd_initial_state(text, ny, y, ierr, msg)
-  use gd_errors, only: error_t, set_error, GD_BAD_INPUT
-  use gd_config, only: config_t, read_config
-  use gd_model, only: model_t, build_model, initial_state, state_size
+!> The initial grid layout (MODEL.md Sect. 1), unsettled, and its pair list.
+subroutine gd_initial_state(text, ny, cap, y, pairs, np, ierr, msg)
+  use gd_errors, only: error_t
+  use gd_model, only: model_t, initial_state
+  use gd_run, only: load_case
   implicit none
   character(len=*), intent(in) :: text
-  integer, intent(in) :: ny
+  integer, intent(in) :: ny, cap
   double precision, intent(out) :: y(ny)
+  integer, intent(out) :: pairs(2, cap)
+  integer, intent(out) :: np
   integer, intent(out) :: ierr
   character(len=512), intent(out) :: msg
-  type(config_t) :: cfg
   type(model_t) :: m
   type(error_t) :: err
-  y = 0
-  call read_config(text, cfg, err)
-  if (err%code == 0) call build_model(cfg, m, err)
-  if (err%code == 0) then
-    if (ny /= state_size(m%n)) then
-      call set_error(err, GD_BAD_INPUT, 'state vector has the wrong length')
-    else
-      call initial_state(m, y)
-    end if
-  end if
+  y = 0; pairs = 0; np = 0
+  call load_case(text, ny, cap, m, err)
+  if (err%code == 0) call initial_state(m, y, pairs, np, err)
   ierr = err%code; msg = err%message
 end subroutine gd_initial_state
 
 !> Settle the granules under gravity in the resting container (MODEL.md Sect. 4).
-subroutine gd_settle(text, ny, y, t_used, ierr, msg)
-  use gd_errors, only: error_t, set_error, GD_BAD_INPUT
-  use gd_config, only: config_t, read_config
-  use gd_model, only: model_t, build_model, settle, state_size
+subroutine gd_settle(text, ny, cap, y, pairs, np, t_used, ierr, msg)
+  use gd_errors, only: error_t
+  use gd_model, only: model_t, settle
+  use gd_run, only: load_case
   implicit none
   character(len=*), intent(in) :: text
-  integer, intent(in) :: ny
+  integer, intent(in) :: ny, cap
   double precision, intent(inout) :: y(ny)
+  integer, intent(inout) :: pairs(2, cap)
+  integer, intent(inout) :: np
   double precision, intent(out) :: t_used
   integer, intent(out) :: ierr
   character(len=512), intent(out) :: msg
-  type(config_t) :: cfg
   type(model_t) :: m
   type(error_t) :: err
   t_used = 0
-  call read_config(text, cfg, err)
-  if (err%code == 0) call build_model(cfg, m, err)
-  if (err%code == 0) then
-    if (ny /= state_size(m%n)) then
-      call set_error(err, GD_BAD_INPUT, 'state vector has the wrong length')
-    else
-      call settle(m, y, t_used)
-    end if
-  end if
+  call load_case(text, ny, cap, m, err)
+  if (err%code == 0) call settle(m, y, pairs, np, t_used, err)
   ierr = err%code; msg = err%message
 end subroutine gd_settle
 
 !> Advance `nsamp` samples of `every` steps each from step `istep`; see gd_run.
-subroutine gd_advance(text, ny, n, nsamp, every, y, istep, series, energy, gran, &
-                      n_violations, ndone, ierr, msg)
+subroutine gd_advance(text, ny, cap, n, nsamp, every, y, pairs, np, istep, series, energy, &
+                      gran, n_violations, ndone, ierr, msg)
   use gd_kinds, only: i8
   use gd_errors, only: error_t, set_error, GD_BAD_INPUT
-  use gd_config, only: config_t, read_config
-  use gd_model, only: model_t, build_model, state_size
-  use gd_run, only: advance
+  use gd_model, only: model_t
+  use gd_run, only: advance, load_case
   implicit none
   character(len=*), intent(in) :: text
-  integer, intent(in) :: ny, n, nsamp, every
+  integer, intent(in) :: ny, cap, n, nsamp, every
   double precision, intent(inout) :: y(ny)
+  integer, intent(inout) :: pairs(2, cap)
+  integer, intent(inout) :: np
   integer(kind=8), intent(inout) :: istep
   double precision, intent(inout) :: series(nsamp, 8)
   double precision, intent(inout) :: energy(nsamp, 14)
@@ -143,21 +132,18 @@ subroutine gd_advance(text, ny, n, nsamp, every, y, istep, series, energy, gran,
   integer, intent(out) :: ndone
   integer, intent(out) :: ierr
   character(len=512), intent(out) :: msg
-  type(config_t) :: cfg
   type(model_t) :: m
   type(error_t) :: err
   integer(i8) :: step
   ndone = 0
-  call read_config(text, cfg, err)
-  if (err%code == 0) call build_model(cfg, m, err)
+  call load_case(text, ny, cap, m, err)
+  if (err%code == 0 .and. n /= m%n) call set_error(err, GD_BAD_INPUT, &
+    'the granule arrays have the wrong size for this case')
   if (err%code == 0) then
-    if (ny /= state_size(m%n) .or. n /= m%n) then
-      call set_error(err, GD_BAD_INPUT, 'state vector has the wrong length')
-    else
-      step = istep
-      call advance(m, y, step, nsamp, every, series, energy, gran, n_violations, ndone, err)
-      istep = step
-    end if
+    step = istep
+    call advance(m, y, pairs, np, step, nsamp, every, series, energy, gran, n_violations, &
+                 ndone, err)
+    istep = step
   end if
   ierr = err%code; msg = err%message
 end subroutine gd_advance

@@ -45,10 +45,11 @@ module gd_config
     real(wp) :: k_granule = 0.0_wp             !! [N/m^1.5]; 0: Hertz from materials
     real(wp) :: mu_wall = 0.3_wp               !! mu_a [-]
     real(wp) :: mu_granule = 0.3_wp            !! mu_b [-]
-    character(len=name_len) :: friction_law = 'regularized'  !! 'regularized' | 'sgn'
+    character(len=name_len) :: friction_law = 'history'  !! 'history' | 'sgn' | 'regularized'
     logical :: no_tension = .true.             !! F_n = max(F_n, 0)
     real(wp) :: reference_velocity = 0.1_wp    !! impact speed at which e fixes a linear c [m/s]
     real(wp) :: slip_velocity = 2.0e-4_wp      !! tanh scale of 'regularized' friction [m/s]
+    real(wp) :: tangential_stiffness_ratio = 0.2857142857142857_wp  !! 'history': k_t/k_n [-]
     ! &excitation
     real(wp) :: base_acceleration = 1.0_wp     !! a_b [m/s^2]
     real(wp) :: frequency = 0.0_wp             !! [Hz]; 0: natural frequency with rigid granules
@@ -59,7 +60,7 @@ module gd_config
     real(wp) :: duration = 0.0_wp              !! [s]; > 0 overrides cycles
     real(wp) :: settle_time = 0.2_wp           !! longest settling under gravity [s]; 0: none
     integer :: output_every = 0                !! steps per sample; 0: about 100 samples per cycle
-    character(len=name_len) :: topology = 'lattice'     !! 'lattice'
+    character(len=name_len) :: topology = 'general'     !! 'general' | 'lattice'
     real(wp) :: gravity = 9.81_wp              !! g [m/s^2]
     ! &output
     character(len=path_len) :: file = 'granudamp_run.h5'  !! HDF5 result of granudamp-solve
@@ -262,18 +263,19 @@ contains
     integer, intent(in), optional :: unit                !! or write to this unit
     character(len=name_len) :: damping_law, friction_law
     real(wp) :: c_wall, c_granule, restitution_wall, restitution_granule, k_wall, k_granule
-    real(wp) :: mu_wall, mu_granule, reference_velocity, slip_velocity
+    real(wp) :: mu_wall, mu_granule, reference_velocity, slip_velocity, tangential_stiffness_ratio
     logical :: no_tension
     integer :: ios
     character(len=msg_len) :: iomsg
     namelist /contact/ damping_law, c_wall, c_granule, restitution_wall, restitution_granule, &
       k_wall, k_granule, mu_wall, mu_granule, friction_law, no_tension, reference_velocity, &
-      slip_velocity
+      slip_velocity, tangential_stiffness_ratio
     damping_law = cfg%damping_law; c_wall = cfg%c_wall; c_granule = cfg%c_granule
     restitution_wall = cfg%restitution_wall; restitution_granule = cfg%restitution_granule
     k_wall = cfg%k_wall; k_granule = cfg%k_granule; mu_wall = cfg%mu_wall
     mu_granule = cfg%mu_granule; friction_law = cfg%friction_law; no_tension = cfg%no_tension
     reference_velocity = cfg%reference_velocity; slip_velocity = cfg%slip_velocity
+    tangential_stiffness_ratio = cfg%tangential_stiffness_ratio
     iomsg = ''
     if (present(unit)) then
       write (unit, nml=contact)
@@ -282,13 +284,13 @@ contains
     read (lines, nml=contact, iostat=ios, iomsg=iomsg)
     call nml_status('contact', 'damping_law, c_wall, c_granule, restitution_wall, '// &
       'restitution_granule, k_wall, k_granule, mu_wall, mu_granule, friction_law, '// &
-      'no_tension, reference_velocity, slip_velocity', ios, iomsg, err)
+      'no_tension, reference_velocity, slip_velocity, tangential_stiffness_ratio', ios, iomsg, err)
     cfg%damping_law = lower(damping_law); cfg%c_wall = c_wall; cfg%c_granule = c_granule
     cfg%restitution_wall = restitution_wall; cfg%restitution_granule = restitution_granule
     cfg%k_wall = k_wall; cfg%k_granule = k_granule; cfg%mu_wall = mu_wall
     cfg%mu_granule = mu_granule; cfg%friction_law = lower(friction_law)
     cfg%no_tension = no_tension; cfg%reference_velocity = reference_velocity
-    cfg%slip_velocity = slip_velocity
+    cfg%slip_velocity = slip_velocity; cfg%tangential_stiffness_ratio = tangential_stiffness_ratio
   end subroutine group_contact
 
   subroutine group_excitation(cfg, err, lines, unit)
@@ -371,32 +373,44 @@ contains
     end do
   end function lower
 
-  !> Shortest readable form of a real for error messages.
+  !> Readable form of a real for error messages: 6 significant digits, no trailing zeros.
   function real_str(x) result(s)
     real(wp), intent(in) :: x
     character(len=:), allocatable :: s
     character(len=40) :: buf
-    write (buf, '(es15.6e3)') x
-    s = trim(adjustl(buf))
-    block
-      integer :: ie, k
-      ie = index(s, 'E')
-      k = ie - 1
-      do while (k > 1 .and. s(k:k) == '0')
+    integer :: k, ie, decimals
+    if (x /= 0.0_wp .and. (abs(x) < 1.0e-3_wp .or. abs(x) >= 1.0e7_wp)) then
+      write (buf, '(es13.5e3)') x
+      ie = index(buf, 'E')
+      s = trim(adjustl(buf(1:ie - 1)))
+      k = len(s)
+      do while (s(k:k) == '0')
         k = k - 1
       end do
       if (s(k:k) == '.') k = k - 1
-      if (s(ie + 1:) == '+000') then
-        s = s(1:k)
-      else
-        s = s(1:k)//'e'//trim(adjustl(int_str(read_int(s(ie + 1:)))))
-      end if
-    end block
+      write (buf, '(i0)') nint(read_real(buf(ie + 1:)))
+      s = s(1:k)//'e'//trim(buf)
+      return
+    end if
+    decimals = 0
+    if (x /= 0.0_wp) decimals = max(0, 5 - floor(log10(abs(x))))
+    write (buf, '(f0.'//trim(int_str(decimals))//')') x
+    s = trim(adjustl(buf))
+    if (index(s, '.') > 0) then
+      k = len(s)
+      do while (s(k:k) == '0')
+        k = k - 1
+      end do
+      if (s(k:k) == '.') k = k - 1
+      s = s(1:k)
+    end if
+    if (s(1:1) == '.') s = '0'//s
+    if (s(1:min(2, len(s))) == '-.') s = '-0'//s(2:)
   contains
-    integer function read_int(t)
+    real(wp) function read_real(t)
       character(len=*), intent(in) :: t
-      read (t, *) read_int
-    end function read_int
+      read (t, *) read_real
+    end function read_real
   end function real_str
 
   function int_str(i) result(s)

@@ -8,14 +8,17 @@ module gd_contact
   use gd_kinds, only: wp
   implicit none
   private
-  public :: contact_t, normal_force, friction_force
+  public :: contact_t, normal_force, friction_force, tangential_force, project_history
   public :: effective_modulus, hertz_stiffness, collision, damping_for_restitution
-  public :: LAW_LINEAR, LAW_HERTZ, FRICTION_SGN, FRICTION_REGULARIZED
+  public :: LAW_LINEAR, LAW_HERTZ, FRICTION_SGN, FRICTION_REGULARIZED, FRICTION_HISTORY
 
   integer, parameter :: LAW_LINEAR = 1   !! F_n = k delta^1.5 + c ddelta        (paper)
   integer, parameter :: LAW_HERTZ = 2    !! F_n = k delta^1.5 + c delta^0.25 ddelta (Tsuji)
   integer, parameter :: FRICTION_SGN = 1          !! F_t = -mu F_n sgn(s), sgn(0) = 0 (paper)
   integer, parameter :: FRICTION_REGULARIZED = 2  !! F_t = -mu F_n tanh(s / v_slip)
+  !> Cundall-Strack: tangential spring k_t and dashpot c_t on the slip displacement xi,
+  !! the force capped at mu F_n.  Sticks truly (sgn and tanh chatter or creep there).
+  integer, parameter :: FRICTION_HISTORY = 3
 
   !> Constants of one kind of contact (granule-granule or granule-wall).
   type :: contact_t
@@ -25,6 +28,8 @@ module gd_contact
     real(wp) :: m_eff = 0.0_wp   !! effective mass [kg]
     real(wp) :: mu = 0.0_wp      !! Coulomb friction coefficient [-]
     real(wp) :: v_slip = 1.0_wp  !! regularisation velocity of tanh friction [m/s]
+    real(wp) :: kt = 0.0_wp      !! tangential spring of 'history' friction [N/m]
+    real(wp) :: ct = 0.0_wp      !! tangential dashpot of 'history' friction [N s/m]
     integer :: damping_law = LAW_LINEAR
     integer :: friction_law = FRICTION_SGN
     logical :: no_tension = .true.  !! clip F_n at zero: a contact pushes, never pulls
@@ -70,6 +75,56 @@ contains
       end if
     end select
   end function friction_force
+
+  !> Friction force, its dissipated power and the rate of the slip displacement.
+  !!
+  !! 'history': F_t = -k_t xi - c_t s, |F_t| <= mu F_n; power = -F_t s - k_t xi s
+  !! (work taken from the bodies minus the rate of the spring energy k_t xi^2/2),
+  !! d(xi)/dt = s.  The spring is brought back to the cap by `project_history`
+  !! once per step, and the energy it sheds there is booked as friction too.
+  !! 'sgn', 'regularized': power = -F_t s, xi unused.
+  pure subroutine tangential_force(cp, fn, s, xi, ft, power, dxi)
+    type(contact_t), intent(in) :: cp
+    real(wp), intent(in) :: fn      !! normal force [N]
+    real(wp), intent(in) :: s       !! slip velocity [m/s]
+    real(wp), intent(in) :: xi      !! slip displacement (history) [m]
+    real(wp), intent(out) :: ft     !! tangential force on the granule [N]
+    real(wp), intent(out) :: power  !! dissipated power [W]
+    real(wp), intent(out) :: dxi    !! d(xi)/dt [m/s]
+    real(wp) :: cap
+    if (cp%friction_law == FRICTION_HISTORY) then
+      ft = -cp%kt*xi - cp%ct*s
+      cap = cp%mu*fn
+      if (abs(ft) > cap) ft = sign(cap, ft)
+      power = -ft*s - cp%kt*xi*s
+      dxi = s
+    else
+      ft = friction_force(cp, fn, s)
+      power = -ft*s
+      dxi = 0.0_wp
+    end if
+  end subroutine tangential_force
+
+  !> Bring the slip spring back within the Coulomb cap (contact open: to zero).
+  pure subroutine project_history(cp, fn, active, xi, shed)
+    type(contact_t), intent(in) :: cp
+    real(wp), intent(in) :: fn        !! normal force [N]
+    logical, intent(in) :: active     !! overlap > 0
+    real(wp), intent(inout) :: xi     !! [m]
+    real(wp), intent(out) :: shed     !! spring energy released (dissipated) [J]
+    real(wp) :: x_new
+    shed = 0.0_wp
+    if (xi == 0.0_wp) return
+    if (.not. active .or. fn <= 0.0_wp) then
+      x_new = 0.0_wp
+    else if (cp%kt*abs(xi) > cp%mu*fn) then
+      x_new = sign(cp%mu*fn/cp%kt, xi)
+    else
+      return
+    end if
+    shed = 0.5_wp*cp%kt*(xi*xi - x_new*x_new)
+    xi = x_new
+  end subroutine project_history
 
   !> 1/E_eff = (1 - nu1^2)/E1 + (1 - nu2^2)/E2  [Pa]
   pure function effective_modulus(e1, nu1, e2, nu2) result(e_eff)

@@ -13,10 +13,11 @@ module gd_model
   use gd_config, only: config_t, real_str, int_str
   use gd_contact, only: contact_t, normal_force, friction_force, effective_modulus, &
     hertz_stiffness, collision, damping_for_restitution, LAW_LINEAR, LAW_HERTZ, &
-    FRICTION_SGN, FRICTION_REGULARIZED
+    FRICTION_SGN, FRICTION_REGULARIZED, FRICTION_HISTORY, tangential_force, project_history
   implicit none
   private
-  public :: model_t, build_model, state_size, initial_state, rk4_step, settle, record_sample
+  public :: model_t, build_model, state_size, initial_state, rk4_step, integrate, settle
+  public :: record_sample
   public :: series_names, energy_names, info_names, series_units, energy_units, info_units
   public :: granule_names, granule_units, model_info
   public :: n_series, n_energy, n_ledger, n_info
@@ -24,7 +25,7 @@ module gd_model
   integer, parameter :: n_ledger = 6
   integer, parameter :: n_series = 8
   integer, parameter :: n_energy = 14
-  integer, parameter :: n_info = 24
+  integer, parameter :: n_info = 27
 
   !> Names (and order) of the sampled columns; the units are in `series_units`.
   character(len=*), parameter :: series_names = 't x_b xd_b xdd_b x_m xd_m xdd_m F_gx'
@@ -37,11 +38,11 @@ module gd_model
   character(len=*), parameter :: granule_units = 'm m rad m/s m/s rad/s'
   !> c_* is [N s/m] for damping_law 'linear' and [N s/m^1.25] for 'hertz'.
   character(len=*), parameter :: info_units = '- - - kg kg*m^2 kg N/m^1.5 N/m^1.5 '// &
-    'N*s/m^p N*s/m^p - - s s s rad/s Hz s - - - - m/s m'
+    'N*s/m^p N*s/m^p - - s s s rad/s Hz s - - - - m/s m N/m N/m -'
   character(len=*), parameter :: info_names = 'number columns rows particle_mass '// &
     'particle_inertia total_mass k_wall k_granule c_wall c_granule alpha_wall alpha_granule '// &
     'contact_time dt dt_stable omega frequency ramp_time nsteps output_every nsamples '// &
-    'npairs impact_velocity lid_height'
+    'pair_capacity impact_velocity lid_height kt_wall kt_granule state_size'
 
   !> Everything the equations of motion need, derived once from a `config_t`.
   type :: model_t
@@ -52,8 +53,9 @@ module gd_model
     integer :: n = 0, q = 1, rows = 0   !! granules, columns, rows
     real(wp) :: r, m_p, I_p, g          !! [m], [kg], [kg m^2], [m/s^2]
     type(contact_t) :: wall, gran
-    integer :: npairs = 0
-    integer, allocatable :: pi(:), pj(:)  !! lattice neighbour pairs
+    logical :: general = .false.        !! topology: all pairs (Verlet list) or lattice
+    integer :: cap = 1                  !! capacity of the pair list
+    real(wp) :: skin = 0.0_wp           !! Verlet skin [m]
     real(wp) :: a_b, omega, t_ramp      !! [m/s^2], [rad/s], [s]
     real(wp) :: dt, dt_stable, t_c, v_impact   !! [s], [s], [s], [m/s]
     integer(i8) :: nsteps
@@ -63,9 +65,10 @@ module gd_model
 
 contains
 
-  pure integer function state_size(n)
-    integer, intent(in) :: n
-    state_size = 2 + 6*n + n_ledger
+  !> Length of y: primary, granules, ledger, wall slip springs (4 a granule), pair slip springs.
+  pure integer function state_size(m)
+    type(model_t), intent(in) :: m
+    state_size = 2 + 6*m%n + n_ledger + 4*m%n + m%cap
   end function state_size
 
   ! ================================================================ setup
@@ -76,8 +79,6 @@ contains
     type(model_t), intent(out) :: m
     type(error_t), intent(inout) :: err
     real(wp) :: e_w, e_g, t_c_w, t_c_g, period, t_total, xi0, p, lam
-    integer :: i, j, k
-
     call positive('primary.mass', cfg%mass, 'kg')
     call positive('primary.stiffness', cfg%stiffness, 'N/m')
     call nonneg('primary.damping', cfg%damping, 'N s/m')
@@ -121,12 +122,19 @@ contains
     select case (cfg%friction_law)
     case ('sgn'); m%wall%friction_law = FRICTION_SGN
     case ('regularized'); m%wall%friction_law = FRICTION_REGULARIZED
+    case ('history'); m%wall%friction_law = FRICTION_HISTORY
     case default
       call bad('contact.friction_law = '''//trim(cfg%friction_law)// &
-        ''' is not allowed: it must be ''sgn'' or ''regularized''')
+        ''' is not allowed: it must be ''history'', ''sgn'' or ''regularized''')
     end select
-    if (cfg%topology /= 'lattice') call bad('run.topology = '''//trim(cfg%topology)// &
-      ''' is not allowed: this version implements ''lattice'' (the paper''s grid contacts)')
+    select case (cfg%topology)
+    case ('lattice'); m%general = .false.
+    case ('general'); m%general = .true.
+    case default
+      call bad('run.topology = '''//trim(cfg%topology)// &
+        ''' is not allowed: it must be ''general'' (all pairs) or ''lattice'' (grid neighbours)')
+    end select
+    call positive('contact.tangential_stiffness_ratio', cfg%tangential_stiffness_ratio, '-')
     if (cfg%damping_law == 'hertz') then
       if (cfg%c_wall >= 0.0_wp) call bad('contact.c_wall = '//real_str(cfg%c_wall)// &
         ' is not allowed with damping_law = ''hertz'': give restitution_wall instead (c_wall < 0)')
@@ -164,13 +172,14 @@ contains
     end if
     if (err%code /= 0) return
 
-    m%npairs = 0
-    allocate (m%pi(2*m%n), m%pj(2*m%n))
-    do k = 1, m%n
-      i = (k - 1)/m%q + 1; j = mod(k - 1, m%q) + 1
-      if (j < m%q .and. k + 1 <= m%n) call add_pair(k, k + 1)
-      if (k + m%q <= m%n) call add_pair(k, k + m%q)
-    end do
+    ! pair list: lattice = the grid neighbours for good; general = a Verlet list
+    ! (cut-off 2r + skin) rebuilt as the granules move, with room for 3 pairs a granule
+    m%skin = 0.4_wp*m%r
+    if (m%general) then
+      m%cap = max(8, 3*m%n)
+    else
+      m%cap = max(1, 2*m%n)
+    end if
 
     ! contacts (MODEL.md Sect. 2)
     m%gran%damping_law = m%wall%damping_law; m%gran%friction_law = m%wall%friction_law
@@ -186,6 +195,8 @@ contains
     m%gran%k = merge(cfg%k_granule, hertz_stiffness(e_g, 0.5_wp*m%r), cfg%k_granule > 0.0_wp)
     call set_damping(m%wall, cfg%c_wall, cfg%restitution_wall)
     call set_damping(m%gran, cfg%c_granule, cfg%restitution_granule)
+    call set_tangential(m%wall, cfg%restitution_wall)
+    call set_tangential(m%gran, cfg%restitution_granule)
 
     ! excitation
     if (cfg%frequency > 0.0_wp) then
@@ -204,10 +215,16 @@ contains
     t_c_w = contact_time(m%wall, m%v_impact)
     t_c_g = contact_time(m%gran, m%v_impact)
     m%t_c = min(t_c_w, t_c_g)
-    m%dt_stable = m%t_c/10.0_wp
-    if (m%wall%damping_law == LAW_LINEAR) then
+    m%dt_stable = huge(1.0_wp)
+    if (m%n > 0) m%dt_stable = m%t_c/10.0_wp
+    if (m%wall%damping_law == LAW_LINEAR .and. m%n > 0) then
       if (m%wall%c > 0.0_wp) m%dt_stable = min(m%dt_stable, 2.0_wp*m%wall%m_eff/m%wall%c)
       if (m%gran%c > 0.0_wp) m%dt_stable = min(m%dt_stable, 2.0_wp*m%gran%m_eff/m%gran%c)
+    end if
+    m%dt_stable = min(m%dt_stable, 2.5_wp/sqrt(m%K/m%M), period/20.0_wp)  ! primary, excitation
+    if (m%wall%friction_law == FRICTION_HISTORY .and. m%n > 0) then  ! tangential springs
+      m%dt_stable = min(m%dt_stable, 0.5_wp/sqrt(max(m%wall%kt*3.0_wp/m%wall%m_eff, &
+        m%gran%kt*3.0_wp/m%gran%m_eff)))
     end if
     if (m%wall%friction_law == FRICTION_REGULARIZED .and. m%n > 0) then
       ! tanh friction is a viscous law of slope mu*F_n/v_slip near stick; a granule pair
@@ -218,7 +235,7 @@ contains
     end if
     if (cfg%dt > 0.0_wp) then
       m%dt = cfg%dt
-      if (m%n > 0 .and. m%dt > m%dt_stable) then
+      if (m%dt > m%dt_stable) then
         call set_error(err, GD_UNSTABLE, 'run.dt = '//real_str(cfg%dt)// &
           ' s is not allowed: it is above the stable step '//real_str(m%dt_stable)// &
           ' s (Hertz contact time '//real_str(m%t_c)//' s / 10, or the damping and'// &
@@ -227,9 +244,9 @@ contains
         return
       end if
     else if (m%n > 0) then
-      m%dt = min(m%t_c/50.0_wp, 0.5_wp*m%dt_stable)
+      m%dt = min(m%t_c/50.0_wp, 0.5_wp*m%dt_stable, period/2000.0_wp)
     else
-      m%dt = period/2000.0_wp
+      m%dt = min(period/2000.0_wp, 0.5_wp*m%dt_stable)
     end if
     if (cfg%duration > 0.0_wp) then
       t_total = cfg%duration
@@ -247,12 +264,6 @@ contains
     m%settle_time = cfg%settle_time
 
   contains
-
-    subroutine add_pair(a, b)
-      integer, intent(in) :: a, b
-      m%npairs = m%npairs + 1
-      m%pi(m%npairs) = a; m%pj(m%npairs) = b
-    end subroutine add_pair
 
     !> c from a linear c, or from the restitution coefficient (MODEL.md Sect. 2).
     subroutine set_damping(cp, c_given, e)
@@ -274,6 +285,19 @@ contains
         cp%c = cp%alpha*cp%m_eff/time_scale
       end if
     end subroutine set_damping
+
+    !> 'history' friction: k_t = ratio * (tangent normal stiffness at the peak of an impact
+    !! at reference_velocity); c_t gives the tangential spring-mass (m_eff/3: translation
+    !! and rotation of cylinders) the damping ratio of a linear spring with restitution e.
+    subroutine set_tangential(cp, e)
+      type(contact_t), intent(inout) :: cp
+      real(wp), intent(in) :: e
+      real(wp) :: d_peak, zeta
+      d_peak = (1.25_wp*cp%m_eff*cfg%reference_velocity**2/cp%k)**0.4_wp
+      cp%kt = cfg%tangential_stiffness_ratio*1.5_wp*cp%k*sqrt(d_peak)
+      zeta = -log(e)/sqrt(pi**2 + log(e)**2)
+      cp%ct = 2.0_wp*zeta*sqrt(cp%kt*cp%m_eff/3.0_wp)
+    end subroutine set_tangential
 
     subroutine bad(message)
       character(len=*), intent(in) :: message
@@ -345,26 +369,97 @@ contains
     info = [real(m%n, wp), real(m%q, wp), real(m%rows, wp), m%m_p, m%I_p, m%n*m%m_p, &
       m%wall%k, m%gran%k, m%wall%c, m%gran%c, m%wall%alpha, m%gran%alpha, m%t_c, m%dt, &
       m%dt_stable, m%omega, m%omega/(2.0_wp*pi), m%t_ramp, real(m%nsteps, wp), &
-      real(m%every, wp), real(m%nsamples, wp), real(m%npairs, wp), m%v_impact, &
-      merge(m%lid, 0.0_wp, m%has_lid)]
+      real(m%every, wp), real(m%nsamples, wp), real(m%cap, wp), m%v_impact, &
+      merge(m%lid, 0.0_wp, m%has_lid), m%wall%kt, m%gran%kt, real(state_size(m), wp)]
   end function model_info
 
   !> The paper's grid: rows from the bottom, q columns centred in the container,
-  !! pitch 2r, no overlap; everything at rest; ledger zero.
-  pure subroutine initial_state(m, y)
+  !! pitch 2r, no overlap; everything at rest; ledger and slip springs zero.
+  !! The pair list starts as the grid neighbours (lattice) or all near pairs (general).
+  subroutine initial_state(m, y, pairs, np, err)
     type(model_t), intent(in) :: m
     real(wp), intent(out) :: y(:)
+    integer, intent(out) :: pairs(:, :)   !! (2, cap)
+    integer, intent(out) :: np
+    type(error_t), intent(inout) :: err
     integer :: k, i, j, n
     real(wp) :: x0
     n = m%n
     y = 0.0_wp
+    pairs = 0
     x0 = 0.5_wp*(m%width - 2.0_wp*m%r*min(m%q, max(n, 1)))
     do k = 1, n
       i = (k - 1)/m%q + 1; j = mod(k - 1, m%q) + 1
       y(2 + k) = x0 + m%r + 2.0_wp*m%r*(j - 1)
       y(2 + n + k) = m%r + 2.0_wp*m%r*(i - 1)
     end do
+    np = 0
+    if (m%general) then
+      call rebuild_pairs(m, y, pairs, np, err)
+    else
+      do k = 1, n          ! right and upper grid neighbour, in sorted order
+        j = mod(k - 1, m%q) + 1
+        if (j < m%q .and. k + 1 <= n) call add(k, k + 1)
+        if (k + m%q <= n) call add(k, k + m%q)
+      end do
+    end if
+  contains
+    subroutine add(a, b)
+      integer, intent(in) :: a, b
+      np = np + 1
+      pairs(:, np) = [a, b]
+    end subroutine add
   end subroutine initial_state
+
+  !> Verlet list: every pair closer than 2r + skin, sorted (i < j); the slip springs of
+  !! pairs still listed are carried over, those of dropped pairs (apart, so open) are
+  !! released into the friction ledger.
+  subroutine rebuild_pairs(m, y, pairs, np, err)
+    type(model_t), intent(in) :: m
+    real(wp), intent(inout) :: y(:)
+    integer, intent(inout) :: pairs(:, :)
+    integer, intent(inout) :: np
+    type(error_t), intent(inout) :: err
+    integer :: newp(2, m%cap), i, j, k, ko, n, ohp, oled
+    real(wp) :: newh(m%cap), cut2, shed
+    n = m%n
+    ohp = 2 + 10*n + n_ledger; oled = 2 + 6*n
+    cut2 = (2.0_wp*m%r + m%skin)**2
+    k = 0; ko = 1; shed = 0.0_wp
+    do i = 1, n - 1
+      do j = i + 1, n
+        if ((y(2 + i) - y(2 + j))**2 + (y(2 + n + i) - y(2 + n + j))**2 >= cut2) cycle
+        k = k + 1
+        if (k > m%cap) then
+          call set_error(err, GD_BLOWUP, 'the neighbour list overflowed ('// &
+            int_str(m%cap)//' pairs): granules are packed denser than a 2-D crystal')
+          return
+        end if
+        newp(:, k) = [i, j]
+        newh(k) = 0.0_wp
+        do while (ko <= np)
+          if (pairs(1, ko) > i .or. (pairs(1, ko) == i .and. pairs(2, ko) >= j)) exit
+          shed = shed + 0.5_wp*m%gran%kt*y(ohp + ko)**2
+          ko = ko + 1
+        end do
+        if (ko <= np) then
+          if (pairs(1, ko) == i .and. pairs(2, ko) == j) then
+            newh(k) = y(ohp + ko); ko = ko + 1
+          end if
+        end if
+      end do
+    end do
+    do while (ko <= np)
+      shed = shed + 0.5_wp*m%gran%kt*y(ohp + ko)**2
+      ko = ko + 1
+    end do
+    np = k
+    pairs(:, 1:k) = newp(:, 1:k)
+    pairs(:, k + 1:) = 0
+    y(ohp + 1:ohp + m%cap) = 0.0_wp
+    y(ohp + 1:ohp + k) = newh(1:k)
+    y(oled + 6) = y(oled + 6) + shed
+  end subroutine rebuild_pairs
 
   ! ================================================================ dynamics
 
@@ -391,25 +486,31 @@ contains
     ab = -x0*(r2*s + 2.0_wp*r1*w*c - rr*w*w*s)
   end subroutine base_motion
 
-  !> Time derivative of the state (MODEL.md Sect. 3) and the ledger rates.
+  !> Time derivative of the state (MODEL.md Sect. 3), the ledger rates and slip rates.
+  !!
   !! With `fixed` the container is held at rest and the base is still (settling).
+  !! With `project` (first RK4 stage only) the slip springs in y are first brought
+  !! back within their Coulomb caps, and the energy they shed is added to the ledger in y.
   !! diag = [F_gx [N], contact elastic energy [J], largest overlap [m], its granule, xdd_m [m/s^2]]
-  pure subroutine rhs(m, t, y, dy, fixed, diag)
+  !! (Not `pure` only because its internal wall_contact updates the host's tallies.)
+  subroutine rhs(m, t, y, dy, pairs, np, fixed, project, diag)
     type(model_t), intent(in) :: m
     real(wp), intent(in) :: t
-    real(wp), intent(in) :: y(:)
+    real(wp), intent(inout) :: y(:)
     real(wp), intent(out) :: dy(:)
-    logical, intent(in) :: fixed
+    integer, intent(in) :: pairs(:, :), np
+    logical, intent(in) :: fixed, project
     real(wp), intent(out) :: diag(5)
     real(wp) :: fx(m%n), fy(m%n), tq(m%n)
     real(wp) :: xm, vm, xb, vb, ab, x, xd, fc, p_nw, p_ng, p_fw, p_fg, u_el, dmax
     real(wp) :: dx, dz, d2, d, nx, ny, delta, ddelta, dvx, dvy, fn, fel, s, ft, fxk, fyk
-    real(wp) :: r, two_r, am
-    integer :: n, k, i, j, imax
-    integer :: ozh, ozv, oth, ovh, ovv, ow
+    real(wp) :: r, two_r, am, pw, dxi, shed_w, shed_g, shed
+    integer :: n, k, i, j, imax, h
+    integer :: ozh, ozv, oth, ovh, ovv, ow, oled, ohw, ohp
 
     n = m%n; r = m%r; two_r = 2.0_wp*r
     ozh = 2; ozv = 2 + n; oth = 2 + 2*n; ovh = 2 + 3*n; ovv = 2 + 4*n; ow = 2 + 5*n
+    oled = 2 + 6*n; ohw = oled + n_ledger; ohp = ohw + 4*n
     xm = y(1); vm = y(2)
     if (fixed) then
       xb = 0.0_wp; vb = 0.0_wp; ab = 0.0_wp
@@ -418,14 +519,20 @@ contains
     end if
     fx = 0.0_wp; fy = -m%m_p*m%g; tq = 0.0_wp
     fc = 0.0_wp; p_nw = 0.0_wp; p_ng = 0.0_wp; p_fw = 0.0_wp; p_fg = 0.0_wp
-    u_el = 0.0_wp; dmax = 0.0_wp; imax = 0
+    u_el = 0.0_wp; dmax = 0.0_wp; imax = 0; shed_w = 0.0_wp; shed_g = 0.0_wp
+    dy(ohw + 1:) = 0.0_wp
 
-    ! granule - granule (lattice neighbours)
-    do k = 1, m%npairs
-      i = m%pi(k); j = m%pj(k)
+    ! granule - granule
+    do k = 1, np
+      i = pairs(1, k); j = pairs(2, k); h = ohp + k
       dx = y(ozh + i) - y(ozh + j); dz = y(ozv + i) - y(ozv + j)
       d2 = dx*dx + dz*dz
-      if (d2 >= two_r*two_r) cycle
+      if (d2 >= two_r*two_r) then
+        if (project .and. y(h) /= 0.0_wp) then
+          call project_history(m%gran, 0.0_wp, .false., y(h), shed); shed_g = shed_g + shed
+        end if
+        cycle
+      end if
       d = sqrt(d2)
       nx = dx/d; ny = dz/d
       delta = two_r - d
@@ -433,66 +540,71 @@ contains
       ddelta = -(dvx*nx + dvy*ny)
       call normal_force(m%gran, delta, ddelta, fn, fel)
       s = -dvx*ny + dvy*nx - r*(y(ow + i) + y(ow + j))   ! slip along t = (-n_y, n_x)
-      ft = friction_force(m%gran, fn, s)
+      if (project) then
+        call project_history(m%gran, fn, .true., y(h), shed); shed_g = shed_g + shed
+      end if
+      call tangential_force(m%gran, fn, s, y(h), ft, pw, dxi)
+      dy(h) = dxi
       fxk = fn*nx - ft*ny; fyk = fn*ny + ft*nx
       fx(i) = fx(i) + fxk; fy(i) = fy(i) + fyk
       fx(j) = fx(j) - fxk; fy(j) = fy(j) - fyk
       tq(i) = tq(i) - r*ft; tq(j) = tq(j) - r*ft
       p_ng = p_ng + (fn - fel)*ddelta
-      p_fg = p_fg - ft*s
+      p_fg = p_fg + pw
       u_el = u_el + 0.4_wp*fel*delta
       if (delta > dmax) then
         dmax = delta; imax = i
       end if
     end do
 
-    ! granule - container
+    ! granule - container: slots 1 bottom, 2 lid, 3 left wall, 4 right wall
     do i = 1, n
+      h = ohw + 4*(i - 1)
       ! bottom, normal +y, contact point (0, -r)
       delta = r - y(ozv + i)
       if (delta > 0.0_wp) then
         ddelta = -y(ovv + i)
-        call normal_force(m%wall, delta, ddelta, fn, fel)
         s = y(ovh + i) + r*y(ow + i) - vm
-        ft = friction_force(m%wall, fn, s)
+        call wall_contact(h + 1)
         fy(i) = fy(i) + fn; fx(i) = fx(i) + ft; tq(i) = tq(i) + r*ft
         fc = fc - ft
-        call tally_wall(fn, fel, ddelta, ft, s, delta, i, p_nw, p_fw, u_el, dmax, imax)
+      else if (project .and. y(h + 1) /= 0.0_wp) then
+        call project_history(m%wall, 0.0_wp, .false., y(h + 1), shed); shed_w = shed_w + shed
       end if
       ! lid, normal -y, contact point (0, +r)
       if (m%has_lid) then
         delta = r - (m%lid - y(ozv + i))
         if (delta > 0.0_wp) then
           ddelta = y(ovv + i)
-          call normal_force(m%wall, delta, ddelta, fn, fel)
           s = y(ovh + i) - r*y(ow + i) - vm
-          ft = friction_force(m%wall, fn, s)
+          call wall_contact(h + 2)
           fy(i) = fy(i) - fn; fx(i) = fx(i) + ft; tq(i) = tq(i) - r*ft
           fc = fc - ft
-          call tally_wall(fn, fel, ddelta, ft, s, delta, i, p_nw, p_fw, u_el, dmax, imax)
+        else if (project .and. y(h + 2) /= 0.0_wp) then
+          call project_history(m%wall, 0.0_wp, .false., y(h + 2), shed); shed_w = shed_w + shed
         end if
       end if
       ! left wall, normal +x, contact point (-r, 0)
       delta = r - (y(ozh + i) - xm)
       if (delta > 0.0_wp) then
         ddelta = -(y(ovh + i) - vm)
-        call normal_force(m%wall, delta, ddelta, fn, fel)
         s = y(ovv + i) - r*y(ow + i)
-        ft = friction_force(m%wall, fn, s)
+        call wall_contact(h + 3)
         fx(i) = fx(i) + fn; fy(i) = fy(i) + ft; tq(i) = tq(i) - r*ft
         fc = fc - fn
-        call tally_wall(fn, fel, ddelta, ft, s, delta, i, p_nw, p_fw, u_el, dmax, imax)
+      else if (project .and. y(h + 3) /= 0.0_wp) then
+        call project_history(m%wall, 0.0_wp, .false., y(h + 3), shed); shed_w = shed_w + shed
       end if
       ! right wall, normal -x, contact point (+r, 0)
       delta = r - (xm + m%width - y(ozh + i))
       if (delta > 0.0_wp) then
         ddelta = y(ovh + i) - vm
-        call normal_force(m%wall, delta, ddelta, fn, fel)
         s = y(ovv + i) + r*y(ow + i)
-        ft = friction_force(m%wall, fn, s)
+        call wall_contact(h + 4)
         fx(i) = fx(i) - fn; fy(i) = fy(i) + ft; tq(i) = tq(i) + r*ft
         fc = fc + fn
-        call tally_wall(fn, fel, ddelta, ft, s, delta, i, p_nw, p_fw, u_el, dmax, imax)
+      else if (project .and. y(h + 4) /= 0.0_wp) then
+        call project_history(m%wall, 0.0_wp, .false., y(h + 4), shed); shed_w = shed_w + shed
       end if
     end do
 
@@ -511,78 +623,129 @@ contains
     dy(ovv + 1:ovv + n) = fy/m%m_p
     dy(ow + 1:ow + n) = tq/m%I_p
     ! ledger: W_in = -int (K x + C xd) xd_b dt, then the dissipations
-    dy(ow + n + 1) = -(m%K*x + m%C*xd)*vb
-    dy(ow + n + 2) = m%C*xd*xd
-    dy(ow + n + 3) = p_nw
-    dy(ow + n + 4) = p_ng
-    dy(ow + n + 5) = p_fw
-    dy(ow + n + 6) = p_fg
+    dy(oled + 1) = -(m%K*x + m%C*xd)*vb
+    dy(oled + 2) = m%C*xd*xd
+    dy(oled + 3) = p_nw
+    dy(oled + 4) = p_ng
+    dy(oled + 5) = p_fw
+    dy(oled + 6) = p_fg
+    if (project) then
+      y(oled + 5) = y(oled + 5) + shed_w
+      y(oled + 6) = y(oled + 6) + shed_g
+    end if
     diag = [fc, u_el, dmax, real(imax, wp), am]
 
+  contains
+    !> Normal and friction force of one wall contact (delta, ddelta, s set by the caller).
+    subroutine wall_contact(slot)
+      integer, intent(in) :: slot
+      call normal_force(m%wall, delta, ddelta, fn, fel)
+      if (project) then
+        call project_history(m%wall, fn, .true., y(slot), shed); shed_w = shed_w + shed
+      end if
+      call tangential_force(m%wall, fn, s, y(slot), ft, pw, dxi)
+      dy(slot) = dxi
+      p_nw = p_nw + (fn - fel)*ddelta     ! normal damping power (F_n - k delta^1.5) ddelta >= 0
+      p_fw = p_fw + pw
+      u_el = u_el + 0.4_wp*fel*delta      ! (2/5) k delta^2.5
+      if (delta > dmax) then
+        dmax = delta; imax = i
+      end if
+    end subroutine wall_contact
   end subroutine rhs
 
-  !> Tally one contact with a wall: damping and friction power, elastic energy, largest overlap.
-  pure subroutine tally_wall(fn, fel, ddelta, ft, s, delta, i, p_nw, p_fw, u_el, dmax, imax)
-    real(wp), intent(in) :: fn, fel, ddelta, ft, s, delta
-    integer, intent(in) :: i
-    real(wp), intent(inout) :: p_nw, p_fw, u_el, dmax
-    integer, intent(inout) :: imax
-    p_nw = p_nw + (fn - fel)*ddelta     ! normal damping power: (F_n - k delta^1.5) ddelta >= 0
-    p_fw = p_fw - ft*s                  ! friction power: -F_t s >= 0
-    u_el = u_el + 0.4_wp*fel*delta      ! (2/5) k delta^2.5
-    if (delta > dmax) then
-      dmax = delta; imax = i
-    end if
-  end subroutine tally_wall
-
   !> One classical fourth-order Runge-Kutta step of length m%dt from time t.
-  pure subroutine rk4_step(m, t, y, work, fixed)
+  subroutine rk4_step(m, t, y, pairs, np, work, fixed)
     type(model_t), intent(in) :: m
     real(wp), intent(in) :: t
     real(wp), intent(inout) :: y(:)
+    integer, intent(in) :: pairs(:, :), np
     real(wp), intent(inout) :: work(:, :)   !! (size(y), 4) scratch
     logical, intent(in) :: fixed
     real(wp) :: h, diag(5)
     h = m%dt
     associate (k1 => work(:, 1), k2 => work(:, 2), k3 => work(:, 3), yt => work(:, 4))
-      call rhs(m, t, y, k1, fixed, diag)
+      call rhs(m, t, y, k1, pairs, np, fixed, .true., diag)
       yt = y + 0.5_wp*h*k1
-      call rhs(m, t + 0.5_wp*h, yt, k2, fixed, diag)
+      call rhs(m, t + 0.5_wp*h, yt, k2, pairs, np, fixed, .false., diag)
       k1 = k1 + 2.0_wp*k2                     ! k1 now holds k1 + 2 k2
       yt = y + 0.5_wp*h*k2
-      call rhs(m, t + 0.5_wp*h, yt, k3, fixed, diag)
+      call rhs(m, t + 0.5_wp*h, yt, k3, pairs, np, fixed, .false., diag)
       k1 = k1 + 2.0_wp*k3
       yt = y + h*k3
-      call rhs(m, t + h, yt, k2, fixed, diag) ! k2 now holds k4
+      call rhs(m, t + h, yt, k2, pairs, np, fixed, .false., diag) ! k2 now holds k4
       y = y + h/6.0_wp*(k1 + k2)
     end associate
   end subroutine rk4_step
 
-  !> Settle under gravity in the resting container until the granules' kinetic
-  !! energy is below 1e-8 of n m_p g r (or settle_time has passed); ledger reset.
-  subroutine settle(m, y, t_used)
+  !> `nsteps` RK4 steps from step `istep` (t = istep*dt); a general pair list is
+  !! rebuilt before any granule can have closed the skin (relative speed bound x 2).
+  subroutine integrate(m, y, pairs, np, istep, nsteps, fixed, work, err)
     type(model_t), intent(in) :: m
     real(wp), intent(inout) :: y(:)
+    integer, intent(inout) :: pairs(:, :), np
+    integer(i8), intent(inout) :: istep
+    integer, intent(in) :: nsteps
+    logical, intent(in) :: fixed
+    real(wp), intent(inout) :: work(:, :)
+    type(error_t), intent(inout) :: err
+    integer :: k, since, valid
+    since = 0; valid = huge(1)
+    do k = 1, nsteps
+      if (m%general .and. since >= valid .or. m%general .and. k == 1) then
+        call rebuild_pairs(m, y, pairs, np, err)
+        if (err%code /= 0) return
+        valid = steps_valid()
+        since = 0
+      end if
+      if (fixed) then
+        call rk4_step(m, 0.0_wp, y, pairs, np, work, fixed)
+      else
+        call rk4_step(m, istep*m%dt, y, pairs, np, work, fixed)
+        istep = istep + 1
+      end if
+      since = since + 1
+    end do
+  contains
+    !> Steps until two granules moving at twice the fastest speed could close the skin.
+    integer function steps_valid()
+      real(wp) :: vmax
+      integer :: n
+      n = m%n
+      vmax = sqrt(maxval(y(3 + 3*n:2 + 4*n)**2 + y(3 + 4*n:2 + 5*n)**2))
+      vmax = max(4.0_wp*vmax, 1.0e-3_wp)   ! two granules, each up to twice as fast
+      steps_valid = max(1, int(min(real(huge(1)/2, wp), m%skin/(vmax*m%dt))))
+    end function steps_valid
+  end subroutine integrate
+
+  !> Settle under gravity in the resting container until the granules' kinetic
+  !! energy is below 1e-8 of n m_p g r (or settle_time has passed); ledger reset.
+  subroutine settle(m, y, pairs, np, t_used, err)
+    type(model_t), intent(in) :: m
+    real(wp), intent(inout) :: y(:)
+    integer, intent(inout) :: pairs(:, :), np
     real(wp), intent(out) :: t_used   !! settling time actually used [s]
+    type(error_t), intent(inout) :: err
     real(wp), allocatable :: work(:, :)
-    integer(i8) :: k, kmax
+    integer(i8) :: kmax, k, dummy
     integer :: check
     real(wp) :: tol
     t_used = 0.0_wp
     if (m%n == 0 .or. m%settle_time <= 0.0_wp) return
     allocate (work(size(y), 4))
     kmax = max(1_i8, nint(m%settle_time/m%dt, i8))
-    check = max(1, int(kmax/2000))
+    check = int(max(1_i8, min(kmax/200, int(0.001_wp/m%dt, i8))))
     tol = 1.0e-8_wp*m%n*m%m_p*max(m%g, 1.0_wp)*m%r
-    do k = 1, kmax
-      call rk4_step(m, 0.0_wp, y, work, .true.)
-      if (mod(k, int(check, i8)) == 0) then
-        if (kinetic_granules(m, y) < tol .and. k*m%dt > 0.005_wp) exit
-      end if
+    k = 0; dummy = 0
+    do while (k < kmax)
+      call integrate(m, y, pairs, np, dummy, int(min(int(check, i8), kmax - k)), .true., work, err)
+      if (err%code /= 0) return
+      k = k + check
+      if (kinetic_granules(m, y) < tol .and. k*m%dt > 0.005_wp) exit
     end do
     t_used = min(k, kmax)*m%dt
     y(1:2) = 0.0_wp
-    y(size(y) - n_ledger + 1:) = 0.0_wp
+    y(3 + 6*m%n:2 + 6*m%n + n_ledger) = 0.0_wp
   end subroutine settle
 
   pure real(wp) function kinetic_granules(m, y)
@@ -597,18 +760,19 @@ contains
   !> One sample: the series row, the energy row and the granule rows at time t.
   !! Fails (GD_BLOWUP) on a non-finite state or an overlap above r/2; counts
   !! overlaps of lattice non-neighbours (the lattice assumption has failed).
-  subroutine record_sample(m, t, y, series, energy, gran, n_violations, err)
+  subroutine record_sample(m, t, y, pairs, np, series, energy, gran, n_violations, err)
     type(model_t), intent(in) :: m
     real(wp), intent(in) :: t
     real(wp), intent(in) :: y(:)
+    integer, intent(in) :: pairs(:, :), np
     real(wp), intent(out) :: series(n_series)
     real(wp), intent(out) :: energy(n_energy)
     real(wp), intent(out) :: gran(:, :)       !! (n, 6): z_h z_v theta v_h v_v omega
     integer, intent(inout) :: n_violations
     type(error_t), intent(inout) :: err
-    real(wp) :: dy(size(y)), diag(5), xb, vb, ab, ledger(n_ledger), stored(6)
-    integer :: n, i, a, b
-    n = m%n
+    real(wp) :: yc(size(y)), dy(size(y)), diag(5), xb, vb, ab, ledger(n_ledger), stored(6)
+    integer :: n, i, a, b, ohw
+    n = m%n; ohw = 2 + 6*n + n_ledger
     if (.not. all(abs(y) <= huge(1.0_wp))) then
       do i = 1, n
         if (.not. all(abs(y(2 + i:2 + 5*n + i:n)) <= huge(1.0_wp))) exit
@@ -623,7 +787,8 @@ contains
       end if
       return
     end if
-    call rhs(m, t, y, dy, .false., diag)
+    yc = y
+    call rhs(m, t, yc, dy, pairs, np, .false., .false., diag)
     if (diag(3) > 0.5_wp*m%r) then
       call set_error(err, GD_BLOWUP, 'the run blew up at t = '//real_str(t)// &
         ' s: granule '//int_str(nint(diag(4)))//' overlaps by '//real_str(diag(3))// &
@@ -632,17 +797,19 @@ contains
     end if
     call base_motion(m, t, xb, vb, ab)
     series = [t, xb, vb, ab, y(1), y(2), diag(5), diag(1)]
-    ledger = y(size(y) - n_ledger + 1:)
+    ledger = y(3 + 6*n:2 + 6*n + n_ledger)
     stored(1) = 0.5_wp*m%M*y(2)**2
     stored(2) = 0.5_wp*m%m_p*(sum(y(3 + 3*n:2 + 5*n)**2))
     stored(3) = 0.5_wp*m%I_p*sum(y(3 + 5*n:2 + 6*n)**2)
     stored(4) = 0.5_wp*m%K*(y(1) - xb)**2
     stored(5) = m%m_p*m%g*sum(y(3 + n:2 + 2*n))
-    stored(6) = diag(2)
+    stored(6) = diag(2) + 0.5_wp*m%wall%kt*sum(y(ohw + 1:ohw + 4*n)**2) + &
+      0.5_wp*m%gran%kt*sum(y(ohw + 4*n + 1:ohw + 4*n + np)**2)
     energy = [ledger(1), sum(ledger(2:)), sum(stored), ledger(2:), stored]
     do i = 1, 6
       gran(:, i) = y(3 + (i - 1)*n:2 + i*n)
     end do
+    if (m%general) return
     ! lattice check: any overlapping pair that is not a grid neighbour
     do a = 1, n - 1
       do b = a + 1, n

@@ -2,20 +2,25 @@
 !! advance a state by a number of samples, recording each one.
 module gd_run
   use gd_kinds, only: wp, i8
-  use gd_errors, only: error_t
-  use gd_model, only: model_t, rk4_step, record_sample, n_series, n_energy
+  use gd_errors, only: error_t, set_error, GD_BAD_INPUT
+  use gd_config, only: config_t, read_config, int_str
+  use gd_model, only: model_t, build_model, state_size, integrate, record_sample, n_series, &
+    n_energy
   implicit none
   private
-  public :: advance
+  public :: advance, load_case
 
 contains
 
   !> Take `every` RK4 steps and record a sample, `nsamp` times (every = 0: record
   !! the current state once per sample).  Excitation time t = istep*dt exactly.
   !! On error `ndone` tells how many samples were recorded before it.
-  subroutine advance(m, y, istep, nsamp, every, series, energy, gran, n_violations, ndone, err)
+  subroutine advance(m, y, pairs, np, istep, nsamp, every, series, energy, gran, n_violations, &
+                     ndone, err)
     type(model_t), intent(in) :: m
     real(wp), intent(inout) :: y(:)
+    integer, intent(inout) :: pairs(:, :)      !! (2, cap) pair list
+    integer, intent(inout) :: np               !! pairs in use
     integer(i8), intent(inout) :: istep
     integer, intent(in) :: nsamp, every
     real(wp), intent(inout) :: series(:, :)    !! (nsamp, n_series)
@@ -26,15 +31,13 @@ contains
     type(error_t), intent(inout) :: err
     real(wp), allocatable :: work(:, :), g(:, :)
     real(wp) :: row_s(n_series), row_e(n_energy)
-    integer :: s, k
+    integer :: s
     allocate (work(size(y), 4), g(m%n, 6))
     ndone = 0
     do s = 1, nsamp
-      do k = 1, every
-        call rk4_step(m, istep*m%dt, y, work, .false.)
-        istep = istep + 1
-      end do
-      call record_sample(m, istep*m%dt, y, row_s, row_e, g, n_violations, err)
+      if (every > 0) call integrate(m, y, pairs, np, istep, every, .false., work, err)
+      if (err%code /= 0) return
+      call record_sample(m, istep*m%dt, y, pairs, np, row_s, row_e, g, n_violations, err)
       if (err%code /= 0) return
       series(s, :) = row_s
       energy(s, :) = row_e
@@ -42,4 +45,19 @@ contains
       ndone = s
     end do
   end subroutine advance
+  !> Read and build a case from namelist text; check the sizes of a state vector
+  !! (ny) and pair list (cap) handed in for it.
+  subroutine load_case(text, ny, cap, m, err)
+    character(len=*), intent(in) :: text
+    integer, intent(in) :: ny, cap
+    type(model_t), intent(out) :: m
+    type(error_t), intent(inout) :: err
+    type(config_t) :: cfg
+    call read_config(text, cfg, err)
+    if (err%code == 0) call build_model(cfg, m, err)
+    if (err%code /= 0) return
+    if (ny /= state_size(m) .or. cap /= m%cap) call set_error(err, GD_BAD_INPUT, &
+      'the state vector has '//int_str(ny)//' entries and the pair list '//int_str(cap)// &
+      ' slots, but this case needs '//int_str(state_size(m))//' and '//int_str(m%cap))
+  end subroutine load_case
 end module gd_run

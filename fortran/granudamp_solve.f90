@@ -23,6 +23,8 @@ program granudamp_solve
   type(model_t) :: m
   type(error_t) :: err
   real(wp), allocatable :: y(:), series(:, :), energy(:, :), gran(:, :, :)
+  integer, allocatable :: pairs(:, :)
+  integer :: np
   integer(i8) :: istep
   integer :: nviol, ndone, done, chunk, nxt, last_pct, pct
   real(wp) :: settle_used
@@ -38,32 +40,32 @@ program granudamp_solve
   out_path = cfg%file
   if (command_argument_count() >= 2) call get_command_argument(2, out_path)
 
-  allocate (y(state_size(m%n)))
-  call initial_state(m, y)
-  call settle(m, y, settle_used)
+  allocate (y(state_size(m)), pairs(2, m%cap))
+  call initial_state(m, y, pairs, np, err)
+  if (err%code == 0) call settle(m, y, pairs, np, settle_used, err)
+  if (err%code /= 0) call fail(trim(err%message), 1)
   allocate (series(m%nsamples, n_series), energy(m%nsamples, n_energy))
   allocate (gran(m%nsamples, m%n, 6))
 
   istep = 0; nviol = 0
-  call advance(m, y, istep, 1, 0, series(1:1, :), energy(1:1, :), gran(1:1, :, :), nviol, &
+  call advance(m, y, pairs, np, istep, 1, 0, series(1:1, :), energy(1:1, :), gran(1:1, :, :), nviol, &
                ndone, err)
   done = ndone
   chunk = max(1, m%nsamples/100)
   last_pct = -1
   do while (done < m%nsamples .and. err%code == 0)
     nxt = min(m%nsamples, done + chunk)
-    call advance(m, y, istep, nxt - done, m%every, series(done + 1:nxt, :), &
+    call advance(m, y, pairs, np, istep, nxt - done, m%every, series(done + 1:nxt, :), &
                  energy(done + 1:nxt, :), gran(done + 1:nxt, :, :), nviol, ndone, err)
     done = done + ndone
-    pct = int(100.0_wp*done/m%nsamples)
+    pct = 10*int(10.0_wp*done/m%nsamples)   ! progress on stderr every 10 %
     if (pct /= last_pct) then
-      write (error_unit, '(a,i3,a)', advance='no') achar(13)//'granudamp-solve: ', pct, ' %'
+      write (error_unit, '(a,i3,a,es10.3,a)') 'granudamp-solve: ', pct, ' %  (t = ', &
+        istep*m%dt, ' s)'
       flush (error_unit)
       last_pct = pct
     end if
   end do
-  write (error_unit, '(a)') ''
-
   call write_result(trim(out_path), text, model_info(m), info_names, info_units, &
     series(1:done, :), series_names, series_units, gran(1:done, :, :), granule_names, &
     granule_units, energy(1:done, :), energy_names, energy_units, y, real(istep, wp), &

@@ -76,10 +76,11 @@ class Contact:
     k_granule: float = _f(0.0, "N/m^1.5", "k_b; 0: (4/3) E_eff sqrt(r/2)")
     mu_wall: float = _f(0.3, "-", "mu_a, granule-wall friction coefficient")
     mu_granule: float = _f(0.3, "-", "mu_b, granule-granule friction coefficient")
-    friction_law: str = _f("regularized", "-", "'regularized' (tanh(s/slip_velocity)) or 'sgn' (paper, sgn(0) = 0; stick chatters)")
+    friction_law: str = _f("history", "-", "'history' (Cundall-Strack spring capped at mu F_n), 'sgn' (paper) or 'regularized' (tanh)")
     no_tension: bool = _f(True, "-", "F_n = max(F_n, 0): a contact pushes, never pulls")
     reference_velocity: float = _f(0.1, "m/s", "impact speed at which e fixes a linear c; floor of the dt impact speed")
     slip_velocity: float = _f(2e-4, "m/s", "slip scale of friction_law = 'regularized'")
+    tangential_stiffness_ratio: float = _f(0.2857142857142857, "-", "'history': k_t / (tangent normal stiffness at a reference_velocity impact)")
 
 
 @dataclass
@@ -100,7 +101,7 @@ class Run:
     duration: float = _f(0.0, "s", "> 0: run this long instead of `cycles`")
     settle_time: float = _f(0.2, "s", "longest settling under gravity before excitation; 0: none")
     output_every: int = _f(0, "-", "RK4 steps per sample; 0: about 100 samples per cycle")
-    topology: str = _f("lattice", "-", "'lattice': grid neighbours and walls (the paper)")
+    topology: str = _f("general", "-", "'general': all pairs (Verlet list); 'lattice': grid neighbours only (the paper)")
     gravity: float = _f(9.81, "m/s^2", "g")
 
 

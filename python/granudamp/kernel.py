@@ -11,7 +11,7 @@ import numpy as np
 from . import _kernel as _k
 from .config import ConfigError
 
-__all__ = ["SimulationError", "prepare", "names", "units", "state_size"]
+__all__ = ["SimulationError", "prepare", "names", "units"]
 
 N_LEDGER = 6  # input, primary_damper, normal_wall, normal_granule, friction_wall, friction_granule
 
@@ -53,10 +53,8 @@ SERIES = names("series")
 ENERGY = names("energy")
 INFO = names("info")
 GRANULE = names("granules")
-
-
-def state_size(n: int) -> int:
-    return 2 + 6 * n + N_LEDGER
+INTEGER_INFO = ("number", "columns", "rows", "nsteps", "output_every", "nsamples",
+                "pair_capacity", "state_size")
 
 
 def prepare(text: str) -> dict:
@@ -64,7 +62,7 @@ def prepare(text: str) -> dict:
     info, ierr, msg = _k.gd_prepare(text)
     _check(ierr, msg)
     out = dict(zip(INFO, info[: len(INFO)].tolist()))
-    for key in ("number", "columns", "rows", "nsteps", "output_every", "nsamples", "npairs"):
+    for key in INTEGER_INFO:
         out[key] = int(round(out[key]))
     return out
 
@@ -76,21 +74,22 @@ def echo(text: str) -> str:
     return _text(out)
 
 
-def initial_state(text: str, n: int) -> np.ndarray:
-    y, ierr, msg = _k.gd_initial_state(text, state_size(n))
+def initial_state(text: str, info: dict):
+    """The unsettled grid: state vector y, pair list (2, capacity) and pairs in use."""
+    y, pairs, npairs, ierr, msg = _k.gd_initial_state(text, info["state_size"], info["pair_capacity"])
     _check(ierr, msg)
-    return y
+    return y, np.asfortranarray(pairs), np.array(npairs, dtype=np.int32)
 
 
-def settle(text: str, y: np.ndarray) -> float:
+def settle(text: str, y: np.ndarray, pairs: np.ndarray, npairs: np.ndarray) -> float:
     """Settle in place; returns the settling time used [s]."""
-    t_used, ierr, msg = _k.gd_settle(text, y)
+    t_used, ierr, msg = _k.gd_settle(text, y, pairs, npairs)
     _check(ierr, msg)
     return float(t_used)
 
 
-def advance(text, y, istep, nsamp, every, series, energy, gran, violations):
-    """Advance in place; returns the number of samples recorded (errors raise after)."""
-    ndone, ierr, msg = _k.gd_advance(text, every, y, istep, series, energy, gran, violations,
-                                     nsamp=nsamp)
+def advance(text, y, pairs, npairs, istep, nsamp, every, series, energy, gran, violations):
+    """Advance in place; returns (samples recorded, error code, message)."""
+    ndone, ierr, msg = _k.gd_advance(text, every, y, pairs, npairs, istep, series, energy, gran,
+                                     violations, nsamp=nsamp)
     return int(ndone), int(ierr), _text(msg)

@@ -32,7 +32,10 @@ class State:
     ``theta`` [rad], ``v_h v_v`` [m/s], ``omega`` [rad/s] (counter-clockwise
     positive); ``ledger`` [J]: the energy accumulators (input, primary_damper,
     normal_wall, normal_granule, friction_wall, friction_granule); ``step``:
-    excitation steps already taken (t = step*dt).
+    excitation steps already taken (t = step*dt).  Contact history of
+    ``friction_law = 'history'``: ``xi_wall`` [m] (granule x [bottom, lid, left,
+    right]) and ``xi_pair`` [m] for the granule pairs ``pairs`` (0-based, i < j);
+    ``pairs = None`` lets the kernel make the list (lattice: the grid neighbours).
     """
 
     x_m: float
@@ -45,31 +48,64 @@ class State:
     omega: np.ndarray
     ledger: np.ndarray = field(default_factory=lambda: np.zeros(kernel.N_LEDGER))
     step: int = 0
+    xi_wall: np.ndarray | None = None
+    pairs: np.ndarray | None = None
+    xi_pair: np.ndarray | None = None
 
     @property
     def n(self) -> int:
         return int(np.size(self.z_h))
 
-    def to_vector(self) -> np.ndarray:
-        parts = [np.atleast_1d(np.asarray(getattr(self, k), dtype=float)) for k in kernel.GRANULE]
+    def pack(self, info: dict):
+        """(y, pairs (2, capacity) 1-based, pairs in use) for the kernel."""
         n = self.n
-        for name, p in zip(kernel.GRANULE, parts):
+        parts = []
+        for name in kernel.GRANULE:
+            p = np.atleast_1d(np.asarray(getattr(self, name), dtype=float)).ravel()
             if p.size != n:
                 raise ValueError(f"State.{name} has {p.size} entries, expected {n} (one per granule)")
-        ledger = np.asarray(self.ledger, dtype=float)
+            parts.append(p)
+        ledger = np.asarray(self.ledger, dtype=float).ravel()
         if ledger.size != kernel.N_LEDGER:
             raise ValueError(f"State.ledger has {ledger.size} entries, expected {kernel.N_LEDGER}")
-        return np.concatenate([[float(self.x_m), float(self.v_m)], *parts, ledger])
+        xw = np.zeros((n, 4)) if self.xi_wall is None else np.asarray(self.xi_wall, dtype=float)
+        if xw.shape != (n, 4):
+            raise ValueError(f"State.xi_wall has shape {xw.shape}, expected ({n}, 4)")
+        cap = info["pair_capacity"]
+        pairs = np.zeros((2, cap), dtype=np.int32, order="F")
+        xp = np.zeros(cap)
+        npairs = 0
+        if self.pairs is not None:
+            pr = np.asarray(self.pairs, dtype=np.int64).reshape(-1, 2)
+            npairs = len(pr)
+            if npairs > cap:
+                raise ValueError(f"State.pairs has {npairs} pairs, more than the capacity {cap}")
+            if npairs and (pr.min() < 0 or pr.max() >= n or np.any(pr[:, 0] >= pr[:, 1])):
+                raise ValueError("State.pairs must hold 0-based granule pairs (i, j) with i < j < n")
+            order = np.lexsort((pr[:, 1], pr[:, 0]))
+            pairs[:, :npairs] = pr[order].T + 1
+            if self.xi_pair is not None:
+                xp[:npairs] = np.asarray(self.xi_pair, dtype=float)[order]
+        y = np.concatenate([[float(self.x_m), float(self.v_m)], *parts, ledger, xw.ravel(), xp])
+        if y.size != info["state_size"]:
+            raise ValueError(f"the state has {n} granules but the case needs {info['number']}")
+        return y, pairs, np.array(npairs, dtype=np.int32)
 
     @classmethod
-    def from_vector(cls, y: np.ndarray, step: int = 0) -> "State":
+    def unpack(cls, y: np.ndarray, pairs: np.ndarray, npairs: int, n: int, step: int = 0) -> "State":
         y = np.asarray(y, dtype=float)
-        n = (y.size - 2 - kernel.N_LEDGER) // 6
         g = {k: y[2 + i * n: 2 + (i + 1) * n].copy() for i, k in enumerate(kernel.GRANULE)}
-        return cls(x_m=float(y[0]), v_m=float(y[1]), ledger=y[2 + 6 * n:].copy(), step=int(step), **g)
+        o = 2 + 6 * n
+        npairs = int(npairs)
+        return cls(x_m=float(y[0]), v_m=float(y[1]), ledger=y[o:o + kernel.N_LEDGER].copy(),
+                   step=int(step), xi_wall=y[o + 6:o + 6 + 4 * n].reshape(n, 4).copy(),
+                   pairs=(np.asarray(pairs)[:, :npairs].T - 1).astype(np.int64),
+                   xi_pair=y[o + 6 + 4 * n:o + 6 + 4 * n + npairs].copy(), **g)
 
     def copy(self) -> "State":
-        return State.from_vector(self.to_vector(), self.step)
+        import copy as _copy
+
+        return _copy.deepcopy(self)
 
 
 @dataclass
@@ -142,9 +178,11 @@ class Result:
                 for k, v in store.items():
                     g.create_dataset(k, data=np.ascontiguousarray(v)).attrs["units"] = units.get(k, "-")
             g = f.create_group("state")
-            g.create_dataset("y", data=self.final_state.to_vector()).attrs["units"] = (
-                "SI (x_m v_m z_h z_v theta v_h v_v omega ledger)")
+            y, pairs, npairs = self.final_state.pack(self.info)
+            g.create_dataset("y", data=y).attrs["units"] = (
+                "SI (x_m v_m z_h z_v theta v_h v_v omega ledger xi_wall xi_pair)")
             g.create_dataset("istep", data=float(self.final_state.step)).attrs["units"] = "-"
+            g.create_dataset("pairs", data=pairs.T[: int(npairs)]).attrs["units"] = "- (1-based)"
         tmp.replace(path)
         return path
 
@@ -166,7 +204,7 @@ def load(path: str | Path) -> Result:
             raise ValueError(f"{path} is not a granudamp result file (format attribute {fmt!r})")
         text = _attr_str(f.attrs["namelist"])
         info = {k: f["info"][k][()] for k in f["info"]}
-        for k in ("number", "columns", "rows", "nsteps", "output_every", "nsamples", "npairs"):
+        for k in kernel.INTEGER_INFO:
             if k in info:
                 info[k] = int(round(float(info[k])))
         series = {k: f["series"][k][()] for k in kernel.SERIES if k in f["series"]}
@@ -174,10 +212,11 @@ def load(path: str | Path) -> Result:
         energy = {k: f["energy"][k][()] for k in f["energy"]}
         y = f["state"]["y"][()]
         istep = int(round(float(f["state"]["istep"][()])))
+        pairs = np.asarray(f["state"]["pairs"][()], dtype=np.int64).reshape(-1, 2).T
         res = Result(
             config=Config.from_namelist_text(text),
             series=series, granules=granules, energy=energy, info=info,
-            final_state=State.from_vector(y, istep), namelist=text,
+            final_state=State.unpack(y, pairs, pairs.shape[1], info["number"], istep), namelist=text,
             settle_time_used=float(f.attrs.get("settle_time_used", 0.0)),
             lattice_violations=int(round(float(f.attrs.get("lattice_violations", 0)))),
             interrupted=bool(float(f.attrs.get("interrupted", 0.0))),

@@ -25,10 +25,10 @@ def initial_state(cfg: Config, settle: bool = False) -> State:
     """
     text = cfg.to_namelist_text()
     info = kernel.prepare(text)
-    y = kernel.initial_state(text, info["number"])
+    y, pairs, npairs = kernel.initial_state(text, info)
     if settle:
-        kernel.settle(text, y)
-    return State.from_vector(y)
+        kernel.settle(text, y, pairs, npairs)
+    return State.unpack(y, pairs, npairs, info["number"])
 
 
 def simulate(cfg: Config, state: State | None = None,
@@ -49,14 +49,18 @@ def simulate(cfg: Config, state: State | None = None,
     n = info["number"]
     settle_used = 0.0
     if state is None:
-        y = kernel.initial_state(text, n)
+        y, pairs, npairs = kernel.initial_state(text, info)
         if cfg.run.settle_time > 0:
-            settle_used = kernel.settle(text, y)
+            settle_used = kernel.settle(text, y, pairs, npairs)
         step0 = 0
     else:
         if state.n != n:
             raise ValueError(f"the state has {state.n} granules but the case has {n}")
-        y = state.to_vector()
+        if state.pairs is None and cfg.run.topology == "lattice":
+            state = state.copy()
+            _, p0, n0 = kernel.initial_state(text, info)
+            state.pairs = p0[:, :int(n0)].T - 1
+        y, pairs, npairs = state.pack(info)
         step0 = int(state.step)
     every = info["output_every"]
     total = info["nsamples"]
@@ -76,12 +80,12 @@ def simulate(cfg: Config, state: State | None = None,
     chunk = 1
     try:
         if nsamp > 0:  # the starting sample, then chunks of `every` steps per sample
-            done, ierr, msg = _advance_into(text, y, istep, 1, 0, series, energy, gran, violations, 0)
+            done, ierr, msg = _advance_into(text, y, pairs, npairs, istep, 1, 0, series, energy, gran, violations, 0)
             error = msg if ierr else ""
         while done < nsamp and not error:
             m = min(chunk, nsamp - done)
             t0 = time.perf_counter()
-            k, ierr, msg = _advance_into(text, y, istep, m, every, series, energy, gran, violations, done)
+            k, ierr, msg = _advance_into(text, y, pairs, npairs, istep, m, every, series, energy, gran, violations, done)
             elapsed = time.perf_counter() - t0
             done += k
             if ierr:
@@ -106,7 +110,7 @@ def simulate(cfg: Config, state: State | None = None,
         granules={k: np.array(gran[:done, :, i]) for i, k in enumerate(kernel.GRANULE)},
         energy={k: energy[:done, i].copy() for i, k in enumerate(kernel.ENERGY)},
         info=info,
-        final_state=State.from_vector(y, int(istep)),
+        final_state=State.unpack(y, pairs, npairs, n, int(istep)),
         namelist=text,
         settle_time_used=settle_used,
         lattice_violations=int(violations),
@@ -122,12 +126,12 @@ def simulate(cfg: Config, state: State | None = None,
     return result
 
 
-def _advance_into(text, y, istep, m, every, series, energy, gran, violations, at):
+def _advance_into(text, y, pairs, npairs, istep, m, every, series, energy, gran, violations, at):
     """Advance m samples into rows at..at+m of the output arrays."""
     s = np.zeros((m, series.shape[1]), order="F")
     e = np.zeros((m, energy.shape[1]), order="F")
     g = np.zeros((m, gran.shape[1], gran.shape[2]), order="F")
-    k, ierr, msg = kernel.advance(text, y, istep, m, every, s, e, g, violations)
+    k, ierr, msg = kernel.advance(text, y, pairs, npairs, istep, m, every, s, e, g, violations)
     series[at:at + k] = s[:k]
     energy[at:at + k] = e[:k]
     gran[at:at + k] = g[:k]
