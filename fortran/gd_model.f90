@@ -488,6 +488,11 @@ contains
 
   !> Time derivative of the state (MODEL.md Sect. 3), the ledger rates and slip rates.
   !!
+  !! Lever arms: friction acts at the contact point, a distance d/2 = r - delta/2 from
+  !! each centre of a granule pair and r - delta from the centre at a wall.  (MODEL.md
+  !! writes r; with r the pair's angular momentum drifts at the rate -delta*F_t, with
+  !! the true arm it is conserved exactly, and slip and torque use the same arm so the
+  !! friction power stays -F_t s.)
   !! With `fixed` the container is held at rest and the base is still (settling).
   !! With `project` (first RK4 stage only) the slip springs in y are first brought
   !! back within their Coulomb caps, and the energy they shed is added to the ledger in y.
@@ -504,7 +509,7 @@ contains
     real(wp) :: fx(m%n), fy(m%n), tq(m%n)
     real(wp) :: xm, vm, xb, vb, ab, x, xd, fc, p_nw, p_ng, p_fw, p_fg, u_el, dmax
     real(wp) :: dx, dz, d2, d, nx, ny, delta, ddelta, dvx, dvy, fn, fel, s, ft, fxk, fyk
-    real(wp) :: r, two_r, am, pw, dxi, shed_w, shed_g, shed
+    real(wp) :: r, two_r, am, pw, dxi, shed_w, shed_g, shed, arm
     integer :: n, k, i, j, imax, h
     integer :: ozh, ozv, oth, ovh, ovv, ow, oled, ohw, ohp
 
@@ -539,7 +544,8 @@ contains
       dvx = y(ovh + i) - y(ovh + j); dvy = y(ovv + i) - y(ovv + j)
       ddelta = -(dvx*nx + dvy*ny)
       call normal_force(m%gran, delta, ddelta, fn, fel)
-      s = -dvx*ny + dvy*nx - r*(y(ow + i) + y(ow + j))   ! slip along t = (-n_y, n_x)
+      arm = 0.5_wp*d              ! centre to contact point (mid-overlap): conserves L exactly
+      s = -dvx*ny + dvy*nx - arm*(y(ow + i) + y(ow + j))   ! slip along t = (-n_y, n_x)
       if (project) then
         call project_history(m%gran, fn, .true., y(h), shed); shed_g = shed_g + shed
       end if
@@ -548,7 +554,7 @@ contains
       fxk = fn*nx - ft*ny; fyk = fn*ny + ft*nx
       fx(i) = fx(i) + fxk; fy(i) = fy(i) + fyk
       fx(j) = fx(j) - fxk; fy(j) = fy(j) - fyk
-      tq(i) = tq(i) - r*ft; tq(j) = tq(j) - r*ft
+      tq(i) = tq(i) - arm*ft; tq(j) = tq(j) - arm*ft
       p_ng = p_ng + (fn - fel)*ddelta
       p_fg = p_fg + pw
       u_el = u_el + 0.4_wp*fel*delta
@@ -564,9 +570,10 @@ contains
       delta = r - y(ozv + i)
       if (delta > 0.0_wp) then
         ddelta = -y(ovv + i)
-        s = y(ovh + i) + r*y(ow + i) - vm
+        arm = r - delta             ! centre to the wall surface
+        s = y(ovh + i) + arm*y(ow + i) - vm
         call wall_contact(h + 1)
-        fy(i) = fy(i) + fn; fx(i) = fx(i) + ft; tq(i) = tq(i) + r*ft
+        fy(i) = fy(i) + fn; fx(i) = fx(i) + ft; tq(i) = tq(i) + arm*ft
         fc = fc - ft
       else if (project .and. y(h + 1) /= 0.0_wp) then
         call project_history(m%wall, 0.0_wp, .false., y(h + 1), shed); shed_w = shed_w + shed
@@ -576,9 +583,10 @@ contains
         delta = r - (m%lid - y(ozv + i))
         if (delta > 0.0_wp) then
           ddelta = y(ovv + i)
-          s = y(ovh + i) - r*y(ow + i) - vm
+          arm = r - delta
+          s = y(ovh + i) - arm*y(ow + i) - vm
           call wall_contact(h + 2)
-          fy(i) = fy(i) - fn; fx(i) = fx(i) + ft; tq(i) = tq(i) - r*ft
+          fy(i) = fy(i) - fn; fx(i) = fx(i) + ft; tq(i) = tq(i) - arm*ft
           fc = fc - ft
         else if (project .and. y(h + 2) /= 0.0_wp) then
           call project_history(m%wall, 0.0_wp, .false., y(h + 2), shed); shed_w = shed_w + shed
@@ -588,9 +596,10 @@ contains
       delta = r - (y(ozh + i) - xm)
       if (delta > 0.0_wp) then
         ddelta = -(y(ovh + i) - vm)
-        s = y(ovv + i) - r*y(ow + i)
+        arm = r - delta
+        s = y(ovv + i) - arm*y(ow + i)
         call wall_contact(h + 3)
-        fx(i) = fx(i) + fn; fy(i) = fy(i) + ft; tq(i) = tq(i) - r*ft
+        fx(i) = fx(i) + fn; fy(i) = fy(i) + ft; tq(i) = tq(i) - arm*ft
         fc = fc - fn
       else if (project .and. y(h + 3) /= 0.0_wp) then
         call project_history(m%wall, 0.0_wp, .false., y(h + 3), shed); shed_w = shed_w + shed
@@ -599,9 +608,10 @@ contains
       delta = r - (xm + m%width - y(ozh + i))
       if (delta > 0.0_wp) then
         ddelta = y(ovh + i) - vm
-        s = y(ovv + i) + r*y(ow + i)
+        arm = r - delta
+        s = y(ovv + i) + arm*y(ow + i)
         call wall_contact(h + 4)
-        fx(i) = fx(i) - fn; fy(i) = fy(i) + ft; tq(i) = tq(i) + r*ft
+        fx(i) = fx(i) - fn; fy(i) = fy(i) + ft; tq(i) = tq(i) + arm*ft
         fc = fc + fn
       else if (project .and. y(h + 4) /= 0.0_wp) then
         call project_history(m%wall, 0.0_wp, .false., y(h + 4), shed); shed_w = shed_w + shed
@@ -787,8 +797,11 @@ contains
       end if
       return
     end if
+    ! Report the state as the next step will see it: slip springs brought within their
+    ! caps, the energy they shed booked as friction (so the friction ledger never runs
+    ! backwards between samples while a spring waits for its projection).
     yc = y
-    call rhs(m, t, yc, dy, pairs, np, .false., .false., diag)
+    call rhs(m, t, yc, dy, pairs, np, .false., .true., diag)
     if (diag(3) > 0.5_wp*m%r) then
       call set_error(err, GD_BLOWUP, 'the run blew up at t = '//real_str(t)// &
         ' s: granule '//int_str(nint(diag(4)))//' overlaps by '//real_str(diag(3))// &
@@ -797,14 +810,14 @@ contains
     end if
     call base_motion(m, t, xb, vb, ab)
     series = [t, xb, vb, ab, y(1), y(2), diag(5), diag(1)]
-    ledger = y(3 + 6*n:2 + 6*n + n_ledger)
+    ledger = yc(3 + 6*n:2 + 6*n + n_ledger)
     stored(1) = 0.5_wp*m%M*y(2)**2
     stored(2) = 0.5_wp*m%m_p*(sum(y(3 + 3*n:2 + 5*n)**2))
     stored(3) = 0.5_wp*m%I_p*sum(y(3 + 5*n:2 + 6*n)**2)
     stored(4) = 0.5_wp*m%K*(y(1) - xb)**2
     stored(5) = m%m_p*m%g*sum(y(3 + n:2 + 2*n))
-    stored(6) = diag(2) + 0.5_wp*m%wall%kt*sum(y(ohw + 1:ohw + 4*n)**2) + &
-      0.5_wp*m%gran%kt*sum(y(ohw + 4*n + 1:ohw + 4*n + np)**2)
+    stored(6) = diag(2) + 0.5_wp*m%wall%kt*sum(yc(ohw + 1:ohw + 4*n)**2) + &
+      0.5_wp*m%gran%kt*sum(yc(ohw + 4*n + 1:ohw + 4*n + np)**2)
     energy = [ledger(1), sum(ledger(2:)), sum(stored), ledger(2:), stored]
     do i = 1, 6
       gran(:, i) = y(3 + (i - 1)*n:2 + i*n)

@@ -8,6 +8,7 @@ motion mass ``m_rel = m - m_eq`` and the damping ratio ``xi`` from the Lissajous
 loop of the internal force.  SI units throughout.
 """
 
+from .analysis import Analysis, analyze, analyze_signals
 from .config import Config, ConfigError, default_config, field_reference
 from .kernel import SimulationError
 from .result import Result, State, load
@@ -18,4 +19,5 @@ __version__ = "0.1.0"
 __all__ = [
     "Config", "ConfigError", "default_config", "field_reference",
     "SimulationError", "Result", "State", "load", "initial_state", "simulate",
+    "Analysis", "analyze", "analyze_signals",
 ]

@@ -1,0 +1,55 @@
+"""The energy ledger closes (MODEL.md Sect. 4 and Sect. 6, item 2)."""
+
+import numpy as np
+import pytest
+
+import granudamp as gd
+
+MECHANISMS = ("primary_damper", "normal_wall", "normal_granule", "friction_wall", "friction_granule")
+
+
+@pytest.mark.parametrize("lid", [False, True])
+def test_energy_balance_closes_with_every_mechanism_active(lid):
+    cfg = gd.default_config(total_mass=1.0)
+    cfg.contact.damping_law = "hertz"
+    cfg.run.cycles = 12
+    cfg.excitation.ramp_cycles = 2
+    if lid:  # two rows under a lid 0.1 mm above them
+        cfg.container.lid_height = 4 * cfg.granules.radius + 1e-4
+    cfg.run.dt = cfg.validate()["dt"] / 2   # t_c/100: friction caps are met at O(dt^2)
+    state = gd.initial_state(cfg, settle=True)
+    if lid:  # the upper row is thrown at the lid
+        state.v_v[cfg.granules.columns:] += 0.1
+    res = gd.simulate(cfg, state, progress=False)
+    e = res.energy
+    w_in = e["input"][-1]
+    assert w_in > 0
+    for k in MECHANISMS:
+        assert e[k][-1] > 1e-3 * w_in, f"{k} is not active in this run"
+    if lid:
+        assert np.any(res.z_v.max(axis=1) > cfg.container.lid_height - 1.01 * cfg.granules.radius)
+    # E(t) - E(0) = W_in - D at every sample
+    assert np.abs(res.energy_residual()).max() < 1e-5 * w_in
+    # the parts add up to the totals
+    stored = sum(e[k] for k in ("kinetic_primary", "kinetic_translation", "kinetic_rotation",
+                                "spring", "gravity", "contact"))
+    np.testing.assert_allclose(stored, e["stored"], rtol=1e-14, atol=1e-14 * np.abs(stored).max())
+    np.testing.assert_allclose(sum(e[k] for k in MECHANISMS), e["dissipated"], rtol=1e-13)
+    # dissipation never runs backwards
+    for k in MECHANISMS:
+        assert np.all(np.diff(e[k]) >= -1e-12 * w_in), k
+
+
+def test_input_work_is_the_base_force_times_base_velocity():
+    """W_in = -int (K x + C xd) xd_b dt, checked by quadrature of the sampled series."""
+    cfg = gd.default_config(total_mass=2.0)
+    cfg.run.cycles = 6
+    cfg.run.output_every = 5
+    res = gd.simulate(cfg, progress=False)
+    K, C = cfg.primary.stiffness, cfg.primary.damping
+    x, xd = res.x_m - res.x_b, res.xd_m - res.xd_b
+    power = -(K * x + C * xd) * res.xd_b
+    w_trap = np.concatenate([[0], np.cumsum(0.5 * (power[1:] + power[:-1]) * np.diff(res.t))])
+    assert np.abs(w_trap - res.energy["input"]).max() < 2e-3 * res.energy["input"][-1]
+    d_trap = np.sum(0.5 * (C * xd[1:]**2 + C * xd[:-1]**2) * np.diff(res.t))
+    assert d_trap == pytest.approx(res.energy["primary_damper"][-1], rel=2e-3)
