@@ -6,7 +6,7 @@
 !!   /series/<name>    1-D [sample]
 !!   /granules/<name>  2-D [sample, granule]
 !!   /energy/<name>    1-D [sample], J
-!!   /state/y, /state/istep   final state vector and step counter (for resuming)
+!!   /state/y, /state/istep, /state/pairs   final state, step counter, pair list (resuming)
 !! Every dataset carries a `units` attribute.
 module gd_hdf5
   use hdf5
@@ -19,12 +19,13 @@ contains
 
   subroutine write_result(path, namelist_text, info, info_names, info_units, series, &
                           series_names, series_units, gran, gran_names, gran_units, energy, &
-                          energy_names, energy_units, y, istep, settle_used, violations, &
-                          interrupted, error_text, ok)
+                          energy_names, energy_units, y, pairs, istep, settle_used, &
+                          violations, interrupted, error_text, ok)
     character(len=*), intent(in) :: path, namelist_text, error_text
     real(wp), intent(in) :: info(:), series(:, :), gran(:, :, :), energy(:, :), y(:)
     character(len=*), intent(in) :: info_names, info_units, series_names, series_units
     character(len=*), intent(in) :: gran_names, gran_units, energy_names, energy_units
+    integer, intent(in) :: pairs(:, :)   !! (2, pairs in use), 1-based
     real(wp), intent(in) :: istep, settle_used
     integer, intent(in) :: violations
     logical, intent(in) :: interrupted
@@ -76,6 +77,7 @@ contains
     call h5gcreate_f(fid, 'state', gid, h)
     call dset_1d(gid, 'y', y, 'SI (x_m v_m z_h z_v theta v_h v_v omega ledger)')
     call dset_scalar(gid, 'istep', istep, '-')
+    call dset_2d_int(gid, 'pairs', pairs, '- (1-based)')
     call h5gclose_f(gid, h)
 
     call h5fclose_f(fid, h)
@@ -178,4 +180,19 @@ contains
     call h5dclose_f(dset, h)
     call h5sclose_f(space, h)
   end subroutine dset_2d
+  subroutine dset_2d_int(loc, name, values, units)
+    integer(hid_t), intent(in) :: loc
+    character(len=*), intent(in) :: name, units
+    integer, intent(in) :: values(:, :)
+    integer(hid_t) :: space, dset
+    integer(hsize_t) :: dims(2)
+    integer :: h
+    dims = [int(size(values, 1), hsize_t), int(size(values, 2), hsize_t)]
+    call h5screate_simple_f(2, dims, space, h)
+    call h5dcreate_f(loc, name, H5T_NATIVE_INTEGER, space, dset, h)
+    call h5dwrite_f(dset, H5T_NATIVE_INTEGER, values, dims, h)
+    call attr_string(dset, 'units', units)
+    call h5dclose_f(dset, h)
+    call h5sclose_f(space, h)
+  end subroutine dset_2d_int
 end module gd_hdf5

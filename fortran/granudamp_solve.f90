@@ -68,7 +68,8 @@ program granudamp_solve
   end do
   call write_result(trim(out_path), text, model_info(m), info_names, info_units, &
     series(1:done, :), series_names, series_units, gran(1:done, :, :), granule_names, &
-    granule_units, energy(1:done, :), energy_names, energy_units, y, real(istep, wp), &
+    granule_units, energy(1:done, :), energy_names, energy_units, y, pairs(:, 1:np), &
+    real(istep, wp), &
     settle_used, nviol, err%code /= 0, trim(err%message), ok)
   if (.not. ok) call fail('cannot write '//trim(out_path), 3)
   if (nviol > 0) write (error_unit, '(a,i0,a)') 'granudamp-solve: warning: ', nviol, &

@@ -13,11 +13,12 @@ from .config import Config, ConfigError, default_config, field_reference
 from .kernel import SimulationError
 from .result import Result, State, load
 from .simulate import initial_state, simulate
+from .sweep import SweepResult, load_sweep, sweep
 
 __version__ = "0.1.0"
 
 __all__ = [
     "Config", "ConfigError", "default_config", "field_reference",
     "SimulationError", "Result", "State", "load", "initial_state", "simulate",
-    "Analysis", "analyze", "analyze_signals",
+    "Analysis", "analyze", "analyze_signals", "sweep", "load_sweep", "SweepResult",
 ]

@@ -39,19 +39,32 @@ DEFAULT_CYCLES = 10
 
 @dataclass
 class Steadiness:
-    """Did the cycle amplitude of x stop drifting over the analysed cycles?"""
+    """Did the cycle amplitude of x stop drifting over the analysed cycles?
+
+    ``drift`` is the change of the per-cycle amplitude over the analysed cycles
+    from a straight-line fit, relative to the mean amplitude; ``drift_error``
+    its standard error from the scatter about the line.  A granular damper's
+    amplitude fluctuates from cycle to cycle even when its state is
+    statistically stationary, so the run is steady when the trend is below
+    ``tolerance`` or not significant (within two standard errors).
+    ``fluctuation`` is the cycle-to-cycle scatter (standard deviation / mean).
+    """
 
     steady: bool
-    drift: float            #: (last - first) / mean of the per-cycle amplitudes, from a linear fit [-]
-    tolerance: float        #: |drift| below this is steady [-]
+    drift: float            #: fitted (last - first) / mean of the per-cycle amplitudes [-]
+    tolerance: float        #: |drift| below this is steady whatever the scatter [-]
     amplitudes: np.ndarray  #: fundamental amplitude of x in each analysed cycle [m]
+    drift_error: float = float("nan")   #: standard error of drift [-]
+    fluctuation: float = float("nan")   #: std / mean of the per-cycle amplitudes [-]
 
     def __bool__(self) -> bool:
         return bool(self.steady)
 
     def __str__(self) -> str:
         word = "steady" if self.steady else "NOT steady"
-        return f"{word} (amplitude drift {100 * self.drift:+.2f} % over the analysed cycles)"
+        return (f"{word}: amplitude drift {100 * self.drift:+.1f} % +- "
+                f"{100 * self.drift_error:.1f} % over the analysed cycles, "
+                f"cycle-to-cycle scatter {100 * self.fluctuation:.1f} %")
 
 
 @dataclass
@@ -90,7 +103,8 @@ class Analysis:
                 ("m_rel", self.m_rel, "kg"), ("xi", self.xi, "-"), ("C_eq", self.C_eq, "N s/m"),
                 ("W_f", self.W_f, "J/cycle"), ("X", self.X, "m"), ("A_m", self.A_m, "m/s^2"),
                 ("frequency", self.omega / (2 * np.pi), "Hz"), ("cycles_used", self.cycles_used, "-"),
-                ("drift", self.steady.drift, "-")]
+                ("drift", self.steady.drift, "-"), ("drift_error", self.steady.drift_error, "-"),
+                ("fluctuation", self.steady.fluctuation, "-")]
         for k, v in self.xi_by_mechanism.items():
             rows.append((f"xi[{k}]", v, "-"))
         if self.dissipation_per_cycle:
@@ -178,13 +192,7 @@ def analyze_signals(t, x_b, x_m, xdd_m, *, mass, stiffness, omega, total_mass,
 
     amps = np.array([_cycle_amplitude(tw, x, omega, t0 + k * period, t0 + (k + 1) * period)
                      for k in range(n_cyc)])
-    if n_cyc >= 2:
-        slope = np.polyfit(np.arange(n_cyc), amps, 1)[0]
-        drift = float(slope * (n_cyc - 1) / np.mean(amps))
-    else:
-        drift = float("nan")
-    steady = Steadiness(bool(np.isfinite(drift) and abs(drift) < STEADY_TOLERANCE), drift,
-                        STEADY_TOLERANCE, amps)
+    steady = _steadiness(amps)
     return Analysis(m_eq=float(m_eq), m_rel=float(total_mass - m_eq), xi=float(xi),
                     C_eq=float(C_eq), W_f=float(W_f), X=X, A_m=A_m, omega=float(omega),
                     total_mass=float(total_mass), cycles_used=n_cyc, steady=steady,
@@ -269,6 +277,25 @@ def _loop(ca, cx):
     a, b = cx[2::2], cx[3::2]
     k = np.arange(1, len(p) + 1)
     return float(np.pi * np.sum(k * (p * b - q * a)))
+
+
+def _steadiness(amps: np.ndarray) -> Steadiness:
+    n = amps.size
+    mean = float(np.mean(amps))
+    fluct = float(np.std(amps) / mean) if n > 1 else float("nan")
+    if n < 2:
+        return Steadiness(False, float("nan"), STEADY_TOLERANCE, amps, float("nan"), fluct)
+    k = np.arange(n, dtype=float)
+    slope, icpt = np.polyfit(k, amps, 1)
+    drift = float(slope * (n - 1) / mean)
+    if n > 2:
+        resid = amps - (slope * k + icpt)
+        se = np.sqrt(np.sum(resid**2) / (n - 2) / np.sum((k - k.mean()) ** 2))
+        err = float(se * (n - 1) / mean)
+    else:
+        err = float("nan")
+    bound = STEADY_TOLERANCE if not np.isfinite(err) else max(STEADY_TOLERANCE, 2 * err)
+    return Steadiness(bool(abs(drift) <= bound), drift, STEADY_TOLERANCE, amps, err, fluct)
 
 
 def _cycle_amplitude(t, x, omega, ta, tb):

@@ -1,0 +1,159 @@
+"""Figures (matplotlib, written to files): Lissajous loops, time histories, the sweep."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .analysis import MECHANISMS
+
+__all__ = ["analysis_figures", "sweep_figures"]
+
+LABELS = {"primary_damper": "primary damper C", "normal_wall": "normal damping, walls",
+          "normal_granule": "normal damping, granule pairs", "friction_wall": "friction, walls",
+          "friction_granule": "friction, granule pairs"}
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig, directory: Path, stem: str, formats=("png", "pdf")) -> list[Path]:
+    paths = []
+    for ext in formats:
+        p = directory / f"{stem}.{ext}"
+        fig.savefig(p, dpi=150, bbox_inches="tight")
+        paths.append(p)
+    return paths
+
+
+def analysis_figures(a, directory, result=None) -> list[Path]:
+    """Lissajous loops of f_i and of (f_i - K x) against x, time histories of x, xdd_m, F_gx."""
+    plt = _plt()
+    d = Path(directory)
+    d.mkdir(parents=True, exist_ok=True)
+    s = a.signals
+    x, fi = s["x"] * 1e6, s["f_i"]
+    paths = []
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
+    ax = axes[0]
+    ax.fill(x, fi, alpha=0.25, color="C0", label=f"loop area W_f = {a.W_f:.4g} J/cycle (mean)")
+    ax.plot(x, fi, lw=0.8, color="C0")
+    ax.set(xlabel="x = x_m - x_b [um]", ylabel="f_i = -(M + m_eq) xdd_m [N]",
+           title="Lissajous loop of the internal force")
+    ax.legend(loc="upper left", fontsize=8)
+    ax = axes[1]
+    g = fi - a.stiffness * s["x"]
+    ax.fill(x, g, alpha=0.25, color="C1")
+    ax.plot(x, g, lw=0.8, color="C1")
+    ax.axhline(0, color="k", lw=0.5)
+    ax.set(xlabel="x [um]", ylabel="f_i - K x [N]",
+           title=f"(f_i - K x) at m_eq = {a.m_eq:.4g} kg: no inclination")
+    fig.suptitle(f"m = {a.total_mass:.3g} kg, xi = {a.xi:.4f}, m_rel = {a.m_rel:.3g} kg, "
+                 f"{a.cycles_used} cycles, {a.steady}", fontsize=9)
+    paths += _save(fig, d, "lissajous")
+    plt.close(fig)
+
+    fig, axes = plt.subplots(3, 1, figsize=(10, 7), sharex=True)
+    t = s["t"]
+    axes[0].plot(t, s["x"] * 1e6, lw=0.8)
+    axes[0].set_ylabel("x [um]")
+    axes[1].plot(t, s["xdd_m"], lw=0.8, color="C1")
+    axes[1].set_ylabel("xdd_m [m/s^2]")
+    if result is not None:
+        sel = (result.t >= t[0]) & (result.t <= t[-1])
+        axes[2].plot(result.t[sel], result.F_gx[sel], lw=0.8, color="C2")
+    axes[2].set_ylabel("F_gx, granules on container [N]")
+    axes[2].set_xlabel("t [s]")
+    fig.suptitle("Analysed cycles", fontsize=9)
+    paths += _save(fig, d, "time_histories")
+    plt.close(fig)
+    return paths
+
+
+def sweep_figures(path, directory) -> list[Path]:
+    """The paper's Fig. 5 and Fig. 6 and xi by mechanism against total mass, from the file alone."""
+    from .sweep import load_sweep
+
+    plt = _plt()
+    d = Path(directory)
+    d.mkdir(parents=True, exist_ok=True)
+    s = load_sweep(path).summary
+    if len(s.get("total_mass", [])) == 0:
+        raise ValueError(f"{path} has no finished cases to plot")
+    paths = []
+    groups = _groups(s)
+    # Fig. 5: damping ratio and relative motion mass against total mass, twin axes
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    ax2 = ax.twinx()
+    for k, (label, idx) in enumerate(groups):
+        m = s["total_mass"][idx]
+        ax.plot(m, s["xi"][idx], "o-", color=f"C{2 * k}", label=f"xi {label}")
+        ax2.plot(m, s["m_rel"][idx], "s--", color=f"C{2 * k + 1}", label=f"m_rel {label}")
+        _mark_unsteady(ax, m, s["xi"][idx], s["steady"][idx])
+    ax.set(xlabel="total granular mass m [kg]", ylabel="damping ratio xi [-]")
+    ax2.set_ylabel("relative motion mass m - m_eq [kg]")
+    _legend(ax, ax2)
+    ax.set_title("Fig. 5: damping ratio and relative motion mass")
+    paths += _save(fig, d, "fig5_damping_ratio_relative_mass")
+    plt.close(fig)
+    # Fig. 6: relative motion mass and equivalent added mass against total mass
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    for k, (label, idx) in enumerate(groups):
+        m = s["total_mass"][idx]
+        ax.plot(m, s["m_rel"][idx], "s-", color=f"C{2 * k + 1}", label=f"m_rel {label}")
+        ax.plot(m, s["m_eq"][idx], "^-", color=f"C{2 * k}", label=f"m_eq {label}")
+    lim = [0, float(np.max(s["total_mass"])) * 1.05]
+    ax.plot(lim, lim, ":", color="0.5", lw=0.8, label="m (all granules)")
+    ax.set(xlabel="total granular mass m [kg]", ylabel="mass [kg]",
+           title="Fig. 6: relative motion mass and equivalent added mass")
+    ax.legend(fontsize=8)
+    paths += _save(fig, d, "fig6_relative_and_equivalent_mass")
+    plt.close(fig)
+    # xi by mechanism, stacked
+    label, idx = groups[0]
+    m = s["total_mass"][idx]
+    keys = ("primary_damper", *MECHANISMS)
+    parts = np.array([s[f"xi_{k}"][idx] for k in keys])
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    ax.stackplot(m, np.clip(parts, 0, None), labels=[LABELS[k] for k in keys], alpha=0.85)
+    ax.plot(m, s["xi"][idx], "ko-", lw=1, ms=4, label="xi (Lissajous loop)")
+    ax.plot(m, s["xi_energy"][idx], "kx:", lw=0.8, label="xi from the energy ledger (check)")
+    ax.set(xlabel="total granular mass m [kg]", ylabel="damping ratio [-]",
+           title=f"Where the energy goes: xi by mechanism {label}")
+    ax.legend(fontsize=7, loc="upper left")
+    paths += _save(fig, d, "xi_by_mechanism")
+    plt.close(fig)
+    return paths
+
+
+def _groups(s):
+    """Curves: one per (base acceleration, requested frequency) of the grid."""
+    keys = list(zip(np.round(s["base_acceleration"], 12), np.round(s["frequency_requested"], 9)))
+    distinct = sorted(set(keys), key=keys.index)
+    out = []
+    for a, f in distinct:
+        idx = np.array([i for i, k in enumerate(keys) if k == (a, f)])
+        idx = idx[np.argsort(s["total_mass"][idx])]
+        fl = "natural" if f == 0 else f"{f:g} Hz"
+        label = f"(a_b = {a:g} m/s^2, f {fl})" if len(distinct) > 1 else ""
+        out.append((label, idx))
+    return out
+
+
+def _mark_unsteady(ax, m, y, steady):
+    bad = ~np.asarray(steady, dtype=bool)
+    if bad.any():
+        ax.plot(m[bad], y[bad], "o", mfc="none", mec="r", ms=11, label="not steady")
+
+
+def _legend(ax, ax2):
+    h1, l1 = ax.get_legend_handles_labels()
+    h2, l2 = ax2.get_legend_handles_labels()
+    ax.legend(h1 + h2, l1 + l2, fontsize=8, loc="upper left")

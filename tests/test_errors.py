@@ -1,0 +1,100 @@
+"""Bad input gets one clear sentence; failures and interruptions lose nothing."""
+
+import numpy as np
+import pytest
+
+import granudamp as gd
+from conftest import single_granule_case
+
+
+@pytest.mark.parametrize("key,value,words", [
+    ("primary.mass", 0.0, ["primary.mass", "0", "> 0"]),
+    ("primary.mass", -3.0, ["primary.mass", "-3", "> 0"]),
+    ("primary.stiffness", -1.0, ["primary.stiffness", "-1"]),
+    ("granules.radius", -0.005, ["granules.radius", "-0.005"]),
+    ("granules.density", 0.0, ["granules.density"]),
+    ("contact.k_wall", -5.0, ["contact.k_wall", "-5"]),
+    ("container.width", 0.19, ["container.width", "0.19", "2*radius*columns"]),
+    ("run.dt", 1e-3, ["run.dt", "stable step"]),
+    ("contact.restitution_wall", 1.5, ["contact.restitution_wall", "1.5", "(0, 1]"]),
+    ("contact.friction_law", "magic", ["contact.friction_law", "magic", "history"]),
+    ("run.topology", "octree", ["run.topology", "octree", "general", "lattice"]),
+])
+def test_bad_field_raises_config_error_naming_field_value_and_range(key, value, words):
+    cfg = gd.default_config().set(key, value)
+    with pytest.raises(gd.ConfigError) as exc:
+        gd.simulate(cfg, progress=False)
+    msg = str(exc.value)
+    assert "\n" not in msg
+    for w in words:
+        assert w in msg, msg
+
+
+def test_unknown_names_are_rejected_by_python_and_by_the_kernel(tmp_path):
+    with pytest.raises(gd.ConfigError, match="unknown name 'masss' in namelist group &primary"):
+        gd.default_config().set("primary.masss", 1.0)
+    p = tmp_path / "c.nml"
+    p.write_text("&run cycels = 3 /\n")
+    with pytest.raises(gd.ConfigError, match="cycels"):
+        gd.Config.from_namelist(p)
+    from granudamp import kernel
+    with pytest.raises(gd.ConfigError, match="unknown name 'CYCELS'|unknown name 'cycels'"):
+        kernel.prepare("&run cycels = 3 /\n")
+    with pytest.raises(gd.ConfigError, match="an integer"):
+        gd.default_config().set("run.cycles", "2.5")
+
+
+def test_blow_up_names_the_time_and_the_granule_and_keeps_the_samples():
+    # a floor so soft that the granule sinks by more than r/2 under its own weight
+    cfg = single_granule_case(**{"contact.k_wall": 1e3, "run.duration": 0.2, "run.dt": 1e-5,
+                                 "contact.damping_law": "hertz"})
+    with pytest.raises(gd.SimulationError) as exc:
+        gd.simulate(cfg, progress=False)
+    msg = str(exc.value)
+    assert "t = " in msg and "granule 1" in msg and "radius/2" in msg
+    partial = exc.value.result
+    assert 0 < len(partial.t) < partial.info["nsamples"]
+    assert partial.error == msg
+
+
+def test_non_finite_state_is_reported_not_propagated():
+    cfg = single_granule_case(**{"run.duration": 1e-3})
+    st = gd.initial_state(cfg)
+    st.v_v = np.array([np.nan])
+    with pytest.raises(gd.SimulationError, match="granule 1 is not finite"):
+        gd.simulate(cfg, st, progress=False)
+
+
+def test_interrupted_run_returns_its_samples_and_resumes_to_the_same_numbers():
+    cfg = gd.default_config(total_mass=0.4)
+    cfg.run.cycles = 3
+    cfg.run.settle_time = 0.01
+    full = gd.simulate(cfg, progress=False)
+
+    calls = []
+
+    def stop_after_two(done, total):
+        calls.append(done)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+
+    with pytest.warns(RuntimeWarning, match="interrupted"):
+        part = gd.simulate(cfg, progress=stop_after_two)
+    assert part.interrupted and not part.complete
+    k = len(part.t)
+    assert 1 < k < len(full.t)
+    np.testing.assert_array_equal(part.x_m, full.x_m[:k])
+    rest = gd.simulate(cfg, part.final_state, progress=False)
+    assert rest.t[0] == part.t[-1]          # it starts from the last sample kept
+    np.testing.assert_array_equal(np.concatenate([part.x_m, rest.x_m[1:]]), full.x_m)
+    np.testing.assert_array_equal(np.concatenate([part.z_v, rest.z_v[1:]]), full.z_v)
+    np.testing.assert_array_equal(rest.energy["friction_granule"][-1], full.energy["friction_granule"][-1])
+
+
+def test_lattice_topology_reports_when_its_assumption_fails():
+    cfg = gd.default_config(total_mass=1.0)       # 20 + 12 granules: the partial row rolls off
+    cfg.run.topology = "lattice"
+    cfg.run.cycles = 15
+    with pytest.warns(RuntimeWarning, match="lattice topology assumption failed"):
+        res = gd.simulate(cfg, progress=False)
+    assert res.lattice_violations > 0

@@ -1,0 +1,95 @@
+"""granudamp-solve, the Python API and the HDF5 schema agree (MODEL.md Sect. 6, item 7)."""
+
+import subprocess
+
+import h5py
+import numpy as np
+import pytest
+
+import granudamp as gd
+from conftest import solver_path
+
+
+def small_case():
+    cfg = gd.default_config(total_mass=0.6)
+    cfg.run.cycles = 2
+    cfg.run.settle_time = 0.01
+    cfg.excitation.base_acceleration = 5.0
+    return cfg
+
+
+def test_solver_and_python_api_give_the_same_numbers(tmp_path):
+    cfg = small_case()
+    nml = cfg.to_namelist(tmp_path / "case.nml")
+    out = tmp_path / "solve.h5"
+    proc = subprocess.run([solver_path(), str(nml), str(out)], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    a = gd.load(out)
+    b = gd.simulate(cfg, progress=False)
+    assert a.namelist == nml.read_text()
+    assert len(a.t) == len(b.t) == b.info["nsamples"]
+    for k in b.series:
+        np.testing.assert_allclose(a.series[k], b.series[k], rtol=1e-13, atol=1e-300, err_msg=k)
+    for k in b.granules:
+        np.testing.assert_allclose(a.granules[k], b.granules[k], rtol=1e-13, atol=1e-300, err_msg=k)
+    for k in b.energy:
+        np.testing.assert_allclose(a.energy[k], b.energy[k], rtol=1e-13, atol=1e-300, err_msg=k)
+    assert a.energy["friction_granule"][-1] > 0   # something happened
+    for k, v in b.info.items():
+        assert a.info[k] == pytest.approx(v, rel=1e-15), k
+
+
+def test_both_writers_follow_one_schema_with_units_everywhere(tmp_path):
+    cfg = small_case()
+    nml = cfg.to_namelist(tmp_path / "case.nml")
+    subprocess.run([solver_path(), str(nml), str(tmp_path / "f.h5")], check=True, capture_output=True)
+    gd.simulate(cfg, progress=False).to_hdf5(tmp_path / "p.h5")
+    layouts = []
+    for name in ("f.h5", "p.h5"):
+        with h5py.File(tmp_path / name) as f:
+            items = {}
+
+            def visit(path, obj):
+                if isinstance(obj, h5py.Dataset):
+                    assert "units" in obj.attrs, f"{name}:{path} has no units"
+                    items[path] = obj.shape
+            f.visititems(visit)
+            assert f["granules/z_h"].shape == (len(f["series/t"]), cfg.validate()["number"])
+            for attr in ("namelist", "format", "interrupted", "settle_time_used"):
+                assert attr in f.attrs
+            layouts.append(items)
+    assert layouts[0] == layouts[1]
+    back = gd.load(tmp_path / "p.h5")
+    assert back.config == cfg
+
+
+def test_python_result_round_trips_through_hdf5(tmp_path):
+    res = gd.simulate(small_case(), progress=False)
+    back = gd.load(res.to_hdf5(tmp_path / "r.h5"))
+    for store in ("series", "granules", "energy"):
+        for k, v in getattr(res, store).items():
+            np.testing.assert_array_equal(getattr(back, store)[k], v)
+    np.testing.assert_array_equal(back.final_state.pack(res.info)[0], res.final_state.pack(res.info)[0])
+    assert back.final_state.step == res.final_state.step
+
+
+@pytest.mark.parametrize("text,words", [
+    ("&primary mass = -1 /", ["primary.mass", "-1", "> 0"]),
+    ("&primary mas = 1 /", ["mas", "&primary", "allowed: mass, stiffness, damping"]),
+    ("&granules radius = 0 /", ["granules.radius", "0", "> 0"]),
+    ("&primary stiffness = 0 /", ["primary.stiffness", "0", "> 0"]),
+    ("&container width = 0.15 /", ["container.width", "0.15", "0.2"]),
+    ("&run dt = 1e-4 /", ["run.dt", "1e-4", "stable step"]),
+    ("&prim mass = 1 /", ["&prim", "allowed"]),
+])
+def test_solver_rejects_bad_input_in_one_sentence(tmp_path, text, words):
+    nml = tmp_path / "bad.nml"
+    nml.write_text(text + "\n")
+    proc = subprocess.run([solver_path(), str(nml), str(tmp_path / "x.h5")], capture_output=True,
+                          text=True)
+    assert proc.returncode == 2
+    msg = proc.stderr.strip()
+    assert msg.count("\n") == 0 and msg.startswith("granudamp-solve: error:")
+    for w in words:
+        assert w in msg
+    assert not (tmp_path / "x.h5").exists()

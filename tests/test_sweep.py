@@ -1,0 +1,135 @@
+"""The mass sweep: one HDF5 file, resumable after kill -9, local or on a Dask cluster."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import h5py
+import numpy as np
+import pytest
+
+import granudamp as gd
+from granudamp.sweep import SUMMARY_COLUMNS, default_case_path
+
+FAST = ["run.cycles=6", "run.settle_time=0.01", "excitation.ramp_cycles=1"]
+MASSES = [0.2, 0.4, 0.6]
+
+
+def small_sweep(out, **kw):
+    return gd.sweep(masses=kw.pop("masses", MASSES), out=out, overrides=FAST, analysis_cycles=3,
+                    progress=False, **kw)
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    out = tmp_path_factory.mktemp("ref") / "ref.h5"
+    return small_sweep(out, workers=2)
+
+
+def test_sweep_file_holds_every_case_and_a_summary_with_units(reference):
+    s = reference.summary
+    assert reference.names == ["m0.2kg_a1_fauto", "m0.4kg_a1_fauto", "m0.6kg_a1_fauto"]
+    np.testing.assert_allclose(s["total_mass"], MASSES, atol=0.031 / 2)
+    assert set(SUMMARY_COLUMNS) <= set(s)
+    assert np.all(s["xi"] > 0) and np.all(np.isfinite(s["m_eq"]))
+    np.testing.assert_allclose(s["m_rel"], s["total_mass"] - s["m_eq"], rtol=1e-12)
+    with h5py.File(reference.path) as f:
+        assert f.attrs["format"] == "granudamp-sweep"
+        for name in reference.names:
+            g = f["cases"][name]
+            cfg = gd.Config.from_namelist_text(g.attrs["namelist"])
+            assert cfg.run.cycles == 6
+            assert g.attrs["units:m_eq"] == "kg"
+            assert len(g["series/t"]) > 3 * 50
+            parts = sum(g["xi_by_mechanism"][k][()] for k in g["xi_by_mechanism"])
+            assert parts == pytest.approx(g.attrs["xi"], rel=1e-12)
+        for k in f["summary"]:
+            assert "units" in f["summary"][k].attrs
+
+
+def test_default_case_is_installed_and_readable_by_the_solver(tmp_path):
+    from conftest import solver_path
+
+    text = default_case_path().read_text()
+    assert "&granules" in text and gd.Config.from_namelist(default_case_path()) == gd.Config()
+    nml = tmp_path / "short.nml"
+    # the solver reads the whole default case: validate through it with a 1-cycle copy
+    short = text.replace("cycles = 80", "cycles = 1").replace("total_mass = 5.0", "total_mass = 0.3")
+    nml.write_text(short)
+    proc = subprocess.run([solver_path(), str(nml), str(tmp_path / "x.h5")], capture_output=True,
+                          text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert gd.load(tmp_path / "x.h5").info["number"] == 10
+
+
+def test_killed_sweep_keeps_finished_cases_and_resumes_only_the_missing(tmp_path, reference):
+    out = tmp_path / "killed.h5"
+    cmd = [sys.executable, "-m", "granudamp", "sweep", "--out", str(out), "--workers", "1",
+           "--masses", " ".join(map(str, MASSES)), "--analysis-cycles", "3"]
+    for s in FAST:
+        cmd += ["--set", s]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    deadline = time.time() + 300
+    n = 0
+    while time.time() < deadline and proc.poll() is None:
+        n = len(gd.load_sweep(out).names) if out.exists() else 0
+        if n >= 1:
+            break
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert 1 <= n < len(MASSES), "the kill did not land half-way"
+    kept = gd.load_sweep(out)            # readable after kill -9
+    assert 1 <= len(kept.names) < len(MASSES)
+    again = small_sweep(out, workers=1)
+    assert sorted(again.skipped) == sorted(kept.names)
+    assert sorted(again.computed + again.skipped) == sorted(reference.names)
+    assert again.names == reference.names
+    for k in ("m_eq", "xi", "X", "C_eq"):
+        np.testing.assert_array_equal(again.summary[k], reference.summary[k])
+
+
+def test_a_changed_case_is_not_mixed_into_an_old_file(tmp_path, reference):
+    out = tmp_path / "s.h5"
+    small_sweep(out, masses=[0.2], workers=1)
+    with pytest.raises(gd.ConfigError, match="different case configuration"):
+        gd.sweep(masses=[0.2], out=out, overrides=FAST + ["contact.mu_wall=0.2"], progress=False)
+
+
+def test_dask_cluster_gives_the_local_results(tmp_path, reference):
+    distributed = pytest.importorskip("dask.distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  host="127.0.0.1", dashboard_address=None) as cluster:
+        res = small_sweep(tmp_path / "dask.h5", scheduler=cluster.scheduler_address)
+    assert res.names == reference.names
+    for k in ("m_eq", "m_rel", "xi", "C_eq", "X"):
+        np.testing.assert_array_equal(res.summary[k], reference.summary[k])
+
+
+def test_figures_are_redrawn_from_the_file_alone(tmp_path, reference):
+    from granudamp.cli import main
+
+    assert main(["plot", str(reference.path), "--figures", str(tmp_path / "figs")]) == 0
+    for stem in ("fig5_damping_ratio_relative_mass", "fig6_relative_and_equivalent_mass",
+                 "xi_by_mechanism"):
+        for ext in ("png", "pdf"):
+            p = tmp_path / "figs" / f"{stem}.{ext}"
+            assert p.stat().st_size > 5000, p
+
+
+def test_cli_analyze_prints_a_table_with_units_and_writes_figures(tmp_path, capsys):
+    from granudamp.cli import main
+
+    cfg = gd.default_config(total_mass=0.3)
+    cfg.run.cycles = 4
+    cfg.run.settle_time = 0.01
+    path = gd.simulate(cfg, progress=False).to_hdf5(tmp_path / "r.h5")
+    assert main(["analyze", str(path), "--cycles", "2", "--figures", str(tmp_path / "f")]) == 0
+    out = capsys.readouterr().out
+    for word in ("m_eq", "kg", "xi", "xi[friction_granule]", "rotational_share"):
+        assert word in out
+    assert (tmp_path / "f" / "lissajous.png").exists()
+    assert (tmp_path / "f" / "time_histories.pdf").exists()
