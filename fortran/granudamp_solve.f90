@@ -3,8 +3,11 @@
 !!   granudamp-solve case.nml [result.h5]
 !!
 !! The output file is the second argument, or &output file = ... of the case.
-!! Exit status: 0 done; 1 the run failed (the samples computed so far are
-!! written); 2 bad input or usage; 3 the result file could not be written.
+!! While the run goes on, the samples computed so far are written to it every
+!! 30 s of wall time (GRANUDAMP_CHECKPOINT_SECONDS; marked interrupted = 1, through a temporary file renamed
+!! over it), so a killed run keeps them; `granudamp run --resume FILE`
+!! continues it.  Exit status: 0 done; 1 the run failed (the samples computed
+!! so far are written); 2 bad input or usage; 3 the result file could not be written.
 program granudamp_solve
   use, intrinsic :: iso_fortran_env, only: error_unit, output_unit
   use gd_kinds, only: wp, i8
@@ -27,7 +30,11 @@ program granudamp_solve
   integer :: np
   integer(i8) :: istep
   integer :: nviol, ndone, done, chunk, nxt, last_pct, pct
+  integer(i8) :: clock_rate, clock_last, clock_now
   real(wp) :: settle_used
+  real(wp) :: checkpoint_seconds = 30.0_wp   ! GRANUDAMP_CHECKPOINT_SECONDS overrides
+  character(len=64) :: env
+  integer :: env_status
   logical :: ok
 
   if (command_argument_count() < 1) call usage(2)
@@ -53,6 +60,9 @@ program granudamp_solve
   done = ndone
   chunk = max(1, m%nsamples/100)
   last_pct = -1
+  call system_clock(clock_last, clock_rate)
+  call get_environment_variable('GRANUDAMP_CHECKPOINT_SECONDS', env, status=env_status)
+  if (env_status == 0) read (env, *, iostat=env_status) checkpoint_seconds
   do while (done < m%nsamples .and. err%code == 0)
     nxt = min(m%nsamples, done + chunk)
     call advance(m, y, pairs, np, istep, nxt - done, m%every, series(done + 1:nxt, :), &
@@ -65,13 +75,14 @@ program granudamp_solve
       flush (error_unit)
       last_pct = pct
     end if
+    call system_clock(clock_now)
+    if (done < m%nsamples .and. err%code == 0 .and. &
+        real(clock_now - clock_last, wp) > checkpoint_seconds*real(clock_rate, wp)) then
+      call save(.true., '')
+      clock_last = clock_now
+    end if
   end do
-  call write_result(trim(out_path), text, model_info(m), info_names, info_units, &
-    series(1:done, :), series_names, series_units, gran(1:done, :, :), granule_names, &
-    granule_units, energy(1:done, :), energy_names, energy_units, y, pairs(:, 1:np), &
-    real(istep, wp), &
-    settle_used, nviol, err%code /= 0, trim(err%message), ok)
-  if (.not. ok) call fail('cannot write '//trim(out_path), 3)
+  call save(err%code /= 0, trim(err%message))
   if (nviol > 0) write (error_unit, '(a,i0,a)') 'granudamp-solve: warning: ', nviol, &
     ' sampled overlaps between lattice non-neighbours: the lattice topology assumption failed'
   if (err%code /= 0) call fail(trim(err%message)//' (samples so far written to '// &
@@ -79,6 +90,21 @@ program granudamp_solve
   write (output_unit, '(a)') trim(out_path)
 
 contains
+
+  !> Write the samples so far to a temporary file, then rename it over out_path.
+  subroutine save(partial, message)
+    logical, intent(in) :: partial
+    character(len=*), intent(in) :: message
+    integer :: status
+    call write_result(trim(out_path)//'.part', text, model_info(m), info_names, info_units, &
+      series(1:done, :), series_names, series_units, gran(1:done, :, :), granule_names, &
+      granule_units, energy(1:done, :), energy_names, energy_units, y, pairs(:, 1:np), &
+      real(istep, wp), settle_used, nviol, partial, message, ok)
+    if (.not. ok) call fail('cannot write '//trim(out_path)//'.part', 3)
+    call execute_command_line('mv -f "'//trim(out_path)//'.part" "'//trim(out_path)//'"', &
+      exitstat=status)
+    if (status /= 0) call fail('cannot rename '//trim(out_path)//'.part to '//trim(out_path), 3)
+  end subroutine save
 
   subroutine read_text(path, text)
     character(len=*), intent(in) :: path

@@ -98,3 +98,33 @@ def test_lattice_topology_reports_when_its_assumption_fails():
     with pytest.warns(RuntimeWarning, match="lattice topology assumption failed"):
         res = gd.simulate(cfg, progress=False)
     assert res.lattice_violations > 0
+
+
+def test_ctrl_c_returns_the_partial_result_instead_of_killing_python(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    script = tmp_path / "long.py"
+    script.write_text(
+        "import sys, warnings, granudamp as gd\n"
+        "warnings.simplefilter('ignore')\n"
+        "cfg = gd.default_config(total_mass=2.0)\n"
+        "cfg.run.cycles = 400\n"
+        "cfg.run.settle_time = 0.01\n"
+        "print('start', flush=True)\n"
+        "res = gd.simulate(cfg, progress=False)\n"
+        "print(res.interrupted, len(res.t), res.info['nsamples'], flush=True)\n"
+        "res.to_hdf5(sys.argv[1])\n")
+    out = tmp_path / "partial.h5"
+    proc = subprocess.Popen([sys.executable, str(script), str(out)], stdout=subprocess.PIPE,
+                            text=True)
+    assert proc.stdout.readline().strip() == "start"
+    time.sleep(1.5)
+    proc.send_signal(signal.SIGINT)
+    line = proc.stdout.readline().split()
+    assert proc.wait(timeout=60) == 0
+    interrupted, k, total = line[0] == "True", int(line[1]), int(line[2])
+    assert interrupted and 1 < k < total
+    assert gd.load(out).interrupted

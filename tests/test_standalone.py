@@ -93,3 +93,32 @@ def test_solver_rejects_bad_input_in_one_sentence(tmp_path, text, words):
     for w in words:
         assert w in msg
     assert not (tmp_path / "x.h5").exists()
+
+
+def test_killed_solver_keeps_its_checkpoint_and_python_resumes_it(tmp_path):
+    import os
+    import signal
+    import time
+
+    cfg = small_case()
+    cfg.run.cycles = 12
+    nml = cfg.to_namelist(tmp_path / "case.nml")
+    out = tmp_path / "long.h5"
+    env = dict(os.environ, GRANUDAMP_CHECKPOINT_SECONDS="0.2")
+    proc = subprocess.Popen([solver_path(), str(nml), str(out)], env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while not out.exists() and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.02)
+    time.sleep(0.1)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    part = gd.load(out)                 # readable after kill -9
+    assert part.interrupted and not part.complete
+    assert 1 < len(part.t) < part.info["nsamples"]
+    full = gd.resume(out, progress=False)
+    assert full.complete and not full.interrupted
+    ref = gd.simulate(cfg, progress=False)
+    np.testing.assert_allclose(full.x_m, ref.x_m, rtol=1e-12, atol=1e-18)
+    np.testing.assert_allclose(full.energy["input"], ref.energy["input"], rtol=1e-11, atol=1e-18)
+    assert gd.load(out).complete        # written back

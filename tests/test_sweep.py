@@ -35,6 +35,7 @@ def test_sweep_file_holds_every_case_and_a_summary_with_units(reference):
     assert set(SUMMARY_COLUMNS) <= set(s)
     assert np.all(s["xi"] > 0) and np.all(np.isfinite(s["m_eq"]))
     np.testing.assert_allclose(s["m_rel"], s["total_mass"] - s["m_eq"], rtol=1e-12)
+    assert np.all(s["energy_closure"] < 1e-4)
     with h5py.File(reference.path) as f:
         assert f.attrs["format"] == "granudamp-sweep"
         for name in reference.names:

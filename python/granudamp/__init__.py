@@ -11,7 +11,7 @@ loop of the internal force.  SI units throughout.
 from .analysis import Analysis, analyze, analyze_signals
 from .config import Config, ConfigError, default_config, field_reference
 from .kernel import SimulationError
-from .result import Result, State, load
+from .result import Result, State, load, resume
 from .simulate import initial_state, simulate
 from .sweep import SweepResult, load_sweep, sweep
 
@@ -19,6 +19,6 @@ __version__ = "0.1.0"
 
 __all__ = [
     "Config", "ConfigError", "default_config", "field_reference",
-    "SimulationError", "Result", "State", "load", "initial_state", "simulate",
+    "SimulationError", "Result", "State", "load", "resume", "initial_state", "simulate",
     "Analysis", "analyze", "analyze_signals", "sweep", "load_sweep", "SweepResult",
 ]

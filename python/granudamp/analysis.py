@@ -27,7 +27,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["Analysis", "analyze", "analyze_signals", "MECHANISMS", "STEADY_TOLERANCE"]
+__all__ = ["Analysis", "analyze", "analyze_signals", "mean_cycle", "MECHANISMS",
+           "STEADY_TOLERANCE"]
 
 #: granular dissipation mechanisms of the energy ledger
 MECHANISMS = ("normal_wall", "normal_granule", "friction_wall", "friction_granule")
@@ -87,7 +88,8 @@ class Analysis:
     theta: float = float("nan")  #: phase lead of f_i (i.e. of -xdd_m) over x, Eq. 7 [rad]
     harmonics: int = 1           #: harmonics used in the fit
     window: tuple = (0.0, 0.0)   #: analysed time window [s]
-    signals: dict = field(default_factory=dict, repr=False)  #: t, x, xdd_m, f_i in the window
+    #: t, x, xdd_m, f_i in the window; fit_x, fit_xdd_m: harmonic coefficients (cos_1, sin_1, ...)
+    signals: dict = field(default_factory=dict, repr=False)
     # energy split, from a simulation's ledger (empty for measured signals)
     dissipation_per_cycle: dict = field(default_factory=dict)  #: [J] by mechanism
     xi_by_mechanism: dict = field(default_factory=dict)        #: [-], sums to xi
@@ -198,7 +200,17 @@ def analyze_signals(t, x_b, x_m, xdd_m, *, mass, stiffness, omega, total_mass,
                     total_mass=float(total_mass), cycles_used=n_cyc, steady=steady,
                     mass=float(mass), stiffness=float(stiffness), theta=theta, harmonics=H,
                     window=(float(t0), float(t1)),
-                    signals={"t": tw, "x": x, "xdd_m": acc, "f_i": -Mt * acc})
+                    signals={"t": tw, "x": x, "xdd_m": acc, "f_i": -Mt * acc,
+                             "fit_x": cx[2:], "fit_xdd_m": ca[2:]})
+
+
+def mean_cycle(a: Analysis, points: int = 400):
+    """One period of the fitted (cycle-averaged) x [m] and f_i [N]: the mean Lissajous loop."""
+    tau = np.linspace(0, 2 * np.pi, points)
+    def series(c):
+        k = np.arange(1, len(c) // 2 + 1)[:, None]
+        return (c[0::2, None] * np.cos(k * tau) + c[1::2, None] * np.sin(k * tau)).sum(axis=0)
+    return series(a.signals["fit_x"]), -(a.mass + a.m_eq) * series(a.signals["fit_xdd_m"])
 
 
 def analyze(result, cycles=None) -> Analysis:

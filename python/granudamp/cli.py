@@ -28,6 +28,8 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--set", action="append", default=[], metavar="SECTION.FIELD=VALUE",
                    help="override a case field, e.g. --set run.cycles=20 (repeatable)")
     r.add_argument("--figures", help="also analyse and write figures to this folder")
+    r.add_argument("--resume", metavar="FILE",
+                   help="continue the interrupted run in FILE (of granudamp run or granudamp-solve)")
 
     a = sub.add_parser("analyze", help="m_eq, m_rel, xi and the mechanism split of a result file")
     a.add_argument("file", help="HDF5 result of granudamp run, granudamp-solve or simulate")
@@ -83,6 +85,13 @@ def _run(args) -> int:
     from .config import Config
     from .sweep import _split_override, default_case_path
 
+    if args.resume:
+        from .result import resume
+
+        res = resume(args.resume, progress=True)
+        print(f"wrote {args.resume} ({len(res.t)} samples, "
+              f"{'complete' if res.complete else 'interrupted again'})")
+        return 0
     cfg = Config.from_namelist(args.case or default_case_path())
     if args.mass is not None:
         cfg.granules.total_mass, cfg.granules.number = args.mass, -1

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .analysis import MECHANISMS
+from .analysis import MECHANISMS, mean_cycle
 
 __all__ = ["analysis_figures", "sweep_figures"]
 
@@ -41,22 +41,29 @@ def analysis_figures(a, directory, result=None) -> list[Path]:
     s = a.signals
     x, fi = s["x"] * 1e6, s["f_i"]
     paths = []
+    xm, fm = mean_cycle(a)
+    xm = xm * 1e6
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
     ax = axes[0]
-    ax.fill(x, fi, alpha=0.25, color="C0", label=f"loop area W_f = {a.W_f:.4g} J/cycle (mean)")
-    ax.plot(x, fi, lw=0.8, color="C0")
+    ax.plot(x, fi, lw=0.5, color="0.6", label=f"{a.cycles_used} analysed cycles")
+    ax.fill(xm, fm, alpha=0.3, color="C0", label=f"mean loop, area W_f = {a.W_f:.4g} J/cycle")
+    ax.plot(xm, fm, lw=1.5, color="C0")
     ax.set(xlabel="x = x_m - x_b [um]", ylabel="f_i = -(M + m_eq) xdd_m [N]",
            title="Lissajous loop of the internal force")
     ax.legend(loc="upper left", fontsize=8)
     ax = axes[1]
-    g = fi - a.stiffness * s["x"]
-    ax.fill(x, g, alpha=0.25, color="C1")
-    ax.plot(x, g, lw=0.8, color="C1")
+    ax.plot(x, fi - a.stiffness * s["x"], lw=0.5, color="0.6", label="analysed cycles")
+    gm = fm - a.stiffness * xm * 1e-6
+    ax.fill(xm, gm, alpha=0.3, color="C1", label="mean loop")
+    ax.plot(xm, gm, lw=1.5, color="C1")
     ax.axhline(0, color="k", lw=0.5)
+    lim = 1.2 * np.abs(gm).max()
+    ax.set_ylim(-lim, lim)
     ax.set(xlabel="x [um]", ylabel="f_i - K x [N]",
            title=f"(f_i - K x) at m_eq = {a.m_eq:.4g} kg: no inclination")
-    fig.suptitle(f"m = {a.total_mass:.3g} kg, xi = {a.xi:.4f}, m_rel = {a.m_rel:.3g} kg, "
-                 f"{a.cycles_used} cycles, {a.steady}", fontsize=9)
+    ax.legend(loc="upper left", fontsize=8)
+    fig.suptitle(f"m = {a.total_mass:.3g} kg, xi = {a.xi:.4f}, m_rel = {a.m_rel:.3g} kg; "
+                 f"{a.steady}", fontsize=9)
     paths += _save(fig, d, "lissajous")
     plt.close(fig)
 

@@ -15,7 +15,7 @@ import numpy as np
 from . import kernel
 from .config import Config
 
-__all__ = ["State", "Result", "load", "FORMAT"]
+__all__ = ["State", "Result", "load", "resume", "FORMAT"]
 
 FORMAT = "granudamp-result"
 SERIES_UNITS = kernel.units("series")
@@ -148,6 +148,21 @@ class Result:
     def complete(self) -> bool:
         return not self.interrupted and not self.error and len(self.t) == self.info["nsamples"]
 
+    def then(self, rest: "Result") -> "Result":
+        """This run followed by `rest`, its continuation from ``self.final_state``."""
+        if len(self.t) and len(rest.t) and rest.t[0] != self.t[-1]:
+            raise ValueError("the second result does not continue the first "
+                             f"(it starts at t = {rest.t[0]:.9g} s, the first ends at {self.t[-1]:.9g} s)")
+        skip = 1 if len(self.t) and len(rest.t) else 0
+        join = lambda a, b: {k: np.concatenate([a[k], b[k][skip:]]) for k in a}  # noqa: E731
+        return Result(config=rest.config, series=join(self.series, rest.series),
+                      granules=join(self.granules, rest.granules),
+                      energy=join(self.energy, rest.energy), info=rest.info,
+                      final_state=rest.final_state, namelist=rest.namelist,
+                      settle_time_used=self.settle_time_used,
+                      lattice_violations=self.lattice_violations + rest.lattice_violations,
+                      interrupted=rest.interrupted, error=rest.error)
+
     def energy_residual(self) -> np.ndarray:
         """(E(t) - E(0)) - (W_in - D) [J]: zero to integration accuracy."""
         e = self.energy
@@ -223,3 +238,22 @@ def load(path: str | Path) -> Result:
             error=_attr_str(f.attrs.get("error", "")),
         )
     return res
+
+
+def resume(path: str | Path, progress=None, save: bool = True) -> Result:
+    """Continue an interrupted run stored in `path` to its end (and write it back).
+
+    Works on files of ``Result.to_hdf5`` (a Ctrl-C'd ``granudamp run``) and of
+    ``granudamp-solve`` (its checkpoints).  A complete run is returned as it is.
+    """
+    from .simulate import simulate
+
+    done = load(path)
+    if done.complete:
+        return done
+    if done.error:
+        raise ValueError(f"{path} ended in an error, not an interruption: {done.error}")
+    full = done.then(simulate(done.config, done.final_state, progress=progress))
+    if save:
+        full.to_hdf5(path)
+    return full

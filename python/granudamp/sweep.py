@@ -5,7 +5,8 @@ File layout (SI units, a ``units`` attribute on every dataset)::
 
     /                      attrs: format = "granudamp-sweep", base namelist, analysis_cycles
     /cases/<name>          attrs: namelist (the case's full text), every Analysis scalar
-                           (units in attrs "units:<name>"), wall_time [s], order
+                           (units in attrs "units:<name>"), wall_time [s], energy_closure
+                           (max |E - E0 - (W_in - D)| / W_in over the run [-])
         series/<name>      t x_b x_m xdd_m F_gx over the analysed cycles
         xi_by_mechanism/   one scalar dataset per mechanism [-]
         dissipation_per_cycle/  [J] per mechanism
@@ -50,7 +51,7 @@ SUMMARY_COLUMNS = {
     "frequency_requested": "Hz",
     "m_eq": "kg", "m_rel": "kg", "xi": "-", "C_eq": "N s/m", "X": "m", "steady": "-",
     "drift": "-", "drift_error": "-", "fluctuation": "-", "W_f": "J", "A_m": "m/s^2",
-    "xi_energy": "-", "rotational_share": "-",
+    "xi_energy": "-", "rotational_share": "-", "energy_closure": "-",
     "wall_time": "s",
     **{f"xi_{k}": "-" for k in ("primary_damper", *MECHANISMS)},
 }
@@ -111,6 +112,7 @@ def run_case(name: str, text: str, analysis_cycles: int) -> dict:
         "dissipation_per_cycle": dict(a.dissipation_per_cycle),
         "series": {k: np.asarray(res.series[k][sel]) for k in SERIES_KEPT},
         "lattice_violations": res.lattice_violations,
+        "energy_closure": float(np.abs(res.energy_residual()).max() / res.energy["input"][-1]),
         "wall_time": time.perf_counter() - t0,
     }
 
@@ -300,6 +302,7 @@ def _write_case(f: h5py.File, rec: dict, order: list) -> None:
     g.attrs["number"] = rec["number"]
     g.attrs["frequency"] = rec["frequency"]
     g.attrs["lattice_violations"] = rec["lattice_violations"]
+    g.attrs["energy_closure"] = rec["energy_closure"]
     for k, v in rec["analysis"].items():
         g.attrs[k] = v
         g.attrs[f"units:{k}"] = ANALYSIS_UNITS.get(k, "-")
@@ -324,7 +327,8 @@ def _write_summary(f: h5py.File, order: list) -> None:
         row = {"total_mass": g.attrs["total_mass"], "number": g.attrs["number"],
                "base_acceleration": cfg.excitation.base_acceleration,
                "frequency": g.attrs["frequency"], "wall_time": g.attrs["wall_time"],
-               "frequency_requested": cfg.excitation.frequency}
+               "frequency_requested": cfg.excitation.frequency,
+               "energy_closure": g.attrs["energy_closure"]}
         for k in ("m_eq", "m_rel", "xi", "C_eq", "X", "steady", "drift", "drift_error",
                   "fluctuation", "W_f", "A_m", "xi_energy", "rotational_share"):
             row[k] = g.attrs[k]
