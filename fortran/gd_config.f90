@@ -379,6 +379,11 @@ contains
     character(len=:), allocatable :: s
     character(len=40) :: buf
     integer :: k, ie, decimals
+    if (.not. abs(x) <= huge(x)) then   ! NaN or infinity
+      write (buf, '(g0)') x
+      s = trim(adjustl(buf))
+      return
+    end if
     if (x /= 0.0_wp .and. (abs(x) < 1.0e-3_wp .or. abs(x) >= 1.0e7_wp)) then
       write (buf, '(es13.5e3)') x
       ie = index(buf, 'E')

@@ -103,7 +103,7 @@ contains
     integer(hid_t), intent(in) :: loc
     character(len=*), intent(in) :: name, value
     integer(hid_t) :: atype, space, attr
-    integer(hsize_t) :: dims(1) = [1]
+    integer(hsize_t), parameter :: dims(1) = [1]
     integer :: h
     call h5tcopy_f(H5T_FORTRAN_S1, atype, h)
     call h5tset_size_f(atype, int(max(len(value), 1), size_t), h)
@@ -125,7 +125,7 @@ contains
     character(len=*), intent(in) :: name
     real(wp), intent(in) :: value
     integer(hid_t) :: space, attr
-    integer(hsize_t) :: dims(1) = [1]
+    integer(hsize_t), parameter :: dims(1) = [1]
     integer :: h
     call h5screate_f(H5S_SCALAR_F, space, h)
     call h5acreate_f(loc, name, H5T_NATIVE_DOUBLE, space, attr, h)
@@ -134,19 +134,41 @@ contains
     call h5sclose_f(space, h)
   end subroutine attr_real
 
+  !> Create a dataset of the given shape (rank 0: scalar) and type.
+  subroutine create(loc, name, dims, dtype, dset, space)
+    integer(hid_t), intent(in) :: loc, dtype
+    character(len=*), intent(in) :: name
+    integer(hsize_t), intent(in) :: dims(:)
+    integer(hid_t), intent(out) :: dset, space
+    integer :: h
+    if (size(dims) == 0) then
+      call h5screate_f(H5S_SCALAR_F, space, h)
+    else
+      call h5screate_simple_f(size(dims), dims, space, h)
+    end if
+    call h5dcreate_f(loc, name, dtype, space, dset, h)
+  end subroutine create
+
+  !> Attach the units and close.
+  subroutine finish(dset, space, units)
+    integer(hid_t), intent(in) :: dset, space
+    character(len=*), intent(in) :: units
+    integer :: h
+    call attr_string(dset, 'units', units)
+    call h5dclose_f(dset, h)
+    call h5sclose_f(space, h)
+  end subroutine finish
+
   subroutine dset_scalar(loc, name, value, units)
     integer(hid_t), intent(in) :: loc
     character(len=*), intent(in) :: name, units
     real(wp), intent(in) :: value
     integer(hid_t) :: space, dset
-    integer(hsize_t) :: dims(1) = [1]
+    integer(hsize_t) :: none(0)
     integer :: h
-    call h5screate_f(H5S_SCALAR_F, space, h)
-    call h5dcreate_f(loc, name, H5T_NATIVE_DOUBLE, space, dset, h)
-    call h5dwrite_f(dset, H5T_NATIVE_DOUBLE, value, dims, h)
-    call attr_string(dset, 'units', units)
-    call h5dclose_f(dset, h)
-    call h5sclose_f(space, h)
+    call create(loc, name, none, H5T_NATIVE_DOUBLE, dset, space)
+    call h5dwrite_f(dset, H5T_NATIVE_DOUBLE, value, [1_hsize_t], h)
+    call finish(dset, space, units)
   end subroutine dset_scalar
 
   subroutine dset_1d(loc, name, values, units)
@@ -154,15 +176,10 @@ contains
     character(len=*), intent(in) :: name, units
     real(wp), intent(in) :: values(:)
     integer(hid_t) :: space, dset
-    integer(hsize_t) :: dims(1)
     integer :: h
-    dims = [int(size(values), hsize_t)]
-    call h5screate_simple_f(1, dims, space, h)
-    call h5dcreate_f(loc, name, H5T_NATIVE_DOUBLE, space, dset, h)
-    call h5dwrite_f(dset, H5T_NATIVE_DOUBLE, values, dims, h)
-    call attr_string(dset, 'units', units)
-    call h5dclose_f(dset, h)
-    call h5sclose_f(space, h)
+    call create(loc, name, shape(values, kind=hsize_t), H5T_NATIVE_DOUBLE, dset, space)
+    call h5dwrite_f(dset, H5T_NATIVE_DOUBLE, values, shape(values, kind=hsize_t), h)
+    call finish(dset, space, units)
   end subroutine dset_1d
 
   subroutine dset_2d(loc, name, values, units)
@@ -170,29 +187,20 @@ contains
     character(len=*), intent(in) :: name, units
     real(wp), intent(in) :: values(:, :)
     integer(hid_t) :: space, dset
-    integer(hsize_t) :: dims(2)
     integer :: h
-    dims = [int(size(values, 1), hsize_t), int(size(values, 2), hsize_t)]
-    call h5screate_simple_f(2, dims, space, h)
-    call h5dcreate_f(loc, name, H5T_NATIVE_DOUBLE, space, dset, h)
-    call h5dwrite_f(dset, H5T_NATIVE_DOUBLE, values, dims, h)
-    call attr_string(dset, 'units', units)
-    call h5dclose_f(dset, h)
-    call h5sclose_f(space, h)
+    call create(loc, name, shape(values, kind=hsize_t), H5T_NATIVE_DOUBLE, dset, space)
+    call h5dwrite_f(dset, H5T_NATIVE_DOUBLE, values, shape(values, kind=hsize_t), h)
+    call finish(dset, space, units)
   end subroutine dset_2d
+
   subroutine dset_2d_int(loc, name, values, units)
     integer(hid_t), intent(in) :: loc
     character(len=*), intent(in) :: name, units
     integer, intent(in) :: values(:, :)
     integer(hid_t) :: space, dset
-    integer(hsize_t) :: dims(2)
     integer :: h
-    dims = [int(size(values, 1), hsize_t), int(size(values, 2), hsize_t)]
-    call h5screate_simple_f(2, dims, space, h)
-    call h5dcreate_f(loc, name, H5T_NATIVE_INTEGER, space, dset, h)
-    call h5dwrite_f(dset, H5T_NATIVE_INTEGER, values, dims, h)
-    call attr_string(dset, 'units', units)
-    call h5dclose_f(dset, h)
-    call h5sclose_f(space, h)
+    call create(loc, name, shape(values, kind=hsize_t), H5T_NATIVE_INTEGER, dset, space)
+    call h5dwrite_f(dset, H5T_NATIVE_INTEGER, values, shape(values, kind=hsize_t), h)
+    call finish(dset, space, units)
   end subroutine dset_2d_int
 end module gd_hdf5

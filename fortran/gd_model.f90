@@ -78,7 +78,7 @@ contains
     type(config_t), intent(in) :: cfg
     type(model_t), intent(out) :: m
     type(error_t), intent(inout) :: err
-    real(wp) :: e_w, e_g, t_c_w, t_c_g, period, t_total, xi0, p, lam
+    real(wp) :: e_w, e_g, t_c_w, t_c_g, period, t_total, xi0, lam
     call positive('primary.mass', cfg%mass, 'kg')
     call positive('primary.stiffness', cfg%stiffness, 'N/m')
     call nonneg('primary.damping', cfg%damping, 'N s/m')
@@ -113,8 +113,8 @@ contains
     if (cfg%output_every < 0) call bad('run.output_every = '//int_str(cfg%output_every)// &
       ' is not allowed: it must be >= 0 (0: automatic)')
     select case (cfg%damping_law)
-    case ('linear'); m%wall%damping_law = LAW_LINEAR; p = 0.0_wp
-    case ('hertz'); m%wall%damping_law = LAW_HERTZ; p = 0.25_wp
+    case ('linear'); m%wall%damping_law = LAW_LINEAR
+    case ('hertz'); m%wall%damping_law = LAW_HERTZ
     case default
       call bad('contact.damping_law = '''//trim(cfg%damping_law)// &
         ''' is not allowed: it must be ''linear'' or ''hertz''')
@@ -135,6 +135,9 @@ contains
         ''' is not allowed: it must be ''general'' (all pairs) or ''lattice'' (grid neighbours)')
     end select
     call positive('contact.tangential_stiffness_ratio', cfg%tangential_stiffness_ratio, '-')
+    call finite('contact.c_wall', cfg%c_wall, 'N s/m (< 0: from restitution_wall)')
+    call finite('contact.c_granule', cfg%c_granule, 'N s/m (< 0: from restitution_granule)')
+    call finite('container.lid_height', cfg%lid_height, 'm (<= 0: open top)')
     if (cfg%damping_law == 'hertz') then
       if (cfg%c_wall >= 0.0_wp) call bad('contact.c_wall = '//real_str(cfg%c_wall)// &
         ' is not allowed with damping_law = ''hertz'': give restitution_wall instead (c_wall < 0)')
@@ -306,15 +309,21 @@ contains
     subroutine positive(field, x, unit)
       character(len=*), intent(in) :: field, unit
       real(wp), intent(in) :: x
-      if (.not. (x > 0.0_wp)) call bad(field//' = '//real_str(x)// &
-        ' is not allowed: it must be > 0 ['//unit//']')
+      if (.not. (x > 0.0_wp .and. x <= huge(x))) call bad(field//' = '//real_str(x)// &
+        ' is not allowed: it must be a finite number > 0 ['//unit//']')
     end subroutine positive
     subroutine nonneg(field, x, unit)
       character(len=*), intent(in) :: field, unit
       real(wp), intent(in) :: x
-      if (.not. (x >= 0.0_wp)) call bad(field//' = '//real_str(x)// &
-        ' is not allowed: it must be >= 0 ['//unit//']')
+      if (.not. (x >= 0.0_wp .and. x <= huge(x))) call bad(field//' = '//real_str(x)// &
+        ' is not allowed: it must be a finite number >= 0 ['//unit//']')
     end subroutine nonneg
+    subroutine finite(field, x, unit)
+      character(len=*), intent(in) :: field, unit
+      real(wp), intent(in) :: x
+      if (.not. abs(x) <= huge(x)) call bad(field//' = '//real_str(x)// &
+        ' is not allowed: it must be a finite number ['//unit//']')
+    end subroutine finite
     subroutine poisson(field, x)
       character(len=*), intent(in) :: field
       real(wp), intent(in) :: x

@@ -19,6 +19,9 @@ from conftest import single_granule_case
     ("contact.restitution_wall", 1.5, ["contact.restitution_wall", "1.5", "(0, 1]"]),
     ("contact.friction_law", "magic", ["contact.friction_law", "magic", "history"]),
     ("run.topology", "octree", ["run.topology", "octree", "general", "lattice"]),
+    ("primary.mass", "nan", ["primary.mass", "NaN", "finite"]),
+    ("granules.radius", "inf", ["granules.radius", "Inf", "finite"]),
+    ("contact.c_wall", "nan", ["contact.c_wall", "NaN", "finite"]),
 ])
 def test_bad_field_raises_config_error_naming_field_value_and_range(key, value, words):
     cfg = gd.default_config().set(key, value)
