@@ -131,3 +131,27 @@ def test_ctrl_c_returns_the_partial_result_instead_of_killing_python(tmp_path):
     interrupted, k, total = line[0] == "True", int(line[1]), int(line[2])
     assert interrupted and 1 < k < total
     assert gd.load(out).interrupted
+
+
+def test_an_interrupted_run_saved_to_hdf5_resumes_from_the_file(tmp_path):
+    cfg = gd.default_config(total_mass=0.4)
+    cfg.run.cycles = 3
+    cfg.run.settle_time = 0.01
+    full = gd.simulate(cfg, progress=False)
+    calls = []
+
+    def stop(done, total):
+        calls.append(done)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+
+    with pytest.warns(RuntimeWarning):
+        part = gd.simulate(cfg, progress=stop)
+    path = part.to_hdf5(tmp_path / "part.h5")
+    assert gd.load(path).interrupted
+    done = gd.resume(path, progress=False)
+    assert done.complete
+    np.testing.assert_array_equal(done.x_m, full.x_m)
+    np.testing.assert_array_equal(done.omega, full.omega)
+    np.testing.assert_array_equal(done.energy["dissipated"], full.energy["dissipated"])
+    assert gd.load(path).complete

@@ -134,3 +134,18 @@ def test_cli_analyze_prints_a_table_with_units_and_writes_figures(tmp_path, caps
         assert word in out
     assert (tmp_path / "f" / "lissajous.png").exists()
     assert (tmp_path / "f" / "time_histories.pdf").exists()
+
+
+def test_sweep_grid_over_accelerations_and_frequencies(tmp_path):
+    res = gd.sweep(masses=[0.3], accelerations=[1.0, 2.0], frequencies=[0.0, 31.0],
+                   out=tmp_path / "grid.h5", overrides=FAST, analysis_cycles=3, workers=2,
+                   progress=False)
+    assert res.names == ["m0.3kg_a1_fauto", "m0.3kg_a1_f31Hz", "m0.3kg_a2_fauto", "m0.3kg_a2_f31Hz"]
+    s = res.summary
+    np.testing.assert_array_equal(s["base_acceleration"], [1, 1, 2, 2])
+    np.testing.assert_array_equal(s["frequency_requested"], [0, 31, 0, 31])
+    assert s["frequency"][1] == pytest.approx(31.0)
+    # twice the base acceleration, twice the response (at the same frequency, roughly linear)
+    assert 1.5 < s["X"][2] / s["X"][0] < 2.5
+    from granudamp.plotting import sweep_figures
+    assert len(sweep_figures(res.path, tmp_path / "f")) == 6
