@@ -149,3 +149,19 @@ def test_sweep_grid_over_accelerations_and_frequencies(tmp_path):
     assert 1.5 < s["X"][2] / s["X"][0] < 2.5
     from granudamp.plotting import sweep_figures
     assert len(sweep_figures(res.path, tmp_path / "f")) == 6
+
+
+def test_a_failing_case_is_reported_and_the_others_are_kept(tmp_path, capsys):
+    from granudamp.cli import main
+
+    out = tmp_path / "f.h5"
+    # a floor so soft that 9 rows of granules sink by more than r/2; one row does not
+    args = ["sweep", "--out", str(out), "--masses", "0.2 5", "--workers", "2",
+            "--analysis-cycles", "3", "--set", "contact.k_wall=1e4"]
+    for s in FAST:
+        args += ["--set", s]
+    assert main(args) == 1
+    err = capsys.readouterr().err
+    assert "case m5kg_a1_fauto failed" in err and "radius/2" in err
+    kept = gd.load_sweep(out)
+    assert kept.names == ["m0.2kg_a1_fauto"]

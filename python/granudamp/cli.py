@@ -138,11 +138,14 @@ def _sweep(args) -> int:
                 analysis_cycles=args.analysis_cycles or DEFAULT_ANALYSIS_CYCLES,
                 overwrite=args.overwrite, progress=True)
     print(f"{res.path}: {len(res.names)} cases ({len(res.computed)} computed now, "
-          f"{len(res.skipped)} already there)")
-    print(summary_table(res.summary))
-    if args.figures:
+          f"{len(res.skipped)} already there, {len(res.failed)} failed)")
+    if len(res.names):
+        print(summary_table(res.summary))
+    if args.figures and len(res.names):
         print(f"figures in {args.figures}/")
-    return 0
+    for name, msg in res.failed.items():
+        print(f"granudamp sweep: case {name} failed: {msg}", file=sys.stderr)
+    return 1 if res.failed else 0
 
 
 def summary_table(s) -> str:

@@ -76,6 +76,7 @@ class SweepResult:
     names: list = field(default_factory=list)
     computed: list = field(default_factory=list)   #: cases computed by this call
     skipped: list = field(default_factory=list)    #: cases found finished in the file
+    failed: dict = field(default_factory=dict)     #: case name -> error message (not in the file)
 
 
 def case_grid(base: Config, masses, accelerations, frequencies):
@@ -165,9 +166,15 @@ def sweep(case: str | Path | Config | None = None, *, masses: Sequence[float] = 
     # largest cases first: the slowest finish no later than the rest
     todo.sort(key=lambda n: -dict(cases)[n].granules.total_mass)
     bar = _bar(len(order), len(done), progress)
-    computed = []
+    computed, failed = [], {}
     try:
-        for record in _execute(todo, texts, analysis_cycles, workers, scheduler):
+        for name, record in _execute(todo, texts, analysis_cycles, workers, scheduler):
+            if isinstance(record, Exception):   # one failed case does not stop the others
+                failed[name] = f"{type(record).__name__}: {record}"
+                if bar is not None:
+                    bar.write(f"granudamp sweep: case {name} failed: {record}")
+                    bar.update(1)
+                continue
             _atomic_update(out, lambda f: _write_case(f, record, order))
             computed.append(record["name"])
             if bar is not None:
@@ -180,8 +187,9 @@ def sweep(case: str | Path | Config | None = None, *, masses: Sequence[float] = 
             bar.close()
     result = load_sweep(out)
     result.computed = computed
+    result.failed = failed
     result.skipped = [n for n in order if n in done]
-    if figures is not None:
+    if figures is not None and result.names:
         from .plotting import sweep_figures
 
         sweep_figures(out, figures)
@@ -210,33 +218,43 @@ def _split_override(s: str) -> tuple[str, str]:
 
 
 def _execute(todo, texts, analysis_cycles, workers, scheduler):
-    """Yield finished case records as they complete (local processes or Dask)."""
+    """Yield (name, record or the Exception it raised) as cases complete (local or Dask)."""
     if not todo:
         return
     if scheduler:
         from dask.distributed import Client, as_completed as dask_completed
 
         with Client(scheduler) as client:
-            futures = [client.submit(run_case, n, texts[n], analysis_cycles, key=f"granudamp-{n}",
-                                     pure=False) for n in todo]
+            futures = {client.submit(run_case, n, texts[n], analysis_cycles, key=f"granudamp-{n}",
+                                     pure=False): n for n in todo}
             try:
-                for fut in dask_completed(futures):
-                    yield fut.result()
+                for fut in dask_completed(list(futures)):
+                    yield futures[fut], _outcome(fut.result)
             finally:
-                client.cancel(futures)
+                client.cancel(list(futures))
         return
     nproc = workers or os.cpu_count() or 1
     if nproc == 1:
         for n in todo:
-            yield run_case(n, texts[n], analysis_cycles)
+            yield n, _outcome(lambda: run_case(n, texts[n], analysis_cycles))
         return
     pool = ProcessPoolExecutor(max_workers=min(nproc, len(todo)))
-    futures = [pool.submit(run_case, n, texts[n], analysis_cycles) for n in todo]
+    futures = {pool.submit(run_case, n, texts[n], analysis_cycles): n for n in todo}
     try:
         for fut in as_completed(futures):
-            yield fut.result()
+            yield futures[fut], _outcome(fut.result)
     finally:  # on Ctrl-C or an error: drop what has not started, do not wait for it
         pool.shutdown(wait=False, cancel_futures=True)
+
+
+def _outcome(get):
+    """The record, or the exception of a case that failed (Ctrl-C still stops the sweep)."""
+    try:
+        return get()
+    except KeyboardInterrupt:
+        raise
+    except Exception as exc:  # noqa: BLE001 - reported per case, the sweep goes on
+        return exc
 
 
 def _bar(total, initial, progress):
