@@ -56,7 +56,7 @@ module gd_config
     real(wp) :: ramp_cycles = 5.0_wp           !! smooth start over this many cycles [-]
     ! &run
     real(wp) :: dt = 0.0_wp                    !! [s]; 0: t_c/50 (MODEL.md Sect. 4)
-    integer :: cycles = 80                     !! excitation cycles [-]
+    integer :: cycles = 120                    !! excitation cycles [-]
     real(wp) :: duration = 0.0_wp              !! [s]; > 0 overrides cycles
     real(wp) :: settle_time = 0.2_wp           !! longest settling under gravity [s]; 0: none
     integer :: output_every = 0                !! steps per sample; 0: about 100 samples per cycle

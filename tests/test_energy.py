@@ -53,3 +53,20 @@ def test_input_work_is_the_base_force_times_base_velocity():
     assert np.abs(w_trap - res.energy["input"]).max() < 2e-3 * res.energy["input"][-1]
     d_trap = np.sum(0.5 * (C * xd[1:]**2 + C * xd[:-1]**2) * np.diff(res.t))
     assert d_trap == pytest.approx(res.energy["primary_damper"][-1], rel=2e-3)
+
+
+@pytest.mark.slow
+def test_full_default_run_closes_its_ledger_and_balances_per_cycle():
+    """The built-in default case at 5 kg, as the sweep runs it (120 cycles, about 80 s)."""
+    res = gd.simulate(gd.default_config(total_mass=5.0), progress=False)
+    e = res.energy
+    # RK4 through impacts: 2.8e-5 measured at dt = t_c/50 (README); 5e-5 leaves room for noise
+    assert np.abs(res.energy_residual()).max() < 5e-5 * e["input"][-1]
+    a = gd.analyze(res, cycles=60)
+    assert a.steady
+    # in steady state the stored energy is periodic: the base's work per cycle is dissipated
+    D = a.dissipation_per_cycle
+    total = D["primary_damper"] + sum(D[k] for k in ("normal_wall", "normal_granule",
+                                                     "friction_wall", "friction_granule"))
+    assert total == pytest.approx(D["input"], rel=0.03)
+    assert sum(a.xi_by_mechanism.values()) == pytest.approx(a.xi, rel=1e-12)

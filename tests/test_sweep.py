@@ -57,7 +57,10 @@ def test_default_case_is_installed_and_readable_by_the_solver(tmp_path):
     assert "&granules" in text and gd.Config.from_namelist(default_case_path()) == gd.Config()
     nml = tmp_path / "short.nml"
     # the solver reads the whole default case: validate through it with a 1-cycle copy
-    short = text.replace("cycles = 80", "cycles = 1").replace("total_mass = 5.0", "total_mass = 0.3")
+    import re
+
+    short = re.sub(r"\bcycles = \d+", "cycles = 1", text).replace("total_mass = 5.0", "total_mass = 0.3")
+    assert short != text
     nml.write_text(short)
     proc = subprocess.run([solver_path(), str(nml), str(tmp_path / "x.h5")], capture_output=True,
                           text=True)

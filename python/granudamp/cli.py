@@ -53,7 +53,7 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--set", action="append", default=[], metavar="SECTION.FIELD=VALUE",
                    help="override a case field, e.g. --set run.cycles=20 (repeatable)")
     s.add_argument("--analysis-cycles", type=int, default=None,
-                   help="whole cycles at the end of each run to analyse (default 40)")
+                   help="whole cycles at the end of each run to analyse (default 60)")
     s.add_argument("--overwrite", action="store_true", help="start a new file instead of resuming")
 
     pl = sub.add_parser("plot", help="redraw the sweep figures from a sweep file")

@@ -97,7 +97,7 @@ class Run:
     """Integration and sampling."""
 
     dt: float = _f(0.0, "s", "RK4 step; 0: Hertz contact time / 50 (MODEL.md Sect. 4)")
-    cycles: int = _f(80, "-", "excitation cycles to run (after settling)")
+    cycles: int = _f(120, "-", "excitation cycles to run (after settling)")
     duration: float = _f(0.0, "s", "> 0: run this long instead of `cycles`")
     settle_time: float = _f(0.2, "s", "longest settling under gravity before excitation; 0: none")
     output_every: int = _f(0, "-", "RK4 steps per sample; 0: about 100 samples per cycle")

@@ -42,7 +42,7 @@ __all__ = ["sweep", "default_case_path", "load_sweep", "SweepResult", "SUMMARY_C
 
 FORMAT = "granudamp-sweep"
 DEFAULT_MASSES = (1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0)
-DEFAULT_ANALYSIS_CYCLES = 40
+DEFAULT_ANALYSIS_CYCLES = 60
 SERIES_KEPT = ("t", "x_b", "x_m", "xdd_m", "F_gx")
 SERIES_UNITS = {"t": "s", "x_b": "m", "x_m": "m", "xdd_m": "m/s^2", "F_gx": "N"}
 #: summary columns and their units
