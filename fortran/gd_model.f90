@@ -17,7 +17,7 @@ module gd_model
   implicit none
   private
   public :: model_t, build_model, state_size, initial_state, rk4_step, integrate, settle
-  public :: record_sample
+  public :: record_sample, rebuild_pairs
   public :: series_names, energy_names, info_names, series_units, energy_units, info_units
   public :: granule_names, granule_units, model_info
   public :: n_series, n_energy, n_ledger, n_info

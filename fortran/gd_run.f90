@@ -4,8 +4,8 @@ module gd_run
   use gd_kinds, only: wp, i8
   use gd_errors, only: error_t, set_error, GD_BAD_INPUT
   use gd_config, only: config_t, read_config, int_str
-  use gd_model, only: model_t, build_model, state_size, integrate, record_sample, n_series, &
-    n_energy
+  use gd_model, only: model_t, build_model, state_size, integrate, record_sample, rebuild_pairs, &
+    n_series, n_energy
   implicit none
   private
   public :: advance, load_case
@@ -34,6 +34,9 @@ contains
     integer :: s
     allocate (work(size(y), 4), g(m%n, 6))
     ndone = 0
+    ! a general pair list is made from the positions (a state edited by hand may bring none)
+    if (m%general) call rebuild_pairs(m, y, pairs, np, err)
+    if (err%code /= 0) return
     do s = 1, nsamp
       if (every > 0) call integrate(m, y, pairs, np, istep, every, .false., work, err)
       if (err%code /= 0) return

@@ -155,3 +155,18 @@ def test_an_interrupted_run_saved_to_hdf5_resumes_from_the_file(tmp_path):
     np.testing.assert_array_equal(done.omega, full.omega)
     np.testing.assert_array_equal(done.energy["dissipated"], full.energy["dissipated"])
     assert gd.load(path).complete
+
+
+def test_a_hand_made_state_without_a_pair_list_gets_one():
+    cfg = gd.default_config(total_mass=0.6)
+    cfg.run.cycles = 1
+    cfg.run.settle_time = 0.01
+    st = gd.initial_state(cfg, settle=True)
+    bare = st.copy()
+    bare.pairs, bare.xi_pair = None, None          # as a user would build it from positions
+    bare.xi_pair = None
+    a = gd.simulate(cfg, st, progress=False)
+    b = gd.simulate(cfg, bare, progress=False)
+    assert a.energy["contact"][0] > 0
+    np.testing.assert_allclose(b.energy["contact"][0], a.energy["contact"][0], rtol=1e-12)
+    np.testing.assert_allclose(b.x_m, a.x_m, rtol=1e-9, atol=1e-15)
