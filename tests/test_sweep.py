@@ -116,7 +116,9 @@ def test_dask_cluster_gives_the_local_results(tmp_path, reference):
 def test_figures_are_redrawn_from_the_file_alone(tmp_path, reference):
     from granudamp.cli import main
 
-    assert main(["plot", str(reference.path), "--figures", str(tmp_path / "figs")]) == 0
+    assert main(["plot", str(reference.path), "--figures", str(tmp_path / "figs"), "--loops"]) == 0
+    for name in reference.names:
+        assert (tmp_path / "figs" / name / "lissajous.png").stat().st_size > 5000
     for stem in ("fig5_damping_ratio_relative_mass", "fig6_relative_and_equivalent_mass",
                  "xi_by_mechanism"):
         for ext in ("png", "pdf"):

@@ -59,6 +59,8 @@ def _parser() -> argparse.ArgumentParser:
     pl = sub.add_parser("plot", help="redraw the sweep figures from a sweep file")
     pl.add_argument("file")
     pl.add_argument("--figures", default="figures", help="output folder (default: figures)")
+    pl.add_argument("--loops", action="store_true",
+                    help="also each case's Lissajous loops and time histories (figures/<case>/)")
 
     sub.add_parser("cases", help="print the path of the built-in default case")
     return p
@@ -169,9 +171,14 @@ def summary_table(s) -> str:
 
 
 def _plot(args) -> int:
-    from .plotting import sweep_figures
+    from .plotting import case_figures, sweep_figures
+    from .sweep import load_sweep
 
-    for p in sweep_figures(args.file, args.figures):
+    paths = sweep_figures(args.file, args.figures)
+    if args.loops:
+        for name in load_sweep(args.file).names:
+            paths += case_figures(args.file, name, Path(args.figures) / name)
+    for p in paths:
         print(f"wrote {p}")
     return 0
 

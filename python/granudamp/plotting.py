@@ -8,7 +8,7 @@ import numpy as np
 
 from .analysis import MECHANISMS, mean_cycle
 
-__all__ = ["analysis_figures", "sweep_figures"]
+__all__ = ["analysis_figures", "sweep_figures", "case_figures"]
 
 LABELS = {"primary_damper": "primary damper C", "normal_wall": "normal damping, walls",
           "normal_granule": "normal damping, granule pairs", "friction_wall": "friction, walls",
@@ -73,7 +73,7 @@ def analysis_figures(a, directory, result=None) -> list[Path]:
     axes[0].set_ylabel("x [um]")
     axes[1].plot(t, s["xdd_m"], lw=0.8, color="C1")
     axes[1].set_ylabel("xdd_m [m/s^2]")
-    if result is not None:
+    if result is not None:  # anything with t and F_gx arrays
         sel = (result.t >= t[0]) & (result.t <= t[-1])
         axes[2].plot(result.t[sel], result.F_gx[sel], lw=0.8, color="C2")
     axes[2].set_ylabel("F_gx, granules on container [N]")
@@ -164,3 +164,24 @@ def _legend(ax, ax2):
     h1, l1 = ax.get_legend_handles_labels()
     h2, l2 = ax2.get_legend_handles_labels()
     ax.legend(h1 + h2, l1 + l2, fontsize=8, loc="upper left")
+
+
+def case_figures(path, name, directory) -> list[Path]:
+    """The Lissajous and time-history figures of one sweep case, from the sweep file alone."""
+    from types import SimpleNamespace
+
+    import h5py
+
+    from .analysis import analyze_signals
+
+    with h5py.File(path, "r") as f:
+        if name not in f.get("cases", {}):
+            raise ValueError(f"{path} has no case {name!r} (it has: {', '.join(f['cases'])})")
+        g = f["cases"][name]
+        ser = {k: g["series"][k][()] for k in g["series"]}
+        at = dict(g.attrs)
+    whole = int(np.floor((ser["t"][-1] - ser["t"][0]) * at["omega"] / (2 * np.pi) * (1 + 1e-12)))
+    a = analyze_signals(ser["t"], ser["x_b"], ser["x_m"], ser["xdd_m"], mass=at["mass"],
+                        stiffness=at["stiffness"], omega=at["omega"], total_mass=at["total_mass"],
+                        cycles=max(1, min(int(at["cycles_used"]), whole)))
+    return analysis_figures(a, directory, SimpleNamespace(t=ser["t"], F_gx=ser["F_gx"]))

@@ -101,7 +101,8 @@ def run_case(name: str, text: str, analysis_cycles: int) -> dict:
     if not res.complete:  # interrupted (Ctrl-C reaches the workers too): nothing to keep
         raise KeyboardInterrupt(f"case {name} was interrupted")
     a = analyze(res, cycles=min(analysis_cycles, _whole_cycles(res)))
-    sel = (res.t >= a.window[0] - 1e-12) & (res.t <= a.window[1] + 1e-12)
+    k0 = max(int(np.searchsorted(res.t, a.window[0])) - 1, 0)   # one sample before the window
+    sel = np.arange(res.t.size) >= k0
     return {
         "name": name, "namelist": text,
         "number": res.info["number"], "frequency": res.info["frequency"],
