@@ -213,6 +213,8 @@ def _attr_str(v) -> str:
 def load(path: str | Path) -> Result:
     """Read a result file written by :meth:`Result.to_hdf5` or ``granudamp-solve``."""
     path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such result file")
     with h5py.File(path, "r") as f:
         fmt = _attr_str(f.attrs.get("format", b""))
         if fmt != FORMAT:

@@ -368,6 +368,8 @@ def _write_summary(f: h5py.File, order: list) -> None:
 def load_sweep(path: str | Path) -> SweepResult:
     """Read the summary of a sweep file."""
     path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such sweep file")
     with h5py.File(path, "r") as f:
         if f.attrs.get("format") != FORMAT:
             raise ValueError(f"{path} is not a granudamp sweep file")
