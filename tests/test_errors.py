@@ -68,21 +68,29 @@ def test_non_finite_state_is_reported_not_propagated():
         gd.simulate(cfg, st, progress=False)
 
 
-def test_interrupted_run_returns_its_samples_and_resumes_to_the_same_numbers():
+def short_case_and_its_full_run():
     cfg = gd.default_config(total_mass=0.4)
     cfg.run.cycles = 3
     cfg.run.settle_time = 0.01
-    full = gd.simulate(cfg, progress=False)
+    return cfg, gd.simulate(cfg, progress=False)
 
+
+def interrupted_run(cfg, after_chunks):
+    """The run as Ctrl-C leaves it after `after_chunks` kernel chunks (a progress callback raises)."""
     calls = []
 
-    def stop_after_two(done, total):
+    def stop(done, total):
         calls.append(done)
-        if len(calls) == 2:
+        if len(calls) == after_chunks:
             raise KeyboardInterrupt
 
     with pytest.warns(RuntimeWarning, match="interrupted"):
-        part = gd.simulate(cfg, progress=stop_after_two)
+        return gd.simulate(cfg, progress=stop)
+
+
+def test_interrupted_run_returns_its_samples_and_resumes_to_the_same_numbers():
+    cfg, full = short_case_and_its_full_run()
+    part = interrupted_run(cfg, 2)
     assert part.interrupted and not part.complete
     k = len(part.t)
     assert 1 < k < len(full.t)
@@ -134,19 +142,8 @@ def test_ctrl_c_returns_the_partial_result_instead_of_killing_python(tmp_path):
 
 
 def test_an_interrupted_run_saved_to_hdf5_resumes_from_the_file(tmp_path):
-    cfg = gd.default_config(total_mass=0.4)
-    cfg.run.cycles = 3
-    cfg.run.settle_time = 0.01
-    full = gd.simulate(cfg, progress=False)
-    calls = []
-
-    def stop(done, total):
-        calls.append(done)
-        if len(calls) == 3:
-            raise KeyboardInterrupt
-
-    with pytest.warns(RuntimeWarning):
-        part = gd.simulate(cfg, progress=stop)
+    cfg, full = short_case_and_its_full_run()
+    part = interrupted_run(cfg, 3)
     path = part.to_hdf5(tmp_path / "part.h5")
     assert gd.load(path).interrupted
     done = gd.resume(path, progress=False)
