@@ -39,7 +39,7 @@ def test_rigidly_attached_mass_and_damping_are_recovered_exactly(m_a, ratio):
     assert a.X == pytest.approx(X, rel=1e-9)
     assert a.theta == pytest.approx(np.arctan2(C_t * w, K), rel=1e-6)
     assert a.steady and abs(a.drift) < 1e-9
-    assert a.cycles_used == 10
+    assert a.cycles_used == 12 and a.transient_cycles == 0   # every whole cycle: nothing drifts
 
 
 @pytest.mark.parametrize("spc,t_start", [(37.31, 0.0), (100.0, 0.0123), (23.9, 1.0 / 7), (1001.7, 3e-4)])
@@ -67,10 +67,14 @@ def test_drifting_amplitude_is_reported_not_averaged():
     t, xb, xm, xddm, w, X = linear_sdof(1.0, 100.0, 1.0, cycles=12)
     grow = 1 + 0.05 * t / t[-1]
     a = analyze_signals(t, xb, xb + (xm - xb) * grow, xddm * grow, mass=M, stiffness=K, omega=w,
-                        total_mass=2.0)
+                        total_mass=2.0, cycles=10)
     assert not a.steady
     assert a.drift > 0.03
     assert "NOT steady" in str(a.steady)
+    # the automatic window cannot find a steady part either: it says so
+    auto = analyze_signals(t, xb, xb + (xm - xb) * grow, xddm * grow, mass=M, stiffness=K,
+                           omega=w, total_mass=2.0)
+    assert not auto.steady and auto.drift > 0.01
 
 
 def test_bad_signals_get_a_clear_error():

@@ -1,6 +1,7 @@
-"""The paper's analysis (its Sect. 4, MODEL.md Sect. 5), one step further.
+"""The paper's analysis (its Sect. 4, MODEL.md Sect. 5), with error bars.
 
-Over the last N whole excitation cycles:
+Over whole excitation cycles (by default every cycle after the ramp, less the
+start-up transient found by MSER):
 
 * ``x = x_m - x_b``; ``X`` and ``A_m`` are the fundamental amplitudes of ``x``
   and ``xdd_m``; ``f_i = -(M + m_eq) xdd_m`` (paper Eq. 5).
@@ -10,12 +11,16 @@ Over the last N whole excitation cycles:
 * ``m_rel = m - m_eq``; ``W_f`` = loop area of ``f_i`` against ``x`` per cycle;
   ``C_eq = W_f / (pi w X^2)``; ``xi = C_eq / (2 sqrt((M + m_eq) K))`` (Eqs. 10-12).
 
-Whole cycles for any sampling: each signal is fitted over the window, by linear
-least squares, with a mean, a linear drift and harmonics 1..H of the excitation
-frequency (H up to 20, below the Nyquist limit of the sampling).  Variances,
-covariances and the loop area are then integrals of the fitted series over
-whole periods, exact for any signal the series represents, whatever the
-number of samples per period or the phase of the first sample.
+Whole cycles for any sampling: each cycle is fitted by linear least squares
+with a mean, a linear drift and harmonics 1..H of the excitation frequency
+(H up to 20, at least two samples per coefficient).  Variances, covariances
+and the loop area of a cycle are then integrals of its fitted series over the
+period, exact for any signal the series represents, whatever the number of
+samples per period or the phase of the first sample.  The estimates are
+functions of the cycle means of these per-cycle integrals, so each one gets a
+standard error from their scatter, with the correlation between successive
+cycles accounted for (:mod:`granudamp.statistics`: delta method, integrated
+autocorrelation time).  ``X`` is the RMS over cycles of the fundamental amplitude.
 
 Beyond the paper, :func:`analyze` splits the granular part of ``xi`` by
 mechanism using the energy ledger of a simulation.
@@ -27,6 +32,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .statistics import autocorrelation_time, estimate_with_error, mser_truncation
+
 __all__ = ["Analysis", "analyze", "analyze_signals", "mean_cycle", "MECHANISMS",
            "STEADY_TOLERANCE"]
 
@@ -35,7 +42,6 @@ MECHANISMS = ("normal_wall", "normal_granule", "friction_wall", "friction_granul
 #: relative change of the cycle amplitude over the analysed cycles below which a run is steady
 STEADY_TOLERANCE = 0.01
 MAX_HARMONICS = 20
-DEFAULT_CYCLES = 10
 
 
 @dataclass
@@ -86,25 +92,46 @@ class Analysis:
     mass: float          #: M [kg]
     stiffness: float     #: K [N/m]
     theta: float = float("nan")  #: phase lead of f_i (i.e. of -xdd_m) over x, Eq. 7 [rad]
-    harmonics: int = 1           #: harmonics used in the fit
+    harmonics: int = 1           #: harmonics used in the per-cycle fits
     window: tuple = (0.0, 0.0)   #: analysed time window [s]
+    # one standard error of each estimate, from the per-cycle scatter and its correlation
+    m_eq_error: float = float("nan")   #: [kg]
+    m_rel_error: float = float("nan")  #: [kg] (= m_eq_error: m is exact)
+    xi_error: float = float("nan")     #: [-]
+    C_eq_error: float = float("nan")   #: [N s/m]
+    W_f_error: float = float("nan")    #: [J]
+    X_error: float = float("nan")      #: [m]
+    correlation_cycles: float = float("nan")  #: integrated autocorrelation time of xi [cycles]
+    transient_cycles: int = 0          #: leading whole cycles dropped as transient (MSER)
     #: t, x, xdd_m, f_i in the window; fit_x, fit_xdd_m: harmonic coefficients (cos_1, sin_1, ...)
     signals: dict = field(default_factory=dict, repr=False)
     # energy split, from a simulation's ledger (empty for measured signals)
     dissipation_per_cycle: dict = field(default_factory=dict)  #: [J] by mechanism
     xi_by_mechanism: dict = field(default_factory=dict)        #: [-], sums to xi
+    xi_by_mechanism_error: dict = field(default_factory=dict)  #: [-], one standard error each
     xi_energy: float = float("nan")   #: xi from the ledger's input per cycle (check) [-]
+    xi_energy_error: float = float("nan")  #: [-]
     rotational_share: float = float("nan")  #: rotational / total granule kinetic energy [-]
 
     @property
     def drift(self) -> float:
         return self.steady.drift
 
+    @property
+    def relative_xi_error(self) -> float:
+        """xi_error / xi [-]: the precision reached."""
+        return float(self.xi_error / abs(self.xi)) if self.xi else float("nan")
+
     def table(self) -> list[tuple[str, float, str]]:
         rows = [("total_mass", self.total_mass, "kg"), ("m_eq", self.m_eq, "kg"),
-                ("m_rel", self.m_rel, "kg"), ("xi", self.xi, "-"), ("C_eq", self.C_eq, "N s/m"),
+                ("m_eq_error", self.m_eq_error, "kg"), ("m_rel", self.m_rel, "kg"),
+                ("m_rel_error", self.m_rel_error, "kg"), ("xi", self.xi, "-"),
+                ("xi_error", self.xi_error, "-"), ("C_eq", self.C_eq, "N s/m"),
+                ("C_eq_error", self.C_eq_error, "N s/m"),
                 ("W_f", self.W_f, "J/cycle"), ("X", self.X, "m"), ("A_m", self.A_m, "m/s^2"),
                 ("frequency", self.omega / (2 * np.pi), "Hz"), ("cycles_used", self.cycles_used, "-"),
+                ("transient_cycles", self.transient_cycles, "-"),
+                ("correlation_cycles", self.correlation_cycles, "cycles"),
                 ("drift", self.steady.drift, "-"), ("drift_error", self.steady.drift_error, "-"),
                 ("fluctuation", self.steady.fluctuation, "-")]
         for k, v in self.xi_by_mechanism.items():
@@ -121,13 +148,17 @@ class Analysis:
 
 
 def analyze_signals(t, x_b, x_m, xdd_m, *, mass, stiffness, omega, total_mass,
-                    cycles=None) -> Analysis:
-    """Analyse measured or simulated signals (SI units) over the last whole cycles.
+                    cycles=None, start=None) -> Analysis:
+    """Analyse measured or simulated signals (SI units) over whole cycles, with errors.
 
     t [s], x_b [m] base displacement, x_m [m] and xdd_m [m/s^2] of the primary
     mass; mass M [kg], stiffness K [N/m], omega [rad/s] the excitation circular
-    frequency, total_mass m [kg] of granules; cycles: how many whole cycles at
-    the end (default: the last 10, or all there are).
+    frequency, total_mass m [kg] of granules.  cycles: None (default) analyses
+    every whole cycle after `start` [s] (default: the first sample) less the
+    start-up transient found by MSER; an integer analyses the last `cycles`.
+    Every estimate carries one standard error (``*_error``) from the scatter of
+    the per-cycle values, with their correlation over cycles accounted for
+    (:mod:`granudamp.statistics`).
     """
     t = _array("t", t)
     arrays = {"x_b": _array("x_b", x_b), "x_m": _array("x_m", x_m), "xdd_m": _array("xdd_m", xdd_m)}
@@ -143,13 +174,16 @@ def analyze_signals(t, x_b, x_m, xdd_m, *, mass, stiffness, omega, total_mass,
         raise ValueError("t must be strictly increasing with at least two samples")
 
     period = 2 * np.pi / omega
-    span = t[-1] - t[0]
+    # the automatic window starts at `start`; an explicit number of cycles may reach before it
+    first = t[0] if start is None or cycles is not None else max(float(start), t[0])
+    span = t[-1] - first
     available = int(np.floor(span / period * (1 + 1e-12)))
     if available < 1:
-        raise ValueError(f"the signals span {span:.6g} s, less than one excitation period "
-                         f"({period:.6g} s): at least one whole cycle is needed")
+        after = f" after t = {first:.6g} s (the excitation ramp)" if first > t[0] else ""
+        raise ValueError(f"the signals span {max(span, 0.0):.6g} s{after}, less than one "
+                         f"excitation period ({period:.6g} s): at least one whole cycle is needed")
     if cycles is None:
-        n_cyc = min(DEFAULT_CYCLES, available)
+        n_cyc = available
     else:
         n_cyc = int(cycles)
         if n_cyc < 1 or n_cyc != cycles:
@@ -159,49 +193,41 @@ def analyze_signals(t, x_b, x_m, xdd_m, *, mass, stiffness, omega, total_mass,
                              f"{available} whole cycles")
     t1 = t[-1]
     t0 = t1 - n_cyc * period
-    sel = t >= t0 - 1e-12 * period
-    tw = t[sel]
-    spc = tw.size / n_cyc  # samples per cycle
-    H = int(min(MAX_HARMONICS, np.floor((spc - 1) / 2) - 1))
-    if H < 1:
-        raise ValueError(f"only {spc:.3g} samples per cycle: at least 5 are needed to fit "
-                         "the fundamental")
-    x = arrays["x_m"][sel] - arrays["x_b"][sel]
-    acc = arrays["xdd_m"][sel]
-
-    basis = _basis(tw, omega, H, t0, t1)
-    cx = _fit(basis, x)
-    ca = _fit(basis, acc)
-    X = float(np.hypot(cx[2], cx[3]))
-    A_m = float(np.hypot(ca[2], ca[3]))
-    if not X > 0:
+    x_all = arrays["x_m"] - arrays["x_b"]
+    table, coef_x, coef_a, H = _cycle_table(t, x_all, arrays["xdd_m"], omega, t0, n_cyc)
+    transient = 0
+    if cycles is None:   # MSER on the amplitude and on the two headline estimates
+        transient = _transient_cycles(table, mass, stiffness, omega)
+        table, coef_x, coef_a = table[transient:], coef_x[transient:], coef_a[transient:]
+        n_cyc -= transient
+        t0 += transient * period
+    est = _estimates(table, mass, stiffness, omega, total_mass, coef_x, coef_a)
+    if not est["X"] > 0:
         raise ValueError("the relative displacement x = x_m - x_b has zero amplitude: "
                          "nothing to analyse")
-    var_x = _cov(cx, cx)
-    cov_ax = _cov(ca, cx)
-    if cov_ax == 0:
+    if est["cov_ax"] == 0:
         raise ValueError("xdd_m is uncorrelated with x: the equivalent mass is undefined")
-    Mt = -stiffness * var_x / cov_ax          # M + m_eq
-    m_eq = Mt - mass
-    # loop area per cycle: closed integral of f_i dx = -(M + m_eq) * integral of xdd_m dx
-    W_f = -Mt * _loop(ca, cx)
-    C_eq = W_f / (np.pi * omega * X**2)
-    xi = C_eq / (2 * np.sqrt(Mt * stiffness)) if Mt > 0 else float("nan")
-    # Eq. 7: phase lead of f_i = -(M + m_eq) xdd_m over x; cos(theta) = K X / ((M + m_eq) A_m)
-    phase_x = np.arctan2(cx[2], cx[3])        # x ~ X sin(w t + phase_x)
-    phase_a = np.arctan2(-ca[2], -ca[3])      # -xdd_m ~ A sin(w t + phase_a)
-    theta = float(np.mod(phase_a - phase_x + np.pi, 2 * np.pi) - np.pi)
-
-    amps = np.array([_cycle_amplitude(tw, x, omega, t0 + k * period, t0 + (k + 1) * period)
-                     for k in range(n_cyc)])
-    steady = _steadiness(amps)
-    return Analysis(m_eq=float(m_eq), m_rel=float(total_mass - m_eq), xi=float(xi),
-                    C_eq=float(C_eq), W_f=float(W_f), X=X, A_m=A_m, omega=float(omega),
-                    total_mass=float(total_mass), cycles_used=n_cyc, steady=steady,
-                    mass=float(mass), stiffness=float(stiffness), theta=theta, harmonics=H,
-                    window=(float(t0), float(t1)),
+    errors, taus = {}, {}
+    for key in ("m_eq", "xi", "C_eq", "W_f", "X"):
+        _, errors[key], taus[key] = estimate_with_error(
+            lambda q, key=key: _estimates(q[None, :], mass, stiffness, omega, total_mass)[key],
+            table)
+    sel = t >= t0 - 1e-12 * period
+    tw, x, acc = t[sel], x_all[sel], arrays["xdd_m"][sel]
+    Mt = mass + est["m_eq"]
+    amps = np.sqrt(table[:, _COL["P"]])
+    return Analysis(m_eq=est["m_eq"], m_rel=float(total_mass - est["m_eq"]), xi=est["xi"],
+                    C_eq=est["C_eq"], W_f=est["W_f"], X=est["X"], A_m=est["A_m"],
+                    omega=float(omega), total_mass=float(total_mass), cycles_used=n_cyc,
+                    steady=_steadiness(amps), mass=float(mass), stiffness=float(stiffness),
+                    theta=est["theta"], harmonics=H, window=(float(t0), float(t1)),
+                    m_eq_error=errors["m_eq"], m_rel_error=errors["m_eq"],
+                    xi_error=errors["xi"], C_eq_error=errors["C_eq"], W_f_error=errors["W_f"],
+                    X_error=errors["X"], correlation_cycles=taus["xi"],
+                    transient_cycles=transient,
                     signals={"t": tw, "x": x, "xdd_m": acc, "f_i": -Mt * acc,
-                             "fit_x": cx[2:], "fit_xdd_m": ca[2:]})
+                             "fit_x": coef_x.mean(axis=0), "fit_xdd_m": coef_a.mean(axis=0),
+                             "cycles": table, "cycle_start": t0 + period * np.arange(n_cyc)})
 
 
 def mean_cycle(a: Analysis, points: int = 400):
@@ -216,6 +242,9 @@ def mean_cycle(a: Analysis, points: int = 400):
 def analyze(result, cycles=None) -> Analysis:
     """Analyse a simulation :class:`~granudamp.Result`, with the energy split by mechanism.
 
+    cycles: None (default) analyses every whole cycle after the excitation ramp
+    less the transient (MSER); an integer, the last `cycles` whole cycles.
+
     Identity (stated and tested): the primary damper's share of Eq. 12 is
     ``xi_C = C / (2 sqrt((M + m_eq) K))`` (its loop area is pi C w X^2 for
     harmonic x); the granular part ``xi - xi_C`` is split over the mechanisms
@@ -224,27 +253,45 @@ def analyze(result, cycles=None) -> Analysis:
     ``xi - xi_C``.  ``xi_energy`` is the same damping ratio from the ledger's
     input work per cycle, ``W_in / (2 pi w X^2 sqrt((M + m_eq) K))``: it
     matches ``xi`` when the loop area and the ledger agree (steady state).
+    Each of them has its standard error in ``xi_by_mechanism_error`` and
+    ``xi_energy_error``.
     """
     cfg, info = result.config, result.info
-    a = analyze_signals(result.t, result.x_b, result.x_m, result.xdd_m,
-                        mass=cfg.primary.mass, stiffness=cfg.primary.stiffness,
-                        omega=info["omega"], total_mass=info["total_mass"], cycles=cycles)
-    t0, t1 = a.window
-    n_cyc = a.cycles_used
+    M, K, w = cfg.primary.mass, cfg.primary.stiffness, info["omega"]
+    a = analyze_signals(result.t, result.x_b, result.x_m, result.xdd_m, mass=M, stiffness=K,
+                        omega=w, total_mass=info["total_mass"], cycles=cycles,
+                        start=info.get("ramp_time", 0.0))
+    period = 2 * np.pi / w
+    edges = np.append(a.signals["cycle_start"], a.window[1])
     e = result.energy
-    per_cycle = {k: float(np.interp(t1, result.t, e[k]) - np.interp(t0, result.t, e[k])) / n_cyc
-                 for k in ("input", "primary_damper", *MECHANISMS)}
-    Mt = a.mass + a.m_eq
-    denom = 2 * np.sqrt(Mt * a.stiffness) if Mt > 0 else float("nan")
-    xi_C = cfg.primary.damping / denom
-    granular = sum(per_cycle[k] for k in MECHANISMS)
-    split = {"primary_damper": float(xi_C)}
-    for k in MECHANISMS:
-        split[k] = float((a.xi - xi_C) * per_cycle[k] / granular) if granular > 0 else 0.0
-    a.dissipation_per_cycle = per_cycle
-    a.xi_by_mechanism = split
-    a.xi_energy = float(per_cycle["input"] / (np.pi * a.omega * a.X**2) / denom)
-    sel = (result.t >= t0) & (result.t <= t1)
+    keys = ("input", "primary_damper", *MECHANISMS)
+    ledger = np.column_stack([np.diff(np.interp(edges, result.t, e[k])) for k in keys])
+    table = np.column_stack([a.signals["cycles"], ledger])
+    nq = a.signals["cycles"].shape[1]
+    col = {k: nq + i for i, k in enumerate(keys)}
+    C = cfg.primary.damping
+
+    def parts(q):
+        est = _estimates(q[None, :nq], M, K, w, a.total_mass)
+        Mt = M + est["m_eq"]
+        denom = 2 * np.sqrt(Mt * K) if Mt > 0 else float("nan")
+        granular = sum(q[col[k]] for k in MECHANISMS)
+        out = {"primary_damper": C / denom}
+        for k in MECHANISMS:
+            out[k] = (est["xi"] - C / denom) * q[col[k]] / granular if granular > 0 else 0.0
+        X2 = q[_COL["P"]]
+        out["xi_energy"] = q[col["input"]] / (np.pi * w * X2) / denom
+        return out
+
+    names = ("primary_damper", *MECHANISMS, "xi_energy")
+    values, errors = {}, {}
+    for k in names:
+        values[k], errors[k], _ = estimate_with_error(lambda q, k=k: parts(q)[k], table)
+    a.dissipation_per_cycle = {k: float(v) for k, v in zip(keys, ledger.mean(axis=0))}
+    a.xi_by_mechanism = {k: float(values[k]) for k in names[:-1]}
+    a.xi_by_mechanism_error = {k: float(errors[k]) for k in names[:-1]}
+    a.xi_energy, a.xi_energy_error = float(values["xi_energy"]), float(errors["xi_energy"])
+    sel = (result.t >= a.window[0] - 1e-9 * period) & (result.t <= a.window[1])
     ke_t = np.mean(e["kinetic_translation"][sel])
     ke_r = np.mean(e["kinetic_rotation"][sel])
     a.rotational_share = float(ke_r / (ke_t + ke_r)) if ke_t + ke_r > 0 else float("nan")
@@ -261,34 +308,78 @@ def _array(name, a) -> np.ndarray:
     return a
 
 
-def _basis(t, omega, H, t0, t1):
-    """Columns: 1, (t - t_mid)/T_window, cos(k w t), sin(k w t) for k = 1..H."""
-    tau = (t - 0.5 * (t0 + t1)) / (t1 - t0)
-    cols = [np.ones_like(t), tau]
-    for k in range(1, H + 1):
-        cols += [np.cos(k * omega * t), np.sin(k * omega * t)]
-    return np.column_stack(cols)
+#: columns of the per-cycle table: var(x), cov(xdd_m, x), closed integral of xdd_m dx,
+#: |fundamental of x|^2, |fundamental of xdd_m|^2, and the two fundamentals (cos, sin)
+_COL = {"V": 0, "Q": 1, "L": 2, "P": 3, "A": 4, "xc": 5, "xs": 6, "ac": 7, "as": 8}
 
 
-def _fit(basis, y):
-    coef, *_ = np.linalg.lstsq(basis, y, rcond=None)
-    return coef
+def _cycle_table(t, x, acc, omega, t0, n_cyc):
+    """Fit each whole cycle with a mean, a drift and harmonics 1..H; one row per cycle.
 
-
-def _cov(ca, cb):
-    """Covariance over whole periods of the harmonic parts: sum (a_k b_k + c_k d_k) / 2."""
-    return float(np.dot(ca[2:], cb[2:]) / 2)
-
-
-def _loop(ca, cx):
-    """Closed integral over one period of a dx, for a = sum p_k cos + q_k sin, x likewise.
-
-    x' = sum k w (-a_k sin + b_k cos); the period integral is pi * sum k (p_k b_k - q_k a_k).
+    H is the same for every cycle: the most harmonics for which the fit of the
+    sparsest cycle has at least twice as many samples as coefficients.
     """
-    p, q = ca[2::2], ca[3::2]
-    a, b = cx[2::2], cx[3::2]
-    k = np.arange(1, len(p) + 1)
-    return float(np.pi * np.sum(k * (p * b - q * a)))
+    period = 2 * np.pi / omega
+    edges = t0 + period * np.arange(n_cyc + 1)
+    eps = 1e-9 * period
+    lo = np.searchsorted(t, edges[:-1] - eps, side="left")
+    hi = np.searchsorted(t, edges[1:] + eps, side="right")
+    n_min = int((hi - lo).min())
+    H = int(min(MAX_HARMONICS, np.floor((n_min / 2 - 2) / 2)))
+    if H < 1:
+        raise ValueError(f"only {n_min} samples in a cycle: at least 8 are needed to fit "
+                         "the fundamental of every cycle")
+    k = np.arange(1, H + 1)
+    table = np.empty((n_cyc, len(_COL)))
+    cx_all = np.empty((n_cyc, 2 * H))
+    ca_all = np.empty((n_cyc, 2 * H))
+    for c in range(n_cyc):
+        tc = t[lo[c]:hi[c]]
+        tau = (tc - 0.5 * (edges[c] + edges[c + 1])) / period
+        ph = omega * np.outer(tc, k)
+        basis = np.column_stack([np.ones_like(tc), tau, np.cos(ph), np.sin(ph)])
+        coef, *_ = np.linalg.lstsq(basis, np.column_stack([x[lo[c]:hi[c]], acc[lo[c]:hi[c]]]),
+                                   rcond=None)
+        px, qx = coef[2:2 + H, 0], coef[2 + H:, 0]     # x ~ sum px cos + qx sin
+        pa, qa = coef[2:2 + H, 1], coef[2 + H:, 1]
+        table[c] = [np.dot(px, px) / 2 + np.dot(qx, qx) / 2,          # var(x) over the cycle
+                    np.dot(pa, px) / 2 + np.dot(qa, qx) / 2,          # cov(xdd_m, x)
+                    np.pi * np.sum(k * (pa * qx - qa * px)),          # closed integral xdd_m dx
+                    px[0] ** 2 + qx[0] ** 2, pa[0] ** 2 + qa[0] ** 2,
+                    px[0], qx[0], pa[0], qa[0]]
+        cx_all[c, 0::2], cx_all[c, 1::2] = px, qx
+        ca_all[c, 0::2], ca_all[c, 1::2] = pa, qa
+    return table, cx_all, ca_all, H
+
+
+def _estimates(table, mass, stiffness, omega, total_mass, coef_x=None, coef_a=None) -> dict:
+    """The paper's estimates (Eqs. 5-12) from the cycle means of the per-cycle table."""
+    q = np.asarray(table).mean(axis=0)
+    V, Q, L, P, A = (q[_COL[k]] for k in ("V", "Q", "L", "P", "A"))
+    Mt = -stiffness * V / Q if Q != 0 else float("nan")   # M + m_eq: no inclination
+    W_f = -Mt * L                                         # closed integral of f_i dx
+    C_eq = W_f / (np.pi * omega * P) if P > 0 else float("nan")
+    xi = C_eq / (2 * np.sqrt(Mt * stiffness)) if Mt > 0 else float("nan")
+    # Eq. 7: phase lead of f_i = -(M + m_eq) xdd_m over x; x ~ X sin(w t + phase_x)
+    phase_x = np.arctan2(q[_COL["xc"]], q[_COL["xs"]])
+    phase_a = np.arctan2(-q[_COL["ac"]], -q[_COL["as"]])
+    theta = float(np.mod(phase_a - phase_x + np.pi, 2 * np.pi) - np.pi)
+    return {"m_eq": float(Mt - mass), "W_f": float(W_f), "C_eq": float(C_eq), "xi": float(xi),
+            "X": float(np.sqrt(max(P, 0.0))), "A_m": float(np.sqrt(max(A, 0.0))),
+            "theta": theta, "cov_ax": float(Q)}
+
+
+def _transient_cycles(table, mass, stiffness, omega) -> int:
+    """Leading cycles to drop: the largest MSER truncation of the per-cycle amplitude,
+    M + m_eq and xi (a series that is constant to round-off has no transient)."""
+    if len(table) < 8:
+        return 0
+    rows = [_estimates(table[k:k + 1], mass, stiffness, omega, 0.0) for k in range(len(table))]
+    series = [np.sqrt(table[:, _COL["P"]]), np.array([r["m_eq"] + mass for r in rows]),
+              np.array([r["xi"] for r in rows])]
+    cuts = [mser_truncation(s) for s in series
+            if np.all(np.isfinite(s)) and np.ptp(s) > 1e-9 * np.abs(s).max()]
+    return max(cuts, default=0)
 
 
 def _steadiness(amps: np.ndarray) -> Steadiness:
@@ -300,20 +391,11 @@ def _steadiness(amps: np.ndarray) -> Steadiness:
     k = np.arange(n, dtype=float)
     slope, icpt = np.polyfit(k, amps, 1)
     drift = float(slope * (n - 1) / mean)
-    if n > 2:
+    if n > 2:   # the slope's standard error, widened by the residuals' correlation time
         resid = amps - (slope * k + icpt)
         se = np.sqrt(np.sum(resid**2) / (n - 2) / np.sum((k - k.mean()) ** 2))
-        err = float(se * (n - 1) / mean)
+        err = float(se * np.sqrt(autocorrelation_time(resid)) * (n - 1) / mean)
     else:
         err = float("nan")
     bound = STEADY_TOLERANCE if not np.isfinite(err) else max(STEADY_TOLERANCE, 2 * err)
     return Steadiness(bool(abs(drift) <= bound), drift, STEADY_TOLERANCE, amps, err, fluct)
-
-
-def _cycle_amplitude(t, x, omega, ta, tb):
-    sel = (t >= ta - 1e-9 * (tb - ta)) & (t <= tb + 1e-9 * (tb - ta))
-    if sel.sum() < 4:
-        return float("nan")
-    B = np.column_stack([np.ones(sel.sum()), np.cos(omega * t[sel]), np.sin(omega * t[sel])])
-    c = _fit(B, x[sel])
-    return float(np.hypot(c[1], c[2]))

@@ -1,0 +1,98 @@
+"""Error bars that mean what they say: Monte Carlo calibration on wandering records.
+
+A granular bed's cycles scatter and are correlated over several cycles.  The
+synthetic records here have the same character: the attached mass, the
+damping and the amplitude of a linear system wander as AR(1) processes with a
+correlation time of several cycles.  Over many independent records, the
+standard errors that the analysis reports must match the scatter of its
+estimates (and the naive i.i.d. error, which ignores the correlation, must not).
+"""
+
+import numpy as np
+import pytest
+
+from granudamp.analysis import analyze_signals
+from granudamp.statistics import autocorrelation_time, mean_error, mser_truncation
+
+M, K = 20.0, 7.1e5
+W = 2 * np.pi * 27.0
+
+
+def ar1(rng, n, tau_c):
+    """Stationary AR(1) with unit variance and correlation time tau_c (rho = exp(-1/tau_c))."""
+    rho = np.exp(-1.0 / tau_c)
+    z = np.empty(n)
+    z[0] = rng.standard_normal()
+    for k in range(1, n):
+        z[k] = rho * z[k - 1] + np.sqrt(1 - rho**2) * rng.standard_normal()
+    return z
+
+
+def wandering_record(rng, cycles, tau_c, spc=40):
+    """x, xdd_m of M + m_a(t), C(t) with m_a, C, amplitude and phase wandering over cycles."""
+    T = 2 * np.pi / W
+    t = np.arange(int(cycles * spc) + 1) * T / spc
+    centres = (np.arange(cycles + 2) - 0.5) * T
+    z = [np.interp(t, centres, ar1(rng, cycles + 2, tau_c)) for _ in range(4)]
+    m_a = 2.0 + 1.0 * z[0]
+    C = 150.0 * (1 + 0.3 * z[1])
+    X = 2e-4 * (1 + 0.1 * z[2])
+    phase = W * t + 0.1 * z[3]
+    x = X * np.sin(phase)
+    xd = X * W * np.cos(phase)
+    xddm = -(K * x + C * xd) / (M + m_a)
+    xb = -(1.0 / W**2) * np.sin(W * t)
+    noise = 0.005 * rng.standard_normal((2, t.size))
+    return t, xb, x + xb + noise[0] * 2e-4, xddm * (1 + 0 * t) + noise[1] * np.abs(xddm).max()
+
+
+def test_reported_errors_match_the_scatter_of_the_estimates_under_correlation():
+    rng = np.random.default_rng(20261214)
+    records, cycles, tau_c = 200, 150, 3.0     # tau_int of the AR(1) = (1 + rho)/(1 - rho) = 6.1
+    est = {"m_eq": [], "xi": []}
+    err = {"m_eq": [], "xi": []}
+    for _ in range(records):
+        a = analyze_signals(*wandering_record(rng, cycles, tau_c), mass=M, stiffness=K, omega=W,
+                            total_mass=5.0, cycles=cycles)
+        for k in est:
+            est[k].append(getattr(a, k))
+            err[k].append(getattr(a, f"{k}_error"))
+    for k in est:
+        e, s = np.array(est[k]), np.array(err[k])
+        scatter = np.std(e, ddof=1)
+        ratio = scatter / np.sqrt(np.mean(s**2))
+        # 200 records: the scatter itself is known to +-5 %; the errors must be honest to +-20 %
+        assert 0.8 < ratio < 1.25, (k, ratio)
+        # +-2 errors cover less than 95 %: the error is itself estimated from about N/b = 5
+        # independent batches, and Student's t with 4 degrees of freedom covers 88 % at 2
+        covered = np.mean(np.abs(e - e.mean()) <= 2 * s)
+        assert 0.84 <= covered <= 0.99, (k, covered)
+
+
+def test_the_calibration_test_would_catch_errors_that_ignore_the_correlation():
+    """The i.i.d. error of the same per-cycle series is too small by about sqrt(tau) here."""
+    rng = np.random.default_rng(5)
+    u = np.array([ar1(rng, 150, 3.0).mean() for _ in range(300)])
+    naive = np.mean([np.std(ar1(rng, 150, 3.0), ddof=1) / np.sqrt(150) for _ in range(300)])
+    assert np.std(u) / naive > 1.8          # the true error is ~2.5x the naive one
+    honest = np.sqrt(np.mean([mean_error(ar1(rng, 150, 3.0))[0] ** 2 for _ in range(300)]))
+    assert 0.8 < np.std(u) / honest < 1.25
+
+
+def test_autocorrelation_time_of_ar1_and_white_noise():
+    rng = np.random.default_rng(1)
+    white = [autocorrelation_time(rng.standard_normal(2000)) for _ in range(20)]
+    assert np.mean(white) == pytest.approx(1.0, abs=0.15)
+    rho = np.exp(-1 / 3.0)
+    taus = [autocorrelation_time(ar1(rng, 5000, 3.0)) for _ in range(20)]
+    assert np.mean(taus) == pytest.approx((1 + rho) / (1 - rho), rel=0.1)
+
+
+def test_mser_cuts_a_decaying_transient_and_nothing_from_a_steady_record():
+    rng = np.random.default_rng(3)
+    k = np.arange(200)
+    steady = 1 + 0.05 * rng.standard_normal(200)
+    assert mser_truncation(steady) < 20
+    decaying = steady + 2.0 * np.exp(-k / 8.0)      # settled after about 40 cycles
+    d = mser_truncation(decaying)
+    assert 25 <= d <= 60
