@@ -17,12 +17,15 @@ incdir_numpy = run_command(py, ['-c', 'import numpy; print(numpy.get_include())'
   check: true).stdout().strip()
 incdir_f2py = run_command(py, ['-c', 'import numpy.f2py; print(numpy.f2py.get_include())'],
   check: true).stdout().strip()
-inc_np = include_directories(incdir_numpy, incdir_f2py)
+# as compile arguments, not include_directories(): a virtual environment inside the
+# checkout (.venv) puts these headers in the source tree, where meson refuses absolute paths
+np_dep = declare_dependency(compile_args: ['-I' + incdir_numpy, '-I' + incdir_f2py])
 
 # ---- the kernel: physics only, no I/O library
 kernel_lib = static_library('granudamp_kernel',
   'fortran/gd_kinds.f90',
   'fortran/gd_errors.f90',
+  'fortran/gd_system.f90',
   'fortran/gd_contact.f90',
   'fortran/gd_config.f90',
   'fortran/gd_model.f90',
@@ -41,10 +44,9 @@ kernel_wrap = custom_target('_kernelmodule',
 py.extension_module('_kernel',
   'fortran/gd_api.f90', kernel_wrap,
   incdir_f2py / 'fortranobject.c',
-  include_directories: inc_np,
   link_with: kernel_lib,
   fortran_args: kernel_args,
-  dependencies: py_dep,
+  dependencies: [py_dep, np_dep],
   link_language: 'fortran',
   install: true,
   subdir: 'granudamp',

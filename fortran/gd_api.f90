@@ -26,6 +26,26 @@ subroutine gd_prepare(text, info, ierr, msg)
   ierr = err%code; msg = err%message
 end subroutine gd_prepare
 
+!> What a run of the case `text` is about to do, in one line (granudamp-solve prints it too).
+subroutine gd_plan(text, plan, ierr, msg)
+  use gd_errors, only: error_t
+  use gd_config, only: config_t, read_config
+  use gd_model, only: model_t, build_model, plan_text
+  implicit none
+  character(len=*), intent(in) :: text
+  character(len=512), intent(out) :: plan
+  integer, intent(out) :: ierr
+  character(len=512), intent(out) :: msg
+  type(config_t) :: cfg
+  type(model_t) :: m
+  type(error_t) :: err
+  plan = ''
+  call read_config(text, cfg, err)
+  if (err%code == 0) call build_model(cfg, m, err)
+  if (err%code == 0) plan = plan_text(m)
+  ierr = err%code; msg = err%message
+end subroutine gd_plan
+
 !> Space-separated names: which = 'series', 'energy', 'info', 'granules', or one of
 !! these with '_units' appended for their SI units.
 subroutine gd_names(which, names)
@@ -111,23 +131,24 @@ subroutine gd_settle(text, ny, cap, y, pairs, np, t_used, ierr, msg)
   ierr = err%code; msg = err%message
 end subroutine gd_settle
 
-!> Advance `nsamp` samples of `every` steps each from step `istep`; see gd_run.
-subroutine gd_advance(text, ny, cap, n, nsamp, every, y, pairs, np, istep, series, energy, &
-                      gran, n_violations, ndone, ierr, msg)
+!> Advance `nsamp` samples of `every` steps each from step `istep`, keeping the
+!! granule snapshots of the samples from index `sample0` on into `gran`; see gd_run.
+subroutine gd_advance(text, ny, cap, n, nsamp, ngran, every, sample0, y, pairs, np, istep, &
+                      series, energy, gran, n_violations, ndone, ierr, msg)
   use gd_kinds, only: i8
   use gd_errors, only: error_t, set_error, GD_BAD_INPUT
   use gd_model, only: model_t
   use gd_run, only: advance, load_case
   implicit none
   character(len=*), intent(in) :: text
-  integer, intent(in) :: ny, cap, n, nsamp, every
+  integer, intent(in) :: ny, cap, n, nsamp, ngran, every, sample0
   double precision, intent(inout) :: y(ny)
   integer, intent(inout) :: pairs(2, cap)
   integer, intent(inout) :: np
   integer(kind=8), intent(inout) :: istep
   double precision, intent(inout) :: series(nsamp, 8)
   double precision, intent(inout) :: energy(nsamp, 14)
-  double precision, intent(inout) :: gran(nsamp, n, 6)
+  double precision, intent(inout) :: gran(ngran, n, 6)
   integer, intent(inout) :: n_violations
   integer, intent(out) :: ndone
   integer, intent(out) :: ierr
@@ -141,8 +162,8 @@ subroutine gd_advance(text, ny, cap, n, nsamp, every, y, pairs, np, istep, serie
     'the granule arrays have the wrong size for this case')
   if (err%code == 0) then
     step = istep
-    call advance(m, y, pairs, np, step, nsamp, every, series, energy, gran, n_violations, &
-                 ndone, err)
+    call advance(m, y, pairs, np, step, nsamp, every, sample0, series, energy, gran, &
+                 n_violations, ndone, err)
     istep = step
   end if
   ierr = err%code; msg = err%message

@@ -9,7 +9,8 @@ module gd_config
   use gd_errors, only: error_t, set_error, GD_BAD_INPUT, msg_len
   implicit none
   private
-  public :: config_t, read_config, write_config, real_str, int_str, name_len, path_len
+  public :: config_t, read_config, write_config, real_str, int_str, bytes_text, duration_text
+  public :: name_len, path_len
 
   integer, parameter :: name_len = 32
   integer, parameter :: path_len = 1024
@@ -64,6 +65,7 @@ module gd_config
     real(wp) :: gravity = 9.81_wp              !! g [m/s^2]
     ! &output
     character(len=path_len) :: file = 'granudamp_run.h5'  !! HDF5 result of granudamp-solve
+    integer :: granule_every = 1               !! keep granule snapshots every N samples; 0: none
   end type config_t
 
   character(len=*), parameter :: groups = 'primary container granules contact excitation run output'
@@ -144,30 +146,82 @@ contains
     end do
   end subroutine split_lines
 
-  !> An unknown group would be skipped silently by the namelist reader: reject it.
+  !> The namelist reader skips what it does not know and stops at the end of the text
+  !! without a word, so the structure is checked first: at least one group, each group
+  !! known, given once and closed by '/' (outside quotes and comments).
   subroutine check_groups(lines, err)
     character(len=*), intent(in) :: lines(:)
     type(error_t), intent(inout) :: err
-    integer :: k, i, j
+    integer :: k, i, j, found
+    logical :: open_group, seen(7)
     character(len=line_len) :: s
-    character(len=name_len) :: g
+    character(len=name_len) :: g, current
+    character :: quote
+    found = 0; open_group = .false.; seen = .false.; quote = ' '; current = ''
     do k = 1, size(lines)
-      s = adjustl(lines(k))
-      if (s(1:1) /= '&' .and. s(1:1) /= '$') cycle
-      i = 2
-      j = scan(s(i:), ' /')
-      if (j == 0) then
-        g = lower(s(i:))
-      else
-        g = lower(s(i:i + j - 2))
-      end if
-      if (len_trim(g) == 0 .or. lower(trim(g)) == 'end') cycle
-      if (index(' '//groups//' ', ' '//trim(g)//' ') == 0) then
-        call set_error(err, GD_BAD_INPUT, 'unknown namelist group &'//trim(g)// &
-          ' (allowed: &primary, &container, &granules, &contact, &excitation, &run, &output)')
-        return
-      end if
+      s = lines(k)
+      i = 1
+      do while (i <= len_trim(s))
+        if (quote /= ' ') then                    ! inside a string
+          if (s(i:i) == quote) quote = ' '
+        else if (s(i:i) == "'" .or. s(i:i) == '"') then
+          quote = s(i:i)
+        else if (s(i:i) == '!') then              ! a comment, to the end of the line
+          exit
+        else if ((s(i:i) == '&' .or. s(i:i) == '$') .and. i < len_trim(s)) then
+          j = scan(s(i + 1:)//' ', ' /') - 1
+          g = lower(s(i + 1:i + j))
+          if (trim(g) == 'end') then              ! &end closes a group, as '/' does
+            open_group = .false.
+          else
+            if (open_group) then
+              call set_error(err, GD_BAD_INPUT, 'namelist group &'//trim(current)// &
+                ' is not closed with ''/'' before &'//trim(g)//' begins')
+              return
+            end if
+            j = group_index(g)
+            if (j == 0) then
+              call set_error(err, GD_BAD_INPUT, 'unknown namelist group &'//trim(g)// &
+                ' (allowed: &primary, &container, &granules, &contact, &excitation, &run, &output)')
+              return
+            end if
+            if (seen(j)) then
+              call set_error(err, GD_BAD_INPUT, 'namelist group &'//trim(g)// &
+                ' appears more than once (give each group once)')
+              return
+            end if
+            seen(j) = .true.; open_group = .true.; current = g; found = found + 1
+          end if
+          i = i + len_trim(g)
+        else if (s(i:i) == '/' .and. open_group) then
+          open_group = .false.
+        end if
+        i = i + 1
+      end do
     end do
+    if (open_group) then
+      call set_error(err, GD_BAD_INPUT, 'namelist group &'//trim(current)// &
+        ' is not closed with ''/'' (the text ends inside it)')
+    else if (found == 0) then
+      call set_error(err, GD_BAD_INPUT, 'no namelist group in the text: a case is made of'// &
+        ' groups such as "&granules total_mass = 5.0 /" (allowed: &primary, &container,'// &
+        ' &granules, &contact, &excitation, &run, &output)')
+    end if
+  contains
+    integer function group_index(name)
+      character(len=*), intent(in) :: name
+      integer :: a, b, w
+      group_index = 0
+      a = 1
+      do w = 1, 7
+        b = index(groups(a:)//' ', ' ') + a - 2
+        if (trim(name) == groups(a:b)) then
+          group_index = w
+          return
+        end if
+        a = b + 2
+      end do
+    end function group_index
   end subroutine check_groups
 
   !> Turn the reader's status into one clear sentence naming the group.
@@ -346,18 +400,19 @@ contains
     character(len=*), intent(in), optional :: lines(:)   !! read from these
     integer, intent(in), optional :: unit                !! or write to this unit
     character(len=path_len) :: file
+    integer :: granule_every
     integer :: ios
     character(len=msg_len) :: iomsg
-    namelist /output/ file
-    file = cfg%file
+    namelist /output/ file, granule_every
+    file = cfg%file; granule_every = cfg%granule_every
     iomsg = ''
     if (present(unit)) then
       write (unit, nml=output)
       return
     end if
     read (lines, nml=output, iostat=ios, iomsg=iomsg)
-    call nml_status('output', 'file', ios, iomsg, err)
-    cfg%file = file
+    call nml_status('output', 'file, granule_every', ios, iomsg, err)
+    cfg%file = file; cfg%granule_every = granule_every
   end subroutine group_output
 
   ! ---------------------------------------------------------------- text helpers
@@ -417,6 +472,36 @@ contains
       read (t, *) read_real
     end function read_real
   end function real_str
+
+  !> A memory size for messages: '3.2 GB', '410 MB' (decimal units).
+  function bytes_text(b) result(s)
+    real(wp), intent(in) :: b   !! [B]
+    character(len=:), allocatable :: s
+    if (b >= huge(1.0_wp)) then
+      s = 'no limit'
+    else if (b >= 1.0e9_wp) then
+      s = real_str(real(nint(b/1.0e8_wp), wp)/10.0_wp)//' GB'
+    else
+      s = real_str(real(max(1, nint(b/1.0e6_wp)), wp))//' MB'
+    end if
+  end function bytes_text
+
+  !> A wall time for messages: '45 s', '3 min 20 s', '2.5 h', '12 days'.
+  function duration_text(t) result(s)
+    real(wp), intent(in) :: t   !! [s]
+    character(len=:), allocatable :: s
+    if (.not. t < 8.64e9_wp) then
+      s = 'more than 100000 days'
+    else if (t < 60.0_wp) then
+      s = real_str(real(nint(max(t, 1.0_wp)), wp))//' s'
+    else if (t < 3600.0_wp) then
+      s = int_str(int(t/60.0_wp))//' min '//int_str(nint(t - 60.0_wp*int(t/60.0_wp)))//' s'
+    else if (t < 86400.0_wp) then
+      s = real_str(real(nint(t/360.0_wp), wp)/10.0_wp)//' h'
+    else
+      s = real_str(real(nint(t/8640.0_wp), wp)/10.0_wp)//' days'
+    end if
+  end function duration_text
 
   function int_str(i) result(s)
     integer, intent(in) :: i

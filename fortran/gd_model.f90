@@ -10,7 +10,8 @@
 module gd_model
   use gd_kinds, only: wp, i8, pi
   use gd_errors, only: error_t, set_error, GD_BAD_INPUT, GD_UNSTABLE, GD_BLOWUP
-  use gd_config, only: config_t, real_str, int_str
+  use gd_config, only: config_t, real_str, int_str, bytes_text, duration_text
+  use gd_system, only: available_memory
   use gd_contact, only: contact_t, normal_force, friction_force, effective_modulus, &
     hertz_stiffness, collision, damping_for_restitution, LAW_LINEAR, LAW_HERTZ, &
     FRICTION_SGN, FRICTION_REGULARIZED, FRICTION_HISTORY, tangential_force, project_history
@@ -19,13 +20,19 @@ module gd_model
   public :: model_t, build_model, state_size, initial_state, rk4_step, integrate, settle
   public :: record_sample, rebuild_pairs
   public :: series_names, energy_names, info_names, series_units, energy_units, info_units
-  public :: granule_names, granule_units, model_info
+  public :: granule_names, granule_units, model_info, plan_text
   public :: n_series, n_energy, n_ledger, n_info
 
   integer, parameter :: n_ledger = 6
   integer, parameter :: n_series = 8
   integer, parameter :: n_energy = 14
-  integer, parameter :: n_info = 27
+  integer, parameter :: n_info = 31
+  !> Automatic time step: the Hertz contact time over this many steps (benchmarks/bench_timestep.py)
+  real(wp), parameter :: steps_per_contact = 50.0_wp
+  real(wp), parameter :: max_granules = 1.0e8_wp   !! the state vector's index must fit an integer
+  real(wp), parameter :: max_steps = 1.0e15_wp     !! step counter of a run
+  real(wp), parameter :: cost_per_contact = 8.5e-9_wp   !! wall time of one contact evaluation [s]
+  real(wp), parameter :: cost_per_distance = 2.0e-9_wp  !! one pair distance of the search [s]
 
   !> Names (and order) of the sampled columns; the units are in `series_units`.
   character(len=*), parameter :: series_names = 't x_b xd_b xdd_b x_m xd_m xdd_m F_gx'
@@ -38,11 +45,12 @@ module gd_model
   character(len=*), parameter :: granule_units = 'm m rad m/s m/s rad/s'
   !> c_* is [N s/m] for damping_law 'linear' and [N s/m^1.25] for 'hertz'.
   character(len=*), parameter :: info_units = '- - - kg kg*m^2 kg N/m^1.5 N/m^1.5 '// &
-    'N*s/m^p N*s/m^p - - s s s rad/s Hz s - - - - m/s m N/m N/m -'
+    'N*s/m^p N*s/m^p - - s s s rad/s Hz s - - - - m/s m N/m N/m - - - B s'
   character(len=*), parameter :: info_names = 'number columns rows particle_mass '// &
     'particle_inertia total_mass k_wall k_granule c_wall c_granule alpha_wall alpha_granule '// &
     'contact_time dt dt_stable omega frequency ramp_time nsteps output_every nsamples '// &
-    'pair_capacity impact_velocity lid_height kt_wall kt_granule state_size'
+    'pair_capacity impact_velocity lid_height kt_wall kt_granule state_size '// &
+    'granule_every granule_samples memory_estimate wall_time_estimate'
 
   !> Everything the equations of motion need, derived once from a `config_t`.
   type :: model_t
@@ -60,7 +68,11 @@ module gd_model
     real(wp) :: dt, dt_stable, t_c, v_impact   !! [s], [s], [s], [m/s]
     integer(i8) :: nsteps
     integer :: every, nsamples
+    integer :: granule_every = 1        !! granule snapshots every N samples (0: none)
+    integer :: granule_samples = 0      !! snapshots kept over the run
     real(wp) :: settle_time
+    real(wp) :: memory = 0.0_wp         !! memory the run needs [B]
+    real(wp) :: wall_estimate = 0.0_wp  !! estimated wall time on one core [s]
   end type model_t
 
 contains
@@ -79,6 +91,7 @@ contains
     type(model_t), intent(out) :: m
     type(error_t), intent(inout) :: err
     real(wp) :: e_w, e_g, t_c_w, t_c_g, period, t_total, xi0, lam
+    real(wp) :: n_real, samples_real, snapshots_real, ny_real
     call positive('primary.mass', cfg%mass, 'kg')
     call positive('primary.stiffness', cfg%stiffness, 'N/m')
     call nonneg('primary.damping', cfg%damping, 'N s/m')
@@ -155,10 +168,17 @@ contains
     m%I_p = 0.5_wp*m%m_p*cfg%radius**2
     m%g = cfg%gravity
     if (cfg%number >= 0) then
-      m%n = cfg%number
+      n_real = real(cfg%number, wp)
     else
-      m%n = nint(cfg%total_mass/m%m_p)
+      n_real = cfg%total_mass/m%m_p
     end if
+    if (.not. (m%m_p > 0.0_wp .and. m%I_p > 0.0_wp .and. n_real < max_granules)) then
+      call bad('granules: '//trim(granule_count_text())//' is more than the '// &
+        real_str(max_granules)//' granules a case can hold; lower granules.total_mass'// &
+        ' or granules.number, or raise granules.radius')
+      return
+    end if
+    m%n = nint(n_real)
     m%q = cfg%columns
     m%rows = (m%n + m%q - 1)/m%q
     if (m%n > 0 .and. cfg%width < 2.0_wp*cfg%radius*min(m%q, m%n)) call bad( &
@@ -247,7 +267,7 @@ contains
         return
       end if
     else if (m%n > 0) then
-      m%dt = min(m%t_c/50.0_wp, 0.5_wp*m%dt_stable, period/2000.0_wp)
+      m%dt = min(m%t_c/steps_per_contact, 0.5_wp*m%dt_stable, period/2000.0_wp)
     else
       m%dt = min(period/2000.0_wp, 0.5_wp*m%dt_stable)
     end if
@@ -256,15 +276,51 @@ contains
     else
       t_total = cfg%cycles*period
     end if
+    ! the run ends at its configured duration (the last sample interval may be shorter);
+    ! the automatic sampling is about 100 samples per cycle, or per run if that is shorter
+    if (.not. (t_total/m%dt < max_steps)) then
+      call bad('run: '//real_str(t_total)//' s in steps of '//real_str(m%dt)//' s is '// &
+        real_str(t_total/m%dt)//' steps, more than '//real_str(max_steps)// &
+        '; lower run.cycles or run.duration, or raise run.dt')
+      return
+    end if
     m%nsteps = max(1_i8, nint(t_total/m%dt, i8))
     if (cfg%output_every > 0) then
       m%every = cfg%output_every
     else
-      m%every = max(1, nint(period/m%dt/100.0_wp))
+      m%every = int(max(1.0_wp, min(real(huge(1), wp), &
+        real(nint(min(period, t_total)/m%dt/100.0_wp, i8), wp))))
     end if
-    m%nsamples = int((m%nsteps + m%every - 1)/m%every) + 1
-    m%nsteps = int(m%nsamples - 1, i8)*m%every
+    samples_real = real((m%nsteps + m%every - 1)/m%every, wp) + 1.0_wp
+    if (cfg%granule_every < 0) call bad('output.granule_every = '// &
+      int_str(cfg%granule_every)//' is not allowed: it must be >= 0 (0: no granule snapshots)')
+    m%granule_every = cfg%granule_every
+    if (m%granule_every > 0) then
+      snapshots_real = real(ceiling(samples_real/m%granule_every), wp)
+    else
+      snapshots_real = 0.0_wp
+    end if
     m%settle_time = cfg%settle_time
+    ! memory: state, RK4 stages and scratch, pair list; samples (Python keeps a second copy
+    ! of the granule snapshots while it hands them over)  [B]
+    ny_real = 2.0_wp + 16.0_wp*m%n + n_ledger + m%cap
+    m%memory = 8.0_wp*(8.0_wp*ny_real + 2.0_wp*m%cap + samples_real*(n_series + n_energy) + &
+      2.0_wp*6.0_wp*m%n*snapshots_real)
+    if (samples_real > real(huge(1), wp) .or. m%memory > available_memory()) then
+      call bad('this case needs about '//trim(bytes_text(m%memory))//' of memory ('// &
+        int_str(m%n)//' granules, '//real_str(samples_real)//' samples, '// &
+        real_str(snapshots_real)//' granule snapshots) and this machine has '// &
+        trim(bytes_text(available_memory()))//' available; lower granules.total_mass or'// &
+        ' granules.number, or run.cycles or run.duration, or raise run.output_every or'// &
+        ' output.granule_every')
+      return
+    end if
+    m%nsamples = int(samples_real)
+    m%granule_samples = int(snapshots_real)
+    ! wall time: contact evaluations (pairs ~ 2n, walls 3n, 4 stages a step) and the
+    ! brute-force pair search at each sample (n^2/2 distances)  [s]
+    m%wall_estimate = (real(m%nsteps, wp) + m%settle_time/m%dt)*4.0_wp*5.0_wp*m%n* &
+      cost_per_contact + samples_real*0.5_wp*real(m%n, wp)**2*cost_per_distance
 
   contains
 
@@ -306,6 +362,15 @@ contains
       character(len=*), intent(in) :: message
       call set_error(err, GD_BAD_INPUT, message)
     end subroutine bad
+    function granule_count_text() result(s)
+      character(len=200) :: s
+      if (cfg%number >= 0) then
+        s = 'number = '//int_str(cfg%number)
+      else
+        s = 'total_mass = '//real_str(cfg%total_mass)//' kg is '//real_str(n_real)// &
+          ' granules of '//real_str(m%m_p)//' kg'
+      end if
+    end function granule_count_text
     subroutine positive(field, x, unit)
       character(len=*), intent(in) :: field, unit
       real(wp), intent(in) :: x
@@ -379,8 +444,20 @@ contains
       m%wall%k, m%gran%k, m%wall%c, m%gran%c, m%wall%alpha, m%gran%alpha, m%t_c, m%dt, &
       m%dt_stable, m%omega, m%omega/(2.0_wp*pi), m%t_ramp, real(m%nsteps, wp), &
       real(m%every, wp), real(m%nsamples, wp), real(m%cap, wp), m%v_impact, &
-      merge(m%lid, 0.0_wp, m%has_lid), m%wall%kt, m%gran%kt, real(state_size(m), wp)]
+      merge(m%lid, 0.0_wp, m%has_lid), m%wall%kt, m%gran%kt, real(state_size(m), wp), &
+      real(m%granule_every, wp), real(m%granule_samples, wp), m%memory, m%wall_estimate]
   end function model_info
+
+  !> What a run is about to do, in one line: granules, steps, samples, memory, wall time.
+  function plan_text(m) result(s)
+    type(model_t), intent(in) :: m
+    character(len=:), allocatable :: s
+    s = int_str(m%n)//' granules, '//real_str(real(m%nsteps, wp))//' RK4 steps of '// &
+      real_str(m%dt)//' s ('//real_str(m%nsteps*m%dt)//' s at '// &
+      real_str(m%omega/(2.0_wp*pi))//' Hz), '//int_str(m%nsamples)//' samples, '// &
+      int_str(m%granule_samples)//' granule snapshots, about '//bytes_text(m%memory)// &
+      '; estimated wall time '//duration_text(m%wall_estimate)//' on one core'
+  end function plan_text
 
   !> The paper's grid: rows from the bottom, q columns centred in the container,
   !! pitch 2r, no overlap; everything at rest; ledger and slip springs zero.
@@ -737,8 +814,12 @@ contains
     end function steps_valid
   end subroutine integrate
 
-  !> Settle under gravity in the resting container until the granules' kinetic
-  !! energy is below 1e-8 of n m_p g r (or settle_time has passed); ledger reset.
+  !> Settle under gravity in the resting container (MODEL.md Sect. 4); ledger reset.
+  !!
+  !! Done when the granules' kinetic energy has stayed below 1e-8 of n m_p g r for a
+  !! whole `settle_window`, checked 40 times a window: a bed still ringing in its
+  !! slowest mode passes through low kinetic energy twice a period but cannot stay
+  !! there for two periods, so it cannot stop on a turning point.  At most settle_time.
   subroutine settle(m, y, pairs, np, t_used, err)
     type(model_t), intent(in) :: m
     real(wp), intent(inout) :: y(:)
@@ -746,26 +827,45 @@ contains
     real(wp), intent(out) :: t_used   !! settling time actually used [s]
     type(error_t), intent(inout) :: err
     real(wp), allocatable :: work(:, :)
-    integer(i8) :: kmax, k, dummy
+    integer(i8) :: kmax, k, quiet, dummy
     integer :: check
-    real(wp) :: tol
+    real(wp) :: tol, window
     t_used = 0.0_wp
     if (m%n == 0 .or. m%settle_time <= 0.0_wp) return
     allocate (work(size(y), 4))
     kmax = max(1_i8, nint(m%settle_time/m%dt, i8))
-    check = int(max(1_i8, min(kmax/200, int(0.001_wp/m%dt, i8))))
+    window = settle_window(m)
+    check = int(max(1_i8, min(kmax, nint(window/40.0_wp/m%dt, i8))))
     tol = 1.0e-8_wp*m%n*m%m_p*max(m%g, 1.0_wp)*m%r
-    k = 0; dummy = 0
+    k = 0; quiet = 0; dummy = 0
     do while (k < kmax)
       call integrate(m, y, pairs, np, dummy, int(min(int(check, i8), kmax - k)), .true., work, err)
       if (err%code /= 0) return
       k = k + check
-      if (kinetic_granules(m, y) < tol .and. k*m%dt > 0.005_wp) exit
+      if (kinetic_granules(m, y) < tol) then
+        quiet = quiet + check
+      else
+        quiet = 0
+      end if
+      if (quiet*m%dt >= window) exit
     end do
     t_used = min(k, kmax)*m%dt
     y(1:2) = 0.0_wp
     y(3 + 6*m%n:2 + 6*m%n + n_ledger) = 0.0_wp
   end subroutine settle
+
+  !> Twice the period of the bed's slowest vertical mode [s]: a column of `rows` granules
+  !! on the Hertz contact stiffness at the top (the softest, under one granule's weight),
+  !! period (2 rows + 1) pi sqrt(m_p/k_lin) of a fixed-free chain; at least 2 ms,
+  !! at most a quarter of settle_time.
+  pure real(wp) function settle_window(m) result(w)
+    type(model_t), intent(in) :: m
+    real(wp) :: delta, k_lin
+    delta = (m%m_p*max(m%g, 1.0_wp)/m%gran%k)**(2.0_wp/3.0_wp)
+    k_lin = 1.5_wp*m%gran%k*sqrt(delta)
+    w = 2.0_wp*(2.0_wp*m%rows + 1.0_wp)*pi*sqrt(m%m_p/k_lin)
+    w = min(max(w, 2.0e-3_wp), 0.25_wp*m%settle_time)
+  end function settle_window
 
   pure real(wp) function kinetic_granules(m, y)
     type(model_t), intent(in) :: m

@@ -13,38 +13,54 @@ module gd_run
 contains
 
   !> Take `every` RK4 steps and record a sample, `nsamp` times (every = 0: record
-  !! the current state once per sample).  Excitation time t = istep*dt exactly.
-  !! On error `ndone` tells how many samples were recorded before it.
-  subroutine advance(m, y, pairs, np, istep, nsamp, every, series, energy, gran, n_violations, &
-                     ndone, err)
+  !! the current state once per sample).  The run ends at step m%nsteps: the last
+  !! interval is shorter when the run is not a whole number of intervals, and no
+  !! sample is taken past the end.  Excitation time t = istep*dt exactly.
+  !! Granule snapshots are kept for the samples whose index in the run (0-based,
+  !! `sample0` for the first one of this call) is a multiple of m%granule_every,
+  !! in the rows of `gran` in order.  On error `ndone` tells how many samples were
+  !! recorded before it.
+  subroutine advance(m, y, pairs, np, istep, nsamp, every, sample0, series, energy, gran, &
+                     n_violations, ndone, err)
     type(model_t), intent(in) :: m
     real(wp), intent(inout) :: y(:)
     integer, intent(inout) :: pairs(:, :)      !! (2, cap) pair list
     integer, intent(inout) :: np               !! pairs in use
     integer(i8), intent(inout) :: istep
     integer, intent(in) :: nsamp, every
+    integer, intent(in) :: sample0             !! index in the run of the first sample
     real(wp), intent(inout) :: series(:, :)    !! (nsamp, n_series)
     real(wp), intent(inout) :: energy(:, :)    !! (nsamp, n_energy)
-    real(wp), intent(inout) :: gran(:, :, :)   !! (nsamp, n, 6)
+    real(wp), intent(inout) :: gran(:, :, :)   !! (snapshots of this call, n, 6)
     integer, intent(inout) :: n_violations
     integer, intent(out) :: ndone
     type(error_t), intent(inout) :: err
     real(wp), allocatable :: work(:, :), g(:, :)
     real(wp) :: row_s(n_series), row_e(n_energy)
-    integer :: s
+    integer :: s, kept
     allocate (work(size(y), 4), g(m%n, 6))
+    kept = 0
     ndone = 0
     ! a general pair list is made from the positions (a state edited by hand may bring none)
     if (m%general) call rebuild_pairs(m, y, pairs, np, err)
     if (err%code /= 0) return
     do s = 1, nsamp
-      if (every > 0) call integrate(m, y, pairs, np, istep, every, .false., work, err)
+      if (every > 0) then
+        if (istep >= m%nsteps) return
+        call integrate(m, y, pairs, np, istep, int(min(int(every, i8), m%nsteps - istep)), &
+                       .false., work, err)
+      end if
       if (err%code /= 0) return
       call record_sample(m, istep*m%dt, y, pairs, np, row_s, row_e, g, n_violations, err)
       if (err%code /= 0) return
       series(s, :) = row_s
       energy(s, :) = row_e
-      gran(s, :, :) = g
+      if (m%granule_every > 0) then
+        if (mod(sample0 + s - 1, m%granule_every) == 0 .and. kept < size(gran, 1)) then
+          kept = kept + 1
+          gran(kept, :, :) = g
+        end if
+      end if
       ndone = s
     end do
   end subroutine advance

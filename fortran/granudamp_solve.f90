@@ -13,7 +13,7 @@ program granudamp_solve
   use gd_kinds, only: wp, i8
   use gd_errors, only: error_t
   use gd_config, only: config_t, read_config, path_len
-  use gd_model, only: model_t, build_model, state_size, initial_state, settle, model_info, &
+  use gd_model, only: model_t, build_model, state_size, initial_state, settle, model_info, plan_text, &
     n_series, n_energy, series_names, series_units, energy_names, energy_units, info_names, &
     info_units, granule_names, granule_units
   use gd_run, only: advance
@@ -47,16 +47,18 @@ program granudamp_solve
   out_path = cfg%file
   if (command_argument_count() >= 2) call get_command_argument(2, out_path)
 
+  write (error_unit, '(a)') 'granudamp-solve: '//plan_text(m)
+  flush (error_unit)
   allocate (y(state_size(m)), pairs(2, m%cap))
   call initial_state(m, y, pairs, np, err)
   if (err%code == 0) call settle(m, y, pairs, np, settle_used, err)
   if (err%code /= 0) call fail(trim(err%message), 1)
   allocate (series(m%nsamples, n_series), energy(m%nsamples, n_energy))
-  allocate (gran(m%nsamples, m%n, 6))
+  allocate (gran(m%granule_samples, m%n, 6))
 
   istep = 0; nviol = 0
-  call advance(m, y, pairs, np, istep, 1, 0, series(1:1, :), energy(1:1, :), gran(1:1, :, :), nviol, &
-               ndone, err)
+  call advance(m, y, pairs, np, istep, 1, 0, 0, series(1:1, :), energy(1:1, :), &
+               gran(1:min(1, m%granule_samples), :, :), nviol, ndone, err)
   done = ndone
   chunk = max(1, m%nsamples/100)
   last_pct = -1
@@ -65,8 +67,9 @@ program granudamp_solve
   if (env_status == 0) read (env, *, iostat=env_status) checkpoint_seconds
   do while (done < m%nsamples .and. err%code == 0)
     nxt = min(m%nsamples, done + chunk)
-    call advance(m, y, pairs, np, istep, nxt - done, m%every, series(done + 1:nxt, :), &
-                 energy(done + 1:nxt, :), gran(done + 1:nxt, :, :), nviol, ndone, err)
+    call advance(m, y, pairs, np, istep, nxt - done, m%every, done, series(done + 1:nxt, :), &
+                 energy(done + 1:nxt, :), gran(snapshots(done) + 1:snapshots(nxt), :, :), nviol, &
+                 ndone, err)
     done = done + ndone
     pct = 10*int(10.0_wp*done/m%nsamples)   ! progress on stderr every 10 %
     if (pct /= last_pct) then
@@ -91,13 +94,20 @@ program granudamp_solve
 
 contains
 
+  !> Granule snapshots among the first k samples of the run.
+  pure integer function snapshots(k)
+    integer, intent(in) :: k
+    snapshots = 0
+    if (m%granule_every > 0) snapshots = (k + m%granule_every - 1)/m%granule_every
+  end function snapshots
+
   !> Write the samples so far to a temporary file, then rename it over out_path.
   subroutine save(partial, message)
     logical, intent(in) :: partial
     character(len=*), intent(in) :: message
     integer :: status
     call write_result(trim(out_path)//'.part', text, model_info(m), info_names, info_units, &
-      series(1:done, :), series_names, series_units, gran(1:done, :, :), granule_names, &
+      series(1:done, :), series_names, series_units, gran(1:snapshots(done), :, :), granule_names, &
       granule_units, energy(1:done, :), energy_names, energy_units, y, pairs(:, 1:np), &
       real(istep, wp), settle_used, nviol, partial, message, ok)
     if (.not. ok) call fail('cannot write '//trim(out_path)//'.part', 3)

@@ -8,7 +8,7 @@ from granudamp import kernel
 
 
 def test_python_defaults_equal_the_kernel_defaults():
-    fortran = f90nml.reads(kernel.echo(""))
+    fortran = f90nml.reads(kernel.echo("&run /"))   # one empty group: every default
     python = gd.Config().to_dict()
     for group, values in python.items():
         for name, value in values.items():

@@ -9,10 +9,10 @@ loop of the internal force.  SI units throughout.
 """
 
 from .analysis import Analysis, analyze, analyze_signals
-from .config import Config, ConfigError, default_config, field_reference
-from .kernel import SimulationError
+from .config import Config, default_config, field_reference
+from .errors import ConfigError, SimulationError
 from .result import Result, State, load, resume
-from .simulate import initial_state, simulate
+from .simulate import DEFAULT_MAX_CYCLES, initial_state, simulate
 from .sweep import SweepResult, load_sweep, sweep
 
 __version__ = "0.1.0"
@@ -20,5 +20,6 @@ __version__ = "0.1.0"
 __all__ = [
     "Config", "ConfigError", "default_config", "field_reference",
     "SimulationError", "Result", "State", "load", "resume", "initial_state", "simulate",
+    "DEFAULT_MAX_CYCLES",
     "Analysis", "analyze", "analyze_signals", "sweep", "load_sweep", "SweepResult",
 ]

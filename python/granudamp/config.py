@@ -1,11 +1,14 @@
 """The one configuration model of granudamp: namelist groups as dataclasses.
 
 Every field has a default (together they are the built-in default case, the
-paper's setting) and a unit.  The Fortran kernel reads the same groups from the
-namelist text that :meth:`Config.to_namelist_text` writes, so the Python API and
-the standalone ``granudamp-solve`` parse a case with the same code; range checks
-(masses > 0, granules that fit, a stable ``dt``...) are done there, once, and
-reach Python as :class:`ConfigError` with one sentence naming the field.
+paper's setting) and a unit.  A namelist is read by the Fortran reader of the
+kernel (the one ``granudamp-solve`` uses), which returns every field in full;
+the kernel also reads the text that :meth:`Config.to_namelist_text` writes.  So
+the Python API and the standalone solver parse a case with the same code; range
+checks (masses > 0, granules that fit, a stable ``dt``, the memory a run needs...)
+are done there, once, and reach Python as :class:`ConfigError` with one sentence
+naming the field.  A misspelt attribute (``cfg.granules.raduis = 0.01``) raises
+too, naming the fields allowed.
 """
 
 from __future__ import annotations
@@ -19,19 +22,34 @@ from typing import Any
 
 import f90nml
 
-__all__ = ["Config", "ConfigError", "default_config", "field_reference"]
+from . import kernel
+from .errors import ConfigError
+
+__all__ = ["Config", "ConfigError", "UnknownFieldError", "default_config", "field_reference"]
 
 
-class ConfigError(ValueError):
-    """A configuration field is unknown or out of range (the message names it)."""
+class UnknownFieldError(ConfigError, AttributeError):
+    """An attribute that is not a field of its namelist group (a typo, usually)."""
 
 
 def _f(default: Any, unit: str, doc: str):
     return field(default=default, metadata={"unit": unit, "doc": doc})
 
 
+class _Group:
+    """A namelist group: its fields are its only attributes (a misspelt one raises)."""
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        allowed = [f.name for f in fields(self)]
+        if name not in allowed:
+            group = _GROUP_NAMES.get(type(self), type(self).__name__.lower())
+            raise UnknownFieldError(f"unknown name '{name}' in namelist group &{group} "
+                                    f"(allowed: {', '.join(allowed)})")
+        object.__setattr__(self, name, value)
+
+
 @dataclass
-class Primary:
+class Primary(_Group):
     """Primary system of the paper's Eq. 1: container mass on a spring and damper."""
 
     mass: float = _f(20.0, "kg", "M, mass of the primary system (the container)")
@@ -40,7 +58,7 @@ class Primary:
 
 
 @dataclass
-class Container:
+class Container(_Group):
     """Container (inner dimensions) and its wall material."""
 
     width: float = _f(0.201, "m", "l, inner width; must be >= 2*radius*columns")
@@ -50,7 +68,7 @@ class Container:
 
 
 @dataclass
-class Granules:
+class Granules(_Group):
     """Identical solid cylinders, axis along z, on the paper's square grid."""
 
     number: int = _f(-1, "-", "n; < 0: round(total_mass/m_p)")
@@ -64,7 +82,7 @@ class Granules:
 
 
 @dataclass
-class Contact:
+class Contact(_Group):
     """Hertz springs and dampers, Coulomb friction (MODEL.md Sect. 2)."""
 
     damping_law: str = _f("linear", "-", "'linear' (paper: F = k d^1.5 + c dd) or 'hertz' (Tsuji: c ~ d^0.25)")
@@ -84,7 +102,7 @@ class Contact:
 
 
 @dataclass
-class Excitation:
+class Excitation(_Group):
     """Base acceleration a_b sin(w t) (paper: a_b = 1.0 m/s^2)."""
 
     base_acceleration: float = _f(1.0, "m/s^2", "a_b, amplitude of the base acceleration")
@@ -93,7 +111,7 @@ class Excitation:
 
 
 @dataclass
-class Run:
+class Run(_Group):
     """Integration and sampling."""
 
     dt: float = _f(0.0, "s", "RK4 step; 0: Hertz contact time / 50 (MODEL.md Sect. 4)")
@@ -106,10 +124,12 @@ class Run:
 
 
 @dataclass
-class Output:
+class Output(_Group):
     """Where granudamp-solve writes its result."""
 
     file: str = _f("granudamp_run.h5", "-", "HDF5 result file of granudamp-solve")
+    granule_every: int = _f(1, "-", "keep granule snapshots every N samples (the series keep "
+                            "every sample); 0: none")
 
 
 _SECTIONS = {
@@ -121,10 +141,11 @@ _SECTIONS = {
     "run": Run,
     "output": Output,
 }
+_GROUP_NAMES = {cls: name for name, cls in _SECTIONS.items()}
 
 
 @dataclass
-class Config:
+class Config(_Group):
     """A complete granudamp case.  Sections as attributes: ``cfg.primary.mass``."""
 
     primary: Primary = field(default_factory=Primary)
@@ -147,15 +168,11 @@ class Config:
 
     @classmethod
     def from_namelist_text(cls, text: str) -> "Config":
-        try:
-            nml = f90nml.reads(text)
-        except Exception as exc:  # f90nml raises several types
-            raise ConfigError(f"cannot parse the namelist: {exc}") from None
-        data: dict = {}
-        for group, values in nml.items():
-            if isinstance(values, list):
-                raise ConfigError(f"namelist group &{group} appears more than once")
-            data.setdefault(group, {}).update(dict(values))
+        """Read namelist text with the kernel's Fortran reader (as granudamp-solve does)."""
+        if "\x00" in text:
+            raise ConfigError("the text holds NUL bytes: a namelist is plain text")
+        full = kernel.echo(text)            # every field, as the Fortran reader sees them
+        data = {group: dict(values) for group, values in f90nml.reads(full).items()}
         return cls.from_dict(data)
 
     @classmethod
@@ -163,9 +180,14 @@ class Config:
         """Read a namelist file (the format of ``granudamp-solve``)."""
         path = Path(path)
         try:
-            text = path.read_text()
+            raw = path.read_bytes()
         except OSError as exc:
             raise ConfigError(f"cannot read the namelist file {path}: {exc.strerror}") from None
+        try:
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise ConfigError(f"{path}: not a text file (byte {exc.start} is not UTF-8): "
+                              "a namelist is plain text") from None
         try:
             return cls.from_namelist_text(text)
         except ConfigError as exc:
@@ -215,9 +237,11 @@ class Config:
     # ------------------------------------------------------------ check
     def validate(self) -> dict:
         """Check every range in the kernel; returns the derived model quantities."""
-        from . import kernel
-
         return kernel.prepare(self.to_namelist_text())
+
+    def plan(self) -> str:
+        """One line: granules, steps, samples, memory and estimated wall time of this run."""
+        return kernel.plan(self.to_namelist_text())
 
 
 def _split_key(key: str) -> tuple[str, str]:

@@ -9,19 +9,11 @@ from __future__ import annotations
 import numpy as np
 
 from . import _kernel as _k
-from .config import ConfigError
+from .errors import ConfigError, SimulationError
 
-__all__ = ["SimulationError", "prepare", "names", "units"]
+__all__ = ["SimulationError", "prepare", "plan", "names", "units"]
 
 N_LEDGER = 6  # input, primary_damper, normal_wall, normal_granule, friction_wall, friction_granule
-
-
-class SimulationError(RuntimeError):
-    """The run failed (blow-up); ``.result`` holds the samples computed before it."""
-
-    def __init__(self, message: str, result=None):
-        super().__init__(message)
-        self.result = result
 
 
 def _text(raw) -> str:
@@ -54,7 +46,7 @@ ENERGY = names("energy")
 INFO = names("info")
 GRANULE = names("granules")
 INTEGER_INFO = ("number", "columns", "rows", "nsteps", "output_every", "nsamples",
-                "pair_capacity", "state_size")
+                "pair_capacity", "state_size", "granule_every", "granule_samples")
 
 
 def prepare(text: str) -> dict:
@@ -65,6 +57,13 @@ def prepare(text: str) -> dict:
     for key in INTEGER_INFO:
         out[key] = int(round(out[key]))
     return out
+
+
+def plan(text: str) -> str:
+    """One line: granules, steps, samples, memory and estimated wall time of a run of `text`."""
+    out, ierr, msg = _k.gd_plan(text)
+    _check(ierr, msg)
+    return _text(out)
 
 
 def echo(text: str) -> str:
@@ -88,8 +87,13 @@ def settle(text: str, y: np.ndarray, pairs: np.ndarray, npairs: np.ndarray) -> f
     return float(t_used)
 
 
-def advance(text, y, pairs, npairs, istep, nsamp, every, series, energy, gran, violations):
-    """Advance in place; returns (samples recorded, error code, message)."""
-    ndone, ierr, msg = _k.gd_advance(text, every, y, pairs, npairs, istep, series, energy, gran,
-                                     violations, nsamp=nsamp)
+def advance(text, y, pairs, npairs, istep, nsamp, every, sample0, series, energy, gran,
+            violations):
+    """Advance in place; returns (samples recorded, error code, message).
+
+    Granule snapshots of the samples from run index `sample0` on (those the case's
+    ``output.granule_every`` keeps) go into the rows of `gran`, in order.
+    """
+    ndone, ierr, msg = _k.gd_advance(text, every, sample0, y, pairs, npairs, istep, series,
+                                     energy, gran, violations, nsamp=nsamp, ngran=gran.shape[0])
     return int(ndone), int(ierr), _text(msg)

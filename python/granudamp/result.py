@@ -114,7 +114,9 @@ class Result:
 
     Series (SI): ``t`` [s] (excitation time), ``x_b xd_b xdd_b`` base motion,
     ``x_m xd_m xdd_m`` container (``xdd_m`` from Eq. 1 at each sample),
-    ``F_gx`` [N] x force of the granules on the container.  ``energy`` maps
+    ``F_gx`` [N] x force of the granules on the container.  Granule arrays hold
+    the snapshots kept (``output.granule_every``): at the samples
+    ``granule_index``, times ``granule_t``.  ``energy`` maps
     names to 1-D arrays [J]: ``input`` (work of the base), ``dissipated``,
     ``stored`` and the breakdown (see ``ENERGY_UNITS``);
     ``stored - stored[0] = input - dissipated`` to integration accuracy.
@@ -131,6 +133,21 @@ class Result:
     lattice_violations: int = 0
     interrupted: bool = False
     error: str = ""
+    granule_index: np.ndarray | None = None   #: sample index of each granule snapshot
+    precision: float = float("nan")           #: requested xi_error / xi (nan: fixed length) [-]
+    precision_reached: bool | None = None     #: None: no precision was requested
+    max_cycles: int | None = None             #: longest run allowed for the precision
+
+    def __post_init__(self):
+        if self.granule_index is None:          # snapshots at samples 0, ge, 2 ge, ...
+            ge = int(self.info.get("granule_every", 1))
+            count = len(next(iter(self.granules.values()))) if self.granules else 0
+            self.granule_index = np.arange(count, dtype=np.int64) * max(ge, 1)
+
+    @property
+    def granule_t(self) -> np.ndarray:
+        """Times of the granule snapshots [s]."""
+        return self.series["t"][self.granule_index]
 
     def __getattr__(self, name):
         # t, x_m, ..., z_h, ... as attributes
@@ -154,14 +171,22 @@ class Result:
             raise ValueError("the second result does not continue the first "
                              f"(it starts at t = {rest.t[0]:.9g} s, the first ends at {self.t[-1]:.9g} s)")
         skip = 1 if len(self.t) and len(rest.t) else 0
-        join = lambda a, b: {k: np.concatenate([a[k], b[k][skip:]]) for k in a}  # noqa: E731
-        return Result(config=rest.config, series=join(self.series, rest.series),
-                      granules=join(self.granules, rest.granules),
-                      energy=join(self.energy, rest.energy), info=rest.info,
+        join = lambda a, b, s: {k: np.concatenate([a[k], b[k][s:]]) for k in a}  # noqa: E731
+        # the shared sample's snapshot (if kept) is in both: keep the first one
+        gskip = int(skip and len(rest.granule_index) and rest.granule_index[0] == 0
+                    and len(self.granule_index) and self.granule_index[-1] == len(self.t) - 1)
+        offset = len(self.t) - skip
+        return Result(config=rest.config, series=join(self.series, rest.series, skip),
+                      granules=join(self.granules, rest.granules, gskip),
+                      energy=join(self.energy, rest.energy, skip), info=rest.info,
                       final_state=rest.final_state, namelist=rest.namelist,
                       settle_time_used=self.settle_time_used,
                       lattice_violations=self.lattice_violations + rest.lattice_violations,
-                      interrupted=rest.interrupted, error=rest.error)
+                      interrupted=rest.interrupted, error=rest.error,
+                      granule_index=np.concatenate([self.granule_index,
+                                                    rest.granule_index[gskip:] + offset]),
+                      precision=rest.precision, precision_reached=rest.precision_reached,
+                      max_cycles=rest.max_cycles)
 
     def energy_residual(self) -> np.ndarray:
         """(E(t) - E(0)) - (W_in - D) [J]: zero to integration accuracy."""
@@ -183,6 +208,10 @@ class Result:
             f.attrs["interrupted"] = float(self.interrupted)
             f.attrs["settle_time_used"] = float(self.settle_time_used)
             f.attrs["lattice_violations"] = float(self.lattice_violations)
+            f.attrs["precision"] = float(self.precision)
+            f.attrs["precision_reached"] = (-1.0 if self.precision_reached is None
+                                            else float(self.precision_reached))
+            f.attrs["max_cycles"] = float(self.max_cycles or 0)
             g = f.create_group("info")
             for k, v in self.info.items():
                 g.create_dataset(k, data=float(v)).attrs["units"] = INFO_UNITS.get(k, "-")
@@ -238,8 +267,16 @@ def load(path: str | Path) -> Result:
             lattice_violations=int(round(float(f.attrs.get("lattice_violations", 0)))),
             interrupted=bool(float(f.attrs.get("interrupted", 0.0))),
             error=_attr_str(f.attrs.get("error", "")),
+            precision=float(f.attrs.get("precision", float("nan"))),
+            precision_reached=_reached(f.attrs.get("precision_reached", -1.0)),
+            max_cycles=int(f.attrs.get("max_cycles", 0)) or None,
         )
     return res
+
+
+def _reached(v) -> bool | None:
+    v = float(v)
+    return None if v < 0 else bool(v)
 
 
 def resume(path: str | Path, progress=None, save: bool = True) -> Result:
@@ -255,7 +292,9 @@ def resume(path: str | Path, progress=None, save: bool = True) -> Result:
         return done
     if done.error:
         raise ValueError(f"{path} ended in an error, not an interruption: {done.error}")
-    full = done.then(simulate(done.config, done.final_state, progress=progress))
+    precision = None if np.isnan(done.precision) else done.precision
+    full = done.then(simulate(done.config, done.final_state, progress=progress,
+                              precision=precision, max_cycles=done.max_cycles))
     if save:
         full.to_hdf5(path)
     return full

@@ -1,7 +1,13 @@
-"""Run one case: set up the grid, settle, advance the kernel in chunks."""
+"""Run one case: set up the grid, settle, advance the kernel in chunks.
+
+A run goes to its configured end (``run.cycles`` or ``run.duration``), or, with
+``precision``, keeps going past it until the damping ratio is known to that
+relative standard error and the run is steady (at most ``max_cycles``).
+"""
 
 from __future__ import annotations
 
+import math
 import time
 import warnings
 from typing import Callable
@@ -12,9 +18,11 @@ from . import kernel
 from .config import Config
 from .result import Result, State
 
-__all__ = ["simulate", "initial_state"]
+__all__ = ["simulate", "initial_state", "DEFAULT_MAX_CYCLES"]
 
 _CHUNK_SECONDS = 0.25  # wall time per kernel call: keeps Ctrl-C and the progress bar responsive
+#: most excitation cycles a run to a precision may take
+DEFAULT_MAX_CYCLES = 600
 
 
 def initial_state(cfg: Config, settle: bool = False) -> State:
@@ -32,19 +40,28 @@ def initial_state(cfg: Config, settle: bool = False) -> State:
 
 
 def simulate(cfg: Config, state: State | None = None,
-             progress: bool | None | Callable[[int, int], None] = None) -> Result:
+             progress: bool | None | Callable[[int, int], None] = None, *,
+             precision: float | None = None, max_cycles: int | None = None) -> Result:
     """Simulate the case `cfg` and return its :class:`Result`.
 
-    state:    start here instead of the settled grid (no settling then); a
-              state with ``step > 0`` continues that run up to the configured end.
-    progress: None: a tqdm bar when stderr is a terminal; True/False: always/never;
-              or a callable ``progress(samples_done, samples_total)``.
+    state:      start here instead of the settled grid (no settling then); a
+                state with ``step > 0`` continues that run up to the configured end.
+    progress:   None: a tqdm bar when stderr is a terminal; True/False: always/never;
+                or a callable ``progress(samples_done, samples_total)``.
+    precision:  run past the configured end (``run.cycles`` is then the least)
+                until ``xi_error / xi <= precision`` [-] on the cycles after the
+                transient and the run is steady, or ``max_cycles`` (default
+                600) cycles are done; ``result.precision_reached`` says which.
+                The result's config then records the run as ``run.duration``.
 
     Ctrl-C stops the run between kernel chunks and returns the partial result
     (``result.interrupted``).  A blow-up raises :class:`SimulationError` whose
     ``.result`` holds the samples computed before it.
     """
-    text = cfg.to_namelist_text()
+    run_cfg = cfg
+    if precision is not None:
+        run_cfg = _extended(cfg, precision, max_cycles)
+    text = run_cfg.to_namelist_text()
     info = kernel.prepare(text)
     n = info["number"]
     settle_used = 0.0
@@ -62,60 +79,78 @@ def simulate(cfg: Config, state: State | None = None,
             state.pairs = p0[:, :int(n0)].T - 1
         y, pairs, npairs = state.pack(info)
         step0 = int(state.step)
-    every = info["output_every"]
-    total = info["nsamples"]
-    first = step0 // every if step0 % every == 0 else None
-    if first is None:
+    every, total, nsteps = info["output_every"], info["nsamples"], info["nsteps"]
+    if step0 % every and step0 != nsteps:
         raise ValueError(f"state.step = {step0} is not a multiple of output_every = {every}")
-    nsamp = max(total - first, 0)
+    first = min(step0 // every, total - 1) if step0 < nsteps else total - 1
+    nsamp = total - first if step0 < nsteps else 0
+    end_min = kernel.prepare(cfg.to_namelist_text())["nsteps"] if precision is not None else nsteps
 
-    series = np.zeros((nsamp, len(kernel.SERIES)), order="F")
-    energy = np.zeros((nsamp, len(kernel.ENERGY)), order="F")
-    gran = np.zeros((nsamp, n, len(kernel.GRANULE)), order="F")
+    out = _Samples(n, info["granule_every"], first)
     istep = np.array(step0, dtype=np.int64)
     violations = np.array(0, dtype=np.int32)
-
     bar, callback = _progress(progress, nsamp, info)
-    done, interrupted, error = 0, False, ""
+    interrupted, error, reached = False, "", None
     chunk = 1
+    next_check = end_min
     try:
         if nsamp > 0:  # the starting sample, then chunks of `every` steps per sample
-            done, ierr, msg = _advance_into(text, y, pairs, npairs, istep, 1, 0, series, energy, gran, violations, 0)
+            ierr, msg = out.advance(text, y, pairs, npairs, istep, 1, 0, violations)
             error = msg if ierr else ""
-        while done < nsamp and not error:
-            m = min(chunk, nsamp - done)
+        while out.done < nsamp and not error:
+            m = min(chunk, nsamp - out.done)
+            if precision is not None:     # stop at the next precision check
+                m = max(1, min(m, -(-(next_check - int(istep)) // every)))
             t0 = time.perf_counter()
-            k, ierr, msg = _advance_into(text, y, pairs, npairs, istep, m, every, series, energy, gran, violations, done)
+            before = out.done
+            ierr, msg = out.advance(text, y, pairs, npairs, istep, m, every, violations)
             elapsed = time.perf_counter() - t0
-            done += k
             if ierr:
                 error = msg
             if bar is not None:
-                bar.update(k)
+                bar.update(out.done - before)
             if callback is not None:
-                callback(done, nsamp)
+                callback(out.done, nsamp)
             # aim each kernel call at _CHUNK_SECONDS of wall time
             chunk = max(1, min(4 * chunk, int(chunk * _CHUNK_SECONDS / max(elapsed, 1e-6))))
+            if precision is not None and not error and int(istep) >= next_check:
+                reached = _precise(run_cfg, info, out, precision)
+                if reached:
+                    break
+                # check again after another tenth of the run (at least 5 cycles)
+                period_steps = 2 * np.pi / info["omega"] / info["dt"]
+                next_check = int(istep) + int(max(5 * period_steps, 0.1 * int(istep)))
     except KeyboardInterrupt:
         interrupted = True
         warnings.warn(f"interrupted at t = {istep * info['dt']:.6g} s: returning the "
-                      f"{done} of {nsamp} samples computed", RuntimeWarning, stacklevel=2)
+                      f"{out.done} of {nsamp} samples computed", RuntimeWarning, stacklevel=2)
     finally:
         if bar is not None:
             bar.close()
 
+    final_cfg = run_cfg
+    if precision is not None and not interrupted:
+        if reached is None:               # the maximum was reached before a check passed
+            reached = bool(not error and _precise(run_cfg, info, out, precision))
+        final_cfg = cfg.copy()            # the run as it was done: to its last step
+        final_cfg.run.duration = int(istep) * info["dt"]
+        info = kernel.prepare(final_cfg.to_namelist_text())
+    elif precision is not None:
+        final_cfg = cfg.copy()
+    series, energy, granules = out.arrays()
     result = Result(
-        config=cfg.copy(),
-        series={k: series[:done, i].copy() for i, k in enumerate(kernel.SERIES)},
-        granules={k: np.array(gran[:done, :, i]) for i, k in enumerate(kernel.GRANULE)},
-        energy={k: energy[:done, i].copy() for i, k in enumerate(kernel.ENERGY)},
-        info=info,
+        config=final_cfg.copy(),
+        series=series, granules=granules, energy=energy, info=info,
         final_state=State.unpack(y, pairs, npairs, n, int(istep)),
-        namelist=text,
+        namelist=final_cfg.to_namelist_text(),
         settle_time_used=settle_used,
         lattice_violations=int(violations),
         interrupted=interrupted,
         error=error,
+        granule_index=out.granule_index(),
+        precision=float("nan") if precision is None else float(precision),
+        precision_reached=reached,
+        max_cycles=max_cycles or (DEFAULT_MAX_CYCLES if precision is not None else None),
     )
     if error:
         raise kernel.SimulationError(error, result)
@@ -126,16 +161,91 @@ def simulate(cfg: Config, state: State | None = None,
     return result
 
 
-def _advance_into(text, y, pairs, npairs, istep, m, every, series, energy, gran, violations, at):
-    """Advance m samples into rows at..at+m of the output arrays."""
-    s = np.zeros((m, series.shape[1]), order="F")
-    e = np.zeros((m, energy.shape[1]), order="F")
-    g = np.zeros((m, gran.shape[1], gran.shape[2]), order="F")
-    k, ierr, msg = kernel.advance(text, y, pairs, npairs, istep, m, every, s, e, g, violations)
-    series[at:at + k] = s[:k]
-    energy[at:at + k] = e[:k]
-    gran[at:at + k] = g[:k]
-    return k, ierr, msg
+def _extended(cfg: Config, precision: float, max_cycles: int | None) -> Config:
+    """The case run to max_cycles (the kernel's end); the precision loop stops it earlier."""
+    if not (isinstance(precision, (int, float)) and math.isfinite(precision) and precision > 0):
+        from .errors import ConfigError
+
+        raise ConfigError(f"precision = {precision!r} is not allowed: it must be a finite "
+                          "relative standard error > 0, e.g. 0.03")
+    most = DEFAULT_MAX_CYCLES if max_cycles is None else max_cycles
+    if cfg.run.duration > 0:
+        least = cfg.run.duration * kernel.prepare(cfg.to_namelist_text())["frequency"]
+    else:
+        least = cfg.run.cycles
+    if not (isinstance(most, (int, np.integer)) and most >= max(least, 1)):
+        from .errors import ConfigError
+
+        raise ConfigError(f"max_cycles = {most!r} is not allowed: it must be a whole number "
+                          f">= the run's least length ({least:g} cycles, run.cycles or "
+                          "run.duration)")
+    ext = cfg.copy()
+    ext.run.cycles = int(most)
+    ext.run.duration = 0.0
+    return ext
+
+
+def _precise(cfg: Config, info: dict, out: "_Samples", precision: float) -> bool:
+    """Steady, and xi known to `precision`, on the cycles after the transient?"""
+    from .analysis import analyze_signals
+
+    s = out.series_so_far()
+    try:
+        a = analyze_signals(s["t"], s["x_b"], s["x_m"], s["xdd_m"], mass=cfg.primary.mass,
+                            stiffness=cfg.primary.stiffness, omega=info["omega"],
+                            total_mass=info["total_mass"], start=info["ramp_time"])
+    except ValueError:      # not one whole cycle after the ramp yet
+        return False
+    return bool(a.steady) and bool(a.relative_xi_error <= precision)
+
+
+class _Samples:
+    """The samples of a run as it goes: series and energy rows, kept granule snapshots."""
+
+    def __init__(self, n: int, granule_every: int, first: int):
+        self.n, self.ge, self.first = n, granule_every, first
+        self.done = 0
+        self._series, self._energy, self._gran = [], [], []
+
+    def _snapshots(self, k: int) -> int:
+        """Snapshots among run samples [0, k)."""
+        return -(-k // self.ge) if self.ge > 0 else 0
+
+    def advance(self, text, y, pairs, npairs, istep, m, every, violations):
+        s0 = self.first + self.done
+        ng = self._snapshots(s0 + m) - self._snapshots(s0)
+        s = np.zeros((m, len(kernel.SERIES)), order="F")
+        e = np.zeros((m, len(kernel.ENERGY)), order="F")
+        g = np.zeros((max(ng, 1), self.n, len(kernel.GRANULE)), order="F")
+        k, ierr, msg = kernel.advance(text, y, pairs, npairs, istep, m, every, s0, s, e,
+                                      g[:ng] if ng else g[:0], violations)
+        self._series.append(s[:k])
+        self._energy.append(e[:k])
+        self._gran.append(g[:self._snapshots(s0 + k) - self._snapshots(s0)])
+        self.done += k
+        return ierr, msg
+
+    def series_so_far(self) -> dict:
+        cols = np.concatenate(self._series) if self._series else np.zeros((0, len(kernel.SERIES)))
+        return {k: cols[:, i] for i, k in enumerate(kernel.SERIES)}
+
+    def arrays(self):
+        def stack(parts, width):
+            return np.concatenate(parts) if parts else np.zeros((0, width))
+        s = stack(self._series, len(kernel.SERIES))
+        e = stack(self._energy, len(kernel.ENERGY))
+        g = (np.concatenate(self._gran) if self._gran
+             else np.zeros((0, self.n, len(kernel.GRANULE))))
+        return ({k: s[:, i].copy() for i, k in enumerate(kernel.SERIES)},
+                {k: e[:, i].copy() for i, k in enumerate(kernel.ENERGY)},
+                {k: np.ascontiguousarray(g[:, :, i]) for i, k in enumerate(kernel.GRANULE)})
+
+    def granule_index(self) -> np.ndarray:
+        """Indices into the series of the kept granule snapshots."""
+        if self.ge <= 0:
+            return np.zeros(0, dtype=np.int64)
+        start = (-self.first) % self.ge
+        return np.arange(start, self.done, self.ge, dtype=np.int64)
 
 
 def _progress(progress, total, info):
