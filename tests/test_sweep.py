@@ -18,6 +18,7 @@ MASSES = [0.2, 0.4, 0.6]
 
 
 def small_sweep(out, **kw):
+    kw.setdefault("precision", None)          # fixed length: run.cycles exactly
     return gd.sweep(masses=kw.pop("masses", MASSES), out=out, overrides=FAST, analysis_cycles=3,
                     progress=False, **kw)
 
@@ -71,7 +72,7 @@ def test_default_case_is_installed_and_readable_by_the_solver(tmp_path):
 def test_killed_sweep_keeps_finished_cases_and_resumes_only_the_missing(tmp_path, reference):
     out = tmp_path / "killed.h5"
     cmd = [sys.executable, "-m", "granudamp", "sweep", "--out", str(out), "--workers", "1",
-           "--masses", " ".join(map(str, MASSES)), "--analysis-cycles", "3"]
+           "--masses", *map(str, MASSES), "--analysis-cycles", "3", "--fixed-length"]
     for s in FAST:
         cmd += ["--set", s]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
@@ -100,7 +101,11 @@ def test_a_changed_case_is_not_mixed_into_an_old_file(tmp_path, reference):
     out = tmp_path / "s.h5"
     small_sweep(out, masses=[0.2], workers=1)
     with pytest.raises(gd.ConfigError, match="different case configuration"):
-        gd.sweep(masses=[0.2], out=out, overrides=FAST + ["contact.mu_wall=0.2"], progress=False)
+        gd.sweep(masses=[0.2], out=out, overrides=FAST + ["contact.mu_wall=0.2"], progress=False,
+                 analysis_cycles=3, precision=None)
+    with pytest.raises(gd.ConfigError, match="precision"):   # nor one run to another precision
+        gd.sweep(masses=[0.2], out=out, overrides=FAST, progress=False, analysis_cycles=3,
+                 precision=0.05)
 
 
 def test_dask_cluster_gives_the_local_results(tmp_path, reference):
@@ -144,7 +149,7 @@ def test_cli_analyze_prints_a_table_with_units_and_writes_figures(tmp_path, caps
 def test_sweep_grid_over_accelerations_and_frequencies(tmp_path):
     res = gd.sweep(masses=[0.3], accelerations=[1.0, 2.0], frequencies=[0.0, 31.0],
                    out=tmp_path / "grid.h5", overrides=FAST, analysis_cycles=3, workers=2,
-                   progress=False)
+                   progress=False, precision=None)
     assert res.names == ["m0.3kg_a1_fauto", "m0.3kg_a1_f31Hz", "m0.3kg_a2_fauto", "m0.3kg_a2_f31Hz"]
     s = res.summary
     np.testing.assert_array_equal(s["base_acceleration"], [1, 1, 2, 2])
@@ -161,8 +166,8 @@ def test_a_failing_case_is_reported_and_the_others_are_kept(tmp_path, capsys):
 
     out = tmp_path / "f.h5"
     # a floor so soft that 9 rows of granules sink by more than r/2; one row does not
-    args = ["sweep", "--out", str(out), "--masses", "0.2 5", "--workers", "2",
-            "--analysis-cycles", "3", "--set", "contact.k_wall=1e4"]
+    args = ["sweep", "--out", str(out), "--masses", "0.2", "5", "--workers", "2",
+            "--analysis-cycles", "3", "--fixed-length", "--set", "contact.k_wall=1e4"]
     for s in FAST:
         args += ["--set", s]
     assert main(args) == 1

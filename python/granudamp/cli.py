@@ -9,11 +9,41 @@ from pathlib import Path
 __all__ = ["main"]
 
 
-def _floats(text: str) -> list[float]:
+def _values(text: str) -> list[float]:
+    """One command-line word: numbers (blank- or comma-separated), or ranges START:STOP:STEP
+    (STOP included)."""
+    words = text.replace(",", " ").split()
+    if len(words) != 1:
+        return [v for w in words for v in _values(w)]
+    parts = text.strip().split(":")
     try:
-        return [float(v) for v in text.replace(",", " ").split()]
+        nums = [float(p) for p in parts]
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a list of numbers") from None
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not a number or a range START:STOP:STEP (e.g. 1:7:0.5)") from None
+    if len(parts) == 1:
+        return nums
+    if len(parts) != 3 or not nums[2] > 0 or nums[1] < nums[0]:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not a range START:STOP:STEP with STEP > 0 and STOP >= START (e.g. 1:7:0.5)")
+    start, stop, step = nums
+    count = int((stop - start) / step + 1e-9) + 1
+    return [round(start + k * step, 12) for k in range(count)]
+
+
+def _flatten(groups):
+    return None if groups is None else [v for g in groups for v in g]
+
+
+def _precision(text: str) -> float:
+    try:
+        p = float(text)
+    except ValueError:
+        p = float("nan")
+    if not 0 < p < 1:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not allowed: the precision is a relative standard error in (0, 1), e.g. 0.03")
+    return p
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -30,21 +60,26 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--figures", help="also analyse and write figures to this folder")
     r.add_argument("--resume", metavar="FILE",
                    help="continue the interrupted run in FILE (of granudamp run or granudamp-solve)")
+    r.add_argument("--precision", type=_precision, default=None, metavar="P",
+                   help="run past run.cycles until xi_error/xi <= P (e.g. 0.03) and steady")
+    r.add_argument("--max-cycles", type=int, default=None,
+                   help="longest run for --precision [cycles] (default 600)")
 
     a = sub.add_parser("analyze", help="m_eq, m_rel, xi and the mechanism split of a result file")
     a.add_argument("file", help="HDF5 result of granudamp run, granudamp-solve or simulate")
-    a.add_argument("--cycles", type=int, help="whole cycles at the end to analyse (default 10)")
+    a.add_argument("--cycles", type=int,
+                   help="analyse the last N whole cycles (default: every cycle after the transient)")
     a.add_argument("--figures", help="folder for the Lissajous and time-history figures")
 
     s = sub.add_parser("sweep", help="the 1-7 kg mass sweep (the main job), resumable")
     s.add_argument("--case", help="namelist file (default: the built-in cases/paper_sweep.nml)")
-    s.add_argument("--masses", type=_floats, default=None,
-                   help="total granular masses [kg], e.g. '1 2 3' (default 1..7)")
-    s.add_argument("--accelerations", type=_floats, default=None,
-                   help="base accelerations [m/s^2] (default 1.0)")
-    s.add_argument("--frequencies", type=_floats, default=None,
-                   help="excitation frequencies [Hz]; 0: natural frequency with rigid granules "
-                        "(default: the case's)")
+    s.add_argument("--masses", type=_values, nargs="+", default=None, metavar="M",
+                   help="total granular masses [kg], e.g. --masses 1 2 3 or 1:7:0.5 (default 1..7)")
+    s.add_argument("--accelerations", type=_values, nargs="+", default=None, metavar="A",
+                   help="base accelerations [m/s^2], values or START:STOP:STEP (default 1.0)")
+    s.add_argument("--frequencies", type=_values, nargs="+", default=None, metavar="F",
+                   help="excitation frequencies [Hz], values or START:STOP:STEP; 0: natural "
+                        "frequency with rigid granules (default: the case's)")
     s.add_argument("--out", default="granudamp_sweep.h5", help="HDF5 sweep file")
     s.add_argument("--figures", default=None, help="folder for Figs. 5, 6 and xi by mechanism")
     s.add_argument("--workers", type=int, default=None, help="local worker processes (default: cores)")
@@ -53,7 +88,14 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--set", action="append", default=[], metavar="SECTION.FIELD=VALUE",
                    help="override a case field, e.g. --set run.cycles=20 (repeatable)")
     s.add_argument("--analysis-cycles", type=int, default=None,
-                   help="whole cycles at the end of each run to analyse (default 60)")
+                   help="analyse the last N whole cycles of each run (default: every cycle "
+                        "after the transient)")
+    s.add_argument("--precision", type=_precision, default=None, metavar="P",
+                   help="run each case until xi_error/xi <= P and steady (default 0.03)")
+    s.add_argument("--max-cycles", type=int, default=None,
+                   help="longest run of a case for its precision [cycles] (default 400)")
+    s.add_argument("--fixed-length", action="store_true",
+                   help="run each case exactly run.cycles, whatever its precision")
     s.add_argument("--overwrite", action="store_true", help="start a new file instead of resuming")
 
     pl = sub.add_parser("plot", help="redraw the sweep figures from a sweep file")
@@ -85,6 +127,7 @@ def main(argv=None) -> int:
 def _run(args) -> int:
     from . import analyze, simulate
     from .config import Config
+    from .simulate import DEFAULT_MAX_CYCLES
     from .sweep import _split_override, default_case_path
 
     if args.resume:
@@ -100,10 +143,16 @@ def _run(args) -> int:
     for s in args.set:
         cfg.set(*_split_override(s))
     out = Path(args.out or cfg.output.file)
-    res = simulate(cfg, progress=True)
+    print(f"granudamp run: {cfg.plan()}" + (
+        "" if args.precision is None else
+        f"; then on to xi within {100 * args.precision:g} % (at most "
+        f"{args.max_cycles or DEFAULT_MAX_CYCLES} cycles)"), file=sys.stderr, flush=True)
+    res = simulate(cfg, progress=True, precision=args.precision, max_cycles=args.max_cycles)
     res.to_hdf5(out)
+    reached = "" if res.precision_reached is None else (
+        ", precision reached" if res.precision_reached else ", precision NOT reached")
     print(f"wrote {out} ({len(res.t)} samples, {res.info['number']} granules"
-          f"{', interrupted' if res.interrupted else ''})")
+          f"{', interrupted' if res.interrupted else ''}{reached})")
     if args.figures:
         a = analyze(res)
         print(a)
@@ -131,13 +180,18 @@ def _analyze(args) -> int:
 
 
 def _sweep(args) -> int:
-    from .sweep import DEFAULT_ANALYSIS_CYCLES, DEFAULT_MASSES, SUMMARY_COLUMNS, sweep
+    from .sweep import DEFAULT_MASSES, DEFAULT_PRECISION, DEFAULT_SWEEP_MAX_CYCLES, sweep
 
-    res = sweep(args.case, masses=args.masses or DEFAULT_MASSES,
-                accelerations=args.accelerations or (1.0,), frequencies=args.frequencies,
+    if args.fixed_length and args.precision is not None:
+        raise ValueError("--fixed-length and --precision exclude each other")
+    precision = None if args.fixed_length else (args.precision or DEFAULT_PRECISION)
+    res = sweep(args.case, masses=_flatten(args.masses) or DEFAULT_MASSES,
+                accelerations=_flatten(args.accelerations) or (1.0,),
+                frequencies=_flatten(args.frequencies),
                 out=args.out, figures=args.figures, workers=args.workers,
                 scheduler=args.scheduler, overrides=args.set,
-                analysis_cycles=args.analysis_cycles or DEFAULT_ANALYSIS_CYCLES,
+                analysis_cycles=args.analysis_cycles, precision=precision,
+                max_cycles=args.max_cycles or DEFAULT_SWEEP_MAX_CYCLES,
                 overwrite=args.overwrite, progress=True)
     print(f"{res.path}: {len(res.names)} cases ({len(res.computed)} computed now, "
           f"{len(res.skipped)} already there, {len(res.failed)} failed)")
@@ -151,23 +205,25 @@ def _sweep(args) -> int:
 
 
 def summary_table(s) -> str:
-    cols = [("total_mass", "m [kg]", "{:.3g}"), ("number", "n", "{:.0f}"),
-            ("base_acceleration", "a_b [m/s^2]", "{:.3g}"), ("frequency", "f [Hz]", "{:.4g}"),
-            ("m_eq", "m_eq [kg]", "{:.3f}"), ("m_rel", "m_rel [kg]", "{:.3f}"),
-            ("xi", "xi [-]", "{:.4f}"), ("X", "X [um]", "{:.4g}"), ("drift", "drift", "{:+.3f}"),
-            ("drift_error", "+-", "{:.3f}"), ("steady", "steady", "{}"),
-            ("rotational_share", "rot. KE share", "{:.3f}")]
-    head = " | ".join(h for _, h, _ in cols)
-    lines = [head, "-" * len(head)]
+    """The sweep summary, each estimate with one standard error."""
+    head = ["m [kg]", "n", "a_b [m/s^2]", "f [Hz]", "m_eq [kg]", "m_rel [kg]", "xi [-]",
+            "X [um]", "cycles", "steady", "precision", "rot. KE share"]
+    rows = []
     for i in range(len(s["total_mass"])):
-        vals = []
-        for k, _, fmt in cols:
-            v = s[k][i]
-            if k == "X":
-                v = v * 1e6
-            vals.append(fmt.format(bool(v) if k == "steady" else v))
-        lines.append(" | ".join(vals))
-    return "\n".join(lines)
+        pm = lambda k, fmt, scale=1.0: (f"{fmt.format(s[k][i] * scale)} +- "  # noqa: E731
+                                        f"{fmt.format(s[f'{k}_error'][i] * scale)}")
+        rows.append([f"{s['total_mass'][i]:.3g}", f"{s['number'][i]:.0f}",
+                     f"{s['base_acceleration'][i]:.3g}", f"{s['frequency'][i]:.4g}",
+                     pm("m_eq", "{:.3f}"), pm("m_rel", "{:.3f}"), pm("xi", "{:.4f}"),
+                     pm("X", "{:.0f}", 1e6), f"{s['cycles_used'][i]:.0f}/{s['cycles_run'][i]:.0f}",
+                     "yes" if s["steady"][i] else "NO",
+                     f"{100 * s['xi_error'][i] / abs(s['xi'][i]):.1f} %"
+                     + ("" if s["precision_reached"][i] else " (not reached)"),
+                     f"{s['rotational_share'][i]:.3f}"])
+    widths = [max(len(h), *(len(r[j]) for r in rows)) for j, h in enumerate(head)]
+    line = lambda cells: " | ".join(c.rjust(w) for c, w in zip(cells, widths))  # noqa: E731
+    return "\n".join([line(head), "-" * len(line(head))] + [line(r) for r in rows] + [
+        "(+- one standard error; cycles: analysed/run; precision: xi_error/xi)"])
 
 
 def _plot(args) -> int:

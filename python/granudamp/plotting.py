@@ -101,25 +101,31 @@ def sweep_figures(path, directory) -> list[Path]:
     ax2 = ax.twinx()
     for k, (label, idx) in enumerate(groups):
         m = s["total_mass"][idx]
-        ax.plot(m, s["xi"][idx], "o-", color=f"C{2 * k}", label=f"xi {label}")
-        ax2.plot(m, s["m_rel"][idx], "s--", color=f"C{2 * k + 1}", label=f"m_rel {label}")
+        ax.errorbar(m, s["xi"][idx], yerr=2 * _err(s, "xi", idx), fmt="o-", capsize=3,
+                    color=f"C{2 * k}", label=f"xi {label}")
+        ax2.errorbar(m, s["m_rel"][idx], yerr=2 * _err(s, "m_rel", idx), fmt="s--", capsize=3,
+                     color=f"C{2 * k + 1}", label=f"m_rel {label}")
         _mark_unsteady(ax, m, s["xi"][idx], s["steady"][idx])
     ax.set(xlabel="total granular mass m [kg]", ylabel="damping ratio xi [-]")
     ax2.set_ylabel("relative motion mass m - m_eq [kg]")
     _legend(ax, ax2)
-    ax.set_title("Fig. 5: damping ratio and relative motion mass")
+    ax.set_title("Fig. 5: damping ratio and relative motion mass\n(error bars: 2 standard errors)",
+                 fontsize=10)
     paths += _save(fig, d, "fig5_damping_ratio_relative_mass")
     plt.close(fig)
     # Fig. 6: relative motion mass and equivalent added mass against total mass
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     for k, (label, idx) in enumerate(groups):
         m = s["total_mass"][idx]
-        ax.plot(m, s["m_rel"][idx], "s-", color=f"C{2 * k + 1}", label=f"m_rel {label}")
-        ax.plot(m, s["m_eq"][idx], "^-", color=f"C{2 * k}", label=f"m_eq {label}")
+        ax.errorbar(m, s["m_rel"][idx], yerr=2 * _err(s, "m_rel", idx), fmt="s-", capsize=3,
+                    color=f"C{2 * k + 1}", label=f"m_rel {label}")
+        ax.errorbar(m, s["m_eq"][idx], yerr=2 * _err(s, "m_eq", idx), fmt="^-", capsize=3,
+                    color=f"C{2 * k}", label=f"m_eq {label}")
     lim = [0, float(np.max(s["total_mass"])) * 1.05]
     ax.plot(lim, lim, ":", color="0.5", lw=0.8, label="m (all granules)")
     ax.set(xlabel="total granular mass m [kg]", ylabel="mass [kg]",
-           title="Fig. 6: relative motion mass and equivalent added mass")
+           title="Fig. 6: relative motion mass and equivalent added mass\n"
+                 "(error bars: 2 standard errors)")
     ax.legend(fontsize=8)
     paths += _save(fig, d, "fig6_relative_and_equivalent_mass")
     plt.close(fig)
@@ -130,8 +136,16 @@ def sweep_figures(path, directory) -> list[Path]:
     parts = np.array([s[f"xi_{k}"][idx] for k in keys])
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     ax.stackplot(m, np.clip(parts, 0, None), labels=[LABELS[k] for k in keys], alpha=0.85)
-    ax.plot(m, s["xi"][idx], "ko-", lw=1, ms=4, label="xi (Lissajous loop)")
-    ax.plot(m, s["xi_energy"][idx], "kx:", lw=0.8, label="xi from the energy ledger (check)")
+    ax.errorbar(m, s["xi"][idx], yerr=2 * _err(s, "xi", idx), fmt="ko-", lw=1, ms=4, capsize=3,
+                label="xi (Lissajous loop), 2 standard errors")
+    ax.errorbar(m, s["xi_energy"][idx], yerr=2 * _err(s, "xi_energy", idx), fmt="kx:", lw=0.8,
+                capsize=2, label="xi from the energy ledger (check)")
+    bottom = np.zeros(len(m))
+    for k in keys:      # each layer's own error, at its top edge
+        top = bottom + np.clip(s[f"xi_{k}"][idx], 0, None)
+        ax.errorbar(m, top, yerr=2 * _err(s, f"xi_{k}", idx), fmt="none", ecolor="0.3",
+                    elinewidth=0.6, capsize=2)
+        bottom = top
     ax.set(xlabel="total granular mass m [kg]", ylabel="damping ratio [-]",
            title=f"Where the energy goes: xi by mechanism {label}")
     ax.legend(fontsize=7, loc="upper left")
@@ -152,6 +166,12 @@ def _groups(s):
         label = f"(a_b = {a:g} m/s^2, f {fl})" if len(distinct) > 1 else ""
         out.append((label, idx))
     return out
+
+
+def _err(s, key, idx):
+    """One standard error of `key` (zeros for a file written before errors were kept)."""
+    e = s.get(f"{key}_error")
+    return np.zeros(len(idx)) if e is None else np.nan_to_num(np.asarray(e)[idx])
 
 
 def _mark_unsteady(ax, m, y, steady):

@@ -1,14 +1,23 @@
 """The main job: a grid of cases (total mass x base acceleration x frequency), run
-in parallel, analysed, and kept in one HDF5 file that survives being killed.
+in parallel, each to a precision, analysed, and kept in one HDF5 file that
+survives being killed.
+
+Each case runs at least ``run.cycles`` cycles and then on until its damping
+ratio is known to ``precision`` (relative standard error) on the cycles after
+its transient and it is steady, or ``max_cycles`` are done (``precision_reached``
+says which).  Every estimate in the summary carries its standard error.
 
 File layout (SI units, a ``units`` attribute on every dataset)::
 
     /                      attrs: format = "granudamp-sweep", base namelist, analysis_cycles
-    /cases/<name>          attrs: namelist (the case's full text), every Analysis scalar
-                           (units in attrs "units:<name>"), wall_time [s], energy_closure
-                           (max |E - E0 - (W_in - D)| / W_in over the run [-])
+                           (0: automatic), precision, max_cycles
+    /cases/<name>          attrs: namelist (the case's full text, as run), every Analysis
+                           scalar and its error (units in attrs "units:<name>"), wall_time
+                           [s], energy_closure (max |E - E0 - (W_in - D)| / W_in [-]),
+                           precision_reached
         series/<name>      t x_b x_m xdd_m F_gx over the analysed cycles
         xi_by_mechanism/   one scalar dataset per mechanism [-]
+        xi_by_mechanism_error/  its standard errors [-]
         dissipation_per_cycle/  [J] per mechanism
     /summary/<column>      1-D, one entry per finished case in grid order
 
@@ -23,6 +32,7 @@ from __future__ import annotations
 import itertools
 import os
 import shutil
+import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
@@ -42,24 +52,33 @@ __all__ = ["sweep", "default_case_path", "load_sweep", "SweepResult", "SUMMARY_C
 
 FORMAT = "granudamp-sweep"
 DEFAULT_MASSES = (1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0)
-DEFAULT_ANALYSIS_CYCLES = 60
+#: relative standard error of xi that each case of the default sweep runs to [-]
+DEFAULT_PRECISION = 0.03
+#: longest a case of the default sweep may run for its precision [cycles]
+DEFAULT_SWEEP_MAX_CYCLES = 400
 SERIES_KEPT = ("t", "x_b", "x_m", "xdd_m", "F_gx")
 SERIES_UNITS = {"t": "s", "x_b": "m", "x_m": "m", "xdd_m": "m/s^2", "F_gx": "N"}
 #: summary columns and their units
 SUMMARY_COLUMNS = {
     "total_mass": "kg", "number": "-", "base_acceleration": "m/s^2", "frequency": "Hz",
     "frequency_requested": "Hz",
-    "m_eq": "kg", "m_rel": "kg", "xi": "-", "C_eq": "N s/m", "X": "m", "steady": "-",
+    "m_eq": "kg", "m_eq_error": "kg", "m_rel": "kg", "m_rel_error": "kg", "xi": "-",
+    "xi_error": "-", "C_eq": "N s/m", "C_eq_error": "N s/m", "X": "m", "X_error": "m",
+    "steady": "-", "precision_reached": "-", "cycles_used": "-", "cycles_run": "-",
+    "transient_cycles": "-", "correlation_cycles": "-",
     "drift": "-", "drift_error": "-", "fluctuation": "-", "W_f": "J", "A_m": "m/s^2",
-    "xi_energy": "-", "rotational_share": "-", "energy_closure": "-",
+    "xi_energy": "-", "xi_energy_error": "-", "rotational_share": "-", "energy_closure": "-",
     "wall_time": "s",
     **{f"xi_{k}": "-" for k in ("primary_damper", *MECHANISMS)},
+    **{f"xi_{k}_error": "-" for k in ("primary_damper", *MECHANISMS)},
 }
 ANALYSIS_UNITS = {"m_eq": "kg", "m_rel": "kg", "xi": "-", "C_eq": "N s/m", "W_f": "J",
                   "X": "m", "A_m": "m/s^2", "omega": "rad/s", "total_mass": "kg",
                   "cycles_used": "-", "drift": "-", "xi_energy": "-", "rotational_share": "-",
                   "theta": "rad", "mass": "kg", "stiffness": "N/m", "drift_error": "-",
-                  "fluctuation": "-"}
+                  "fluctuation": "-", "m_eq_error": "kg", "m_rel_error": "kg", "xi_error": "-",
+                  "C_eq_error": "N s/m", "W_f_error": "J", "X_error": "m",
+                  "xi_energy_error": "-", "transient_cycles": "-", "correlation_cycles": "cycles"}
 
 
 def default_case_path() -> Path:
@@ -80,10 +99,14 @@ class SweepResult:
 
 
 def case_grid(base: Config, masses, accelerations, frequencies):
-    """(name, Config) for every grid point, masses fastest-varying last."""
+    """(name, Config) for every grid point, masses fastest-varying last.
+
+    A sweep reads no granule histories: its cases keep none (``output.granule_every = 0``).
+    """
     out = []
     for a, f, m in itertools.product(accelerations, frequencies, masses):
         cfg = base.copy()
+        cfg.output.granule_every = 0
         cfg.granules.total_mass = float(m)
         cfg.granules.number = -1
         cfg.excitation.base_acceleration = float(a)
@@ -93,28 +116,38 @@ def case_grid(base: Config, masses, accelerations, frequencies):
     return out
 
 
-def run_case(name: str, text: str, analysis_cycles: int) -> dict:
-    """Simulate and analyse one case (runs in a worker process or on a Dask worker)."""
+def run_case(name: str, text: str, analysis_cycles: int | None, precision: float | None,
+             max_cycles: int | None) -> dict:
+    """Simulate and analyse one case (runs in a worker process or on a Dask worker).
+
+    analysis_cycles: None analyses the cycles after the transient; an integer, the
+    last that many.  precision: run on (up to max_cycles) until xi_error/xi is this small.
+    """
     t0 = time.perf_counter()
     cfg = Config.from_namelist_text(text)
-    res = simulate(cfg, progress=False)
+    res = simulate(cfg, progress=False, precision=precision, max_cycles=max_cycles)
     if not res.complete:  # interrupted (Ctrl-C reaches the workers too): nothing to keep
         raise KeyboardInterrupt(f"case {name} was interrupted")
-    a = analyze(res, cycles=min(analysis_cycles, _whole_cycles(res)))
+    whole = _whole_cycles(res)
+    a = analyze(res, cycles=None if analysis_cycles is None else min(analysis_cycles, whole))
     k0 = max(int(np.searchsorted(res.t, a.window[0])) - 1, 0)   # one sample before the window
     sel = np.arange(res.t.size) >= k0
     return {
-        "name": name, "namelist": text,
+        "name": name, "namelist": text, "namelist_run": res.namelist,
         "number": res.info["number"], "frequency": res.info["frequency"],
         "analysis": {k: getattr(a, k) for k in ANALYSIS_UNITS
                      if k not in ("drift", "drift_error", "fluctuation")} | {
             "drift": a.steady.drift, "drift_error": a.steady.drift_error,
             "fluctuation": a.steady.fluctuation, "steady": bool(a.steady)},
         "xi_by_mechanism": dict(a.xi_by_mechanism),
+        "xi_by_mechanism_error": dict(a.xi_by_mechanism_error),
         "dissipation_per_cycle": dict(a.dissipation_per_cycle),
         "series": {k: np.asarray(res.series[k][sel]) for k in SERIES_KEPT},
         "lattice_violations": res.lattice_violations,
         "energy_closure": float(np.abs(res.energy_residual()).max() / res.energy["input"][-1]),
+        "precision_reached": bool(res.precision_reached) if precision is not None else
+        bool(a.relative_xi_error <= DEFAULT_PRECISION),
+        "cycles_run": whole,
         "wall_time": time.perf_counter() - t0,
     }
 
@@ -128,7 +161,9 @@ def sweep(case: str | Path | Config | None = None, *, masses: Sequence[float] = 
           accelerations: Sequence[float] = (1.0,), frequencies: Sequence[float] | None = None,
           out: str | Path = "granudamp_sweep.h5", figures: str | Path | None = None,
           workers: int | None = None, scheduler: str | None = None,
-          overrides: Iterable[str] | dict = (), analysis_cycles: int = DEFAULT_ANALYSIS_CYCLES,
+          overrides: Iterable[str] | dict = (), analysis_cycles: int | None = None,
+          precision: float | None = DEFAULT_PRECISION,
+          max_cycles: int | None = DEFAULT_SWEEP_MAX_CYCLES,
           overwrite: bool = False, progress: bool | None = None) -> SweepResult:
     """Run the grid masses x accelerations x frequencies on a case and keep it in `out`.
 
@@ -139,6 +174,10 @@ def sweep(case: str | Path | Config | None = None, *, masses: Sequence[float] = 
     overrides:   ``section.field=value`` strings (or a dict) applied to the case
     workers:     local worker processes (default: the number of cores)
     scheduler:   address of a Dask distributed scheduler: the cases run on its workers
+    analysis_cycles: None (default) analyses each case after its transient (MSER);
+                 an integer, its last that many cycles
+    precision:   each case runs on past run.cycles until xi_error / xi <= precision [-]
+                 and it is steady, at most max_cycles cycles (None: run.cycles exactly)
     overwrite:   start a new file; otherwise finished cases found in `out` are kept
     """
     base = _base_config(case, overrides)
@@ -154,22 +193,29 @@ def sweep(case: str | Path | Config | None = None, *, masses: Sequence[float] = 
             cfg.validate()
         except ConfigError as exc:
             raise ConfigError(f"case {name}: {exc}") from None
+    job = _Job(analysis_cycles, precision, max_cycles)
+    if precision is not None:       # refuse a bad precision or maximum before any case runs
+        from .simulate import _extended
+
+        _extended(cases[0][1], precision, max_cycles)
     out = Path(out)
     texts = {name: cfg.to_namelist_text() for name, cfg in cases}
     order = [name for name, _ in cases]
     if overwrite and out.exists():
         out.unlink()
-    done = _finished_cases(out, texts)
+    done = _finished_cases(out, texts, job)
     todo = [n for n in order if n not in done]
     if not out.exists():
-        _atomic_update(out, lambda f: _init_file(f, base, analysis_cycles))
+        _atomic_update(out, lambda f: _init_file(f, base, job))
+    if progress is not False and todo:
+        print(_estimate(todo, dict(cases), job, workers, scheduler), file=sys.stderr, flush=True)
 
     # largest cases first: the slowest finish no later than the rest
     todo.sort(key=lambda n: -dict(cases)[n].granules.total_mass)
     bar = _bar(len(order), len(done), progress)
     computed, failed = [], {}
     try:
-        for name, record in _execute(todo, texts, analysis_cycles, workers, scheduler):
+        for name, record in _execute(todo, texts, job, workers, scheduler):
             if isinstance(record, Exception):   # one failed case does not stop the others
                 failed[name] = f"{type(record).__name__}: {record}"
                 if bar is not None:
@@ -180,8 +226,9 @@ def sweep(case: str | Path | Config | None = None, *, masses: Sequence[float] = 
             computed.append(record["name"])
             if bar is not None:
                 a = record["analysis"]
-                bar.set_postfix_str(f"{record['name']}: xi={a['xi']:.4f} "
-                                    f"m_eq={a['m_eq']:.3f} kg ({record['wall_time']:.0f} s)")
+                bar.set_postfix_str(f"{record['name']}: xi={a['xi']:.4f}+-{a['xi_error']:.4f} "
+                                    f"m_eq={a['m_eq']:.3f}+-{a['m_eq_error']:.3f} kg "
+                                    f"({record['cycles_run']} cycles, {record['wall_time']:.0f} s)")
                 bar.update(1)
     finally:
         if bar is not None:
@@ -218,7 +265,53 @@ def _split_override(s: str) -> tuple[str, str]:
     return k.strip(), v.strip()
 
 
-def _execute(todo, texts, analysis_cycles, workers, scheduler):
+@dataclass(frozen=True)
+class _Job:
+    """How every case of a sweep is run and analysed (recorded in the file)."""
+
+    analysis_cycles: int | None
+    precision: float | None
+    max_cycles: int | None
+
+    def attrs(self) -> dict:
+        return {"analysis_cycles": int(self.analysis_cycles or 0),
+                "precision": float("nan") if self.precision is None else float(self.precision),
+                "max_cycles": int(self.max_cycles or 0) if self.precision is not None else 0}
+
+
+def _estimate(todo, cases, job, workers, scheduler) -> str:
+    """One line before the work starts: cases, and the CPU and wall time they should take."""
+    from . import kernel
+    from .simulate import _extended
+
+    least = most = 0.0
+    for name in todo:
+        cfg = cases[name]
+        least += kernel.prepare(cfg.to_namelist_text())["wall_time_estimate"]
+        if job.precision is not None:
+            ext = _extended(cfg, job.precision, job.max_cycles)
+            most += kernel.prepare(ext.to_namelist_text())["wall_time_estimate"]
+    nproc = 1 if scheduler else min(workers or os.cpu_count() or 1, len(todo))
+    where = "on the Dask cluster" if scheduler else f"on {nproc} worker(s)"
+    span = _duration(least) if job.precision is None else (
+        f"{_duration(least)} (run.cycles) to {_duration(most)} (max_cycles = "
+        f"{job.max_cycles or DEFAULT_SWEEP_MAX_CYCLES})")
+    wall = "" if scheduler else (f", about {_duration(least / nproc)}" + (
+        "" if job.precision is None else f" to {_duration(most / nproc)}") + " of wall time")
+    prec = "" if job.precision is None else f" each to xi within {100 * job.precision:g} %,"
+    return (f"granudamp sweep: {len(todo)} cases to compute{prec} estimated {span} of CPU "
+            f"time {where}{wall}")
+
+
+def _duration(seconds: float) -> str:
+    if seconds < 90:
+        return f"{seconds:.0f} s"
+    if seconds < 5400:
+        return f"{seconds / 60:.0f} min"
+    return f"{seconds / 3600:.1f} h"
+
+
+def _execute(todo, texts, job, workers, scheduler):
     """Yield (name, record or the Exception it raised) as cases complete (local or Dask)."""
     if not todo:
         return
@@ -226,7 +319,8 @@ def _execute(todo, texts, analysis_cycles, workers, scheduler):
         from dask.distributed import Client, as_completed as dask_completed
 
         with Client(scheduler) as client:
-            futures = {client.submit(run_case, n, texts[n], analysis_cycles, key=f"granudamp-{n}",
+            futures = {client.submit(run_case, n, texts[n], job.analysis_cycles, job.precision,
+                                     job.max_cycles, key=f"granudamp-{n}",
                                      pure=False): n for n in todo}
             try:
                 for fut in dask_completed(list(futures)):
@@ -237,10 +331,12 @@ def _execute(todo, texts, analysis_cycles, workers, scheduler):
     nproc = workers or os.cpu_count() or 1
     if nproc == 1:
         for n in todo:
-            yield n, _outcome(lambda: run_case(n, texts[n], analysis_cycles))
+            yield n, _outcome(lambda: run_case(n, texts[n], job.analysis_cycles, job.precision,
+                                               job.max_cycles))
         return
     pool = ProcessPoolExecutor(max_workers=min(nproc, len(todo)))
-    futures = {pool.submit(run_case, n, texts[n], analysis_cycles): n for n in todo}
+    futures = {pool.submit(run_case, n, texts[n], job.analysis_cycles, job.precision,
+                           job.max_cycles): n for n in todo}
     try:
         for fut in as_completed(futures):
             yield futures[fut], _outcome(fut.result)
@@ -281,14 +377,15 @@ def _atomic_update(path: Path, write) -> None:
     os.replace(tmp, path)
 
 
-def _init_file(f: h5py.File, base: Config, analysis_cycles: int) -> None:
+def _init_file(f: h5py.File, base: Config, job: _Job) -> None:
     f.attrs["format"] = FORMAT
     f.attrs["base_namelist"] = base.to_namelist_text()
-    f.attrs["analysis_cycles"] = int(analysis_cycles)
+    for k, v in job.attrs().items():
+        f.attrs[k] = v
     f.require_group("cases")
 
 
-def _finished_cases(path: Path, texts: dict) -> set:
+def _finished_cases(path: Path, texts: dict, job: _Job) -> set:
     if not path.exists():
         return set()
     try:
@@ -297,6 +394,13 @@ def _finished_cases(path: Path, texts: dict) -> set:
                 raise ConfigError(f"{path} exists and is not a granudamp sweep file; "
                                   "choose another --out")
             found = {n: f["cases"][n].attrs["namelist"] for n in f.get("cases", {})}
+            if found:
+                for k, v in job.attrs().items():
+                    old = f.attrs.get(k, None)
+                    same = old is not None and (old == v or (np.isnan(old) and np.isnan(v)))
+                    if not same:
+                        raise ConfigError(f"{path} holds cases computed with {k} = {old}, not "
+                                          f"{v}; use another --out, or --overwrite to start again")
     except OSError as exc:
         raise ConfigError(f"{path} exists but cannot be read ({exc}); move it away or use "
                           "--overwrite") from None
@@ -322,6 +426,9 @@ def _write_case(f: h5py.File, rec: dict, order: list) -> None:
     g.attrs["frequency"] = rec["frequency"]
     g.attrs["lattice_violations"] = rec["lattice_violations"]
     g.attrs["energy_closure"] = rec["energy_closure"]
+    g.attrs["namelist_run"] = rec["namelist_run"]
+    g.attrs["precision_reached"] = rec["precision_reached"]
+    g.attrs["cycles_run"] = rec["cycles_run"]
     for k, v in rec["analysis"].items():
         g.attrs[k] = v
         g.attrs[f"units:{k}"] = ANALYSIS_UNITS.get(k, "-")
@@ -329,6 +436,7 @@ def _write_case(f: h5py.File, rec: dict, order: list) -> None:
     for k, v in rec["series"].items():
         s.create_dataset(k, data=v, compression="gzip").attrs["units"] = SERIES_UNITS[k]
     for gname, values, unit in (("xi_by_mechanism", rec["xi_by_mechanism"], "-"),
+                                ("xi_by_mechanism_error", rec["xi_by_mechanism_error"], "-"),
                                 ("dissipation_per_cycle", rec["dissipation_per_cycle"], "J")):
         sub = g.create_group(gname)
         for k, v in values.items():
@@ -347,12 +455,17 @@ def _write_summary(f: h5py.File, order: list) -> None:
                "base_acceleration": cfg.excitation.base_acceleration,
                "frequency": g.attrs["frequency"], "wall_time": g.attrs["wall_time"],
                "frequency_requested": cfg.excitation.frequency,
-               "energy_closure": g.attrs["energy_closure"]}
-        for k in ("m_eq", "m_rel", "xi", "C_eq", "X", "steady", "drift", "drift_error",
-                  "fluctuation", "W_f", "A_m", "xi_energy", "rotational_share"):
+               "energy_closure": g.attrs["energy_closure"],
+               "precision_reached": g.attrs["precision_reached"],
+               "cycles_run": g.attrs["cycles_run"]}
+        for k in ("m_eq", "m_eq_error", "m_rel", "m_rel_error", "xi", "xi_error", "C_eq",
+                  "C_eq_error", "X", "X_error", "steady", "cycles_used", "transient_cycles",
+                  "correlation_cycles", "drift", "drift_error", "fluctuation", "W_f", "A_m",
+                  "xi_energy", "xi_energy_error", "rotational_share"):
             row[k] = g.attrs[k]
         for k in g["xi_by_mechanism"]:
             row[f"xi_{k}"] = g["xi_by_mechanism"][k][()]
+            row[f"xi_{k}_error"] = g["xi_by_mechanism_error"][k][()]
         for k in cols:
             cols[k].append(row[k])
     if "summary" in f:
@@ -361,7 +474,7 @@ def _write_summary(f: h5py.File, order: list) -> None:
     s.attrs["order"] = "grid order: accelerations, then frequencies, then masses"
     s.create_dataset("name", data=np.array(names, dtype=h5py.string_dtype())).attrs["units"] = "-"
     for k, unit in SUMMARY_COLUMNS.items():
-        dtype = bool if k == "steady" else float
+        dtype = bool if k in ("steady", "precision_reached") else float
         s.create_dataset(k, data=np.asarray(cols[k], dtype=dtype)).attrs["units"] = unit
 
 
