@@ -479,6 +479,8 @@ contains
     character(len=:), allocatable :: s
     if (b >= huge(1.0_wp)) then
       s = 'no limit'
+    else if (b >= 1.0e12_wp) then
+      s = real_str(real(nint(b/1.0e11_wp), wp)/10.0_wp)//' TB'
     else if (b >= 1.0e9_wp) then
       s = real_str(real(nint(b/1.0e8_wp), wp)/10.0_wp)//' GB'
     else

@@ -173,8 +173,10 @@ contains
       n_real = cfg%total_mass/m%m_p
     end if
     if (.not. (m%m_p > 0.0_wp .and. m%I_p > 0.0_wp .and. n_real < max_granules)) then
-      call bad('granules: '//trim(granule_count_text())//' is more than the '// &
-        real_str(max_granules)//' granules a case can hold; lower granules.total_mass'// &
+      call bad('granules: '//trim(granule_count_text())//', more than the '// &
+        real_str(max_granules)//' granules a case can hold (their state alone needs '// &
+        trim(bytes_text(8.0_wp*8.0_wp*16.0_wp*n_real))//' of memory; this machine has '// &
+        trim(bytes_text(available_memory()))//' available); lower granules.total_mass'// &
         ' or granules.number, or raise granules.radius')
       return
     end if

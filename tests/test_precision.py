@@ -1,0 +1,74 @@
+"""Runs to a precision: they stop when xi is known that well and steady, and say so."""
+
+import numpy as np
+import pytest
+
+import granudamp as gd
+
+
+def small_case(**changes):
+    cfg = gd.default_config(total_mass=0.3)      # 10 granules: fast
+    cfg.primary.damping = 377.0                  # 5 % bare damping: steady within a few cycles
+    cfg.run.cycles = 12
+    cfg.run.settle_time = 0.01
+    cfg.excitation.ramp_cycles = 2
+    cfg.output.granule_every = 0
+    for k, v in changes.items():
+        cfg.set(k, v)
+    return cfg
+
+
+def test_a_run_to_a_precision_stops_once_xi_is_known_that_well():
+    res = gd.simulate(small_case(), progress=False, precision=0.1, max_cycles=200)
+    assert res.precision_reached is True and res.complete
+    a = gd.analyze(res)
+    assert a.relative_xi_error <= 0.1 and a.steady
+    cycles = res.t[-1] * res.info["frequency"]
+    assert 12 <= cycles < 200
+    # the result records the run as it was done: the same config reruns it to the same end
+    assert res.config.run.duration == pytest.approx(res.t[-1], rel=1e-12)
+    assert res.info["nsamples"] == len(res.t)
+    again = gd.simulate(res.config, progress=False)
+    np.testing.assert_array_equal(again.x_m, res.x_m)
+
+
+def test_a_precision_out_of_reach_runs_to_the_maximum_and_says_so():
+    res = gd.simulate(small_case(), progress=False, precision=1e-4, max_cycles=20)
+    assert res.precision_reached is False
+    assert res.t[-1] * res.info["frequency"] == pytest.approx(20, abs=res.info["dt"] * 30)
+    with pytest.raises(gd.ConfigError, match="max_cycles"):
+        gd.simulate(small_case(), progress=False, precision=0.1, max_cycles=5)  # < run.cycles
+    with pytest.raises(gd.ConfigError, match="precision"):
+        gd.simulate(small_case(), progress=False, precision=-1)
+
+
+def test_an_interrupted_precision_run_resumes_to_its_precision(tmp_path):
+    calls = []
+
+    def stop_after_a_few(done, total):
+        calls.append(done)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+
+    with pytest.warns(RuntimeWarning, match="interrupted"):
+        part = gd.simulate(small_case(), progress=stop_after_a_few, precision=0.1, max_cycles=200)
+    assert part.interrupted
+    part.to_hdf5(tmp_path / "p.h5")
+    full = gd.resume(tmp_path / "p.h5")
+    assert full.precision_reached is True
+    ref = gd.simulate(small_case(), progress=False, precision=0.1, max_cycles=200)
+    np.testing.assert_array_equal(full.x_m, ref.x_m)
+
+
+def test_a_sweep_at_a_precision_records_it_case_by_case(tmp_path):
+    res = gd.sweep(masses=[0.3], out=tmp_path / "p.h5", progress=False, precision=0.1,
+                   max_cycles=200, overrides=["run.cycles=12", "run.settle_time=0.01",
+                                              "excitation.ramp_cycles=2", "primary.damping=377"])
+    s = res.summary
+    assert s["precision_reached"][0]
+    assert s["xi_error"][0] / s["xi"][0] <= 0.1
+    assert s["m_rel_error"][0] == s["m_eq_error"][0] > 0
+    assert s["cycles_run"][0] >= 12 and s["cycles_used"][0] <= s["cycles_run"][0]
+    from granudamp.cli import summary_table
+    table = summary_table(s)
+    assert "+-" in table and "%" in table
