@@ -15,6 +15,8 @@ module gd_config
   integer, parameter :: name_len = 32
   integer, parameter :: path_len = 1024
   integer, parameter :: line_len = 2048
+  character(len=*), parameter :: name_chars = &
+    'abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_'
 
   !> Every field of every group, with its default.  Units are SI.
   type :: config_t
@@ -78,7 +80,7 @@ contains
     character(len=*), intent(in) :: text
     type(config_t), intent(out) :: cfg
     type(error_t), intent(inout) :: err
-    character(len=line_len), allocatable :: lines(:)
+    character(len=:), allocatable :: lines(:)
     call split_lines(text, lines)
     call check_groups(lines, err)
     if (err%code /= 0) return
@@ -122,15 +124,22 @@ contains
 
   ! ---------------------------------------------------------------- reading
 
+  !> The lines of `text`, each as long as the longest (the namelist reader reads every
+  !! character of an internal file, so no longer than that).
   subroutine split_lines(text, lines)
     character(len=*), intent(in) :: text
-    character(len=line_len), allocatable, intent(out) :: lines(:)
-    integer :: i, start, nl, k
-    nl = 1
+    character(len=:), allocatable, intent(out) :: lines(:)
+    integer :: i, start, nl, k, longest
+    nl = 1; longest = 1; start = 1
     do i = 1, len(text)
-      if (text(i:i) == new_line('a')) nl = nl + 1
+      if (text(i:i) == new_line('a')) then
+        nl = nl + 1
+        longest = max(longest, i - start)
+        start = i + 1
+      end if
     end do
-    allocate (lines(nl))
+    longest = max(longest, len(text) - start + 1)
+    allocate (character(len=longest) :: lines(nl))
     lines = ''
     k = 1; start = 1
     do i = 1, len(text)
@@ -154,7 +163,7 @@ contains
     type(error_t), intent(inout) :: err
     integer :: k, i, j, found
     logical :: open_group, seen(7)
-    character(len=line_len) :: s
+    character(len=len(lines)) :: s
     character(len=name_len) :: g, current
     character :: quote
     found = 0; open_group = .false.; seen = .false.; quote = ' '; current = ''
@@ -169,8 +178,14 @@ contains
         else if (s(i:i) == '!') then              ! a comment, to the end of the line
           exit
         else if ((s(i:i) == '&' .or. s(i:i) == '$') .and. i < len_trim(s)) then
-          j = scan(s(i + 1:)//' ', ' /') - 1
-          g = lower(s(i + 1:i + j))
+          j = verify(s(i + 1:)//' ', name_chars) - 1     ! the group name: letters, digits, _
+          if (j == 0) then
+            call set_error(err, GD_BAD_INPUT, 'line '//int_str(k)//': "'//s(i:i)// &
+              '" is not followed by a namelist group name (allowed: &primary, &container,'// &
+              ' &granules, &contact, &excitation, &run, &output)')
+            return
+          end if
+          g = lower(s(i + 1:i + min(j, name_len)))
           if (trim(g) == 'end') then              ! &end closes a group, as '/' does
             open_group = .false.
           else

@@ -32,6 +32,7 @@ module gd_model
   real(wp), parameter :: max_granules = 1.0e8_wp   !! the state vector's index must fit an integer
   real(wp), parameter :: max_steps = 1.0e15_wp     !! step counter of a run
   real(wp), parameter :: cost_per_contact = 8.5e-9_wp   !! wall time of one contact evaluation [s]
+  real(wp), parameter :: cost_per_step = 1.0e-6_wp      !! wall time of a step beyond its contacts [s]
   real(wp), parameter :: cost_per_distance = 2.0e-9_wp  !! one pair distance of the search [s]
 
   !> Names (and order) of the sampled columns; the units are in `series_units`.
@@ -319,10 +320,11 @@ contains
     end if
     m%nsamples = int(samples_real)
     m%granule_samples = int(snapshots_real)
-    ! wall time: contact evaluations (pairs ~ 2n, walls 3n, 4 stages a step) and the
-    ! brute-force pair search at each sample (n^2/2 distances)  [s]
-    m%wall_estimate = (real(m%nsteps, wp) + m%settle_time/m%dt)*4.0_wp*5.0_wp*m%n* &
-      cost_per_contact + samples_real*0.5_wp*real(m%n, wp)**2*cost_per_distance
+    ! wall time: a step's own cost, its contact evaluations (pairs ~ 1.8n, walls 3n, 4
+    ! stages a step; benchmarks/bench_kernel.py) and the brute-force pair search at each
+    ! sample (n^2/2 distances)  [s]
+    m%wall_estimate = (real(m%nsteps, wp) + m%settle_time/m%dt)*(cost_per_step + &
+      4.0_wp*4.5_wp*m%n*cost_per_contact) + samples_real*0.5_wp*real(m%n, wp)**2*cost_per_distance
 
   contains
 

@@ -110,13 +110,15 @@ def _parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
-    from .config import ConfigError
-    from .kernel import SimulationError
+    from .errors import ConfigError, SimulationError
 
     try:
         return {"run": _run, "analyze": _analyze, "sweep": _sweep, "plot": _plot,
                 "cases": _cases}[args.command](args)
-    except (ConfigError, SimulationError, ValueError, OSError) as exc:
+    except SimulationError as exc:        # the input was fine, the run failed (as the solver: 1)
+        print(f"granudamp {args.command}: error: {exc}", file=sys.stderr)
+        return 1
+    except (ConfigError, ValueError, OSError) as exc:
         print(f"granudamp {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
