@@ -6,45 +6,30 @@
 ! never as a STOP.  Types are spelled double precision / integer(kind=8) here
 ! because f2py reads this file.
 
-!> Derived model quantities (names: gd_names('info')) for a namelist text.
-subroutine gd_prepare(text, info, ierr, msg)
+!> Derived model quantities (names: gd_names('info')) for a namelist text, and the
+!! one-line plan of its run (what granudamp-solve prints before it starts).
+subroutine gd_prepare(text, info, plan, ierr, msg)
   use gd_errors, only: error_t
   use gd_config, only: config_t, read_config
-  use gd_model, only: model_t, build_model, model_info, n_info
+  use gd_model, only: model_t, build_model, model_info, n_info, plan_text
   implicit none
   character(len=*), intent(in) :: text
   double precision, intent(out) :: info(32)
-  integer, intent(out) :: ierr
-  character(len=512), intent(out) :: msg
-  type(config_t) :: cfg
-  type(model_t) :: m
-  type(error_t) :: err
-  info = 0
-  call read_config(text, cfg, err)
-  if (err%code == 0) call build_model(cfg, m, err)
-  if (err%code == 0) info(1:n_info) = model_info(m)
-  ierr = err%code; msg = err%message
-end subroutine gd_prepare
-
-!> What a run of the case `text` is about to do, in one line (granudamp-solve prints it too).
-subroutine gd_plan(text, plan, ierr, msg)
-  use gd_errors, only: error_t
-  use gd_config, only: config_t, read_config
-  use gd_model, only: model_t, build_model, plan_text
-  implicit none
-  character(len=*), intent(in) :: text
   character(len=512), intent(out) :: plan
   integer, intent(out) :: ierr
   character(len=512), intent(out) :: msg
   type(config_t) :: cfg
   type(model_t) :: m
   type(error_t) :: err
-  plan = ''
+  info = 0; plan = ''
   call read_config(text, cfg, err)
   if (err%code == 0) call build_model(cfg, m, err)
-  if (err%code == 0) plan = plan_text(m)
+  if (err%code == 0) then
+    info(1:n_info) = model_info(m)
+    plan = plan_text(m)
+  end if
   ierr = err%code; msg = err%message
-end subroutine gd_plan
+end subroutine gd_prepare
 
 !> Space-separated names: which = 'series', 'energy', 'info', 'granules', or one of
 !! these with '_units' appended for their SI units.

@@ -57,13 +57,16 @@ def test_input_work_is_the_base_force_times_base_velocity():
 
 @pytest.mark.slow
 def test_full_default_run_closes_its_ledger_and_balances_per_cycle():
-    """The built-in default case at 5 kg, as the sweep runs it (120 cycles, about 80 s)."""
+    """The built-in default case at 5 kg for its 120 cycles, at the default time step."""
     res = gd.simulate(gd.default_config(total_mass=5.0), progress=False)
     e = res.energy
-    # RK4 through impacts: 2.8e-5 measured at dt = t_c/50 (README); 5e-5 leaves room for noise
-    assert np.abs(res.energy_residual()).max() < 5e-5 * e["input"][-1]
-    a = gd.analyze(res, cycles=60)
-    assert a.steady
+    # RK4 through impacts: the default step is chosen to keep this at or below 1e-4
+    # (benchmarks/bench_timestep.py); at t_c/100 it is 7e-6
+    assert np.abs(res.energy_residual()).max() < 1e-4 * e["input"][-1]
+    a = gd.analyze(res)
+    assert a.steady and a.transient_cycles < 40
+    # in steady state the loop's xi and the ledger's agree within their errors
+    assert abs(a.xi_energy - a.xi) < 3 * np.hypot(a.xi_error, a.xi_energy_error) + 0.15 * a.xi
     # in steady state the stored energy is periodic: the base's work per cycle is dissipated
     D = a.dissipation_per_cycle
     total = D["primary_damper"] + sum(D[k] for k in ("normal_wall", "normal_granule",

@@ -51,7 +51,7 @@ INTEGER_INFO = ("number", "columns", "rows", "nsteps", "output_every", "nsamples
 
 def prepare(text: str) -> dict:
     """Validate a case and return the derived quantities (SI) keyed by name."""
-    info, ierr, msg = _k.gd_prepare(text)
+    info, _, ierr, msg = _k.gd_prepare(text)
     _check(ierr, msg)
     out = dict(zip(INFO, info[: len(INFO)].tolist()))
     for key in INTEGER_INFO:
@@ -61,7 +61,7 @@ def prepare(text: str) -> dict:
 
 def plan(text: str) -> str:
     """One line: granules, steps, samples, memory and estimated wall time of a run of `text`."""
-    out, ierr, msg = _k.gd_plan(text)
+    _, out, ierr, msg = _k.gd_prepare(text)
     _check(ierr, msg)
     return _text(out)
 

@@ -294,7 +294,7 @@ def resume(path: str | Path, progress=None, save: bool = True) -> Result:
         raise ValueError(f"{path} ended in an error, not an interruption: {done.error}")
     precision = None if np.isnan(done.precision) else done.precision
     full = done.then(simulate(done.config, done.final_state, progress=progress,
-                              precision=precision, max_cycles=done.max_cycles))
+                              precision=precision, max_cycles=done.max_cycles, history=done))
     if save:
         full.to_hdf5(path)
     return full

@@ -41,7 +41,8 @@ def initial_state(cfg: Config, settle: bool = False) -> State:
 
 def simulate(cfg: Config, state: State | None = None,
              progress: bool | None | Callable[[int, int], None] = None, *,
-             precision: float | None = None, max_cycles: int | None = None) -> Result:
+             precision: float | None = None, max_cycles: int | None = None,
+             history: Result | None = None) -> Result:
     """Simulate the case `cfg` and return its :class:`Result`.
 
     state:      start here instead of the settled grid (no settling then); a
@@ -53,6 +54,8 @@ def simulate(cfg: Config, state: State | None = None,
                 transient and the run is steady, or ``max_cycles`` (default
                 600) cycles are done; ``result.precision_reached`` says which.
                 The result's config then records the run as ``run.duration``.
+    history:    the result that ended at `state` (a resumed run): its samples count
+                in the precision checks.
 
     Ctrl-C stops the run between kernel chunks and returns the partial result
     (``result.interrupted``).  A blow-up raises :class:`SimulationError` whose
@@ -92,7 +95,8 @@ def simulate(cfg: Config, state: State | None = None,
     bar, callback = _progress(progress, nsamp, info)
     interrupted, error, reached = False, "", None
     chunk = 1
-    next_check = end_min
+    period_steps = 2 * np.pi / info["omega"] / info["dt"]
+    next_check = _next_check(step0, end_min, period_steps)
     try:
         if nsamp > 0:  # the starting sample, then chunks of `every` steps per sample
             ierr, msg = out.advance(text, y, pairs, npairs, istep, 1, 0, violations)
@@ -114,12 +118,10 @@ def simulate(cfg: Config, state: State | None = None,
             # aim each kernel call at _CHUNK_SECONDS of wall time
             chunk = max(1, min(4 * chunk, int(chunk * _CHUNK_SECONDS / max(elapsed, 1e-6))))
             if precision is not None and not error and int(istep) >= next_check:
-                reached = _precise(run_cfg, info, out, precision)
+                reached = _precise(run_cfg, info, out, precision, history)
                 if reached:
                     break
-                # check again after another tenth of the run (at least 5 cycles)
-                period_steps = 2 * np.pi / info["omega"] / info["dt"]
-                next_check = int(istep) + int(max(5 * period_steps, 0.1 * int(istep)))
+                next_check = _next_check(int(istep) + 1, end_min, period_steps)
     except KeyboardInterrupt:
         interrupted = True
         warnings.warn(f"interrupted at t = {istep * info['dt']:.6g} s: returning the "
@@ -131,7 +133,7 @@ def simulate(cfg: Config, state: State | None = None,
     final_cfg = run_cfg
     if precision is not None and not interrupted:
         if reached is None:               # the maximum was reached before a check passed
-            reached = bool(not error and _precise(run_cfg, info, out, precision))
+            reached = bool(not error and _precise(run_cfg, info, out, precision, history))
         final_cfg = cfg.copy()            # the run as it was done: to its last step
         final_cfg.run.duration = int(istep) * info["dt"]
         info = kernel.prepare(final_cfg.to_namelist_text())
@@ -185,11 +187,24 @@ def _extended(cfg: Config, precision: float, max_cycles: int | None) -> Config:
     return ext
 
 
-def _precise(cfg: Config, info: dict, out: "_Samples", precision: float) -> bool:
+def _next_check(step: int, first: int, period_steps: float) -> int:
+    """The first precision check at or after `step`: checks at `first` (the configured end),
+    then after every further tenth of the run, at least 5 cycles apart.  The schedule is
+    absolute, so a resumed run checks where the uninterrupted one would have."""
+    check = first
+    while check < step:
+        check += int(max(5 * period_steps, 0.1 * check))
+    return check
+
+
+def _precise(cfg: Config, info: dict, out: "_Samples", precision: float,
+             history: Result | None = None) -> bool:
     """Steady, and xi known to `precision`, on the cycles after the transient?"""
     from .analysis import analyze_signals
 
     s = out.series_so_far()
+    if history is not None and len(history.t):     # the run before the resume, then this part
+        s = {k: np.concatenate([history.series[k], v[1:]]) for k, v in s.items()}
     try:
         a = analyze_signals(s["t"], s["x_b"], s["x_m"], s["xdd_m"], mass=cfg.primary.mass,
                             stiffness=cfg.primary.stiffness, omega=info["omega"],
