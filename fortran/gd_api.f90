@@ -11,7 +11,7 @@
 subroutine gd_prepare(text, info, plan, ierr, msg)
   use gd_errors, only: error_t
   use gd_config, only: config_t, read_config
-  use gd_model, only: model_t, build_model, model_info, n_info, plan_text
+  use gd_params, only: model_t, build_model, model_info, n_info, plan_text
   implicit none
   character(len=*), intent(in) :: text
   double precision, intent(out) :: info(32)
@@ -34,8 +34,9 @@ end subroutine gd_prepare
 !> Space-separated names: which = 'series', 'energy', 'info', 'granules', or one of
 !! these with '_units' appended for their SI units.
 subroutine gd_names(which, names)
-  use gd_model, only: series_names, energy_names, info_names, series_units, energy_units, &
-    info_units, granule_names, granule_units
+  use gd_params, only: info_names, info_units
+  use gd_sample, only: series_names, energy_names, series_units, energy_units, &
+    granule_names, granule_units
   implicit none
   character(len=*), intent(in) :: which
   character(len=1024), intent(out) :: names
@@ -76,7 +77,8 @@ end subroutine gd_echo
 !> The initial grid layout (MODEL.md Sect. 1), unsettled, and its pair list.
 subroutine gd_initial_state(text, ny, cap, y, pairs, np, ierr, msg)
   use gd_errors, only: error_t
-  use gd_model, only: model_t, initial_state
+  use gd_params, only: model_t
+  use gd_grid, only: initial_state
   use gd_run, only: load_case
   implicit none
   character(len=*), intent(in) :: text
@@ -97,7 +99,8 @@ end subroutine gd_initial_state
 !> Settle the granules under gravity in the resting container (MODEL.md Sect. 4).
 subroutine gd_settle(text, ny, cap, y, pairs, np, t_used, ierr, msg)
   use gd_errors, only: error_t
-  use gd_model, only: model_t, settle
+  use gd_params, only: model_t
+  use gd_integrate, only: settle
   use gd_run, only: load_case
   implicit none
   character(len=*), intent(in) :: text
@@ -122,7 +125,7 @@ subroutine gd_advance(text, ny, cap, n, nsamp, ngran, every, sample0, y, pairs, 
                       series, energy, gran, n_violations, ndone, ierr, msg)
   use gd_kinds, only: i8
   use gd_errors, only: error_t, set_error, GD_BAD_INPUT
-  use gd_model, only: model_t
+  use gd_params, only: model_t
   use gd_run, only: advance, load_case
   implicit none
   character(len=*), intent(in) :: text

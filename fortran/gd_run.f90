@@ -4,8 +4,10 @@ module gd_run
   use gd_kinds, only: wp, i8
   use gd_errors, only: error_t, set_error, GD_BAD_INPUT
   use gd_config, only: config_t, read_config, int_str
-  use gd_model, only: model_t, build_model, state_size, integrate, record_sample, rebuild_pairs, &
-    n_series, n_energy
+  use gd_params, only: model_t, build_model, state_size, n_series, n_energy
+  use gd_neighbours, only: rebuild_pairs
+  use gd_integrate, only: integrate
+  use gd_sample, only: record_sample
   implicit none
   private
   public :: advance, load_case

@@ -13,9 +13,12 @@ program granudamp_solve
   use gd_kinds, only: wp, i8
   use gd_errors, only: error_t
   use gd_config, only: config_t, read_config, path_len
-  use gd_model, only: model_t, build_model, state_size, initial_state, settle, model_info, plan_text, &
-    n_series, n_energy, series_names, series_units, energy_names, energy_units, info_names, &
-    info_units, granule_names, granule_units
+  use gd_params, only: model_t, build_model, state_size, model_info, plan_text, n_series, &
+    n_energy, info_names, info_units
+  use gd_grid, only: initial_state
+  use gd_integrate, only: settle
+  use gd_sample, only: series_names, series_units, energy_names, energy_units, granule_names, &
+    granule_units
   use gd_run, only: advance
   use gd_hdf5, only: write_result
   implicit none

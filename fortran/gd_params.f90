@@ -1,0 +1,450 @@
+!> The model's parameters, derived once from a configuration: validation of every
+!! field, Hertz constants and damping, the time step, the run's length, sampling,
+!! memory and wall time; and the derived quantities reported to the user.
+module gd_params
+  use gd_kinds, only: wp, i8, pi
+  use gd_errors, only: error_t, set_error, GD_BAD_INPUT, GD_UNSTABLE
+  use gd_config, only: config_t, real_str, int_str, bytes_text, duration_text
+  use gd_system, only: available_memory
+  use gd_state, only: layout_t, make_layout, n_ledger, n_walls
+  use gd_contact, only: contact_t, effective_modulus, hertz_stiffness, collision, &
+    damping_for_restitution, LAW_LINEAR, LAW_HERTZ, FRICTION_SGN, FRICTION_REGULARIZED, &
+    FRICTION_HISTORY
+  implicit none
+  private
+  public :: model_t, build_model, state_size, model_info, plan_text
+  public :: info_names, info_units, n_info, n_series, n_energy
+
+  integer, parameter :: n_series = 8    !! columns of a sample (gd_sample names them)
+  integer, parameter :: n_energy = 14   !! energy entries of a sample
+  integer, parameter :: n_info = 31
+  !> Automatic time step: the Hertz contact time over this many steps (benchmarks/bench_timestep.py)
+  real(wp), parameter :: steps_per_contact = 50.0_wp
+  real(wp), parameter :: max_granules = 1.0e8_wp   !! the state vector's index must fit an integer
+  real(wp), parameter :: max_steps = 1.0e15_wp     !! step counter of a run
+  real(wp), parameter :: cost_per_contact = 8.5e-9_wp   !! wall time of one contact evaluation [s]
+  real(wp), parameter :: cost_per_step = 1.0e-6_wp      !! wall time of a step beyond its contacts [s]
+  real(wp), parameter :: cost_per_distance = 2.0e-9_wp  !! one pair distance of the search [s]
+
+  !> c_* is [N s/m] for damping_law 'linear' and [N s/m^1.25] for 'hertz'.
+  character(len=*), parameter :: info_units = '- - - kg kg*m^2 kg N/m^1.5 N/m^1.5 '// &
+    'N*s/m^p N*s/m^p - - s s s rad/s Hz s - - - - m/s m N/m N/m - - - B s'
+  character(len=*), parameter :: info_names = 'number columns rows particle_mass '// &
+    'particle_inertia total_mass k_wall k_granule c_wall c_granule alpha_wall alpha_granule '// &
+    'contact_time dt dt_stable omega frequency ramp_time nsteps output_every nsamples '// &
+    'pair_capacity impact_velocity lid_height kt_wall kt_granule state_size '// &
+    'granule_every granule_samples memory_estimate wall_time_estimate'
+
+  !> Everything the equations of motion need, derived once from a `config_t`.
+  type :: model_t
+    real(wp) :: M, K, C                 !! primary mass [kg], spring [N/m], damper [N s/m]
+    real(wp) :: width                   !! container inner width [m]
+    real(wp) :: lid = 0.0_wp            !! lid height [m] (only when has_lid)
+    logical :: has_lid = .false.
+    integer :: n = 0, q = 1, rows = 0   !! granules, columns, rows
+    real(wp) :: r, m_p, I_p, g          !! [m], [kg], [kg m^2], [m/s^2]
+    type(contact_t) :: wall, gran
+    logical :: general = .false.        !! topology: all pairs (Verlet list) or lattice
+    integer :: cap = 1                  !! capacity of the pair list
+    type(layout_t) :: s                 !! where each part of the state vector is
+    real(wp) :: skin = 0.0_wp           !! Verlet skin [m]
+    real(wp) :: a_b, omega, t_ramp      !! [m/s^2], [rad/s], [s]
+    real(wp) :: dt, dt_stable, t_c, v_impact   !! [s], [s], [s], [m/s]
+    integer(i8) :: nsteps
+    integer :: every, nsamples
+    integer :: granule_every = 1        !! granule snapshots every N samples (0: none)
+    integer :: granule_samples = 0      !! snapshots kept over the run
+    real(wp) :: settle_time
+    real(wp) :: memory = 0.0_wp         !! memory the run needs [B]
+    real(wp) :: wall_estimate = 0.0_wp  !! estimated wall time on one core [s]
+  end type model_t
+
+contains
+
+  !> Length of the state vector y (gd_state).
+  pure integer function state_size(m)
+    type(model_t), intent(in) :: m
+    state_size = m%s%size
+  end function state_size
+
+  ! ================================================================ setup
+
+  !> Validate a configuration and derive the model (Hertz constants, damping, dt, lattice).
+  subroutine build_model(cfg, m, err)
+    type(config_t), intent(in) :: cfg
+    type(model_t), intent(out) :: m
+    type(error_t), intent(inout) :: err
+    real(wp) :: e_w, e_g, t_c_w, t_c_g, period, t_total, xi0, lam
+    real(wp) :: n_real, samples_real, snapshots_real, ny_real
+    call positive('primary.mass', cfg%mass, 'kg')
+    call positive('primary.stiffness', cfg%stiffness, 'N/m')
+    call nonneg('primary.damping', cfg%damping, 'N s/m')
+    call positive('container.width', cfg%width, 'm')
+    call positive('container.youngs_modulus', cfg%wall_youngs_modulus, 'Pa')
+    call poisson('container.poisson_ratio', cfg%wall_poisson_ratio)
+    call positive('granules.radius', cfg%radius, 'm')
+    call positive('granules.length', cfg%length, 'm')
+    call positive('granules.density', cfg%density, 'kg/m^3')
+    call positive('granules.youngs_modulus', cfg%youngs_modulus, 'Pa')
+    call poisson('granules.poisson_ratio', cfg%poisson_ratio)
+    if (cfg%columns < 1) call bad('granules.columns = '//int_str(cfg%columns)// &
+      ' is not allowed: it must be an integer >= 1')
+    if (cfg%number < 0) call nonneg('granules.total_mass', cfg%total_mass, 'kg')
+    call nonneg('contact.k_wall', cfg%k_wall, 'N/m^1.5 (0: Hertz from the materials)')
+    call nonneg('contact.k_granule', cfg%k_granule, 'N/m^1.5 (0: Hertz from the materials)')
+    call restitution('contact.restitution_wall', cfg%restitution_wall)
+    call restitution('contact.restitution_granule', cfg%restitution_granule)
+    call nonneg('contact.mu_wall', cfg%mu_wall, '-')
+    call nonneg('contact.mu_granule', cfg%mu_granule, '-')
+    call positive('contact.reference_velocity', cfg%reference_velocity, 'm/s')
+    call positive('contact.slip_velocity', cfg%slip_velocity, 'm/s')
+    call nonneg('excitation.base_acceleration', cfg%base_acceleration, 'm/s^2')
+    call nonneg('excitation.frequency', cfg%frequency, 'Hz (0: natural frequency)')
+    call nonneg('excitation.ramp_cycles', cfg%ramp_cycles, 'cycles')
+    call nonneg('run.dt', cfg%dt, 's (0: automatic)')
+    call nonneg('run.duration', cfg%duration, 's (0: use cycles)')
+    call nonneg('run.settle_time', cfg%settle_time, 's')
+    call nonneg('run.gravity', cfg%gravity, 'm/s^2')
+    if (cfg%duration <= 0.0_wp .and. cfg%cycles < 1) call bad('run.cycles = '// &
+      int_str(cfg%cycles)//' is not allowed: it must be >= 1 when run.duration is 0')
+    if (cfg%output_every < 0) call bad('run.output_every = '//int_str(cfg%output_every)// &
+      ' is not allowed: it must be >= 0 (0: automatic)')
+    select case (cfg%damping_law)
+    case ('linear'); m%wall%damping_law = LAW_LINEAR
+    case ('hertz'); m%wall%damping_law = LAW_HERTZ
+    case default
+      call bad('contact.damping_law = '''//trim(cfg%damping_law)// &
+        ''' is not allowed: it must be ''linear'' or ''hertz''')
+    end select
+    select case (cfg%friction_law)
+    case ('sgn'); m%wall%friction_law = FRICTION_SGN
+    case ('regularized'); m%wall%friction_law = FRICTION_REGULARIZED
+    case ('history'); m%wall%friction_law = FRICTION_HISTORY
+    case default
+      call bad('contact.friction_law = '''//trim(cfg%friction_law)// &
+        ''' is not allowed: it must be ''history'', ''sgn'' or ''regularized''')
+    end select
+    select case (cfg%topology)
+    case ('lattice'); m%general = .false.
+    case ('general'); m%general = .true.
+    case default
+      call bad('run.topology = '''//trim(cfg%topology)// &
+        ''' is not allowed: it must be ''general'' (all pairs) or ''lattice'' (grid neighbours)')
+    end select
+    call positive('contact.tangential_stiffness_ratio', cfg%tangential_stiffness_ratio, '-')
+    call finite('contact.c_wall', cfg%c_wall, 'N s/m (< 0: from restitution_wall)')
+    call finite('contact.c_granule', cfg%c_granule, 'N s/m (< 0: from restitution_granule)')
+    call finite('container.lid_height', cfg%lid_height, 'm (<= 0: open top)')
+    if (cfg%damping_law == 'hertz') then
+      if (cfg%c_wall >= 0.0_wp) call bad('contact.c_wall = '//real_str(cfg%c_wall)// &
+        ' is not allowed with damping_law = ''hertz'': give restitution_wall instead (c_wall < 0)')
+      if (cfg%c_granule >= 0.0_wp) call bad('contact.c_granule = '//real_str(cfg%c_granule)// &
+        ' is not allowed with damping_law = ''hertz'': give restitution_granule instead'// &
+        ' (c_granule < 0)')
+    end if
+    if (err%code /= 0) return
+
+    ! granules and layout
+    m%M = cfg%mass; m%K = cfg%stiffness; m%C = cfg%damping
+    m%width = cfg%width
+    m%r = cfg%radius
+    m%m_p = cfg%density*pi*cfg%radius**2*cfg%length
+    m%I_p = 0.5_wp*m%m_p*cfg%radius**2
+    m%g = cfg%gravity
+    if (cfg%number >= 0) then
+      n_real = real(cfg%number, wp)
+    else
+      n_real = cfg%total_mass/m%m_p
+    end if
+    if (.not. (m%m_p > 0.0_wp .and. m%I_p > 0.0_wp .and. n_real < max_granules)) then
+      call bad('granules: '//trim(granule_count_text())//', more than the '// &
+        real_str(max_granules)//' granules a case can hold (their state alone needs '// &
+        trim(bytes_text(8.0_wp*8.0_wp*(6.0_wp + n_walls)*n_real))//' of memory; this machine has '// &
+        trim(bytes_text(available_memory()))//' available); lower granules.total_mass'// &
+        ' or granules.number, or raise granules.radius')
+      return
+    end if
+    m%n = nint(n_real)
+    m%q = cfg%columns
+    m%rows = (m%n + m%q - 1)/m%q
+    if (m%n > 0 .and. cfg%width < 2.0_wp*cfg%radius*min(m%q, m%n)) call bad( &
+      'container.width = '//real_str(cfg%width)//' m is not allowed: '// &
+      int_str(min(m%q, m%n))//' columns of radius '//real_str(cfg%radius)// &
+      ' m need width >= 2*radius*columns = '//real_str(2.0_wp*cfg%radius*min(m%q, m%n))//' m')
+    m%has_lid = cfg%lid_height > 0.0_wp
+    if (m%has_lid) then
+      m%lid = cfg%lid_height
+      if (m%n > 0 .and. m%lid < 2.0_wp*m%r*m%rows) call bad('container.lid_height = '// &
+        real_str(m%lid)//' m is not allowed: '//int_str(m%rows)// &
+        ' rows need lid_height >= 2*radius*rows = '//real_str(2.0_wp*m%r*m%rows)// &
+        ' m (or <= 0 for an open top)')
+    end if
+    if (err%code /= 0) return
+
+    ! pair list: lattice = the grid neighbours for good; general = a Verlet list
+    ! (cut-off 2r + skin) rebuilt as the granules move, with room for 3 pairs a granule
+    m%skin = 0.4_wp*m%r
+    if (m%general) then
+      m%cap = max(8, 3*m%n)
+    else
+      m%cap = max(1, 2*m%n)
+    end if
+    m%s = make_layout(m%n, m%cap)
+
+    ! contacts (MODEL.md Sect. 2)
+    m%gran%damping_law = m%wall%damping_law; m%gran%friction_law = m%wall%friction_law
+    m%wall%no_tension = cfg%no_tension; m%gran%no_tension = cfg%no_tension
+    m%wall%mu = cfg%mu_wall; m%gran%mu = cfg%mu_granule
+    m%wall%v_slip = cfg%slip_velocity; m%gran%v_slip = cfg%slip_velocity
+    m%wall%m_eff = m%m_p; m%gran%m_eff = 0.5_wp*m%m_p
+    e_w = effective_modulus(cfg%youngs_modulus, cfg%poisson_ratio, cfg%wall_youngs_modulus, &
+      cfg%wall_poisson_ratio)
+    e_g = effective_modulus(cfg%youngs_modulus, cfg%poisson_ratio, cfg%youngs_modulus, &
+      cfg%poisson_ratio)
+    m%wall%k = merge(cfg%k_wall, hertz_stiffness(e_w, m%r), cfg%k_wall > 0.0_wp)
+    m%gran%k = merge(cfg%k_granule, hertz_stiffness(e_g, 0.5_wp*m%r), cfg%k_granule > 0.0_wp)
+    call set_damping(m%wall, cfg%c_wall, cfg%restitution_wall)
+    call set_damping(m%gran, cfg%c_granule, cfg%restitution_granule)
+    call set_tangential(m%wall, cfg%restitution_wall)
+    call set_tangential(m%gran, cfg%restitution_granule)
+
+    ! excitation
+    if (cfg%frequency > 0.0_wp) then
+      m%omega = 2.0_wp*pi*cfg%frequency
+    else
+      m%omega = sqrt(m%K/(m%M + m%n*m%m_p))
+    end if
+    period = 2.0_wp*pi/m%omega
+    m%a_b = cfg%base_acceleration
+    m%t_ramp = cfg%ramp_cycles*period
+
+    ! time step: Hertz contact time at the largest expected impact speed (MODEL.md Sect. 4)
+    xi0 = m%C/(2.0_wp*sqrt(m%K*(m%M + m%n*m%m_p)))
+    m%v_impact = max(cfg%reference_velocity, m%a_b/m%omega*min(1.0_wp/max(2.0_wp*xi0, 1.0e-300_wp), &
+      100.0_wp))
+    t_c_w = contact_time(m%wall, m%v_impact)
+    t_c_g = contact_time(m%gran, m%v_impact)
+    m%t_c = min(t_c_w, t_c_g)
+    m%dt_stable = huge(1.0_wp)
+    if (m%n > 0) m%dt_stable = m%t_c/10.0_wp
+    if (m%wall%damping_law == LAW_LINEAR .and. m%n > 0) then
+      if (m%wall%c > 0.0_wp) m%dt_stable = min(m%dt_stable, 2.0_wp*m%wall%m_eff/m%wall%c)
+      if (m%gran%c > 0.0_wp) m%dt_stable = min(m%dt_stable, 2.0_wp*m%gran%m_eff/m%gran%c)
+    end if
+    m%dt_stable = min(m%dt_stable, 2.5_wp/sqrt(m%K/m%M), period/20.0_wp)  ! primary, excitation
+    if (m%wall%friction_law == FRICTION_HISTORY .and. m%n > 0) then  ! tangential springs
+      m%dt_stable = min(m%dt_stable, 0.5_wp/sqrt(max(m%wall%kt*3.0_wp/m%wall%m_eff, &
+        m%gran%kt*3.0_wp/m%gran%m_eff)))
+    end if
+    if (m%wall%friction_law == FRICTION_REGULARIZED .and. m%n > 0) then
+      ! tanh friction is a viscous law of slope mu*F_n/v_slip near stick; a granule pair
+      ! under the weight of the rows above relaxes its slip at rate
+      ! lambda = mu*F_n/v_slip*(1/m + r^2/I)*2 = 6 mu rows g/v_slip; RK4 needs lambda*dt < 2.78
+      lam = 6.0_wp*max(m%wall%mu, m%gran%mu)*m%rows*max(m%g, 1.0_wp)/cfg%slip_velocity
+      if (lam > 0.0_wp) m%dt_stable = min(m%dt_stable, 2.5_wp/lam)
+    end if
+    if (cfg%dt > 0.0_wp) then
+      m%dt = cfg%dt
+      if (m%dt > m%dt_stable) then
+        call set_error(err, GD_UNSTABLE, 'run.dt = '//real_str(cfg%dt)// &
+          ' s is not allowed: it is above the stable step '//real_str(m%dt_stable)// &
+          ' s (Hertz contact time '//real_str(m%t_c)//' s / 10, or the damping and'// &
+          ' friction relaxation limits); use run.dt <= '// &
+          real_str(m%dt_stable)//' or 0 for automatic')
+        return
+      end if
+    else if (m%n > 0) then
+      m%dt = min(m%t_c/steps_per_contact, 0.5_wp*m%dt_stable, period/2000.0_wp)
+    else
+      m%dt = min(period/2000.0_wp, 0.5_wp*m%dt_stable)
+    end if
+    if (cfg%duration > 0.0_wp) then
+      t_total = cfg%duration
+    else
+      t_total = cfg%cycles*period
+    end if
+    ! the run ends at its configured duration (the last sample interval may be shorter);
+    ! the automatic sampling is about 100 samples per cycle, or per run if that is shorter
+    if (.not. (t_total/m%dt < max_steps)) then
+      call bad('run: '//real_str(t_total)//' s in steps of '//real_str(m%dt)//' s is '// &
+        real_str(t_total/m%dt)//' steps, more than '//real_str(max_steps)// &
+        '; lower run.cycles or run.duration, or raise run.dt')
+      return
+    end if
+    m%nsteps = max(1_i8, nint(t_total/m%dt, i8))
+    if (cfg%output_every > 0) then
+      m%every = cfg%output_every
+    else
+      m%every = int(max(1.0_wp, min(real(huge(1), wp), &
+        real(nint(min(period, t_total)/m%dt/100.0_wp, i8), wp))))
+    end if
+    samples_real = real((m%nsteps + m%every - 1)/m%every, wp) + 1.0_wp
+    if (cfg%granule_every < 0) call bad('output.granule_every = '// &
+      int_str(cfg%granule_every)//' is not allowed: it must be >= 0 (0: no granule snapshots)')
+    m%granule_every = cfg%granule_every
+    if (m%granule_every > 0) then
+      snapshots_real = real(ceiling(samples_real/m%granule_every), wp)
+    else
+      snapshots_real = 0.0_wp
+    end if
+    m%settle_time = cfg%settle_time
+    ! memory: state, RK4 stages and scratch, pair list; samples (Python keeps a second copy
+    ! of the granule snapshots while it hands them over)  [B]
+    ny_real = 2.0_wp + (6.0_wp + n_walls)*m%n + n_ledger + m%cap   ! gd_state's layout
+    m%memory = 8.0_wp*(8.0_wp*ny_real + 2.0_wp*m%cap + samples_real*(n_series + n_energy) + &
+      2.0_wp*6.0_wp*m%n*snapshots_real)
+    if (samples_real > real(huge(1), wp) .or. m%memory > available_memory()) then
+      call bad('this case needs about '//trim(bytes_text(m%memory))//' of memory ('// &
+        int_str(m%n)//' granules, '//real_str(samples_real)//' samples, '// &
+        real_str(snapshots_real)//' granule snapshots) and this machine has '// &
+        trim(bytes_text(available_memory()))//' available; lower granules.total_mass or'// &
+        ' granules.number, or run.cycles or run.duration, or raise run.output_every or'// &
+        ' output.granule_every')
+      return
+    end if
+    m%nsamples = int(samples_real)
+    m%granule_samples = int(snapshots_real)
+    ! wall time: a step's own cost, its contact evaluations (pairs ~ 1.8n, walls 3n, 4
+    ! stages a step; benchmarks/bench_kernel.py) and the brute-force pair search at each
+    ! sample (n^2/2 distances)  [s]
+    m%wall_estimate = (real(m%nsteps, wp) + m%settle_time/m%dt)*(cost_per_step + &
+      4.0_wp*4.5_wp*m%n*cost_per_contact) + samples_real*0.5_wp*real(m%n, wp)**2*cost_per_distance
+
+  contains
+
+    !> c from a linear c, or from the restitution coefficient (MODEL.md Sect. 2).
+    subroutine set_damping(cp, c_given, e)
+      type(contact_t), intent(inout) :: cp
+      real(wp), intent(in) :: c_given, e
+      real(wp) :: length_scale, time_scale
+      if (cp%damping_law == LAW_HERTZ) then
+        cp%alpha = cached_alpha(e, 0.25_wp, cp%no_tension)
+        cp%c = cp%alpha*sqrt(cp%m_eff*cp%k)
+      else if (c_given >= 0.0_wp) then
+        cp%c = c_given
+        length_scale = (cp%m_eff*cfg%reference_velocity**2/cp%k)**0.4_wp
+        time_scale = length_scale/cfg%reference_velocity
+        cp%alpha = cp%c*time_scale/cp%m_eff
+      else
+        cp%alpha = cached_alpha(e, 0.0_wp, cp%no_tension)
+        length_scale = (cp%m_eff*cfg%reference_velocity**2/cp%k)**0.4_wp
+        time_scale = length_scale/cfg%reference_velocity
+        cp%c = cp%alpha*cp%m_eff/time_scale
+      end if
+    end subroutine set_damping
+
+    !> 'history' friction: k_t = ratio * (tangent normal stiffness at the peak of an impact
+    !! at reference_velocity); c_t gives the tangential spring-mass (m_eff/3: translation
+    !! and rotation of cylinders) the damping ratio of a linear spring with restitution e.
+    subroutine set_tangential(cp, e)
+      type(contact_t), intent(inout) :: cp
+      real(wp), intent(in) :: e
+      real(wp) :: d_peak, zeta
+      d_peak = (1.25_wp*cp%m_eff*cfg%reference_velocity**2/cp%k)**0.4_wp
+      cp%kt = cfg%tangential_stiffness_ratio*1.5_wp*cp%k*sqrt(d_peak)
+      zeta = -log(e)/sqrt(pi**2 + log(e)**2)
+      cp%ct = 2.0_wp*zeta*sqrt(cp%kt*cp%m_eff/3.0_wp)
+    end subroutine set_tangential
+
+    subroutine bad(message)
+      character(len=*), intent(in) :: message
+      call set_error(err, GD_BAD_INPUT, message)
+    end subroutine bad
+    function granule_count_text() result(s)
+      character(len=200) :: s
+      if (cfg%number >= 0) then
+        s = 'number = '//int_str(cfg%number)
+      else
+        s = 'total_mass = '//real_str(cfg%total_mass)//' kg is '//real_str(n_real)// &
+          ' granules of '//real_str(m%m_p)//' kg'
+      end if
+    end function granule_count_text
+    subroutine positive(field, x, unit)
+      character(len=*), intent(in) :: field, unit
+      real(wp), intent(in) :: x
+      if (.not. (x > 0.0_wp .and. x <= huge(x))) call bad(field//' = '//real_str(x)// &
+        ' is not allowed: it must be a finite number > 0 ['//unit//']')
+    end subroutine positive
+    subroutine nonneg(field, x, unit)
+      character(len=*), intent(in) :: field, unit
+      real(wp), intent(in) :: x
+      if (.not. (x >= 0.0_wp .and. x <= huge(x))) call bad(field//' = '//real_str(x)// &
+        ' is not allowed: it must be a finite number >= 0 ['//unit//']')
+    end subroutine nonneg
+    subroutine finite(field, x, unit)
+      character(len=*), intent(in) :: field, unit
+      real(wp), intent(in) :: x
+      if (.not. abs(x) <= huge(x)) call bad(field//' = '//real_str(x)// &
+        ' is not allowed: it must be a finite number ['//unit//']')
+    end subroutine finite
+    subroutine poisson(field, x)
+      character(len=*), intent(in) :: field
+      real(wp), intent(in) :: x
+      if (.not. (x >= 0.0_wp .and. x < 0.5_wp)) call bad(field//' = '//real_str(x)// &
+        ' is not allowed: it must be in [0, 0.5)')
+    end subroutine poisson
+    subroutine restitution(field, x)
+      character(len=*), intent(in) :: field
+      real(wp), intent(in) :: x
+      if (.not. (x > 0.0_wp .and. x <= 1.0_wp)) call bad(field//' = '//real_str(x)// &
+        ' is not allowed: it must be in (0, 1]')
+    end subroutine restitution
+  end subroutine build_model
+
+  !> Hertz contact time at impact speed v: t_c = s_c*(m_eff/k)^0.4*v^-0.2, undamped
+  !! (s_c = 3.2181 from `collision`; = 2.87*(m^2/(R E^2 v))^(1/5) for k = 4/3 E sqrt(R)).
+  function contact_time(cp, v) result(t_c)
+    type(contact_t), intent(in) :: cp
+    real(wp), intent(in) :: v
+    real(wp) :: t_c
+    real(wp), save :: s_c = -1.0_wp
+    real(wp) :: e
+    if (s_c < 0.0_wp) call collision(0.0_wp, 0.0_wp, .false., e, s_c)
+    t_c = s_c*(cp%m_eff/cp%k)**0.4_wp*v**(-0.2_wp)
+  end function contact_time
+
+  !> `damping_for_restitution` with a small memo: every kernel call rebuilds the model.
+  function cached_alpha(e, p, no_tension) result(a)
+    real(wp), intent(in) :: e, p
+    logical, intent(in) :: no_tension
+    real(wp) :: a
+    integer, parameter :: nmemo = 8
+    real(wp), save :: memo_e(nmemo) = -1.0_wp, memo_p(nmemo) = -1.0_wp, memo_a(nmemo) = 0.0_wp
+    logical, save :: memo_nt(nmemo) = .false.
+    integer, save :: next = 1
+    integer :: i
+    do i = 1, nmemo
+      if (memo_e(i) == e .and. memo_p(i) == p .and. (memo_nt(i) .eqv. no_tension)) then
+        a = memo_a(i)
+        return
+      end if
+    end do
+    a = damping_for_restitution(e, p, no_tension)
+    memo_e(next) = e; memo_p(next) = p; memo_nt(next) = no_tension; memo_a(next) = a
+    next = mod(next, nmemo) + 1
+  end function cached_alpha
+
+  !> Derived quantities, in the order of `info_names` (SI units).
+  function model_info(m) result(info)
+    type(model_t), intent(in) :: m
+    real(wp) :: info(n_info)
+    info = [real(m%n, wp), real(m%q, wp), real(m%rows, wp), m%m_p, m%I_p, m%n*m%m_p, &
+      m%wall%k, m%gran%k, m%wall%c, m%gran%c, m%wall%alpha, m%gran%alpha, m%t_c, m%dt, &
+      m%dt_stable, m%omega, m%omega/(2.0_wp*pi), m%t_ramp, real(m%nsteps, wp), &
+      real(m%every, wp), real(m%nsamples, wp), real(m%cap, wp), m%v_impact, &
+      merge(m%lid, 0.0_wp, m%has_lid), m%wall%kt, m%gran%kt, real(state_size(m), wp), &
+      real(m%granule_every, wp), real(m%granule_samples, wp), m%memory, m%wall_estimate]
+  end function model_info
+
+  !> What a run is about to do, in one line: granules, steps, samples, memory, wall time.
+  function plan_text(m) result(s)
+    type(model_t), intent(in) :: m
+    character(len=:), allocatable :: s
+    s = int_str(m%n)//' granules, '//real_str(real(m%nsteps, wp))//' RK4 steps of '// &
+      real_str(m%dt)//' s ('//real_str(m%nsteps*m%dt)//' s at '// &
+      real_str(m%omega/(2.0_wp*pi))//' Hz), '//int_str(m%nsamples)//' samples, '// &
+      int_str(m%granule_samples)//' granule snapshots, about '//bytes_text(m%memory)// &
+      '; estimated wall time '//duration_text(m%wall_estimate)//' on one core'
+  end function plan_text
+
+end module gd_params

@@ -1,0 +1,67 @@
+!> The state vector y, named once: every other module reads y through these names.
+!!
+!! y (SI units) holds, in order: the container x_m [m] and v_m [m/s]; per granule
+!! z_h, z_v [m], theta [rad], v_h, v_v [m/s], omega [rad/s]; the energy ledger [J];
+!! the slip springs of 'history' friction [m], four a granule (bottom, lid, left,
+!! right wall) and one per slot of the pair list.  The ledger and the slip springs
+!! are integrated by the same RK4 stages as the motion.
+!!
+!! A block is addressed as `y(s%z_h + i)` for granule i, or as a whole with
+!! `y(block(s%z_h, s%n))`-style sections: `s%z_h` is the offset of the block.
+module gd_state
+  implicit none
+  private
+  public :: layout_t, make_layout, wall_springs, n_ledger
+  public :: LEDGER_INPUT, LEDGER_PRIMARY_DAMPER, LEDGER_NORMAL_WALL, LEDGER_NORMAL_GRANULE
+  public :: LEDGER_FRICTION_WALL, LEDGER_FRICTION_GRANULE
+  public :: WALL_BOTTOM, WALL_LID, WALL_LEFT, WALL_RIGHT, n_walls
+
+  integer, parameter :: n_ledger = 6
+  !> the ledger's entries: work input, then dissipation by mechanism
+  integer, parameter :: LEDGER_INPUT = 1, LEDGER_PRIMARY_DAMPER = 2, LEDGER_NORMAL_WALL = 3
+  integer, parameter :: LEDGER_NORMAL_GRANULE = 4, LEDGER_FRICTION_WALL = 5
+  integer, parameter :: LEDGER_FRICTION_GRANULE = 6
+  !> the container's walls, in the order of a granule's wall slip springs
+  integer, parameter :: WALL_BOTTOM = 1, WALL_LID = 2, WALL_LEFT = 3, WALL_RIGHT = 4
+  integer, parameter :: n_walls = 4
+
+  !> Offsets of the blocks of y: entry k of block b is y(s%b + k).
+  type :: layout_t
+    integer :: n = 0                 !! granules
+    integer :: cap = 0               !! slots of the pair list
+    integer :: x_m = 1, v_m = 2      !! the container (indices)
+    integer :: z_h = 2, z_v = 2, theta = 2, v_h = 2, v_v = 2, omega = 2   !! n each
+    integer :: ledger = 2            !! n_ledger
+    integer :: xi_wall = 2           !! n_walls*n: granule i at wall w is xi_wall + wall_springs(i) + w
+    integer :: xi_pair = 2           !! cap
+    integer :: size = 2              !! length of y
+    integer :: positions(2) = [3, 2]     !! first and last index of z_h .. theta
+    integer :: velocities(2) = [3, 2]    !! first and last index of v_h .. omega
+    integer :: history(2) = [3, 2]       !! first and last index of xi_wall .. xi_pair
+  end type layout_t
+
+contains
+
+  !> The layout for n granules and a pair list of `cap` slots.
+  pure function make_layout(n, cap) result(s)
+    integer, intent(in) :: n, cap
+    type(layout_t) :: s
+    s%n = n; s%cap = cap
+    s%z_h = 2; s%z_v = s%z_h + n; s%theta = s%z_v + n
+    s%v_h = s%theta + n; s%v_v = s%v_h + n; s%omega = s%v_v + n
+    s%ledger = s%omega + n
+    s%xi_wall = s%ledger + n_ledger
+    s%xi_pair = s%xi_wall + n_walls*n
+    s%size = s%xi_pair + cap
+    s%positions = [s%z_h + 1, s%theta + n]
+    s%velocities = [s%v_h + 1, s%omega + n]
+    s%history = [s%xi_wall + 1, s%size]
+  end function make_layout
+
+  !> Offset of granule i's wall slip springs within the xi_wall block: its spring at
+  !! wall w (WALL_BOTTOM ... WALL_RIGHT) is y(s%xi_wall + wall_springs(i) + w).
+  pure integer function wall_springs(i)
+    integer, intent(in) :: i
+    wall_springs = n_walls*(i - 1)
+  end function wall_springs
+end module gd_state
