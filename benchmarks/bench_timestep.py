@@ -9,8 +9,14 @@ masses, and whose energy closure (largest |E - E0 - (W_in - D)| over W_in) stays
 at or below 1e-4.  Writes docs/figures/timestep.png (or --figure) and a JSON of
 the numbers; prints the table and the verdict.
 
+A chaotic bed can stay in one arrangement for longer than a run, so two runs can
+differ by more than the errors estimated within each.  --replicas R runs each
+point R times from starts that differ by a thousandth of a ramp cycle; the
+point's value is then the mean of its replicas and its error their standard
+error of the mean, which covers that run-to-run spread.
+
     python benchmarks/bench_timestep.py [--masses 2 4 6] [--divisors 10 15 20 30 50 100]
-        [--precision 0.03] [--max-cycles 400] [--workers 2] [--json timestep.json]
+        [--precision 0.03] [--max-cycles 400] [--replicas 1] [--workers 2] [--json timestep.json]
 """
 
 from __future__ import annotations
@@ -30,13 +36,15 @@ from granudamp.sweep import default_case_path
 CLOSURE_LIMIT = 1e-4
 
 
-def run_one(mass: float, divisor: float, precision: float, max_cycles: int) -> dict:
+def run_one(mass: float, divisor: float, precision: float, max_cycles: int,
+            replica: int = 0) -> dict:
     cfg = gd.Config.from_namelist(default_case_path())
     cfg.granules.total_mass = mass
     cfg.output.granule_every = 0
+    cfg.excitation.ramp_cycles += 1e-3 * replica     # another realization of the same case
     info = cfg.validate()
     cfg.run.dt = info["contact_time"] / divisor
-    row = {"mass": mass, "divisor": divisor, "dt": cfg.run.dt}
+    row = {"mass": mass, "divisor": divisor, "dt": cfg.run.dt, "replica": replica}
     try:
         cfg.validate()
     except gd.ConfigError as exc:
@@ -50,6 +58,34 @@ def run_one(mass: float, divisor: float, precision: float, max_cycles: int) -> d
                   "closure": closure, "cycles": a.cycles_used, "steady": bool(a.steady),
                   "precision_reached": bool(res.precision_reached), "wall_time": wall,
                   "wall_per_cycle": wall / (res.t[-1] * res.info["frequency"])}
+
+
+def combine(rows):
+    """One row per (mass, divisor): the mean over replicas, with the replicas' standard
+    error of the mean (a single run keeps its own errors)."""
+    out = []
+    keys = sorted({(r["mass"], r["divisor"]) for r in rows})
+    for key in keys:
+        rs = [r for r in rows if (r["mass"], r["divisor"]) == key]
+        ok = [r for r in rs if "refused" not in r]
+        if not ok:
+            out.append(rs[0])
+            continue
+        row = dict(ok[0])
+        row["replicas"] = len(ok)
+        for k in ("xi", "m_eq"):
+            v = np.array([r[k] for r in ok])
+            row[k] = float(v.mean())
+            if len(ok) > 1:
+                row[f"{k}_error"] = float(v.std(ddof=1) / np.sqrt(len(ok)))
+                row[f"{k}_within"] = float(np.sqrt(np.mean([r[f"{k}_error"] ** 2 for r in ok])
+                                                   / len(ok)))
+        for k in ("closure", "wall_per_cycle"):
+            row[k] = float(np.max([r[k] for r in ok]) if k == "closure"
+                           else np.median([r[k] for r in ok]))
+        row["cycles"] = int(np.sum([r["cycles"] for r in ok]))
+        out.append(row)
+    return out
 
 
 def verdict(rows, masses, divisors):
@@ -112,16 +148,17 @@ def main():
     p.add_argument("--divisors", type=float, nargs="+", default=[10, 15, 20, 30, 50, 100])
     p.add_argument("--precision", type=float, default=0.03)
     p.add_argument("--max-cycles", type=int, default=400)
+    p.add_argument("--replicas", type=int, default=1)
     p.add_argument("--workers", type=int, default=os.cpu_count())
     p.add_argument("--json", default="timestep.json")
     p.add_argument("--figure", default=str(Path(__file__).parent.parent / "docs/figures/timestep.png"))
     args = p.parse_args()
-    jobs = [(m, N) for N in args.divisors for m in args.masses]
+    jobs = [(m, N, k) for N in args.divisors for m in args.masses for k in range(args.replicas)]
     jobs.sort(key=lambda j: -j[0] * j[1])          # most expensive first
     rows = []
     t0 = time.perf_counter()
     with ProcessPoolExecutor(max_workers=args.workers) as pool:
-        futs = [pool.submit(run_one, m, N, args.precision, args.max_cycles) for m, N in jobs]
+        futs = [pool.submit(run_one, m, N, args.precision, args.max_cycles, k) for m, N, k in jobs]
         for f in as_completed(futs):
             r = f.result()
             rows.append(r)
@@ -129,8 +166,17 @@ def main():
                 f"xi {r['xi']:.4f} +- {r['xi_error']:.4f}  m_eq {r['m_eq']:.3f} +- "
                 f"{r['m_eq_error']:.3f}  closure {r['closure']:.1e}  {r['cycles']} cycles  "
                 f"{r['wall_per_cycle']:.2f} s/cycle")
-            print(f"  {r['mass']:g} kg  N = {r['divisor']:g}: {tag}", flush=True)
+            print(f"  {r['mass']:g} kg  N = {r['divisor']:g} (replica {r['replica']}): {tag}",
+                  flush=True)
     Path(args.json).write_text(json.dumps(rows, indent=1))
+    if args.replicas > 1:
+        for r in combine(rows):
+            if "refused" not in r:
+                print(f"  {r['mass']:g} kg  N = {r['divisor']:g}: {r['replicas']} replicas, "
+                      f"xi {r['xi']:.4f} +- {r['xi_error']:.4f} (within runs "
+                      f"{r['xi_within']:.4f}), m_eq {r['m_eq']:.3f} +- {r['m_eq_error']:.3f} "
+                      f"(within runs {r['m_eq_within']:.3f})")
+    rows = combine(rows)
     best, reasons = verdict(rows, args.masses, args.divisors)
     print(f"\nall runs: {time.perf_counter() - t0:.0f} s wall on {args.workers} workers")
     print("N = t_c/dt | " + " | ".join(f"{m:g} kg: xi, m_eq, closure" for m in args.masses))

@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 import granudamp as gd
-from granudamp.sweep import SUMMARY_COLUMNS, default_case_path
+from granudamp.sweep import default_case_path
+from granudamp.sweepfile import SUMMARY_COLUMNS
 
 FAST = ["run.cycles=6", "run.settle_time=0.01", "excitation.ramp_cycles=1"]
 MASSES = [0.2, 0.4, 0.6]

@@ -11,9 +11,10 @@ loop of the internal force.  SI units throughout.
 from .analysis import Analysis, analyze, analyze_signals
 from .config import Config, default_config, field_reference
 from .errors import ConfigError, SimulationError
-from .result import Result, State, load, resume
-from .simulate import DEFAULT_MAX_CYCLES, initial_state, simulate
-from .sweep import SweepResult, load_sweep, sweep
+from .result import Result, State, load
+from .simulate import DEFAULT_MAX_CYCLES, initial_state, resume, simulate
+from .sweep import sweep
+from .sweepfile import SweepResult, load_sweep
 
 __version__ = "0.1.0"
 

@@ -133,7 +133,7 @@ def _run(args) -> int:
     from .sweep import _split_override, default_case_path
 
     if args.resume:
-        from .result import resume
+        from .simulate import resume
 
         res = resume(args.resume, progress=True)
         print(f"wrote {args.resume} ({len(res.t)} samples, "

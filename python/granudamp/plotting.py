@@ -86,7 +86,7 @@ def analysis_figures(a, directory, result=None) -> list[Path]:
 
 def sweep_figures(path, directory) -> list[Path]:
     """The paper's Fig. 5 and Fig. 6 and xi by mechanism against total mass, from the file alone."""
-    from .sweep import load_sweep
+    from .sweepfile import load_sweep
 
     plt = _plt()
     d = Path(directory)

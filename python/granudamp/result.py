@@ -15,13 +15,26 @@ import numpy as np
 from . import kernel
 from .config import Config
 
-__all__ = ["State", "Result", "load", "resume", "FORMAT"]
+__all__ = ["State", "Result", "load", "FORMAT"]
 
 FORMAT = "granudamp-result"
 SERIES_UNITS = kernel.units("series")
 ENERGY_UNITS = kernel.units("energy")
 GRANULE_UNITS = kernel.units("granules")
 INFO_UNITS = kernel.units("info")
+
+
+def state_layout(n: int, cap: int) -> dict:
+    """Where each part of the kernel's state vector y is, as slices (the order of
+    fortran/gd_state.f90): x_m, v_m, the six granule arrays, the ledger, the wall and
+    the pair slip springs (`cap` slots)."""
+    sizes = [("x_m", 1), ("v_m", 1), *((k, n) for k in kernel.GRANULE),
+             ("ledger", kernel.N_LEDGER), ("xi_wall", 4 * n), ("xi_pair", cap)]
+    out, at = {}, 0
+    for name, size in sizes:
+        out[name] = slice(at, at + size)
+        at += size
+    return out
 
 
 @dataclass
@@ -87,6 +100,7 @@ class State:
             if self.xi_pair is not None:
                 xp[:npairs] = np.asarray(self.xi_pair, dtype=float)[order]
         y = np.concatenate([[float(self.x_m), float(self.v_m)], *parts, ledger, xw.ravel(), xp])
+        assert state_layout(n, cap)["xi_pair"].stop == y.size      # the kernel's order
         if y.size != info["state_size"]:
             raise ValueError(f"the state has {n} granules but the case needs {info['number']}")
         return y, pairs, np.array(npairs, dtype=np.int32)
@@ -94,13 +108,14 @@ class State:
     @classmethod
     def unpack(cls, y: np.ndarray, pairs: np.ndarray, npairs: int, n: int, step: int = 0) -> "State":
         y = np.asarray(y, dtype=float)
-        g = {k: y[2 + i * n: 2 + (i + 1) * n].copy() for i, k in enumerate(kernel.GRANULE)}
-        o = 2 + 6 * n
         npairs = int(npairs)
-        return cls(x_m=float(y[0]), v_m=float(y[1]), ledger=y[o:o + kernel.N_LEDGER].copy(),
-                   step=int(step), xi_wall=y[o + 6:o + 6 + 4 * n].reshape(n, 4).copy(),
+        at = state_layout(n, npairs)
+        return cls(x_m=float(y[at["x_m"]][0]), v_m=float(y[at["v_m"]][0]),
+                   ledger=y[at["ledger"]].copy(), step=int(step),
+                   xi_wall=y[at["xi_wall"]].reshape(n, 4).copy(),
                    pairs=(np.asarray(pairs)[:, :npairs].T - 1).astype(np.int64),
-                   xi_pair=y[o + 6 + 4 * n:o + 6 + 4 * n + npairs].copy(), **g)
+                   xi_pair=y[at["xi_pair"]].copy(),
+                   **{k: y[at[k]].copy() for k in kernel.GRANULE})
 
     def copy(self) -> "State":
         import copy as _copy
@@ -277,24 +292,3 @@ def load(path: str | Path) -> Result:
 def _reached(v) -> bool | None:
     v = float(v)
     return None if v < 0 else bool(v)
-
-
-def resume(path: str | Path, progress=None, save: bool = True) -> Result:
-    """Continue an interrupted run stored in `path` to its end (and write it back).
-
-    Works on files of ``Result.to_hdf5`` (a Ctrl-C'd ``granudamp run``) and of
-    ``granudamp-solve`` (its checkpoints).  A complete run is returned as it is.
-    """
-    from .simulate import simulate
-
-    done = load(path)
-    if done.complete:
-        return done
-    if done.error:
-        raise ValueError(f"{path} ended in an error, not an interruption: {done.error}")
-    precision = None if np.isnan(done.precision) else done.precision
-    full = done.then(simulate(done.config, done.final_state, progress=progress,
-                              precision=precision, max_cycles=done.max_cycles, history=done))
-    if save:
-        full.to_hdf5(path)
-    return full

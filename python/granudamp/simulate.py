@@ -16,9 +16,9 @@ import numpy as np
 
 from . import kernel
 from .config import Config
-from .result import Result, State
+from .result import Result, State, load
 
-__all__ = ["simulate", "initial_state", "DEFAULT_MAX_CYCLES"]
+__all__ = ["simulate", "initial_state", "resume", "DEFAULT_MAX_CYCLES"]
 
 _CHUNK_SECONDS = 0.25  # wall time per kernel call: keeps Ctrl-C and the progress bar responsive
 #: most excitation cycles a run to a precision may take
@@ -273,3 +273,22 @@ def _progress(progress, total, info):
     bar = tqdm(total=total, unit="sample", desc=f"granudamp n={info['number']}",
                disable=None if progress is None else False, leave=False)
     return bar, None
+
+
+def resume(path, progress=None, save: bool = True) -> Result:
+    """Continue an interrupted run stored in `path` to its end (and write it back).
+
+    Works on files of ``Result.to_hdf5`` (a Ctrl-C'd ``granudamp run``) and of
+    ``granudamp-solve`` (its checkpoints).  A complete run is returned as it is.
+    """
+    done = load(path)
+    if done.complete:
+        return done
+    if done.error:
+        raise ValueError(f"{path} ended in an error, not an interruption: {done.error}")
+    precision = None if np.isnan(done.precision) else done.precision
+    full = done.then(simulate(done.config, done.final_state, progress=progress,
+                              precision=precision, max_cycles=done.max_cycles, history=done))
+    if save:
+        full.to_hdf5(path)
+    return full
