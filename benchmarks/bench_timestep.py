@@ -17,6 +17,10 @@ error of the mean, which covers that run-to-run spread.
 
     python benchmarks/bench_timestep.py [--masses 2 4 6] [--divisors 10 15 20 30 50 100]
         [--precision 0.03] [--max-cycles 400] [--replicas 1] [--workers 2] [--json timestep.json]
+        [--previous earlier.json]
+
+--previous adds the runs of an earlier JSON (same masses and settings) instead of
+running them again, e.g. to try one more divisor against the same baseline.
 """
 
 from __future__ import annotations
@@ -149,13 +153,18 @@ def main():
     p.add_argument("--precision", type=float, default=0.03)
     p.add_argument("--max-cycles", type=int, default=400)
     p.add_argument("--replicas", type=int, default=1)
+    p.add_argument("--previous", default=None, help="JSON of earlier runs to include")
     p.add_argument("--workers", type=int, default=os.cpu_count())
     p.add_argument("--json", default="timestep.json")
     p.add_argument("--figure", default=str(Path(__file__).parent.parent / "docs/figures/timestep.png"))
     args = p.parse_args()
-    jobs = [(m, N, k) for N in args.divisors for m in args.masses for k in range(args.replicas)]
+    rows = json.loads(Path(args.previous).read_text()) if args.previous else []
+    for r in rows:
+        r.setdefault("replica", 0)
+    have = {(r["mass"], r["divisor"], r["replica"]) for r in rows}
+    jobs = [(m, N, k) for N in args.divisors for m in args.masses for k in range(args.replicas)
+            if (m, N, k) not in have]
     jobs.sort(key=lambda j: -j[0] * j[1])          # most expensive first
-    rows = []
     t0 = time.perf_counter()
     with ProcessPoolExecutor(max_workers=args.workers) as pool:
         futs = [pool.submit(run_one, m, N, args.precision, args.max_cycles, k) for m, N, k in jobs]
@@ -177,6 +186,7 @@ def main():
                       f"{r['xi_within']:.4f}), m_eq {r['m_eq']:.3f} +- {r['m_eq_error']:.3f} "
                       f"(within runs {r['m_eq_within']:.3f})")
     rows = combine(rows)
+    args.divisors = sorted({r["divisor"] for r in rows if r["mass"] in args.masses})
     best, reasons = verdict(rows, args.masses, args.divisors)
     print(f"\nall runs: {time.perf_counter() - t0:.0f} s wall on {args.workers} workers")
     print("N = t_c/dt | " + " | ".join(f"{m:g} kg: xi, m_eq, closure" for m in args.masses))
