@@ -8,7 +8,9 @@ sum of the cases' own wall times) for the parallel speed-up, and the target of
 120 s on 2 cores.  Prints each case's cycles, precision and time, and the table.
 
     python benchmarks/bench_sweep.py [--workers N] [--masses 1 2 3 4 5 6 7] [--precision 0.03]
-        [--max-cycles 400] [--set run.cycles=80]
+        [--max-cycles 400] [--set run.cycles=80] [--keep DIR]
+
+--keep DIR keeps the sweep file and its figures (as the README's command writes them) in DIR.
 """
 
 from __future__ import annotations
@@ -35,12 +37,18 @@ def main():
     p.add_argument("--set", action="append", default=[])
     p.add_argument("--precision", type=float, default=sweep_module.DEFAULT_PRECISION)
     p.add_argument("--max-cycles", type=int, default=sweep_module.DEFAULT_SWEEP_MAX_CYCLES)
+    p.add_argument("--keep", default=None, help="folder to keep the sweep file and figures in")
     args = p.parse_args()
     with tempfile.TemporaryDirectory() as d:
-        out = Path(d) / "bench_sweep.h5"
+        folder = Path(args.keep or d)
+        folder.mkdir(parents=True, exist_ok=True)
+        out = folder / "granudamp_sweep.h5"
+        if out.exists():
+            out.unlink()
         t0 = time.perf_counter()
         res = gd.sweep(masses=args.masses, out=out, workers=args.workers, overrides=args.set,
-                       precision=args.precision, max_cycles=args.max_cycles, progress=False)
+                       precision=args.precision, max_cycles=args.max_cycles, progress=False,
+                       figures=folder / "figures")
         wall = time.perf_counter() - t0
     s = res.summary
     serial = float(np.sum(s["wall_time"]))

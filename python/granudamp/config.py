@@ -115,10 +115,13 @@ class Run(_Group):
     """Integration and sampling."""
 
     dt: float = _f(0.0, "s", "RK4 step; 0: Hertz contact time / 50 (MODEL.md Sect. 4)")
-    cycles: int = _f(120, "-", "excitation cycles to run (after settling)")
-    duration: float = _f(0.0, "s", "> 0: run this long instead of `cycles`")
+    cycles: int = _f(120, "-", "excitation cycles to run (after settling); with a precision, "
+                     "the least")
+    duration: float = _f(0.0, "s", "> 0: run this long instead of `cycles` (the last sample "
+                         "is at the end)")
     settle_time: float = _f(0.2, "s", "longest settling under gravity before excitation; 0: none")
-    output_every: int = _f(0, "-", "RK4 steps per sample; 0: about 100 samples per cycle")
+    output_every: int = _f(0, "-", "RK4 steps per sample; 0: about 100 samples per cycle "
+                           "(or per run, if shorter)")
     topology: str = _f("general", "-", "'general': all pairs (Verlet list); 'lattice': grid neighbours only (the paper)")
     gravity: float = _f(9.81, "m/s^2", "g")
 
