@@ -58,7 +58,7 @@ module gd_config
     real(wp) :: frequency = 0.0_wp             !! [Hz]; 0: natural frequency with rigid granules
     real(wp) :: ramp_cycles = 5.0_wp           !! smooth start over this many cycles [-]
     ! &run
-    real(wp) :: dt = 0.0_wp                    !! [s]; 0: t_c/50 (MODEL.md Sect. 4)
+    real(wp) :: dt = 0.0_wp                    !! [s]; 0: t_c/32 (benchmarks/bench_timestep.py)
     integer :: cycles = 120                    !! excitation cycles [-]
     real(wp) :: duration = 0.0_wp              !! [s]; > 0 overrides cycles
     real(wp) :: settle_time = 0.2_wp           !! longest settling under gravity [s]; 0: none

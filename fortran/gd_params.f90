@@ -19,7 +19,7 @@ module gd_params
   integer, parameter :: n_energy = 14   !! energy entries of a sample
   integer, parameter :: n_info = 31
   !> Automatic time step: the Hertz contact time over this many steps (benchmarks/bench_timestep.py)
-  real(wp), parameter :: steps_per_contact = 50.0_wp
+  real(wp), parameter :: steps_per_contact = 32.0_wp
   real(wp), parameter :: max_granules = 1.0e8_wp   !! the state vector's index must fit an integer
   real(wp), parameter :: max_steps = 1.0e15_wp     !! step counter of a run
   real(wp), parameter :: cost_per_contact = 8.5e-9_wp   !! wall time of one contact evaluation [s]

@@ -114,7 +114,7 @@ class Excitation(_Group):
 class Run(_Group):
     """Integration and sampling."""
 
-    dt: float = _f(0.0, "s", "RK4 step; 0: Hertz contact time / 50 (MODEL.md Sect. 4)")
+    dt: float = _f(0.0, "s", "RK4 step; 0: Hertz contact time / 32 (benchmarks/bench_timestep.py)")
     cycles: int = _f(120, "-", "excitation cycles to run (after settling); with a precision, "
                      "the least")
     duration: float = _f(0.0, "s", "> 0: run this long instead of `cycles` (the last sample "
