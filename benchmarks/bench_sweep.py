@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 import granudamp as gd
-import granudamp.sweep as sweep_module
+from granudamp.sweep import DEFAULT_PRECISION, DEFAULT_SWEEP_MAX_CYCLES
 from granudamp.cli import summary_table
 
 TARGET_S = 120.0
@@ -35,8 +35,8 @@ def main():
     p.add_argument("--workers", type=int, default=None)
     p.add_argument("--masses", type=float, nargs="+", default=[1, 2, 3, 4, 5, 6, 7])
     p.add_argument("--set", action="append", default=[])
-    p.add_argument("--precision", type=float, default=sweep_module.DEFAULT_PRECISION)
-    p.add_argument("--max-cycles", type=int, default=sweep_module.DEFAULT_SWEEP_MAX_CYCLES)
+    p.add_argument("--precision", type=float, default=DEFAULT_PRECISION)
+    p.add_argument("--max-cycles", type=int, default=DEFAULT_SWEEP_MAX_CYCLES)
     p.add_argument("--keep", default=None, help="folder to keep the sweep file and figures in")
     args = p.parse_args()
     with tempfile.TemporaryDirectory() as d:
