@@ -53,7 +53,7 @@ def main():
                np.zeros((1, n, 6), order="F"))
         viol = np.array(0, dtype=np.int32)
         t0 = time.perf_counter()
-        k, ierr, msg = kernel.advance(text, y, pairs, npairs, istep, 1, args.steps, *out, viol)
+        k, ierr, msg = kernel.advance(text, y, pairs, npairs, istep, 1, args.steps, 0, *out, viol)
         times.append(time.perf_counter() - t0)
         assert ierr == 0, msg
         evals.append(args.steps * 4 * (int(npairs) + walls * n))
