@@ -44,6 +44,9 @@ def test_linear_damping_gives_the_restitution_at_the_reference_speed_only():
 def test_undamped_impact_lasts_the_hertz_contact_time(v0):
     cfg = single_granule_case(**{"contact.damping_law": "hertz", "contact.restitution_wall": 1.0,
                                  "run.gravity": 0.0, "run.output_every": 1})
+    # a step fine enough for RK4's error at the contact's corners to be below the 1e-6 asked
+    # of the rebound (at the default t_c/32 it is 5e-5, within the default's ledger bound)
+    cfg.run.dt = cfg.validate()["contact_time"] / 100
     e, t_c, res = _impact(cfg, v0)
     r = cfg.granules.radius
     E, nu = cfg.granules.youngs_modulus, cfg.granules.poisson_ratio

@@ -16,7 +16,7 @@ def test_energy_balance_closes_with_every_mechanism_active(lid):
     cfg.excitation.ramp_cycles = 2
     if lid:  # two rows under a lid 0.1 mm above them
         cfg.container.lid_height = 4 * cfg.granules.radius + 1e-4
-    cfg.run.dt = cfg.validate()["dt"] / 2   # t_c/100: friction caps are met at O(dt^2)
+    cfg.run.dt = cfg.validate()["contact_time"] / 100   # friction caps are met at O(dt^2)
     state = gd.initial_state(cfg, settle=True)
     if lid:  # the upper row is thrown at the lid
         state.v_v[cfg.granules.columns:] += 0.1

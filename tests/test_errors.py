@@ -124,15 +124,19 @@ def test_ctrl_c_returns_the_partial_result_instead_of_killing_python(tmp_path):
         "cfg = gd.default_config(total_mass=2.0)\n"
         "cfg.run.cycles = 400\n"
         "cfg.run.settle_time = 0.01\n"
-        "print('start', flush=True)\n"
-        "res = gd.simulate(cfg, progress=False)\n"
+        "seen = []\n"
+        "def running(done, total):  # tell the test once samples are being made\n"
+        "    if not seen:\n"
+        "        seen.append(done)\n"
+        "        print('running', flush=True)\n"
+        "res = gd.simulate(cfg, progress=running)\n"
         "print(res.interrupted, len(res.t), res.info['nsamples'], flush=True)\n"
         "res.to_hdf5(sys.argv[1])\n")
     out = tmp_path / "partial.h5"
     proc = subprocess.Popen([sys.executable, str(script), str(out)], stdout=subprocess.PIPE,
                             text=True)
-    assert proc.stdout.readline().strip() == "start"
-    time.sleep(1.5)
+    assert proc.stdout.readline().strip() == "running"
+    time.sleep(0.5)                  # in the middle of the run, not before it
     proc.send_signal(signal.SIGINT)
     line = proc.stdout.readline().split()
     assert proc.wait(timeout=60) == 0

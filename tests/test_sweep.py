@@ -37,7 +37,9 @@ def test_sweep_file_holds_every_case_and_a_summary_with_units(reference):
     assert set(SUMMARY_COLUMNS) <= set(s)
     assert np.all(s["xi"] > 0) and np.all(np.isfinite(s["m_eq"]))
     np.testing.assert_allclose(s["m_rel"], s["total_mass"] - s["m_eq"], rtol=1e-12)
-    assert np.all(s["energy_closure"] < 1e-4)
+    # 6-cycle runs at the default step t_c/32 close to 1e-7..1.3e-4 (it falls as dt^2,
+    # benchmarks/bench_timestep.py); a case missing from the ledger would be O(1)
+    assert np.all(s["energy_closure"] < 5e-4) and np.all(s["energy_closure"] > 0)
     with h5py.File(reference.path) as f:
         assert f.attrs["format"] == "granudamp-sweep"
         for name in reference.names:
