@@ -119,8 +119,11 @@ def test_ctrl_c_returns_the_partial_result_instead_of_killing_python(tmp_path):
 
     script = tmp_path / "long.py"
     script.write_text(
-        "import sys, warnings, granudamp as gd\n"
+        "import signal, sys, warnings, granudamp as gd\n"
         "warnings.simplefilter('ignore')\n"
+        "# Ctrl-C as in a terminal, even when the test runner was started in the background\n"
+        "# (a non-interactive shell starts background jobs with SIGINT ignored)\n"
+        "signal.signal(signal.SIGINT, signal.default_int_handler)\n"
         "cfg = gd.default_config(total_mass=2.0)\n"
         "cfg.run.cycles = 400\n"
         "cfg.run.settle_time = 0.01\n"
