@@ -16,6 +16,7 @@ import numpy as np
 
 from . import kernel
 from .config import Config
+from .errors import ConfigError
 from .result import Result, State, load
 
 __all__ = ["simulate", "initial_state", "resume", "DEFAULT_MAX_CYCLES"]
@@ -166,8 +167,6 @@ def simulate(cfg: Config, state: State | None = None,
 def _extended(cfg: Config, precision: float, max_cycles: int | None) -> Config:
     """The case run to max_cycles (the kernel's end); the precision loop stops it earlier."""
     if not (isinstance(precision, (int, float)) and math.isfinite(precision) and precision > 0):
-        from .errors import ConfigError
-
         raise ConfigError(f"precision = {precision!r} is not allowed: it must be a finite "
                           "relative standard error > 0, e.g. 0.03")
     most = DEFAULT_MAX_CYCLES if max_cycles is None else max_cycles
@@ -176,8 +175,6 @@ def _extended(cfg: Config, precision: float, max_cycles: int | None) -> Config:
     else:
         least = cfg.run.cycles
     if not (isinstance(most, (int, np.integer)) and most >= max(least, 1)):
-        from .errors import ConfigError
-
         raise ConfigError(f"max_cycles = {most!r} is not allowed: it must be a whole number "
                           f">= the run's least length ({least:g} cycles, run.cycles or "
                           "run.duration)")
