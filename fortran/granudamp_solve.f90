@@ -119,19 +119,33 @@ contains
     if (status /= 0) call fail('cannot rename '//trim(out_path)//'.part to '//trim(out_path), 3)
   end subroutine save
 
+  !> The whole file as text, lines joined by newlines.  Read line by line with
+  !! non-advancing input, so a pipe or a FIFO (no size to ask for) reads as a file does.
   subroutine read_text(path, text)
     character(len=*), intent(in) :: path
     character(len=:), allocatable, intent(out) :: text
-    integer :: u, ios, nbytes
+    integer :: u, ios, n
     character(len=256) :: iomsg
-    open (newunit=u, file=path, access='stream', form='unformatted', status='old', &
-          action='read', iostat=ios, iomsg=iomsg)
+    character(len=4096) :: chunk
+    open (newunit=u, file=path, status='old', action='read', form='formatted', &
+          access='sequential', iostat=ios, iomsg=iomsg)
     if (ios /= 0) call fail('cannot open the namelist file '//path//': '//trim(iomsg), 2)
-    inquire (unit=u, size=nbytes)
-    allocate (character(len=nbytes) :: text)
-    if (nbytes > 0) read (u, iostat=ios) text
+    text = ''
+    do
+      read (u, '(a)', advance='no', size=n, iostat=ios, iomsg=iomsg) chunk
+      if (is_iostat_eor(ios)) then          ! the end of a line
+        text = text//chunk(1:n)//new_line('a')
+      else if (is_iostat_end(ios)) then     ! the end of the file
+        text = text//chunk(1:n)
+        exit
+      else if (ios /= 0) then
+        close (u)
+        call fail('cannot read the namelist file '//path//': '//trim(iomsg), 2)
+      else                                  ! a line longer than the chunk: go on
+        text = text//chunk(1:n)
+      end if
+    end do
     close (u)
-    if (ios /= 0) call fail('cannot read the namelist file '//path, 2)
   end subroutine read_text
 
   subroutine usage(status)

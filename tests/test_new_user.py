@@ -121,3 +121,13 @@ def test_a_settled_bed_is_static_hertz_and_stays_quiet():
     ke = res.energy["kinetic_translation"] + res.energy["kinetic_rotation"]
     tol = 1e-8 * info["number"] * m_p * g * cfg.granules.radius
     assert ke.max() < tol, ke.max() / tol
+
+
+def test_the_solver_reads_a_case_from_a_pipe(tmp_path):
+    text = "&granules total_mass = 0.1 /\n&run cycles = 1, settle_time = 0.002 /"   # no final newline
+    proc = subprocess.run([solver_path(), "/dev/stdin", str(tmp_path / "p.h5")], input=text,
+                          capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    res = gd.load(tmp_path / "p.h5")
+    assert res.info["number"] == 3 and res.complete
+    assert gd.Config.from_namelist_text(res.namelist).run.settle_time == 0.002
