@@ -1,8 +1,6 @@
 """What a new user hit, each fixed and held by a test (issue 7, item 5, a-g)."""
 
-import os
 import subprocess
-import sys
 import time
 
 import numpy as np

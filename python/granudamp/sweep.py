@@ -14,16 +14,14 @@ from __future__ import annotations
 
 import itertools
 import os
-import shutil
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Iterable, Sequence
 
-import h5py
 import numpy as np
 
 from .analysis import analyze
