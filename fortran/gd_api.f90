@@ -14,7 +14,7 @@ subroutine gd_prepare(text, info, plan, ierr, msg)
   use gd_params, only: model_t, build_model, model_info, n_info, plan_text
   implicit none
   character(len=*), intent(in) :: text
-  double precision, intent(out) :: info(32)
+  double precision, intent(out) :: info(40)
   character(len=512), intent(out) :: plan
   integer, intent(out) :: ierr
   character(len=512), intent(out) :: msg
@@ -134,7 +134,7 @@ subroutine gd_advance(text, ny, cap, n, nsamp, ngran, every, sample0, y, pairs, 
   integer, intent(inout) :: pairs(2, cap)
   integer, intent(inout) :: np
   integer(kind=8), intent(inout) :: istep
-  double precision, intent(inout) :: series(nsamp, 8)
+  double precision, intent(inout) :: series(nsamp, 11)
   double precision, intent(inout) :: energy(nsamp, 14)
   double precision, intent(inout) :: gran(ngran, n, 6)
   integer, intent(inout) :: n_violations

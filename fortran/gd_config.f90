@@ -24,6 +24,7 @@ module gd_config
     real(wp) :: mass = 20.0_wp                 !! M, container (primary) mass [kg]
     real(wp) :: stiffness = 7.1e5_wp           !! K [N/m] (30 Hz with M = 20 kg)
     real(wp) :: damping = 37.7_wp              !! C [N s/m] (0.5 % bare damping ratio)
+    character(len=name_len) :: direction = 'horizontal'  !! 'horizontal' (x) | 'vertical' (y)
     ! &container
     real(wp) :: width = 0.201_wp               !! inner width l [m]
     real(wp) :: lid_height = 0.0_wp            !! lid height h [m]; <= 0: open top
@@ -48,13 +49,14 @@ module gd_config
     real(wp) :: k_granule = 0.0_wp             !! [N/m^1.5]; 0: Hertz from materials
     real(wp) :: mu_wall = 0.3_wp               !! mu_a [-]
     real(wp) :: mu_granule = 0.3_wp            !! mu_b [-]
-    character(len=name_len) :: friction_law = 'history'  !! 'history' | 'sgn' | 'regularized'
+    character(len=name_len) :: friction_law = 'history'  !! 'history' | 'linear_history' | 'sgn' | 'regularized'
     logical :: no_tension = .true.             !! F_n = max(F_n, 0)
     real(wp) :: reference_velocity = 0.1_wp    !! impact speed at which e fixes a linear c [m/s]
     real(wp) :: slip_velocity = 2.0e-4_wp      !! tanh scale of 'regularized' friction [m/s]
     real(wp) :: tangential_stiffness_ratio = 0.2857142857142857_wp  !! 'history': k_t/k_n [-]
     ! &excitation
-    real(wp) :: base_acceleration = 1.0_wp     !! a_b [m/s^2]
+    character(len=name_len) :: drive = 'base'  !! 'base' (paper Eq. 1) | 'container' (prescribed)
+    real(wp) :: acceleration = 1.0_wp          !! amplitude of the driven part's acceleration [m/s^2]
     real(wp) :: frequency = 0.0_wp             !! [Hz]; 0: natural frequency with rigid granules
     real(wp) :: ramp_cycles = 5.0_wp           !! smooth start over this many cycles [-]
     ! &run
@@ -262,18 +264,20 @@ contains
     character(len=*), intent(in), optional :: lines(:)   !! read from these
     integer, intent(in), optional :: unit                !! or write to this unit
     real(wp) :: mass, stiffness, damping
+    character(len=name_len) :: direction
     integer :: ios
     character(len=msg_len) :: iomsg
-    namelist /primary/ mass, stiffness, damping
-    mass = cfg%mass; stiffness = cfg%stiffness; damping = cfg%damping
+    namelist /primary/ mass, stiffness, damping, direction
+    mass = cfg%mass; stiffness = cfg%stiffness; damping = cfg%damping; direction = cfg%direction
     iomsg = ''
     if (present(unit)) then
       write (unit, nml=primary)
       return
     end if
     read (lines, nml=primary, iostat=ios, iomsg=iomsg)
-    call nml_status('primary', 'mass, stiffness, damping', ios, iomsg, err)
+    call nml_status('primary', 'mass, stiffness, damping, direction', ios, iomsg, err)
     cfg%mass = mass; cfg%stiffness = stiffness; cfg%damping = damping
+    cfg%direction = lower(direction)
   end subroutine group_primary
 
   subroutine group_container(cfg, err, lines, unit)
@@ -362,26 +366,49 @@ contains
     cfg%slip_velocity = slip_velocity; cfg%tangential_stiffness_ratio = tangential_stiffness_ratio
   end subroutine group_contact
 
+  !> &excitation.  `base_acceleration` (the name before drives other than the base
+  !! existed) is read as a synonym of `acceleration`; giving both, different, is an error.
   subroutine group_excitation(cfg, err, lines, unit)
     type(config_t), intent(inout) :: cfg
     type(error_t), intent(inout) :: err
     character(len=*), intent(in), optional :: lines(:)   !! read from these
     integer, intent(in), optional :: unit                !! or write to this unit
-    real(wp) :: base_acceleration, frequency, ramp_cycles
+    real(wp), parameter :: unset = -huge(1.0_wp)
+    character(len=name_len) :: drive
+    real(wp) :: acceleration, base_acceleration, frequency, ramp_cycles
     integer :: ios
     character(len=msg_len) :: iomsg
-    namelist /excitation/ base_acceleration, frequency, ramp_cycles
-    base_acceleration = cfg%base_acceleration; frequency = cfg%frequency
-    ramp_cycles = cfg%ramp_cycles
+    namelist /excitation/ drive, acceleration, base_acceleration, frequency, ramp_cycles
+    drive = cfg%drive; frequency = cfg%frequency; ramp_cycles = cfg%ramp_cycles
     iomsg = ''
     if (present(unit)) then
-      write (unit, nml=excitation)
+      call write_excitation()
       return
     end if
+    acceleration = unset; base_acceleration = unset
     read (lines, nml=excitation, iostat=ios, iomsg=iomsg)
-    call nml_status('excitation', 'base_acceleration, frequency, ramp_cycles', ios, iomsg, err)
-    cfg%base_acceleration = base_acceleration; cfg%frequency = frequency
-    cfg%ramp_cycles = ramp_cycles
+    call nml_status('excitation', 'drive, acceleration, base_acceleration (its synonym), '// &
+      'frequency, ramp_cycles', ios, iomsg, err)
+    if (acceleration /= unset .and. base_acceleration /= unset .and. &
+        .not. acceleration == base_acceleration .and. err%code == 0) then
+      call set_error(err, GD_BAD_INPUT, 'excitation.base_acceleration = '// &
+        real_str(base_acceleration)//' and excitation.acceleration = '//real_str(acceleration)// &
+        ' are not allowed together: base_acceleration is the old name of acceleration;'// &
+        ' give one of them')
+    end if
+    if (acceleration /= unset) then
+      cfg%acceleration = acceleration
+    else if (base_acceleration /= unset) then
+      cfg%acceleration = base_acceleration
+    end if
+    cfg%drive = lower(drive); cfg%frequency = frequency; cfg%ramp_cycles = ramp_cycles
+  contains
+    !> Written without the synonym.
+    subroutine write_excitation()
+      namelist /excitation/ drive, acceleration, frequency, ramp_cycles
+      acceleration = cfg%acceleration
+      write (unit, nml=excitation)
+    end subroutine write_excitation
   end subroutine group_excitation
 
   subroutine group_run(cfg, err, lines, unit)

@@ -11,6 +11,7 @@ module gd_contact
   public :: contact_t, normal_force, friction_force, tangential_force, project_history
   public :: effective_modulus, hertz_stiffness, collision, damping_for_restitution
   public :: LAW_LINEAR, LAW_HERTZ, FRICTION_SGN, FRICTION_REGULARIZED, FRICTION_HISTORY
+  public :: FRICTION_LINEAR_HISTORY, has_history
 
   integer, parameter :: LAW_LINEAR = 1   !! F_n = k delta^1.5 + c ddelta        (paper)
   integer, parameter :: LAW_HERTZ = 2    !! F_n = k delta^1.5 + c delta^0.25 ddelta (Tsuji)
@@ -19,6 +20,10 @@ module gd_contact
   !> Cundall-Strack: tangential spring k_t and dashpot c_t on the slip displacement xi,
   !! the force capped at mu F_n.  Sticks truly (sgn and tanh chatter or creep there).
   integer, parameter :: FRICTION_HISTORY = 3
+  !> LAMMPS `tangential linear_history` (Luding's rescaling): the same spring and dashpot,
+  !! but while sliding the spring is reset so that spring plus dashpot sit at the cap,
+  !! k_t xi = -(+-mu F_n) - c_t s, instead of the spring alone (FRICTION_HISTORY).
+  integer, parameter :: FRICTION_LINEAR_HISTORY = 4
 
   !> Constants of one kind of contact (granule-granule or granule-wall).
   type :: contact_t
@@ -56,6 +61,13 @@ contains
     if (cp%no_tension) fn = max(fn, 0.0_wp)
   end subroutine normal_force
 
+  !> Does the law carry a slip spring (a contact history) between steps?
+  pure logical function has_history(cp)
+    type(contact_t), intent(in) :: cp
+    has_history = cp%friction_law == FRICTION_HISTORY .or. &
+      cp%friction_law == FRICTION_LINEAR_HISTORY
+  end function has_history
+
   !> Tangential (friction) force along the contact tangent, opposing the slip `s`.
   pure elemental function friction_force(cp, fn, s) result(ft)
     type(contact_t), intent(in) :: cp
@@ -78,7 +90,7 @@ contains
 
   !> Friction force, its dissipated power and the rate of the slip displacement.
   !!
-  !! 'history': F_t = -k_t xi - c_t s, |F_t| <= mu F_n; power = -F_t s - k_t xi s
+  !! 'history', 'linear_history': F_t = -k_t xi - c_t s, |F_t| <= mu F_n; power = -F_t s - k_t xi s
   !! (work taken from the bodies minus the rate of the spring energy k_t xi^2/2),
   !! d(xi)/dt = s.  The spring is brought back to the cap by `project_history`
   !! once per step, and the energy it sheds there is booked as friction too.
@@ -92,7 +104,7 @@ contains
     real(wp), intent(out) :: power  !! dissipated power [W]
     real(wp), intent(out) :: dxi    !! d(xi)/dt [m/s]
     real(wp) :: cap
-    if (cp%friction_law == FRICTION_HISTORY) then
+    if (has_history(cp)) then
       ft = -cp%kt*xi - cp%ct*s
       cap = cp%mu*fn
       if (abs(ft) > cap) ft = sign(cap, ft)
@@ -106,19 +118,31 @@ contains
   end subroutine tangential_force
 
   !> Bring the slip spring back within the Coulomb cap (contact open: to zero).
-  pure subroutine project_history(cp, fn, active, xi, shed)
+  !!
+  !! 'history': the spring alone is capped, k_t |xi| <= mu F_n.  'linear_history'
+  !! (LAMMPS): when spring plus dashpot exceed the cap, the spring is set so that
+  !! -k_t xi - c_t s = +-mu F_n (the sign of the trial force).  The spring energy
+  !! released, k_t (xi^2 - xi_new^2)/2, is returned to be booked as friction (for
+  !! 'linear_history' it can be negative: the dashpot then loads the spring).
+  pure subroutine project_history(cp, fn, active, s, xi, shed)
     type(contact_t), intent(in) :: cp
     real(wp), intent(in) :: fn        !! normal force [N]
     logical, intent(in) :: active     !! overlap > 0
+    real(wp), intent(in) :: s         !! slip velocity [m/s] ('linear_history')
     real(wp), intent(inout) :: xi     !! [m]
     real(wp), intent(out) :: shed     !! spring energy released (dissipated) [J]
-    real(wp) :: x_new
+    real(wp) :: x_new, cap, trial
     shed = 0.0_wp
-    if (xi == 0.0_wp) return
+    cap = cp%mu*fn
     if (.not. active .or. fn <= 0.0_wp) then
+      if (xi == 0.0_wp) return
       x_new = 0.0_wp
-    else if (cp%kt*abs(xi) > cp%mu*fn) then
-      x_new = sign(cp%mu*fn/cp%kt, xi)
+    else if (cp%friction_law == FRICTION_LINEAR_HISTORY) then
+      trial = -cp%kt*xi - cp%ct*s
+      if (abs(trial) <= cap) return
+      x_new = -(sign(cap, trial) + cp%ct*s)/cp%kt
+    else if (cp%kt*abs(xi) > cap) then
+      x_new = sign(cap/cp%kt, xi)
     else
       return
     end if

@@ -11,7 +11,9 @@ module gd_grid
 contains
 
   !> The paper's grid: rows from the bottom, q columns centred in the container,
-  !! pitch 2r, no overlap; everything at rest; ledger and slip springs zero.
+  !! pitch 2r, no overlap; everything at rest; ledger and slip springs zero.  The
+  !! container is at its rest position x_rest along its axis (a vertical primary sits
+  !! at its static deflection), the grid with it.
   !! The pair list starts as the grid neighbours (lattice) or all near pairs (general).
   subroutine initial_state(m, y, pairs, np, err)
     type(model_t), intent(in) :: m
@@ -20,15 +22,22 @@ contains
     integer, intent(out) :: np
     type(error_t), intent(inout) :: err
     integer :: k, i, j, n
-    real(wp) :: x0
+    real(wp) :: x0, y0
     n = m%n
     y = 0.0_wp
     pairs = 0
     x0 = 0.5_wp*(m%width - 2.0_wp*m%r*min(m%q, max(n, 1)))
+    y0 = 0.0_wp
+    y(m%s%x_m) = m%x_rest
+    if (m%vertical) then
+      y0 = m%x_rest
+    else
+      x0 = x0 + m%x_rest
+    end if
     do k = 1, n
       i = (k - 1)/m%q + 1; j = mod(k - 1, m%q) + 1
       y(m%s%z_h + k) = x0 + m%r + 2.0_wp*m%r*(j - 1)
-      y(m%s%z_v + k) = m%r + 2.0_wp*m%r*(i - 1)
+      y(m%s%z_v + k) = y0 + m%r + 2.0_wp*m%r*(i - 1)
     end do
     np = 0
     if (m%general) then

@@ -1,6 +1,7 @@
 !> The granudamp result file written through the HDF5 Fortran API (standalone
 !! solver only).  Layout, shared with `granudamp.result.Result.to_hdf5`:
-!!   /            attrs: namelist (input text), format, writer, interrupted, error,
+!!   /            attrs: namelist (input text), format, writer, interrupted, error, drive,
+!!                       direction,
 !!                       settle_time_used [s], lattice_violations
 !!   /info/<name>      scalar derived quantities (units attribute)
 !!   /series/<name>    1-D [sample]
@@ -20,8 +21,10 @@ contains
   subroutine write_result(path, namelist_text, info, info_names, info_units, series, &
                           series_names, series_units, gran, gran_names, gran_units, energy, &
                           energy_names, energy_units, y, pairs, istep, settle_used, &
-                          violations, interrupted, error_text, ok)
+                          violations, interrupted, error_text, drive, direction, ok)
     character(len=*), intent(in) :: path, namelist_text, error_text
+    character(len=*), intent(in) :: drive      !! excitation.drive: 'base' | 'container'
+    character(len=*), intent(in) :: direction  !! primary.direction: 'horizontal' | 'vertical'
     real(wp), intent(in) :: info(:), series(:, :), gran(:, :, :), energy(:, :), y(:)
     character(len=*), intent(in) :: info_names, info_units, series_names, series_units
     character(len=*), intent(in) :: gran_names, gran_units, energy_names, energy_units
@@ -43,6 +46,8 @@ contains
     call attr_string(fid, 'format', 'granudamp-result')
     call attr_string(fid, 'writer', 'granudamp-solve')
     call attr_string(fid, 'error', error_text)
+    call attr_string(fid, 'drive', drive)
+    call attr_string(fid, 'direction', direction)
     call attr_real(fid, 'format_version', 1.0_wp)
     call attr_real(fid, 'interrupted', merge(1.0_wp, 0.0_wp, interrupted))
     call attr_real(fid, 'settle_time_used', settle_used)
@@ -75,7 +80,7 @@ contains
     call h5gclose_f(gid, h)
 
     call h5gcreate_f(fid, 'state', gid, h)
-    call dset_1d(gid, 'y', y, 'SI (x_m v_m z_h z_v theta v_h v_v omega ledger)')
+    call dset_1d(gid, 'y', y, 'SI (x_m v_m z_h z_v theta v_h v_v omega ledger impulse xi_wall xi_pair)')
     call dset_scalar(gid, 'istep', istep, '-')
     call dset_2d_int(gid, 'pairs', pairs, '- (1-based)')
     call h5gclose_f(gid, h)

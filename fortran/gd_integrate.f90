@@ -3,10 +3,10 @@
 module gd_integrate
   use gd_kinds, only: wp, i8, pi
   use gd_errors, only: error_t
-  use gd_state, only: n_ledger
+  use gd_state, only: n_ledger, n_impulse
   use gd_params, only: model_t
   use gd_neighbours, only: rebuild_pairs
-  use gd_forces, only: rhs
+  use gd_forces, only: rhs, n_diag
   implicit none
   private
   public :: rk4_step, integrate, settle, kinetic_granules
@@ -21,7 +21,7 @@ contains
     integer, intent(in) :: pairs(:, :), np
     real(wp), intent(inout) :: work(:, :)   !! (size(y), 4) scratch
     logical, intent(in) :: fixed
-    real(wp) :: h, diag(5)
+    real(wp) :: h, diag(n_diag)
     h = m%dt
     associate (k1 => work(:, 1), k2 => work(:, 2), k3 => work(:, 3), yt => work(:, 4))
       call rhs(m, t, y, k1, pairs, np, fixed, .true., diag)
@@ -77,7 +77,8 @@ contains
     end function steps_valid
   end subroutine integrate
 
-  !> Settle under gravity in the resting container (MODEL.md Sect. 4); ledger reset.
+  !> Settle under gravity in the resting container (MODEL.md Sect. 4), held at its rest
+  !! position (the static deflection of a vertical primary); ledger reset.
   !!
   !! Done when the granules' kinetic energy has stayed below 1e-8 of n m_p g r for a
   !! whole `settle_window`, checked 40 times a window: a bed still ringing in its
@@ -113,8 +114,9 @@ contains
       if (quiet*m%dt >= window) exit
     end do
     t_used = min(k, kmax)*m%dt
-    y(m%s%x_m) = 0.0_wp; y(m%s%v_m) = 0.0_wp
+    y(m%s%x_m) = m%x_rest; y(m%s%v_m) = 0.0_wp
     y(m%s%ledger + 1:m%s%ledger + n_ledger) = 0.0_wp
+    y(m%s%impulse + 1:m%s%impulse + n_impulse) = 0.0_wp
   end subroutine settle
 
   !> Twice the period of the bed's slowest vertical mode [s]: a column of `rows` granules

@@ -6,18 +6,23 @@ module gd_params
   use gd_errors, only: error_t, set_error, GD_BAD_INPUT, GD_UNSTABLE
   use gd_config, only: config_t, real_str, int_str, bytes_text, duration_text
   use gd_system, only: available_memory
-  use gd_state, only: layout_t, make_layout, n_ledger, n_walls
+  use gd_state, only: layout_t, make_layout, n_ledger, n_impulse, n_walls
   use gd_contact, only: contact_t, effective_modulus, hertz_stiffness, collision, &
     damping_for_restitution, LAW_LINEAR, LAW_HERTZ, FRICTION_SGN, FRICTION_REGULARIZED, &
-    FRICTION_HISTORY
+    FRICTION_HISTORY, FRICTION_LINEAR_HISTORY, has_history
   implicit none
   private
   public :: model_t, build_model, state_size, model_info, plan_text
   public :: info_names, info_units, n_info, n_series, n_energy
+  public :: DRIVE_BASE, DRIVE_CONTAINER
 
-  integer, parameter :: n_series = 8    !! columns of a sample (gd_sample names them)
+  !> What moves by prescription: the base under the primary (paper Eq. 1), or the
+  !! container itself (the damper on its own, MODEL.md Sect. 7)
+  integer, parameter :: DRIVE_BASE = 1, DRIVE_CONTAINER = 2
+
+  integer, parameter :: n_series = 11   !! columns of a sample (gd_sample names them)
   integer, parameter :: n_energy = 14   !! energy entries of a sample
-  integer, parameter :: n_info = 31
+  integer, parameter :: n_info = 34
   !> Automatic time step: the Hertz contact time over this many steps (benchmarks/bench_timestep.py)
   real(wp), parameter :: steps_per_contact = 32.0_wp
   real(wp), parameter :: max_granules = 1.0e8_wp   !! the state vector's index must fit an integer
@@ -28,12 +33,13 @@ module gd_params
 
   !> c_* is [N s/m] for damping_law 'linear' and [N s/m^1.25] for 'hertz'.
   character(len=*), parameter :: info_units = '- - - kg kg*m^2 kg N/m^1.5 N/m^1.5 '// &
-    'N*s/m^p N*s/m^p - - s s s rad/s Hz s - - - - m/s m N/m N/m - - - B s'
+    'N*s/m^p N*s/m^p - - s s s rad/s Hz s - - - - m/s m N/m N/m - - - B s m N*s/m N*s/m'
   character(len=*), parameter :: info_names = 'number columns rows particle_mass '// &
     'particle_inertia total_mass k_wall k_granule c_wall c_granule alpha_wall alpha_granule '// &
     'contact_time dt dt_stable omega frequency ramp_time nsteps output_every nsamples '// &
     'pair_capacity impact_velocity lid_height kt_wall kt_granule state_size '// &
-    'granule_every granule_samples memory_estimate wall_time_estimate'
+    'granule_every granule_samples memory_estimate wall_time_estimate rest_position '// &
+    'ct_wall ct_granule'
 
   !> Everything the equations of motion need, derived once from a `config_t`.
   type :: model_t
@@ -48,7 +54,10 @@ module gd_params
     integer :: cap = 1                  !! capacity of the pair list
     type(layout_t) :: s                 !! where each part of the state vector is
     real(wp) :: skin = 0.0_wp           !! Verlet skin [m]
-    real(wp) :: a_b, omega, t_ramp      !! [m/s^2], [rad/s], [s]
+    integer :: drive = DRIVE_BASE       !! DRIVE_BASE or DRIVE_CONTAINER
+    logical :: vertical = .false.       !! the primary (container) moves along y, not x
+    real(wp) :: x_rest = 0.0_wp         !! container's rest position along its axis [m]
+    real(wp) :: a_drive, omega, t_ramp  !! driven part's acceleration [m/s^2], [rad/s], [s]
     real(wp) :: dt, dt_stable, t_c, v_impact   !! [s], [s], [s], [m/s]
     integer(i8) :: nsteps
     integer :: every, nsamples
@@ -98,7 +107,7 @@ contains
     call nonneg('contact.mu_granule', cfg%mu_granule, '-')
     call positive('contact.reference_velocity', cfg%reference_velocity, 'm/s')
     call positive('contact.slip_velocity', cfg%slip_velocity, 'm/s')
-    call nonneg('excitation.base_acceleration', cfg%base_acceleration, 'm/s^2')
+    call nonneg('excitation.acceleration', cfg%acceleration, 'm/s^2')
     call nonneg('excitation.frequency', cfg%frequency, 'Hz (0: natural frequency)')
     call nonneg('excitation.ramp_cycles', cfg%ramp_cycles, 'cycles')
     call nonneg('run.dt', cfg%dt, 's (0: automatic)')
@@ -120,9 +129,25 @@ contains
     case ('sgn'); m%wall%friction_law = FRICTION_SGN
     case ('regularized'); m%wall%friction_law = FRICTION_REGULARIZED
     case ('history'); m%wall%friction_law = FRICTION_HISTORY
+    case ('linear_history'); m%wall%friction_law = FRICTION_LINEAR_HISTORY
     case default
       call bad('contact.friction_law = '''//trim(cfg%friction_law)// &
-        ''' is not allowed: it must be ''history'', ''sgn'' or ''regularized''')
+        ''' is not allowed: it must be ''history'', ''linear_history'' (LAMMPS), ''sgn'''// &
+        ' or ''regularized''')
+    end select
+    select case (cfg%drive)
+    case ('base'); m%drive = DRIVE_BASE
+    case ('container'); m%drive = DRIVE_CONTAINER
+    case default
+      call bad('excitation.drive = '''//trim(cfg%drive)//''' is not allowed: it must be'// &
+        ' ''base'' (the primary on a moving base) or ''container'' (prescribed container motion)')
+    end select
+    select case (cfg%direction)
+    case ('horizontal'); m%vertical = .false.
+    case ('vertical'); m%vertical = .true.
+    case default
+      call bad('primary.direction = '''//trim(cfg%direction)//''' is not allowed: it must be'// &
+        ' ''horizontal'' (the container moves along x) or ''vertical'' (along y)')
     end select
     select case (cfg%topology)
     case ('lattice'); m%general = .false.
@@ -215,13 +240,19 @@ contains
       m%omega = sqrt(m%K/(m%M + m%n*m%m_p))
     end if
     period = 2.0_wp*pi/m%omega
-    m%a_b = cfg%base_acceleration
+    m%a_drive = cfg%acceleration
     m%t_ramp = cfg%ramp_cycles*period
+    ! a vertical primary rests at its static deflection under its own and the granules' weight
+    if (m%vertical .and. m%drive == DRIVE_BASE) m%x_rest = -(m%M + m%n*m%m_p)*m%g/m%K
 
     ! time step: Hertz contact time at the largest expected impact speed (MODEL.md Sect. 4)
     xi0 = m%C/(2.0_wp*sqrt(m%K*(m%M + m%n*m%m_p)))
-    m%v_impact = max(cfg%reference_velocity, m%a_b/m%omega*min(1.0_wp/max(2.0_wp*xi0, 1.0e-300_wp), &
-      100.0_wp))
+    if (m%drive == DRIVE_CONTAINER) then   ! granules meet walls moving at up to a/w
+      m%v_impact = max(cfg%reference_velocity, 2.0_wp*m%a_drive/m%omega)
+    else                                   ! resonant amplification of the base motion
+      m%v_impact = max(cfg%reference_velocity, m%a_drive/m%omega* &
+        min(1.0_wp/max(2.0_wp*xi0, 1.0e-300_wp), 100.0_wp))
+    end if
     t_c_w = contact_time(m%wall, m%v_impact)
     t_c_g = contact_time(m%gran, m%v_impact)
     m%t_c = min(t_c_w, t_c_g)
@@ -231,8 +262,9 @@ contains
       if (m%wall%c > 0.0_wp) m%dt_stable = min(m%dt_stable, 2.0_wp*m%wall%m_eff/m%wall%c)
       if (m%gran%c > 0.0_wp) m%dt_stable = min(m%dt_stable, 2.0_wp*m%gran%m_eff/m%gran%c)
     end if
-    m%dt_stable = min(m%dt_stable, 2.5_wp/sqrt(m%K/m%M), period/20.0_wp)  ! primary, excitation
-    if (m%wall%friction_law == FRICTION_HISTORY .and. m%n > 0) then  ! tangential springs
+    m%dt_stable = min(m%dt_stable, period/20.0_wp)                     ! excitation
+    if (m%drive == DRIVE_BASE) m%dt_stable = min(m%dt_stable, 2.5_wp/sqrt(m%K/m%M))   ! primary
+    if (has_history(m%wall) .and. m%n > 0) then  ! tangential springs
       m%dt_stable = min(m%dt_stable, 0.5_wp/sqrt(max(m%wall%kt*3.0_wp/m%wall%m_eff, &
         m%gran%kt*3.0_wp/m%gran%m_eff)))
     end if
@@ -290,7 +322,7 @@ contains
     m%settle_time = cfg%settle_time
     ! memory: state, RK4 stages and scratch, pair list; samples (Python keeps a second copy
     ! of the granule snapshots while it hands them over)  [B]
-    ny_real = 2.0_wp + (6.0_wp + n_walls)*m%n + n_ledger + m%cap   ! gd_state's layout
+    ny_real = 2.0_wp + (6.0_wp + n_walls)*m%n + n_ledger + n_impulse + m%cap   ! gd_state's layout
     m%memory = 8.0_wp*(8.0_wp*ny_real + 2.0_wp*m%cap + samples_real*(n_series + n_energy) + &
       2.0_wp*6.0_wp*m%n*snapshots_real)
     if (samples_real > real(huge(1), wp) .or. m%memory > available_memory()) then
@@ -433,7 +465,8 @@ contains
       m%dt_stable, m%omega, m%omega/(2.0_wp*pi), m%t_ramp, real(m%nsteps, wp), &
       real(m%every, wp), real(m%nsamples, wp), real(m%cap, wp), m%v_impact, &
       merge(m%lid, 0.0_wp, m%has_lid), m%wall%kt, m%gran%kt, real(state_size(m), wp), &
-      real(m%granule_every, wp), real(m%granule_samples, wp), m%memory, m%wall_estimate]
+      real(m%granule_every, wp), real(m%granule_samples, wp), m%memory, m%wall_estimate, &
+      m%x_rest, m%wall%ct, m%gran%ct]
   end function model_info
 
   !> What a run is about to do, in one line: granules, steps, samples, memory, wall time.

@@ -4,20 +4,25 @@ module gd_sample
   use gd_kinds, only: wp
   use gd_errors, only: error_t, set_error, GD_BLOWUP
   use gd_config, only: real_str, int_str
-  use gd_state, only: n_ledger, n_walls
-  use gd_params, only: model_t, n_series, n_energy
-  use gd_forces, only: rhs, base_motion
+  use gd_state, only: n_ledger, n_walls, IMPULSE_COS, IMPULSE_SIN
+  use gd_params, only: model_t, n_series, n_energy, DRIVE_CONTAINER
+  use gd_forces, only: rhs, drive_motion, container_motion, n_diag
   implicit none
   private
   public :: record_sample
   public :: series_names, energy_names, series_units, energy_units, granule_names, granule_units
 
   !> Names (and order) of the sampled columns; the units are in `series_units`.
-  character(len=*), parameter :: series_names = 't x_b xd_b xdd_b x_m xd_m xdd_m F_gx'
+  !! x_b ..: the base (zero for drive = 'container'); x_m ..: the container along the
+  !! primary's axis (x, or y for direction = 'vertical'); F_gx, F_gy: force of the
+  !! granules on the container; impulse_cos, impulse_sin: int_0^t F cos(w t) dt and
+  !! int_0^t F sin(w t) dt of that force along the axis (its exact Fourier integrals).
+  character(len=*), parameter :: series_names = 't x_b xd_b xdd_b x_m xd_m xdd_m F_gx F_gy '// &
+    'impulse_cos impulse_sin'
   character(len=*), parameter :: energy_names = 'input dissipated stored primary_damper '// &
     'normal_wall normal_granule friction_wall friction_granule kinetic_primary '// &
     'kinetic_translation kinetic_rotation spring gravity contact'
-  character(len=*), parameter :: series_units = 's m m/s m/s^2 m m/s m/s^2 N'
+  character(len=*), parameter :: series_units = 's m m/s m/s^2 m m/s m/s^2 N N N*s N*s'
   character(len=*), parameter :: energy_units = 'J J J J J J J J J J J J J J'
   character(len=*), parameter :: granule_names = 'z_h z_v theta v_h v_v omega'
   character(len=*), parameter :: granule_units = 'm m rad m/s m/s rad/s'
@@ -38,7 +43,8 @@ contains
     integer, intent(inout) :: n_violations
     type(error_t), intent(inout) :: err
     real(wp), allocatable :: yc(:), dy(:)
-    real(wp) :: diag(5), xb, vb, ab, ledger(n_ledger), stored(6)
+    real(wp) :: diag(n_diag), xb, vb, ab, xm, vm, am, ledger(n_ledger), stored(6)
+    logical :: primary
     integer :: i, a, b
     associate (o => m%s, n => m%n)
       if (.not. all(abs(y) <= huge(1.0_wp))) then
@@ -61,22 +67,28 @@ contains
       yc = y
       allocate (dy(size(y)))
       call rhs(m, t, yc, dy, pairs, np, .false., .true., diag)
-      if (diag(3) > 0.5_wp*m%r) then
+      if (diag(4) > 0.5_wp*m%r) then
         call set_error(err, GD_BLOWUP, 'the run blew up at t = '//real_str(t)// &
-          ' s: granule '//int_str(nint(diag(4)))//' overlaps by '//real_str(diag(3))// &
+          ' s: granule '//int_str(nint(diag(5)))//' overlaps by '//real_str(diag(4))// &
           ' m, more than radius/2; reduce run.dt or raise the contact stiffness')
         return
       end if
-      call base_motion(m, t, xb, vb, ab)
-      series = [t, xb, vb, ab, y(o%x_m), y(o%v_m), diag(5), diag(1)]
+      primary = m%drive /= DRIVE_CONTAINER    ! M, K, C take part (base drive)
+      xb = 0.0_wp; vb = 0.0_wp; ab = 0.0_wp
+      if (primary) call drive_motion(m, t, xb, vb, ab)
+      call container_motion(m, t, y, .false., xm, vm, am)
+      series = [t, xb, vb, ab, xm, vm, diag(6), diag(1), diag(2), &
+        yc(o%impulse + IMPULSE_COS), yc(o%impulse + IMPULSE_SIN)]
       ledger = yc(o%ledger + 1:o%ledger + n_ledger)
-      stored(1) = 0.5_wp*m%M*y(o%v_m)**2                                     ! primary
+      stored = 0.0_wp
+      if (primary) stored(1) = 0.5_wp*m%M*vm**2                              ! primary
       stored(2) = 0.5_wp*m%m_p*(sum(y(o%v_h + 1:o%v_h + n)**2) + &
         sum(y(o%v_v + 1:o%v_v + n)**2))                                        ! translation
       stored(3) = 0.5_wp*m%I_p*sum(y(o%omega + 1:o%omega + n)**2)            ! rotation
-      stored(4) = 0.5_wp*m%K*(y(o%x_m) - xb)**2                              ! spring K
+      if (primary) stored(4) = 0.5_wp*m%K*(xm - xb)**2                       ! spring K
       stored(5) = m%m_p*m%g*sum(y(o%z_v + 1:o%z_v + n))                      ! gravity
-      stored(6) = diag(2) + 0.5_wp*m%wall%kt*sum(yc(o%xi_wall + 1:o%xi_wall + n_walls*n)**2) + &
+      if (primary .and. m%vertical) stored(5) = stored(5) + m%M*m%g*xm
+      stored(6) = diag(3) + 0.5_wp*m%wall%kt*sum(yc(o%xi_wall + 1:o%xi_wall + n_walls*n)**2) + &
         0.5_wp*m%gran%kt*sum(yc(o%xi_pair + 1:o%xi_pair + np)**2)            ! contacts
       energy = [ledger(1), sum(ledger(2:)), sum(stored), ledger(2:), stored]
       gran = reshape(y(o%positions(1):o%velocities(2)), [n, 6])   ! z_h .. omega, in order

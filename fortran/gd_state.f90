@@ -2,21 +2,25 @@
 !!
 !! y (SI units) holds, in order: the container x_m [m] and v_m [m/s]; per granule
 !! z_h, z_v [m], theta [rad], v_h, v_v [m/s], omega [rad/s]; the energy ledger [J];
-!! the slip springs of 'history' friction [m], four a granule (bottom, lid, left,
-!! right wall) and one per slot of the pair list.  The ledger and the slip springs
-!! are integrated by the same RK4 stages as the motion.
+!! the running Fourier integrals of the granules' force on the container along its
+!! axis, int F cos(w t) dt and int F sin(w t) dt [N s] (alias-free fundamentals of an
+!! impulsive force); the slip springs of 'history' friction [m], four a granule (bottom, lid, left,
+!! right wall) and one per slot of the pair list.  The ledger, the integrals and the
+!! slip springs are integrated by the same RK4 stages as the motion.
 !!
 !! A block is addressed as `y(s%z_h + i)` for granule i, or as a whole with
 !! `y(block(s%z_h, s%n))`-style sections: `s%z_h` is the offset of the block.
 module gd_state
   implicit none
   private
-  public :: layout_t, make_layout, wall_springs, n_ledger
+  public :: layout_t, make_layout, wall_springs, n_ledger, n_impulse, IMPULSE_COS, IMPULSE_SIN
   public :: LEDGER_INPUT, LEDGER_PRIMARY_DAMPER, LEDGER_NORMAL_WALL, LEDGER_NORMAL_GRANULE
   public :: LEDGER_FRICTION_WALL, LEDGER_FRICTION_GRANULE
   public :: WALL_BOTTOM, WALL_LID, WALL_LEFT, WALL_RIGHT, n_walls
 
   integer, parameter :: n_ledger = 6
+  !> the Fourier integrals of the force on the container: int F cos(w t) dt, int F sin(w t) dt
+  integer, parameter :: n_impulse = 2, IMPULSE_COS = 1, IMPULSE_SIN = 2
   !> the ledger's entries: work input, then dissipation by mechanism
   integer, parameter :: LEDGER_INPUT = 1, LEDGER_PRIMARY_DAMPER = 2, LEDGER_NORMAL_WALL = 3
   integer, parameter :: LEDGER_NORMAL_GRANULE = 4, LEDGER_FRICTION_WALL = 5
@@ -32,6 +36,7 @@ module gd_state
     integer :: x_m = 1, v_m = 2      !! the container (indices)
     integer :: z_h = 2, z_v = 2, theta = 2, v_h = 2, v_v = 2, omega = 2   !! n each
     integer :: ledger = 2            !! n_ledger
+    integer :: impulse = 2           !! n_impulse
     integer :: xi_wall = 2           !! n_walls*n: granule i at wall w is xi_wall + wall_springs(i) + w
     integer :: xi_pair = 2           !! cap
     integer :: size = 2              !! length of y
@@ -50,7 +55,8 @@ contains
     s%z_h = 2; s%z_v = s%z_h + n; s%theta = s%z_v + n
     s%v_h = s%theta + n; s%v_v = s%v_h + n; s%omega = s%v_v + n
     s%ledger = s%omega + n
-    s%xi_wall = s%ledger + n_ledger
+    s%impulse = s%ledger + n_ledger
+    s%xi_wall = s%impulse + n_impulse
     s%xi_pair = s%xi_wall + n_walls*n
     s%size = s%xi_pair + cap
     s%positions = [s%z_h + 1, s%theta + n]

@@ -112,7 +112,8 @@ contains
     call write_result(trim(out_path)//'.part', text, model_info(m), info_names, info_units, &
       series(1:done, :), series_names, series_units, gran(1:snapshots(done), :, :), granule_names, &
       granule_units, energy(1:done, :), energy_names, energy_units, y, pairs(:, 1:np), &
-      real(istep, wp), settle_used, nviol, partial, message, ok)
+      real(istep, wp), settle_used, nviol, partial, message, trim(cfg%drive), &
+      trim(cfg%direction), ok)
     if (.not. ok) call fail('cannot write '//trim(out_path)//'.part', 3)
     call execute_command_line('mv -f "'//trim(out_path)//'.part" "'//trim(out_path)//'"', &
       exitstat=status)

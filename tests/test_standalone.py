@@ -8,18 +8,26 @@ import pytest
 
 import granudamp as gd
 from conftest import solver_path
+from granudamp.result import _attr_str
 
 
-def small_case():
+def small_case(drive="base", direction="horizontal"):
     cfg = gd.default_config(total_mass=0.6)
     cfg.run.cycles = 2
     cfg.run.settle_time = 0.01
     cfg.excitation.base_acceleration = 5.0
+    cfg.excitation.drive = drive
+    cfg.primary.direction = direction
+    if drive == "container":
+        cfg.excitation.acceleration = 15.0
     return cfg
 
 
-def test_solver_and_python_api_give_the_same_numbers(tmp_path):
-    cfg = small_case()
+@pytest.mark.parametrize("drive, direction", [("base", "horizontal"), ("base", "vertical"),
+                                              ("container", "horizontal"),
+                                              ("container", "vertical")])
+def test_solver_and_python_api_give_the_same_numbers(tmp_path, drive, direction):
+    cfg = small_case(drive, direction)
     nml = cfg.to_namelist(tmp_path / "case.nml")
     out = tmp_path / "solve.h5"
     proc = subprocess.run([solver_path(), str(nml), str(out)], capture_output=True, text=True)
@@ -35,6 +43,9 @@ def test_solver_and_python_api_give_the_same_numbers(tmp_path):
     for k in b.energy:
         np.testing.assert_allclose(a.energy[k], b.energy[k], rtol=1e-13, atol=1e-300, err_msg=k)
     assert a.energy["friction_granule"][-1] > 0   # something happened
+    with h5py.File(out) as f:
+        assert _attr_str(f.attrs["drive"]) == drive
+        assert _attr_str(f.attrs["direction"]) == direction
     for k, v in b.info.items():
         assert a.info[k] == pytest.approx(v, rel=1e-15), k
 

@@ -37,9 +37,20 @@ def _f(default: Any, unit: str, doc: str):
 
 
 class _Group:
-    """A namelist group: its fields are its only attributes (a misspelt one raises)."""
+    """A namelist group: its fields are its only attributes (a misspelt one raises).
+
+    ``_aliases`` maps old field names to the current ones."""
+
+    _aliases: dict = {}
+
+    def __getattr__(self, name: str) -> Any:
+        alias = type(self)._aliases.get(name)
+        if alias is None:
+            raise AttributeError(name)
+        return getattr(self, alias)
 
     def __setattr__(self, name: str, value: Any) -> None:
+        name = type(self)._aliases.get(name, name)
         allowed = [f.name for f in fields(self)]
         if name not in allowed:
             group = _GROUP_NAMES.get(type(self), type(self).__name__.lower())
@@ -55,6 +66,8 @@ class Primary(_Group):
     mass: float = _f(20.0, "kg", "M, mass of the primary system (the container)")
     stiffness: float = _f(7.1e5, "N/m", "K, spring between base and container (29.99 Hz empty)")
     damping: float = _f(37.7, "N s/m", "C, viscous damper between base and container (0.50 % empty)")
+    direction: str = _f("horizontal", "-", "'horizontal': the container moves along x (paper); "
+                        "'vertical': along y, gravity on M too (it rests at its static deflection)")
 
 
 @dataclass
@@ -94,7 +107,7 @@ class Contact(_Group):
     k_granule: float = _f(0.0, "N/m^1.5", "k_b; 0: (4/3) E_eff sqrt(r/2)")
     mu_wall: float = _f(0.3, "-", "mu_a, granule-wall friction coefficient")
     mu_granule: float = _f(0.3, "-", "mu_b, granule-granule friction coefficient")
-    friction_law: str = _f("history", "-", "'history' (Cundall-Strack spring capped at mu F_n), 'sgn' (paper) or 'regularized' (tanh)")
+    friction_law: str = _f("history", "-", "'history' (Cundall-Strack spring capped at mu F_n), 'linear_history' (LAMMPS: spring + dashpot capped), 'sgn' (paper) or 'regularized' (tanh)")
     no_tension: bool = _f(True, "-", "F_n = max(F_n, 0): a contact pushes, never pulls")
     reference_velocity: float = _f(0.1, "m/s", "impact speed at which e fixes a linear c; floor of the dt impact speed")
     slip_velocity: float = _f(2e-4, "m/s", "slip scale of friction_law = 'regularized'")
@@ -103,11 +116,20 @@ class Contact(_Group):
 
 @dataclass
 class Excitation(_Group):
-    """Base acceleration a_b sin(w t) (paper: a_b = 1.0 m/s^2)."""
+    """The drive: acceleration a sin(w t) of the base (paper: 1.0 m/s^2) or of the container.
 
-    base_acceleration: float = _f(1.0, "m/s^2", "a_b, amplitude of the base acceleration")
+    ``base_acceleration`` is accepted as the old name of ``acceleration`` (in
+    namelists, ``Config.set`` and as an attribute).
+    """
+
+    drive: str = _f("base", "-", "'base': the base under the primary moves (paper Eq. 1); "
+                    "'container': the container follows x_c = -(a/w^2) R(t) sin(w t), M, K, C unused")
+    acceleration: float = _f(1.0, "m/s^2", "a, amplitude of the driven part's acceleration "
+                             "(base or container); old name base_acceleration")
     frequency: float = _f(0.0, "Hz", "excitation frequency; 0: natural frequency with rigid granules")
     ramp_cycles: float = _f(5.0, "-", "cycles of smooth (quintic) amplitude ramp at the start")
+
+    _aliases = {"base_acceleration": "acceleration"}
 
 
 @dataclass
@@ -252,6 +274,8 @@ def _split_key(key: str) -> tuple[str, str]:
     if len(parts) != 2:
         raise ConfigError(f"'{key}' is not a field: write section.field, e.g. run.cycles")
     section, name = parts
+    if section in _SECTIONS:
+        name = _SECTIONS[section]._aliases.get(name, name)
     if section not in _SECTIONS:
         raise ConfigError(
             f"unknown namelist group &{section} (allowed: {', '.join('&' + s for s in _SECTIONS)})"

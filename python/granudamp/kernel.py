@@ -14,6 +14,7 @@ from .errors import ConfigError, SimulationError
 __all__ = ["SimulationError", "prepare", "plan", "names", "units"]
 
 N_LEDGER = 6  # input, primary_damper, normal_wall, normal_granule, friction_wall, friction_granule
+N_IMPULSE = 2  # int F cos(w t) dt, int F sin(w t) dt of the force on the container [N s]
 
 
 def _text(raw) -> str:

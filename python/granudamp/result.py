@@ -26,10 +26,11 @@ INFO_UNITS = kernel.units("info")
 
 def state_layout(n: int, cap: int) -> dict:
     """Where each part of the kernel's state vector y is, as slices (the order of
-    fortran/gd_state.f90): x_m, v_m, the six granule arrays, the ledger, the wall and
-    the pair slip springs (`cap` slots)."""
+    fortran/gd_state.f90): x_m, v_m, the six granule arrays, the ledger, the force's
+    Fourier integrals, the wall and the pair slip springs (`cap` slots)."""
     sizes = [("x_m", 1), ("v_m", 1), *((k, n) for k in kernel.GRANULE),
-             ("ledger", kernel.N_LEDGER), ("xi_wall", 4 * n), ("xi_pair", cap)]
+             ("ledger", kernel.N_LEDGER), ("impulse", kernel.N_IMPULSE), ("xi_wall", 4 * n),
+             ("xi_pair", cap)]
     out, at = {}, 0
     for name, size in sizes:
         out[name] = slice(at, at + size)
@@ -48,6 +49,8 @@ class State:
     excitation steps already taken (t = step*dt).  Contact history of
     ``friction_law = 'history'``: ``xi_wall`` [m] (granule x [bottom, lid, left,
     right]) and ``xi_pair`` [m] for the granule pairs ``pairs`` (0-based, i < j);
+    ``impulse`` [N s]: int F cos(w t) dt and int F sin(w t) dt of the granules' force on
+    the container along its axis, since the start of the excitation;
     ``pairs = None`` lets the kernel make the list (lattice: the grid neighbours).
     """
 
@@ -60,6 +63,7 @@ class State:
     v_v: np.ndarray
     omega: np.ndarray
     ledger: np.ndarray = field(default_factory=lambda: np.zeros(kernel.N_LEDGER))
+    impulse: np.ndarray = field(default_factory=lambda: np.zeros(kernel.N_IMPULSE))
     step: int = 0
     xi_wall: np.ndarray | None = None
     pairs: np.ndarray | None = None
@@ -81,6 +85,9 @@ class State:
         ledger = np.asarray(self.ledger, dtype=float).ravel()
         if ledger.size != kernel.N_LEDGER:
             raise ValueError(f"State.ledger has {ledger.size} entries, expected {kernel.N_LEDGER}")
+        impulse = np.asarray(self.impulse, dtype=float).ravel()
+        if impulse.size != kernel.N_IMPULSE:
+            raise ValueError(f"State.impulse has {impulse.size} entries, expected {kernel.N_IMPULSE}")
         xw = np.zeros((n, 4)) if self.xi_wall is None else np.asarray(self.xi_wall, dtype=float)
         if xw.shape != (n, 4):
             raise ValueError(f"State.xi_wall has shape {xw.shape}, expected ({n}, 4)")
@@ -99,7 +106,8 @@ class State:
             pairs[:, :npairs] = pr[order].T + 1
             if self.xi_pair is not None:
                 xp[:npairs] = np.asarray(self.xi_pair, dtype=float)[order]
-        y = np.concatenate([[float(self.x_m), float(self.v_m)], *parts, ledger, xw.ravel(), xp])
+        y = np.concatenate([[float(self.x_m), float(self.v_m)], *parts, ledger, impulse,
+                            xw.ravel(), xp])
         assert state_layout(n, cap)["xi_pair"].stop == y.size      # the kernel's order
         if y.size != info["state_size"]:
             raise ValueError(f"the state has {n} granules but the case needs {info['number']}")
@@ -111,7 +119,8 @@ class State:
         npairs = int(npairs)
         at = state_layout(n, npairs)
         return cls(x_m=float(y[at["x_m"]][0]), v_m=float(y[at["v_m"]][0]),
-                   ledger=y[at["ledger"]].copy(), step=int(step),
+                   ledger=y[at["ledger"]].copy(), impulse=y[at["impulse"]].copy(),
+                   step=int(step),
                    xi_wall=y[at["xi_wall"]].reshape(n, 4).copy(),
                    pairs=(np.asarray(pairs)[:, :npairs].T - 1).astype(np.int64),
                    xi_pair=y[at["xi_pair"]].copy(),
@@ -127,9 +136,11 @@ class State:
 class Result:
     """One run: 1-D series, 2-D granule arrays ``[sample, granule]``, energy ledger.
 
-    Series (SI): ``t`` [s] (excitation time), ``x_b xd_b xdd_b`` base motion,
-    ``x_m xd_m xdd_m`` container (``xdd_m`` from Eq. 1 at each sample),
-    ``F_gx`` [N] x force of the granules on the container.  Granule arrays hold
+    Series (SI): ``t`` [s] (excitation time), ``x_b xd_b xdd_b`` base motion
+    (zero for ``drive = 'container'``), ``x_m xd_m xdd_m`` the container along the
+    primary's axis (x, or y for ``direction = 'vertical'``; ``xdd_m`` from Eq. 1 at
+    each sample, or the prescribed motion), ``F_gx``, ``F_gy`` [N] force of the
+    granules on the container.  Granule arrays hold
     the snapshots kept (``output.granule_every``): at the samples
     ``granule_index``, times ``granule_t``.  ``energy`` maps
     names to 1-D arrays [J]: ``input`` (work of the base), ``dissipated``,
@@ -219,6 +230,8 @@ class Result:
             f.attrs["format"] = FORMAT
             f.attrs["writer"] = "granudamp (Python)"
             f.attrs["error"] = self.error
+            f.attrs["drive"] = self.config.excitation.drive
+            f.attrs["direction"] = self.config.primary.direction
             f.attrs["format_version"] = 1.0
             f.attrs["interrupted"] = float(self.interrupted)
             f.attrs["settle_time_used"] = float(self.settle_time_used)
@@ -239,7 +252,7 @@ class Result:
             g = f.create_group("state")
             y, pairs, npairs = self.final_state.pack(self.info)
             g.create_dataset("y", data=y).attrs["units"] = (
-                "SI (x_m v_m z_h z_v theta v_h v_v omega ledger xi_wall xi_pair)")
+                "SI (x_m v_m z_h z_v theta v_h v_v omega ledger impulse xi_wall xi_pair)")
             g.create_dataset("istep", data=float(self.final_state.step)).attrs["units"] = "-"
             g.create_dataset("pairs", data=pairs.T[: int(npairs)]).attrs["units"] = "- (1-based)"
         tmp.replace(path)

@@ -1,0 +1,101 @@
+"""'history' and 'linear_history' friction: one spring and dashpot, two ways of sliding.
+
+Both laws put a tangential spring k_t (slip displacement xi) and dashpot c_t on a
+contact, F_t = -k_t xi - c_t s, capped at mu F_n.  While sliding, 'history'
+caps the spring alone (k_t |xi| <= mu F_n); LAMMPS's `tangential linear_history`
+(gran_sub_mod_tangential.cpp, Luding's rescaling) resets the spring so that spring
+plus dashpot sit at the cap, xi = -(+-mu F_n + c_t s)/k_t.  The oracle below is a
+transcription of what LAMMPS does for one disc on a `fix wall/gran` floor with
+`fix nve/sphere disc`: velocity Verlet, the history advanced by s dt with the
+half-step velocities before each force evaluation, then the cap and rescale.
+"""
+
+import numpy as np
+import pytest
+
+import granudamp as gd
+from conftest import single_granule_case, state_of
+
+
+def lammps_oblique_impact(info, r, v0, w0=0.0, dt=2e-8, t_end=4e-4):
+    """Velocity Verlet of one disc hitting y = 0 with velocity v0 = (vx, vy), spin w0,
+    Hertz normal force with velocity damping limited to no tension, linear_history
+    tangential force.  Returns the outgoing (vx, vy, omega)."""
+    m = info["particle_mass"]
+    inertia = 0.5 * m * r**2                        # fix nve/sphere disc
+    k, c = info["k_wall"], info["c_wall"]
+    kt, ct, mu = info["kt_wall"], info["ct_wall"], info["mu_wall"]
+    x = np.array([0.0, r + 1e-6])
+    v = np.array(v0, dtype=float)
+    w = float(w0)
+    xi = 0.0
+
+    def forces(x, v, w, xi):
+        delta = r - x[1]
+        if delta <= 0:
+            return np.zeros(2), 0.0, 0.0
+        fn = max(k * delta**1.5 - c * v[1], 0.0)   # limit_damping
+        s = v[0] + (r - delta) * w                   # slip of the contact point
+        xi = xi + s * dt                             # history first (half-step velocities)
+        fs = -kt * xi - ct * s
+        if abs(fs) > mu * fn:
+            fs = np.sign(fs) * mu * fn
+            xi = -(fs + ct * s) / kt                 # spring + dashpot at the cap
+        return np.array([fs, fn]), (r - delta) * fs, xi
+
+    f, tq, _ = forces(x, v, w, xi)
+    for _ in range(int(t_end / dt)):
+        v = v + 0.5 * dt * f / m
+        w = w + 0.5 * dt * tq / inertia
+        x = x + dt * v
+        f, tq, xi = forces(x, v, w, xi)
+        if x[1] >= r:
+            xi = 0.0                                 # the contact (and its history) is gone
+        v = v + 0.5 * dt * f / m
+        w = w + 0.5 * dt * tq / inertia
+    return v[0], v[1], w
+
+
+def granudamp_oblique_impact(law, v0, w0=0.0):
+    cfg = single_granule_case(**{"contact.friction_law": law, "run.gravity": 0.0,
+                                 "run.duration": 4e-4, "contact.mu_wall": 0.3})
+    r = cfg.granules.radius
+    cfg.run.dt = cfg.validate()["contact_time"] / 400
+    st = state_of(cfg, z_v=[r + 1e-6], v_h=[v0[0]], v_v=[v0[1]], omega=[w0])
+    res = gd.simulate(cfg, st, progress=False)
+    return cfg, res.final_state.v_h[0], res.final_state.v_v[0], res.final_state.omega[0]
+
+
+@pytest.mark.parametrize("v0", [(0.2, -0.5), (0.3, -0.5)])
+def test_linear_history_is_lammps_while_sliding_and_history_is_not(v0):
+    """Slides, then sticks and rolls off: the laws differ in the spring left by the slide.
+    (Measured: linear_history within 0.07 % of the oracle; history 2-3 % off in spin.)"""
+    cfg, vx, vy, w = granudamp_oblique_impact("linear_history", v0)
+    info = cfg.validate()
+    info["mu_wall"] = cfg.contact.mu_wall
+    r = cfg.granules.radius
+    ref = lammps_oblique_impact(info, r, v0)
+    scale = v0[0]
+    assert vx == pytest.approx(ref[0], abs=2e-3 * scale)
+    assert vy == pytest.approx(ref[1], abs=2e-3 * abs(v0[1]))
+    assert w * r == pytest.approx(ref[2] * r, abs=2e-3 * scale)
+    # the same impact with the spring alone capped ends measurably elsewhere
+    _, vx_h, _, w_h = granudamp_oblique_impact("history", v0)
+    assert max(abs(vx_h - ref[0]), abs(w_h - ref[2]) * r) > 1.5e-2 * scale
+
+
+def test_with_the_tangential_dashpot_off_the_two_laws_agree():
+    """c_t = 0 (restitution 1 sets zeta = 0): spring alone and spring + dashpot are one cap."""
+    v0 = (0.5, -0.3)
+    changes = {"contact.restitution_wall": 1.0}
+    out = []
+    for law in ("history", "linear_history"):
+        cfg = single_granule_case(**{"contact.friction_law": law, "run.gravity": 0.0,
+                                     "run.duration": 4e-4, **changes})
+        r = cfg.granules.radius
+        assert cfg.validate()["ct_wall"] == 0.0
+        cfg.run.dt = cfg.validate()["contact_time"] / 400
+        st = state_of(cfg, z_v=[r + 1e-6], v_h=[v0[0]], v_v=[v0[1]])
+        fs = gd.simulate(cfg, st, progress=False).final_state
+        out.append((fs.v_h[0], fs.omega[0] * r))
+    np.testing.assert_allclose(out[0], out[1], rtol=1e-9, atol=1e-12)
