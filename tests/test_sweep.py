@@ -155,7 +155,7 @@ def test_sweep_grid_over_accelerations_and_frequencies(tmp_path):
                    progress=False, precision=None)
     assert res.names == ["m0.3kg_a1_fauto", "m0.3kg_a1_f31Hz", "m0.3kg_a2_fauto", "m0.3kg_a2_f31Hz"]
     s = res.summary
-    np.testing.assert_array_equal(s["base_acceleration"], [1, 1, 2, 2])
+    np.testing.assert_array_equal(s["acceleration"], [1, 1, 2, 2])
     np.testing.assert_array_equal(s["frequency_requested"], [0, 31, 0, 31])
     assert s["frequency"][1] == pytest.approx(31.0)
     # twice the base acceleration, twice the response (at the same frequency, roughly linear)

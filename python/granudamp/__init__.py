@@ -5,10 +5,13 @@ container of cylindrical granules; every granule is simulated (horizontal,
 vertical, rotation) with Hertz contacts, Coulomb friction and RK4 in a Fortran
 kernel.  The analysis finds the equivalent added mass ``m_eq``, the relative
 motion mass ``m_rel = m - m_eq`` and the damping ratio ``xi`` from the Lissajous
-loop of the internal force.  SI units throughout.
+loop of the internal force.  The damper can also be driven on its own (prescribed
+container motion: effective mass and damping), horizontally or vertically.
+SI units throughout.
 """
 
 from .analysis import Analysis, analyze, analyze_signals
+from .apparent_mass import DriveAnalysis, analyze_drive, analyze_drive_signals
 from .config import Config, default_config, field_reference
 from .errors import ConfigError, SimulationError
 from .result import Result, State, load
@@ -22,5 +25,6 @@ __all__ = [
     "Config", "ConfigError", "default_config", "field_reference",
     "SimulationError", "Result", "State", "load", "resume", "initial_state", "simulate",
     "DEFAULT_MAX_CYCLES",
-    "Analysis", "analyze", "analyze_signals", "sweep", "load_sweep", "SweepResult",
+    "Analysis", "analyze", "analyze_signals", "DriveAnalysis", "analyze_drive",
+    "analyze_drive_signals", "sweep", "load_sweep", "SweepResult",
 ]

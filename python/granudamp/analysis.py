@@ -32,46 +32,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .statistics import autocorrelation_time, estimate_with_error, mser_truncation
+from .apparent_mass import analyze_drive
+from .cycles import (COLUMNS as _COL, MECHANISMS, STEADY_TOLERANCE, Steadiness, as_signal,
+                     cycle_table, steadiness)
+from .statistics import estimate_with_error, mser_truncation
 
 __all__ = ["Analysis", "analyze", "analyze_signals", "mean_cycle", "MECHANISMS",
-           "STEADY_TOLERANCE"]
-
-#: granular dissipation mechanisms of the energy ledger
-MECHANISMS = ("normal_wall", "normal_granule", "friction_wall", "friction_granule")
-#: relative change of the cycle amplitude over the analysed cycles below which a run is steady
-STEADY_TOLERANCE = 0.01
-MAX_HARMONICS = 20
-
-
-@dataclass
-class Steadiness:
-    """Did the cycle amplitude of x stop drifting over the analysed cycles?
-
-    ``drift`` is the change of the per-cycle amplitude over the analysed cycles
-    from a straight-line fit, relative to the mean amplitude; ``drift_error``
-    its standard error from the scatter about the line.  A granular damper's
-    amplitude fluctuates from cycle to cycle even when its state is
-    statistically stationary, so the run is steady when the trend is below
-    ``tolerance`` or not significant (within two standard errors).
-    ``fluctuation`` is the cycle-to-cycle scatter (standard deviation / mean).
-    """
-
-    steady: bool
-    drift: float            #: fitted (last - first) / mean of the per-cycle amplitudes [-]
-    tolerance: float        #: |drift| below this is steady whatever the scatter [-]
-    amplitudes: np.ndarray  #: fundamental amplitude of x in each analysed cycle [m]
-    drift_error: float = float("nan")   #: standard error of drift [-]
-    fluctuation: float = float("nan")   #: std / mean of the per-cycle amplitudes [-]
-
-    def __bool__(self) -> bool:
-        return bool(self.steady)
-
-    def __str__(self) -> str:
-        word = "steady" if self.steady else "NOT steady"
-        return (f"{word}: amplitude drift {100 * self.drift:+.1f} % +- "
-                f"{100 * self.drift_error:.1f} % over the analysed cycles, "
-                f"cycle-to-cycle scatter {100 * self.fluctuation:.1f} %")
+           "STEADY_TOLERANCE", "Steadiness"]
 
 
 @dataclass
@@ -160,8 +127,8 @@ def analyze_signals(t, x_b, x_m, xdd_m, *, mass, stiffness, omega, total_mass,
     the per-cycle values, with their correlation over cycles accounted for
     (:mod:`granudamp.statistics`).
     """
-    t = _array("t", t)
-    arrays = {"x_b": _array("x_b", x_b), "x_m": _array("x_m", x_m), "xdd_m": _array("xdd_m", xdd_m)}
+    t = as_signal("t", t)
+    arrays = {"x_b": as_signal("x_b", x_b), "x_m": as_signal("x_m", x_m), "xdd_m": as_signal("xdd_m", xdd_m)}
     for name, a in arrays.items():
         if a.shape != t.shape:
             raise ValueError(f"{name} has {a.size} samples but t has {t.size}")
@@ -194,7 +161,7 @@ def analyze_signals(t, x_b, x_m, xdd_m, *, mass, stiffness, omega, total_mass,
     t1 = t[-1]
     t0 = t1 - n_cyc * period
     x_all = arrays["x_m"] - arrays["x_b"]
-    table, coef_x, coef_a, H = _cycle_table(t, x_all, arrays["xdd_m"], omega, t0, n_cyc)
+    table, coef_x, coef_a, H = cycle_table(t, x_all, arrays["xdd_m"], omega, t0, n_cyc)
     transient = 0
     if cycles is None:   # MSER on the amplitude and on the two headline estimates
         transient = _transient_cycles(table, mass, stiffness, omega)
@@ -219,7 +186,7 @@ def analyze_signals(t, x_b, x_m, xdd_m, *, mass, stiffness, omega, total_mass,
     return Analysis(m_eq=est["m_eq"], m_rel=float(total_mass - est["m_eq"]), xi=est["xi"],
                     C_eq=est["C_eq"], W_f=est["W_f"], X=est["X"], A_m=est["A_m"],
                     omega=float(omega), total_mass=float(total_mass), cycles_used=n_cyc,
-                    steady=_steadiness(amps), mass=float(mass), stiffness=float(stiffness),
+                    steady=steadiness(amps), mass=float(mass), stiffness=float(stiffness),
                     theta=est["theta"], harmonics=H, window=(float(t0), float(t1)),
                     m_eq_error=errors["m_eq"], m_rel_error=errors["m_eq"],
                     xi_error=errors["xi"], C_eq_error=errors["C_eq"], W_f_error=errors["W_f"],
@@ -239,8 +206,12 @@ def mean_cycle(a: Analysis, points: int = 400):
     return series(a.signals["fit_x"]), -(a.mass + a.m_eq) * series(a.signals["fit_xdd_m"])
 
 
-def analyze(result, cycles=None) -> Analysis:
+def analyze(result, cycles=None):
     """Analyse a simulation :class:`~granudamp.Result`, with the energy split by mechanism.
+
+    A run with ``excitation.drive = 'container'`` (the damper on its own) gets the
+    prescribed-drive analysis, :func:`granudamp.apparent_mass.analyze_drive`
+    (m_eff, c_eff, apparent mass, E_d); a base-driven run the paper's, below.
 
     cycles: None (default) analyses every whole cycle after the excitation ramp
     less the transient (MSER); an integer, the last `cycles` whole cycles.
@@ -257,6 +228,8 @@ def analyze(result, cycles=None) -> Analysis:
     ``xi_energy_error``.
     """
     cfg, info = result.config, result.info
+    if cfg.excitation.drive == "container":
+        return analyze_drive(result, cycles)
     M, K, w = cfg.primary.mass, cfg.primary.stiffness, info["omega"]
     a = analyze_signals(result.t, result.x_b, result.x_m, result.xdd_m, mass=M, stiffness=K,
                         omega=w, total_mass=info["total_mass"], cycles=cycles,
@@ -300,58 +273,6 @@ def analyze(result, cycles=None) -> Analysis:
 
 # ---------------------------------------------------------------- helpers
 
-def _array(name, a) -> np.ndarray:
-    a = np.asarray(a, dtype=float).ravel()
-    if not np.all(np.isfinite(a)):
-        bad = int(np.flatnonzero(~np.isfinite(a))[0])
-        raise ValueError(f"{name} holds a non-finite value (NaN or inf) at sample {bad}")
-    return a
-
-
-#: columns of the per-cycle table: var(x), cov(xdd_m, x), closed integral of xdd_m dx,
-#: |fundamental of x|^2, |fundamental of xdd_m|^2, and the two fundamentals (cos, sin)
-_COL = {"V": 0, "Q": 1, "L": 2, "P": 3, "A": 4, "xc": 5, "xs": 6, "ac": 7, "as": 8}
-
-
-def _cycle_table(t, x, acc, omega, t0, n_cyc):
-    """Fit each whole cycle with a mean, a drift and harmonics 1..H; one row per cycle.
-
-    H is the same for every cycle: the most harmonics for which the fit of the
-    sparsest cycle has at least twice as many samples as coefficients.
-    """
-    period = 2 * np.pi / omega
-    edges = t0 + period * np.arange(n_cyc + 1)
-    eps = 1e-9 * period
-    lo = np.searchsorted(t, edges[:-1] - eps, side="left")
-    hi = np.searchsorted(t, edges[1:] + eps, side="right")
-    n_min = int((hi - lo).min())
-    H = int(min(MAX_HARMONICS, np.floor((n_min / 2 - 2) / 2)))
-    if H < 1:
-        raise ValueError(f"only {n_min} samples in a cycle: at least 8 are needed to fit "
-                         "the fundamental of every cycle")
-    k = np.arange(1, H + 1)
-    table = np.empty((n_cyc, len(_COL)))
-    cx_all = np.empty((n_cyc, 2 * H))
-    ca_all = np.empty((n_cyc, 2 * H))
-    for c in range(n_cyc):
-        tc = t[lo[c]:hi[c]]
-        tau = (tc - 0.5 * (edges[c] + edges[c + 1])) / period
-        ph = omega * np.outer(tc, k)
-        basis = np.column_stack([np.ones_like(tc), tau, np.cos(ph), np.sin(ph)])
-        coef, *_ = np.linalg.lstsq(basis, np.column_stack([x[lo[c]:hi[c]], acc[lo[c]:hi[c]]]),
-                                   rcond=None)
-        px, qx = coef[2:2 + H, 0], coef[2 + H:, 0]     # x ~ sum px cos + qx sin
-        pa, qa = coef[2:2 + H, 1], coef[2 + H:, 1]
-        table[c] = [np.dot(px, px) / 2 + np.dot(qx, qx) / 2,          # var(x) over the cycle
-                    np.dot(pa, px) / 2 + np.dot(qa, qx) / 2,          # cov(xdd_m, x)
-                    np.pi * np.sum(k * (pa * qx - qa * px)),          # closed integral xdd_m dx
-                    px[0] ** 2 + qx[0] ** 2, pa[0] ** 2 + qa[0] ** 2,
-                    px[0], qx[0], pa[0], qa[0]]
-        cx_all[c, 0::2], cx_all[c, 1::2] = px, qx
-        ca_all[c, 0::2], ca_all[c, 1::2] = pa, qa
-    return table, cx_all, ca_all, H
-
-
 def _estimates(table, mass, stiffness, omega, total_mass, coef_x=None, coef_a=None) -> dict:
     """The paper's estimates (Eqs. 5-12) from the cycle means of the per-cycle table."""
     q = np.asarray(table).mean(axis=0)
@@ -380,22 +301,3 @@ def _transient_cycles(table, mass, stiffness, omega) -> int:
     cuts = [mser_truncation(s) for s in series
             if np.all(np.isfinite(s)) and np.ptp(s) > 1e-9 * np.abs(s).max()]
     return max(cuts, default=0)
-
-
-def _steadiness(amps: np.ndarray) -> Steadiness:
-    n = amps.size
-    mean = float(np.mean(amps))
-    fluct = float(np.std(amps) / mean) if n > 1 else float("nan")
-    if n < 2:
-        return Steadiness(False, float("nan"), STEADY_TOLERANCE, amps, float("nan"), fluct)
-    k = np.arange(n, dtype=float)
-    slope, icpt = np.polyfit(k, amps, 1)
-    drift = float(slope * (n - 1) / mean)
-    if n > 2:   # the slope's standard error, widened by the residuals' correlation time
-        resid = amps - (slope * k + icpt)
-        se = np.sqrt(np.sum(resid**2) / (n - 2) / np.sum((k - k.mean()) ** 2))
-        err = float(se * np.sqrt(autocorrelation_time(resid)) * (n - 1) / mean)
-    else:
-        err = float("nan")
-    bound = STEADY_TOLERANCE if not np.isfinite(err) else max(STEADY_TOLERANCE, 2 * err)
-    return Steadiness(bool(abs(drift) <= bound), drift, STEADY_TOLERANCE, amps, err, fluct)

@@ -215,7 +215,7 @@ def summary_table(s) -> str:
         pm = lambda k, fmt, scale=1.0: (f"{fmt.format(s[k][i] * scale)} +- "  # noqa: E731
                                         f"{fmt.format(s[f'{k}_error'][i] * scale)}")
         rows.append([f"{s['total_mass'][i]:.3g}", f"{s['number'][i]:.0f}",
-                     f"{s['base_acceleration'][i]:.3g}", f"{s['frequency'][i]:.4g}",
+                     f"{s['acceleration'][i]:.3g}", f"{s['frequency'][i]:.4g}",
                      pm("m_eq", "{:.3f}"), pm("m_rel", "{:.3f}"), pm("xi", "{:.4f}"),
                      pm("X", "{:.0f}", 1e6), f"{s['cycles_used'][i]:.0f}/{s['cycles_run'][i]:.0f}",
                      "yes" if s["steady"][i] else "NO",

@@ -156,7 +156,7 @@ def sweep_figures(path, directory) -> list[Path]:
 
 def _groups(s):
     """Curves: one per (base acceleration, requested frequency) of the grid."""
-    keys = list(zip(np.round(s["base_acceleration"], 12), np.round(s["frequency_requested"], 9)))
+    keys = list(zip(np.round(s["acceleration"], 12), np.round(s["frequency_requested"], 9)))
     distinct = sorted(set(keys), key=keys.index)
     out = []
     for a, f in distinct:

@@ -196,13 +196,22 @@ def _next_check(step: int, first: int, period_steps: float) -> int:
 
 def _precise(cfg: Config, info: dict, out: "_Samples", precision: float,
              history: Result | None = None) -> bool:
-    """Steady, and xi known to `precision`, on the cycles after the transient?"""
+    """Steady, and known to `precision`, on the cycles after the transient?  Base drive:
+    xi_error/xi; container drive: the relative error of the dissipation per cycle."""
     from .analysis import analyze_signals
+    from .apparent_mass import analyze_drive_signals
 
     s = out.series_so_far()
     if history is not None and len(history.t):     # the run before the resume, then this part
         s = {k: np.concatenate([history.series[k], v[1:]]) for k, v in s.items()}
     try:
+        if cfg.excitation.drive == "container":
+            vertical = cfg.primary.direction == "vertical"
+            a = analyze_drive_signals(s["t"], s["x_m"], -s["F_gy" if vertical else "F_gx"],
+                                      omega=info["omega"], total_mass=info["total_mass"],
+                                      start=info["ramp_time"],
+                                      impulse=(-s["impulse_cos"], -s["impulse_sin"]))
+            return bool(a.steady) and bool(a.relative_error <= precision)
         a = analyze_signals(s["t"], s["x_b"], s["x_m"], s["xdd_m"], mass=cfg.primary.mass,
                             stiffness=cfg.primary.stiffness, omega=info["omega"],
                             total_mass=info["total_mass"], start=info["ramp_time"])

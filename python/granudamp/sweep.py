@@ -38,7 +38,7 @@ DEFAULT_MASSES = (1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0)
 DEFAULT_PRECISION = 0.03
 #: longest a case of the default sweep may run for its precision [cycles]
 DEFAULT_SWEEP_MAX_CYCLES = 400
-SERIES_KEPT = ("t", "x_b", "x_m", "xdd_m", "F_gx")
+SERIES_KEPT = ("t", "x_b", "x_m", "xdd_m", "F_gx", "F_gy")
 def default_case_path() -> Path:
     """The built-in default case ``cases/paper_sweep.nml`` (installed with the package)."""
     return Path(str(resources.files("granudamp") / "cases" / "paper_sweep.nml"))
@@ -55,7 +55,7 @@ def case_grid(base: Config, masses, accelerations, frequencies):
         cfg.output.granule_every = 0
         cfg.granules.total_mass = float(m)
         cfg.granules.number = -1
-        cfg.excitation.base_acceleration = float(a)
+        cfg.excitation.acceleration = float(a)
         cfg.excitation.frequency = float(f)
         fname = "auto" if f == 0 else f"{f:g}Hz"
         out.append((f"m{m:g}kg_a{a:g}_f{fname}", cfg))

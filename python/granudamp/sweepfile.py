@@ -36,10 +36,10 @@ from .config import Config, ConfigError
 __all__ = ["load_sweep", "SweepResult", "SUMMARY_COLUMNS", "FORMAT"]
 
 FORMAT = "granudamp-sweep"
-SERIES_UNITS = {"t": "s", "x_b": "m", "x_m": "m", "xdd_m": "m/s^2", "F_gx": "N"}
+SERIES_UNITS = {"t": "s", "x_b": "m", "x_m": "m", "xdd_m": "m/s^2", "F_gx": "N", "F_gy": "N"}
 #: summary columns and their units
 SUMMARY_COLUMNS = {
-    "total_mass": "kg", "number": "-", "base_acceleration": "m/s^2", "frequency": "Hz",
+    "total_mass": "kg", "number": "-", "acceleration": "m/s^2", "frequency": "Hz",
     "frequency_requested": "Hz",
     "m_eq": "kg", "m_eq_error": "kg", "m_rel": "kg", "m_rel_error": "kg", "xi": "-",
     "xi_error": "-", "C_eq": "N s/m", "C_eq_error": "N s/m", "X": "m", "X_error": "m",
@@ -161,7 +161,7 @@ def write_summary(f: h5py.File, order: list) -> None:
         g = cases[n]
         cfg = Config.from_namelist_text(g.attrs["namelist"])
         row = {"total_mass": g.attrs["total_mass"], "number": g.attrs["number"],
-               "base_acceleration": cfg.excitation.base_acceleration,
+               "acceleration": cfg.excitation.acceleration,
                "frequency": g.attrs["frequency"], "wall_time": g.attrs["wall_time"],
                "frequency_requested": cfg.excitation.frequency,
                "energy_closure": g.attrs["energy_closure"],

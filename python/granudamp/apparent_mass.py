@@ -1,0 +1,269 @@
+"""The damper on its own: effective mass and damping under a prescribed container motion.
+
+With ``excitation.drive = 'container'`` the container follows
+``x_c(t) = -(a/w^2) R(t) sin(w t)`` exactly and the primary system plays no
+part (MODEL.md Sect. 7).  The damper is then characterised, as in the
+power-flow and apparent-mass literature (Masmoudi et al., Granular Matter 18
+(2016) 71), by the force ``F`` the container exerts on the granules less their
+weight, along the drive axis.  With complex fundamentals over whole cycles
+(``e^{+i w t}``):
+
+* apparent mass ``M~ = F~ / a~_c`` [kg];
+* ``F_1 = m_eff a_c + c_eff v_c``: ``m_eff = Re M~`` [kg], ``c_eff = -w Im M~`` [N s/m];
+* ``E_d`` [J per cycle]: energy the granules dissipate, from the energy ledger, by
+  mechanism; it must equal ``E_d_force = pi c_eff w X_c^2``, the work of the
+  force's fundamental per cycle (``X_c`` the container's amplitude).
+
+Limits (tests): granules locked to the container give ``M~ = m``; frictionless
+granules in a horizontal drive ``M~ = 0``.
+
+The weight is a constant, so it drops out of every fundamental; it is taken out
+of ``F`` only so that ``F`` has zero mean on a bed at rest.  (MODEL.md writes
+``F = F_cg - (weight along the axis)``; with the weight along y being ``-m g``
+that would add ``m g`` instead of removing it.  The right bookkeeping is
+``F = F_cg + (weight vector along the axis) = F_cg - m g`` for a vertical drive,
+``F = F_cg`` for a horizontal one: then ``sum m_i a_i = F``.)
+
+Every estimate is a function of cycle means of per-cycle quantities, with a
+standard error from the correlated scatter of the cycles
+(:mod:`granudamp.statistics`), after the ramp and the MSER transient, exactly as
+in :mod:`granudamp.analysis`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .cycles import COLUMNS, MECHANISMS, Steadiness, as_signal, cycle_table, steadiness
+from .statistics import estimate_with_error, mser_truncation
+
+__all__ = ["DriveAnalysis", "analyze_drive", "analyze_drive_signals", "granule_force"]
+
+
+@dataclass
+class DriveAnalysis:
+    """Effective mass and damping of the damper under a prescribed drive (SI units)."""
+
+    m_eff: float            #: effective mass, Re of the apparent mass [kg]
+    c_eff: float            #: effective damping, -w Im of the apparent mass [N s/m]
+    apparent_mass: complex  #: F~/a~_c [kg]
+    E_d_force: float        #: pi c_eff w X_c^2, work of the force's fundamental [J/cycle]
+    X_c: float              #: container displacement amplitude (fundamental) [m]
+    A_c: float              #: container acceleration amplitude, w^2 X_c [m/s^2]
+    omega: float            #: drive circular frequency [rad/s]
+    total_mass: float       #: m, total granular mass [kg]
+    cycles_used: int        #: whole cycles analysed
+    steady: Steadiness      #: trend check of the per-cycle force amplitude
+    direction: str = "horizontal"   #: drive axis: 'horizontal' (x) or 'vertical' (y)
+    window: tuple = (0.0, 0.0)      #: analysed time window [s]
+    transient_cycles: int = 0       #: leading whole cycles dropped as transient (MSER)
+    correlation_cycles: float = float("nan")  #: integrated autocorrelation time of c_eff [cycles]
+    m_eff_error: float = float("nan")         #: [kg]
+    c_eff_error: float = float("nan")         #: [N s/m]
+    E_d_force_error: float = float("nan")     #: [J/cycle]
+    # from a simulation's energy ledger (nan / empty for measured signals)
+    E_d: float = float("nan")                 #: dissipated by the granules per cycle [J/cycle]
+    E_d_error: float = float("nan")           #: [J/cycle]
+    E_d_by_mechanism: dict = field(default_factory=dict)        #: [J/cycle]
+    E_d_by_mechanism_error: dict = field(default_factory=dict)  #: [J/cycle]
+    input_per_cycle: float = float("nan")     #: work of the container on the granules [J/cycle]
+    signals: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def apparent_mass_error(self) -> complex:
+        """Standard errors of Re and Im of the apparent mass, as one complex number [kg]."""
+        return complex(self.m_eff_error, self.c_eff_error / self.omega)
+
+    @property
+    def m_eff_ratio(self) -> float:
+        """m_eff / m [-]: 1 for granules locked to the container, 0 for none moving with it."""
+        return float(self.m_eff / self.total_mass) if self.total_mass else float("nan")
+
+    @property
+    def E_d_normalized(self) -> float:
+        """E_d / (m X_c^2 w^2) [-]: dissipation per cycle over twice the peak kinetic
+        energy the granules would have moving with the container."""
+        ref = self.total_mass * self.X_c**2 * self.omega**2
+        return float(self.E_d / ref) if ref > 0 else float("nan")
+
+    @property
+    def E_d_normalized_error(self) -> float:
+        ref = self.total_mass * self.X_c**2 * self.omega**2
+        return float(self.E_d_error / ref) if ref > 0 else float("nan")
+
+    @property
+    def relative_error(self) -> float:
+        """E_d_force_error / E_d_force [-]: the precision reached (what a precision run tests)."""
+        return float(self.E_d_force_error / abs(self.E_d_force)) if self.E_d_force else float("inf")
+
+    def table(self) -> list[tuple[str, float, str]]:
+        rows = [("total_mass", self.total_mass, "kg"), ("m_eff", self.m_eff, "kg"),
+                ("m_eff_error", self.m_eff_error, "kg"), ("m_eff/m", self.m_eff_ratio, "-"),
+                ("c_eff", self.c_eff, "N s/m"), ("c_eff_error", self.c_eff_error, "N s/m"),
+                ("E_d", self.E_d, "J/cycle"), ("E_d_error", self.E_d_error, "J/cycle"),
+                ("E_d_force", self.E_d_force, "J/cycle"),
+                ("E_d_force_error", self.E_d_force_error, "J/cycle"),
+                ("E_d/(m X^2 w^2)", self.E_d_normalized, "-"),
+                ("X_c", self.X_c, "m"), ("A_c", self.A_c, "m/s^2"),
+                ("frequency", self.omega / (2 * np.pi), "Hz"),
+                ("cycles_used", self.cycles_used, "-"),
+                ("transient_cycles", self.transient_cycles, "-"),
+                ("correlation_cycles", self.correlation_cycles, "cycles")]
+        for k, v in self.E_d_by_mechanism.items():
+            rows.append((f"E_d[{k}]", v, "J/cycle"))
+        return rows
+
+    def __str__(self) -> str:
+        lines = [f"{k:>26s} = {v:12.6g} {u}" for k, v, u in self.table()]
+        lines.append(f"{'':>26s}   {self.steady}")
+        return "\n".join(lines)
+
+
+#: per-cycle columns added to the cycle table: the two fundamental products and |F_1|
+_M, _C, _F = len(COLUMNS), len(COLUMNS) + 1, len(COLUMNS) + 2
+
+
+def analyze_drive_signals(t, x_c, F, *, omega, total_mass, cycles=None, start=None,
+                          direction: str = "horizontal", impulse=None) -> DriveAnalysis:
+    """Apparent mass, m_eff and c_eff from a prescribed drive's signals, with errors.
+
+    t [s]; x_c [m] the container's displacement along the drive axis (a sine at
+    `omega` [rad/s] after the ramp); F [N] the force of the container on the
+    granules along that axis (its mean does not matter); total_mass m [kg].
+    cycles / start as in :func:`granudamp.analyze_signals`: None analyses every
+    whole cycle after `start` less the MSER transient, an integer the last that many.
+
+    impulse: optional (J_cos, J_sin) [N s], the running integrals of F cos(w t) and
+    F sin(w t) at the samples.  The force of impacts lasts microseconds, far less
+    than a sample interval, so a fit of sampled F aliases it (tens of per cent
+    off for a rattling granule); with these integrals the fundamental of each
+    cycle is exact.  A simulation records them (series impulse_cos, impulse_sin).
+    """
+    t = as_signal("t", t)
+    x_c, F = as_signal("x_c", x_c), as_signal("F", F)
+    for name, a in (("x_c", x_c), ("F", F)):
+        if a.shape != t.shape:
+            raise ValueError(f"{name} has {a.size} samples but t has {t.size}")
+    if not (np.isfinite(omega) and omega > 0):
+        raise ValueError(f"omega = {omega!r} is not allowed: it must be a finite number > 0")
+    if t.size < 2 or np.any(np.diff(t) <= 0):
+        raise ValueError("t must be strictly increasing with at least two samples")
+    period = 2 * np.pi / omega
+    first = t[0] if start is None or cycles is not None else max(float(start), t[0])
+    available = int(np.floor((t[-1] - first) / period * (1 + 1e-12)))
+    if available < 1:
+        raise ValueError(f"the signals span {max(t[-1] - first, 0.0):.6g} s after t = "
+                         f"{first:.6g} s, less than one drive period ({period:.6g} s)")
+    n_cyc = available if cycles is None else int(cycles)
+    if cycles is not None and not (1 <= n_cyc <= available and n_cyc == cycles):
+        raise ValueError(f"cycles = {cycles!r} is not allowed: it must be an integer in "
+                         f"1..{available} (the whole cycles the signals hold)")
+    t0 = t[-1] - n_cyc * period
+    base, *_ = cycle_table(t, x_c, F, omega, t0, n_cyc)
+    if impulse is not None:    # exact fundamentals of F: (2/T) int over the cycle
+        edges = t0 + period * np.arange(n_cyc + 1)
+        for key, J in zip(("ac", "as"), impulse):
+            J = as_signal("impulse", J)
+            if J.shape != t.shape:
+                raise ValueError(f"impulse has {J.size} samples but t has {t.size}")
+            base[:, COLUMNS[key]] = 2.0 / period * np.diff(np.interp(edges, t, J))
+    table = _with_products(base)
+    transient = 0
+    if cycles is None and n_cyc >= 8:
+        cuts = []
+        for s in (table[:, _M] / table[:, COLUMNS["P"]], table[:, _C] / table[:, COLUMNS["P"]]):
+            if np.all(np.isfinite(s)) and np.ptp(s) > 1e-9 * max(np.abs(s).max(), 1e-300):
+                cuts.append(mser_truncation(s))
+        transient = max(cuts, default=0)
+        table = table[transient:]
+        n_cyc -= transient
+        t0 += transient * period
+    est = _drive_estimates(table, omega)
+    if not est["X_c"] > 0:
+        raise ValueError("the container does not move (zero displacement amplitude): "
+                         "nothing to analyse")
+    errors, taus = {}, {}
+    for key in ("m_eff", "c_eff", "E_d_force"):
+        _, errors[key], taus[key] = estimate_with_error(
+            lambda q, key=key: _drive_estimates(q[None, :], omega)[key], table)
+    return DriveAnalysis(
+        m_eff=est["m_eff"], c_eff=est["c_eff"], apparent_mass=est["apparent_mass"],
+        E_d_force=est["E_d_force"], X_c=est["X_c"], A_c=omega**2 * est["X_c"],
+        omega=float(omega), total_mass=float(total_mass), cycles_used=n_cyc,
+        steady=steadiness(table[:, _F]), direction=direction, window=(float(t0), float(t[-1])),
+        transient_cycles=transient, correlation_cycles=taus["c_eff"],
+        m_eff_error=errors["m_eff"], c_eff_error=errors["c_eff"],
+        E_d_force_error=errors["E_d_force"],
+        signals={"cycles": table, "cycle_start": t0 + period * np.arange(n_cyc)})
+
+
+def granule_force(result) -> np.ndarray:
+    """F [N]: force of the container on the granules along the drive axis, less their
+    weight along it (``-F_gx``, or ``-F_gy - m g`` for a vertical drive)."""
+    if result.config.primary.direction == "vertical":
+        return -result.F_gy - result.info["total_mass"] * result.config.run.gravity
+    return -result.F_gx
+
+
+def analyze_drive(result, cycles=None) -> DriveAnalysis:
+    """Analyse a ``drive = 'container'`` simulation: m_eff, c_eff, apparent mass, and
+    E_d from the energy ledger (total and by mechanism), all with standard errors."""
+    if result.config.excitation.drive != "container":
+        raise ValueError("analyze_drive needs a run with excitation.drive = 'container' "
+                         f"(this one has drive = '{result.config.excitation.drive}'); "
+                         "use granudamp.analyze")
+    info = result.info
+    w = info["omega"]
+    a = analyze_drive_signals(result.t, result.x_m, granule_force(result), omega=w,
+                              total_mass=info["total_mass"], cycles=cycles,
+                              start=info.get("ramp_time", 0.0),
+                              direction=result.config.primary.direction,
+                              impulse=(-result.impulse_cos, -result.impulse_sin))
+    edges = np.append(a.signals["cycle_start"], a.window[1])
+    e = result.energy
+    keys = ("input", *MECHANISMS)
+    ledger = np.column_stack([np.diff(np.interp(edges, result.t, e[k])) for k in keys])
+    table = np.column_stack([a.signals["cycles"], ledger])
+    nq = a.signals["cycles"].shape[1]
+    col = {k: nq + i for i, k in enumerate(keys)}
+    values, errors = {}, {}
+    for k in ("input", *MECHANISMS):
+        values[k], errors[k], _ = estimate_with_error(lambda q, k=k: q[col[k]], table)
+    values["total"], errors["total"], _ = estimate_with_error(
+        lambda q: sum(q[col[k]] for k in MECHANISMS), table)
+    a.E_d, a.E_d_error = float(values["total"]), float(errors["total"])
+    a.E_d_by_mechanism = {k: float(values[k]) for k in MECHANISMS}
+    a.E_d_by_mechanism_error = {k: float(errors[k]) for k in MECHANISMS}
+    a.input_per_cycle = float(values["input"])
+    return a
+
+
+# ---------------------------------------------------------------- helpers
+
+def _with_products(base: np.ndarray) -> np.ndarray:
+    """The cycle table with, per cycle, Re and Im of F~ conj(X~) and |F_1|.
+
+    With x ~ xc cos + xs sin and F ~ ac cos + as sin, X~ = xc - i xs, F~ = ac - i as:
+    F~ conj(X~) = (ac xc + as xs) + i (ac xs - as xc).
+    """
+    xc, xs, fc, fs = (base[:, COLUMNS[k]] for k in ("xc", "xs", "ac", "as"))
+    return np.column_stack([base, fc * xc + fs * xs, fc * xs - fs * xc, np.hypot(fc, fs)])
+
+
+def _drive_estimates(table, omega) -> dict:
+    """m_eff, c_eff, M~ and the fundamental's work per cycle from cycle means.
+
+    a~ = -w^2 X~, so M~ = F~/a~ = -F~ conj(X~) / (w^2 |X~|^2)."""
+    q = np.asarray(table).mean(axis=0)
+    P = q[COLUMNS["P"]]
+    if not P > 0:
+        nan = float("nan")
+        return {"m_eff": nan, "c_eff": nan, "apparent_mass": complex(nan, nan),
+                "E_d_force": nan, "X_c": 0.0}
+    re, im = q[_M], q[_C]
+    M = complex(-re, -im) / (omega**2 * P)
+    c_eff = -omega * M.imag                     # = im / (w P)
+    return {"m_eff": float(M.real), "c_eff": float(c_eff), "apparent_mass": M,
+            "E_d_force": float(np.pi * im), "X_c": float(np.sqrt(P))}
