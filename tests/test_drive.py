@@ -197,3 +197,29 @@ def test_bad_drive_direction_and_friction_law_are_named(field, value, allowed):
     cfg.set(field, value)
     with pytest.raises(gd.ConfigError, match=field.replace(".", r"\.") + f".*{allowed}"):
         cfg.validate()
+
+
+def test_a_prescribed_drive_sweep_keeps_m_eff_and_E_d_with_errors_and_draws_them(tmp_path):
+    """One row of cylinders: rolling (m_eff = m/3, no loss) below 3 mu g, sliding above."""
+    res = gd.sweep(masses=[0.3, 0.6], accelerations=[4.0, 20.0], out=tmp_path / "d.h5",
+                   figures=tmp_path / "fig", workers=2, precision=None, progress=False,
+                   overrides={"excitation.drive": "container", "excitation.frequency": 27.0,
+                              "run.cycles": 10, "excitation.ramp_cycles": 2,
+                              "run.settle_time": 0.05})
+    assert res.drive == "container"
+    s = res.summary
+    for k in ("m_eff", "m_eff_error", "c_eff", "c_eff_error", "E_d", "E_d_error",
+              "m_eff_ratio", "E_d_normalized", "E_d_friction_wall", "X_c"):
+        assert k in s, k
+    slow = s["acceleration"] == 4.0
+    np.testing.assert_allclose(s["m_eff_ratio"][slow], 1 / 3, rtol=0.01)
+    assert np.all(s["E_d"][~slow] > 100 * np.abs(s["E_d"][slow]).max())
+    np.testing.assert_allclose(s["E_d_force"][~slow], s["E_d"][~slow], rtol=0.01)
+    for stem in ("m_eff_ratio", "E_d_normalized"):
+        assert (tmp_path / "fig" / f"{stem}.png").stat().st_size > 10_000
+    again = gd.sweep(masses=[0.3, 0.6], accelerations=[4.0, 20.0], out=tmp_path / "d.h5",
+                     workers=1, precision=None, progress=False,
+                     overrides={"excitation.drive": "container", "excitation.frequency": 27.0,
+                                "run.cycles": 10, "excitation.ramp_cycles": 2,
+                                "run.settle_time": 0.05})
+    assert again.computed == [] and len(again.skipped) == 4

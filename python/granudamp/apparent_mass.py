@@ -82,6 +82,10 @@ class DriveAnalysis:
         return float(self.m_eff / self.total_mass) if self.total_mass else float("nan")
 
     @property
+    def m_eff_ratio_error(self) -> float:
+        return float(self.m_eff_error / self.total_mass) if self.total_mass else float("nan")
+
+    @property
     def E_d_normalized(self) -> float:
         """E_d / (m X_c^2 w^2) [-]: dissipation per cycle over twice the peak kinetic
         energy the granules would have moving with the container."""

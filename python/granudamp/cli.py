@@ -198,7 +198,7 @@ def _sweep(args) -> int:
     print(f"{res.path}: {len(res.names)} cases ({len(res.computed)} computed now, "
           f"{len(res.skipped)} already there, {len(res.failed)} failed)")
     if len(res.names):
-        print(summary_table(res.summary))
+        print(summary_table(res.summary, res.drive))
     if args.figures and len(res.names):
         print(f"figures in {args.figures}/")
     for name, msg in res.failed.items():
@@ -206,8 +206,10 @@ def _sweep(args) -> int:
     return 1 if res.failed else 0
 
 
-def summary_table(s) -> str:
+def summary_table(s, drive: str = "base") -> str:
     """The sweep summary, each estimate with one standard error."""
+    if drive == "container":
+        return _drive_table(s)
     head = ["m [kg]", "n", "a_b [m/s^2]", "f [Hz]", "m_eq [kg]", "m_rel [kg]", "xi [-]",
             "X [um]", "cycles", "steady", "precision", "rot. KE share"]
     rows = []
@@ -228,13 +230,40 @@ def summary_table(s) -> str:
         "(+- one standard error; cycles: analysed/run; precision: xi_error/xi)"])
 
 
+def _drive_table(s) -> str:
+    """The summary of a prescribed-drive sweep: effective mass and dissipation per cycle."""
+    head = ["m [kg]", "n", "a_c [m/s^2]", "f [Hz]", "X_c [um]", "m_eff/m", "c_eff [N s/m]",
+            "E_d [mJ/cycle]", "E_d/(m X^2 w^2)", "cycles", "steady", "precision"]
+    rows = []
+    for i in range(len(s["total_mass"])):
+        pm = lambda k, fmt, scale=1.0: (f"{fmt.format(s[k][i] * scale)} +- "  # noqa: E731
+                                        f"{fmt.format(s[f'{k}_error'][i] * scale)}")
+        rows.append([f"{s['total_mass'][i]:.3g}", f"{s['number'][i]:.0f}",
+                     f"{s['acceleration'][i]:.3g}", f"{s['frequency'][i]:.4g}",
+                     f"{1e6 * s['X_c'][i]:.0f}", pm("m_eff_ratio", "{:.3f}"),
+                     pm("c_eff", "{:.3g}"), pm("E_d", "{:.3f}", 1e3),
+                     pm("E_d_normalized", "{:.4f}"),
+                     f"{s['cycles_used'][i]:.0f}/{s['cycles_run'][i]:.0f}",
+                     "yes" if s["steady"][i] else "NO",
+                     f"{100 * s['E_d_force_error'][i] / abs(s['E_d_force'][i]):.1f} %"
+                     + ("" if s["precision_reached"][i] else " (not reached)")])
+    widths = [max(len(h), *(len(r[j]) for r in rows)) for j, h in enumerate(head)]
+    line = lambda cells: " | ".join(c.rjust(w) for c, w in zip(cells, widths))  # noqa: E731
+    return "\n".join([line(head), "-" * len(line(head))] + [line(r) for r in rows] + [
+        "(+- one standard error; cycles: analysed/run; precision: relative error of E_d)"])
+
+
 def _plot(args) -> int:
     from .plotting import case_figures, sweep_figures
     from .sweep import load_sweep
 
     paths = sweep_figures(args.file, args.figures)
-    if args.loops:
-        for name in load_sweep(args.file).names:
+    swept = load_sweep(args.file)
+    if args.loops and swept.drive == "container":
+        print("granudamp plot: --loops draws the paper's Lissajous loops of a base-driven "
+              "sweep; this one has drive = 'container'", file=sys.stderr)
+    elif args.loops:
+        for name in swept.names:
             paths += case_figures(args.file, name, Path(args.figures) / name)
     for p in paths:
         print(f"wrote {p}")

@@ -91,9 +91,12 @@ def sweep_figures(path, directory) -> list[Path]:
     plt = _plt()
     d = Path(directory)
     d.mkdir(parents=True, exist_ok=True)
-    s = load_sweep(path).summary
+    swept = load_sweep(path)
+    s = swept.summary
     if len(s.get("total_mass", [])) == 0:
         raise ValueError(f"{path} has no finished cases to plot")
+    if swept.drive == "container":
+        return _drive_figures(s, d)
     paths = []
     groups = _groups(s)
     # Fig. 5: damping ratio and relative motion mass against total mass, twin axes
@@ -151,6 +154,36 @@ def sweep_figures(path, directory) -> list[Path]:
     ax.legend(fontsize=7, loc="upper left")
     paths += _save(fig, d, "xi_by_mechanism")
     plt.close(fig)
+    return paths
+
+
+def _drive_figures(s, d: Path) -> list[Path]:
+    """A prescribed-drive sweep: m_eff/m and E_d/(m X^2 w^2) against the drive's
+    acceleration, one curve per granular mass (error bars: 2 standard errors)."""
+    plt = _plt()
+    paths = []
+    masses = sorted(set(np.round(s["total_mass"], 9)))
+    for key, ylabel, stem, title in (
+            ("m_eff_ratio", "effective mass ratio m_eff / m [-]", "m_eff_ratio",
+             "Effective mass of the damper on its own"),
+            ("E_d_normalized", "E_d / (m X_c^2 w^2) [-]", "E_d_normalized",
+             "Energy dissipated per cycle, normalised")):
+        fig, ax = plt.subplots(figsize=(6.5, 4.5))
+        for k, m in enumerate(masses):
+            idx = np.flatnonzero(np.isclose(s["total_mass"], m))
+            idx = idx[np.argsort(s["acceleration"][idx])]
+            ax.errorbar(s["acceleration"][idx], s[key][idx], yerr=2 * _err(s, key, idx),
+                        fmt="o-", capsize=3, color=f"C{k}", label=f"m = {m:.3g} kg")
+            _mark_unsteady(ax, s["acceleration"][idx], s[key][idx], s["steady"][idx])
+        if key == "m_eff_ratio":
+            ax.axhline(1.0, ls=":", color="0.5", lw=0.8, label="granules locked to the container")
+        freqs = sorted(set(np.round(s["frequency"], 6)))
+        ax.set(xlabel="container acceleration amplitude a_c [m/s^2]", ylabel=ylabel,
+               title=f"{title} ({', '.join(f'{f:g}' for f in freqs)} Hz)\n"
+                     "(error bars: 2 standard errors)")
+        ax.legend(fontsize=8)
+        paths += _save(fig, d, stem)
+        plt.close(fig)
     return paths
 
 

@@ -1,11 +1,13 @@
-"""The main job: a grid of cases (total mass x base acceleration x frequency), run
+"""The main job: a grid of cases (total mass x acceleration x frequency), run
 in parallel, each to a precision, analysed, and kept in one HDF5 file that
 survives being killed.
 
 Each case runs at least ``run.cycles`` cycles and then on until its damping
-ratio is known to ``precision`` (relative standard error) on the cycles after
-its transient and it is steady, or ``max_cycles`` are done (``precision_reached``
-says which).  Every estimate in the summary carries its standard error.
+ratio (base drive) or its dissipation per cycle (``drive = 'container'``, the
+damper on its own: m_eff, c_eff, E_d) is known to ``precision`` (relative
+standard error) on the cycles after its transient and it is steady, or
+``max_cycles`` are done (``precision_reached`` says which).  Every estimate in
+the summary carries its standard error.
 
 The file is kept by :mod:`granudamp.sweepfile`.
 """
@@ -78,24 +80,42 @@ def run_case(name: str, text: str, analysis_cycles: int | None, precision: float
     a = analyze(res, cycles=None if analysis_cycles is None else min(analysis_cycles, whole))
     k0 = max(int(np.searchsorted(res.t, a.window[0])) - 1, 0)   # one sample before the window
     sel = np.arange(res.t.size) >= k0
+    common = {"steady": bool(a.steady), "drift": a.steady.drift,
+              "drift_error": a.steady.drift_error, "fluctuation": a.steady.fluctuation,
+              "cycles_used": a.cycles_used, "transient_cycles": a.transient_cycles,
+              "correlation_cycles": a.correlation_cycles, "omega": a.omega,
+              "total_mass": a.total_mass}
+    if cfg.excitation.drive == "container":
+        analysis = common | {k: getattr(a, k) for k in _DRIVE_KEYS}
+        groups = {"E_d_by_mechanism": (a.E_d_by_mechanism, "J"),
+                  "E_d_by_mechanism_error": (a.E_d_by_mechanism_error, "J"),
+                  "dissipation_per_cycle": (a.E_d_by_mechanism, "J")}
+        relative = a.relative_error
+    else:
+        analysis = {k: getattr(a, k) for k in ANALYSIS_UNITS if hasattr(a, k)
+                    and k not in ("drift", "drift_error", "fluctuation")} | common
+        groups = {"xi_by_mechanism": (a.xi_by_mechanism, "-"),
+                  "xi_by_mechanism_error": (a.xi_by_mechanism_error, "-"),
+                  "dissipation_per_cycle": (a.dissipation_per_cycle, "J")}
+        relative = a.relative_xi_error
     return {
         "name": name, "namelist": text, "namelist_run": res.namelist,
         "number": res.info["number"], "frequency": res.info["frequency"],
-        "analysis": {k: getattr(a, k) for k in ANALYSIS_UNITS
-                     if k not in ("drift", "drift_error", "fluctuation")} | {
-            "drift": a.steady.drift, "drift_error": a.steady.drift_error,
-            "fluctuation": a.steady.fluctuation, "steady": bool(a.steady)},
-        "xi_by_mechanism": dict(a.xi_by_mechanism),
-        "xi_by_mechanism_error": dict(a.xi_by_mechanism_error),
-        "dissipation_per_cycle": dict(a.dissipation_per_cycle),
+        "analysis": analysis, "groups": groups, "drive": cfg.excitation.drive,
         "series": {k: np.asarray(res.series[k][sel]) for k in SERIES_KEPT},
         "lattice_violations": res.lattice_violations,
         "energy_closure": float(np.abs(res.energy_residual()).max() / res.energy["input"][-1]),
         "precision_reached": bool(res.precision_reached) if precision is not None else
-        bool(a.relative_xi_error <= DEFAULT_PRECISION),
+        bool(relative <= DEFAULT_PRECISION),
         "cycles_run": whole,
         "wall_time": time.perf_counter() - t0,
     }
+
+
+#: the DriveAnalysis scalars a container-driven case keeps
+_DRIVE_KEYS = ("m_eff", "m_eff_error", "m_eff_ratio", "m_eff_ratio_error", "c_eff", "c_eff_error", "E_d",
+               "E_d_error", "E_d_force", "E_d_force_error", "E_d_normalized",
+               "E_d_normalized_error", "X_c", "A_c", "input_per_cycle")
 
 
 def _whole_cycles(res) -> int:
@@ -171,10 +191,7 @@ def sweep(case: str | Path | Config | None = None, *, masses: Sequence[float] = 
             atomic_update(out, lambda f: write_case(f, record, order))
             computed.append(record["name"])
             if bar is not None:
-                a = record["analysis"]
-                bar.set_postfix_str(f"{record['name']}: xi={a['xi']:.4f}+-{a['xi_error']:.4f} "
-                                    f"m_eq={a['m_eq']:.3f}+-{a['m_eq_error']:.3f} kg "
-                                    f"({record['cycles_run']} cycles, {record['wall_time']:.0f} s)")
+                bar.set_postfix_str(_postfix(record))
                 bar.update(1)
     finally:
         if bar is not None:
@@ -188,6 +205,17 @@ def sweep(case: str | Path | Config | None = None, *, masses: Sequence[float] = 
 
         sweep_figures(out, figures)
     return result
+
+
+def _postfix(record) -> str:
+    a = record["analysis"]
+    if record["drive"] == "container":
+        head = (f"m_eff/m={a['m_eff_ratio']:.3f}+-{a['m_eff_ratio_error']:.3f} "
+                f"E_d={a['E_d']:.3g}+-{a['E_d_error']:.2g} J")
+    else:
+        head = (f"xi={a['xi']:.4f}+-{a['xi_error']:.4f} "
+                f"m_eq={a['m_eq']:.3f}+-{a['m_eq_error']:.3f} kg")
+    return f"{record['name']}: {head} ({record['cycles_run']} cycles, {record['wall_time']:.0f} s)"
 
 
 def _base_config(case, overrides) -> Config:
@@ -244,7 +272,8 @@ def _estimate(todo, cases, job, workers, scheduler) -> str:
         f"{job.max_cycles or DEFAULT_SWEEP_MAX_CYCLES})")
     wall = "" if scheduler else (f", about {_duration(least / nproc)}" + (
         "" if job.precision is None else f" to {_duration(most / nproc)}") + " of wall time")
-    prec = "" if job.precision is None else f" each to xi within {100 * job.precision:g} %,"
+    what = "E_d" if any(c.excitation.drive == "container" for c in cases.values()) else "xi"
+    prec = "" if job.precision is None else f" each to {what} within {100 * job.precision:g} %,"
     return (f"granudamp sweep: {len(todo)} cases to compute{prec} estimated {span} of CPU "
             f"time {where}{wall}")
 
