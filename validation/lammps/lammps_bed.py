@@ -1,0 +1,163 @@
+"""The same bed in LAMMPS: input writer, runner and reader (SI units).
+
+A granudamp case with ``excitation.drive = 'container'`` (horizontal) is written
+as a LAMMPS input that models the same physics with LAMMPS's own code:
+
+* 2-D discs (``dimension 2``, ``atom_style sphere``, ``fix nve/sphere disc``:
+  I = m r^2/2), the mass set per granule to granudamp's m_p = rho pi r^2 L;
+* ``pair_style granular``: ``hertz`` with k_n = k / sqrt(R_eff), so that
+  k_n sqrt(R_eff) is granudamp's k (R_eff = r/2 for a pair, r at a wall),
+  ``damping velocity`` with granudamp's c, ``tangential linear_history`` with
+  granudamp's k_t and x_gamma,t = c_t / c, the same mu, ``limit_damping``
+  (no tension);
+* the container as fixed ``fix wall/gran granular`` walls (x = 0, x = width,
+  y = 0) with the wall constants, and its motion as the pseudo-force
+  -m a_c(t) on every granule in the container's frame (``fix addforce``), with
+  exactly granudamp's ramped a_c(t);
+* gravity (``fix gravity``).
+
+The work of the pseudo-force, P = -a_c(t) M v_cm,x, is averaged over every
+step of each drive cycle (``fix ave/time``): the energy put in per cycle, which
+in steady state is the energy the bed dissipates per cycle.
+"""
+
+from __future__ import annotations
+
+import math
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["lammps_executable", "write_lammps_case", "run_lammps", "read_cycle_energy",
+           "lammps_coefficients"]
+
+
+def lammps_executable() -> str | None:
+    """The LAMMPS binary (Debian package `lammps`: lmp), or None."""
+    for name in ("lmp", "lmp_serial", "lmp_mpi"):
+        path = shutil.which(name)
+        if path:
+            return path
+    return None
+
+
+def lammps_coefficients(cfg, info) -> dict:
+    """LAMMPS pair and wall coefficients for granudamp's contact constants."""
+    if cfg.contact.damping_law != "linear":
+        raise ValueError("the LAMMPS comparison uses damping_law = 'linear' "
+                         "(LAMMPS's `damping velocity`)")
+    if cfg.contact.friction_law not in ("linear_history", "history"):
+        raise ValueError("the LAMMPS comparison needs a history friction law")
+    r = cfg.granules.radius
+    out = {}
+    for kind, r_eff, mu in (("granule", r / 2, cfg.contact.mu_granule),
+                            ("wall", r, cfg.contact.mu_wall)):
+        k, c, kt, ct = (info[f"k_{kind}"], info[f"c_{kind}"], info[f"kt_{kind}"],
+                        info[f"ct_{kind}"])
+        out[kind] = {"kn": k / math.sqrt(r_eff), "eta": c, "kt": kt,
+                     "xt": ct / c if c > 0 else 0.0, "mu": mu}
+    return out
+
+
+def _model(c: dict) -> str:
+    return (f"hertz {c['kn']:.17g} {c['eta']:.17g} tangential linear_history "
+            f"{c['kt']:.17g} {c['xt']:.17g} {c['mu']:.17g} damping velocity limit_damping")
+
+
+def _acceleration_variables(cfg, info) -> str:
+    """LAMMPS variables for a_c(t) = d^2/dt^2 [-(a/w^2) R(t) sin(w t)], with the quintic
+    ramp R of gd_forces (tau = t/t_ramp, held at 1 after the ramp)."""
+    a, w, tr = cfg.excitation.acceleration, info["omega"], info["ramp_time"]
+    x0 = a / w**2
+    if tr <= 0:
+        return f'variable ac equal "{a:.17g}*sin({w:.17g}*time)"\n'
+    return (f'variable tau equal "(time<{tr:.17g})*time/{tr:.17g}+(time>={tr:.17g})"\n'
+            'variable R equal "v_tau^3*(10-15*v_tau+6*v_tau^2)"\n'
+            f'variable R1 equal "30*v_tau^2*(1-v_tau)^2/{tr:.17g}"\n'
+            f'variable R2 equal "60*v_tau*(1-v_tau)*(1-2*v_tau)/{tr:.17g}^2"\n'
+            f'variable ac equal "-{x0:.17g}*(v_R2*sin({w:.17g}*time)'
+            f'+2*v_R1*{w:.17g}*cos({w:.17g}*time)-v_R*{w:.17g}^2*sin({w:.17g}*time))"\n')
+
+
+def write_lammps_case(cfg, info, state, directory: Path, cycles: int, steps_per_cycle: int,
+                      log_every: int | None = None) -> Path:
+    """Write bed.data and in.bed for `cycles` drive cycles from granudamp `state`."""
+    if cfg.excitation.drive != "container" or cfg.primary.direction != "horizontal":
+        raise ValueError("the LAMMPS comparison is for drive = 'container', horizontal")
+    d = Path(directory)
+    d.mkdir(parents=True, exist_ok=True)
+    r, width = cfg.granules.radius, cfg.container.width
+    n = state.n
+    top = float(np.max(state.z_v)) + 0.5
+    lines = ["granudamp bed (SI units)", "", f"{n} atoms", "1 atom types", "",
+             f"{-2 * r:.17g} {width + 2 * r:.17g} xlo xhi",
+             f"{-2 * r:.17g} {top:.17g} ylo yhi", f"{-r:.17g} {r:.17g} zlo zhi", "",
+             "Atoms # sphere", ""]
+    density = info["particle_mass"] / (4.0 / 3.0 * math.pi * r**3)   # overwritten by `set mass`
+    for i in range(n):
+        lines.append(f"{i + 1} 1 {2 * r:.17g} {density:.17g} {state.z_h[i]:.17g} "
+                     f"{state.z_v[i]:.17g} 0.0")
+    lines += ["", "Velocities", ""]
+    for i in range(n):
+        lines.append(f"{i + 1} {state.v_h[i]:.17g} {state.v_v[i]:.17g} 0.0 0.0 0.0 "
+                     f"{state.omega[i]:.17g}")
+    (d / "bed.data").write_text("\n".join(lines) + "\n")
+    co = lammps_coefficients(cfg, info)
+    T = 2 * math.pi / info["omega"]
+    dt = T / steps_per_cycle
+    script = f"""# written by granudamp validation/lammps (SI units)
+units si
+dimension 2
+atom_style sphere
+boundary f f p
+atom_modify map array
+comm_modify vel yes
+read_data bed.data
+set atom * diameter {2 * r:.17g}
+set atom * mass {info['particle_mass']:.17g}
+neighbor {0.2 * r:.17g} bin
+neigh_modify every 1 delay 0 check yes
+pair_style granular
+pair_coeff * * {_model(co['granule'])}
+fix wallx all wall/gran granular {_model(co['wall'])} xplane 0.0 {width:.17g}
+fix wally all wall/gran granular {_model(co['wall'])} yplane 0.0 NULL
+fix grav all gravity {cfg.run.gravity:.17g} vector 0 -1 0
+{_acceleration_variables(cfg, info)}variable fx atom -mass*v_ac
+fix drive all addforce v_fx 0.0 0.0
+fix integrate all nve/sphere disc
+fix plane all enforce2d
+variable P equal -v_ac*mass(all)*vcm(all,x)
+fix work all ave/time 1 {steps_per_cycle} {steps_per_cycle} v_P file power.txt
+timestep {dt:.17g}
+thermo {log_every or steps_per_cycle}
+thermo_style custom step time ke v_P
+run {cycles * steps_per_cycle}
+"""
+    (d / "in.bed").write_text(script)
+    return d / "in.bed"
+
+
+def run_lammps(directory: Path, executable: str | None = None) -> float:
+    """Run in.bed in `directory`; returns LAMMPS's loop time [s] (wall, one core)."""
+    exe = executable or lammps_executable()
+    if exe is None:
+        raise FileNotFoundError("LAMMPS (lmp) is not installed: apt-get install lammps")
+    d = Path(directory)
+    proc = subprocess.run([exe, "-in", "in.bed", "-log", "log.lammps", "-screen", "none"],
+                          cwd=d, capture_output=True, text=True)
+    if proc.returncode != 0:
+        tail = (d / "log.lammps").read_text()[-2000:] if (d / "log.lammps").exists() else ""
+        raise RuntimeError(f"LAMMPS failed in {d}: {proc.stderr[-500:]}{tail}")
+    for line in (d / "log.lammps").read_text().splitlines():
+        if line.startswith("Loop time of"):
+            return float(line.split()[3])
+    raise RuntimeError(f"no loop time in {d / 'log.lammps'}")
+
+
+def read_cycle_energy(directory: Path, period: float) -> np.ndarray:
+    """Work put in per cycle [J]: the cycle means of P (power.txt) times the period."""
+    rows = [line.split() for line in (Path(directory) / "power.txt").read_text().splitlines()
+            if line.strip() and not line.startswith("#")]
+    return np.array([float(r[1]) for r in rows]) * period
