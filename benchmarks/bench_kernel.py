@@ -49,7 +49,8 @@ def main():
     for _ in range(args.repeat):
         y, pairs, npairs = y0.copy(), pairs0.copy(order="F"), np0.copy()
         istep = np.array(0, dtype=np.int64)
-        out = (np.zeros((1, 8), order="F"), np.zeros((1, 14), order="F"),
+        out = (np.zeros((1, len(kernel.SERIES)), order="F"),
+               np.zeros((1, len(kernel.ENERGY)), order="F"),
                np.zeros((1, n, 6), order="F"))
         viol = np.array(0, dtype=np.int32)
         t0 = time.perf_counter()

@@ -14,6 +14,9 @@ from .analysis import Analysis, analyze, analyze_signals
 from .apparent_mass import DriveAnalysis, analyze_drive, analyze_drive_signals
 from .config import Config, default_config, field_reference
 from .errors import ConfigError, SimulationError
+from .frf import frf
+from .frffile import FrfResult, load_frf
+from .prediction import predict
 from .result import Result, State, load
 from .simulate import DEFAULT_MAX_CYCLES, initial_state, resume, simulate
 from .sweep import sweep
@@ -26,5 +29,5 @@ __all__ = [
     "SimulationError", "Result", "State", "load", "resume", "initial_state", "simulate",
     "DEFAULT_MAX_CYCLES",
     "Analysis", "analyze", "analyze_signals", "DriveAnalysis", "analyze_drive",
-    "analyze_drive_signals", "sweep", "load_sweep", "SweepResult",
+    "analyze_drive_signals", "sweep", "frf", "predict", "load_frf", "FrfResult", "load_sweep", "SweepResult",
 ]

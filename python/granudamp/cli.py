@@ -1,4 +1,4 @@
-"""Command line: ``granudamp run | analyze | sweep | plot | cases``."""
+"""Command line: ``granudamp run | analyze | sweep | frf | predict | plot | cases``."""
 
 from __future__ import annotations
 
@@ -48,7 +48,8 @@ def _precision(text: str) -> float:
 
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="granudamp", description="Granular damper simulation "
-                                "and analysis (SI units). Commands: run, analyze, sweep, plot.")
+                                "and analysis (SI units). Commands: run, analyze, sweep, frf, predict, "
+                                "plot.")
     sub = p.add_subparsers(dest="command", required=True)
 
     r = sub.add_parser("run", help="simulate one case and write its HDF5 result")
@@ -98,11 +99,48 @@ def _parser() -> argparse.ArgumentParser:
                    help="run each case exactly run.cycles, whatever its precision")
     s.add_argument("--overwrite", action="store_true", help="start a new file instead of resuming")
 
-    pl = sub.add_parser("plot", help="redraw the sweep figures from a sweep file")
+    fr = sub.add_parser("frf", help="stepped-sine frequency response of the coupled system, "
+                        "resumable")
+    fr.add_argument("--case", help="namelist file (default: the built-in cases/paper_sweep.nml)")
+    fr.add_argument("--frequencies", type=_values, nargs="+", required=True, metavar="F",
+                    help="excitation frequencies [Hz], values or START:STOP:STEP")
+    fr.add_argument("--direction", choices=("up", "down", "both"), default="up",
+                    help="step the frequency up, down or both (default: up)")
+    fr.add_argument("--masses", type=_values, nargs="+", default=None, metavar="M",
+                    help="total granular masses [kg] (default 5)")
+    fr.add_argument("--out", default="granudamp_frf.h5", help="HDF5 frequency-response file")
+    fr.add_argument("--figures", default=None, help="folder for frf.png")
+    fr.add_argument("--workers", type=int, default=None,
+                    help="local worker processes, one chain (mass x direction) each")
+    fr.add_argument("--set", action="append", default=[], metavar="SECTION.FIELD=VALUE",
+                    help="override a case field (repeatable)")
+    fr.add_argument("--cycles", type=int, default=None,
+                    help="least cycles of each step (default 30)")
+    fr.add_argument("--precision", type=_precision, default=None, metavar="P",
+                    help="run each step until xi_error/xi <= P and steady (default 0.05)")
+    fr.add_argument("--max-cycles", type=int, default=None,
+                    help="longest run of a step [cycles] (default 200)")
+    fr.add_argument("--overwrite", action="store_true", help="start a new file instead of resuming")
+
+    pr = sub.add_parser("predict", help="the coupled response predicted from a damper map "
+                        "(a container-drive sweep) by harmonic balance")
+    pr.add_argument("map", help="sweep file of a container drive: one mass, accelerations x "
+                    "frequencies")
+    pr.add_argument("--frequencies", type=_values, nargs="+", required=True, metavar="F",
+                    help="frequencies [Hz] to predict at, values or START:STOP:STEP")
+    pr.add_argument("--case", help="namelist of the primary system (default: the built-in case)")
+    pr.add_argument("--set", action="append", default=[], metavar="SECTION.FIELD=VALUE",
+                    help="override a case field (repeatable)")
+    pr.add_argument("--out", default="granudamp_prediction.h5", help="HDF5 prediction file")
+    pr.add_argument("--figures", default=None, help="folder for frf.png of the prediction")
+
+    pl = sub.add_parser("plot", help="redraw the figures of a sweep, frf or prediction file")
     pl.add_argument("file")
     pl.add_argument("--figures", default="figures", help="output folder (default: figures)")
     pl.add_argument("--loops", action="store_true",
                     help="also each case's Lissajous loops and time histories (figures/<case>/)")
+    pl.add_argument("--overlay", default=None, metavar="PREDICTION.h5",
+                    help="frf files: draw this prediction over the stepped-sine response")
 
     sub.add_parser("cases", help="print the path of the built-in default case")
     return p
@@ -113,8 +151,8 @@ def main(argv=None) -> int:
     from .errors import ConfigError, SimulationError
 
     try:
-        return {"run": _run, "analyze": _analyze, "sweep": _sweep, "plot": _plot,
-                "cases": _cases}[args.command](args)
+        return {"run": _run, "analyze": _analyze, "sweep": _sweep, "frf": _frf,
+                "predict": _predict, "plot": _plot, "cases": _cases}[args.command](args)
     except SimulationError as exc:        # the input was fine, the run failed (as the solver: 1)
         print(f"granudamp {args.command}: error: {exc}", file=sys.stderr)
         return 1
@@ -147,7 +185,8 @@ def _run(args) -> int:
     out = Path(args.out or cfg.output.file)
     print(f"granudamp run: {cfg.plan()}" + (
         "" if args.precision is None else
-        f"; then on to xi within {100 * args.precision:g} % (at most "
+        f"; then on to {'E_d' if cfg.excitation.drive == 'container' else 'xi'} within "
+        f"{100 * args.precision:g} % (at most "
         f"{args.max_cycles or DEFAULT_MAX_CYCLES} cycles)"), file=sys.stderr, flush=True)
     res = simulate(cfg, progress=True, precision=args.precision, max_cycles=args.max_cycles)
     res.to_hdf5(out)
@@ -170,8 +209,10 @@ def _analyze(args) -> int:
 
     res = load(args.file)
     a = analyze(res, cycles=args.cycles)
+    drive = res.config.excitation.drive
     print(f"{args.file}: {res.info['number']} granules, m = {a.total_mass:.4g} kg, "
-          f"f = {a.omega / 6.283185307179586:.4g} Hz")
+          f"f = {a.omega / 6.283185307179586:.4g} Hz, drive = '{drive}', "
+          f"direction = '{res.config.primary.direction}'")
     print(a)
     if args.figures:
         from .plotting import analysis_figures
@@ -253,9 +294,67 @@ def _drive_table(s) -> str:
         "(+- one standard error; cycles: analysed/run; precision: relative error of E_d)"])
 
 
+def _frf(args) -> int:
+    from .frf import DEFAULT_FRF_CYCLES, DEFAULT_FRF_MAX_CYCLES, DEFAULT_FRF_PRECISION, frf
+
+    res = frf(args.case, frequencies=_flatten(args.frequencies), masses=_flatten(args.masses)
+              or (5.0,), direction=args.direction, out=args.out, figures=args.figures,
+              workers=args.workers, overrides=args.set,
+              precision=args.precision or DEFAULT_FRF_PRECISION,
+              max_cycles=args.max_cycles or DEFAULT_FRF_MAX_CYCLES,
+              cycles=args.cycles or DEFAULT_FRF_CYCLES, overwrite=args.overwrite, progress=True)
+    print(f"{res.path}: {len(res.summary['frequency'])} steps ({res.computed} computed now)")
+    print(frf_table(res.summary, res.direction))
+    if args.figures:
+        print(f"figure in {args.figures}/frf.png")
+    return 0
+
+
+def _predict(args) -> int:
+    from .prediction import predict
+
+    res = predict(args.map, frequencies=_flatten(args.frequencies), case=args.case,
+                  overrides=args.set, out=args.out, figures=args.figures)
+    print(f"{res.path}: {len(res.summary['frequency'])} solutions at "
+          f"{len(set(res.summary['frequency']))} frequencies")
+    print(frf_table(res.summary, res.direction))
+    if res.unresolved:
+        print("no solution within the map's accelerations at "
+              + ", ".join(f"{f:g}" for f in res.unresolved) + " Hz: extend the map's "
+              "--accelerations", file=sys.stderr)
+    return 0
+
+
+def frf_table(s, ways) -> str:
+    """A frequency-response summary, each estimate with one standard error."""
+    head = ["m [kg]", "way", "f [Hz]", "X [um]", "A_m [m/s^2]", "m_eq [kg]", "xi [-]", "steady"]
+    rows = []
+    for i in range(len(s["frequency"])):
+        rows.append([f"{s['total_mass'][i]:.3g}", ways[i], f"{s['frequency'][i]:.4g}",
+                     f"{1e6 * s['X'][i]:.2f} +- {1e6 * s['X_error'][i]:.2f}",
+                     f"{s['A_m'][i]:.3g}",
+                     f"{s['m_eq'][i]:.3f} +- {s['m_eq_error'][i]:.3f}",
+                     f"{s['xi'][i]:.4f} +- {s['xi_error'][i]:.4f}",
+                     "yes" if s["steady"][i] else "NO"])
+    widths = [max(len(h), *(len(r[j]) for r in rows)) for j, h in enumerate(head)] if rows else [
+        len(h) for h in head]
+    line = lambda cells: " | ".join(c.rjust(w) for c, w in zip(cells, widths))  # noqa: E731
+    return "\n".join([line(head), "-" * len(line(head))] + [line(r) for r in rows])
+
+
 def _plot(args) -> int:
-    from .plotting import case_figures, sweep_figures
+    import h5py
+
+    from .plotting import case_figures, frf_figure, sweep_figures
     from .sweep import load_sweep
+
+    with h5py.File(args.file, "r") as f:
+        fmt = f.attrs.get("format", "")
+        fmt = fmt.decode() if isinstance(fmt, bytes) else str(fmt)
+    if fmt in ("granudamp-frf", "granudamp-prediction"):
+        for p in frf_figure(args.file, args.figures, overlay=args.overlay):
+            print(f"wrote {p}")
+        return 0
 
     paths = sweep_figures(args.file, args.figures)
     swept = load_sweep(args.file)

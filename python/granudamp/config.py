@@ -25,7 +25,8 @@ import f90nml
 from . import kernel
 from .errors import ConfigError
 
-__all__ = ["Config", "ConfigError", "UnknownFieldError", "default_config", "field_reference"]
+__all__ = ["Config", "ConfigError", "UnknownFieldError", "default_config", "field_reference",
+           "reference_markdown"]
 
 
 class UnknownFieldError(ConfigError, AttributeError):
@@ -338,3 +339,17 @@ def field_reference() -> list[tuple[str, str, Any, str, str]]:
         for f in fields(cls):
             rows.append((s, f.name, f.default, f.metadata["unit"], f.metadata["doc"]))
     return rows
+
+
+def reference_markdown() -> str:
+    """The README's namelist reference: one table per group, from the fields themselves."""
+    out = []
+    for s, cls in _SECTIONS.items():
+        out += [f"**&{s}**", "", "| field | default | unit | meaning |", "|---|---|---|---|"]
+        for f in fields(cls):
+            d = f.default
+            shown = f"'{d}'" if isinstance(d, str) else (
+                (".true." if d else ".false.") if isinstance(d, bool) else f"{d:g}")
+            out.append(f"| `{f.name}` | `{shown}` | {f.metadata['unit']} | {f.metadata['doc']} |")
+        out.append("")
+    return "\n".join(out).rstrip() + "\n"

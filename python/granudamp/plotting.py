@@ -8,7 +8,7 @@ import numpy as np
 
 from .analysis import MECHANISMS, mean_cycle
 
-__all__ = ["analysis_figures", "sweep_figures", "case_figures"]
+__all__ = ["analysis_figures", "drive_figures", "sweep_figures", "case_figures", "frf_figure"]
 
 LABELS = {"primary_damper": "primary damper C", "normal_wall": "normal damping, walls",
           "normal_granule": "normal damping, granule pairs", "friction_wall": "friction, walls",
@@ -34,7 +34,13 @@ def _save(fig, directory: Path, stem: str, formats=("png", "pdf")) -> list[Path]
 
 
 def analysis_figures(a, directory, result=None) -> list[Path]:
-    """Lissajous loops of f_i and of (f_i - K x) against x, time histories of x, xdd_m, F_gx."""
+    """Lissajous loops of f_i and of (f_i - K x) against x, time histories of x, xdd_m, F_gx.
+
+    For a prescribed drive (a DriveAnalysis) the figures of :func:`drive_figures`."""
+    from .apparent_mass import DriveAnalysis
+
+    if isinstance(a, DriveAnalysis):
+        return drive_figures(a, directory, result)
     plt = _plt()
     d = Path(directory)
     d.mkdir(parents=True, exist_ok=True)
@@ -79,6 +85,50 @@ def analysis_figures(a, directory, result=None) -> list[Path]:
     axes[2].set_ylabel("F_gx, granules on container [N]")
     axes[2].set_xlabel("t [s]")
     fig.suptitle("Analysed cycles", fontsize=9)
+    paths += _save(fig, d, "time_histories")
+    plt.close(fig)
+    return paths
+
+
+def drive_figures(a, directory, result) -> list[Path]:
+    """A prescribed drive: energy dissipated in each analysed cycle by mechanism, with the
+    mean and its 2-standard-error band, and the container's motion with the force it
+    exerts on the granules over the last analysed cycles."""
+    from .apparent_mass import granule_force
+
+    plt = _plt()
+    d = Path(directory)
+    d.mkdir(parents=True, exist_ok=True)
+    paths = []
+    edges = np.append(a.signals["cycle_start"], a.window[1])
+    e = result.energy
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    k = np.arange(1, len(edges))
+    bottom = np.zeros(len(k))
+    for key in MECHANISMS:
+        part = np.diff(np.interp(edges, result.t, e[key])) * 1e3
+        ax.bar(k, part, bottom=bottom, width=0.9, label=LABELS[key], alpha=0.85)
+        bottom = bottom + part
+    ax.axhline(1e3 * a.E_d, color="k", lw=1, label=f"E_d = {1e3 * a.E_d:.4g} "
+               f"+- {1e3 * a.E_d_error:.2g} mJ/cycle")
+    ax.axhspan(1e3 * (a.E_d - 2 * a.E_d_error), 1e3 * (a.E_d + 2 * a.E_d_error), color="k",
+               alpha=0.12)
+    ax.set(xlabel="analysed cycle", ylabel="energy dissipated [mJ/cycle]",
+           title=f"m_eff/m = {a.m_eff_ratio:.3f} +- {a.m_eff_ratio_error:.3f}, "
+                 f"c_eff = {a.c_eff:.3g} +- {a.c_eff_error:.2g} N s/m")
+    ax.legend(fontsize=7)
+    paths += _save(fig, d, "dissipation_per_cycle")
+    plt.close(fig)
+    T = 2 * np.pi / a.omega
+    sel = result.t >= a.window[1] - 3 * T
+    fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+    axes[0].plot(result.t[sel], 1e6 * result.x_m[sel], lw=1)
+    axes[0].set_ylabel(f"container x_c ({a.direction}) [um]")
+    axes[1].plot(result.t[sel], granule_force(result)[sel], lw=0.8, color="C2")
+    axes[1].set_ylabel("F, container on granules [N]")
+    axes[1].set_xlabel("t [s]")
+    fig.suptitle("Last analysed cycles (F sampled: impacts between samples are not drawn; "
+                 "the analysis integrates them exactly)", fontsize=8)
     paths += _save(fig, d, "time_histories")
     plt.close(fig)
     return paths
@@ -238,3 +288,57 @@ def case_figures(path, name, directory) -> list[Path]:
                         stiffness=at["stiffness"], omega=at["omega"], total_mass=at["total_mass"],
                         cycles=max(1, min(int(at["cycles_used"]), whole)))
     return analysis_figures(a, directory, SimpleNamespace(t=ser["t"], F_gx=ser["F_gx"]))
+
+
+def frf_figure(path, directory, overlay=None) -> list[Path]:
+    """frf.png: X against frequency for each mass and direction (2 standard errors), with
+    the bare system (no granules) and the granules as a rigid mass in closed form, and
+    the peak reduction against the rigid mass in the title.  `overlay`: a prediction
+    file (granudamp predict) drawn over it."""
+    from .frffile import closed_form_amplitude, load_frf
+
+    plt = _plt()
+    d = Path(directory)
+    d.mkdir(parents=True, exist_ok=True)
+    res = load_frf(path)
+    s, ways = res.summary, np.array(res.direction)
+    if len(s["frequency"]) == 0:
+        raise ValueError(f"{path} has no finished frequency steps to plot")
+    p, a = res.base.primary, res.base.excitation.acceleration
+    f_all = np.asarray(s["frequency"])
+    grid = np.linspace(f_all.min(), f_all.max(), 800)
+    fig, ax = plt.subplots(figsize=(7, 4.8))
+    ax.plot(grid, 1e6 * closed_form_amplitude(p.mass, p.stiffness, p.damping, a, grid), ":",
+            color="0.4", lw=1, label="no granules (closed form)")
+    titles = []
+    for k, m in enumerate(sorted(set(np.round(s["total_mass"], 9)))):
+        rigid = closed_form_amplitude(p.mass, p.stiffness, p.damping, a, grid, added_mass=m)
+        ax.plot(grid, 1e6 * rigid, "--", color=f"C{k}", lw=0.8,
+                label=f"{m:.3g} kg as a rigid mass (closed form)")
+        peak = []
+        for way, fmt in (("up", "o-"), ("down", "s--"), ("predicted", "x")):
+            idx = np.flatnonzero(np.isclose(s["total_mass"], m) & (ways == way))
+            if not idx.size:
+                continue
+            idx = idx[np.argsort(s["frequency"][idx])]
+            what = "predicted from the map" if way == "predicted" else f"stepped {way}"
+            ax.errorbar(s["frequency"][idx], 1e6 * s["X"][idx], yerr=2e6 * s["X_error"][idx],
+                        fmt=fmt, ms=4, capsize=2, color=f"C{k}",
+                        label=f"{m:.3g} kg granules, {what}")
+            peak.append(float(np.max(s["X"][idx])))
+        if peak:
+            titles.append(f"{m:.3g} kg: peak {20 * np.log10(max(peak) / rigid.max()):+.1f} dB "
+                          "against the rigid mass")
+    if overlay is not None:
+        pred = load_frf(overlay)
+        ps, pw = pred.summary, np.array(pred.direction)
+        order = np.argsort(ps["frequency"])
+        ax.plot(ps["frequency"][order], 1e6 * ps["X"][order], "x", color="k", ms=5,
+                label="predicted from the damper map (harmonic balance)")
+    ax.set(xlabel="frequency [Hz]", ylabel="X, amplitude of x_m - x_b [um]",
+           title="Stepped-sine response (error bars: 2 standard errors)\n" + "; ".join(titles))
+    ax.title.set_fontsize(9)
+    ax.legend(fontsize=7)
+    paths = _save(fig, d, "frf")
+    plt.close(fig)
+    return paths

@@ -1,0 +1,170 @@
+"""The frequency-response file: stepped-sine chains, complete at every moment.
+
+File layout (HDF5, SI units, a ``units`` attribute on every dataset)::
+
+    /                      attrs: format = "granudamp-frf", base_namelist, precision,
+                           max_cycles, cycles
+    /chains/<chain>        one mass and one direction: attrs total_mass, direction
+        steps/<k>          attrs: frequency and every Analysis scalar with its error
+                           (units in attrs "units:<name>"), namelist, wall_time
+            state/y, state/pairs   the bed after the step (the next step starts there)
+    /summary/<column>      one entry per finished step (SUMMARY_UNITS), and direction
+
+Each finished step is written by copying the file and renaming the copy over
+it (:func:`granudamp.sweepfile.atomic_update`), so a killed run keeps every
+finished step and resumes each chain from its last one.  ``granudamp predict``
+writes the same summary layout (format "granudamp-prediction").
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from .config import Config, ConfigError
+
+__all__ = ["FORMAT", "SUMMARY_UNITS", "FrfResult", "load_frf", "closed_form_amplitude"]
+
+FORMAT = "granudamp-frf"
+#: summary columns and their units
+SUMMARY_UNITS = {"frequency": "Hz", "total_mass": "kg", "X": "m", "X_error": "m",
+                 "A_m": "m/s^2", "m_eq": "kg", "m_eq_error": "kg", "xi": "-",
+                 "xi_error": "-", "steady": "-", "precision_reached": "-",
+                 "cycles_used": "-", "cycles_run": "-", "wall_time": "s"}
+KEPT_SCALARS = ("X", "X_error", "A_m", "m_eq", "m_eq_error", "m_rel", "xi", "xi_error", "C_eq",
+         "C_eq_error", "W_f", "cycles_used", "transient_cycles", "correlation_cycles")
+_UNITS = {"X": "m", "X_error": "m", "A_m": "m/s^2", "m_eq": "kg", "m_eq_error": "kg",
+          "m_rel": "kg", "xi": "-", "xi_error": "-", "C_eq": "N s/m", "C_eq_error": "N s/m",
+          "W_f": "J", "cycles_used": "-", "transient_cycles": "-", "correlation_cycles": "cycles"}
+
+
+@dataclass
+class FrfResult:
+    """A frequency-response file's summary (one entry per finished step, chain order)."""
+
+    path: Path
+    summary: dict
+    direction: list = field(default_factory=list)   #: 'up' or 'down' of each entry
+    base: Config | None = None                      #: the case the chains started from
+    computed: int = 0                               #: steps computed by this call
+    unresolved: list = field(default_factory=list)  #: prediction: frequencies without a root [Hz]
+
+
+def closed_form_amplitude(M, K, C, a, frequencies, added_mass=0.0) -> np.ndarray:
+    """X [m] of x = x_m - x_b for a base acceleration a sin(w t) [m/s^2] of the linear
+    system (M + added_mass) x'' + C x' + K x = -(M + added_mass) a sin(w t)."""
+    w = 2 * np.pi * np.asarray(frequencies, dtype=float)
+    Mt = M + added_mass
+    return Mt * a / np.abs(K - Mt * w**2 + 1j * C * w)
+
+
+def init_file(f: h5py.File, base: Config, settings: dict) -> None:
+    f.attrs["format"] = FORMAT
+    f.attrs["base_namelist"] = base.to_namelist_text()
+    for k, v in settings.items():
+        f.attrs[k] = v
+    f.require_group("chains")
+
+
+def finished_steps(path: Path, base: Config, settings: dict) -> dict:
+    """{chain: [finished step indices]} of an existing file made with the same settings."""
+    if not path.exists():
+        return {}
+    try:
+        with h5py.File(path, "r") as f:
+            if f.attrs.get("format") != FORMAT:
+                raise ConfigError(f"{path} exists and is not a granudamp frequency-response "
+                                  "file; choose another --out")
+            old = f.attrs["base_namelist"]
+            old = old.decode() if isinstance(old, bytes) else str(old)
+            same = old == base.to_namelist_text() and all(
+                (f.attrs[k] == v) or (np.isnan(f.attrs[k]) and np.isnan(v))
+                for k, v in settings.items())
+            if not same:
+                raise ConfigError(f"{path} holds a frequency response of another case or with "
+                                  "other settings; use another --out, or --overwrite")
+            return {name: sorted(int(k) for k in g["steps"]) for name, g in f["chains"].items()}
+    except OSError as exc:
+        raise ConfigError(f"{path} exists but cannot be read ({exc}); move it away or use "
+                          "--overwrite") from None
+
+
+def last_state(path: Path, chain: str):
+    with h5py.File(path, "r") as f:
+        steps = f["chains"][chain]["steps"]
+        g = steps[str(max(int(k) for k in steps))]["state"]
+        return g["y"][()], np.asarray(g["pairs"][()], dtype=np.int32)
+
+
+def write_step(f: h5py.File, chain: str, mass: float, way: str, k: int, rec: dict,
+                todo: dict) -> None:
+    g = f["chains"].require_group(chain)
+    g.attrs["total_mass"] = mass
+    g.attrs["direction"] = way
+    steps = g.require_group("steps")
+    if str(k) in steps:
+        del steps[str(k)]
+    s = steps.create_group(str(k))
+    for key, v in rec["analysis"].items():
+        s.attrs[key] = v
+        s.attrs[f"units:{key}"] = _UNITS.get(key, "Hz" if key == "frequency" else "-")
+    s.attrs["namelist"] = rec["namelist"]
+    s.attrs["precision_reached"] = rec["precision_reached"]
+    s.attrs["cycles_run"] = rec["cycles_run"]
+    s.attrs["wall_time"] = rec["wall_time"]
+    st = s.create_group("state")
+    st.create_dataset("y", data=rec["state"][0]).attrs["units"] = "SI (the kernel's state)"
+    st.create_dataset("pairs", data=rec["state"][1]).attrs["units"] = "- (1-based)"
+    write_summary(f, list(todo))
+
+
+def write_summary(f: h5py.File, order: list) -> None:
+    cols = {k: [] for k in SUMMARY_UNITS}
+    ways = []
+    chains = f["chains"]
+    for name in [n for n in order if n in chains] + sorted(n for n in chains if n not in order):
+        g = chains[name]
+        for k in sorted(g["steps"], key=int):
+            s = g["steps"][k]
+            row = {key: s.attrs[key] for key in ("frequency", "X", "X_error", "A_m", "m_eq",
+                                                 "m_eq_error", "xi", "xi_error", "steady",
+                                                 "cycles_used")}
+            row |= {"total_mass": g.attrs["total_mass"], "cycles_run": s.attrs["cycles_run"],
+                    "precision_reached": s.attrs["precision_reached"],
+                    "wall_time": s.attrs["wall_time"]}
+            for key in cols:
+                cols[key].append(row[key])
+            ways.append(g.attrs["direction"])
+    if "summary" in f:
+        del f["summary"]
+    out = f.create_group("summary")
+    for key, unit in SUMMARY_UNITS.items():
+        dtype = bool if key in ("steady", "precision_reached") else float
+        out.create_dataset(key, data=np.asarray(cols[key], dtype=dtype)).attrs["units"] = unit
+    out.create_dataset("direction", data=np.array(ways, dtype=h5py.string_dtype())
+                       ).attrs["units"] = "- ('up' or 'down')"
+
+
+def load_frf(path: str | Path) -> FrfResult:
+    """Read the summary of a frequency-response file (of `granudamp frf` or `predict`)."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such frequency-response file")
+    with h5py.File(path, "r") as f:
+        fmt = f.attrs.get("format")
+        if fmt not in (FORMAT, "granudamp-prediction"):
+            raise ValueError(f"{path} is not a granudamp frequency-response file")
+        text = f.attrs["base_namelist"]
+        base = Config.from_namelist_text(text.decode() if isinstance(text, bytes) else str(text))
+        if "summary" not in f:
+            return FrfResult(path=path, summary={k: np.array([]) for k in SUMMARY_UNITS},
+                             base=base)
+        s = f["summary"]
+        summary = {k: s[k][()] for k in s if k != "direction"}
+        ways = [w.decode() if isinstance(w, bytes) else str(w) for w in s["direction"][()]]
+        unresolved = [float(v) for v in np.atleast_1d(f.attrs.get("unresolved_frequencies", []))]
+    return FrfResult(path=path, summary=summary, direction=ways, base=base,
+                     unresolved=unresolved)
