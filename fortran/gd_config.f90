@@ -59,6 +59,7 @@ module gd_config
     real(wp) :: acceleration = 1.0_wp          !! amplitude of the driven part's acceleration [m/s^2]
     real(wp) :: frequency = 0.0_wp             !! [Hz]; 0: natural frequency with rigid granules
     real(wp) :: ramp_cycles = 5.0_wp           !! smooth start over this many cycles [-]
+    character(len=path_len) :: signal_file = ''   !! measured acceleration (CSV t, a); '': the sine
     ! &run
     real(wp) :: dt = 0.0_wp                    !! [s]; 0: t_c/32 (benchmarks/bench_timestep.py)
     integer :: cycles = 120                    !! excitation cycles [-]
@@ -375,11 +376,14 @@ contains
     integer, intent(in), optional :: unit                !! or write to this unit
     real(wp), parameter :: unset = -huge(1.0_wp)
     character(len=name_len) :: drive
+    character(len=path_len) :: signal_file
     real(wp) :: acceleration, base_acceleration, frequency, ramp_cycles
     integer :: ios
     character(len=msg_len) :: iomsg
-    namelist /excitation/ drive, acceleration, base_acceleration, frequency, ramp_cycles
+    namelist /excitation/ drive, acceleration, base_acceleration, frequency, ramp_cycles, &
+      signal_file
     drive = cfg%drive; frequency = cfg%frequency; ramp_cycles = cfg%ramp_cycles
+    signal_file = cfg%signal_file
     iomsg = ''
     if (present(unit)) then
       call write_excitation()
@@ -388,7 +392,7 @@ contains
     acceleration = unset; base_acceleration = unset
     read (lines, nml=excitation, iostat=ios, iomsg=iomsg)
     call nml_status('excitation', 'drive, acceleration, base_acceleration (its synonym), '// &
-      'frequency, ramp_cycles', ios, iomsg, err)
+      'frequency, ramp_cycles, signal_file', ios, iomsg, err)
     if (acceleration /= unset .and. base_acceleration /= unset .and. &
         .not. acceleration == base_acceleration .and. err%code == 0) then
       call set_error(err, GD_BAD_INPUT, 'excitation.base_acceleration = '// &
@@ -402,10 +406,11 @@ contains
       cfg%acceleration = base_acceleration
     end if
     cfg%drive = lower(drive); cfg%frequency = frequency; cfg%ramp_cycles = ramp_cycles
+    cfg%signal_file = signal_file
   contains
     !> Written without the synonym.
     subroutine write_excitation()
-      namelist /excitation/ drive, acceleration, frequency, ramp_cycles
+      namelist /excitation/ drive, acceleration, frequency, ramp_cycles, signal_file
       acceleration = cfg%acceleration
       write (unit, nml=excitation)
     end subroutine write_excitation

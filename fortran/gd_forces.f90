@@ -8,6 +8,7 @@ module gd_forces
     LEDGER_FRICTION_WALL, LEDGER_FRICTION_GRANULE, IMPULSE_COS, IMPULSE_SIN
   use gd_contact, only: normal_force, tangential_force, project_history
   use gd_params, only: model_t, DRIVE_CONTAINER
+  use gd_signal, only: signal_value
   implicit none
   private
   public :: drive_motion, rhs, container_motion, n_diag
@@ -48,7 +49,10 @@ contains
     logical, intent(in) :: fixed
     real(wp), intent(out) :: xm, vm, am   !! am: prescribed acceleration (0 for the base drive)
     am = 0.0_wp
-    if (m%drive == DRIVE_CONTAINER .and. .not. fixed) then
+    if (m%measured) then    ! the driven part's frame: the state's (a driven container rests)
+      xm = y(m%s%x_m); vm = y(m%s%v_m)
+      if (m%drive == DRIVE_CONTAINER .and. .not. fixed) am = signal_value(m%signal, t)
+    else if (m%drive == DRIVE_CONTAINER .and. .not. fixed) then
       call drive_motion(m, t, xm, vm, am)
       xm = xm + m%x_rest
     else
@@ -58,6 +62,10 @@ contains
 
   !> Time derivative of the state (MODEL.md Sects. 3 and 7), the ledger rates and slip rates.
   !!
+  !! With a measured signal (m%measured) the equations are written in the frame of the
+  !! driven part, whose acceleration a(t) is then a body force -m a(t) on every body
+  !! along the axis: the base drive's container coordinate is x = x_m - x_b and its
+  !! rate, the driven container rests; the work input is the pseudo-forces' work.
   !! The container moves along the primary's axis, x or (direction = 'vertical') y:
   !! its offset is (u_m, 0) or (0, u_m), u_m = y(x_m), all its walls with it.  With the
   !! base drive u_m obeys paper Eq. 1 (plus -M g when vertical); with drive = 'container'
@@ -87,19 +95,30 @@ contains
     real(wp) :: fgx, fgy, f_axis        !! force of the granules on the container [N]
     real(wp) :: dx, dz, d2, d, nx, ny, delta, ddelta, dvx, dvy, fn, fel, s, ft, fxk, fyk
     real(wp) :: r, two_r, pw, dxi, shed_w, shed_g, shed, arm
-    integer :: n, k, i, j, imax, h, w0
+    real(wp) :: a_frame                 !! acceleration of a measured driven part [m/s^2]
+    integer :: n, k, i, j, imax, h, w0, v_axis
 
     n = m%n; r = m%r; two_r = 2.0_wp*r
     associate (o => m%s)
-    xb = 0.0_wp; vb = 0.0_wp; ab = 0.0_wp
-    if (.not. fixed .and. m%drive /= DRIVE_CONTAINER) call drive_motion(m, t, xb, vb, ab)
+    xb = 0.0_wp; vb = 0.0_wp; ab = 0.0_wp; a_frame = 0.0_wp
+    if (m%measured) then
+      if (.not. fixed) a_frame = signal_value(m%signal, t)
+    else if (.not. fixed .and. m%drive /= DRIVE_CONTAINER) then
+      call drive_motion(m, t, xb, vb, ab)
+    end if
     call container_motion(m, t, y, fixed, um, vm, am)
+    if (m%measured .and. m%drive == DRIVE_CONTAINER) vm = 0.0_wp
     if (m%vertical) then
       cx = 0.0_wp; cvx = 0.0_wp; cy = um; cvy = vm
     else
       cx = um; cvx = vm; cy = 0.0_wp; cvy = 0.0_wp
     end if
     fx = 0.0_wp; fy = -m%m_p*m%g; tq = 0.0_wp
+    if (m%vertical) then         ! the pseudo-force of a measured frame (zero otherwise)
+      fy = fy - m%m_p*a_frame
+    else
+      fx = fx - m%m_p*a_frame
+    end if
     fgx = 0.0_wp; fgy = 0.0_wp; p_nw = 0.0_wp; p_ng = 0.0_wp; p_fw = 0.0_wp; p_fg = 0.0_wp
     u_el = 0.0_wp; dmax = 0.0_wp; imax = 0; shed_w = 0.0_wp; shed_g = 0.0_wp
     dy(o%history(1):o%history(2)) = 0.0_wp   ! slip rates of open contacts
@@ -201,11 +220,14 @@ contains
     x = um - xb; xd = vm - vb
     if (fixed) then
       dy(o%x_m) = 0.0_wp; dy(o%v_m) = 0.0_wp; am = 0.0_wp
+    else if (m%drive == DRIVE_CONTAINER .and. m%measured) then   ! the frame's walls rest
+      dy(o%x_m) = 0.0_wp; dy(o%v_m) = 0.0_wp
     else if (m%drive == DRIVE_CONTAINER) then
       dy(o%x_m) = vm; dy(o%v_m) = am
-    else
-      am = (-m%K*x - m%C*xd + f_axis - merge(m%M*m%g, 0.0_wp, m%vertical))/m%M
+    else      ! paper Eq. 1; in a measured frame x = u_m, with the pseudo-force -M a
+      am = (-m%K*x - m%C*xd + f_axis - merge(m%M*m%g, 0.0_wp, m%vertical) - m%M*a_frame)/m%M
       dy(o%x_m) = vm; dy(o%v_m) = am
+      am = am + a_frame            ! reported: the container's absolute acceleration
     end if
     dy(o%z_h + 1:o%z_h + n) = y(o%v_h + 1:o%v_h + n)
     dy(o%z_v + 1:o%z_v + n) = y(o%v_v + 1:o%v_v + n)
@@ -216,7 +238,12 @@ contains
     ! ledger: the work input, then the dissipations.  Base drive: the base pushes the
     ! spring-damper with -(K x + C xd) and moves at xd_b; container drive: the container
     ! pushes the granules with -f_axis and moves at v_c (MODEL.md Sect. 7).
-    if (m%drive == DRIVE_CONTAINER) then
+    if (m%measured) then        ! the pseudo-forces' work in the driven frame
+      v_axis = merge(o%v_v, o%v_h, m%vertical)    ! the granules' velocities along the axis
+      dy(o%ledger + LEDGER_INPUT) = -a_frame*(m%m_p*sum(y(v_axis + 1:v_axis + n)) + &
+        merge(0.0_wp, m%M*vm, m%drive == DRIVE_CONTAINER))
+      dy(o%ledger + LEDGER_PRIMARY_DAMPER) = merge(0.0_wp, m%C*xd*xd, m%drive == DRIVE_CONTAINER)
+    else if (m%drive == DRIVE_CONTAINER) then
       dy(o%ledger + LEDGER_INPUT) = merge(0.0_wp, -f_axis*vm, fixed)
       dy(o%ledger + LEDGER_PRIMARY_DAMPER) = 0.0_wp
     else

@@ -7,6 +7,7 @@ module gd_params
   use gd_config, only: config_t, real_str, int_str, bytes_text, duration_text
   use gd_system, only: available_memory
   use gd_state, only: layout_t, make_layout, n_ledger, n_impulse, n_walls
+  use gd_signal, only: signal_t, load_signal
   use gd_contact, only: contact_t, effective_modulus, hertz_stiffness, collision, &
     damping_for_restitution, LAW_LINEAR, LAW_HERTZ, FRICTION_SGN, FRICTION_REGULARIZED, &
     FRICTION_HISTORY, FRICTION_LINEAR_HISTORY, has_history
@@ -58,6 +59,10 @@ module gd_params
     logical :: vertical = .false.       !! the primary (container) moves along y, not x
     real(wp) :: x_rest = 0.0_wp         !! container's rest position along its axis [m]
     real(wp) :: a_drive, omega, t_ramp  !! driven part's acceleration [m/s^2], [rad/s], [s]
+    !> A measured acceleration of the driven part replaces the sine: the model then works
+    !! in the driven part's frame (its acceleration a body force, MODEL.md Sect. 7)
+    logical :: measured = .false.
+    type(signal_t) :: signal
     real(wp) :: dt, dt_stable, t_c, v_impact   !! [s], [s], [s], [m/s]
     integer(i8) :: nsteps
     integer :: every, nsamples
@@ -242,6 +247,13 @@ contains
     period = 2.0_wp*pi/m%omega
     m%a_drive = cfg%acceleration
     m%t_ramp = cfg%ramp_cycles*period
+    m%measured = len_trim(cfg%signal_file) > 0
+    if (m%measured) then
+      call load_signal(trim(cfg%signal_file), m%signal, err)
+      if (err%code /= 0) return
+      m%a_drive = maxval(abs(m%signal%a))     ! the amplitude, for the impact speed below
+      m%t_ramp = 0.0_wp                       ! the signal is the whole excitation
+    end if
     ! a vertical primary rests at its static deflection under its own and the granules' weight
     if (m%vertical .and. m%drive == DRIVE_BASE) m%x_rest = -(m%M + m%n*m%m_p)*m%g/m%K
 
@@ -304,6 +316,15 @@ contains
       return
     end if
     m%nsteps = max(1_i8, nint(t_total/m%dt, i8))
+    if (m%measured) then
+      if (m%nsteps*m%dt > m%signal%span*(1.0_wp + 1.0e-9_wp)) then
+        call bad('excitation.signal_file '''//trim(cfg%signal_file)//''' holds '// &
+          real_str(m%signal%span)//' s of signal, the run needs '//real_str(m%nsteps*m%dt)// &
+          ' s (run.cycles at the excitation frequency, or run.duration); shorten the run'// &
+          ' or give a longer signal')
+        return
+      end if
+    end if
     if (cfg%output_every > 0) then
       m%every = cfg%output_every
     else

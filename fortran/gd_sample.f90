@@ -7,6 +7,7 @@ module gd_sample
   use gd_state, only: n_ledger, n_walls, IMPULSE_COS, IMPULSE_SIN
   use gd_params, only: model_t, n_series, n_energy, DRIVE_CONTAINER
   use gd_forces, only: rhs, drive_motion, container_motion, n_diag
+  use gd_signal, only: signal_value
   implicit none
   private
   public :: record_sample
@@ -14,7 +15,9 @@ module gd_sample
 
   !> Names (and order) of the sampled columns; the units are in `series_units`.
   !! x_b ..: the base (zero for drive = 'container'); x_m ..: the container along the
-  !! primary's axis (x, or y for direction = 'vertical'); F_gx, F_gy: force of the
+  !! primary's axis (x, or y for direction = 'vertical'); with a measured signal only
+  !! xdd_b is known (x_b = xd_b = 0) and x_m, xd_m are relative to the driven part,
+  !! xdd_m absolute; F_gx, F_gy: force of the
   !! granules on the container; impulse_cos, impulse_sin: int_0^t F cos(w t) dt and
   !! int_0^t F sin(w t) dt of that force along the axis (its exact Fourier integrals).
   character(len=*), parameter :: series_names = 't x_b xd_b xdd_b x_m xd_m xdd_m F_gx F_gy '// &
@@ -75,7 +78,11 @@ contains
       end if
       primary = m%drive /= DRIVE_CONTAINER    ! M, K, C take part (base drive)
       xb = 0.0_wp; vb = 0.0_wp; ab = 0.0_wp
-      if (primary) call drive_motion(m, t, xb, vb, ab)
+      if (m%measured) then      ! only the acceleration is known: x_m, xd_m are relative
+        if (primary) ab = signal_value(m%signal, t)
+      else if (primary) then
+        call drive_motion(m, t, xb, vb, ab)
+      end if
       call container_motion(m, t, y, .false., xm, vm, am)
       series = [t, xb, vb, ab, xm, vm, diag(6), diag(1), diag(2), &
         yc(o%impulse + IMPULSE_COS), yc(o%impulse + IMPULSE_SIN)]

@@ -129,13 +129,14 @@ class DriveAnalysis:
 _M, _C, _F = len(COLUMNS), len(COLUMNS) + 1, len(COLUMNS) + 2
 
 
-def analyze_drive_signals(t, x_c, F, *, omega, total_mass, cycles=None, start=None,
+def analyze_drive_signals(t, a_c, F, *, omega, total_mass, cycles=None, start=None,
                           direction: str = "horizontal", impulse=None) -> DriveAnalysis:
     """Apparent mass, m_eff and c_eff from a prescribed drive's signals, with errors.
 
-    t [s]; x_c [m] the container's displacement along the drive axis (a sine at
-    `omega` [rad/s] after the ramp); F [N] the force of the container on the
-    granules along that axis (its mean does not matter); total_mass m [kg].
+    t [s]; a_c [m/s^2] the container's acceleration along the drive axis (what an
+    accelerometer gives; its fundamental at `omega` [rad/s] drives the analysis,
+    X_c = |a_1|/w^2); F [N] the force of the container on the granules along that
+    axis (its mean does not matter); total_mass m [kg].
     cycles / start as in :func:`granudamp.analyze_signals`: None analyses every
     whole cycle after `start` less the MSER transient, an integer the last that many.
 
@@ -146,8 +147,8 @@ def analyze_drive_signals(t, x_c, F, *, omega, total_mass, cycles=None, start=No
     cycle is exact.  A simulation records them (series impulse_cos, impulse_sin).
     """
     t = as_signal("t", t)
-    x_c, F = as_signal("x_c", x_c), as_signal("F", F)
-    for name, a in (("x_c", x_c), ("F", F)):
+    a_c, F = as_signal("a_c", a_c), as_signal("F", F)
+    for name, a in (("a_c", a_c), ("F", F)):
         if a.shape != t.shape:
             raise ValueError(f"{name} has {a.size} samples but t has {t.size}")
     if not (np.isfinite(omega) and omega > 0):
@@ -165,7 +166,7 @@ def analyze_drive_signals(t, x_c, F, *, omega, total_mass, cycles=None, start=No
         raise ValueError(f"cycles = {cycles!r} is not allowed: it must be an integer in "
                          f"1..{available} (the whole cycles the signals hold)")
     t0 = t[-1] - n_cyc * period
-    base, *_ = cycle_table(t, x_c, F, omega, t0, n_cyc)
+    base, *_ = cycle_table(t, a_c, F, omega, t0, n_cyc)
     if impulse is not None:    # exact fundamentals of F: (2/T) int over the cycle
         edges = t0 + period * np.arange(n_cyc + 1)
         for key, J in zip(("ac", "as"), impulse):
@@ -185,7 +186,7 @@ def analyze_drive_signals(t, x_c, F, *, omega, total_mass, cycles=None, start=No
         n_cyc -= transient
         t0 += transient * period
     est = _drive_estimates(table, omega)
-    if not est["X_c"] > 0:
+    if not est["A_c"] > 0:
         raise ValueError("the container does not move (zero displacement amplitude): "
                          "nothing to analyse")
     errors, taus = {}, {}
@@ -194,7 +195,7 @@ def analyze_drive_signals(t, x_c, F, *, omega, total_mass, cycles=None, start=No
             lambda q, key=key: _drive_estimates(q[None, :], omega)[key], table)
     return DriveAnalysis(
         m_eff=est["m_eff"], c_eff=est["c_eff"], apparent_mass=est["apparent_mass"],
-        E_d_force=est["E_d_force"], X_c=est["X_c"], A_c=omega**2 * est["X_c"],
+        E_d_force=est["E_d_force"], X_c=est["A_c"] / omega**2, A_c=est["A_c"],
         omega=float(omega), total_mass=float(total_mass), cycles_used=n_cyc,
         steady=steadiness(table[:, _F]), direction=direction, window=(float(t0), float(t[-1])),
         transient_cycles=transient, correlation_cycles=taus["c_eff"],
@@ -220,7 +221,7 @@ def analyze_drive(result, cycles=None) -> DriveAnalysis:
                          "use granudamp.analyze")
     info = result.info
     w = info["omega"]
-    a = analyze_drive_signals(result.t, result.x_m, granule_force(result), omega=w,
+    a = analyze_drive_signals(result.t, result.xdd_m, granule_force(result), omega=w,
                               total_mass=info["total_mass"], cycles=cycles,
                               start=info.get("ramp_time", 0.0),
                               direction=result.config.primary.direction,
@@ -247,27 +248,27 @@ def analyze_drive(result, cycles=None) -> DriveAnalysis:
 # ---------------------------------------------------------------- helpers
 
 def _with_products(base: np.ndarray) -> np.ndarray:
-    """The cycle table with, per cycle, Re and Im of F~ conj(X~) and |F_1|.
+    """The cycle table with, per cycle, Re and Im of F~ conj(a~) and |F_1|.
 
-    With x ~ xc cos + xs sin and F ~ ac cos + as sin, X~ = xc - i xs, F~ = ac - i as:
-    F~ conj(X~) = (ac xc + as xs) + i (ac xs - as xc).
+    With a ~ ac cos + as sin and F ~ fc cos + fs sin (the table's x and acc columns),
+    a~ = ac - i as, F~ = fc - i fs: F~ conj(a~) = (fc ac + fs as) + i (fc as - fs ac).
     """
-    xc, xs, fc, fs = (base[:, COLUMNS[k]] for k in ("xc", "xs", "ac", "as"))
-    return np.column_stack([base, fc * xc + fs * xs, fc * xs - fs * xc, np.hypot(fc, fs)])
+    ac, as_, fc, fs = (base[:, COLUMNS[k]] for k in ("xc", "xs", "ac", "as"))
+    return np.column_stack([base, fc * ac + fs * as_, fc * as_ - fs * ac, np.hypot(fc, fs)])
 
 
 def _drive_estimates(table, omega) -> dict:
     """m_eff, c_eff, M~ and the fundamental's work per cycle from cycle means.
 
-    a~ = -w^2 X~, so M~ = F~/a~ = -F~ conj(X~) / (w^2 |X~|^2)."""
+    M~ = F~/a~ = F~ conj(a~) / |a~|^2; c_eff = -w Im M~; the work per cycle
+    pi c_eff w X_c^2 with X_c = |a~|/w^2 is -pi Im(F~ conj(a~)) / w^2."""
     q = np.asarray(table).mean(axis=0)
-    P = q[COLUMNS["P"]]
+    P = q[COLUMNS["P"]]            # |a_1|^2
     if not P > 0:
         nan = float("nan")
         return {"m_eff": nan, "c_eff": nan, "apparent_mass": complex(nan, nan),
-                "E_d_force": nan, "X_c": 0.0}
-    re, im = q[_M], q[_C]
-    M = complex(-re, -im) / (omega**2 * P)
-    c_eff = -omega * M.imag                     # = im / (w P)
+                "E_d_force": nan, "A_c": 0.0}
+    M = complex(q[_M], q[_C]) / P
+    c_eff = -omega * M.imag
     return {"m_eff": float(M.real), "c_eff": float(c_eff), "apparent_mass": M,
-            "E_d_force": float(np.pi * im), "X_c": float(np.sqrt(P))}
+            "E_d_force": float(-np.pi * q[_C] / omega**2), "A_c": float(np.sqrt(P))}

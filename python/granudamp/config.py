@@ -129,6 +129,9 @@ class Excitation(_Group):
                              "(base or container); old name base_acceleration")
     frequency: float = _f(0.0, "Hz", "excitation frequency; 0: natural frequency with rigid granules")
     ramp_cycles: float = _f(5.0, "-", "cycles of smooth (quintic) amplitude ramp at the start")
+    signal_file: str = _f("", "-", "CSV of a measured acceleration of the driven part (t [s], "
+                          "a [m/s^2]; header optional; comma or whitespace; uniformly sampled) "
+                          "replacing the sine and its ramp; frequency still sets the analysis")
 
     _aliases = {"base_acceleration": "acceleration"}
 

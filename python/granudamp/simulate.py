@@ -207,7 +207,7 @@ def _precise(cfg: Config, info: dict, out: "_Samples", precision: float,
     try:
         if cfg.excitation.drive == "container":
             vertical = cfg.primary.direction == "vertical"
-            a = analyze_drive_signals(s["t"], s["x_m"], -s["F_gy" if vertical else "F_gx"],
+            a = analyze_drive_signals(s["t"], s["xdd_m"], -s["F_gy" if vertical else "F_gx"],
                                       omega=info["omega"], total_mass=info["total_mass"],
                                       start=info["ramp_time"],
                                       impulse=(-s["impulse_cos"], -s["impulse_sin"]))

@@ -7,9 +7,11 @@ container, driven horizontally at 27 Hz with container amplitudes of 200 and
 settled bed with its velocities perturbed by 0.1 mm/s (the seed), so that each
 seed is a different trajectory of the chaotic bed.  Both codes start from the
 same positions and velocities, integrate with the same step (T / steps), and
-report the work put into the bed per cycle (in steady state the energy it
-dissipates per cycle); the cycles after the ramp less the MSER transient give
-the mean and its standard error (granudamp.statistics).
+report the work put into the bed per cycle in the container's frame (LAMMPS:
+the pseudo-force's work; granudamp: its lab-frame work corrected to that frame,
+see container_frame_work; in steady state the energy the bed dissipates per
+cycle); the cycles after the ramp less the MSER transient give the mean and its
+standard error (granudamp.statistics).
 
 granudamp uses friction_law = 'linear_history', LAMMPS's law.  The study of
 item 5 (how much of a granudamp-LAMMPS difference is the friction law and how
@@ -62,7 +64,7 @@ def bed_case(amplitude: float, friction: bool, law: str = "linear_history",
     cfg.run.cycles = cycles
     cfg.run.dt = 1.0 / FREQUENCY / steps_per_cycle
     cfg.run.output_every = steps_per_cycle // 100
-    cfg.output.granule_every = 0
+    cfg.output.granule_every = 100          # a snapshot at every cycle's start
     return cfg
 
 
@@ -78,15 +80,49 @@ def seeded_state(cfg: gd.Config, seed: int) -> gd.State:
     return st
 
 
-def cycle_statistics(per_cycle: np.ndarray, skip: int) -> dict:
-    """Mean and standard error of per-cycle energies after `skip` ramp cycles and MSER."""
+def cycle_statistics(per_cycle: np.ndarray, skip: int, cut: int | None = None) -> dict:
+    """Mean and standard error of per-cycle energies after `skip` ramp cycles and the
+    transient: `cut` more cycles, or (None) as many as MSER finds."""
     e = np.asarray(per_cycle)[skip:]
-    cut = mser_truncation(e) if e.size >= 8 else 0
+    if cut is None:
+        cut = mser_truncation(e) if e.size >= 8 else 0
     e = e[cut:]
     mean = float(e.mean())
     se, tau = mean_error(e)
     return {"mean": mean, "error": float(se), "cycles": int(e.size), "transient": int(cut),
-            "tau": float(tau), "per_cycle": [float(v) for v in per_cycle]}
+            "tau": float(tau), "skip": int(skip), "per_cycle": [float(v) for v in per_cycle]}
+
+
+def common_window(results) -> None:
+    """Compare like with like: every run of one bed (setting, seed, length) is analysed
+    over the same cycles, after the longest transient any of them shows."""
+    groups = {}
+    for r in results:
+        groups.setdefault((r["amplitude"], r["friction"], r["seed"], r["cycles"], r["study"]),
+                          []).append(r)
+    for runs in groups.values():
+        cut = max(r["input"]["transient"] for r in runs)
+        for r in runs:
+            r["input"] = cycle_statistics(r["input"]["per_cycle"], r["input"]["skip"], cut)
+
+
+def container_frame_work(res) -> np.ndarray:
+    """Work put in per cycle as LAMMPS counts it, in the container's frame [J].
+
+    granudamp books the work of the moving walls in the lab frame, W; in the
+    container's frame the pseudo-force -m a_c does W' = W - d(m v_c v_cm - m v_c^2/2)
+    (m the bed's mass, v_cm its centre-of-mass velocity, v_c the container's): the
+    same energy per cycle on average, but not cycle by cycle.  Evaluated at the cycle
+    starts, where the run keeps a granule snapshot."""
+    m = res.info["total_mass"]
+    T = 1.0 / FREQUENCY
+    edges = T * np.arange(int(round(res.t[-1] / T)) + 1)
+    idx = np.searchsorted(res.t, edges - 1e-9 * T)
+    snap = np.searchsorted(res.granule_index, idx)
+    v_cm = res.v_h[snap].mean(axis=1)
+    v_c = res.xd_m[idx]
+    lab = np.diff(res.energy["input"][idx])
+    return lab - np.diff(m * v_c * v_cm - 0.5 * m * v_c**2)
 
 
 def run_granudamp(job: dict) -> dict:
@@ -98,12 +134,12 @@ def run_granudamp(job: dict) -> dict:
     wall = time.perf_counter() - t0
     T = 1.0 / FREQUENCY
     edges = T * np.arange(job["cycles"] + 1)
-    inp = np.diff(np.interp(edges, res.t, res.energy["input"]))
     dis = np.diff(np.interp(edges, res.t, res.energy["dissipated"]))
     skip = int(math.ceil(cfg.excitation.ramp_cycles))
     return {**job, "code": "granudamp", "wall_time": wall,
             "steps": int(res.info["nsteps"]),
-            "input": cycle_statistics(inp, skip), "dissipated": cycle_statistics(dis, skip)}
+            "input": cycle_statistics(container_frame_work(res), skip),
+            "dissipated": cycle_statistics(dis, skip)}
 
 
 def run_lammps_job(job: dict) -> dict:
@@ -207,6 +243,9 @@ def main(argv=None) -> int:
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--quick", action="store_true", help="1 seed, 12 cycles, no long study")
     p.add_argument("--out", type=Path, default=HERE / "results.json")
+    p.add_argument("--reuse-lammps", type=Path, default=None, metavar="RESULTS.json",
+                   help="take the LAMMPS runs from an earlier results file (same settings) "
+                        "instead of running them again")
     args = p.parse_args(argv)
     if lammps_executable() is None:
         print("compare_lammps: skipped: LAMMPS is not installed (Debian: apt-get install "
@@ -216,11 +255,20 @@ def main(argv=None) -> int:
         args.seeds, args.cycles, args.long_cycles = 1, 12, 0
     todo = jobs([a * 1e-6 for a in args.amplitudes], args.seeds, args.cycles,
                 args.long_cycles, args.steps_per_cycle)
+    reused = []
+    if args.reuse_lammps:
+        old = json.loads(args.reuse_lammps.read_text())
+        key = lambda r: (r["amplitude"], r["friction"], r["seed"], r["cycles"],  # noqa: E731
+                         r["steps_per_cycle"], r["study"])
+        have = {key(r): r for r in old["runs"] if r["code"] == "lammps"}
+        reused = [have[key(j)] for j in todo if j["code"] == "lammps" and key(j) in have]
+        todo = [j for j in todo if not (j["code"] == "lammps" and key(j) in have)]
+        print(f"compare_lammps: {len(reused)} LAMMPS runs taken from {args.reuse_lammps}")
     steps = sum(j["cycles"] * j["steps_per_cycle"] for j in todo)
     print(f"compare_lammps: {len(todo)} runs, {steps:.3g} steps in all; at about 35 us a "
           f"step, {35e-6 * steps / 60 / args.workers:.0f} min on {args.workers} cores",
           flush=True)
-    results = []
+    results = list(reused)
     with ProcessPoolExecutor(max_workers=args.workers) as pool:
         for k, r in enumerate(pool.map(_run, todo), 1):
             results.append(r)
@@ -229,6 +277,7 @@ def main(argv=None) -> int:
                   f"seed {r['seed']} {r['cycles']} cycles: "
                   f"{1e3 * r['input']['mean']:.3f} +- {1e3 * r['input']['error']:.3f} mJ/cycle "
                   f"({r['wall_time']:.0f} s)", flush=True)
+    common_window(results)
     args.out.write_text(json.dumps({"frequency": FREQUENCY, "steps_per_cycle":
                                     args.steps_per_cycle, "perturbation": PERTURBATION,
                                     "runs": results}, indent=1))

@@ -1,0 +1,160 @@
+"""A measured acceleration (CSV) replaces the sine: same motion, clear errors, no new band."""
+
+import subprocess
+
+import numpy as np
+import pytest
+
+import granudamp as gd
+from conftest import solver_path
+
+
+def ramped_sine(t, a, f, ramp_cycles):
+    """d^2/dt^2 of -(a/w^2) R(t) sin(w t), the built-in excitation (quintic ramp R)."""
+    w = 2 * np.pi * f
+    tr = ramp_cycles / f
+    tau = np.clip(t / tr, 0, 1)
+    R = tau**3 * (10 - 15 * tau + 6 * tau**2)
+    R1 = 30 * tau**2 * (1 - tau) ** 2 / tr
+    R2 = 60 * tau * (1 - tau) * (1 - 2 * tau) / tr**2
+    return -(a / w**2) * (R2 * np.sin(w * t) + 2 * R1 * w * np.cos(w * t) - R * w**2 * np.sin(w * t))
+
+
+def write_csv(path, t, a, header=True, sep=","):
+    lines = (["time [s]" + sep + "acceleration [m/s^2]"] if header else []) + [
+        f"{ti:.12g}{sep}{ai:.17g}" for ti, ai in zip(t, a)]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def pair(tmp_path, cfg, seconds, rate=20000.0):
+    """The case with the built-in sine, and the same case driven by its CSV."""
+    t = np.arange(0, seconds + 1e-12, 1 / rate)
+    a = ramped_sine(t, cfg.excitation.acceleration, cfg.excitation.frequency,
+                    cfg.excitation.ramp_cycles)
+    sig = cfg.copy()
+    sig.excitation.signal_file = str(write_csv(tmp_path / "a.csv", t, a))
+    return cfg, sig
+
+
+def small(total_mass, drive="base", **changes):
+    cfg = gd.default_config(total_mass=total_mass)
+    cfg.excitation.drive = drive
+    cfg.excitation.frequency = 30.0
+    cfg.excitation.acceleration = 12.0 if drive == "container" else 2.0
+    cfg.excitation.ramp_cycles = 1.0
+    cfg.run.cycles = 4
+    cfg.run.settle_time = 0.02
+    for k, v in changes.items():
+        cfg.set(k, v)
+    return cfg
+
+
+def test_a_csv_sine_drives_the_same_motion_as_the_built_in_sine(tmp_path):
+    cfg, sig = pair(tmp_path, small(0.0, **{"primary.damping": 377.0}), 0.2)
+    a, b = gd.simulate(cfg, progress=False), gd.simulate(sig, progress=False)
+    x_a, x_b = a.x_m - a.x_b, b.x_m - b.x_b
+    assert np.abs(x_a - x_b).max() < 1e-6 * np.abs(x_a).max()
+    np.testing.assert_allclose(b.xdd_m, a.xdd_m, atol=1e-5 * np.abs(a.xdd_m).max())
+    np.testing.assert_allclose(b.xdd_b, a.xdd_b, atol=1e-5 * np.abs(a.xdd_b).max())  # ramp kink
+    assert np.all(b.x_b == 0)                 # only the acceleration is known
+    ga, gb = gd.analyze(a, cycles=3), gd.analyze(b, cycles=3)
+    assert gb.X == pytest.approx(ga.X, rel=1e-6)
+    assert gb.xi == pytest.approx(ga.xi, rel=1e-4)
+
+
+@pytest.mark.parametrize("drive", ["base", "container"])
+def test_with_granules_the_csv_and_the_sine_dissipate_alike(tmp_path, drive):
+    cfg, sig = pair(tmp_path, small(0.5, drive), 0.2)
+    a, b = gd.simulate(cfg, progress=False), gd.simulate(sig, progress=False)
+    # the trajectories part slowly (the friction caps and the chaos of the bed)
+    assert b.energy["dissipated"][-1] == pytest.approx(a.energy["dissipated"][-1], rel=0.01)
+    # the bed moves alike: positions relative to the driven part
+    rel_a = (a.z_h - (a.x_m if drive == "container" else a.x_b)[:, None])[-1]
+    assert np.abs(b.z_h[-1] - rel_a).max() < 1e-3 * cfg.granules.radius
+    if drive == "container":
+        da, db = gd.analyze(a, cycles=2), gd.analyze(b, cycles=2)
+        assert db.m_eff == pytest.approx(da.m_eff, rel=0.01, abs=1e-3 * da.total_mass)
+        assert db.A_c == pytest.approx(12.0, rel=1e-4)
+
+
+@pytest.mark.parametrize("drive", ["base", "container"])
+def test_the_driven_frames_ledger_closes(tmp_path, drive):
+    """In the driven part's frame the work input is that of the pseudo-forces -m a(t).
+    Frictionless granules that strike the walls: the ledger closes as the lab frame's
+    does, at RK4's O(dt^2) through the corners of impacts (measured: the same closure,
+    2e-5 base and 2.5e-4 container at the default step, both falling 4x a halving)."""
+    _, sig = pair(tmp_path, small(1.0, drive, **{"contact.mu_wall": 0.0,
+                                                 "contact.mu_granule": 0.0,
+                                                 "container.width": 0.2005}), 0.2)
+    closure = []
+    for k in (1, 2):
+        cfg = sig.copy()
+        cfg.run.dt = cfg.validate()["dt"] / k
+        r = gd.simulate(cfg, progress=False)
+        e = r.energy
+        assert e["normal_wall"][-1] > 1e-3 * e["input"][-1] > 0     # the walls are struck
+        closure.append(np.abs(r.energy_residual()).max() / e["dissipated"][-1])
+    assert closure[0] < 5e-4
+    assert closure[1] < closure[0] / 3
+
+
+def test_the_reconstruction_adds_nothing_above_the_signal_band(tmp_path):
+    """A 30 Hz sine sampled 12 times a period: between samples the kernel's a(t) is the
+    band-limited sine (Lanczos), not a polyline with harmonics at 11 and 13 f."""
+    f = 30.0
+    t = np.arange(0, 0.5, 1 / (12 * f))
+    cfg = small(0.0, **{"primary.damping": 377.0, "run.cycles": 10})
+    cfg.excitation.signal_file = str(write_csv(tmp_path / "s.csv", t, np.sin(2 * np.pi * f * t),
+                                               header=False, sep=" "))
+    res = gd.simulate(cfg, progress=False)
+    keep = (res.t > 0.05) & (res.t < 0.3)
+    tt, a = res.t[keep], res.xdd_b[keep]
+    exact = np.sin(2 * np.pi * f * tt)
+    assert np.abs(a - exact).max() < 2e-3
+    linear = np.interp(tt, t, np.sin(2 * np.pi * f * t))
+    assert np.abs(linear - exact).max() > 10 * np.abs(a - exact).max()
+
+
+@pytest.mark.parametrize("content, problem", [
+    ("t,a\n0,1\n0.001,abc\n", "line 3: 'abc' is not a number"),
+    ("0 1\n0.001 2\n0.001 3\n", "line 3: time 0.001 s is not after"),
+    ("0 1\n0.001 nan\n", "line 2: the acceleration is not a finite number"),
+    ("0 1\n0.001 2 3\n", "line 2 has 3 cells"),
+    ("0 1\n0.001 2\n0.0035 1\n0.004 0\n", "not uniform"),
+    ("0 1\n0.001 2\n", "holds 0.001 s of signal, the run needs"),
+])
+def test_a_bad_signal_file_is_one_sentence_naming_file_and_line(tmp_path, content, problem):
+    path = tmp_path / "bad.csv"
+    path.write_text(content)
+    cfg = small(0.0)
+    cfg.excitation.signal_file = str(path)
+    with pytest.raises(gd.ConfigError) as exc:
+        cfg.validate()
+    msg = str(exc.value)
+    assert str(path) in msg and problem in msg, msg
+    nml = cfg.to_namelist(tmp_path / "c.nml")
+    proc = subprocess.run([solver_path(), str(nml), str(tmp_path / "o.h5")], capture_output=True,
+                          text=True)
+    assert proc.returncode == 2 and problem in proc.stderr and len(proc.stderr.splitlines()) == 1
+
+
+def test_a_missing_signal_file_is_named(tmp_path):
+    cfg = small(0.0)
+    cfg.excitation.signal_file = str(tmp_path / "nowhere.csv")
+    with pytest.raises(gd.ConfigError, match="nowhere.csv' cannot be opened"):
+        cfg.validate()
+
+
+def test_windows_line_ends_and_a_header_read_alike(tmp_path):
+    t = np.arange(0, 0.3, 1e-4)
+    a = np.sin(2 * np.pi * 30 * t)
+    p1 = write_csv(tmp_path / "unix.csv", t, a, header=False, sep=" ")
+    p2 = tmp_path / "dos.csv"
+    p2.write_bytes(("t;a\r\n" + "".join(f"{x:.12g};{y:.17g}\r\n" for x, y in zip(t, a))).encode())
+    out = []
+    for p in (p1, p2):
+        cfg = small(0.0, **{"run.cycles": 3})
+        cfg.excitation.signal_file = str(p)
+        out.append(gd.simulate(cfg, progress=False).xdd_b)
+    np.testing.assert_array_equal(out[0], out[1])
