@@ -4,11 +4,13 @@ The bed of validation/lammps (162 cylinders, container driven horizontally at
 27 Hz, 500 um, mu = 0.3, friction_law 'linear_history' = LAMMPS's law) from
 one seeded state, one ramp cycle, then `--cycles` cycles.  For dt = T/N, N in
 `--steps` (per cycle), each code reports the work put into the bed over the
-cycles after the ramp (granudamp: its ledger; LAMMPS: the pseudo-force's work)
-and its wall time on one core.  A code's *needed* step is the coarsest whose
-work is within 1 % of that code's own finest step (its small-step limit).  Over
-two or three cycles the bed is still on one trajectory for steps this small, so
-this is a deterministic measure of integration error, not of statistics.
+cycles after the ramp (granudamp: its ledger, corrected to the container's
+frame; LAMMPS: the pseudo-force's work) and its wall time on one core.  A
+code's *needed* step is the coarsest from which every finer step's work is
+within 1 % of that code's own finest step (its small-step limit).  Over two
+cycles the bed is still close to one trajectory for steps this small, so this
+measures integration error rather than statistics (the finest steps of the two
+codes, from the same state, agree to the chaos of the bed: printed).
 
 Printed: the convergence table, then wall time per simulated second of each
 code at its needed step (median of `--repeat` timings) and the ratio; and, as
@@ -28,11 +30,9 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
-
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "validation" / "lammps"))
-from compare_lammps import FREQUENCY, bed_case, seeded_state  # noqa: E402
+from compare_lammps import FREQUENCY, bed_case, container_frame_work, seeded_state  # noqa: E402
 from lammps_bed import lammps_executable, read_cycle_energy, run_lammps, write_lammps_case  # noqa: E402
 
 import granudamp as gd  # noqa: E402
@@ -52,9 +52,7 @@ def granudamp_run(n_steps, cycles, state):
     t0 = time.perf_counter()
     res = gd.simulate(cfg, state, progress=False)
     wall = time.perf_counter() - t0
-    T = 1.0 / FREQUENCY
-    e = np.interp([T, (cycles + 1) * T], res.t, res.energy["input"])
-    return float(e[1] - e[0]), wall, int(res.info["nsteps"])
+    return float(container_frame_work(res)[1:].sum()), wall, int(res.info["nsteps"])
 
 
 def lammps_run(n_steps, cycles, state):

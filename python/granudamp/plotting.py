@@ -213,24 +213,32 @@ def _drive_figures(s, d: Path) -> list[Path]:
     plt = _plt()
     paths = []
     masses = sorted(set(np.round(s["total_mass"], 9)))
+    freqs = sorted(set(np.round(s["frequency"], 6)))
+    curves = [(m, f) for m in masses for f in freqs]
     for key, ylabel, stem, title in (
             ("m_eff_ratio", "effective mass ratio m_eff / m [-]", "m_eff_ratio",
              "Effective mass of the damper on its own"),
             ("E_d_normalized", "E_d / (m X_c^2 w^2) [-]", "E_d_normalized",
              "Energy dissipated per cycle, normalised")):
         fig, ax = plt.subplots(figsize=(6.5, 4.5))
-        for k, m in enumerate(masses):
-            idx = np.flatnonzero(np.isclose(s["total_mass"], m))
+        for k, (m, f) in enumerate(curves):
+            idx = np.flatnonzero(np.isclose(s["total_mass"], m) & np.isclose(s["frequency"], f))
+            if not idx.size:
+                continue
             idx = idx[np.argsort(s["acceleration"][idx])]
+            label = ", ".join(([f"m = {m:.3g} kg"] if len(masses) > 1 else []) +
+                              ([f"{f:g} Hz"] if len(freqs) > 1 else [])) or f"m = {m:.3g} kg"
             ax.errorbar(s["acceleration"][idx], s[key][idx], yerr=2 * _err(s, key, idx),
-                        fmt="o-", capsize=3, color=f"C{k}", label=f"m = {m:.3g} kg")
+                        fmt="o-", ms=4, capsize=3, color=f"C{k % 10}", label=label)
             _mark_unsteady(ax, s["acceleration"][idx], s[key][idx], s["steady"][idx])
         if key == "m_eff_ratio":
             ax.axhline(1.0, ls=":", color="0.5", lw=0.8, label="granules locked to the container")
-        freqs = sorted(set(np.round(s["frequency"], 6)))
+        if s["acceleration"].min() > 0 and s["acceleration"].max() > 5 * s["acceleration"].min():
+            ax.set_xscale("log")
+        what = f"m = {masses[0]:.3g} kg" if len(masses) == 1 else \
+            f"{', '.join(f'{f:g}' for f in freqs)} Hz"
         ax.set(xlabel="container acceleration amplitude a_c [m/s^2]", ylabel=ylabel,
-               title=f"{title} ({', '.join(f'{f:g}' for f in freqs)} Hz)\n"
-                     "(error bars: 2 standard errors)")
+               title=f"{title} ({what})\n(error bars: 2 standard errors)")
         ax.legend(fontsize=8)
         paths += _save(fig, d, stem)
         plt.close(fig)
