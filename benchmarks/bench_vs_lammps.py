@@ -7,10 +7,9 @@ one seeded state, one ramp cycle, then `--cycles` cycles.  For dt = T/N, N in
 cycles after the ramp (granudamp: its ledger, corrected to the container's
 frame; LAMMPS: the pseudo-force's work) and its wall time on one core.  A
 code's *needed* step is the coarsest from which every finer step's work is
-within 1 % of that code's own finest step (its small-step limit).  Over two
-cycles the bed is still close to one trajectory for steps this small, so this
-measures integration error rather than statistics (the finest steps of the two
-codes, from the same state, agree to the chaos of the bed: printed).
+within 1 % of that code's own finest step (its small-step limit), or within
+twice the spread of its three finest steps where the bed's chaos parts even
+those by more (printed): no step can be asked to beat the chaos.
 
 Printed: the convergence table, then wall time per simulated second of each
 code at its needed step (median of `--repeat` timings) and the ratio; and, as
@@ -29,6 +28,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "validation" / "lammps"))
@@ -88,17 +89,24 @@ def main() -> int:
     print("\n| code | dt [us] | work over the cycles after the ramp [mJ] | "
           "off its finest step | us per step |")
     print("|---|---|---|---|---|")
-    needed = {}
+    needed, bands = {}, {}
     for code in ("granudamp", "LAMMPS"):
         ref = rows[code, steps[-1]][0]
+        # the bed is chaotic: even steps far below any integration error part its
+        # trajectories by a little; the spread of the three finest steps measures that,
+        # and a step is good when it is within 1 % or within twice that spread
+        fine = np.array([rows[code, m][0] for m in steps[-3:]]) / ref
+        bands[code] = max(TOLERANCE, 2 * float(np.std(fine, ddof=1)))
         for n in steps:
             e, per = rows[code, n]
             off = e / ref - 1
-            if code not in needed and abs(off) <= TOLERANCE and all(
-                    abs(rows[code, m][0] / ref - 1) <= TOLERANCE for m in steps if m >= n):
+            if code not in needed and all(abs(rows[code, m][0] / ref - 1) <= bands[code]
+                                          for m in steps if m >= n):
                 needed[code] = n
             print(f"| {code} | {1e6 / FREQUENCY / n:.3f} | {1e3 * e:.4f} | {100 * off:+.2f} % "
                   f"| {1e6 * per:.1f} |")
+        print(f"  {code}: the three finest steps spread {50 * bands[code]:.2f} % (one standard "
+              f"deviation); tolerance {100 * bands[code]:.2f} %")
     # timing at the needed steps, median of repeats; wall time per simulated second
     per_second = {}
     for code, run in (("granudamp", granudamp_run), ("LAMMPS", lammps_run)):
@@ -109,7 +117,7 @@ def main() -> int:
             walls.append(wall / nsteps)
         per_second[code] = statistics.median(walls) * n * FREQUENCY
         print(f"\n{code}: needs dt = T/{n} = {1e6 / FREQUENCY / n:.3f} us for the work within "
-              f"{100 * TOLERANCE:g} % of its finest step; {statistics.median(walls) * 1e6:.1f} us "
+              f"{100 * bands[code]:.2f} % of its finest step; {statistics.median(walls) * 1e6:.1f} us "
               f"per step (median of {args.repeat}) = {per_second[code]:.1f} s of wall time per "
               "simulated second on one core")
     ratio = per_second["LAMMPS"] / per_second["granudamp"]

@@ -93,7 +93,7 @@ def run_step(text: str, state_arrays, precision, max_cycles) -> dict:
     y, pairs, npairs = res.final_state.pack(res.info)
     whole = int(np.floor(res.t[-1] * res.info["frequency"] * (1 + 1e-12)))
     return {"analysis": {k: float(getattr(a, k)) for k in KEPT_SCALARS} | {
-                "steady": bool(a.steady), "frequency": float(res.info["frequency"])},
+                "steady": bool(a.steady), "frequency": float(cfg.excitation.frequency)},
             "precision_reached": bool(res.precision_reached),
             "state": (y, np.asarray(pairs)[:, :int(npairs)].copy()),
             "namelist": res.namelist, "cycles_run": whole,

@@ -314,7 +314,9 @@ def frf_figure(path, directory, overlay=None) -> list[Path]:
         raise ValueError(f"{path} has no finished frequency steps to plot")
     p, a = res.base.primary, res.base.excitation.acceleration
     f_all = np.asarray(s["frequency"])
-    grid = np.linspace(f_all.min(), f_all.max(), 800)
+    if overlay is not None:
+        f_all = np.concatenate([f_all, load_frf(overlay).summary["frequency"]])
+    grid = np.linspace(f_all.min(), f_all.max(), 1600)
     fig, ax = plt.subplots(figsize=(7, 4.8))
     ax.plot(grid, 1e6 * closed_form_amplitude(p.mass, p.stiffness, p.damping, a, grid), ":",
             color="0.4", lw=1, label="no granules (closed form)")
@@ -324,14 +326,15 @@ def frf_figure(path, directory, overlay=None) -> list[Path]:
         ax.plot(grid, 1e6 * rigid, "--", color=f"C{k}", lw=0.8,
                 label=f"{m:.3g} kg as a rigid mass (closed form)")
         peak = []
-        for way, fmt in (("up", "o-"), ("down", "s--"), ("predicted", "x")):
+        for way, fmt, fill in (("up", "o-", None), ("down", "s--", "none"),
+                               ("predicted", "x", None)):
             idx = np.flatnonzero(np.isclose(s["total_mass"], m) & (ways == way))
             if not idx.size:
                 continue
             idx = idx[np.argsort(s["frequency"][idx])]
             what = "predicted from the map" if way == "predicted" else f"stepped {way}"
             ax.errorbar(s["frequency"][idx], 1e6 * s["X"][idx], yerr=2e6 * s["X_error"][idx],
-                        fmt=fmt, ms=4, capsize=2, color=f"C{k}",
+                        fmt=fmt, ms=5, capsize=2, color=f"C{k}", mfc=fill,
                         label=f"{m:.3g} kg granules, {what}")
             peak.append(float(np.max(s["X"][idx])))
         if peak:
@@ -343,6 +346,7 @@ def frf_figure(path, directory, overlay=None) -> list[Path]:
         order = np.argsort(ps["frequency"])
         ax.plot(ps["frequency"][order], 1e6 * ps["X"][order], "x", color="k", ms=5,
                 label="predicted from the damper map (harmonic balance)")
+    ax.set_yscale("log")
     ax.set(xlabel="frequency [Hz]", ylabel="X, amplitude of x_m - x_b [um]",
            title="Stepped-sine response (error bars: 2 standard errors)\n" + "; ".join(titles))
     ax.title.set_fontsize(9)

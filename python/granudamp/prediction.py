@@ -15,8 +15,9 @@ of A (M~ interpolated linearly in A and f), and reports every root, so a
 response that jumps (several amplitudes at one frequency) shows all of them.
 
 Errors: the map's standard errors of m_eff and c_eff are propagated by Monte
-Carlo (maps perturbed within their errors, the roots found again); X_error is
-the scatter of the matching root.  The damper's harmonics and its dependence on
+Carlo (maps perturbed within their errors, the roots found again); X_error,
+m_eq_error and xi_error are the scatter of the matching root.  The reported
+m_eq is Re M~ and xi = (C + c_eff)/(2 sqrt((M + m_eq) K)) at the solution.  The damper's harmonics and its dependence on
 the history of the motion are outside this description: the comparison with a
 direct stepped sine (granudamp frf) says how much that matters.
 """
@@ -123,7 +124,7 @@ def harmonic_balance(dmap: DamperMap, M, K, C, a_b, f, m_eff=None, c_eff=None):
     out = []
     for r in roots:
         X, _ = response(np.array(r))
-        out.append((r, complex(X), complex(dmap.apparent_mass(np.array(r), f))))
+        out.append((r, complex(X), complex(dmap.apparent_mass(np.array(r), f, m_eff, c_eff))))
     return out
 
 
@@ -155,6 +156,12 @@ def predict(map_path: str | Path, *, frequencies: Sequence[float], case=None,
         sols = harmonic_balance(dmap, p.mass, p.stiffness, p.damping, a_b, f)
         if not sols:
             unresolved.append(f)
+        w = 2 * np.pi * f
+
+        def eq(A, Mt):   # the equivalent added mass and damping ratio of a solution
+            m_eq = Mt.real
+            return m_eq, (p.damping - w * Mt.imag) / (2 * np.sqrt((p.mass + m_eq) * p.stiffness))
+
         spread = [[] for _ in sols]
         for _ in range(_MONTE_CARLO):
             m = dmap.grids["m_eff"] + rng.normal(size=dmap.grids["m_eff"].shape) * np.nan_to_num(
@@ -165,15 +172,14 @@ def predict(map_path: str | Path, *, frequencies: Sequence[float], case=None,
             for k, (A, X, _) in enumerate(sols):
                 if trial:
                     near = min(trial, key=lambda s: abs(s[0] - A))
-                    spread[k].append(abs(near[1]))
+                    spread[k].append((abs(near[1]), *eq(near[0], near[2])))
         for k, (A, X, Mt) in enumerate(sols):
-            w = 2 * np.pi * f
-            m_eq = Mt.real
-            xi = (p.damping - w * Mt.imag) / (2 * np.sqrt((p.mass + m_eq) * p.stiffness))
+            m_eq, xi = eq(A, Mt)
+            sd = np.std(np.array(spread[k]), axis=0) if len(spread[k]) > 1 else np.zeros(3)
             rows.append({"frequency": f, "total_mass": dmap.total_mass, "X": abs(X),
-                         "X_error": float(np.std(spread[k])) if len(spread[k]) > 1 else 0.0,
-                         "A_m": A, "m_eq": m_eq, "m_eq_error": float("nan"), "xi": xi,
-                         "xi_error": float("nan"), "steady": True, "precision_reached": True,
+                         "X_error": float(sd[0]), "A_m": A, "m_eq": m_eq,
+                         "m_eq_error": float(sd[1]), "xi": xi, "xi_error": float(sd[2]),
+                         "steady": True, "precision_reached": True,
                          "cycles_used": 0.0, "cycles_run": 0.0, "wall_time": 0.0,
                          "solution": k + 1, "solutions": len(sols)})
     out = Path(out)
