@@ -77,7 +77,9 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--masses", type=_values, nargs="+", default=None, metavar="M",
                    help="total granular masses [kg], e.g. --masses 1 2 3 or 1:7:0.5 (default 1..7)")
     s.add_argument("--accelerations", type=_values, nargs="+", default=None, metavar="A",
-                   help="base accelerations [m/s^2], values or START:STOP:STEP (default 1.0)")
+                   help="acceleration amplitudes of the driven part (base, or container with "
+                        "--set excitation.drive=container) [m/s^2], values or START:STOP:STEP "
+                        "(default 1.0)")
     s.add_argument("--frequencies", type=_values, nargs="+", default=None, metavar="F",
                    help="excitation frequencies [Hz], values or START:STOP:STEP; 0: natural "
                         "frequency with rigid granules (default: the case's)")

@@ -134,7 +134,7 @@ def sweep(case: str | Path | Config | None = None, *, masses: Sequence[float] = 
     """Run the grid masses x accelerations x frequencies on a case and keep it in `out`.
 
     case:        a namelist path or Config (default: the built-in ``paper_sweep.nml``)
-    masses:      total granular masses [kg]; accelerations: base accelerations [m/s^2];
+    masses:      total granular masses [kg]; accelerations: of the driven part [m/s^2];
     frequencies: excitation frequencies [Hz], 0 = the case's automatic choice
                  (default: the case's own frequency)
     overrides:   ``section.field=value`` strings (or a dict) applied to the case
