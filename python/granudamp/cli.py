@@ -1,4 +1,5 @@
-"""Command line: ``granudamp run | analyze | sweep | frf | predict | plot | cases``."""
+"""Command line: ``granudamp run | analyze | sweep | frf | predict | export | animate | plot |
+cases``."""
 
 from __future__ import annotations
 
@@ -49,7 +50,7 @@ def _precision(text: str) -> float:
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="granudamp", description="Granular damper simulation "
                                 "and analysis (SI units). Commands: run, analyze, sweep, frf, predict, "
-                                "plot.")
+                                "export, animate, plot.")
     sub = p.add_subparsers(dest="command", required=True)
 
     r = sub.add_parser("run", help="simulate one case and write its HDF5 result")
@@ -136,6 +137,20 @@ def _parser() -> argparse.ArgumentParser:
     pr.add_argument("--out", default="granudamp_prediction.h5", help="HDF5 prediction file")
     pr.add_argument("--figures", default=None, help="folder for frf.png of the prediction")
 
+    ex = sub.add_parser("export", help="a result file for viewers: XDMF (ParaView) or a LAMMPS "
+                        "dump (OVITO, VMD)")
+    ex.add_argument("file", help="HDF5 result with granule snapshots")
+    ex.add_argument("--format", choices=("xdmf", "lammps"), default="xdmf")
+    ex.add_argument("--out", default=None, help="output file (default: beside FILE, .xdmf or .dump)")
+
+    an = sub.add_parser("animate", help="an animation of the bed (mp4 with ffmpeg, else gif)")
+    an.add_argument("file", help="HDF5 result with granule snapshots")
+    an.add_argument("--out", default="bed.mp4", help="bed.mp4 or bed.gif (default bed.mp4)")
+    an.add_argument("--color", choices=("speed", "spin"), default="speed",
+                    help="colour the granules by speed or spin (default speed)")
+    an.add_argument("--fps", type=int, default=20)
+    an.add_argument("--max-frames", type=int, default=400)
+
     pl = sub.add_parser("plot", help="redraw the figures of a sweep, frf or prediction file")
     pl.add_argument("file")
     pl.add_argument("--figures", default="figures", help="output folder (default: figures)")
@@ -154,7 +169,8 @@ def main(argv=None) -> int:
 
     try:
         return {"run": _run, "analyze": _analyze, "sweep": _sweep, "frf": _frf,
-                "predict": _predict, "plot": _plot, "cases": _cases}[args.command](args)
+                "predict": _predict, "export": _export, "animate": _animate, "plot": _plot,
+                "cases": _cases}[args.command](args)
     except SimulationError as exc:        # the input was fine, the run failed (as the solver: 1)
         print(f"granudamp {args.command}: error: {exc}", file=sys.stderr)
         return 1
@@ -342,6 +358,21 @@ def frf_table(s, ways) -> str:
         len(h) for h in head]
     line = lambda cells: " | ".join(c.rjust(w) for c, w in zip(cells, widths))  # noqa: E731
     return "\n".join([line(head), "-" * len(line(head))] + [line(r) for r in rows])
+
+
+def _export(args) -> int:
+    from .export import export_lammps_dump, export_xdmf
+
+    write = export_xdmf if args.format == "xdmf" else export_lammps_dump
+    print(f"wrote {write(args.file, args.out)}")
+    return 0
+
+
+def _animate(args) -> int:
+    from .animate import animate
+
+    print(f"wrote {animate(args.file, args.out, color=args.color, fps=args.fps, max_frames=args.max_frames)}")
+    return 0
 
 
 def _plot(args) -> int:
