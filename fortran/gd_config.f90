@@ -39,6 +39,8 @@ module gd_config
     real(wp) :: youngs_modulus = 206.0e9_wp    !! [Pa]
     real(wp) :: poisson_ratio = 0.3_wp         !! [-]
     integer :: columns = 20                    !! q, granules per row [-]
+    character(len=name_len) :: layout = 'grid'  !! starting bed: 'grid' | 'hex' | 'random'
+    integer :: seed = 1                        !! seed of the 'random' layout [-]
     ! &contact
     character(len=name_len) :: damping_law = 'linear'   !! 'linear' | 'hertz'
     real(wp) :: c_wall = -1.0_wp               !! linear law [N s/m]; < 0: from restitution_wall
@@ -308,15 +310,17 @@ contains
     type(error_t), intent(inout) :: err
     character(len=*), intent(in), optional :: lines(:)   !! read from these
     integer, intent(in), optional :: unit                !! or write to this unit
-    integer :: number, columns
+    integer :: number, columns, seed
+    character(len=name_len) :: layout
     real(wp) :: total_mass, radius, length, density, youngs_modulus, poisson_ratio
     integer :: ios
     character(len=msg_len) :: iomsg
     namelist /granules/ number, total_mass, radius, length, density, youngs_modulus, &
-      poisson_ratio, columns
+      poisson_ratio, columns, layout, seed
     number = cfg%number; total_mass = cfg%total_mass; radius = cfg%radius
     length = cfg%length; density = cfg%density; youngs_modulus = cfg%youngs_modulus
     poisson_ratio = cfg%poisson_ratio; columns = cfg%columns
+    layout = cfg%layout; seed = cfg%seed
     iomsg = ''
     if (present(unit)) then
       write (unit, nml=granules)
@@ -324,10 +328,11 @@ contains
     end if
     read (lines, nml=granules, iostat=ios, iomsg=iomsg)
     call nml_status('granules', 'number, total_mass, radius, length, density, '// &
-      'youngs_modulus, poisson_ratio, columns', ios, iomsg, err)
+      'youngs_modulus, poisson_ratio, columns, layout, seed', ios, iomsg, err)
     cfg%number = number; cfg%total_mass = total_mass; cfg%radius = radius
     cfg%length = length; cfg%density = density; cfg%youngs_modulus = youngs_modulus
     cfg%poisson_ratio = poisson_ratio; cfg%columns = columns
+    cfg%layout = lower(layout); cfg%seed = seed
   end subroutine group_granules
 
   subroutine group_contact(cfg, err, lines, unit)

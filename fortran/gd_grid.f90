@@ -1,8 +1,10 @@
-!> The starting bed: the paper's square grid (MODEL.md Sect. 1).
+!> The starting bed: the paper's square grid (MODEL.md Sect. 1), a hexagonal packing,
+!! or granules placed at random without overlap (a seed makes it repeatable).
 module gd_grid
-  use gd_kinds, only: wp
-  use gd_errors, only: error_t
-  use gd_params, only: model_t
+  use gd_kinds, only: wp, i8
+  use gd_errors, only: error_t, set_error, GD_BAD_INPUT
+  use gd_config, only: int_str
+  use gd_params, only: model_t, LAYOUT_HEX, LAYOUT_RANDOM, hex_odd_count
   use gd_neighbours, only: rebuild_pairs
   implicit none
   private
@@ -22,6 +24,7 @@ contains
     integer, intent(out) :: np
     type(error_t), intent(inout) :: err
     integer :: k, i, j, n
+    integer(i8) :: state              !! the random layout's generator
     real(wp) :: x0, y0
     n = m%n
     y = 0.0_wp
@@ -34,11 +37,19 @@ contains
     else
       x0 = x0 + m%x_rest
     end if
-    do k = 1, n
-      i = (k - 1)/m%q + 1; j = mod(k - 1, m%q) + 1
-      y(m%s%z_h + k) = x0 + m%r + 2.0_wp*m%r*(j - 1)
-      y(m%s%z_v + k) = y0 + m%r + 2.0_wp*m%r*(i - 1)
-    end do
+    select case (m%layout)
+    case (LAYOUT_HEX)
+      call hexagonal()
+    case (LAYOUT_RANDOM)
+      call random_bed()
+      if (err%code /= 0) return
+    case default
+      do k = 1, n
+        i = (k - 1)/m%q + 1; j = mod(k - 1, m%q) + 1
+        y(m%s%z_h + k) = x0 + m%r + 2.0_wp*m%r*(j - 1)
+        y(m%s%z_v + k) = y0 + m%r + 2.0_wp*m%r*(i - 1)
+      end do
+    end select
     np = 0
     if (m%general) then
       call rebuild_pairs(m, y, pairs, np, err)
@@ -50,6 +61,85 @@ contains
       end do
     end if
   contains
+    !> Rows sqrt(3) r apart, every other one shifted by r, the packing centred.
+    subroutine hexagonal()
+      integer :: row, placed, in_row, q_odd
+      real(wp) :: shift, span, start
+      q_odd = hex_odd_count(m%q, m%width, m%r)
+      span = 2.0_wp*m%r*m%q + merge(m%r, 0.0_wp, q_odd == m%q)   ! both kinds of row
+      start = merge(0.0_wp, m%x_rest, m%vertical) + 0.5_wp*(m%width - span)
+      placed = 0; row = 0
+      do while (placed < n)
+        in_row = min(merge(m%q, q_odd, mod(row, 2) == 0), n - placed)
+        shift = merge(0.0_wp, m%r, mod(row, 2) == 0)
+        do j = 1, in_row
+          k = placed + j
+          y(m%s%z_h + k) = start + shift + m%r + 2.0_wp*m%r*(j - 1)
+          y(m%s%z_v + k) = y0 + m%r + sqrt(3.0_wp)*m%r*row
+        end do
+        placed = placed + in_row; row = row + 1
+      end do
+    end subroutine hexagonal
+
+    !> Random sequential addition in the box [0, width] x [0, bed_height] (xorshift64
+    !! from granules.seed, so both front doors and every compiler place the same bed);
+    !! overlaps are checked against the granules already placed through bins of 2r.
+    subroutine random_bed()
+      integer :: nbx, nby, bx, by, cx, cy, tries, other
+      integer, allocatable :: head(:, :), next(:)
+      real(wp), allocatable :: px(:), py(:)
+      real(wp) :: u, v, x_wall
+      logical :: free
+      state = ieor(int(m%seed, i8), 88172645463325252_i8)
+      if (state == 0) state = 88172645463325252_i8
+      x_wall = merge(0.0_wp, m%x_rest, m%vertical)     ! the container's left wall
+      nbx = max(1, int(m%width/(2.0_wp*m%r))); nby = max(1, int(m%bed_height/(2.0_wp*m%r)))
+      allocate (head(nbx, nby), next(n), px(n), py(n))
+      head = 0; next = 0
+      do k = 1, n
+        do tries = 1, 100000
+          u = m%r + (m%width - 2.0_wp*m%r)*uniform()
+          v = m%r + max(m%bed_height - 2.0_wp*m%r, 0.0_wp)*uniform()
+          bx = bin(u, m%width, nbx); by = bin(v, m%bed_height, nby)
+          free = .true.
+          do cx = max(1, bx - 1), min(nbx, bx + 1)
+            do cy = max(1, by - 1), min(nby, by + 1)
+              other = head(cx, cy)
+              do while (other > 0 .and. free)
+                free = (u - px(other))**2 + (v - py(other))**2 >= 4.0_wp*m%r**2
+                other = next(other)
+              end do
+            end do
+          end do
+          if (free) exit
+        end do
+        if (.not. free) then
+          call set_error(err, GD_BAD_INPUT, 'granules.layout = ''random'': granule '// &
+            int_str(k)//' of '//int_str(n)//' found no free place; use fewer granules or a'// &
+            ' wider container')
+          return
+        end if
+        px(k) = u; py(k) = v
+        next(k) = head(bx, by); head(bx, by) = k
+      end do
+      y(m%s%z_h + 1:m%s%z_h + n) = x_wall + px
+      y(m%s%z_v + 1:m%s%z_v + n) = y0 + py
+    end subroutine random_bed
+
+    pure integer function bin(v, extent, nb)
+      real(wp), intent(in) :: v, extent
+      integer, intent(in) :: nb
+      bin = min(nb, max(1, int(v/extent*nb) + 1))
+    end function bin
+
+    !> xorshift64 (Marsaglia 13, 7, 17): a uniform number in [0, 1) from the top 53 bits
+    real(wp) function uniform()
+      state = ieor(state, ishft(state, 13))
+      state = ieor(state, ishft(state, -7))
+      state = ieor(state, ishft(state, 17))
+      uniform = real(ishft(state, -11), wp)*2.0_wp**(-53)
+    end function uniform
+
     subroutine add(a, b)
       integer, intent(in) :: a, b
       np = np + 1

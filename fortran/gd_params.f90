@@ -13,13 +13,18 @@ module gd_params
     FRICTION_HISTORY, FRICTION_LINEAR_HISTORY, has_history
   implicit none
   private
-  public :: model_t, build_model, state_size, model_info, plan_text
+  public :: model_t, build_model, state_size, model_info, plan_text, hex_odd_count
   public :: info_names, info_units, n_info, n_series, n_energy
-  public :: DRIVE_BASE, DRIVE_CONTAINER
+  public :: DRIVE_BASE, DRIVE_CONTAINER, LAYOUT_GRID, LAYOUT_HEX, LAYOUT_RANDOM
 
   !> What moves by prescription: the base under the primary (paper Eq. 1), or the
   !! container itself (the damper on its own, MODEL.md Sect. 7)
   integer, parameter :: DRIVE_BASE = 1, DRIVE_CONTAINER = 2
+  !> The starting bed (gd_grid): the paper's square grid, a hexagonal packing, or
+  !! granules placed at random (no overlap) with a seed
+  integer, parameter :: LAYOUT_GRID = 1, LAYOUT_HEX = 2, LAYOUT_RANDOM = 3
+  !> packing fraction of the box a 'random' layout fills [-]
+  real(wp), parameter :: random_fill = 0.35_wp
 
   integer, parameter :: n_series = 11   !! columns of a sample (gd_sample names them)
   integer, parameter :: n_energy = 14   !! energy entries of a sample
@@ -49,6 +54,8 @@ module gd_params
     real(wp) :: lid = 0.0_wp            !! lid height [m] (only when has_lid)
     logical :: has_lid = .false.
     integer :: n = 0, q = 1, rows = 0   !! granules, columns, rows
+    integer :: layout = LAYOUT_GRID, seed = 1
+    real(wp) :: bed_height = 0.0_wp     !! height of the starting bed [m]
     real(wp) :: r, m_p, I_p, g          !! [m], [kg], [kg m^2], [m/s^2]
     type(contact_t) :: wall, gran
     logical :: general = .false.        !! topology: all pairs (Verlet list) or lattice
@@ -196,19 +203,42 @@ contains
     end if
     m%n = nint(n_real)
     m%q = cfg%columns
-    m%rows = (m%n + m%q - 1)/m%q
+    m%seed = cfg%seed
+    select case (cfg%layout)
+    case ('grid'); m%layout = LAYOUT_GRID
+    case ('hex'); m%layout = LAYOUT_HEX
+    case ('random'); m%layout = LAYOUT_RANDOM
+    case default
+      call bad('granules.layout = '''//trim(cfg%layout)//''' is not allowed: it must be'// &
+        ' ''grid'' (the paper''s), ''hex'' or ''random'' (with granules.seed)')
+    end select
     if (m%n > 0 .and. cfg%width < 2.0_wp*cfg%radius*min(m%q, m%n)) call bad( &
       'container.width = '//real_str(cfg%width)//' m is not allowed: '// &
       int_str(min(m%q, m%n))//' columns of radius '//real_str(cfg%radius)// &
       ' m need width >= 2*radius*columns = '//real_str(2.0_wp*cfg%radius*min(m%q, m%n))//' m')
+    if (err%code /= 0) return
+    select case (m%layout)
+    case (LAYOUT_HEX)                    ! rows of q and (offset by r) q or q - 1
+      m%rows = hex_rows(m%n, m%q, hex_odd_count(m%q, cfg%width, cfg%radius))
+      m%bed_height = 2.0_wp*cfg%radius + max(m%rows - 1, 0)*sqrt(3.0_wp)*cfg%radius
+    case (LAYOUT_RANDOM)                 ! a box of the width filled to random_fill
+      m%bed_height = max(2.0_wp*cfg%radius, m%n*pi*cfg%radius**2/(random_fill*cfg%width))
+      m%rows = max(1, ceiling(m%bed_height/(2.0_wp*cfg%radius)))
+    case default
+      m%rows = (m%n + m%q - 1)/m%q
+      m%bed_height = 2.0_wp*cfg%radius*m%rows
+    end select
     m%has_lid = cfg%lid_height > 0.0_wp
     if (m%has_lid) then
       m%lid = cfg%lid_height
-      if (m%n > 0 .and. m%lid < 2.0_wp*m%r*m%rows) call bad('container.lid_height = '// &
-        real_str(m%lid)//' m is not allowed: '//int_str(m%rows)// &
-        ' rows need lid_height >= 2*radius*rows = '//real_str(2.0_wp*m%r*m%rows)// &
-        ' m (or <= 0 for an open top)')
+      if (m%n > 0 .and. m%lid < m%bed_height) call bad('container.lid_height = '// &
+        real_str(m%lid)//' m is not allowed: the starting bed ('//trim(cfg%layout)//', '// &
+        int_str(m%rows)//' rows) is '//real_str(m%bed_height)// &
+        ' m high; use lid_height >= that (or <= 0 for an open top)')
     end if
+    if (cfg%topology == 'lattice' .and. m%layout /= LAYOUT_GRID) call bad( &
+      'granules.layout = '''//trim(cfg%layout)//''' is not allowed with run.topology ='// &
+      ' ''lattice'' (grid neighbours): use layout = ''grid'' or topology = ''general''')
     if (err%code /= 0) return
 
     ! pair list: lattice = the grid neighbours for good; general = a Verlet list
@@ -443,6 +473,25 @@ contains
         ' is not allowed: it must be in (0, 1]')
     end subroutine restitution
   end subroutine build_model
+
+  !> Granules in an offset row of a hexagonal packing: q if q of them fit shifted by r.
+  pure integer function hex_odd_count(q, width, r) result(k)
+    integer, intent(in) :: q
+    real(wp), intent(in) :: width, r
+    k = q
+    if (width < 2.0_wp*r*q + r) k = max(q - 1, 1)
+  end function hex_odd_count
+
+  !> Rows of a hexagonal packing of n granules, q in even rows and q_odd in odd ones.
+  pure integer function hex_rows(n, q, q_odd) result(rows)
+    integer, intent(in) :: n, q, q_odd
+    integer :: left
+    rows = 0; left = n
+    do while (left > 0)
+      left = left - merge(q, q_odd, mod(rows, 2) == 0)
+      rows = rows + 1
+    end do
+  end function hex_rows
 
   !> Hertz contact time at impact speed v: t_c = s_c*(m_eff/k)^0.4*v^-0.2, undamped
   !! (s_c = 3.2181 from `collision`; = 2.87*(m^2/(R E^2 v))^(1/5) for k = 4/3 E sqrt(R)).

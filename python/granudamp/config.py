@@ -83,7 +83,8 @@ class Container(_Group):
 
 @dataclass
 class Granules(_Group):
-    """Identical solid cylinders, axis along z, on the paper's square grid."""
+    """Identical solid cylinders, axis along z, starting on the paper's square grid (or
+    another layout)."""
 
     number: int = _f(-1, "-", "n; < 0: round(total_mass/m_p)")
     total_mass: float = _f(5.0, "kg", "m, total granular mass (used when number < 0)")
@@ -93,6 +94,10 @@ class Granules(_Group):
     youngs_modulus: float = _f(206e9, "Pa", "E of the granules")
     poisson_ratio: float = _f(0.3, "-", "nu of the granules")
     columns: int = _f(20, "-", "q, granules per row; rows fill from the bottom")
+    layout: str = _f("grid", "-", "starting bed: 'grid' (the paper's square grid), 'hex' "
+                     "(rows sqrt(3) r apart, every other one shifted by r) or 'random' (no "
+                     "overlap, a box filled to 35 %, from seed); settling makes each a bed")
+    seed: int = _f(1, "-", "seed of layout = 'random' (the same seed, the same bed)")
 
 
 @dataclass

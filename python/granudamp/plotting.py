@@ -354,3 +354,34 @@ def frf_figure(path, directory, overlay=None) -> list[Path]:
     paths = _save(fig, d, "frf")
     plt.close(fig)
     return paths
+
+
+def beds_figure(beds, path, titles=None) -> list[Path]:
+    """Beds side by side, to scale: `beds` a list of (Config, State) (e.g. settled
+    layouts), written to `path` (.png and .pdf)."""
+    from matplotlib.collections import EllipseCollection
+
+    from .export import container_outline
+
+    plt = _plt()
+    fig, axes = plt.subplots(1, len(beds), figsize=(4.2 * len(beds), 3.2), squeeze=False)
+    for k, (cfg, st) in enumerate(beds):
+        ax = axes[0, k]
+        r = cfg.granules.radius
+        top = float(np.max(st.z_v)) + 2 * r
+        ax.add_collection(EllipseCollection(widths=2 * r, heights=2 * r, angles=0, units="xy",
+                                            offsets=np.column_stack([st.z_h, st.z_v]),
+                                            offset_transform=ax.transData, facecolor="C0",
+                                            edgecolor="k", linewidths=0.3))
+        ax.plot(*container_outline(cfg, float(st.x_m), top).T, color="k", lw=1.5)
+        ax.set_aspect("equal")
+        ax.set_xlim(-2 * r, cfg.container.width + 2 * r)
+        ax.set_ylim(-r, top + r)
+        ax.set_title(titles[k] if titles else cfg.granules.layout, fontsize=9)
+        ax.set_xlabel("x [m]")
+    axes[0, 0].set_ylabel("y [m]")
+    d, stem = Path(path).parent, Path(path).stem
+    d.mkdir(parents=True, exist_ok=True)
+    paths = _save(fig, d, stem)
+    plt.close(fig)
+    return paths

@@ -1,0 +1,82 @@
+"""Starting beds: the paper's grid, a hexagonal packing, random with a seed; settled."""
+
+import subprocess
+
+import numpy as np
+import pytest
+
+import granudamp as gd
+from conftest import solver_path
+
+
+def bed(layout, seed=1, total_mass=2.0, **changes):
+    cfg = gd.default_config(total_mass=total_mass)
+    cfg.granules.layout = layout
+    cfg.granules.seed = seed
+    for k, v in changes.items():
+        cfg.set(k, v)
+    return cfg
+
+
+def gaps(st, r):
+    d = np.hypot(st.z_h[:, None] - st.z_h[None, :], st.z_v[:, None] - st.z_v[None, :])
+    np.fill_diagonal(d, np.inf)
+    return d.min() / (2 * r)
+
+
+@pytest.mark.parametrize("layout", ["grid", "hex", "random"])
+def test_every_layout_starts_without_overlap_inside_the_container(layout):
+    cfg = bed(layout)
+    st = gd.initial_state(cfg)
+    r, w = cfg.granules.radius, cfg.container.width
+    assert st.n == cfg.validate()["number"]
+    assert gaps(st, r) >= 1 - 1e-12
+    assert st.z_h.min() >= r - 1e-12 and st.z_h.max() <= w - r + 1e-12
+    assert st.z_v.min() >= r - 1e-12
+
+
+def test_the_hexagonal_layout_is_the_close_packing():
+    cfg = bed("hex", total_mass=1.5)
+    st = gd.initial_state(cfg)
+    r = cfg.granules.radius
+    rows = np.unique(np.round(st.z_v, 12))
+    np.testing.assert_allclose(np.diff(rows), np.sqrt(3) * r, rtol=1e-9)
+    shifts = [st.z_h[np.isclose(st.z_v, y)].min() for y in rows[:2]]
+    assert shifts[1] - shifts[0] == pytest.approx(r, rel=1e-9)
+
+
+def test_a_random_bed_is_its_seed():
+    a, b = gd.initial_state(bed("random", 7)), gd.initial_state(bed("random", 7))
+    c = gd.initial_state(bed("random", 8))
+    np.testing.assert_array_equal(a.z_h, b.z_h)
+    assert np.abs(a.z_h - c.z_h).max() > 1e-3
+
+
+def test_the_solver_starts_from_the_same_random_bed(tmp_path):
+    cfg = bed("random", 5, total_mass=0.6, **{"run.cycles": 1, "run.settle_time": 0.0})
+    cfg.to_namelist(tmp_path / "c.nml")
+    subprocess.run([solver_path(), str(tmp_path / "c.nml"), str(tmp_path / "o.h5")], check=True,
+                   capture_output=True)
+    np.testing.assert_array_equal(gd.load(tmp_path / "o.h5").z_h[0], gd.initial_state(cfg).z_h)
+
+
+@pytest.mark.parametrize("layout, seconds", [("hex", 1.0), ("random", 2.0)])
+def test_settling_turns_any_layout_into_a_bed_at_rest(layout, seconds):
+    """A random bed falls from up to 18 cm and takes longer than the default 0.2 s."""
+    cfg = bed(layout, 3, **{"run.settle_time": seconds})
+    st = gd.initial_state(cfg, settle=True)
+    r = cfg.granules.radius
+    m = cfg.validate()["particle_mass"]
+    ke = 0.5 * m * (np.sum(st.v_h**2) + np.sum(st.v_v**2))
+    assert ke < 1e-7 * st.n * m * 9.81 * r      # at rest: 1e-7 of the bed's weight x radius
+    assert gaps(st, r) > 1 - 1e-4                 # Hertz overlaps under the bed's weight only
+    assert st.z_v.min() == pytest.approx(r, abs=1e-4 * r)    # on the floor, Hertz overlap
+
+
+def test_bad_layouts_are_named():
+    with pytest.raises(gd.ConfigError, match=r"granules\.layout = 'spiral'.*'hex'"):
+        bed("spiral").validate()
+    with pytest.raises(gd.ConfigError, match="lattice"):
+        bed("hex", **{"run.topology": "lattice"}).validate()
+    with pytest.raises(gd.ConfigError, match="lid_height"):
+        bed("random", **{"container.lid_height": 0.03}).validate()
