@@ -1,7 +1,10 @@
 !> The pair list: which granule pairs the force loop looks at.
 !!
 !! 'lattice' keeps the grid neighbours for good (gd_grid); 'general' keeps a
-!! Verlet list of every pair closer than 2r + skin, rebuilt by `rebuild_pairs`.
+!! Verlet list of every pair closer than 2r + skin, rebuilt by `rebuild_pairs`
+!! through a cell (bin) list: bins at least 2r + skin wide over the granules'
+!! bounding box, each granule compared with those of its own and the eight
+!! neighbouring bins only, so a rebuild costs O(n), not O(n^2).
 module gd_neighbours
   use gd_kinds, only: wp
   use gd_errors, only: error_t, set_error, GD_BLOWUP
@@ -23,17 +26,65 @@ contains
     integer, intent(inout) :: pairs(:, :)
     integer, intent(inout) :: np
     type(error_t), intent(inout) :: err
-    integer, allocatable :: newp(:, :)
+    integer, allocatable :: newp(:, :), head(:, :), next(:), cand(:)
     real(wp), allocatable :: newh(:)
-    integer :: i, j, k, ko
-    real(wp) :: cut2, shed
+    integer :: i, j, k, ko, nbx, nby, bx, by, cx, cy, nc, a, b, tmp
+    real(wp) :: cut2, shed, cell, xmin, ymin, xmax, ymax
     allocate (newp(2, m%cap), newh(m%cap))
     associate (s => m%s, n => m%n)
       cut2 = (2.0_wp*m%r + m%skin)**2
       k = 0; ko = 1; shed = 0.0_wp
+      ! the cell list
+      cell = 2.0_wp*m%r + m%skin
+      if (n > 0) then
+        xmin = minval(y(s%z_h + 1:s%z_h + n)); xmax = maxval(y(s%z_h + 1:s%z_h + n))
+        ymin = minval(y(s%z_v + 1:s%z_v + n)); ymax = maxval(y(s%z_v + 1:s%z_v + n))
+      else
+        xmin = 0.0_wp; xmax = 0.0_wp; ymin = 0.0_wp; ymax = 0.0_wp
+      end if
+      if (.not. (xmax - xmin <= 1.0e6_wp*cell .and. ymax - ymin <= 1.0e6_wp*cell)) then
+        call set_error(err, GD_BLOWUP, 'the granules spread over more than a million '// &
+          'granule diameters (a granule escaped the container?)')
+        return
+      end if
+      nbx = max(1, int((xmax - xmin)/cell) + 1); nby = max(1, int((ymax - ymin)/cell) + 1)
+      do while (real(nbx, wp)*nby > 4.0_wp*n + 16.0_wp)   ! a sparse bed: fewer, wider bins
+        cell = 2.0_wp*cell
+        nbx = max(1, int((xmax - xmin)/cell) + 1); nby = max(1, int((ymax - ymin)/cell) + 1)
+      end do
+      allocate (head(nbx, nby), next(n), cand(n))
+      head = 0
+      do i = n, 1, -1                   ! each bin's list in increasing granule order
+        bx = int((y(s%z_h + i) - xmin)/cell) + 1; by = int((y(s%z_v + i) - ymin)/cell) + 1
+        next(i) = head(bx, by); head(bx, by) = i
+      end do
       do i = 1, n - 1
-        do j = i + 1, n
-          if ((y(s%z_h + i) - y(s%z_h + j))**2 + (y(s%z_v + i) - y(s%z_v + j))**2 >= cut2) cycle
+        bx = int((y(s%z_h + i) - xmin)/cell) + 1; by = int((y(s%z_v + i) - ymin)/cell) + 1
+        nc = 0                          ! neighbours j > i, then sorted: the list stays (i, j) ordered
+        do cx = max(1, bx - 1), min(nbx, bx + 1)
+          do cy = max(1, by - 1), min(nby, by + 1)
+            j = head(cx, cy)
+            do while (j > 0)
+              if (j > i) then
+                if ((y(s%z_h + i) - y(s%z_h + j))**2 + (y(s%z_v + i) - y(s%z_v + j))**2 &
+                    < cut2) then
+                  nc = nc + 1; cand(nc) = j
+                end if
+              end if
+              j = next(j)
+            end do
+          end do
+        end do
+        do a = 2, nc                    ! insertion sort of a handful
+          tmp = cand(a); b = a - 1
+          do while (b >= 1)
+            if (cand(b) <= tmp) exit
+            cand(b + 1) = cand(b); b = b - 1
+          end do
+          cand(b + 1) = tmp
+        end do
+        do a = 1, nc
+          j = cand(a)
           k = k + 1
           if (k > m%cap) then
             call set_error(err, GD_BLOWUP, 'the neighbour list overflowed ('// &

@@ -80,3 +80,19 @@ def test_bad_layouts_are_named():
         bed("hex", **{"run.topology": "lattice"}).validate()
     with pytest.raises(gd.ConfigError, match="lid_height"):
         bed("random", **{"container.lid_height": 0.03}).validate()
+
+
+def test_the_cell_list_finds_every_pair_a_full_search_finds():
+    """rebuild_pairs bins the granules; the list must be every pair within 2r + skin."""
+    from granudamp import kernel
+
+    cfg = bed("random", 11, total_mass=3.0)
+    info = cfg.validate()
+    y, pairs, npairs = kernel.initial_state(cfg.to_namelist_text(), info)
+    st = gd.State.unpack(y, pairs, npairs, info["number"])
+    r = cfg.granules.radius
+    d = np.hypot(st.z_h[:, None] - st.z_h[None, :], st.z_v[:, None] - st.z_v[None, :])
+    i, j = np.nonzero(np.triu(d < 2 * r + 0.4 * r, k=1))
+    expected = sorted(zip(i.tolist(), j.tolist()))
+    assert [tuple(p) for p in st.pairs.tolist()] == expected
+    assert len(expected) > 20                       # a real list, not a trivial one
