@@ -22,7 +22,6 @@ message, where LAMMPS (`lmp`) is not installed.
 from __future__ import annotations
 
 import argparse
-import math
 import statistics
 import sys
 import tempfile

@@ -47,11 +47,11 @@ contains
     type(model_t), intent(in) :: m
     real(wp), intent(in) :: t, y(:)
     logical, intent(in) :: fixed
-    real(wp), intent(out) :: xm, vm, am   !! am: prescribed acceleration (0 for the base drive)
+    real(wp), intent(out) :: xm, vm, am   !! am: prescribed acceleration (0 for the base
+                                          !! drive and for a measured frame: see rhs)
     am = 0.0_wp
     if (m%measured) then    ! the driven part's frame: the state's (a driven container rests)
       xm = y(m%s%x_m); vm = y(m%s%v_m)
-      if (m%drive == DRIVE_CONTAINER .and. .not. fixed) am = signal_value(m%signal, t)
     else if (m%drive == DRIVE_CONTAINER .and. .not. fixed) then
       call drive_motion(m, t, xm, vm, am)
       xm = xm + m%x_rest
@@ -107,17 +107,21 @@ contains
       call drive_motion(m, t, xb, vb, ab)
     end if
     call container_motion(m, t, y, fixed, um, vm, am)
-    if (m%measured .and. m%drive == DRIVE_CONTAINER) vm = 0.0_wp
+    if (m%measured .and. m%drive == DRIVE_CONTAINER) then   ! it rests in its own frame
+      vm = 0.0_wp; am = a_frame
+    end if
     if (m%vertical) then
       cx = 0.0_wp; cvx = 0.0_wp; cy = um; cvy = vm
     else
       cx = um; cvx = vm; cy = 0.0_wp; cvy = 0.0_wp
     end if
     fx = 0.0_wp; fy = -m%m_p*m%g; tq = 0.0_wp
-    if (m%vertical) then         ! the pseudo-force of a measured frame (zero otherwise)
-      fy = fy - m%m_p*a_frame
-    else
-      fx = fx - m%m_p*a_frame
+    if (m%measured) then         ! the pseudo-force of the driven part's frame
+      if (m%vertical) then
+        fy = fy - m%m_p*a_frame
+      else
+        fx = -m%m_p*a_frame
+      end if
     end if
     fgx = 0.0_wp; fgy = 0.0_wp; p_nw = 0.0_wp; p_ng = 0.0_wp; p_fw = 0.0_wp; p_fg = 0.0_wp
     u_el = 0.0_wp; dmax = 0.0_wp; imax = 0; shed_w = 0.0_wp; shed_g = 0.0_wp

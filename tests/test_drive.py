@@ -10,24 +10,16 @@ import pytest
 from scipy.optimize import brentq
 
 import granudamp as gd
+from conftest import single_granule_case
 
 
 def driven(direction="horizontal", **changes) -> gd.Config:
     """One steel cylinder in a container driven at 10 Hz (no primary system)."""
-    cfg = gd.default_config()
-    cfg.excitation.drive = "container"
-    cfg.primary.direction = direction
-    cfg.granules.number = 1
-    cfg.granules.columns = 1
-    cfg.container.width = 0.1
-    cfg.excitation.frequency = 10.0
-    cfg.excitation.ramp_cycles = 2.0
-    cfg.run.cycles = 14
-    cfg.run.settle_time = 0.05
-    cfg.output.granule_every = 0
-    for key, value in changes.items():
-        cfg.set(key, value)
-    return cfg
+    return single_granule_case(**{"excitation.drive": "container",
+                                  "primary.direction": direction,
+                                  "excitation.ramp_cycles": 2.0, "run.cycles": 14,
+                                  "run.settle_time": 0.05, "output.granule_every": 0,
+                                  **changes})
 
 
 def m_p(cfg) -> float:

@@ -39,7 +39,8 @@ import numpy as np
 from .cycles import COLUMNS, MECHANISMS, Steadiness, as_signal, cycle_table, steadiness
 from .statistics import estimate_with_error, mser_truncation
 
-__all__ = ["DriveAnalysis", "analyze_drive", "analyze_drive_signals", "granule_force"]
+__all__ = ["DriveAnalysis", "analyze_drive", "analyze_drive_signals", "granule_force",
+           "granule_impulse"]
 
 
 @dataclass
@@ -204,12 +205,20 @@ def analyze_drive_signals(t, a_c, F, *, omega, total_mass, cycles=None, start=No
         signals={"cycles": table, "cycle_start": t0 + period * np.arange(n_cyc)})
 
 
-def granule_force(result) -> np.ndarray:
+def granule_force(series, config, total_mass: float) -> np.ndarray:
     """F [N]: force of the container on the granules along the drive axis, less their
-    weight along it (``-F_gx``, or ``-F_gy - m g`` for a vertical drive)."""
-    if result.config.primary.direction == "vertical":
-        return -result.F_gy - result.info["total_mass"] * result.config.run.gravity
-    return -result.F_gx
+    weight along it (``-F_gx``, or ``-F_gy - m g`` for a vertical drive), from a run's
+    series (a Result's ``series`` or the samples so far); total_mass m [kg]."""
+    if config.primary.direction == "vertical":
+        return -np.asarray(series["F_gy"]) - total_mass * config.run.gravity
+    return -np.asarray(series["F_gx"])
+
+
+def granule_impulse(series):
+    """(int F cos(w t) dt, int F sin(w t) dt) [N s] of that force, from the kernel's
+    impulse_cos and impulse_sin of the granules' force on the container (its opposite;
+    the weight drops out of whole cycles)."""
+    return -np.asarray(series["impulse_cos"]), -np.asarray(series["impulse_sin"])
 
 
 def analyze_drive(result, cycles=None) -> DriveAnalysis:
@@ -221,11 +230,13 @@ def analyze_drive(result, cycles=None) -> DriveAnalysis:
                          "use granudamp.analyze")
     info = result.info
     w = info["omega"]
-    a = analyze_drive_signals(result.t, result.xdd_m, granule_force(result), omega=w,
+    a = analyze_drive_signals(result.t, result.xdd_m,
+                              granule_force(result.series, result.config, info["total_mass"]),
+                              omega=w,
                               total_mass=info["total_mass"], cycles=cycles,
                               start=info.get("ramp_time", 0.0),
                               direction=result.config.primary.direction,
-                              impulse=(-result.impulse_cos, -result.impulse_sin))
+                              impulse=granule_impulse(result.series))
     edges = np.append(a.signals["cycle_start"], a.window[1])
     e = result.energy
     keys = ("input", *MECHANISMS)

@@ -265,51 +265,56 @@ def _sweep(args) -> int:
     return 1 if res.failed else 0
 
 
+def _pm(s, i, key, fmt, scale=1.0) -> str:
+    """`key` of row i with its one standard error, e.g. '0.0449 +- 0.0011'."""
+    return f"{fmt.format(s[key][i] * scale)} +- {fmt.format(s[f'{key}_error'][i] * scale)}"
+
+
+def _text_table(head, rows, footer=None) -> str:
+    """Right-aligned columns under a header and a rule (and a footer line)."""
+    widths = [max([len(h), *(len(r[j]) for r in rows)]) for j, h in enumerate(head)]
+    line = lambda cells: " | ".join(c.rjust(w) for c, w in zip(cells, widths))  # noqa: E731
+    return "\n".join([line(head), "-" * len(line(head))] + [line(r) for r in rows]
+                     + ([footer] if footer else []))
+
+
+def _precision_cell(s, i, value, error) -> str:
+    return (f"{100 * s[error][i] / abs(s[value][i]):.1f} %"
+            + ("" if s["precision_reached"][i] else " (not reached)"))
+
+
 def summary_table(s, drive: str = "base") -> str:
     """The sweep summary, each estimate with one standard error."""
     if drive == "container":
         return _drive_table(s)
     head = ["m [kg]", "n", "a_b [m/s^2]", "f [Hz]", "m_eq [kg]", "m_rel [kg]", "xi [-]",
             "X [um]", "cycles", "steady", "precision", "rot. KE share"]
-    rows = []
-    for i in range(len(s["total_mass"])):
-        pm = lambda k, fmt, scale=1.0: (f"{fmt.format(s[k][i] * scale)} +- "  # noqa: E731
-                                        f"{fmt.format(s[f'{k}_error'][i] * scale)}")
-        rows.append([f"{s['total_mass'][i]:.3g}", f"{s['number'][i]:.0f}",
-                     f"{s['acceleration'][i]:.3g}", f"{s['frequency'][i]:.4g}",
-                     pm("m_eq", "{:.3f}"), pm("m_rel", "{:.3f}"), pm("xi", "{:.4f}"),
-                     pm("X", "{:.0f}", 1e6), f"{s['cycles_used'][i]:.0f}/{s['cycles_run'][i]:.0f}",
-                     "yes" if s["steady"][i] else "NO",
-                     f"{100 * s['xi_error'][i] / abs(s['xi'][i]):.1f} %"
-                     + ("" if s["precision_reached"][i] else " (not reached)"),
-                     f"{s['rotational_share'][i]:.3f}"])
-    widths = [max(len(h), *(len(r[j]) for r in rows)) for j, h in enumerate(head)]
-    line = lambda cells: " | ".join(c.rjust(w) for c, w in zip(cells, widths))  # noqa: E731
-    return "\n".join([line(head), "-" * len(line(head))] + [line(r) for r in rows] + [
-        "(+- one standard error; cycles: analysed/run; precision: xi_error/xi)"])
+    rows = [[f"{s['total_mass'][i]:.3g}", f"{s['number'][i]:.0f}",
+             f"{s['acceleration'][i]:.3g}", f"{s['frequency'][i]:.4g}",
+             _pm(s, i, "m_eq", "{:.3f}"), _pm(s, i, "m_rel", "{:.3f}"),
+             _pm(s, i, "xi", "{:.4f}"), _pm(s, i, "X", "{:.0f}", 1e6),
+             f"{s['cycles_used'][i]:.0f}/{s['cycles_run'][i]:.0f}",
+             "yes" if s["steady"][i] else "NO", _precision_cell(s, i, "xi", "xi_error"),
+             f"{s['rotational_share'][i]:.3f}"] for i in range(len(s["total_mass"]))]
+    return _text_table(head, rows, "(+- one standard error; cycles: analysed/run; "
+                                   "precision: xi_error/xi)")
 
 
 def _drive_table(s) -> str:
     """The summary of a prescribed-drive sweep: effective mass and dissipation per cycle."""
     head = ["m [kg]", "n", "a_c [m/s^2]", "f [Hz]", "X_c [um]", "m_eff/m", "c_eff [N s/m]",
             "E_d [mJ/cycle]", "E_d/(m X^2 w^2)", "cycles", "steady", "precision"]
-    rows = []
-    for i in range(len(s["total_mass"])):
-        pm = lambda k, fmt, scale=1.0: (f"{fmt.format(s[k][i] * scale)} +- "  # noqa: E731
-                                        f"{fmt.format(s[f'{k}_error'][i] * scale)}")
-        rows.append([f"{s['total_mass'][i]:.3g}", f"{s['number'][i]:.0f}",
-                     f"{s['acceleration'][i]:.3g}", f"{s['frequency'][i]:.4g}",
-                     f"{1e6 * s['X_c'][i]:.0f}", pm("m_eff_ratio", "{:.3f}"),
-                     pm("c_eff", "{:.3g}"), pm("E_d", "{:.3f}", 1e3),
-                     pm("E_d_normalized", "{:.4f}"),
-                     f"{s['cycles_used'][i]:.0f}/{s['cycles_run'][i]:.0f}",
-                     "yes" if s["steady"][i] else "NO",
-                     f"{100 * s['E_d_force_error'][i] / abs(s['E_d_force'][i]):.1f} %"
-                     + ("" if s["precision_reached"][i] else " (not reached)")])
-    widths = [max(len(h), *(len(r[j]) for r in rows)) for j, h in enumerate(head)]
-    line = lambda cells: " | ".join(c.rjust(w) for c, w in zip(cells, widths))  # noqa: E731
-    return "\n".join([line(head), "-" * len(line(head))] + [line(r) for r in rows] + [
-        "(+- one standard error; cycles: analysed/run; precision: relative error of E_d)"])
+    rows = [[f"{s['total_mass'][i]:.3g}", f"{s['number'][i]:.0f}",
+             f"{s['acceleration'][i]:.3g}", f"{s['frequency'][i]:.4g}",
+             f"{1e6 * s['X_c'][i]:.0f}", _pm(s, i, "m_eff_ratio", "{:.3f}"),
+             _pm(s, i, "c_eff", "{:.3g}"), _pm(s, i, "E_d", "{:.3f}", 1e3),
+             _pm(s, i, "E_d_normalized", "{:.4f}"),
+             f"{s['cycles_used'][i]:.0f}/{s['cycles_run'][i]:.0f}",
+             "yes" if s["steady"][i] else "NO",
+             _precision_cell(s, i, "E_d_force", "E_d_force_error")]
+            for i in range(len(s["total_mass"]))]
+    return _text_table(head, rows, "(+- one standard error; cycles: analysed/run; "
+                                   "precision: relative error of E_d)")
 
 
 def _frf(args) -> int:
@@ -346,18 +351,11 @@ def _predict(args) -> int:
 def frf_table(s, ways) -> str:
     """A frequency-response summary, each estimate with one standard error."""
     head = ["m [kg]", "way", "f [Hz]", "X [um]", "A_m [m/s^2]", "m_eq [kg]", "xi [-]", "steady"]
-    rows = []
-    for i in range(len(s["frequency"])):
-        rows.append([f"{s['total_mass'][i]:.3g}", ways[i], f"{s['frequency'][i]:.4g}",
-                     f"{1e6 * s['X'][i]:.2f} +- {1e6 * s['X_error'][i]:.2f}",
-                     f"{s['A_m'][i]:.3g}",
-                     f"{s['m_eq'][i]:.3f} +- {s['m_eq_error'][i]:.3f}",
-                     f"{s['xi'][i]:.4f} +- {s['xi_error'][i]:.4f}",
-                     "yes" if s["steady"][i] else "NO"])
-    widths = [max(len(h), *(len(r[j]) for r in rows)) for j, h in enumerate(head)] if rows else [
-        len(h) for h in head]
-    line = lambda cells: " | ".join(c.rjust(w) for c, w in zip(cells, widths))  # noqa: E731
-    return "\n".join([line(head), "-" * len(line(head))] + [line(r) for r in rows])
+    rows = [[f"{s['total_mass'][i]:.3g}", ways[i], f"{s['frequency'][i]:.4g}",
+             _pm(s, i, "X", "{:.2f}", 1e6), f"{s['A_m'][i]:.3g}", _pm(s, i, "m_eq", "{:.3f}"),
+             _pm(s, i, "xi", "{:.4f}"), "yes" if s["steady"][i] else "NO"]
+            for i in range(len(s["frequency"]))]
+    return _text_table(head, rows)
 
 
 def _export(args) -> int:

@@ -20,26 +20,22 @@ from __future__ import annotations
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
-import h5py
 import numpy as np
 
 __all__ = ["export_xdmf", "export_lammps_dump", "container_outline"]
 
 
 def _snapshots(path: Path):
-    with h5py.File(path, "r") as f:
-        shape = f["granules/z_h"].shape if "granules" in f and "z_h" in f["granules"] else (0, 0)
-        if len(shape) != 2 or shape[0] == 0:
-            raise ValueError(f"{path} holds no granule snapshots (output.granule_every = 0): "
-                             "nothing to export")
-        nsnap, n = shape
-        t = f["series/t"][()]
-        x_m = f["series/x_m"][()]
+    """The result, its snapshot count, granules, snapshot times [s] and container
+    positions [m] at those snapshots."""
     from .result import load
 
     res = load(path)
-    idx = np.asarray(res.granule_index, dtype=int)
-    return res, nsnap, n, t[idx], x_m[idx]
+    if not res.granules or res.z_h.ndim != 2 or res.z_h.shape[0] == 0:
+        raise ValueError(f"{path} holds no granule snapshots (output.granule_every = 0): "
+                         "nothing to export")
+    nsnap, n = res.z_h.shape
+    return res, nsnap, n, res.granule_t, res.x_m[res.granule_index]
 
 
 def container_outline(cfg, x_m: float, height: float) -> np.ndarray:

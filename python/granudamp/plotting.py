@@ -124,7 +124,8 @@ def drive_figures(a, directory, result) -> list[Path]:
     fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
     axes[0].plot(result.t[sel], 1e6 * result.x_m[sel], lw=1)
     axes[0].set_ylabel(f"container x_c ({a.direction}) [um]")
-    axes[1].plot(result.t[sel], granule_force(result)[sel], lw=0.8, color="C2")
+    F = granule_force(result.series, result.config, result.info["total_mass"])
+    axes[1].plot(result.t[sel], F[sel], lw=0.8, color="C2")
     axes[1].set_ylabel("F, container on granules [N]")
     axes[1].set_xlabel("t [s]")
     fig.suptitle("Last analysed cycles (F sampled: impacts between samples are not drawn; "
@@ -342,7 +343,7 @@ def frf_figure(path, directory, overlay=None) -> list[Path]:
                           "against the rigid mass")
     if overlay is not None:
         pred = load_frf(overlay)
-        ps, pw = pred.summary, np.array(pred.direction)
+        ps = pred.summary
         order = np.argsort(ps["frequency"])
         ax.plot(ps["frequency"][order], 1e6 * ps["X"][order], "x", color="k", ms=5,
                 label="predicted from the damper map (harmonic balance)")

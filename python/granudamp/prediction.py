@@ -158,7 +158,7 @@ def predict(map_path: str | Path, *, frequencies: Sequence[float], case=None,
             unresolved.append(f)
         w = 2 * np.pi * f
 
-        def eq(A, Mt):   # the equivalent added mass and damping ratio of a solution
+        def eq(Mt):   # the equivalent added mass and damping ratio of a solution
             m_eq = Mt.real
             return m_eq, (p.damping - w * Mt.imag) / (2 * np.sqrt((p.mass + m_eq) * p.stiffness))
 
@@ -172,9 +172,9 @@ def predict(map_path: str | Path, *, frequencies: Sequence[float], case=None,
             for k, (A, X, _) in enumerate(sols):
                 if trial:
                     near = min(trial, key=lambda s: abs(s[0] - A))
-                    spread[k].append((abs(near[1]), *eq(near[0], near[2])))
+                    spread[k].append((abs(near[1]), *eq(near[2])))
         for k, (A, X, Mt) in enumerate(sols):
-            m_eq, xi = eq(A, Mt)
+            m_eq, xi = eq(Mt)
             sd = np.std(np.array(spread[k]), axis=0) if len(spread[k]) > 1 else np.zeros(3)
             rows.append({"frequency": f, "total_mass": dmap.total_mass, "X": abs(X),
                          "X_error": float(sd[0]), "A_m": A, "m_eq": m_eq,

@@ -199,18 +199,18 @@ def _precise(cfg: Config, info: dict, out: "_Samples", precision: float,
     """Steady, and known to `precision`, on the cycles after the transient?  Base drive:
     xi_error/xi; container drive: the relative error of the dissipation per cycle."""
     from .analysis import analyze_signals
-    from .apparent_mass import analyze_drive_signals
+    from .apparent_mass import analyze_drive_signals, granule_force, granule_impulse
 
     s = out.series_so_far()
     if history is not None and len(history.t):     # the run before the resume, then this part
         s = {k: np.concatenate([history.series[k], v[1:]]) for k, v in s.items()}
     try:
         if cfg.excitation.drive == "container":
-            vertical = cfg.primary.direction == "vertical"
-            a = analyze_drive_signals(s["t"], s["xdd_m"], -s["F_gy" if vertical else "F_gx"],
+            a = analyze_drive_signals(s["t"], s["xdd_m"],
+                                      granule_force(s, cfg, info["total_mass"]),
                                       omega=info["omega"], total_mass=info["total_mass"],
                                       start=info["ramp_time"],
-                                      impulse=(-s["impulse_cos"], -s["impulse_sin"]))
+                                      impulse=granule_impulse(s))
             return bool(a.steady) and bool(a.relative_error <= precision)
         a = analyze_signals(s["t"], s["x_b"], s["x_m"], s["xdd_m"], mass=cfg.primary.mass,
                             stiffness=cfg.primary.stiffness, omega=info["omega"],
