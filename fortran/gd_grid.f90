@@ -59,6 +59,8 @@ contains
         if (j < m%q .and. k + 1 <= n) call add(k, k + 1)
         if (k + m%q <= n) call add(k, k + m%q)
       end do
+      y(m%s%ref_h + 1:m%s%ref_h + n) = y(m%s%z_h + 1:m%s%z_h + n)   ! (a lattice never
+      y(m%s%ref_v + 1:m%s%ref_v + n) = y(m%s%z_v + 1:m%s%z_v + n)   ! rebuilds its list)
     end if
   contains
     !> Rows sqrt(3) r apart, every other one shifted by r, the packing centred.

@@ -80,7 +80,7 @@ contains
     call h5gclose_f(gid, h)
 
     call h5gcreate_f(fid, 'state', gid, h)
-    call dset_1d(gid, 'y', y, 'SI (x_m v_m z_h z_v theta v_h v_v omega ledger impulse xi_wall xi_pair)')
+    call dset_1d(gid, 'y', y, 'SI (x_m v_m z_h z_v theta v_h v_v omega ledger impulse ref_h ref_v xi_wall xi_pair)')
     call dset_scalar(gid, 'istep', istep, '-')
     call dset_2d_int(gid, 'pairs', pairs, '- (1-based)')
     call h5gclose_f(gid, h)

@@ -5,7 +5,7 @@ module gd_integrate
   use gd_errors, only: error_t
   use gd_state, only: n_ledger, n_impulse
   use gd_params, only: model_t
-  use gd_neighbours, only: rebuild_pairs
+  use gd_neighbours, only: rebuild_pairs, pairs_stale
   use gd_forces, only: rhs, n_diag
   implicit none
   private
@@ -38,7 +38,8 @@ contains
   end subroutine rk4_step
 
   !> `nsteps` RK4 steps from step `istep` (t = istep*dt); a general pair list is
-  !! rebuilt before any granule can have closed the skin (relative speed bound x 2).
+  !! rebuilt before a step whenever it may have gone stale (gd_neighbours: a granule
+  !! moved half the skin since the last build), and at no other time.
   subroutine integrate(m, y, pairs, np, istep, nsteps, fixed, work, err)
     type(model_t), intent(in) :: m
     real(wp), intent(inout) :: y(:)
@@ -48,14 +49,11 @@ contains
     logical, intent(in) :: fixed
     real(wp), intent(inout) :: work(:, :)
     type(error_t), intent(inout) :: err
-    integer :: k, since, valid
-    since = 0; valid = huge(1)
+    integer :: k
     do k = 1, nsteps
-      if (m%general .and. since >= valid .or. m%general .and. k == 1) then
-        call rebuild_pairs(m, y, pairs, np, err)
+      if (m%general) then
+        if (pairs_stale(m, y)) call rebuild_pairs(m, y, pairs, np, err)
         if (err%code /= 0) return
-        valid = steps_valid()
-        since = 0
       end if
       if (fixed) then
         call rk4_step(m, 0.0_wp, y, pairs, np, work, fixed)
@@ -63,18 +61,7 @@ contains
         call rk4_step(m, istep*m%dt, y, pairs, np, work, fixed)
         istep = istep + 1
       end if
-      since = since + 1
     end do
-  contains
-    !> Steps until two granules moving at twice the fastest speed could close the skin.
-    integer function steps_valid()
-      real(wp) :: vmax
-      associate (o => m%s, n => m%n)
-        vmax = sqrt(maxval(y(o%v_h + 1:o%v_h + n)**2 + y(o%v_v + 1:o%v_v + n)**2))
-      end associate
-      vmax = max(4.0_wp*vmax, 1.0e-3_wp)   ! two granules, each up to twice as fast
-      steps_valid = max(1, int(min(real(huge(1)/2, wp), m%skin/(vmax*m%dt))))
-    end function steps_valid
   end subroutine integrate
 
   !> Settle under gravity in the resting container (MODEL.md Sect. 4), held at its rest

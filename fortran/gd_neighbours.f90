@@ -5,6 +5,13 @@
 !! through a cell (bin) list: bins at least 2r + skin wide over the granules'
 !! bounding box, each granule compared with those of its own and the eight
 !! neighbouring bins only, so a rebuild costs O(n), not O(n^2).
+!!
+!! The list is rebuilt only when it may have gone stale (`pairs_stale`): when some
+!! granule has moved more than half the skin since the last build, relative to the
+!! granules' mean displacement.  Two granules whose displacements d_i, d_j (each less
+!! the common shift) are below skin/2 have changed their distance by |d_i - d_j| <
+!! skin, so no pair outside the list can have come into contact; a shift common to all
+!! (the bed riding with the container) cannot close a gap and costs no rebuild.
 module gd_neighbours
   use gd_kinds, only: wp
   use gd_errors, only: error_t, set_error, GD_BLOWUP
@@ -13,13 +20,33 @@ module gd_neighbours
   use gd_params, only: model_t
   implicit none
   private
-  public :: rebuild_pairs
+  public :: rebuild_pairs, pairs_stale
 
 contains
 
+  !> Whether the pair list must be rebuilt before the next force evaluation: some
+  !! granule has moved by skin/2 or more since the last build, less the mean
+  !! displacement of all granules (or the reference is unset, NaN).
+  pure logical function pairs_stale(m, y)
+    type(model_t), intent(in) :: m
+    real(wp), intent(in) :: y(:)
+    real(wp) :: shift_h, shift_v, moved2
+    associate (s => m%s, n => m%n)
+      pairs_stale = .false.
+      if (n == 0) return
+      associate (z_h => y(s%z_h + 1:s%z_h + n), z_v => y(s%z_v + 1:s%z_v + n), &
+                 ref_h => y(s%ref_h + 1:s%ref_h + n), ref_v => y(s%ref_v + 1:s%ref_v + n))
+        shift_h = sum(z_h - ref_h)/n; shift_v = sum(z_v - ref_v)/n
+        moved2 = maxval((z_h - ref_h - shift_h)**2 + (z_v - ref_v - shift_v)**2)
+      end associate
+      pairs_stale = .not. (moved2 < (0.5_wp*m%skin)**2)     ! NaN: stale
+    end associate
+  end function pairs_stale
+
   !> Verlet list: every pair closer than 2r + skin, sorted (i < j); the slip springs of
   !! pairs still listed are carried over, those of dropped pairs (apart, so open) are
-  !! released into the friction ledger.
+  !! released into the friction ledger.  The positions become the displacement test's
+  !! reference (ref_h, ref_v).
   subroutine rebuild_pairs(m, y, pairs, np, err)
     type(model_t), intent(in) :: m
     real(wp), intent(inout) :: y(:)
@@ -115,6 +142,8 @@ contains
       y(s%xi_pair + 1:s%xi_pair + m%cap) = 0.0_wp
       y(s%xi_pair + 1:s%xi_pair + k) = newh(1:k)
       y(s%ledger + LEDGER_FRICTION_GRANULE) = y(s%ledger + LEDGER_FRICTION_GRANULE) + shed
+      y(s%ref_h + 1:s%ref_h + n) = y(s%z_h + 1:s%z_h + n)
+      y(s%ref_v + 1:s%ref_v + n) = y(s%z_v + 1:s%z_v + n)
     end associate
   end subroutine rebuild_pairs
 end module gd_neighbours

@@ -35,7 +35,6 @@ module gd_params
   real(wp), parameter :: max_steps = 1.0e15_wp     !! step counter of a run
   real(wp), parameter :: cost_per_contact = 8.5e-9_wp   !! wall time of one contact evaluation [s]
   real(wp), parameter :: cost_per_step = 1.0e-6_wp      !! wall time of a step beyond its contacts [s]
-  real(wp), parameter :: cost_per_distance = 2.0e-9_wp  !! one pair distance of the search [s]
 
   !> c_* is [N s/m] for damping_law 'linear' and [N s/m^1.25] for 'hertz'.
   character(len=*), parameter :: info_units = '- - - kg kg*m^2 kg N/m^1.5 N/m^1.5 '// &
@@ -373,7 +372,7 @@ contains
     m%settle_time = cfg%settle_time
     ! memory: state, RK4 stages and scratch, pair list; samples (Python keeps a second copy
     ! of the granule snapshots while it hands them over)  [B]
-    ny_real = 2.0_wp + (6.0_wp + n_walls)*m%n + n_ledger + n_impulse + m%cap   ! gd_state's layout
+    ny_real = 2.0_wp + (8.0_wp + n_walls)*m%n + n_ledger + n_impulse + m%cap   ! gd_state's layout
     m%memory = 8.0_wp*(8.0_wp*ny_real + 2.0_wp*m%cap + samples_real*(n_series + n_energy) + &
       2.0_wp*6.0_wp*m%n*snapshots_real)
     if (samples_real > real(huge(1), wp) .or. m%memory > available_memory()) then
@@ -387,11 +386,11 @@ contains
     end if
     m%nsamples = int(samples_real)
     m%granule_samples = int(snapshots_real)
-    ! wall time: a step's own cost, its contact evaluations (pairs ~ 1.8n, walls 3n, 4
-    ! stages a step; benchmarks/bench_kernel.py) and the brute-force pair search at each
-    ! sample (n^2/2 distances)  [s]
+    ! wall time: a step's own cost and its contact evaluations (pairs ~ 1.8n, walls 3n, 4
+    ! stages a step; benchmarks/bench_kernel.py); the pair list's rebuilds (O(n), when a
+    ! granule has moved half the skin) are rare and cost about one evaluation  [s]
     m%wall_estimate = (real(m%nsteps, wp) + m%settle_time/m%dt)*(cost_per_step + &
-      4.0_wp*4.5_wp*m%n*cost_per_contact) + samples_real*0.5_wp*real(m%n, wp)**2*cost_per_distance
+      4.0_wp*4.5_wp*m%n*cost_per_contact)
 
   contains
 

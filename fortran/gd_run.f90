@@ -5,7 +5,7 @@ module gd_run
   use gd_errors, only: error_t, set_error, GD_BAD_INPUT
   use gd_config, only: config_t, read_config, int_str
   use gd_params, only: model_t, build_model, state_size, n_series, n_energy
-  use gd_neighbours, only: rebuild_pairs
+  use gd_neighbours, only: rebuild_pairs, pairs_stale
   use gd_integrate, only: integrate
   use gd_sample, only: record_sample
   implicit none
@@ -43,9 +43,11 @@ contains
     allocate (work(size(y), 4), g(m%n, 6))
     kept = 0
     ndone = 0
-    ! a general pair list is made from the positions (a state edited by hand may bring none)
-    if (m%general) call rebuild_pairs(m, y, pairs, np, err)
-    if (err%code /= 0) return
+    ! a state edited by hand may bring no list, or a stale one (its reference says so)
+    if (m%general) then
+      if (pairs_stale(m, y)) call rebuild_pairs(m, y, pairs, np, err)
+      if (err%code /= 0) return
+    end if
     do s = 1, nsamp
       if (every > 0) then
         if (istep >= m%nsteps) return

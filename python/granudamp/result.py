@@ -27,10 +27,11 @@ INFO_UNITS = kernel.units("info")
 def state_layout(n: int, cap: int) -> dict:
     """Where each part of the kernel's state vector y is, as slices (the order of
     fortran/gd_state.f90): x_m, v_m, the six granule arrays, the ledger, the force's
-    Fourier integrals, the wall and the pair slip springs (`cap` slots)."""
+    Fourier integrals, the pair list's reference positions, the wall and the pair slip
+    springs (`cap` slots)."""
     sizes = [("x_m", 1), ("v_m", 1), *((k, n) for k in kernel.GRANULE),
-             ("ledger", kernel.N_LEDGER), ("impulse", kernel.N_IMPULSE), ("xi_wall", 4 * n),
-             ("xi_pair", cap)]
+             ("ledger", kernel.N_LEDGER), ("impulse", kernel.N_IMPULSE),
+             ("ref_h", n), ("ref_v", n), ("xi_wall", 4 * n), ("xi_pair", cap)]
     out, at = {}, 0
     for name, size in sizes:
         out[name] = slice(at, at + size)
@@ -51,7 +52,10 @@ class State:
     right]) and ``xi_pair`` [m] for the granule pairs ``pairs`` (0-based, i < j);
     ``impulse`` [N s]: int F cos(w t) dt and int F sin(w t) dt of the granules' force on
     the container along its axis, since the start of the excitation;
-    ``pairs = None`` lets the kernel make the list (lattice: the grid neighbours).
+    ``pairs = None`` lets the kernel make the list (lattice: the grid neighbours);
+    ``pair_reference`` [m] (granule x [z_h, z_v]): the positions at the list's last
+    build, which the kernel's displacement test measures from (``None``: rebuild the
+    list before the first step).
     """
 
     x_m: float
@@ -68,6 +72,7 @@ class State:
     xi_wall: np.ndarray | None = None
     pairs: np.ndarray | None = None
     xi_pair: np.ndarray | None = None
+    pair_reference: np.ndarray | None = None
 
     @property
     def n(self) -> int:
@@ -91,6 +96,10 @@ class State:
         xw = np.zeros((n, 4)) if self.xi_wall is None else np.asarray(self.xi_wall, dtype=float)
         if xw.shape != (n, 4):
             raise ValueError(f"State.xi_wall has shape {xw.shape}, expected ({n}, 4)")
+        ref = (np.full((n, 2), np.nan) if self.pair_reference is None
+               else np.asarray(self.pair_reference, dtype=float))
+        if ref.shape != (n, 2):
+            raise ValueError(f"State.pair_reference has shape {ref.shape}, expected ({n}, 2)")
         cap = info["pair_capacity"]
         pairs = np.zeros((2, cap), dtype=np.int32, order="F")
         xp = np.zeros(cap)
@@ -107,7 +116,7 @@ class State:
             if self.xi_pair is not None:
                 xp[:npairs] = np.asarray(self.xi_pair, dtype=float)[order]
         y = np.concatenate([[float(self.x_m), float(self.v_m)], *parts, ledger, impulse,
-                            xw.ravel(), xp])
+                            ref[:, 0], ref[:, 1], xw.ravel(), xp])
         assert state_layout(n, cap)["xi_pair"].stop == y.size      # the kernel's order
         if y.size != info["state_size"]:
             raise ValueError(f"the state has {n} granules but the case needs {info['number']}")
@@ -124,6 +133,7 @@ class State:
                    xi_wall=y[at["xi_wall"]].reshape(n, 4).copy(),
                    pairs=(np.asarray(pairs)[:, :npairs].T - 1).astype(np.int64),
                    xi_pair=y[at["xi_pair"]].copy(),
+                   pair_reference=np.column_stack([y[at["ref_h"]], y[at["ref_v"]]]),
                    **{k: y[at[k]].copy() for k in kernel.GRANULE})
 
     def copy(self) -> "State":
@@ -252,7 +262,7 @@ class Result:
             g = f.create_group("state")
             y, pairs, npairs = self.final_state.pack(self.info)
             g.create_dataset("y", data=y).attrs["units"] = (
-                "SI (x_m v_m z_h z_v theta v_h v_v omega ledger impulse xi_wall xi_pair)")
+                "SI (x_m v_m z_h z_v theta v_h v_v omega ledger impulse ref_h ref_v xi_wall xi_pair)")
             g.create_dataset("istep", data=float(self.final_state.step)).attrs["units"] = "-"
             g.create_dataset("pairs", data=pairs.T[: int(npairs)]).attrs["units"] = "- (1-based)"
         tmp.replace(path)
