@@ -178,3 +178,82 @@ def test_a_failing_case_is_reported_and_the_others_are_kept(tmp_path, capsys):
     assert "case m5kg_a1_fauto failed" in err and "radius/2" in err
     kept = gd.load_sweep(out)
     assert kept.names == ["m0.2kg_a1_fauto"]
+
+
+def tiny_record(name):
+    """One real finished case (a single granule, 2 cycles), as a sweep records it."""
+    from granudamp.sweep import case_grid, run_case
+
+    base = gd.Config()
+    for s in ("run.cycles=2", "run.settle_time=0.01"):
+        base.set(*s.split("="))
+    (_, cfg), = case_grid(base, [0.031], [1.0], [0.0])
+    return dict(run_case(name, cfg.to_namelist_text(), 1, None, None), name=name)
+
+
+def test_recording_a_case_writes_its_own_file_and_the_index_rarely(tmp_path, monkeypatch):
+    """The cost of a recorded case must not grow with the cases before it: each case is
+    one new file, and the index is rebuilt only when the cases it lacks outnumber those
+    it lists (log2 N times for N cases), never rewritten per case."""
+    from granudamp import sweepfile
+
+    out = tmp_path / "many.h5"
+    names = [f"c{k:03d}" for k in range(100)]
+    sweepfile.init_file(out, gd.Config(), {"analysis_cycles": 1}, names)
+    record = tiny_record("c000")
+    rebuilds = []
+    real = sweepfile.rebuild_index
+    monkeypatch.setattr(sweepfile, "rebuild_index",
+                        lambda path, order=None: rebuilds.append(1) or real(path, order))
+    store = sweepfile.CaseStore(out, names)
+    stamps = {}
+    for name in names:
+        store.record(dict(record, name=name))
+        if name == "c010":
+            stamps = {p: p.stat().st_mtime_ns for p in sweepfile.case_dir(out).glob("*.h5")}
+    store.close()
+    assert len(rebuilds) <= 8, len(rebuilds)           # 8, 16, 32, 64, then the close
+    for p, t in stamps.items():                         # written once, never again
+        assert p.stat().st_mtime_ns == t
+    res = gd.load_sweep(out)
+    assert res.names == names
+    np.testing.assert_array_equal(res.summary["xi"], np.full(100, record["analysis"]["xi"]))
+
+
+def test_an_index_behind_its_case_files_is_brought_up_to_date_when_read(tmp_path):
+    from granudamp import sweepfile
+
+    out = tmp_path / "behind.h5"
+    names = ["a", "b", "c"]
+    sweepfile.init_file(out, gd.Config(), {"analysis_cycles": 1}, names)
+    store = sweepfile.CaseStore(out, names)
+    record = tiny_record("a")
+    for name in names:                      # three cases: below the first rebuild
+        store.record(dict(record, name=name))
+    with h5py.File(out) as f:
+        assert len(f["cases"]) == 0         # as a kill -9 would leave it
+    assert gd.load_sweep(out).names == names
+    with h5py.File(out) as f:               # the index was rebuilt, links and all
+        assert sorted(f["cases"]) == names
+        assert f["cases/b"].attrs["xi"] == record["analysis"]["xi"]
+
+
+def test_a_sweep_file_of_the_one_file_layout_is_still_read_and_resumed(tmp_path, reference):
+    """Files written before the case files (every case inside the one file) still load,
+    and a resumed sweep moves their cases out to case files."""
+    from granudamp import sweepfile
+
+    old = tmp_path / "old.h5"
+    with h5py.File(reference.path) as f, h5py.File(old, "w") as g:
+        for k, v in f.attrs.items():
+            if k != "case_order":
+                g.attrs[k] = v
+        for name in f["cases"]:
+            f.copy(f["cases"][name], g.require_group("cases"), name=name)   # inline groups
+        f.copy(f["summary"], g, name="summary")
+    assert gd.load_sweep(old).names == reference.names
+    again = small_sweep(old, workers=1)
+    assert sorted(again.skipped) == sorted(reference.names) and not again.computed
+    assert sorted(p.stem for p in sweepfile.case_dir(old).glob("*.h5")) == sorted(reference.names)
+    for k in ("m_eq", "xi"):
+        np.testing.assert_array_equal(again.summary[k], reference.summary[k])

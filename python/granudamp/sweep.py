@@ -29,8 +29,8 @@ import numpy as np
 from .analysis import analyze
 from .config import Config, ConfigError
 from .simulate import simulate
-from .sweepfile import (ANALYSIS_UNITS, SUMMARY_COLUMNS, SweepResult, atomic_update,
-                        finished_cases, init_file, load_sweep, write_case)
+from .sweepfile import (ANALYSIS_UNITS, SUMMARY_COLUMNS, CaseStore, SweepResult,
+                        finished_cases, init_file, load_sweep, remove)
 
 __all__ = ["sweep", "default_case_path", "load_sweep", "SweepResult", "SUMMARY_COLUMNS",
            "case_grid"]
@@ -101,6 +101,8 @@ def run_case(name: str, text: str, analysis_cycles: int | None, precision: float
     return {
         "name": name, "namelist": text, "namelist_run": res.namelist,
         "number": res.info["number"], "frequency": res.info["frequency"],
+        "acceleration": cfg.excitation.acceleration,
+        "frequency_requested": cfg.excitation.frequency,
         "analysis": analysis, "groups": groups, "drive": cfg.excitation.drive,
         "series": {k: np.asarray(res.series[k][sel]) for k in SERIES_KEPT},
         "lattice_violations": res.lattice_violations,
@@ -167,12 +169,13 @@ def sweep(case: str | Path | Config | None = None, *, masses: Sequence[float] = 
     out = Path(out)
     texts = {name: cfg.to_namelist_text() for name, cfg in cases}
     order = [name for name, _ in cases]
-    if overwrite and out.exists():
-        out.unlink()
+    if overwrite:
+        remove(out)
     done = finished_cases(out, texts, job.attrs())
     todo = [n for n in order if n not in done]
     if not out.exists():
-        atomic_update(out, lambda f: init_file(f, base, job.attrs()))
+        init_file(out, base, job.attrs(), order)
+    store = CaseStore(out, order)
     if progress is not False and todo:
         print(_estimate(todo, dict(cases), job, workers, scheduler), file=sys.stderr, flush=True)
 
@@ -188,12 +191,13 @@ def sweep(case: str | Path | Config | None = None, *, masses: Sequence[float] = 
                     bar.write(f"granudamp sweep: case {name} failed: {record}")
                     bar.update(1)
                 continue
-            atomic_update(out, lambda f: write_case(f, record, order))
+            store.record(record)
             computed.append(record["name"])
             if bar is not None:
                 bar.set_postfix_str(_postfix(record))
                 bar.update(1)
     finally:
+        store.close()
         if bar is not None:
             bar.close()
     result = load_sweep(out)

@@ -1,10 +1,18 @@
-"""The sweep file: one HDF5 file for a grid of cases, complete at every moment.
+"""The sweep file: an HDF5 index over one file per finished case, safe at every moment.
 
-File layout (SI units, a ``units`` attribute on every dataset)::
+A sweep written to ``sweep.h5`` is two things side by side::
+
+    sweep.h5               the index: what a user opens (h5py, granudamp plot, load_sweep)
+    sweep.cases/<name>.h5  one file per finished case, written once
+
+Layout of the index as a reader sees it (SI units, a ``units`` attribute on
+every dataset)::
 
     /                      attrs: format = "granudamp-sweep", base namelist, analysis_cycles
-                           (0: automatic), precision, max_cycles, drive ('base' | 'container')
-    /cases/<name>          attrs: namelist (the case's full text, as run), every Analysis
+                           (0: automatic), precision, max_cycles, drive ('base' | 'container'),
+                           case_order (the grid's case names, in grid order)
+    /cases/<name>          an HDF5 external link to sweep.cases/<name>.h5 (its root):
+                           attrs: namelist (the case's full text, as run), every Analysis
                            scalar and its error (units in attrs "units:<name>"), wall_time
                            [s], energy_closure (max |E - E0 - (W_in - D)| / W_in [-]),
                            precision_reached
@@ -17,16 +25,21 @@ File layout (SI units, a ``units`` attribute on every dataset)::
     /summary/<column>      1-D, one entry per finished case in grid order; the columns
                            of the drive (SUMMARY_COLUMNS or DRIVE_SUMMARY_COLUMNS)
 
-Every finished case is written by copying the file, adding the case and
-renaming the copy over the original: a sweep killed at any moment (``kill -9``
-too) leaves a readable file with every finished case, and running the same
-sweep again computes only the cases that are missing.
+Recording a case writes its own file (to ``.part``, fsync, rename): the cost is
+the same for the thousandth case as for the first, and a sweep killed at any
+moment (``kill -9`` too) keeps every finished case.  The index is rebuilt
+(written aside and renamed over, so it too is whole at every moment) when the
+sweep starts and ends, whenever the cases it lacks outnumber those it has (so
+its cost per case stays bounded), and by :func:`load_sweep` when it finds case
+files the index does not list.  Running the same sweep again computes only the
+cases that are missing.  Move or copy the index and its ``.cases`` directory
+together: the links are relative.
 """
-
 from __future__ import annotations
 
 import os
 import shutil
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -116,27 +129,67 @@ class SweepResult:
 
 def atomic_update(path: Path, write) -> None:
     """Copy, modify, fsync, rename: the file at `path` is complete at every moment."""
-    tmp = path.with_name(path.name + ".part")
+    tmp = _aside(path)
     if path.exists():
         shutil.copyfile(path, tmp)
     with h5py.File(tmp, "a") as f:
         write(f)
+    _replace(tmp, path)
+
+
+def _aside(path: Path) -> Path:
+    """Where a new version of `path` is written before it is renamed over it (a name of
+    this process's own: a reader rebuilding the index never meets the writer's copy)."""
+    return path.with_name(f"{path.name}.{os.getpid()}.part")
+
+
+def _replace(tmp: Path, path: Path) -> None:
     with open(tmp, "rb") as fh:
         os.fsync(fh.fileno())
     os.replace(tmp, path)
 
 
-def init_file(f: h5py.File, base: Config, attrs: dict) -> None:
-    f.attrs["format"] = FORMAT
-    f.attrs["base_namelist"] = base.to_namelist_text()
-    f.attrs["drive"] = base.excitation.drive
-    for k, v in attrs.items():
-        f.attrs[k] = v
-    f.require_group("cases")
+def case_dir(path: Path) -> Path:
+    """The directory of a sweep's case files: ``sweep.h5`` -> ``sweep.cases``."""
+    path = Path(path)
+    return path.with_name(path.stem + ".cases")
+
+
+def _case_file(path: Path, name: str) -> Path:
+    return case_dir(path) / f"{name}.h5"
+
+
+def init_file(path: Path, base: Config, attrs: dict, order: list) -> None:
+    """A new sweep at `path`: the index with its settings and no case yet."""
+    def write(f):
+        f.attrs["format"] = FORMAT
+        f.attrs["base_namelist"] = base.to_namelist_text()
+        f.attrs["drive"] = base.excitation.drive
+        f.attrs["case_order"] = np.array(order, dtype=h5py.string_dtype())
+        for k, v in attrs.items():
+            f.attrs[k] = v
+        f.require_group("cases")
+    atomic_update(path, write)
+
+
+def remove(path: Path) -> None:
+    """Delete a sweep: its index and its case files."""
+    path = Path(path)
+    if case_dir(path).is_dir():
+        shutil.rmtree(case_dir(path))
+    path.unlink(missing_ok=True)
+
+
+def _case_files(path: Path) -> dict:
+    """name -> path of every finished case file of the sweep at `path`."""
+    d = case_dir(path)
+    if not d.is_dir():
+        return {}
+    return {p.name[:-3]: p for p in d.glob("*.h5")}
 
 
 def finished_cases(path: Path, texts: dict, attrs: dict) -> set:
-    """The cases of `texts` already in the file (same namelist, same run settings)."""
+    """The cases of `texts` already finished (same namelist, same run settings)."""
     if not path.exists():
         return set()
     try:
@@ -144,17 +197,22 @@ def finished_cases(path: Path, texts: dict, attrs: dict) -> set:
             if f.attrs.get("format") != FORMAT:
                 raise ConfigError(f"{path} exists and is not a granudamp sweep file; "
                                   "choose another --out")
-            found = {n: f["cases"][n].attrs["namelist"] for n in f.get("cases", {})}
-            if found:
-                for k, v in attrs.items():
-                    old = f.attrs.get(k, None)
-                    same = old is not None and (old == v or (np.isnan(old) and np.isnan(v)))
-                    if not same:
-                        raise ConfigError(f"{path} holds cases computed with {k} = {old}, not "
-                                          f"{v}; use another --out, or --overwrite to start again")
+            inline = {n for n in f.get("cases", {}) if not _is_link(f["cases"], n)}
+            found = {n: f["cases"][n].attrs["namelist"] for n in inline}
+            settings = {k: f.attrs.get(k, None) for k in attrs}
+        for n, p in _case_files(path).items():
+            with h5py.File(p, "r") as g:
+                found[n] = g.attrs["namelist"]
     except OSError as exc:
         raise ConfigError(f"{path} exists but cannot be read ({exc}); move it away or use "
                           "--overwrite") from None
+    if found:
+        for k, v in attrs.items():
+            old = settings[k]
+            same = old is not None and (old == v or (np.isnan(old) and np.isnan(v)))
+            if not same:
+                raise ConfigError(f"{path} holds cases computed with {k} = {old}, not "
+                                  f"{v}; use another --out, or --overwrite to start again")
     done = set()
     for name, text in found.items():
         if name not in texts:
@@ -166,15 +224,89 @@ def finished_cases(path: Path, texts: dict, attrs: dict) -> set:
     return done
 
 
-def write_case(f: h5py.File, rec: dict, order: list) -> None:
-    cases = f.require_group("cases")
-    if rec["name"] in cases:
-        del cases[rec["name"]]
-    g = cases.create_group(rec["name"])
+def _is_link(group: h5py.Group, name: str) -> bool:
+    return isinstance(group.get(name, getlink=True), h5py.ExternalLink)
+
+
+class CaseStore:
+    """Records the finished cases of one sweep: a file each, the index kept up to date
+    at a bounded cost per case (see the module's docstring)."""
+
+    def __init__(self, path: Path, order: list):
+        self.path, self.order = Path(path), list(order)
+        self.indexed = len(_case_files(self.path))
+        self.pending = 0
+
+    def record(self, rec: dict) -> None:
+        """Keep one finished case (its own file, atomically); rebuild the index when the
+        cases it lacks outnumber those it lists."""
+        write_case_file(self.path, rec)
+        self.pending += 1
+        if self.pending >= max(8, self.indexed):
+            self.close()
+
+    def close(self) -> None:
+        """Bring the index up to date."""
+        rebuild_index(self.path, self.order)
+        self.indexed += self.pending
+        self.pending = 0
+
+
+def write_case_file(path: Path, rec: dict) -> None:
+    """The case's own file in the sweep's case directory, written aside and renamed."""
+    target = _case_file(path, rec["name"])
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = _aside(target)
+    with h5py.File(tmp, "w") as g:
+        _write_case(g, rec)
+    _replace(tmp, target)
+
+
+def rebuild_index(path: Path, order: list | None = None) -> None:
+    """Write the index anew from the case files: a link per case and the summary.
+
+    Cases held inside an index of the older one-file layout are moved out to case
+    files first.  The new index is written aside and renamed over the old one.
+    """
+    path = Path(path)
+    tmp = _aside(path)
+    with h5py.File(path, "r") as old:
+        attrs = dict(old.attrs)
+        inline = [n for n in old.get("cases", {}) if not _is_link(old["cases"], n)]
+        if inline:
+            case_dir(path).mkdir(exist_ok=True)
+        for n in inline:                       # the older layout: move each case out
+            target = _case_file(path, n)
+            part = _aside(target)
+            with h5py.File(part, "w") as g:
+                for k, v in old["cases"][n].attrs.items():
+                    g.attrs[k] = v
+                for k in old["cases"][n]:
+                    old.copy(old["cases"][n][k], g, name=k)
+            _replace(part, target)
+    if order is None:           # the grid order of the sweep that last wrote the index
+        order = [n.decode() if isinstance(n, bytes) else str(n)
+                 for n in attrs.get("case_order", [])]
+    attrs["case_order"] = np.array(order, dtype=h5py.string_dtype())
+    files = _case_files(path)
+    with h5py.File(tmp, "w") as f:
+        for k, v in attrs.items():
+            f.attrs[k] = v
+        cases = f.create_group("cases")
+        for n in sorted(files):
+            cases[n] = h5py.ExternalLink(f"{case_dir(path).name}/{n}.h5", "/")
+        write_summary(f, order, files)
+    _replace(tmp, path)
+
+
+def _write_case(g: h5py.Group, rec: dict) -> None:
+    """One case's attributes, series and per-mechanism groups into `g`."""
     g.attrs["namelist"] = rec["namelist"]
     g.attrs["wall_time"] = rec["wall_time"]
     g.attrs["number"] = rec["number"]
     g.attrs["frequency"] = rec["frequency"]
+    g.attrs["acceleration"] = rec["acceleration"]                      # requested [m/s^2]
+    g.attrs["frequency_requested"] = rec["frequency_requested"]        # [Hz], 0: automatic
     g.attrs["lattice_violations"] = rec["lattice_violations"]
     g.attrs["energy_closure"] = rec["energy_closure"]
     g.attrs["namelist_run"] = rec["namelist_run"]
@@ -190,32 +322,43 @@ def write_case(f: h5py.File, rec: dict, order: list) -> None:
         sub = g.create_group(gname)
         for k, v in values.items():
             sub.create_dataset(k, data=float(v)).attrs["units"] = unit
-    write_summary(f, order)
 
 
-def write_summary(f: h5py.File, order: list) -> None:
-    cases = f["cases"]
+def _summary_row(g: h5py.Group, drive: str) -> dict:
+    """One case's entries of the summary columns, from its group."""
+    group, prefix = _BY_MECHANISM[drive]
+    if "acceleration" in g.attrs:
+        requested = g.attrs["acceleration"], g.attrs["frequency_requested"]
+    else:                       # written before the case files kept them
+        cfg = Config.from_namelist_text(g.attrs["namelist"])
+        requested = cfg.excitation.acceleration, cfg.excitation.frequency
+    row = {"total_mass": g.attrs["total_mass"], "number": g.attrs["number"],
+           "acceleration": requested[0],
+           "frequency": g.attrs["frequency"], "wall_time": g.attrs["wall_time"],
+           "frequency_requested": requested[1],
+           "energy_closure": g.attrs["energy_closure"],
+           "precision_reached": g.attrs["precision_reached"],
+           "cycles_run": g.attrs["cycles_run"]}
+    for k in ("steady", "cycles_used", "transient_cycles", "correlation_cycles", "drift",
+              "drift_error", "fluctuation", *_CASE_KEYS[drive]):
+        row[k] = g.attrs[k]
+    for k in g[group]:
+        row[f"{prefix}_{k}"] = g[group][k][()]
+        row[f"{prefix}_{k}_error"] = g[f"{group}_error"][k][()]
+    return row
+
+
+def write_summary(f: h5py.File, order: list, files: dict) -> None:
+    """The /summary columns of the cases in `files` (name -> case file), grid order
+    first.  Each case file is opened read-only on its own: through the index's links
+    it would be opened for writing, as the index is."""
     drive = _drive(f)
     columns = summary_columns(drive)
-    group, prefix = _BY_MECHANISM[drive]
-    names = [n for n in order if n in cases] + sorted(n for n in cases if n not in order)
+    names = [n for n in order if n in files] + sorted(n for n in files if n not in order)
     cols = {k: [] for k in columns}
     for n in names:
-        g = cases[n]
-        cfg = Config.from_namelist_text(g.attrs["namelist"])
-        row = {"total_mass": g.attrs["total_mass"], "number": g.attrs["number"],
-               "acceleration": cfg.excitation.acceleration,
-               "frequency": g.attrs["frequency"], "wall_time": g.attrs["wall_time"],
-               "frequency_requested": cfg.excitation.frequency,
-               "energy_closure": g.attrs["energy_closure"],
-               "precision_reached": g.attrs["precision_reached"],
-               "cycles_run": g.attrs["cycles_run"]}
-        for k in ("steady", "cycles_used", "transient_cycles", "correlation_cycles", "drift",
-                  "drift_error", "fluctuation", *_CASE_KEYS[drive]):
-            row[k] = g.attrs[k]
-        for k in g[group]:
-            row[f"{prefix}_{k}"] = g[group][k][()]
-            row[f"{prefix}_{k}_error"] = g[f"{group}_error"][k][()]
+        with h5py.File(files[n], "r") as g:
+            row = _summary_row(g, drive)
         for k in cols:
             cols[k].append(row[k])
     if "summary" in f:
@@ -243,6 +386,15 @@ def load_sweep(path: str | Path) -> SweepResult:
     with h5py.File(path, "r") as f:
         if f.attrs.get("format") != FORMAT:
             raise ValueError(f"{path} is not a granudamp sweep file")
+        stale = set(_case_files(path)) - set(f.get("cases", {}))
+    if stale:                   # cases recorded after the index was last built
+        try:
+            rebuild_index(path)
+        except OSError as exc:
+            warnings.warn(f"{path}: the index lacks {len(stale)} finished case(s) and cannot "
+                          f"be rebuilt here ({exc}); reading it as it is", RuntimeWarning,
+                          stacklevel=2)
+    with h5py.File(path, "r") as f:
         drive = _drive(f)
         if "summary" not in f:
             return SweepResult(path=path, drive=drive,
