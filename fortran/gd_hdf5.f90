@@ -1,94 +1,338 @@
-!> The granudamp result file written through the HDF5 Fortran API (standalone
-!! solver only).  Layout, shared with `granudamp.result.Result.to_hdf5`:
-!!   /            attrs: namelist (input text), format, writer, interrupted, error, drive,
-!!                       direction,
-!!                       settle_time_used [s], lattice_violations
+!> The granudamp result file written through the HDF5 Fortran API (standalone solver),
+!! as the run goes.  Layout, shared with `granudamp.resultfile` (Python):
+!!   /            attrs: namelist (input text), format, writer, format_version, drive,
+!!                       direction, settle_time_used [s], interrupted (1 until the run
+!!                       has ended), error, lattice_violations
 !!   /info/<name>      scalar derived quantities (units attribute)
-!!   /series/<name>    1-D [sample]
-!!   /granules/<name>  2-D [sample, granule]
-!!   /energy/<name>    1-D [sample], J
-!!   /state/y, /state/istep, /state/pairs   final state, step counter, pair list (resuming)
+!!   /series/<name>    1-D [sample], extendible
+!!   /energy/<name>    1-D [sample], extendible, J
+!!   /granules/<name>  2-D [snapshot, granule], extendible
+!!   /state/           the state the samples end at (resuming), in two slots written in
+!!                     turn: y [2, size], istep [2], pairs [2, capacity, 2] (1-based),
+!!                     npairs [2], samples [2] and snapshots [2] it comes after;
+!!                     current: the slot to read (-1: none yet)
 !! Every dataset carries a `units` attribute.
+!!
+!! `open_stream` creates the file in the HDF5 1.10 format with every dataset, then
+!! switches it to single-writer / multiple-reader mode (SWMR); `append_stream` extends
+!! the datasets by a block of samples, writes the state they end at into the slot not
+!! in use, flushes, and only then makes it current (flushed again): a two-phase commit,
+!! so a run killed at any moment keeps whole samples up to the current slot's count;
+!! `close_stream` closes it and reopens it to set the final attributes.
 module gd_hdf5
   use hdf5
+  use, intrinsic :: iso_c_binding, only: c_int, c_int64_t
   use gd_kinds, only: wp
   implicit none
   private
-  public :: write_result
+  public :: stream_t, open_stream, append_stream, close_stream
+
+  integer, parameter :: chunk_bytes = 262144   !! size of a dataset chunk [B]
+
+  !> An open result file and its growing datasets.
+  type :: stream_t
+    character(len=:), allocatable :: path
+    integer(hid_t) :: fid = -1
+    integer(hid_t), allocatable :: series(:), energy(:), gran(:)
+    integer(hid_t) :: y = -1, istep = -1, pairs = -1, npairs = -1, samples_at = -1
+    integer(hid_t) :: snapshots_at = -1, current = -1
+    integer :: n = 0                          !! granules
+    integer :: slot = 0                       !! the state slot the next block writes
+    integer(hsize_t) :: samples = 0, snapshots = 0
+  end type stream_t
+
+  interface
+    !> herr_t H5Fstart_swmr_write(hid_t file_id): the Fortran API of HDF5 1.10 lacks it
+    integer(c_int) function h5f_start_swmr_write(file_id) bind(c, name='H5Fstart_swmr_write')
+      import :: c_int, c_int64_t
+      integer(c_int64_t), value :: file_id          !! hid_t: int64_t since HDF5 1.10
+    end function h5f_start_swmr_write
+  end interface
 
 contains
 
-  subroutine write_result(path, namelist_text, info, info_names, info_units, series, &
-                          series_names, series_units, gran, gran_names, gran_units, energy, &
-                          energy_names, energy_units, y, pairs, istep, settle_used, &
-                          violations, interrupted, error_text, drive, direction, ok)
-    character(len=*), intent(in) :: path, namelist_text, error_text
-    character(len=*), intent(in) :: drive      !! excitation.drive: 'base' | 'container'
-    character(len=*), intent(in) :: direction  !! primary.direction: 'horizontal' | 'vertical'
-    real(wp), intent(in) :: info(:), series(:, :), gran(:, :, :), energy(:, :), y(:)
+  !> Create the file with its attributes, /info and empty growing datasets; SWMR on.
+  subroutine open_stream(st, path, namelist_text, info, info_names, info_units, &
+                         series_names, series_units, gran_names, gran_units, energy_names, &
+                         energy_units, n, ny, cap, settle_used, drive, direction, ok)
+    type(stream_t), intent(out) :: st
+    character(len=*), intent(in) :: path, namelist_text, drive, direction
+    real(wp), intent(in) :: info(:), settle_used
     character(len=*), intent(in) :: info_names, info_units, series_names, series_units
     character(len=*), intent(in) :: gran_names, gran_units, energy_names, energy_units
-    integer, intent(in) :: pairs(:, :)   !! (2, pairs in use), 1-based
-    real(wp), intent(in) :: istep, settle_used
-    integer, intent(in) :: violations
-    logical, intent(in) :: interrupted
+    integer, intent(in) :: n, ny, cap
     logical, intent(out) :: ok
-    integer(hid_t) :: fid, gid
-    integer :: h, i, nsamp, n
-    real(wp), allocatable :: gt(:, :)
-
-    nsamp = size(series, 1); n = size(gran, 2)
+    integer(hid_t) :: fapl, gid
+    integer :: h, i, ns, ne, ng
+    integer(hsize_t) :: rows
+    ns = words(series_names); ne = words(energy_names); ng = words(gran_names)
+    allocate (st%series(ns), st%energy(ne), st%gran(ng))
+    st%path = path; st%n = n
     call h5open_f(h)
-    call h5fcreate_f(path, H5F_ACC_TRUNC_F, fid, h)
+    call h5pcreate_f(H5P_FILE_ACCESS_F, fapl, h)
+    call h5pset_libver_bounds_f(fapl, H5F_LIBVER_LATEST_F, H5F_LIBVER_LATEST_F, h)
+    call h5fcreate_f(path, H5F_ACC_TRUNC_F, st%fid, h, access_prp=fapl)
+    call h5pclose_f(fapl, i)
     ok = h == 0
     if (.not. ok) return
-    call attr_string(fid, 'namelist', namelist_text)
-    call attr_string(fid, 'format', 'granudamp-result')
-    call attr_string(fid, 'writer', 'granudamp-solve')
-    call attr_string(fid, 'error', error_text)
-    call attr_string(fid, 'drive', drive)
-    call attr_string(fid, 'direction', direction)
-    call attr_real(fid, 'format_version', 1.0_wp)
-    call attr_real(fid, 'interrupted', merge(1.0_wp, 0.0_wp, interrupted))
-    call attr_real(fid, 'settle_time_used', settle_used)
-    call attr_real(fid, 'lattice_violations', real(violations, wp))
+    call attr_string(st%fid, 'namelist', namelist_text)
+    call attr_string(st%fid, 'format', 'granudamp-result')
+    call attr_string(st%fid, 'writer', 'granudamp-solve')
+    call attr_string(st%fid, 'error', '')
+    call attr_string(st%fid, 'drive', drive)
+    call attr_string(st%fid, 'direction', direction)
+    call attr_real(st%fid, 'format_version', 2.0_wp)
+    call attr_real(st%fid, 'interrupted', 1.0_wp)
+    call attr_real(st%fid, 'settle_time_used', settle_used)
+    call attr_real(st%fid, 'lattice_violations', 0.0_wp)
 
-    call h5gcreate_f(fid, 'info', gid, h)
+    call h5gcreate_f(st%fid, 'info', gid, h)
     do i = 1, size(info)
       call dset_scalar(gid, word(info_names, i), info(i), word(info_units, i))
     end do
     call h5gclose_f(gid, h)
 
-    call h5gcreate_f(fid, 'series', gid, h)
-    do i = 1, size(series, 2)
-      call dset_1d(gid, word(series_names, i), series(:, i), word(series_units, i))
+    rows = chunk_bytes/8
+    call h5gcreate_f(st%fid, 'series', gid, h)
+    do i = 1, ns
+      call growing(gid, word(series_names, i), [0_hsize_t], [rows], word(series_units, i), &
+                   st%series(i))
+    end do
+    call h5gclose_f(gid, h)
+    call h5gcreate_f(st%fid, 'energy', gid, h)
+    do i = 1, ne
+      call growing(gid, word(energy_names, i), [0_hsize_t], [rows], word(energy_units, i), &
+                   st%energy(i))
+    end do
+    call h5gclose_f(gid, h)
+    rows = max(1_hsize_t, int(chunk_bytes/(8*max(n, 1)), hsize_t))
+    call h5gcreate_f(st%fid, 'granules', gid, h)
+    do i = 1, ng          ! Fortran (granule, snapshot) = file [snapshot, granule]
+      call growing(gid, word(gran_names, i), [int(n, hsize_t), 0_hsize_t], &
+                   [int(max(n, 1), hsize_t), rows], word(gran_units, i), st%gran(i))
     end do
     call h5gclose_f(gid, h)
 
-    call h5gcreate_f(fid, 'granules', gid, h)
-    allocate (gt(n, nsamp))
-    do i = 1, size(gran, 3)
-      gt = transpose(gran(:, :, i))   ! Fortran (granule, sample) = file [sample, granule]
-      call dset_2d(gid, word(gran_names, i), gt, word(gran_units, i))
+    call h5gcreate_f(st%fid, 'state', gid, h)
+    call fixed(gid, 'y', [int(ny, hsize_t), 2_hsize_t], H5T_NATIVE_DOUBLE, &
+      'SI (x_m v_m z_h z_v theta v_h v_v omega ledger impulse ref_h ref_v xi_wall xi_pair)', st%y)
+    call fixed(gid, 'istep', [2_hsize_t], H5T_NATIVE_DOUBLE, '-', st%istep)
+    call fixed(gid, 'pairs', [2_hsize_t, int(cap, hsize_t), 2_hsize_t], H5T_NATIVE_INTEGER, &
+      '- (1-based)', st%pairs)
+    call fixed(gid, 'npairs', [2_hsize_t], H5T_NATIVE_INTEGER, '-', st%npairs)
+    call fixed(gid, 'samples', [2_hsize_t], H5T_NATIVE_INTEGER, '-', st%samples_at)
+    call fixed(gid, 'snapshots', [2_hsize_t], H5T_NATIVE_INTEGER, '-', st%snapshots_at)
+    call fixed(gid, 'current', [integer(hsize_t) ::], H5T_NATIVE_INTEGER, '-', st%current)
+    call h5dwrite_f(st%current, H5T_NATIVE_INTEGER, -1, [1_hsize_t], h)
+    call h5gclose_f(gid, h)
+    ok = h5f_start_swmr_write(int(st%fid, c_int64_t)) >= 0
+  end subroutine open_stream
+
+  !> Append a block of samples and the granule snapshots among them, write the state
+  !! they end at, flush.  series (k, n_series), energy (k, n_energy), gran (s, n, 6).
+  subroutine append_stream(st, series, energy, gran, y, pairs, np, istep, ok)
+    type(stream_t), intent(inout) :: st
+    real(wp), intent(in) :: series(:, :), energy(:, :), gran(:, :, :), y(:)
+    integer, intent(in) :: pairs(:, :), np
+    real(wp), intent(in) :: istep
+    logical, intent(out) :: ok
+    integer(hsize_t) :: k, s
+    integer :: i, h, hs
+    real(wp), allocatable :: gt(:, :)
+    integer, allocatable :: pslot(:, :)
+    k = size(series, 1); s = size(gran, 1)
+    hs = 0
+    do i = 1, size(st%series)
+      call extend_1d(st%series(i), st%samples, series(:, i), h); hs = max(hs, abs(h))
     end do
-    call h5gclose_f(gid, h)
-
-    call h5gcreate_f(fid, 'energy', gid, h)
-    do i = 1, size(energy, 2)
-      call dset_1d(gid, word(energy_names, i), energy(:, i), word(energy_units, i))
+    do i = 1, size(st%energy)
+      call extend_1d(st%energy(i), st%samples, energy(:, i), h); hs = max(hs, abs(h))
     end do
-    call h5gclose_f(gid, h)
+    if (s > 0) then
+      allocate (gt(st%n, s))
+      do i = 1, size(st%gran)
+        gt = transpose(gran(:, :, i))
+        call extend_2d(st%gran(i), st%snapshots, gt, h); hs = max(hs, abs(h))
+      end do
+    end if
+    st%samples = st%samples + k; st%snapshots = st%snapshots + s
+    ! the state into the slot not in use; flushed with the samples; then made current
+    call slot_real(st%y, st%slot, y, h); hs = max(hs, abs(h))
+    call slot_real(st%istep, st%slot, [istep], h); hs = max(hs, abs(h))
+    allocate (pslot(2, size(pairs, 2)))
+    pslot = 0; pslot(:, 1:np) = pairs(:, 1:np)
+    call slot_int(st%pairs, st%slot, pslot, h); hs = max(hs, abs(h))
+    call slot_int(st%npairs, st%slot, reshape([np], [1, 1]), h); hs = max(hs, abs(h))
+    call slot_int(st%samples_at, st%slot, reshape([int(st%samples)], [1, 1]), h)
+    hs = max(hs, abs(h))
+    call slot_int(st%snapshots_at, st%slot, reshape([int(st%snapshots)], [1, 1]), h)
+    hs = max(hs, abs(h))
+    call h5fflush_f(st%fid, H5F_SCOPE_GLOBAL_F, h); hs = max(hs, abs(h))
+    call h5dwrite_f(st%current, H5T_NATIVE_INTEGER, st%slot, [1_hsize_t], h); hs = max(hs, abs(h))
+    call h5fflush_f(st%fid, H5F_SCOPE_GLOBAL_F, h); hs = max(hs, abs(h))
+    st%slot = 1 - st%slot
+    ok = hs == 0
+  end subroutine append_stream
 
-    call h5gcreate_f(fid, 'state', gid, h)
-    call dset_1d(gid, 'y', y, 'SI (x_m v_m z_h z_v theta v_h v_v omega ledger impulse ref_h ref_v xi_wall xi_pair)')
-    call dset_scalar(gid, 'istep', istep, '-')
-    call dset_2d_int(gid, 'pairs', pairs, '- (1-based)')
-    call h5gclose_f(gid, h)
-
-    call h5fclose_f(fid, h)
-    ok = ok .and. h == 0
+  !> Close the file, reopen it and set the final attributes.
+  subroutine close_stream(st, violations, interrupted, error_text, ok)
+    type(stream_t), intent(inout) :: st
+    integer, intent(in) :: violations
+    logical, intent(in) :: interrupted
+    character(len=*), intent(in) :: error_text
+    logical, intent(out) :: ok
+    integer :: i, h
+    do i = 1, size(st%series)
+      call h5dclose_f(st%series(i), h)
+    end do
+    do i = 1, size(st%energy)
+      call h5dclose_f(st%energy(i), h)
+    end do
+    do i = 1, size(st%gran)
+      call h5dclose_f(st%gran(i), h)
+    end do
+    call h5dclose_f(st%y, h); call h5dclose_f(st%istep, h)
+    call h5dclose_f(st%pairs, h); call h5dclose_f(st%npairs, h)
+    call h5dclose_f(st%samples_at, h); call h5dclose_f(st%snapshots_at, h)
+    call h5dclose_f(st%current, h)
+    call h5fclose_f(st%fid, h)
+    call h5fopen_f(st%path, H5F_ACC_RDWR_F, st%fid, h)
+    ok = h == 0
+    if (.not. ok) return
+    call attr_real(st%fid, 'interrupted', merge(1.0_wp, 0.0_wp, interrupted))
+    call attr_real(st%fid, 'lattice_violations', real(violations, wp))
+    call attr_string(st%fid, 'error', error_text)
+    call h5fclose_f(st%fid, h)
+    ok = h == 0
     call h5close_f(h)
-  end subroutine write_result
+  end subroutine close_stream
+
+  !> Write slot `slot` (0 or 1: the last Fortran dimension) of a real state dataset.
+  subroutine slot_real(dset, slot, values, h)
+    integer(hid_t), intent(in) :: dset
+    integer, intent(in) :: slot
+    real(wp), intent(in) :: values(:)
+    integer, intent(out) :: h
+    integer(hid_t) :: fspace, mspace
+    integer(hsize_t) :: dims(2), maxd(2), offset(2), count(2)
+    integer :: rank
+    call h5dget_space_f(dset, fspace, h)
+    call h5sget_simple_extent_ndims_f(fspace, rank, h)
+    call h5sget_simple_extent_dims_f(fspace, dims(1:rank), maxd(1:rank), h)
+    offset = 0; count(1:rank) = dims(1:rank)
+    offset(rank) = int(slot, hsize_t); count(rank) = 1
+    call h5sselect_hyperslab_f(fspace, H5S_SELECT_SET_F, offset(1:rank), count(1:rank), h)
+    call h5screate_simple_f(1, [size(values, kind=hsize_t)], mspace, h)
+    call h5dwrite_f(dset, H5T_NATIVE_DOUBLE, values, [size(values, kind=hsize_t)], h, &
+                    mspace, fspace)
+    call h5sclose_f(mspace, h); call h5sclose_f(fspace, h)
+  end subroutine slot_real
+
+  !> Write values (leading dimensions of the dataset) into its slot `slot`.
+  subroutine slot_int(dset, slot, values, h)
+    integer(hid_t), intent(in) :: dset
+    integer, intent(in) :: slot
+    integer, intent(in) :: values(:, :)
+    integer, intent(out) :: h
+    integer(hid_t) :: fspace, mspace
+    integer(hsize_t) :: dims(3), maxd(3), offset(3), count(3)
+    integer :: rank
+    call h5dget_space_f(dset, fspace, h)
+    call h5sget_simple_extent_ndims_f(fspace, rank, h)
+    call h5sget_simple_extent_dims_f(fspace, dims(1:rank), maxd(1:rank), h)
+    offset = 0; count(1:rank) = dims(1:rank)
+    offset(rank) = int(slot, hsize_t); count(rank) = 1
+    call h5sselect_hyperslab_f(fspace, H5S_SELECT_SET_F, offset(1:rank), count(1:rank), h)
+    call h5screate_simple_f(1, [size(values, kind=hsize_t)], mspace, h)
+    call h5dwrite_f(dset, H5T_NATIVE_INTEGER, values, [size(values, kind=hsize_t)], h, &
+                    mspace, fspace)
+    call h5sclose_f(mspace, h); call h5sclose_f(fspace, h)
+  end subroutine slot_int
+
+  !> Write values at rows [at, at + size) of a 1-D growing dataset.
+  subroutine extend_1d(dset, at, values, h)
+    integer(hid_t), intent(in) :: dset
+    integer(hsize_t), intent(in) :: at
+    real(wp), intent(in) :: values(:)
+    integer, intent(out) :: h
+    integer(hid_t) :: fspace, mspace
+    integer(hsize_t) :: k(1)
+    k = size(values, kind=hsize_t)
+    call h5dset_extent_f(dset, [at + k(1)], h)
+    if (k(1) == 0 .or. h /= 0) return
+    call h5dget_space_f(dset, fspace, h)
+    call h5sselect_hyperslab_f(fspace, H5S_SELECT_SET_F, [at], k, h)
+    call h5screate_simple_f(1, k, mspace, h)
+    call h5dwrite_f(dset, H5T_NATIVE_DOUBLE, values, k, h, mspace, fspace)
+    call h5sclose_f(mspace, h); call h5sclose_f(fspace, h)
+  end subroutine extend_1d
+
+  !> Write columns [at, at + size(values, 2)) of a (n, growing) dataset.
+  subroutine extend_2d(dset, at, values, h)
+    integer(hid_t), intent(in) :: dset
+    integer(hsize_t), intent(in) :: at
+    real(wp), intent(in) :: values(:, :)
+    integer, intent(out) :: h
+    integer(hid_t) :: fspace, mspace
+    integer(hsize_t) :: k(2)
+    k = shape(values, kind=hsize_t)
+    call h5dset_extent_f(dset, [k(1), at + k(2)], h)
+    if (k(2) == 0 .or. h /= 0) return
+    call h5dget_space_f(dset, fspace, h)
+    call h5sselect_hyperslab_f(fspace, H5S_SELECT_SET_F, [0_hsize_t, at], k, h)
+    call h5screate_simple_f(2, k, mspace, h)
+    call h5dwrite_f(dset, H5T_NATIVE_DOUBLE, values, k, h, mspace, fspace)
+    call h5sclose_f(mspace, h); call h5sclose_f(fspace, h)
+  end subroutine extend_2d
+
+  !> A chunked dataset of doubles that grows along its last (Fortran) dimension; kept open.
+  subroutine growing(loc, name, dims, chunk, units, dset)
+    integer(hid_t), intent(in) :: loc
+    character(len=*), intent(in) :: name, units
+    integer(hsize_t), intent(in) :: dims(:), chunk(:)
+    integer(hid_t), intent(out) :: dset
+    integer(hid_t) :: space, dcpl
+    integer(hsize_t) :: maxdims(size(dims))
+    integer :: h
+    maxdims = H5S_UNLIMITED_F     ! (all: a chunk may not exceed a fixed dimension of 0)
+    call h5screate_simple_f(size(dims), dims, space, h, maxdims)
+    call h5pcreate_f(H5P_DATASET_CREATE_F, dcpl, h)
+    call h5pset_chunk_f(dcpl, size(dims), chunk, h)
+    call h5dcreate_f(loc, name, H5T_NATIVE_DOUBLE, space, dset, h, dcpl)
+    call h5pclose_f(dcpl, h)
+    call h5sclose_f(space, h)
+    call attr_string(dset, 'units', units)
+  end subroutine growing
+
+  !> A dataset of fixed shape (rank 0: scalar), kept open to be overwritten.
+  subroutine fixed(loc, name, dims, dtype, units, dset)
+    integer(hid_t), intent(in) :: loc, dtype
+    character(len=*), intent(in) :: name, units
+    integer(hsize_t), intent(in) :: dims(:)
+    integer(hid_t), intent(out) :: dset
+    integer(hid_t) :: space
+    integer :: h
+    if (size(dims) == 0) then
+      call h5screate_f(H5S_SCALAR_F, space, h)
+    else
+      call h5screate_simple_f(size(dims), dims, space, h)
+    end if
+    call h5dcreate_f(loc, name, dtype, space, dset, h)
+    call h5sclose_f(space, h)
+    call attr_string(dset, 'units', units)
+  end subroutine fixed
+
+  !> The number of blank-separated words of s.
+  pure integer function words(s)
+    character(len=*), intent(in) :: s
+    integer :: k
+    logical :: inside
+    words = 0; inside = .false.
+    do k = 1, len(s)
+      if (s(k:k) /= ' ' .and. .not. inside) words = words + 1
+      inside = s(k:k) /= ' '
+    end do
+  end function words
 
   !> The i-th blank-separated word of s.
   function word(s, i) result(w)
@@ -104,12 +348,16 @@ contains
     w = s(a:b)
   end function word
 
+  !> A string attribute (replacing one of that name).
   subroutine attr_string(loc, name, value)
     integer(hid_t), intent(in) :: loc
     character(len=*), intent(in) :: name, value
     integer(hid_t) :: atype, space, attr
     integer(hsize_t), parameter :: dims(1) = [1]
     integer :: h
+    logical :: there
+    call h5aexists_f(loc, name, there, h)
+    if (there) call h5adelete_f(loc, name, h)
     call h5tcopy_f(H5T_FORTRAN_S1, atype, h)
     call h5tset_size_f(atype, int(max(len(value), 1), size_t), h)
     call h5tset_strpad_f(atype, H5T_STR_NULLPAD_F, h)
@@ -125,6 +373,7 @@ contains
     call h5tclose_f(atype, h)
   end subroutine attr_string
 
+  !> A real attribute (replacing one of that name).
   subroutine attr_real(loc, name, value)
     integer(hid_t), intent(in) :: loc
     character(len=*), intent(in) :: name
@@ -132,6 +381,9 @@ contains
     integer(hid_t) :: space, attr
     integer(hsize_t), parameter :: dims(1) = [1]
     integer :: h
+    logical :: there
+    call h5aexists_f(loc, name, there, h)
+    if (there) call h5adelete_f(loc, name, h)
     call h5screate_f(H5S_SCALAR_F, space, h)
     call h5acreate_f(loc, name, H5T_NATIVE_DOUBLE, space, attr, h)
     call h5awrite_f(attr, H5T_NATIVE_DOUBLE, value, dims, h)
@@ -139,73 +391,14 @@ contains
     call h5sclose_f(space, h)
   end subroutine attr_real
 
-  !> Create a dataset of the given shape (rank 0: scalar) and type.
-  subroutine create(loc, name, dims, dtype, dset, space)
-    integer(hid_t), intent(in) :: loc, dtype
-    character(len=*), intent(in) :: name
-    integer(hsize_t), intent(in) :: dims(:)
-    integer(hid_t), intent(out) :: dset, space
-    integer :: h
-    if (size(dims) == 0) then
-      call h5screate_f(H5S_SCALAR_F, space, h)
-    else
-      call h5screate_simple_f(size(dims), dims, space, h)
-    end if
-    call h5dcreate_f(loc, name, dtype, space, dset, h)
-  end subroutine create
-
-  !> Attach the units and close.
-  subroutine finish(dset, space, units)
-    integer(hid_t), intent(in) :: dset, space
-    character(len=*), intent(in) :: units
-    integer :: h
-    call attr_string(dset, 'units', units)
-    call h5dclose_f(dset, h)
-    call h5sclose_f(space, h)
-  end subroutine finish
-
   subroutine dset_scalar(loc, name, value, units)
     integer(hid_t), intent(in) :: loc
     character(len=*), intent(in) :: name, units
     real(wp), intent(in) :: value
-    integer(hid_t) :: space, dset
-    integer(hsize_t) :: none(0)
+    integer(hid_t) :: dset
     integer :: h
-    call create(loc, name, none, H5T_NATIVE_DOUBLE, dset, space)
+    call fixed(loc, name, [integer(hsize_t) ::], H5T_NATIVE_DOUBLE, units, dset)
     call h5dwrite_f(dset, H5T_NATIVE_DOUBLE, value, [1_hsize_t], h)
-    call finish(dset, space, units)
+    call h5dclose_f(dset, h)
   end subroutine dset_scalar
-
-  subroutine dset_1d(loc, name, values, units)
-    integer(hid_t), intent(in) :: loc
-    character(len=*), intent(in) :: name, units
-    real(wp), intent(in) :: values(:)
-    integer(hid_t) :: space, dset
-    integer :: h
-    call create(loc, name, shape(values, kind=hsize_t), H5T_NATIVE_DOUBLE, dset, space)
-    call h5dwrite_f(dset, H5T_NATIVE_DOUBLE, values, shape(values, kind=hsize_t), h)
-    call finish(dset, space, units)
-  end subroutine dset_1d
-
-  subroutine dset_2d(loc, name, values, units)
-    integer(hid_t), intent(in) :: loc
-    character(len=*), intent(in) :: name, units
-    real(wp), intent(in) :: values(:, :)
-    integer(hid_t) :: space, dset
-    integer :: h
-    call create(loc, name, shape(values, kind=hsize_t), H5T_NATIVE_DOUBLE, dset, space)
-    call h5dwrite_f(dset, H5T_NATIVE_DOUBLE, values, shape(values, kind=hsize_t), h)
-    call finish(dset, space, units)
-  end subroutine dset_2d
-
-  subroutine dset_2d_int(loc, name, values, units)
-    integer(hid_t), intent(in) :: loc
-    character(len=*), intent(in) :: name, units
-    integer, intent(in) :: values(:, :)
-    integer(hid_t) :: space, dset
-    integer :: h
-    call create(loc, name, shape(values, kind=hsize_t), H5T_NATIVE_INTEGER, dset, space)
-    call h5dwrite_f(dset, H5T_NATIVE_INTEGER, values, shape(values, kind=hsize_t), h)
-    call finish(dset, space, units)
-  end subroutine dset_2d_int
 end module gd_hdf5

@@ -370,11 +370,12 @@ contains
       snapshots_real = 0.0_wp
     end if
     m%settle_time = cfg%settle_time
-    ! memory: state, RK4 stages and scratch, pair list; samples (Python keeps a second copy
-    ! of the granule snapshots while it hands them over)  [B]
+    ! memory of a run streamed to its file (granudamp-solve, granudamp run): state, RK4
+    ! stages and scratch, pair list; the series (Python keeps them, twice while it hands
+    ! them over) and one block of granule snapshots, at most 16 MB (twice)  [B]
     ny_real = 2.0_wp + (8.0_wp + n_walls)*m%n + n_ledger + n_impulse + m%cap   ! gd_state's layout
-    m%memory = 8.0_wp*(8.0_wp*ny_real + 2.0_wp*m%cap + samples_real*(n_series + n_energy) + &
-      2.0_wp*6.0_wp*m%n*snapshots_real)
+    m%memory = 8.0_wp*(8.0_wp*ny_real + 2.0_wp*m%cap + 2.0_wp*samples_real*(n_series + n_energy)) + &
+      2.0_wp*min(48.0_wp*m%n*snapshots_real, 16.0_wp*2**20)
     if (samples_real > real(huge(1), wp) .or. m%memory > available_memory()) then
       call bad('this case needs about '//trim(bytes_text(m%memory))//' of memory ('// &
         int_str(m%n)//' granules, '//real_str(samples_real)//' samples, '// &

@@ -3,10 +3,11 @@
 !!   granudamp-solve case.nml [result.h5]
 !!
 !! The output file is the second argument, or &output file = ... of the case.
-!! While the run goes on, the samples computed so far are written to it every
-!! 30 s of wall time (GRANUDAMP_CHECKPOINT_SECONDS; marked interrupted = 1, through a temporary file renamed
-!! over it), so a killed run keeps them; `granudamp run --resume FILE`
-!! continues it.  Exit status: 0 done; 1 the run failed (the samples computed
+!! The samples go to it as the run goes (gd_hdf5: growing datasets, SWMR), in blocks
+!! of at most 1 % of the run, 16 MB of granule snapshots and 30 s of wall time
+!! (GRANUDAMP_CHECKPOINT_SECONDS), each followed by the state it ends at: memory does
+!! not grow with the run, and a killed run keeps every block (marked interrupted = 1);
+!! `granudamp run --resume FILE` continues it.  Exit status: 0 done; 1 the run failed (the samples computed
 !! so far are written); 2 bad input or usage; 3 the result file could not be written.
 program granudamp_solve
   use, intrinsic :: iso_fortran_env, only: error_unit, output_unit
@@ -20,7 +21,7 @@ program granudamp_solve
   use gd_sample, only: series_names, series_units, energy_names, energy_units, granule_names, &
     granule_units
   use gd_run, only: advance
-  use gd_hdf5, only: write_result
+  use gd_hdf5, only: stream_t, open_stream, append_stream, close_stream
   implicit none
 
   character(len=path_len) :: arg, out_path
@@ -28,14 +29,16 @@ program granudamp_solve
   type(config_t) :: cfg
   type(model_t) :: m
   type(error_t) :: err
+  type(stream_t) :: out
   real(wp), allocatable :: y(:), series(:, :), energy(:, :), gran(:, :, :)
   integer, allocatable :: pairs(:, :)
   integer :: np
   integer(i8) :: istep
-  integer :: nviol, ndone, done, chunk, nxt, last_pct, pct
-  integer(i8) :: clock_rate, clock_last, clock_now
-  real(wp) :: settle_used
+  integer :: nviol, ndone, want, done, block, most, nsnap, last_pct, pct
+  integer(i8) :: clock_rate, clock_start, clock_now
+  real(wp) :: settle_used, seconds
   real(wp) :: checkpoint_seconds = 30.0_wp   ! GRANUDAMP_CHECKPOINT_SECONDS overrides
+  real(wp), parameter :: buffer_bytes = 16.0_wp*2**20   ! granule snapshots held at once
   character(len=64) :: env
   integer :: env_status
   logical :: ok
@@ -56,23 +59,34 @@ program granudamp_solve
   call initial_state(m, y, pairs, np, err)
   if (err%code == 0) call settle(m, y, pairs, np, settle_used, err)
   if (err%code /= 0) call fail(trim(err%message), 1)
-  allocate (series(m%nsamples, n_series), energy(m%nsamples, n_energy))
-  allocate (gran(m%granule_samples, m%n, 6))
+  call get_environment_variable('GRANUDAMP_CHECKPOINT_SECONDS', env, status=env_status)
+  if (env_status == 0) read (env, *, iostat=env_status) checkpoint_seconds
+  ! a block: at most 1 % of the run and 16 MB of snapshots; its buffers are all the
+  ! memory the samples take
+  most = max(1, m%nsamples/100)
+  if (m%granule_every > 0) most = max(1, min(most, int(min(0.5_wp*huge(1), &
+    buffer_bytes/(48.0_wp*max(m%n, 1))*m%granule_every))))
+  allocate (series(most, n_series), energy(most, n_energy))
+  allocate (gran(snapshots(most) + 1, m%n, 6))
+  call open_stream(out, trim(out_path), text, model_info(m), info_names, info_units, &
+    series_names, series_units, granule_names, granule_units, energy_names, energy_units, &
+    m%n, size(y), m%cap, settle_used, trim(cfg%drive), trim(cfg%direction), ok)
+  if (.not. ok) call fail('cannot write '//trim(out_path), 3)
 
   istep = 0; nviol = 0
   call advance(m, y, pairs, np, istep, 1, 0, 0, series(1:1, :), energy(1:1, :), &
-               gran(1:min(1, m%granule_samples), :, :), nviol, ndone, err)
+               gran(1:snapshots(1), :, :), nviol, ndone, err)
+  call keep(0, ndone)
   done = ndone
-  chunk = max(1, m%nsamples/100)
+  block = 1
   last_pct = -1
-  call system_clock(clock_last, clock_rate)
-  call get_environment_variable('GRANUDAMP_CHECKPOINT_SECONDS', env, status=env_status)
-  if (env_status == 0) read (env, *, iostat=env_status) checkpoint_seconds
+  call system_clock(clock_start, clock_rate)
   do while (done < m%nsamples .and. err%code == 0)
-    nxt = min(m%nsamples, done + chunk)
-    call advance(m, y, pairs, np, istep, nxt - done, m%every, done, series(done + 1:nxt, :), &
-                 energy(done + 1:nxt, :), gran(snapshots(done) + 1:snapshots(nxt), :, :), nviol, &
-                 ndone, err)
+    want = min(m%nsamples - done, block)
+    call advance(m, y, pairs, np, istep, want, m%every, done, series(1:want, :), &
+                 energy(1:want, :), gran(1:snapshots(done + want) - snapshots(done), :, :), &
+                 nviol, ndone, err)
+    call keep(done, ndone)
     done = done + ndone
     pct = 10*int(10.0_wp*done/m%nsamples)   ! progress on stderr every 10 %
     if (pct /= last_pct) then
@@ -81,14 +95,13 @@ program granudamp_solve
       flush (error_unit)
       last_pct = pct
     end if
+    ! the next block: as many samples as checkpoint_seconds take at the rate so far
     call system_clock(clock_now)
-    if (done < m%nsamples .and. err%code == 0 .and. &
-        real(clock_now - clock_last, wp) > checkpoint_seconds*real(clock_rate, wp)) then
-      call save(.true., '')
-      clock_last = clock_now
-    end if
+    seconds = max(real(clock_now - clock_start, wp)/real(clock_rate, wp), 1.0e-6_wp)
+    block = max(1, min(most, int(min(real(most, wp), checkpoint_seconds*(done - 1)/seconds))))
   end do
-  call save(err%code /= 0, trim(err%message))
+  call close_stream(out, nviol, err%code /= 0, trim(err%message), ok)
+  if (.not. ok) call fail('cannot write '//trim(out_path), 3)
   if (nviol > 0) write (error_unit, '(a,i0,a)') 'granudamp-solve: warning: ', nviol, &
     ' sampled overlaps between lattice non-neighbours: the lattice topology assumption failed'
   if (err%code /= 0) call fail(trim(err%message)//' (samples so far written to '// &
@@ -104,21 +117,15 @@ contains
     if (m%granule_every > 0) snapshots = (k + m%granule_every - 1)/m%granule_every
   end function snapshots
 
-  !> Write the samples so far to a temporary file, then rename it over out_path.
-  subroutine save(partial, message)
-    logical, intent(in) :: partial
-    character(len=*), intent(in) :: message
-    integer :: status
-    call write_result(trim(out_path)//'.part', text, model_info(m), info_names, info_units, &
-      series(1:done, :), series_names, series_units, gran(1:snapshots(done), :, :), granule_names, &
-      granule_units, energy(1:done, :), energy_names, energy_units, y, pairs(:, 1:np), &
-      real(istep, wp), settle_used, nviol, partial, message, trim(cfg%drive), &
-      trim(cfg%direction), ok)
-    if (.not. ok) call fail('cannot write '//trim(out_path)//'.part', 3)
-    call execute_command_line('mv -f "'//trim(out_path)//'.part" "'//trim(out_path)//'"', &
-      exitstat=status)
-    if (status /= 0) call fail('cannot rename '//trim(out_path)//'.part to '//trim(out_path), 3)
-  end subroutine save
+  !> Append the k samples just recorded (run samples from index `first`) and their
+  !! snapshots, with the state they end at.
+  subroutine keep(first, k)
+    integer, intent(in) :: first, k
+    nsnap = snapshots(first + k) - snapshots(first)
+    call append_stream(out, series(1:k, :), energy(1:k, :), gran(1:nsnap, :, :), y, pairs, &
+                       np, real(istep, wp), ok)
+    if (.not. ok) call fail('cannot write '//trim(out_path), 3)
+  end subroutine keep
 
   !> The whole file as text, lines joined by newlines.  Read line by line with
   !! non-advancing input, so a pipe or a FIFO (no size to ask for) reads as a file does.

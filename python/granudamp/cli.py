@@ -206,8 +206,8 @@ def _run(args) -> int:
         f"; then on to {'E_d' if cfg.excitation.drive == 'container' else 'xi'} within "
         f"{100 * args.precision:g} % (at most "
         f"{args.max_cycles or DEFAULT_MAX_CYCLES} cycles)"), file=sys.stderr, flush=True)
-    res = simulate(cfg, progress=True, precision=args.precision, max_cycles=args.max_cycles)
-    res.to_hdf5(out)
+    res = simulate(cfg, progress=True, precision=args.precision, max_cycles=args.max_cycles,
+                   out=out)
     reached = "" if res.precision_reached is None else (
         ", precision reached" if res.precision_reached else ", precision NOT reached")
     print(f"wrote {out} ({len(res.t)} samples, {res.info['number']} granules"

@@ -1,7 +1,8 @@
 """Simulation results: named arrays, the energy ledger, HDF5 round trip.
 
-The HDF5 layout is the one ``granudamp-solve`` writes through the HDF5 Fortran
-API (see ``fortran/gd_hdf5.f90``); :func:`load` reads both writers' files.
+The HDF5 layout is :mod:`granudamp.resultfile`'s, the one ``granudamp-solve``
+writes through the HDF5 Fortran API (``fortran/gd_hdf5.f90``); :func:`load` reads
+both writers' files, granule arrays when they are used.
 """
 
 from __future__ import annotations
@@ -9,19 +10,17 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import h5py
 import numpy as np
 
 from . import kernel
 from .config import Config
+from .resultfile import FORMAT, FileArray, ResultWriter, append_run, open_result, read_state
 
 __all__ = ["State", "Result", "load", "FORMAT"]
 
-FORMAT = "granudamp-result"
 SERIES_UNITS = kernel.units("series")
 ENERGY_UNITS = kernel.units("energy")
 GRANULE_UNITS = kernel.units("granules")
-INFO_UNITS = kernel.units("info")
 
 
 def state_layout(n: int, cap: int) -> dict:
@@ -232,39 +231,28 @@ class Result:
 
     # ------------------------------------------------------------ HDF5
     def to_hdf5(self, path: str | Path) -> Path:
-        """Write the result (same layout as granudamp-solve); returns the path."""
+        """Write the result (granudamp.resultfile's layout, as granudamp-solve writes it),
+        aside and renamed over `path`; returns the path."""
         path = Path(path)
         tmp = path.with_name(path.name + ".part")
-        with h5py.File(tmp, "w") as f:
-            f.attrs["namelist"] = self.namelist or self.config.to_namelist_text()
-            f.attrs["format"] = FORMAT
-            f.attrs["writer"] = "granudamp (Python)"
-            f.attrs["error"] = self.error
-            f.attrs["drive"] = self.config.excitation.drive
-            f.attrs["direction"] = self.config.primary.direction
-            f.attrs["format_version"] = 1.0
-            f.attrs["interrupted"] = float(self.interrupted)
-            f.attrs["settle_time_used"] = float(self.settle_time_used)
-            f.attrs["lattice_violations"] = float(self.lattice_violations)
-            f.attrs["precision"] = float(self.precision)
-            f.attrs["precision_reached"] = (-1.0 if self.precision_reached is None
-                                            else float(self.precision_reached))
-            f.attrs["max_cycles"] = float(self.max_cycles or 0)
-            g = f.create_group("info")
-            for k, v in self.info.items():
-                g.create_dataset(k, data=float(v)).attrs["units"] = INFO_UNITS.get(k, "-")
-            for gname, store, units in (("series", self.series, SERIES_UNITS),
-                                        ("granules", self.granules, GRANULE_UNITS),
-                                        ("energy", self.energy, ENERGY_UNITS)):
-                g = f.create_group(gname)
-                for k, v in store.items():
-                    g.create_dataset(k, data=np.ascontiguousarray(v)).attrs["units"] = units.get(k, "-")
-            g = f.create_group("state")
+        attrs = {"namelist": self.namelist or self.config.to_namelist_text(),
+                 "writer": "granudamp (Python)", "drive": self.config.excitation.drive,
+                 "direction": self.config.primary.direction,
+                 "settle_time_used": float(self.settle_time_used),
+                 "precision": float(self.precision), "max_cycles": float(self.max_cycles or 0)}
+        w = ResultWriter(tmp, attrs, self.info, self.n, self.info["state_size"],
+                         self.info["pair_capacity"])
+        try:
+            append_run(w, self.series, self.energy, self.granules)
             y, pairs, npairs = self.final_state.pack(self.info)
-            g.create_dataset("y", data=y).attrs["units"] = (
-                "SI (x_m v_m z_h z_v theta v_h v_v omega ledger impulse ref_h ref_v xi_wall xi_pair)")
-            g.create_dataset("istep", data=float(self.final_state.step)).attrs["units"] = "-"
-            g.create_dataset("pairs", data=pairs.T[: int(npairs)]).attrs["units"] = "- (1-based)"
+            w.checkpoint(y, pairs, int(npairs), self.final_state.step)
+        except BaseException:
+            w.abandon()
+            raise
+        w.close({"interrupted": float(self.interrupted), "error": self.error,
+                 "lattice_violations": float(self.lattice_violations),
+                 "precision_reached": (-1.0 if self.precision_reached is None
+                                       else float(self.precision_reached))})
         tmp.replace(path)
         return path
 
@@ -278,11 +266,16 @@ def _attr_str(v) -> str:
 
 
 def load(path: str | Path) -> Result:
-    """Read a result file written by :meth:`Result.to_hdf5` or ``granudamp-solve``."""
+    """Read a result file written by :meth:`Result.to_hdf5`, a streamed run or
+    ``granudamp-solve`` (also one still being written, or killed while it was).
+
+    Series and energy are read at once; the granule arrays are
+    :class:`~granudamp.resultfile.FileArray` s, read from the file when used.
+    """
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no such result file")
-    with h5py.File(path, "r") as f:
+    with open_result(path) as f:
         fmt = _attr_str(f.attrs.get("format", b""))
         if fmt != FORMAT:
             raise ValueError(f"{path} is not a granudamp result file (format attribute {fmt!r})")
@@ -291,16 +284,25 @@ def load(path: str | Path) -> Result:
         for k in kernel.INTEGER_INFO:
             if k in info:
                 info[k] = int(round(float(info[k])))
-        series = {k: f["series"][k][()] for k in kernel.SERIES if k in f["series"]}
-        granules = {k: f["granules"][k][()] for k in kernel.GRANULE if k in f["granules"]}
-        energy = {k: f["energy"][k][()] for k in f["energy"]}
-        y = f["state"]["y"][()]
-        istep = int(round(float(f["state"]["istep"][()])))
-        pairs = np.asarray(f["state"]["pairs"][()], dtype=np.int64).reshape(-1, 2).T
+        y, pairs, istep, samples, snapshots = read_state(f)
+        if samples is None:             # the older layout: every dataset whole
+            samples = len(f["series"]["t"])
+            snapshots = len(f["granules"]["z_h"]) if "z_h" in f["granules"] else 0
+        # the committed samples (a run still writing, or killed, may hold more)
+        series = {k: f["series"][k][:samples] for k in kernel.SERIES if k in f["series"]}
+        energy = {k: f["energy"][k][:samples] for k in f["energy"]}
+        granules = {}
+        for k in kernel.GRANULE:
+            if k in f["granules"]:
+                d = f["granules"][k]
+                granules[k] = FileArray(path, f"granules/{k}", (snapshots, *d.shape[1:]),
+                                        d.dtype)
+        n = info["number"]
+        y = _with_pair_reference(y, n, info.get("pair_capacity", 0))
         res = Result(
             config=Config.from_namelist_text(text),
             series=series, granules=granules, energy=energy, info=info,
-            final_state=State.unpack(y, pairs, pairs.shape[1], info["number"], istep), namelist=text,
+            final_state=State.unpack(y, pairs.T, len(pairs), n, istep), namelist=text,
             settle_time_used=float(f.attrs.get("settle_time_used", 0.0)),
             lattice_violations=int(round(float(f.attrs.get("lattice_violations", 0)))),
             interrupted=bool(float(f.attrs.get("interrupted", 0.0))),
@@ -310,6 +312,16 @@ def load(path: str | Path) -> Result:
             max_cycles=int(f.attrs.get("max_cycles", 0)) or None,
         )
     return res
+
+
+def _with_pair_reference(y: np.ndarray, n: int, cap: int) -> np.ndarray:
+    """A state vector of a file written before the pair list's reference positions
+    (format_version 1) gets them as NaN: the list is rebuilt at the first step."""
+    at = state_layout(n, cap)
+    if y.size == at["xi_pair"].stop - 2 * n:
+        k = at["ref_h"].start
+        y = np.concatenate([y[:k], np.full(2 * n, np.nan), y[k:]])
+    return y
 
 
 def _reached(v) -> bool | None:

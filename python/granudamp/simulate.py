@@ -8,8 +8,10 @@ relative standard error and the run is steady (at most ``max_cycles``).
 from __future__ import annotations
 
 import math
+import os
 import time
 import warnings
+from pathlib import Path
 from typing import Callable
 
 import numpy as np
@@ -18,10 +20,12 @@ from . import kernel
 from .config import Config
 from .errors import ConfigError
 from .result import Result, State, load
+from .resultfile import FileArray, ResultWriter, append_run
 
 __all__ = ["simulate", "initial_state", "resume", "DEFAULT_MAX_CYCLES"]
 
 _CHUNK_SECONDS = 0.25  # wall time per kernel call: keeps Ctrl-C and the progress bar responsive
+_SNAPSHOT_BYTES = 16 * 2**20   # granule snapshots a kernel call may hand over at once [B]
 #: most excitation cycles a run to a precision may take
 DEFAULT_MAX_CYCLES = 600
 
@@ -43,7 +47,7 @@ def initial_state(cfg: Config, settle: bool = False) -> State:
 def simulate(cfg: Config, state: State | None = None,
              progress: bool | None | Callable[[int, int], None] = None, *,
              precision: float | None = None, max_cycles: int | None = None,
-             history: Result | None = None) -> Result:
+             history: Result | None = None, out: str | Path | None = None) -> Result:
     """Simulate the case `cfg` and return its :class:`Result`.
 
     state:      start here instead of the settled grid (no settling then); a
@@ -57,6 +61,10 @@ def simulate(cfg: Config, state: State | None = None,
                 The result's config then records the run as ``run.duration``.
     history:    the result that ended at `state` (a resumed run): its samples count
                 in the precision checks.
+    out:        an HDF5 file the run is written to as it goes (granudamp.resultfile),
+                readable at every moment and kept if the run is killed; the result's
+                granule arrays are then read from it when used, so memory does not
+                grow with the run.  With `history`, the file starts with its samples.
 
     Ctrl-C stops the run between kernel chunks and returns the partial result
     (``result.interrupted``).  A blow-up raises :class:`SimulationError` whose
@@ -68,6 +76,8 @@ def simulate(cfg: Config, state: State | None = None,
     text = run_cfg.to_namelist_text()
     info = kernel.prepare(text)
     n = info["number"]
+    if out is None:
+        _check_held_snapshots(info)
     settle_used = 0.0
     if state is None:
         y, pairs, npairs = kernel.initial_state(text, info)
@@ -90,7 +100,11 @@ def simulate(cfg: Config, state: State | None = None,
     nsamp = total - first if step0 < nsteps else 0
     end_min = kernel.prepare(cfg.to_namelist_text())["nsteps"] if precision is not None else nsteps
 
-    out = _Samples(n, info["granule_every"], first)
+    writer = None
+    if out is not None:
+        writer = _open_writer(out, cfg, run_cfg, text, info, settle_used, precision, max_cycles,
+                              history)
+    samples = _Samples(n, info["granule_every"], first, writer, skip=history is not None)
     istep = np.array(step0, dtype=np.int64)
     violations = np.array(0, dtype=np.int32)
     bar, callback = _progress(progress, nsamp, info)
@@ -100,33 +114,39 @@ def simulate(cfg: Config, state: State | None = None,
     next_check = _next_check(step0, end_min, period_steps)
     try:
         if nsamp > 0:  # the starting sample, then chunks of `every` steps per sample
-            ierr, msg = out.advance(text, y, pairs, npairs, istep, 1, 0, violations)
+            ierr, msg = samples.advance(text, y, pairs, npairs, istep, 1, 0, violations)
+            samples.checkpoint(y, pairs, npairs, istep)
             error = msg if ierr else ""
-        while out.done < nsamp and not error:
-            m = min(chunk, nsamp - out.done)
+        while samples.done < nsamp and not error:
+            m = min(chunk, nsamp - samples.done, samples.most)
             if precision is not None:     # stop at the next precision check
                 m = max(1, min(m, -(-(next_check - int(istep)) // every)))
             t0 = time.perf_counter()
-            before = out.done
-            ierr, msg = out.advance(text, y, pairs, npairs, istep, m, every, violations)
+            before = samples.done
+            ierr, msg = samples.advance(text, y, pairs, npairs, istep, m, every, violations)
+            samples.checkpoint(y, pairs, npairs, istep)
             elapsed = time.perf_counter() - t0
             if ierr:
                 error = msg
             if bar is not None:
-                bar.update(out.done - before)
+                bar.update(samples.done - before)
             if callback is not None:
-                callback(out.done, nsamp)
+                callback(samples.done, nsamp)
             # aim each kernel call at _CHUNK_SECONDS of wall time
             chunk = max(1, min(4 * chunk, int(chunk * _CHUNK_SECONDS / max(elapsed, 1e-6))))
             if precision is not None and not error and int(istep) >= next_check:
-                reached = _precise(run_cfg, info, out, precision, history)
+                reached = _precise(run_cfg, info, samples, precision, history)
                 if reached:
                     break
                 next_check = _next_check(int(istep) + 1, end_min, period_steps)
     except KeyboardInterrupt:
         interrupted = True
         warnings.warn(f"interrupted at t = {istep * info['dt']:.6g} s: returning the "
-                      f"{out.done} of {nsamp} samples computed", RuntimeWarning, stacklevel=2)
+                      f"{samples.done} of {nsamp} samples computed", RuntimeWarning, stacklevel=2)
+    except BaseException:
+        if writer is not None:
+            writer.abandon()        # the file keeps its samples, marked interrupted
+        raise
     finally:
         if bar is not None:
             bar.close()
@@ -134,13 +154,19 @@ def simulate(cfg: Config, state: State | None = None,
     final_cfg = run_cfg
     if precision is not None and not interrupted:
         if reached is None:               # the maximum was reached before a check passed
-            reached = bool(not error and _precise(run_cfg, info, out, precision, history))
+            reached = bool(not error and _precise(run_cfg, info, samples, precision, history))
         final_cfg = cfg.copy()            # the run as it was done: to its last step
         final_cfg.run.duration = int(istep) * info["dt"]
         info = kernel.prepare(final_cfg.to_namelist_text())
     elif precision is not None:
         final_cfg = cfg.copy()
-    series, energy, granules = out.arrays()
+    series, energy, granules = samples.arrays()
+    if writer is not None:
+        writer.close({"interrupted": float(interrupted), "error": error,
+                      "lattice_violations": float(int(violations)),
+                      "namelist": final_cfg.to_namelist_text(),
+                      "precision_reached": -1.0 if reached is None else float(reached)},
+                     info=info)
     result = Result(
         config=final_cfg.copy(),
         series=series, granules=granules, energy=energy, info=info,
@@ -150,11 +176,13 @@ def simulate(cfg: Config, state: State | None = None,
         lattice_violations=int(violations),
         interrupted=interrupted,
         error=error,
-        granule_index=out.granule_index(),
+        granule_index=samples.granule_index(),
         precision=float("nan") if precision is None else float(precision),
         precision_reached=reached,
         max_cycles=max_cycles or (DEFAULT_MAX_CYCLES if precision is not None else None),
     )
+    if writer is not None and history is not None:
+        result = load(writer.path)          # the history and this run: the whole file
     if error:
         raise kernel.SimulationError(error, result)
     if result.lattice_violations:
@@ -221,12 +249,21 @@ def _precise(cfg: Config, info: dict, out: "_Samples", precision: float,
 
 
 class _Samples:
-    """The samples of a run as it goes: series and energy rows, kept granule snapshots."""
+    """The samples of a run as it goes: series and energy rows, and the granule
+    snapshots, kept here or (with a writer) appended to the result file as they come.
 
-    def __init__(self, n: int, granule_every: int, first: int):
+    skip: the file already ends with this run's first sample (a resumed run's history).
+    """
+
+    def __init__(self, n: int, granule_every: int, first: int,
+                 writer: ResultWriter | None = None, skip: bool = False):
         self.n, self.ge, self.first = n, granule_every, first
+        self.writer, self.skip = writer, skip
         self.done = 0
         self._series, self._energy, self._gran = [], [], []
+        # the most samples one kernel call may take: its snapshots within _SNAPSHOT_BYTES
+        self.most = (max(1, _SNAPSHOT_BYTES // (48 * max(n, 1))) * granule_every
+                     if granule_every > 0 else 2**31 - 1)
 
     def _snapshots(self, k: int) -> int:
         """Snapshots among run samples [0, k)."""
@@ -240,11 +277,23 @@ class _Samples:
         g = np.zeros((max(ng, 1), self.n, len(kernel.GRANULE)), order="F")
         k, ierr, msg = kernel.advance(text, y, pairs, npairs, istep, m, every, s0, s, e,
                                       g[:ng] if ng else g[:0], violations)
+        kept = self._snapshots(s0 + k) - self._snapshots(s0)
         self._series.append(s[:k])
         self._energy.append(e[:k])
-        self._gran.append(g[:self._snapshots(s0 + k) - self._snapshots(s0)])
+        if self.writer is None:
+            self._gran.append(g[:kept])
+        else:
+            a = b = 0
+            if self.skip and self.done == 0 and k:     # the history's last sample, again
+                a, b = 1, self._snapshots(s0 + 1) - self._snapshots(s0)
+            self.writer.append(s[a:k], e[a:k], g[b:kept])
         self.done += k
         return ierr, msg
+
+    def checkpoint(self, y, pairs, npairs, istep) -> None:
+        """Hand the state after the samples so far to the file (its resume point)."""
+        if self.writer is not None:
+            self.writer.checkpoint(y, pairs, int(npairs), int(istep))
 
     def series_so_far(self) -> dict:
         cols = np.concatenate(self._series) if self._series else np.zeros((0, len(kernel.SERIES)))
@@ -255,11 +304,16 @@ class _Samples:
             return np.concatenate(parts) if parts else np.zeros((0, width))
         s = stack(self._series, len(kernel.SERIES))
         e = stack(self._energy, len(kernel.ENERGY))
+        series = {k: s[:, i].copy() for i, k in enumerate(kernel.SERIES)}
+        energy = {k: e[:, i].copy() for i, k in enumerate(kernel.ENERGY)}
+        if self.writer is not None:            # read from the file when used
+            shape = (self.writer.snapshots, self.n)
+            return series, energy, {k: FileArray(self.writer.path, f"granules/{k}", shape)
+                                    for k in kernel.GRANULE}
         g = (np.concatenate(self._gran) if self._gran
              else np.zeros((0, self.n, len(kernel.GRANULE))))
-        return ({k: s[:, i].copy() for i, k in enumerate(kernel.SERIES)},
-                {k: e[:, i].copy() for i, k in enumerate(kernel.ENERGY)},
-                {k: np.ascontiguousarray(g[:, :, i]) for i, k in enumerate(kernel.GRANULE)})
+        return series, energy, {k: np.ascontiguousarray(g[:, :, i])
+                                for i, k in enumerate(kernel.GRANULE)}
 
     def granule_index(self) -> np.ndarray:
         """Indices into the series of the kept granule snapshots."""
@@ -267,6 +321,40 @@ class _Samples:
             return np.zeros(0, dtype=np.int64)
         start = (-self.first) % self.ge
         return np.arange(start, self.done, self.ge, dtype=np.int64)
+
+
+def _check_held_snapshots(info: dict) -> None:
+    """A run not streamed to a file holds its granule snapshots: refuse one that cannot."""
+    held = 48.0 * info["number"] * info["granule_samples"]     # 6 doubles a granule [B]
+    try:
+        with open("/proc/meminfo") as fh:
+            avail = next(int(line.split()[1]) * 1024 for line in fh
+                         if line.startswith("MemAvailable:"))
+    except (OSError, StopIteration):
+        avail = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    if held > 0.8 * avail:
+        raise ConfigError(f"this run would hold {held / 2**30:.1f} GB of granule snapshots "
+                          f"({info['granule_samples']} of {info['number']} granules) in "
+                          f"memory and this machine has {avail / 2**30:.1f} GB available: "
+                          "stream them to a file with simulate(..., out='run.h5'), or raise "
+                          "output.granule_every (0: none)")
+
+
+def _open_writer(out, cfg: Config, run_cfg: Config, text: str, info: dict, settle_used: float,
+                 precision, max_cycles, history: Result | None) -> ResultWriter:
+    """The result file of a streamed run, holding the history's samples if resumed."""
+    attrs = {"namelist": text, "writer": "granudamp (Python)",
+             "drive": cfg.excitation.drive, "direction": cfg.primary.direction,
+             "settle_time_used": float(history.settle_time_used if history else settle_used),
+             "precision": float("nan") if precision is None else float(precision),
+             "precision_reached": -1.0,
+             "max_cycles": float(max_cycles or (DEFAULT_MAX_CYCLES if precision is not None
+                                                else 0))}
+    writer = ResultWriter(out, attrs, info, info["number"], info["state_size"],
+                          info["pair_capacity"])
+    if history is not None:
+        append_run(writer, history.series, history.energy, history.granules)
+    return writer
 
 
 def _progress(progress, total, info):
@@ -284,17 +372,25 @@ def _progress(progress, total, info):
 def resume(path, progress=None, save: bool = True) -> Result:
     """Continue an interrupted run stored in `path` to its end (and write it back).
 
-    Works on files of ``Result.to_hdf5`` (a Ctrl-C'd ``granudamp run``) and of
-    ``granudamp-solve`` (its checkpoints).  A complete run is returned as it is.
+    Works on files of ``Result.to_hdf5`` and of streamed runs (``granudamp run``,
+    ``granudamp-solve``, ``simulate(out=...)``), also of a run killed while it wrote.
+    With `save` the whole run is streamed to a new file beside `path` (its samples so
+    far first), renamed over `path` when it ends: an interrupted resume loses nothing.
+    A complete run is returned as it is.
     """
+    path = Path(path)
     done = load(path)
     if done.complete:
         return done
     if done.error:
         raise ValueError(f"{path} ended in an error, not an interruption: {done.error}")
     precision = None if np.isnan(done.precision) else done.precision
-    full = done.then(simulate(done.config, done.final_state, progress=progress,
-                              precision=precision, max_cycles=done.max_cycles, history=done))
-    if save:
-        full.to_hdf5(path)
-    return full
+    if not save:
+        return done.then(simulate(done.config, done.final_state, progress=progress,
+                                  precision=precision, max_cycles=done.max_cycles,
+                                  history=done))
+    part = path.with_name(path.name + ".resume.part")
+    simulate(done.config, done.final_state, progress=progress, precision=precision,
+             max_cycles=done.max_cycles, history=done, out=part)
+    part.replace(path)
+    return load(path)

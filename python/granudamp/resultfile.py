@@ -1,0 +1,237 @@
+"""The result file as a run writes it: chunked datasets that grow sample by sample.
+
+Layout (both writers: this module and ``fortran/gd_hdf5.f90``; SI units, a
+``units`` attribute on every dataset)::
+
+    /                 attrs: namelist, format = "granudamp-result", writer, format_version,
+                      drive, direction, settle_time_used [s], interrupted (1 until the run
+                      has ended), error, lattice_violations, precision, precision_reached,
+                      max_cycles
+    /info/<name>      scalar derived quantities
+    /series/<name>    1-D [sample], extendible
+    /energy/<name>    1-D [sample], extendible [J]
+    /granules/<name>  2-D [snapshot, granule], extendible (``output.granule_every``)
+    /state/           the state the samples end at, in two slots [2, ...] written in
+                      turn: y [2, size] (its layout: granudamp.result.state_layout),
+                      istep [2], pairs [2, capacity, 2] (1-based) of which npairs [2]
+                      are in use, samples [2] and snapshots [2] it comes after; current:
+                      the slot to read (-1: none yet)
+
+The file is created with the HDF5 1.10 format and switched to single-writer /
+multiple-reader (SWMR) mode before the first sample.  Every append extends the
+datasets and writes the samples; the state they end at goes to the slot not in
+use, the file is flushed, and only then does ``current`` name that slot (flushed
+again): a two-phase commit.  A run killed at any moment (``kill -9`` too) leaves
+whole samples up to the current slot's ``samples`` and the state to resume from
+them; a reader takes that many samples, whatever lies beyond.  Memory does not
+grow with the length of the run.  While the run goes on (or after it
+was killed) the file opens only in SWMR read mode (``h5py.File(path, "r",
+swmr=True)``); :func:`open_result` does that.  When the run ends, the writer
+closes the file and reopens it to set the final attributes.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from . import kernel
+
+__all__ = ["ResultWriter", "FileArray", "open_result", "append_run", "read_state", "FORMAT"]
+
+FORMAT = "granudamp-result"
+FORMAT_VERSION = 2.0
+SERIES_UNITS = kernel.units("series")
+ENERGY_UNITS = kernel.units("energy")
+GRANULE_UNITS = kernel.units("granules")
+INFO_UNITS = kernel.units("info")
+STATE_UNITS = "SI (x_m v_m z_h z_v theta v_h v_v omega ledger impulse ref_h ref_v xi_wall xi_pair)"
+CHUNK_BYTES = 1 << 18          #: size of a dataset chunk [B]
+
+
+def open_result(path: str | Path) -> h5py.File:
+    """Open a result file to read, also while a run writes it or after it was killed
+    (SWMR read mode for a file whose writer has not closed it)."""
+    try:
+        return h5py.File(path, "r")
+    except OSError as exc:
+        try:
+            return h5py.File(path, "r", libver="latest", swmr=True)
+        except OSError:
+            raise exc from None
+
+
+class FileArray:
+    """A dataset of a result file, read when used: ``a[k]`` reads one hyperslab,
+    ``np.asarray(a)`` the whole of it.  Nothing is held in memory between uses."""
+
+    def __init__(self, path: Path, name: str, shape: tuple, dtype=np.float64):
+        self.path, self.name = Path(path), name
+        self.shape, self.dtype = tuple(shape), np.dtype(dtype)
+
+    @property
+    def ndim(self) -> int:
+        return len(self.shape)
+
+    @property
+    def size(self) -> int:
+        return int(np.prod(self.shape))
+
+    def __len__(self) -> int:
+        return self.shape[0]
+
+    def __getitem__(self, key):
+        with open_result(self.path) as f:
+            d = f[self.name]
+            if d.shape[0] > self.shape[0]:      # a file still growing: read what we know
+                return np.asarray(d[:self.shape[0]])[key]
+            return d[key]
+
+    def __array__(self, dtype=None, copy=None):
+        a = self[()] if self.ndim == 0 else self[:]
+        return a if dtype is None else a.astype(dtype)
+
+    def __repr__(self) -> str:
+        return f"FileArray({str(self.path)!r}, {self.name!r}, shape={self.shape})"
+
+
+class ResultWriter:
+    """Writes a run's samples to its result file as they are computed (see the module).
+
+    path:     the file (created, or truncated)
+    attrs:    the root attributes known at the start (namelist, drive, ...)
+    info:     the case's derived quantities; n: granules; state_size, capacity: of
+              the kernel's state vector and pair list
+    """
+
+    def __init__(self, path: str | Path, attrs: dict, info: dict, n: int, state_size: int,
+                 capacity: int):
+        self.path = Path(path)
+        self.n = n
+        self.samples = 0
+        self.snapshots = 0
+        self.f = h5py.File(self.path, "w", libver="latest")
+        f = self.f
+        f.attrs["format"] = FORMAT
+        f.attrs["format_version"] = FORMAT_VERSION
+        f.attrs["interrupted"] = 1.0
+        f.attrs["error"] = ""
+        f.attrs["lattice_violations"] = 0.0
+        for k, v in attrs.items():
+            f.attrs[k] = v
+        _write_info(f, info)
+        rows = max(1, CHUNK_BYTES // 8)
+        for group, names, units in (("series", kernel.SERIES, SERIES_UNITS),
+                                    ("energy", kernel.ENERGY, ENERGY_UNITS)):
+            g = f.create_group(group)
+            for k in names:
+                g.create_dataset(k, shape=(0,), maxshape=(None,), chunks=(rows,),
+                                 dtype=float).attrs["units"] = units.get(k, "-")
+        g = f.create_group("granules")
+        rows = max(1, CHUNK_BYTES // (8 * max(n, 1)))
+        for k in kernel.GRANULE:
+            g.create_dataset(k, shape=(0, n), maxshape=(None, None), chunks=(rows, max(n, 1)),
+                             dtype=float).attrs["units"] = GRANULE_UNITS.get(k, "-")
+        g = f.create_group("state")
+        g.create_dataset("y", shape=(2, state_size), dtype=float).attrs["units"] = STATE_UNITS
+        g.create_dataset("istep", shape=(2,), dtype=float).attrs["units"] = "-"
+        g.create_dataset("pairs", shape=(2, capacity, 2), dtype=np.int32).attrs["units"] = (
+            "- (1-based)")
+        for k in ("npairs", "samples", "snapshots"):
+            g.create_dataset(k, shape=(2,), dtype=np.int64).attrs["units"] = "-"
+        g.create_dataset("current", data=-1, dtype=np.int64).attrs["units"] = "-"
+        self.slot = 0
+        f.swmr_mode = True
+
+    def append(self, series: np.ndarray, energy: np.ndarray, granules: np.ndarray) -> None:
+        """Samples: series (k, len(SERIES)) and energy (k, len(ENERGY)) rows, and the
+        granule snapshots among them (s, n, len(GRANULE)); in the kernel's column order."""
+        k, s = len(series), len(granules)
+        for group, names, block, at in (("series", kernel.SERIES, series, self.samples),
+                                        ("energy", kernel.ENERGY, energy, self.samples)):
+            for j, name in enumerate(names):
+                d = self.f[group][name]
+                d.resize((at + k,))
+                if k:
+                    d[at:] = block[:, j]
+        for j, name in enumerate(kernel.GRANULE):
+            d = self.f["granules"][name]
+            d.resize((self.snapshots + s, self.n))
+            if s:
+                d[self.snapshots:] = granules[:, :, j]
+        self.samples += k
+        self.snapshots += s
+
+    def checkpoint(self, y: np.ndarray, pairs: np.ndarray, npairs: int, istep: int) -> None:
+        """The state the samples so far end at, committed in two phases (see the module)."""
+        st, k = self.f["state"], self.slot
+        st["y"][k] = y
+        st["istep"][k] = float(istep)
+        st["pairs"][k] = np.asarray(pairs).T
+        st["npairs"][k] = int(npairs)
+        st["samples"][k] = self.samples
+        st["snapshots"][k] = self.snapshots
+        self.f.flush()                  # the samples and the new slot are on disk ...
+        st["current"][()] = k
+        self.f.flush()                  # ... before the file says so
+        self.slot = 1 - k
+
+    def close(self, final_attrs: dict, info: dict | None = None) -> Path:
+        """End the run: close the SWMR file, reopen it and set the final attributes
+        (and the info of a run whose length was decided as it went)."""
+        self.f.close()
+        with h5py.File(self.path, "r+") as f:
+            for k, v in final_attrs.items():
+                f.attrs[k] = v
+            if info is not None:
+                del f["info"]
+                _write_info(f, info)
+        return self.path
+
+    def abandon(self) -> None:
+        """Close without the final attributes: the file stays marked interrupted."""
+        if self.f.id.valid:
+            self.f.close()
+
+
+def append_run(writer: ResultWriter, series: dict, energy: dict, granules: dict) -> None:
+    """Append a run's samples held as named arrays (granule arrays may be FileArrays:
+    they are copied a block of snapshots at a time)."""
+    def columns(store, names, length):
+        return np.column_stack([np.asarray(store[k], dtype=float) for k in names]) if length \
+            else np.zeros((0, len(names)))
+    k = len(series["t"])
+    writer.append(columns(series, kernel.SERIES, k), columns(energy, kernel.ENERGY, k),
+                  np.zeros((0, writer.n, len(kernel.GRANULE))))
+    count = len(granules[kernel.GRANULE[0]]) if granules else 0
+    block = max(1, CHUNK_BYTES * 64 // (8 * len(kernel.GRANULE) * max(writer.n, 1)))
+    none = np.zeros((0, len(kernel.SERIES)))
+    for a in range(0, count, block):
+        g = np.stack([np.asarray(granules[k][a:a + block], dtype=float)
+                      for k in kernel.GRANULE], axis=-1)
+        writer.append(none, np.zeros((0, len(kernel.ENERGY))), g)
+
+
+def read_state(f: h5py.File):
+    """(y, pairs (npairs, 2) 1-based, istep, samples, snapshots) of the committed state;
+    samples and snapshots are None for a file of the older layout (format_version 1:
+    /state/y a vector, the samples all whole)."""
+    st = f["state"]
+    if "current" not in st:
+        pairs = np.asarray(st["pairs"][()], dtype=np.int64).reshape(-1, 2)
+        return st["y"][()], pairs, int(round(float(st["istep"][()]))), None, None
+    k = int(st["current"][()])
+    if k < 0:
+        raise OSError("the run has not written its first sample yet")
+    npairs = int(st["npairs"][k])
+    pairs = np.asarray(st["pairs"][k, :npairs], dtype=np.int64).reshape(-1, 2)
+    return (st["y"][k], pairs, int(round(float(st["istep"][k]))), int(st["samples"][k]),
+            int(st["snapshots"][k]))
+
+
+def _write_info(f: h5py.File, info: dict) -> None:
+    g = f.create_group("info")
+    for k, v in info.items():
+        g.create_dataset(k, data=float(v)).attrs["units"] = INFO_UNITS.get(k, "-")

@@ -1,0 +1,132 @@
+"""Streaming output: the result file grows as the run goes, readable at every moment,
+kept whole by a kill, and memory that does not grow with the run."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+import granudamp as gd
+from conftest import solver_path
+from granudamp.resultfile import FileArray
+
+
+def bed(number=1000, steps=200):
+    """A wide bed (benchmarks/bench_scaling.py's) sampled, snapshots and all, every step."""
+    cfg = gd.default_config()
+    cfg.granules.number = number
+    cfg.granules.columns = max(20, int(2 * np.sqrt(number)))
+    cfg.container.width = 2 * cfg.granules.radius * cfg.granules.columns * 1.02
+    cfg.granules.layout = "hex"
+    cfg.primary.mass = max(20.0, 4 * number * 0.031)
+    cfg.primary.stiffness = 7.1e5 * cfg.primary.mass / 20.0
+    cfg.run.settle_time = 0.0
+    cfg.run.output_every = 1
+    cfg.output.granule_every = 1
+    cfg.run.duration = 1e-3
+    cfg.run.duration = steps * cfg.validate()["dt"]
+    return cfg
+
+
+def peak_mb(cmd) -> float:
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    _, status, usage = os.wait4(proc.pid, 0)
+    assert os.waitstatus_to_exitcode(status) == 0, proc.stderr.read().decode()
+    return usage.ru_maxrss / 1024.0
+
+
+@pytest.mark.parametrize("front", ["solver", "python"])
+def test_memory_does_not_grow_with_the_run(tmp_path, front):
+    """1000 granules, a snapshot a step: 1600 steps hold 55 MB more samples than 400
+    steps (both more than a 16 MB block); streamed, the peak memory must not grow by a
+    fraction of that."""
+    peaks, sizes = [], []
+    for steps in (400, 1600):
+        nml = bed(steps=steps).to_namelist(tmp_path / f"c{steps}.nml")
+        out = tmp_path / f"{front}{steps}.h5"
+        cmd = ([solver_path(), str(nml), str(out)] if front == "solver" else
+               [sys.executable, "-m", "granudamp", "run", str(nml), "--out", str(out)])
+        peaks.append(peak_mb(cmd))
+        sizes.append(out.stat().st_size / 2**20)
+        assert gd.load(out).z_h.shape == (steps + 1, 1000)
+    grown = sizes[1] - sizes[0]
+    assert grown > 50
+    assert peaks[1] - peaks[0] < 0.25 * grown, (peaks, sizes)
+
+
+def test_a_streamed_run_is_the_run_and_its_granules_are_read_when_used(tmp_path):
+    cfg = bed(number=60, steps=300)
+    cfg.output.granule_every = 7
+    held = gd.simulate(cfg, progress=False)
+    streamed = gd.simulate(cfg, progress=False, out=tmp_path / "s.h5")
+    assert isinstance(streamed.granules["z_h"], FileArray)
+    loaded = gd.load(tmp_path / "s.h5")
+    assert isinstance(loaded.granules["omega"], FileArray)
+    for res in (streamed, loaded):
+        assert res.complete
+        for k in ("t", "x_m", "F_gx", "impulse_cos"):
+            np.testing.assert_array_equal(res.series[k], held.series[k])
+        np.testing.assert_array_equal(res.energy["dissipated"], held.energy["dissipated"])
+        assert res.z_h.shape == held.z_h.shape == (-(-301 // 7), 60)   # every 7th of 301
+        np.testing.assert_array_equal(np.asarray(res.v_v), held.v_v)
+        np.testing.assert_array_equal(res.theta[3], held.theta[3])       # one hyperslab
+        np.testing.assert_array_equal(res.final_state.z_v, held.final_state.z_v)
+
+
+def long_case():
+    cfg = gd.default_config(total_mass=0.6)
+    cfg.run.cycles = 30
+    cfg.run.settle_time = 0.01
+    cfg.excitation.base_acceleration = 5.0
+    return cfg
+
+
+@pytest.mark.parametrize("front", ["solver", "python"])
+def test_the_file_is_readable_while_it_is_written_and_whole_after_kill_9(tmp_path, front):
+    cfg = long_case()
+    nml = cfg.to_namelist(tmp_path / "case.nml")
+    out = tmp_path / "long.h5"
+    cmd = ([solver_path(), str(nml), str(out)] if front == "solver" else
+           [sys.executable, "-m", "granudamp", "run", str(nml), "--out", str(out)])
+    env = dict(os.environ, GRANUDAMP_CHECKPOINT_SECONDS="0.05")
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    seen, deadline = [], time.time() + 120
+    while time.time() < deadline and proc.poll() is None and len(seen) < 4:
+        if out.exists():
+            try:
+                part = gd.load(out)          # while the writer has it open
+            except (OSError, KeyError):      # created, datasets not yet made
+                time.sleep(0.02)
+                continue
+            k = len(part.t)
+            assert part.interrupted          # until the run has ended
+            assert np.all(np.diff(part.t) > 0) and len(part.energy["input"]) == k
+            if k > 1 and (not seen or k > seen[-1]):
+                seen.append(k)
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert len(seen) >= 2, f"the file did not grow while the run went on: {seen}"
+    part = gd.load(out)                      # readable after kill -9
+    assert part.interrupted and not part.complete
+    assert seen[-1] <= len(part.t) < part.info["nsamples"]
+    full = gd.resume(out, progress=False)
+    assert full.complete and gd.load(out).complete
+    ref = gd.simulate(cfg, progress=False)
+    np.testing.assert_allclose(full.x_m, ref.x_m, rtol=1e-12, atol=1e-18)
+    np.testing.assert_allclose(full.energy["dissipated"], ref.energy["dissipated"], rtol=1e-11,
+                               atol=1e-18)
+    np.testing.assert_allclose(np.asarray(full.z_v), ref.z_v, rtol=1e-12, atol=1e-15)
+
+
+def test_a_run_too_big_to_hold_is_refused_unless_streamed(tmp_path):
+    cfg = bed(number=5000, steps=10)
+    cfg.run.duration = 2.0
+    cfg.run.output_every = 1
+    with pytest.raises(gd.ConfigError, match="out="):
+        gd.simulate(cfg, progress=False)
