@@ -126,7 +126,6 @@ contains
     fgx = 0.0_wp; fgy = 0.0_wp; p_nw = 0.0_wp; p_ng = 0.0_wp; p_fw = 0.0_wp; p_fg = 0.0_wp
     u_el = 0.0_wp; dmax = 0.0_wp; imax = 0; shed_w = 0.0_wp; shed_g = 0.0_wp
     dy(o%history(1):o%history(2)) = 0.0_wp   ! slip rates of open contacts
-    dy(o%references(1):o%references(2)) = 0.0_wp   ! the pair list's reference positions
 
     ! granule - granule
     do k = 1, np

@@ -115,7 +115,7 @@ contains
 
     call h5gcreate_f(st%fid, 'state', gid, h)
     call fixed(gid, 'y', [int(ny, hsize_t), 2_hsize_t], H5T_NATIVE_DOUBLE, &
-      'SI (x_m v_m z_h z_v theta v_h v_v omega ledger impulse ref_h ref_v xi_wall xi_pair)', st%y)
+      'SI (x_m v_m z_h z_v theta v_h v_v omega ledger impulse xi_wall xi_pair ref_h ref_v)', st%y)
     call fixed(gid, 'istep', [2_hsize_t], H5T_NATIVE_DOUBLE, '-', st%istep)
     call fixed(gid, 'pairs', [2_hsize_t, int(cap, hsize_t), 2_hsize_t], H5T_NATIVE_INTEGER, &
       '- (1-based)', st%pairs)

@@ -13,7 +13,9 @@ module gd_integrate
 
 contains
 
-  !> One classical fourth-order Runge-Kutta step of length m%dt from time t.
+  !> One classical fourth-order Runge-Kutta step of length m%dt from time t, of the
+  !! integrated part of the state, y(1:m%s%integrated) (the pair list's reference
+  !! positions past it are not integrated).
   subroutine rk4_step(m, t, y, pairs, np, work, fixed)
     type(model_t), intent(in) :: m
     real(wp), intent(in) :: t
@@ -22,18 +24,21 @@ contains
     real(wp), intent(inout) :: work(:, :)   !! (size(y), 4) scratch
     logical, intent(in) :: fixed
     real(wp) :: h, diag(n_diag)
+    integer :: ni
     h = m%dt
-    associate (k1 => work(:, 1), k2 => work(:, 2), k3 => work(:, 3), yt => work(:, 4))
-      call rhs(m, t, y, k1, pairs, np, fixed, .true., diag)
-      yt = y + 0.5_wp*h*k1
+    ni = m%s%integrated
+    associate (u => y(1:ni), k1 => work(1:ni, 1), k2 => work(1:ni, 2), k3 => work(1:ni, 3), &
+               yt => work(1:ni, 4))
+      call rhs(m, t, u, k1, pairs, np, fixed, .true., diag)
+      yt = u + 0.5_wp*h*k1
       call rhs(m, t + 0.5_wp*h, yt, k2, pairs, np, fixed, .false., diag)
       k1 = k1 + 2.0_wp*k2                     ! k1 now holds k1 + 2 k2
-      yt = y + 0.5_wp*h*k2
+      yt = u + 0.5_wp*h*k2
       call rhs(m, t + 0.5_wp*h, yt, k3, pairs, np, fixed, .false., diag)
       k1 = k1 + 2.0_wp*k3
-      yt = y + h*k3
+      yt = u + h*k3
       call rhs(m, t + h, yt, k2, pairs, np, fixed, .false., diag) ! k2 now holds k4
-      y = y + h/6.0_wp*(k1 + k2)
+      u = u + h/6.0_wp*(k1 + k2)
     end associate
   end subroutine rk4_step
 

@@ -31,14 +31,21 @@ contains
     type(model_t), intent(in) :: m
     real(wp), intent(in) :: y(:)
     real(wp) :: shift_h, shift_v, moved2
+    integer :: i
     associate (s => m%s, n => m%n)
       pairs_stale = .false.
       if (n == 0) return
-      associate (z_h => y(s%z_h + 1:s%z_h + n), z_v => y(s%z_v + 1:s%z_v + n), &
-                 ref_h => y(s%ref_h + 1:s%ref_h + n), ref_v => y(s%ref_v + 1:s%ref_v + n))
-        shift_h = sum(z_h - ref_h)/n; shift_v = sum(z_v - ref_v)/n
-        moved2 = maxval((z_h - ref_h - shift_h)**2 + (z_v - ref_v - shift_v)**2)
-      end associate
+      shift_h = 0.0_wp; shift_v = 0.0_wp
+      do i = 1, n
+        shift_h = shift_h + (y(s%z_h + i) - y(s%ref_h + i))
+        shift_v = shift_v + (y(s%z_v + i) - y(s%ref_v + i))
+      end do
+      shift_h = shift_h/n; shift_v = shift_v/n
+      moved2 = 0.0_wp
+      do i = 1, n
+        moved2 = max(moved2, (y(s%z_h + i) - y(s%ref_h + i) - shift_h)**2 + &
+                             (y(s%z_v + i) - y(s%ref_v + i) - shift_v)**2)
+      end do
       pairs_stale = .not. (moved2 < (0.5_wp*m%skin)**2)     ! NaN: stale
     end associate
   end function pairs_stale

@@ -4,12 +4,12 @@
 !! z_h, z_v [m], theta [rad], v_h, v_v [m/s], omega [rad/s]; the energy ledger [J];
 !! the running Fourier integrals of the granules' force on the container along its
 !! axis, int F cos(w t) dt and int F sin(w t) dt [N s] (alias-free fundamentals of an
-!! impulsive force); the granules' positions z_h, z_v [m] when the pair list was last
-!! built (ref_h, ref_v: the displacement test's reference, constant between builds,
-!! NaN for "build it now"); the slip springs of 'history' friction [m], four a granule (bottom, lid, left,
+!! impulsive force); the slip springs of 'history' friction [m], four a granule (bottom, lid, left,
 !! right wall) and one per slot of the pair list.  The ledger, the integrals and the
-!! slip springs are integrated by the same RK4 stages as the motion (the references
-!! have rate zero).
+!! slip springs are integrated by the same RK4 stages as the motion: RK4 advances
+!! y(1:s%integrated).  Past them, not integrated: the granules' positions z_h, z_v [m]
+!! when the pair list was last built (ref_h, ref_v: the displacement test's reference,
+!! constant between builds, NaN for "build it now").
 !!
 !! A block is addressed as `y(s%z_h + i)` for granule i, or as a whole with
 !! `y(block(s%z_h, s%n))`-style sections: `s%z_h` is the offset of the block.
@@ -40,9 +40,10 @@ module gd_state
     integer :: z_h = 2, z_v = 2, theta = 2, v_h = 2, v_v = 2, omega = 2   !! n each
     integer :: ledger = 2            !! n_ledger
     integer :: impulse = 2           !! n_impulse
-    integer :: ref_h = 2, ref_v = 2  !! n each: positions at the pair list's last build
     integer :: xi_wall = 2           !! n_walls*n: granule i at wall w is xi_wall + wall_springs(i) + w
     integer :: xi_pair = 2           !! cap
+    integer :: integrated = 2        !! entries RK4 advances: y(1:integrated)
+    integer :: ref_h = 2, ref_v = 2  !! n each: positions at the pair list's last build
     integer :: size = 2              !! length of y
     integer :: positions(2) = [3, 2]     !! first and last index of z_h .. theta
     integer :: velocities(2) = [3, 2]    !! first and last index of v_h .. omega
@@ -61,14 +62,15 @@ contains
     s%v_h = s%theta + n; s%v_v = s%v_h + n; s%omega = s%v_v + n
     s%ledger = s%omega + n
     s%impulse = s%ledger + n_ledger
-    s%ref_h = s%impulse + n_impulse; s%ref_v = s%ref_h + n
-    s%xi_wall = s%ref_v + n
+    s%xi_wall = s%impulse + n_impulse
     s%xi_pair = s%xi_wall + n_walls*n
-    s%size = s%xi_pair + cap
+    s%integrated = s%xi_pair + cap
+    s%ref_h = s%integrated; s%ref_v = s%ref_h + n
+    s%size = s%ref_v + n
     s%positions = [s%z_h + 1, s%theta + n]
     s%velocities = [s%v_h + 1, s%omega + n]
-    s%history = [s%xi_wall + 1, s%size]
-    s%references = [s%ref_h + 1, s%ref_v + n]
+    s%history = [s%xi_wall + 1, s%integrated]
+    s%references = [s%ref_h + 1, s%size]
   end function make_layout
 
   !> Offset of granule i's wall slip springs within the xi_wall block: its spring at

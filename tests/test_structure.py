@@ -45,7 +45,7 @@ def test_python_reads_the_state_vector_in_the_kernels_order():
     st = gd.initial_state(cfg)
     y, pairs, npairs = st.pack(info)
     assert y.size == info["state_size"] == state_layout(info["number"], info["pair_capacity"])[
-        "xi_pair"].stop
+        "ref_v"].stop
     at = state_layout(info["number"], info["pair_capacity"])
     np.testing.assert_array_equal(y[at["z_v"]], st.z_v)
     assert np.all(np.diff(y[at["z_h"]][:5]) > 0)          # the grid, left to right

@@ -26,11 +26,11 @@ GRANULE_UNITS = kernel.units("granules")
 def state_layout(n: int, cap: int) -> dict:
     """Where each part of the kernel's state vector y is, as slices (the order of
     fortran/gd_state.f90): x_m, v_m, the six granule arrays, the ledger, the force's
-    Fourier integrals, the pair list's reference positions, the wall and the pair slip
-    springs (`cap` slots)."""
+    Fourier integrals, the wall and the pair slip springs (`cap` slots) -- the part
+    RK4 integrates -- then the pair list's reference positions."""
     sizes = [("x_m", 1), ("v_m", 1), *((k, n) for k in kernel.GRANULE),
              ("ledger", kernel.N_LEDGER), ("impulse", kernel.N_IMPULSE),
-             ("ref_h", n), ("ref_v", n), ("xi_wall", 4 * n), ("xi_pair", cap)]
+             ("xi_wall", 4 * n), ("xi_pair", cap), ("ref_h", n), ("ref_v", n)]
     out, at = {}, 0
     for name, size in sizes:
         out[name] = slice(at, at + size)
@@ -115,8 +115,8 @@ class State:
             if self.xi_pair is not None:
                 xp[:npairs] = np.asarray(self.xi_pair, dtype=float)[order]
         y = np.concatenate([[float(self.x_m), float(self.v_m)], *parts, ledger, impulse,
-                            ref[:, 0], ref[:, 1], xw.ravel(), xp])
-        assert state_layout(n, cap)["xi_pair"].stop == y.size      # the kernel's order
+                            xw.ravel(), xp, ref[:, 0], ref[:, 1]])
+        assert state_layout(n, cap)["ref_v"].stop == y.size        # the kernel's order
         if y.size != info["state_size"]:
             raise ValueError(f"the state has {n} granules but the case needs {info['number']}")
         return y, pairs, np.array(npairs, dtype=np.int32)
@@ -125,13 +125,13 @@ class State:
     def unpack(cls, y: np.ndarray, pairs: np.ndarray, npairs: int, n: int, step: int = 0) -> "State":
         y = np.asarray(y, dtype=float)
         npairs = int(npairs)
-        at = state_layout(n, npairs)
+        at = state_layout(n, _capacity(y.size, n))
         return cls(x_m=float(y[at["x_m"]][0]), v_m=float(y[at["v_m"]][0]),
                    ledger=y[at["ledger"]].copy(), impulse=y[at["impulse"]].copy(),
                    step=int(step),
                    xi_wall=y[at["xi_wall"]].reshape(n, 4).copy(),
                    pairs=(np.asarray(pairs)[:, :npairs].T - 1).astype(np.int64),
-                   xi_pair=y[at["xi_pair"]].copy(),
+                   xi_pair=y[at["xi_pair"]][:npairs].copy(),
                    pair_reference=np.column_stack([y[at["ref_h"]], y[at["ref_v"]]]),
                    **{k: y[at[k]].copy() for k in kernel.GRANULE})
 
@@ -317,11 +317,14 @@ def load(path: str | Path) -> Result:
 def _with_pair_reference(y: np.ndarray, n: int, cap: int) -> np.ndarray:
     """A state vector of a file written before the pair list's reference positions
     (format_version 1) gets them as NaN: the list is rebuilt at the first step."""
-    at = state_layout(n, cap)
-    if y.size == at["xi_pair"].stop - 2 * n:
-        k = at["ref_h"].start
-        y = np.concatenate([y[:k], np.full(2 * n, np.nan), y[k:]])
+    if y.size == state_layout(n, cap)["xi_pair"].stop:
+        y = np.concatenate([y, np.full(2 * n, np.nan)])
     return y
+
+
+def _capacity(size: int, n: int) -> int:
+    """The pair list's slots in a state vector of `size` entries for n granules."""
+    return size - state_layout(n, 0)["ref_v"].stop
 
 
 def _reached(v) -> bool | None:

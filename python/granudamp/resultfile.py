@@ -47,7 +47,7 @@ SERIES_UNITS = kernel.units("series")
 ENERGY_UNITS = kernel.units("energy")
 GRANULE_UNITS = kernel.units("granules")
 INFO_UNITS = kernel.units("info")
-STATE_UNITS = "SI (x_m v_m z_h z_v theta v_h v_v omega ledger impulse ref_h ref_v xi_wall xi_pair)"
+STATE_UNITS = "SI (x_m v_m z_h z_v theta v_h v_v omega ledger impulse xi_wall xi_pair ref_h ref_v)"
 CHUNK_BYTES = 1 << 18          #: size of a dataset chunk [B]
 
 

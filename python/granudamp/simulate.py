@@ -102,8 +102,7 @@ def simulate(cfg: Config, state: State | None = None,
 
     writer = None
     if out is not None:
-        writer = _open_writer(out, cfg, run_cfg, text, info, settle_used, precision, max_cycles,
-                              history)
+        writer = _open_writer(out, cfg, text, info, settle_used, precision, max_cycles, history)
     samples = _Samples(n, info["granule_every"], first, writer, skip=history is not None)
     istep = np.array(step0, dtype=np.int64)
     violations = np.array(0, dtype=np.int32)
@@ -340,8 +339,8 @@ def _check_held_snapshots(info: dict) -> None:
                           "output.granule_every (0: none)")
 
 
-def _open_writer(out, cfg: Config, run_cfg: Config, text: str, info: dict, settle_used: float,
-                 precision, max_cycles, history: Result | None) -> ResultWriter:
+def _open_writer(out, cfg: Config, text: str, info: dict, settle_used: float, precision,
+                 max_cycles, history: Result | None) -> ResultWriter:
     """The result file of a streamed run, holding the history's samples if resumed."""
     attrs = {"namelist": text, "writer": "granudamp (Python)",
              "drive": cfg.excitation.drive, "direction": cfg.primary.direction,
