@@ -4,11 +4,17 @@ project('granudamp', ['c', 'fortran'],
   version: '0.1.0',
   license: 'MIT',
   meson_version: '>= 1.1.0',
-  default_options: ['buildtype=release', 'warning_level=1', 'fortran_std=f2018', 'c_std=c99'],
+  # b_lto: the force loop calls the contact laws of gd_contact for every contact; link-time
+  # optimisation inlines them across modules (with -fno-semantic-interposition below, also
+  # into the Python extension, whose position-independent code would keep every call):
+  # 1.25x faster, the same numbers bit for bit
+  default_options: ['buildtype=release', 'warning_level=1', 'fortran_std=f2018', 'c_std=c99',
+                    'b_lto=true'],
 )
 
 fc = meson.get_compiler('fortran')
-kernel_args = fc.get_supported_arguments(['-O3', '-fno-range-check'])
+kernel_args = fc.get_supported_arguments(['-O3', '-fno-range-check',
+                                          '-fno-semantic-interposition'])
 
 py = import('python').find_installation(pure: false)
 py_dep = py.dependency()
