@@ -12,27 +12,18 @@ from __future__ import annotations
 
 import argparse
 import statistics
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
-import granudamp as gd
 from granudamp import kernel
 
 TARGET = 1.5
 
-
-def case(n: int) -> gd.Config:
-    cfg = gd.default_config()
-    cfg.granules.number = n
-    cfg.granules.columns = max(20, int(2 * np.sqrt(n)))
-    cfg.container.width = 2 * cfg.granules.radius * cfg.granules.columns * 1.02
-    cfg.granules.layout = "hex"
-    cfg.primary.mass = max(20.0, 4 * n * 0.031)
-    cfg.primary.stiffness = 7.1e5 * cfg.primary.mass / 20.0
-    cfg.run.settle_time = 0.0
-    cfg.output.granule_every = 0
-    return cfg
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from beds import wide_bed as case  # noqa: E402  (the beds, shared with the tests)
 
 
 def main() -> int:

@@ -27,9 +27,9 @@ import tempfile
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).parent))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
-from bench_scaling import case  # noqa: E402  (the same beds)
+from beds import sampled_every_step, wide_bed  # noqa: E402  (bench_scaling.py's beds)
 
 import granudamp as gd  # noqa: E402
 
@@ -58,11 +58,7 @@ def main() -> int:
     print(f"baseline: a Python process that imports granudamp: {base:.0f} MB")
     rows, ok = [], True
     for steps in args.steps:
-        cfg = case(args.granules)
-        cfg.run.output_every = 1
-        cfg.output.granule_every = 1
-        cfg.run.duration = 1e-3                     # (a length to validate dt with)
-        cfg.run.duration = steps * cfg.validate()["dt"]
+        cfg = sampled_every_step(wide_bed(args.granules), steps)
         nml = cfg.to_namelist(folder / f"case{steps}.nml")
         for front, cmd in (("granudamp-solve", [str(solver), str(nml), str(folder / "s.h5")]),
                            ("granudamp run", [sys.executable, "-m", "granudamp", "run",

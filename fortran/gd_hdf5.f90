@@ -207,43 +207,46 @@ contains
     call h5close_f(h)
   end subroutine close_stream
 
-  !> Write slot `slot` (0 or 1: the last Fortran dimension) of a real state dataset.
+  !> Select slot `slot` (0 or 1: the last Fortran dimension) of a state dataset in its
+  !! file space, and a memory space of `count` values to write into it.
+  subroutine select_slot(dset, slot, count, fspace, mspace, h)
+    integer(hid_t), intent(in) :: dset
+    integer, intent(in) :: slot
+    integer(hsize_t), intent(in) :: count
+    integer(hid_t), intent(out) :: fspace, mspace
+    integer, intent(out) :: h
+    integer(hsize_t) :: dims(3), maxd(3), offset(3), sel(3)
+    integer :: rank
+    call h5dget_space_f(dset, fspace, h)
+    call h5sget_simple_extent_ndims_f(fspace, rank, h)
+    call h5sget_simple_extent_dims_f(fspace, dims(1:rank), maxd(1:rank), h)
+    offset = 0; sel(1:rank) = dims(1:rank)
+    offset(rank) = int(slot, hsize_t); sel(rank) = 1
+    call h5sselect_hyperslab_f(fspace, H5S_SELECT_SET_F, offset(1:rank), sel(1:rank), h)
+    call h5screate_simple_f(1, [count], mspace, h)
+  end subroutine select_slot
+
+  !> Write the slot `slot` of a real state dataset.
   subroutine slot_real(dset, slot, values, h)
     integer(hid_t), intent(in) :: dset
     integer, intent(in) :: slot
     real(wp), intent(in) :: values(:)
     integer, intent(out) :: h
     integer(hid_t) :: fspace, mspace
-    integer(hsize_t) :: dims(2), maxd(2), offset(2), count(2)
-    integer :: rank
-    call h5dget_space_f(dset, fspace, h)
-    call h5sget_simple_extent_ndims_f(fspace, rank, h)
-    call h5sget_simple_extent_dims_f(fspace, dims(1:rank), maxd(1:rank), h)
-    offset = 0; count(1:rank) = dims(1:rank)
-    offset(rank) = int(slot, hsize_t); count(rank) = 1
-    call h5sselect_hyperslab_f(fspace, H5S_SELECT_SET_F, offset(1:rank), count(1:rank), h)
-    call h5screate_simple_f(1, [size(values, kind=hsize_t)], mspace, h)
+    call select_slot(dset, slot, size(values, kind=hsize_t), fspace, mspace, h)
     call h5dwrite_f(dset, H5T_NATIVE_DOUBLE, values, [size(values, kind=hsize_t)], h, &
                     mspace, fspace)
     call h5sclose_f(mspace, h); call h5sclose_f(fspace, h)
   end subroutine slot_real
 
-  !> Write values (leading dimensions of the dataset) into its slot `slot`.
+  !> Write the slot `slot` of an integer state dataset (values: its leading dimensions).
   subroutine slot_int(dset, slot, values, h)
     integer(hid_t), intent(in) :: dset
     integer, intent(in) :: slot
     integer, intent(in) :: values(:, :)
     integer, intent(out) :: h
     integer(hid_t) :: fspace, mspace
-    integer(hsize_t) :: dims(3), maxd(3), offset(3), count(3)
-    integer :: rank
-    call h5dget_space_f(dset, fspace, h)
-    call h5sget_simple_extent_ndims_f(fspace, rank, h)
-    call h5sget_simple_extent_dims_f(fspace, dims(1:rank), maxd(1:rank), h)
-    offset = 0; count(1:rank) = dims(1:rank)
-    offset(rank) = int(slot, hsize_t); count(rank) = 1
-    call h5sselect_hyperslab_f(fspace, H5S_SELECT_SET_F, offset(1:rank), count(1:rank), h)
-    call h5screate_simple_f(1, [size(values, kind=hsize_t)], mspace, h)
+    call select_slot(dset, slot, size(values, kind=hsize_t), fspace, mspace, h)
     call h5dwrite_f(dset, H5T_NATIVE_INTEGER, values, [size(values, kind=hsize_t)], h, &
                     mspace, fspace)
     call h5sclose_f(mspace, h); call h5sclose_f(fspace, h)

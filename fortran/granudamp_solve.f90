@@ -34,7 +34,7 @@ program granudamp_solve
   integer, allocatable :: pairs(:, :)
   integer :: np
   integer(i8) :: istep
-  integer :: nviol, ndone, want, done, block, most, nsnap, last_pct, pct
+  integer :: nviol, ndone, want, done, block, most, last_pct, pct
   integer(i8) :: clock_rate, clock_start, clock_now
   real(wp) :: settle_used, seconds
   real(wp) :: checkpoint_seconds = 30.0_wp   ! GRANUDAMP_CHECKPOINT_SECONDS overrides
@@ -121,6 +121,7 @@ contains
   !! snapshots, with the state they end at.
   subroutine keep(first, k)
     integer, intent(in) :: first, k
+    integer :: nsnap
     nsnap = snapshots(first + k) - snapshots(first)
     call append_stream(out, series(1:k, :), energy(1:k, :), gran(1:nsnap, :, :), y, pairs, &
                        np, real(istep, wp), ok)

@@ -11,25 +11,14 @@ import numpy as np
 import pytest
 
 import granudamp as gd
+from beds import sampled_every_step, wide_bed
 from conftest import solver_path
 from granudamp.resultfile import FileArray
 
 
 def bed(number=1000, steps=200):
     """A wide bed (benchmarks/bench_scaling.py's) sampled, snapshots and all, every step."""
-    cfg = gd.default_config()
-    cfg.granules.number = number
-    cfg.granules.columns = max(20, int(2 * np.sqrt(number)))
-    cfg.container.width = 2 * cfg.granules.radius * cfg.granules.columns * 1.02
-    cfg.granules.layout = "hex"
-    cfg.primary.mass = max(20.0, 4 * number * 0.031)
-    cfg.primary.stiffness = 7.1e5 * cfg.primary.mass / 20.0
-    cfg.run.settle_time = 0.0
-    cfg.run.output_every = 1
-    cfg.output.granule_every = 1
-    cfg.run.duration = 1e-3
-    cfg.run.duration = steps * cfg.validate()["dt"]
-    return cfg
+    return sampled_every_step(wide_bed(number), steps)
 
 
 def peak_mb(cmd) -> float:

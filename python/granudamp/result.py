@@ -18,9 +18,6 @@ from .resultfile import FORMAT, FileArray, ResultWriter, append_run, open_result
 
 __all__ = ["State", "Result", "load", "FORMAT"]
 
-SERIES_UNITS = kernel.units("series")
-ENERGY_UNITS = kernel.units("energy")
-GRANULE_UNITS = kernel.units("granules")
 
 
 def state_layout(n: int, cap: int) -> dict:
@@ -153,7 +150,7 @@ class Result:
     the snapshots kept (``output.granule_every``): at the samples
     ``granule_index``, times ``granule_t``.  ``energy`` maps
     names to 1-D arrays [J]: ``input`` (work of the base), ``dissipated``,
-    ``stored`` and the breakdown (see ``ENERGY_UNITS``);
+    ``stored`` and the breakdown (see ``resultfile.ENERGY_UNITS``);
     ``stored - stored[0] = input - dissipated`` to integration accuracy.
     """
 
@@ -235,13 +232,10 @@ class Result:
         aside and renamed over `path`; returns the path."""
         path = Path(path)
         tmp = path.with_name(path.name + ".part")
-        attrs = {"namelist": self.namelist or self.config.to_namelist_text(),
-                 "writer": "granudamp (Python)", "drive": self.config.excitation.drive,
-                 "direction": self.config.primary.direction,
-                 "settle_time_used": float(self.settle_time_used),
-                 "precision": float(self.precision), "max_cycles": float(self.max_cycles or 0)}
-        w = ResultWriter(tmp, attrs, self.info, self.n, self.info["state_size"],
-                         self.info["pair_capacity"])
+        w = ResultWriter(tmp, self.config, self.namelist or self.config.to_namelist_text(),
+                         self.info, settle_time_used=self.settle_time_used,
+                         precision=None if np.isnan(self.precision) else self.precision,
+                         max_cycles=self.max_cycles)
         try:
             append_run(w, self.series, self.energy, self.granules)
             y, pairs, npairs = self.final_state.pack(self.info)
@@ -249,10 +243,9 @@ class Result:
         except BaseException:
             w.abandon()
             raise
-        w.close({"interrupted": float(self.interrupted), "error": self.error,
-                 "lattice_violations": float(self.lattice_violations),
-                 "precision_reached": (-1.0 if self.precision_reached is None
-                                       else float(self.precision_reached))})
+        w.close(interrupted=self.interrupted, error=self.error,
+                lattice_violations=self.lattice_violations,
+                precision_reached=self.precision_reached)
         tmp.replace(path)
         return path
 

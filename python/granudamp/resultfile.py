@@ -101,15 +101,22 @@ class ResultWriter:
     """Writes a run's samples to its result file as they are computed (see the module).
 
     path:     the file (created, or truncated)
-    attrs:    the root attributes known at the start (namelist, drive, ...)
-    info:     the case's derived quantities; n: granules; state_size, capacity: of
-              the kernel's state vector and pair list
+    config, namelist: the case and its text as run; info: its derived quantities (the
+              granules, the state vector's size and the pair list's capacity with them)
+    settle_time_used [s], precision [-] (None: a fixed length), max_cycles: as the
+              root attributes record them
     """
 
-    def __init__(self, path: str | Path, attrs: dict, info: dict, n: int, state_size: int,
-                 capacity: int):
+    def __init__(self, path: str | Path, config, namelist: str, info: dict, *,
+                 settle_time_used: float, precision: float | None, max_cycles: int | None):
         self.path = Path(path)
-        self.n = n
+        self.n = n = int(info["number"])
+        state_size, capacity = int(info["state_size"]), int(info["pair_capacity"])
+        attrs = {"namelist": namelist, "writer": "granudamp (Python)",
+                 "drive": config.excitation.drive, "direction": config.primary.direction,
+                 "settle_time_used": float(settle_time_used),
+                 "precision": float("nan") if precision is None else float(precision),
+                 "precision_reached": -1.0, "max_cycles": float(max_cycles or 0)}
         self.samples = 0
         self.snapshots = 0
         self.f = h5py.File(self.path, "w", libver="latest")
@@ -178,12 +185,20 @@ class ResultWriter:
         self.f.flush()                  # ... before the file says so
         self.slot = 1 - k
 
-    def close(self, final_attrs: dict, info: dict | None = None) -> Path:
+    def close(self, *, interrupted: bool, error: str, lattice_violations: int,
+              precision_reached: bool | None, namelist: str | None = None,
+              info: dict | None = None) -> Path:
         """End the run: close the SWMR file, reopen it and set the final attributes
-        (and the info of a run whose length was decided as it went)."""
+        (and the namelist and info of a run whose length was decided as it went)."""
         self.f.close()
+        final = {"interrupted": float(interrupted), "error": error,
+                 "lattice_violations": float(lattice_violations),
+                 "precision_reached": -1.0 if precision_reached is None
+                 else float(precision_reached)}
+        if namelist is not None:
+            final["namelist"] = namelist
         with h5py.File(self.path, "r+") as f:
-            for k, v in final_attrs.items():
+            for k, v in final.items():
                 f.attrs[k] = v
             if info is not None:
                 del f["info"]

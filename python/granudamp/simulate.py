@@ -161,10 +161,8 @@ def simulate(cfg: Config, state: State | None = None,
         final_cfg = cfg.copy()
     series, energy, granules = samples.arrays()
     if writer is not None:
-        writer.close({"interrupted": float(interrupted), "error": error,
-                      "lattice_violations": float(int(violations)),
-                      "namelist": final_cfg.to_namelist_text(),
-                      "precision_reached": -1.0 if reached is None else float(reached)},
+        writer.close(interrupted=interrupted, error=error, lattice_violations=int(violations),
+                     precision_reached=reached, namelist=final_cfg.to_namelist_text(),
                      info=info)
     result = Result(
         config=final_cfg.copy(),
@@ -342,15 +340,11 @@ def _check_held_snapshots(info: dict) -> None:
 def _open_writer(out, cfg: Config, text: str, info: dict, settle_used: float, precision,
                  max_cycles, history: Result | None) -> ResultWriter:
     """The result file of a streamed run, holding the history's samples if resumed."""
-    attrs = {"namelist": text, "writer": "granudamp (Python)",
-             "drive": cfg.excitation.drive, "direction": cfg.primary.direction,
-             "settle_time_used": float(history.settle_time_used if history else settle_used),
-             "precision": float("nan") if precision is None else float(precision),
-             "precision_reached": -1.0,
-             "max_cycles": float(max_cycles or (DEFAULT_MAX_CYCLES if precision is not None
-                                                else 0))}
-    writer = ResultWriter(out, attrs, info, info["number"], info["state_size"],
-                          info["pair_capacity"])
+    writer = ResultWriter(
+        out, cfg, text, info,
+        settle_time_used=history.settle_time_used if history else settle_used,
+        precision=precision,
+        max_cycles=max_cycles or (DEFAULT_MAX_CYCLES if precision is not None else None))
     if history is not None:
         append_run(writer, history.series, history.energy, history.granules)
     return writer
