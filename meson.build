@@ -13,8 +13,11 @@ project('granudamp', ['c', 'fortran'],
 )
 
 fc = meson.get_compiler('fortran')
+# -finline-limit: with GCC's default limits the link-time inliner still calls the friction
+# law (tangential_force, project_history) at every contact; inlined, the force loop runs
+# 1.21x faster, the same numbers bit for bit (benchmarks/bench_builds.py)
 kernel_args = fc.get_supported_arguments(['-O3', '-fno-range-check',
-                                          '-fno-semantic-interposition'])
+                                          '-fno-semantic-interposition', '-finline-limit=2000'])
 
 py = import('python').find_installation(pure: false)
 py_dep = py.dependency()

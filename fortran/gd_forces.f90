@@ -15,6 +15,16 @@ module gd_forces
 
   integer, parameter :: n_diag = 6   !! entries of rhs's diagnostics
 
+  !> Sums over the contacts besides their forces (pair_contacts, then wall_contacts).
+  type :: tally_t
+    real(wp) :: p_normal_granule = 0.0_wp, p_normal_wall = 0.0_wp     !! normal damping power [W]
+    real(wp) :: p_friction_granule = 0.0_wp, p_friction_wall = 0.0_wp !! friction power [W]
+    real(wp) :: shed_granule = 0.0_wp, shed_wall = 0.0_wp  !! energy shed by the caps' projection [J]
+    real(wp) :: u_el = 0.0_wp    !! elastic energy of all contacts, (2/5) k delta^2.5 each [J]
+    real(wp) :: dmax = 0.0_wp    !! largest overlap [m]
+    integer :: imax = 0          !! its granule
+  end type tally_t
+
 contains
 
   !> Motion of the driven part (the base, or the container for drive = 'container'):
@@ -80,7 +90,6 @@ contains
   !! back within their Coulomb caps, and the energy they shed is added to the ledger in y.
   !! diag = [F_gx [N], F_gy [N] (force of the granules on the container), contact elastic
   !! energy [J], largest overlap [m], its granule, container acceleration along the axis [m/s^2]]
-  !! (Not `pure` only because its internal wall_contact updates the host's tallies.)
   subroutine rhs(m, t, y, dy, pairs, np, fixed, project, diag)
     type(model_t), intent(in) :: m
     real(wp), intent(in) :: t
@@ -90,15 +99,14 @@ contains
     logical, intent(in) :: fixed, project
     real(wp), intent(out) :: diag(n_diag)
     real(wp) :: fx(m%n), fy(m%n), tq(m%n)   !! force [N] and torque [N m] on each granule
-    real(wp) :: um, vm, am, xb, vb, ab, x, xd, p_nw, p_ng, p_fw, p_fg, u_el, dmax
+    real(wp) :: um, vm, am, xb, vb, ab, x, xd
     real(wp) :: cx, cy, cvx, cvy        !! container offset [m] and velocity [m/s] in x and y
     real(wp) :: fgx, fgy, f_axis        !! force of the granules on the container [N]
-    real(wp) :: dx, dz, d2, d, nx, ny, delta, ddelta, dvx, dvy, fn, fel, s, ft, fxk, fyk
-    real(wp) :: r, two_r, pw, dxi, shed_w, shed_g, shed, arm
     real(wp) :: a_frame                 !! acceleration of a measured driven part [m/s^2]
-    integer :: n, k, i, j, imax, h, w0, v_axis
+    type(tally_t) :: tally
+    integer :: n, v_axis
 
-    n = m%n; r = m%r; two_r = 2.0_wp*r
+    n = m%n
     associate (o => m%s)
     xb = 0.0_wp; vb = 0.0_wp; ab = 0.0_wp; a_frame = 0.0_wp
     if (m%measured) then
@@ -123,101 +131,9 @@ contains
         fx = -m%m_p*a_frame
       end if
     end if
-    fgx = 0.0_wp; fgy = 0.0_wp; p_nw = 0.0_wp; p_ng = 0.0_wp; p_fw = 0.0_wp; p_fg = 0.0_wp
-    u_el = 0.0_wp; dmax = 0.0_wp; imax = 0; shed_w = 0.0_wp; shed_g = 0.0_wp
     dy(o%history(1):o%history(2)) = 0.0_wp   ! slip rates of open contacts
-
-    ! granule - granule
-    do k = 1, np
-      i = pairs(1, k); j = pairs(2, k); h = o%xi_pair + k
-      dx = y(o%z_h + i) - y(o%z_h + j); dz = y(o%z_v + i) - y(o%z_v + j)
-      d2 = dx*dx + dz*dz
-      if (d2 >= two_r*two_r) then
-        if (project .and. y(h) /= 0.0_wp) then
-          call project_history(m%gran, 0.0_wp, .false., 0.0_wp, y(h), shed); shed_g = shed_g + shed
-        end if
-        cycle
-      end if
-      d = sqrt(d2)
-      nx = dx/d; ny = dz/d
-      delta = two_r - d
-      dvx = y(o%v_h + i) - y(o%v_h + j); dvy = y(o%v_v + i) - y(o%v_v + j)
-      ddelta = -(dvx*nx + dvy*ny)
-      call normal_force(m%gran, delta, ddelta, fn, fel)
-      arm = 0.5_wp*d              ! centre to contact point (mid-overlap): conserves L exactly
-      s = -dvx*ny + dvy*nx - arm*(y(o%omega + i) + y(o%omega + j))   ! slip along t = (-n_y, n_x)
-      if (project) then
-        call project_history(m%gran, fn, .true., s, y(h), shed); shed_g = shed_g + shed
-      end if
-      call tangential_force(m%gran, fn, s, y(h), ft, pw, dxi)
-      dy(h) = dxi
-      fxk = fn*nx - ft*ny; fyk = fn*ny + ft*nx
-      fx(i) = fx(i) + fxk; fy(i) = fy(i) + fyk
-      fx(j) = fx(j) - fxk; fy(j) = fy(j) - fyk
-      tq(i) = tq(i) - arm*ft; tq(j) = tq(j) - arm*ft
-      p_ng = p_ng + (fn - fel)*ddelta
-      p_fg = p_fg + pw
-      u_el = u_el + 0.4_wp*fel*delta
-      if (delta > dmax) then
-        dmax = delta; imax = i
-      end if
-    end do
-
-    ! granule - container: bottom, lid, left and right wall; the container takes
-    ! minus what each granule receives
-    do i = 1, n
-      w0 = o%xi_wall + wall_springs(i)    ! granule i's slip spring at wall w: y(w0 + w)
-      ! bottom, normal +y, contact point (0, -r)
-      delta = r - (y(o%z_v + i) - cy)
-      if (delta > 0.0_wp) then
-        ddelta = -(y(o%v_v + i) - cvy)
-        arm = r - delta             ! centre to the wall surface
-        s = y(o%v_h + i) + arm*y(o%omega + i) - cvx
-        call wall_contact(w0 + WALL_BOTTOM)
-        fy(i) = fy(i) + fn; fx(i) = fx(i) + ft; tq(i) = tq(i) + arm*ft
-        fgx = fgx - ft; fgy = fgy - fn
-      else if (project .and. y(w0 + WALL_BOTTOM) /= 0.0_wp) then
-        call open_wall(w0 + WALL_BOTTOM)
-      end if
-      ! lid, normal -y, contact point (0, +r)
-      if (m%has_lid) then
-        delta = r - (cy + m%lid - y(o%z_v + i))
-        if (delta > 0.0_wp) then
-          ddelta = y(o%v_v + i) - cvy
-          arm = r - delta
-          s = y(o%v_h + i) - arm*y(o%omega + i) - cvx
-          call wall_contact(w0 + WALL_LID)
-          fy(i) = fy(i) - fn; fx(i) = fx(i) + ft; tq(i) = tq(i) - arm*ft
-          fgx = fgx - ft; fgy = fgy + fn
-        else if (project .and. y(w0 + WALL_LID) /= 0.0_wp) then
-          call open_wall(w0 + WALL_LID)
-        end if
-      end if
-      ! left wall, normal +x, contact point (-r, 0)
-      delta = r - (y(o%z_h + i) - cx)
-      if (delta > 0.0_wp) then
-        ddelta = -(y(o%v_h + i) - cvx)
-        arm = r - delta
-        s = y(o%v_v + i) - cvy - arm*y(o%omega + i)
-        call wall_contact(w0 + WALL_LEFT)
-        fx(i) = fx(i) + fn; fy(i) = fy(i) + ft; tq(i) = tq(i) - arm*ft
-        fgx = fgx - fn; fgy = fgy - ft
-      else if (project .and. y(w0 + WALL_LEFT) /= 0.0_wp) then
-        call open_wall(w0 + WALL_LEFT)
-      end if
-      ! right wall, normal -x, contact point (+r, 0)
-      delta = r - (cx + m%width - y(o%z_h + i))
-      if (delta > 0.0_wp) then
-        ddelta = y(o%v_h + i) - cvx
-        arm = r - delta
-        s = y(o%v_v + i) - cvy + arm*y(o%omega + i)
-        call wall_contact(w0 + WALL_RIGHT)
-        fx(i) = fx(i) - fn; fy(i) = fy(i) + ft; tq(i) = tq(i) + arm*ft
-        fgx = fgx + fn; fgy = fgy - ft
-      else if (project .and. y(w0 + WALL_RIGHT) /= 0.0_wp) then
-        call open_wall(w0 + WALL_RIGHT)
-      end if
-    end do
+    call pair_contacts(m, y, dy, pairs, np, project, fx, fy, tq, tally)
+    call wall_contacts(m, y, dy, [cx, cy], [cvx, cvy], project, fx, fy, tq, fgx, fgy, tally)
 
     ! the container along its axis: paper Eq. 1 (base drive) or the prescribed motion
     f_axis = merge(fgy, fgx, m%vertical)
@@ -254,10 +170,10 @@ contains
       dy(o%ledger + LEDGER_INPUT) = -(m%K*x + m%C*xd)*vb
       dy(o%ledger + LEDGER_PRIMARY_DAMPER) = m%C*xd*xd
     end if
-    dy(o%ledger + LEDGER_NORMAL_WALL) = p_nw
-    dy(o%ledger + LEDGER_NORMAL_GRANULE) = p_ng
-    dy(o%ledger + LEDGER_FRICTION_WALL) = p_fw
-    dy(o%ledger + LEDGER_FRICTION_GRANULE) = p_fg
+    dy(o%ledger + LEDGER_NORMAL_WALL) = tally%p_normal_wall
+    dy(o%ledger + LEDGER_NORMAL_GRANULE) = tally%p_normal_granule
+    dy(o%ledger + LEDGER_FRICTION_WALL) = tally%p_friction_wall
+    dy(o%ledger + LEDGER_FRICTION_GRANULE) = tally%p_friction_granule
     ! Fourier integrals of the force on the container (exact fundamentals, see gd_state)
     if (fixed) then
       dy(o%impulse + IMPULSE_COS) = 0.0_wp; dy(o%impulse + IMPULSE_SIN) = 0.0_wp
@@ -266,35 +182,178 @@ contains
       dy(o%impulse + IMPULSE_SIN) = f_axis*sin(m%omega*t)
     end if
     if (project) then
-      y(o%ledger + LEDGER_FRICTION_WALL) = y(o%ledger + LEDGER_FRICTION_WALL) + shed_w
-      y(o%ledger + LEDGER_FRICTION_GRANULE) = y(o%ledger + LEDGER_FRICTION_GRANULE) + shed_g
+      y(o%ledger + LEDGER_FRICTION_WALL) = y(o%ledger + LEDGER_FRICTION_WALL) + tally%shed_wall
+      y(o%ledger + LEDGER_FRICTION_GRANULE) = y(o%ledger + LEDGER_FRICTION_GRANULE) + tally%shed_granule
     end if
-    diag = [fgx, fgy, u_el, dmax, real(imax, wp), am]
+    diag = [fgx, fgy, tally%u_el, tally%dmax, real(tally%imax, wp), am]
     end associate
 
+  end subroutine rhs
+
+  !> Granule-granule contacts: their forces and torques added to fx, fy, tq, their slip
+  !! rates into dy (and, with `project`, their springs in y brought within the cap first),
+  !! their ledger rates and stored energy into `tally`.
+  subroutine pair_contacts(m, y, dy, pairs, np, project, fx, fy, tq, tally)
+    type(model_t), intent(in) :: m
+    real(wp), intent(inout) :: y(:), dy(:)
+    integer, intent(in) :: pairs(:, :), np
+    logical, intent(in) :: project
+    real(wp), intent(inout), contiguous :: fx(:), fy(:), tq(:)   !! [N], [N], [N m]
+    type(tally_t), intent(inout) :: tally
+    real(wp) :: dx, dz, d2, d, nx, ny, delta, ddelta, dvx, dvy, fn, fel, s, ft, fxk, fyk
+    real(wp) :: two_r, pw, dxi, shed, arm, p_normal, p_friction, shed_sum, u_el, dmax
+    integer :: k, i, j, h, imax
+    integer :: zh, zv, vh, vv, om, xp   !! offsets of the state's blocks (gd_state)
+    ! the sums and offsets live in locals, so that the loop keeps them in registers
+    zh = m%s%z_h; zv = m%s%z_v; vh = m%s%v_h; vv = m%s%v_v; om = m%s%omega
+    xp = m%s%xi_pair
+    two_r = 2.0_wp*m%r
+    p_normal = 0.0_wp; p_friction = 0.0_wp; shed_sum = 0.0_wp
+    u_el = tally%u_el; dmax = tally%dmax; imax = tally%imax
+    do k = 1, np
+      i = pairs(1, k); j = pairs(2, k); h = xp + k
+      dx = y(zh + i) - y(zh + j); dz = y(zv + i) - y(zv + j)
+      d2 = dx*dx + dz*dz
+      if (d2 >= two_r*two_r) then
+        if (project .and. y(h) /= 0.0_wp) then
+          call project_history(m%gran, 0.0_wp, .false., 0.0_wp, y(h), shed)
+          shed_sum = shed_sum + shed
+        end if
+        cycle
+      end if
+      d = sqrt(d2)
+      nx = dx/d; ny = dz/d
+      delta = two_r - d
+      dvx = y(vh + i) - y(vh + j); dvy = y(vv + i) - y(vv + j)
+      ddelta = -(dvx*nx + dvy*ny)
+      call normal_force(m%gran, delta, ddelta, fn, fel)
+      arm = 0.5_wp*d              ! centre to contact point (mid-overlap): conserves L exactly
+      s = -dvx*ny + dvy*nx - arm*(y(om + i) + y(om + j))   ! slip along t = (-n_y, n_x)
+      if (project) then
+        call project_history(m%gran, fn, .true., s, y(h), shed)
+        shed_sum = shed_sum + shed
+      end if
+      call tangential_force(m%gran, fn, s, y(h), ft, pw, dxi)
+      dy(h) = dxi
+      fxk = fn*nx - ft*ny; fyk = fn*ny + ft*nx
+      fx(i) = fx(i) + fxk; fy(i) = fy(i) + fyk
+      fx(j) = fx(j) - fxk; fy(j) = fy(j) - fyk
+      tq(i) = tq(i) - arm*ft; tq(j) = tq(j) - arm*ft
+      p_normal = p_normal + (fn - fel)*ddelta
+      p_friction = p_friction + pw
+      u_el = u_el + 0.4_wp*fel*delta
+      if (delta > dmax) then
+        dmax = delta; imax = i
+      end if
+    end do
+    tally%p_normal_granule = p_normal; tally%p_friction_granule = p_friction
+    tally%shed_granule = shed_sum
+    tally%u_el = u_el; tally%dmax = dmax; tally%imax = imax
+  end subroutine pair_contacts
+
+  !> Granule-container contacts at the bottom, lid, left and right wall: forces and
+  !! torques added to fx, fy, tq, the container taking minus what each granule receives
+  !! (fgx, fgy); slip rates, projection and tallies as pair_contacts.
+  subroutine wall_contacts(m, y, dy, c, cv, project, fx, fy, tq, fgx, fgy, tally)
+    type(model_t), intent(in) :: m
+    real(wp), intent(inout) :: y(:), dy(:)
+    real(wp), intent(in) :: c(2), cv(2)       !! container offset [m] and velocity [m/s] (x, y)
+    logical, intent(in) :: project
+    real(wp), intent(inout), contiguous :: fx(:), fy(:), tq(:)   !! [N], [N], [N m]
+    real(wp), intent(out) :: fgx, fgy         !! force of the granules on the container [N]
+    type(tally_t), intent(inout) :: tally
+    real(wp) :: r, delta, ddelta, s, arm, fn, ft, p_normal, p_friction, shed_sum, u_el, dmax
+    integer :: i, w0, imax
+    integer :: zh, zv, vh, vv, om, xw   !! offsets of the state's blocks (gd_state)
+    zh = m%s%z_h; zv = m%s%z_v; vh = m%s%v_h; vv = m%s%v_v; om = m%s%omega
+    xw = m%s%xi_wall
+    r = m%r
+    fgx = 0.0_wp; fgy = 0.0_wp
+    p_normal = 0.0_wp; p_friction = 0.0_wp; shed_sum = 0.0_wp
+    u_el = tally%u_el; dmax = tally%dmax; imax = tally%imax
+    do i = 1, m%n
+      w0 = xw + wall_springs(i)    ! granule i's slip spring at wall w: y(w0 + w)
+      ! bottom, normal +y, contact point (0, -r)
+      delta = r - (y(zv + i) - c(2))
+      if (delta > 0.0_wp) then
+        ddelta = -(y(vv + i) - cv(2))
+        arm = r - delta             ! centre to the wall surface
+        s = y(vh + i) + arm*y(om + i) - cv(1)
+        call contact(w0 + WALL_BOTTOM)
+        fy(i) = fy(i) + fn; fx(i) = fx(i) + ft; tq(i) = tq(i) + arm*ft
+        fgx = fgx - ft; fgy = fgy - fn
+      else if (project .and. y(w0 + WALL_BOTTOM) /= 0.0_wp) then
+        call release(w0 + WALL_BOTTOM)
+      end if
+      ! lid, normal -y, contact point (0, +r)
+      if (m%has_lid) then
+        delta = r - (c(2) + m%lid - y(zv + i))
+        if (delta > 0.0_wp) then
+          ddelta = y(vv + i) - cv(2)
+          arm = r - delta
+          s = y(vh + i) - arm*y(om + i) - cv(1)
+          call contact(w0 + WALL_LID)
+          fy(i) = fy(i) - fn; fx(i) = fx(i) + ft; tq(i) = tq(i) - arm*ft
+          fgx = fgx - ft; fgy = fgy + fn
+        else if (project .and. y(w0 + WALL_LID) /= 0.0_wp) then
+          call release(w0 + WALL_LID)
+        end if
+      end if
+      ! left wall, normal +x, contact point (-r, 0)
+      delta = r - (y(zh + i) - c(1))
+      if (delta > 0.0_wp) then
+        ddelta = -(y(vh + i) - cv(1))
+        arm = r - delta
+        s = y(vv + i) - cv(2) - arm*y(om + i)
+        call contact(w0 + WALL_LEFT)
+        fx(i) = fx(i) + fn; fy(i) = fy(i) + ft; tq(i) = tq(i) - arm*ft
+        fgx = fgx - fn; fgy = fgy - ft
+      else if (project .and. y(w0 + WALL_LEFT) /= 0.0_wp) then
+        call release(w0 + WALL_LEFT)
+      end if
+      ! right wall, normal -x, contact point (+r, 0)
+      delta = r - (c(1) + m%width - y(zh + i))
+      if (delta > 0.0_wp) then
+        ddelta = y(vh + i) - cv(1)
+        arm = r - delta
+        s = y(vv + i) - cv(2) + arm*y(om + i)
+        call contact(w0 + WALL_RIGHT)
+        fx(i) = fx(i) - fn; fy(i) = fy(i) + ft; tq(i) = tq(i) + arm*ft
+        fgx = fgx + fn; fgy = fgy - ft
+      else if (project .and. y(w0 + WALL_RIGHT) /= 0.0_wp) then
+        call release(w0 + WALL_RIGHT)
+      end if
+    end do
+    tally%p_normal_wall = p_normal; tally%p_friction_wall = p_friction
+    tally%shed_wall = shed_sum
+    tally%u_el = u_el; tally%dmax = dmax; tally%imax = imax
+
   contains
-    !> Normal and friction force of one wall contact (delta, ddelta, s set by the caller).
-    subroutine wall_contact(slot)
+    !> Normal and friction force of the wall contact at `slot` (delta, ddelta, s set).
+    subroutine contact(slot)
       integer, intent(in) :: slot
+      real(wp) :: fel, pw, dxi, shed
       call normal_force(m%wall, delta, ddelta, fn, fel)
       if (project) then
-        call project_history(m%wall, fn, .true., s, y(slot), shed); shed_w = shed_w + shed
+        call project_history(m%wall, fn, .true., s, y(slot), shed)
+        shed_sum = shed_sum + shed
       end if
       call tangential_force(m%wall, fn, s, y(slot), ft, pw, dxi)
       dy(slot) = dxi
-      p_nw = p_nw + (fn - fel)*ddelta     ! normal damping power (F_n - k delta^1.5) ddelta >= 0
-      p_fw = p_fw + pw
+      p_normal = p_normal + (fn - fel)*ddelta     ! normal damping power >= 0
+      p_friction = p_friction + pw
       u_el = u_el + 0.4_wp*fel*delta      ! (2/5) k delta^2.5
       if (delta > dmax) then
         dmax = delta; imax = i
       end if
-    end subroutine wall_contact
+    end subroutine contact
 
     !> A wall contact that has opened: its slip spring relaxes to zero.
-    subroutine open_wall(slot)
+    subroutine release(slot)
       integer, intent(in) :: slot
+      real(wp) :: shed
       call project_history(m%wall, 0.0_wp, .false., 0.0_wp, y(slot), shed)
-      shed_w = shed_w + shed
-    end subroutine open_wall
-  end subroutine rhs
+      shed_sum = shed_sum + shed
+    end subroutine release
+  end subroutine wall_contacts
 end module gd_forces
