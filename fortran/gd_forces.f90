@@ -131,7 +131,8 @@ contains
         fx = -m%m_p*a_frame
       end if
     end if
-    dy(o%history(1):o%history(2)) = 0.0_wp   ! slip rates of open contacts
+    dy(o%history(1):o%xi_pair + np) = 0.0_wp   ! slip rates of open contacts (y and dy
+    ! may end there: the free slots of the pair list, past np, are not integrated)
     call pair_contacts(m, y, dy, pairs, np, project, fx, fy, tq, tally)
     call wall_contacts(m, y, dy, [cx, cy], [cvx, cvy], project, fx, fy, tq, fgx, fgy, tally)
 

@@ -14,8 +14,9 @@ module gd_integrate
 contains
 
   !> One classical fourth-order Runge-Kutta step of length m%dt from time t, of the
-  !! integrated part of the state, y(1:m%s%integrated) (the pair list's reference
-  !! positions past it are not integrated).
+  !! integrated part of the state in use, y(1:m%s%xi_pair + np): the slip springs of
+  !! the pair list's free slots past np have no rate (they are zero, gd_neighbours),
+  !! and the list's reference positions past m%s%integrated are not integrated.
   subroutine rk4_step(m, t, y, pairs, np, work, fixed)
     type(model_t), intent(in) :: m
     real(wp), intent(in) :: t
@@ -24,19 +25,21 @@ contains
     real(wp), intent(inout) :: work(:, :)   !! (size(y), 4) scratch
     logical, intent(in) :: fixed
     real(wp) :: h, diag(n_diag)
-    integer :: ni
+    integer :: ni, i
     h = m%dt
-    ni = m%s%integrated
+    ni = m%s%xi_pair + np
     associate (u => y(1:ni), k1 => work(1:ni, 1), k2 => work(1:ni, 2), k3 => work(1:ni, 3), &
                yt => work(1:ni, 4))
       call rhs(m, t, u, k1, pairs, np, fixed, .true., diag)
       yt = u + 0.5_wp*h*k1
       call rhs(m, t + 0.5_wp*h, yt, k2, pairs, np, fixed, .false., diag)
-      k1 = k1 + 2.0_wp*k2                     ! k1 now holds k1 + 2 k2
-      yt = u + 0.5_wp*h*k2
+      do concurrent (i = 1:ni)                ! k1 now holds k1 + 2 k2
+        k1(i) = k1(i) + 2.0_wp*k2(i); yt(i) = u(i) + 0.5_wp*h*k2(i)
+      end do
       call rhs(m, t + 0.5_wp*h, yt, k3, pairs, np, fixed, .false., diag)
-      k1 = k1 + 2.0_wp*k3
-      yt = u + h*k3
+      do concurrent (i = 1:ni)
+        k1(i) = k1(i) + 2.0_wp*k3(i); yt(i) = u(i) + h*k3(i)
+      end do
       call rhs(m, t + h, yt, k2, pairs, np, fixed, .false., diag) ! k2 now holds k4
       u = u + h/6.0_wp*(k1 + k2)
     end associate
