@@ -100,7 +100,7 @@ contains
     real(wp), intent(out) :: diag(n_diag)
     real(wp) :: fx(m%n), fy(m%n), tq(m%n)   !! force [N] and torque [N m] on each granule
     real(wp) :: um, vm, am, xb, vb, ab, x, xd
-    real(wp) :: cx, cy, cvx, cvy        !! container offset [m] and velocity [m/s] in x and y
+    real(wp) :: c(2), cv(2)             !! container offset [m] and velocity [m/s] (x, y)
     real(wp) :: fgx, fgy, f_axis        !! force of the granules on the container [N]
     real(wp) :: a_frame                 !! acceleration of a measured driven part [m/s^2]
     type(tally_t) :: tally
@@ -119,9 +119,9 @@ contains
       vm = 0.0_wp; am = a_frame
     end if
     if (m%vertical) then
-      cx = 0.0_wp; cvx = 0.0_wp; cy = um; cvy = vm
+      c = [0.0_wp, um]; cv = [0.0_wp, vm]
     else
-      cx = um; cvx = vm; cy = 0.0_wp; cvy = 0.0_wp
+      c = [um, 0.0_wp]; cv = [vm, 0.0_wp]
     end if
     fx = 0.0_wp; fy = -m%m_p*m%g; tq = 0.0_wp
     if (m%measured) then         ! the pseudo-force of the driven part's frame
@@ -131,10 +131,10 @@ contains
         fx = -m%m_p*a_frame
       end if
     end if
-    dy(o%history(1):o%xi_pair + np) = 0.0_wp   ! slip rates of open contacts (y and dy
+    dy(o%xi_wall + 1:o%xi_pair + np) = 0.0_wp   ! slip rates of open contacts (y and dy
     ! may end there: the free slots of the pair list, past np, are not integrated)
     call pair_contacts(m, y, dy, pairs, np, project, fx, fy, tq, tally)
-    call wall_contacts(m, y, dy, [cx, cy], [cvx, cvy], project, fx, fy, tq, fgx, fgy, tally)
+    call wall_contacts(m, y, dy, c, cv, project, fx, fy, tq, fgx, fgy, tally)
 
     ! the container along its axis: paper Eq. 1 (base drive) or the prescribed motion
     f_axis = merge(fgy, fgx, m%vertical)

@@ -47,7 +47,6 @@ module gd_state
     integer :: size = 2              !! length of y
     integer :: positions(2) = [3, 2]     !! first and last index of z_h .. theta
     integer :: velocities(2) = [3, 2]    !! first and last index of v_h .. omega
-    integer :: history(2) = [3, 2]       !! first and last index of xi_wall .. xi_pair
     integer :: references(2) = [3, 2]    !! first and last index of ref_h .. ref_v
   end type layout_t
 
@@ -69,7 +68,6 @@ contains
     s%size = s%ref_v + n
     s%positions = [s%z_h + 1, s%theta + n]
     s%velocities = [s%v_h + 1, s%omega + n]
-    s%history = [s%xi_wall + 1, s%integrated]
     s%references = [s%ref_h + 1, s%size]
   end function make_layout
 
