@@ -74,7 +74,7 @@ subroutine gd_echo(text, out, ierr, msg)
   ierr = err%code; msg = err%message
 end subroutine gd_echo
 
-!> The initial grid layout (MODEL.md Sect. 1), unsettled, and its pair list.
+!> The initial grid layout (docs/model.md, Sect. 1), unsettled, and its pair list.
 subroutine gd_initial_state(text, ny, cap, y, pairs, np, ierr, msg)
   use gd_errors, only: error_t
   use gd_params, only: model_t
@@ -96,7 +96,7 @@ subroutine gd_initial_state(text, ny, cap, y, pairs, np, ierr, msg)
   ierr = err%code; msg = err%message
 end subroutine gd_initial_state
 
-!> Settle the granules under gravity in the resting container (MODEL.md Sect. 4).
+!> Settle the granules under gravity in the resting container (docs/model.md, Sect. 5).
 subroutine gd_settle(text, ny, cap, y, pairs, np, t_used, ierr, msg)
   use gd_errors, only: error_t
   use gd_params, only: model_t

@@ -1,4 +1,4 @@
-!> The granudamp configuration: the namelist groups of MODEL.md, their defaults
+!> The granudamp configuration: the namelist groups (docs/model.md), their defaults
 !! (the built-in default case) and the one reader used by both front doors.
 !!
 !! The Python API hands the kernel the namelist text that `Config.to_namelist`

@@ -3,7 +3,7 @@
 !! Each law is a small pure function over a `contact_t` parameter record, in
 !! the spirit of LAMMPS GRANULAR sub-models.  Granule-granule and
 !! granule-wall contacts use the same code with their own constants
-!! (MODEL.md Sect. 2).
+!! (docs/model.md, Sects. 2 and 3).
 module gd_contact
   use gd_kinds, only: wp
   implicit none

@@ -70,7 +70,7 @@ contains
     end if
   end subroutine container_motion
 
-  !> Time derivative of the state (MODEL.md Sects. 3 and 7), the ledger rates and slip rates.
+  !> Time derivative of the state (docs/model.md, Sects. 4 and 9), the ledger rates and slip rates.
   !!
   !! With a measured signal (m%measured) the equations are written in the frame of the
   !! driven part, whose acceleration a(t) is then a body force -m a(t) on every body
@@ -81,10 +81,10 @@ contains
   !! base drive u_m obeys paper Eq. 1 (plus -M g when vertical); with drive = 'container'
   !! it follows the prescribed motion exactly and M, K, C play no part.
   !! Lever arms: friction acts at the contact point, a distance d/2 = r - delta/2 from
-  !! each centre of a granule pair and r - delta from the centre at a wall.  (MODEL.md
-  !! writes r; with r the pair's angular momentum drifts at the rate -delta*F_t, with
-  !! the true arm it is conserved exactly, and slip and torque use the same arm so the
-  !! friction power stays -F_t s.)
+  !! each centre of a granule pair and r - delta from the centre at a wall (docs/model.md,
+  !! Sect. 3).  With r the pair's angular momentum would drift at the rate -delta*F_t;
+  !! with the true arm it is conserved exactly, and slip and torque use the same arm so
+  !! the friction power stays -F_t s.
   !! With `fixed` the container is held where it is and the base is still (settling).
   !! With `project` (first RK4 stage only) the slip springs in y are first brought
   !! back within their Coulomb caps, and the energy they shed is added to the ledger in y.
@@ -158,7 +158,7 @@ contains
     dy(o%omega + 1:o%omega + n) = tq/m%I_p
     ! ledger: the work input, then the dissipations.  Base drive: the base pushes the
     ! spring-damper with -(K x + C xd) and moves at xd_b; container drive: the container
-    ! pushes the granules with -f_axis and moves at v_c (MODEL.md Sect. 7).
+    ! pushes the granules with -f_axis and moves at v_c (docs/model.md, Sect. 9).
     if (m%measured) then        ! the pseudo-forces' work in the driven frame
       v_axis = merge(o%v_v, o%v_h, m%vertical)    ! the granules' velocities along the axis
       dy(o%ledger + LEDGER_INPUT) = -a_frame*(m%m_p*sum(y(v_axis + 1:v_axis + n)) + &

@@ -1,4 +1,4 @@
-!> The starting bed: the paper's square grid (MODEL.md Sect. 1), a hexagonal packing,
+!> The starting bed: the paper's square grid (docs/model.md, Sect. 1), a hexagonal packing,
 !! or granules placed at random without overlap (a seed makes it repeatable).
 module gd_grid
   use gd_kinds, only: wp, i8

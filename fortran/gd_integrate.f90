@@ -72,7 +72,7 @@ contains
     end do
   end subroutine integrate
 
-  !> Settle under gravity in the resting container (MODEL.md Sect. 4), held at its rest
+  !> Settle under gravity in the resting container (docs/model.md, Sect. 5), held at its rest
   !! position (the static deflection of a vertical primary); ledger reset.
   !!
   !! Done when the granules' kinetic energy has stayed below 1e-8 of n m_p g r for a

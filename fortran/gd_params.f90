@@ -18,7 +18,7 @@ module gd_params
   public :: DRIVE_BASE, DRIVE_CONTAINER, LAYOUT_GRID, LAYOUT_HEX, LAYOUT_RANDOM
 
   !> What moves by prescription: the base under the primary (paper Eq. 1), or the
-  !! container itself (the damper on its own, MODEL.md Sect. 7)
+  !! container itself (the damper on its own, docs/model.md, Sect. 9)
   integer, parameter :: DRIVE_BASE = 1, DRIVE_CONTAINER = 2
   !> The starting bed (gd_grid): the paper's square grid, a hexagonal packing, or
   !! granules placed at random (no overlap) with a seed
@@ -66,7 +66,7 @@ module gd_params
     real(wp) :: x_rest = 0.0_wp         !! container's rest position along its axis [m]
     real(wp) :: a_drive, omega, t_ramp  !! driven part's acceleration [m/s^2], [rad/s], [s]
     !> A measured acceleration of the driven part replaces the sine: the model then works
-    !! in the driven part's frame (its acceleration a body force, MODEL.md Sect. 7)
+    !! in the driven part's frame (its acceleration a body force, docs/model.md, Sect. 9)
     logical :: measured = .false.
     type(signal_t) :: signal
     real(wp) :: dt, dt_stable, t_c, v_impact   !! [s], [s], [s], [m/s]
@@ -250,7 +250,7 @@ contains
     end if
     m%s = make_layout(m%n, m%cap)
 
-    ! contacts (MODEL.md Sect. 2)
+    ! contacts (docs/model.md, Sects. 2 and 3)
     m%gran%damping_law = m%wall%damping_law; m%gran%friction_law = m%wall%friction_law
     m%wall%no_tension = cfg%no_tension; m%gran%no_tension = cfg%no_tension
     m%wall%mu = cfg%mu_wall; m%gran%mu = cfg%mu_granule
@@ -286,7 +286,7 @@ contains
     ! a vertical primary rests at its static deflection under its own and the granules' weight
     if (m%vertical .and. m%drive == DRIVE_BASE) m%x_rest = -(m%M + m%n*m%m_p)*m%g/m%K
 
-    ! time step: Hertz contact time at the largest expected impact speed (MODEL.md Sect. 4)
+    ! time step: Hertz contact time at the largest expected impact speed (docs/model.md, Sect. 5)
     xi0 = m%C/(2.0_wp*sqrt(m%K*(m%M + m%n*m%m_p)))
     if (m%drive == DRIVE_CONTAINER) then   ! granules meet walls moving at up to a/w
       m%v_impact = max(cfg%reference_velocity, 2.0_wp*m%a_drive/m%omega)
@@ -395,7 +395,7 @@ contains
 
   contains
 
-    !> c from a linear c, or from the restitution coefficient (MODEL.md Sect. 2).
+    !> c from a linear c, or from the restitution coefficient (docs/model.md, Sect. 2).
     subroutine set_damping(cp, c_given, e)
       type(contact_t), intent(inout) :: cp
       real(wp), intent(in) :: c_given, e
