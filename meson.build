@@ -74,8 +74,12 @@ if not hdf5_dep.found()
   error('granudamp-solve needs the HDF5 Fortran library. On Debian/Ubuntu: ' +
         'apt-get install gfortran libhdf5-dev pkg-config (or run ./scripts/setup.sh)')
 endif
+# the version, from project() above: one place for the package and both command lines
+version_conf = configuration_data({'VERSION': meson.project_version()})
+gd_version_f90 = configure_file(input: 'fortran/gd_version.f90.in', output: 'gd_version.f90',
+  configuration: version_conf)
 executable('granudamp-solve',
-  'fortran/gd_hdf5.f90', 'fortran/granudamp_solve.f90',
+  gd_version_f90, 'fortran/gd_hdf5.f90', 'fortran/granudamp_solve.f90',
   link_with: kernel_lib,
   dependencies: hdf5_dep,
   fortran_args: kernel_args,
@@ -86,4 +90,8 @@ executable('granudamp-solve',
 install_subdir('python/granudamp',
   install_dir: py.get_install_dir(),
   exclude_directories: ['__pycache__'],
+  exclude_files: ['_version.py.in'],
 )
+configure_file(input: 'python/granudamp/_version.py.in', output: '_version.py',
+  configuration: version_conf,
+  install: true, install_dir: py.get_install_dir() / 'granudamp')

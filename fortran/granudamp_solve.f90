@@ -1,6 +1,7 @@
 !> granudamp-solve: run one case from a namelist file and write the HDF5 result.
 !!
 !!   granudamp-solve case.nml [result.h5]
+!!   granudamp-solve --version
 !!
 !! The output file is the second argument, or &output file = ... of the case.
 !! The samples go to it as the run goes (gd_hdf5: growing datasets, SWMR), in blocks
@@ -22,6 +23,7 @@ program granudamp_solve
     granule_units
   use gd_run, only: advance
   use gd_hdf5, only: stream_t, open_stream, append_stream, close_stream
+  use gd_version, only: version
   implicit none
 
   character(len=path_len) :: arg, out_path
@@ -46,6 +48,10 @@ program granudamp_solve
   if (command_argument_count() < 1) call usage(2)
   call get_command_argument(1, arg)
   if (arg == '-h' .or. arg == '--help') call usage(0)
+  if (arg == '-V' .or. arg == '--version') then
+    write (output_unit, '(a)') 'granudamp-solve '//version
+    stop 0, quiet=.true.
+  end if
   call read_text(trim(arg), text)
   call read_config(text, cfg, err)
   if (err%code == 0) call build_model(cfg, m, err)
@@ -159,7 +165,7 @@ contains
 
   subroutine usage(status)
     integer, intent(in) :: status
-    write (error_unit, '(a)') 'usage: granudamp-solve case.nml [result.h5]'
+    write (error_unit, '(a)') 'usage: granudamp-solve case.nml [result.h5] | --help | --version'
     write (error_unit, '(a)') '  Runs one granular damper case (namelist groups &primary '// &
       '&container &granules &contact &excitation &run &output) and writes an HDF5 result.'
     stop status, quiet=.true.

@@ -22,9 +22,10 @@ from .simulate import DEFAULT_MAX_CYCLES, initial_state, resume, simulate
 from .sweep import sweep
 from .sweepfile import SweepResult, load_sweep
 
-__version__ = "0.1.0"
+from ._version import __version__
 
 __all__ = [
+    "__version__",
     "Config", "ConfigError", "default_config", "field_reference",
     "SimulationError", "Result", "State", "load", "resume", "initial_state", "simulate",
     "DEFAULT_MAX_CYCLES",

@@ -7,6 +7,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from ._version import __version__
+
 __all__ = ["main"]
 
 
@@ -51,6 +53,7 @@ def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="granudamp", description="Granular damper simulation "
                                 "and analysis (SI units). Commands: run, analyze, sweep, frf, predict, "
                                 "export, animate, plot.")
+    p.add_argument("--version", action="version", version=f"granudamp {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
 
     r = sub.add_parser("run", help="simulate one case and write its HDF5 result")
@@ -140,7 +143,9 @@ def _parser() -> argparse.ArgumentParser:
     ex = sub.add_parser("export", help="a result file for viewers: XDMF (ParaView) or a LAMMPS "
                         "dump (OVITO, VMD)")
     ex.add_argument("file", help="HDF5 result with granule snapshots")
-    ex.add_argument("--format", choices=("xdmf", "lammps"), default="xdmf")
+    ex.add_argument("--format", choices=("xdmf", "lammps"), default="xdmf",
+                    help="xdmf: an XDMF file that points into FILE (ParaView, VisIt); lammps: a "
+                         "LAMMPS text dump (OVITO, VMD) (default: xdmf)")
     ex.add_argument("--out", default=None, help="output file (default: beside FILE, .xdmf or .dump)")
 
     an = sub.add_parser("animate", help="an animation of the bed (mp4 with ffmpeg, else gif)")
@@ -148,11 +153,12 @@ def _parser() -> argparse.ArgumentParser:
     an.add_argument("--out", default="bed.mp4", help="bed.mp4 or bed.gif (default bed.mp4)")
     an.add_argument("--color", choices=("speed", "spin"), default="speed",
                     help="colour the granules by speed or spin (default speed)")
-    an.add_argument("--fps", type=int, default=20)
-    an.add_argument("--max-frames", type=int, default=400)
+    an.add_argument("--fps", type=int, default=20, help="frames per second (default 20)")
+    an.add_argument("--max-frames", type=int, default=400,
+                    help="at most this many frames, evenly spaced over the snapshots (default 400)")
 
     pl = sub.add_parser("plot", help="redraw the figures of a sweep, frf or prediction file")
-    pl.add_argument("file")
+    pl.add_argument("file", help="HDF5 file of granudamp sweep, frf or predict")
     pl.add_argument("--figures", default="figures", help="output folder (default: figures)")
     pl.add_argument("--loops", action="store_true",
                     help="also each case's Lissajous loops and time histories (figures/<case>/)")
