@@ -1,4 +1,4 @@
-"""The paper's analysis (its Sect. 4, MODEL.md Sect. 5), with error bars.
+"""The paper's analysis (its Sect. 4; docs/model.md, Sect. 7), with error bars.
 
 Over whole excitation cycles (by default every cycle after the ramp, less the
 start-up transient found by MSER):
@@ -29,13 +29,19 @@ mechanism using the energy ledger of a simulation.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .apparent_mass import analyze_drive
 from .cycles import (COLUMNS as _COL, MECHANISMS, STEADY_TOLERANCE, Steadiness, as_signal,
                      cycle_table, steadiness)
 from .statistics import estimate_with_error, mser_truncation
+
+if TYPE_CHECKING:
+    from .apparent_mass import DriveAnalysis
+    from .result import Result
 
 __all__ = ["Analysis", "analyze", "analyze_signals", "mean_cycle", "MECHANISMS",
            "STEADY_TOLERANCE", "Steadiness"]
@@ -43,7 +49,82 @@ __all__ = ["Analysis", "analyze", "analyze_signals", "mean_cycle", "MECHANISMS",
 
 @dataclass
 class Analysis:
-    """Equivalent added mass, relative motion mass and damping ratio (SI units)."""
+    """Equivalent added mass, relative motion mass and damping ratio (SI units).
+
+    Every estimate is a mean over the analysed cycles; its ``*_error`` is one
+    standard error (the model page, docs/model.md, Sects. 7 and 8).
+
+    Attributes
+    ----------
+    m_eq : float
+        Equivalent added mass [kg], from zero inclination of the Lissajous pattern of
+        ``f_i - K x`` against ``x``; as computed, so it may be below 0 or above
+        ``total_mass`` when the bed does not act as a rigid mass.
+    m_rel : float
+        Relative motion mass ``total_mass - m_eq`` [kg].
+    xi : float
+        Damping ratio of the paper's Eq. 12 [-].
+    C_eq : float
+        Equivalent viscous damping coefficient, Eq. 11 [N s/m].
+    W_f : float
+        Area of the Lissajous loop of ``f_i`` against ``x``: energy lost per cycle,
+        Eq. 10 [J].
+    X : float
+        Amplitude of the relative displacement ``x = x_m - x_b`` (fundamental, RMS over
+        cycles) [m].
+    A_m : float
+        Amplitude of the primary's acceleration ``xdd_m`` (fundamental) [m/s^2].
+    omega : float
+        Excitation circular frequency [rad/s].
+    total_mass : float
+        ``m``, total granular mass [kg].
+    cycles_used : int
+        Whole excitation cycles analysed [-].
+    steady : Steadiness
+        Trend check of the cycle amplitude over the analysed cycles.
+    mass : float
+        ``M``, mass of the primary system [kg].
+    stiffness : float
+        ``K``, stiffness of the primary spring [N/m].
+    theta : float
+        Phase lead of ``f_i`` (that is, of ``-xdd_m``) over ``x``, Eq. 7 [rad].
+    harmonics : int
+        Harmonics of the excitation frequency in each cycle's fit [-].
+    window : tuple of float
+        Analysed time window ``(start, end)`` [s].
+    m_eq_error, m_rel_error : float
+        One standard error of ``m_eq`` and ``m_rel`` (equal: ``m`` is exact) [kg].
+    xi_error : float
+        One standard error of ``xi`` [-].
+    C_eq_error : float
+        One standard error of ``C_eq`` [N s/m].
+    W_f_error : float
+        One standard error of ``W_f`` [J].
+    X_error : float
+        One standard error of ``X`` [m].
+    correlation_cycles : float
+        Integrated autocorrelation time of the per-cycle ``xi``: how many cycles count as
+        one independent sample [cycles].
+    transient_cycles : int
+        Leading whole cycles dropped as start-up transient (MSER) [-].
+    signals : dict
+        ``t`` [s], ``x`` [m], ``xdd_m`` [m/s^2], ``f_i`` [N] over the window, and
+        ``fit_x``, ``fit_xdd_m``: each cycle's harmonic coefficients (cos_1, sin_1, ...).
+    dissipation_per_cycle : dict
+        Energy dissipated per cycle by each mechanism of the ledger [J]; empty for
+        measured signals.
+    xi_by_mechanism, xi_by_mechanism_error : dict
+        ``xi`` split by mechanism, and one standard error of each share [-]:
+        ``primary_damper`` is ``C / (2 sqrt((M + m_eq) K))``, the granular remainder is
+        shared in proportion to each mechanism's dissipation in the ledger; the shares
+        sum to ``xi``.
+    xi_energy, xi_energy_error : float
+        Damping ratio from the ledger's work input per cycle, a check on ``xi``, and its
+        standard error [-].
+    rotational_share : float
+        Rotational over total kinetic energy of the granules, averaged over the analysed
+        cycles [-].
+    """
 
     m_eq: float          #: equivalent added mass [kg] (as computed, may be < 0 or > total_mass)
     m_rel: float         #: relative motion mass m - m_eq [kg]
@@ -114,8 +195,9 @@ class Analysis:
         return "\n".join(lines)
 
 
-def analyze_signals(t, x_b, x_m, xdd_m, *, mass, stiffness, omega, total_mass,
-                    cycles=None, start=None) -> Analysis:
+def analyze_signals(t: ArrayLike, x_b: ArrayLike, x_m: ArrayLike, xdd_m: ArrayLike, *,
+                    mass: float, stiffness: float, omega: float, total_mass: float,
+                    cycles: int | None = None, start: float | None = None) -> Analysis:
     """Analyse measured or simulated signals (SI units) over whole cycles, with errors.
 
     t [s], x_b [m] base displacement, x_m [m] and xdd_m [m/s^2] of the primary
@@ -206,7 +288,7 @@ def mean_cycle(a: Analysis, points: int = 400):
     return series(a.signals["fit_x"]), -(a.mass + a.m_eq) * series(a.signals["fit_xdd_m"])
 
 
-def analyze(result, cycles=None):
+def analyze(result: Result, cycles: int | None = None) -> Analysis | DriveAnalysis:
     """Analyse a simulation :class:`~granudamp.Result`, with the energy split by mechanism.
 
     A run with ``excitation.drive = 'container'`` (the damper on its own) gets the

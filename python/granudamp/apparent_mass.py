@@ -2,7 +2,7 @@
 
 With ``excitation.drive = 'container'`` the container follows
 ``x_c(t) = -(a/w^2) R(t) sin(w t)`` exactly and the primary system plays no
-part (MODEL.md Sect. 7).  The damper is then characterised, as in the
+part (docs/model.md, Sect. 9).  The damper is then characterised, as in the
 power-flow and apparent-mass literature (Masmoudi et al., Granular Matter 18
 (2016) 71), by the force ``F`` the container exerts on the granules less their
 weight, along the drive axis.  With complex fundamentals over whole cycles
@@ -18,11 +18,10 @@ Limits (tests): granules locked to the container give ``M~ = m``; frictionless
 granules in a horizontal drive ``M~ = 0``.
 
 The weight is a constant, so it drops out of every fundamental; it is taken out
-of ``F`` only so that ``F`` has zero mean on a bed at rest.  (MODEL.md writes
-``F = F_cg - (weight along the axis)``; with the weight along y being ``-m g``
-that would add ``m g`` instead of removing it.  The right bookkeeping is
-``F = F_cg + (weight vector along the axis) = F_cg - m g`` for a vertical drive,
-``F = F_cg`` for a horizontal one: then ``sum m_i a_i = F``.)
+of ``F`` only so that ``F`` has zero mean on a bed at rest: the floor carries the
+weight, so ``F = F_cg + (weight vector along the axis) = F_cg - m g`` for a
+vertical drive and ``F = F_cg`` for a horizontal one; then ``sum m_i a_i = F``
+(docs/model.md, Sect. 9).
 
 Every estimate is a function of cycle means of per-cycle quantities, with a
 standard error from the correlated scatter of the cycles
@@ -33,11 +32,16 @@ in :mod:`granudamp.analysis`.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .cycles import COLUMNS, MECHANISMS, Steadiness, as_signal, cycle_table, steadiness
 from .statistics import estimate_with_error, mser_truncation
+
+if TYPE_CHECKING:
+    from .result import Result
 
 __all__ = ["DriveAnalysis", "analyze_drive", "analyze_drive_signals", "granule_force",
            "granule_impulse"]
@@ -45,7 +49,55 @@ __all__ = ["DriveAnalysis", "analyze_drive", "analyze_drive_signals", "granule_f
 
 @dataclass
 class DriveAnalysis:
-    """Effective mass and damping of the damper under a prescribed drive (SI units)."""
+    """Apparent mass, effective mass and damping of the damper driven on its own (SI units).
+
+    Each ``*_error`` is one standard error (the model page, docs/model.md, Sects. 8 and 9).
+
+    Attributes
+    ----------
+    m_eff : float
+        Effective mass, the real part of the apparent mass [kg].
+    c_eff : float
+        Effective damping, ``-omega`` times the imaginary part of the apparent mass [N s/m].
+    apparent_mass : complex
+        ``F~ / a~_c``, fundamental of the force on the granules (less their weight) over
+        that of the container's acceleration [kg].
+    E_d_force : float
+        ``pi c_eff omega X_c^2``: the work of the force's fundamental per cycle [J/cycle].
+    X_c : float
+        Container displacement amplitude (fundamental) [m].
+    A_c : float
+        Container acceleration amplitude, ``omega^2 X_c`` [m/s^2].
+    omega : float
+        Drive circular frequency [rad/s].
+    total_mass : float
+        ``m``, total granular mass [kg].
+    cycles_used : int
+        Whole drive cycles analysed [-].
+    steady : Steadiness
+        Trend check of the per-cycle force amplitude.
+    direction : str
+        Drive axis: ``'horizontal'`` (x) or ``'vertical'`` (y).
+    window : tuple of float
+        Analysed time window ``(start, end)`` [s].
+    transient_cycles : int
+        Leading whole cycles dropped as start-up transient (MSER) [-].
+    correlation_cycles : float
+        Integrated autocorrelation time of the per-cycle ``c_eff`` [cycles].
+    m_eff_error : float
+        One standard error of ``m_eff`` [kg].
+    c_eff_error : float
+        One standard error of ``c_eff`` [N s/m].
+    E_d_force_error : float
+        One standard error of ``E_d_force`` [J/cycle].
+    E_d, E_d_error : float
+        Energy the granules dissipate per cycle, from the energy ledger, and its standard
+        error [J/cycle]; equal to ``E_d_force`` within the errors.
+    E_d_by_mechanism, E_d_by_mechanism_error : dict
+        ``E_d`` split by dissipation mechanism, and one standard error of each [J/cycle].
+    input_per_cycle : float
+        Work of the container on the granules per cycle [J/cycle].
+    """
 
     m_eff: float            #: effective mass, Re of the apparent mass [kg]
     c_eff: float            #: effective damping, -w Im of the apparent mass [N s/m]
@@ -130,13 +182,15 @@ class DriveAnalysis:
 _M, _C, _F = len(COLUMNS), len(COLUMNS) + 1, len(COLUMNS) + 2
 
 
-def analyze_drive_signals(t, a_c, F, *, omega, total_mass, cycles=None, start=None,
-                          direction: str = "horizontal", impulse=None) -> DriveAnalysis:
+def analyze_drive_signals(t: ArrayLike, a_c: ArrayLike, F: ArrayLike, *, omega: float,
+                          total_mass: float, cycles: int | None = None,
+                          start: float | None = None, direction: str = "horizontal",
+                          impulse: tuple[ArrayLike, ArrayLike] | None = None) -> DriveAnalysis:
     """Apparent mass, m_eff and c_eff from a prescribed drive's signals, with errors.
 
     t [s]; a_c [m/s^2] the container's acceleration along the drive axis (what an
     accelerometer gives; its fundamental at `omega` [rad/s] drives the analysis,
-    X_c = |a_1|/w^2); F [N] the force of the container on the granules along that
+    ``X_c = |a_1|/w^2``); F [N] the force of the container on the granules along that
     axis (its mean does not matter); total_mass m [kg].
     cycles / start as in :func:`granudamp.analyze_signals`: None analyses every
     whole cycle after `start` less the MSER transient, an integer the last that many.
@@ -221,7 +275,7 @@ def granule_impulse(series):
     return -np.asarray(series["impulse_cos"]), -np.asarray(series["impulse_sin"])
 
 
-def analyze_drive(result, cycles=None) -> DriveAnalysis:
+def analyze_drive(result: Result, cycles: int | None = None) -> DriveAnalysis:
     """Analyse a ``drive = 'container'`` simulation: m_eff, c_eff, apparent mass, and
     E_d from the energy ledger (total and by mechanism), all with standard errors."""
     if result.config.excitation.drive != "container":

@@ -102,7 +102,7 @@ class Granules(_Group):
 
 @dataclass
 class Contact(_Group):
-    """Hertz springs and dampers, Coulomb friction (MODEL.md Sect. 2)."""
+    """Hertz springs and dampers, Coulomb friction (docs/model.md, Sects. 2 and 3)."""
 
     damping_law: str = _f("linear", "-", "'linear' (paper: F = k d^1.5 + c dd) or 'hertz' (Tsuji: c ~ d^0.25)")
     c_wall: float = _f(-1.0, "N s/m", "linear law: granule-wall c; < 0: from restitution_wall")
@@ -180,7 +180,28 @@ _GROUP_NAMES = {cls: name for name, cls in _SECTIONS.items()}
 
 @dataclass
 class Config(_Group):
-    """A complete granudamp case.  Sections as attributes: ``cfg.primary.mass``."""
+    """A complete granudamp case.  Sections as attributes: ``cfg.primary.mass``.
+
+    Every field, with its default and unit, is listed in the namelist reference of
+    the documentation (generated from this module's field table).
+
+    Attributes
+    ----------
+    primary : Primary
+        ``&primary``: M, K, C and the direction of the primary system.
+    container : Container
+        ``&container``: inner width, lid and wall material.
+    granules : Granules
+        ``&granules``: number or total mass, size, material, starting layout.
+    contact : Contact
+        ``&contact``: contact stiffness, damping and friction laws.
+    excitation : Excitation
+        ``&excitation``: drive, acceleration, frequency, ramp, measured signal.
+    run : Run
+        ``&run``: time step, length, settling, sampling, contact search, gravity.
+    output : Output
+        ``&output``: result file of granudamp-solve, granule snapshot interval.
+    """
 
     primary: Primary = field(default_factory=Primary)
     container: Container = field(default_factory=Container)
@@ -350,7 +371,7 @@ def field_reference() -> list[tuple[str, str, Any, str, str]]:
 
 
 def reference_markdown() -> str:
-    """The README's namelist reference: one table per group, from the fields themselves."""
+    """The documentation's namelist reference: one table per group, from the fields themselves."""
     out = []
     for s, cls in _SECTIONS.items():
         out += [f"**&{s}**", "", "| field | default | unit | meaning |", "|---|---|---|---|"]

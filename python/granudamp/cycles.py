@@ -39,6 +39,21 @@ class Steadiness:
     statistically stationary, so the run is steady when the trend is below
     ``tolerance`` or not significant (within two standard errors).
     ``fluctuation`` is the cycle-to-cycle scatter (standard deviation / mean).
+
+    Attributes
+    ----------
+    steady : bool
+        True when the trend is below ``tolerance`` or within two standard errors of zero.
+    drift : float
+        Fitted (last - first) / mean of the per-cycle amplitudes [-].
+    tolerance : float
+        ``|drift|`` below this is steady whatever the scatter [-].
+    amplitudes : numpy.ndarray
+        Fundamental amplitude of ``x`` in each analysed cycle [m].
+    drift_error : float
+        One standard error of ``drift`` [-].
+    fluctuation : float
+        Standard deviation over mean of the per-cycle amplitudes [-].
     """
 
     steady: bool

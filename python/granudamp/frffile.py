@@ -43,7 +43,24 @@ _UNITS = {"X": "m", "X_error": "m", "A_m": "m/s^2", "m_eq": "kg", "m_eq_error": 
 
 @dataclass
 class FrfResult:
-    """A frequency-response file's summary (one entry per finished step, chain order)."""
+    """A frequency-response file's summary (one entry per finished step, chain order).
+
+    Attributes
+    ----------
+    path : Path
+        The frequency-response (or prediction) file.
+    summary : dict of numpy.ndarray
+        The summary columns (``frequency`` [Hz], ``X`` [m], ``xi`` [-], ...), one entry
+        per finished step.
+    direction : list of str
+        'up' or 'down' of each entry.
+    base : Config or None
+        The case the chains started from.
+    computed : int
+        Steps computed by this call [-].
+    unresolved : list of float
+        Prediction only: frequencies without a root [Hz].
+    """
 
     path: Path
     summary: dict

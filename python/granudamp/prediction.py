@@ -32,8 +32,8 @@ import numpy as np
 from scipy.interpolate import RegularGridInterpolator
 from scipy.optimize import brentq
 
-from .config import ConfigError
-from .frffile import SUMMARY_UNITS, load_frf
+from .config import Config, ConfigError
+from .frffile import SUMMARY_UNITS, FrfResult, load_frf
 from .sweepfile import atomic_update, load_sweep
 
 __all__ = ["predict", "DamperMap", "harmonic_balance", "PREDICTION_FORMAT"]
@@ -128,9 +128,10 @@ def harmonic_balance(dmap: DamperMap, M, K, C, a_b, f, m_eff=None, c_eff=None):
     return out
 
 
-def predict(map_path: str | Path, *, frequencies: Sequence[float], case=None,
+def predict(map_path: str | Path, *, frequencies: Sequence[float],
+            case: str | Path | Config | None = None,
             overrides: Iterable[str] | dict = (), out: str | Path = "granudamp_prediction.h5",
-            figures: str | Path | None = None, seed: int = 0):
+            figures: str | Path | None = None, seed: int = 0) -> FrfResult:
     """Predict the stepped-sine response of the primary of `case` (default: the built-in
     case) carrying the damper of `map_path` at `frequencies` [Hz]; write `out` with the
     summary layout of :mod:`granudamp.frffile` (one entry per root) and return it.

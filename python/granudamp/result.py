@@ -52,6 +52,37 @@ class State:
     ``pair_reference`` [m] (granule x [z_h, z_v]): the positions at the list's last
     build, which the kernel's displacement test measures from (``None``: rebuild the
     list before the first step).
+
+    Attributes
+    ----------
+    x_m : float
+        Container displacement along the primary's axis [m].
+    v_m : float
+        Container velocity [m/s].
+    z_h, z_v : numpy.ndarray
+        Horizontal and vertical position of each granule's centre [m].
+    theta : numpy.ndarray
+        Rotation of each granule, counter-clockwise positive [rad].
+    v_h, v_v : numpy.ndarray
+        Horizontal and vertical velocity of each granule [m/s].
+    omega : numpy.ndarray
+        Angular velocity of each granule, counter-clockwise positive [rad/s].
+    ledger : numpy.ndarray
+        Energy accumulators: input, primary_damper, normal_wall, normal_granule,
+        friction_wall, friction_granule [J].
+    impulse : numpy.ndarray
+        ``int F cos(w t) dt`` and ``int F sin(w t) dt`` of the granules' force on the
+        container along its axis since the start of the excitation [N s].
+    step : int
+        Excitation steps already taken (``t = step * dt``) [-].
+    xi_wall : numpy.ndarray or None
+        Slip displacement of each granule's contact with [bottom, lid, left, right] [m].
+    pairs : numpy.ndarray or None
+        The pair list, 0-based ``(i, j)`` with ``i < j``; None: the kernel makes it.
+    xi_pair : numpy.ndarray or None
+        Slip displacement of each pair on the list [m].
+    pair_reference : numpy.ndarray or None
+        Positions ``[z_h, z_v]`` of each granule at the list's last build [m].
     """
 
     x_m: float
@@ -152,6 +183,41 @@ class Result:
     names to 1-D arrays [J]: ``input`` (work of the base), ``dissipated``,
     ``stored`` and the breakdown (see ``resultfile.ENERGY_UNITS``);
     ``stored - stored[0] = input - dissipated`` to integration accuracy.
+
+    Attributes
+    ----------
+    config : Config
+        The case as it was run.
+    series : dict of numpy.ndarray
+        The 1-D series above, one value per sample (SI units as listed).
+    granules : dict of numpy.ndarray or FileArray
+        ``z_h z_v`` [m], ``theta`` [rad], ``v_h v_v`` [m/s], ``omega`` [rad/s] at each
+        snapshot, shape ``[snapshot, granule]``.
+    energy : dict of numpy.ndarray
+        The energy ledger at each sample [J].
+    info : dict
+        Derived quantities of the case (Hertz constants, ``dt`` [s], sizes, estimates;
+        units in ``granudamp.kernel.units('info')``).
+    final_state : State
+        The state at the last sample, to continue from.
+    namelist : str
+        The namelist text of the run as it was done.
+    settle_time_used : float
+        Time the bed took to settle before the excitation [s].
+    lattice_violations : int
+        Samples at which non-neighbours overlapped under ``topology = 'lattice'`` [-].
+    interrupted : bool
+        The run was stopped (Ctrl-C, or a kill of the writer) before its end.
+    error : str
+        Why the run failed, or empty.
+    granule_index : numpy.ndarray
+        Sample index of each granule snapshot [-].
+    precision : float
+        Requested ``xi_error / xi`` (nan: a run of fixed length) [-].
+    precision_reached : bool or None
+        Whether that precision was reached; None when none was requested.
+    max_cycles : int or None
+        Longest run allowed for the precision [cycles].
     """
 
     config: Config

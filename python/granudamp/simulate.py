@@ -31,9 +31,10 @@ DEFAULT_MAX_CYCLES = 600
 
 
 def initial_state(cfg: Config, settle: bool = False) -> State:
-    """The paper's grid (MODEL.md Sect. 1) at rest, optionally settled under gravity.
+    """The starting bed of `cfg` at rest, optionally settled under gravity.
 
-    The returned :class:`State` is editable; pass it to :func:`simulate` (which
+    The bed is ``granules.layout``: the paper's grid, a hexagonal packing or a
+    random one (docs/model.md, Sect. 1).  The returned :class:`State` is editable; pass it to :func:`simulate` (which
     then does not settle again).
     """
     text = cfg.to_namelist_text()
@@ -362,7 +363,8 @@ def _progress(progress, total, info):
     return bar, None
 
 
-def resume(path, progress=None, save: bool = True) -> Result:
+def resume(path: str | Path, progress: bool | None | Callable[[int, int], None] = None,
+           save: bool = True) -> Result:
     """Continue an interrupted run stored in `path` to its end (and write it back).
 
     Works on files of ``Result.to_hdf5`` and of streamed runs (``granudamp run``,

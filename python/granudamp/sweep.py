@@ -135,18 +135,44 @@ def sweep(case: str | Path | Config | None = None, *, masses: Sequence[float] = 
           overwrite: bool = False, progress: bool | None = None) -> SweepResult:
     """Run the grid masses x accelerations x frequencies on a case and keep it in `out`.
 
-    case:        a namelist path or Config (default: the built-in ``paper_sweep.nml``)
-    masses:      total granular masses [kg]; accelerations: of the driven part [m/s^2];
-    frequencies: excitation frequencies [Hz], 0 = the case's automatic choice
-                 (default: the case's own frequency)
-    overrides:   ``section.field=value`` strings (or a dict) applied to the case
-    workers:     local worker processes (default: the number of cores)
-    scheduler:   address of a Dask distributed scheduler: the cases run on its workers
-    analysis_cycles: None (default) analyses each case after its transient (MSER);
-                 an integer, its last that many cycles
-    precision:   each case runs on past run.cycles until xi_error / xi <= precision [-]
-                 and it is steady, at most max_cycles cycles (None: run.cycles exactly)
-    overwrite:   start a new file; otherwise finished cases found in `out` are kept
+    Parameters
+    ----------
+    case : str, Path, Config or None
+        A namelist path or Config (default: the built-in ``paper_sweep.nml``).
+    masses : sequence of float
+        Total granular masses [kg].
+    accelerations : sequence of float
+        Acceleration amplitudes of the driven part [m/s^2].
+    frequencies : sequence of float or None
+        Excitation frequencies [Hz], 0 = the case's automatic choice (default: the
+        case's own frequency).
+    out : str or Path
+        The sweep file; its cases go to the directory beside it.
+    figures : str, Path or None
+        Folder for the sweep's figures (None: none).
+    workers : int or None
+        Local worker processes (default: the number of cores).
+    scheduler : str or None
+        Address of a Dask distributed scheduler: the cases run on its workers.
+    overrides : iterable of str, or dict
+        ``section.field=value`` strings (or a dict) applied to the case.
+    analysis_cycles : int or None
+        None (default) analyses each case after its transient (MSER); an integer,
+        its last that many cycles.
+    precision : float or None
+        Each case runs on past ``run.cycles`` until ``xi_error / xi <= precision`` [-]
+        and it is steady, at most `max_cycles` cycles (None: ``run.cycles`` exactly).
+    max_cycles : int or None
+        Longest run of a case for its precision [cycles].
+    overwrite : bool
+        Start a new file; otherwise finished cases found in `out` are kept.
+    progress : bool or None
+        Show a progress bar (None: when stderr is a terminal).
+
+    Returns
+    -------
+    SweepResult
+        The summary of every finished case in the file.
     """
     base = _base_config(case, overrides)
     if frequencies is None:

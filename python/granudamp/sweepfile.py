@@ -116,7 +116,26 @@ ANALYSIS_UNITS = {"m_eq": "kg", "m_rel": "kg", "xi": "-", "C_eq": "N s/m", "W_f"
 
 @dataclass
 class SweepResult:
-    """What a sweep file holds: the summary columns (in case order) and the file path."""
+    """What a sweep file holds: the summary columns (in case order) and the file path.
+
+    Attributes
+    ----------
+    path : Path
+        The sweep file.
+    summary : dict of numpy.ndarray
+        The summary columns, one entry per case in case order (units: the file's
+        ``units`` attributes; the user guide lists them).
+    names : list of str
+        The cases' names, in the same order.
+    computed : list of str
+        Cases computed by this call.
+    skipped : list of str
+        Cases found finished in the file.
+    failed : dict
+        Case name to error message, for cases that failed (not in the file).
+    drive : str
+        ``excitation.drive`` of the cases: 'base' or 'container'.
+    """
 
     path: Path
     summary: dict
