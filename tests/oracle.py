@@ -1,4 +1,4 @@
-"""A small pure-NumPy implementation of MODEL.md Sects. 2-4, kept as a test oracle.
+"""A small pure-NumPy implementation of docs/model.md, Sects. 1-5, kept as a test oracle.
 
 It is written from the model, not from the Fortran: every granule pair (i < j)
 is a candidate contact, vectorised over pairs and walls; the same state layout

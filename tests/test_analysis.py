@@ -1,4 +1,4 @@
-"""The analysis against closed-form linear systems (MODEL.md Sect. 5)."""
+"""The analysis against closed-form linear systems (docs/model.md, Sect. 7)."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""Single-granule and granule-pair checks against closed forms (MODEL.md Sect. 6, items 3, 4, 6)."""
+"""Single-granule and granule-pair checks against closed forms (docs/model.md, Sect. 10, items 3, 4, 6)."""
 
 import numpy as np
 import pytest
@@ -110,6 +110,6 @@ def test_isolated_pair_conserves_momentum_and_angular_momentum():
     assert np.ptp(px) / scale_p < 1e-12
     assert np.ptp(py) / scale_p < 1e-12
     # RK4 keeps linear invariants to round-off and this quadratic one to O(dt^4): 2e-12
-    # here.  With MODEL.md's lever arm r instead of r - delta/2 the pair would lose
+    # here.  With a lever arm r instead of r - delta/2 the pair would lose
     # delta*F_t*t_c ~ 1e-10 kg m^2/s per contact, 1e-8 of scale_L.
     assert np.ptp(L) / scale_L < 1e-10

@@ -1,4 +1,4 @@
-"""The paper's quantities on simulated granules with known answers (MODEL.md Sect. 6, items 1, 5)."""
+"""The paper's quantities on simulated granules with known answers (docs/model.md, Sect. 10, items 1, 5)."""
 
 import numpy as np
 import pytest

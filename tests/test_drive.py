@@ -1,4 +1,4 @@
-"""The damper on its own and a vertical primary (MODEL.md Sect. 7), against closed forms.
+"""The damper on its own and a vertical primary (docs/model.md, Sect. 9), against closed forms.
 
 Prescribed container motion x_c = -(a/w^2) R(t) sin(w t): the apparent mass
 M~ = F~/a~_c of the force F the container exerts on the granules (less their

@@ -1,4 +1,4 @@
-"""The energy ledger closes (MODEL.md Sect. 4 and Sect. 6, item 2)."""
+"""The energy ledger closes (docs/model.md, Sect. 6 and Sect. 10, item 2)."""
 
 import numpy as np
 import pytest

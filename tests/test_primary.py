@@ -1,4 +1,4 @@
-"""The primary system alone: the kernel against closed forms (MODEL.md Sect. 6, item 1)."""
+"""The primary system alone: the kernel against closed forms (docs/model.md, Sect. 10, item 1)."""
 
 import numpy as np
 import pytest

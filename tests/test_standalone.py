@@ -1,4 +1,4 @@
-"""granudamp-solve, the Python API and the HDF5 schema agree (MODEL.md Sect. 6, item 7)."""
+"""granudamp-solve, the Python API and the HDF5 schema agree (docs/model.md, Sect. 10, item 7)."""
 
 import subprocess
 
