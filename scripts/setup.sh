@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Set up granudamp on a fresh Debian/Ubuntu machine: the Fortran compiler and the
 # HDF5 Fortran library (Debian packages), then a virtual environment .venv with
-# granudamp built from this checkout (meson-python) and its test dependencies.
+# granudamp built from this checkout (meson-python), its test dependencies and those of
+# its documentation (the extras "test" and "docs" of pyproject.toml).
 # Safe to run again: it only installs what is missing and rebuilds the package.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -36,5 +37,5 @@ if [ ! -x .venv/bin/python ]; then
 fi
 .venv/bin/python -m pip install -q --upgrade pip
 echo "setup: building and installing granudamp into .venv"
-.venv/bin/python -m pip install -q ".[test]"
+.venv/bin/python -m pip install -q ".[test,docs]"
 echo "setup: done ($(.venv/bin/python -c 'import granudamp; print("granudamp", granudamp.__version__)'))"

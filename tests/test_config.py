@@ -56,15 +56,3 @@ def test_every_field_is_documented_with_a_unit():
     assert len(rows) == sum(len(v) for v in gd.Config().to_dict().values())
     for group, name, default, unit, doc in rows:
         assert unit and doc, f"{group}.{name}"
-
-
-def test_the_readme_namelist_reference_is_the_fields_themselves():
-    from pathlib import Path
-
-    import granudamp.kernel as kernel
-    from granudamp.config import reference_markdown
-
-    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
-    assert reference_markdown() in readme
-    flat = " ".join(readme.split())
-    assert " ".join(kernel.INFO) in flat

@@ -21,7 +21,7 @@ granudamp's history laws.
     python validation/lammps/compare_lammps.py            # the full comparison (~15 min)
     python validation/lammps/compare_lammps.py --quick    # 1 seed, 12 cycles: a smoke test
 
-Writes validation/lammps/results.json and prints the tables the README shows.
+Writes validation/lammps/results.json and prints the tables of the documentation's Validation page.
 Skipped, with a message, where LAMMPS (`lmp`, Debian package `lammps`) is absent.
 """
 

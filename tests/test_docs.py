@@ -1,0 +1,114 @@
+"""The documentation works as written: its Python snippets run, its generated reference
+covers every field, and every citation of the model page names a section it has."""
+
+from __future__ import annotations
+
+import re
+import sys
+from pathlib import Path
+
+import pytest
+
+import granudamp as gd
+from granudamp import kernel
+from granudamp.config import field_reference, reference_markdown
+
+ROOT = Path(__file__).resolve().parent.parent
+DOCS = ROOT / "docs"
+
+#: pages whose snippets run longer than a few seconds (a whole run each)
+SLOW_PAGES = {"README.md", "docs/getting-started.md", "docs/guide/runs.md",
+              "docs/guide/beds.md"}
+PAGES = ["README.md", "docs/getting-started.md",
+         *sorted(str(p.relative_to(ROOT)) for p in (DOCS / "guide").glob("*.md"))]
+
+
+def python_blocks(text: str) -> list[str]:
+    """The ```python fenced blocks of a Markdown page, in order."""
+    return re.findall(r"^```python\n(.*?)^```", text, re.S | re.M)
+
+
+@pytest.mark.parametrize("page", [pytest.param(p, marks=pytest.mark.slow) if p in SLOW_PAGES
+                                  else p for p in PAGES])
+def test_the_python_snippets_of_a_page_run_as_written(page, tmp_path, monkeypatch):
+    """Each page's snippets, in order and in one namespace, in an empty folder: as a
+    reader who copies them would run them."""
+    blocks = python_blocks((ROOT / page).read_text())
+    if page in ("README.md", "docs/getting-started.md"):
+        assert blocks, f"{page} lost its example"
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("MPLBACKEND", "Agg")
+    namespace: dict = {"__name__": "__main__"}
+    for k, code in enumerate(blocks):
+        exec(compile(code, f"{page} (python block {k + 1})", "exec"), namespace)
+
+
+def test_the_readme_is_short_and_keeps_the_two_commands():
+    readme = (ROOT / "README.md").read_text()
+    assert len(readme.splitlines()) <= 150
+    assert ("./scripts/setup.sh && .venv/bin/granudamp sweep --out granudamp_sweep.h5 "
+            "--figures figures") in readme
+    assert "./scripts/setup.sh && .venv/bin/python -m pytest -q tests" in readme
+    assert "./scripts/setup.sh && .venv/bin/python -m pytest -q tests" in (
+        ROOT / ".ci" / "run").read_text()
+
+
+def test_the_generated_reference_holds_every_field_and_unit(tmp_path):
+    sys.path.insert(0, str(DOCS / "_ext"))
+    try:
+        from granudamp_docs import write_generated
+    finally:
+        sys.path.remove(str(DOCS / "_ext"))
+    (tmp_path / "reference").mkdir()
+    pages = {p.name: p.read_text() for p in write_generated(tmp_path)}
+    assert pages["namelist_fields.md"] == reference_markdown()
+    for group, name, default, unit, doc in field_reference():
+        assert f"**&{group}**" in pages["namelist_fields.md"]
+        assert f"| `{name}` |" in pages["namelist_fields.md"], f"{group}.{name}"
+    for which in ("series", "energy", "granules", "info"):
+        for name, unit in kernel.units(which).items():
+            assert f"| `{name}` | {unit} |" in pages["result_units.md"], f"{which}.{name}"
+    namelist_page = (DOCS / "reference" / "namelist.md").read_text()
+    assert "_generated/namelist_fields.md" in namelist_page
+
+
+def _model_sections() -> dict[int, str]:
+    text = (DOCS / "model.md").read_text()
+    return {int(n): title for n, title in re.findall(r"^## (\d+)\. (.+)$", text, re.M)}
+
+
+def test_every_citation_of_the_model_page_names_a_section_it_has():
+    sections = _model_sections()
+    assert sorted(sections) == list(range(1, len(sections) + 1))
+    cited = 0
+    for path in [*ROOT.glob("fortran/*.f90"), *ROOT.glob("python/granudamp/*.py"),
+                 *ROOT.glob("tests/*.py")]:
+        text = " ".join(path.read_text().replace("!!", " ").replace("#", " ").split())
+        outside = set(re.findall(r"\b([A-Z][A-Z_]*\.md)\b", text)) - {"README.md", "CHANGELOG.md"}
+        assert not outside, f"{path.name} cites {outside}, which the repository does not hold"
+        for refs in re.findall(r"docs/model\.md, Sects?\. ([\d, and-]+)", text):
+            for a, b in re.findall(r"(\d+)(?:-(\d+))?", refs):
+                for n in range(int(a), int(b or a) + 1):
+                    assert n in sections, f"{path.name} cites docs/model.md, Sect. {n}"
+                    cited += 1
+    assert cited >= 20
+
+
+def test_the_model_page_states_the_corrected_physics():
+    """The two statements a reader is most likely to get wrong: a rolling cylinder carries
+    a third of its mass, and a vertical drive's force has the weight subtracted."""
+    text = (DOCS / "model.md").read_text()
+    assert "carries $m_p/3$, not $m_p$" in text
+    assert r"F = F_{cg} - m g" in text
+
+
+def test_the_version_is_one_number_everywhere():
+    import importlib.metadata
+
+    version = gd.__version__
+    assert importlib.metadata.version("granudamp") == version
+    assert re.search(rf"^version: {re.escape(version)}$", (ROOT / "CITATION.cff").read_text(),
+                     re.M)
+    assert f"## {version} - " in (ROOT / "CHANGELOG.md").read_text()
+    meson = (ROOT / "meson.build").read_text()
+    assert re.search(rf"version: '{re.escape(version)}'", meson)
