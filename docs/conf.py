@@ -32,6 +32,7 @@ extensions = [
     "sphinx.ext.autodoc",
     "sphinx.ext.autosummary",
     "sphinx.ext.mathjax",
+    "sphinx-mathjax-offline",     # MathJax served from the build: the pages work offline
     "sphinx.ext.intersphinx",
     "numpydoc",
     "sphinx_gallery.gen_gallery",
@@ -58,6 +59,8 @@ numpydoc_xref_param_type = False
 
 intersphinx_mapping = {}               # no network at build time
 
+smartquotes = False                  # keep "--option" as typed in the command-line pages
+
 html_theme = "pydata_sphinx_theme"
 html_title = f"granudamp {release}"
 html_theme_options = {
@@ -68,6 +71,9 @@ html_theme_options = {
     "footer_end": ["sphinx-version"],
 }
 html_static_path = []
+# single pages have no sub-pages to list: no empty section navigation beside them
+html_sidebars = {page: [] for page in ("index", "getting-started", "model", "validation",
+                                       "performance")}
 html_show_sourcelink = False
 
 # the examples gallery: small runs of every kind, executed on each build
@@ -77,7 +83,7 @@ sphinx_gallery_conf = {
     "filename_pattern": r"/plot_",
     "download_all_examples": False,
     "remove_config_comments": True,
-    "within_subsection_order": "FileNameSortKey",
+    "within_subsection_order": "granudamp_docs.ExampleOrder",
     "abort_on_example_error": True,
     "matplotlib_animations": False,
     "show_memory": False,

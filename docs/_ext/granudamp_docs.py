@@ -82,3 +82,20 @@ def setup(app):
     app.connect("env-before-read-docs", _env_ready)
     app.connect("autodoc-skip-member", _skip_member)
     return {"version": "1", "parallel_read_safe": True, "parallel_write_safe": True}
+
+
+class ExampleOrder:
+    """Sort key of the examples gallery: the order a user meets the jobs in."""
+
+    order = ("plot_paper_sweep.py", "plot_damper_alone.py", "plot_frequency_response.py",
+             "plot_export.py")
+
+    def __init__(self, src_dir: str) -> None:
+        self.src_dir = src_dir
+
+    def __call__(self, filename: str) -> tuple[int, str]:
+        name = Path(filename).name
+        return (self.order.index(name) if name in self.order else len(self.order), name)
+
+    def __repr__(self) -> str:        # sphinx-gallery keys its cache on this
+        return f"<{type(self).__name__}>"

@@ -52,7 +52,7 @@ def _precision(text: str) -> float:
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="granudamp", description="Granular damper simulation "
                                 "and analysis (SI units). Commands: run, analyze, sweep, frf, predict, "
-                                "export, animate, plot.")
+                                "export, animate, plot, cases.")
     p.add_argument("--version", action="version", version=f"granudamp {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
 
