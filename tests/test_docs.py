@@ -112,3 +112,56 @@ def test_the_version_is_one_number_everywhere():
     assert f"## {version} - " in (ROOT / "CHANGELOG.md").read_text()
     meson = (ROOT / "meson.build").read_text()
     assert re.search(rf"version: '{re.escape(version)}'", meson)
+
+
+def _refused(key: str, value) -> str | None:
+    """The kernel's message when `key` = `value` is refused on the default case, else None."""
+    cfg = gd.default_config(total_mass=1.0)
+    try:
+        cfg.set(key, value)
+        cfg.plan()
+    except gd.ConfigError as err:
+        return str(err)
+    return None
+
+
+def _probes(rng: str) -> tuple[list, list]:
+    """(values the range refuses, values it accepts) at its bounds (a positive field's
+    smallest accepted value depends on others: its default stands for it)."""
+    if rng == "> 0":
+        return [0.0, -1.0, float("nan")], []
+    if rng == ">= 0":
+        return [-1e-3, float("nan")], [0.0]
+    if rng == "finite":
+        return [float("nan"), float("inf")], []
+    if rng == "[0, 0.5)":
+        return [-1e-3, 0.5], [0.0, 0.499]
+    if rng == "(0, 1]":
+        return [0.0, 1.001], [1.0]
+    if rng == "integer >= 1":
+        return [0], [1]
+    if rng == "integer >= 0":
+        return [-1], [0]
+    if rng.startswith("'"):
+        return ["no-such-choice"], [c.strip(" '") for c in rng.split(",")]
+    assert rng in ("integer", "logical", "path"), rng
+    return [], []
+
+
+def test_the_allowed_values_in_the_reference_are_those_the_kernel_checks():
+    """Every field states its allowed values, and the kernel refuses each value outside
+    them (naming the field) and accepts the bounds: the reference cannot drift."""
+    from granudamp.config import ALLOWED
+
+    keys = [f"{g}.{n}" for g, n, *_ in field_reference()]
+    missing = [k for k in keys if k not in ALLOWED]
+    assert not missing, f"no allowed values stated in granudamp.config.ALLOWED for {missing}"
+    assert not set(ALLOWED) - set(keys)
+    for key in keys:
+        refused, accepted = _probes(ALLOWED[key][0])
+        for value in refused:
+            message = _refused(key, value)
+            assert message is not None, f"{key} = {value!r} was accepted"
+            assert key.split(".")[1] in message, f"{key} = {value!r}: {message}"
+        for value in accepted:
+            assert _refused(key, value) is None, f"{key} = {value!r}: {_refused(key, value)}"

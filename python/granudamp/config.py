@@ -26,7 +26,7 @@ from . import kernel
 from .errors import ConfigError
 
 __all__ = ["Config", "ConfigError", "UnknownFieldError", "default_config", "field_reference",
-           "reference_markdown"]
+           "reference_markdown", "ALLOWED", "allowed_text"]
 
 
 class UnknownFieldError(ConfigError, AttributeError):
@@ -361,6 +361,67 @@ def default_config(total_mass: float = 5.0) -> Config:
     return cfg
 
 
+#: The values the kernel allows for each field (``gd_params`` checks them when a run is
+#: prepared): ``(range, note)``.  The range is one of ``"> 0"``, ``">= 0"``,
+#: ``"finite"``, ``"[0, 0.5)"``, ``"(0, 1]"``, ``"integer"``, ``"integer >= 0"``,
+#: ``"integer >= 1"``, ``"logical"``, ``"path"`` or the choices ``"'a', 'b'"``; the
+#: note adds what depends on other fields.  A test probes the kernel at every bound.
+ALLOWED: dict[str, tuple[str, str]] = {
+    "primary.mass": ("> 0", ""),
+    "primary.stiffness": ("> 0", ""),
+    "primary.damping": (">= 0", ""),
+    "primary.direction": ("'horizontal', 'vertical'", ""),
+    "container.width": ("> 0", ">= 2 radius columns (a row must fit)"),
+    "container.lid_height": ("finite", "<= 0: open top; else above the starting bed"),
+    "container.youngs_modulus": ("> 0", ""),
+    "container.poisson_ratio": ("[0, 0.5)", ""),
+    "granules.number": ("integer", "< 0: from total_mass"),
+    "granules.total_mass": (">= 0", "used when number < 0"),
+    "granules.radius": ("> 0", ""),
+    "granules.length": ("> 0", ""),
+    "granules.density": ("> 0", ""),
+    "granules.youngs_modulus": ("> 0", ""),
+    "granules.poisson_ratio": ("[0, 0.5)", ""),
+    "granules.columns": ("integer >= 1", ""),
+    "granules.layout": ("'grid', 'hex', 'random'", "run.topology = 'lattice' needs 'grid'"),
+    "granules.seed": ("integer", ""),
+    "contact.damping_law": ("'linear', 'hertz'", ""),
+    "contact.c_wall": ("finite", "< 0: from restitution_wall; must be < 0 with 'hertz'"),
+    "contact.c_granule": ("finite", "< 0: from restitution_granule; must be < 0 with 'hertz'"),
+    "contact.restitution_wall": ("(0, 1]", ""),
+    "contact.restitution_granule": ("(0, 1]", ""),
+    "contact.k_wall": (">= 0", "0: Hertz"),
+    "contact.k_granule": (">= 0", "0: Hertz"),
+    "contact.mu_wall": (">= 0", ""),
+    "contact.mu_granule": (">= 0", ""),
+    "contact.friction_law": ("'history', 'linear_history', 'sgn', 'regularized'", ""),
+    "contact.no_tension": ("logical", ""),
+    "contact.reference_velocity": ("> 0", ""),
+    "contact.slip_velocity": ("> 0", ""),
+    "contact.tangential_stiffness_ratio": ("> 0", ""),
+    "excitation.drive": ("'base', 'container'", ""),
+    "excitation.acceleration": (">= 0", ""),
+    "excitation.frequency": (">= 0", "0: natural frequency"),
+    "excitation.ramp_cycles": (">= 0", ""),
+    "excitation.signal_file": ("path", "'': the sine"),
+    "run.dt": (">= 0", "0: automatic; at most the stable step"),
+    "run.cycles": ("integer >= 1", "when duration is 0"),
+    "run.duration": (">= 0", "0: use cycles"),
+    "run.settle_time": (">= 0", ""),
+    "run.output_every": ("integer >= 0", "0: automatic"),
+    "run.topology": ("'general', 'lattice'", ""),
+    "run.gravity": (">= 0", ""),
+    "output.file": ("path", ""),
+    "output.granule_every": ("integer >= 0", "0: no granule snapshots"),
+}
+
+
+def allowed_text(key: str) -> str:
+    """What the kernel allows for ``section.field``, in words (``"> 0"``, choices...)."""
+    rng, note = ALLOWED.get(key, ("", ""))
+    return f"{rng}; {note}" if rng and note else rng or note
+
+
 def field_reference() -> list[tuple[str, str, Any, str, str]]:
     """(group, name, default, unit, meaning) for every field, for docs and checks."""
     rows = []
@@ -374,11 +435,14 @@ def reference_markdown() -> str:
     """The documentation's namelist reference: one table per group, from the fields themselves."""
     out = []
     for s, cls in _SECTIONS.items():
-        out += [f"**&{s}**", "", "| field | default | unit | meaning |", "|---|---|---|---|"]
+        out += [f"**&{s}**", "", "| field | default | unit | allowed | meaning |",
+                "|---|---|---|---|---|"]
         for f in fields(cls):
             d = f.default
             shown = f"'{d}'" if isinstance(d, str) else (
                 (".true." if d else ".false.") if isinstance(d, bool) else f"{d:g}")
-            out.append(f"| `{f.name}` | `{shown}` | {f.metadata['unit']} | {f.metadata['doc']} |")
+            doc = f.metadata["doc"].replace("*", r"\*").replace("|", r"\|")   # Markdown
+            out.append(f"| `{f.name}` | `{shown}` | {f.metadata['unit']} | "
+                       f"{allowed_text(f'{s}.{f.name}')} | {doc} |")
         out.append("")
     return "\n".join(out).rstrip() + "\n"
