@@ -90,10 +90,13 @@ contains
   ! ================================================================ setup
 
   !> Validate a configuration and derive the model (Hertz constants, damping, dt, lattice).
-  subroutine build_model(cfg, m, err)
+  !! `signal`: the case's measured signal already read (the Python API reads it once per
+  !! run); absent, build_model reads `cfg%signal_file` itself.
+  subroutine build_model(cfg, m, err, signal)
     type(config_t), intent(in) :: cfg
     type(model_t), intent(out) :: m
     type(error_t), intent(inout) :: err
+    type(signal_t), intent(in), optional :: signal
     real(wp) :: e_w, e_g, t_c_w, t_c_g, period, t_total, xi0, lam
     real(wp) :: n_real, samples_real, snapshots_real, ny_real
     call positive('primary.mass', cfg%mass, 'kg')
@@ -278,8 +281,12 @@ contains
     m%t_ramp = cfg%ramp_cycles*period
     m%measured = len_trim(cfg%signal_file) > 0
     if (m%measured) then
-      call load_signal(trim(cfg%signal_file), m%signal, err)
-      if (err%code /= 0) return
+      if (present(signal)) then
+        m%signal = signal
+      else
+        call load_signal(trim(cfg%signal_file), m%signal, err)
+        if (err%code /= 0) return
+      end if
       m%a_drive = maxval(abs(m%signal%a))     ! the amplitude, for the impact speed below
       m%t_ramp = 0.0_wp                       ! the signal is the whole excitation
     end if

@@ -8,6 +8,7 @@ module gd_run
   use gd_neighbours, only: rebuild_pairs, pairs_stale
   use gd_integrate, only: integrate
   use gd_sample, only: record_sample
+  use gd_signal, only: signal_t, make_signal
   implicit none
   private
   public :: advance, load_case
@@ -70,14 +71,28 @@ contains
   end subroutine advance
   !> Read and build a case from namelist text; check the sizes of a state vector
   !! (ny) and pair list (cap) handed in for it.
-  subroutine load_case(text, ny, cap, m, err)
+  !! A measured signal already read (`sig_a`, samples every `sig_dt` [s], not empty)
+  !! replaces reading the case's signal_file.
+  subroutine load_case(text, ny, cap, m, err, sig_dt, sig_a)
     character(len=*), intent(in) :: text
     integer, intent(in) :: ny, cap
     type(model_t), intent(out) :: m
     type(error_t), intent(inout) :: err
+    real(wp), intent(in), optional :: sig_dt, sig_a(:)   !! [s], [m/s^2]
     type(config_t) :: cfg
+    type(signal_t) :: sig
     call read_config(text, cfg, err)
-    if (err%code == 0) call build_model(cfg, m, err)
+    if (err%code /= 0) return
+    if (present(sig_a)) then
+      if (size(sig_a) > 0) then
+        call make_signal(sig_dt, sig_a, sig)
+        call build_model(cfg, m, err, sig)
+      else
+        call build_model(cfg, m, err)
+      end if
+    else
+      call build_model(cfg, m, err)
+    end if
     if (err%code /= 0) return
     if (ny /= state_size(m) .or. cap /= m%cap) call set_error(err, GD_BAD_INPUT, &
       'the state vector has '//int_str(ny)//' entries and the pair list '//int_str(cap)// &

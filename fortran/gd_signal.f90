@@ -1,6 +1,6 @@
 !> A measured acceleration of the driven part (`&excitation signal_file`): read from a
-!! CSV file (t [s], a [m/s^2]; header optional; comma or whitespace) and reconstructed
-!! between its samples by a natural cubic spline.  A spline reproduces cubics (error
+!! CSV file (t [s], a [m/s^2]; comma, semicolon or whitespace between the cells) and
+!! reconstructed between its samples by a natural cubic spline.  A spline reproduces cubics (error
 !! ~ (h w)^4/384 for a component of circular frequency w, h the sampling interval) and
 !! puts almost nothing above the signal's band: the images of a component at f near
 !! k/h +- f are attenuated like (f h)^4, where a linear interpolation's kinks leave
@@ -8,18 +8,24 @@
 !! was tried first: it does not reproduce a straight line, and was 1e-3 off on a
 !! signal sampled 667 times a period.
 !!
+!! The file is read as written: a UTF-8 byte-order mark is skipped; the first line is a
+!! header when none of its cells is a number (a line mixing numbers and other text is
+!! an error, never a dropped row); lines starting with '#' and blank lines are skipped;
+!! every other line is two numbers.  Every problem is one sentence naming the file, the
+!! line and its text.
+!!
 !! The signal's own time axis is shifted so that its first sample is at t = 0, the
 !! start of the excitation.  It must be uniformly sampled (each time within 1 % of a
-!! sample interval of the uniform grid: printing rounds times).  A file is read once
-!! per process and kept while its size and both ends are unchanged (the f2py layer
-!! rebuilds the model at every kernel call).
+!! sample interval of the uniform grid: printing rounds times).  Nothing is kept
+!! between calls: the solver reads the file once; the Python API reads it once per run
+!! (`gd_read_signal`) and hands the samples to every kernel call (`make_signal`).
 module gd_signal
-  use gd_kinds, only: wp, i8
+  use gd_kinds, only: wp
   use gd_errors, only: error_t, set_error, GD_BAD_INPUT
   use gd_config, only: real_str, int_str
   implicit none
   private
-  public :: signal_t, load_signal, signal_value
+  public :: signal_t, load_signal, parse_signal, make_signal, signal_value
 
   type :: signal_t
     real(wp) :: dt = 0.0_wp                  !! sampling interval [s]
@@ -28,101 +34,99 @@ module gd_signal
     real(wp), allocatable :: curvature(:)    !! the spline's second derivatives [m/s^4]
   end type signal_t
 
-  ! the cache: one file
-  character(len=:), allocatable, save :: cached_path
-  integer, save :: cached_stamp(2) = -1
-  type(signal_t), save :: cached
+  character(len=*), parameter :: bom = achar(239)//achar(187)//achar(191)   !! UTF-8 BOM
 
 contains
 
-  !> The signal of `path` (cached while the file is unchanged).
+  !> The signal of the CSV file `path` (read whole, then parsed by `parse_signal`).
   subroutine load_signal(path, sig, err)
     character(len=*), intent(in) :: path
     type(signal_t), intent(out) :: sig
     type(error_t), intent(inout) :: err
-    integer :: stamp(2)
-    call file_stamp(path, stamp)
-    if (allocated(cached_path)) then
-      if (cached_path == path .and. all(stamp == cached_stamp) .and. stamp(1) >= 0) then
-        sig = cached
-        return
-      end if
+    character(len=:), allocatable :: content
+    integer :: u, ios, size_b
+    character(len=256) :: iomsg
+    open (newunit=u, file=path, access='stream', form='unformatted', status='old', &
+          action='read', iostat=ios, iomsg=iomsg)
+    if (ios /= 0) then
+      call set_error(err, GD_BAD_INPUT, 'excitation.signal_file '''//path// &
+        ''' cannot be opened: '//trim(iomsg))
+      return
     end if
-    call read_signal(path, sig, err)
-    if (err%code /= 0) return
-    cached = sig; cached_path = path; cached_stamp = stamp
+    inquire (unit=u, size=size_b)
+    allocate (character(len=max(size_b, 0)) :: content)
+    if (size_b > 0) read (u, iostat=ios, iomsg=iomsg) content
+    close (u)
+    if (ios /= 0 .or. size_b < 0) then
+      call set_error(err, GD_BAD_INPUT, 'excitation.signal_file '''//path// &
+        ''' cannot be read: '//trim(iomsg))
+      return
+    end if
+    call parse_signal(content, path, sig, err)
   end subroutine load_signal
 
-  !> A fingerprint of a file: its size [B] and a hash of its first and last 4 kB
-  !! (-1 when it cannot be read): a changed file is read again.
-  subroutine file_stamp(path, stamp)
-    character(len=*), intent(in) :: path
-    integer, intent(out) :: stamp(2)
-    integer, parameter :: part = 4096
-    integer :: u, ios, size_b, k
-    integer(i8) :: h
-    character(len=part) :: head, tail
-    logical :: there
-    stamp = -1
-    inquire (file=path, exist=there, size=size_b)
-    if (.not. there .or. size_b < 0) return
-    open (newunit=u, file=path, access='stream', form='unformatted', status='old', &
-          action='read', iostat=ios)
-    if (ios /= 0) return
-    head = ''; tail = ''
-    read (u, iostat=ios) head(1:min(part, size_b))
-    if (size_b > part) read (u, pos=size_b - part + 1, iostat=ios) tail
-    close (u)
-    h = 5381_i8
-    do k = 1, part                      ! a djb2-like hash of both ends, kept below 2^31
-      h = mod(h*33_i8 + ichar(head(k:k)), 2147483647_i8)
-      h = mod(h*33_i8 + ichar(tail(k:k)), 2147483647_i8)
-    end do
-    stamp = [size_b, int(h)]
-  end subroutine file_stamp
+  !> The signal from samples a [m/s^2] every dt [s], a(1) at t = 0: its spline.
+  pure subroutine make_signal(dt, a, sig)
+    real(wp), intent(in) :: dt, a(:)
+    type(signal_t), intent(out) :: sig
+    sig%dt = dt
+    sig%span = (size(a) - 1)*dt
+    sig%a = a
+    call spline(sig)
+  end subroutine make_signal
 
-  !> Read and check a CSV signal: every problem is one sentence naming the file and line.
-  subroutine read_signal(path, sig, err)
-    character(len=*), intent(in) :: path
+  !> Parse the text of a CSV signal (`name`: the file, for messages) and check it.
+  subroutine parse_signal(content, name, sig, err)
+    character(len=*), intent(in) :: content, name
     type(signal_t), intent(out) :: sig
     type(error_t), intent(inout) :: err
     real(wp), allocatable :: t(:), a(:)
     character(len=:), allocatable :: line
-    integer :: u, ios, lineno, n, k, ntok
+    integer :: lineno, n, k, ntok, nnum, start, last
     real(wp) :: tv, av, dt
-    character(len=256) :: iomsg
     character(len=64) :: bad
     logical :: first
-    open (newunit=u, file=path, status='old', action='read', form='formatted', iostat=ios, &
-          iomsg=iomsg)
-    if (ios /= 0) then
-      call fail('cannot be opened: '//trim(iomsg))
-      return
+    start = 1
+    if (len(content) >= 3) then
+      if (content(1:3) == bom) start = 4
+    end if
+    if (len(content) >= 2) then
+      if (content(1:2) == achar(255)//achar(254) .or. content(1:2) == achar(254)//achar(255)) then
+        call fail('is UTF-16 text: save it as UTF-8 or ASCII')
+        return
+      end if
     end if
     allocate (t(1024), a(1024))
     n = 0; lineno = 0; first = .true.
-    do
-      call read_line(u, line, ios)
-      if (ios /= 0) exit
+    do while (start <= len(content))
+      last = index(content(start:), achar(10))
+      if (last == 0) then
+        last = len(content)
+      else
+        last = start + last - 2
+      end if
+      line = content(start:last)
+      start = last + 2
       lineno = lineno + 1
       call normalise(line)
       if (len_trim(line) == 0) cycle
-      call parse(line, tv, av, ntok, bad, ios)
-      if (ios /= 0 .or. ntok /= 2) then
-        if (first .and. n == 0) then      ! a header line
-          first = .false.
-          cycle
-        end if
-        if (ntok /= 2 .and. ios == 0) then
-          call fail('line '//int_str(lineno)//' has '//int_str(ntok)//' cells: a line is'// &
-            ' t [s] and a [m/s^2], comma- or space-separated')
-        else
-          call fail('line '//int_str(lineno)//': '''//trim(bad)//''' is not a number')
-        end if
-        close (u)
-        return
+      if (line(verify(line, ' '):verify(line, ' ')) == '#') cycle    ! a comment line
+      call parse(line, tv, av, ntok, nnum, bad)
+      if (first .and. nnum == 0) then        ! a header: no number in it
+        first = .false.
+        cycle
       end if
       first = .false.
+      if (nnum /= ntok) then
+        call fail('line '//int_str(lineno)//': '''//trim(bad)//''' is not a number'// &
+          shown(content, lineno))
+        return
+      end if
+      if (ntok /= 2) then
+        call fail('line '//int_str(lineno)//' has '//int_str(ntok)//' cells: a line is'// &
+          ' t [s] and a [m/s^2], comma- or space-separated'//shown(content, lineno))
+        return
+      end if
       if (.not. (abs(tv) <= huge(tv) .and. abs(av) <= huge(av))) then
         if (.not. abs(tv) <= huge(tv)) then
           call fail('line '//int_str(lineno)//': the time is not a finite number (NaN or inf)')
@@ -130,14 +134,12 @@ contains
           call fail('line '//int_str(lineno)//': the acceleration is not a finite number'// &
             ' (NaN or inf)')
         end if
-        close (u)
         return
       end if
       if (n > 0) then
         if (.not. tv > t(n)) then
           call fail('line '//int_str(lineno)//': time '//real_str(tv)// &
             ' s is not after the previous '//real_str(t(n))//' s (time must increase)')
-          close (u)
           return
         end if
       end if
@@ -145,7 +147,6 @@ contains
       n = n + 1
       t(n) = tv; a(n) = av
     end do
-    close (u)
     if (n < 2) then
       call fail('holds '//int_str(n)//' sample(s): at least two are needed')
       return
@@ -159,14 +160,11 @@ contains
         return
       end if
     end do
-    sig%dt = dt
-    sig%span = t(n) - t(1)
-    sig%a = a(1:n)
-    call spline(sig)
+    call make_signal(dt, a(1:n), sig)
   contains
     subroutine fail(what)
       character(len=*), intent(in) :: what
-      call set_error(err, GD_BAD_INPUT, 'excitation.signal_file '''//path//''' '//what)
+      call set_error(err, GD_BAD_INPUT, 'excitation.signal_file '''//name//''' '//what)
     end subroutine fail
     subroutine grow()
       real(wp), allocatable :: tt(:), aa(:)
@@ -174,51 +172,51 @@ contains
       tt(1:n) = t(1:n); aa(1:n) = a(1:n)
       call move_alloc(tt, t); call move_alloc(aa, a)
     end subroutine grow
-  end subroutine read_signal
+  end subroutine parse_signal
 
-  !> One line of any length (non-advancing reads).
-  subroutine read_line(u, line, ios)
-    integer, intent(in) :: u
-    character(len=:), allocatable, intent(out) :: line
-    integer, intent(out) :: ios
-    character(len=256) :: chunk
-    integer :: got
-    line = ''
-    do
-      read (u, '(a)', advance='no', iostat=ios, size=got) chunk
-      line = line//chunk(1:got)
-      if (is_iostat_eor(ios)) then
-        ios = 0
-        return
-      end if
-      if (ios /= 0) then
-        if (is_iostat_end(ios) .and. len(line) > 0) ios = 0
-        return
-      end if
+  !> ' (the line reads '...')': line `lineno` of `content` as written, its first 60 characters.
+  function shown(content, lineno) result(s)
+    character(len=*), intent(in) :: content
+    integer, intent(in) :: lineno
+    character(len=:), allocatable :: s
+    integer :: k, start, last
+    start = 1
+    do k = 1, lineno - 1
+      start = start + index(content(start:), achar(10))
     end do
-  end subroutine read_line
+    if (start == 1 .and. len(content) >= 3) then
+      if (content(1:3) == bom) start = 4
+    end if
+    last = index(content(start:), achar(10))
+    last = merge(len(content), start + last - 2, last == 0)
+    if (last >= start) then
+      if (content(last:last) == achar(13)) last = last - 1
+    end if
+    last = min(last, start + 59)
+    s = ' (the line reads '''//content(start:last)//''')'
+  end function shown
 
-  !> Commas, semicolons, tabs and carriage returns become blanks.
+  !> Commas, semicolons, double quotes, tabs and carriage returns become blanks.
   pure subroutine normalise(line)
     character(len=*), intent(inout) :: line
     integer :: i
     do i = 1, len(line)
       select case (line(i:i))
-      case (',', ';', achar(9), achar(13)); line(i:i) = ' '
+      case (',', ';', '"', achar(9), achar(13)); line(i:i) = ' '
       end select
     end do
   end subroutine normalise
 
-  !> The numbers of a blank-separated line: ntok cells, the first two read into t, a;
-  !! ios /= 0 and `bad` = the first cell that is not a number.
-  subroutine parse(line, t, a, ntok, bad, ios)
+  !> The cells of a blank-separated line: ntok cells, nnum of them numbers, the first two
+  !! read into t, a; `bad` = the first cell that is not a number.
+  subroutine parse(line, t, a, ntok, nnum, bad)
     character(len=*), intent(in) :: line
     real(wp), intent(out) :: t, a
-    integer, intent(out) :: ntok, ios
+    integer, intent(out) :: ntok, nnum
     character(len=*), intent(out) :: bad
-    integer :: i, j, n
+    integer :: i, j, n, ios
     real(wp) :: v(2), x
-    ntok = 0; ios = 0; bad = ''; t = 0.0_wp; a = 0.0_wp
+    ntok = 0; nnum = 0; bad = ''; t = 0.0_wp; a = 0.0_wp; v = 0.0_wp
     i = 1; n = len_trim(line)
     do while (i <= n)
       if (line(i:i) == ' ') then
@@ -231,22 +229,68 @@ contains
         j = j + 1
       end do
       ntok = ntok + 1
-      if (scan(line(i:j), '/') > 0) then     ! '/' would end a list-directed read quietly
-        ios = 1
-      else
-        read (line(i:j), *, iostat=ios) x
-      end if
-      if (ios /= 0) then
+      ios = 1
+      if (is_number(line(i:j))) read (line(i:j), *, iostat=ios) x
+      if (ios == 0) then
+        nnum = nnum + 1
+        if (ntok <= 2) v(ntok) = x
+      else if (len_trim(bad) == 0) then
         bad = line(i:j)
-        return
       end if
-      if (ntok <= 2) v(ntok) = x
       i = j + 1
     end do
-    if (ntok >= 2) then
-      t = v(1); a = v(2)
-    end if
+    t = v(1); a = v(2)
   end subroutine parse
+
+  !> A decimal number as written in a CSV file: [sign] digits [. digits] [e|d [sign] digits]
+  !! (digits on at least one side of the point), or nan / inf / infinity (any case, signed).
+  !! Stricter than a list-directed read, which takes '1+2' for 100 and stops at '/'.
+  pure logical function is_number(s) result(ok)
+    character(len=*), intent(in) :: s
+    character(len=*), parameter :: digits = '0123456789'
+    character(len=len(s)) :: w
+    integer :: i, n, d1, d2, c
+    ok = .false.
+    n = len(s); i = 1
+    w = s
+    do c = 1, n
+      if (iachar(w(c:c)) >= iachar('A') .and. iachar(w(c:c)) <= iachar('Z')) &
+        w(c:c) = achar(iachar(w(c:c)) + 32)
+    end do
+    if (n == 0) return
+    if (w(1:1) == '+' .or. w(1:1) == '-') i = 2
+    if (i > n) return
+    if (w(i:) == 'nan' .or. w(i:) == 'inf' .or. w(i:) == 'infinity') then
+      ok = .true.
+      return
+    end if
+    d1 = 0
+    do while (i <= n)
+      if (index(digits, w(i:i)) == 0) exit
+      i = i + 1; d1 = d1 + 1
+    end do
+    d2 = 0
+    if (i <= n) then
+      if (w(i:i) == '.') then
+        i = i + 1
+        do while (i <= n)
+          if (index(digits, w(i:i)) == 0) exit
+          i = i + 1; d2 = d2 + 1
+        end do
+      end if
+    end if
+    if (d1 + d2 == 0) return
+    if (i <= n) then
+      if (w(i:i) /= 'e' .and. w(i:i) /= 'd') return
+      i = i + 1
+      if (i <= n) then
+        if (w(i:i) == '+' .or. w(i:i) == '-') i = i + 1
+      end if
+      if (i > n) return
+      if (verify(w(i:n), digits) /= 0) return
+    end if
+    ok = .true.
+  end function is_number
 
   !> The natural cubic spline through the samples (uniform spacing dt): second
   !! derivatives from the tridiagonal system  c(k-1) + 4 c(k) + c(k+1) =
