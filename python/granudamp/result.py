@@ -169,6 +169,8 @@ class Result:
     precision: float = float("nan")           #: requested xi_error / xi (nan: fixed length) [-]
     precision_reached: bool | None = None     #: None: no precision was requested
     max_cycles: int | None = None             #: longest run allowed for the precision
+    signal_file: str = ""                     #: absolute path of the measured drive read
+    signal_sha256: str = ""                   #: SHA-256 (hex) of that file's bytes
 
     def __post_init__(self):
         if self.granule_index is None:          # snapshots at samples 0, ge, 2 ge, ...
@@ -218,7 +220,8 @@ class Result:
                       granule_index=np.concatenate([self.granule_index,
                                                     rest.granule_index[gskip:] + offset]),
                       precision=rest.precision, precision_reached=rest.precision_reached,
-                      max_cycles=rest.max_cycles)
+                      max_cycles=rest.max_cycles, signal_file=rest.signal_file,
+                      signal_sha256=rest.signal_sha256)
 
     def energy_residual(self) -> np.ndarray:
         """(E(t) - E(0)) - (W_in - D) [J]: zero to integration accuracy."""
@@ -235,7 +238,9 @@ class Result:
         w = ResultWriter(tmp, self.config, self.namelist or self.config.to_namelist_text(),
                          self.info, settle_time_used=self.settle_time_used,
                          precision=None if np.isnan(self.precision) else self.precision,
-                         max_cycles=self.max_cycles)
+                         max_cycles=self.max_cycles,
+                         signal=(self.signal_file, self.signal_sha256) if self.signal_sha256
+                         else None)
         try:
             append_run(w, self.series, self.energy, self.granules)
             y, pairs, npairs = self.final_state.pack(self.info)
@@ -303,6 +308,8 @@ def load(path: str | Path) -> Result:
             precision=float(f.attrs.get("precision", float("nan"))),
             precision_reached=_reached(f.attrs.get("precision_reached", -1.0)),
             max_cycles=int(f.attrs.get("max_cycles", 0)) or None,
+            signal_file=_attr_str(f.attrs.get("signal_file", "")),
+            signal_sha256=_attr_str(f.attrs.get("signal_sha256", "")),
         )
     return res
 

@@ -6,7 +6,8 @@ Layout (both writers: this module and ``fortran/gd_hdf5.f90``; SI units, a
     /                 attrs: namelist, format = "granudamp-result", writer, format_version,
                       drive, direction, settle_time_used [s], interrupted (1 until the run
                       has ended), error, lattice_violations, precision, precision_reached,
-                      max_cycles
+                      max_cycles; signal_file, signal_sha256 (the absolute path and
+                      SHA-256 of the measured drive read, when the case has one)
     /info/<name>      scalar derived quantities
     /series/<name>    1-D [sample], extendible
     /energy/<name>    1-D [sample], extendible [J]
@@ -105,10 +106,13 @@ class ResultWriter:
               granules, the state vector's size and the pair list's capacity with them)
     settle_time_used [s], precision [-] (None: a fixed length), max_cycles: as the
               root attributes record them
+    signal:   the measured drive read (a granudamp.signalfile.Signal, or (absolute path,
+              sha256)); None: the case has none
     """
 
     def __init__(self, path: str | Path, config, namelist: str, info: dict, *,
-                 settle_time_used: float, precision: float | None, max_cycles: int | None):
+                 settle_time_used: float, precision: float | None, max_cycles: int | None,
+                 signal=None):
         self.path = Path(path)
         self.n = n = int(info["number"])
         state_size, capacity = int(info["state_size"]), int(info["pair_capacity"])
@@ -117,6 +121,9 @@ class ResultWriter:
                  "settle_time_used": float(settle_time_used),
                  "precision": float("nan") if precision is None else float(precision),
                  "precision_reached": -1.0, "max_cycles": float(max_cycles or 0)}
+        if signal is not None:
+            where, sha = (signal.path, signal.sha256) if hasattr(signal, "sha256") else signal
+            attrs["signal_file"], attrs["signal_sha256"] = str(where), str(sha)
         self.samples = 0
         self.snapshots = 0
         self.f = h5py.File(self.path, "w", libver="latest")

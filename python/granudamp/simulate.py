@@ -21,6 +21,7 @@ from .config import Config
 from .errors import ConfigError
 from .result import Result, State, load
 from .resultfile import FileArray, ResultWriter, append_run
+from .signalfile import Signal, case_signal, check_resume
 
 __all__ = ["simulate", "initial_state", "resume", "DEFAULT_MAX_CYCLES"]
 
@@ -37,17 +38,19 @@ def initial_state(cfg: Config, settle: bool = False) -> State:
     then does not settle again).
     """
     text = cfg.to_namelist_text()
-    info = kernel.prepare(text)
-    y, pairs, npairs = kernel.initial_state(text, info)
+    signal = case_signal(cfg)
+    info = kernel.prepare(text, signal)
+    y, pairs, npairs = kernel.initial_state(text, info, signal)
     if settle:
-        kernel.settle(text, y, pairs, npairs)
+        kernel.settle(text, y, pairs, npairs, signal)
     return State.unpack(y, pairs, npairs, info["number"])
 
 
 def simulate(cfg: Config, state: State | None = None,
              progress: bool | None | Callable[[int, int], None] = None, *,
              precision: float | None = None, max_cycles: int | None = None,
-             history: Result | None = None, out: str | Path | None = None) -> Result:
+             history: Result | None = None, out: str | Path | None = None,
+             signal: Signal | None = None) -> Result:
     """Simulate the case `cfg` and return its :class:`Result`.
 
     state:      start here instead of the settled grid (no settling then); a
@@ -65,31 +68,37 @@ def simulate(cfg: Config, state: State | None = None,
                 readable at every moment and kept if the run is killed; the result's
                 granule arrays are then read from it when used, so memory does not
                 grow with the run.  With `history`, the file starts with its samples.
+    signal:     the case's measured drive already read (granudamp.signalfile); None:
+                ``excitation.signal_file`` is read once, here, and its samples drive
+                the whole run (a file replaced meanwhile changes nothing).  The
+                result records its absolute path and SHA-256.
 
     Ctrl-C stops the run between kernel chunks and returns the partial result
     (``result.interrupted``).  A blow-up raises :class:`SimulationError` whose
     ``.result`` holds the samples computed before it.
     """
+    if signal is None:
+        signal = case_signal(cfg)
     run_cfg = cfg
     if precision is not None:
-        run_cfg = _extended(cfg, precision, max_cycles)
+        run_cfg = _extended(cfg, precision, max_cycles, signal)
     text = run_cfg.to_namelist_text()
-    info = kernel.prepare(text)
+    info = kernel.prepare(text, signal)
     n = info["number"]
     if out is None:
         _check_held_snapshots(info)
     settle_used = 0.0
     if state is None:
-        y, pairs, npairs = kernel.initial_state(text, info)
+        y, pairs, npairs = kernel.initial_state(text, info, signal)
         if cfg.run.settle_time > 0:
-            settle_used = kernel.settle(text, y, pairs, npairs)
+            settle_used = kernel.settle(text, y, pairs, npairs, signal)
         step0 = 0
     else:
         if state.n != n:
             raise ValueError(f"the state has {state.n} granules but the case has {n}")
         if state.pairs is None and cfg.run.topology == "lattice":
             state = state.copy()
-            _, p0, n0 = kernel.initial_state(text, info)
+            _, p0, n0 = kernel.initial_state(text, info, signal)
             state.pairs = p0[:, :int(n0)].T - 1
         y, pairs, npairs = state.pack(info)
         step0 = int(state.step)
@@ -98,12 +107,15 @@ def simulate(cfg: Config, state: State | None = None,
         raise ValueError(f"state.step = {step0} is not a multiple of output_every = {every}")
     first = min(step0 // every, total - 1) if step0 < nsteps else total - 1
     nsamp = total - first if step0 < nsteps else 0
-    end_min = kernel.prepare(cfg.to_namelist_text())["nsteps"] if precision is not None else nsteps
+    end_min = (kernel.prepare(cfg.to_namelist_text(), signal)["nsteps"] if precision is not None
+               else nsteps)
 
     writer = None
     if out is not None:
-        writer = _open_writer(out, cfg, text, info, settle_used, precision, max_cycles, history)
-    samples = _Samples(n, info["granule_every"], first, writer, skip=history is not None)
+        writer = _open_writer(out, cfg, text, info, settle_used, precision, max_cycles, history,
+                              signal)
+    samples = _Samples(n, info["granule_every"], first, writer, skip=history is not None,
+                       signal=signal)
     istep = np.array(step0, dtype=np.int64)
     violations = np.array(0, dtype=np.int32)
     bar, callback = _progress(progress, nsamp, info)
@@ -156,7 +168,7 @@ def simulate(cfg: Config, state: State | None = None,
             reached = bool(not error and _precise(run_cfg, info, samples, precision, history))
         final_cfg = cfg.copy()            # the run as it was done: to its last step
         final_cfg.run.duration = int(istep) * info["dt"]
-        info = kernel.prepare(final_cfg.to_namelist_text())
+        info = kernel.prepare(final_cfg.to_namelist_text(), signal)
     elif precision is not None:
         final_cfg = cfg.copy()
     series, energy, granules = samples.arrays()
@@ -177,6 +189,8 @@ def simulate(cfg: Config, state: State | None = None,
         precision=float("nan") if precision is None else float(precision),
         precision_reached=reached,
         max_cycles=max_cycles or (DEFAULT_MAX_CYCLES if precision is not None else None),
+        signal_file="" if signal is None else str(signal.path),
+        signal_sha256="" if signal is None else signal.sha256,
     )
     if writer is not None and history is not None:
         result = load(writer.path)          # the history and this run: the whole file
@@ -189,14 +203,15 @@ def simulate(cfg: Config, state: State | None = None,
     return result
 
 
-def _extended(cfg: Config, precision: float, max_cycles: int | None) -> Config:
+def _extended(cfg: Config, precision: float, max_cycles: int | None,
+              signal: Signal | None = None) -> Config:
     """The case run to max_cycles (the kernel's end); the precision loop stops it earlier."""
     if not (isinstance(precision, (int, float)) and math.isfinite(precision) and precision > 0):
         raise ConfigError(f"precision = {precision!r} is not allowed: it must be a finite "
                           "relative standard error > 0, e.g. 0.03")
     most = DEFAULT_MAX_CYCLES if max_cycles is None else max_cycles
     if cfg.run.duration > 0:
-        least = cfg.run.duration * kernel.prepare(cfg.to_namelist_text())["frequency"]
+        least = cfg.run.duration * kernel.prepare(cfg.to_namelist_text(), signal)["frequency"]
     else:
         least = cfg.run.cycles
     if not (isinstance(most, (int, np.integer)) and most >= max(least, 1)):
@@ -253,9 +268,10 @@ class _Samples:
     """
 
     def __init__(self, n: int, granule_every: int, first: int,
-                 writer: ResultWriter | None = None, skip: bool = False):
+                 writer: ResultWriter | None = None, skip: bool = False,
+                 signal: Signal | None = None):
         self.n, self.ge, self.first = n, granule_every, first
-        self.writer, self.skip = writer, skip
+        self.writer, self.skip, self.signal = writer, skip, signal
         self.done = 0
         self._series, self._energy, self._gran = [], [], []
         # the most samples one kernel call may take: its snapshots within _SNAPSHOT_BYTES
@@ -273,7 +289,7 @@ class _Samples:
         e = np.zeros((m, len(kernel.ENERGY)), order="F")
         g = np.zeros((max(ng, 1), self.n, len(kernel.GRANULE)), order="F")
         k, ierr, msg = kernel.advance(text, y, pairs, npairs, istep, m, every, s0, s, e,
-                                      g[:ng] if ng else g[:0], violations)
+                                      g[:ng] if ng else g[:0], violations, self.signal)
         kept = self._snapshots(s0 + k) - self._snapshots(s0)
         self._series.append(s[:k])
         self._energy.append(e[:k])
@@ -338,13 +354,14 @@ def _check_held_snapshots(info: dict) -> None:
 
 
 def _open_writer(out, cfg: Config, text: str, info: dict, settle_used: float, precision,
-                 max_cycles, history: Result | None) -> ResultWriter:
+                 max_cycles, history: Result | None, signal: Signal | None) -> ResultWriter:
     """The result file of a streamed run, holding the history's samples if resumed."""
     writer = ResultWriter(
         out, cfg, text, info,
         settle_time_used=history.settle_time_used if history else settle_used,
         precision=precision,
-        max_cycles=max_cycles or (DEFAULT_MAX_CYCLES if precision is not None else None))
+        max_cycles=max_cycles or (DEFAULT_MAX_CYCLES if precision is not None else None),
+        signal=signal)
     if history is not None:
         append_run(writer, history.series, history.energy, history.granules)
     return writer
@@ -369,7 +386,9 @@ def resume(path, progress=None, save: bool = True) -> Result:
     ``granudamp-solve``, ``simulate(out=...)``), also of a run killed while it wrote.
     With `save` the whole run is streamed to a new file beside `path` (its samples so
     far first), renamed over `path` when it ends: an interrupted resume loses nothing.
-    A complete run is returned as it is.
+    A complete run is returned as it is.  A run driven by a measured signal continues
+    only with the file it started with: its name resolved to the same absolute path, its
+    contents of the same SHA-256 (else :class:`ConfigError`).
     """
     path = Path(path)
     done = load(path)
@@ -377,13 +396,14 @@ def resume(path, progress=None, save: bool = True) -> Result:
         return done
     if done.error:
         raise ValueError(f"{path} ended in an error, not an interruption: {done.error}")
+    signal = check_resume(path, done.config, done.signal_file, done.signal_sha256)
     precision = None if np.isnan(done.precision) else done.precision
     if not save:
         return done.then(simulate(done.config, done.final_state, progress=progress,
                                   precision=precision, max_cycles=done.max_cycles,
-                                  history=done))
+                                  history=done, signal=signal))
     part = path.with_name(path.name + ".resume.part")
     simulate(done.config, done.final_state, progress=progress, precision=precision,
-             max_cycles=done.max_cycles, history=done, out=part)
+             max_cycles=done.max_cycles, history=done, out=part, signal=signal)
     part.replace(path)
     return load(path)
