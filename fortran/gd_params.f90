@@ -351,15 +351,20 @@ contains
         '; lower run.cycles or run.duration, or raise run.dt')
       return
     end if
-    m%nsteps = max(1_i8, nint(t_total/m%dt, i8))
+    ! whole steps up to the end, not one short of it: a run of 6 cycles holds 6 whole
+    ! cycles (the tolerance only absorbs the rounding of t_total/dt itself)
+    m%nsteps = max(1_i8, ceiling(t_total/m%dt*(1.0_wp - 8.0_wp*epsilon(1.0_wp)), i8))
     if (m%measured) then
-      if (m%nsteps*m%dt > m%signal%span*(1.0_wp + 1.0e-9_wp)) then
+      if (t_total > m%signal%span*(1.0_wp + 1.0e-9_wp)) then
         call bad('excitation.signal_file '''//trim(cfg%signal_file)//''' holds '// &
-          real_str(m%signal%span)//' s of signal, the run needs '//real_str(m%nsteps*m%dt)// &
+          real_str(m%signal%span)//' s of signal, the run needs '//real_str(t_total)// &
           ' s (run.cycles at the excitation frequency, or run.duration); shorten the run'// &
           ' or give a longer signal')
         return
       end if
+      ! a signal exactly as long as the run: end at its last sample (within one step)
+      m%nsteps = max(1_i8, min(m%nsteps, &
+        floor(m%signal%span/m%dt*(1.0_wp + 8.0_wp*epsilon(1.0_wp)), i8)))
     end if
     if (cfg%output_every > 0) then
       m%every = cfg%output_every
