@@ -376,8 +376,20 @@ contains
     if (cfg%granule_every < 0) call bad('output.granule_every = '// &
       int_str(cfg%granule_every)//' is not allowed: it must be >= 0 (0: no granule snapshots)')
     m%granule_every = cfg%granule_every
+    if (samples_real > real(huge(1), wp)) then
+      if (cfg%duration > 0.0_wp) then
+        call bad('run.duration = '//real_str(cfg%duration)//' s is not allowed: it makes '// &
+          real_str(samples_real)//' samples, more than '//int_str(huge(1))//' (the most a'// &
+          ' run records); lower run.duration or raise run.output_every')
+      else
+        call bad('run.cycles = '//int_str(cfg%cycles)//' is not allowed: it makes '// &
+          real_str(samples_real)//' samples, more than '//int_str(huge(1))//' (the most a'// &
+          ' run records); lower run.cycles or raise run.output_every')
+      end if
+      return
+    end if
     if (m%granule_every > 0) then
-      snapshots_real = real(ceiling(samples_real/m%granule_every), wp)
+      snapshots_real = real(ceiling(samples_real/m%granule_every, i8), wp)
     else
       snapshots_real = 0.0_wp
     end if
