@@ -244,15 +244,23 @@ contains
     end function group_index
   end subroutine check_groups
 
-  !> Turn the reader's status into one clear sentence naming the group.
-  subroutine nml_status(group, allowed, ios, iomsg, err)
+  !> Turn the reader's status into one clear sentence naming the group.  `integers`
+  !! (blank-separated) are the group's integer fields: the reader takes 'cycles = 6.7'
+  !! for cycles = 6 and a name '.7' (or 'e3' of 1e3), so an unknown name is first looked
+  !! for as the rest of a value of one of them that is not a whole number, in `lines`.
+  subroutine nml_status(group, allowed, ios, iomsg, err, lines, integers)
     character(len=*), intent(in) :: group, allowed, iomsg
     integer, intent(in) :: ios
     type(error_t), intent(inout) :: err
+    character(len=*), intent(in), optional :: lines(:), integers
     integer :: i
     if (ios <= 0) return   ! 0: read; < 0: group absent, defaults stand
     i = index(iomsg, 'name ')
     if (index(iomsg, 'Cannot match namelist object name') > 0 .and. i > 0) then
+      if (present(lines) .and. present(integers)) then
+        call not_integer(group, lines, integers, err)
+        if (err%code /= 0) return
+      end if
       call set_error(err, GD_BAD_INPUT, 'unknown name '''//trim(iomsg(i + 5:))// &
         ''' in namelist group &'//group//' (allowed: '//allowed//')')
     else
@@ -260,6 +268,54 @@ contains
         trim(iomsg)//' (allowed names: '//allowed//')')
     end if
   end subroutine nml_status
+
+  !> The first of `integers` given a value in group &`group` of `lines` that is not a
+  !! whole number: one sentence naming it (nothing when all are whole numbers).
+  subroutine not_integer(group, lines, integers, err)
+    character(len=*), intent(in) :: group, lines(:), integers
+    type(error_t), intent(inout) :: err
+    character(len=:), allocatable :: text, w
+    integer :: k, i, j, a, b, c
+    text = ''
+    do k = 1, size(lines)                    ! the text without comments, one line
+      i = index(lines(k), '!')
+      if (i == 0) i = len(lines(k)) + 1
+      text = text//' '//lower(lines(k)(1:i - 1))//' '
+    end do
+    i = index(text, '&'//group//' ')
+    if (i == 0) return
+    j = index(text(i:), '/')
+    j = merge(len(text), i + j - 2, j == 0)
+    text = text(i + len(group) + 1:j)//' '
+    a = 1
+    do while (a <= len_trim(integers))         ! each integer name
+      b = index(integers(a:)//' ', ' ') + a - 2
+      w = integers(a:b)
+      c = 0
+      do
+        k = index(text(c + 1:), w)
+        if (k == 0) exit
+        c = c + k
+        if (c > 1) then
+          if (index(name_chars, text(c - 1:c - 1)) > 0) cycle
+        end if
+        i = verify(text(c + len(w):), ' ')      ! '=' after the name and blanks
+        if (i == 0) exit
+        i = c + len(w) + i - 1
+        if (text(i:i) /= '=') cycle
+        j = verify(text(i + 1:), ' ')
+        if (j == 0) exit
+        j = i + j                               ! the value: to a blank, comma or '/'
+        k = scan(text(j:), ' ,/') + j - 2
+        if (verify(text(j:k), '+-0123456789') /= 0) then
+          call set_error(err, GD_BAD_INPUT, group//'.'//w//' = '//text(j:k)// &
+            ' is not allowed: it must be an integer')
+          return
+        end if
+      end do
+      a = b + 2
+    end do
+  end subroutine not_integer
 
   subroutine group_primary(cfg, err, lines, unit)
     type(config_t), intent(inout) :: cfg
@@ -328,7 +384,8 @@ contains
     end if
     read (lines, nml=granules, iostat=ios, iomsg=iomsg)
     call nml_status('granules', 'number, total_mass, radius, length, density, '// &
-      'youngs_modulus, poisson_ratio, columns, layout, seed', ios, iomsg, err)
+      'youngs_modulus, poisson_ratio, columns, layout, seed', ios, iomsg, err, lines, &
+      'number columns seed')
     cfg%number = number; cfg%total_mass = total_mass; cfg%radius = radius
     cfg%length = length; cfg%density = density; cfg%youngs_modulus = youngs_modulus
     cfg%poisson_ratio = poisson_ratio; cfg%columns = columns
@@ -441,7 +498,7 @@ contains
     end if
     read (lines, nml=run, iostat=ios, iomsg=iomsg)
     call nml_status('run', 'dt, cycles, duration, settle_time, output_every, topology, gravity', &
-      ios, iomsg, err)
+      ios, iomsg, err, lines, 'cycles output_every')
     cfg%dt = dt; cfg%cycles = cycles; cfg%duration = duration; cfg%settle_time = settle_time
     cfg%output_every = output_every; cfg%topology = lower(topology); cfg%gravity = gravity
   end subroutine group_run
@@ -463,7 +520,7 @@ contains
       return
     end if
     read (lines, nml=output, iostat=ios, iomsg=iomsg)
-    call nml_status('output', 'file, granule_every', ios, iomsg, err)
+    call nml_status('output', 'file, granule_every', ios, iomsg, err, lines, 'granule_every')
     cfg%file = file; cfg%granule_every = granule_every
   end subroutine group_output
 
