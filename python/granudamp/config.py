@@ -265,7 +265,7 @@ class Config(_Group):
 
     def to_namelist(self, path: str | Path) -> Path:
         path = Path(path)
-        path.write_text(self.to_namelist_text())
+        path.write_text(self.to_namelist_text(), encoding="utf-8")
         return path
 
     # ------------------------------------------------------------ check
@@ -297,6 +297,9 @@ def _split_key(key: str) -> tuple[str, str]:
     return section, name
 
 
+_INT_MAX = 2**31 - 1
+
+
 def _coerce(key: str, value: Any, ftype: Any) -> Any:
     ftype = {"float": float, "int": int, "str": str, "bool": bool}.get(ftype, ftype)
     if ftype is bool:
@@ -315,6 +318,9 @@ def _coerce(key: str, value: Any, ftype: Any) -> Any:
             raise ConfigError(f"{key} = {value!r} is not allowed: it must be an integer") from None
         if not f.is_integer():
             raise ConfigError(f"{key} = {value!r} is not allowed: it must be an integer")
+        if abs(f) > _INT_MAX:        # the kernel's integers are 32-bit
+            raise ConfigError(f"{key} = {value!r} is not allowed: it must be an integer of "
+                              f"magnitude at most {_INT_MAX}")
         return int(f)
     if ftype is float:
         try:
