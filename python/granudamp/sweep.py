@@ -46,21 +46,34 @@ def default_case_path() -> Path:
     return Path(str(resources.files("granudamp") / "cases" / "paper_sweep.nml"))
 
 
+def exact_number(x: float) -> str:
+    """`x` in as few characters as name it exactly: '%g' where that is exact (1, 2.5,
+    1e-05), else the shortest text that reads back as `x` ('1.0000001')."""
+    x = float(x)
+    short = f"{x:g}"
+    return short if float(short) == x else repr(x)
+
+
 def case_grid(base: Config, masses, accelerations, frequencies):
     """(name, Config) for every grid point, masses fastest-varying last.
 
+    A name holds its grid point's values exactly (:func:`exact_number`), so distinct
+    points have distinct names; a value given twice is one grid point.
     A sweep reads no granule histories: its cases keep none (``output.granule_every = 0``).
     """
+    def distinct(values):
+        return list(dict.fromkeys(float(v) for v in values))
     out = []
-    for a, f, m in itertools.product(accelerations, frequencies, masses):
+    for a, f, m in itertools.product(distinct(accelerations), distinct(frequencies),
+                                     distinct(masses)):
         cfg = base.copy()
         cfg.output.granule_every = 0
         cfg.granules.total_mass = float(m)
         cfg.granules.number = -1
         cfg.excitation.acceleration = float(a)
         cfg.excitation.frequency = float(f)
-        fname = "auto" if f == 0 else f"{f:g}Hz"
-        out.append((f"m{m:g}kg_a{a:g}_f{fname}", cfg))
+        fname = "auto" if f == 0 else f"{exact_number(f)}Hz"
+        out.append((f"m{exact_number(m)}kg_a{exact_number(a)}_f{fname}", cfg))
     return out
 
 
