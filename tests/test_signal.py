@@ -158,3 +158,165 @@ def test_windows_line_ends_and_a_header_read_alike(tmp_path):
         cfg.excitation.signal_file = str(p)
         out.append(gd.simulate(cfg, progress=False).xdd_b)
     np.testing.assert_array_equal(out[0], out[1])
+
+
+# ---------------------------------------------------------------- read as written
+
+ROWS = [(0.0, 1.5), (0.001, -2.0), (0.002, 0.25), (0.003, 4.0)]
+
+
+def body(sep=",", eol="\n"):
+    return "".join(f"{t:g}{sep}{a:g}{eol}" for t, a in ROWS)
+
+
+@pytest.mark.parametrize("content", [
+    body(),                                              # header-less
+    "\ufeff" + body(),                                   # byte-order mark, header-less
+    "\ufefftime [s],acceleration [m/s^2]\n" + body(),    # byte-order mark and header
+    '"t","a"\r\n' + body(eol="\r\n"),                    # quoted header, Windows lines
+    "# from the shaker\n\nt a\n" + body(sep=" "),        # a comment, a blank line, a header
+    "t;a\n" + body(sep=";\t"),
+])
+def test_every_row_of_a_signal_is_read_as_written(tmp_path, content):
+    from granudamp.signalfile import read_signal
+
+    path = tmp_path / "s.csv"
+    path.write_bytes(content.encode("utf-8"))
+    sig = read_signal(str(path))
+    np.testing.assert_array_equal(sig.a, [a for _, a in ROWS])
+    assert sig.dt == pytest.approx(0.001, rel=1e-12)
+    assert sig.path == path and len(sig.sha256) == 64
+
+
+@pytest.mark.parametrize("content, line, text", [
+    ("0,1.0x\n0.001,2\n0.002,3\n", 1, "'1.0x' is not a number (the line reads '0,1.0x')"),
+    ("\ufeffO.000,1\n0.001,2\n0.002,3\n", 1, "'O.000' is not a number"),
+    ("t,a\n0,1\n0.001,2x\n", 3, "'2x' is not a number (the line reads '0.001,2x')"),
+    ("t,a\nt,a\n0,1\n", 2, "'t' is not a number"),
+    ("0 1+2\n0.001 2\n", 1, "'1+2' is not a number"),
+])
+def test_a_malformed_row_is_an_error_naming_file_row_and_text(tmp_path, content, line, text):
+    """A row that mixes numbers and other text is never taken for a header and dropped;
+    only a first row without any number is a header."""
+    path = tmp_path / "typo.csv"
+    path.write_bytes(content.encode("utf-8"))
+    cfg = small(0.0)
+    cfg.excitation.signal_file = str(path)
+    with pytest.raises(gd.ConfigError) as exc:
+        gd.simulate(cfg, progress=False)
+    msg = str(exc.value)
+    assert f"'{path}'" in msg and f"line {line}" in msg and text in msg, msg
+    proc = subprocess.run([solver_path(), str(cfg.to_namelist(tmp_path / "c.nml")),
+                           str(tmp_path / "o.h5")], capture_output=True, text=True)
+    assert proc.returncode == 2 and f"line {line}" in proc.stderr and text in proc.stderr
+
+
+def test_a_utf16_signal_is_refused_by_name(tmp_path):
+    path = tmp_path / "u16.csv"
+    path.write_bytes(body().encode("utf-16"))
+    cfg = small(0.0)
+    cfg.excitation.signal_file = str(path)
+    with pytest.raises(gd.ConfigError, match="is UTF-16 text: save it as UTF-8"):
+        cfg.validate()
+
+
+def long_signal(path, seconds=0.2, rate=20000.0, scale=1.0):
+    """A 30 Hz sine of 2 m/s^2 as CSV (well over 8 kB), `scale` times it in the middle."""
+    t = np.arange(0, seconds + 1e-12, 1 / rate)
+    a = 2.0 * np.sin(2 * np.pi * 30.0 * t)
+    mid = (t > 0.25 * seconds) & (t < 0.75 * seconds)
+    a[mid] *= scale
+    path.write_text("".join(f"{ti:.6f},{ai:+.9e}\n" for ti, ai in zip(t, a)))
+    return path
+
+
+def test_a_replaced_signal_file_of_the_same_size_is_read_again(tmp_path):
+    """Same size, same first and last 4 kB, other samples in between: another drive."""
+    path = tmp_path / "drive.csv"
+    cfg = small(0.0, **{"primary.damping": 377.0})
+    cfg.excitation.signal_file = str(long_signal(path))
+    a = gd.simulate(cfg, progress=False)
+    size = path.stat().st_size
+    long_signal(path, scale=0.5)
+    assert path.stat().st_size == size
+    b = gd.simulate(cfg, progress=False)
+    late = a.t > 0.1
+    assert np.abs(b.xdd_b[late]).max() < 0.6 * np.abs(a.xdd_b[late]).max()
+
+
+def test_a_run_reads_its_signal_once_and_records_path_and_checksum(tmp_path, monkeypatch):
+    """The file replaced while the run goes: the drive is the one read at the start."""
+    import hashlib
+
+    import h5py
+
+    monkeypatch.chdir(tmp_path)
+    path = long_signal(tmp_path / "drive.csv")
+    digest = hashlib.sha256(path.read_bytes()).hexdigest()
+    cfg = small(0.0, **{"primary.damping": 377.0})
+    cfg.excitation.signal_file = "drive.csv"                # relative, as a user writes it
+    ref = gd.simulate(cfg, progress=False)
+    calls = []
+
+    def replace_file(done, total):
+        if not calls:
+            long_signal(path, scale=0.0)                     # the shaker stopped
+        calls.append(done)
+
+    run = gd.simulate(cfg, progress=replace_file, out="run.h5")
+    assert len(calls) > 2                                    # the run went on after it
+    np.testing.assert_array_equal(run.xdd_b, ref.xdd_b)
+    with h5py.File("run.h5", "r") as f:
+        assert f.attrs["signal_file"] == str(path) and f.attrs["signal_sha256"] == digest
+    back = gd.load("run.h5")
+    assert back.signal_sha256 == digest and back.signal_file == str(path)
+    back.to_hdf5("copy.h5")
+    with h5py.File("copy.h5", "r") as f:
+        assert f.attrs["signal_sha256"] == digest
+
+
+def interrupted_run(tmp_path, name="drive.csv"):
+    """A run of a measured drive stopped after a few kernel calls, its file kept."""
+    cfg = small(0.0, **{"primary.damping": 377.0})
+    cfg.excitation.signal_file = name
+    calls = []
+
+    def stop(done, total):
+        calls.append(done)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+
+    with pytest.warns(RuntimeWarning, match="interrupted"):
+        res = gd.simulate(cfg, progress=stop, out=tmp_path / "run.h5")
+    assert res.interrupted
+    return cfg
+
+
+def test_a_resume_refuses_another_signal_and_continues_with_the_same(tmp_path, monkeypatch):
+    from granudamp.cli import main
+
+    work, elsewhere = tmp_path / "work", tmp_path / "elsewhere"
+    work.mkdir(), elsewhere.mkdir()
+    monkeypatch.chdir(work)
+    path = long_signal(work / "drive.csv")
+    cfg = interrupted_run(work)
+    # a relative name seen from another directory: refused, even with the same contents
+    (elsewhere / "drive.csv").write_bytes(path.read_bytes())
+    monkeypatch.chdir(elsewhere)
+    with pytest.raises(gd.ConfigError, match="from here that name is .*elsewhere/drive.csv"):
+        gd.resume(work / "run.h5")
+    assert main(["run", "--resume", str(work / "run.h5")]) == 2
+    # the same name, other contents: refused
+    monkeypatch.chdir(work)
+    good = path.read_bytes()
+    long_signal(path, scale=0.5)
+    with pytest.raises(gd.ConfigError, match="now holds other data"):
+        gd.resume(work / "run.h5")
+    assert gd.load(work / "run.h5").interrupted           # nothing was touched
+    # the file it started with: the resumed run is the uninterrupted one
+    path.write_bytes(good)
+    done = gd.resume(work / "run.h5", progress=False)
+    assert done.complete
+    cfg.excitation.signal_file = str(path)
+    np.testing.assert_allclose(done.xdd_b, gd.simulate(cfg, progress=False).xdd_b,
+                               rtol=0, atol=1e-12)

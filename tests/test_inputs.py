@@ -1,0 +1,124 @@
+"""Inputs read as written: UTF-8 text and paths in every front end, integer fields,
+run lengths and sweep case names."""
+
+import subprocess
+
+import numpy as np
+import pytest
+
+import granudamp as gd
+from conftest import solver_path
+from granudamp.cli import main
+
+UTF8_CASE = """! a case with non-ASCII comments: µ = 0.3, Δt = auto, 振動
+&granules total_mass = 0.2 /   ! µ_wall = 0.3
+&excitation frequency = 30.0, ramp_cycles = 1.0, acceleration = 2.0 /
+&run cycles = 3, settle_time = 0.01 /
+&output granule_every = 10 /
+"""
+
+
+def test_utf8_comments_and_paths_work_in_every_front_end(tmp_path, capsys):
+    folder = tmp_path / "mesures µ-Δ"
+    folder.mkdir()
+    t = np.arange(0, 0.2, 1e-4)
+    signal = folder / "accélération.csv"
+    signal.write_text("t [s],a [m/s²]\n" + "".join(
+        f"{x:.6f},{2 * np.sin(2 * np.pi * 30 * x):.9e}\n" for x in t), encoding="utf-8")
+    nml = folder / "cas µ.nml"
+    nml.write_text(UTF8_CASE.replace("ramp_cycles = 1.0,",
+                                     f"ramp_cycles = 1.0, signal_file = '{signal}',"),
+                   encoding="utf-8")
+    cfg = gd.Config.from_namelist(nml)
+    assert cfg.excitation.signal_file == str(signal) and cfg.granules.total_mass == 0.2
+    out = folder / "résultat.h5"
+    assert main(["run", str(nml), "--out", str(out)]) == 0
+    res = gd.load(out)
+    assert res.complete and res.signal_file == str(signal)
+    assert main(["analyze", str(out)]) == 0
+    assert "m_eq" in capsys.readouterr().out
+    assert main(["export", str(out), "--out", str(folder / "lit µ.xdmf")]) == 0
+    assert (folder / "lit µ.xdmf").exists()
+    # an interrupted run of the same case resumes from the CLI
+    calls = []
+
+    def stop(done, total):
+        calls.append(done)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+
+    with pytest.warns(RuntimeWarning, match="interrupted"):
+        gd.simulate(cfg, progress=stop, out=folder / "coupé.h5")
+    assert main(["run", "--resume", str(folder / "coupé.h5")]) == 0
+    assert gd.load(folder / "coupé.h5").complete
+    # and the solver reads the same file
+    proc = subprocess.run([solver_path(), str(nml), str(folder / "solveur.h5")],
+                          capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+
+
+@pytest.mark.parametrize("text, field", [
+    ("&run cycles = 6.7 /", "run.cycles = 6.7"),
+    ("&run cycles = 1e3 /", "run.cycles = 1e3"),
+    ("&granules number = 3.5 /", "granules.number = 3.5"),
+    ("&output granule_every = 0.5 /", "output.granule_every = 0.5"),
+])
+def test_a_fraction_for_an_integer_field_is_named(tmp_path, text, field):
+    with pytest.raises(gd.ConfigError) as exc:
+        gd.Config.from_namelist_text(text)
+    assert str(exc.value) == f"{field} is not allowed: it must be an integer"
+    nml = tmp_path / "c.nml"
+    nml.write_text(text + "\n")
+    proc = subprocess.run([solver_path(), str(nml), str(tmp_path / "o.h5")],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2 and f"{field} is not allowed" in proc.stderr
+    # an unknown name is still one
+    with pytest.raises(gd.ConfigError, match="unknown name 'cycels' in namelist group &run"):
+        gd.Config.from_namelist_text("&run cycles = 6, cycels = 6 /")
+
+
+def test_set_refuses_a_fraction_for_an_integer_field(capsys):
+    assert main(["run", "--set", "run.cycles=6.7", "--out", "never.h5"]) == 2
+    assert "run.cycles = '6.7' is not allowed: it must be an integer" in capsys.readouterr().err
+
+
+def test_a_run_too_long_to_record_names_the_field_and_the_limit():
+    cfg = gd.default_config(total_mass=0.2)
+    cfg.run.cycles = 1_000_000_000
+    with pytest.raises(gd.ConfigError) as exc:
+        cfg.validate()
+    msg = str(exc.value)
+    assert msg.startswith("run.cycles = 1000000000 is not allowed") and "2147483647" in msg
+    assert "-2.1" not in msg
+    with pytest.raises(gd.ConfigError, match="at most 2147483647"):
+        cfg.set("run.cycles", 1e10)
+
+
+def test_a_run_of_n_cycles_holds_n_whole_cycles():
+    """The Hertz step does not divide the period (84,337.44 steps in 6 cycles), and the
+    run still ends at or after its last cycle (not dt/2 before it), within one step."""
+    cycles = 6
+    cfg = gd.default_config(total_mass=0.5)
+    cfg.run.cycles, cfg.run.settle_time, cfg.output.granule_every = cycles, 0.01, 0
+    res = gd.simulate(cfg, progress=False)
+    end = cycles / res.info["frequency"]
+    assert end * (1 - 1e-14) <= res.t[-1] < end + res.info["dt"]
+    assert abs(end / res.info["dt"] - round(end / res.info["dt"])) > 0.01   # not a whole step
+    a = gd.analyze(res)                      # 5 ramp cycles: what is left is analysed
+    assert a.cycles_used == cycles - 5
+
+
+def test_sweep_case_names_are_exact_and_unique():
+    from granudamp.sweep import case_grid
+
+    base = gd.default_config()
+    masses = [1.0, 1.0000001, 1.0000002, 1.0000003, 1.0]
+    cases = case_grid(base, masses, [1.0, 0.1 + 0.2], [0.0, 30.000001])
+    names = [n for n, _ in cases]
+    assert len(names) == len(set(names)) == 4 * 2 * 2          # the repeated 1.0 is one point
+    for name, cfg in cases:
+        m = float(name.split("kg")[0][1:])
+        a = float(name.split("_a")[1].split("_f")[0])
+        assert (m, a) == (cfg.granules.total_mass, cfg.excitation.acceleration)
+    assert names[0] == "m1kg_a1_fauto"                        # plain values stay short
+    assert "m1.0000001kg_a0.30000000000000004_f30.000001Hz" in names
