@@ -469,6 +469,7 @@ contains
     end if
     cfg%drive = lower(drive); cfg%frequency = frequency; cfg%ramp_cycles = ramp_cycles
     cfg%signal_file = signal_file
+    call path_fits('excitation.signal_file', signal_file, err)
   contains
     !> Written without the synonym.
     subroutine write_excitation()
@@ -522,7 +523,17 @@ contains
     read (lines, nml=output, iostat=ios, iomsg=iomsg)
     call nml_status('output', 'file, granule_every', ios, iomsg, err, lines, 'granule_every')
     cfg%file = file; cfg%granule_every = granule_every
+    call path_fits('output.file', file, err)
   end subroutine group_output
+
+  !> The reader cuts a longer string to the variable without a word: a path that fills
+  !! it may have been cut, and is refused.
+  subroutine path_fits(field, path, err)
+    character(len=*), intent(in) :: field, path
+    type(error_t), intent(inout) :: err
+    if (len_trim(path) >= path_len) call set_error(err, GD_BAD_INPUT, field//' is '// &
+      'not allowed: a path may have at most '//int_str(path_len - 1)//' bytes')
+  end subroutine path_fits
 
   ! ---------------------------------------------------------------- text helpers
 
