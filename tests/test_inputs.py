@@ -55,6 +55,8 @@ def test_utf8_comments_and_paths_work_in_every_front_end(tmp_path, capsys):
     proc = subprocess.run([solver_path(), str(nml), str(folder / "solveur.h5")],
                           capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
+    assert "µ = 0.3" in gd.load(folder / "solveur.h5").namelist      # the text as written
+    assert main(["analyze", str(folder / "solveur.h5")]) == 0
 
 
 @pytest.mark.parametrize("text, field", [
@@ -122,3 +124,12 @@ def test_sweep_case_names_are_exact_and_unique():
         assert (m, a) == (cfg.granules.total_mass, cfg.excitation.acceleration)
     assert names[0] == "m1kg_a1_fauto"                        # plain values stay short
     assert "m1.0000001kg_a0.30000000000000004_f30.000001Hz" in names
+
+
+@pytest.mark.parametrize("field", ["excitation.signal_file", "output.file"])
+def test_a_path_too_long_for_the_kernel_is_refused_not_cut(field):
+    cfg = gd.default_config()
+    cfg.set(field, "/tmp/" + "d" * 1100 + ".csv")
+    with pytest.raises(gd.ConfigError, match=f"{field} is not allowed: a path may have at "
+                       "most 1023 bytes"):
+        cfg.validate()
