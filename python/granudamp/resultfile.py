@@ -106,13 +106,12 @@ class ResultWriter:
               granules, the state vector's size and the pair list's capacity with them)
     settle_time_used [s], precision [-] (None: a fixed length), max_cycles: as the
               root attributes record them
-    signal:   the measured drive read (a granudamp.signalfile.Signal, or (absolute path,
-              sha256)); None: the case has none
+    signal:   (absolute path, SHA-256) of the measured drive read; None: the case has none
     """
 
     def __init__(self, path: str | Path, config, namelist: str, info: dict, *,
                  settle_time_used: float, precision: float | None, max_cycles: int | None,
-                 signal=None):
+                 signal: tuple[str, str] | None = None):
         self.path = Path(path)
         self.n = n = int(info["number"])
         state_size, capacity = int(info["state_size"]), int(info["pair_capacity"])
@@ -122,8 +121,7 @@ class ResultWriter:
                  "precision": float("nan") if precision is None else float(precision),
                  "precision_reached": -1.0, "max_cycles": float(max_cycles or 0)}
         if signal is not None:
-            where, sha = (signal.path, signal.sha256) if hasattr(signal, "sha256") else signal
-            attrs["signal_file"], attrs["signal_sha256"] = str(where), str(sha)
+            attrs["signal_file"], attrs["signal_sha256"] = str(signal[0]), str(signal[1])
         self.samples = 0
         self.snapshots = 0
         self.f = h5py.File(self.path, "w", libver="latest")

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -22,7 +23,7 @@ import numpy as np
 from . import kernel
 from .errors import ConfigError
 
-__all__ = ["Signal", "read_signal", "case_signal", "check_resume"]
+__all__ = ["Signal", "read_signal", "case_signal", "check_resume", "resolve"]
 
 
 @dataclass(frozen=True)
@@ -39,10 +40,10 @@ class Signal:
     a: np.ndarray
 
 
-def resolve(name: str, base: str | Path | None = None) -> Path:
-    """The absolute path a case's ``signal_file`` names, relative names from `base`
-    (default: the current directory, as the kernel opens them)."""
-    return Path(os.path.abspath(Path(base or os.getcwd()) / name))
+def resolve(name: str) -> Path:
+    """The absolute path a case's ``signal_file`` names (a relative name from the current
+    directory, as the kernel opens it)."""
+    return Path(os.path.abspath(name))
 
 
 def read_signal(name: str) -> Signal:
@@ -74,8 +75,6 @@ def check_resume(path: str | Path, cfg, recorded_path: str, recorded_sha256: str
     if not name:
         return None
     if not recorded_sha256:
-        import warnings
-
         warnings.warn(f"{path} does not record the checksum of its signal file: the run "
                       f"continues with '{name}' as it is now, unchecked", RuntimeWarning,
                       stacklevel=3)

@@ -361,7 +361,7 @@ def _open_writer(out, cfg: Config, text: str, info: dict, settle_used: float, pr
         settle_time_used=history.settle_time_used if history else settle_used,
         precision=precision,
         max_cycles=max_cycles or (DEFAULT_MAX_CYCLES if precision is not None else None),
-        signal=signal)
+        signal=None if signal is None else (str(signal.path), signal.sha256))
     if history is not None:
         append_run(writer, history.series, history.energy, history.granules)
     return writer
