@@ -118,8 +118,13 @@ contains
       end if
       first = .false.
       if (nnum /= ntok) then
-        call fail('line '//int_str(lineno)//': '''//trim(bad)//''' is not a number'// &
-          shown(content, lineno))
+        if (n == 0) then                      ! the first line with a number in it
+          call fail('line '//int_str(lineno)//': '''//trim(bad)//''' is not a number'// &
+            shown(content, lineno)//'; a header has no number in it (or make it a # comment)')
+        else
+          call fail('line '//int_str(lineno)//': '''//trim(bad)//''' is not a number'// &
+            shown(content, lineno))
+        end if
         return
       end if
       if (ntok /= 2) then
