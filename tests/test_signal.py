@@ -312,7 +312,10 @@ def test_a_resume_refuses_another_signal_and_continues_with_the_same(tmp_path, m
     long_signal(path, scale=0.5)
     with pytest.raises(gd.ConfigError, match="now holds other data"):
         gd.resume(work / "run.h5")
-    assert gd.load(work / "run.h5").interrupted           # nothing was touched
+    before = gd.load(work / "run.h5")
+    assert before.interrupted                             # nothing was touched
+    with pytest.raises(gd.ConfigError, match="a continued run keeps its drive"):
+        gd.simulate(before.config, before.final_state, history=before, progress=False)
     # the file it started with: the resumed run is the uninterrupted one
     path.write_bytes(good)
     done = gd.resume(work / "run.h5", progress=False)
@@ -320,3 +323,15 @@ def test_a_resume_refuses_another_signal_and_continues_with_the_same(tmp_path, m
     cfg.excitation.signal_file = str(path)
     np.testing.assert_allclose(done.xdd_b, gd.simulate(cfg, progress=False).xdd_b,
                                rtol=0, atol=1e-12)
+
+
+def test_a_header_with_numbers_in_it_is_refused_with_the_way_out(tmp_path):
+    path = tmp_path / "channels.csv"
+    path.write_text("channel 1,channel 2\n" + body())
+    cfg = small(0.0)
+    cfg.excitation.signal_file = str(path)
+    with pytest.raises(gd.ConfigError, match="line 1: 'channel' is not a number .*# comment"):
+        cfg.validate()
+    path.write_text("# channel 1,channel 2\n" + body())
+    from granudamp.signalfile import read_signal
+    np.testing.assert_array_equal(read_signal(str(path)).a, [a for _, a in ROWS])

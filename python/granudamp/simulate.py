@@ -79,6 +79,11 @@ def simulate(cfg: Config, state: State | None = None,
     """
     if signal is None:
         signal = case_signal(cfg)
+    if (history is not None and history.signal_sha256 and signal is not None
+            and signal.sha256 != history.signal_sha256):
+        raise ConfigError(f"the run to continue was driven by {history.signal_file} of SHA-256 "
+                          f"{history.signal_sha256[:16]}..., this one by {signal.path} "
+                          f"({signal.sha256[:16]}...): a continued run keeps its drive")
     run_cfg = cfg
     if precision is not None:
         run_cfg = _extended(cfg, precision, max_cycles, signal)
