@@ -3,14 +3,15 @@
 ! f2py cannot wrap derived types, so every call hands over the case as namelist
 ! text; `read_config` and `build_model` (the same code the standalone solver
 ! runs) turn it into the model each time.  A measured signal is read once
-! (`gd_read_signal`) and handed to every call as its samples (sig_dt, sig_a; none:
-! ns = 0, and a case's signal_file is read by the call).  Errors come back as
+! (`gd_read_signal`) and handed to every call as its samples and their spline's
+! curvature (sig_dt, sig_table(ns, 2); none: ns = 0, and a case's signal_file is read
+! by the call).  Errors come back as
 ! (ierr, msg), never as a STOP.  Types are spelled double precision / integer(kind=8) here
 ! because f2py reads this file.
 
 !> Derived model quantities (names: gd_names('info')) for a namelist text, and the
 !! one-line plan of its run (what granudamp-solve prints before it starts).
-subroutine gd_prepare(text, info, plan, ierr, msg, ns, sig_dt, sig_a)
+subroutine gd_prepare(text, info, plan, ierr, msg, ns, sig_dt, sig_table)
   use gd_errors, only: error_t
   use gd_config, only: config_t, read_config
   use gd_params, only: model_t, build_model, model_info, n_info, plan_text
@@ -18,7 +19,7 @@ subroutine gd_prepare(text, info, plan, ierr, msg, ns, sig_dt, sig_a)
   implicit none
   character(len=*), intent(in) :: text
   integer, intent(in) :: ns
-  double precision, intent(in) :: sig_dt, sig_a(ns)
+  double precision, intent(in) :: sig_dt, sig_table(ns, 2)
   double precision, intent(out) :: info(40)
   character(len=512), intent(out) :: plan
   integer, intent(out) :: ierr
@@ -30,7 +31,7 @@ subroutine gd_prepare(text, info, plan, ierr, msg, ns, sig_dt, sig_a)
   info = 0; plan = ''
   call read_config(text, cfg, err)
   if (err%code == 0 .and. ns > 0) then
-    call make_signal(sig_dt, sig_a, sig)
+    call make_signal(sig_dt, sig_table(:, 1), sig, sig_table(:, 2))
     call build_model(cfg, m, err, sig)
   else if (err%code == 0) then
     call build_model(cfg, m, err)
@@ -86,7 +87,7 @@ subroutine gd_echo(text, out, ierr, msg)
 end subroutine gd_echo
 
 !> The initial grid layout (MODEL.md Sect. 1), unsettled, and its pair list.
-subroutine gd_initial_state(text, ny, cap, y, pairs, np, ierr, msg, ns, sig_dt, sig_a)
+subroutine gd_initial_state(text, ny, cap, y, pairs, np, ierr, msg, ns, sig_dt, sig_table)
   use gd_errors, only: error_t
   use gd_params, only: model_t
   use gd_grid, only: initial_state
@@ -94,7 +95,7 @@ subroutine gd_initial_state(text, ny, cap, y, pairs, np, ierr, msg, ns, sig_dt, 
   implicit none
   character(len=*), intent(in) :: text
   integer, intent(in) :: ny, cap, ns
-  double precision, intent(in) :: sig_dt, sig_a(ns)
+  double precision, intent(in) :: sig_dt, sig_table(ns, 2)
   double precision, intent(out) :: y(ny)
   integer, intent(out) :: pairs(2, cap)
   integer, intent(out) :: np
@@ -103,13 +104,13 @@ subroutine gd_initial_state(text, ny, cap, y, pairs, np, ierr, msg, ns, sig_dt, 
   type(model_t) :: m
   type(error_t) :: err
   y = 0; pairs = 0; np = 0
-  call load_case(text, ny, cap, m, err, sig_dt, sig_a)
+  call load_case(text, ny, cap, m, err, sig_dt, sig_table)
   if (err%code == 0) call initial_state(m, y, pairs, np, err)
   ierr = err%code; msg = err%message
 end subroutine gd_initial_state
 
 !> Settle the granules under gravity in the resting container (MODEL.md Sect. 4).
-subroutine gd_settle(text, ny, cap, y, pairs, np, t_used, ierr, msg, ns, sig_dt, sig_a)
+subroutine gd_settle(text, ny, cap, y, pairs, np, t_used, ierr, msg, ns, sig_dt, sig_table)
   use gd_errors, only: error_t
   use gd_params, only: model_t
   use gd_integrate, only: settle
@@ -117,7 +118,7 @@ subroutine gd_settle(text, ny, cap, y, pairs, np, t_used, ierr, msg, ns, sig_dt,
   implicit none
   character(len=*), intent(in) :: text
   integer, intent(in) :: ny, cap, ns
-  double precision, intent(in) :: sig_dt, sig_a(ns)
+  double precision, intent(in) :: sig_dt, sig_table(ns, 2)
   double precision, intent(inout) :: y(ny)
   integer, intent(inout) :: pairs(2, cap)
   integer, intent(inout) :: np
@@ -127,7 +128,7 @@ subroutine gd_settle(text, ny, cap, y, pairs, np, t_used, ierr, msg, ns, sig_dt,
   type(model_t) :: m
   type(error_t) :: err
   t_used = 0
-  call load_case(text, ny, cap, m, err, sig_dt, sig_a)
+  call load_case(text, ny, cap, m, err, sig_dt, sig_table)
   if (err%code == 0) call settle(m, y, pairs, np, t_used, err)
   ierr = err%code; msg = err%message
 end subroutine gd_settle
@@ -136,7 +137,7 @@ end subroutine gd_settle
 !! granule snapshots of the samples from index `sample0` on into `gran`; see gd_run.
 subroutine gd_advance(text, ny, cap, n, nsamp, ngran, every, sample0, y, pairs, np, istep, &
                       series, energy, gran, n_violations, ndone, ierr, msg, ns, sig_dt, &
-                      sig_a)
+                      sig_table)
   use gd_kinds, only: i8
   use gd_errors, only: error_t, set_error, GD_BAD_INPUT
   use gd_params, only: model_t
@@ -144,7 +145,7 @@ subroutine gd_advance(text, ny, cap, n, nsamp, ngran, every, sample0, y, pairs, 
   implicit none
   character(len=*), intent(in) :: text
   integer, intent(in) :: ny, cap, n, nsamp, ngran, every, sample0, ns
-  double precision, intent(in) :: sig_dt, sig_a(ns)
+  double precision, intent(in) :: sig_dt, sig_table(ns, 2)
   double precision, intent(inout) :: y(ny)
   integer, intent(inout) :: pairs(2, cap)
   integer, intent(inout) :: np
@@ -160,7 +161,7 @@ subroutine gd_advance(text, ny, cap, n, nsamp, ngran, every, sample0, y, pairs, 
   type(error_t) :: err
   integer(i8) :: step
   ndone = 0
-  call load_case(text, ny, cap, m, err, sig_dt, sig_a)
+  call load_case(text, ny, cap, m, err, sig_dt, sig_table)
   if (err%code == 0 .and. n /= m%n) call set_error(err, GD_BAD_INPUT, &
     'the granule arrays have the wrong size for this case')
   if (err%code == 0) then
@@ -173,27 +174,29 @@ subroutine gd_advance(text, ny, cap, n, nsamp, ngran, every, sample0, y, pairs, 
 end subroutine gd_advance
 
 !> Parse the text of a CSV signal file (`name`: the file, for messages; gd_signal's
-!! rules): `ns` samples a [m/s^2] every dt [s], a(1) at t = 0; cap >= the lines of the text.
-subroutine gd_read_signal(content, name, cap, a, ns, dt, ierr, msg)
+!! rules): `ns` samples every dt [s], the first at t = 0, in table(1:ns, 1) [m/s^2] and
+!! their spline's curvature in table(1:ns, 2) [m/s^4]; cap >= the lines of the text.
+subroutine gd_read_signal(content, name, cap, table, ns, dt, ierr, msg)
   use gd_errors, only: error_t, set_error, GD_BAD_INPUT
   use gd_signal, only: signal_t, parse_signal
   implicit none
   character(len=*), intent(in) :: content, name
   integer, intent(in) :: cap
-  double precision, intent(out) :: a(cap)
+  double precision, intent(out) :: table(cap, 2)
   integer, intent(out) :: ns
   double precision, intent(out) :: dt
   integer, intent(out) :: ierr
   character(len=512), intent(out) :: msg
   type(signal_t) :: sig
   type(error_t) :: err
-  a = 0; ns = 0; dt = 0
+  table = 0; ns = 0; dt = 0
   call parse_signal(content, name, sig, err)
   if (err%code == 0 .and. size(sig%a) > cap) call set_error(err, GD_BAD_INPUT, &
     'excitation.signal_file '''//name//''' holds more samples than lines')
   if (err%code == 0) then
     ns = size(sig%a)
-    a(1:ns) = sig%a
+    table(1:ns, 1) = sig%a
+    table(1:ns, 2) = sig%curvature
     dt = sig%dt
   end if
   ierr = err%code; msg = err%message

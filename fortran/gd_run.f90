@@ -71,21 +71,22 @@ contains
   end subroutine advance
   !> Read and build a case from namelist text; check the sizes of a state vector
   !! (ny) and pair list (cap) handed in for it.
-  !! A measured signal already read (`sig_a`, samples every `sig_dt` [s], not empty)
-  !! replaces reading the case's signal_file.
-  subroutine load_case(text, ny, cap, m, err, sig_dt, sig_a)
+  !! A measured signal already read (`sig_table`: samples a [m/s^2] every `sig_dt` [s]
+  !! and their spline's curvature [m/s^4] in two columns, not empty) replaces reading
+  !! the case's signal_file.
+  subroutine load_case(text, ny, cap, m, err, sig_dt, sig_table)
     character(len=*), intent(in) :: text
     integer, intent(in) :: ny, cap
     type(model_t), intent(out) :: m
     type(error_t), intent(inout) :: err
-    real(wp), intent(in), optional :: sig_dt, sig_a(:)   !! [s], [m/s^2]
+    real(wp), intent(in), optional :: sig_dt, sig_table(:, :)   !! [s], (n, 2)
     type(config_t) :: cfg
     type(signal_t) :: sig
     call read_config(text, cfg, err)
     if (err%code /= 0) return
-    if (present(sig_a)) then
-      if (size(sig_a) > 0) then
-        call make_signal(sig_dt, sig_a, sig)
+    if (present(sig_table)) then
+      if (size(sig_table, 1) > 0) then
+        call make_signal(sig_dt, sig_table(:, 1), sig, sig_table(:, 2))
         call build_model(cfg, m, err, sig)
       else
         call build_model(cfg, m, err)

@@ -18,7 +18,8 @@
 !! start of the excitation.  It must be uniformly sampled (each time within 1 % of a
 !! sample interval of the uniform grid: printing rounds times).  Nothing is kept
 !! between calls: the solver reads the file once; the Python API reads it once per run
-!! (`gd_read_signal`) and hands the samples to every kernel call (`make_signal`).
+!! (`gd_read_signal`) and hands the samples and their spline to every kernel call
+!! (`make_signal`).
 module gd_signal
   use gd_kinds, only: wp
   use gd_errors, only: error_t, set_error, GD_BAD_INPUT
@@ -65,14 +66,20 @@ contains
     call parse_signal(content, path, sig, err)
   end subroutine load_signal
 
-  !> The signal from samples a [m/s^2] every dt [s], a(1) at t = 0: its spline.
-  pure subroutine make_signal(dt, a, sig)
+  !> The signal from samples a [m/s^2] every dt [s], a(1) at t = 0: its spline, or the
+  !! spline's `curvature` [m/s^4] computed before (by a call without it).
+  pure subroutine make_signal(dt, a, sig, curvature)
     real(wp), intent(in) :: dt, a(:)
     type(signal_t), intent(out) :: sig
+    real(wp), intent(in), optional :: curvature(:)
     sig%dt = dt
     sig%span = (size(a) - 1)*dt
     sig%a = a
-    call spline(sig)
+    if (present(curvature)) then
+      sig%curvature = curvature
+    else
+      call spline(sig)
+    end if
   end subroutine make_signal
 
   !> Parse the text of a CSV signal (`name`: the file, for messages) and check it.
