@@ -335,3 +335,17 @@ def test_a_header_with_numbers_in_it_is_refused_with_the_way_out(tmp_path):
     path.write_text("# channel 1,channel 2\n" + body())
     from granudamp.signalfile import read_signal
     np.testing.assert_array_equal(read_signal(str(path)).a, [a for _, a in ROWS])
+
+
+def test_the_samples_handed_in_drive_as_the_file_read_by_the_solver(tmp_path):
+    """Python reads the signal once and hands samples and spline to the kernel; the
+    solver reads the file itself: the same run, bit for bit."""
+    cfg = small(0.3, **{"run.cycles": 3, "output.granule_every": 0})
+    cfg.excitation.signal_file = str(long_signal(tmp_path / "drive.csv"))
+    py = gd.simulate(cfg, progress=False)
+    proc = subprocess.run([solver_path(), str(cfg.to_namelist(tmp_path / "c.nml")),
+                           str(tmp_path / "solver.h5")], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    solver = gd.load(tmp_path / "solver.h5")
+    for k in ("xdd_b", "x_m", "F_gx"):
+        np.testing.assert_array_equal(solver.series[k], py.series[k])

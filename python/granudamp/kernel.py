@@ -32,12 +32,12 @@ def _bytes(text: str) -> bytes:
     return text.encode("utf-8") if isinstance(text, str) else bytes(text)
 
 
-_NO_SIGNAL = (0.0, np.zeros(0))
+_NO_SIGNAL = (0.0, np.zeros((0, 2), order="F"))
 
 
 def _signal(signal) -> tuple[float, np.ndarray]:
-    """(dt [s], samples [m/s^2]) of a signal read by :func:`read_signal` (None: none)."""
-    return _NO_SIGNAL if signal is None else (float(signal.dt), signal.a)
+    """(dt [s], table) of a signal read by :func:`read_signal` (None: none)."""
+    return _NO_SIGNAL if signal is None else (float(signal.dt), signal.table)
 
 
 def _check(ierr: int, msg) -> None:
@@ -69,11 +69,12 @@ INTEGER_INFO = ("number", "columns", "rows", "nsteps", "output_every", "nsamples
 
 def read_signal(content: bytes, name: str) -> tuple[float, np.ndarray]:
     """Parse the bytes of a CSV signal file (`name` for messages) with the kernel's reader:
-    (sampling interval dt [s], samples a [m/s^2], the first at t = 0)."""
-    a, ns, dt, ierr, msg = _k.gd_read_signal(_bytes(content), _bytes(name),
-                                             content.count(b"\n") + 1)
+    (sampling interval dt [s], table (samples, 2)): the samples a [m/s^2], the first at
+    t = 0, and their spline's curvature [m/s^4], as every call takes them."""
+    table, ns, dt, ierr, msg = _k.gd_read_signal(_bytes(content), _bytes(name),
+                                                 content.count(b"\n") + 1)
     _check(ierr, msg)
-    return float(dt), np.array(a[:int(ns)])
+    return float(dt), np.asfortranarray(table[:int(ns)])
 
 
 def prepare(text: str, signal=None) -> dict:

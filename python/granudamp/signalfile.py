@@ -31,13 +31,19 @@ class Signal:
     """A measured acceleration of the driven part as the kernel uses it.
 
     path: the file read (absolute); sha256: the hex SHA-256 of its bytes; dt: the
-    sampling interval [s]; a: the samples [m/s^2], ``a[0]`` at t = 0.
+    sampling interval [s]; table: (samples, 2), Fortran order, as the kernel takes it:
+    the samples [m/s^2] (the first at t = 0) and their spline's curvature [m/s^4].
     """
 
     path: Path
     sha256: str
     dt: float
-    a: np.ndarray
+    table: np.ndarray
+
+    @property
+    def a(self) -> np.ndarray:
+        """The samples [m/s^2], ``a[0]`` at t = 0."""
+        return self.table[:, 0]
 
 
 def resolve(name: str) -> Path:
@@ -55,8 +61,8 @@ def read_signal(name: str) -> Signal:
     except OSError as exc:
         raise ConfigError(f"excitation.signal_file '{name}' cannot be opened: "
                           f"{exc.strerror}") from None
-    dt, a = kernel.read_signal(content, name)
-    return Signal(path=path, sha256=hashlib.sha256(content).hexdigest(), dt=dt, a=a)
+    dt, table = kernel.read_signal(content, name)
+    return Signal(path=path, sha256=hashlib.sha256(content).hexdigest(), dt=dt, table=table)
 
 
 def case_signal(cfg) -> Signal | None:
