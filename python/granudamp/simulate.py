@@ -79,6 +79,9 @@ def simulate(cfg: Config, state: State | None = None,
     """
     if signal is None:
         signal = case_signal(cfg)
+    elif not cfg.excitation.signal_file.strip():
+        raise ValueError(f"signal = {signal.path} is given but the case has no "
+                         "excitation.signal_file: set it, or give no signal")
     if (history is not None and history.signal_sha256 and signal is not None
             and signal.sha256 != history.signal_sha256):
         raise ConfigError(f"the run to continue was driven by {history.signal_file} of SHA-256 "
