@@ -35,7 +35,7 @@ module gd_signal
     real(wp), allocatable :: curvature(:)    !! the spline's second derivatives [m/s^4]
   end type signal_t
 
-  character(len=*), parameter :: bom = achar(239)//achar(187)//achar(191)   !! UTF-8 BOM
+  character(len=*), parameter :: bom = char(239)//char(187)//char(191)   !! UTF-8 BOM
 
 contains
 
@@ -98,7 +98,7 @@ contains
       if (content(1:3) == bom) start = 4
     end if
     if (len(content) >= 2) then
-      if (content(1:2) == achar(255)//achar(254) .or. content(1:2) == achar(254)//achar(255)) then
+      if (content(1:2) == char(255)//char(254) .or. content(1:2) == char(254)//char(255)) then
         call fail('is UTF-16 text: save it as UTF-8 or ASCII')
         return
       end if
