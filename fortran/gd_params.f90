@@ -90,10 +90,13 @@ contains
   ! ================================================================ setup
 
   !> Validate a configuration and derive the model (Hertz constants, damping, dt, lattice).
-  subroutine build_model(cfg, m, err)
+  !! `signal`: the case's measured signal already read (the Python API reads it once per
+  !! run); absent, build_model reads `cfg%signal_file` itself.
+  subroutine build_model(cfg, m, err, signal)
     type(config_t), intent(in) :: cfg
     type(model_t), intent(out) :: m
     type(error_t), intent(inout) :: err
+    type(signal_t), intent(in), optional :: signal
     real(wp) :: e_w, e_g, t_c_w, t_c_g, period, t_total, xi0, lam
     real(wp) :: n_real, samples_real, snapshots_real, ny_real
     call positive('primary.mass', cfg%mass, 'kg')
@@ -278,8 +281,12 @@ contains
     m%t_ramp = cfg%ramp_cycles*period
     m%measured = len_trim(cfg%signal_file) > 0
     if (m%measured) then
-      call load_signal(trim(cfg%signal_file), m%signal, err)
-      if (err%code /= 0) return
+      if (present(signal)) then
+        m%signal = signal
+      else
+        call load_signal(trim(cfg%signal_file), m%signal, err)
+        if (err%code /= 0) return
+      end if
       m%a_drive = maxval(abs(m%signal%a))     ! the amplitude, for the impact speed below
       m%t_ramp = 0.0_wp                       ! the signal is the whole excitation
     end if
@@ -344,15 +351,20 @@ contains
         '; lower run.cycles or run.duration, or raise run.dt')
       return
     end if
-    m%nsteps = max(1_i8, nint(t_total/m%dt, i8))
+    ! whole steps up to the end, not one short of it: a run of 6 cycles holds 6 whole
+    ! cycles (the tolerance only absorbs the rounding of t_total/dt itself)
+    m%nsteps = max(1_i8, ceiling(t_total/m%dt*(1.0_wp - 8.0_wp*epsilon(1.0_wp)), i8))
     if (m%measured) then
-      if (m%nsteps*m%dt > m%signal%span*(1.0_wp + 1.0e-9_wp)) then
+      if (t_total > m%signal%span*(1.0_wp + 1.0e-9_wp)) then
         call bad('excitation.signal_file '''//trim(cfg%signal_file)//''' holds '// &
-          real_str(m%signal%span)//' s of signal, the run needs '//real_str(m%nsteps*m%dt)// &
+          real_str(m%signal%span)//' s of signal, the run needs '//real_str(t_total)// &
           ' s (run.cycles at the excitation frequency, or run.duration); shorten the run'// &
           ' or give a longer signal')
         return
       end if
+      ! a signal exactly as long as the run: end at its last sample (within one step)
+      m%nsteps = max(1_i8, min(m%nsteps, &
+        floor(m%signal%span/m%dt*(1.0_wp + 8.0_wp*epsilon(1.0_wp)), i8)))
     end if
     if (cfg%output_every > 0) then
       m%every = cfg%output_every
@@ -364,8 +376,20 @@ contains
     if (cfg%granule_every < 0) call bad('output.granule_every = '// &
       int_str(cfg%granule_every)//' is not allowed: it must be >= 0 (0: no granule snapshots)')
     m%granule_every = cfg%granule_every
+    if (samples_real > real(huge(1), wp)) then
+      if (cfg%duration > 0.0_wp) then
+        call bad('run.duration = '//real_str(cfg%duration)//' s is not allowed: it makes '// &
+          real_str(samples_real)//' samples, more than '//int_str(huge(1))//' (the most a'// &
+          ' run records); lower run.duration or raise run.output_every')
+      else
+        call bad('run.cycles = '//int_str(cfg%cycles)//' is not allowed: it makes '// &
+          real_str(samples_real)//' samples, more than '//int_str(huge(1))//' (the most a'// &
+          ' run records); lower run.cycles or raise run.output_every')
+      end if
+      return
+    end if
     if (m%granule_every > 0) then
-      snapshots_real = real(ceiling(samples_real/m%granule_every), wp)
+      snapshots_real = real(ceiling(samples_real/m%granule_every, i8), wp)
     else
       snapshots_real = 0.0_wp
     end if
