@@ -19,6 +19,10 @@ The Monte Carlo test ``tests/test_statistics.py`` checks on synthetic records
 whose parameters wander over several cycles that these errors match the
 scatter of the estimates across independent records.
 
+Independent runs (replicas) of one case are pooled by :func:`pool_replicas`
+(a random-effects combination, see there): a bed keeps one arrangement for
+longer than a run, so the scatter between runs can exceed their errors within.
+
 The start-up transient is cut with MSER (White 1997, the marginal standard
 error rule): drop the first ``d`` cycles, where ``d <= N/2`` minimises
 ``sum_{k > d} (y_k - mean_d)^2 / (N - d)^2``.
@@ -26,12 +30,14 @@ error rule): drop the first ``d`` cycles, where ``d <= N/2`` minimises
 
 from __future__ import annotations
 
-from typing import Callable
+from dataclasses import dataclass
+from typing import Callable, Sequence
 
 import numpy as np
 
 __all__ = ["autocorrelation_time", "mean_error", "delta_series", "estimate_with_error",
-           "mser_truncation", "C_WINDOW"]
+           "mser_truncation", "C_WINDOW", "Pooled", "pool_replicas", "pool_estimates",
+           "MIN_REPLICAS_BETWEEN"]
 
 #: Sokal's window constant: sum the autocorrelation out to C_WINDOW * tau
 C_WINDOW = 5.0
@@ -126,3 +132,108 @@ def mser_truncation(y, max_fraction: float = 0.5) -> int:
         if crit < best * (1 - 1e-12):
             best, best_d = crit, d
     return best_d
+
+
+#: fewest runs whose scatter estimates the between-run variance with some confidence
+MIN_REPLICAS_BETWEEN = 3
+
+
+@dataclass
+class Pooled:
+    """One estimate pooled over independent runs of a case, with its error budget.
+
+    ``error`` covers the scatter within each run and between the runs;
+    ``within_error`` is what the within-run errors alone would give (the
+    inverse-variance combination), ``between_sd`` the standard deviation of the
+    runs' own means about the common value beyond their within-run errors
+    (tau of the random-effects model; 0 when the runs agree within their errors).
+    Units are those of the estimate.
+    """
+
+    value: float
+    error: float
+    within_error: float
+    between_sd: float
+    replicas: int
+    weights: np.ndarray     #: relative weight of each run in ``value`` (sums to 1) [-]
+    note: str = ""          #: one line when the error may be unreliable, else ''
+
+    @property
+    def ratio(self) -> float:
+        """error / within_error [-]: how much the between-run scatter adds."""
+        return float(self.error / self.within_error) if self.within_error > 0 else float("nan")
+
+
+def pool_replicas(values: Sequence[float], errors: Sequence[float]) -> Pooled:
+    """Pool the estimates `values` of R independent runs with standard errors `errors`.
+
+    The random-effects model ``theta_r = mu + b_r + e_r``: ``e_r`` the run's own
+    error (variance ``s_r^2``, from within the run), ``b_r`` its arrangement's offset
+    (variance ``tau^2``, the same for every run).  ``tau^2`` is the
+    DerSimonian-Laird moment estimate ``max(0, (Q - (R - 1)) / (S1 - S2 / S1))``,
+    ``Q = sum w_r (theta_r - theta_w)^2``, ``w_r = 1 / s_r^2``, ``S1 = sum w_r``,
+    ``S2 = sum w_r^2``; the pooled value is ``sum w*_r theta_r / sum w*_r`` with
+    ``w*_r = 1 / (s_r^2 + tau^2)``.  Its error is the modified Knapp-Hartung one,
+    ``sqrt(max(1, q) / sum w*_r)`` with ``q = sum w*_r (theta_r - mu)^2 / (R - 1)``:
+    the larger of the model's error and the runs' observed scatter about their mean,
+    so it is never below what the errors within the runs say (Roever, Knapp & Friede
+    2015).  With fewer than :data:`MIN_REPLICAS_BETWEEN` runs ``note`` says that the
+    between-run variance is not (R = 1) or barely (R = 2) estimated.
+    """
+    theta = np.asarray(values, dtype=float).ravel()
+    s = np.asarray(errors, dtype=float).ravel()
+    if theta.size == 0 or theta.size != s.size:
+        raise ValueError(f"pool_replicas needs one error per value, got {theta.size} values "
+                         f"and {s.size} errors")
+    R = theta.size
+    if R == 1:
+        return Pooled(float(theta[0]), float(s[0]), float(s[0]), float("nan"), 1, np.ones(1),
+                      "one run: its error covers the scatter within it, not between "
+                      "arrangements (use replicas >= 3)")
+    ok = np.isfinite(theta)
+    if not ok.all():
+        raise ValueError(f"pool_replicas: run(s) {np.flatnonzero(~ok).tolist()} have a "
+                         "non-finite estimate")
+    if not np.all(np.isfinite(s) & (s >= 0)):
+        # no usable within-run error: the runs' scatter is all there is
+        mu = float(theta.mean())
+        err = float(theta.std(ddof=1) / np.sqrt(R))
+        return Pooled(mu, err, float("nan"), float(theta.std(ddof=1)), R, np.full(R, 1.0 / R),
+                      "no within-run error: the error is the runs' scatter alone")
+    tiny = 1e-300 + 1e-12 * max(float(np.abs(theta).max()), float(s.max()))
+    w = 1.0 / np.maximum(s, tiny) ** 2
+    S1, S2 = float(w.sum()), float((w**2).sum())
+    theta_w = float(np.dot(w, theta) / S1)
+    Q = float(np.dot(w, (theta - theta_w) ** 2))
+    tau2 = max(0.0, (Q - (R - 1)) / (S1 - S2 / S1))
+    ws = 1.0 / (np.maximum(s, tiny) ** 2 + tau2)
+    mu = float(np.dot(ws, theta) / ws.sum())
+    q = float(np.dot(ws, (theta - mu) ** 2) / (R - 1))
+    err = float(np.sqrt(max(1.0, q) / ws.sum()))
+    note = ""
+    if R < MIN_REPLICAS_BETWEEN:
+        note = (f"{R} runs: the between-run variance rests on {R - 1} degree of freedom, "
+                "so the pooled error is itself uncertain by a factor of about 2 "
+                f"(use replicas >= {MIN_REPLICAS_BETWEEN})")
+    return Pooled(mu, err, float(1.0 / np.sqrt(S1)), float(np.sqrt(tau2)), R,
+                  ws / ws.sum(), note)
+
+
+def pool_estimates(g: Callable[[np.ndarray], float], tables: Sequence[np.ndarray]) -> Pooled:
+    """Pool a smooth function `g` of cycle means over R runs, each a per-cycle table.
+
+    Each run gives ``g(its cycle means)`` and its error (:func:`estimate_with_error`);
+    :func:`pool_replicas` gives the weights and the error; the pooled value is `g` of
+    the weighted mean of the runs' cycle means, so a ratio (m_eq, xi) is the ratio of
+    pooled means, not a mean of ratios (no bias of order 1/cycles from averaging
+    ratios).  To first order in the runs' deviations the two agree, so the error holds.
+    """
+    tables = [np.asarray(t, dtype=float) for t in tables]
+    est = [estimate_with_error(g, t) for t in tables]
+    pooled = pool_replicas([e[0] for e in est], [e[1] for e in est])
+    if len(tables) > 1:
+        means = np.array([t.mean(axis=0) for t in tables])
+        value = float(g(pooled.weights @ means))
+        if np.isfinite(value):
+            pooled.value = value
+    return pooled

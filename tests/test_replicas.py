@@ -1,0 +1,106 @@
+"""Error bars across runs: replicas of a case and their pooled estimate.
+
+A bed keeps one arrangement for longer than a run, so each run's mean carries an
+offset of its own that no error computed within the run can see.  The synthetic
+runs here have that character: a per-run random offset plus noise correlated
+over several cycles.  Over many independent sets of runs, the pooled errors must
+match the scatter of the pooled estimates, and the errors within the runs alone
+must not (they undercover by the factor that offset adds).
+"""
+
+import numpy as np
+import pytest
+
+from granudamp.statistics import (MIN_REPLICAS_BETWEEN, estimate_with_error, pool_estimates,
+                                  pool_replicas)
+
+
+def correlated_runs(rng, runs, cycles, offset_sd, noise_sd=0.1, rho=0.8, mean=1.0):
+    """`runs` records of `cycles` cycle values: mean + a per-run offset + AR(1) noise."""
+    z = np.empty((runs, cycles))
+    z[:, 0] = rng.standard_normal(runs)
+    kicks = rng.standard_normal((runs, cycles)) * np.sqrt(1 - rho**2)
+    for k in range(1, cycles):
+        z[:, k] = rho * z[:, k - 1] + kicks[:, k]
+    return mean + offset_sd * rng.standard_normal((runs, 1)) + noise_sd * z
+
+
+def _experiments(rng, sets, runs, offset_sd, cycles=200):
+    """Pooled estimates of `sets` independent sets of `runs` runs each."""
+    out = {"value": [], "error": [], "within": [], "single": [], "single_error": []}
+    for _ in range(sets):
+        y = correlated_runs(rng, runs, cycles, offset_sd)
+        est = [estimate_with_error(lambda q: q[0], row[:, None]) for row in y]
+        p = pool_replicas([e[0] for e in est], [e[1] for e in est])
+        out["value"].append(p.value)
+        out["error"].append(p.error)
+        out["within"].append(p.within_error)
+        out["single"].append(est[0][0])
+        out["single_error"].append(est[0][1])
+    return {k: np.asarray(v) for k, v in out.items()}
+
+
+def _rms(a):
+    return float(np.sqrt(np.mean(np.square(a))))
+
+
+@pytest.mark.parametrize("runs", [2, 4])
+def test_pooled_errors_match_the_scatter_between_independent_sets_of_runs(runs):
+    # the per-run offset (0.03) is twice the within-run error of the mean (about 0.015)
+    e = _experiments(np.random.default_rng(19 + runs), 300, runs, offset_sd=0.03)
+    scatter = float(e["value"].std(ddof=1))
+    assert abs(e["value"].mean() - 1.0) < 3 * scatter / np.sqrt(len(e["value"]))
+    assert 0.85 < _rms(e["error"]) / scatter < 1.2
+    # the errors within the runs alone undercover: this is what a single run reports
+    assert _rms(e["within"]) / scatter < 0.6
+    assert _rms(e["single_error"]) / float(e["single"].std(ddof=1)) < 0.65
+
+
+def test_pooling_adds_nothing_when_the_runs_agree_within_their_errors():
+    # long records: the within-run errors are then right on their own
+    e = _experiments(np.random.default_rng(7), 300, 4, offset_sd=0.0, cycles=800)
+    scatter = float(e["value"].std(ddof=1))
+    assert 0.85 < _rms(e["within"]) / scatter < 1.2       # the within-run errors are right
+    assert 0.9 < _rms(e["error"]) / scatter < 1.35        # and pooling stays near them
+    assert np.all(e["error"] >= e["within"] * (1 - 1e-12))
+
+
+def test_ratios_are_pooled_from_the_cycle_means_and_their_errors_hold():
+    """g = numerator mean / denominator mean (as m_eq and xi are), each run offset."""
+    rng = np.random.default_rng(5)
+    g = lambda q: q[0] / q[1]  # noqa: E731
+    values, errors, within = [], [], []
+    for _ in range(250):
+        num = correlated_runs(rng, 4, 150, 0.03, mean=1.0)
+        den = correlated_runs(rng, 4, 150, 0.02, mean=2.0, noise_sd=0.3)
+        tables = [np.column_stack([a, b]) for a, b in zip(num, den)]
+        p = pool_estimates(g, tables)
+        means = np.array([t.mean(axis=0) for t in tables])
+        assert p.value == pytest.approx(g(p.weights @ means), rel=1e-12)
+        values.append(p.value)
+        errors.append(p.error)
+        within.append(p.within_error)
+    scatter = float(np.std(values, ddof=1))
+    assert abs(np.mean(values) - 0.5) < 3 * scatter / np.sqrt(len(values))
+    assert 0.85 < _rms(errors) / scatter < 1.2
+    assert _rms(within) / scatter < 0.75
+
+
+def test_pool_of_known_numbers():
+    # equal errors: the plain mean; tau^2 from DerSimonian-Laird by hand
+    theta, s = np.array([1.0, 2.0, 3.0]), np.array([0.5, 0.5, 0.5])
+    p = pool_replicas(theta, s)
+    Q = np.sum((theta - 2.0) ** 2) / 0.25                      # 8
+    tau2 = (Q - 2) / (12.0 - 48.0 / 12.0)                       # (8 - 2) / 8 = 0.75
+    assert p.value == pytest.approx(2.0)
+    assert p.between_sd == pytest.approx(np.sqrt(tau2))
+    assert p.within_error == pytest.approx(0.5 / np.sqrt(3))
+    assert p.error == pytest.approx(np.sqrt(np.var(theta, ddof=1) / 3))   # q = 1 here
+    assert p.note == "" and p.ratio > 1
+    # one run is its own estimate and says its error misses the between-run scatter
+    one = pool_replicas([0.04], [0.001])
+    assert (one.value, one.error) == (0.04, 0.001) and "one run" in one.note
+    assert "degree of freedom" in pool_replicas([1.0, 1.1], [0.1, 0.1]).note
+    assert MIN_REPLICAS_BETWEEN == 3
+    with pytest.raises(ValueError, match="one error per value"):
+        pool_replicas([1.0, 2.0], [0.1])
