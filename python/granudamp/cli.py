@@ -47,6 +47,18 @@ def _precision(text: str) -> float:
     return p
 
 
+def _replicas(text: str) -> int:
+    try:
+        r = int(text)
+    except ValueError:
+        r = 0
+    if r < 1:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not allowed: replicas is a whole number >= 1 (independent starts "
+            "of the case), e.g. 3")
+    return r
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="granudamp", description="Granular damper simulation "
                                 "and analysis (SI units). Commands: run, analyze, sweep, frf, predict, "
@@ -66,6 +78,10 @@ def _parser() -> argparse.ArgumentParser:
                    help="run past run.cycles until xi_error/xi <= P (e.g. 0.03) and steady")
     r.add_argument("--max-cycles", type=int, default=None,
                    help="longest run for --precision [cycles] (default 600)")
+    r.add_argument("--replicas", type=_replicas, default=1, metavar="R",
+                   help="run R independent starts of the case (in parallel) and pool them: "
+                        "errors cover the scatter between runs too; replica r >= 1 goes to "
+                        "OUT-stem.replica<r>.h5 (default 1)")
 
     a = sub.add_parser("analyze", help="m_eq, m_rel, xi and the mechanism split of a result file")
     a.add_argument("file", help="HDF5 result of granudamp run, granudamp-solve or simulate")
@@ -101,6 +117,9 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--fixed-length", action="store_true",
                    help="run each case exactly run.cycles, whatever its precision")
     s.add_argument("--overwrite", action="store_true", help="start a new file instead of resuming")
+    s.add_argument("--replicas", type=_replicas, default=1, metavar="R",
+                   help="R independent starts of each case, pooled (errors cover the "
+                        "scatter between runs; --precision tests the pooled error) (default 1)")
 
     fr = sub.add_parser("frf", help="stepped-sine frequency response of the coupled system, "
                         "resumable")
@@ -207,11 +226,15 @@ def _run(args) -> int:
         f"{100 * args.precision:g} % (at most "
         f"{args.max_cycles or DEFAULT_MAX_CYCLES} cycles)"), file=sys.stderr, flush=True)
     res = simulate(cfg, progress=True, precision=args.precision, max_cycles=args.max_cycles,
-                   out=out)
+                   out=out, replicas=args.replicas)
     reached = "" if res.precision_reached is None else (
         ", precision reached" if res.precision_reached else ", precision NOT reached")
     print(f"wrote {out} ({len(res.t)} samples, {res.info['number']} granules"
           f"{', interrupted' if res.interrupted else ''}{reached})")
+    if res.replicas is not None:
+        for p in res.replicas.paths[1:]:
+            print(f"wrote {p}")
+        print(res.replicas)
     if args.figures:
         a = analyze(res)
         print(a)
@@ -253,7 +276,7 @@ def _sweep(args) -> int:
                 scheduler=args.scheduler, overrides=args.set,
                 analysis_cycles=args.analysis_cycles, precision=precision,
                 max_cycles=args.max_cycles or DEFAULT_SWEEP_MAX_CYCLES,
-                overwrite=args.overwrite, progress=True)
+                overwrite=args.overwrite, progress=True, replicas=args.replicas)
     print(f"{res.path}: {len(res.names)} cases ({len(res.computed)} computed now, "
           f"{len(res.skipped)} already there, {len(res.failed)} failed)")
     if len(res.names):

@@ -16,7 +16,7 @@ from . import kernel
 from .config import Config
 from .resultfile import FORMAT, FileArray, ResultWriter, append_run, open_result, read_state
 
-__all__ = ["State", "Result", "load", "FORMAT"]
+__all__ = ["State", "Result", "load", "FORMAT", "write_replicas", "load_replicas"]
 
 
 
@@ -169,6 +169,9 @@ class Result:
     precision: float = float("nan")           #: requested xi_error / xi (nan: fixed length) [-]
     precision_reached: bool | None = None     #: None: no precision was requested
     max_cycles: int | None = None             #: longest run allowed for the precision
+    #: a run of ``replicas > 1``: its :class:`~granudamp.replicas.ReplicaSet` (this result
+    #: is replica 0); None for a single run
+    replicas: object = None
 
     def __post_init__(self):
         if self.granule_index is None:          # snapshots at samples 0, ge, 2 ge, ...
@@ -323,3 +326,83 @@ def _capacity(size: int, n: int) -> int:
 def _reached(v) -> bool | None:
     v = float(v)
     return None if v < 0 else bool(v)
+
+
+def _replica_units(name: str) -> str:
+    from .sweepfile import ANALYSIS_UNITS
+
+    if name in ANALYSIS_UNITS:
+        return ANALYSIS_UNITS[name]
+    return "J" if name.startswith("E_d") else "-"
+
+
+def write_replicas(path: str | Path, replicas) -> None:
+    """Add the replicas of a run and their pooled estimates to its result file `path`
+    (replica 0's), as the group ``/replicas``::
+
+        /replicas          attrs: replicas R, method, precision (nan: none),
+                           precision_reached (-1: no precision), note
+            seed [R]       seed of each replica's throw (-1: replica 0, the case as set)
+            file [R]       each replica's result file, relative to this file's folder
+            values/<name>  [R] each replica's estimate (units attribute)
+            errors/<name>  [R] its standard error from within that run
+            pooled/<name>  scalar, the pooled estimate; attrs error (within and between
+                           runs), within_error, between_sd (the same units)
+    """
+    import h5py
+
+    path = Path(path)
+    rs = replicas
+    with h5py.File(path, "a") as f:
+        if "replicas" in f:
+            del f["replicas"]
+        g = f.create_group("replicas")
+        g.attrs["replicas"] = rs.replicas
+        g.attrs["method"] = ("random effects: DerSimonian-Laird between-run variance, "
+                             "modified Knapp-Hartung error; ratios from pooled cycle means")
+        g.attrs["precision"] = rs.precision
+        g.attrs["precision_reached"] = -1.0 if rs.precision_reached is None else float(
+            rs.precision_reached)
+        g.attrs["note"] = rs.note
+        g.create_dataset("seed", data=np.array([-1 if s is None else s for s in rs.seeds],
+                                               dtype=np.int64)).attrs["units"] = "-"
+        files = [path.name] + [Path(p).name for p in rs.paths[1:]]
+        g.create_dataset("file", data=np.array(files, dtype=h5py.string_dtype()))
+        per = rs.estimates
+        for sub in ("values", "errors", "pooled"):
+            g.create_group(sub)
+        for name, p in rs.pooled.items():
+            unit = _replica_units(name)
+            v = g["values"].create_dataset(name, data=[d.get(name, (np.nan, np.nan))[0]
+                                                       for d in per])
+            e = g["errors"].create_dataset(name, data=[d.get(name, (np.nan, np.nan))[1]
+                                                       for d in per])
+            d = g["pooled"].create_dataset(name, data=float(p.value))
+            for ds in (v, e, d):
+                ds.attrs["units"] = unit
+            d.attrs["error"] = float(p.error)
+            d.attrs["within_error"] = float(p.within_error)
+            d.attrs["between_sd"] = float(p.between_sd)
+
+
+def load_replicas(path: str | Path) -> dict | None:
+    """The ``/replicas`` group of a result file as a dict (None for a single run):
+    ``replicas``, ``seed``, ``file``, ``precision``, ``precision_reached``, ``note``,
+    ``values``/``errors`` (name -> array over replicas) and ``pooled`` (name ->
+    dict of value, error, within_error, between_sd)."""
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        if "replicas" not in f:
+            return None
+        g = f["replicas"]
+        return {"replicas": int(g.attrs["replicas"]), "seed": g["seed"][()],
+                "file": [_attr_str(x) for x in g["file"][()]],
+                "precision": float(g.attrs["precision"]),
+                "precision_reached": _reached(g.attrs["precision_reached"]),
+                "note": _attr_str(g.attrs["note"]),
+                "values": {k: g["values"][k][()] for k in g["values"]},
+                "errors": {k: g["errors"][k][()] for k in g["errors"]},
+                "pooled": {k: {"value": float(d[()]), **{a: float(d.attrs[a]) for a in
+                                                        ("error", "within_error", "between_sd")}}
+                           for k, d in g["pooled"].items()}}

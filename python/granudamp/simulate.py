@@ -47,7 +47,8 @@ def initial_state(cfg: Config, settle: bool = False) -> State:
 def simulate(cfg: Config, state: State | None = None,
              progress: bool | None | Callable[[int, int], None] = None, *,
              precision: float | None = None, max_cycles: int | None = None,
-             history: Result | None = None, out: str | Path | None = None) -> Result:
+             history: Result | None = None, out: str | Path | None = None,
+             replicas: int = 1) -> Result:
     """Simulate the case `cfg` and return its :class:`Result`.
 
     state:      start here instead of the settled grid (no settling then); a
@@ -65,11 +66,21 @@ def simulate(cfg: Config, state: State | None = None,
                 readable at every moment and kept if the run is killed; the result's
                 granule arrays are then read from it when used, so memory does not
                 grow with the run.  With `history`, the file starts with its samples.
+    replicas:   run this many independent starts of the case (granudamp.replicas), in
+                parallel where cores allow, and pool their estimates; the result is
+                replica 0 with ``result.replicas`` (a ReplicaSet: every replica and the
+                pooled estimates) and, with `precision`, the rule applies to the pooled
+                error.  With `out`, replica r >= 1 goes to ``<out stem>.replica<r>.h5``
+                and `out` gains the group ``/replicas``.
 
     Ctrl-C stops the run between kernel chunks and returns the partial result
     (``result.interrupted``).  A blow-up raises :class:`SimulationError` whose
     ``.result`` holds the samples computed before it.
     """
+    if not (isinstance(replicas, (int, np.integer)) and not isinstance(replicas, bool)
+            and replicas == 1):
+        return _simulate_replicas(cfg, state, progress, precision, max_cycles, history, out,
+                                  replicas)
     run_cfg = cfg
     if precision is not None:
         run_cfg = _extended(cfg, precision, max_cycles)
@@ -187,6 +198,24 @@ def simulate(cfg: Config, state: State | None = None,
                       "non-neighbours: the lattice topology assumption failed in this run",
                       RuntimeWarning, stacklevel=2)
     return result
+
+
+def _simulate_replicas(cfg, state, progress, precision, max_cycles, history, out,
+                       replicas) -> Result:
+    """simulate(..., replicas=R): run R replicas and return replica 0, the set attached."""
+    from .replicas import check_replicas, run_replicas
+
+    check_replicas(replicas)
+    if state is not None or history is not None:
+        raise ValueError("replicas start from their own settled beds: simulate(..., "
+                         "replicas=R) takes no state or history")
+    rs = run_replicas(cfg, replicas, precision=precision, max_cycles=max_cycles, out=out,
+                      progress=progress)
+    res = rs.results[0]
+    res.replicas = rs
+    if precision is not None:
+        res.precision, res.precision_reached = float(precision), rs.precision_reached
+    return res
 
 
 def _extended(cfg: Config, precision: float, max_cycles: int | None) -> Config:

@@ -29,8 +29,8 @@ import numpy as np
 from .analysis import analyze
 from .config import Config, ConfigError
 from .simulate import simulate
-from .sweepfile import (ANALYSIS_UNITS, SUMMARY_COLUMNS, CaseStore, SweepResult,
-                        finished_cases, init_file, load_sweep, remove)
+from .sweepfile import (ANALYSIS_UNITS, HEADLINE_ESTIMATES, SUMMARY_COLUMNS, CaseStore,
+                        SweepResult, finished_cases, init_file, load_sweep, remove)
 
 __all__ = ["sweep", "default_case_path", "load_sweep", "SweepResult", "SUMMARY_COLUMNS",
            "case_grid"]
@@ -65,19 +65,35 @@ def case_grid(base: Config, masses, accelerations, frequencies):
 
 
 def run_case(name: str, text: str, analysis_cycles: int | None, precision: float | None,
-             max_cycles: int | None) -> dict:
+             max_cycles: int | None, replicas: int = 1) -> dict:
     """Simulate and analyse one case (runs in a worker process or on a Dask worker).
 
     analysis_cycles: None analyses the cycles after the transient; an integer, the
     last that many.  precision: run on (up to max_cycles) until xi_error/xi is this small.
+    replicas: run that many independent starts of the case, one after the other, and
+    keep their pooled estimates (the precision rule then tests the pooled error).
     """
     t0 = time.perf_counter()
     cfg = Config.from_namelist_text(text)
+    if replicas > 1:
+        from .replicas import run_replicas
+
+        rs = run_replicas(cfg, replicas, precision=precision, max_cycles=max_cycles,
+                          workers=1, analysis_cycles=analysis_cycles)
+        res, a = rs.results[0], rs.analyses[0]
+        whole = _whole_cycles(res)
+        return _replicated_record(_case_record(name, text, cfg, res, a, whole, precision,
+                                               t0), rs)
     res = simulate(cfg, progress=False, precision=precision, max_cycles=max_cycles)
     if not res.complete:  # interrupted (Ctrl-C reaches the workers too): nothing to keep
         raise KeyboardInterrupt(f"case {name} was interrupted")
     whole = _whole_cycles(res)
     a = analyze(res, cycles=None if analysis_cycles is None else min(analysis_cycles, whole))
+    return _case_record(name, text, cfg, res, a, whole, precision, t0)
+
+
+def _case_record(name, text, cfg, res, a, whole, precision, t0) -> dict:
+    """The record of a case (what the sweep file keeps) from its run and analysis."""
     k0 = max(int(np.searchsorted(res.t, a.window[0])) - 1, 0)   # one sample before the window
     sel = np.arange(res.t.size) >= k0
     common = {"steady": bool(a.steady), "drift": a.steady.drift,
@@ -114,6 +130,49 @@ def run_case(name: str, text: str, analysis_cycles: int | None, precision: float
     }
 
 
+def _replicated_record(record: dict, rs) -> dict:
+    """A case's record with its replicas' pooled estimates in place of replica 0's, and
+    each replica's estimate, error and seed (``record['replicas']``)."""
+    drive = "container" if record["drive"] == "container" else "base"
+    analysis = dict(record["analysis"])
+    for k, p in rs.pooled.items():
+        if k in analysis:
+            analysis[k], analysis[f"{k}_error"] = p.value, p.error
+    for k in HEADLINE_ESTIMATES[drive]:
+        analysis[f"{k}_within_error"] = rs.pooled[k].within_error
+        analysis[f"{k}_between_sd"] = rs.pooled[k].between_sd
+    analysis["steady"] = all(bool(a.steady) for a in rs.analyses)
+    groups = dict(record["groups"])
+    prefix, group = ("E_d", "E_d_by_mechanism") if drive == "container" else (
+        "xi", "xi_by_mechanism")
+    values = {k: rs.pooled[f"{prefix}_{k}"].value for k in record["groups"][group][0]}
+    errors = {k: rs.pooled[f"{prefix}_{k}"].error for k in record["groups"][group][0]}
+    groups[group] = (values, groups[group][1])
+    groups[f"{group}_error"] = (errors, groups[f"{group}_error"][1])
+    per = rs.estimates
+    if rs.precision_reached is None:
+        from .replicas import relative_pooled_error
+
+        reached = bool(relative_pooled_error(rs.pooled, drive) <= DEFAULT_PRECISION)
+    else:
+        reached = bool(rs.precision_reached)
+    closure = max(float(np.abs(r.energy_residual()).max() / r.energy["input"][-1])
+                  for r in rs.results)
+    record = record | {
+        "analysis": analysis, "groups": groups, "precision_reached": reached,
+        "energy_closure": closure,
+        "lattice_violations": sum(r.lattice_violations for r in rs.results),
+        "cycles_run": min(_whole_cycles(r) for r in rs.results),
+        "replicas": {
+            "seed": [-1 if s is None else s for s in rs.seeds], "note": rs.note,
+            "values": {k: [p.get(k, (np.nan, np.nan))[0] for p in per] for k in rs.pooled},
+            "errors": {k: [p.get(k, (np.nan, np.nan))[1] for p in per] for k in rs.pooled},
+            "pooled": {k: (p.value, p.error, p.within_error, p.between_sd)
+                       for k, p in rs.pooled.items()}},
+    }
+    return record
+
+
 #: the DriveAnalysis scalars a container-driven case keeps
 _DRIVE_KEYS = ("m_eff", "m_eff_error", "m_eff_ratio", "m_eff_ratio_error", "c_eff", "c_eff_error", "E_d",
                "E_d_error", "E_d_force", "E_d_force_error", "E_d_normalized",
@@ -132,7 +191,8 @@ def sweep(case: str | Path | Config | None = None, *, masses: Sequence[float] = 
           overrides: Iterable[str] | dict = (), analysis_cycles: int | None = None,
           precision: float | None = DEFAULT_PRECISION,
           max_cycles: int | None = DEFAULT_SWEEP_MAX_CYCLES,
-          overwrite: bool = False, progress: bool | None = None) -> SweepResult:
+          overwrite: bool = False, progress: bool | None = None,
+          replicas: int = 1) -> SweepResult:
     """Run the grid masses x accelerations x frequencies on a case and keep it in `out`.
 
     case:        a namelist path or Config (default: the built-in ``paper_sweep.nml``)
@@ -147,6 +207,10 @@ def sweep(case: str | Path | Config | None = None, *, masses: Sequence[float] = 
     precision:   each case runs on past run.cycles until xi_error / xi <= precision [-]
                  and it is steady, at most max_cycles cycles (None: run.cycles exactly)
     overwrite:   start a new file; otherwise finished cases found in `out` are kept
+    replicas:    independent starts of each case (granudamp.replicas), run one after the
+                 other in the case's worker and pooled: every estimate's error covers the
+                 scatter within the runs and between them; the precision rule tests the
+                 pooled error.  Each case file keeps every replica's estimates (/replicas).
     """
     base = _base_config(case, overrides)
     if frequencies is None:
@@ -161,7 +225,9 @@ def sweep(case: str | Path | Config | None = None, *, masses: Sequence[float] = 
             cfg.validate()
         except ConfigError as exc:
             raise ConfigError(f"case {name}: {exc}") from None
-    job = _Job(analysis_cycles, precision, max_cycles)
+    from .replicas import check_replicas
+
+    job = _Job(analysis_cycles, precision, max_cycles, check_replicas(replicas))
     if precision is not None:       # refuse a bad precision or maximum before any case runs
         from .simulate import _extended
 
@@ -250,11 +316,13 @@ class _Job:
     analysis_cycles: int | None
     precision: float | None
     max_cycles: int | None
+    replicas: int = 1
 
     def attrs(self) -> dict:
         return {"analysis_cycles": int(self.analysis_cycles or 0),
                 "precision": float("nan") if self.precision is None else float(self.precision),
-                "max_cycles": int(self.max_cycles or 0) if self.precision is not None else 0}
+                "max_cycles": int(self.max_cycles or 0) if self.precision is not None else 0,
+                "replicas": int(self.replicas)}
 
 
 def _estimate(todo, cases, job, workers, scheduler) -> str:
@@ -265,10 +333,10 @@ def _estimate(todo, cases, job, workers, scheduler) -> str:
     least = most = 0.0
     for name in todo:
         cfg = cases[name]
-        least += kernel.prepare(cfg.to_namelist_text())["wall_time_estimate"]
+        least += job.replicas * kernel.prepare(cfg.to_namelist_text())["wall_time_estimate"]
         if job.precision is not None:
             ext = _extended(cfg, job.precision, job.max_cycles)
-            most += kernel.prepare(ext.to_namelist_text())["wall_time_estimate"]
+            most += job.replicas * kernel.prepare(ext.to_namelist_text())["wall_time_estimate"]
     nproc = 1 if scheduler else min(workers or os.cpu_count() or 1, len(todo))
     where = "on the Dask cluster" if scheduler else f"on {nproc} worker(s)"
     span = _duration(least) if job.precision is None else (
@@ -278,6 +346,8 @@ def _estimate(todo, cases, job, workers, scheduler) -> str:
         "" if job.precision is None else f" to {_duration(most / nproc)}") + " of wall time")
     what = "E_d" if any(c.excitation.drive == "container" for c in cases.values()) else "xi"
     prec = "" if job.precision is None else f" each to {what} within {100 * job.precision:g} %,"
+    if job.replicas > 1:
+        prec = f" {job.replicas} replicas each," + prec
     return (f"granudamp sweep: {len(todo)} cases to compute{prec} estimated {span} of CPU "
             f"time {where}{wall}")
 
@@ -299,7 +369,7 @@ def _execute(todo, texts, job, workers, scheduler):
 
         with Client(scheduler) as client:
             futures = {client.submit(run_case, n, texts[n], job.analysis_cycles, job.precision,
-                                     job.max_cycles, key=f"granudamp-{n}",
+                                     job.max_cycles, job.replicas, key=f"granudamp-{n}",
                                      pure=False): n for n in todo}
             try:
                 for fut in dask_completed(list(futures)):
@@ -311,11 +381,11 @@ def _execute(todo, texts, job, workers, scheduler):
     if nproc == 1:
         for n in todo:
             yield n, _outcome(lambda: run_case(n, texts[n], job.analysis_cycles, job.precision,
-                                               job.max_cycles))
+                                               job.max_cycles, job.replicas))
         return
     pool = ProcessPoolExecutor(max_workers=min(nproc, len(todo)))
     futures = {pool.submit(run_case, n, texts[n], job.analysis_cycles, job.precision,
-                           job.max_cycles): n for n in todo}
+                           job.max_cycles, job.replicas): n for n in todo}
     try:
         for fut in as_completed(futures):
             yield futures[fut], _outcome(fut.result)

@@ -60,7 +60,7 @@ _COMMON_COLUMNS = {
     "frequency_requested": "Hz", "steady": "-", "precision_reached": "-", "cycles_used": "-",
     "cycles_run": "-", "transient_cycles": "-", "correlation_cycles": "-",
     "drift": "-", "drift_error": "-", "fluctuation": "-", "energy_closure": "-",
-    "wall_time": "s",
+    "wall_time": "s", "replicas": "-",
 }
 #: summary columns of a base-driven sweep (the paper's analysis) and their units
 SUMMARY_COLUMNS = {
@@ -68,7 +68,8 @@ SUMMARY_COLUMNS = {
     "m_eq": "kg", "m_eq_error": "kg", "m_rel": "kg", "m_rel_error": "kg", "xi": "-",
     "xi_error": "-", "C_eq": "N s/m", "C_eq_error": "N s/m", "X": "m", "X_error": "m",
     "W_f": "J", "A_m": "m/s^2", "xi_energy": "-", "xi_energy_error": "-",
-    "rotational_share": "-",
+    "rotational_share": "-", "xi_within_error": "-", "xi_between_sd": "-",
+    "m_eq_within_error": "kg", "m_eq_between_sd": "kg",
     **{f"xi_{k}": "-" for k in ("primary_damper", *MECHANISMS)},
     **{f"xi_{k}_error": "-" for k in ("primary_damper", *MECHANISMS)},
 }
@@ -79,6 +80,8 @@ DRIVE_SUMMARY_COLUMNS = {
     "c_eff": "N s/m", "c_eff_error": "N s/m", "E_d": "J", "E_d_error": "J",
     "E_d_force": "J", "E_d_force_error": "J", "E_d_normalized": "-",
     "E_d_normalized_error": "-", "X_c": "m", "A_c": "m/s^2",
+    "E_d_force_within_error": "J", "E_d_force_between_sd": "J",
+    "m_eff_within_error": "kg", "m_eff_between_sd": "kg",
     **{f"E_d_{k}": "J" for k in MECHANISMS},
     **{f"E_d_{k}_error": "J" for k in MECHANISMS},
 }
@@ -92,6 +95,8 @@ _CASE_KEYS = {
                   "E_d_normalized", "E_d_normalized_error", "X_c", "A_c"),
 }
 _BY_MECHANISM = {"base": ("xi_by_mechanism", "xi"), "container": ("E_d_by_mechanism", "E_d")}
+#: the estimates whose within-run error and between-run scatter the summary shows
+HEADLINE_ESTIMATES = {"base": ("xi", "m_eq"), "container": ("E_d_force", "m_eff")}
 
 
 def summary_columns(drive: str) -> dict:
@@ -110,7 +115,12 @@ ANALYSIS_UNITS = {"m_eq": "kg", "m_rel": "kg", "xi": "-", "C_eq": "N s/m", "W_f"
                   "m_eff_ratio_error": "-", "c_eff": "N s/m", "c_eff_error": "N s/m",
                   "E_d": "J", "E_d_error": "J", "E_d_force": "J", "E_d_force_error": "J",
                   "E_d_normalized": "-", "E_d_normalized_error": "-", "X_c": "m",
-                  "A_c": "m/s^2", "input_per_cycle": "J"}
+                  "A_c": "m/s^2", "input_per_cycle": "J",
+                  # replicas: the within-run part of an error and the between-run scatter
+                  "xi_within_error": "-", "xi_between_sd": "-", "m_eq_within_error": "kg",
+                  "m_eq_between_sd": "kg", "E_d_force_within_error": "J",
+                  "E_d_force_between_sd": "J", "m_eff_within_error": "kg",
+                  "m_eff_between_sd": "kg"}
 
 
 
@@ -199,7 +209,7 @@ def finished_cases(path: Path, texts: dict, attrs: dict) -> set:
                                   "choose another --out")
             inline = {n for n in f.get("cases", {}) if not _is_link(f["cases"], n)}
             found = {n: f["cases"][n].attrs["namelist"] for n in inline}
-            settings = {k: f.attrs.get(k, None) for k in attrs}
+            settings = {k: f.attrs.get(k, _SETTING_DEFAULTS.get(k)) for k in attrs}
         for n, p in _case_files(path).items():
             with h5py.File(p, "r") as g:
                 found[n] = g.attrs["namelist"]
@@ -222,6 +232,10 @@ def finished_cases(path: Path, texts: dict, attrs: dict) -> set:
                               "configuration; use another --out, or --overwrite to start again")
         done.add(name)
     return done
+
+
+#: run settings a sweep file written before they existed had implicitly
+_SETTING_DEFAULTS = {"replicas": 1}
 
 
 def _is_link(group: h5py.Group, name: str) -> bool:
@@ -322,6 +336,35 @@ def _write_case(g: h5py.Group, rec: dict) -> None:
         sub = g.create_group(gname)
         for k, v in values.items():
             sub.create_dataset(k, data=float(v)).attrs["units"] = unit
+    g.attrs["replicas"] = len(rec["replicas"]["seed"]) if "replicas" in rec else 1
+    if "replicas" in rec:
+        _write_replicas(g, rec["replicas"])
+
+
+def _write_replicas(g: h5py.Group, reps: dict) -> None:
+    """A case's replicas: /replicas with seed [R] (-1: the case as set), values/<name> and
+    errors/<name> [R] (each replica's estimate and its within-run error), pooled/<name>
+    (attrs error, within_error, between_sd), all in the estimate's units."""
+    r = g.create_group("replicas")
+    r.attrs["note"] = reps["note"]
+    r.create_dataset("seed", data=np.asarray(reps["seed"], dtype=np.int64)).attrs["units"] = "-"
+    for sub in ("values", "errors", "pooled"):
+        r.create_group(sub)
+    for k, (value, error, within, between) in reps["pooled"].items():
+        unit = _estimate_units(k)
+        r["values"].create_dataset(k, data=np.asarray(reps["values"][k], dtype=float))
+        r["errors"].create_dataset(k, data=np.asarray(reps["errors"][k], dtype=float))
+        d = r["pooled"].create_dataset(k, data=float(value))
+        d.attrs.update({"error": float(error), "within_error": float(within),
+                        "between_sd": float(between)})
+        for ds in (r["values"][k], r["errors"][k], d):
+            ds.attrs["units"] = unit
+
+
+def _estimate_units(name: str) -> str:
+    if name in ANALYSIS_UNITS:
+        return ANALYSIS_UNITS[name]
+    return "J" if name.startswith("E_d") else "-"
 
 
 def _summary_row(g: h5py.Group, drive: str) -> dict:
@@ -342,6 +385,10 @@ def _summary_row(g: h5py.Group, drive: str) -> dict:
     for k in ("steady", "cycles_used", "transient_cycles", "correlation_cycles", "drift",
               "drift_error", "fluctuation", *_CASE_KEYS[drive]):
         row[k] = g.attrs[k]
+    row["replicas"] = g.attrs.get("replicas", 1)     # a single run: within = the error
+    for k in HEADLINE_ESTIMATES[drive]:
+        row[f"{k}_within_error"] = g.attrs.get(f"{k}_within_error", g.attrs[f"{k}_error"])
+        row[f"{k}_between_sd"] = g.attrs.get(f"{k}_between_sd", np.nan)
     for k in g[group]:
         row[f"{prefix}_{k}"] = g[group][k][()]
         row[f"{prefix}_{k}_error"] = g[f"{group}_error"][k][()]

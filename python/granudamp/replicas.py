@@ -1,0 +1,323 @@
+"""Replicas: independent starts of one case, run side by side, their estimates pooled.
+
+A granular bed keeps one arrangement for longer than a run, so a run's mean
+belongs to its arrangement and its error (from within the run) misses the
+scatter between arrangements.  Replica 0 is the case as configured (the
+settled grid); replica ``r >= 1`` starts from the same settled bed thrown up
+again: every granule gets a random velocity, of the speed that lifts it
+``KICK_HEIGHT`` radii, upward at a random angle, and a random spin, from
+``numpy.random.default_rng(granules.seed + r)``, and the bed settles again
+(for up to ``RESETTLE_TIME``, or the case's ``run.settle_time`` if longer)
+before the excitation starts.  The top rows land in another arrangement and
+the rows below shift: the arrangement is new, not a perturbed trajectory of
+the same one.  The ramp and the transient cut (MSER) follow as in every run.
+
+Each estimate is pooled over the replicas with
+:func:`granudamp.statistics.pool_replicas` (random effects: the error covers the
+scatter within each run and between them); the ratios of the paper's analysis
+(m_eq, xi, C_eq, W_f, X) are taken from the weighted mean of the replicas'
+cycle means (:func:`granudamp.statistics.pool_estimates`).
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import kernel
+from .config import Config
+from .errors import ConfigError
+from .result import Result, State, load
+from .statistics import Pooled, pool_estimates, pool_replicas
+
+__all__ = ["ReplicaSet", "replica_state", "replica_seed", "run_replicas", "pool_analyses",
+           "replica_path", "check_replicas", "KICK_HEIGHT", "RESETTLE_TIME"]
+
+#: height a replica's throw lifts each granule, in granule radii [-]
+KICK_HEIGHT = 4.0
+#: least time a thrown bed may take to settle again [s]
+RESETTLE_TIME = 0.5
+#: the paper's estimates that are functions of cycle means (pooled from pooled means)
+_RATIO_KEYS = ("m_eq", "xi", "C_eq", "W_f", "X")
+#: the pooled estimate each drive's precision rule tests
+PRECISION_KEY = {"base": "xi", "container": "E_d_force"}
+
+
+def check_replicas(replicas) -> int:
+    """`replicas` as an int >= 1, or one clear error."""
+    if isinstance(replicas, bool) or not isinstance(replicas, (int, np.integer)) or replicas < 1:
+        raise ConfigError(f"replicas = {replicas!r} is not allowed: it must be a whole "
+                          "number >= 1 (independent starts of the case)")
+    return int(replicas)
+
+
+def replica_seed(cfg: Config, replica: int) -> int:
+    """The seed of replica `replica`'s throw: granules.seed + replica."""
+    return int(cfg.granules.seed) + int(replica)
+
+
+def replica_state(cfg: Config, replica: int) -> State | None:
+    """The start of replica `replica`: None for replica 0 (the case as configured, which
+    :func:`~granudamp.simulate` settles), else the settled bed thrown up and settled again."""
+    if replica == 0:
+        return None
+    if cfg.run.topology == "lattice":
+        raise ConfigError("replicas need run.topology = 'general': a replica re-arranges "
+                          "the bed, which the lattice topology's fixed neighbours cannot follow")
+    text = cfg.to_namelist_text()
+    info = kernel.prepare(text)
+    y, pairs, npairs = kernel.initial_state(text, info)
+    if cfg.run.settle_time > 0:
+        kernel.settle(text, y, pairs, npairs)
+    st = State.unpack(y, pairs, npairs, info["number"])
+    n = st.n
+    rng = np.random.default_rng(replica_seed(cfg, replica))
+    r = cfg.granules.radius
+    speed = np.sqrt(2.0 * max(cfg.run.gravity, 1.0) * KICK_HEIGHT * r)     # [m/s]
+    angle = rng.uniform(0.0, np.pi, n)                                     # upward half-plane
+    st.v_h = speed * np.cos(angle)
+    st.v_v = speed * np.sin(angle)
+    st.omega = rng.uniform(-1.0, 1.0, n) * speed / r                       # [rad/s]
+    again = cfg.copy()
+    again.run.settle_time = max(cfg.run.settle_time, RESETTLE_TIME)
+    text = again.to_namelist_text()
+    y, pairs, npairs = st.pack(info)
+    kernel.settle(text, y, pairs, npairs)
+    return State.unpack(y, pairs, npairs, n)
+
+
+def replica_path(out: str | Path, replica: int) -> Path:
+    """Where replica `replica` of a run written to `out` goes: `out` itself for replica 0,
+    ``run.replica<r>.h5`` beside it for the others."""
+    out = Path(out)
+    if replica == 0:
+        return out
+    return out.with_name(f"{out.stem}.replica{replica}{out.suffix or '.h5'}")
+
+
+@dataclass
+class ReplicaSet:
+    """R independent runs of one case and their pooled estimates (SI units).
+
+    ``results[r]`` is replica r (0: the case as configured); ``analyses[r]`` its
+    analysis; ``pooled`` maps each estimate (``xi``, ``m_eq``, ... or, for a
+    container drive, ``m_eff``, ``E_d``, ...) to its :class:`~granudamp.statistics.Pooled`;
+    ``precision_reached`` is None without a precision, else whether the pooled error met it.
+    """
+
+    results: list
+    analyses: list
+    pooled: dict
+    seeds: list
+    precision: float = float("nan")
+    precision_reached: bool | None = None
+    paths: list = field(default_factory=list)
+
+    @property
+    def replicas(self) -> int:
+        return len(self.results)
+
+    @property
+    def estimates(self) -> list:
+        """Per replica: name -> (its estimate, its standard error from within the run)."""
+        return [_estimates(a) for a in self.analyses]
+
+    @property
+    def note(self) -> str:
+        """One line when the pooled errors may be unreliable (too few replicas), else ''."""
+        return next((p.note for p in self.pooled.values() if p.note), "")
+
+    def table(self) -> list[tuple[str, float, float, float, float]]:
+        """(name, pooled value, pooled error, within-run error, between-run sd)."""
+        return [(k, p.value, p.error, p.within_error, p.between_sd)
+                for k, p in self.pooled.items()]
+
+    def __str__(self) -> str:
+        seeds = ", ".join("as set" if s is None else str(s) for s in self.seeds)
+        lines = [f"{self.replicas} replicas (throw seeds: {seeds}), pooled:",
+                 f"{'':>22s} {'value':>12s} {'error':>10s} {'within':>10s} {'between sd':>10s}"]
+        for k, v, e, w, b in self.table():
+            lines.append(f"{k:>22s} {v:12.6g} {e:10.3g} {w:10.3g} {b:10.3g}")
+        if self.note:
+            lines.append(f"note: {self.note}")
+        return "\n".join(lines)
+
+
+def _estimates(a) -> dict:
+    """(value, error) of every estimate of an Analysis or DriveAnalysis that has an error."""
+    names = [k for k in dir(a) if k.endswith("_error") and not k.startswith("_")
+             and k != "relative_error" and k != "relative_xi_error"
+             and k != "apparent_mass_error"]
+    out = {}
+    for ke in sorted(names):
+        k = ke[:-len("_error")]
+        v, e = getattr(a, k, None), getattr(a, ke)
+        if isinstance(v, (int, float, np.floating)) and isinstance(e, (int, float, np.floating)):
+            out[k] = (float(v), float(e))
+    for group in ("xi_by_mechanism", "E_d_by_mechanism"):
+        values, errors = getattr(a, group, {}), getattr(a, f"{group}_error", {})
+        for k, v in values.items():
+            out[f"{group.split('_by_')[0]}_{k}"] = (float(v), float(errors.get(k, np.nan)))
+    return out
+
+
+def pool_analyses(analyses) -> dict:
+    """name -> :class:`~granudamp.statistics.Pooled` over the analyses of R replicas.
+
+    Base drive: m_eq, xi, C_eq, W_f and X from the replicas' per-cycle tables (ratios of
+    pooled cycle means); m_rel = m - m_eq; every other estimate with an error, and the
+    container drive's, pooled from the replicas' values and errors.
+    """
+    from .analysis import Analysis, _estimates as paper_estimates
+
+    per = [_estimates(a) for a in analyses]
+    names = [k for k in per[0] if all(k in p for p in per)]
+    pooled = {}
+    for k in names:
+        pooled[k] = pool_replicas([p[k][0] for p in per], [p[k][1] for p in per])
+    if all(isinstance(a, Analysis) and "cycles" in a.signals for a in analyses):
+        a0 = analyses[0]
+        for k in _RATIO_KEYS:
+            g = (lambda q, k=k: paper_estimates(q[None, :], a0.mass, a0.stiffness, a0.omega,
+                                                a0.total_mass)[k])
+            pooled[k] = pool_estimates(g, [a.signals["cycles"] for a in analyses])
+        m = pooled["m_eq"]
+        pooled["m_rel"] = Pooled(a0.total_mass - m.value, m.error, m.within_error,
+                                 m.between_sd, m.replicas, m.weights, m.note)
+    return pooled
+
+
+def relative_pooled_error(pooled: dict, drive: str) -> float:
+    """The pooled error of the precision rule's estimate over its magnitude [-]."""
+    p = pooled[PRECISION_KEY[drive]]
+    return float(p.error / abs(p.value)) if p.value else float("inf")
+
+
+# ------------------------------------------------------------ running them
+
+def _least_cycles(cfg: Config) -> int:
+    if cfg.run.duration > 0:
+        info = kernel.prepare(cfg.to_namelist_text())
+        return max(1, int(np.ceil(cfg.run.duration * info["frequency"] - 1e-9)))
+    return int(cfg.run.cycles)
+
+
+def _to_cycles(cfg: Config, cycles: int) -> Config:
+    c = cfg.copy()
+    c.run.cycles = int(cycles)
+    c.run.duration = 0.0
+    return c
+
+
+def _start_replica(text: str, replica: int, out: str | None) -> Result:
+    """Replica `replica` of the case `text` from its own start to the case's end."""
+    from .simulate import simulate
+
+    cfg = Config.from_namelist_text(text)
+    state = replica_state(cfg, replica)
+    res = simulate(cfg, state, progress=False, out=out)
+    return load(out) if out is not None else res
+
+
+def _extend_replica(text: str, previous: Result | None, out: str | None) -> Result:
+    """Continue a replica (its result, or the file `out` holds) to the end of `text`.
+
+    In memory only the continuation comes back (the caller joins it); a file is
+    continued beside itself and renamed over it, so an interruption loses nothing."""
+    from .simulate import simulate
+
+    cfg = Config.from_namelist_text(text)
+    if out is None:
+        return simulate(cfg, previous.final_state, progress=False, history=previous)
+    path = Path(out)
+    done = load(path)
+    part = path.with_name(path.name + ".extend.part")
+    simulate(cfg, done.final_state, progress=False, history=done, out=part)
+    part.replace(path)
+    return load(path)
+
+
+def _map(pool, fn, args_list):
+    """fn over args_list, in `pool` if there is one; a replica cut short stops them all
+    (its file, if any, keeps what it computed)."""
+    if pool is None:
+        results = [fn(*a) for a in args_list]
+    else:
+        futures = [pool.submit(fn, *a) for a in args_list]
+        results = [f.result() for f in futures]
+    for r, res in enumerate(results):
+        if res.interrupted or res.error:
+            raise KeyboardInterrupt(f"replica {r} was interrupted")
+    return results
+
+
+def run_replicas(cfg: Config, replicas: int, *, precision: float | None = None,
+                 max_cycles: int | None = None, out: str | Path | None = None,
+                 workers: int | None = None, progress=None,
+                 analysis_cycles: int | None = None) -> ReplicaSet:
+    """Run `replicas` independent starts of `cfg` (in parallel where cores allow) and pool.
+
+    precision: run every replica past the case's end, a tenth of the run at a time (at
+    least 5 cycles), until the pooled error of xi (container drive: E_d_force) over its
+    value is at most `precision` [-], or `max_cycles` (default 600).
+    out: replica 0 is written to `out`, replica r to :func:`replica_path`.
+    workers: processes (default: the cores, at most `replicas`; 1: in this process).
+    analysis_cycles: None analyses each replica after its transient (MSER); an integer,
+    its last that many whole cycles.
+    """
+    from .analysis import analyze as analyze_all
+    from .simulate import DEFAULT_MAX_CYCLES, _extended
+
+    def analyze(res):
+        if analysis_cycles is None:
+            return analyze_all(res)
+        T = 2 * np.pi / res.info["omega"]
+        whole = max(1, int(np.floor((res.t[-1] - res.t[0]) / T * (1 + 1e-12))))
+        return analyze_all(res, cycles=min(int(analysis_cycles), whole))
+
+    R = check_replicas(replicas)
+    if precision is not None:
+        _extended(cfg, precision, max_cycles)        # the same refusals as one run
+    most = (max_cycles or DEFAULT_MAX_CYCLES) if precision is not None else None
+    paths = [None if out is None else str(replica_path(out, r)) for r in range(R)]
+    nproc = min(R, workers or os.cpu_count() or 1)
+    pool = ProcessPoolExecutor(max_workers=nproc) if nproc > 1 else None
+    drive = "container" if cfg.excitation.drive == "container" else "base"
+    try:
+        text = cfg.to_namelist_text()
+        results = _map(pool, _start_replica, [(text, r, paths[r]) for r in range(R)])
+        analyses = [analyze(res) for res in results]
+        pooled = pool_analyses(analyses)
+        reached = None
+        cycles = _least_cycles(cfg)
+        while precision is not None:
+            reached = bool(relative_pooled_error(pooled, drive) <= precision
+                           and all(bool(a.steady) for a in analyses))
+            if reached or cycles >= most:
+                break
+            cycles = min(most, cycles + max(5, int(np.ceil(0.1 * cycles))))
+            text = _to_cycles(cfg, cycles).to_namelist_text()
+            parts = _map(pool, _extend_replica,
+                         [(text, None if paths[r] else results[r], paths[r]) for r in range(R)])
+            results = parts if out is not None else [a.then(b) for a, b in zip(results, parts)]
+            analyses = [analyze(res) for res in results]
+            pooled = pool_analyses(analyses)
+    finally:
+        if pool is not None:
+            pool.shutdown(wait=False, cancel_futures=True)
+    rs = ReplicaSet(results=results, analyses=analyses, pooled=pooled,
+                    seeds=[replica_seed(cfg, r) if r else None for r in range(R)],
+                    precision=float("nan") if precision is None else float(precision),
+                    precision_reached=reached, paths=[p for p in paths if p])
+    if rs.note:
+        warnings.warn(rs.note, RuntimeWarning, stacklevel=2)
+    if out is not None:
+        from .result import write_replicas
+
+        write_replicas(out, rs)
+    return rs
