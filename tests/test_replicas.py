@@ -104,3 +104,106 @@ def test_pool_of_known_numbers():
     assert MIN_REPLICAS_BETWEEN == 3
     with pytest.raises(ValueError, match="one error per value"):
         pool_replicas([1.0, 2.0], [0.1])
+
+
+# ---------------------------------------------------------------- a real bed
+
+import h5py  # noqa: E402
+
+import granudamp as gd  # noqa: E402
+from granudamp.errors import ConfigError  # noqa: E402
+from granudamp.replicas import replica_path, replica_state, run_replicas  # noqa: E402
+from granudamp.result import load_replicas  # noqa: E402
+from granudamp.sweep import default_case_path  # noqa: E402
+
+
+def one_kg_case(cycles=20):
+    """The 1 kg default case (32 granules, a flying bed whose arrangement lasts)."""
+    cfg = gd.Config.from_namelist(default_case_path())
+    cfg.granules.total_mass = 1.0
+    cfg.output.granule_every = 0
+    cfg.run.cycles = cycles
+    return cfg
+
+
+def test_a_replica_starts_from_another_arrangement_repeatably():
+    cfg = one_kg_case()
+    base = gd.initial_state(cfg, settle=True)
+    one, again, two = replica_state(cfg, 1), replica_state(cfg, 1), replica_state(cfg, 2)
+    assert replica_state(cfg, 0) is None                   # replica 0: the case as set
+    np.testing.assert_array_equal(one.z_h, again.z_h)      # the seed fixes the throw
+    r = cfg.granules.radius
+    for st in (one, two):
+        moved = np.hypot(st.z_h - base.z_h, st.z_v - base.z_v) / r
+        assert np.median(moved) > 0.1 and moved.max() > 2.0   # the partial top row moved on
+        assert np.abs(st.v_h).max() < 0.05 and np.abs(st.v_v).max() < 0.05   # settled again
+    assert np.abs(one.z_h - two.z_h).max() > r
+    bad = one_kg_case()
+    bad.run.topology = "lattice"
+    with pytest.raises(ConfigError, match="topology"):
+        replica_state(bad, 1)
+
+
+@pytest.fixture(scope="module")
+def three_replicas(tmp_path_factory):
+    out = tmp_path_factory.mktemp("replicas") / "run.h5"
+    return run_replicas(one_kg_case(), 3, out=out), out
+
+
+@pytest.mark.slow
+def test_replicas_of_a_real_bed_scatter_beyond_their_errors_and_the_pooled_error_covers_it(
+        three_replicas):
+    rs, _ = three_replicas
+    xi = np.array([a.xi for a in rs.analyses])
+    within = np.array([a.xi_error for a in rs.analyses])
+    # the arrangements differ: the runs scatter more than their own errors say (a single
+    # run's error would undercover), by the between-run sd the pooled error takes in
+    chi2 = np.sum(((xi - np.average(xi, weights=within**-2)) / within) ** 2) / (len(xi) - 1)
+    assert chi2 > 2.0
+    p = rs.pooled["xi"]
+    assert p.between_sd > 0 and p.error > 1.5 * p.within_error
+    # with the between-run variance added, the runs agree with the pooled value
+    total = within**2 + p.between_sd**2
+    assert np.sum((xi - p.value) ** 2 / total) / (len(xi) - 1) < 1.5
+    assert min(xi) < p.value < max(xi)
+    # m_rel is m - m_eq with m_eq's error
+    assert rs.pooled["m_rel"].value == pytest.approx(rs.analyses[0].total_mass
+                                                     - rs.pooled["m_eq"].value)
+
+
+@pytest.mark.slow
+def test_each_replica_and_the_pooled_estimate_are_in_the_files(three_replicas):
+    rs, out = three_replicas
+    assert [str(replica_path(out, r)) for r in range(3)] == rs.paths
+    for path in rs.paths:
+        assert gd.load(path).complete
+    d = load_replicas(out)
+    assert d["replicas"] == 3 and list(d["seed"]) == [-1, 2, 3]
+    assert d["file"] == ["run.h5", "run.replica1.h5", "run.replica2.h5"]
+    np.testing.assert_allclose(d["values"]["xi"], [a.xi for a in rs.analyses])
+    np.testing.assert_allclose(d["errors"]["xi"], [a.xi_error for a in rs.analyses])
+    assert d["pooled"]["xi"]["value"] == pytest.approx(rs.pooled["xi"].value)
+    assert d["pooled"]["xi"]["between_sd"] == pytest.approx(rs.pooled["xi"].between_sd)
+    with h5py.File(out, "r") as f:
+        assert f["replicas/pooled/m_eq"].attrs["units"] == "kg"
+    assert load_replicas(rs.paths[1]) is None
+
+
+@pytest.mark.slow
+def test_the_precision_rule_tests_the_pooled_error(tmp_path):
+    cfg = one_kg_case(cycles=10)
+    with pytest.warns(RuntimeWarning, match="degree of freedom"):
+        res = gd.simulate(cfg, replicas=2, precision=1e-4, max_cycles=15)
+    rs = res.replicas
+    assert rs.precision_reached is False and res.precision_reached is False
+    for r in rs.results:        # run on to max_cycles (rounded up to a whole sample)
+        assert 0 <= r.t[-1] - 15 / r.info["frequency"] < r.info["output_every"] * r.info["dt"]
+    with pytest.warns(RuntimeWarning):
+        easy = gd.simulate(cfg, replicas=2, precision=0.99, max_cycles=15)
+    pooled = easy.replicas.pooled["xi"]
+    assert easy.replicas.precision_reached == (pooled.error / pooled.value <= 0.99
+                                               and all(a.steady for a in easy.replicas.analyses))
+    with pytest.raises(ConfigError, match="replicas"):
+        gd.simulate(cfg, replicas=0)
+    with pytest.raises(ValueError, match="no state"):
+        gd.simulate(cfg, gd.initial_state(cfg), replicas=2)

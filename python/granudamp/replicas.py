@@ -208,9 +208,18 @@ def _least_cycles(cfg: Config) -> int:
 
 
 def _to_cycles(cfg: Config, cycles: int) -> Config:
+    """The case run for `cycles` cycles, rounded up to whole output intervals (as
+    ``run.duration``), so that a replica can be continued from its end."""
     c = cfg.copy()
     c.run.cycles = int(cycles)
     c.run.duration = 0.0
+    info = kernel.prepare(c.to_namelist_text())
+    every, dt = int(info["output_every"]), float(info["dt"])
+    steps = -(-int(info["nsteps"]) // every) * every
+    c.run.duration = steps * dt
+    info = kernel.prepare(c.to_namelist_text())
+    if int(info["nsteps"]) != steps or int(info["output_every"]) != every:
+        raise RuntimeError(f"cannot align the run to {steps} steps of output_every = {every}")
     return c
 
 
@@ -289,12 +298,12 @@ def run_replicas(cfg: Config, replicas: int, *, precision: float | None = None,
     pool = ProcessPoolExecutor(max_workers=nproc) if nproc > 1 else None
     drive = "container" if cfg.excitation.drive == "container" else "base"
     try:
-        text = cfg.to_namelist_text()
+        cycles = _least_cycles(cfg)
+        text = (cfg if precision is None else _to_cycles(cfg, cycles)).to_namelist_text()
         results = _map(pool, _start_replica, [(text, r, paths[r]) for r in range(R)])
         analyses = [analyze(res) for res in results]
         pooled = pool_analyses(analyses)
         reached = None
-        cycles = _least_cycles(cfg)
         while precision is not None:
             reached = bool(relative_pooled_error(pooled, drive) <= precision
                            and all(bool(a.steady) for a in analyses))
