@@ -207,3 +207,48 @@ def test_the_precision_rule_tests_the_pooled_error(tmp_path):
         gd.simulate(cfg, replicas=0)
     with pytest.raises(ValueError, match="no state"):
         gd.simulate(cfg, gd.initial_state(cfg), replicas=2)
+
+
+FAST = ["run.cycles=8", "run.settle_time=0.01", "excitation.ramp_cycles=1"]
+
+
+def test_a_sweep_with_replicas_keeps_each_replica_and_pools_them(tmp_path):
+    out = tmp_path / "s.h5"
+    res = gd.sweep(masses=[0.4], out=out, overrides=FAST, analysis_cycles=4, precision=None,
+                   progress=False, replicas=3, workers=1)
+    s = res.summary
+    assert list(s["replicas"]) == [3.0]
+    with h5py.File(out, "r") as f:
+        case = f["cases"][res.names[0]]
+        assert case.attrs["replicas"] == 3
+        xi, err = case["replicas/values/xi"][()], case["replicas/errors/xi"][()]
+        pooled = case["replicas/pooled/xi"]
+        assert list(case["replicas/seed"][()]) == [-1, 2, 3]
+        assert case["replicas/pooled/m_eq"].attrs["units"] == "kg"
+        p = pool_replicas(xi, err)       # the summary is the pooled estimate of the three
+        assert s["xi"][0] == pytest.approx(pooled[()]) and s["xi_error"][0] == pytest.approx(p.error)
+        assert s["xi_within_error"][0] == pytest.approx(p.within_error)
+        assert s["xi_between_sd"][0] == pytest.approx(p.between_sd)
+        assert case["xi_by_mechanism/normal_granule"][()] == pytest.approx(
+            case["replicas/pooled/xi_normal_granule"][()])
+    # a rerun with another number of replicas is not mixed into the file
+    with pytest.raises(ConfigError, match="replicas"):
+        gd.sweep(masses=[0.4], out=out, overrides=FAST, analysis_cycles=4, precision=None,
+                 progress=False, replicas=1)
+    # a single-run sweep has one replica, its within-run error is its error
+    one = gd.sweep(masses=[0.4], out=tmp_path / "one.h5", overrides=FAST, analysis_cycles=4,
+                   precision=None, progress=False, workers=1).summary
+    assert list(one["replicas"]) == [1.0] and np.isnan(one["xi_between_sd"][0])
+    assert one["xi_within_error"][0] == one["xi_error"][0]
+
+
+def test_cli_refuses_a_bad_replica_count(capsys):
+    from granudamp.cli import main
+
+    for bad in ("0", "-2", "two"):
+        with pytest.raises(SystemExit) as exc:
+            main(["run", "--replicas", bad])
+        assert exc.value.code == 2
+        assert "replicas is a whole number >= 1" in capsys.readouterr().err
+    with pytest.raises(ConfigError, match="replicas = 0"):
+        gd.sweep(masses=[0.4], replicas=0, progress=False)

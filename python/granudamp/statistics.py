@@ -194,19 +194,25 @@ def pool_replicas(values: Sequence[float], errors: Sequence[float]) -> Pooled:
     if not ok.all():
         raise ValueError(f"pool_replicas: run(s) {np.flatnonzero(~ok).tolist()} have a "
                          "non-finite estimate")
-    if not np.all(np.isfinite(s) & (s >= 0)):
+    if np.all(theta == theta[0]) and np.all(s == 0):      # exact and equal (e.g. zero)
+        return Pooled(float(theta[0]), 0.0, 0.0, 0.0, R, np.full(R, 1.0 / R))
+    if not np.all(np.isfinite(s) & (s >= 0)) or not np.any(s > 0):
         # no usable within-run error: the runs' scatter is all there is
         mu = float(theta.mean())
         err = float(theta.std(ddof=1) / np.sqrt(R))
         return Pooled(mu, err, float("nan"), float(theta.std(ddof=1)), R, np.full(R, 1.0 / R),
                       "no within-run error: the error is the runs' scatter alone")
-    tiny = 1e-300 + 1e-12 * max(float(np.abs(theta).max()), float(s.max()))
-    w = 1.0 / np.maximum(s, tiny) ** 2
+    s = np.maximum(s, 1e-3 * float(s.max()))      # a run with no scatter does not take all
+    w = 1.0 / s**2
     S1, S2 = float(w.sum()), float((w**2).sum())
     theta_w = float(np.dot(w, theta) / S1)
     Q = float(np.dot(w, (theta - theta_w) ** 2))
-    tau2 = max(0.0, (Q - (R - 1)) / (S1 - S2 / S1))
-    ws = 1.0 / (np.maximum(s, tiny) ** 2 + tau2)
+    denom = S1 - S2 / S1
+    if denom > 1e-9 * S1:
+        tau2 = max(0.0, (Q - (R - 1)) / denom)
+    else:                                  # one weight dominates: unweighted moments
+        tau2 = max(0.0, float(np.var(theta, ddof=1) - np.mean(s**2)))
+    ws = 1.0 / (s**2 + tau2)
     mu = float(np.dot(ws, theta) / ws.sum())
     q = float(np.dot(ws, (theta - mu) ** 2) / (R - 1))
     err = float(np.sqrt(max(1.0, q) / ws.sum()))
