@@ -102,6 +102,10 @@ def test_pool_of_known_numbers():
     assert (one.value, one.error) == (0.04, 0.001) and "one run" in one.note
     assert "degree of freedom" in pool_replicas([1.0, 1.1], [0.1, 0.1]).note
     assert MIN_REPLICAS_BETWEEN == 3
+    # a mechanism that dissipates nothing in every run; one run without scatter
+    assert pool_replicas([0.0, 0.0], [0.0, 0.0]).error == 0.0
+    p = pool_replicas([1.0, 2.0, 3.0], [0.0, 0.5, 0.5])
+    assert np.isfinite(p.error) and p.error >= np.std([1.0, 2.0, 3.0], ddof=1) / 3
     with pytest.raises(ValueError, match="one error per value"):
         pool_replicas([1.0, 2.0], [0.1])
 
@@ -112,7 +116,8 @@ import h5py  # noqa: E402
 
 import granudamp as gd  # noqa: E402
 from granudamp.errors import ConfigError  # noqa: E402
-from granudamp.replicas import replica_path, replica_state, run_replicas  # noqa: E402
+from granudamp.replicas import replica_path, replica_state  # noqa: E402
+from granudamp.simulate import run_replicas  # noqa: E402
 from granudamp.result import load_replicas  # noqa: E402
 from granudamp.sweep import default_case_path  # noqa: E402
 

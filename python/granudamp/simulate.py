@@ -11,6 +11,7 @@ import math
 import os
 import time
 import warnings
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Callable
 
@@ -19,10 +20,10 @@ import numpy as np
 from . import kernel
 from .config import Config
 from .errors import ConfigError
-from .result import Result, State, load
+from .result import Result, State, load, write_replicas
 from .resultfile import FileArray, ResultWriter, append_run
 
-__all__ = ["simulate", "initial_state", "resume", "DEFAULT_MAX_CYCLES"]
+__all__ = ["simulate", "initial_state", "resume", "run_replicas", "DEFAULT_MAX_CYCLES"]
 
 _CHUNK_SECONDS = 0.25  # wall time per kernel call: keeps Ctrl-C and the progress bar responsive
 _SNAPSHOT_BYTES = 16 * 2**20   # granule snapshots a kernel call may hand over at once [B]
@@ -203,7 +204,7 @@ def simulate(cfg: Config, state: State | None = None,
 def _simulate_replicas(cfg, state, progress, precision, max_cycles, history, out,
                        replicas) -> Result:
     """simulate(..., replicas=R): run R replicas and return replica 0, the set attached."""
-    from .replicas import check_replicas, run_replicas
+    from .replicas import check_replicas
 
     check_replicas(replicas)
     if state is not None or history is not None:
@@ -416,3 +417,135 @@ def resume(path, progress=None, save: bool = True) -> Result:
              max_cycles=done.max_cycles, history=done, out=part)
     part.replace(path)
     return load(path)
+
+
+# ------------------------------------------------------------ replicas
+
+def _least_cycles(cfg: Config) -> int:
+    if cfg.run.duration > 0:
+        info = kernel.prepare(cfg.to_namelist_text())
+        return max(1, int(np.ceil(cfg.run.duration * info["frequency"] - 1e-9)))
+    return int(cfg.run.cycles)
+
+
+def _to_cycles(cfg: Config, cycles: int) -> Config:
+    """The case run for `cycles` cycles, rounded up to whole output intervals (as
+    ``run.duration``), so that a replica can be continued from its end."""
+    c = cfg.copy()
+    c.run.cycles = int(cycles)
+    c.run.duration = 0.0
+    info = kernel.prepare(c.to_namelist_text())
+    every, dt = int(info["output_every"]), float(info["dt"])
+    steps = -(-int(info["nsteps"]) // every) * every
+    c.run.duration = steps * dt
+    info = kernel.prepare(c.to_namelist_text())
+    if int(info["nsteps"]) != steps or int(info["output_every"]) != every:
+        raise RuntimeError(f"cannot align the run to {steps} steps of output_every = {every}")
+    return c
+
+
+def _start_replica(text: str, replica: int, out: str | None) -> Result:
+    """Replica `replica` of the case `text` from its own start to the case's end."""
+    from .replicas import replica_state
+
+    cfg = Config.from_namelist_text(text)
+    state = replica_state(cfg, replica)
+    res = simulate(cfg, state, progress=False, out=out)
+    return load(out) if out is not None else res
+
+
+def _extend_replica(text: str, state: State | None, out: str | None) -> Result:
+    """Continue a replica (from `state`, or the file `out`) to the end of `text`.
+
+    In memory only the continuation comes back (the caller joins it); a file is
+    continued beside itself and renamed over it, so an interruption loses nothing."""
+    cfg = Config.from_namelist_text(text)
+    if out is None:
+        return simulate(cfg, state, progress=False)
+    path = Path(out)
+    done = load(path)
+    part = path.with_name(path.name + ".extend.part")
+    simulate(cfg, done.final_state, progress=False, history=done, out=part)
+    part.replace(path)
+    return load(path)
+
+
+def _map(pool, fn, args_list):
+    """fn over args_list, in `pool` if there is one; a replica cut short stops them all
+    (its file, if any, keeps what it computed)."""
+    if pool is None:
+        results = [fn(*a) for a in args_list]
+    else:
+        futures = [pool.submit(fn, *a) for a in args_list]
+        results = [f.result() for f in futures]
+    for r, res in enumerate(results):
+        if res.interrupted or res.error:
+            raise KeyboardInterrupt(f"replica {r} was interrupted")
+    return results
+
+
+def run_replicas(cfg: Config, replicas: int, *, precision: float | None = None,
+                 max_cycles: int | None = None, out: str | Path | None = None,
+                 workers: int | None = None, progress=None,
+                 analysis_cycles: int | None = None) -> "ReplicaSet":
+    """Run `replicas` independent starts of `cfg` (in parallel where cores allow) and pool.
+
+    precision: run every replica past the case's end, a tenth of the run at a time (at
+    least 5 cycles), until the pooled error of xi (container drive: E_d_force) over its
+    value is at most `precision` [-], or `max_cycles` (default 600).
+    out: replica 0 is written to `out`, replica r to :func:`replica_path`.
+    workers: processes (default: the cores, at most `replicas`; 1: in this process).
+    analysis_cycles: None analyses each replica after its transient (MSER); an integer,
+    its last that many whole cycles.
+    """
+    from .analysis import analyze as analyze_all
+    from .replicas import (ReplicaSet, check_replicas, pool_analyses, relative_pooled_error,
+                           replica_path, replica_seed)
+
+    def analyze(res):
+        if analysis_cycles is None:
+            return analyze_all(res)
+        T = 2 * np.pi / res.info["omega"]
+        whole = max(1, int(np.floor((res.t[-1] - res.t[0]) / T * (1 + 1e-12))))
+        return analyze_all(res, cycles=min(int(analysis_cycles), whole))
+
+    R = check_replicas(replicas)
+    if precision is not None:
+        _extended(cfg, precision, max_cycles)        # the same refusals as one run
+    most = (max_cycles or DEFAULT_MAX_CYCLES) if precision is not None else None
+    paths = [None if out is None else str(replica_path(out, r)) for r in range(R)]
+    nproc = min(R, workers or os.cpu_count() or 1)
+    pool = ProcessPoolExecutor(max_workers=nproc) if nproc > 1 else None
+    drive = "container" if cfg.excitation.drive == "container" else "base"
+    try:
+        cycles = _least_cycles(cfg)
+        text = (cfg if precision is None else _to_cycles(cfg, cycles)).to_namelist_text()
+        results = _map(pool, _start_replica, [(text, r, paths[r]) for r in range(R)])
+        analyses = [analyze(res) for res in results]
+        pooled = pool_analyses(analyses)
+        reached = None
+        while precision is not None:
+            reached = bool(relative_pooled_error(pooled, drive) <= precision
+                           and all(bool(a.steady) for a in analyses))
+            if reached or cycles >= most:
+                break
+            cycles = min(most, cycles + max(5, int(np.ceil(0.1 * cycles))))
+            text = _to_cycles(cfg, cycles).to_namelist_text()
+            parts = _map(pool, _extend_replica,
+                         [(text, None if paths[r] else results[r].final_state, paths[r])
+                          for r in range(R)])
+            results = parts if out is not None else [a.then(b) for a, b in zip(results, parts)]
+            analyses = [analyze(res) for res in results]
+            pooled = pool_analyses(analyses)
+    finally:
+        if pool is not None:
+            pool.shutdown(wait=False, cancel_futures=True)
+    rs = ReplicaSet(results=results, analyses=analyses, pooled=pooled,
+                    seeds=[replica_seed(cfg, r) if r else None for r in range(R)],
+                    precision=float("nan") if precision is None else float(precision),
+                    precision_reached=reached, paths=[p for p in paths if p])
+    if rs.note:
+        warnings.warn(rs.note, RuntimeWarning, stacklevel=2)
+    if out is not None:
+        write_replicas(out, rs)
+    return rs

@@ -76,7 +76,7 @@ def run_case(name: str, text: str, analysis_cycles: int | None, precision: float
     t0 = time.perf_counter()
     cfg = Config.from_namelist_text(text)
     if replicas > 1:
-        from .replicas import run_replicas
+        from .simulate import run_replicas
 
         rs = run_replicas(cfg, replicas, precision=precision, max_cycles=max_cycles,
                           workers=1, analysis_cycles=analysis_cycles)
