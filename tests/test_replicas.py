@@ -135,7 +135,6 @@ def test_a_replica_starts_from_another_arrangement_repeatably():
     cfg = one_kg_case()
     base = gd.initial_state(cfg, settle=True)
     one, again, two = replica_state(cfg, 1), replica_state(cfg, 1), replica_state(cfg, 2)
-    assert replica_state(cfg, 0) is None                   # replica 0: the case as set
     np.testing.assert_array_equal(one.z_h, again.z_h)      # the seed fixes the throw
     r = cfg.granules.radius
     for st in (one, two):
@@ -183,7 +182,7 @@ def test_each_replica_and_the_pooled_estimate_are_in_the_files(three_replicas):
     for path in rs.paths:
         assert gd.load(path).complete
     d = load_replicas(out)
-    assert d["replicas"] == 3 and list(d["seed"]) == [-1, 2, 3]
+    assert d["replicas"] == 3 and list(d["seed"]) == [1, 2, 3]      # granules.seed + r
     assert d["file"] == ["run.h5", "run.replica1.h5", "run.replica2.h5"]
     np.testing.assert_allclose(d["values"]["xi"], [a.xi for a in rs.analyses])
     np.testing.assert_allclose(d["errors"]["xi"], [a.xi_error for a in rs.analyses])
@@ -228,7 +227,7 @@ def test_a_sweep_with_replicas_keeps_each_replica_and_pools_them(tmp_path):
         assert case.attrs["replicas"] == 3
         xi, err = case["replicas/values/xi"][()], case["replicas/errors/xi"][()]
         pooled = case["replicas/pooled/xi"]
-        assert list(case["replicas/seed"][()]) == [-1, 2, 3]
+        assert list(case["replicas/seed"][()]) == [1, 2, 3]
         assert case["replicas/pooled/m_eq"].attrs["units"] == "kg"
         p = pool_replicas(xi, err)       # the summary is the pooled estimate of the three
         assert s["xi"][0] == pytest.approx(pooled[()]) and s["xi_error"][0] == pytest.approx(p.error)

@@ -2,9 +2,8 @@
 
 A granular bed keeps one arrangement for longer than a run, so a run's mean
 belongs to its arrangement and its error (from within the run) misses the
-scatter between arrangements.  Replica 0 is the case as configured (the
-settled grid); replica ``r >= 1`` starts from the same settled bed thrown up
-again: every granule gets a random velocity, of the speed that lifts it
+scatter between arrangements.  Replica ``r`` (0, 1, ..., R - 1) starts from
+the case's settled bed thrown up again: every granule gets a random velocity, of the speed that lifts it
 ``KICK_HEIGHT`` radii, upward at a random angle, and a random spin, from
 ``numpy.random.default_rng(granules.seed + r)``, and the bed settles again
 (for up to ``RESETTLE_TIME``, or the case's ``run.settle_time`` if longer)
@@ -60,10 +59,8 @@ def replica_seed(cfg: Config, replica: int) -> int:
 
 
 def replica_state(cfg: Config, replica: int) -> State | None:
-    """The start of replica `replica`: None for replica 0 (the case as configured, which
-    :func:`~granudamp.simulate` settles), else the settled bed thrown up and settled again."""
-    if replica == 0:
-        return None
+    """The start of replica `replica` (0, 1, ...): the case's settled bed, thrown up with
+    the seed ``granules.seed + replica`` and settled again (see the module's docstring)."""
     if cfg.run.topology == "lattice":
         raise ConfigError("replicas need run.topology = 'general': a replica re-arranges "
                           "the bed, which the lattice topology's fixed neighbours cannot follow")
@@ -102,7 +99,7 @@ def replica_path(out: str | Path, replica: int) -> Path:
 class ReplicaSet:
     """R independent runs of one case and their pooled estimates (SI units).
 
-    ``results[r]`` is replica r (0: the case as configured); ``analyses[r]`` its
+    ``results[r]`` is replica r (thrown with seed ``seeds[r]``); ``analyses[r]`` its
     analysis; ``pooled`` maps each estimate (``xi``, ``m_eq``, ... or, for a
     container drive, ``m_eff``, ``E_d``, ...) to its :class:`~granudamp.statistics.Pooled`;
     ``precision_reached`` is None without a precision, else whether the pooled error met it.
@@ -136,7 +133,7 @@ class ReplicaSet:
                 for k, p in self.pooled.items()]
 
     def __str__(self) -> str:
-        seeds = ", ".join("as set" if s is None else str(s) for s in self.seeds)
+        seeds = ", ".join(map(str, self.seeds))
         lines = [f"{self.replicas} replicas (throw seeds: {seeds}), pooled:",
                  f"{'':>22s} {'value':>12s} {'error':>10s} {'within':>10s} {'between sd':>10s}"]
         for k, v, e, w, b in self.table():

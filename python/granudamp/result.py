@@ -342,7 +342,7 @@ def write_replicas(path: str | Path, replicas) -> None:
 
         /replicas          attrs: replicas R, method, precision (nan: none),
                            precision_reached (-1: no precision), note
-            seed [R]       seed of each replica's throw (-1: replica 0, the case as set)
+            seed [R]       seed of each replica's throw (granules.seed + r)
             file [R]       each replica's result file, relative to this file's folder
             values/<name>  [R] each replica's estimate (units attribute)
             errors/<name>  [R] its standard error from within that run
@@ -364,8 +364,7 @@ def write_replicas(path: str | Path, replicas) -> None:
         g.attrs["precision_reached"] = -1.0 if rs.precision_reached is None else float(
             rs.precision_reached)
         g.attrs["note"] = rs.note
-        g.create_dataset("seed", data=np.array([-1 if s is None else s for s in rs.seeds],
-                                               dtype=np.int64)).attrs["units"] = "-"
+        g.create_dataset("seed", data=np.array(rs.seeds, dtype=np.int64)).attrs["units"] = "-"
         files = [path.name] + [Path(p).name for p in rs.paths[1:]]
         g.create_dataset("file", data=np.array(files, dtype=h5py.string_dtype()))
         per = rs.estimates

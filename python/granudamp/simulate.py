@@ -541,7 +541,7 @@ def run_replicas(cfg: Config, replicas: int, *, precision: float | None = None,
         if pool is not None:
             pool.shutdown(wait=False, cancel_futures=True)
     rs = ReplicaSet(results=results, analyses=analyses, pooled=pooled,
-                    seeds=[replica_seed(cfg, r) if r else None for r in range(R)],
+                    seeds=[replica_seed(cfg, r) for r in range(R)],
                     precision=float("nan") if precision is None else float(precision),
                     precision_reached=reached, paths=[p for p in paths if p])
     if rs.note:

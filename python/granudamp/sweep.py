@@ -164,7 +164,7 @@ def _replicated_record(record: dict, rs) -> dict:
         "lattice_violations": sum(r.lattice_violations for r in rs.results),
         "cycles_run": min(_whole_cycles(r) for r in rs.results),
         "replicas": {
-            "seed": [-1 if s is None else s for s in rs.seeds], "note": rs.note,
+            "seed": list(rs.seeds), "note": rs.note,
             "values": {k: [p.get(k, (np.nan, np.nan))[0] for p in per] for k in rs.pooled},
             "errors": {k: [p.get(k, (np.nan, np.nan))[1] for p in per] for k in rs.pooled},
             "pooled": {k: (p.value, p.error, p.within_error, p.between_sd)

@@ -342,7 +342,7 @@ def _write_case(g: h5py.Group, rec: dict) -> None:
 
 
 def _write_replicas(g: h5py.Group, reps: dict) -> None:
-    """A case's replicas: /replicas with seed [R] (-1: the case as set), values/<name> and
+    """A case's replicas: /replicas with seed [R] (of each replica's throw), values/<name> and
     errors/<name> [R] (each replica's estimate and its within-run error), pooled/<name>
     (attrs error, within_error, between_sd), all in the estimate's units."""
     r = g.create_group("replicas")
