@@ -225,6 +225,13 @@ def _run(args) -> int:
         f"; then on to {'E_d' if cfg.excitation.drive == 'container' else 'xi'} within "
         f"{100 * args.precision:g} % (at most "
         f"{args.max_cycles or DEFAULT_MAX_CYCLES} cycles)"), file=sys.stderr, flush=True)
+    if args.replicas > 1:
+        import os
+
+        print(f"granudamp run: {args.replicas} replicas (the settled bed thrown up with seeds "
+              f"{cfg.granules.seed}..{cfg.granules.seed + args.replicas - 1} and settled "
+              f"again) on {min(args.replicas, os.cpu_count() or 1)} processes",
+              file=sys.stderr, flush=True)
     res = simulate(cfg, progress=True, precision=args.precision, max_cycles=args.max_cycles,
                    out=out, replicas=args.replicas)
     reached = "" if res.precision_reached is None else (

@@ -40,6 +40,11 @@ DEFAULT_MASSES = (1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0)
 DEFAULT_PRECISION = 0.03
 #: longest a case of the default sweep may run for its precision [cycles]
 DEFAULT_SWEEP_MAX_CYCLES = 400
+#: independent starts of each case in the default sweep: one.  The default sweep already
+#: takes about 3 times its 2-minute goal on 2 cores, and 2 replicas of the 4 kg case to
+#: 3 % in the pooled xi took 165 s of CPU against about 83 s for the single run, so
+#: replicas would more than double the overshoot; ask for them with replicas=3.
+DEFAULT_SWEEP_REPLICAS = 1
 SERIES_KEPT = ("t", "x_b", "x_m", "xdd_m", "F_gx", "F_gy")
 def default_case_path() -> Path:
     """The built-in default case ``cases/paper_sweep.nml`` (installed with the package)."""
@@ -192,7 +197,7 @@ def sweep(case: str | Path | Config | None = None, *, masses: Sequence[float] = 
           precision: float | None = DEFAULT_PRECISION,
           max_cycles: int | None = DEFAULT_SWEEP_MAX_CYCLES,
           overwrite: bool = False, progress: bool | None = None,
-          replicas: int = 1) -> SweepResult:
+          replicas: int = DEFAULT_SWEEP_REPLICAS) -> SweepResult:
     """Run the grid masses x accelerations x frequencies on a case and keep it in `out`.
 
     case:        a namelist path or Config (default: the built-in ``paper_sweep.nml``)
