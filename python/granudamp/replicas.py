@@ -3,9 +3,10 @@
 A granular bed keeps one arrangement for longer than a run, so a run's mean
 belongs to its arrangement and its error (from within the run) misses the
 scatter between arrangements.  Replica ``r`` (0, 1, ..., R - 1) starts from
-the case's settled bed thrown up again: every granule gets a random velocity, of the speed that lifts it
-``KICK_HEIGHT`` radii, upward at a random angle, and a random spin, from
-``numpy.random.default_rng(granules.seed + r)``, and the bed settles again
+the case's settled bed thrown up again: every granule gets a random velocity,
+of the speed that lifts it ``KICK_HEIGHT`` radii, upward at a random angle,
+and a random spin, from ``numpy.random.default_rng(granules.seed + r)``
+(R starts that are exchangeable draws), and the bed settles again
 (for up to ``RESETTLE_TIME``, or the case's ``run.settle_time`` if longer)
 before the excitation starts.  The top rows land in another arrangement and
 the rows below shift: the arrangement is new, not a perturbed trajectory of
