@@ -352,7 +352,8 @@ def _estimate(todo, cases, job, workers, scheduler) -> str:
     what = "E_d" if any(c.excitation.drive == "container" for c in cases.values()) else "xi"
     prec = "" if job.precision is None else f" each to {what} within {100 * job.precision:g} %,"
     if job.replicas > 1:
-        prec = f" {job.replicas} replicas each," + prec
+        prec = f", {job.replicas} replicas each" + (prec.replace(" each to", " pooled to")
+                                                    if prec else ",")
     return (f"granudamp sweep: {len(todo)} cases to compute{prec} estimated {span} of CPU "
             f"time {where}{wall}")
 
