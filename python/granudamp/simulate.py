@@ -465,8 +465,12 @@ def _extend_replica(text: str, state: State | None, out: str | None) -> Result:
     path = Path(out)
     done = load(path)
     part = path.with_name(path.name + ".extend.part")
-    simulate(cfg, done.final_state, progress=False, history=done, out=part)
-    part.replace(path)
+    try:
+        simulate(cfg, done.final_state, progress=False, history=done, out=part)
+    except Exception:
+        part.unlink(missing_ok=True)       # `path` still holds the replica so far
+        raise
+    part.replace(path)                     # also when interrupted: then resumable
     return load(path)
 
 
