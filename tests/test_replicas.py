@@ -256,3 +256,24 @@ def test_cli_refuses_a_bad_replica_count(capsys):
         assert "replicas is a whole number >= 1" in capsys.readouterr().err
     with pytest.raises(ConfigError, match="replicas = 0"):
         gd.sweep(masses=[0.4], replicas=0, progress=False)
+
+
+@pytest.mark.slow
+def test_replica_files_are_continued_in_place_to_the_pooled_precision(tmp_path):
+    cfg = gd.Config.from_namelist(default_case_path())
+    for s in FAST:
+        cfg.set(*s.split("="))
+    cfg.granules.total_mass = 0.4
+    cfg.output.granule_every = 0
+    out = tmp_path / "run.h5"
+    res = gd.simulate(cfg, replicas=3, precision=1e-5, max_cycles=14, out=out)
+    assert res.precision_reached is False
+    for r, path in enumerate(res.replicas.paths):
+        done = gd.load(path)
+        assert done.complete and path == str(replica_path(out, r))
+        assert 0 <= done.t[-1] - 14 / done.info["frequency"] < (
+            done.info["output_every"] * done.info["dt"])
+    assert not list(tmp_path.glob("*.part"))
+    d = load_replicas(out)
+    assert d["precision"] == 1e-5 and d["precision_reached"] is False
+    np.testing.assert_allclose(d["values"]["xi"], [a.xi for a in res.replicas.analyses])
