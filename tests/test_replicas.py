@@ -230,7 +230,8 @@ def test_a_sweep_with_replicas_keeps_each_replica_and_pools_them(tmp_path):
         assert list(case["replicas/seed"][()]) == [1, 2, 3]
         assert case["replicas/pooled/m_eq"].attrs["units"] == "kg"
         p = pool_replicas(xi, err)       # the summary is the pooled estimate of the three
-        assert s["xi"][0] == pytest.approx(pooled[()]) and s["xi_error"][0] == pytest.approx(p.error)
+        assert s["xi"][0] == pytest.approx(pooled[()])
+        assert s["xi_error"][0] == pytest.approx(p.error)
         assert s["xi_within_error"][0] == pytest.approx(p.within_error)
         assert s["xi_between_sd"][0] == pytest.approx(p.between_sd)
         assert case["xi_by_mechanism/normal_granule"][()] == pytest.approx(
