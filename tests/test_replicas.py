@@ -1,0 +1,280 @@
+"""Error bars across runs: replicas of a case and their pooled estimate.
+
+A bed keeps one arrangement for longer than a run, so each run's mean carries an
+offset of its own that no error computed within the run can see.  The synthetic
+runs here have that character: a per-run random offset plus noise correlated
+over several cycles.  Over many independent sets of runs, the pooled errors must
+match the scatter of the pooled estimates, and the errors within the runs alone
+must not (they undercover by the factor that offset adds).
+"""
+
+import numpy as np
+import pytest
+
+from granudamp.statistics import (MIN_REPLICAS_BETWEEN, estimate_with_error, pool_estimates,
+                                  pool_replicas)
+
+
+def correlated_runs(rng, runs, cycles, offset_sd, noise_sd=0.1, rho=0.8, mean=1.0):
+    """`runs` records of `cycles` cycle values: mean + a per-run offset + AR(1) noise."""
+    z = np.empty((runs, cycles))
+    z[:, 0] = rng.standard_normal(runs)
+    kicks = rng.standard_normal((runs, cycles)) * np.sqrt(1 - rho**2)
+    for k in range(1, cycles):
+        z[:, k] = rho * z[:, k - 1] + kicks[:, k]
+    return mean + offset_sd * rng.standard_normal((runs, 1)) + noise_sd * z
+
+
+def _experiments(rng, sets, runs, offset_sd, cycles=200):
+    """Pooled estimates of `sets` independent sets of `runs` runs each."""
+    out = {"value": [], "error": [], "within": [], "single": [], "single_error": []}
+    for _ in range(sets):
+        y = correlated_runs(rng, runs, cycles, offset_sd)
+        est = [estimate_with_error(lambda q: q[0], row[:, None]) for row in y]
+        p = pool_replicas([e[0] for e in est], [e[1] for e in est])
+        out["value"].append(p.value)
+        out["error"].append(p.error)
+        out["within"].append(p.within_error)
+        out["single"].append(est[0][0])
+        out["single_error"].append(est[0][1])
+    return {k: np.asarray(v) for k, v in out.items()}
+
+
+def _rms(a):
+    return float(np.sqrt(np.mean(np.square(a))))
+
+
+@pytest.mark.parametrize("runs", [2, 4])
+def test_pooled_errors_match_the_scatter_between_independent_sets_of_runs(runs):
+    # the per-run offset (0.03) is twice the within-run error of the mean (about 0.015)
+    e = _experiments(np.random.default_rng(19 + runs), 300, runs, offset_sd=0.03)
+    scatter = float(e["value"].std(ddof=1))
+    assert abs(e["value"].mean() - 1.0) < 3 * scatter / np.sqrt(len(e["value"]))
+    assert 0.85 < _rms(e["error"]) / scatter < 1.2
+    # the errors within the runs alone undercover: this is what a single run reports
+    assert _rms(e["within"]) / scatter < 0.6
+    assert _rms(e["single_error"]) / float(e["single"].std(ddof=1)) < 0.65
+
+
+def test_pooling_adds_nothing_when_the_runs_agree_within_their_errors():
+    # long records: the within-run errors are then right on their own
+    e = _experiments(np.random.default_rng(7), 300, 4, offset_sd=0.0, cycles=800)
+    scatter = float(e["value"].std(ddof=1))
+    assert 0.85 < _rms(e["within"]) / scatter < 1.2       # the within-run errors are right
+    assert 0.9 < _rms(e["error"]) / scatter < 1.35        # and pooling stays near them
+    assert np.all(e["error"] >= e["within"] * (1 - 1e-12))
+
+
+def test_ratios_are_pooled_from_the_cycle_means_and_their_errors_hold():
+    """g = numerator mean / denominator mean (as m_eq and xi are), each run offset."""
+    rng = np.random.default_rng(5)
+    g = lambda q: q[0] / q[1]  # noqa: E731
+    values, errors, within = [], [], []
+    for _ in range(250):
+        num = correlated_runs(rng, 4, 150, 0.03, mean=1.0)
+        den = correlated_runs(rng, 4, 150, 0.02, mean=2.0, noise_sd=0.3)
+        tables = [np.column_stack([a, b]) for a, b in zip(num, den)]
+        p = pool_estimates(g, tables)
+        means = np.array([t.mean(axis=0) for t in tables])
+        assert p.value == pytest.approx(g(p.weights @ means), rel=1e-12)
+        values.append(p.value)
+        errors.append(p.error)
+        within.append(p.within_error)
+    scatter = float(np.std(values, ddof=1))
+    assert abs(np.mean(values) - 0.5) < 3 * scatter / np.sqrt(len(values))
+    assert 0.85 < _rms(errors) / scatter < 1.2
+    assert _rms(within) / scatter < 0.75
+
+
+def test_pool_of_known_numbers():
+    # equal errors: the plain mean; tau^2 from DerSimonian-Laird by hand
+    theta, s = np.array([1.0, 2.0, 3.0]), np.array([0.5, 0.5, 0.5])
+    p = pool_replicas(theta, s)
+    Q = np.sum((theta - 2.0) ** 2) / 0.25                      # 8
+    tau2 = (Q - 2) / (12.0 - 48.0 / 12.0)                       # (8 - 2) / 8 = 0.75
+    assert p.value == pytest.approx(2.0)
+    assert p.between_sd == pytest.approx(np.sqrt(tau2))
+    assert p.within_error == pytest.approx(0.5 / np.sqrt(3))
+    assert p.error == pytest.approx(np.sqrt(np.var(theta, ddof=1) / 3))   # q = 1 here
+    assert p.note == "" and p.ratio > 1
+    # one run is its own estimate and says its error misses the between-run scatter
+    one = pool_replicas([0.04], [0.001])
+    assert (one.value, one.error) == (0.04, 0.001) and "one run" in one.note
+    assert "degree of freedom" in pool_replicas([1.0, 1.1], [0.1, 0.1]).note
+    assert MIN_REPLICAS_BETWEEN == 3
+    # a mechanism that dissipates nothing in every run; one run without scatter
+    assert pool_replicas([0.0, 0.0], [0.0, 0.0]).error == 0.0
+    p = pool_replicas([1.0, 2.0, 3.0], [0.0, 0.5, 0.5])
+    assert np.isfinite(p.error) and p.error >= np.std([1.0, 2.0, 3.0], ddof=1) / 3
+    with pytest.raises(ValueError, match="one error per value"):
+        pool_replicas([1.0, 2.0], [0.1])
+
+
+# ---------------------------------------------------------------- a real bed
+
+import h5py  # noqa: E402
+
+import granudamp as gd  # noqa: E402
+from granudamp.errors import ConfigError  # noqa: E402
+from granudamp.replicas import replica_path, replica_state  # noqa: E402
+from granudamp.simulate import run_replicas  # noqa: E402
+from granudamp.result import load_replicas  # noqa: E402
+from granudamp.sweep import default_case_path  # noqa: E402
+
+
+def one_kg_case(cycles=20):
+    """The 1 kg default case (32 granules, a flying bed whose arrangement lasts)."""
+    cfg = gd.Config.from_namelist(default_case_path())
+    cfg.granules.total_mass = 1.0
+    cfg.output.granule_every = 0
+    cfg.run.cycles = cycles
+    return cfg
+
+
+def test_a_replica_starts_from_another_arrangement_repeatably():
+    cfg = one_kg_case()
+    base = gd.initial_state(cfg, settle=True)
+    one, again, two = replica_state(cfg, 1), replica_state(cfg, 1), replica_state(cfg, 2)
+    np.testing.assert_array_equal(one.z_h, again.z_h)      # the seed fixes the throw
+    r = cfg.granules.radius
+    for st in (one, two):
+        moved = np.hypot(st.z_h - base.z_h, st.z_v - base.z_v) / r
+        assert np.median(moved) > 0.1 and moved.max() > 2.0   # the partial top row moved on
+        assert np.abs(st.v_h).max() < 0.05 and np.abs(st.v_v).max() < 0.05   # settled again
+    assert np.abs(one.z_h - two.z_h).max() > r
+    bad = one_kg_case()
+    bad.run.topology = "lattice"
+    with pytest.raises(ConfigError, match="topology"):
+        replica_state(bad, 1)
+
+
+@pytest.fixture(scope="module")
+def three_replicas(tmp_path_factory):
+    out = tmp_path_factory.mktemp("replicas") / "run.h5"
+    return run_replicas(one_kg_case(), 3, out=out), out
+
+
+@pytest.mark.slow
+def test_replicas_of_a_real_bed_scatter_beyond_their_errors_and_the_pooled_error_covers_it(
+        three_replicas):
+    rs, _ = three_replicas
+    xi = np.array([a.xi for a in rs.analyses])
+    within = np.array([a.xi_error for a in rs.analyses])
+    # the arrangements differ: the runs scatter more than their own errors say (a single
+    # run's error would undercover), by the between-run sd the pooled error takes in
+    chi2 = np.sum(((xi - np.average(xi, weights=within**-2)) / within) ** 2) / (len(xi) - 1)
+    assert chi2 > 2.0
+    p = rs.pooled["xi"]
+    assert p.between_sd > 0 and p.error > 1.5 * p.within_error
+    # with the between-run variance added, the runs agree with the pooled value
+    total = within**2 + p.between_sd**2
+    assert np.sum((xi - p.value) ** 2 / total) / (len(xi) - 1) < 1.5
+    assert min(xi) < p.value < max(xi)
+    # m_rel is m - m_eq with m_eq's error
+    assert rs.pooled["m_rel"].value == pytest.approx(rs.analyses[0].total_mass
+                                                     - rs.pooled["m_eq"].value)
+
+
+@pytest.mark.slow
+def test_each_replica_and_the_pooled_estimate_are_in_the_files(three_replicas):
+    rs, out = three_replicas
+    assert [str(replica_path(out, r)) for r in range(3)] == rs.paths
+    for path in rs.paths:
+        assert gd.load(path).complete
+    d = load_replicas(out)
+    assert d["replicas"] == 3 and list(d["seed"]) == [1, 2, 3]      # granules.seed + r
+    assert d["file"] == ["run.h5", "run.replica1.h5", "run.replica2.h5"]
+    np.testing.assert_allclose(d["values"]["xi"], [a.xi for a in rs.analyses])
+    np.testing.assert_allclose(d["errors"]["xi"], [a.xi_error for a in rs.analyses])
+    assert d["pooled"]["xi"]["value"] == pytest.approx(rs.pooled["xi"].value)
+    assert d["pooled"]["xi"]["between_sd"] == pytest.approx(rs.pooled["xi"].between_sd)
+    with h5py.File(out, "r") as f:
+        assert f["replicas/pooled/m_eq"].attrs["units"] == "kg"
+    assert load_replicas(rs.paths[1]) is None
+
+
+@pytest.mark.slow
+def test_the_precision_rule_tests_the_pooled_error(tmp_path):
+    cfg = one_kg_case(cycles=10)
+    with pytest.warns(RuntimeWarning, match="degree of freedom"):
+        res = gd.simulate(cfg, replicas=2, precision=1e-4, max_cycles=15)
+    rs = res.replicas
+    assert rs.precision_reached is False and res.precision_reached is False
+    for r in rs.results:        # run on to max_cycles (rounded up to a whole sample)
+        assert 0 <= r.t[-1] - 15 / r.info["frequency"] < r.info["output_every"] * r.info["dt"]
+    with pytest.warns(RuntimeWarning):
+        easy = gd.simulate(cfg, replicas=2, precision=0.99, max_cycles=15)
+    pooled = easy.replicas.pooled["xi"]
+    assert easy.replicas.precision_reached == (pooled.error / pooled.value <= 0.99
+                                               and all(a.steady for a in easy.replicas.analyses))
+    with pytest.raises(ConfigError, match="replicas"):
+        gd.simulate(cfg, replicas=0)
+    with pytest.raises(ValueError, match="no state"):
+        gd.simulate(cfg, gd.initial_state(cfg), replicas=2)
+
+
+FAST = ["run.cycles=8", "run.settle_time=0.01", "excitation.ramp_cycles=1"]
+
+
+def test_a_sweep_with_replicas_keeps_each_replica_and_pools_them(tmp_path):
+    out = tmp_path / "s.h5"
+    res = gd.sweep(masses=[0.4], out=out, overrides=FAST, analysis_cycles=4, precision=None,
+                   progress=False, replicas=3, workers=1)
+    s = res.summary
+    assert list(s["replicas"]) == [3.0]
+    with h5py.File(out, "r") as f:
+        case = f["cases"][res.names[0]]
+        assert case.attrs["replicas"] == 3
+        xi, err = case["replicas/values/xi"][()], case["replicas/errors/xi"][()]
+        pooled = case["replicas/pooled/xi"]
+        assert list(case["replicas/seed"][()]) == [1, 2, 3]
+        assert case["replicas/pooled/m_eq"].attrs["units"] == "kg"
+        p = pool_replicas(xi, err)       # the summary is the pooled estimate of the three
+        assert s["xi"][0] == pytest.approx(pooled[()])
+        assert s["xi_error"][0] == pytest.approx(p.error)
+        assert s["xi_within_error"][0] == pytest.approx(p.within_error)
+        assert s["xi_between_sd"][0] == pytest.approx(p.between_sd)
+        assert case["xi_by_mechanism/normal_granule"][()] == pytest.approx(
+            case["replicas/pooled/xi_normal_granule"][()])
+    # a rerun with another number of replicas is not mixed into the file
+    with pytest.raises(ConfigError, match="replicas"):
+        gd.sweep(masses=[0.4], out=out, overrides=FAST, analysis_cycles=4, precision=None,
+                 progress=False, replicas=1)
+    # a single-run sweep has one replica, its within-run error is its error
+    one = gd.sweep(masses=[0.4], out=tmp_path / "one.h5", overrides=FAST, analysis_cycles=4,
+                   precision=None, progress=False, workers=1).summary
+    assert list(one["replicas"]) == [1.0] and np.isnan(one["xi_between_sd"][0])
+    assert one["xi_within_error"][0] == one["xi_error"][0]
+
+
+def test_cli_refuses_a_bad_replica_count(capsys):
+    from granudamp.cli import main
+
+    for bad in ("0", "-2", "two"):
+        with pytest.raises(SystemExit) as exc:
+            main(["run", "--replicas", bad])
+        assert exc.value.code == 2
+        assert "replicas is a whole number >= 1" in capsys.readouterr().err
+    with pytest.raises(ConfigError, match="replicas = 0"):
+        gd.sweep(masses=[0.4], replicas=0, progress=False)
+
+
+@pytest.mark.slow
+def test_replica_files_are_continued_in_place_to_the_pooled_precision(tmp_path):
+    cfg = gd.Config.from_namelist(default_case_path())
+    for s in FAST:
+        cfg.set(*s.split("="))
+    cfg.granules.total_mass = 0.4
+    cfg.output.granule_every = 0
+    out = tmp_path / "run.h5"
+    res = gd.simulate(cfg, replicas=3, precision=1e-5, max_cycles=14, out=out)
+    assert res.precision_reached is False
+    for r, path in enumerate(res.replicas.paths):
+        done = gd.load(path)
+        assert done.complete and path == str(replica_path(out, r))
+        assert 0 <= done.t[-1] - 14 / done.info["frequency"] < (
+            done.info["output_every"] * done.info["dt"])
+    assert not list(tmp_path.glob("*.part"))
+    d = load_replicas(out)
+    assert d["precision"] == 1e-5 and d["precision_reached"] is False
+    np.testing.assert_allclose(d["values"]["xi"], [a.xi for a in res.replicas.analyses])
