@@ -31,6 +31,12 @@ module gd_params
   integer, parameter :: n_info = 34
   !> Automatic time step: the Hertz contact time over this many steps (benchmarks/bench_timestep.py)
   real(wp), parameter :: steps_per_contact = 32.0_wp
+  !> Automatic time step: the dashpot's relaxation time m_eff/c_eff over this many steps.
+  !! RK4 books the dashpot's power at its stages; once c dt/m_eff is near 1 (the stable
+  !! limit is 2) that quadrature departs from the kinetic energy the step removes, and
+  !! the ledger over-counts dissipation (by 8 % at c dt/m_eff = 1).  At 1/10 the
+  !! ledger closes to a few 1e-4 for any c (tests/test_ledger_closure.py).
+  real(wp), parameter :: steps_per_dashpot = 10.0_wp
   real(wp), parameter :: max_granules = 1.0e8_wp   !! the state vector's index must fit an integer
   real(wp), parameter :: max_steps = 1.0e15_wp     !! step counter of a run
   real(wp), parameter :: cost_per_contact = 8.5e-9_wp   !! wall time of one contact evaluation [s]
@@ -327,7 +333,9 @@ contains
         return
       end if
     else if (m%n > 0) then
-      m%dt = min(m%t_c/steps_per_contact, 0.5_wp*m%dt_stable, period/2000.0_wp)
+      m%dt = min(m%t_c/steps_per_contact, 0.5_wp*m%dt_stable, period/2000.0_wp, &
+        dashpot_time(m%wall, m%v_impact)/steps_per_dashpot, &
+        dashpot_time(m%gran, m%v_impact)/steps_per_dashpot)
     else
       m%dt = min(period/2000.0_wp, 0.5_wp*m%dt_stable)
     end if
@@ -504,6 +512,20 @@ contains
     if (s_c < 0.0_wp) call collision(0.0_wp, 0.0_wp, .false., e, s_c)
     t_c = s_c*(cp%m_eff/cp%k)**0.4_wp*v**(-0.2_wp)
   end function contact_time
+
+  !> Relaxation time m_eff/c_eff of a contact's dashpot [s] (huge without damping):
+  !! c_eff = c for the linear law, c delta_max^(1/4) for Tsuji's, with delta_max the
+  !! undamped Hertz overlap at impact speed v, (5 m_eff v^2/(4 k))^(2/5) (an upper bound).
+  function dashpot_time(cp, v) result(t_d)
+    type(contact_t), intent(in) :: cp
+    real(wp), intent(in) :: v
+    real(wp) :: t_d, c_eff
+    c_eff = cp%c
+    if (cp%damping_law == LAW_HERTZ .and. cp%k > 0.0_wp) &
+      c_eff = cp%c*(1.25_wp*cp%m_eff*v*v/cp%k)**0.1_wp
+    t_d = huge(1.0_wp)
+    if (c_eff > 0.0_wp) t_d = cp%m_eff/c_eff
+  end function dashpot_time
 
   !> `damping_for_restitution` with a small memo: every kernel call rebuilds the model.
   function cached_alpha(e, p, no_tension) result(a)
