@@ -35,6 +35,7 @@ import numpy as np
 from .apparent_mass import analyze_drive
 from .cycles import (COLUMNS as _COL, MECHANISMS, STEADY_TOLERANCE, Steadiness, as_signal,
                      cycle_table, steadiness)
+from .result import CLOSURE_LIMIT, closure_warning
 from .statistics import estimate_with_error, mser_truncation
 
 __all__ = ["Analysis", "analyze", "analyze_signals", "mean_cycle", "MECHANISMS",
@@ -79,6 +80,13 @@ class Analysis:
     xi_energy: float = float("nan")   #: xi from the ledger's input per cycle (check) [-]
     xi_energy_error: float = float("nan")  #: [-]
     rotational_share: float = float("nan")  #: rotational / total granule kinetic energy [-]
+    #: max |E(t) - E(0) - (W_in - D)| / |W_in| of the run (nan for measured signals) [-]
+    energy_closure: float = float("nan")
+
+    @property
+    def closure_ok(self) -> bool:
+        """The run's energy ledger closes within CLOSURE_LIMIT (True for measured signals)."""
+        return not self.energy_closure > CLOSURE_LIMIT
 
     @property
     def drift(self) -> float:
@@ -106,11 +114,16 @@ class Analysis:
         if self.dissipation_per_cycle:
             rows.append(("xi_energy", self.xi_energy, "-"))
             rows.append(("rotational_share", self.rotational_share, "-"))
+        if self.energy_closure == self.energy_closure:
+            rows.append(("energy_closure", self.energy_closure, "-"))
+            rows.append(("closure_ok", float(self.closure_ok), "-"))
         return rows
 
     def __str__(self) -> str:
         lines = [f"{k:>26s} = {v:12.6g} {u}" for k, v, u in self.table()]
         lines.append(f"{'':>26s}   {self.steady}")
+        if not self.closure_ok:
+            lines.append(closure_warning(self.energy_closure))
         return "\n".join(lines)
 
 
@@ -268,6 +281,7 @@ def analyze(result, cycles=None):
     ke_t = np.mean(e["kinetic_translation"][sel])
     ke_r = np.mean(e["kinetic_rotation"][sel])
     a.rotational_share = float(ke_r / (ke_t + ke_r)) if ke_t + ke_r > 0 else float("nan")
+    a.energy_closure = result.energy_closure
     return a
 
 

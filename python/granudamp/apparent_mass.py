@@ -37,6 +37,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .cycles import COLUMNS, MECHANISMS, Steadiness, as_signal, cycle_table, steadiness
+from .result import CLOSURE_LIMIT, closure_warning
 from .statistics import estimate_with_error, mser_truncation
 
 __all__ = ["DriveAnalysis", "analyze_drive", "analyze_drive_signals", "granule_force",
@@ -70,7 +71,14 @@ class DriveAnalysis:
     E_d_by_mechanism: dict = field(default_factory=dict)        #: [J/cycle]
     E_d_by_mechanism_error: dict = field(default_factory=dict)  #: [J/cycle]
     input_per_cycle: float = float("nan")     #: work of the container on the granules [J/cycle]
+    #: max |E(t) - E(0) - (W_in - D)| / |W_in| of the run (nan for measured signals) [-]
+    energy_closure: float = float("nan")
     signals: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def closure_ok(self) -> bool:
+        """The run's energy ledger closes within CLOSURE_LIMIT (True for measured signals)."""
+        return not self.energy_closure > CLOSURE_LIMIT
 
     @property
     def apparent_mass_error(self) -> complex:
@@ -118,11 +126,16 @@ class DriveAnalysis:
                 ("correlation_cycles", self.correlation_cycles, "cycles")]
         for k, v in self.E_d_by_mechanism.items():
             rows.append((f"E_d[{k}]", v, "J/cycle"))
+        if self.energy_closure == self.energy_closure:
+            rows.append(("energy_closure", self.energy_closure, "-"))
+            rows.append(("closure_ok", float(self.closure_ok), "-"))
         return rows
 
     def __str__(self) -> str:
         lines = [f"{k:>26s} = {v:12.6g} {u}" for k, v, u in self.table()]
         lines.append(f"{'':>26s}   {self.steady}")
+        if not self.closure_ok:
+            lines.append(closure_warning(self.energy_closure))
         return "\n".join(lines)
 
 
@@ -253,6 +266,7 @@ def analyze_drive(result, cycles=None) -> DriveAnalysis:
     a.E_d_by_mechanism = {k: float(values[k]) for k in MECHANISMS}
     a.E_d_by_mechanism_error = {k: float(errors[k]) for k in MECHANISMS}
     a.input_per_cycle = float(values["input"])
+    a.energy_closure = result.energy_closure
     return a
 
 

@@ -288,22 +288,23 @@ def summary_table(s, drive: str = "base") -> str:
     if drive == "container":
         return _drive_table(s)
     head = ["m [kg]", "n", "a_b [m/s^2]", "f [Hz]", "m_eq [kg]", "m_rel [kg]", "xi [-]",
-            "X [um]", "cycles", "steady", "precision", "rot. KE share"]
+            "X [um]", "cycles", "steady", "precision", "rot. KE share", "closure"]
     rows = [[f"{s['total_mass'][i]:.3g}", f"{s['number'][i]:.0f}",
              f"{s['acceleration'][i]:.3g}", f"{s['frequency'][i]:.4g}",
              _pm(s, i, "m_eq", "{:.3f}"), _pm(s, i, "m_rel", "{:.3f}"),
              _pm(s, i, "xi", "{:.4f}"), _pm(s, i, "X", "{:.0f}", 1e6),
              f"{s['cycles_used'][i]:.0f}/{s['cycles_run'][i]:.0f}",
              "yes" if s["steady"][i] else "NO", _precision_cell(s, i, "xi", "xi_error"),
-             f"{s['rotational_share'][i]:.3f}"] for i in range(len(s["total_mass"]))]
+             f"{s['rotational_share'][i]:.3f}", _closure_cell(s, i)]
+            for i in range(len(s["total_mass"]))]
     return _text_table(head, rows, "(+- one standard error; cycles: analysed/run; "
-                                   "precision: xi_error/xi)")
+                                   "precision: xi_error/xi; closure: the energy ledger's)")
 
 
 def _drive_table(s) -> str:
     """The summary of a prescribed-drive sweep: effective mass and dissipation per cycle."""
     head = ["m [kg]", "n", "a_c [m/s^2]", "f [Hz]", "X_c [um]", "m_eff/m", "c_eff [N s/m]",
-            "E_d [mJ/cycle]", "E_d/(m X^2 w^2)", "cycles", "steady", "precision"]
+            "E_d [mJ/cycle]", "E_d/(m X^2 w^2)", "cycles", "steady", "precision", "closure"]
     rows = [[f"{s['total_mass'][i]:.3g}", f"{s['number'][i]:.0f}",
              f"{s['acceleration'][i]:.3g}", f"{s['frequency'][i]:.4g}",
              f"{1e6 * s['X_c'][i]:.0f}", _pm(s, i, "m_eff_ratio", "{:.3f}"),
@@ -311,10 +312,21 @@ def _drive_table(s) -> str:
              _pm(s, i, "E_d_normalized", "{:.4f}"),
              f"{s['cycles_used'][i]:.0f}/{s['cycles_run'][i]:.0f}",
              "yes" if s["steady"][i] else "NO",
-             _precision_cell(s, i, "E_d_force", "E_d_force_error")]
+             _precision_cell(s, i, "E_d_force", "E_d_force_error"), _closure_cell(s, i)]
             for i in range(len(s["total_mass"]))]
     return _text_table(head, rows, "(+- one standard error; cycles: analysed/run; "
-                                   "precision: relative error of E_d)")
+                                   "precision: relative error of E_d; closure: the energy "
+                                   "ledger's)")
+
+
+def _closure_cell(s, i) -> str:
+    """The case's energy closure, and NO when it is above the limit."""
+    from .result import CLOSURE_LIMIT
+
+    if "energy_closure" not in s:
+        return "-"
+    c = float(s["energy_closure"][i])
+    return f"{c:.1e}" + (" NO" if c > CLOSURE_LIMIT else "")
 
 
 def _frf(args) -> int:

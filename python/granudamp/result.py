@@ -16,8 +16,19 @@ from . import kernel
 from .config import Config
 from .resultfile import FORMAT, FileArray, ResultWriter, append_run, open_result, read_state
 
-__all__ = ["State", "Result", "load", "FORMAT"]
+__all__ = ["State", "Result", "load", "FORMAT", "CLOSURE_LIMIT", "closure_warning"]
 
+#: largest energy closure, max |E(t) - E(0) - (W_in - D)| / |W_in|, a run passes [-]
+CLOSURE_LIMIT = 1e-3
+
+
+def closure_warning(closure: float) -> str:
+    """The one warning line of a run whose energy ledger does not close ("" if it does)."""
+    if not closure > CLOSURE_LIMIT:
+        return ""
+    return (f"warning: the energy ledger closes only to {closure:.2g} of the input work "
+            f"(limit {CLOSURE_LIMIT:g}): the dissipation it books is off by as much; "
+            "lower run.dt")
 
 
 def state_layout(n: int, cap: int) -> dict:
@@ -219,6 +230,21 @@ class Result:
                                                     rest.granule_index[gskip:] + offset]),
                       precision=rest.precision, precision_reached=rest.precision_reached,
                       max_cycles=rest.max_cycles)
+
+    @property
+    def energy_closure(self) -> float:
+        """max |E(t) - E(0) - (W_in - D)| / |W_in| over the run [-] (nan without input work):
+        how far the ledger's dissipation can be from what the motion lost."""
+        w_in = abs(float(self.energy["input"][-1] - self.energy["input"][0])) if len(
+            self.energy["input"]) else 0.0
+        if not w_in > 0:
+            return float("nan")
+        return float(np.abs(self.energy_residual()).max() / w_in)
+
+    @property
+    def closure_ok(self) -> bool:
+        """The ledger closes within CLOSURE_LIMIT (True when there is nothing to close)."""
+        return not self.energy_closure > CLOSURE_LIMIT
 
     def energy_residual(self) -> np.ndarray:
         """(E(t) - E(0)) - (W_in - D) [J]: zero to integration accuracy."""

@@ -19,7 +19,7 @@ import numpy as np
 from . import kernel
 from .config import Config
 from .errors import ConfigError
-from .result import Result, State, load
+from .result import Result, State, closure_warning, load
 from .resultfile import FileArray, ResultWriter, append_run
 
 __all__ = ["simulate", "initial_state", "resume", "DEFAULT_MAX_CYCLES"]
@@ -182,6 +182,8 @@ def simulate(cfg: Config, state: State | None = None,
         result = load(writer.path)          # the history and this run: the whole file
     if error:
         raise kernel.SimulationError(error, result)
+    if not result.closure_ok:
+        warnings.warn(closure_warning(result.energy_closure), RuntimeWarning, stacklevel=2)
     if result.lattice_violations:
         warnings.warn(f"{result.lattice_violations} sampled overlaps between lattice "
                       "non-neighbours: the lattice topology assumption failed in this run",

@@ -106,7 +106,7 @@ def run_case(name: str, text: str, analysis_cycles: int | None, precision: float
         "analysis": analysis, "groups": groups, "drive": cfg.excitation.drive,
         "series": {k: np.asarray(res.series[k][sel]) for k in SERIES_KEPT},
         "lattice_violations": res.lattice_violations,
-        "energy_closure": float(np.abs(res.energy_residual()).max() / res.energy["input"][-1]),
+        "energy_closure": res.energy_closure,
         "precision_reached": bool(res.precision_reached) if precision is not None else
         bool(relative <= DEFAULT_PRECISION),
         "cycles_run": whole,

@@ -1,0 +1,92 @@
+"""The energy ledger closes for any contact damping, and a run says when it does not.
+
+One frictionless granule bounces on a vertically driven floor (Gamma 2.5, 10 Hz).
+For every damping coefficient, from a soft dashpot to one that stops the
+granule within a few microseconds, the dissipation the ledger books must be
+the energy the motion lost: ``E(t) - E(0) = W_in - D`` at every sample, and per
+analysed cycle the ledger's ``E_d`` equals the work of the force's fundamental
+``E_d_force = pi c_eff w X_c^2`` (which is the container's work, exactly, for a
+harmonic drive) less the change of stored energy.
+"""
+
+import warnings
+
+import numpy as np
+import pytest
+
+import granudamp as gd
+from granudamp.result import CLOSURE_LIMIT
+
+
+def bouncing_granule(damping_law: str, c_wall: float = -1.0, restitution: float = 0.6,
+                     cycles: int = 4) -> gd.Config:
+    cfg = gd.default_config()
+    cfg.granules.number = 1
+    cfg.granules.columns = 1
+    cfg.container.width = 0.0102
+    cfg.contact.mu_wall = cfg.contact.mu_granule = 0.0
+    cfg.contact.damping_law = damping_law
+    cfg.contact.c_wall = c_wall
+    cfg.contact.restitution_wall = restitution
+    cfg.excitation.drive = "container"
+    cfg.primary.direction = "vertical"
+    cfg.excitation.frequency = 10.0
+    cfg.excitation.acceleration = 2.5 * cfg.run.gravity
+    cfg.excitation.ramp_cycles = 1.0
+    cfg.run.cycles = cycles
+    cfg.run.settle_time = 0.05
+    cfg.output.granule_every = 0
+    return cfg
+
+
+def assert_ledger_closes(res):
+    e = res.energy
+    assert res.energy_closure < CLOSURE_LIMIT and res.closure_ok
+    a = gd.analyze(res, cycles=res.config.run.cycles - 1)
+    assert a.energy_closure == res.energy_closure and a.closure_ok
+    # the force's fundamental is the container's work (v_c is harmonic)
+    assert a.E_d_force == pytest.approx(a.input_per_cycle, rel=1e-9)
+    # the ledger's dissipation is that work less what the window stored
+    edges = np.array(a.window)
+    stored = np.diff(np.interp(edges, res.t, e["stored"]))[0] / a.cycles_used
+    assert a.E_d == pytest.approx(a.E_d_force - stored, rel=CLOSURE_LIMIT)
+    assert a.E_d_by_mechanism["normal_wall"] == pytest.approx(a.E_d, rel=1e-12)
+    return a
+
+
+@pytest.mark.parametrize("c_wall", [600.0, 6000.0, 2e4, 6e4])
+def test_linear_dashpot_ledger_closes_up_to_a_stiff_dashpot(c_wall):
+    cfg = bouncing_granule("linear", c_wall=c_wall)   # m/c = 1.5 us at c = 2e4
+    assert_ledger_closes(gd.simulate(cfg, progress=False))
+
+
+@pytest.mark.parametrize("restitution", [0.6, 0.05, 0.001])
+def test_tsuji_dashpot_ledger_closes_down_to_a_dead_impact(restitution):
+    cfg = bouncing_granule("hertz", restitution=restitution)
+    assert_ledger_closes(gd.simulate(cfg, progress=False))
+
+
+def test_a_step_too_coarse_for_the_dashpot_is_flagged_with_one_warning_line():
+    cfg = bouncing_granule("linear", c_wall=2e4)
+    info = cfg.validate()
+    cfg.run.dt = 0.5 * info["dt_stable"]        # = m/c: stable, but the dashpot unresolved
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        res = gd.simulate(cfg, progress=False)
+    ledger = [w for w in caught if "energy ledger" in str(w.message)]
+    assert len(ledger) == 1 and "\n" not in str(ledger[0].message)
+    assert res.energy_closure > 10 * CLOSURE_LIMIT and not res.closure_ok
+    a = gd.analyze(res)
+    assert not a.closure_ok and dict((k, v) for k, v, _ in a.table())["closure_ok"] == 0.0
+    text = str(a).splitlines()
+    assert text[-1].startswith("warning: the energy ledger closes only to")
+    # the over-count: the ledger books more than the container put in
+    assert a.E_d > a.input_per_cycle * (1 + 10 * CLOSURE_LIMIT)
+
+
+def test_a_closing_run_prints_its_closure_and_no_warning():
+    res = gd.simulate(bouncing_granule("linear", c_wall=600.0), progress=False)
+    a = gd.analyze(res)
+    rows = {k: v for k, v, _ in a.table()}
+    assert 0 < rows["energy_closure"] < CLOSURE_LIMIT and rows["closure_ok"] == 1.0
+    assert "warning" not in str(a)
