@@ -37,6 +37,37 @@ def test_an_empty_container_follows_the_closed_form_stepped_up_and_down(tmp_path
     assert again.computed == 0
 
 
+LIGHT = {"primary.damping": 37.7, "run.settle_time": 0.0}   # 0.5 %: decay time 32 cycles
+
+
+def test_a_lightly_damped_empty_container_waits_out_each_free_response(tmp_path):
+    """Through the resonance (30 Hz) and back: each step is analysed only once the free
+    response the step change excites has decayed, so X meets the closed form at 1 %."""
+    res = frf(frequencies=[28.0, 30.0, 32.0], masses=[0.0], direction="both",
+              out=tmp_path / "l.h5", overrides=LIGHT, cycles=10, max_cycles=400,
+              workers=2, progress=False)
+    s, p = res.summary, res.base.primary
+    X = closed_form_amplitude(p.mass, p.stiffness, p.damping, 1.0, s["frequency"])
+    np.testing.assert_allclose(s["X"], X, rtol=0.01)
+    assert np.all(s["steady"]) and res.reasons == [""] * 6
+    assert np.all(s["X_error"] <= 0.05 * s["X"])
+    # the decay time 1/(zeta w_n) is 32 cycles: a step waits several of them
+    assert np.all(s["cycles_run"] - s["cycles_used"] >= 3 * 31)
+
+
+def test_a_step_cut_short_by_max_cycles_says_it_is_not_steady_and_why(tmp_path):
+    res = frf(frequencies=[28.0, 30.0], masses=[0.0], out=tmp_path / "s.h5", overrides=LIGHT,
+              cycles=10, max_cycles=40, workers=1, progress=False)
+    assert not np.any(res.summary["steady"])
+    assert all("free response of the step change has not decayed" in r for r in res.reasons)
+    proc = subprocess.run([sys.executable, "-m", "granudamp", "frf", "--masses", "0",
+                           "--frequencies", "28", "30", "--max-cycles", "40", "--cycles", "10",
+                           "--set", "run.settle_time=0", "--out", str(tmp_path / "cli.h5")],
+                          capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.count("not steady: up") == 2 and "waited of the" in proc.stdout
+
+
 def test_a_chain_carries_its_bed_from_step_to_step_and_resumes_where_it_stopped(tmp_path):
     """Each step starts from the bed the previous one left (not a fresh grid), and a file
     holding the first steps resumes with the rest only."""

@@ -340,6 +340,9 @@ def _frf(args) -> int:
               cycles=args.cycles or DEFAULT_FRF_CYCLES, overwrite=args.overwrite, progress=True)
     print(f"{res.path}: {len(res.summary['frequency'])} steps ({res.computed} computed now)")
     print(frf_table(res.summary, res.direction))
+    for i, why in enumerate(res.reasons):
+        if why:
+            print(f"not steady: {res.direction[i]} {res.summary['frequency'][i]:g} Hz: {why}")
     if args.figures:
         print(f"figure in {args.figures}/frf.png")
     return 0

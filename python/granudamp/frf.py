@@ -6,8 +6,24 @@ carries over from one frequency to the next: the bed is never reset, so the
 hysteresis of a nonlinear damper (an up sweep and a down sweep that jump at
 different frequencies) is physical and shows.  Each step runs at least
 ``cycles`` cycles and then on until it is steady and its damping ratio is known
-to ``precision`` (at most ``max_cycles``), and is analysed on its cycles after
-the transient (MSER) with the paper's analysis and its errors.
+to ``precision`` (at most ``max_cycles``), and is analysed with the paper's
+analysis and its errors on its cycles after the free response has decayed.
+
+A step is steady when (each failure is named in the step's ``reason``):
+
+* the free response the step change excites has decayed: the analysed window
+  starts ``n`` decay times ``tau = 1/(xi w_n)`` after the step (the ramp, for
+  the first), with ``w_n = sqrt(K/(M + m_eq))`` and xi the smaller of the
+  previous step's and this step's measured damping ratio (this step's alone for
+  a chain's first step, measured on a first, shorter run).  The free response
+  starts at most at ``X_prev + X`` and must fall to ``precision/10`` of X:
+  ``n = max(FREE_DECAY_TIMES, ln((X_prev + X)/(X precision/10)))``;
+* X and xi are known to ``precision`` (``X_error/X``, ``xi_error/xi``);
+* the per-cycle amplitude has no trend (:func:`granudamp.cycles.steadiness`).
+
+A step that is not steady runs again from the same bed for longer (a longer
+wait, more analysed cycles) while ``max_cycles`` allows; with ``precision =
+None`` a step runs ``cycles`` cycles only and says whether that was enough.
 
 At a step the clock restarts (t = 0) with the base at the same place: x_b is
 continuous, and the base velocity changes from -a/w_1 to -a/w_2, by
@@ -33,7 +49,7 @@ import numpy as np
 from .analysis import analyze
 from .config import Config, ConfigError
 from .frffile import (KEPT_SCALARS, FrfResult, closed_form_amplitude, finished_steps, init_file,
-                      last_state, load_frf, write_step)
+                      last_analysis, last_state, load_frf, write_step)
 from .result import State
 from .simulate import simulate
 from .sweepfile import atomic_update
@@ -44,9 +60,13 @@ __all__ = ["frf", "run_step", "load_frf", "FrfResult", "closed_form_amplitude",
 #: relative standard error of xi each step runs to [-]
 DEFAULT_FRF_PRECISION = 0.05
 #: longest a step may run [cycles]
-DEFAULT_FRF_MAX_CYCLES = 200
+DEFAULT_FRF_MAX_CYCLES = 400
 #: least cycles of a step [cycles]
 DEFAULT_FRF_CYCLES = 30
+#: least decay times of the free response before a step's analysed window [-]
+FREE_DECAY_TIMES = 3.0
+#: least cycles analysed in a step [cycles]
+MIN_ANALYSED_CYCLES = 10
 
 
 def _chains(masses, frequencies, direction):
@@ -75,10 +95,33 @@ def _step_case(base: Config, mass: float, frequency: float, first: bool, cycles:
     return cfg
 
 
-def run_step(text: str, state_arrays, precision, max_cycles) -> dict:
-    """One step (in a worker process): simulate from the previous step's bed, analyse."""
+def decay_time(base: Config, mass_eq: float, xi: float) -> float:
+    """tau = 1/(xi w_n) [s], w_n = sqrt(K/(M + m_eq)): the free response's decay time
+    (inf without damping)."""
+    Mt = base.primary.mass + max(float(mass_eq), 0.0) if np.isfinite(mass_eq) else \
+        base.primary.mass
+    w_n = np.sqrt(base.primary.stiffness / Mt)
+    return float(1.0 / (xi * w_n)) if np.isfinite(xi) and xi > 0 else float("inf")
+
+
+def wait_cycles(tau: float, frequency: float, start_amplitude: float, X: float,
+                precision: float | None) -> float:
+    """Cycles [-] for a free response of `start_amplitude` [m] to decay to precision/10
+    of X [m] (at least FREE_DECAY_TIMES decay times tau [s])."""
+    eps = 0.1 * (DEFAULT_FRF_PRECISION if precision is None else precision)
+    ratio = start_amplitude / (eps * X) if X > 0 else np.inf
+    n = max(FREE_DECAY_TIMES, float(np.log(ratio)) if ratio > 1 else 0.0)
+    return n * tau * frequency
+
+
+def run_step(text: str, state_arrays, precision, max_cycles, prior: dict | None = None) -> dict:
+    """One step (in a worker process): simulate from the previous step's bed, analyse
+    the cycles after the free response has decayed, run longer while not steady.
+
+    prior: the previous step's analysis (xi, X, m_eq), None for a chain's first step."""
     t0 = time.perf_counter()
     cfg = Config.from_namelist_text(text)
+    f = float(cfg.excitation.frequency)
     state = None
     if state_arrays is not None:
         info = cfg.validate()
@@ -86,15 +129,73 @@ def run_step(text: str, state_arrays, precision, max_cycles) -> dict:
         state = State.unpack(y, pairs, pairs.shape[1], info["number"], 0)
         state.ledger = np.zeros_like(state.ledger)
         state.impulse = np.zeros_like(state.impulse)
-    res = simulate(cfg, state, progress=False, precision=precision, max_cycles=max_cycles)
-    if not res.complete:
-        raise KeyboardInterrupt("a frequency step was interrupted")
-    a = analyze(res)
+    ramp = int(np.ceil(cfg.excitation.ramp_cycles))
+    least = int(cfg.run.cycles) - ramp           # the step's least cycles after the ramp
+    most = max(max_cycles or DEFAULT_FRF_MAX_CYCLES, least)
+    # what is known before the step: the previous one's damping, added mass and amplitude
+    # (its amplitude is this step's first guess); a chain's first step starts from rest
+    xi_known = prior["xi"] if prior else float("nan")
+    m_eq = prior["m_eq"] if prior else 0.0
+    X_prev = prior["X"] if prior else 0.0
+    # a first step measures its damping first (granules may add much to the primary's)
+    wait = wait_cycles(decay_time(cfg, m_eq, xi_known), f, 2 * X_prev, X_prev, precision) \
+        if prior else 0.0
+    if precision is None:       # fixed length: `cycles`, analysed after the wait if it fits
+        most = least
+    analysed = MIN_ANALYSED_CYCLES
+    done, tried, res = 0, set(), None
+    while True:
+        n_wait = int(np.ceil(wait)) if np.isfinite(wait) else most
+        run = min(max(least, n_wait + analysed), most)
+        if (max(run, done), n_wait) in tried:
+            break                                # nothing more to try within max_cycles
+        tried.add((max(run, done), n_wait))
+        if run > done:                           # a longer run (a shorter one is re-analysed)
+            cfg.run.cycles = run + ramp
+            res = simulate(cfg, state, progress=False)
+            if not res.complete:
+                raise KeyboardInterrupt("a frequency step was interrupted")
+            done = run
+        whole = int(np.floor((res.t[-1] * f - ramp) * (1 + 1e-12)))
+        # capped by max_cycles, the wait gives way to the least analysed window (and says so)
+        window = max(min(MIN_ANALYSED_CYCLES, whole), whole - n_wait)
+        a = analyze(res, cycles=window)
+        known = [v for v in (a.xi, xi_known) if np.isfinite(v) and v > 0]
+        tau = decay_time(cfg, a.m_eq, min(known)) if known else float("inf")
+        needed = wait_cycles(tau, f, X_prev + a.X, a.X, precision)
+        reasons = []
+        if not np.isfinite(needed):
+            reasons.append("no damping measured: the free response's decay is unknown")
+        elif needed > whole - window:
+            reasons.append(f"the free response of the step change has not decayed: "
+                           f"{whole - window} cycles waited of the {np.ceil(needed):.0f} "
+                           f"needed (decay time {tau * f:.3g} cycles)")
+        errors = {"X": a.X_error / a.X if a.X > 0 else np.inf,
+                  "xi": a.xi_error / abs(a.xi) if a.xi else np.inf}
+        if precision is not None:
+            reasons += [f"{k} known to {v:.2g}, not {precision:g}" for k, v in errors.items()
+                        if not v <= precision]
+        if window < MIN_ANALYSED_CYCLES:
+            reasons.append(f"{window} cycles analysed, fewer than {MIN_ANALYSED_CYCLES}")
+        if not a.steady:
+            reasons.append(f"the amplitude drifts by {a.steady.drift:+.2g} over the window"
+                           if np.isfinite(a.steady.drift) else "too few cycles for a trend")
+        if not reasons:
+            break
+        if np.isfinite(needed):
+            wait = max(wait, needed)
+        worst = max(errors.values())
+        if precision is not None and worst > precision:   # error ~ 1/sqrt(cycles)
+            analysed = int(np.ceil(window * min(max((worst / precision) ** 2, 1.5), 4.0)))
+        if not a.steady:
+            analysed = max(analysed, 2 * window)
     y, pairs, npairs = res.final_state.pack(res.info)
-    whole = int(np.floor(res.t[-1] * res.info["frequency"] * (1 + 1e-12)))
+    steady = not reasons
     return {"analysis": {k: float(getattr(a, k)) for k in KEPT_SCALARS} | {
-                "steady": bool(a.steady), "frequency": float(cfg.excitation.frequency)},
-            "precision_reached": bool(res.precision_reached),
+                "steady": bool(steady), "frequency": f},
+            "precision_reached": bool(not any(r.startswith(("X known", "xi known"))
+                                              for r in reasons)),
+            "reason": "; ".join(reasons),
             "state": (y, np.asarray(pairs)[:, :int(npairs)].copy()),
             "namelist": res.namelist, "cycles_run": whole,
             "wall_time": time.perf_counter() - t0}
@@ -166,8 +267,10 @@ def frf(case: str | Path | Config | None = None, *, frequencies: Sequence[float]
         if k >= len(fs):
             return
         state = last_state(out, name) if k else None
+        prior = last_analysis(out, name) if k else None
         cfg = _step_case(base, m, fs[k], k == 0, cycles)
-        fut = pool.submit(run_step, cfg.to_namelist_text(), state, precision, max_cycles)
+        fut = pool.submit(run_step, cfg.to_namelist_text(), state, precision, max_cycles,
+                          prior)
         running[fut] = (name, k)
 
     try:

@@ -6,9 +6,10 @@ File layout (HDF5, SI units, a ``units`` attribute on every dataset)::
                            max_cycles, cycles
     /chains/<chain>        one mass and one direction: attrs total_mass, direction
         steps/<k>          attrs: frequency and every Analysis scalar with its error
-                           (units in attrs "units:<name>"), namelist, wall_time
+                           (units in attrs "units:<name>"), namelist, wall_time,
+                           steady and reason (why not steady; "" when it is)
             state/y, state/pairs   the bed after the step (the next step starts there)
-    /summary/<column>      one entry per finished step (SUMMARY_UNITS), and direction
+    /summary/<column>      one entry per finished step (SUMMARY_UNITS), direction, reason
 
 Each finished step is written by copying the file and renaming the copy over
 it (:func:`granudamp.sweepfile.atomic_update`), so a killed run keeps every
@@ -51,6 +52,7 @@ class FrfResult:
     base: Config | None = None                      #: the case the chains started from
     computed: int = 0                               #: steps computed by this call
     unresolved: list = field(default_factory=list)  #: prediction: frequencies without a root [Hz]
+    reasons: list = field(default_factory=list)     #: why each entry is not steady ("": it is)
 
 
 def closed_form_amplitude(M, K, C, a, frequencies, added_mass=0.0) -> np.ndarray:
@@ -99,6 +101,14 @@ def last_state(path: Path, chain: str):
         return g["y"][()], np.asarray(g["pairs"][()], dtype=np.int32)
 
 
+def last_analysis(path: Path, chain: str) -> dict:
+    """xi [-], X [m] and m_eq [kg] of the chain's last finished step."""
+    with h5py.File(path, "r") as f:
+        steps = f["chains"][chain]["steps"]
+        s = steps[str(max(int(k) for k in steps))]
+        return {k: float(s.attrs[k]) for k in ("xi", "X", "m_eq")}
+
+
 def write_step(f: h5py.File, chain: str, mass: float, way: str, k: int, rec: dict,
                 todo: dict) -> None:
     g = f["chains"].require_group(chain)
@@ -115,6 +125,7 @@ def write_step(f: h5py.File, chain: str, mass: float, way: str, k: int, rec: dic
     s.attrs["precision_reached"] = rec["precision_reached"]
     s.attrs["cycles_run"] = rec["cycles_run"]
     s.attrs["wall_time"] = rec["wall_time"]
+    s.attrs["reason"] = rec.get("reason", "")
     st = s.create_group("state")
     st.create_dataset("y", data=rec["state"][0]).attrs["units"] = "SI (the kernel's state)"
     st.create_dataset("pairs", data=rec["state"][1]).attrs["units"] = "- (1-based)"
@@ -123,7 +134,7 @@ def write_step(f: h5py.File, chain: str, mass: float, way: str, k: int, rec: dic
 
 def write_summary(f: h5py.File, order: list) -> None:
     cols = {k: [] for k in SUMMARY_UNITS}
-    ways = []
+    ways, reasons = [], []
     chains = f["chains"]
     for name in [n for n in order if n in chains] + sorted(n for n in chains if n not in order):
         g = chains[name]
@@ -138,6 +149,7 @@ def write_summary(f: h5py.File, order: list) -> None:
             for key in cols:
                 cols[key].append(row[key])
             ways.append(g.attrs["direction"])
+            reasons.append(str(s.attrs.get("reason", "")))
     if "summary" in f:
         del f["summary"]
     out = f.create_group("summary")
@@ -146,6 +158,8 @@ def write_summary(f: h5py.File, order: list) -> None:
         out.create_dataset(key, data=np.asarray(cols[key], dtype=dtype)).attrs["units"] = unit
     out.create_dataset("direction", data=np.array(ways, dtype=h5py.string_dtype())
                        ).attrs["units"] = "- ('up' or 'down')"
+    out.create_dataset("reason", data=np.array(reasons, dtype=h5py.string_dtype())
+                       ).attrs["units"] = "- (why the step is not steady; empty: it is)"
 
 
 def load_frf(path: str | Path) -> FrfResult:
@@ -163,8 +177,10 @@ def load_frf(path: str | Path) -> FrfResult:
             return FrfResult(path=path, summary={k: np.array([]) for k in SUMMARY_UNITS},
                              base=base)
         s = f["summary"]
-        summary = {k: s[k][()] for k in s if k != "direction"}
+        summary = {k: s[k][()] for k in s if k not in ("direction", "reason")}
         ways = [w.decode() if isinstance(w, bytes) else str(w) for w in s["direction"][()]]
+        reasons = ([w.decode() if isinstance(w, bytes) else str(w) for w in s["reason"][()]]
+                   if "reason" in s else [""] * len(ways))
         unresolved = [float(v) for v in np.atleast_1d(f.attrs.get("unresolved_frequencies", []))]
     return FrfResult(path=path, summary=summary, direction=ways, base=base,
-                     unresolved=unresolved)
+                     unresolved=unresolved, reasons=reasons)
