@@ -212,8 +212,11 @@ def frf(case: str | Path | Config | None = None, *, frequencies: Sequence[float]
 
     frequencies [Hz] (any order: sorted, then walked up and/or down), masses [kg]
     total granular masses, direction 'up', 'down' or 'both'.  Each step runs at
-    least `cycles` cycles and on to `precision` (xi_error/xi) and steadiness, at
-    most `max_cycles`.  Chains (mass x direction) run in parallel on `workers`
+    least `cycles` cycles and on, at most `max_cycles`, until its analysed window
+    starts after the free response of the step change has decayed, X and xi are
+    known to `precision` (X_error/X, xi_error/xi) and the amplitude has no trend
+    (precision None: `cycles` cycles only); the summary's ``steady`` and the
+    result's ``reasons`` say which steps are not steady and why.  Chains (mass x direction) run in parallel on `workers`
     processes; a chain's steps run in order, each from the bed the last one left.
     Killed at any moment, the same call continues every chain from its last
     finished step.  `figures`: write frf.png there.
