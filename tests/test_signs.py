@@ -7,6 +7,8 @@ rotational share of a rolling cylinder, the tangential stiffness from its
 definition, and a friction contact at each of the four walls against the oracle.
 """
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -63,6 +65,31 @@ def test_a_bed_at_rest_on_a_vertical_floor_exerts_a_force_of_zero_mean():
     assert abs(np.mean(F)) < 2e-3 * m * cfg.run.gravity
     # the floor does carry the weight: the granules push it down with m g
     assert np.mean(res.series["F_gy"]) == pytest.approx(-m * cfg.run.gravity, rel=2e-3)
+
+
+@pytest.mark.parametrize("direction", ["horizontal", "vertical"])
+def test_the_drive_force_is_the_rate_of_the_granules_momentum(direction):
+    """sum m_i a_i = F along the drive axis (F = F_cg, or F_cg - m g vertically): the
+    granules' momentum changes by the integral of F, sample by sample."""
+    cfg = gd.default_config(total_mass=0.2)
+    cfg.excitation.drive = "container"
+    cfg.primary.direction = direction
+    cfg.excitation.acceleration = 2.0
+    cfg.excitation.frequency = 40.0
+    cfg.excitation.ramp_cycles = 0.0
+    cfg.run.cycles = 1
+    cfg.run.settle_time = 0.1
+    cfg.run.output_every = 2
+    cfg.output.granule_every = 1
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")   # a bed at rest takes little work: closure is loose
+        res = gd.simulate(cfg, progress=False)
+    F = granule_force(res.series, res.config, res.info["total_mass"])
+    v = res.v_v if direction == "vertical" else res.v_h
+    P = res.info["particle_mass"] * np.asarray(v).sum(axis=1)
+    J = np.concatenate([[0.0], np.cumsum(0.5 * (F[1:] + F[:-1]) * np.diff(res.t))])
+    assert np.abs(J).max() > 0
+    assert np.abs((P - P[0]) - J).max() < 0.02 * np.abs(J).max()
 
 
 # ------------------------------------------------------------ rotational share
