@@ -80,7 +80,7 @@ class Analysis:
     xi_energy: float = float("nan")   #: xi from the ledger's input per cycle (check) [-]
     xi_energy_error: float = float("nan")  #: [-]
     rotational_share: float = float("nan")  #: rotational / total granule kinetic energy [-]
-    #: max |E(t) - E(0) - (W_in - D)| / |W_in| of the run (nan for measured signals) [-]
+    #: the run's Result.energy_closure (nan for measured signals) [-]
     energy_closure: float = float("nan")
 
     @property

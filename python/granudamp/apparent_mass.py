@@ -71,7 +71,7 @@ class DriveAnalysis:
     E_d_by_mechanism: dict = field(default_factory=dict)        #: [J/cycle]
     E_d_by_mechanism_error: dict = field(default_factory=dict)  #: [J/cycle]
     input_per_cycle: float = float("nan")     #: work of the container on the granules [J/cycle]
-    #: max |E(t) - E(0) - (W_in - D)| / |W_in| of the run (nan for measured signals) [-]
+    #: the run's Result.energy_closure (nan for measured signals) [-]
     energy_closure: float = float("nan")
     signals: dict = field(default_factory=dict, repr=False)
 

@@ -145,7 +145,7 @@ class Excitation(_Group):
 class Run(_Group):
     """Integration and sampling."""
 
-    dt: float = _f(0.0, "s", "RK4 step; 0: Hertz contact time / 32 (benchmarks/bench_timestep.py), or the dashpot relaxation time m_eff/c / 10 where shorter")
+    dt: float = _f(0.0, "s", "RK4 step; 0: Hertz contact time / 32 (benchmarks/bench_timestep.py)")
     cycles: int = _f(120, "-", "excitation cycles to run (after settling); with a precision, "
                      "the least")
     duration: float = _f(0.0, "s", "> 0: run this long instead of `cycles` (the last sample "

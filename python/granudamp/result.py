@@ -18,7 +18,7 @@ from .resultfile import FORMAT, FileArray, ResultWriter, append_run, open_result
 
 __all__ = ["State", "Result", "load", "FORMAT", "CLOSURE_LIMIT", "closure_warning"]
 
-#: largest energy closure, max |E(t) - E(0) - (W_in - D)| / |W_in|, a run passes [-]
+#: largest energy closure, max |E(t) - E(0) - (W_in - D)| / max(|W_in|, D), a run passes [-]
 CLOSURE_LIMIT = 1e-3
 
 
@@ -233,13 +233,16 @@ class Result:
 
     @property
     def energy_closure(self) -> float:
-        """max |E(t) - E(0) - (W_in - D)| / |W_in| over the run [-] (nan without input work):
-        how far the ledger's dissipation can be from what the motion lost."""
-        w_in = abs(float(self.energy["input"][-1] - self.energy["input"][0])) if len(
-            self.energy["input"]) else 0.0
-        if not w_in > 0:
+        """max |E(t) - E(0) - (W_in - D)| over the run, divided by the larger of |W_in| and
+        D over the run [-] (nan when neither moved): how far the ledger's dissipation can
+        be from what the motion lost (D: a run without input, a bed coming to rest)."""
+        e = self.energy
+        if not len(e["input"]):
             return float("nan")
-        return float(np.abs(self.energy_residual()).max() / w_in)
+        scale = max(abs(float(e[k][-1] - e[k][0])) for k in ("input", "dissipated"))
+        if not scale > 0:
+            return float("nan")
+        return float(np.abs(self.energy_residual()).max() / scale)
 
     @property
     def closure_ok(self) -> bool:
