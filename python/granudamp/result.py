@@ -26,7 +26,7 @@ def closure_warning(closure: float) -> str:
     """The one warning line of a run whose energy ledger does not close ("" if it does)."""
     if not closure > CLOSURE_LIMIT:
         return ""
-    return (f"warning: the energy ledger closes only to {closure:.2g} of the input work "
+    return (f"warning: the energy ledger closes only to {closure:.2g} of the energy it books "
             f"(limit {CLOSURE_LIMIT:g}): the dissipation it books is off by as much; "
             "lower run.dt")
 
