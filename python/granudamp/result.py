@@ -16,8 +16,20 @@ from . import kernel
 from .config import Config
 from .resultfile import FORMAT, FileArray, ResultWriter, append_run, open_result, read_state
 
-__all__ = ["State", "Result", "load", "FORMAT", "write_replicas", "load_replicas"]
+__all__ = ["State", "Result", "load", "FORMAT", "write_replicas", "load_replicas",
+           "CLOSURE_LIMIT", "closure_warning"]
 
+#: largest energy closure, max |E(t) - E(0) - (W_in - D)| / max(|W_in|, D), a run passes [-]
+CLOSURE_LIMIT = 1e-3
+
+
+def closure_warning(closure: float) -> str:
+    """The one warning line of a run whose energy ledger does not close ("" if it does)."""
+    if not closure > CLOSURE_LIMIT:
+        return ""
+    return (f"warning: the energy ledger closes only to {closure:.2g} of the energy it books "
+            f"(limit {CLOSURE_LIMIT:g}): the dissipation it books is off by as much; "
+            "lower run.dt")
 
 
 def state_layout(n: int, cap: int) -> dict:
@@ -291,6 +303,24 @@ class Result:
                       precision=rest.precision, precision_reached=rest.precision_reached,
                       max_cycles=rest.max_cycles, signal_file=rest.signal_file,
                       signal_sha256=rest.signal_sha256)
+
+    @property
+    def energy_closure(self) -> float:
+        """max |E(t) - E(0) - (W_in - D)| over the run, divided by the larger of |W_in| and
+        D over the run [-] (nan when neither moved): how far the ledger's dissipation can
+        be from what the motion lost (D: a run without input, a bed coming to rest)."""
+        e = self.energy
+        if not len(e["input"]):
+            return float("nan")
+        scale = max(abs(float(e[k][-1] - e[k][0])) for k in ("input", "dissipated"))
+        if not scale > 0:
+            return float("nan")
+        return float(np.abs(self.energy_residual()).max() / scale)
+
+    @property
+    def closure_ok(self) -> bool:
+        """The ledger closes within CLOSURE_LIMIT (True when there is nothing to close)."""
+        return not self.energy_closure > CLOSURE_LIMIT
 
     def energy_residual(self) -> np.ndarray:
         """(E(t) - E(0)) - (W_in - D) [J]: zero to integration accuracy."""

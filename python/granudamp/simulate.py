@@ -20,7 +20,7 @@ import numpy as np
 from . import kernel
 from .config import Config
 from .errors import ConfigError
-from .result import Result, State, load, write_replicas
+from .result import Result, State, closure_warning, load, write_replicas
 from .resultfile import FileArray, ResultWriter, append_run
 from .signalfile import Signal, case_signal, check_resume
 
@@ -217,6 +217,8 @@ def simulate(cfg: Config, state: State | None = None,
         result = load(writer.path)          # the history and this run: the whole file
     if error:
         raise kernel.SimulationError(error, result)
+    if not result.closure_ok:
+        warnings.warn(closure_warning(result.energy_closure), RuntimeWarning, stacklevel=2)
     if result.lattice_violations:
         warnings.warn(f"{result.lattice_violations} sampled overlaps between lattice "
                       "non-neighbours: the lattice topology assumption failed in this run",
