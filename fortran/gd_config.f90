@@ -72,7 +72,8 @@ module gd_config
     real(wp) :: gravity = 9.81_wp              !! g [m/s^2]
     ! &output
     character(len=path_len) :: file = 'granudamp_run.h5'  !! HDF5 result of granudamp-solve
-    integer :: granule_every = 1               !! keep granule snapshots every N samples; 0: none
+    integer :: granule_every = -1              !! granule snapshots every N samples; 0: none;
+                                               !! < 0: about 8 a cycle
   end type config_t
 
   character(len=*), parameter :: groups = 'primary container granules contact excitation run output'
@@ -535,8 +536,12 @@ contains
       s = real_str(real(nint(b/1.0e11_wp), wp)/10.0_wp)//' TB'
     else if (b >= 1.0e9_wp) then
       s = real_str(real(nint(b/1.0e8_wp), wp)/10.0_wp)//' GB'
+    else if (b >= 1.0e7_wp) then
+      s = real_str(real(nint(b/1.0e6_wp), wp))//' MB'
+    else if (b >= 1.0e6_wp) then
+      s = real_str(real(nint(b/1.0e5_wp), wp)/10.0_wp)//' MB'
     else
-      s = real_str(real(max(1, nint(b/1.0e6_wp)), wp))//' MB'
+      s = real_str(real(max(1, nint(b/1.0e3_wp)), wp))//' kB'
     end if
   end function bytes_text
 

@@ -28,23 +28,32 @@ module gd_params
 
   integer, parameter :: n_series = 11   !! columns of a sample (gd_sample names them)
   integer, parameter :: n_energy = 14   !! energy entries of a sample
-  integer, parameter :: n_info = 34
+  integer, parameter :: n_info = 35
   !> Automatic time step: the Hertz contact time over this many steps (benchmarks/bench_timestep.py)
   real(wp), parameter :: steps_per_contact = 32.0_wp
   real(wp), parameter :: max_granules = 1.0e8_wp   !! the state vector's index must fit an integer
   real(wp), parameter :: max_steps = 1.0e15_wp     !! step counter of a run
   real(wp), parameter :: cost_per_contact = 8.5e-9_wp   !! wall time of one contact evaluation [s]
   real(wp), parameter :: cost_per_step = 1.0e-6_wp      !! wall time of a step beyond its contacts [s]
+  !> Automatic granule snapshots (output.granule_every < 0): about this many a cycle
+  real(wp), parameter :: snapshots_per_cycle = 8.0_wp
+  !> The result file (gd_hdf5): the series 8 B a value; a granule snapshot of at least
+  !! compressed_snapshot_bytes deflated, one a chunk, to about compressed_fraction of its
+  !! size plus chunk_overhead [B] (index entry, checksum), else 8 B a value; and a fixed
+  !! part (attributes, /info, the object headers) of about file_overhead [B]
+  real(wp), parameter :: compressed_snapshot_bytes = 1024.0_wp
+  real(wp), parameter :: compressed_fraction = 0.9_wp, chunk_overhead = 50.0_wp
+  real(wp), parameter :: file_overhead = 1.0e5_wp
 
   !> c_* is [N s/m] for damping_law 'linear' and [N s/m^1.25] for 'hertz'.
   character(len=*), parameter :: info_units = '- - - kg kg*m^2 kg N/m^1.5 N/m^1.5 '// &
-    'N*s/m^p N*s/m^p - - s s s rad/s Hz s - - - - m/s m N/m N/m - - - B s m N*s/m N*s/m'
+    'N*s/m^p N*s/m^p - - s s s rad/s Hz s - - - - m/s m N/m N/m - - - B s m N*s/m N*s/m B'
   character(len=*), parameter :: info_names = 'number columns rows particle_mass '// &
     'particle_inertia total_mass k_wall k_granule c_wall c_granule alpha_wall alpha_granule '// &
     'contact_time dt dt_stable omega frequency ramp_time nsteps output_every nsamples '// &
     'pair_capacity impact_velocity lid_height kt_wall kt_granule state_size '// &
     'granule_every granule_samples memory_estimate wall_time_estimate rest_position '// &
-    'ct_wall ct_granule'
+    'ct_wall ct_granule file_size_estimate'
 
   !> Everything the equations of motion need, derived once from a `config_t`.
   type :: model_t
@@ -76,6 +85,7 @@ module gd_params
     integer :: granule_samples = 0      !! snapshots kept over the run
     real(wp) :: settle_time
     real(wp) :: memory = 0.0_wp         !! memory the run needs [B]
+    real(wp) :: file_size = 0.0_wp      !! size of the run's result file [B]
     real(wp) :: wall_estimate = 0.0_wp  !! estimated wall time on one core [s]
   end type model_t
 
@@ -95,7 +105,7 @@ contains
     type(model_t), intent(out) :: m
     type(error_t), intent(inout) :: err
     real(wp) :: e_w, e_g, t_c_w, t_c_g, period, t_total, xi0, lam
-    real(wp) :: n_real, samples_real, snapshots_real, ny_real
+    real(wp) :: n_real, samples_real, snapshots_real, ny_real, snapshot_bytes
     call positive('primary.mass', cfg%mass, 'kg')
     call positive('primary.stiffness', cfg%stiffness, 'N/m')
     call nonneg('primary.damping', cfg%damping, 'N s/m')
@@ -361,9 +371,9 @@ contains
         real(nint(min(period, t_total)/m%dt/100.0_wp, i8), wp))))
     end if
     samples_real = real((m%nsteps + m%every - 1)/m%every, wp) + 1.0_wp
-    if (cfg%granule_every < 0) call bad('output.granule_every = '// &
-      int_str(cfg%granule_every)//' is not allowed: it must be >= 0 (0: no granule snapshots)')
     m%granule_every = cfg%granule_every
+    if (m%granule_every < 0) m%granule_every = int(max(1.0_wp, min(real(huge(1), wp), &
+      real(nint(min(period, t_total)/(m%every*m%dt)/snapshots_per_cycle, i8), wp))))
     if (m%granule_every > 0) then
       snapshots_real = real(ceiling(samples_real/m%granule_every), wp)
     else
@@ -387,6 +397,13 @@ contains
     end if
     m%nsamples = int(samples_real)
     m%granule_samples = int(snapshots_real)
+    ! the result file: the series and energy columns, the granule snapshots (6 arrays),
+    ! the two state slots, the fixed part  [B]
+    snapshot_bytes = 8.0_wp*m%n
+    if (snapshot_bytes >= compressed_snapshot_bytes) snapshot_bytes = &
+      compressed_fraction*snapshot_bytes + chunk_overhead
+    m%file_size = file_overhead + 8.0_wp*samples_real*(n_series + n_energy) + &
+      6.0_wp*snapshots_real*snapshot_bytes + 16.0_wp*ny_real + 16.0_wp*m%cap
     ! wall time: a step's own cost and its contact evaluations (pairs ~ 1.8n, walls 3n, 4
     ! stages a step; benchmarks/bench_kernel.py); the pair list's rebuilds (O(n), when a
     ! granule has moved half the skin) are rare and cost about one evaluation  [s]
@@ -536,18 +553,20 @@ contains
       real(m%every, wp), real(m%nsamples, wp), real(m%cap, wp), m%v_impact, &
       merge(m%lid, 0.0_wp, m%has_lid), m%wall%kt, m%gran%kt, real(state_size(m), wp), &
       real(m%granule_every, wp), real(m%granule_samples, wp), m%memory, m%wall_estimate, &
-      m%x_rest, m%wall%ct, m%gran%ct]
+      m%x_rest, m%wall%ct, m%gran%ct, m%file_size]
   end function model_info
 
-  !> What a run is about to do, in one line: granules, steps, samples, memory, wall time.
+  !> What a run is about to do, in one line: granules, steps, samples, memory, the size of
+  !! its result file, wall time.
   function plan_text(m) result(s)
     type(model_t), intent(in) :: m
     character(len=:), allocatable :: s
     s = int_str(m%n)//' granules, '//real_str(real(m%nsteps, wp))//' RK4 steps of '// &
       real_str(m%dt)//' s ('//real_str(m%nsteps*m%dt)//' s at '// &
       real_str(m%omega/(2.0_wp*pi))//' Hz), '//int_str(m%nsamples)//' samples, '// &
-      int_str(m%granule_samples)//' granule snapshots, about '//bytes_text(m%memory)// &
-      '; estimated wall time '//duration_text(m%wall_estimate)//' on one core'
+      int_str(m%granule_samples)//' granule snapshots, memory about '//bytes_text(m%memory)// &
+      ', result file about '//bytes_text(m%file_size)//'; estimated wall time '// &
+      duration_text(m%wall_estimate)//' on one core'
   end function plan_text
 
 end module gd_params
