@@ -11,7 +11,12 @@
 !!                     turn: y [2, size], istep [2], pairs [2, capacity, 2] (1-based),
 !!                     npairs [2], samples [2] and snapshots [2] it comes after;
 !!                     current: the slot to read (-1: none yet)
-!! Every dataset carries a `units` attribute.
+!! Every dataset carries a `units` attribute.  Every dataset but the scalars (/info,
+!! /state/current) is chunked with a Fletcher32 checksum, so a flipped bit is a read
+!! error, not a wrong number.  The granule snapshots of a bed of 128 granules or more
+!! are byte-shuffled and deflated (gzip), one snapshot a chunk: a compressed chunk must
+!! be written once, whole, because in SWMR mode the space of a chunk written again
+!! (larger) is never reused; the series, and smaller beds' snapshots, stay uncompressed.
 !!
 !! `open_stream` creates the file in the HDF5 1.10 format with every dataset, then
 !! switches it to single-writer / multiple-reader mode (SWMR); `append_stream` extends
@@ -27,7 +32,10 @@ module gd_hdf5
   private
   public :: stream_t, open_stream, append_stream, close_stream
 
-  integer, parameter :: chunk_bytes = 262144   !! size of a dataset chunk [B]
+  integer, parameter :: chunk_bytes = 4096     !! size of an uncompressed growing chunk [B]
+  !> a granule snapshot of at least this size [B] is compressed, a chunk on its own
+  integer, parameter :: compressed_snapshot_bytes = 1024
+  integer, parameter :: gzip_level = 1         !! (9 shrinks DEM doubles 1 % more, slower)
 
   !> An open result file and its growing datasets.
   type :: stream_t
@@ -65,6 +73,7 @@ contains
     integer(hid_t) :: fapl, gid
     integer :: h, i, ns, ne, ng
     integer(hsize_t) :: rows
+    logical :: compress
     ns = words(series_names); ne = words(energy_names); ng = words(gran_names)
     allocate (st%series(ns), st%energy(ne), st%gran(ng))
     st%path = path; st%n = n
@@ -96,20 +105,22 @@ contains
     call h5gcreate_f(st%fid, 'series', gid, h)
     do i = 1, ns
       call growing(gid, word(series_names, i), [0_hsize_t], [rows], word(series_units, i), &
-                   st%series(i))
+                   .false., st%series(i))
     end do
     call h5gclose_f(gid, h)
     call h5gcreate_f(st%fid, 'energy', gid, h)
     do i = 1, ne
       call growing(gid, word(energy_names, i), [0_hsize_t], [rows], word(energy_units, i), &
-                   st%energy(i))
+                   .false., st%energy(i))
     end do
     call h5gclose_f(gid, h)
+    compress = 8*n >= compressed_snapshot_bytes
     rows = max(1_hsize_t, int(chunk_bytes/(8*max(n, 1)), hsize_t))
+    if (compress) rows = 1
     call h5gcreate_f(st%fid, 'granules', gid, h)
     do i = 1, ng          ! Fortran (granule, snapshot) = file [snapshot, granule]
       call growing(gid, word(gran_names, i), [int(n, hsize_t), 0_hsize_t], &
-                   [int(max(n, 1), hsize_t), rows], word(gran_units, i), st%gran(i))
+                   [int(max(n, 1), hsize_t), rows], word(gran_units, i), compress, st%gran(i))
     end do
     call h5gclose_f(gid, h)
 
@@ -288,39 +299,60 @@ contains
     call h5sclose_f(mspace, h); call h5sclose_f(fspace, h)
   end subroutine extend_2d
 
-  !> A chunked dataset of doubles that grows along its last (Fortran) dimension; kept open.
-  subroutine growing(loc, name, dims, chunk, units, dset)
+  !> A chunked dataset of doubles that grows along its last (Fortran) dimension, with a
+  !! Fletcher32 checksum (last: it checks the bytes in the file), byte-shuffled and
+  !! deflated if `compress` (each chunk must then be written once, whole); kept open.
+  subroutine growing(loc, name, dims, chunk, units, compress, dset)
     integer(hid_t), intent(in) :: loc
     character(len=*), intent(in) :: name, units
     integer(hsize_t), intent(in) :: dims(:), chunk(:)
+    logical, intent(in) :: compress
     integer(hid_t), intent(out) :: dset
     integer(hid_t) :: space, dcpl
     integer(hsize_t) :: maxdims(size(dims))
     integer :: h
-    maxdims = H5S_UNLIMITED_F     ! (all: a chunk may not exceed a fixed dimension of 0)
+    ! along the last dimension only: an extensible-array chunk index, whose appends SWMR
+    ! does not leave stale (a fixed dimension of 0, which no chunk fits: all unlimited)
+    maxdims = dims
+    maxdims(size(dims)) = H5S_UNLIMITED_F
+    if (any(dims(:size(dims) - 1) == 0)) maxdims = H5S_UNLIMITED_F
     call h5screate_simple_f(size(dims), dims, space, h, maxdims)
     call h5pcreate_f(H5P_DATASET_CREATE_F, dcpl, h)
     call h5pset_chunk_f(dcpl, size(dims), chunk, h)
+    if (compress) then
+      call h5pset_shuffle_f(dcpl, h)
+      call h5pset_deflate_f(dcpl, gzip_level, h)
+    end if
+    call h5pset_fletcher32_f(dcpl, h)
     call h5dcreate_f(loc, name, H5T_NATIVE_DOUBLE, space, dset, h, dcpl)
     call h5pclose_f(dcpl, h)
     call h5sclose_f(space, h)
     call attr_string(dset, 'units', units)
   end subroutine growing
 
-  !> A dataset of fixed shape (rank 0: scalar), kept open to be overwritten.
+  !> A dataset of fixed shape (rank 0: scalar), kept open to be overwritten; an array is
+  !! chunked a slot (its last Fortran dimension) a chunk, with a Fletcher32 checksum.
   subroutine fixed(loc, name, dims, dtype, units, dset)
     integer(hid_t), intent(in) :: loc, dtype
     character(len=*), intent(in) :: name, units
     integer(hsize_t), intent(in) :: dims(:)
     integer(hid_t), intent(out) :: dset
-    integer(hid_t) :: space
+    integer(hid_t) :: space, dcpl
+    integer(hsize_t) :: chunk(size(dims))
     integer :: h
+    call h5pcreate_f(H5P_DATASET_CREATE_F, dcpl, h)
     if (size(dims) == 0) then
       call h5screate_f(H5S_SCALAR_F, space, h)
     else
       call h5screate_simple_f(size(dims), dims, space, h)
+      if (product(dims) > 0) then       ! (an empty one has nothing to check)
+        chunk = dims; chunk(size(dims)) = 1
+        call h5pset_chunk_f(dcpl, size(dims), chunk, h)
+        call h5pset_fletcher32_f(dcpl, h)
+      end if
     end if
-    call h5dcreate_f(loc, name, dtype, space, dset, h)
+    call h5dcreate_f(loc, name, dtype, space, dset, h, dcpl)
+    call h5pclose_f(dcpl, h)
     call h5sclose_f(space, h)
     call attr_string(dset, 'units', units)
   end subroutine fixed

@@ -40,8 +40,10 @@ def test_memory_does_not_grow_with_the_run(tmp_path, front):
         cmd = ([solver_path(), str(nml), str(out)] if front == "solver" else
                [sys.executable, "-m", "granudamp", "run", str(nml), "--out", str(out)])
         peaks.append(peak_mb(cmd))
-        sizes.append(out.stat().st_size / 2**20)
-        assert gd.load(out).z_h.shape == (steps + 1, 1000)
+        res = gd.load(out)
+        assert res.z_h.shape == (steps + 1, 1000)
+        sizes.append(8 * sum(a.size for a in (*res.series.values(), *res.granules.values()))
+                     / 2**20)                  # the samples' bytes (the file is compressed)
     grown = sizes[1] - sizes[0]
     assert grown > 50
     assert peaks[1] - peaks[0] < 0.25 * grown, (peaks, sizes)

@@ -162,8 +162,9 @@ class Output(_Group):
     """Where granudamp-solve writes its result."""
 
     file: str = _f("granudamp_run.h5", "-", "HDF5 result file of granudamp-solve")
-    granule_every: int = _f(1, "-", "keep granule snapshots every N samples (the series keep "
-                            "every sample); 0: none")
+    granule_every: int = _f(-1, "-", "granule snapshots (for viewers and animations) every N "
+                            "samples, the series keep every sample; < 0: about 8 a cycle "
+                            "(every 13th sample at the automatic sampling); 0: none")
 
 
 _SECTIONS = {

@@ -17,6 +17,14 @@ Layout (both writers: this module and ``fortran/gd_hdf5.f90``; SI units, a
                       are in use, samples [2] and snapshots [2] it comes after; current:
                       the slot to read (-1: none yet)
 
+Every dataset but the scalars (/info, /state/current) is chunked with a Fletcher32
+checksum, so a flipped bit is a read error, not a wrong number.  The granule
+snapshots of a bed of 128 granules or more are byte-shuffled and deflated (gzip), one
+snapshot a chunk: a compressed chunk must be written once, whole, because in SWMR
+mode the space of a chunk written again (larger) is never reused.  The series, and
+smaller beds' snapshots, stay uncompressed (a partly filled chunk is then rewritten
+in place); DEM doubles keep little redundancy anyway (gzip leaves 0.8-0.93 of them).
+
 The file is created with the HDF5 1.10 format and switched to single-writer /
 multiple-reader (SWMR) mode before the first sample.  Every append extends the
 datasets and writes the samples; the state they end at goes to the slot not in
@@ -48,7 +56,10 @@ ENERGY_UNITS = kernel.units("energy")
 GRANULE_UNITS = kernel.units("granules")
 INFO_UNITS = kernel.units("info")
 STATE_UNITS = "SI (x_m v_m z_h z_v theta v_h v_v omega ledger impulse xi_wall xi_pair ref_h ref_v)"
-CHUNK_BYTES = 1 << 18          #: size of a dataset chunk [B]
+CHUNK_BYTES = 1 << 12          #: size of an uncompressed growing dataset's chunk [B]
+#: a granule snapshot of at least this size [B] is compressed, a chunk on its own
+COMPRESSED_SNAPSHOT_BYTES = 1024
+GZIP_LEVEL = 1                 #: gzip level (9 shrinks DEM doubles 1 % more, slower)
 
 
 def open_result(path: str | Path) -> h5py.File:
@@ -134,20 +145,19 @@ class ResultWriter:
                                     ("energy", kernel.ENERGY, ENERGY_UNITS)):
             g = f.create_group(group)
             for k in names:
-                g.create_dataset(k, shape=(0,), maxshape=(None,), chunks=(rows,),
-                                 dtype=float).attrs["units"] = units.get(k, "-")
+                _dataset(g, k, (0,), (rows,), units.get(k, "-"), growing=True)
         g = f.create_group("granules")
-        rows = max(1, CHUNK_BYTES // (8 * max(n, 1)))
+        compress = 8 * n >= COMPRESSED_SNAPSHOT_BYTES
+        rows = 1 if compress else max(1, CHUNK_BYTES // (8 * max(n, 1)))
         for k in kernel.GRANULE:
-            g.create_dataset(k, shape=(0, n), maxshape=(None, None), chunks=(rows, max(n, 1)),
-                             dtype=float).attrs["units"] = GRANULE_UNITS.get(k, "-")
-        g = f.create_group("state")
-        g.create_dataset("y", shape=(2, state_size), dtype=float).attrs["units"] = STATE_UNITS
-        g.create_dataset("istep", shape=(2,), dtype=float).attrs["units"] = "-"
-        g.create_dataset("pairs", shape=(2, capacity, 2), dtype=np.int32).attrs["units"] = (
-            "- (1-based)")
+            _dataset(g, k, (0, n), (rows, max(n, 1)), GRANULE_UNITS.get(k, "-"), growing=True,
+                     compress=compress)
+        g = f.create_group("state")          # a chunk a slot: writing one leaves the other
+        _dataset(g, "y", (2, state_size), (1, state_size), STATE_UNITS)
+        _dataset(g, "istep", (2,), (1,), "-")
+        _dataset(g, "pairs", (2, capacity, 2), (1, capacity, 2), "- (1-based)", dtype=np.int32)
         for k in ("npairs", "samples", "snapshots"):
-            g.create_dataset(k, shape=(2,), dtype=np.int64).attrs["units"] = "-"
+            _dataset(g, k, (2,), (1,), "-", dtype=np.int64)
         g.create_dataset("current", data=-1, dtype=np.int64).attrs["units"] = "-"
         self.slot = 0
         f.swmr_mode = True
@@ -209,6 +219,26 @@ class ResultWriter:
         """Close without the final attributes: the file stays marked interrupted."""
         if self.f.id.valid:
             self.f.close()
+
+
+def _dataset(group: h5py.Group, name: str, shape: tuple, chunks: tuple, units: str, *,
+             dtype=float, growing: bool = False, compress: bool = False) -> h5py.Dataset:
+    """A chunked dataset of a result file with a Fletcher32 checksum (a flipped bit in the
+    file is a read error); `growing`: extendible along its first dimension; `compress`:
+    byte-shuffled and deflated (each chunk must then be written once, whole: see the
+    module).  Every array dataset of the file is made here (``gd_hdf5.f90``'s
+    ``growing`` and ``fixed`` make the same)."""
+    filters = dict(chunks=chunks, fletcher32=True)
+    if compress:                        # shuffle, deflate, then the checksum of the bytes
+        filters.update(shuffle=True, compression="gzip", compression_opts=GZIP_LEVEL)
+    if growing:     # along the first dimension only: an extensible-array chunk index,
+        # whose appends SWMR does not leave stale (a fixed dimension of 0: all extendible)
+        filters["maxshape"] = (None, *shape[1:]) if all(shape[1:]) else (None,) * len(shape)
+    elif 0 in shape:                    # an empty array has nothing to check
+        filters = {}
+    d = group.create_dataset(name, shape=shape, dtype=dtype, **filters)
+    d.attrs["units"] = units
+    return d
 
 
 def append_run(writer: ResultWriter, series: dict, energy: dict, granules: dict) -> None:
