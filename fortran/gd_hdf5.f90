@@ -79,7 +79,8 @@ contains
     st%path = path; st%n = n
     call h5open_f(h)
     call h5pcreate_f(H5P_FILE_ACCESS_F, fapl, h)
-    call h5pset_libver_bounds_f(fapl, H5F_LIBVER_LATEST_F, H5F_LIBVER_LATEST_F, h)
+    ! HDF5 1.10's objects (SWMR needs them), which ParaView's and VTK's HDF5 read
+    call h5pset_libver_bounds_f(fapl, H5F_LIBVER_V110_F, H5F_LIBVER_LATEST_F, h)
     call h5fcreate_f(path, H5F_ACC_TRUNC_F, st%fid, h, access_prp=fapl)
     call h5pclose_f(fapl, i)
     ok = h == 0

@@ -14,7 +14,8 @@ import numpy as np
 
 from . import kernel
 from .config import Config
-from .resultfile import FORMAT, FileArray, ResultWriter, append_run, open_result, read_state
+from .resultfile import (FORMAT, FileArray, ResultWriter, append_run, damaged, open_result,
+                         read_state)
 
 __all__ = ["State", "Result", "load", "FORMAT"]
 
@@ -282,8 +283,9 @@ def load(path: str | Path) -> Result:
             samples = len(f["series"]["t"])
             snapshots = len(f["granules"]["z_h"]) if "z_h" in f["granules"] else 0
         # the committed samples (a run still writing, or killed, may hold more)
-        series = {k: f["series"][k][:samples] for k in kernel.SERIES if k in f["series"]}
-        energy = {k: f["energy"][k][:samples] for k in f["energy"]}
+        series = {k: _read(path, f["series"][k], samples) for k in kernel.SERIES
+                  if k in f["series"]}
+        energy = {k: _read(path, f["energy"][k], samples) for k in f["energy"]}
         granules = {}
         for k in kernel.GRANULE:
             if k in f["granules"]:
@@ -305,6 +307,14 @@ def load(path: str | Path) -> Result:
             max_cycles=int(f.attrs.get("max_cycles", 0)) or None,
         )
     return res
+
+
+def _read(path: Path, d, samples: int) -> np.ndarray:
+    """The first `samples` values of the dataset `d` of `path`; a failed checksum says so."""
+    try:
+        return d[:samples]
+    except OSError as exc:
+        raise damaged(path, d.name, exc) from None
 
 
 def _with_pair_reference(y: np.ndarray, n: int, cap: int) -> np.ndarray:

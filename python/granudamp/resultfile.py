@@ -25,7 +25,7 @@ mode the space of a chunk written again (larger) is never reused.  The series, a
 smaller beds' snapshots, stay uncompressed (a partly filled chunk is then rewritten
 in place); DEM doubles keep little redundancy anyway (gzip leaves 0.8-0.93 of them).
 
-The file is created with the HDF5 1.10 format and switched to single-writer /
+The file is created with the HDF5 1.10 format (``LIBVER``) and switched to single-writer /
 multiple-reader (SWMR) mode before the first sample.  Every append extends the
 datasets and writes the samples; the state they end at goes to the slot not in
 use, the file is flushed, and only then does ``current`` name that slot (flushed
@@ -60,6 +60,9 @@ CHUNK_BYTES = 1 << 12          #: size of an uncompressed growing dataset's chun
 #: a granule snapshot of at least this size [B] is compressed, a chunk on its own
 COMPRESSED_SNAPSHOT_BYTES = 1024
 GZIP_LEVEL = 1                 #: gzip level (9 shrinks DEM doubles 1 % more, slower)
+#: the file format: HDF5 1.10's objects (SWMR needs them), which ParaView's and VTK's HDF5
+#: read; a newer library's own formats for filtered datasets they cannot
+LIBVER = ("v110", "latest")
 
 
 def open_result(path: str | Path) -> h5py.File:
@@ -72,6 +75,13 @@ def open_result(path: str | Path) -> h5py.File:
             return h5py.File(path, "r", libver="latest", swmr=True)
         except OSError:
             raise exc from None
+
+
+def damaged(path, name: str, exc: Exception) -> OSError:
+    """The error for a dataset of `path` that cannot be read back: its checksum (or its
+    compression) fails, so the bytes in the file are not those written."""
+    return OSError(f"{path} is damaged: {name} cannot be read back ({exc}): its checksum "
+                   "or compression fails")
 
 
 class FileArray:
@@ -96,9 +106,12 @@ class FileArray:
     def __getitem__(self, key):
         with open_result(self.path) as f:
             d = f[self.name]
-            if d.shape[0] > self.shape[0]:      # a file still growing: read what we know
-                return np.asarray(d[:self.shape[0]])[key]
-            return d[key]
+            try:
+                if d.shape[0] > self.shape[0]:      # a file still growing: read what we know
+                    return np.asarray(d[:self.shape[0]])[key]
+                return d[key]
+            except OSError as exc:
+                raise damaged(self.path, self.name, exc) from None
 
     def __array__(self, dtype=None, copy=None):
         a = self[()] if self.ndim == 0 else self[:]
@@ -130,7 +143,7 @@ class ResultWriter:
                  "precision_reached": -1.0, "max_cycles": float(max_cycles or 0)}
         self.samples = 0
         self.snapshots = 0
-        self.f = h5py.File(self.path, "w", libver="latest")
+        self.f = h5py.File(self.path, "w", libver=LIBVER)
         f = self.f
         f.attrs["format"] = FORMAT
         f.attrs["format_version"] = FORMAT_VERSION
