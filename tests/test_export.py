@@ -32,7 +32,8 @@ def test_the_xdmf_file_is_read_back_by_vtks_reader_as_the_result(result_file):
                            "xdmf"], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     xdmf = path.with_suffix(".xdmf")
-    assert xdmf.stat().st_size < 200_000          # it points into the HDF5 file, no copy
+    # it points into the HDF5 file: a snapshot costs the same for any number of granules
+    assert xdmf.stat().st_size < 40 * res.n + 2500 * res.z_h.shape[0]
     reader = vtk_xdmf.vtkXdmfReader()
     reader.SetFileName(str(xdmf))
     reader.UpdateInformation()

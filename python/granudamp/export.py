@@ -4,9 +4,9 @@
   collection with, at every granule snapshot, the granules as points (their
   ``z_h``, ``z_v`` read from the HDF5 file through hyperslabs: nothing is
   copied) with point data ``radius`` [m], ``velocity`` [m/s] (a vector joined
-  from ``v_h``, ``v_v`` and 0), ``omega`` [rad/s] and ``speed`` [m/s], and the
-  container's outline (bottom and side walls, and the lid if any) where the
-  container is at that moment.
+  from ``v_h``, ``v_v`` and 0) and ``omega`` [rad/s], and the container's outline
+  (bottom and side walls, and the lid if any) where the container is at that
+  moment.
 * :func:`export_lammps_dump` writes a LAMMPS text dump (``ITEM: TIMESTEP`` ...
   ``ITEM: ATOMS id type x y z vx vy vz radius omegaz``), one frame a snapshot,
   the box the container's inner bounds.
@@ -53,7 +53,12 @@ def container_outline(cfg, x_m: float, height: float) -> np.ndarray:
 
 
 def export_xdmf(path: str | Path, out: str | Path | None = None) -> Path:
-    """Write the XDMF file for the result `path` (default: beside it, ``.xdmf``)."""
+    """Write the XDMF file for the result `path` (default: beside it, ``.xdmf``).
+
+    Every granule array is a reference into the HDF5 file (a hyperslab of its
+    ``/granules`` datasets, declared once and referenced by XPath) and the radii are
+    written once; only the container's outline, which the file does not hold, is
+    written at each snapshot: about 2 kB a snapshot whatever the number of granules."""
     path = Path(path)
     res, nsnap, n, times, xs = _snapshots(path)
     out = Path(out) if out is not None else path.with_suffix(".xdmf")
@@ -61,33 +66,37 @@ def export_xdmf(path: str | Path, out: str | Path | None = None) -> Path:
     r = cfg.granules.radius
     h5 = quoteattr(str(path.resolve() if out.parent != path.parent else path.name))[1:-1]
     height = float(np.max(res.z_v)) + 2 * r if res.z_v.size else 2 * r
-    radius = " ".join([f"{r:.17g}"] * n)
+    names = ("z_h", "z_v", "v_h", "v_v", "omega")
 
     def slab(name, k):
-        return (f'<DataItem ItemType="HyperSlab" Dimensions="{n}" Type="HyperSlab">'
+        return (f'<DataItem ItemType="HyperSlab" Dimensions="{n}">'
                 f'<DataItem Dimensions="3 2" Format="XML">{k} 0 1 1 1 {n}</DataItem>'
-                f'<DataItem Dimensions="{nsnap} {n}" NumberType="Float" Precision="8" '
-                f'Format="HDF">{h5}:/granules/{name}</DataItem></DataItem>')
+                f'<DataItem Reference="XML">/Xdmf/Domain/DataItem[@Name="{name}"]</DataItem>'
+                '</DataItem>')
 
     lines = ['<?xml version="1.0" ?>', '<!DOCTYPE Xdmf SYSTEM "Xdmf.dtd" []>',
-             '<Xdmf Version="2.0">', ' <Domain>',
-             '  <Grid Name="granules" GridType="Collection" CollectionType="Temporal">']
+             '<Xdmf Version="2.0">', ' <Domain>']
+    lines += [f'  <DataItem Name="{name}" Dimensions="{nsnap} {n}" NumberType="Float" '
+              f'Precision="8" Format="HDF">{h5}:/granules/{name}</DataItem>' for name in names]
+    lines += [f'  <DataItem Name="radius" Dimensions="{n}" NumberType="Float" Precision="8" '
+              f'Format="XML">{" ".join([f"{r:.17g}"] * n)}</DataItem>']
+    lines += ['  <Grid Name="granules" GridType="Collection" CollectionType="Temporal">']
     for k in range(nsnap):
         lines += [f'   <Grid Name="granules_{k}" GridType="Uniform">',
                   f'    <Time Value="{times[k]:.17g}"/>',
                   f'    <Topology TopologyType="Polyvertex" NumberOfElements="{n}"/>',
-                  '    <Geometry GeometryType="X_Y_Z">',
-                  f'     {slab("z_h", k)}', f'     {slab("z_v", k)}',
-                  f'     <DataItem Dimensions="{n}" NumberType="Float" Precision="8" Format="XML">{" ".join(["0"] * n)}</DataItem>',
+                  '    <Geometry GeometryType="XYZ">',
+                  f'     <DataItem ItemType="Function" Function="JOIN($0, $1, 0 * $0)" '
+                  f'Dimensions="{n} 3">{slab("z_h", k)}{slab("z_v", k)}</DataItem>',
                   '    </Geometry>',
                   '    <Attribute Name="radius" AttributeType="Scalar" Center="Node">',
-                  f'     <DataItem Dimensions="{n}" NumberType="Float" Precision="8" Format="XML">{radius}</DataItem>',
+                  '     <DataItem Reference="XML">/Xdmf/Domain/DataItem[@Name="radius"]'
+                  '</DataItem>',
                   '    </Attribute>',
                   '    <Attribute Name="velocity" AttributeType="Vector" Center="Node">',
                   f'     <DataItem ItemType="Function" Function="JOIN($0, $1, 0 * $0)" '
-                  f'Dimensions="{n} 3">',
-                  f'      {slab("v_h", k)}', f'      {slab("v_v", k)}',
-                  '     </DataItem>', '    </Attribute>',
+                  f'Dimensions="{n} 3">{slab("v_h", k)}{slab("v_v", k)}</DataItem>',
+                  '    </Attribute>',
                   '    <Attribute Name="omega" AttributeType="Scalar" Center="Node">',
                   f'     {slab("omega", k)}', '    </Attribute>',
                   '   </Grid>']
