@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import itertools
 import os
-import sys
 import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
@@ -143,18 +142,16 @@ def frf(case: str | Path | Config | None = None, *, frequencies: Sequence[float]
         atomic_update(out, lambda f: init_file(f, base, settings))
     todo = {name: (m, way, [f for f in fs]) for name, m, way, fs in chains}
     steps_left = sum(len(fs) - len(done.get(name, [])) for name, (m, way, fs) in todo.items())
-    if progress is not False and steps_left:
-        print(f"granudamp frf: {steps_left} frequency steps in {len(todo)} chain(s), each "
-              f"{cycles} to {max_cycles} cycles"
-              + ("" if precision is None else f" (xi within {100 * precision:g} %)"),
-              file=sys.stderr, flush=True)
     bar = None
-    if progress is not False:
-        from tqdm.auto import tqdm
+    if progress is not False:       # a bar on a terminal or in Jupyter, else log lines
+        from .progress import Progress
 
+        estimate = (f"{steps_left} frequency steps in {len(todo)} chain(s), each "
+                    f"{cycles} to {max_cycles} cycles"
+                    + ("" if precision is None else f" (xi within {100 * precision:g} %)"))
         total = sum(len(fs) for _, (_, _, fs) in todo.items())
-        bar = tqdm(total=total, initial=total - steps_left, unit="step", desc="granudamp frf",
-                   disable=None if progress is None else False)
+        bar = Progress(total, "step", "granudamp frf", progress, initial=total - steps_left,
+                       estimate=estimate if steps_left else "", announce=True)
     computed = 0
     nproc = max(1, min(workers or os.cpu_count() or 1, len(todo)))
     pool = ProcessPoolExecutor(max_workers=nproc)
@@ -184,9 +181,8 @@ def frf(case: str | Path | Config | None = None, *, frequencies: Sequence[float]
                 computed += 1
                 if bar is not None:
                     a = rec["analysis"]
-                    bar.set_postfix_str(f"{name} {fs[k]:g} Hz: X = {1e6 * a['X']:.1f} um, "
-                                        f"xi = {a['xi']:.4f}")
-                    bar.update(1)
+                    bar.update(1, note=f"{name} {fs[k]:g} Hz: X = {1e6 * a['X']:.1f} um, "
+                                       f"xi = {a['xi']:.4f}")
                 submit(name)
     finally:
         pool.shutdown(wait=False, cancel_futures=True)

@@ -52,8 +52,9 @@ def simulate(cfg: Config, state: State | None = None,
 
     state:      start here instead of the settled grid (no settling then); a
                 state with ``step > 0`` continues that run up to the configured end.
-    progress:   None: a tqdm bar when stderr is a terminal; True/False: always/never;
-                or a callable ``progress(samples_done, samples_total)``.
+    progress:   None or True: a tqdm bar on a terminal or in Jupyter, else log lines
+                (start with the plan, every few seconds, end: granudamp.progress);
+                False: nothing; or a callable ``progress(samples_done, samples_total)``.
     precision:  run past the configured end (``run.cycles`` is then the least)
                 until ``xi_error / xi <= precision`` [-] on the cycles after the
                 transient and the run is steady, or ``max_cycles`` (default
@@ -106,7 +107,7 @@ def simulate(cfg: Config, state: State | None = None,
     samples = _Samples(n, info["granule_every"], first, writer, skip=history is not None)
     istep = np.array(step0, dtype=np.int64)
     violations = np.array(0, dtype=np.int32)
-    bar, callback = _progress(progress, nsamp, info)
+    bar, callback = _progress(progress, nsamp, info, text)
     interrupted, error, reached = False, "", None
     chunk = 1
     period_steps = 2 * np.pi / info["omega"] / info["dt"]
@@ -116,6 +117,8 @@ def simulate(cfg: Config, state: State | None = None,
             ierr, msg = samples.advance(text, y, pairs, npairs, istep, 1, 0, violations)
             samples.checkpoint(y, pairs, npairs, istep)
             error = msg if ierr else ""
+            if bar is not None:
+                bar.update(samples.done)
         while samples.done < nsamp and not error:
             m = min(chunk, nsamp - samples.done, samples.most)
             if precision is not None:     # stop at the next precision check
@@ -350,16 +353,17 @@ def _open_writer(out, cfg: Config, text: str, info: dict, settle_used: float, pr
     return writer
 
 
-def _progress(progress, total, info):
+def _progress(progress, total, info, text):
+    """A bar on a terminal or in Jupyter, log lines otherwise (granudamp.progress); or
+    the caller's callable."""
     if callable(progress) and not isinstance(progress, bool):
         return None, progress
     if progress is False or total == 0:
         return None, None
-    from tqdm.auto import tqdm
+    from .progress import Progress
 
-    bar = tqdm(total=total, unit="sample", desc=f"granudamp n={info['number']}",
-               disable=None if progress is None else False, leave=False)
-    return bar, None
+    return Progress(total, "sample", f"granudamp n={info['number']}", progress,
+                    estimate=kernel.plan(text), leave=False), None
 
 
 def resume(path, progress=None, save: bool = True) -> Result:

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import itertools
 import os
-import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -176,12 +175,12 @@ def sweep(case: str | Path | Config | None = None, *, masses: Sequence[float] = 
     if not out.exists():
         init_file(out, base, job.attrs(), order)
     store = CaseStore(out, order)
-    if progress is not False and todo:
-        print(_estimate(todo, dict(cases), job, workers, scheduler), file=sys.stderr, flush=True)
+    estimate = (_estimate(todo, dict(cases), job, workers, scheduler)
+                if progress is not False and todo else "")
 
     # largest cases first: the slowest finish no later than the rest
     todo.sort(key=lambda n: -dict(cases)[n].granules.total_mass)
-    bar = _bar(len(order), len(done), progress)
+    bar = _bar(len(order), len(done), progress, estimate)
     computed, failed = [], {}
     try:
         for name, record in _execute(todo, texts, job, workers, scheduler):
@@ -194,8 +193,7 @@ def sweep(case: str | Path | Config | None = None, *, masses: Sequence[float] = 
             store.record(record)
             computed.append(record["name"])
             if bar is not None:
-                bar.set_postfix_str(_postfix(record))
-                bar.update(1)
+                bar.update(1, note=_postfix(record))
     finally:
         store.close()
         if bar is not None:
@@ -333,12 +331,13 @@ def _outcome(get):
         return exc
 
 
-def _bar(total, initial, progress):
+def _bar(total, initial, progress, estimate=""):
+    """A bar on a terminal or in Jupyter, log lines otherwise (granudamp.progress)."""
     if progress is False:
         return None
-    from tqdm.auto import tqdm
+    from .progress import Progress
 
-    return tqdm(total=total, initial=initial, unit="case", desc="granudamp sweep",
-                disable=None if progress is None else False)
+    return Progress(total, "case", "granudamp sweep", progress, initial=initial,
+                    estimate=estimate.removeprefix("granudamp sweep: "), announce=True)
 
 
