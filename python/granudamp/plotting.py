@@ -1,4 +1,8 @@
-"""Figures (matplotlib, written to files): Lissajous loops, time histories, the sweep."""
+"""Figures (matplotlib, written to files): Lissajous loops, time histories, the sweep.
+
+Every error bar is one standard error (the tables' ``+-``), and every figure that draws
+error bars says so; legends sit outside the axes, where they cover no data, and on
+twin-axis figures name the axis each curve belongs to."""
 
 from __future__ import annotations
 
@@ -9,6 +13,9 @@ import numpy as np
 from .analysis import MECHANISMS, mean_cycle
 
 __all__ = ["analysis_figures", "drive_figures", "sweep_figures", "case_figures", "frf_figure"]
+
+#: the error-bar convention, stated on every figure that draws them
+ERRORS = "error bars: ±1 standard error"
 
 LABELS = {"primary_damper": "primary damper C", "normal_wall": "normal damping, walls",
           "normal_granule": "normal damping, granule pairs", "friction_wall": "friction, walls",
@@ -22,6 +29,22 @@ def _plt():
     import matplotlib.pyplot as plt
 
     return plt
+
+
+def _legend_below(fig, handles=None, labels=None, ncol=2, fontsize=8, caption=None):
+    """The figure's legend under its axes, where it covers no data (the figure must use
+    layout="constrained"), under a `caption` if given."""
+    if handles is None:
+        handles, labels = [], []
+        for ax in fig.axes:
+            h, lab = ax.get_legend_handles_labels()
+            handles += h
+            labels += lab
+    legend = fig.legend(handles, labels, loc="outside lower center", ncol=ncol,
+                        fontsize=fontsize, frameon=False, title=caption,
+                        title_fontsize=fontsize)
+    if caption:
+        legend.get_title().set_multialignment("center")
 
 
 def _save(fig, directory: Path, stem: str, formats=("png", "pdf")) -> list[Path]:
@@ -92,7 +115,7 @@ def analysis_figures(a, directory, result=None) -> list[Path]:
 
 def drive_figures(a, directory, result) -> list[Path]:
     """A prescribed drive: energy dissipated in each analysed cycle by mechanism, with the
-    mean and its 2-standard-error band, and the container's motion with the force it
+    mean and its one-standard-error band, and the container's motion with the force it
     exerts on the granules over the last analysed cycles."""
     from .apparent_mass import granule_force
 
@@ -102,21 +125,23 @@ def drive_figures(a, directory, result) -> list[Path]:
     paths = []
     edges = np.append(a.signals["cycle_start"], a.window[1])
     e = result.energy
-    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    fig, ax = plt.subplots(figsize=(6.5, 5.2), layout="constrained")
     k = np.arange(1, len(edges))
     bottom = np.zeros(len(k))
     for key in MECHANISMS:
         part = np.diff(np.interp(edges, result.t, e[key])) * 1e3
         ax.bar(k, part, bottom=bottom, width=0.9, label=LABELS[key], alpha=0.85)
         bottom = bottom + part
-    ax.axhline(1e3 * a.E_d, color="k", lw=1, label=f"E_d = {1e3 * a.E_d:.4g} "
-               f"+- {1e3 * a.E_d_error:.2g} mJ/cycle")
-    ax.axhspan(1e3 * (a.E_d - 2 * a.E_d_error), 1e3 * (a.E_d + 2 * a.E_d_error), color="k",
+    ax.axhline(1e3 * a.E_d, color="k", lw=1, label=f"mean E_d = {1e3 * a.E_d:.4g} "
+               f"± {1e3 * a.E_d_error:.2g} mJ/cycle (band: ±1 standard error)")
+    ax.axhspan(1e3 * (a.E_d - a.E_d_error), 1e3 * (a.E_d + a.E_d_error), color="k",
                alpha=0.12)
     ax.set(xlabel="analysed cycle", ylabel="energy dissipated [mJ/cycle]",
-           title=f"m_eff/m = {a.m_eff_ratio:.3f} +- {a.m_eff_ratio_error:.3f}, "
-                 f"c_eff = {a.c_eff:.3g} +- {a.c_eff_error:.2g} N s/m")
-    ax.legend(fontsize=7)
+           title=f"m_eff/m = {a.m_eff_ratio:.3f} ± {a.m_eff_ratio_error:.3f}, "
+                 f"c_eff = {a.c_eff:.3g} ± {a.c_eff_error:.2g} N s/m\n"
+                 "(± one standard error)")
+    ax.title.set_fontsize(10)
+    _legend_below(fig, fontsize=7)
     paths += _save(fig, d, "dissipation_per_cycle")
     plt.close(fig)
     T = 2 * np.pi / a.omega
@@ -151,36 +176,35 @@ def sweep_figures(path, directory) -> list[Path]:
     paths = []
     groups = _groups(s)
     # Fig. 5: damping ratio and relative motion mass against total mass, twin axes
-    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    fig, ax = plt.subplots(figsize=(6.5, 5.2), layout="constrained")
     ax2 = ax.twinx()
     for k, (label, idx) in enumerate(groups):
         m = s["total_mass"][idx]
-        ax.errorbar(m, s["xi"][idx], yerr=2 * _err(s, "xi", idx), fmt="o-", capsize=3,
-                    color=f"C{2 * k}", label=f"xi {label}")
-        ax2.errorbar(m, s["m_rel"][idx], yerr=2 * _err(s, "m_rel", idx), fmt="s--", capsize=3,
-                     color=f"C{2 * k + 1}", label=f"m_rel {label}")
+        ax.errorbar(m, s["xi"][idx], yerr=_err(s, "xi", idx), fmt="o-", capsize=3,
+                    color=f"C{2 * k}", label=f"xi {label} (left axis)")
+        ax2.errorbar(m, s["m_rel"][idx], yerr=_err(s, "m_rel", idx), fmt="s--", capsize=3,
+                     color=f"C{2 * k + 1}", label=f"m_rel {label} (right axis)")
         _mark_unsteady(ax, m, s["xi"][idx], s["steady"][idx])
-    ax.set(xlabel="total granular mass m [kg]", ylabel="damping ratio xi [-]")
-    ax2.set_ylabel("relative motion mass m - m_eq [kg]")
-    _legend(ax, ax2)
-    ax.set_title("Fig. 5: damping ratio and relative motion mass\n(error bars: 2 standard errors)",
-                 fontsize=10)
+    ax.set(xlabel="total granular mass m [kg]", ylabel="damping ratio xi [-]  (circles, solid)")
+    ax2.set_ylabel("relative motion mass m - m_eq [kg]  (squares, dashed)")
+    _legend_below(fig)
+    ax.set_title(f"Fig. 5: damping ratio and relative motion mass\n({ERRORS})", fontsize=10)
     paths += _save(fig, d, "fig5_damping_ratio_relative_mass")
     plt.close(fig)
     # Fig. 6: relative motion mass and equivalent added mass against total mass
-    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    fig, ax = plt.subplots(figsize=(6.5, 5.2), layout="constrained")
     for k, (label, idx) in enumerate(groups):
         m = s["total_mass"][idx]
-        ax.errorbar(m, s["m_rel"][idx], yerr=2 * _err(s, "m_rel", idx), fmt="s-", capsize=3,
+        ax.errorbar(m, s["m_rel"][idx], yerr=_err(s, "m_rel", idx), fmt="s-", capsize=3,
                     color=f"C{2 * k + 1}", label=f"m_rel {label}")
-        ax.errorbar(m, s["m_eq"][idx], yerr=2 * _err(s, "m_eq", idx), fmt="^-", capsize=3,
+        ax.errorbar(m, s["m_eq"][idx], yerr=_err(s, "m_eq", idx), fmt="^-", capsize=3,
                     color=f"C{2 * k}", label=f"m_eq {label}")
     lim = [0, float(np.max(s["total_mass"])) * 1.05]
     ax.plot(lim, lim, ":", color="0.5", lw=0.8, label="m (all granules)")
     ax.set(xlabel="total granular mass m [kg]", ylabel="mass [kg]",
-           title="Fig. 6: relative motion mass and equivalent added mass\n"
-                 "(error bars: 2 standard errors)")
-    ax.legend(fontsize=8)
+           title=f"Fig. 6: relative motion mass and equivalent added mass\n({ERRORS})")
+    ax.title.set_fontsize(10)
+    _legend_below(fig, ncol=3)
     paths += _save(fig, d, "fig6_relative_and_equivalent_mass")
     plt.close(fig)
     # xi by mechanism, stacked
@@ -188,21 +212,26 @@ def sweep_figures(path, directory) -> list[Path]:
     m = s["total_mass"][idx]
     keys = ("primary_damper", *MECHANISMS)
     parts = np.array([s[f"xi_{k}"][idx] for k in keys])
-    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    fig, ax = plt.subplots(figsize=(6.5, 6.0), layout="constrained")
     ax.stackplot(m, np.clip(parts, 0, None), labels=[LABELS[k] for k in keys], alpha=0.85)
-    ax.errorbar(m, s["xi"][idx], yerr=2 * _err(s, "xi", idx), fmt="ko-", lw=1, ms=4, capsize=3,
-                label="xi (Lissajous loop), 2 standard errors")
-    ax.errorbar(m, s["xi_energy"][idx], yerr=2 * _err(s, "xi_energy", idx), fmt="kx:", lw=0.8,
-                capsize=2, label="xi from the energy ledger (check)")
+    ax.errorbar(m, s["xi"][idx], yerr=_err(s, "xi", idx), fmt="ko-", lw=1, ms=4, capsize=3,
+                label="xi from the Lissajous loop (the layers sum to it)")
+    ax.errorbar(m, s["xi_energy"][idx], yerr=_err(s, "xi_energy", idx), fmt="kx:", lw=0.8,
+                capsize=2, label="xi from the energy ledger's input work (the note above)")
     bottom = np.zeros(len(m))
     for k in keys:      # each layer's own error, at its top edge
         top = bottom + np.clip(s[f"xi_{k}"][idx], 0, None)
-        ax.errorbar(m, top, yerr=2 * _err(s, f"xi_{k}", idx), fmt="none", ecolor="0.3",
+        ax.errorbar(m, top, yerr=_err(s, f"xi_{k}", idx), fmt="none", ecolor="0.3",
                     elinewidth=0.6, capsize=2)
         bottom = top
     ax.set(xlabel="total granular mass m [kg]", ylabel="damping ratio [-]",
-           title=f"Where the energy goes: xi by mechanism {label}")
-    ax.legend(fontsize=7, loc="upper left")
+           title=f"Where the energy goes: xi by mechanism {label}\n({ERRORS})")
+    ax.title.set_fontsize(10)
+    _legend_below(fig, fontsize=7, caption=(
+        "The layers split the loop's xi in the shares the ledger books to each mechanism.\n"
+        "The ledger's own xi, W_in / (2 pi w X^2 sqrt((M + m_eq) K)), differs from the loop's "
+        "where\nthe granules are not a rigid mass plus a linear damper: the loop area of "
+        "-(M + m_eq) xdd_m\nis the energy dissipated only for such a damper."))
     paths += _save(fig, d, "xi_by_mechanism")
     plt.close(fig)
     return paths
@@ -210,7 +239,7 @@ def sweep_figures(path, directory) -> list[Path]:
 
 def _drive_figures(s, d: Path) -> list[Path]:
     """A prescribed-drive sweep: m_eff/m and E_d/(m X^2 w^2) against the drive's
-    acceleration, one curve per granular mass (error bars: 2 standard errors)."""
+    acceleration, one curve per granular mass (error bars: one standard error)."""
     plt = _plt()
     paths = []
     masses = sorted(set(np.round(s["total_mass"], 9)))
@@ -221,7 +250,7 @@ def _drive_figures(s, d: Path) -> list[Path]:
              "Effective mass of the damper on its own"),
             ("E_d_normalized", "E_d / (m X_c^2 w^2) [-]", "E_d_normalized",
              "Energy dissipated per cycle, normalised")):
-        fig, ax = plt.subplots(figsize=(6.5, 4.5))
+        fig, ax = plt.subplots(figsize=(6.5, 5.2), layout="constrained")
         for k, (m, f) in enumerate(curves):
             idx = np.flatnonzero(np.isclose(s["total_mass"], m) & np.isclose(s["frequency"], f))
             if not idx.size:
@@ -229,7 +258,7 @@ def _drive_figures(s, d: Path) -> list[Path]:
             idx = idx[np.argsort(s["acceleration"][idx])]
             label = ", ".join(([f"m = {m:.3g} kg"] if len(masses) > 1 else []) +
                               ([f"{f:g} Hz"] if len(freqs) > 1 else [])) or f"m = {m:.3g} kg"
-            ax.errorbar(s["acceleration"][idx], s[key][idx], yerr=2 * _err(s, key, idx),
+            ax.errorbar(s["acceleration"][idx], s[key][idx], yerr=_err(s, key, idx),
                         fmt="o-", ms=4, capsize=3, color=f"C{k % 10}", label=label)
             _mark_unsteady(ax, s["acceleration"][idx], s[key][idx], s["steady"][idx])
         if key == "m_eff_ratio":
@@ -239,8 +268,8 @@ def _drive_figures(s, d: Path) -> list[Path]:
         what = f"m = {masses[0]:.3g} kg" if len(masses) == 1 else \
             f"{', '.join(f'{f:g}' for f in freqs)} Hz"
         ax.set(xlabel="container acceleration amplitude a_c [m/s^2]", ylabel=ylabel,
-               title=f"{title} ({what})\n(error bars: 2 standard errors)")
-        ax.legend(fontsize=8)
+               title=f"{title} ({what})\n({ERRORS})")
+        _legend_below(fig)
         paths += _save(fig, d, stem)
         plt.close(fig)
     return paths
@@ -272,12 +301,6 @@ def _mark_unsteady(ax, m, y, steady):
         ax.plot(m[bad], y[bad], "o", mfc="none", mec="r", ms=11, label="not steady")
 
 
-def _legend(ax, ax2):
-    h1, l1 = ax.get_legend_handles_labels()
-    h2, l2 = ax2.get_legend_handles_labels()
-    ax.legend(h1 + h2, l1 + l2, fontsize=8, loc="upper left")
-
-
 def case_figures(path, name, directory) -> list[Path]:
     """The Lissajous and time-history figures of one sweep case, from the sweep file alone."""
     from types import SimpleNamespace
@@ -300,7 +323,7 @@ def case_figures(path, name, directory) -> list[Path]:
 
 
 def frf_figure(path, directory, overlay=None) -> list[Path]:
-    """frf.png: X against frequency for each mass and direction (2 standard errors), with
+    """frf.png: X against frequency for each mass and direction (one standard error), with
     the bare system (no granules) and the granules as a rigid mass in closed form, and
     the peak reduction against the rigid mass in the title.  `overlay`: a prediction
     file (granudamp predict) drawn over it."""
@@ -318,7 +341,7 @@ def frf_figure(path, directory, overlay=None) -> list[Path]:
     if overlay is not None:
         f_all = np.concatenate([f_all, load_frf(overlay).summary["frequency"]])
     grid = np.linspace(f_all.min(), f_all.max(), 1600)
-    fig, ax = plt.subplots(figsize=(7, 4.8))
+    fig, ax = plt.subplots(figsize=(7, 5.8), layout="constrained")
     ax.plot(grid, 1e6 * closed_form_amplitude(p.mass, p.stiffness, p.damping, a, grid), ":",
             color="0.4", lw=1, label="no granules (closed form)")
     titles = []
@@ -334,7 +357,7 @@ def frf_figure(path, directory, overlay=None) -> list[Path]:
                 continue
             idx = idx[np.argsort(s["frequency"][idx])]
             what = "predicted from the map" if way == "predicted" else f"stepped {way}"
-            ax.errorbar(s["frequency"][idx], 1e6 * s["X"][idx], yerr=2e6 * s["X_error"][idx],
+            ax.errorbar(s["frequency"][idx], 1e6 * s["X"][idx], yerr=1e6 * s["X_error"][idx],
                         fmt=fmt, ms=5, capsize=2, color=f"C{k}", mfc=fill,
                         label=f"{m:.3g} kg granules, {what}")
             peak.append(float(np.max(s["X"][idx])))
@@ -349,9 +372,9 @@ def frf_figure(path, directory, overlay=None) -> list[Path]:
                 label="predicted from the damper map (harmonic balance)")
     ax.set_yscale("log")
     ax.set(xlabel="frequency [Hz]", ylabel="X, amplitude of x_m - x_b [um]",
-           title="Stepped-sine response (error bars: 2 standard errors)\n" + "; ".join(titles))
+           title=f"Stepped-sine response ({ERRORS})\n" + "; ".join(titles))
     ax.title.set_fontsize(9)
-    ax.legend(fontsize=7)
+    _legend_below(fig, fontsize=7)
     paths = _save(fig, d, "frf")
     plt.close(fig)
     return paths
