@@ -11,8 +11,10 @@ import granudamp as gd
 
 
 def single_granule_case(**changes) -> gd.Config:
-    """One steel cylinder in a wide container on a (nearly) immovable primary mass."""
+    """One steel cylinder in a wide container on a (nearly) immovable primary mass, with a
+    snapshot at every sample (the tests follow the granule)."""
     cfg = gd.default_config()
+    cfg.output.granule_every = 1
     cfg.granules.number = 1
     cfg.granules.columns = 1
     cfg.container.width = 0.1
