@@ -98,7 +98,10 @@ def test_interrupted_run_returns_its_samples_and_resumes_to_the_same_numbers():
     rest = gd.simulate(cfg, part.final_state, progress=False)
     assert rest.t[0] == part.t[-1]          # it starts from the last sample kept
     np.testing.assert_array_equal(np.concatenate([part.x_m, rest.x_m[1:]]), full.x_m)
-    np.testing.assert_array_equal(np.concatenate([part.z_v, rest.z_v[1:]]), full.z_v)
+    joined = part.then(rest)                # snapshots every few samples, wherever it stopped
+    assert full.info["granule_every"] > 1
+    np.testing.assert_array_equal(joined.granule_index, full.granule_index)
+    np.testing.assert_array_equal(joined.z_v, full.z_v)
     np.testing.assert_array_equal(rest.energy["friction_granule"][-1], full.energy["friction_granule"][-1])
 
 
