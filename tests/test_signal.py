@@ -65,7 +65,7 @@ def test_a_csv_sine_drives_the_same_motion_as_the_built_in_sine(tmp_path):
 
 @pytest.mark.parametrize("drive", ["base", "container"])
 def test_with_granules_the_csv_and_the_sine_dissipate_alike(tmp_path, drive):
-    cfg, sig = pair(tmp_path, small(0.5, drive), 0.2)
+    cfg, sig = pair(tmp_path, small(0.5, drive, **{"output.granule_every": 1}), 0.2)
     a, b = gd.simulate(cfg, progress=False), gd.simulate(sig, progress=False)
     # the trajectories part slowly (the friction caps and the chaos of the bed)
     assert b.energy["dissipated"][-1] == pytest.approx(a.energy["dissipated"][-1], rel=0.01)

@@ -65,7 +65,9 @@ def test_both_writers_follow_one_schema_with_units_everywhere(tmp_path):
                     assert "units" in obj.attrs, f"{name}:{path} has no units"
                     items[path] = obj.shape
             f.visititems(visit)
-            assert f["granules/z_h"].shape == (len(f["series/t"]), cfg.validate()["number"])
+            info = cfg.validate()
+            assert f["granules/z_h"].shape == (info["granule_samples"], info["number"])
+            assert len(f["series/t"]) == info["nsamples"]
             for attr in ("namelist", "format", "interrupted", "settle_time_used"):
                 assert attr in f.attrs
             layouts.append(items)
