@@ -57,6 +57,7 @@ def test_granule_on_a_floor_without_walls_rolls_and_adds_a_third_of_its_mass():
     assert a.m_eq == pytest.approx(m_p / 3, rel=0.03)
 
 
+@pytest.mark.slow
 def test_mechanism_split_sums_to_the_total_and_matches_the_ledger():
     cfg = gd.default_config(total_mass=2.0)
     cfg.run.cycles = 30

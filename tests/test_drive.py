@@ -97,6 +97,7 @@ def test_a_plastic_impact_damper_dissipates_the_closed_form(gap_over_X):
     assert a.E_d_by_mechanism["normal_wall"] == pytest.approx(a.E_d, rel=1e-6)
 
 
+@pytest.mark.slow
 def test_the_ledger_closes_for_a_bed_under_both_drives_and_directions():
     for drive in ("base", "container"):
         for direction in ("horizontal", "vertical"):
@@ -155,6 +156,7 @@ def test_a_settled_bed_on_a_vertical_primary_starts_in_equilibrium():
     assert np.mean(res.F_gy) == pytest.approx(-m * 9.81, rel=1e-3)
 
 
+@pytest.mark.slow
 def test_a_heavy_vertical_bed_is_mostly_carried_at_low_acceleration():
     """Well below 1 g (off resonance, 15 Hz against 30 Hz) the bed rides the vertically
     moving primary almost rigidly: m_eq -> m."""
@@ -191,6 +193,7 @@ def test_bad_drive_direction_and_friction_law_are_named(field, value, allowed):
         cfg.validate()
 
 
+@pytest.mark.slow
 def test_a_prescribed_drive_sweep_keeps_m_eff_and_E_d_with_errors_and_draws_them(tmp_path):
     """One row of cylinders: rolling (m_eff = m/3, no loss) below 3 mu g, sliding above."""
     res = gd.sweep(masses=[0.3, 0.6], accelerations=[4.0, 20.0], out=tmp_path / "d.h5",

@@ -8,6 +8,7 @@ import granudamp as gd
 MECHANISMS = ("primary_damper", "normal_wall", "normal_granule", "friction_wall", "friction_granule")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("lid", [False, True])
 def test_energy_balance_closes_with_every_mechanism_active(lid):
     cfg = gd.default_config(total_mass=1.0)

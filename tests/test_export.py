@@ -82,6 +82,7 @@ def test_the_lammps_dump_has_the_lammps_layout(result_file):
     assert int(lines[k * frame + 1]) == round(res.granule_t[k] / res.info["dt"])
 
 
+@pytest.mark.slow
 def test_an_animation_has_a_frame_per_snapshot(result_file, tmp_path):
     from PIL import Image
 
@@ -94,6 +95,7 @@ def test_an_animation_has_a_frame_per_snapshot(result_file, tmp_path):
         assert im.n_frames == res.z_h.shape[0]
 
 
+@pytest.mark.slow
 def test_a_result_without_snapshots_is_refused_in_one_line(tmp_path):
     cfg = gd.default_config(total_mass=0.3)
     cfg.run.cycles = 1

@@ -120,6 +120,7 @@ def test_a_damper_that_lets_go_above_an_acceleration_gives_a_jump(tmp_path):
     assert s["A_m"].max() == pytest.approx(10.3, rel=0.02)
 
 
+@pytest.mark.slow
 def test_granudamp_predict_runs_on_a_real_map(tmp_path):
     gd.sweep(masses=[0.3], accelerations=[2.0, 20.0], frequencies=[28.0, 32.0],
              out=tmp_path / "m.h5", precision=None, progress=False, workers=2,

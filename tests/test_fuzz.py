@@ -3,10 +3,13 @@
 import random
 from collections import Counter
 
+import pytest
+
 from conftest import solver_path
 from fuzzing import check_api, check_cli, check_solver, mutate
 
 
+@pytest.mark.slow
 def test_mutated_namelists_get_a_result_or_one_line_from_every_front_door(tmp_path):
     rng = random.Random(20261214)
     seen = Counter()

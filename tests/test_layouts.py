@@ -60,6 +60,7 @@ def test_the_solver_starts_from_the_same_random_bed(tmp_path):
     np.testing.assert_array_equal(gd.load(tmp_path / "o.h5").z_h[0], gd.initial_state(cfg).z_h)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("layout, seconds", [("hex", 1.0), ("random", 2.0)])
 def test_settling_turns_any_layout_into_a_bed_at_rest(layout, seconds):
     """A random bed falls from up to 18 cm and takes longer than the default 0.2 s."""

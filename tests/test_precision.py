@@ -42,6 +42,7 @@ def test_a_precision_out_of_reach_runs_to_the_maximum_and_says_so():
         gd.simulate(small_case(), progress=False, precision=-1)
 
 
+@pytest.mark.slow
 def test_an_interrupted_precision_run_resumes_to_its_precision(tmp_path):
     calls = []
 

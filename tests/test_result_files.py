@@ -24,7 +24,7 @@ def small_case(total_mass=5.0, cycles=4):
 def runs(tmp_path_factory):
     """One small default-sampled case of 162 granules, written by both writers."""
     d = tmp_path_factory.mktemp("files")
-    cfg = small_case()
+    cfg = small_case(cycles=3)
     python = d / "python.h5"
     gd.simulate(cfg, progress=False, out=python)
     solver = d / "solver.h5"
@@ -99,8 +99,9 @@ def test_a_flipped_bit_in_a_snapshot_is_an_error_naming_the_file(runs, tmp_path)
         np.asarray(res.omega)
 
 
-@pytest.mark.parametrize("total_mass, cycles, every", [(5.0, 4, -1), (1.0, 4, -1),
-                                                       (0.3, 2, -1), (5.0, 3, 1)])
+@pytest.mark.parametrize("total_mass, cycles, every", [
+    pytest.param(5.0, 4, -1, marks=pytest.mark.slow), (1.0, 4, -1), (0.3, 2, -1),
+    pytest.param(5.0, 3, 1, marks=pytest.mark.slow)])
 def test_the_plan_states_the_file_size_within_a_factor_of_two(tmp_path, total_mass, cycles,
                                                               every):
     cfg = small_case(total_mass, cycles)

@@ -46,6 +46,7 @@ def wandering_record(rng, cycles, tau_c, spc=40):
     return t, xb, x + xb + noise[0] * 2e-4, xddm * (1 + 0 * t) + noise[1] * np.abs(xddm).max()
 
 
+@pytest.mark.slow
 def test_reported_errors_match_the_scatter_of_the_estimates_under_correlation():
     rng = np.random.default_rng(20261214)
     records, cycles, tau_c = 200, 150, 3.0     # tau_int of the AR(1) = (1 + rho)/(1 - rho) = 6.1

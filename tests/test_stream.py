@@ -28,6 +28,7 @@ def peak_mb(cmd) -> float:
     return usage.ru_maxrss / 1024.0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("front", ["solver", "python"])
 def test_memory_does_not_grow_with_the_run(tmp_path, front):
     """1000 granules, a snapshot a step: 1600 steps hold 55 MB more samples than 400
@@ -76,6 +77,7 @@ def long_case():
     return cfg
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("front", ["solver", "python"])
 def test_the_file_is_readable_while_it_is_written_and_whole_after_kill_9(tmp_path, front):
     cfg = long_case()

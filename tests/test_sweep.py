@@ -111,6 +111,7 @@ def test_a_changed_case_is_not_mixed_into_an_old_file(tmp_path, reference):
                  precision=0.05)
 
 
+@pytest.mark.slow
 def test_dask_cluster_gives_the_local_results(tmp_path, reference):
     distributed = pytest.importorskip("dask.distributed")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
@@ -121,6 +122,7 @@ def test_dask_cluster_gives_the_local_results(tmp_path, reference):
         np.testing.assert_array_equal(res.summary[k], reference.summary[k])
 
 
+@pytest.mark.slow
 def test_figures_are_redrawn_from_the_file_alone(tmp_path, reference):
     from granudamp.cli import main
 
@@ -149,6 +151,7 @@ def test_cli_analyze_prints_a_table_with_units_and_writes_figures(tmp_path, caps
     assert (tmp_path / "f" / "time_histories.pdf").exists()
 
 
+@pytest.mark.slow
 def test_sweep_grid_over_accelerations_and_frequencies(tmp_path):
     res = gd.sweep(masses=[0.3], accelerations=[1.0, 2.0], frequencies=[0.0, 31.0],
                    out=tmp_path / "grid.h5", overrides=FAST, analysis_cycles=3, workers=2,
@@ -191,6 +194,7 @@ def tiny_record(name):
     return dict(run_case(name, cfg.to_namelist_text(), 1, None, None), name=name)
 
 
+@pytest.mark.slow
 def test_recording_a_case_writes_its_own_file_and_the_index_rarely(tmp_path, monkeypatch):
     """The cost of a recorded case must not grow with the cases before it: each case is
     one new file, and the index is rebuilt only when the cases it lacks outnumber those
