@@ -72,14 +72,14 @@ def analysis_figures(a, directory, result=None) -> list[Path]:
     paths = []
     xm, fm = mean_cycle(a)
     xm = xm * 1e6
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
+    fig, axes = plt.subplots(1, 2, figsize=(11, 5.2), layout="constrained")
     ax = axes[0]
     ax.plot(x, fi, lw=0.5, color="0.6", label=f"{a.cycles_used} analysed cycles")
     ax.fill(xm, fm, alpha=0.3, color="C0", label=f"mean loop, area W_f = {a.W_f:.4g} J/cycle")
     ax.plot(xm, fm, lw=1.5, color="C0")
     ax.set(xlabel="x = x_m - x_b [um]", ylabel="f_i = -(M + m_eq) xdd_m [N]",
            title="Lissajous loop of the internal force")
-    ax.legend(loc="upper left", fontsize=8)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), fontsize=8, frameon=False)
     ax = axes[1]
     ax.plot(x, fi - a.stiffness * s["x"], lw=0.5, color="0.6", label="analysed cycles")
     gm = fm - a.stiffness * xm * 1e-6
@@ -90,9 +90,10 @@ def analysis_figures(a, directory, result=None) -> list[Path]:
     ax.set_ylim(-lim, lim)
     ax.set(xlabel="x [um]", ylabel="f_i - K x [N]",
            title=f"(f_i - K x) at m_eq = {a.m_eq:.4g} kg: no inclination")
-    ax.legend(loc="upper left", fontsize=8)
-    fig.suptitle(f"m = {a.total_mass:.3g} kg, xi = {a.xi:.4f}, m_rel = {a.m_rel:.3g} kg; "
-                 f"{a.steady}", fontsize=9)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), fontsize=8, frameon=False)
+    fig.suptitle(f"m = {a.total_mass:.3g} kg, xi = {a.xi:.4f} ± {a.xi_error:.4f}, m_rel = "
+                 f"{a.m_rel:.3g} ± {a.m_rel_error:.2g} kg (± one standard error); {a.steady}",
+                 fontsize=9)
     paths += _save(fig, d, "lissajous")
     plt.close(fig)
 
