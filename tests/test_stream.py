@@ -28,6 +28,7 @@ def peak_mb(cmd) -> float:
     return usage.ru_maxrss / 1024.0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("front", ["solver", "python"])
 def test_memory_does_not_grow_with_the_run(tmp_path, front):
     """1000 granules, a snapshot a step: 1600 steps hold 55 MB more samples than 400
@@ -40,8 +41,10 @@ def test_memory_does_not_grow_with_the_run(tmp_path, front):
         cmd = ([solver_path(), str(nml), str(out)] if front == "solver" else
                [sys.executable, "-m", "granudamp", "run", str(nml), "--out", str(out)])
         peaks.append(peak_mb(cmd))
-        sizes.append(out.stat().st_size / 2**20)
-        assert gd.load(out).z_h.shape == (steps + 1, 1000)
+        res = gd.load(out)
+        assert res.z_h.shape == (steps + 1, 1000)
+        sizes.append(8 * sum(a.size for a in (*res.series.values(), *res.granules.values()))
+                     / 2**20)                  # the samples' bytes (the file is compressed)
     grown = sizes[1] - sizes[0]
     assert grown > 50
     assert peaks[1] - peaks[0] < 0.25 * grown, (peaks, sizes)
@@ -74,6 +77,7 @@ def long_case():
     return cfg
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("front", ["solver", "python"])
 def test_the_file_is_readable_while_it_is_written_and_whole_after_kill_9(tmp_path, front):
     cfg = long_case()

@@ -18,7 +18,15 @@ Layout (both writers: this module and ``fortran/gd_hdf5.f90``; SI units, a
                       are in use, samples [2] and snapshots [2] it comes after; current:
                       the slot to read (-1: none yet)
 
-The file is created with the HDF5 1.10 format and switched to single-writer /
+Every dataset but the scalars (/info, /state/current) is chunked with a Fletcher32
+checksum, so a flipped bit is a read error, not a wrong number.  The granule
+snapshots of a bed of 128 granules or more are byte-shuffled and deflated (gzip), one
+snapshot a chunk: a compressed chunk must be written once, whole, because in SWMR
+mode the space of a chunk written again (larger) is never reused.  The series, and
+smaller beds' snapshots, stay uncompressed (a partly filled chunk is then rewritten
+in place); DEM doubles keep little redundancy anyway (gzip leaves 0.8-0.93 of them).
+
+The file is created with the HDF5 1.10 format (``LIBVER``) and switched to single-writer /
 multiple-reader (SWMR) mode before the first sample.  Every append extends the
 datasets and writes the samples; the state they end at goes to the slot not in
 use, the file is flushed, and only then does ``current`` name that slot (flushed
@@ -49,7 +57,13 @@ ENERGY_UNITS = kernel.units("energy")
 GRANULE_UNITS = kernel.units("granules")
 INFO_UNITS = kernel.units("info")
 STATE_UNITS = "SI (x_m v_m z_h z_v theta v_h v_v omega ledger impulse xi_wall xi_pair ref_h ref_v)"
-CHUNK_BYTES = 1 << 18          #: size of a dataset chunk [B]
+CHUNK_BYTES = 1 << 12          #: size of an uncompressed growing dataset's chunk [B]
+#: a granule snapshot of at least this size [B] is compressed, a chunk on its own
+COMPRESSED_SNAPSHOT_BYTES = 1024
+GZIP_LEVEL = 1                 #: gzip level (9 shrinks DEM doubles 1 % more, slower)
+#: the file format: HDF5 1.10's objects (SWMR needs them), which ParaView's and VTK's HDF5
+#: read; a newer library's own formats for filtered datasets they cannot
+LIBVER = ("v110", "latest")
 
 
 def open_result(path: str | Path) -> h5py.File:
@@ -62,6 +76,13 @@ def open_result(path: str | Path) -> h5py.File:
             return h5py.File(path, "r", libver="latest", swmr=True)
         except OSError:
             raise exc from None
+
+
+def damaged(path, name: str, exc: Exception) -> OSError:
+    """The error for a dataset of `path` that cannot be read back: its checksum (or its
+    compression) fails, so the bytes in the file are not those written."""
+    return OSError(f"{path} is damaged: {name} cannot be read back ({exc}): its checksum "
+                   "or compression fails")
 
 
 class FileArray:
@@ -86,9 +107,12 @@ class FileArray:
     def __getitem__(self, key):
         with open_result(self.path) as f:
             d = f[self.name]
-            if d.shape[0] > self.shape[0]:      # a file still growing: read what we know
-                return np.asarray(d[:self.shape[0]])[key]
-            return d[key]
+            try:
+                if d.shape[0] > self.shape[0]:      # a file still growing: read what we know
+                    return np.asarray(d[:self.shape[0]])[key]
+                return d[key]
+            except OSError as exc:
+                raise damaged(self.path, self.name, exc) from None
 
     def __array__(self, dtype=None, copy=None):
         a = self[()] if self.ndim == 0 else self[:]
@@ -124,7 +148,7 @@ class ResultWriter:
             attrs["signal_file"], attrs["signal_sha256"] = str(signal[0]), str(signal[1])
         self.samples = 0
         self.snapshots = 0
-        self.f = h5py.File(self.path, "w", libver="latest")
+        self.f = h5py.File(self.path, "w", libver=LIBVER)
         f = self.f
         f.attrs["format"] = FORMAT
         f.attrs["format_version"] = FORMAT_VERSION
@@ -139,20 +163,19 @@ class ResultWriter:
                                     ("energy", kernel.ENERGY, ENERGY_UNITS)):
             g = f.create_group(group)
             for k in names:
-                g.create_dataset(k, shape=(0,), maxshape=(None,), chunks=(rows,),
-                                 dtype=float).attrs["units"] = units.get(k, "-")
+                _dataset(g, k, (0,), (rows,), units.get(k, "-"), growing=True)
         g = f.create_group("granules")
-        rows = max(1, CHUNK_BYTES // (8 * max(n, 1)))
+        compress = 8 * n >= COMPRESSED_SNAPSHOT_BYTES
+        rows = 1 if compress else max(1, CHUNK_BYTES // (8 * max(n, 1)))
         for k in kernel.GRANULE:
-            g.create_dataset(k, shape=(0, n), maxshape=(None, None), chunks=(rows, max(n, 1)),
-                             dtype=float).attrs["units"] = GRANULE_UNITS.get(k, "-")
-        g = f.create_group("state")
-        g.create_dataset("y", shape=(2, state_size), dtype=float).attrs["units"] = STATE_UNITS
-        g.create_dataset("istep", shape=(2,), dtype=float).attrs["units"] = "-"
-        g.create_dataset("pairs", shape=(2, capacity, 2), dtype=np.int32).attrs["units"] = (
-            "- (1-based)")
+            _dataset(g, k, (0, n), (rows, max(n, 1)), GRANULE_UNITS.get(k, "-"), growing=True,
+                     compress=compress)
+        g = f.create_group("state")          # a chunk a slot: writing one leaves the other
+        _dataset(g, "y", (2, state_size), (1, state_size), STATE_UNITS)
+        _dataset(g, "istep", (2,), (1,), "-")
+        _dataset(g, "pairs", (2, capacity, 2), (1, capacity, 2), "- (1-based)", dtype=np.int32)
         for k in ("npairs", "samples", "snapshots"):
-            g.create_dataset(k, shape=(2,), dtype=np.int64).attrs["units"] = "-"
+            _dataset(g, k, (2,), (1,), "-", dtype=np.int64)
         g.create_dataset("current", data=-1, dtype=np.int64).attrs["units"] = "-"
         self.slot = 0
         f.swmr_mode = True
@@ -214,6 +237,26 @@ class ResultWriter:
         """Close without the final attributes: the file stays marked interrupted."""
         if self.f.id.valid:
             self.f.close()
+
+
+def _dataset(group: h5py.Group, name: str, shape: tuple, chunks: tuple, units: str, *,
+             dtype=float, growing: bool = False, compress: bool = False) -> h5py.Dataset:
+    """A chunked dataset of a result file with a Fletcher32 checksum (a flipped bit in the
+    file is a read error); `growing`: extendible along its first dimension; `compress`:
+    byte-shuffled and deflated (each chunk must then be written once, whole: see the
+    module).  Every array dataset of the file is made here (``gd_hdf5.f90``'s
+    ``growing`` and ``fixed`` make the same)."""
+    filters = dict(chunks=chunks, fletcher32=True)
+    if compress:                        # shuffle, deflate, then the checksum of the bytes
+        filters.update(shuffle=True, compression="gzip", compression_opts=GZIP_LEVEL)
+    if growing:     # along the first dimension only: an extensible-array chunk index,
+        # whose appends SWMR does not leave stale (a fixed dimension of 0: all extendible)
+        filters["maxshape"] = (None, *shape[1:]) if all(shape[1:]) else (None,) * len(shape)
+    elif 0 in shape:                    # an empty array has nothing to check
+        filters = {}
+    d = group.create_dataset(name, shape=shape, dtype=dtype, **filters)
+    d.attrs["units"] = units
+    return d
 
 
 def append_run(writer: ResultWriter, series: dict, energy: dict, granules: dict) -> None:
