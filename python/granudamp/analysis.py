@@ -37,7 +37,7 @@ from numpy.typing import ArrayLike
 from .apparent_mass import analyze_drive
 from .cycles import (COLUMNS as _COL, MECHANISMS, STEADY_TOLERANCE, Steadiness, as_signal,
                      cycle_table, steadiness)
-from .result import CLOSURE_LIMIT, closure_warning
+from .closure import CLOSURE_LIMIT, closure_warning
 from .statistics import estimate_with_error, mser_truncation
 
 if TYPE_CHECKING:

@@ -38,7 +38,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .cycles import COLUMNS, MECHANISMS, Steadiness, as_signal, cycle_table, steadiness
-from .result import CLOSURE_LIMIT, closure_warning
+from .closure import CLOSURE_LIMIT, closure_warning
 from .statistics import estimate_with_error, mser_truncation
 
 if TYPE_CHECKING:

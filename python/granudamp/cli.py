@@ -357,7 +357,7 @@ def _drive_table(s) -> str:
 
 def _closure_cell(s, i) -> str:
     """The case's energy closure, and NO when it is above the limit."""
-    from .result import CLOSURE_LIMIT
+    from .closure import CLOSURE_LIMIT
 
     if "energy_closure" not in s:
         return "-"

@@ -419,7 +419,7 @@ ALLOWED: dict[str, tuple[str, str]] = {
     "run.topology": ("'general', 'lattice'", ""),
     "run.gravity": (">= 0", ""),
     "output.file": ("path", ""),
-    "output.granule_every": ("integer >= 0", "0: no granule snapshots"),
+    "output.granule_every": ("integer", "< 0: about 8 snapshots a cycle; 0: none"),
 }
 
 

@@ -13,6 +13,8 @@ from pathlib import Path
 import numpy as np
 
 from . import kernel
+from .closure import CLOSURE_LIMIT, closure_warning
+from .units import estimate_units
 from .config import Config
 from .resultfile import (FORMAT, FileArray, ResultWriter, append_run, damaged, open_result,
                          read_state)
@@ -21,18 +23,6 @@ __all__ = ["State", "Result", "load", "FORMAT", "write_replicas", "load_replicas
            "CLOSURE_LIMIT", "closure_warning"]
 
 #: largest energy closure, max |E(t) - E(0) - (W_in - D)| / max(|W_in|, D), a run passes [-]
-CLOSURE_LIMIT = 1e-3
-
-
-def closure_warning(closure: float) -> str:
-    """The one warning line of a run whose energy ledger does not close ("" if it does)."""
-    if not closure > CLOSURE_LIMIT:
-        return ""
-    return (f"warning: the energy ledger closes only to {closure:.2g} of the energy it books "
-            f"(limit {CLOSURE_LIMIT:g}): the dissipation it books is off by as much; "
-            "lower run.dt")
-
-
 def state_layout(n: int, cap: int) -> dict:
     """Where each part of the kernel's state vector y is, as slices (the order of
     fortran/gd_state.f90): x_m, v_m, the six granule arrays, the ledger, the force's
@@ -441,14 +431,6 @@ def _reached(v) -> bool | None:
     return None if v < 0 else bool(v)
 
 
-def _replica_units(name: str) -> str:
-    from .sweepfile import ANALYSIS_UNITS
-
-    if name in ANALYSIS_UNITS:
-        return ANALYSIS_UNITS[name]
-    return "J" if name.startswith("E_d") else "-"
-
-
 def write_replicas(path: str | Path, replicas) -> None:
     """Add the replicas of a run and their pooled estimates to its result file `path`
     (replica 0's), as the group ``/replicas``::
@@ -462,6 +444,7 @@ def write_replicas(path: str | Path, replicas) -> None:
             pooled/<name>  scalar, the pooled estimate; attrs error (within and between
                            runs), within_error, between_sd (the same units)
     """
+
     import h5py
 
     path = Path(path)
@@ -484,7 +467,7 @@ def write_replicas(path: str | Path, replicas) -> None:
         for sub in ("values", "errors", "pooled"):
             g.create_group(sub)
         for name, p in rs.pooled.items():
-            unit = _replica_units(name)
+            unit = estimate_units(name)
             v = g["values"].create_dataset(name, data=[d.get(name, (np.nan, np.nan))[0]
                                                        for d in per])
             e = g["errors"].create_dataset(name, data=[d.get(name, (np.nan, np.nan))[1]

@@ -47,6 +47,7 @@ import h5py
 import numpy as np
 
 from .analysis import MECHANISMS
+from .units import ANALYSIS_UNITS, estimate_units
 from .config import Config, ConfigError
 
 __all__ = ["load_sweep", "SweepResult", "SUMMARY_COLUMNS", "DRIVE_SUMMARY_COLUMNS", "FORMAT",
@@ -104,23 +105,6 @@ def summary_columns(drive: str) -> dict:
     return DRIVE_SUMMARY_COLUMNS if drive == "container" else SUMMARY_COLUMNS
 
 
-ANALYSIS_UNITS = {"m_eq": "kg", "m_rel": "kg", "xi": "-", "C_eq": "N s/m", "W_f": "J",
-                  "X": "m", "A_m": "m/s^2", "omega": "rad/s", "total_mass": "kg",
-                  "cycles_used": "-", "drift": "-", "xi_energy": "-", "rotational_share": "-",
-                  "theta": "rad", "mass": "kg", "stiffness": "N/m", "drift_error": "-",
-                  "fluctuation": "-", "m_eq_error": "kg", "m_rel_error": "kg", "xi_error": "-",
-                  "C_eq_error": "N s/m", "W_f_error": "J", "X_error": "m",
-                  "xi_energy_error": "-", "transient_cycles": "-", "correlation_cycles": "cycles",
-                  "m_eff": "kg", "m_eff_error": "kg", "m_eff_ratio": "-",
-                  "m_eff_ratio_error": "-", "c_eff": "N s/m", "c_eff_error": "N s/m",
-                  "E_d": "J", "E_d_error": "J", "E_d_force": "J", "E_d_force_error": "J",
-                  "E_d_normalized": "-", "E_d_normalized_error": "-", "X_c": "m",
-                  "A_c": "m/s^2", "input_per_cycle": "J",
-                  # replicas: the within-run part of an error and the between-run scatter
-                  "xi_within_error": "-", "xi_between_sd": "-", "m_eq_within_error": "kg",
-                  "m_eq_between_sd": "kg", "E_d_force_within_error": "J",
-                  "E_d_force_between_sd": "J", "m_eff_within_error": "kg",
-                  "m_eff_between_sd": "kg"}
 
 
 
@@ -370,7 +354,7 @@ def _write_replicas(g: h5py.Group, reps: dict) -> None:
     for sub in ("values", "errors", "pooled"):
         r.create_group(sub)
     for k, (value, error, within, between) in reps["pooled"].items():
-        unit = _estimate_units(k)
+        unit = estimate_units(k)
         r["values"].create_dataset(k, data=np.asarray(reps["values"][k], dtype=float))
         r["errors"].create_dataset(k, data=np.asarray(reps["errors"][k], dtype=float))
         d = r["pooled"].create_dataset(k, data=float(value))
@@ -378,12 +362,6 @@ def _write_replicas(g: h5py.Group, reps: dict) -> None:
                         "between_sd": float(between)})
         for ds in (r["values"][k], r["errors"][k], d):
             ds.attrs["units"] = unit
-
-
-def _estimate_units(name: str) -> str:
-    if name in ANALYSIS_UNITS:
-        return ANALYSIS_UNITS[name]
-    return "J" if name.startswith("E_d") else "-"
 
 
 def _summary_row(g: h5py.Group, drive: str) -> dict:
