@@ -70,6 +70,7 @@ module gd_config
     integer :: output_every = 0                !! steps per sample; 0: about 100 samples per cycle
     character(len=name_len) :: topology = 'general'     !! 'general' | 'lattice'
     real(wp) :: gravity = 9.81_wp              !! g [m/s^2]
+    logical :: allow_unstable_dt = .false.     !! accept dt above the stable step (to measure it)
     ! &output
     character(len=path_len) :: file = 'granudamp_run.h5'  !! HDF5 result of granudamp-solve
     integer :: granule_every = 1               !! keep granule snapshots every N samples; 0: none
@@ -429,21 +430,25 @@ contains
     real(wp) :: dt, duration, settle_time, gravity
     integer :: cycles, output_every
     character(len=name_len) :: topology
+    logical :: allow_unstable_dt
     integer :: ios
     character(len=msg_len) :: iomsg
-    namelist /run/ dt, cycles, duration, settle_time, output_every, topology, gravity
+    namelist /run/ dt, cycles, duration, settle_time, output_every, topology, gravity, &
+      allow_unstable_dt
     dt = cfg%dt; cycles = cfg%cycles; duration = cfg%duration; settle_time = cfg%settle_time
     output_every = cfg%output_every; topology = cfg%topology; gravity = cfg%gravity
+    allow_unstable_dt = cfg%allow_unstable_dt
     iomsg = ''
     if (present(unit)) then
       write (unit, nml=run)
       return
     end if
     read (lines, nml=run, iostat=ios, iomsg=iomsg)
-    call nml_status('run', 'dt, cycles, duration, settle_time, output_every, topology, gravity', &
-      ios, iomsg, err)
+    call nml_status('run', 'dt, cycles, duration, settle_time, output_every, topology, gravity, '// &
+      'allow_unstable_dt', ios, iomsg, err)
     cfg%dt = dt; cfg%cycles = cycles; cfg%duration = duration; cfg%settle_time = settle_time
     cfg%output_every = output_every; cfg%topology = lower(topology); cfg%gravity = gravity
+    cfg%allow_unstable_dt = allow_unstable_dt
   end subroutine group_run
 
   subroutine group_output(cfg, err, lines, unit)

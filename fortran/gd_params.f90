@@ -31,6 +31,12 @@ module gd_params
   integer, parameter :: n_info = 34
   !> Automatic time step: the Hertz contact time over this many steps (benchmarks/bench_timestep.py)
   real(wp), parameter :: steps_per_contact = 32.0_wp
+  !> The stable step: the Hertz contact time over this many steps.  RK4 beds run stable
+  !! up to t_c/measured_steps_per_contact and blow up at coarser steps (the 2, 4 and 6 kg
+  !! default cases, benchmarks/bench_timestep.py); the limit keeps stable_margin below it.
+  real(wp), parameter :: measured_steps_per_contact = 1.5_wp
+  real(wp), parameter :: stable_margin = 2.0_wp
+  real(wp), parameter :: stable_steps_per_contact = measured_steps_per_contact*stable_margin
   real(wp), parameter :: max_granules = 1.0e8_wp   !! the state vector's index must fit an integer
   real(wp), parameter :: max_steps = 1.0e15_wp     !! step counter of a run
   real(wp), parameter :: cost_per_contact = 8.5e-9_wp   !! wall time of one contact evaluation [s]
@@ -298,7 +304,7 @@ contains
     t_c_g = contact_time(m%gran, m%v_impact)
     m%t_c = min(t_c_w, t_c_g)
     m%dt_stable = huge(1.0_wp)
-    if (m%n > 0) m%dt_stable = m%t_c/10.0_wp
+    if (m%n > 0) m%dt_stable = m%t_c/stable_steps_per_contact
     if (m%wall%damping_law == LAW_LINEAR .and. m%n > 0) then
       if (m%wall%c > 0.0_wp) m%dt_stable = min(m%dt_stable, 2.0_wp*m%wall%m_eff/m%wall%c)
       if (m%gran%c > 0.0_wp) m%dt_stable = min(m%dt_stable, 2.0_wp*m%gran%m_eff/m%gran%c)
@@ -318,10 +324,13 @@ contains
     end if
     if (cfg%dt > 0.0_wp) then
       m%dt = cfg%dt
-      if (m%dt > m%dt_stable) then
+      if (m%dt > m%dt_stable .and. .not. cfg%allow_unstable_dt) then
         call set_error(err, GD_UNSTABLE, 'run.dt = '//real_str(cfg%dt)// &
           ' s is not allowed: it is above the stable step '//real_str(m%dt_stable)// &
-          ' s (Hertz contact time '//real_str(m%t_c)//' s / 10, or the damping and'// &
+          ' s (the Hertz contact time '//real_str(m%t_c)//' s / '// &
+          real_str(stable_steps_per_contact)//': beds run stable to t_c/'// &
+          real_str(measured_steps_per_contact)//', kept with a margin of '// &
+          real_str(stable_margin)//'; or the damping and'// &
           ' friction relaxation limits); use run.dt <= '// &
           real_str(m%dt_stable)//' or 0 for automatic')
         return

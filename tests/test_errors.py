@@ -33,6 +33,25 @@ def test_bad_field_raises_config_error_naming_field_value_and_range(key, value, 
         assert w in msg, msg
 
 
+def test_a_step_above_the_stable_step_is_refused_with_the_limit_unless_allowed():
+    cfg = gd.default_config()
+    info = cfg.validate()
+    t_c, stable = info["contact_time"], info["dt_stable"]
+    assert stable <= t_c / 3 * (1 + 1e-12)      # the contact limit: t_c/1.5, with a margin of 2
+    cfg.run.dt = 1.01 * stable
+    with pytest.raises(gd.ConfigError) as exc:
+        cfg.validate()
+    msg = str(exc.value)
+    for w in ("run.dt", f"{1.01 * stable:.5g}"[:5], "stable step", f"{stable:.5g}"[:5],
+              "run.dt <="):
+        assert w in msg, msg
+    cfg.run.dt = 0.99 * stable
+    assert cfg.validate()["dt"] == cfg.run.dt
+    cfg.run.dt = t_c / 1.5                       # measured stable, beyond the margin
+    cfg.run.allow_unstable_dt = True
+    assert cfg.validate()["dt"] == cfg.run.dt
+
+
 def test_unknown_names_are_rejected_by_python_and_by_the_kernel(tmp_path):
     with pytest.raises(gd.ConfigError, match="unknown name 'masss' in namelist group &primary"):
         gd.default_config().set("primary.masss", 1.0)

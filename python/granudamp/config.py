@@ -155,6 +155,9 @@ class Run(_Group):
                            "(or per run, if shorter)")
     topology: str = _f("general", "-", "'general': all pairs (Verlet list); 'lattice': grid neighbours only (the paper)")
     gravity: float = _f(9.81, "m/s^2", "g")
+    allow_unstable_dt: bool = _f(False, "-", "accept run.dt above the stable step, to measure "
+                                 "where a bed blows up (benchmarks/bench_timestep.py); such a "
+                                 "run may stop with a blow-up or a diverged ledger")
 
 
 @dataclass
