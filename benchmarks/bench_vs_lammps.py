@@ -1,27 +1,53 @@
 """The race: granudamp against LAMMPS on the same bed, each at the step it needs.
 
-The bed of validation/lammps (162 cylinders, container driven horizontally at
-27 Hz, 500 um, mu = 0.3, friction_law 'linear_history' = LAMMPS's law) from
-one seeded state, one ramp cycle, then `--cycles` cycles.  For dt = T/N, N in
-`--steps` (per cycle), each code reports the work put into the bed over the
-cycles after the ramp (granudamp: its ledger, corrected to the container's
-frame; LAMMPS: the pseudo-force's work) and its wall time on one core.  A
-code's *needed* step is the coarsest from which every finer step's work is
-within 1 % of that code's own finest step (its small-step limit), or within
-twice the spread of its three finest steps where the bed's chaos parts even
-those by more (printed): no step can be asked to beat the chaos.
+The bed of validation/lammps (steel cylinders, 500 um container amplitude at
+27 Hz, mu = 0.3, friction_law 'linear_history' = LAMMPS's law) at three sizes:
+the 162 granules of the default case, and the same bed scaled to about 2,000
+and 20,000 granules (the columns and the width grow with sqrt(n), so the bed
+keeps its shape).  Each bed is settled once (at the coarsest step tried) and
+both codes start from that state: START_CYCLES cycles to start the drive (the
+bed is fully driven only from the second cycle on in both codes), then
+`--cycles` cycles.
 
-Printed: the convergence table, then wall time per simulated second of each
-code at its needed step (median of `--repeat` timings) and the ratio; and, as
-the named baseline of this benchmark, LAMMPS at equal step.  Skipped, with a
-message, where LAMMPS (`lmp`) is not installed.
+Each code runs as its users run it:
 
-    python benchmarks/bench_vs_lammps.py [--cycles 2] [--steps 4000 8000 16000 32000 64000]
+* granudamp: `gd.simulate` of the case with its quintic ramp over the first
+  cycle (its energy ledger is computed at every step, as in every run), one
+  entry per integrator of INTEGRATORS;
+* LAMMPS: the container's walls moved by ``fix wall/gran ... wiggle``
+  (from rest, A (1 - cos w t)), thermo once a cycle, nothing else at every
+  step; the work is read from a separate run of the same input with the walls'
+  power averaged over each cycle (write_lammps_wiggle_case): the timed run
+  follows the same trajectory (checked: the same kinetic energy at the end to
+  the last digit) without that cost.
+
+For dt = T/N, N in the bed's steps, each code reports the work put into the
+bed over the cycles after the start (granudamp: its ledger, in the container's
+frame; LAMMPS: the walls' work, the same in both frames over whole cycles).
+A code's *needed* step is the coarsest from which every finer step's work is
+within 1 % of that code's own finest, or within twice the spread of its three
+finest steps where the bed's chaos parts even those by more (printed).  Then
+each code is timed at its needed step, the codes alternating (granudamp,
+LAMMPS, granudamp, ...), `--repeat` times; the medians, LAMMPS's timing
+breakdown (Pair, Neigh, Comm, Output, Modify, Other) of every timed run, and
+the ratio of wall time per simulated second at equal accuracy.  Skipped, with
+a message, where LAMMPS (`lmp`) is not installed.
+
+    python benchmarks/bench_vs_lammps.py [--beds 162 2000 20000] [--cycles 2]
+        [--steps 4000 8000 16000 32000 64000] [--repeat 3] [--cache DIR]
+
+By default each bed has its own steps and cycles (the larger beds fewer, to keep
+a run to minutes: BEDS); --steps and --cycles override them for every bed.
+--cache DIR keeps the settled beds (pickles) for the next run.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
+import os
+import pickle
+import resource
 import statistics
 import sys
 import tempfile
@@ -33,98 +59,206 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "validation" / "lammps"))
 from compare_lammps import FREQUENCY, bed_case, container_frame_work, seeded_state  # noqa: E402
-from lammps_bed import lammps_executable, read_cycle_energy, run_lammps, write_lammps_case  # noqa: E402
+from lammps_bed import (TIMING_SECTIONS, lammps_executable, read_cycle_energy,  # noqa: E402
+                        read_last_thermo, read_timing, run_lammps, write_lammps_wiggle_case)
 
 import granudamp as gd  # noqa: E402
 
-TOLERANCE = 0.01   # E_d within 1 % of the code's own small-step limit
+TOLERANCE = 0.01          # E_d within 1 % of the code's own small-step limit
+AMPLITUDE = 500e-6        # container amplitude [m]
+INTEGRATORS = ("rk4",)    # granudamp's integrators in the race (run.integrator)
+# granules -> (steps per cycle to try, cycles after the first): the larger beds fewer
+BEDS = {162: ((4000, 8000, 16000, 32000, 64000), 2),
+        2000: ((4000, 8000, 16000, 32000), 1),
+        20000: ((4000, 8000), 1)}
+START_CYCLES = 2          # cycles before the measured ones (granudamp ramps in the first)
+RACE_BED = 162            # the default 5 kg case's bed
+RACE_COLUMNS = 20
 
 
-def case(n_steps: int, cycles: int) -> gd.Config:
-    cfg = bed_case(500e-6, friction=True, law="linear_history", cycles=cycles + 1,
+def case(n: int, n_steps: int, cycles: int, integrator: str = "rk4") -> gd.Config:
+    """The race's bed of about `n` granules at dt = T/n_steps, the start + `cycles`."""
+    cfg = bed_case(AMPLITUDE, friction=True, law="linear_history", cycles=START_CYCLES + cycles,
                    steps_per_cycle=n_steps)
     cfg.excitation.ramp_cycles = 1.0
+    if n != RACE_BED:        # the same bed, scaled: columns and width as sqrt(n)
+        q = int(round(RACE_COLUMNS * math.sqrt(n / RACE_BED)))
+        cfg.granules.number = n
+        cfg.granules.columns = q
+        cfg.container.width *= q / RACE_COLUMNS
+    if integrator != "rk4":
+        cfg.run.integrator = integrator
     return cfg
 
 
-def granudamp_run(n_steps, cycles, state):
-    cfg = case(n_steps, cycles)
+def settled(n: int, n_steps: int, seed: int, cache: Path | None) -> gd.State:
+    """The settled, seeded bed of `n` granules (settled at dt = T/n_steps), cached."""
+    path = cache / f"race_bed_{n}_seed{seed}_T{n_steps}.pkl" if cache else None
+    if path is not None and path.exists():
+        return pickle.loads(path.read_bytes())
     t0 = time.perf_counter()
-    res = gd.simulate(cfg, state, progress=False)
-    wall = time.perf_counter() - t0
-    return float(container_frame_work(res)[1:].sum()), wall, int(res.info["nsteps"])
+    state = seeded_state(case(n, n_steps, 1), seed)
+    print(f"  settled the bed of {state.n} granules in {time.perf_counter() - t0:.0f} s",
+          flush=True)
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_bytes(pickle.dumps(state))
+    return state
 
 
-def lammps_run(n_steps, cycles, state):
-    cfg = case(n_steps, cycles)
+def children_cpu() -> float:
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
+
+
+def granudamp_run(integrator):
+    def run(n, n_steps, cycles, state, timed=False):
+        cfg = case(n, n_steps, cycles, integrator)
+        t0, c0 = time.perf_counter(), time.process_time()
+        res = gd.simulate(cfg, state, progress=False)
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        nsteps = int(res.info["nsteps"])
+        return {"work": float(container_frame_work(res)[START_CYCLES:].sum()), "wall": wall, "cpu": cpu,
+                "nsteps": nsteps}
+    return run
+
+
+def lammps_run(n, n_steps, cycles, state, timed=False):
+    """timed: the run without the power (its loop time and breakdown); else the energy
+    run (its work; its time includes the power's reductions at every step)."""
+    cfg = case(n, n_steps, cycles)
     info = cfg.validate()
     with tempfile.TemporaryDirectory(prefix="granudamp-race-") as tmp:
-        write_lammps_case(cfg, info, state, Path(tmp), cycles + 1, n_steps)
-        loop = run_lammps(Path(tmp))
-        e = read_cycle_energy(Path(tmp), 1.0 / FREQUENCY)
-    return float(e[1:].sum()), loop, (cycles + 1) * n_steps
+        d = Path(tmp)
+        write_lammps_wiggle_case(cfg, info, state, d, START_CYCLES + cycles, n_steps,
+                                 energy=not timed)
+        c0 = children_cpu()
+        loop = run_lammps(d)
+        out = {"wall": loop, "cpu": children_cpu() - c0, "nsteps": (START_CYCLES + cycles) * n_steps,
+               "timing": read_timing(d), "last": read_last_thermo(d)}
+        if not timed:
+            out["work"] = float(read_cycle_energy(d, 1.0 / FREQUENCY)[START_CYCLES:].sum())
+    return out
+
+
+def breakdown(t: dict) -> str:
+    return ", ".join(f"{k} {t[k]:.3g} s" for k in TIMING_SECTIONS) + f" (loop {t['Loop']:.3g} s)"
+
+
+def needed_step(rows, code, steps):
+    """The coarsest N from which every finer step is within the tolerance of the finest,
+    and the tolerance (1 %, or twice the spread of the three finest steps)."""
+    ref = rows[code, steps[-1]]["work"]
+    band = TOLERANCE
+    if len(steps) >= 4:
+        fine = np.array([rows[code, m]["work"] for m in steps[-3:]]) / ref
+        band = max(TOLERANCE, 2 * float(np.std(fine, ddof=1)))
+    for n in steps:
+        if all(abs(rows[code, m]["work"] / ref - 1) <= band for m in steps if m >= n):
+            return n, band
+    return steps[-1], band
+
+
+def race(n, steps, cycles, repeat, seed, cache, codes):
+    print(f"\n## bed of about {n} granules: {START_CYCLES} start cycles + {cycles}, dt = T/N for N in "
+          f"{', '.join(map(str, steps))}", flush=True)
+    state = settled(n, steps[0], seed, cache)
+    rows = {}
+    for code, run in codes.items():
+        for N in steps:
+            r = run(n, N, cycles, state)
+            rows[code, N] = r
+            print(f"  {code:16s} dt = T/{N:<6d} ({1e6 / FREQUENCY / N:6.3f} us): work after the "
+                  f"start {1e3 * r['work']:9.4f} mJ, {1e6 * r['wall'] / r['nsteps']:7.1f} "
+                  f"us/step{' (with the power at every step)' if 'timing' in r else ''}",
+                  flush=True)
+    print(f"\n| code ({state.n} granules) | " + " | ".join(
+        f"T/{N} ({1e6 / FREQUENCY / N:.3f} us)" for N in steps) + " |")
+    print("|---|" + "---|" * len(steps))
+    needed, bands = {}, {}
+    for code in codes:
+        needed[code], bands[code] = needed_step(rows, code, steps)
+        ref = rows[code, steps[-1]]["work"]
+        cells = [f"{100 * (rows[code, N]['work'] / ref - 1):+.2f} %" for N in steps[:-1]]
+        print(f"| {code} | " + " | ".join(cells) + f" | {1e3 * ref:.4f} mJ |")
+    for code in codes:
+        print(f"  {code}: needs T/{needed[code]} (tolerance {100 * bands[code]:.2f} % of its "
+              "finest step)")
+    # timing at the needed steps, the codes alternating
+    timed = {code: [] for code in codes}
+    for k in range(repeat):
+        for code, run in codes.items():
+            r = run(n, needed[code], cycles, state, timed=True)
+            timed[code].append(r)
+            extra = ""
+            if "timing" in r:
+                extra = "; " + breakdown(r["timing"])
+                if r["last"] != rows[code, needed[code]]["last"]:
+                    extra += "; NOT the energy run's trajectory"
+            print(f"  timed {k + 1}/{repeat} {code:16s} T/{needed[code]}: "
+                  f"{1e6 * r['wall'] / r['nsteps']:.1f} us/step wall, "
+                  f"{1e6 * r['cpu'] / r['nsteps']:.1f} us/step CPU{extra}", flush=True)
+    out = {}
+    for code in codes:
+        N = needed[code]
+        per = statistics.median(r["wall"] / r["nsteps"] for r in timed[code])
+        cpu = statistics.median(r["cpu"] / r["nsteps"] for r in timed[code])
+        out[code] = {"N": N, "band": bands[code], "us_per_step": 1e6 * per,
+                     "cpu_us_per_step": 1e6 * cpu, "s_per_s": per * N * FREQUENCY,
+                     "cpu_s_per_s": cpu * N * FREQUENCY, "granules": state.n,
+                     "work": rows[code, steps[-1]]["work"]}
+        if "timing" in timed[code][0]:
+            out[code]["timing"] = {s: statistics.median(r["timing"][s] for r in timed[code])
+                                   for s in ("Loop",) + TIMING_SECTIONS}
+    return out
 
 
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--cycles", type=int, default=2, help="cycles after the one ramp cycle")
-    p.add_argument("--steps", type=int, nargs="+", default=[4000, 8000, 16000, 32000, 64000],
+    p.add_argument("--beds", type=int, nargs="+", default=sorted(BEDS),
+                   help="bed sizes [granules] (default: 162 2000 20000)")
+    p.add_argument("--cycles", type=int, default=None, help="cycles after the first")
+    p.add_argument("--steps", type=int, nargs="+", default=None,
                    help="steps per drive cycle to try (dt = T/N)")
     p.add_argument("--repeat", type=int, default=3, help="timings at the needed step")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--cache", type=Path, default=None, help="folder for the settled beds")
     args = p.parse_args()
     if lammps_executable() is None:
         print("bench_vs_lammps: skipped: LAMMPS is not installed (apt-get install lammps)")
         return 0
-    steps = sorted(args.steps)
-    state = seeded_state(case(steps[-1], args.cycles), args.seed)
-    rows = {}
-    for code, run in (("granudamp", granudamp_run), ("LAMMPS", lammps_run)):
-        for n in steps:
-            e, wall, nsteps = run(n, args.cycles, state)
-            rows[code, n] = (e, wall / nsteps)
-            print(f"  {code:9s} dt = T/{n:<6d} ({1e6 / FREQUENCY / n:6.3f} us): work after the "
-                  f"ramp {1e3 * e:9.4f} mJ, {1e6 * wall / nsteps:6.1f} us/step", flush=True)
-    print("\n| code | dt [us] | work over the cycles after the ramp [mJ] | "
-          "off its finest step | us per step |")
-    print("|---|---|---|---|---|")
-    needed, bands = {}, {}
-    for code in ("granudamp", "LAMMPS"):
-        ref = rows[code, steps[-1]][0]
-        # the bed is chaotic: even steps far below any integration error part its
-        # trajectories by a little; the spread of the three finest steps measures that,
-        # and a step is good when it is within 1 % or within twice that spread
-        fine = np.array([rows[code, m][0] for m in steps[-3:]]) / ref
-        bands[code] = max(TOLERANCE, 2 * float(np.std(fine, ddof=1)))
-        for n in steps:
-            e, per = rows[code, n]
-            off = e / ref - 1
-            if code not in needed and all(abs(rows[code, m][0] / ref - 1) <= bands[code]
-                                          for m in steps if m >= n):
-                needed[code] = n
-            print(f"| {code} | {1e6 / FREQUENCY / n:.3f} | {1e3 * e:.4f} | {100 * off:+.2f} % "
-                  f"| {1e6 * per:.1f} |")
-        print(f"  {code}: the three finest steps spread {50 * bands[code]:.2f} % (one standard "
-              f"deviation); tolerance {100 * bands[code]:.2f} %")
-    # timing at the needed steps, median of repeats; wall time per simulated second
-    per_second = {}
-    for code, run in (("granudamp", granudamp_run), ("LAMMPS", lammps_run)):
-        n = needed[code]
-        walls = []
-        for _ in range(args.repeat):
-            _, wall, nsteps = run(n, args.cycles, state)
-            walls.append(wall / nsteps)
-        per_second[code] = statistics.median(walls) * n * FREQUENCY
-        print(f"\n{code}: needs dt = T/{n} = {1e6 / FREQUENCY / n:.3f} us for the work within "
-              f"{100 * bands[code]:.2f} % of its finest step; {statistics.median(walls) * 1e6:.1f} us "
-              f"per step (median of {args.repeat}) = {per_second[code]:.1f} s of wall time per "
-              "simulated second on one core")
-    ratio = per_second["LAMMPS"] / per_second["granudamp"]
-    eq = steps[len(steps) // 2]
-    eq_ratio = rows["LAMMPS", eq][1] / rows["granudamp", eq][1]
-    print(f"\nbaseline LAMMPS: granudamp is {ratio:.2f}x as fast at equal accuracy "
-          f"({'ahead' if ratio > 1 else 'behind'}), {eq_ratio:.2f}x at equal step "
-          f"(T/{eq}).")
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    codes = {f"granudamp ({name})": granudamp_run(name) for name in INTEGRATORS}
+    codes["LAMMPS (wiggle)"] = lammps_run
+    print(f"bench_vs_lammps: load average {' '.join(f'{v:.2f}' for v in os.getloadavg())} "
+          f"on {os.cpu_count()} cores at the start", flush=True)
+    results = {}
+    for n in args.beds:
+        steps, cycles = BEDS.get(n, BEDS[max(BEDS)])
+        steps = sorted(args.steps or steps)
+        cycles = args.cycles or cycles
+        results[n] = race(n, steps, cycles, args.repeat, args.seed, args.cache, codes)
+    lmp = "LAMMPS (wiggle)"
+    print("\n| bed | code | needed step | tolerance | us per step (wall, CPU) | "
+          "s per simulated s | LAMMPS: Pair, Neigh, Comm, Output, Modify, Other [s] |")
+    print("|---|---|---|---|---|---|---|")
+    for n, res in results.items():
+        for code, r in res.items():
+            t = r.get("timing")
+            tcell = ", ".join(f"{t[s]:.3g}" for s in TIMING_SECTIONS) if t else ""
+            print(f"| {r['granules']} | {code} | T/{r['N']} ({1e6 / FREQUENCY / r['N']:.2f} us) "
+                  f"| {100 * r['band']:.2f} % | {r['us_per_step']:.1f}, "
+                  f"{r['cpu_us_per_step']:.1f} | {r['s_per_s']:.2f} | {tcell} |")
+    print(f"\nbaseline {lmp} at equal accuracy (wall time per simulated second, medians of "
+          f"{args.repeat}; CPU time beside it):")
+    for n, res in results.items():
+        for code, r in res.items():
+            if code != lmp:
+                ratio = res[lmp]["s_per_s"] / r["s_per_s"]
+                cpu = res[lmp]["cpu_s_per_s"] / r["cpu_s_per_s"]
+                print(f"  {r['granules']:6d} granules: {code} is {ratio:.2f}x as fast as LAMMPS "
+                      f"({'ahead' if ratio > 1 else 'behind'}; CPU time {cpu:.2f}x)")
+    print(f"load average at the end: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
     return 0
 
 

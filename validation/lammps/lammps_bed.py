@@ -19,6 +19,14 @@ as a LAMMPS input that models the same physics with LAMMPS's own code:
 The work of the pseudo-force, P = -a_c(t) M v_cm,x, is averaged over every
 step of each drive cycle (``fix ave/time``): the energy put in per cycle, which
 in steady state is the energy the bed dissipates per cycle.
+
+`write_lammps_wiggle_case` writes the same bed as a LAMMPS user would drive it:
+the container's walls moved by ``fix wall/gran ... wiggle x A T`` (LAMMPS moves
+a wiggled wall by A (1 - cos w t) from rest: the side walls move, the floor
+keeps its place and slides at the walls' velocity A w sin w t), nothing else
+evaluated at every step, thermo once a cycle.  Its energy is measured in a
+separate run of the same input (``energy=True``), which adds the wall power;
+the timed run (``energy=False``) follows the same trajectory to the last bit.
 """
 
 from __future__ import annotations
@@ -30,8 +38,10 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["lammps_executable", "write_lammps_case", "run_lammps", "read_cycle_energy",
-           "lammps_coefficients"]
+__all__ = ["lammps_executable", "write_lammps_case", "write_lammps_wiggle_case", "run_lammps",
+           "read_cycle_energy", "read_timing", "read_last_thermo", "lammps_coefficients", "TIMING_SECTIONS"]
+
+TIMING_SECTIONS = ("Pair", "Neigh", "Comm", "Output", "Modify", "Other")
 
 
 def lammps_executable() -> str | None:
@@ -81,12 +91,8 @@ def _acceleration_variables(cfg, info) -> str:
             f'+2*v_R1*{w:.17g}*cos({w:.17g}*time)-v_R*{w:.17g}^2*sin({w:.17g}*time))"\n')
 
 
-def write_lammps_case(cfg, info, state, directory: Path, cycles: int, steps_per_cycle: int,
-                      log_every: int | None = None) -> Path:
-    """Write bed.data and in.bed for `cycles` drive cycles from granudamp `state`."""
-    if cfg.excitation.drive != "container" or cfg.primary.direction != "horizontal":
-        raise ValueError("the LAMMPS comparison is for drive = 'container', horizontal")
-    d = Path(directory)
+def _write_data(cfg, info, state, d: Path) -> None:
+    """bed.data: the granules of `state` (positions, velocities, spins) in `d`."""
     d.mkdir(parents=True, exist_ok=True)
     r, width = cfg.granules.radius, cfg.container.width
     n = state.n
@@ -104,6 +110,16 @@ def write_lammps_case(cfg, info, state, directory: Path, cycles: int, steps_per_
         lines.append(f"{i + 1} {state.v_h[i]:.17g} {state.v_v[i]:.17g} 0.0 0.0 0.0 "
                      f"{state.omega[i]:.17g}")
     (d / "bed.data").write_text("\n".join(lines) + "\n")
+
+
+def write_lammps_case(cfg, info, state, directory: Path, cycles: int, steps_per_cycle: int,
+                      log_every: int | None = None) -> Path:
+    """Write bed.data and in.bed for `cycles` drive cycles from granudamp `state`."""
+    if cfg.excitation.drive != "container" or cfg.primary.direction != "horizontal":
+        raise ValueError("the LAMMPS comparison is for drive = 'container', horizontal")
+    d = Path(directory)
+    _write_data(cfg, info, state, d)
+    r, width = cfg.granules.radius, cfg.container.width
     co = lammps_coefficients(cfg, info)
     T = 2 * math.pi / info["omega"]
     dt = T / steps_per_cycle
@@ -139,6 +155,65 @@ run {cycles * steps_per_cycle}
     return d / "in.bed"
 
 
+def write_lammps_wiggle_case(cfg, info, state, directory: Path, cycles: int,
+                             steps_per_cycle: int, energy: bool = False) -> Path:
+    """Write bed.data and in.bed for `cycles` drive cycles from granudamp `state`, the
+    container's walls moved by ``wiggle``: as a LAMMPS user drives a container.
+
+    The walls move by x_c(t) = A (1 - cos w t) with A = acceleration / w^2 (the
+    amplitude of the case's container), from rest, without a ramp: the side walls
+    move, the floor slides at v_c = A w sin w t.  Thermo once a cycle.  With
+    `energy`, the walls' power on the bed is averaged over each cycle into
+    power.txt (read_cycle_energy): the walls' horizontal force on the bed is
+    M dv_cm,x/dt (pair forces cancel, gravity is vertical), and v_c is 0 at every
+    cycle's start, so the walls' work over a cycle is that of -a_c M v_cm,x,
+    a_c = A w^2 cos w t; its reductions cost at every step, so the timed run is
+    the one without it (the same trajectory: no variable acts on the granules).
+    """
+    if cfg.excitation.drive != "container" or cfg.primary.direction != "horizontal":
+        raise ValueError("the LAMMPS comparison is for drive = 'container', horizontal")
+    d = Path(directory)
+    _write_data(cfg, info, state, d)
+    r, width = cfg.granules.radius, cfg.container.width
+    co = lammps_coefficients(cfg, info)
+    w = info["omega"]
+    T = 2 * math.pi / w
+    amp = cfg.excitation.acceleration / w**2
+    dt = T / steps_per_cycle
+    mass = state.n * info["particle_mass"]
+    wiggle = f"wiggle x {amp:.17g} {T:.17g}"
+    power = (f'variable P equal "-{amp * w**2:.17g}*cos({w:.17g}*time)*{mass:.17g}'
+             '*vcm(all,x)"\n'
+             f"fix work all ave/time 1 {steps_per_cycle} {steps_per_cycle} v_P file power.txt\n"
+             if energy else "")
+    script = f"""# written by granudamp validation/lammps (SI units): walls moved by wiggle
+units si
+dimension 2
+atom_style sphere
+boundary f f p
+comm_modify vel yes
+read_data bed.data
+set atom * diameter {2 * r:.17g}
+set atom * mass {info['particle_mass']:.17g}
+neighbor {0.2 * r:.17g} bin
+neigh_modify every 1 delay 0 check yes
+pair_style granular
+pair_coeff * * {_model(co['granule'])}
+fix wallx all wall/gran granular {_model(co['wall'])} xplane 0.0 {width:.17g} {wiggle}
+fix wally all wall/gran granular {_model(co['wall'])} yplane 0.0 NULL {wiggle}
+fix grav all gravity {cfg.run.gravity:.17g} vector 0 -1 0
+fix integrate all nve/sphere disc
+fix plane all enforce2d
+{power}timestep {dt:.17g}
+thermo {steps_per_cycle}
+thermo_style custom step time ke
+thermo_modify format float %.17g
+run {cycles * steps_per_cycle}
+"""
+    (d / "in.bed").write_text(script)
+    return d / "in.bed"
+
+
 def run_lammps(directory: Path, executable: str | None = None) -> float:
     """Run in.bed in `directory`; returns LAMMPS's loop time [s] (wall, one core)."""
     exe = executable or lammps_executable()
@@ -154,6 +229,35 @@ def run_lammps(directory: Path, executable: str | None = None) -> float:
         if line.startswith("Loop time of"):
             return float(line.split()[3])
     raise RuntimeError(f"no loop time in {d / 'log.lammps'}")
+
+
+def read_timing(directory: Path) -> dict:
+    """LAMMPS's timing breakdown of the run in `directory` (log.lammps): the average
+    time [s] of each section of TIMING_SECTIONS, and 'Loop', the loop time [s]."""
+    out = {}
+    for line in (Path(directory) / "log.lammps").read_text().splitlines():
+        if line.startswith("Loop time of"):
+            out["Loop"] = float(line.split()[3])
+        cells = [c.strip() for c in line.split("|")]
+        if len(cells) == 6 and cells[0] in TIMING_SECTIONS:
+            out[cells[0]] = float(cells[2])
+    missing = [k for k in ("Loop",) + TIMING_SECTIONS if k not in out]
+    if missing:
+        raise RuntimeError(f"no {', '.join(missing)} time in {Path(directory) / 'log.lammps'}")
+    return out
+
+
+def read_last_thermo(directory: Path) -> list[float]:
+    """The last thermo line of the run in `directory` (log.lammps), as numbers."""
+    rows, inside = [], False
+    for line in (Path(directory) / "log.lammps").read_text().splitlines():
+        if line.split()[:1] == ["Step"]:
+            inside = True
+        elif line.startswith("Loop time of"):
+            inside = False
+        elif inside and line.strip():
+            rows.append(line)
+    return [float(v) for v in rows[-1].split()]
 
 
 def read_cycle_energy(directory: Path, period: float) -> np.ndarray:
