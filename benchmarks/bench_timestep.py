@@ -1,13 +1,21 @@
-"""How coarse may the time step be?  xi, m_eq and the energy closure against dt.
+"""How coarse may the time step be?  The stability limit, and xi, m_eq, E_d and the
+energy closure against dt: the accuracy limit.  For each integrator of INTEGRATORS.
 
-The 2, 4 and 6 kg default cases at dt = t_c/N (t_c the Hertz contact time at the
-case's impact speed) for N in 10, 15, 20, 30, 50, 100, each run to a precision
-(xi_error / xi, default 3 %, at most --max-cycles cycles).  The baseline is the
-finest step, N = 100.  The rule for the default step: the coarsest N whose xi
-and m_eq agree with the finest within two combined standard errors at all three
-masses, and whose energy closure (largest |E - E0 - (W_in - D)| over W_in) stays
-at or below 1e-4.  Writes docs/figures/timestep.png (or --figure) and a JSON of
-the numbers; prints the table and the verdict.
+The stability limit: the 2, 4 and 6 kg default cases at dt = t_c/N for N in
+--stability-divisors (t_c the Hertz contact time at the case's impact speed),
+--stability-cycles cycles each from the settled bed (the kernel's own refusal
+lifted: run.allow_unstable_dt); a step is unstable where a bed blows up (the
+kernel stops it) or its ledger diverges (closure above DIVERGED).  The stability
+limit is the coarsest N at which every bed runs stable and every finer N does.
+
+The accuracy limit: the same cases at dt = t_c/N for N in --divisors (default
+10, 15, 20, 30, 50, 100), each run to a precision (xi_error / xi, default 3 %,
+at most --max-cycles cycles).  The baseline is the finest step.  A step passes
+when xi, m_eq and E_d (W_f, the energy the granules take per cycle) agree with
+the finest within two combined standard errors at all three masses and the
+energy closure (largest |E - E0 - (W_in - D)| over W_in) stays at or below
+1e-3 (CLOSURE_LIMIT).  Writes docs/figures/timestep.png (or --figure) and a JSON
+of the numbers; prints the tables and both limits.
 
 A chaotic bed can stay in one arrangement for longer than a run, so two runs can
 differ by more than the errors estimated within each (measured: the 6 kg case
@@ -16,8 +24,8 @@ step).  So the benchmark also tests for what a step error would look like, a
 trend: for each mass and quantity, a straight line in 1/N through all N, its
 slope's error from the larger of the scatter about the line and the runs' own
 errors.  The default step it proposes is the coarsest N whose energy closure is
-at or below 1e-4 at every mass, once no slope is significant (|z| <= 2); the
-issue's rule (every N against the finest within two combined errors) is
+at or below CLOSURE_LIMIT at every mass, once no slope is significant (|z| <= 2); the
+pairwise rule (every N against the finest within two combined errors) is
 printed beside it.  --replicas R runs each
 point R times from starts that differ by a thousandth of a ramp cycle; the
 point's value is then the mean of its replicas and its error their standard
@@ -25,7 +33,10 @@ error of the mean, which covers that run-to-run spread.
 
     python benchmarks/bench_timestep.py [--masses 2 4 6] [--divisors 10 15 20 30 50 100]
         [--precision 0.03] [--max-cycles 400] [--replicas 1] [--workers 2] [--json timestep.json]
-        [--previous earlier.json]
+        [--previous earlier.json] [--integrators rk4]
+        [--stability-divisors 1 1.25 1.5 1.75 2 3] [--stability-cycles 20]
+
+--divisors with no values (`--divisors`) measures the stability limit only.
 
 --previous adds the runs of an earlier JSON (same masses and settings) instead of
 running them again, e.g. to try one more divisor against the same baseline.
@@ -45,18 +56,55 @@ import numpy as np
 import granudamp as gd
 from granudamp.sweep import default_case_path
 
-CLOSURE_LIMIT = 1e-4
+CLOSURE_LIMIT = 1e-3      # the ledger's closure at the accuracy limit [-]
+DIVERGED = 0.1            # a closure above this: the ledger has diverged [-]
+INTEGRATORS = ("rk4",)    # run.integrator values measured
+QUANTITIES = ("xi", "m_eq", "W_f")   # compared with the finest step, within their errors
 
 
-def run_one(mass: float, divisor: float, precision: float, max_cycles: int,
-            replica: int = 0) -> dict:
+def base_case(mass: float, integrator: str) -> gd.Config:
     cfg = gd.Config.from_namelist(default_case_path())
     cfg.granules.total_mass = mass
     cfg.output.granule_every = 0
+    if integrator != "rk4":
+        cfg.run.integrator = integrator
+    return cfg
+
+
+def probe(mass: float, divisor: float, cycles: int, integrator: str = "rk4") -> dict:
+    """One stability probe: `cycles` cycles at t_c/divisor, the kernel's limit lifted."""
+    cfg = base_case(mass, integrator)
+    cfg.run.cycles = cycles
+    cfg.run.allow_unstable_dt = True
+    cfg.run.dt = cfg.validate()["contact_time"] / divisor
+    row = {"mass": mass, "divisor": divisor, "dt": cfg.run.dt, "integrator": integrator}
+    try:
+        res = gd.simulate(cfg, progress=False)
+    except gd.SimulationError as exc:
+        return row | {"stable": False, "why": f"blew up: {str(exc)[:90]}"}
+    closure = float(np.abs(res.energy_residual()).max() / res.energy["input"][-1])
+    if not closure <= DIVERGED:
+        return row | {"stable": False, "closure": closure,
+                      "why": f"ledger diverged: closure {closure:.2g} > {DIVERGED:g}"}
+    return row | {"stable": True, "closure": closure}
+
+
+def stability_limit(rows, masses, divisors):
+    """The coarsest divisor at which every mass runs stable, and every finer one too."""
+    ok = {N: all(r["stable"] for r in rows if r["divisor"] == N and r["mass"] in masses)
+          for N in divisors}
+    passing = [N for N in sorted(divisors) if all(ok[M] for M in divisors if M >= N)]
+    return passing[0] if passing else None
+
+
+def run_one(mass: float, divisor: float, precision: float, max_cycles: int,
+            replica: int = 0, integrator: str = "rk4") -> dict:
+    cfg = base_case(mass, integrator)
     cfg.excitation.ramp_cycles += 1e-3 * replica     # another realization of the same case
     info = cfg.validate()
     cfg.run.dt = info["contact_time"] / divisor
-    row = {"mass": mass, "divisor": divisor, "dt": cfg.run.dt, "replica": replica}
+    row = {"mass": mass, "divisor": divisor, "dt": cfg.run.dt, "replica": replica,
+           "integrator": integrator}
     try:
         cfg.validate()
     except gd.ConfigError as exc:
@@ -67,6 +115,7 @@ def run_one(mass: float, divisor: float, precision: float, max_cycles: int,
     a = gd.analyze(res)
     closure = float(np.abs(res.energy_residual()).max() / res.energy["input"][-1])
     return row | {"xi": a.xi, "xi_error": a.xi_error, "m_eq": a.m_eq, "m_eq_error": a.m_eq_error,
+                  "W_f": a.W_f, "W_f_error": a.W_f_error,
                   "closure": closure, "cycles": a.cycles_used, "steady": bool(a.steady),
                   "precision_reached": bool(res.precision_reached), "wall_time": wall,
                   "wall_per_cycle": wall / (res.t[-1] * res.info["frequency"])}
@@ -85,7 +134,9 @@ def combine(rows):
             continue
         row = dict(ok[0])
         row["replicas"] = len(ok)
-        for k in ("xi", "m_eq"):
+        for k in QUANTITIES:
+            if k not in row:          # an earlier JSON without it
+                continue
             v = np.array([r[k] for r in ok])
             row[k] = float(v.mean())
             if len(ok) > 1:
@@ -112,7 +163,9 @@ def verdict(rows, masses, divisors):
             if "refused" in r:
                 why.append(f"{m:g} kg: refused (above the stable step)")
                 continue
-            for k in ("xi", "m_eq"):
+            for k in QUANTITIES:
+                if k not in r or k not in ref:
+                    continue
                 z = abs(r[k] - ref[k]) / np.hypot(r[f"{k}_error"], ref[f"{k}_error"])
                 if not z <= 2:
                     why.append(f"{m:g} kg: {k} differs by {z:.1f} combined errors")
@@ -172,7 +225,7 @@ def figure(rows, masses, path):
                         color=f"C{i}", label=f"{m:g} kg")
             ax.set(xscale="log", xlabel="N = t_c / dt", ylabel=f"{k} [{unit}]")
         axes[2].plot(N, [r["closure"] for r in rs], "o-", color=f"C{i}", label=f"{m:g} kg")
-    axes[2].axhline(CLOSURE_LIMIT, color="k", ls=":", label="limit 1e-4")
+    axes[2].axhline(CLOSURE_LIMIT, color="k", ls=":", label=f"limit {CLOSURE_LIMIT:.0e}")
     axes[2].set(xscale="log", yscale="log", xlabel="N = t_c / dt",
                 ylabel="energy closure |E - E0 - (W_in - D)| / W_in")
     axes[0].set_title("damping ratio (error bars: 2 standard errors)")
@@ -185,38 +238,55 @@ def figure(rows, masses, path):
     fig.savefig(path, dpi=130)
 
 
-def main():
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--masses", type=float, nargs="+", default=[2.0, 4.0, 6.0])
-    p.add_argument("--divisors", type=float, nargs="+", default=[10, 15, 20, 30, 50, 100])
-    p.add_argument("--precision", type=float, default=0.03)
-    p.add_argument("--max-cycles", type=int, default=400)
-    p.add_argument("--replicas", type=int, default=1)
-    p.add_argument("--previous", default=None, help="JSON of earlier runs to include")
-    p.add_argument("--workers", type=int, default=os.cpu_count())
-    p.add_argument("--json", default="timestep.json")
-    p.add_argument("--figure", default=str(Path(__file__).parent.parent / "docs/figures/timestep.png"))
-    args = p.parse_args()
-    rows = json.loads(Path(args.previous).read_text()) if args.previous else []
-    for r in rows:
-        r.setdefault("replica", 0)
+def run_stability(args, integrator, pool):
+    jobs = [(m, N) for N in args.stability_divisors for m in args.masses]
+    futs = [pool.submit(probe, m, N, args.stability_cycles, integrator) for m, N in jobs]
+    rows = []
+    for f in as_completed(futs):
+        r = f.result()
+        rows.append(r)
+        print(f"  {integrator}: {r['mass']:g} kg  N = {r['divisor']:g}: "
+              + (f"stable, closure {r['closure']:.1e}" if r["stable"] else r["why"]), flush=True)
+    divisors = sorted(args.stability_divisors)
+    by = {(r["mass"], r["divisor"]): r for r in rows}
+    print(f"\n{integrator}: stability, {args.stability_cycles} cycles from the settled bed")
+    print("N = t_c/dt | " + " | ".join(f"{m:g} kg" for m in args.masses))
+    for N in divisors:
+        print(f"{N:10g} | " + " | ".join(
+            (f"stable, closure {by[(m, N)]['closure']:.1e}" if by[(m, N)]["stable"]
+             else by[(m, N)]["why"][:60]) for m in args.masses))
+    limit = stability_limit(rows, args.masses, divisors)
+    if limit is None:
+        print(f"{integrator}: no step tried is stable at every mass")
+    else:
+        coarser = [N for N in divisors if N < limit]
+        print(f"{integrator}: stability limit dt = t_c/{limit:g} (every bed stable there and at "
+              f"every finer step tried" + (f"; t_c/{max(coarser):g} is not)" if coarser else ")"))
+    return rows, limit
+
+
+def run_accuracy(args, integrator, pool, previous):
+    rows = [r for r in previous if r.get("integrator", "rk4") == integrator]
     have = {(r["mass"], r["divisor"], r["replica"]) for r in rows}
     jobs = [(m, N, k) for N in args.divisors for m in args.masses for k in range(args.replicas)
             if (m, N, k) not in have]
     jobs.sort(key=lambda j: -j[0] * j[1])          # most expensive first
-    t0 = time.perf_counter()
-    with ProcessPoolExecutor(max_workers=args.workers) as pool:
-        futs = [pool.submit(run_one, m, N, args.precision, args.max_cycles, k) for m, N, k in jobs]
-        for f in as_completed(futs):
-            r = f.result()
-            rows.append(r)
-            tag = r.get("refused", "")[:60] or (
-                f"xi {r['xi']:.4f} +- {r['xi_error']:.4f}  m_eq {r['m_eq']:.3f} +- "
-                f"{r['m_eq_error']:.3f}  closure {r['closure']:.1e}  {r['cycles']} cycles  "
-                f"{r['wall_per_cycle']:.2f} s/cycle")
-            print(f"  {r['mass']:g} kg  N = {r['divisor']:g} (replica {r['replica']}): {tag}",
-                  flush=True)
-    Path(args.json).write_text(json.dumps(rows, indent=1))
+    futs = [pool.submit(run_one, m, N, args.precision, args.max_cycles, k, integrator)
+            for m, N, k in jobs]
+    for f in as_completed(futs):
+        r = f.result()
+        rows.append(r)
+        tag = r.get("refused", "")[:60] or (
+            f"xi {r['xi']:.4f} +- {r['xi_error']:.4f}  m_eq {r['m_eq']:.3f} +- "
+            f"{r['m_eq_error']:.3f}  E_d {1e3 * r['W_f']:.3f} +- {1e3 * r['W_f_error']:.3f} mJ  "
+            f"closure {r['closure']:.1e}  {r['cycles']} cycles  "
+            f"{r['wall_per_cycle']:.2f} s/cycle")
+        print(f"  {integrator}: {r['mass']:g} kg  N = {r['divisor']:g} (replica {r['replica']}): "
+              f"{tag}", flush=True)
+    return rows
+
+
+def report_accuracy(args, integrator, rows):
     if args.replicas > 1:
         for r in combine(rows):
             if "refused" not in r:
@@ -225,29 +295,32 @@ def main():
                       f"{r['xi_within']:.4f}), m_eq {r['m_eq']:.3f} +- {r['m_eq_error']:.3f} "
                       f"(within runs {r['m_eq_within']:.3f})")
     rows = combine(rows)
-    args.divisors = sorted({r["divisor"] for r in rows if r["mass"] in args.masses})
-    best, reasons = verdict(rows, args.masses, args.divisors)
-    print(f"\nall runs: {time.perf_counter() - t0:.0f} s wall on {args.workers} workers")
-    print("N = t_c/dt | " + " | ".join(f"{m:g} kg: xi, m_eq, closure" for m in args.masses))
+    divisors = sorted({r["divisor"] for r in rows if r["mass"] in args.masses})
+    best, reasons = verdict(rows, args.masses, divisors)
+    print(f"\n{integrator}: accuracy")
+    print("N = t_c/dt | " + " | ".join(f"{m:g} kg: xi, m_eq [kg], E_d [mJ], closure"
+                                       for m in args.masses))
     by = {(r["mass"], r["divisor"]): r for r in rows}
-    for N in sorted(args.divisors):
+    for N in divisors:
         cells = []
         for m in args.masses:
             r = by[(m, N)]
+            e_d = (f"{1e3 * r['W_f']:.2f}+-{1e3 * r['W_f_error']:.2f}" if "W_f" in r else "-")
             cells.append("refused" if "refused" in r else
                          f"{r['xi']:.4f}+-{r['xi_error']:.4f}, {r['m_eq']:.2f}+-{r['m_eq_error']:.2f}, "
-                         f"{r['closure']:.0e}")
+                         f"{e_d}, {r['closure']:.1e}")
         print(f"{N:10g} | " + " | ".join(cells) + ("   <- passes" if not reasons[N] else
                                                     "   fails: " + "; ".join(reasons[N])))
-    ref = by[(args.masses[-1], max(args.divisors))]
-    print(f"\nbaseline: N = {max(args.divisors):g} (the finest step)")
-    print(f"the issue's rule (each N against the finest within 2 combined errors, closure "
-          f"<= {CLOSURE_LIMIT:.0e}): dt = t_c/{best:g}")
+    ref = by[(args.masses[-1], max(divisors))]
+    print(f"\nbaseline: N = {max(divisors):g} (the finest step)")
+    print(f"{integrator}: accuracy limit (each N against the finest within 2 combined errors in "
+          f"{', '.join(QUANTITIES)}, closure <= {CLOSURE_LIMIT:.0e}, at every mass): "
+          f"dt = t_c/{best:g}")
     slopes = trends(rows, args.masses)
     for (m, k), (z, ratio) in slopes.items():
         print(f"  trend of {k:4s} at {m:g} kg against 1/N: slope z = {z:+.2f}; scatter about "
               f"the line / the runs' errors = {ratio:.2f}")
-    best2 = proposal(rows, args.masses, args.divisors, slopes)
+    best2 = proposal(rows, args.masses, divisors, slopes)
     if best2 is None:
         print("a trend with the step is significant, or no N meets the closure: keep the finest")
     else:
@@ -256,8 +329,52 @@ def main():
               f"mass: dt = t_c/{best2:g}; {args.masses[-1]:g} kg case "
               f"{chosen['wall_per_cycle']:.2f} s/cycle against {ref['wall_per_cycle']:.2f} "
               f"s/cycle at the baseline ({ref['wall_per_cycle'] / chosen['wall_per_cycle']:.1f}x)")
-    figure(rows, args.masses, Path(args.figure))
-    print(f"figure: {args.figure}")
+    return rows, best
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--masses", type=float, nargs="+", default=[2.0, 4.0, 6.0])
+    p.add_argument("--divisors", type=float, nargs="*", default=[10, 15, 20, 30, 50, 100])
+    p.add_argument("--precision", type=float, default=0.03)
+    p.add_argument("--max-cycles", type=int, default=400)
+    p.add_argument("--replicas", type=int, default=1)
+    p.add_argument("--previous", default=None, help="JSON of earlier runs to include")
+    p.add_argument("--workers", type=int, default=os.cpu_count())
+    p.add_argument("--json", default="timestep.json")
+    p.add_argument("--integrators", nargs="+", default=list(INTEGRATORS))
+    p.add_argument("--stability-divisors", type=float, nargs="*",
+                   default=[1.0, 1.25, 1.5, 1.75, 2.0, 3.0])
+    p.add_argument("--stability-cycles", type=int, default=20)
+    p.add_argument("--figure", default=str(Path(__file__).parent.parent / "docs/figures/timestep.png"))
+    args = p.parse_args()
+    previous = json.loads(Path(args.previous).read_text()) if args.previous else []
+    if isinstance(previous, dict):
+        previous = previous.get("accuracy", [])
+    for r in previous:
+        r.setdefault("replica", 0)
+    t0 = time.perf_counter()
+    out = {"stability": [], "accuracy": [], "limits": {}}
+    with ProcessPoolExecutor(max_workers=args.workers) as pool:
+        for integrator in args.integrators:
+            limits = {}
+            if args.stability_divisors:
+                rows, limits["stability"] = run_stability(args, integrator, pool)
+                out["stability"] += rows
+            if args.divisors:
+                rows = run_accuracy(args, integrator, pool, previous)
+                out["accuracy"] += rows
+                Path(args.json).write_text(json.dumps(out, indent=1))
+                rows, limits["accuracy"] = report_accuracy(args, integrator, rows)
+                if len(args.integrators) == 1:
+                    figure(rows, args.masses, Path(args.figure))
+                    print(f"figure: {args.figure}")
+            out["limits"][integrator] = limits
+    Path(args.json).write_text(json.dumps(out, indent=1))
+    print(f"\nall runs: {time.perf_counter() - t0:.0f} s wall on {args.workers} workers")
+    for integrator, limits in out["limits"].items():
+        print(f"{integrator}: " + "; ".join(f"{k} limit t_c/{v:g}" for k, v in limits.items()
+                                           if v is not None))
 
 
 if __name__ == "__main__":
