@@ -151,22 +151,36 @@ def combine(rows):
     return out
 
 
-def verdict(rows, masses, divisors):
-    """The coarsest divisor that passes the rule against the finest, and why each fails."""
+def references(rows, masses, divisors):
+    """(mass, quantity) -> the divisor of the finest run that has that quantity (an
+    earlier JSON may lack one)."""
+    by = {(r["mass"], r["divisor"]): r for r in rows}
+    return {(m, k): max((N for N in divisors if k in by[(m, N)]), default=None)
+            for m in masses for k in QUANTITIES}
+
+
+def verdict(rows, masses, divisors, inflate=None):
+    """The coarsest divisor that passes the rule against the finest, and why each fails.
+
+    inflate: (mass, quantity) -> factor on every run's error (the run-to-run scatter
+    the runs' own errors do not cover, measured about the trend line); None: 1."""
     finest = max(divisors)
     by = {(r["mass"], r["divisor"]): r for r in rows}
+    refs = references(rows, masses, divisors)
     reasons = {}
     for N in sorted(divisors):
         why = []
         for m in masses:
-            r, ref = by[(m, N)], by[(m, finest)]
+            r = by[(m, N)]
             if "refused" in r:
                 why.append(f"{m:g} kg: refused (above the stable step)")
                 continue
             for k in QUANTITIES:
-                if k not in r or k not in ref:
+                if k not in r or refs[(m, k)] is None or refs[(m, k)] == N:
                     continue
-                z = abs(r[k] - ref[k]) / np.hypot(r[f"{k}_error"], ref[f"{k}_error"])
+                ref = by[(m, refs[(m, k)])]
+                f = max(1.0, (inflate or {}).get((m, k), 1.0))
+                z = abs(r[k] - ref[k]) / (f * np.hypot(r[f"{k}_error"], ref[f"{k}_error"]))
                 if not z <= 2:
                     why.append(f"{m:g} kg: {k} differs by {z:.1f} combined errors")
             if not r["closure"] <= CLOSURE_LIMIT:
@@ -180,12 +194,12 @@ def trends(rows, masses):
     """(mass, quantity) -> z of the slope of quantity against 1/N (no trend: |z| small)."""
     out = {}
     for m in masses:
-        rs = [r for r in rows if r["mass"] == m and "refused" not in r]
-        if len(rs) < 3:
-            continue
-        h = np.array([1.0 / r["divisor"] for r in rs])
-        A = np.column_stack([np.ones_like(h), h])
-        for k in ("xi", "m_eq"):
+        for k in QUANTITIES:
+            rs = [r for r in rows if r["mass"] == m and "refused" not in r and k in r]
+            if len(rs) < 3:
+                continue
+            h = np.array([1.0 / r["divisor"] for r in rs])
+            A = np.column_stack([np.ones_like(h), h])
             v = np.array([r[k] for r in rs])
             e = np.array([r[f"{k}_error"] for r in rs])
             coef, *_ = np.linalg.lstsq(A, v, rcond=None)
@@ -312,7 +326,10 @@ def report_accuracy(args, integrator, rows):
         print(f"{N:10g} | " + " | ".join(cells) + ("   <- passes" if not reasons[N] else
                                                     "   fails: " + "; ".join(reasons[N])))
     ref = by[(args.masses[-1], max(divisors))]
-    print(f"\nbaseline: N = {max(divisors):g} (the finest step)")
+    refs = references(rows, args.masses, divisors)
+    print(f"\nbaseline: N = {max(divisors):g} (the finest step)" + "".join(
+        f"; {k} at {m:g} kg: N = {refs[(m, k)]:g}" for m in args.masses for k in QUANTITIES
+        if refs[(m, k)] is not None and refs[(m, k)] != max(divisors)))
     print(f"{integrator}: accuracy limit (each N against the finest within 2 combined errors in "
           f"{', '.join(QUANTITIES)}, closure <= {CLOSURE_LIMIT:.0e}, at every mass): "
           f"dt = t_c/{best:g}")
@@ -320,6 +337,14 @@ def report_accuracy(args, integrator, rows):
     for (m, k), (z, ratio) in slopes.items():
         print(f"  trend of {k:4s} at {m:g} kg against 1/N: slope z = {z:+.2f}; scatter about "
               f"the line / the runs' errors = {ratio:.2f}")
+    best_s, reasons_s = verdict(rows, args.masses, divisors,
+                                {key: ratio for key, (_, ratio) in slopes.items()})
+    for N in divisors:
+        if reasons_s[N]:
+            print(f"  N = {N:g} with the errors scaled by that scatter fails: "
+                  + "; ".join(reasons_s[N]))
+    print(f"{integrator}: accuracy limit with the errors scaled by the run-to-run scatter "
+          f"(where it exceeds them): dt = t_c/{best_s:g}")
     best2 = proposal(rows, args.masses, divisors, slopes)
     if best2 is None:
         print("a trend with the step is significant, or no N meets the closure: keep the finest")
@@ -329,7 +354,7 @@ def report_accuracy(args, integrator, rows):
               f"mass: dt = t_c/{best2:g}; {args.masses[-1]:g} kg case "
               f"{chosen['wall_per_cycle']:.2f} s/cycle against {ref['wall_per_cycle']:.2f} "
               f"s/cycle at the baseline ({ref['wall_per_cycle'] / chosen['wall_per_cycle']:.1f}x)")
-    return rows, best
+    return rows, {"accuracy": best, "accuracy_scaled_errors": best_s}
 
 
 def main():
@@ -365,7 +390,8 @@ def main():
                 rows = run_accuracy(args, integrator, pool, previous)
                 out["accuracy"] += rows
                 Path(args.json).write_text(json.dumps(out, indent=1))
-                rows, limits["accuracy"] = report_accuracy(args, integrator, rows)
+                rows, found = report_accuracy(args, integrator, rows)
+                limits.update(found)
                 if len(args.integrators) == 1:
                     figure(rows, args.masses, Path(args.figure))
                     print(f"figure: {args.figure}")

@@ -5,9 +5,9 @@ The bed of validation/lammps (steel cylinders, 500 um container amplitude at
 the 162 granules of the default case, and the same bed scaled to about 2,000
 and 20,000 granules (the columns and the width grow with sqrt(n), so the bed
 keeps its shape).  Each bed is settled once (at the coarsest step tried) and
-both codes start from that state: START_CYCLES cycles to start the drive (the
-bed is fully driven only from the second cycle on in both codes), then
-`--cycles` cycles.
+both codes start from that state: two cycles to start the drive (the bed is
+fully driven only from the second cycle on in both codes; the largest bed
+one, to keep its run to minutes), then `--cycles` cycles.
 
 Each code runs as its users run it:
 
@@ -30,14 +30,16 @@ finest steps where the bed's chaos parts even those by more (printed).  Then
 each code is timed at its needed step, the codes alternating (granudamp,
 LAMMPS, granudamp, ...), `--repeat` times; the medians, LAMMPS's timing
 breakdown (Pair, Neigh, Comm, Output, Modify, Other) of every timed run, and
-the ratio of wall time per simulated second at equal accuracy.  Skipped, with
+the ratio of wall time per simulated second at equal accuracy; beside it the
+ratio of CPU time (granudamp: the process's over `gd.simulate`; LAMMPS: its
+loop's, from its "% CPU use"), which the machine's other load changes less.  Skipped, with
 a message, where LAMMPS (`lmp`) is not installed.
 
-    python benchmarks/bench_vs_lammps.py [--beds 162 2000 20000] [--cycles 2]
+    python benchmarks/bench_vs_lammps.py [--beds 162 2000 20000] [--start 2] [--cycles 2]
         [--steps 4000 8000 16000 32000 64000] [--repeat 3] [--cache DIR]
 
 By default each bed has its own steps and cycles (the larger beds fewer, to keep
-a run to minutes: BEDS); --steps and --cycles override them for every bed.
+a run to minutes: BEDS); --steps, --start and --cycles override them for every bed.
 --cache DIR keeps the settled beds (pickles) for the next run.
 """
 
@@ -47,7 +49,6 @@ import argparse
 import math
 import os
 import pickle
-import resource
 import statistics
 import sys
 import tempfile
@@ -67,18 +68,18 @@ import granudamp as gd  # noqa: E402
 TOLERANCE = 0.01          # E_d within 1 % of the code's own small-step limit
 AMPLITUDE = 500e-6        # container amplitude [m]
 INTEGRATORS = ("rk4",)    # granudamp's integrators in the race (run.integrator)
-# granules -> (steps per cycle to try, cycles after the first): the larger beds fewer
-BEDS = {162: ((4000, 8000, 16000, 32000, 64000), 2),
-        2000: ((4000, 8000, 16000, 32000), 1),
-        20000: ((4000, 8000), 1)}
-START_CYCLES = 2          # cycles before the measured ones (granudamp ramps in the first)
+# granules -> (steps per cycle to try, start cycles, measured cycles): the larger beds
+# fewer; granudamp ramps the drive in over the first start cycle
+BEDS = {162: ((4000, 8000, 16000, 32000, 64000), 2, 2),
+        2000: ((4000, 8000, 16000, 32000), 2, 1),
+        20000: ((4000, 8000), 1, 1)}
 RACE_BED = 162            # the default 5 kg case's bed
 RACE_COLUMNS = 20
 
 
 def case(n: int, n_steps: int, cycles: int, integrator: str = "rk4") -> gd.Config:
-    """The race's bed of about `n` granules at dt = T/n_steps, the start + `cycles`."""
-    cfg = bed_case(AMPLITUDE, friction=True, law="linear_history", cycles=START_CYCLES + cycles,
+    """The race's bed of about `n` granules at dt = T/n_steps for `cycles` cycles."""
+    cfg = bed_case(AMPLITUDE, friction=True, law="linear_history", cycles=cycles,
                    steps_per_cycle=n_steps)
     cfg.excitation.ramp_cycles = 1.0
     if n != RACE_BED:        # the same bed, scaled: columns and width as sqrt(n)
@@ -106,38 +107,33 @@ def settled(n: int, n_steps: int, seed: int, cache: Path | None) -> gd.State:
     return state
 
 
-def children_cpu() -> float:
-    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return ru.ru_utime + ru.ru_stime
-
-
 def granudamp_run(integrator):
-    def run(n, n_steps, cycles, state, timed=False):
-        cfg = case(n, n_steps, cycles, integrator)
+    def run(n, n_steps, start, cycles, state, timed=False):
+        cfg = case(n, n_steps, start + cycles, integrator)
         t0, c0 = time.perf_counter(), time.process_time()
         res = gd.simulate(cfg, state, progress=False)
         wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         nsteps = int(res.info["nsteps"])
-        return {"work": float(container_frame_work(res)[START_CYCLES:].sum()), "wall": wall, "cpu": cpu,
+        return {"work": float(container_frame_work(res)[start:].sum()), "wall": wall, "cpu": cpu,
                 "nsteps": nsteps}
     return run
 
 
-def lammps_run(n, n_steps, cycles, state, timed=False):
+def lammps_run(n, n_steps, start, cycles, state, timed=False):
     """timed: the run without the power (its loop time and breakdown); else the energy
     run (its work; its time includes the power's reductions at every step)."""
-    cfg = case(n, n_steps, cycles)
+    cfg = case(n, n_steps, start + cycles)
     info = cfg.validate()
     with tempfile.TemporaryDirectory(prefix="granudamp-race-") as tmp:
         d = Path(tmp)
-        write_lammps_wiggle_case(cfg, info, state, d, START_CYCLES + cycles, n_steps,
+        write_lammps_wiggle_case(cfg, info, state, d, start + cycles, n_steps,
                                  energy=not timed)
-        c0 = children_cpu()
         loop = run_lammps(d)
-        out = {"wall": loop, "cpu": children_cpu() - c0, "nsteps": (START_CYCLES + cycles) * n_steps,
-               "timing": read_timing(d), "last": read_last_thermo(d)}
+        timing = read_timing(d)
+        out = {"wall": loop, "cpu": timing["CPU"], "nsteps": (start + cycles) * n_steps,
+               "timing": timing, "last": read_last_thermo(d)}
         if not timed:
-            out["work"] = float(read_cycle_energy(d, 1.0 / FREQUENCY)[START_CYCLES:].sum())
+            out["work"] = float(read_cycle_energy(d, 1.0 / FREQUENCY)[start:].sum())
     return out
 
 
@@ -159,14 +155,14 @@ def needed_step(rows, code, steps):
     return steps[-1], band
 
 
-def race(n, steps, cycles, repeat, seed, cache, codes):
-    print(f"\n## bed of about {n} granules: {START_CYCLES} start cycles + {cycles}, dt = T/N for N in "
+def race(n, steps, start, cycles, repeat, seed, cache, codes):
+    print(f"\n## bed of about {n} granules: {start} start cycles + {cycles}, dt = T/N for N in "
           f"{', '.join(map(str, steps))}", flush=True)
     state = settled(n, steps[0], seed, cache)
     rows = {}
     for code, run in codes.items():
         for N in steps:
-            r = run(n, N, cycles, state)
+            r = run(n, N, start, cycles, state)
             rows[code, N] = r
             print(f"  {code:16s} dt = T/{N:<6d} ({1e6 / FREQUENCY / N:6.3f} us): work after the "
                   f"start {1e3 * r['work']:9.4f} mJ, {1e6 * r['wall'] / r['nsteps']:7.1f} "
@@ -188,7 +184,7 @@ def race(n, steps, cycles, repeat, seed, cache, codes):
     timed = {code: [] for code in codes}
     for k in range(repeat):
         for code, run in codes.items():
-            r = run(n, needed[code], cycles, state, timed=True)
+            r = run(n, needed[code], start, cycles, state, timed=True)
             timed[code].append(r)
             extra = ""
             if "timing" in r:
@@ -217,7 +213,8 @@ def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--beds", type=int, nargs="+", default=sorted(BEDS),
                    help="bed sizes [granules] (default: 162 2000 20000)")
-    p.add_argument("--cycles", type=int, default=None, help="cycles after the first")
+    p.add_argument("--start", type=int, default=None, help="cycles to start the drive")
+    p.add_argument("--cycles", type=int, default=None, help="cycles measured after the start")
     p.add_argument("--steps", type=int, nargs="+", default=None,
                    help="steps per drive cycle to try (dt = T/N)")
     p.add_argument("--repeat", type=int, default=3, help="timings at the needed step")
@@ -234,10 +231,11 @@ def main() -> int:
           f"on {os.cpu_count()} cores at the start", flush=True)
     results = {}
     for n in args.beds:
-        steps, cycles = BEDS.get(n, BEDS[max(BEDS)])
+        steps, start, cycles = BEDS.get(n, BEDS[max(BEDS)])
         steps = sorted(args.steps or steps)
+        start = args.start if args.start is not None else start
         cycles = args.cycles or cycles
-        results[n] = race(n, steps, cycles, args.repeat, args.seed, args.cache, codes)
+        results[n] = race(n, steps, start, cycles, args.repeat, args.seed, args.cache, codes)
     lmp = "LAMMPS (wiggle)"
     print("\n| bed | code | needed step | tolerance | us per step (wall, CPU) | "
           "s per simulated s | LAMMPS: Pair, Neigh, Comm, Output, Modify, Other [s] |")

@@ -233,15 +233,18 @@ def run_lammps(directory: Path, executable: str | None = None) -> float:
 
 def read_timing(directory: Path) -> dict:
     """LAMMPS's timing breakdown of the run in `directory` (log.lammps): the average
-    time [s] of each section of TIMING_SECTIONS, and 'Loop', the loop time [s]."""
+    time [s] of each section of TIMING_SECTIONS, 'Loop', the loop's wall time [s], and
+    'CPU', the loop's CPU time [s] (its wall time times LAMMPS's "% CPU use")."""
     out = {}
     for line in (Path(directory) / "log.lammps").read_text().splitlines():
         if line.startswith("Loop time of"):
             out["Loop"] = float(line.split()[3])
+        if "% CPU use with" in line:
+            out["CPU"] = out["Loop"] * float(line.split("%")[0]) / 100
         cells = [c.strip() for c in line.split("|")]
         if len(cells) == 6 and cells[0] in TIMING_SECTIONS:
             out[cells[0]] = float(cells[2])
-    missing = [k for k in ("Loop",) + TIMING_SECTIONS if k not in out]
+    missing = [k for k in ("Loop", "CPU") + TIMING_SECTIONS if k not in out]
     if missing:
         raise RuntimeError(f"no {', '.join(missing)} time in {Path(directory) / 'log.lammps'}")
     return out
