@@ -63,7 +63,7 @@ module gd_config
     real(wp) :: ramp_cycles = 5.0_wp           !! smooth start over this many cycles [-]
     character(len=path_len) :: signal_file = ''   !! measured acceleration (CSV t, a); '': the sine
     ! &run
-    real(wp) :: dt = 0.0_wp                    !! [s]; 0: t_c/32 (benchmarks/bench_timestep.py)
+    real(wp) :: dt = 0.0_wp                    !! [s]; 0: t_c/11 (benchmarks/bench_timestep.py)
     integer :: cycles = 120                    !! excitation cycles [-]
     real(wp) :: duration = 0.0_wp              !! [s]; > 0 overrides cycles
     real(wp) :: settle_time = 0.2_wp           !! longest settling under gravity [s]; 0: none

@@ -29,8 +29,10 @@ module gd_params
   integer, parameter :: n_series = 11   !! columns of a sample (gd_sample names them)
   integer, parameter :: n_energy = 14   !! energy entries of a sample
   integer, parameter :: n_info = 34
-  !> Automatic time step: the Hertz contact time over this many steps (benchmarks/bench_timestep.py)
-  real(wp), parameter :: steps_per_contact = 32.0_wp
+  !> Automatic time step: the Hertz contact time over this many steps, the coarsest RK4 step
+  !! whose xi, m_eq and E_d agree with the finest step's and whose energy ledger closes to
+  !! 1e-3 on the 2, 4 and 6 kg default cases (benchmarks/bench_timestep.py)
+  real(wp), parameter :: steps_per_contact = 11.0_wp
   !> The stable step: the Hertz contact time over this many steps.  RK4 beds run stable
   !! up to t_c/measured_steps_per_contact and blow up at coarser steps (the 2, 4 and 6 kg
   !! default cases, benchmarks/bench_timestep.py); the limit keeps stable_margin below it.
@@ -100,7 +102,7 @@ contains
     type(config_t), intent(in) :: cfg
     type(model_t), intent(out) :: m
     type(error_t), intent(inout) :: err
-    real(wp) :: e_w, e_g, t_c_w, t_c_g, period, t_total, xi0, lam
+    real(wp) :: e_w, e_g, t_c_w, t_c_g, period, t_total, xi0, lam, dt_near
     real(wp) :: n_real, samples_real, snapshots_real, ny_real
     call positive('primary.mass', cfg%mass, 'kg')
     call positive('primary.stiffness', cfg%stiffness, 'N/m')
@@ -303,25 +305,30 @@ contains
     t_c_w = contact_time(m%wall, m%v_impact)
     t_c_g = contact_time(m%gran, m%v_impact)
     m%t_c = min(t_c_w, t_c_g)
+    ! limits with their own margin: the contacts (measured), the tangential springs
+    ! (0.5/w, where RK4 is stable to 2.8/w)
     m%dt_stable = huge(1.0_wp)
     if (m%n > 0) m%dt_stable = m%t_c/stable_steps_per_contact
-    if (m%wall%damping_law == LAW_LINEAR .and. m%n > 0) then
-      if (m%wall%c > 0.0_wp) m%dt_stable = min(m%dt_stable, 2.0_wp*m%wall%m_eff/m%wall%c)
-      if (m%gran%c > 0.0_wp) m%dt_stable = min(m%dt_stable, 2.0_wp*m%gran%m_eff/m%gran%c)
-    end if
-    m%dt_stable = min(m%dt_stable, period/20.0_wp)                     ! excitation
-    if (m%drive == DRIVE_BASE) m%dt_stable = min(m%dt_stable, 2.5_wp/sqrt(m%K/m%M))   ! primary
     if (has_history(m%wall) .and. m%n > 0) then  ! tangential springs
       m%dt_stable = min(m%dt_stable, 0.5_wp/sqrt(max(m%wall%kt*3.0_wp/m%wall%m_eff, &
         m%gran%kt*3.0_wp/m%gran%m_eff)))
     end if
+    ! limits near RK4's own bound: the automatic step keeps to half of them
+    dt_near = huge(1.0_wp)
+    if (m%wall%damping_law == LAW_LINEAR .and. m%n > 0) then
+      if (m%wall%c > 0.0_wp) dt_near = min(dt_near, 2.0_wp*m%wall%m_eff/m%wall%c)
+      if (m%gran%c > 0.0_wp) dt_near = min(dt_near, 2.0_wp*m%gran%m_eff/m%gran%c)
+    end if
+    dt_near = min(dt_near, period/20.0_wp)                     ! excitation
+    if (m%drive == DRIVE_BASE) dt_near = min(dt_near, 2.5_wp/sqrt(m%K/m%M))   ! primary
     if (m%wall%friction_law == FRICTION_REGULARIZED .and. m%n > 0) then
       ! tanh friction is a viscous law of slope mu*F_n/v_slip near stick; a granule pair
       ! under the weight of the rows above relaxes its slip at rate
       ! lambda = mu*F_n/v_slip*(1/m + r^2/I)*2 = 6 mu rows g/v_slip; RK4 needs lambda*dt < 2.78
       lam = 6.0_wp*max(m%wall%mu, m%gran%mu)*m%rows*max(m%g, 1.0_wp)/cfg%slip_velocity
-      if (lam > 0.0_wp) m%dt_stable = min(m%dt_stable, 2.5_wp/lam)
+      if (lam > 0.0_wp) dt_near = min(dt_near, 2.5_wp/lam)
     end if
+    m%dt_stable = min(m%dt_stable, dt_near)
     if (cfg%dt > 0.0_wp) then
       m%dt = cfg%dt
       if (m%dt > m%dt_stable .and. .not. cfg%allow_unstable_dt) then
@@ -336,9 +343,9 @@ contains
         return
       end if
     else if (m%n > 0) then
-      m%dt = min(m%t_c/steps_per_contact, 0.5_wp*m%dt_stable, period/2000.0_wp)
+      m%dt = min(m%t_c/steps_per_contact, m%dt_stable, 0.5_wp*dt_near, period/2000.0_wp)
     else
-      m%dt = min(period/2000.0_wp, 0.5_wp*m%dt_stable)
+      m%dt = min(period/2000.0_wp, 0.5_wp*dt_near)
     end if
     if (cfg%duration > 0.0_wp) then
       t_total = cfg%duration
