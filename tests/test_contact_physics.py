@@ -12,6 +12,11 @@ def _impact(cfg, v0):
     r = cfg.granules.radius
     st = state_of(cfg, z_v=[r + 2e-5], v_v=[-v0])
     cfg.run.duration = 3e-5 / v0 + 6e-4
+    if cfg.run.dt == 0:
+        # the law to 1 %: at t_c/32 RK4 through the corners of one contact misses e by
+        # 0.4 % at most, at t_c/10 by up to 2 % (a bed's xi, m_eq and E_d
+        # do not show it: benchmarks/bench_timestep.py)
+        cfg.run.dt = cfg.validate()["contact_time"] / 32
     res = gd.simulate(cfg, st, progress=False)
     t, zv, vv = res.t, res.z_v[:, 0], res.v_v[:, 0]
     inside = zv < r
@@ -45,7 +50,7 @@ def test_undamped_impact_lasts_the_hertz_contact_time(v0):
     cfg = single_granule_case(**{"contact.damping_law": "hertz", "contact.restitution_wall": 1.0,
                                  "run.gravity": 0.0, "run.output_every": 1})
     # a step fine enough for RK4's error at the contact's corners to be below the 1e-6 asked
-    # of the rebound (at the default t_c/32 it is 5e-5, within the default's ledger bound)
+    # of the rebound (at t_c/32 it is 5e-5)
     cfg.run.dt = cfg.validate()["contact_time"] / 100
     e, t_c, res = _impact(cfg, v0)
     r = cfg.granules.radius
@@ -65,6 +70,7 @@ def test_undamped_granule_rebounds_to_the_drop_height():
     st = state_of(cfg, z_v=[r + h])
     t_fall = np.sqrt(2 * h / 9.81)
     cfg.run.duration = 2.3 * t_fall
+    cfg.run.dt = cfg.validate()["contact_time"] / 32     # the apex to 1e-3: one contact resolved
     res = gd.simulate(cfg, st, progress=False)
     after = res.t > 1.2 * t_fall
     apex = res.z_v[after, 0].max() - r
@@ -99,6 +105,7 @@ def test_isolated_pair_conserves_momentum_and_angular_momentum():
     st = state_of(cfg, z_h=[0.40, 0.40 + dx], z_v=[0.3, 0.3 + dz],
                   v_h=[0.3, -0.2], v_v=[0.05, -0.1], omega=[30.0, -80.0])
     cfg.run.duration = 4e-4
+    cfg.run.dt = cfg.validate()["contact_time"] / 32     # L to O(dt^4): 2e-12 at t_c/32
     res = gd.simulate(cfg, st, progress=False)
     m, inertia = res.info["particle_mass"], res.info["particle_inertia"]
     assert res.energy["friction_granule"][-1] > 0  # the pair did touch and slip

@@ -87,6 +87,10 @@ def test_a_plastic_impact_damper_dissipates_the_closed_form(gap_over_X):
                     "container.width": 2 * r + d, "contact.mu_wall": 0.0,
                     "contact.damping_law": "hertz", "contact.restitution_wall": 0.02,
                     "run.cycles": 16})
+    # a near-plastic Hertz dashpot ends the contact within a fraction of t_c: at t_c/32
+    # E_d is within 0.2 % of the closed form, at t_c/10 6-9 % high (and the
+    # ledger's closure then says so: 6-9 %)
+    cfg.run.dt = cfg.validate()["contact_time"] / 32
     a = gd.analyze(gd.simulate(cfg, progress=False))
     p = brentq(lambda p: p - np.sin(p) - d / X, 1e-9, np.pi)
     expected = m_p(cfg) * X**2 * w**2 * (1 - np.cos(p))**2
@@ -108,7 +112,7 @@ def test_the_ledger_closes_for_a_bed_under_both_drives_and_directions():
             cfg.excitation.ramp_cycles = 1
             cfg.run.cycles = 4
             cfg.run.settle_time = 0.05
-            cfg.run.dt = cfg.validate()["dt"] / 2    # the caps' O(dt^2) closure below 1e-4
+            cfg.run.dt = cfg.validate()["contact_time"] / 64   # caps' O(dt^2) closure < 1e-4
             res = gd.simulate(cfg, progress=False)
             e = res.energy
             assert e["input"][-1] > 0, (drive, direction)

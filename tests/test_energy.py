@@ -60,9 +60,9 @@ def test_full_default_run_closes_its_ledger_and_balances_per_cycle():
     """The built-in default case at 5 kg for its 120 cycles, at the default time step."""
     res = gd.simulate(gd.default_config(total_mass=5.0), progress=False)
     e = res.energy
-    # RK4 through impacts: the default step is chosen to keep this at or below 1e-4
+    # RK4 through impacts: the default step is chosen to keep this at or below 1e-3
     # (benchmarks/bench_timestep.py); at t_c/100 it is 7e-6
-    assert np.abs(res.energy_residual()).max() < 1e-4 * e["input"][-1]
+    assert np.abs(res.energy_residual()).max() < 1e-3 * e["input"][-1]
     a = gd.analyze(res)
     assert a.steady and a.transient_cycles < 40
     # in steady state the loop's xi and the ledger's agree within their errors

@@ -65,9 +65,12 @@ def test_a_csv_sine_drives_the_same_motion_as_the_built_in_sine(tmp_path):
 
 @pytest.mark.parametrize("drive", ["base", "container"])
 def test_with_granules_the_csv_and_the_sine_dissipate_alike(tmp_path, drive):
-    cfg, sig = pair(tmp_path, small(0.5, drive), 0.2)
+    case = small(0.5, drive)
+    case.run.dt = case.validate()["contact_time"] / 32
+    cfg, sig = pair(tmp_path, case, 0.2)
     a, b = gd.simulate(cfg, progress=False), gd.simulate(sig, progress=False)
-    # the trajectories part slowly (the friction caps and the chaos of the bed)
+    # the trajectories part slowly (the friction caps and the chaos of the bed; at t_c/10
+    # they part within these 6 cycles by 3 %)
     assert b.energy["dissipated"][-1] == pytest.approx(a.energy["dissipated"][-1], rel=0.01)
     # the bed moves alike: positions relative to the driven part
     rel_a = (a.z_h - (a.x_m if drive == "container" else a.x_b)[:, None])[-1]
@@ -83,14 +86,14 @@ def test_the_driven_frames_ledger_closes(tmp_path, drive):
     """In the driven part's frame the work input is that of the pseudo-forces -m a(t).
     Frictionless granules that strike the walls: the ledger closes as the lab frame's
     does, at RK4's O(dt^2) through the corners of impacts (measured: the same closure,
-    2e-5 base and 2.5e-4 container at the default step, both falling 4x a halving)."""
+    2e-5 base and 2.5e-4 container at t_c/32, both falling 4x a halving)."""
     _, sig = pair(tmp_path, small(1.0, drive, **{"contact.mu_wall": 0.0,
                                                  "contact.mu_granule": 0.0,
                                                  "container.width": 0.2005}), 0.2)
     closure = []
     for k in (1, 2):
         cfg = sig.copy()
-        cfg.run.dt = cfg.validate()["dt"] / k
+        cfg.run.dt = cfg.validate()["contact_time"] / (32 * k)
         r = gd.simulate(cfg, progress=False)
         e = r.energy
         assert e["normal_wall"][-1] > 1e-3 * e["input"][-1] > 0     # the walls are struck

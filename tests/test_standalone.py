@@ -112,16 +112,20 @@ def test_killed_solver_keeps_its_checkpoint_and_python_resumes_it(tmp_path):
     import time
 
     cfg = small_case()
-    cfg.run.cycles = 12
+    cfg.run.cycles = 36
     nml = cfg.to_namelist(tmp_path / "case.nml")
     out = tmp_path / "long.h5"
     env = dict(os.environ, GRANUDAMP_CHECKPOINT_SECONDS="0.2")
     proc = subprocess.Popen([solver_path(), str(nml), str(out)], env=env,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.time() + 120
-    while not out.exists() and time.time() < deadline and proc.poll() is None:
+    while time.time() < deadline and proc.poll() is None:   # until a checkpoint has samples
+        try:
+            if out.exists() and len(gd.load(out).t) > 1:
+                break
+        except (OSError, KeyError, ValueError):   # caught between two writes
+            pass
         time.sleep(0.02)
-    time.sleep(0.1)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     part = gd.load(out)                 # readable after kill -9
