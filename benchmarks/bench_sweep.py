@@ -39,6 +39,33 @@ def load() -> str:
     return " ".join(f"{v:.2f}" for v in os.getloadavg())
 
 
+def _stat(pid: str):
+    """(parent pid, CPU time [s]) of a process from /proc, or None once it is gone."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except OSError:
+        return None
+    return int(fields[1]), (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def cpu_of_tree(root: int, seen: dict) -> None:
+    """Record in `seen` (pid -> CPU time [s]) every living process under `root`.
+
+    The sweep's worker processes are not all waited for by the command, so the
+    command's own resource usage can miss them; a poll keeps each one's last CPU
+    time (at most one poll interval of it is lost when a process ends)."""
+    parents = {}
+    for pid in os.listdir("/proc"):
+        if pid.isdigit() and (st := _stat(pid)) is not None:
+            parents[int(pid)] = st
+    for pid, (ppid, cpu) in parents.items():
+        p = pid
+        while p in parents and p != root:
+            p = parents[p][0]
+        if p == root:
+            seen[pid] = cpu
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--workers", type=int, default=None)
@@ -74,13 +101,15 @@ def main():
               f"on {os.cpu_count()} cores", flush=True)
         t0 = time.perf_counter()
         proc = subprocess.Popen(command, cwd=folder, stdout=subprocess.DEVNULL)
-        _, status, usage = os.wait4(proc.pid, 0)
+        seen = {}
+        while proc.poll() is None:
+            cpu_of_tree(proc.pid, seen)
+            time.sleep(0.2)
         wall = time.perf_counter() - t0
-        proc.returncode = os.waitstatus_to_exitcode(status)
         if proc.returncode != 0:
             print(f"bench_sweep: the command failed (exit {proc.returncode})")
             return proc.returncode
-        cpu = usage.ru_utime + usage.ru_stime
+        cpu = sum(seen.values())
         res = gd.load_sweep(out)
     s = res.summary
     serial = float(np.sum(s["wall_time"]))
@@ -91,7 +120,7 @@ def main():
               f"xi_error/xi {100 * s['xi_error'][i] / s['xi'][i]:4.1f} %"
               f"{'' if s['precision_reached'][i] else ' (not reached)':15s} {s['wall_time'][i]:7.1f} s")
     print(f"wall time {wall:.1f} s; serial (sum of the cases' wall times) {serial:.1f} s; "
-          f"CPU time of the command and its workers {cpu:.1f} s ({cpu / workers:.1f} s per "
+          f"CPU time of the command and its workers {cpu:.1f} s (polled) ({cpu / workers:.1f} s per "
           f"worker: the least wall time on {workers} idle cores)")
     print(f"load average before {before}, after {load()} (1, 5, 15 min) on {os.cpu_count()} cores")
     print(summary_table(s))

@@ -5,9 +5,10 @@ The bed of validation/lammps (steel cylinders, 500 um container amplitude at
 the 162 granules of the default case, and the same bed scaled to about 2,000
 and 20,000 granules (the columns and the width grow with sqrt(n), so the bed
 keeps its shape).  Each bed is settled once (at the coarsest step tried) and
-both codes start from that state: two cycles to start the drive (the bed is
-fully driven only from the second cycle on in both codes; the largest bed
-one, to keep its run to minutes), then `--cycles` cycles.
+both codes start from that state and run a few cycles (BEDS: the larger beds
+fewer, and fewer steps tried, to keep a run to minutes on a shared machine;
+the largest bed one cycle at one step, the step both codes need on the smaller
+beds).
 
 Each code runs as its users run it:
 
@@ -22,8 +23,10 @@ Each code runs as its users run it:
   the last digit) without that cost.
 
 For dt = T/N, N in the bed's steps, each code reports the work put into the
-bed over the cycles after the start (granudamp: its ledger, in the container's
-frame; LAMMPS: the walls' work, the same in both frames over whole cycles).
+bed over the whole run (granudamp: its ledger, in the container's frame;
+LAMMPS: the walls' work, the same in both frames over whole cycles; over the
+measured cycles alone a deep bed's work can be near zero or negative, which no
+relative tolerance can judge).
 A code's *needed* step is the coarsest from which every finer step's work is
 within 1 % of that code's own finest, or within twice the spread of its three
 finest steps where the bed's chaos parts even those by more (printed).  Then
@@ -71,8 +74,8 @@ INTEGRATORS = ("rk4",)    # granudamp's integrators in the race (run.integrator)
 # granules -> (steps per cycle to try, start cycles, measured cycles): the larger beds
 # fewer; granudamp ramps the drive in over the first start cycle
 BEDS = {162: ((4000, 8000, 16000, 32000, 64000), 2, 2),
-        2000: ((4000, 8000, 16000, 32000), 2, 1),
-        20000: ((4000, 8000), 1, 1)}
+        2000: ((4000, 8000, 16000), 1, 1),
+        20000: ((4000,), 0, 1)}
 RACE_BED = 162            # the default 5 kg case's bed
 RACE_COLUMNS = 20
 
@@ -114,7 +117,7 @@ def granudamp_run(integrator):
         res = gd.simulate(cfg, state, progress=False)
         wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         nsteps = int(res.info["nsteps"])
-        return {"work": float(container_frame_work(res)[start:].sum()), "wall": wall, "cpu": cpu,
+        return {"work": float(container_frame_work(res).sum()), "wall": wall, "cpu": cpu,
                 "nsteps": nsteps}
     return run
 
@@ -133,7 +136,7 @@ def lammps_run(n, n_steps, start, cycles, state, timed=False):
         out = {"wall": loop, "cpu": timing["CPU"], "nsteps": (start + cycles) * n_steps,
                "timing": timing, "last": read_last_thermo(d)}
         if not timed:
-            out["work"] = float(read_cycle_energy(d, 1.0 / FREQUENCY)[start:].sum())
+            out["work"] = float(read_cycle_energy(d, 1.0 / FREQUENCY).sum())
     return out
 
 
@@ -164,8 +167,8 @@ def race(n, steps, start, cycles, repeat, seed, cache, codes):
         for N in steps:
             r = run(n, N, start, cycles, state)
             rows[code, N] = r
-            print(f"  {code:16s} dt = T/{N:<6d} ({1e6 / FREQUENCY / N:6.3f} us): work after the "
-                  f"start {1e3 * r['work']:9.4f} mJ, {1e6 * r['wall'] / r['nsteps']:7.1f} "
+            print(f"  {code:16s} dt = T/{N:<6d} ({1e6 / FREQUENCY / N:6.3f} us): work over the "
+                  f"run {1e3 * r['work']:9.4f} mJ, {1e6 * r['wall'] / r['nsteps']:7.1f} "
                   f"us/step{' (with the power at every step)' if 'timing' in r else ''}",
                   flush=True)
     print(f"\n| code ({state.n} granules) | " + " | ".join(
