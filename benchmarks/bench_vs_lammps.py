@@ -179,7 +179,7 @@ def race(n, steps, start, cycles, repeat, seed, cache, codes):
         needed[code], bands[code] = needed_step(rows, code, steps)
         ref = rows[code, steps[-1]]["work"]
         cells = [f"{100 * (rows[code, N]['work'] / ref - 1):+.2f} %" for N in steps[:-1]]
-        print(f"| {code} | " + " | ".join(cells) + f" | {1e3 * ref:.4f} mJ |")
+        print(f"| {code} | " + " | ".join(cells + [f"{1e3 * ref:.4f} mJ"]) + " |")
     for code in codes:
         print(f"  {code}: needs T/{needed[code]} (tolerance {100 * bands[code]:.2f} % of its "
               "finest step)")
