@@ -108,7 +108,7 @@ def check_solver(solver: str, data: bytes, folder: Path) -> str:
     valid, quick = _quick(data)
     out = folder / "out.h5"
     if valid and not quick:       # a valid long run: it must say what it is about to do, then go
-        proc = subprocess.Popen([solver, str(path), str(out)], stderr=subprocess.PIPE,
+        proc = subprocess.Popen([solver, str(path), str(out), "--overwrite"], stderr=subprocess.PIPE,
                                 stdout=subprocess.DEVNULL)
         try:
             first = proc.stderr.readline().decode("utf-8", "replace")
@@ -117,7 +117,7 @@ def check_solver(solver: str, data: bytes, folder: Path) -> str:
             proc.wait()
         assert first.startswith("granudamp-solve: ") and "estimated wall time" in first, first
         return "started"
-    proc = subprocess.run([solver, str(path), str(out)], capture_output=True, timeout=120)
+    proc = subprocess.run([solver, str(path), str(out), "--overwrite"], capture_output=True, timeout=120)
     err = proc.stderr.decode("utf-8", "replace")
     assert proc.returncode >= 0, f"killed by signal {-proc.returncode}: {data!r}"
     if proc.returncode == 2:
@@ -139,7 +139,7 @@ def check_cli(data: bytes, folder: Path) -> str:
         return "started"         # the solver check covers the announcement of a long run
     err = io.StringIO()
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
-        rc = main(["run", str(path), "--out", str(folder / "cli.h5")])
+        rc = main(["run", str(path), "--out", str(folder / "cli.h5"), "--overwrite"])
     if rc == 2:
         lines = err.getvalue().strip().splitlines()
         assert len(lines) == 1 and lines[0].startswith("granudamp run: error: "), err.getvalue()

@@ -3,7 +3,8 @@
 Container and granules to scale (each granule a circle of its radius), coloured
 by speed [m/s] or by spin [rad/s], with the time and the container's
 displacement written on each frame.  mp4 through ffmpeg where it is installed,
-gif (Pillow) otherwise or when asked.
+gif (Pillow) otherwise or when asked.  The animation is written aside and renamed
+over `out` when it is whole; an existing `out` is replaced only with ``overwrite``.
 """
 
 from __future__ import annotations
@@ -22,7 +23,8 @@ COLORS = {"speed": ("speed |v| [m/s]", "viridis"), "spin": ("spin omega [rad/s]"
 
 
 def animate(path: str | Path, out: str | Path = "bed.gif", color: str = "speed",
-            fps: int = 20, max_frames: int = 400, dpi: int = 100) -> Path:
+            fps: int = 20, max_frames: int = 400, dpi: int = 100,
+            overwrite: bool = False) -> Path:
     """Animate the result file `path` into `out` (.mp4 or .gif); returns the file written
     (a .gif beside `out` when an mp4 was asked for and ffmpeg is missing).  At most
     `max_frames` snapshots, evenly spaced."""
@@ -34,6 +36,7 @@ def animate(path: str | Path, out: str | Path = "bed.gif", color: str = "speed",
     from matplotlib.collections import EllipseCollection
 
     from .result import load
+    from .safefile import guard_output, replacing
 
     if color not in COLORS:
         raise ValueError(f"color = {color!r} is not allowed: it must be one of "
@@ -49,6 +52,7 @@ def animate(path: str | Path, out: str | Path = "bed.gif", color: str = "speed",
         out = out.with_suffix(".gif")
         print(f"granudamp animate: ffmpeg is not installed; writing {out} instead",
               file=sys.stderr)
+    guard_output(out, inputs=(path,), overwrite=overwrite)
     cfg = res.config
     r = cfg.granules.radius
     frames = np.unique(np.linspace(0, res.z_h.shape[0] - 1, min(max_frames, res.z_h.shape[0]))
@@ -90,6 +94,9 @@ def animate(path: str | Path, out: str | Path = "bed.gif", color: str = "speed",
     anim = animation.FuncAnimation(fig, draw, frames=frames, blit=False)
     writer = (animation.FFMpegWriter(fps=fps) if out.suffix.lower() == ".mp4"
               else animation.PillowWriter(fps=fps))
-    anim.save(out, writer=writer, dpi=dpi)
-    plt.close(fig)
+    try:
+        with replacing(out, keep_suffix=True) as tmp:
+            anim.save(tmp, writer=writer, dpi=dpi)
+    finally:
+        plt.close(fig)
     return out

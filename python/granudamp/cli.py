@@ -1,5 +1,12 @@
 """Command line: ``granudamp run | analyze | sweep | frf | predict | export | animate | plot |
-cases``."""
+cases``.
+
+Exit status: 0 done; 1 a run failed (its samples so far are written) or a sweep case
+failed; 2 bad input or usage (also an output that exists, without ``--overwrite``, or
+that is an input of the command); 3 an output could not be written (a full disk, no
+permission, another process writing it); 130 after Ctrl-C (143 after SIGTERM), the
+finished work kept.
+"""
 
 from __future__ import annotations
 
@@ -66,6 +73,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="run past run.cycles until xi_error/xi <= P (e.g. 0.03) and steady")
     r.add_argument("--max-cycles", type=int, default=None,
                    help="longest run for --precision [cycles] (default 600)")
+    r.add_argument("--overwrite", action="store_true",
+                   help="replace an existing output file (an interrupted run in it is lost: "
+                        "continue it with --resume instead)")
 
     a = sub.add_parser("analyze", help="m_eq, m_rel, xi and the mechanism split of a result file")
     a.add_argument("file", help="HDF5 result of granudamp run, granudamp-solve or simulate")
@@ -136,12 +146,14 @@ def _parser() -> argparse.ArgumentParser:
                     help="override a case field (repeatable)")
     pr.add_argument("--out", default="granudamp_prediction.h5", help="HDF5 prediction file")
     pr.add_argument("--figures", default=None, help="folder for frf.png of the prediction")
+    pr.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
 
     ex = sub.add_parser("export", help="a result file for viewers: XDMF (ParaView) or a LAMMPS "
                         "dump (OVITO, VMD)")
     ex.add_argument("file", help="HDF5 result with granule snapshots")
     ex.add_argument("--format", choices=("xdmf", "lammps"), default="xdmf")
     ex.add_argument("--out", default=None, help="output file (default: beside FILE, .xdmf or .dump)")
+    ex.add_argument("--overwrite", action="store_true", help="replace an existing output file")
 
     an = sub.add_parser("animate", help="an animation of the bed (mp4 with ffmpeg, else gif)")
     an.add_argument("file", help="HDF5 result with granule snapshots")
@@ -150,6 +162,7 @@ def _parser() -> argparse.ArgumentParser:
                     help="colour the granules by speed or spin (default speed)")
     an.add_argument("--fps", type=int, default=20)
     an.add_argument("--max-frames", type=int, default=400)
+    an.add_argument("--overwrite", action="store_true", help="replace an existing output file")
 
     pl = sub.add_parser("plot", help="redraw the figures of a sweep, frf or prediction file")
     pl.add_argument("file")
@@ -166,7 +179,9 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     from .errors import ConfigError, SimulationError
+    from .safefile import EXIT_OUTPUT, OutputError, OutputExists, terminate_as_interrupt
 
+    terminate_as_interrupt()
     try:
         return {"run": _run, "analyze": _analyze, "sweep": _sweep, "frf": _frf,
                 "predict": _predict, "export": _export, "animate": _animate, "plot": _plot,
@@ -174,12 +189,25 @@ def main(argv=None) -> int:
     except SimulationError as exc:        # the input was fine, the run failed (as the solver: 1)
         print(f"granudamp {args.command}: error: {exc}", file=sys.stderr)
         return 1
+    except OutputError as exc:            # an output cannot be written (as the solver: 3)
+        print(f"granudamp {args.command}: error: {exc.strerror or exc}", file=sys.stderr)
+        return EXIT_OUTPUT
+    except OutputExists as exc:           # an output that is there, or is an input
+        print(f"granudamp {args.command}: error: {exc.strerror}", file=sys.stderr)
+        return 2
     except (ConfigError, ValueError, OSError) as exc:
         print(f"granudamp {args.command}: error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
         print(f"granudamp {args.command}: interrupted; finished work is kept", file=sys.stderr)
-        return 130
+        return _interrupt_status(exc)
+
+
+def _interrupt_status(exc: BaseException | None = None) -> int:
+    """130 after Ctrl-C, 143 after SIGTERM."""
+    from .safefile import _Terminated
+
+    return 143 if isinstance(exc, _Terminated) else 130
 
 
 def _run(args) -> int:
@@ -188,30 +216,39 @@ def _run(args) -> int:
     from .simulate import DEFAULT_MAX_CYCLES
     from .sweep import _split_override, default_case_path
 
+    from .safefile import FileLock, guard_output
+
     if args.resume:
         from .simulate import resume
 
         res = resume(args.resume, progress=True)
         print(f"wrote {args.resume} ({len(res.t)} samples, "
               f"{'complete' if res.complete else 'interrupted again'})")
-        return 0
+        return 0 if res.complete else 130
     cfg = Config.from_namelist(args.case or default_case_path())
     if args.mass is not None:
         cfg.granules.total_mass, cfg.granules.number = args.mass, -1
     for s in args.set:
         cfg.set(*_split_override(s))
     out = Path(args.out or cfg.output.file)
-    print(f"granudamp run: {cfg.plan()}" + (
-        "" if args.precision is None else
-        f"; then on to {'E_d' if cfg.excitation.drive == 'container' else 'xi'} within "
-        f"{100 * args.precision:g} % (at most "
-        f"{args.max_cycles or DEFAULT_MAX_CYCLES} cycles)"), file=sys.stderr, flush=True)
-    res = simulate(cfg, progress=True, precision=args.precision, max_cycles=args.max_cycles,
-                   out=out)
+    with FileLock(out):          # a second writer of `out` is refused before any work
+        guard_output(out, inputs=(args.case, cfg.excitation.signal_file or None),
+                     overwrite=args.overwrite, resume_hint=True)
+        print(f"granudamp run: {cfg.plan()}" + (
+            "" if args.precision is None else
+            f"; then on to {'E_d' if cfg.excitation.drive == 'container' else 'xi'} within "
+            f"{100 * args.precision:g} % (at most "
+            f"{args.max_cycles or DEFAULT_MAX_CYCLES} cycles)"), file=sys.stderr, flush=True)
+        res = simulate(cfg, progress=True, precision=args.precision,
+                       max_cycles=args.max_cycles, out=out)
     reached = "" if res.precision_reached is None else (
         ", precision reached" if res.precision_reached else ", precision NOT reached")
     print(f"wrote {out} ({len(res.t)} samples, {res.info['number']} granules"
           f"{', interrupted' if res.interrupted else ''}{reached})")
+    if res.interrupted:
+        print(f"granudamp run: interrupted; continue with granudamp run --resume {out}",
+              file=sys.stderr)
+        return 130
     if args.figures:
         a = analyze(res)
         print(a)
@@ -226,6 +263,8 @@ def _analyze(args) -> int:
     from . import analyze, load
 
     res = load(args.file)
+    if not res.complete:
+        print(_incomplete_line(args.file, res), flush=True)
     a = analyze(res, cycles=args.cycles)
     drive = res.config.excitation.drive
     print(f"{args.file}: {res.info['number']} granules, m = {a.total_mass:.4g} kg, "
@@ -238,6 +277,20 @@ def _analyze(args) -> int:
         for p in analysis_figures(a, args.figures, res):
             print(f"wrote {p}")
     return 0
+
+
+def _incomplete_line(path, res) -> str:
+    """One line: the file holds part of its run (and how to continue it)."""
+    total = int(res.info.get("nsamples", len(res.t)))
+    share = 100.0 * len(res.t) / max(total, 1)
+    if res.error:
+        why = f"the run failed ({res.error})"
+    elif res.interrupted:
+        why = f"the run was interrupted; granudamp run --resume {path} continues it"
+    else:
+        why = "the file ends early"
+    return (f"{path}: INCOMPLETE: {len(res.t)} of {total} samples ({share:.0f} %), "
+            f"t = {res.t[-1] if len(res.t) else 0.0:.6g} s: {why}")
 
 
 def _sweep(args) -> int:
@@ -337,7 +390,8 @@ def _predict(args) -> int:
     from .prediction import predict
 
     res = predict(args.map, frequencies=_flatten(args.frequencies), case=args.case,
-                  overrides=args.set, out=args.out, figures=args.figures)
+                  overrides=args.set, out=args.out, figures=args.figures,
+                  overwrite=args.overwrite)
     print(f"{res.path}: {len(res.summary['frequency'])} solutions at "
           f"{len(set(res.summary['frequency']))} frequencies")
     print(frf_table(res.summary, res.direction))
@@ -362,14 +416,14 @@ def _export(args) -> int:
     from .export import export_lammps_dump, export_xdmf
 
     write = export_xdmf if args.format == "xdmf" else export_lammps_dump
-    print(f"wrote {write(args.file, args.out)}")
+    print(f"wrote {write(args.file, args.out, overwrite=args.overwrite)}")
     return 0
 
 
 def _animate(args) -> int:
     from .animate import animate
 
-    print(f"wrote {animate(args.file, args.out, color=args.color, fps=args.fps, max_frames=args.max_frames)}")
+    print(f"wrote {animate(args.file, args.out, color=args.color, fps=args.fps, max_frames=args.max_frames, overwrite=args.overwrite)}")
     return 0
 
 

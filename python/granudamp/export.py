@@ -12,7 +12,9 @@
   the box the container's inner bounds.
 
 Both need granule snapshots in the result (``output.granule_every`` > 0).
-SI units throughout.
+SI units throughout.  The output is written aside and renamed over (a kill at any
+moment leaves the old file or the new one, whole); an existing output is replaced
+only with ``overwrite``, and never the result it is made from.
 """
 
 from __future__ import annotations
@@ -52,11 +54,21 @@ def container_outline(cfg, x_m: float, height: float) -> np.ndarray:
     return np.array([(cx + a, cy + b) for a, b in pts])
 
 
-def export_xdmf(path: str | Path, out: str | Path | None = None) -> Path:
+def _output(path: Path, out, suffix: str, overwrite: bool) -> Path:
+    from .safefile import guard_output
+
+    out = Path(out) if out is not None else path.with_suffix(suffix)
+    return guard_output(out, inputs=(path,), overwrite=overwrite)
+
+
+def export_xdmf(path: str | Path, out: str | Path | None = None, *,
+                overwrite: bool = False) -> Path:
     """Write the XDMF file for the result `path` (default: beside it, ``.xdmf``)."""
+    from .safefile import replacing
+
     path = Path(path)
+    out = _output(path, out, ".xdmf", overwrite)
     res, nsnap, n, times, xs = _snapshots(path)
-    out = Path(out) if out is not None else path.with_suffix(".xdmf")
     cfg = res.config
     r = cfg.granules.radius
     h5 = quoteattr(str(path.resolve() if out.parent != path.parent else path.name))[1:-1]
@@ -104,22 +116,26 @@ def export_xdmf(path: str | Path, out: str | Path | None = None) -> Path:
                   f'     <DataItem Dimensions="{len(pts)} 3" NumberType="Float" Precision="8" Format="XML">{coords}</DataItem>',
                   '    </Geometry>', '   </Grid>']
     lines += ['  </Grid>', ' </Domain>', '</Xdmf>']
-    out.write_text("\n".join(lines) + "\n")
+    with replacing(out) as tmp:
+        tmp.write_text("\n".join(lines) + "\n")
     return out
 
 
-def export_lammps_dump(path: str | Path, out: str | Path | None = None) -> Path:
+def export_lammps_dump(path: str | Path, out: str | Path | None = None, *,
+                       overwrite: bool = False) -> Path:
     """Write a LAMMPS text dump of the granule snapshots of the result `path`
     (default: beside it, ``.dump``); timesteps are the kernel's step numbers."""
+    from .safefile import replacing
+
     path = Path(path)
+    out = _output(path, out, ".dump", overwrite)
     res, nsnap, n, times, xs = _snapshots(path)
-    out = Path(out) if out is not None else path.with_suffix(".dump")
     cfg = res.config
     r = cfg.granules.radius
     dt = res.info["dt"]
     height = float(np.max(res.z_v)) + 2 * r if res.z_v.size else 2 * r
     ids = np.arange(1, n + 1)
-    with open(out, "w") as fh:
+    with replacing(out) as tmp, open(tmp, "w") as fh:
         for k in range(nsnap):
             box = container_outline(cfg, float(xs[k]), height)
             lo, hi = box.min(axis=0), box.max(axis=0)

@@ -34,7 +34,7 @@ from scipy.optimize import brentq
 
 from .config import ConfigError
 from .frffile import SUMMARY_UNITS, load_frf
-from .sweepfile import atomic_update, load_sweep
+from .sweepfile import load_sweep
 
 __all__ = ["predict", "DamperMap", "harmonic_balance", "PREDICTION_FORMAT"]
 
@@ -130,16 +130,35 @@ def harmonic_balance(dmap: DamperMap, M, K, C, a_b, f, m_eff=None, c_eff=None):
 
 def predict(map_path: str | Path, *, frequencies: Sequence[float], case=None,
             overrides: Iterable[str] | dict = (), out: str | Path = "granudamp_prediction.h5",
-            figures: str | Path | None = None, seed: int = 0):
+            figures: str | Path | None = None, seed: int = 0, overwrite: bool = False):
     """Predict the stepped-sine response of the primary of `case` (default: the built-in
     case) carrying the damper of `map_path` at `frequencies` [Hz]; write `out` with the
     summary layout of :mod:`granudamp.frffile` (one entry per root) and return it.
     Frequencies where no root lies within the map's accelerations (the container would
     move harder or softer than the map was made for) are listed in
-    ``result.unresolved`` [Hz]."""
+    ``result.unresolved`` [Hz].  An existing `out` is replaced only with `overwrite`
+    (never the map or the case), through a temporary file and a rename."""
+    from .safefile import FileLock, guard_output, replacing
+
+    out = Path(out)
+    with FileLock(out):
+        guard_output(out, inputs=(map_path, case if isinstance(case, (str, Path)) else None),
+                     overwrite=overwrite)
+        dmap = DamperMap(map_path)
+        rows, unresolved, base = _solve(dmap, frequencies, case, overrides, seed)
+        with replacing(out) as tmp, h5py.File(tmp, "w") as fh:
+            _write_prediction(fh, base, map_path, rows, unresolved)
+    if figures is not None and rows:
+        from .plotting import frf_figure
+
+        frf_figure(out, figures)
+    return load_frf(out)
+
+
+def _solve(dmap: "DamperMap", frequencies, case, overrides, seed):
+    """(rows of the summary, unresolved frequencies [Hz], the case) of a prediction."""
     from .sweep import _base_config
 
-    dmap = DamperMap(map_path)
     base = _base_config(case, overrides)
     base.granules.total_mass, base.granules.number = dmap.total_mass, -1
     p, a_b = base.primary, base.excitation.acceleration
@@ -182,32 +201,22 @@ def predict(map_path: str | Path, *, frequencies: Sequence[float], case=None,
                          "steady": True, "precision_reached": True,
                          "cycles_used": 0.0, "cycles_run": 0.0, "wall_time": 0.0,
                          "solution": k + 1, "solutions": len(sols)})
-    out = Path(out)
+    return rows, unresolved, base
 
-    def write(fh: h5py.File):
-        for k in list(fh.keys()):
-            del fh[k]
-        fh.attrs["format"] = PREDICTION_FORMAT
-        fh.attrs["base_namelist"] = base.to_namelist_text()
-        fh.attrs["map"] = str(map_path)
-        fh.attrs["unresolved_frequencies"] = np.asarray(unresolved, dtype=float)
-        s = fh.create_group("summary")
-        for key, unit in SUMMARY_UNITS.items():
-            dtype = bool if key in ("steady", "precision_reached") else float
-            s.create_dataset(key, data=np.asarray([r[key] for r in rows], dtype=dtype)
-                             ).attrs["units"] = unit
-        for key in ("solution", "solutions"):
-            s.create_dataset(key, data=np.asarray([r[key] for r in rows], dtype=float)
-                             ).attrs["units"] = "-"
-        s.create_dataset("direction", data=np.array(["predicted"] * len(rows),
-                                                    dtype=h5py.string_dtype())
+
+def _write_prediction(fh: h5py.File, base, map_path, rows, unresolved) -> None:
+    fh.attrs["format"] = PREDICTION_FORMAT
+    fh.attrs["base_namelist"] = base.to_namelist_text()
+    fh.attrs["map"] = str(map_path)
+    fh.attrs["unresolved_frequencies"] = np.asarray(unresolved, dtype=float)
+    s = fh.create_group("summary")
+    for key, unit in SUMMARY_UNITS.items():
+        dtype = bool if key in ("steady", "precision_reached") else float
+        s.create_dataset(key, data=np.asarray([r[key] for r in rows], dtype=dtype)
+                         ).attrs["units"] = unit
+    for key in ("solution", "solutions"):
+        s.create_dataset(key, data=np.asarray([r[key] for r in rows], dtype=float)
                          ).attrs["units"] = "-"
-
-    if out.exists():
-        out.unlink()
-    atomic_update(out, write)
-    if figures is not None and rows:
-        from .plotting import frf_figure
-
-        frf_figure(out, figures)
-    return load_frf(out)
+    s.create_dataset("direction", data=np.array(["predicted"] * len(rows),
+                                                dtype=h5py.string_dtype())
+                     ).attrs["units"] = "-"

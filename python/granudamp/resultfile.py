@@ -28,16 +28,29 @@ grow with the length of the run.  While the run goes on (or after it
 was killed) the file opens only in SWMR read mode (``h5py.File(path, "r",
 swmr=True)``); :func:`open_result` does that.  When the run ends, the writer
 closes the file and reopens it to set the final attributes.
+
+Faults (:mod:`granudamp.safefile`): the writer holds the lock ``PATH.lock`` from
+creation to close, so a second writer of the file (``granudamp run``,
+``granudamp-solve``) is refused at once; before each block it checks that the disk
+and the file-size limit have room for it, so a full disk stops the run between two
+commits with every committed sample readable and resumable
+(:class:`~granudamp.safefile.OutputError`, one line naming the file).  A file cut
+short (its size below the end its HDF5 superblock records) is refused at once by
+:func:`open_result`, naming it.
 """
 
 from __future__ import annotations
 
+import errno
+import os
+import struct
 from pathlib import Path
 
 import h5py
 import numpy as np
 
 from . import kernel
+from .safefile import FileLock, OutputError, check_room, io_reason, keep_broken
 
 __all__ = ["ResultWriter", "FileArray", "open_result", "append_run", "read_state", "FORMAT"]
 
@@ -49,11 +62,46 @@ GRANULE_UNITS = kernel.units("granules")
 INFO_UNITS = kernel.units("info")
 STATE_UNITS = "SI (x_m v_m z_h z_v theta v_h v_v omega ledger impulse xi_wall xi_pair ref_h ref_v)"
 CHUNK_BYTES = 1 << 18          #: size of a dataset chunk [B]
+_MARGIN = 1 << 20              #: room kept for HDF5's metadata and the final attributes [B]
+
+
+_SIGNATURE = b"\x89HDF\r\n\x1a\n"
+
+
+def check_whole(path: str | Path) -> None:
+    """Refuse (OSError naming the file) an HDF5 file shorter than the end of file its
+    superblock records: cut short by a full disk, a copy that stopped, ``truncate``.
+    (HDF5 itself does not check this in SWMR read mode, and retries for minutes.)"""
+    path = Path(path)
+    with open(path, "rb") as fh:
+        head = fh.read(64)
+        size = os.fstat(fh.fileno()).st_size
+    if not head.startswith(_SIGNATURE) or len(head) < 12:
+        if len(head) < 8 and _SIGNATURE.startswith(head) and head:
+            raise OSError(errno.EIO, f"{path} is truncated ({size} bytes): not a whole HDF5 file")
+        return                       # not HDF5 at offset 0: h5py says what it is
+    version = head[8]
+    if version in (0, 1):
+        width, at = head[13], 24 + (4 if version == 1 else 0)
+    elif version in (2, 3):
+        width, at = head[9], 12
+    else:
+        return
+    if width not in (4, 8) or len(head) < at + 3 * width:
+        return
+    fmt = "<" + ("I" if width == 4 else "Q") * 3
+    base, _, eof = struct.unpack_from(fmt, head, at)
+    undefined = (1 << (8 * width)) - 1
+    if eof != undefined and base != undefined and size < base + eof:
+        raise OSError(errno.EIO, f"{path} is truncated: {size} bytes of the {base + eof} its "
+                      "HDF5 header records (cut short by a full disk or an unfinished copy?)")
 
 
 def open_result(path: str | Path) -> h5py.File:
     """Open a result file to read, also while a run writes it or after it was killed
-    (SWMR read mode for a file whose writer has not closed it)."""
+    (SWMR read mode for a file whose writer has not closed it).  A truncated file is
+    refused at once (:func:`check_whole`)."""
+    check_whole(path)
     try:
         return h5py.File(path, "r")
     except OSError as exc:
@@ -100,7 +148,7 @@ class FileArray:
 class ResultWriter:
     """Writes a run's samples to its result file as they are computed (see the module).
 
-    path:     the file (created, or truncated)
+    path:     the file (created, or truncated); locked (``PATH.lock``) until close
     config, namelist: the case and its text as run; info: its derived quantities (the
               granules, the state vector's size and the pair list's capacity with them)
     settle_time_used [s], precision [-] (None: a fixed length), max_cycles: as the
@@ -119,7 +167,25 @@ class ResultWriter:
                  "precision_reached": -1.0, "max_cycles": float(max_cycles or 0)}
         self.samples = 0
         self.snapshots = 0
-        self.f = h5py.File(self.path, "w", libver="latest")
+        self.committed = 0          #: samples up to the last commit (what a reader gets)
+        self.broken = False
+        self.lock = FileLock(self.path).acquire()
+        try:
+            check_room(self.path, _MARGIN)
+            self.f = h5py.File(self.path, "w", libver="latest")
+        except (OSError, RuntimeError) as exc:
+            self.lock.release()
+            if isinstance(exc, OutputError):
+                raise
+            raise OutputError(getattr(exc, "errno", None) or errno.EIO,
+                              f"cannot write {self.path}: {io_reason(exc)}") from None
+        try:
+            self._create(config, namelist, info, attrs, state_size, capacity)
+        except (OSError, RuntimeError) as exc:
+            self._fail(exc)
+
+    def _create(self, config, namelist, info, attrs, state_size, capacity) -> None:
+        n = self.n
         f = self.f
         f.attrs["format"] = FORMAT
         f.attrs["format_version"] = FORMAT_VERSION
@@ -150,21 +216,64 @@ class ResultWriter:
             g.create_dataset(k, shape=(2,), dtype=np.int64).attrs["units"] = "-"
         g.create_dataset("current", data=-1, dtype=np.int64).attrs["units"] = "-"
         self.slot = 0
+        self._ds = {}
+        f.flush()
         f.swmr_mode = True
+
+    def _fail(self, exc: BaseException):
+        """A write failed: HDF5 cannot close this file any more (see
+        safefile.keep_broken); the committed samples stay readable.  Raises OutputError."""
+        self.broken = True
+        keep_broken((self.f, getattr(self, "_ds", None)))
+        self.lock.release()
+        if isinstance(exc, OutputError):
+            raise exc
+        raise OutputError(getattr(exc, "errno", None) or errno.EIO,
+                          f"cannot write {self.path}: {io_reason(exc)}{self._kept()}") from None
+
+    def _kept(self) -> str:
+        return (f"; its {self.committed} samples before the failure are kept "
+                f"(granudamp run --resume {self.path} continues from them)"
+                if self.committed else "")
+
+    def _room(self, k: int, s: int) -> None:
+        """Refuse a block the disk has no room for, before HDF5 meets the full disk (after
+        that, it could not close the file); the file is then closed whole."""
+        rows = max(1, CHUNK_BYTES // 8)
+        chunks = lambda at, add, per: -(-(at + add) // per) - (-(at // per))  # noqa: E731
+        grow = (len(kernel.SERIES) + len(kernel.ENERGY)) * chunks(self.samples, k, rows) * \
+            rows * 8
+        grow_rows = max(1, CHUNK_BYTES // (8 * max(self.n, 1)))
+        grow += len(kernel.GRANULE) * chunks(self.snapshots, s, grow_rows) * grow_rows * \
+            max(self.n, 1) * 8
+        try:
+            check_room(self.path, grow + _MARGIN)
+        except OutputError as exc:
+            self.abandon()
+            raise OutputError(exc.errno, f"{exc.strerror}{self._kept()}") from None
 
     def append(self, series: np.ndarray, energy: np.ndarray, granules: np.ndarray) -> None:
         """Samples: series (k, len(SERIES)) and energy (k, len(ENERGY)) rows, and the
         granule snapshots among them (s, n, len(GRANULE)); in the kernel's column order."""
+        if self.broken:
+            raise OutputError(errno.EIO, f"cannot write {self.path}: an earlier write failed")
         k, s = len(series), len(granules)
+        self._room(k, s)
+        try:
+            self._append(series, energy, granules, k, s)
+        except (OSError, RuntimeError) as exc:
+            self._fail(exc)
+
+    def _append(self, series, energy, granules, k: int, s: int) -> None:
         for group, names, block, at in (("series", kernel.SERIES, series, self.samples),
                                         ("energy", kernel.ENERGY, energy, self.samples)):
             for j, name in enumerate(names):
-                d = self.f[group][name]
+                d = self._open(f"{group}/{name}")
                 d.resize((at + k,))
                 if k:
                     d[at:] = block[:, j]
         for j, name in enumerate(kernel.GRANULE):
-            d = self.f["granules"][name]
+            d = self._open(f"granules/{name}")
             d.resize((self.snapshots + s, self.n))
             if s:
                 d[self.snapshots:] = granules[:, :, j]
@@ -173,7 +282,18 @@ class ResultWriter:
 
     def checkpoint(self, y: np.ndarray, pairs: np.ndarray, npairs: int, istep: int) -> None:
         """The state the samples so far end at, committed in two phases (see the module)."""
-        st, k = self.f["state"], self.slot
+        if self.broken:
+            raise OutputError(errno.EIO, f"cannot write {self.path}: an earlier write failed")
+        try:
+            self._checkpoint(y, pairs, npairs, istep)
+        except (OSError, RuntimeError) as exc:
+            self._fail(exc)
+        self.committed = self.samples
+
+    def _checkpoint(self, y, pairs, npairs, istep) -> None:
+        k = self.slot
+        st = {name: self._open(f"state/{name}") for name in
+              ("y", "istep", "pairs", "npairs", "samples", "snapshots", "current")}
         st["y"][k] = y
         st["istep"][k] = float(istep)
         st["pairs"][k] = np.asarray(pairs).T
@@ -184,31 +304,60 @@ class ResultWriter:
         st["current"][()] = k
         self.f.flush()                  # ... before the file says so
         self.slot = 1 - k
+        self._ds = {}                   # closed once flushed: memory stays bounded
+
+    def _open(self, name: str) -> h5py.Dataset:
+        """A dataset, held open until the next commit: if a write fails, no handle of
+        the failed block is closed (closing it would write again)."""
+        d = self._ds.get(name)
+        if d is None:
+            d = self._ds[name] = self.f[name]
+        return d
 
     def close(self, *, interrupted: bool, error: str, lattice_violations: int,
               precision_reached: bool | None, namelist: str | None = None,
               info: dict | None = None) -> Path:
         """End the run: close the SWMR file, reopen it and set the final attributes
         (and the namelist and info of a run whose length was decided as it went)."""
-        self.f.close()
+        if self.broken:
+            raise OutputError(errno.EIO, f"cannot write {self.path}: an earlier write failed")
+        try:
+            check_room(self.path, _MARGIN)
+            self._ds = {}
+            self.f.close()
+        except (OSError, RuntimeError) as exc:
+            self._fail(exc)
         final = {"interrupted": float(interrupted), "error": error,
                  "lattice_violations": float(lattice_violations),
                  "precision_reached": -1.0 if precision_reached is None
                  else float(precision_reached)}
         if namelist is not None:
             final["namelist"] = namelist
-        with h5py.File(self.path, "r+") as f:
-            for k, v in final.items():
-                f.attrs[k] = v
-            if info is not None:
-                del f["info"]
-                _write_info(f, info)
+        try:
+            with h5py.File(self.path, "r+") as f:
+                for k, v in final.items():
+                    f.attrs[k] = v
+                if info is not None:
+                    del f["info"]
+                    _write_info(f, info)
+        except (OSError, RuntimeError) as exc:
+            self.lock.release()
+            raise OutputError(getattr(exc, "errno", None) or errno.EIO,
+                              f"cannot write {self.path}: {io_reason(exc)} (its samples are "
+                              "kept, marked interrupted)") from None
+        self.lock.release()
         return self.path
 
     def abandon(self) -> None:
         """Close without the final attributes: the file stays marked interrupted."""
-        if self.f.id.valid:
-            self.f.close()
+        if not self.broken and getattr(self, "f", None) is not None and self.f.id.valid:
+            try:
+                ds, self._ds = self._ds, {}
+                self.f.close()
+            except (OSError, RuntimeError):
+                self.broken = True
+                keep_broken((self.f, ds))
+        self.lock.release()
 
 
 def append_run(writer: ResultWriter, series: dict, energy: dict, granules: dict) -> None:

@@ -346,7 +346,11 @@ def _open_writer(out, cfg: Config, text: str, info: dict, settle_used: float, pr
         precision=precision,
         max_cycles=max_cycles or (DEFAULT_MAX_CYCLES if precision is not None else None))
     if history is not None:
-        append_run(writer, history.series, history.energy, history.granules)
+        try:
+            append_run(writer, history.series, history.energy, history.granules)
+        except BaseException:
+            writer.abandon()
+            raise
     return writer
 
 
@@ -369,8 +373,12 @@ def resume(path, progress=None, save: bool = True) -> Result:
     ``granudamp-solve``, ``simulate(out=...)``), also of a run killed while it wrote.
     With `save` the whole run is streamed to a new file beside `path` (its samples so
     far first), renamed over `path` when it ends: an interrupted resume loses nothing.
-    A complete run is returned as it is.
+    `path` is locked (``PATH.lock``) meanwhile: a second writer is refused.  If the
+    new file cannot be written to its end (a full disk), it replaces `path` only if it
+    holds more samples, and the error is raised.  A complete run is returned as it is.
     """
+    from .safefile import FileLock, OutputError, part_path, remove_stale_parts
+
     path = Path(path)
     done = load(path)
     if done.complete:
@@ -382,8 +390,29 @@ def resume(path, progress=None, save: bool = True) -> Result:
         return done.then(simulate(done.config, done.final_state, progress=progress,
                                   precision=precision, max_cycles=done.max_cycles,
                                   history=done))
-    part = path.with_name(path.name + ".resume.part")
-    simulate(done.config, done.final_state, progress=progress, precision=precision,
-             max_cycles=done.max_cycles, history=done, out=part)
-    part.replace(path)
+    with FileLock(path):
+        remove_stale_parts(path)
+        part = part_path(path)
+        try:
+            simulate(done.config, done.final_state, progress=progress, precision=precision,
+                     max_cycles=done.max_cycles, history=done, out=part)
+        except OutputError:
+            _keep_longer(part, path, len(done.t))
+            raise
+        except BaseException:
+            part.unlink(missing_ok=True)
+            raise
+        part.replace(path)
     return load(path)
+
+
+def _keep_longer(part: Path, path: Path, samples: int) -> None:
+    """After a failed resume: the new file replaces `path` if it holds more samples."""
+    try:
+        longer = len(load(part).t) > samples
+    except (OSError, ValueError, KeyError, RuntimeError):
+        longer = False
+    if longer:
+        part.replace(path)
+    else:
+        part.unlink(missing_ok=True)

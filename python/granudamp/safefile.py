@@ -1,0 +1,409 @@
+"""Outputs that survive faults: one lock per output, a guard against overwriting, and
+replacement through a temporary file and an atomic rename.
+
+Every command that writes a file goes through this module:
+
+* :class:`FileLock` -- an advisory lock on ``OUT.lock`` beside the output (``flock``,
+  exclusive, never waited for): a second writer of the same output is refused at once
+  with one line naming the holder's process id.  ``granudamp-solve``
+  (``fortran/gd_hdf5.f90``) takes the same lock the same way, so the two front ends
+  exclude each other.  The lock file holds the holder's pid and is removed by it at
+  the end; the kernel releases a ``flock`` of a killed process by itself, so a lock is
+  never left stale.  (HDF5's own file locking does not cover a file in SWMR mode.)
+* :func:`guard_output` -- an output is never one of the command's inputs, and an
+  existing file is replaced only when asked (``--overwrite``); the refusal says
+  ``--resume`` where the file holds a run that can be continued.
+* :func:`replacing` -- a new version of a file is written to ``NAME.<pid>.part`` in
+  the same directory, synced, and renamed over ``NAME``: a reader (or a crash) sees
+  the old file or the new one, whole, never a part.  The ``.part`` file is removed on
+  every way out (an exception, Ctrl-C, SIGTERM); those left by a process killed with
+  SIGKILL are removed the next time the same file is written.
+* :class:`OutputError` -- an output that cannot be written (a full disk, no
+  permission, a lock held by another process): one line naming the file; the command
+  line exits 3 for it (bad input exits 2).
+"""
+
+from __future__ import annotations
+
+import atexit
+import errno
+import fcntl
+import os
+import re
+import resource
+import signal
+import sys
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Iterable, Iterator
+
+__all__ = ["OutputError", "OutputBusy", "OutputExists", "FileLock", "guard_output",
+           "replacing", "part_path", "remove_stale_parts", "io_reason", "same_file",
+           "fsync_path", "EXIT_OUTPUT", "terminate_as_interrupt", "check_room",
+           "keep_broken"]
+
+#: exit status of the command line when an output cannot be written
+EXIT_OUTPUT = 3
+LOCK_SUFFIX = ".lock"
+PART_SUFFIX = ".part"
+
+
+class OutputError(OSError):
+    """An output file cannot be written (the message names it); the CLI exits 3."""
+
+
+class OutputBusy(OutputError):
+    """Another process holds the output's lock."""
+
+
+class OutputExists(FileExistsError):
+    """The output exists and replacing it was not asked for (the CLI exits 2)."""
+
+
+def io_reason(exc: BaseException) -> str:
+    """The operating system's words for an I/O failure, e.g. 'No space left on device'
+    (HDF5 buries them in a long message: ``error message = '...'``)."""
+    text = str(exc)
+    found = re.findall(r"error message = '([^']*)'", text)
+    if found:
+        return found[-1]
+    if isinstance(exc, OSError) and exc.errno and exc.strerror:
+        return exc.strerror
+    m = re.search(r"errno = (\d+)", text)
+    if m:
+        return os.strerror(int(m.group(1)))
+    return text.splitlines()[0] if text else type(exc).__name__
+
+
+def same_file(a: str | Path, b: str | Path) -> bool:
+    """Do the two paths name one file (the same inode, or the same resolved path)?"""
+    a, b = Path(a), Path(b)
+    try:
+        return os.path.samefile(a, b)
+    except OSError:
+        return a.resolve() == b.resolve()
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def part_path(path: str | Path, keep_suffix: bool = False) -> Path:
+    """Where a new version of `path` is written before the rename: ``NAME.<pid>.part``
+    (``STEM.<pid>.part.SUFFIX`` with `keep_suffix`, for writers that go by the suffix)."""
+    path = Path(path)
+    if keep_suffix and path.suffix:
+        return path.with_name(f"{path.stem}.{os.getpid()}{PART_SUFFIX}{path.suffix}")
+    return path.with_name(f"{path.name}.{os.getpid()}{PART_SUFFIX}")
+
+
+def remove_stale_parts(path: str | Path) -> list[Path]:
+    """Remove the ``.part`` files of `path` whose writer no longer runs; returns them."""
+    path = Path(path)
+    removed = []
+    patterns = [(f"{glob_escape(path.name)}.*{PART_SUFFIX}", len(path.name) + 1,
+                 len(PART_SUFFIX))]
+    if path.suffix:
+        patterns.append((f"{glob_escape(path.stem)}.*{PART_SUFFIX}{glob_escape(path.suffix)}",
+                         len(path.stem) + 1, len(PART_SUFFIX) + len(path.suffix)))
+    try:
+        candidates = [(p, a, b) for pat, a, b in patterns for p in path.parent.glob(pat)]
+    except OSError:
+        return removed
+    for p, a, b in candidates:
+        pid = p.name[a:-b]
+        if not pid.isdigit() or int(pid) == os.getpid() or _pid_alive(int(pid)):
+            continue
+        try:
+            p.unlink()
+            removed.append(p)
+        except OSError:
+            pass
+    return removed
+
+
+def glob_escape(name: str) -> str:
+    return re.sub(r"([*?\[])", r"[\1]", name)
+
+
+def fsync_path(path: str | Path) -> None:
+    """Flush a file's data to the disk."""
+    with open(path, "rb") as fh:
+        os.fsync(fh.fileno())
+
+
+def _fsync_dir(path: Path) -> None:
+    try:
+        fd = os.open(path.parent if str(path.parent) else ".", os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+@contextmanager
+def replacing(path: str | Path, keep_suffix: bool = False) -> Iterator[Path]:
+    """``with replacing(out) as tmp: write tmp`` -- then `tmp` is synced and renamed over
+    `out`; on any exception `tmp` is removed and `out` is left as it was.  An I/O
+    failure becomes an :class:`OutputError` naming `out`."""
+    path = Path(path)
+    tmp = part_path(path, keep_suffix)
+    remove_stale_parts(path)
+    try:
+        yield tmp
+        fsync_path(tmp)
+        os.replace(tmp, path)
+    except BaseException as exc:
+        try:
+            tmp.unlink()
+        except OSError:
+            pass
+        if isinstance(exc, OSError) and not isinstance(exc, (OutputError, FileNotFoundError,
+                                                               OutputExists)):
+            raise OutputError(exc.errno or errno.EIO,
+                              f"cannot write {path}: {io_reason(exc)}") from None
+        raise
+    _fsync_dir(path)
+
+
+#: locks this process holds: lock path -> [fd, count] (a flock is per open file, so a
+#: second FileLock of the same output in this process shares the first one's)
+_HELD: dict[str, list] = {}
+
+
+def _close_inherited_locks() -> None:          # in a forked child: the lock is the parent's
+    for fd, _ in list(_HELD.values()):
+        try:
+            os.close(fd)
+        except OSError:
+            pass
+    _HELD.clear()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_close_inherited_locks)
+
+
+class FileLock:
+    """The advisory lock of the output `target` (``TARGET.lock``, see the module).
+
+    ``acquire()`` raises :class:`OutputBusy` at once if another process holds it (this
+    process may take it again: it is counted).  Usable as a context manager;
+    ``release()`` undoes one ``acquire()`` and is idempotent.
+    """
+
+    def __init__(self, target: str | Path):
+        self.target = Path(target)
+        self.path = self.target.with_name(self.target.name + LOCK_SUFFIX)
+        self.key = os.path.abspath(self.path)
+        self.taken = False
+
+    @property
+    def held(self) -> bool:
+        return self.taken
+
+    def acquire(self) -> "FileLock":
+        if self.taken:
+            return self
+        if self.key in _HELD:
+            _HELD[self.key][1] += 1
+            self.taken = True
+            return self
+        while True:
+            try:
+                fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
+            except OSError as exc:
+                raise OutputError(exc.errno, f"cannot write {self.target}: "
+                                  f"{io_reason(exc)} (creating its lock {self.path.name})"
+                                  ) from None
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError as exc:
+                holder = _read_pid(fd)
+                os.close(fd)
+                if exc.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
+                    who = f"process {holder}" if holder else "another process"
+                    raise OutputBusy(errno.EBUSY, f"{self.target} is being written by {who} "
+                                     f"(lock {self.path.name}): wait for it to finish or "
+                                     "stop it, or choose another output") from None
+                raise OutputError(exc.errno, f"cannot lock {self.target}: "
+                                  f"{io_reason(exc)}") from None
+            # its last holder may have removed the lock file between our open and flock
+            try:
+                st = os.stat(self.path)
+                fst = os.fstat(fd)
+                same = (st.st_ino, st.st_dev) == (fst.st_ino, fst.st_dev)
+            except OSError:
+                same = False
+            if same:
+                break
+            os.close(fd)
+        try:
+            os.ftruncate(fd, 0)
+            os.write(fd, f"{os.getpid()}\n".encode())
+        except OSError:
+            pass                # a full disk: the lock holds, only the pid is missing
+        _HELD[self.key] = [fd, 1]
+        self.taken = True
+        return self
+
+    def release(self) -> None:
+        if not self.taken:
+            return
+        self.taken = False
+        entry = _HELD.get(self.key)
+        if entry is None:
+            return
+        entry[1] -= 1
+        if entry[1] > 0:
+            return
+        del _HELD[self.key]
+        try:
+            os.unlink(self.path)             # while still held: no one locks a dead name
+        except OSError:
+            pass
+        try:
+            os.close(entry[0])
+        except OSError:
+            pass
+
+    def __enter__(self) -> "FileLock":
+        return self.acquire()
+
+    def __exit__(self, *exc) -> None:
+        self.release()
+
+
+def _read_pid(fd: int) -> int | None:
+    try:
+        text = os.pread(fd, 32, 0).decode("ascii", "replace").strip()
+    except OSError:
+        return None
+    return int(text) if text.isdigit() else None
+
+
+def _describe(path: Path) -> tuple[str, bool]:
+    """(what the existing file `path` is, can `granudamp run --resume` continue it?)"""
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(8)
+    except OSError:
+        return "a file", False
+    if head != b"\x89HDF\r\n\x1a\n":
+        return "a file", False
+    try:
+        from .resultfile import open_result
+
+        with open_result(path) as f:
+            fmt = f.attrs.get("format", b"")
+            fmt = fmt.decode() if isinstance(fmt, bytes) else str(fmt)
+            if fmt == "granudamp-result":
+                interrupted = float(f.attrs.get("interrupted", 0.0)) != 0.0
+                err = f.attrs.get("error", b"")
+                err = err.decode() if isinstance(err, bytes) else str(err)
+                if interrupted and not err.strip("\x00 "):
+                    return "a granudamp result of an interrupted run", True
+                return "a granudamp result", False
+            return (f"a {fmt} file" if fmt else "an HDF5 file"), False
+    except (OSError, ImportError, ValueError, KeyError):
+        return "an HDF5 file", False
+
+
+def guard_output(out: str | Path, *, inputs: Iterable[str | Path | None] = (),
+                 overwrite: bool = False, option: str = "--out",
+                 resume_hint: bool = False) -> Path:
+    """Refuse an output that is one of the command's `inputs` (always), or that exists
+    when `overwrite` is not set (:class:`OutputExists`; with `resume_hint`, a result of
+    an interrupted run is pointed to ``granudamp run --resume``).  Returns `out`."""
+    out = Path(out)
+    for p in inputs:
+        if p is not None and str(p) and same_file(out, p):
+            raise OutputExists(errno.EEXIST, f"{option} {out} is an input of this command: "
+                               f"writing it would destroy what is read; choose another {option}")
+    if out.is_dir():
+        raise OutputExists(errno.EISDIR, f"{option} {out} is a directory; give a file name")
+    if (out.exists() or out.is_symlink()) and not overwrite:
+        what, resumable = _describe(out)
+        hint = (f"; continue it with granudamp run --resume {out}" if resume_hint and resumable
+                else "")
+        raise OutputExists(errno.EEXIST, f"{out} exists ({what}); it is not replaced without "
+                           f"--overwrite{hint}, or choose another {option}")
+    return out
+
+
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where Ctrl-C would be: the same clean stop (exit 143)."""
+
+
+def terminate_as_interrupt() -> None:
+    """Make SIGTERM stop the process as Ctrl-C does (files closed, ``.part`` files
+    removed, finished work kept)."""
+    def handler(signum, frame):
+        raise _Terminated()
+    try:
+        signal.signal(signal.SIGTERM, handler)
+    except ValueError:          # not the main thread
+        pass
+
+
+def check_room(path: str | Path, nbytes: float) -> None:
+    """Refuse (:class:`OutputError`) to write `nbytes` more to the file `path` when the
+    file system lacks the room or the process's file-size limit (RLIMIT_FSIZE) would be
+    passed: checked before a write, a full disk leaves the file whole and closable."""
+    path = Path(path)
+    try:
+        st = os.statvfs(path.parent if str(path.parent) else ".")
+        free = st.f_bavail * st.f_frsize
+    except OSError:
+        free = None
+    if free is not None and nbytes > free:
+        raise OutputError(errno.ENOSPC, f"cannot write {path}: {os.strerror(errno.ENOSPC)} "
+                          f"({free / 2**20:.1f} MB free, {nbytes / 2**20:.1f} MB needed)")
+    soft = resource.getrlimit(resource.RLIMIT_FSIZE)[0]
+    if soft != resource.RLIM_INFINITY:
+        try:
+            size = os.path.getsize(path)
+        except OSError:
+            size = 0
+        if size + nbytes > soft:
+            raise OutputError(errno.EFBIG, f"cannot write {path}: {os.strerror(errno.EFBIG)} "
+                              f"(the process may write files of at most {soft} bytes)")
+
+
+_BROKEN: list = []
+
+
+def keep_broken(obj) -> None:
+    """Hold an HDF5 file whose write failed: HDF5 cannot close it (each try writes again,
+    and the library crashes closing it at exit), so it stays open and the process ends
+    with :func:`os._exit` (status 3) instead of crashing.  The file keeps every sample
+    committed before the failure."""
+    _BROKEN.append(obj)
+
+
+def _exit_without_hdf5_crash() -> None:
+    if _BROKEN:
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError):
+                pass
+        for key, (fd, _) in list(_HELD.items()):
+            try:
+                os.unlink(key)
+            except OSError:
+                pass
+        os._exit(EXIT_OUTPUT)
+
+
+atexit.register(_exit_without_hdf5_crash)
