@@ -75,7 +75,7 @@ if not hdf5_dep.found()
         'apt-get install gfortran libhdf5-dev pkg-config (or run ./scripts/setup.sh)')
 endif
 executable('granudamp-solve',
-  'fortran/gd_hdf5.f90', 'fortran/granudamp_solve.f90',
+  'fortran/gd_os.c', 'fortran/gd_hdf5.f90', 'fortran/granudamp_solve.f90',
   link_with: kernel_lib,
   dependencies: hdf5_dep,
   fortran_args: kernel_args,

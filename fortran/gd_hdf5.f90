@@ -19,15 +19,25 @@
 !! in use, flushes, and only then makes it current (flushed again): a two-phase commit,
 !! so a run killed at any moment keeps whole samples up to the current slot's count;
 !! `close_stream` closes it and reopens it to set the final attributes.
+!!
+!! Faults: `lock_output` takes the output's advisory lock OUT.lock (flock, the lock
+!! granudamp.safefile takes in Python: the two front ends exclude each other; C in
+!! gd_os.c); `append_stream` first checks that the disk and the file-size limit have
+!! room for the block, and stops at the first failed HDF5 call without making the
+!! block current, so a full disk leaves every committed sample readable and resumable.
+!! After a failed write HDF5 cannot close the file (each try writes again; at exit it
+!! crashes): the solver then ends through `exit_now`, which skips HDF5's exit handlers.
 module gd_hdf5
   use hdf5
-  use, intrinsic :: iso_c_binding, only: c_int, c_int64_t
+  use, intrinsic :: iso_c_binding, only: c_int, c_int64_t, c_char, c_double, c_null_char
   use gd_kinds, only: wp
   implicit none
   private
   public :: stream_t, open_stream, append_stream, close_stream
+  public :: lock_output, release_output, exit_now, os_reason, path_exists, same_path
 
   integer, parameter :: chunk_bytes = 262144   !! size of a dataset chunk [B]
+  real(wp), parameter :: margin_bytes = 1048576.0_wp  !! room kept for metadata [B]
 
   !> An open result file and its growing datasets.
   type :: stream_t
@@ -39,6 +49,8 @@ module gd_hdf5
     integer :: n = 0                          !! granules
     integer :: slot = 0                       !! the state slot the next block writes
     integer(hsize_t) :: samples = 0, snapshots = 0
+    integer(hsize_t) :: committed = 0         !! samples up to the current slot
+    integer :: os_error = 0                   !! errno of the failure (0: none known)
   end type stream_t
 
   interface
@@ -47,6 +59,42 @@ module gd_hdf5
       import :: c_int, c_int64_t
       integer(c_int64_t), value :: file_id          !! hid_t: int64_t since HDF5 1.10
     end function h5f_start_swmr_write
+    integer(c_int) function gd_lock_acquire(path, holder) bind(c, name='gd_lock_acquire')
+      import :: c_int, c_char
+      character(kind=c_char), intent(in) :: path(*)
+      integer(c_int), intent(out) :: holder
+    end function gd_lock_acquire
+    subroutine gd_lock_release(fd, path) bind(c, name='gd_lock_release')
+      import :: c_int, c_char
+      integer(c_int), value :: fd
+      character(kind=c_char), intent(in) :: path(*)
+    end subroutine gd_lock_release
+    integer(c_int) function gd_room(path, nbytes, reason) bind(c, name='gd_room')
+      import :: c_int, c_char, c_double
+      character(kind=c_char), intent(in) :: path(*)
+      real(c_double), value :: nbytes
+      integer(c_int), intent(out) :: reason
+    end function gd_room
+    integer(c_int) function gd_errno() bind(c, name='gd_errno')
+      import :: c_int
+    end function gd_errno
+    subroutine gd_strerror(e, buf, n) bind(c, name='gd_strerror')
+      import :: c_int, c_char
+      integer(c_int), value :: e, n
+      character(kind=c_char), intent(out) :: buf(*)
+    end subroutine gd_strerror
+    integer(c_int) function gd_exists(path) bind(c, name='gd_exists')
+      import :: c_int, c_char
+      character(kind=c_char), intent(in) :: path(*)
+    end function gd_exists
+    integer(c_int) function gd_same_file(a, b) bind(c, name='gd_same_file')
+      import :: c_int, c_char
+      character(kind=c_char), intent(in) :: a(*), b(*)
+    end function gd_same_file
+    subroutine gd_exit_now(status) bind(c, name='gd_exit_now')
+      import :: c_int
+      integer(c_int), value :: status
+    end subroutine gd_exit_now
   end interface
 
 contains
@@ -69,9 +117,13 @@ contains
     allocate (st%series(ns), st%energy(ne), st%gran(ng))
     st%path = path; st%n = n
     call h5open_f(h)
+    call h5eset_auto_f(0, h)        ! failures are reported in one line, not as a stack
+    ok = room(st, margin_bytes)
+    if (.not. ok) return
     call h5pcreate_f(H5P_FILE_ACCESS_F, fapl, h)
     call h5pset_libver_bounds_f(fapl, H5F_LIBVER_LATEST_F, H5F_LIBVER_LATEST_F, h)
     call h5fcreate_f(path, H5F_ACC_TRUNC_F, st%fid, h, access_prp=fapl)
+    if (h /= 0) st%os_error = gd_errno()
     call h5pclose_f(fapl, i)
     ok = h == 0
     if (.not. ok) return
@@ -125,7 +177,12 @@ contains
     call fixed(gid, 'current', [integer(hsize_t) ::], H5T_NATIVE_INTEGER, '-', st%current)
     call h5dwrite_f(st%current, H5T_NATIVE_INTEGER, -1, [1_hsize_t], h)
     call h5gclose_f(gid, h)
+    call h5fflush_f(st%fid, H5F_SCOPE_GLOBAL_F, h)
+    if (h /= 0) then
+      st%os_error = gd_errno(); ok = .false.; return
+    end if
     ok = h5f_start_swmr_write(int(st%fid, c_int64_t)) >= 0
+    if (.not. ok) st%os_error = gd_errno()
   end subroutine open_stream
 
   !> Append a block of samples and the granule snapshots among them, write the state
@@ -137,41 +194,64 @@ contains
     real(wp), intent(in) :: istep
     logical, intent(out) :: ok
     integer(hsize_t) :: k, s
-    integer :: i, h, hs
+    integer :: i, h
     real(wp), allocatable :: gt(:, :)
     integer, allocatable :: pslot(:, :)
     k = size(series, 1); s = size(gran, 1)
-    hs = 0
+    ok = room(st, block_bytes(st, k, s) + margin_bytes)
+    if (.not. ok) return
+    ok = .false.
     do i = 1, size(st%series)
-      call extend_1d(st%series(i), st%samples, series(:, i), h); hs = max(hs, abs(h))
+      call extend_1d(st%series(i), st%samples, series(:, i), h)
+      if (failed(h)) return
     end do
     do i = 1, size(st%energy)
-      call extend_1d(st%energy(i), st%samples, energy(:, i), h); hs = max(hs, abs(h))
+      call extend_1d(st%energy(i), st%samples, energy(:, i), h)
+      if (failed(h)) return
     end do
     if (s > 0) then
       allocate (gt(st%n, s))
       do i = 1, size(st%gran)
         gt = transpose(gran(:, :, i))
-        call extend_2d(st%gran(i), st%snapshots, gt, h); hs = max(hs, abs(h))
+        call extend_2d(st%gran(i), st%snapshots, gt, h)
+        if (failed(h)) return
       end do
     end if
     st%samples = st%samples + k; st%snapshots = st%snapshots + s
-    ! the state into the slot not in use; flushed with the samples; then made current
-    call slot_real(st%y, st%slot, y, h); hs = max(hs, abs(h))
-    call slot_real(st%istep, st%slot, [istep], h); hs = max(hs, abs(h))
+    ! the state into the slot not in use; flushed with the samples; then made current --
+    ! only if every write before it succeeded
+    call slot_real(st%y, st%slot, y, h)
+    if (failed(h)) return
+    call slot_real(st%istep, st%slot, [istep], h)
+    if (failed(h)) return
     allocate (pslot(2, size(pairs, 2)))
     pslot = 0; pslot(:, 1:np) = pairs(:, 1:np)
-    call slot_int(st%pairs, st%slot, pslot, h); hs = max(hs, abs(h))
-    call slot_int(st%npairs, st%slot, reshape([np], [1, 1]), h); hs = max(hs, abs(h))
+    call slot_int(st%pairs, st%slot, pslot, h)
+    if (failed(h)) return
+    call slot_int(st%npairs, st%slot, reshape([np], [1, 1]), h)
+    if (failed(h)) return
     call slot_int(st%samples_at, st%slot, reshape([int(st%samples)], [1, 1]), h)
-    hs = max(hs, abs(h))
+    if (failed(h)) return
     call slot_int(st%snapshots_at, st%slot, reshape([int(st%snapshots)], [1, 1]), h)
-    hs = max(hs, abs(h))
-    call h5fflush_f(st%fid, H5F_SCOPE_GLOBAL_F, h); hs = max(hs, abs(h))
-    call h5dwrite_f(st%current, H5T_NATIVE_INTEGER, st%slot, [1_hsize_t], h); hs = max(hs, abs(h))
-    call h5fflush_f(st%fid, H5F_SCOPE_GLOBAL_F, h); hs = max(hs, abs(h))
+    if (failed(h)) return
+    call h5fflush_f(st%fid, H5F_SCOPE_GLOBAL_F, h)
+    if (failed(h)) return
+    call h5dwrite_f(st%current, H5T_NATIVE_INTEGER, st%slot, [1_hsize_t], h)
+    if (failed(h)) return
+    call h5fflush_f(st%fid, H5F_SCOPE_GLOBAL_F, h)
+    if (failed(h)) return
     st%slot = 1 - st%slot
-    ok = hs == 0
+    st%committed = st%samples
+    ok = .true.
+
+  contains
+
+    !> Did the HDF5 call fail?  (Its errno is kept for the message.)
+    logical function failed(status)
+      integer, intent(in) :: status
+      failed = status /= 0
+      if (failed .and. st%os_error == 0) st%os_error = gd_errno()
+    end function failed
   end subroutine append_stream
 
   !> Close the file, reopen it and set the final attributes.
@@ -182,6 +262,8 @@ contains
     character(len=*), intent(in) :: error_text
     logical, intent(out) :: ok
     integer :: i, h
+    ok = room(st, margin_bytes)
+    if (.not. ok) return
     do i = 1, size(st%series)
       call h5dclose_f(st%series(i), h)
     end do
@@ -196,16 +278,102 @@ contains
     call h5dclose_f(st%samples_at, h); call h5dclose_f(st%snapshots_at, h)
     call h5dclose_f(st%current, h)
     call h5fclose_f(st%fid, h)
+    if (h /= 0) then
+      st%os_error = gd_errno(); ok = .false.; return
+    end if
     call h5fopen_f(st%path, H5F_ACC_RDWR_F, st%fid, h)
     ok = h == 0
-    if (.not. ok) return
+    if (.not. ok) then
+      st%os_error = gd_errno(); return
+    end if
     call attr_real(st%fid, 'interrupted', merge(1.0_wp, 0.0_wp, interrupted))
     call attr_real(st%fid, 'lattice_violations', real(violations, wp))
     call attr_string(st%fid, 'error', error_text)
     call h5fclose_f(st%fid, h)
     ok = h == 0
+    if (.not. ok) then
+      st%os_error = gd_errno(); return
+    end if
     call h5close_f(h)
   end subroutine close_stream
+
+  !> Bytes a block of k samples and s snapshots may add to the file: every chunk it
+  !! starts, whole (chunks are allocated whole).
+  real(wp) function block_bytes(st, k, s)
+    type(stream_t), intent(in) :: st
+    integer(hsize_t), intent(in) :: k, s
+    integer(hsize_t) :: rows, grows
+    rows = chunk_bytes/8
+    grows = max(1_hsize_t, int(chunk_bytes/(8*max(st%n, 1)), hsize_t))
+    block_bytes = real(size(st%series) + size(st%energy), wp)* &
+      real(chunks(st%samples, k, rows)*rows*8, wp) + real(size(st%gran), wp)* &
+      real(chunks(st%snapshots, s, grows)*grows*max(st%n, 1)*8, wp)
+  end function block_bytes
+
+  !> Chunks of `per` rows begun by rows [at, at + add).
+  pure integer(hsize_t) function chunks(at, add, per)
+    integer(hsize_t), intent(in) :: at, add, per
+    chunks = (at + add + per - 1)/per - (at + per - 1)/per
+  end function chunks
+
+  !> Is there room for nbytes more in the file (the disk, the file-size limit)?
+  logical function room(st, nbytes)
+    type(stream_t), intent(inout) :: st
+    real(wp), intent(in) :: nbytes
+    integer(c_int) :: reason
+    room = gd_room(st%path//c_null_char, real(nbytes, c_double), reason) /= 0
+    if (.not. room) st%os_error = reason
+  end function room
+
+  !> Take the advisory lock PATH.lock of the output `path` (see the module).  fd >= 0:
+  !! held; -1: another process holds it (holder: its pid, 0 unknown); -2: it cannot be
+  !! made (holder: the errno).
+  subroutine lock_output(path, fd, holder)
+    character(len=*), intent(in) :: path
+    integer, intent(out) :: fd, holder
+    integer(c_int) :: h
+    fd = gd_lock_acquire(path//'.lock'//c_null_char, h)
+    holder = h
+  end subroutine lock_output
+
+  !> Release the lock taken by lock_output (fd < 0: none).
+  subroutine release_output(path, fd)
+    character(len=*), intent(in) :: path
+    integer, intent(inout) :: fd
+    if (fd >= 0) call gd_lock_release(int(fd, c_int), path//'.lock'//c_null_char)
+    fd = -1
+  end subroutine release_output
+
+  !> The operating system's words for errno e ('' for 0).
+  function os_reason(e) result(text)
+    integer, intent(in) :: e
+    character(len=:), allocatable :: text
+    character(kind=c_char, len=200) :: buf
+    if (e == 0) then
+      text = ''
+      return
+    end if
+    call gd_strerror(int(e, c_int), buf, int(len(buf), c_int))
+    text = trim(buf)
+  end function os_reason
+
+  !> Does anything exist at `path`?
+  logical function path_exists(path)
+    character(len=*), intent(in) :: path
+    path_exists = gd_exists(path//c_null_char) /= 0
+  end function path_exists
+
+  !> Do the two paths name one file?
+  logical function same_path(a, b)
+    character(len=*), intent(in) :: a, b
+    same_path = gd_same_file(a//c_null_char, b//c_null_char) /= 0
+  end function same_path
+
+  !> End the process with `status` now, skipping HDF5's exit handlers (see the module).
+  subroutine exit_now(status)
+    integer, intent(in) :: status
+    call gd_exit_now(int(status, c_int))
+  end subroutine exit_now
 
   !> Select slot `slot` (0 or 1: the last Fortran dimension) of a state dataset in its
   !! file space, and a memory space of `count` values to write into it.
@@ -226,6 +394,15 @@ contains
     call h5screate_simple_f(1, [count], mspace, h)
   end subroutine select_slot
 
+  !> Close a write's memory and file spaces; h keeps the write's failure, if any.
+  subroutine close_spaces(mspace, fspace, h)
+    integer(hid_t), intent(in) :: mspace, fspace
+    integer, intent(inout) :: h
+    integer :: h1, h2
+    call h5sclose_f(mspace, h1); call h5sclose_f(fspace, h2)
+    if (h == 0) h = merge(0, -1, h1 == 0 .and. h2 == 0)
+  end subroutine close_spaces
+
   !> Write the slot `slot` of a real state dataset.
   subroutine slot_real(dset, slot, values, h)
     integer(hid_t), intent(in) :: dset
@@ -236,7 +413,7 @@ contains
     call select_slot(dset, slot, size(values, kind=hsize_t), fspace, mspace, h)
     call h5dwrite_f(dset, H5T_NATIVE_DOUBLE, values, [size(values, kind=hsize_t)], h, &
                     mspace, fspace)
-    call h5sclose_f(mspace, h); call h5sclose_f(fspace, h)
+    call close_spaces(mspace, fspace, h)
   end subroutine slot_real
 
   !> Write the slot `slot` of an integer state dataset (values: its leading dimensions).
@@ -249,7 +426,7 @@ contains
     call select_slot(dset, slot, size(values, kind=hsize_t), fspace, mspace, h)
     call h5dwrite_f(dset, H5T_NATIVE_INTEGER, values, [size(values, kind=hsize_t)], h, &
                     mspace, fspace)
-    call h5sclose_f(mspace, h); call h5sclose_f(fspace, h)
+    call close_spaces(mspace, fspace, h)
   end subroutine slot_int
 
   !> Write values at rows [at, at + size) of a 1-D growing dataset.
@@ -267,7 +444,7 @@ contains
     call h5sselect_hyperslab_f(fspace, H5S_SELECT_SET_F, [at], k, h)
     call h5screate_simple_f(1, k, mspace, h)
     call h5dwrite_f(dset, H5T_NATIVE_DOUBLE, values, k, h, mspace, fspace)
-    call h5sclose_f(mspace, h); call h5sclose_f(fspace, h)
+    call close_spaces(mspace, fspace, h)
   end subroutine extend_1d
 
   !> Write columns [at, at + size(values, 2)) of a (n, growing) dataset.
@@ -285,7 +462,7 @@ contains
     call h5sselect_hyperslab_f(fspace, H5S_SELECT_SET_F, [0_hsize_t, at], k, h)
     call h5screate_simple_f(2, k, mspace, h)
     call h5dwrite_f(dset, H5T_NATIVE_DOUBLE, values, k, h, mspace, fspace)
-    call h5sclose_f(mspace, h); call h5sclose_f(fspace, h)
+    call close_spaces(mspace, fspace, h)
   end subroutine extend_2d
 
   !> A chunked dataset of doubles that grows along its last (Fortran) dimension; kept open.

@@ -1,19 +1,26 @@
 !> granudamp-solve: run one case from a namelist file and write the HDF5 result.
 !!
-!!   granudamp-solve case.nml [result.h5]
+!!   granudamp-solve case.nml [result.h5] [--overwrite]
 !!
-!! The output file is the second argument, or &output file = ... of the case.
+!! The output file is the second argument, or &output file = ... of the case.  An
+!! existing output is replaced only with --overwrite (an interrupted run in it is
+!! continued by `granudamp run --resume FILE` instead), and never the namelist itself.
+!! The output is locked while the run writes it (FILE.lock, the lock `granudamp run`
+!! takes too): a second writer is refused.  A full disk stops the run between two
+!! blocks: every block written before stays readable and resumable.
 !! The samples go to it as the run goes (gd_hdf5: growing datasets, SWMR), in blocks
 !! of at most 1 % of the run, 16 MB of granule snapshots and 30 s of wall time
 !! (GRANUDAMP_CHECKPOINT_SECONDS), each followed by the state it ends at: memory does
 !! not grow with the run, and a killed run keeps every block (marked interrupted = 1);
-!! `granudamp run --resume FILE` continues it.  Exit status: 0 done; 1 the run failed (the samples computed
-!! so far are written); 2 bad input or usage; 3 the result file could not be written.
+!! `granudamp run --resume FILE` continues it.  Exit status: 0 done; 1 the run failed (the
+!! samples computed so far are written); 2 bad input or usage (an existing output
+!! without --overwrite too); 3 the result file could not be written (a full disk, no
+!! permission, another process writing it); 130 after Ctrl-C (143 after SIGTERM).
 program granudamp_solve
   use, intrinsic :: iso_fortran_env, only: error_unit, output_unit
   use gd_kinds, only: wp, i8
   use gd_errors, only: error_t
-  use gd_config, only: config_t, read_config, path_len
+  use gd_config, only: config_t, read_config
   use gd_params, only: model_t, build_model, state_size, model_info, plan_text, n_series, &
     n_energy, info_names, info_units
   use gd_grid, only: initial_state
@@ -21,11 +28,12 @@ program granudamp_solve
   use gd_sample, only: series_names, series_units, energy_names, energy_units, granule_names, &
     granule_units
   use gd_run, only: advance
-  use gd_hdf5, only: stream_t, open_stream, append_stream, close_stream
+  use gd_hdf5, only: stream_t, open_stream, append_stream, close_stream, lock_output, &
+    release_output, exit_now, os_reason, path_exists, same_path
   implicit none
 
-  character(len=path_len) :: arg, out_path
-  character(len=:), allocatable :: text
+  character(len=:), allocatable :: arg, out_path, text
+  character(len=:), allocatable :: word_arg
   type(config_t) :: cfg
   type(model_t) :: m
   type(error_t) :: err
@@ -41,17 +49,52 @@ program granudamp_solve
   real(wp), parameter :: buffer_bytes = 16.0_wp*2**20   ! granule snapshots held at once
   character(len=64) :: env
   integer :: env_status
-  logical :: ok
+  integer :: lock_fd = -1, holder, iarg, npos
+  logical :: ok, overwrite = .false.
 
-  if (command_argument_count() < 1) call usage(2)
-  call get_command_argument(1, arg)
-  if (arg == '-h' .or. arg == '--help') call usage(0)
-  call read_text(trim(arg), text)
+  ! arguments: the namelist, the output (optional), --overwrite anywhere
+  npos = 0
+  do iarg = 1, command_argument_count()
+    call argument(iarg, word_arg)
+    if (word_arg == '-h' .or. word_arg == '--help') call usage(0)
+    if (word_arg == '--overwrite') then
+      overwrite = .true.
+    else if (npos == 0) then
+      arg = word_arg; npos = 1
+    else if (npos == 1) then
+      out_path = word_arg; npos = 2
+    else
+      call fail('too many arguments ('//word_arg//'): usage: granudamp-solve case.nml '// &
+                '[result.h5] [--overwrite]', 2)
+    end if
+  end do
+  if (npos == 0) call usage(2)
+  call read_text(arg, text)
   call read_config(text, cfg, err)
   if (err%code == 0) call build_model(cfg, m, err)
-  if (err%code /= 0) call fail(trim(arg)//': '//trim(err%message), 2)
-  out_path = cfg%file
-  if (command_argument_count() >= 2) call get_command_argument(2, out_path)
+  if (err%code /= 0) call fail(arg//': '//trim(err%message), 2)
+  if (npos < 2) out_path = trim(cfg%file)
+  if (len(out_path) == 0) call fail('no output file: give one after the namelist or set '// &
+                                    '&output file', 2)
+  if (same_path(out_path, arg)) call fail(out_path//' is the namelist this run reads: '// &
+                                          'writing it would destroy it; choose another output', 2)
+  call lock_output(out_path, lock_fd, holder)
+  if (lock_fd == -1) then
+    if (holder > 0) then
+      call fail(out_path//' is being written by process '//itoa(holder)//' (lock '// &
+                out_path//'.lock): wait for it to finish or stop it, or choose another '// &
+                'output', 3)
+    else
+      call fail(out_path//' is being written by another process (lock '//out_path// &
+                '.lock): wait for it to finish or stop it, or choose another output', 3)
+    end if
+  end if
+  if (lock_fd < 0) call fail('cannot write '//out_path//': '//os_reason(holder)// &
+                             ' (creating its lock '//out_path//'.lock)', 3)
+  if (path_exists(out_path) .and. .not. overwrite) &
+    call fail(out_path//' exists; it is not replaced without --overwrite (an interrupted '// &
+              'run in it continues with granudamp run --resume '//out_path// &
+              '), or choose another output', 2)
 
   write (error_unit, '(a)') 'granudamp-solve: '//plan_text(m)
   flush (error_unit)
@@ -68,10 +111,10 @@ program granudamp_solve
     buffer_bytes/(48.0_wp*max(m%n, 1))*m%granule_every))))
   allocate (series(most, n_series), energy(most, n_energy))
   allocate (gran(snapshots(most) + 1, m%n, 6))
-  call open_stream(out, trim(out_path), text, model_info(m), info_names, info_units, &
+  call open_stream(out, out_path, text, model_info(m), info_names, info_units, &
     series_names, series_units, granule_names, granule_units, energy_names, energy_units, &
     m%n, size(y), m%cap, settle_used, trim(cfg%drive), trim(cfg%direction), ok)
-  if (.not. ok) call fail('cannot write '//trim(out_path), 3)
+  if (.not. ok) call fail_output()
 
   istep = 0; nviol = 0
   call advance(m, y, pairs, np, istep, 1, 0, 0, series(1:1, :), energy(1:1, :), &
@@ -101,12 +144,13 @@ program granudamp_solve
     block = max(1, min(most, int(min(real(most, wp), checkpoint_seconds*(done - 1)/seconds))))
   end do
   call close_stream(out, nviol, err%code /= 0, trim(err%message), ok)
-  if (.not. ok) call fail('cannot write '//trim(out_path), 3)
+  if (.not. ok) call fail_output()
+  call release_output(out_path, lock_fd)
   if (nviol > 0) write (error_unit, '(a,i0,a)') 'granudamp-solve: warning: ', nviol, &
     ' sampled overlaps between lattice non-neighbours: the lattice topology assumption failed'
   if (err%code /= 0) call fail(trim(err%message)//' (samples so far written to '// &
-                               trim(out_path)//')', 1)
-  write (output_unit, '(a)') trim(out_path)
+                               out_path//')', 1)
+  write (output_unit, '(a)') out_path
 
 contains
 
@@ -125,8 +169,43 @@ contains
     nsnap = snapshots(first + k) - snapshots(first)
     call append_stream(out, series(1:k, :), energy(1:k, :), gran(1:nsnap, :, :), y, pairs, &
                        np, real(istep, wp), ok)
-    if (.not. ok) call fail('cannot write '//trim(out_path), 3)
+    if (.not. ok) call fail_output()
   end subroutine keep
+
+  !> The output could not be written: one line naming it and the reason, what is kept,
+  !! exit 3 -- without HDF5's exit handlers, which would write to the file again.
+  subroutine fail_output()
+    character(len=:), allocatable :: why, kept
+    why = os_reason(out%os_error)
+    if (len(why) == 0) why = 'the HDF5 library failed to write it'
+    kept = ''
+    if (out%committed > 0) kept = '; its '//itoa(int(out%committed))//' samples before '// &
+      'the failure are kept (granudamp run --resume '//out_path//' continues from them)'
+    write (error_unit, '(a)') 'granudamp-solve: error: cannot write '//out_path//': '// &
+      why//kept
+    flush (error_unit)
+    flush (output_unit)
+    call release_output(out_path, lock_fd)
+    call exit_now(3)
+  end subroutine fail_output
+
+  !> Command-line argument i, whole (any length).
+  subroutine argument(i, value)
+    integer, intent(in) :: i
+    character(len=:), allocatable, intent(out) :: value
+    integer :: n
+    call get_command_argument(i, length=n)
+    allocate (character(len=n) :: value)
+    if (n > 0) call get_command_argument(i, value)
+  end subroutine argument
+
+  pure function itoa(i) result(s)
+    integer, intent(in) :: i
+    character(len=:), allocatable :: s
+    character(len=24) :: buf
+    write (buf, '(i0)') i
+    s = trim(buf)
+  end function itoa
 
   !> The whole file as text, lines joined by newlines.  Read line by line with
   !! non-advancing input, so a pipe or a FIFO (no size to ask for) reads as a file does.
@@ -159,7 +238,7 @@ contains
 
   subroutine usage(status)
     integer, intent(in) :: status
-    write (error_unit, '(a)') 'usage: granudamp-solve case.nml [result.h5]'
+    write (error_unit, '(a)') 'usage: granudamp-solve case.nml [result.h5] [--overwrite]'
     write (error_unit, '(a)') '  Runs one granular damper case (namelist groups &primary '// &
       '&container &granules &contact &excitation &run &output) and writes an HDF5 result.'
     stop status, quiet=.true.
@@ -169,6 +248,7 @@ contains
     character(len=*), intent(in) :: message
     integer, intent(in) :: status
     write (error_unit, '(a)') 'granudamp-solve: error: '//message
+    if (lock_fd >= 0) call release_output(out_path, lock_fd)
     stop status, quiet=.true.
   end subroutine fail
 end program granudamp_solve

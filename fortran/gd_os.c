@@ -1,0 +1,194 @@
+/* The operating-system services granudamp-solve needs around its result file, called
+ * from Fortran through bind(C) (gd_hdf5.f90): the output's advisory lock, the room left
+ * for it, the reason of the last failed call, and an exit that skips HDF5's own
+ * clean-up (which, for a file whose write failed, writes again and crashes).
+ *
+ * The lock is the one granudamp.safefile takes in Python: an exclusive, non-blocking
+ * flock(2) on OUT.lock, whose content is the holder's pid; the holder removes it
+ * while still holding it; a taker checks that the file it locked is still the one of
+ * that name (its last holder may have removed it in between). */
+#define _GNU_SOURCE
+#include <errno.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/file.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
+#include <sys/statvfs.h>
+#include <unistd.h>
+
+static char held_lock[4096];         /* the lock held, removed if a signal ends the run */
+
+static void on_signal(int sig)
+{
+    if (held_lock[0] != '\0')
+        unlink(held_lock);
+    _exit(128 + sig);                /* the file keeps its last committed block */
+}
+
+/* Ctrl-C, SIGTERM and SIGHUP end the run at once (status 128 + signal), the lock
+ * file removed; what the file holds is what its last commit says (as after kill -9). */
+static void end_on_signals(const char *lock_path)
+{
+    size_t n = strlen(lock_path);
+    if (n >= sizeof held_lock)
+        return;
+    memcpy(held_lock, lock_path, n + 1);
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+    sigaction(SIGHUP, &sa, NULL);
+}
+
+/* Take the lock `lock_path`.  Returns its file descriptor (>= 0); -1 if another
+ * process holds it (*holder: its pid, or 0 if unknown); -2 on another failure
+ * (*holder: errno). */
+int gd_lock_acquire(const char *lock_path, int *holder)
+{
+    *holder = 0;
+    for (;;) {
+        int fd = open(lock_path, O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+        if (fd < 0) {
+            *holder = errno;
+            return -2;
+        }
+        if (flock(fd, LOCK_EX | LOCK_NB) != 0) {
+            int e = errno;
+            char buf[32] = {0};
+            if (e == EWOULDBLOCK || e == EAGAIN || e == EACCES) {
+                ssize_t n = pread(fd, buf, sizeof buf - 1, 0);
+                if (n > 0)
+                    *holder = atoi(buf);
+                close(fd);
+                return -1;
+            }
+            close(fd);
+            *holder = e;
+            return -2;
+        }
+        struct stat a, b;
+        if (stat(lock_path, &a) == 0 && fstat(fd, &b) == 0 && a.st_ino == b.st_ino &&
+            a.st_dev == b.st_dev) {
+            char pid[32];
+            int n = snprintf(pid, sizeof pid, "%ld\n", (long)getpid());
+            if (ftruncate(fd, 0) == 0 && n > 0) {
+                ssize_t w = pwrite(fd, pid, (size_t)n, 0);
+                (void)w;             /* a full disk: the lock holds, only the pid is missing */
+            }
+            end_on_signals(lock_path);
+            return fd;
+        }
+        close(fd);                   /* removed by its last holder meanwhile: again */
+    }
+}
+
+/* Release the lock taken as `fd` on `lock_path` (removed first, while still held). */
+void gd_lock_release(int fd, const char *lock_path)
+{
+    if (fd < 0)
+        return;
+    held_lock[0] = '\0';
+    unlink(lock_path);
+    close(fd);
+}
+
+/* 1 if `nbytes` more can be written to the file `path` (the file system's free space
+ * and the process's file-size limit), else 0 with *reason the errno to report. */
+int gd_room(const char *path, double nbytes, int *reason)
+{
+    *reason = 0;
+    char dir[4096];
+    size_t len = strlen(path);
+    if (len >= sizeof dir)
+        return 1;
+    memcpy(dir, path, len + 1);
+    char *slash = strrchr(dir, '/');
+    if (slash == NULL)
+        strcpy(dir, ".");
+    else if (slash == dir)
+        dir[1] = '\0';
+    else
+        *slash = '\0';
+    struct statvfs v;
+    if (statvfs(dir, &v) == 0 && (double)v.f_bavail * (double)v.f_frsize < nbytes) {
+        *reason = ENOSPC;
+        return 0;
+    }
+    struct rlimit r;
+    if (getrlimit(RLIMIT_FSIZE, &r) == 0 && r.rlim_cur != RLIM_INFINITY) {
+        struct stat s;
+        double size = stat(path, &s) == 0 ? (double)s.st_size : 0.0;
+        if (size + nbytes > (double)r.rlim_cur) {
+            *reason = EFBIG;
+            return 0;
+        }
+    }
+    return 1;
+}
+
+/* Free bytes of the file system holding `path`'s directory (-1 if unknown). */
+double gd_free_bytes(const char *path)
+{
+    char dir[4096];
+    size_t len = strlen(path);
+    if (len >= sizeof dir)
+        return -1.0;
+    memcpy(dir, path, len + 1);
+    char *slash = strrchr(dir, '/');
+    if (slash == NULL)
+        strcpy(dir, ".");
+    else if (slash == dir)
+        dir[1] = '\0';
+    else
+        *slash = '\0';
+    struct statvfs v;
+    if (statvfs(dir, &v) != 0)
+        return -1.0;
+    return (double)v.f_bavail * (double)v.f_frsize;
+}
+
+/* The current errno (the reason of the last failed system call). */
+int gd_errno(void)
+{
+    return errno;
+}
+
+/* The words for error number `e` into buf[0:n) (blank padded, for Fortran). */
+void gd_strerror(int e, char *buf, int n)
+{
+    const char *s = strerror(e);
+    int k = 0;
+    for (; k < n && s[k] != '\0'; k++)
+        buf[k] = s[k];
+    for (; k < n; k++)
+        buf[k] = ' ';
+}
+
+/* 1 if `path` names an existing file (or anything), else 0. */
+int gd_exists(const char *path)
+{
+    struct stat s;
+    return lstat(path, &s) == 0;
+}
+
+/* 1 if the two paths name one file (same device and inode). */
+int gd_same_file(const char *a, const char *b)
+{
+    struct stat x, y;
+    if (stat(a, &x) != 0 || stat(b, &y) != 0)
+        return 0;
+    return x.st_ino == y.st_ino && x.st_dev == y.st_dev;
+}
+
+/* End the process now with `status`, without the library's exit handlers. */
+void gd_exit_now(int status)
+{
+    fflush(NULL);
+    _exit(status);
+}
