@@ -24,7 +24,7 @@ import itertools
 import os
 import sys
 import time
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, wait
 from pathlib import Path
 from typing import Iterable, Sequence
 
@@ -36,6 +36,7 @@ from .frffile import (KEPT_SCALARS, FrfResult, closed_form_amplitude, finished_s
                       last_state, load_frf, write_step)
 from .result import State
 from .simulate import simulate
+from .sweep import worker_pool
 from .sweepfile import atomic_update
 
 __all__ = ["frf", "run_step", "load_frf", "FrfResult", "closed_form_amplitude",
@@ -117,6 +118,21 @@ def frf(case: str | Path | Config | None = None, *, frequencies: Sequence[float]
     Killed at any moment, the same call continues every chain from its last
     finished step.  `figures`: write frf.png there.
     """
+    from .safefile import FileLock, guard_output
+    from .sweep import _base_config
+
+    with FileLock(out):                  # a second writer of `out` is refused here
+        guard_output(out, inputs=(case if isinstance(case, (str, Path)) else None,),
+                     overwrite=True)
+        return _frf_locked(case, frequencies=frequencies, masses=masses, direction=direction,
+                           out=out, figures=figures, workers=workers, overrides=overrides,
+                           precision=precision, max_cycles=max_cycles, cycles=cycles,
+                           overwrite=overwrite, progress=progress)
+
+
+def _frf_locked(case, *, frequencies, masses, direction, out, figures, workers, overrides,
+                precision, max_cycles, cycles, overwrite, progress) -> FrfResult:
+    """The frequency response, its file locked."""
     from .sweep import _base_config
 
     base = _base_config(case, overrides)
@@ -157,7 +173,7 @@ def frf(case: str | Path | Config | None = None, *, frequencies: Sequence[float]
                    disable=None if progress is None else False)
     computed = 0
     nproc = max(1, min(workers or os.cpu_count() or 1, len(todo)))
-    pool = ProcessPoolExecutor(max_workers=nproc)
+    pool = worker_pool(nproc)
     running = {}
 
     def submit(name):

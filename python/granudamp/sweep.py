@@ -9,14 +9,20 @@ standard error) on the cycles after its transient and it is steady, or
 ``max_cycles`` are done (``precision_reached`` says which).  Every estimate in
 the summary carries its standard error.
 
-The file is kept by :mod:`granudamp.sweepfile`.
+The file is kept by :mod:`granudamp.sweepfile`; the sweep holds its lock
+(``OUT.lock``) while it runs.  Worker processes end when the sweep's process ends,
+also when it is killed (``kill -9``): none is left computing or holding the terminal.
 """
 
 from __future__ import annotations
 
+import ctypes
 import itertools
+import multiprocessing
 import os
+import signal
 import sys
+import threading
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -62,6 +68,44 @@ def case_grid(base: Config, masses, accelerations, frequencies):
         fname = "auto" if f == 0 else f"{f:g}Hz"
         out.append((f"m{m:g}kg_a{a:g}_f{fname}", cfg))
     return out
+
+
+def die_with_parent(parent: int) -> None:
+    """Initializer of a worker process: end it when the process `parent` ends (on Linux
+    the kernel sends SIGKILL at once, PR_SET_PDEATHSIG; elsewhere a watch thread looks
+    every second)."""
+    if sys.platform.startswith("linux"):
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(1, int(signal.SIGKILL), 0, 0, 0)         # PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+
+    def alive() -> bool:
+        try:
+            os.kill(parent, 0)
+        except ProcessLookupError:
+            return False
+        except PermissionError:
+            pass
+        return True
+
+    forked = multiprocessing.get_start_method(allow_none=True) in (None, "fork")
+    if (forked and os.getppid() != parent) or not alive():   # it died before we got here
+        os._exit(1)
+
+    def watch():
+        while alive() and (not forked or os.getppid() == parent):
+            time.sleep(1.0)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="granudamp-parent-watch", daemon=True).start()
+
+
+def worker_pool(workers: int) -> ProcessPoolExecutor:
+    """A process pool whose workers end with this process (see :func:`die_with_parent`)."""
+    return ProcessPoolExecutor(max_workers=workers, initializer=die_with_parent,
+                               initargs=(os.getpid(),))
 
 
 def run_case(name: str, text: str, analysis_cycles: int | None, precision: float | None,
@@ -167,6 +211,21 @@ def sweep(case: str | Path | Config | None = None, *, masses: Sequence[float] = 
 
         _extended(cases[0][1], precision, max_cycles)
     out = Path(out)
+    from .safefile import FileLock, guard_output
+
+    lock = FileLock(out).acquire()       # a second sweep on `out` is refused here
+    try:
+        guard_output(out, inputs=(case if isinstance(case, (str, Path)) else None,),
+                     overwrite=True)
+        return _sweep_locked(out, base, cases, job, figures, workers, scheduler, overwrite,
+                             progress)
+    finally:
+        lock.release()
+
+
+def _sweep_locked(out: Path, base: Config, cases, job: "_Job", figures, workers, scheduler,
+                  overwrite: bool, progress) -> SweepResult:
+    """The sweep, its file locked."""
     texts = {name: cfg.to_namelist_text() for name, cfg in cases}
     order = [name for name, _ in cases]
     if overwrite:
@@ -191,6 +250,7 @@ def sweep(case: str | Path | Config | None = None, *, masses: Sequence[float] = 
                     bar.write(f"granudamp sweep: case {name} failed: {record}")
                     bar.update(1)
                 continue
+            record["settings"] = job.attrs()
             store.record(record)
             computed.append(record["name"])
             if bar is not None:
@@ -313,7 +373,7 @@ def _execute(todo, texts, job, workers, scheduler):
             yield n, _outcome(lambda: run_case(n, texts[n], job.analysis_cycles, job.precision,
                                                job.max_cycles))
         return
-    pool = ProcessPoolExecutor(max_workers=min(nproc, len(todo)))
+    pool = worker_pool(min(nproc, len(todo)))
     futures = {pool.submit(run_case, n, texts[n], job.analysis_cycles, job.precision,
                            job.max_cycles): n for n in todo}
     try:

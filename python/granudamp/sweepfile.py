@@ -34,6 +34,14 @@ its cost per case stays bounded), and by :func:`load_sweep` when it finds case
 files the index does not list.  Running the same sweep again computes only the
 cases that are missing.  Move or copy the index and its ``.cases`` directory
 together: the links are relative.
+
+Faults: a sweep holds the lock ``sweep.h5.lock`` while it runs (a second sweep on
+the same file is refused at once); a case file that cannot be read is named, moved
+aside to ``<name>.h5.broken`` and computed again; an index that cannot be read is
+rebuilt from the case files (each case file records the run settings it was made
+with, so a case of other settings is still refused).  Every file is written to
+``NAME.<pid>.part`` and renamed (:mod:`granudamp.safefile`), the ``.part`` removed
+on every way out.
 """
 from __future__ import annotations
 
@@ -48,6 +56,7 @@ import numpy as np
 
 from .analysis import MECHANISMS
 from .config import Config, ConfigError
+from .safefile import FileLock, OutputBusy, replacing
 
 __all__ = ["load_sweep", "SweepResult", "SUMMARY_COLUMNS", "DRIVE_SUMMARY_COLUMNS", "FORMAT",
            "summary_columns"]
@@ -128,25 +137,14 @@ class SweepResult:
 
 
 def atomic_update(path: Path, write) -> None:
-    """Copy, modify, fsync, rename: the file at `path` is complete at every moment."""
-    tmp = _aside(path)
-    if path.exists():
-        shutil.copyfile(path, tmp)
-    with h5py.File(tmp, "a") as f:
-        write(f)
-    _replace(tmp, path)
-
-
-def _aside(path: Path) -> Path:
-    """Where a new version of `path` is written before it is renamed over it (a name of
-    this process's own: a reader rebuilding the index never meets the writer's copy)."""
-    return path.with_name(f"{path.name}.{os.getpid()}.part")
-
-
-def _replace(tmp: Path, path: Path) -> None:
-    with open(tmp, "rb") as fh:
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+    """Copy, modify, fsync, rename: the file at `path` is complete at every moment (the
+    copy, ``NAME.<pid>.part``, is removed if anything fails)."""
+    path = Path(path)
+    with replacing(path) as tmp:
+        if path.exists():
+            shutil.copyfile(path, tmp)
+        with h5py.File(tmp, "a") as f:
+            write(f)
 
 
 def case_dir(path: Path) -> Path:
@@ -188,29 +186,88 @@ def _case_files(path: Path) -> dict:
     return {p.name[:-3]: p for p in d.glob("*.h5")}
 
 
+def _quarantine(p: Path, exc: BaseException) -> None:
+    """A case file that cannot be read: say so, move it aside (its case runs again)."""
+    from .safefile import io_reason
+
+    aside = p.with_name(p.name + ".broken")
+    try:
+        os.replace(p, aside)
+        where = f"moved to {aside.name}"
+    except OSError:
+        where = "left in place"
+    warnings.warn(f"case file {p} cannot be read ({io_reason(exc)}): {where}; the case is "
+                  "computed again", RuntimeWarning, stacklevel=3)
+
+
+def _same_setting(old, new) -> bool:
+    if old is None:
+        return False
+    try:
+        return bool(old == new or (np.isnan(old) and np.isnan(new)))
+    except TypeError:
+        return False
+
+
+def _index_readable(path: Path) -> Exception | None:
+    """None if the index at `path` opens and reads, else the error."""
+    from .resultfile import check_whole
+
+    try:
+        check_whole(path)
+        with h5py.File(path, "r") as f:
+            dict(f.attrs)
+            list(f.get("cases", {}))
+    except (OSError, KeyError, RuntimeError) as exc:
+        return exc
+    return None
+
+
 def finished_cases(path: Path, texts: dict, attrs: dict) -> set:
-    """The cases of `texts` already finished (same namelist, same run settings)."""
+    """The cases of `texts` already finished (same namelist, same run settings).
+
+    A case file that cannot be read is moved aside (its case is computed again); an
+    index that cannot be read while case files are there is removed, to be rebuilt
+    from them (warned, naming the file)."""
     if not path.exists():
         return set()
-    try:
+    broken = _index_readable(path)
+    if broken is not None:
+        from .safefile import io_reason
+
+        if not _case_files(path):
+            raise ConfigError(f"{path} exists but cannot be read ({io_reason(broken)}) and "
+                              "no case file of it is left; move it away or use --overwrite")
+        os.replace(path, path.with_name(path.name + ".broken"))
+        warnings.warn(f"{path}: the index cannot be read ({io_reason(broken)}); moved to "
+                      f"{path.name}.broken and rebuilt from its {len(_case_files(path))} "
+                      "case files", RuntimeWarning, stacklevel=2)
+        inline, settings = {}, None
+    else:
         with h5py.File(path, "r") as f:
             if f.attrs.get("format") != FORMAT:
                 raise ConfigError(f"{path} exists and is not a granudamp sweep file; "
                                   "choose another --out")
-            inline = {n for n in f.get("cases", {}) if not _is_link(f["cases"], n)}
-            found = {n: f["cases"][n].attrs["namelist"] for n in inline}
+            inline = {n: f["cases"][n].attrs["namelist"] for n in f.get("cases", {})
+                      if not _is_link(f["cases"], n)}
             settings = {k: f.attrs.get(k, None) for k in attrs}
-        for n, p in _case_files(path).items():
+    found = dict(inline)
+    for n, p in _case_files(path).items():
+        try:
             with h5py.File(p, "r") as g:
                 found[n] = g.attrs["namelist"]
-    except OSError as exc:
-        raise ConfigError(f"{path} exists but cannot be read ({exc}); move it away or use "
-                          "--overwrite") from None
-    if found:
+                own = {k: g.attrs.get(f"setting:{k}", None) for k in attrs}
+        except (OSError, KeyError, RuntimeError) as exc:
+            _quarantine(p, exc)
+            continue
+        for k, v in attrs.items():         # the settings a case file records itself
+            if own[k] is not None and not _same_setting(own[k], v):
+                raise ConfigError(f"{path} holds case {n} computed with {k} = {own[k]}, not "
+                                  f"{v}; use another --out, or --overwrite to start again")
+    if found and settings is not None:
         for k, v in attrs.items():
             old = settings[k]
-            same = old is not None and (old == v or (np.isnan(old) and np.isnan(v)))
-            if not same:
+            if not _same_setting(old, v):
                 raise ConfigError(f"{path} holds cases computed with {k} = {old}, not "
                                   f"{v}; use another --out, or --overwrite to start again")
     done = set()
@@ -256,10 +313,10 @@ def write_case_file(path: Path, rec: dict) -> None:
     """The case's own file in the sweep's case directory, written aside and renamed."""
     target = _case_file(path, rec["name"])
     target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = _aside(target)
-    with h5py.File(tmp, "w") as g:
+    with replacing(target) as tmp, h5py.File(tmp, "w") as g:
         _write_case(g, rec)
-    _replace(tmp, target)
+        for k, v in rec.get("settings", {}).items():
+            g.attrs[f"setting:{k}"] = v
 
 
 def rebuild_index(path: Path, order: list | None = None) -> None:
@@ -269,7 +326,6 @@ def rebuild_index(path: Path, order: list | None = None) -> None:
     files first.  The new index is written aside and renamed over the old one.
     """
     path = Path(path)
-    tmp = _aside(path)
     with h5py.File(path, "r") as old:
         attrs = dict(old.attrs)
         inline = [n for n in old.get("cases", {}) if not _is_link(old["cases"], n)]
@@ -277,26 +333,37 @@ def rebuild_index(path: Path, order: list | None = None) -> None:
             case_dir(path).mkdir(exist_ok=True)
         for n in inline:                       # the older layout: move each case out
             target = _case_file(path, n)
-            part = _aside(target)
-            with h5py.File(part, "w") as g:
+            with replacing(target) as part, h5py.File(part, "w") as g:
                 for k, v in old["cases"][n].attrs.items():
                     g.attrs[k] = v
                 for k in old["cases"][n]:
                     old.copy(old["cases"][n][k], g, name=k)
-            _replace(part, target)
     if order is None:           # the grid order of the sweep that last wrote the index
         order = [n.decode() if isinstance(n, bytes) else str(n)
                  for n in attrs.get("case_order", [])]
     attrs["case_order"] = np.array(order, dtype=h5py.string_dtype())
-    files = _case_files(path)
-    with h5py.File(tmp, "w") as f:
+    rows = _summary_rows(path, attrs)
+    with replacing(path) as tmp, h5py.File(tmp, "w") as f:
         for k, v in attrs.items():
             f.attrs[k] = v
         cases = f.create_group("cases")
-        for n in sorted(files):
+        for n in sorted(rows):
             cases[n] = h5py.ExternalLink(f"{case_dir(path).name}/{n}.h5", "/")
-        write_summary(f, order, files)
-    _replace(tmp, path)
+        write_summary(f, order, rows)
+
+
+def _summary_rows(path: Path, attrs: dict) -> dict:
+    """name -> summary row of every readable case file (one that is not is moved aside)."""
+    drive = attrs.get("drive", "base")
+    drive = drive.decode() if isinstance(drive, bytes) else str(drive)
+    rows = {}
+    for n, p in _case_files(path).items():
+        try:
+            with h5py.File(p, "r") as g:
+                rows[n] = _summary_row(g, drive)
+        except (OSError, KeyError, RuntimeError) as exc:
+            _quarantine(p, exc)
+    return rows
 
 
 def _write_case(g: h5py.Group, rec: dict) -> None:
@@ -348,17 +415,16 @@ def _summary_row(g: h5py.Group, drive: str) -> dict:
     return row
 
 
-def write_summary(f: h5py.File, order: list, files: dict) -> None:
-    """The /summary columns of the cases in `files` (name -> case file), grid order
-    first.  Each case file is opened read-only on its own: through the index's links
-    it would be opened for writing, as the index is."""
+def write_summary(f: h5py.File, order: list, rows: dict) -> None:
+    """The /summary columns of the cases in `rows` (name -> its summary row, read from
+    its case file on its own: through the index's links it would be opened for
+    writing, as the index is), grid order first."""
     drive = _drive(f)
     columns = summary_columns(drive)
-    names = [n for n in order if n in files] + sorted(n for n in files if n not in order)
+    names = [n for n in order if n in rows] + sorted(n for n in rows if n not in order)
     cols = {k: [] for k in columns}
     for n in names:
-        with h5py.File(files[n], "r") as g:
-            row = _summary_row(g, drive)
+        row = rows[n]
         for k in cols:
             cols[k].append(row[k])
     if "summary" in f:
@@ -383,13 +449,23 @@ def load_sweep(path: str | Path) -> SweepResult:
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no such sweep file")
+    broken = _index_readable(path)
+    if broken is not None:
+        from .safefile import io_reason
+
+        raise ValueError(f"{path}: the sweep index cannot be read ({io_reason(broken)}); "
+                         f"running the same sweep again rebuilds it from its "
+                         f"{len(_case_files(path))} case files")
     with h5py.File(path, "r") as f:
         if f.attrs.get("format") != FORMAT:
             raise ValueError(f"{path} is not a granudamp sweep file")
         stale = set(_case_files(path)) - set(f.get("cases", {}))
     if stale:                   # cases recorded after the index was last built
         try:
-            rebuild_index(path)
+            with FileLock(path):
+                rebuild_index(path)
+        except OutputBusy:      # a sweep is writing it: read its case files, write nothing
+            return _read_cases(path)
         except OSError as exc:
             warnings.warn(f"{path}: the index lacks {len(stale)} finished case(s) and cannot "
                           f"be rebuilt here ({exc}); reading it as it is", RuntimeWarning,
@@ -402,4 +478,25 @@ def load_sweep(path: str | Path) -> SweepResult:
         s = f["summary"]
         names = [n.decode() if isinstance(n, bytes) else str(n) for n in s["name"][()]]
         summary = {k: s[k][()] for k in s if k != "name"}
+    return SweepResult(path=path, summary=summary, names=names, drive=drive)
+
+
+def _read_cases(path: Path) -> SweepResult:
+    """The summary of a sweep that is being written, from its case files (read only)."""
+    with h5py.File(path, "r") as f:
+        attrs = dict(f.attrs)
+        drive = _drive(f)
+    order = [n.decode() if isinstance(n, bytes) else str(n)
+             for n in attrs.get("case_order", [])]
+    rows = {}
+    for n, p in _case_files(path).items():
+        try:
+            with h5py.File(p, "r") as g:
+                rows[n] = _summary_row(g, drive)
+        except (OSError, KeyError, RuntimeError):
+            continue            # the sweep itself deals with it
+    names = [n for n in order if n in rows] + sorted(n for n in rows if n not in order)
+    summary = {k: np.asarray([rows[n][k] for n in names],
+                             dtype=bool if k in ("steady", "precision_reached") else float)
+               for k in summary_columns(drive)}
     return SweepResult(path=path, summary=summary, names=names, drive=drive)
