@@ -4,8 +4,8 @@ cases``.
 Exit status: 0 done; 1 a run failed (its samples so far are written) or a sweep case
 failed; 2 bad input or usage (also an output that exists, without ``--overwrite``, or
 that is an input of the command); 3 an output could not be written (a full disk, no
-permission, another process writing it); 130 after Ctrl-C (143 after SIGTERM), the
-finished work kept.
+permission, another process writing it); 130 after Ctrl-C, the finished work kept
+(SIGTERM stops the same clean way).
 """
 
 from __future__ import annotations
@@ -178,10 +178,22 @@ def _parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
-    from .errors import ConfigError, SimulationError
-    from .safefile import EXIT_OUTPUT, OutputError, OutputExists, terminate_as_interrupt
+    from .safefile import terminate_as_interrupt
 
-    terminate_as_interrupt()
+    previous = terminate_as_interrupt()
+    try:
+        return _dispatch(args)
+    finally:
+        if previous is not None:
+            import signal
+
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _dispatch(args) -> int:
+    from .errors import ConfigError, SimulationError
+    from .safefile import EXIT_OUTPUT, OutputError, OutputExists
+
     try:
         return {"run": _run, "analyze": _analyze, "sweep": _sweep, "frf": _frf,
                 "predict": _predict, "export": _export, "animate": _animate, "plot": _plot,

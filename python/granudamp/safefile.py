@@ -345,15 +345,15 @@ class _Terminated(KeyboardInterrupt):
     """SIGTERM, raised where Ctrl-C would be: the same clean stop (exit 143)."""
 
 
-def terminate_as_interrupt() -> None:
+def terminate_as_interrupt():
     """Make SIGTERM stop the process as Ctrl-C does (files closed, ``.part`` files
-    removed, finished work kept)."""
+    removed, finished work kept); returns the handler it replaced (None: none replaced)."""
     def handler(signum, frame):
         raise _Terminated()
     try:
-        signal.signal(signal.SIGTERM, handler)
+        return signal.signal(signal.SIGTERM, handler)
     except ValueError:          # not the main thread
-        pass
+        return None
 
 
 def check_room(path: str | Path, nbytes: float) -> None:

@@ -1,0 +1,318 @@
+"""Faults a user can hit: a full disk, two writers, a killed parent, Ctrl-C, a kill -9
+during an export, truncated files, outputs over inputs.  Nothing finished is lost, no
+file is left that cannot be opened, nothing hangs, crashes or answers in more than one
+line (benchmarks/fault_inputs.py runs many random ones)."""
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+import h5py
+import numpy as np
+import pytest
+
+import granudamp as gd
+from conftest import solver_path
+from faults import (GRANUDAMP, children, error_lines, parts_left, running, small_disk,
+                    tiny_case, wait_for)
+from granudamp.safefile import FileLock, OutputBusy, OutputExists
+
+
+def _resumed_equals_uninterrupted(path, tmp_path, cfg):
+    """Resume a copy of `path` (off the small disk) and compare it with one whole run."""
+    roomy = tmp_path / "roomy.h5"
+    shutil.copyfile(path, roomy)
+    full = gd.resume(roomy, progress=False)
+    assert full.complete
+    ref = gd.simulate(cfg, progress=False)
+    np.testing.assert_allclose(full.x_m, ref.x_m, rtol=1e-12, atol=1e-18)
+    np.testing.assert_allclose(np.asarray(full.z_h[-1]), np.asarray(ref.z_h[-1]), rtol=1e-12)
+
+
+@pytest.mark.parametrize("front", ["python", "solver"])
+def test_a_full_disk_is_one_line_and_exit_3_with_every_sample_before_it_kept(tmp_path, front):
+    cfg = tiny_case()
+    nml = cfg.to_namelist(tmp_path / "case.nml")
+    with small_disk(tmp_path, 10) as (disk, limit):
+        out = disk / "run.h5"
+        cmd = ([*GRANUDAMP, "run", str(nml), "--out", str(out)] if front == "python"
+               else [solver_path(), str(nml), str(out)])
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120,
+                              preexec_fn=limit)
+        assert proc.returncode == 3, proc.stderr[-2000:]
+        lines = error_lines(proc.stderr)
+        assert len(lines) == 1 and "cannot write" in lines[0] and str(out) in lines[0], lines
+        assert "--resume" in lines[0]
+        part = gd.load(out)                            # readable, marked interrupted
+        assert part.interrupted and 0 < len(part.t) < part.info["nsamples"]
+        assert np.all(np.asarray(part.z_h[-1]) != 0)   # the last kept snapshot is written
+        assert not (disk / "run.h5.lock").exists()
+        assert not [p for p in disk.iterdir() if ".part" in p.name]
+        _resumed_equals_uninterrupted(out, tmp_path, cfg)
+
+
+def test_an_hdf5_write_that_fails_anyway_does_not_crash(tmp_path):
+    """The disk fills after the room check (another process): HDF5 cannot close such a
+    file; the run still ends in one line, exit 3, and the file keeps its samples."""
+    cfg = tiny_case()
+    nml = cfg.to_namelist(tmp_path / "case.nml")
+    script = ("import sys, granudamp.resultfile as rf\n"
+              "rf.check_room = lambda path, n: None\n"
+              "from granudamp.cli import main\n"
+              "sys.exit(main(sys.argv[1:]))\n")
+    with small_disk(tmp_path, 10) as (disk, limit):
+        out = disk / "run.h5"
+        proc = subprocess.run([sys.executable, "-c", script, "run", str(nml), "--out", str(out)],
+                              capture_output=True, text=True, timeout=120, preexec_fn=limit)
+        assert proc.returncode == 3, proc.stderr[-2000:]
+        lines = error_lines(proc.stderr)
+        assert len(lines) == 1 and "cannot write" in lines[0], lines
+        part = gd.load(out)
+        assert 0 < len(part.t) < part.info["nsamples"]
+        _resumed_equals_uninterrupted(out, tmp_path, cfg)
+
+
+def test_a_second_writer_is_refused_at_once_in_both_front_ends(tmp_path):
+    cfg = tiny_case(400, 0)
+    nml = cfg.to_namelist(tmp_path / "case.nml")
+    out = tmp_path / "run.h5"
+    first = subprocess.Popen([solver_path(), str(nml), str(out)], stdout=subprocess.DEVNULL,
+                             stderr=subprocess.DEVNULL)
+    try:
+        assert wait_for(lambda: (tmp_path / "run.h5.lock").exists(), 30)
+        for cmd in ([solver_path(), str(nml), str(out), "--overwrite"],
+                    [*GRANUDAMP, "run", str(nml), "--out", str(out), "--overwrite"],
+                    [*GRANUDAMP, "run", "--resume", str(out)]):
+            t0 = time.time()
+            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
+            assert proc.returncode == 3, (cmd, proc.stderr)
+            lines = error_lines(proc.stderr)
+            assert len(lines) == 1 and f"being written by process {first.pid}" in lines[0]
+            assert time.time() - t0 < 10
+        with pytest.raises(OutputBusy):
+            gd.simulate(cfg, progress=False, out=out)
+    finally:
+        first.send_signal(signal.SIGKILL)
+        first.wait()
+    FileLock(out).acquire().release()       # a killed writer leaves no lock behind
+    assert gd.load(out).interrupted
+
+
+def _pids_of_workers(parent: int) -> list[int]:
+    return [p for p in children(parent) if running(p)]
+
+
+@pytest.mark.parametrize("command", ["sweep", "frf"])
+def test_workers_end_when_their_parent_is_killed(tmp_path, command):
+    out = tmp_path / f"{command}.h5"
+    common = ["--set", "run.settle_time=0", "--set", "excitation.ramp_cycles=0",
+              "--out", str(out), "--workers", "2"]
+    if command == "sweep":
+        cmd = [*GRANUDAMP, "sweep", "--masses", "0.3", "0.5", "--fixed-length",
+               "--set", "run.cycles=400", *common]
+    else:
+        cmd = [*GRANUDAMP, "frf", "--masses", "0.3", "0.5", "--frequencies", "25",
+               "--cycles", "400", "--max-cycles", "400", *common]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
+    try:
+        assert wait_for(lambda: len(_pids_of_workers(proc.pid)) >= 2, 60)
+        workers = _pids_of_workers(proc.pid)
+        time.sleep(0.5)                         # the workers are computing
+        os.kill(proc.pid, signal.SIGKILL)       # the parent only
+        proc.wait()
+        assert wait_for(lambda: not any(running(p) for p in workers), 10), workers
+        proc.stdout.read()                      # nobody holds the pipe: it ends
+    finally:
+        for p in _pids_of_workers(proc.pid):
+            os.kill(p, signal.SIGKILL)
+        proc.stdout.close()
+
+
+@pytest.mark.parametrize("front", ["python", "solver"])
+def test_ctrl_c_exits_130_and_the_run_resumes(tmp_path, front):
+    cfg = tiny_case(400, 0)
+    nml = cfg.to_namelist(tmp_path / "case.nml")
+    out = tmp_path / "run.h5"
+    cmd = ([*GRANUDAMP, "run", str(nml), "--out", str(out)] if front == "python"
+           else [solver_path(), str(nml), str(out)])
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert wait_for(lambda: out.exists() and _committed(out) > 0, 60)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err[-2000:]
+    assert not (tmp_path / "run.h5.lock").exists()
+    part = gd.load(out)
+    assert part.interrupted and len(part.t) < part.info["nsamples"]
+    # analyze says first, in one line, that the file is incomplete
+    a = subprocess.run([*GRANUDAMP, "analyze", str(out)], capture_output=True, text=True,
+                       timeout=60)
+    first = a.stdout.splitlines()[0] if a.stdout else a.stderr
+    assert "INCOMPLETE" in first and f"{len(part.t)} of {part.info['nsamples']}" in first
+    # re-running the command does not wipe the interrupted file; it says --resume
+    again = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
+    assert again.returncode == 2 and "--resume" in error_lines(again.stderr)[-1]
+    assert len(gd.load(out).t) == len(part.t)
+
+
+def _committed(path) -> int:
+    try:
+        with gd.resultfile.open_result(path) as f:
+            k = int(f["state/current"][()])
+            return int(f["state/samples"][k]) if k >= 0 else 0
+    except (OSError, KeyError):
+        return 0
+
+
+@pytest.fixture(scope="module")
+def result_file(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("faults")
+    cfg = tiny_case(6, 5)
+    res = gd.simulate(cfg, progress=False, out=folder / "run.h5")
+    return folder / "run.h5", res
+
+
+def _main(capsys, *argv):
+    """granudamp's exit status and the error lines of its stderr, run in this process."""
+    from granudamp.cli import main
+
+    capsys.readouterr()
+    rc = main(list(argv))
+    return rc, error_lines(capsys.readouterr().err)
+
+
+def test_an_output_is_never_an_input_nor_an_existing_file_without_overwrite(tmp_path, capsys,
+                                                                             result_file):
+    path, res = result_file
+    before = path.read_bytes()
+    nml = tiny_case(1, 0).to_namelist(tmp_path / "case.nml")
+    gif = tmp_path / "bed.gif"
+    gif.write_bytes(b"GIF89a")
+    for cmd in (["export", str(path), "--format", "xdmf", "--out", str(path)],
+                ["export", str(path), "--format", "lammps", "--out", str(path), "--overwrite"],
+                ["animate", str(path), "--out", str(gif)],
+                ["predict", str(path), "--frequencies", "25", "--out", str(path)],
+                ["run", str(nml), "--out", str(path)],
+                ["run", str(nml), "--out", str(nml), "--overwrite"],
+                ["sweep", "--case", str(nml), "--out", str(nml)],
+                ["frf", "--case", str(nml), "--frequencies", "25", "--out", str(nml)]):
+        rc, lines = _main(capsys, *cmd)
+        assert rc == 2, (cmd, lines)
+        assert len(lines) == 1 and ("--out" in lines[0] or "--overwrite" in lines[0]), lines
+    assert path.read_bytes() == before and gif.read_bytes() == b"GIF89a"
+    solver = subprocess.run([solver_path(), str(nml), str(path)], capture_output=True, text=True)
+    assert solver.returncode == 2 and "--overwrite" in solver.stderr
+    solver = subprocess.run([solver_path(), str(nml), str(nml), "--overwrite"],
+                            capture_output=True, text=True)
+    assert solver.returncode == 2 and "namelist" in solver.stderr
+    assert path.read_bytes() == before
+    dump = gd.export.export_lammps_dump(path, tmp_path / "a.dump")
+    with pytest.raises(OutputExists):
+        gd.export.export_lammps_dump(path, dump)
+    assert gd.export.export_lammps_dump(path, dump, overwrite=True) == dump
+
+
+def test_an_unwritable_output_exits_3_in_both_front_ends(tmp_path):
+    nml = tiny_case(1, 0).to_namelist(tmp_path / "case.nml")
+    out = tmp_path / "no" / "such" / "dir" / "r.h5"
+    for cmd in ([*GRANUDAMP, "run", str(nml), "--out", str(out)], [solver_path(), str(nml), str(out)]):
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
+        assert proc.returncode == 3, proc.stderr
+        lines = error_lines(proc.stderr)
+        assert len(lines) == 1 and "cannot write" in lines[0] and str(out) in lines[0], lines
+
+
+def test_the_solver_takes_an_output_path_of_any_length(tmp_path):
+    nml = tiny_case(1, 0).to_namelist(tmp_path / "case.nml")
+    deep = tmp_path
+    while len(str(deep)) < 1100:
+        deep = deep / ("d" * 100)
+    deep.mkdir(parents=True)
+    out = deep / "result.h5"
+    proc = subprocess.run([solver_path(), str(nml), str(out)], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert len(str(out)) > 1024 and gd.load(out).complete
+
+
+@pytest.mark.parametrize("kind", ["lammps", pytest.param("gif", marks=pytest.mark.slow)])
+def test_kill_9_while_writing_leaves_the_old_output_whole(tmp_path, result_file, kind):
+    path, _ = result_file
+    out = tmp_path / ("run.dump" if kind == "lammps" else "bed.gif")
+    cmd = ([*GRANUDAMP, "export", str(path), "--format", "lammps", "--out", str(out)]
+           if kind == "lammps" else
+           [*GRANUDAMP, "animate", str(path), "--out", str(out), "--max-frames", "4"])
+    assert subprocess.run(cmd, capture_output=True, timeout=120).returncode == 0
+    good = out.read_bytes()
+    proc = subprocess.Popen([*cmd, "--overwrite"], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    # kill once the new version is being written
+    wait_for(lambda: any(".part" in p.name for p in tmp_path.iterdir()), 60, step=0.005)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert out.read_bytes() == good                   # the old one, whole (never a part)
+    # the next writer removes what the killed one left
+    assert subprocess.run([*cmd, "--overwrite"], capture_output=True, timeout=120).returncode == 0
+    assert out.read_bytes() == good
+    assert parts_left(tmp_path) == []
+
+
+def test_a_truncated_result_is_refused_at_once_naming_it(tmp_path, capsys):
+    cfg = tiny_case(8, 5)
+    nml = cfg.to_namelist(tmp_path / "case.nml")
+    files = []
+    done = tmp_path / "done.h5"
+    gd.simulate(cfg, progress=False, out=done)
+    files.append(done)
+    killed = tmp_path / "killed.h5"           # a file still flagged open by its writer
+    proc = subprocess.Popen([solver_path(), str(nml), str(killed)], stderr=subprocess.DEVNULL,
+                            env=dict(os.environ, GRANUDAMP_CHECKPOINT_SECONDS="0.05"))
+    assert wait_for(lambda: killed.exists() and _committed(killed) > 0, 60)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    files.append(killed)
+    for f in files:
+        size = f.stat().st_size
+        for keep in (0.1, 0.5, 0.9):
+            cut = tmp_path / f"cut_{keep}_{f.name}"
+            with open(f, "rb") as src, open(cut, "wb") as dst:
+                dst.write(src.read(int(size * keep)))
+            t0 = time.time()
+            with pytest.raises(OSError, match=str(cut)):
+                gd.load(cut)
+            assert time.time() - t0 < 1.0
+        for command in (["analyze", str(cut)], ["run", "--resume", str(cut)],
+                        ["export", str(cut), "--out", str(tmp_path / "x.xdmf")]):
+            rc, lines = _main(capsys, *command)
+            assert rc == 2, lines
+            assert len(lines) == 1 and "truncated" in lines[0] and str(cut) in lines[0], lines
+
+
+FAST = ["run.cycles=4", "run.settle_time=0.01", "excitation.ramp_cycles=1"]
+
+
+def test_a_broken_case_file_is_named_and_computed_again_and_a_broken_index_rebuilt(tmp_path):
+    out = tmp_path / "s.h5"
+    kw = dict(masses=[0.2, 0.4], out=out, overrides=FAST, analysis_cycles=2, precision=None,
+              progress=False, workers=1)
+    first = gd.sweep(**kw)
+    case = gd.sweepfile.case_dir(out) / f"{first.names[0]}.h5"
+    data = case.read_bytes()
+    case.write_bytes(data[: len(data) // 3])
+    with pytest.warns(RuntimeWarning, match=str(case)):
+        again = gd.sweep(**kw)
+    assert again.computed == [first.names[0]] and again.skipped == [first.names[1]]
+    assert again.names == first.names
+    np.testing.assert_array_equal(again.summary["xi"], first.summary["xi"])
+    index = out.read_bytes()
+    out.write_bytes(index[: len(index) // 2])
+    with pytest.raises(ValueError, match="running the same sweep again rebuilds it"):
+        gd.load_sweep(out)
+    with pytest.warns(RuntimeWarning, match="rebuilt from its 2 case files"):
+        third = gd.sweep(**kw)
+    assert third.computed == [] and sorted(third.skipped) == sorted(first.names)
+    np.testing.assert_array_equal(third.summary["xi"], first.summary["xi"])
+    with h5py.File(out) as f:
+        assert f.attrs["format"] == "granudamp-sweep"
+    assert parts_left(tmp_path) == []
