@@ -176,11 +176,19 @@ contains
   !! exit 3 -- without HDF5's exit handlers, which would write to the file again.
   subroutine fail_output()
     character(len=:), allocatable :: why, kept
+    integer :: u, ios
     why = os_reason(out%os_error)
     if (len(why) == 0) why = 'the HDF5 library failed to write it'
-    kept = ''
-    if (out%committed > 0) kept = '; its '//itoa(int(out%committed))//' samples before '// &
-      'the failure are kept (granudamp run --resume '//out_path//' continues from them)'
+    if (out%committed > 0) then
+      kept = '; its '//itoa(int(out%committed))//' samples before the failure are kept '// &
+        '(granudamp run --resume '//out_path//' continues from them)'
+    else                        ! nothing to keep: no file that holds no sample
+      kept = ''
+      open (newunit=u, file=out_path, status='old', iostat=ios)
+      if (ios == 0) close (u, status='delete', iostat=ios)
+      if (ios == 0 .and. .not. path_exists(out_path)) kept = '; nothing was written, '// &
+        'the file is removed'
+    end if
     write (error_unit, '(a)') 'granudamp-solve: error: cannot write '//out_path//': '// &
       why//kept
     flush (error_unit)

@@ -208,10 +208,12 @@ def test_an_output_is_never_an_input_nor_an_existing_file_without_overwrite(tmp_
                             capture_output=True, text=True)
     assert solver.returncode == 2 and "namelist" in solver.stderr
     assert path.read_bytes() == before
-    dump = gd.export.export_lammps_dump(path, tmp_path / "a.dump")
+    from granudamp.export import export_lammps_dump
+
+    dump = export_lammps_dump(path, tmp_path / "a.dump")
     with pytest.raises(OutputExists):
-        gd.export.export_lammps_dump(path, dump)
-    assert gd.export.export_lammps_dump(path, dump, overwrite=True) == dump
+        export_lammps_dump(path, dump)
+    assert export_lammps_dump(path, dump, overwrite=True) == dump
 
 
 def test_an_unwritable_output_exits_3_in_both_front_ends(tmp_path):

@@ -225,16 +225,23 @@ class ResultWriter:
         safefile.keep_broken); the committed samples stay readable.  Raises OutputError."""
         self.broken = True
         keep_broken((self.f, getattr(self, "_ds", None)))
+        kept = self._kept()
         self.lock.release()
         if isinstance(exc, OutputError):
             raise exc
         raise OutputError(getattr(exc, "errno", None) or errno.EIO,
-                          f"cannot write {self.path}: {io_reason(exc)}{self._kept()}") from None
+                          f"cannot write {self.path}: {io_reason(exc)}{kept}") from None
 
     def _kept(self) -> str:
-        return (f"; its {self.committed} samples before the failure are kept "
-                f"(granudamp run --resume {self.path} continues from them)"
-                if self.committed else "")
+        """What the failure leaves: the committed samples, or (none yet) no file."""
+        if self.committed:
+            return (f"; its {self.committed} samples before the failure are kept "
+                    f"(granudamp run --resume {self.path} continues from them)")
+        try:
+            self.path.unlink()
+        except OSError:
+            return ""
+        return "; nothing was written, the file is removed"
 
     def _room(self, k: int, s: int) -> None:
         """Refuse a block the disk has no room for, before HDF5 meets the full disk (after
