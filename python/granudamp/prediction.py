@@ -138,7 +138,7 @@ def predict(map_path: str | Path, *, frequencies: Sequence[float], case=None,
     move harder or softer than the map was made for) are listed in
     ``result.unresolved`` [Hz].  An existing `out` is replaced only with `overwrite`
     (never the map or the case), through a temporary file and a rename."""
-    from .safefile import FileLock, guard_output, replacing
+    from .safefile import FileLock, guard_output, hdf5_replacing
 
     out = Path(out)
     with FileLock(out):
@@ -146,7 +146,7 @@ def predict(map_path: str | Path, *, frequencies: Sequence[float], case=None,
                      overwrite=overwrite)
         dmap = DamperMap(map_path)
         rows, unresolved, base = _solve(dmap, frequencies, case, overrides, seed)
-        with replacing(out) as tmp, h5py.File(tmp, "w") as fh:
+        with hdf5_replacing(out) as fh:
             _write_prediction(fh, base, map_path, rows, unresolved)
     if figures is not None and rows:
         from .plotting import frf_figure

@@ -40,7 +40,7 @@ from typing import Iterable, Iterator
 __all__ = ["OutputError", "OutputBusy", "OutputExists", "FileLock", "guard_output",
            "replacing", "part_path", "remove_stale_parts", "io_reason", "same_file",
            "fsync_path", "EXIT_OUTPUT", "terminate_as_interrupt", "check_room",
-           "keep_broken"]
+           "keep_broken", "hdf5_replacing"]
 
 #: exit status of the command line when an output cannot be written
 EXIT_OUTPUT = 3
@@ -174,6 +174,32 @@ def replacing(path: str | Path, keep_suffix: bool = False) -> Iterator[Path]:
                               f"cannot write {path}: {io_reason(exc)}") from None
         raise
     _fsync_dir(path)
+
+
+@contextmanager
+def hdf5_replacing(path: str | Path, update: bool = False):
+    """``with hdf5_replacing(out) as f: write the h5py.File f`` -- the file is built in
+    memory and then written through :func:`replacing`: HDF5 never meets a full disk
+    (after which it can neither close the file nor exit cleanly), the disk is written
+    by plain I/O, and a failure is one :class:`OutputError`.  `update`: start from the
+    file's present content (the file then is small: an index, a summary)."""
+    import io
+
+    import h5py
+
+    path = Path(path)
+    buf = io.BytesIO()
+    if update and path.exists():
+        buf.write(path.read_bytes())
+        buf.seek(0)
+    f = h5py.File(buf, "a" if update and buf.getbuffer().nbytes else "w")
+    try:
+        yield f
+    finally:
+        f.close()
+    with replacing(path) as tmp:
+        with open(tmp, "wb") as fh:
+            fh.write(buf.getbuffer())
 
 
 #: locks this process holds: lock path -> [fd, count] (a flock is per open file, so a

@@ -56,7 +56,7 @@ import numpy as np
 
 from .analysis import MECHANISMS
 from .config import Config, ConfigError
-from .safefile import FileLock, OutputBusy, replacing
+from .safefile import FileLock, OutputBusy, hdf5_replacing
 
 __all__ = ["load_sweep", "SweepResult", "SUMMARY_COLUMNS", "DRIVE_SUMMARY_COLUMNS", "FORMAT",
            "summary_columns"]
@@ -139,12 +139,8 @@ class SweepResult:
 def atomic_update(path: Path, write) -> None:
     """Copy, modify, fsync, rename: the file at `path` is complete at every moment (the
     copy, ``NAME.<pid>.part``, is removed if anything fails)."""
-    path = Path(path)
-    with replacing(path) as tmp:
-        if path.exists():
-            shutil.copyfile(path, tmp)
-        with h5py.File(tmp, "a") as f:
-            write(f)
+    with hdf5_replacing(path, update=True) as f:
+        write(f)
 
 
 def case_dir(path: Path) -> Path:
@@ -313,7 +309,7 @@ def write_case_file(path: Path, rec: dict) -> None:
     """The case's own file in the sweep's case directory, written aside and renamed."""
     target = _case_file(path, rec["name"])
     target.parent.mkdir(parents=True, exist_ok=True)
-    with replacing(target) as tmp, h5py.File(tmp, "w") as g:
+    with hdf5_replacing(target) as g:
         _write_case(g, rec)
         for k, v in rec.get("settings", {}).items():
             g.attrs[f"setting:{k}"] = v
@@ -333,7 +329,7 @@ def rebuild_index(path: Path, order: list | None = None) -> None:
             case_dir(path).mkdir(exist_ok=True)
         for n in inline:                       # the older layout: move each case out
             target = _case_file(path, n)
-            with replacing(target) as part, h5py.File(part, "w") as g:
+            with hdf5_replacing(target) as g:
                 for k, v in old["cases"][n].attrs.items():
                     g.attrs[k] = v
                 for k in old["cases"][n]:
@@ -343,7 +339,7 @@ def rebuild_index(path: Path, order: list | None = None) -> None:
                  for n in attrs.get("case_order", [])]
     attrs["case_order"] = np.array(order, dtype=h5py.string_dtype())
     rows = _summary_rows(path, attrs)
-    with replacing(path) as tmp, h5py.File(tmp, "w") as f:
+    with hdf5_replacing(path) as f:
         for k, v in attrs.items():
             f.attrs[k] = v
         cases = f.create_group("cases")
