@@ -331,3 +331,36 @@ def test_a_sweep_on_a_full_disk_ends_in_one_line_and_exit_3(tmp_path):
         err = proc.stderr.replace("\r", "\n")
         assert "Traceback" not in err and err.count("error: cannot write") == 1, err[-2000:]
         assert [p for p in disk.rglob("*") if ".part" in p.name or p.suffix == ".lock"] == []
+
+
+def test_a_damaged_result_is_refused_in_one_line_and_never_hangs(tmp_path, capsys):
+    """Bit flips in the metadata of a file a killed run left (SWMR read mode, where
+    HDF5 retries a bad checksum for hours by default)."""
+    import random
+
+    cfg = tiny_case(6, 5)
+    nml = cfg.to_namelist(tmp_path / "case.nml")
+    killed = tmp_path / "killed.h5"
+    proc = subprocess.Popen([solver_path(), str(nml), str(killed)], stderr=subprocess.DEVNULL,
+                            env=dict(os.environ, GRANUDAMP_CHECKPOINT_SECONDS="0.05"))
+    assert wait_for(lambda: killed.exists() and _committed(killed) > 0, 60)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    data = killed.read_bytes()
+    rng = random.Random(7)
+    refused = 0
+    for trial in range(12):
+        b = bytearray(data)
+        for _ in range(4):
+            k = rng.randrange(0, min(len(b), 64 * 1024))       # where the metadata is
+            b[k] ^= 1 << rng.randrange(8)
+        flipped = tmp_path / f"flip{trial}.h5"
+        flipped.write_bytes(bytes(b))
+        t0 = time.time()
+        rc, lines = _main(capsys, "analyze", str(flipped))
+        assert time.time() - t0 < 5
+        assert rc in (0, 2), lines
+        if rc == 2:
+            refused += 1
+            assert len(lines) == 1 and "Traceback" not in lines[0], lines
+    assert refused >= 1

@@ -208,7 +208,9 @@ def _dispatch(args) -> int:
         print(f"granudamp {args.command}: error: {exc.strerror}", file=sys.stderr)
         return 2
     except (ConfigError, ValueError, OSError) as exc:
-        print(f"granudamp {args.command}: error: {exc}", file=sys.stderr)
+        words = (exc.strerror if isinstance(exc, OSError) and exc.strerror and
+                 exc.filename is None else exc)      # no "[Errno 5]" before the sentence
+        print(f"granudamp {args.command}: error: {words}", file=sys.stderr)
         return 2
     except KeyboardInterrupt as exc:
         print(f"granudamp {args.command}: interrupted; finished work is kept", file=sys.stderr)

@@ -7,6 +7,7 @@ both writers' files, granule arrays when they are used.
 
 from __future__ import annotations
 
+import errno
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -229,24 +230,34 @@ class Result:
     # ------------------------------------------------------------ HDF5
     def to_hdf5(self, path: str | Path) -> Path:
         """Write the result (granudamp.resultfile's layout, as granudamp-solve writes it),
-        aside and renamed over `path`; returns the path."""
+        aside (``PATH.<pid>.part``, removed if anything fails) and renamed over `path`,
+        which is locked meanwhile; returns the path."""
+        from .safefile import FileLock, part_path, remove_stale_parts
+
         path = Path(path)
-        tmp = path.with_name(path.name + ".part")
-        w = ResultWriter(tmp, self.config, self.namelist or self.config.to_namelist_text(),
-                         self.info, settle_time_used=self.settle_time_used,
-                         precision=None if np.isnan(self.precision) else self.precision,
-                         max_cycles=self.max_cycles)
-        try:
-            append_run(w, self.series, self.energy, self.granules)
-            y, pairs, npairs = self.final_state.pack(self.info)
-            w.checkpoint(y, pairs, int(npairs), self.final_state.step)
-        except BaseException:
-            w.abandon()
-            raise
-        w.close(interrupted=self.interrupted, error=self.error,
-                lattice_violations=self.lattice_violations,
-                precision_reached=self.precision_reached)
-        tmp.replace(path)
+        with FileLock(path):
+            remove_stale_parts(path)
+            tmp = part_path(path)
+            try:
+                w = ResultWriter(tmp, self.config,
+                                 self.namelist or self.config.to_namelist_text(), self.info,
+                                 settle_time_used=self.settle_time_used,
+                                 precision=None if np.isnan(self.precision) else self.precision,
+                                 max_cycles=self.max_cycles)
+                try:
+                    append_run(w, self.series, self.energy, self.granules)
+                    y, pairs, npairs = self.final_state.pack(self.info)
+                    w.checkpoint(y, pairs, int(npairs), self.final_state.step)
+                except BaseException:
+                    w.abandon()
+                    raise
+                w.close(interrupted=self.interrupted, error=self.error,
+                        lattice_violations=self.lattice_violations,
+                        precision_reached=self.precision_reached)
+                tmp.replace(path)
+            except BaseException:
+                tmp.unlink(missing_ok=True)
+                raise
         return path
 
 
@@ -268,6 +279,19 @@ def load(path: str | Path) -> Result:
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no such result file")
+    try:
+        return _load(path)
+    except (OSError, KeyError, RuntimeError) as exc:
+        if isinstance(exc, OSError) and str(path) in str(exc):
+            raise
+        from .safefile import io_reason
+
+        raise OSError(getattr(exc, "errno", None) or errno.EIO,
+                      f"{path} cannot be read as a result file: {io_reason(exc)} "
+                      "(a damaged or unfinished file?)") from None
+
+
+def _load(path: Path) -> Result:
     with open_result(path) as f:
         fmt = _attr_str(f.attrs.get("format", b""))
         if fmt != FORMAT:

@@ -106,9 +106,53 @@ def open_result(path: str | Path) -> h5py.File:
         return h5py.File(path, "r")
     except OSError as exc:
         try:
-            return h5py.File(path, "r", libver="latest", swmr=True)
+            return _open_swmr(path)
         except OSError:
             raise exc from None
+
+
+#: tries of a SWMR reader at metadata whose checksum fails (HDF5's default, 100, backs
+#: off exponentially: a corrupt file hangs for hours; 20 take about a millisecond)
+_READ_ATTEMPTS = 20
+_SET_ATTEMPTS: list = []
+
+
+def _metadata_read_attempts():
+    """H5Pset_metadata_read_attempts of the libhdf5 h5py uses (None if not found)."""
+    if not _SET_ATTEMPTS:
+        fn = None
+        try:
+            import ctypes
+            import re
+
+            with open("/proc/self/maps") as fh:
+                libs = sorted(set(re.findall(r"(/\S*/libhdf5[-.][^/\s]*)", fh.read())))
+            for lib in libs:
+                try:
+                    fn = ctypes.CDLL(lib).H5Pset_metadata_read_attempts
+                except (OSError, AttributeError):
+                    continue
+                fn.argtypes, fn.restype = [ctypes.c_int64, ctypes.c_uint], ctypes.c_int
+                break
+        except OSError:
+            fn = None
+        _SET_ATTEMPTS.append(fn)
+    return _SET_ATTEMPTS[0]
+
+
+def _open_swmr(path) -> h5py.File:
+    """Open in SWMR read mode with few metadata read attempts (see _READ_ATTEMPTS)."""
+    setter = _metadata_read_attempts()
+    if setter is None:
+        return h5py.File(path, "r", libver="latest", swmr=True)
+    fapl = h5py.h5p.create(h5py.h5p.FILE_ACCESS)
+    fapl.set_fclose_degree(h5py.h5f.CLOSE_STRONG)
+    fapl.set_libver_bounds(h5py.h5f.LIBVER_LATEST, h5py.h5f.LIBVER_LATEST)
+    if setter(fapl.id, _READ_ATTEMPTS) < 0:
+        return h5py.File(path, "r", libver="latest", swmr=True)
+    fid = h5py.h5f.open(os.fsencode(str(path)), h5py.h5f.ACC_RDONLY | h5py.h5f.ACC_SWMR_READ,
+                        fapl=fapl)
+    return h5py.File(fid)
 
 
 class FileArray:

@@ -72,7 +72,7 @@ def io_reason(exc: BaseException) -> str:
     m = re.search(r"errno = (\d+)", text)
     if m:
         return os.strerror(int(m.group(1)))
-    return text.splitlines()[0] if text else type(exc).__name__
+    return text.splitlines()[0].strip("'\"") if text else type(exc).__name__
 
 
 def same_file(a: str | Path, b: str | Path) -> bool:
