@@ -42,15 +42,14 @@ short (its size below the end its HDF5 superblock records) is refused at once by
 from __future__ import annotations
 
 import errno
-import os
-import struct
 from pathlib import Path
 
 import h5py
 import numpy as np
 
 from . import kernel
-from .safefile import FileLock, OutputError, check_room, io_reason, keep_broken
+from .safefile import (FileLock, OutputError, check_room, check_whole, io_reason,
+                       keep_broken, open_hdf5_read)
 
 __all__ = ["ResultWriter", "FileArray", "open_result", "append_run", "read_state", "FORMAT"]
 
@@ -65,94 +64,11 @@ CHUNK_BYTES = 1 << 18          #: size of a dataset chunk [B]
 _MARGIN = 1 << 20              #: room kept for HDF5's metadata and the final attributes [B]
 
 
-_SIGNATURE = b"\x89HDF\r\n\x1a\n"
-
-
-def check_whole(path: str | Path) -> None:
-    """Refuse (OSError naming the file) an HDF5 file shorter than the end of file its
-    superblock records: cut short by a full disk, a copy that stopped, ``truncate``.
-    (HDF5 itself does not check this in SWMR read mode, and retries for minutes.)"""
-    path = Path(path)
-    with open(path, "rb") as fh:
-        head = fh.read(64)
-        size = os.fstat(fh.fileno()).st_size
-    if not head.startswith(_SIGNATURE) or len(head) < 12:
-        if len(head) < 8 and _SIGNATURE.startswith(head) and head:
-            raise OSError(errno.EIO, f"{path} is truncated ({size} bytes): not a whole HDF5 file")
-        return                       # not HDF5 at offset 0: h5py says what it is
-    version = head[8]
-    if version in (0, 1):
-        width, at = head[13], 24 + (4 if version == 1 else 0)
-    elif version in (2, 3):
-        width, at = head[9], 12
-    else:
-        return
-    if width not in (4, 8) or len(head) < at + 3 * width:
-        return
-    fmt = "<" + ("I" if width == 4 else "Q") * 3
-    base, _, eof = struct.unpack_from(fmt, head, at)
-    undefined = (1 << (8 * width)) - 1
-    if eof != undefined and base != undefined and size < base + eof:
-        raise OSError(errno.EIO, f"{path} is truncated: {size} bytes of the {base + eof} its "
-                      "HDF5 header records (cut short by a full disk or an unfinished copy?)")
-
-
 def open_result(path: str | Path) -> h5py.File:
     """Open a result file to read, also while a run writes it or after it was killed
     (SWMR read mode for a file whose writer has not closed it).  A truncated file is
     refused at once (:func:`check_whole`)."""
-    check_whole(path)
-    try:
-        return h5py.File(path, "r")
-    except OSError as exc:
-        try:
-            return _open_swmr(path)
-        except OSError:
-            raise exc from None
-
-
-#: tries of a SWMR reader at metadata whose checksum fails (HDF5's default, 100, backs
-#: off exponentially: a corrupt file hangs for hours; 20 take about a millisecond)
-_READ_ATTEMPTS = 20
-_SET_ATTEMPTS: list = []
-
-
-def _metadata_read_attempts():
-    """H5Pset_metadata_read_attempts of the libhdf5 h5py uses (None if not found)."""
-    if not _SET_ATTEMPTS:
-        fn = None
-        try:
-            import ctypes
-            import re
-
-            with open("/proc/self/maps") as fh:
-                libs = sorted(set(re.findall(r"(/\S*/libhdf5[-.][^/\s]*)", fh.read())))
-            for lib in libs:
-                try:
-                    fn = ctypes.CDLL(lib).H5Pset_metadata_read_attempts
-                except (OSError, AttributeError):
-                    continue
-                fn.argtypes, fn.restype = [ctypes.c_int64, ctypes.c_uint], ctypes.c_int
-                break
-        except OSError:
-            fn = None
-        _SET_ATTEMPTS.append(fn)
-    return _SET_ATTEMPTS[0]
-
-
-def _open_swmr(path) -> h5py.File:
-    """Open in SWMR read mode with few metadata read attempts (see _READ_ATTEMPTS)."""
-    setter = _metadata_read_attempts()
-    if setter is None:
-        return h5py.File(path, "r", libver="latest", swmr=True)
-    fapl = h5py.h5p.create(h5py.h5p.FILE_ACCESS)
-    fapl.set_fclose_degree(h5py.h5f.CLOSE_STRONG)
-    fapl.set_libver_bounds(h5py.h5f.LIBVER_LATEST, h5py.h5f.LIBVER_LATEST)
-    if setter(fapl.id, _READ_ATTEMPTS) < 0:
-        return h5py.File(path, "r", libver="latest", swmr=True)
-    fid = h5py.h5f.open(os.fsencode(str(path)), h5py.h5f.ACC_RDONLY | h5py.h5f.ACC_SWMR_READ,
-                        fapl=fapl)
-    return h5py.File(fid)
+    return open_hdf5_read(path)
 
 
 class FileArray:

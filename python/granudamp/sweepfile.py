@@ -56,7 +56,7 @@ import numpy as np
 
 from .analysis import MECHANISMS
 from .config import Config, ConfigError
-from .safefile import FileLock, OutputBusy, hdf5_replacing
+from .safefile import FileLock, OutputBusy, check_whole, hdf5_replacing
 
 __all__ = ["load_sweep", "SweepResult", "SUMMARY_COLUMNS", "DRIVE_SUMMARY_COLUMNS", "FORMAT",
            "summary_columns"]
@@ -207,8 +207,6 @@ def _same_setting(old, new) -> bool:
 
 def _index_readable(path: Path) -> Exception | None:
     """None if the index at `path` opens and reads, else the error."""
-    from .resultfile import check_whole
-
     try:
         check_whole(path)
         with h5py.File(path, "r") as f:
