@@ -323,7 +323,7 @@ def test_a_broken_case_file_is_named_and_computed_again_and_a_broken_index_rebui
 def test_a_sweep_on_a_full_disk_ends_in_one_line_and_exit_3(tmp_path):
     cmd = [*GRANUDAMP, "sweep", "--masses", "0.2", "--fixed-length", "--workers", "1",
            "--analysis-cycles", "2"] + [w for s in FAST for w in ("--set", s)]
-    with small_disk(tmp_path, 0.06) as (disk, limit):
+    with small_disk(tmp_path, 0.02) as (disk, limit):
         out = disk / "s.h5"
         proc = subprocess.run([*cmd, "--out", str(out)], capture_output=True, text=True,
                               timeout=120, preexec_fn=limit)

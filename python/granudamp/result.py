@@ -305,6 +305,7 @@ def _load(path: Path) -> Result:
         if samples is None:             # the older layout: every dataset whole
             samples = len(f["series"]["t"])
             snapshots = len(f["granules"]["z_h"]) if "z_h" in f["granules"] else 0
+        _check_within(path, f, samples, snapshots)
         # the committed samples (a run still writing, or killed, may hold more)
         series = {k: f["series"][k][:samples] for k in kernel.SERIES if k in f["series"]}
         energy = {k: f["energy"][k][:samples] for k in f["energy"]}
@@ -329,6 +330,17 @@ def _load(path: Path) -> Result:
             max_cycles=int(f.attrs.get("max_cycles", 0)) or None,
         )
     return res
+
+
+def _check_within(path: Path, f, samples: int, snapshots: int) -> None:
+    """A file its writer left short (a full disk): every committed row must lie in it."""
+    from .safefile import check_within
+
+    for group, rows in (("series", samples), ("energy", samples), ("granules", snapshots)):
+        for k in f[group]:
+            check_within(path, f[group][k], rows)
+    for k in f["state"]:
+        check_within(path, f["state"][k], 2)
 
 
 def _with_pair_reference(y: np.ndarray, n: int, cap: int) -> np.ndarray:

@@ -41,7 +41,8 @@ from typing import Iterable, Iterator
 __all__ = ["OutputError", "OutputBusy", "OutputExists", "FileLock", "guard_output",
            "replacing", "part_path", "remove_stale_parts", "io_reason", "same_file",
            "fsync_path", "EXIT_OUTPUT", "terminate_as_interrupt", "check_room",
-           "keep_broken", "hdf5_replacing", "check_whole", "open_hdf5_read"]
+           "keep_broken", "hdf5_replacing", "check_whole", "open_hdf5_read",
+           "check_within", "hdf5_extent"]
 
 #: exit status of the command line when an output cannot be written
 EXIT_OUTPUT = 3
@@ -437,10 +438,9 @@ atexit.register(_exit_without_hdf5_crash)
 _SIGNATURE = b"\x89HDF\r\n\x1a\n"
 
 
-def check_whole(path: str | Path) -> None:
-    """Refuse (OSError naming the file) an HDF5 file shorter than the end of file its
-    superblock records: cut short by a full disk, a copy that stopped, ``truncate``.
-    (HDF5 itself does not check this in SWMR read mode, and retries for minutes.)"""
+def hdf5_extent(path: str | Path) -> tuple[int, int | None, bool]:
+    """(size [B], the end of file its HDF5 superblock records (None: unknown), is it
+    flagged as open by a writer that has not closed it?)."""
     path = Path(path)
     with open(path, "rb") as fh:
         head = fh.read(64)
@@ -448,22 +448,56 @@ def check_whole(path: str | Path) -> None:
     if not head.startswith(_SIGNATURE) or len(head) < 12:
         if len(head) < 8 and _SIGNATURE.startswith(head) and head:
             raise OSError(errno.EIO, f"{path} is truncated ({size} bytes): not a whole HDF5 file")
-        return                       # not HDF5 at offset 0: h5py says what it is
+        return size, None, False     # not HDF5 at offset 0: h5py says what it is
     version = head[8]
     if version in (0, 1):
-        width, at = head[13], 24 + (4 if version == 1 else 0)
+        width, at, writing = head[13], 24 + (4 if version == 1 else 0), False
     elif version in (2, 3):
-        width, at = head[9], 12
+        width, at, writing = head[9], 12, bool(head[11] & 0x05)
     else:
-        return
+        return size, None, False
     if width not in (4, 8) or len(head) < at + 3 * width:
-        return
+        return size, None, writing
     fmt = "<" + ("I" if width == 4 else "Q") * 3
     base, _, eof = struct.unpack_from(fmt, head, at)
     undefined = (1 << (8 * width)) - 1
-    if eof != undefined and base != undefined and size < base + eof:
-        raise OSError(errno.EIO, f"{path} is truncated: {size} bytes of the {base + eof} its "
+    if eof == undefined or base == undefined:
+        return size, None, writing
+    return size, base + eof, writing
+
+
+def check_whole(path: str | Path) -> None:
+    """Refuse (OSError naming the file) an HDF5 file shorter than the end of file its
+    superblock records: cut short by a copy that stopped or ``truncate`` (HDF5 itself
+    does not check this in SWMR read mode, and retries for minutes).  A file whose
+    writer did not close it may be short when a full disk stopped it: it is let
+    through, and its reader checks that the samples it takes lie within it
+    (:func:`granudamp.result.load`)."""
+    size, end, writing = hdf5_extent(path)
+    if end is not None and size < end and not writing:
+        raise OSError(errno.EIO, f"{path} is truncated: {size} bytes of the {end} its "
                       "HDF5 header records (cut short by a full disk or an unfinished copy?)")
+
+
+def check_within(path: str | Path, dataset, rows: int) -> None:
+    """Refuse (OSError) a dataset of a short file (see :func:`check_whole`) whose first
+    `rows` rows are not all stored within the file (HDF5 would read zeros there)."""
+    size, end, _ = hdf5_extent(path)
+    if end is None or size >= end:
+        return
+    d = dataset.id
+    layout = dataset.chunks
+    if layout is None:
+        offset = d.get_offset()
+        if offset is not None and offset + d.get_storage_size() > size:
+            raise OSError(errno.EIO, f"{path} is truncated: {dataset.name} lies beyond its "
+                          f"end ({size} bytes)")
+        return
+    for i in range(d.get_num_chunks()):
+        info = d.get_chunk_info(i)
+        if info.chunk_offset[0] < rows and info.byte_offset + info.size > size:
+            raise OSError(errno.EIO, f"{path} is truncated: the samples of {dataset.name} "
+                          f"from row {info.chunk_offset[0]} lie beyond its end ({size} bytes)")
 
 
 def open_hdf5_read(path: str | Path):
