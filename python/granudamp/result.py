@@ -334,8 +334,11 @@ def _load(path: Path) -> Result:
 
 def _check_within(path: Path, f, samples: int, snapshots: int) -> None:
     """A file its writer left short (a full disk): every committed row must lie in it."""
-    from .safefile import check_within
+    from .safefile import check_within, hdf5_extent
 
+    size, end, _ = hdf5_extent(path)
+    if end is None or size >= end:
+        return
     for group, rows in (("series", samples), ("energy", samples), ("granules", snapshots)):
         for k in f[group]:
             check_within(path, f[group][k], rows)

@@ -111,12 +111,15 @@ def simulate(cfg: Config, state: State | None = None,
     chunk = 1
     period_steps = 2 * np.pi / info["omega"] / info["dt"]
     next_check = _next_check(step0, end_min, period_steps)
+    stop = _StopRequest()
     try:
+        stop.install()
         if nsamp > 0:  # the starting sample, then chunks of `every` steps per sample
             ierr, msg = samples.advance(text, y, pairs, npairs, istep, 1, 0, violations)
             samples.checkpoint(y, pairs, npairs, istep)
             error = msg if ierr else ""
         while samples.done < nsamp and not error:
+            stop.check()
             m = min(chunk, nsamp - samples.done, samples.most)
             if precision is not None:     # stop at the next precision check
                 m = max(1, min(m, -(-(next_check - int(istep)) // every)))
@@ -147,6 +150,7 @@ def simulate(cfg: Config, state: State | None = None,
             writer.abandon()        # the file keeps its samples, marked interrupted
         raise
     finally:
+        stop.restore()
         if bar is not None:
             bar.close()
 
@@ -187,6 +191,42 @@ def simulate(cfg: Config, state: State | None = None,
                       "non-neighbours: the lattice topology assumption failed in this run",
                       RuntimeWarning, stacklevel=2)
     return result
+
+
+class _StopRequest:
+    """Ctrl-C (and SIGTERM) during a run: noted by the signal handler and acted on
+    between kernel chunks.  Raised where the signal lands, a KeyboardInterrupt could meet
+    the clean-up of an HDF5 object, which swallows it (the run then went on to its end)."""
+
+    def __init__(self):
+        self.signum = None
+        self.previous = {}
+
+    def install(self) -> None:
+        import signal
+        import threading
+
+        if threading.current_thread() is not threading.main_thread():
+            return
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            try:
+                self.previous[sig] = signal.signal(sig, self._note)
+            except (ValueError, OSError):
+                pass
+
+    def _note(self, signum, frame) -> None:
+        self.signum = signum
+
+    def check(self) -> None:
+        if self.signum is not None:
+            raise KeyboardInterrupt(f"signal {self.signum}")
+
+    def restore(self) -> None:
+        import signal
+
+        for sig, handler in self.previous.items():
+            signal.signal(sig, handler if handler is not None else signal.SIG_DFL)
+        self.previous = {}
 
 
 def _extended(cfg: Config, precision: float, max_cycles: int | None) -> Config:
