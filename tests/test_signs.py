@@ -81,6 +81,9 @@ def test_the_drive_force_is_the_rate_of_the_granules_momentum(direction):
     cfg.run.settle_time = 0.1
     cfg.run.output_every = 2
     cfg.output.granule_every = 1
+    # the impulse is a trapezoid over the samples: the step must resolve each impact (at
+    # the default t_c/11 the quadrature of the sampled contact forces alone is off by 4 %)
+    cfg.run.dt = cfg.validate()["contact_time"] / 32
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")   # a bed at rest takes little work: closure is loose
         res = gd.simulate(cfg, progress=False)
