@@ -278,3 +278,17 @@ def test_replica_files_are_continued_in_place_to_the_pooled_precision(tmp_path):
     d = load_replicas(out)
     assert d["precision"] == 1e-5 and d["precision_reached"] is False
     np.testing.assert_allclose(d["values"]["xi"], [a.xi for a in res.replicas.analyses])
+
+
+def test_cli_run_does_not_overwrite_an_existing_replica_file(tmp_path, capsys):
+    """`run --replicas R --out run.h5` writes run.replica<r>.h5 beside it: an existing one
+    is refused (exit 2, naming it) before any work, as `run.h5` itself would be."""
+    from granudamp.cli import main
+
+    kept = tmp_path / "run.replica2.h5"
+    kept.write_bytes(b"an earlier result")
+    code = main(["run", "--mass", "0.2", "--replicas", "3", "--out", str(tmp_path / "run.h5")])
+    assert code == 2
+    assert "run.replica2.h5 exists" in capsys.readouterr().err
+    assert kept.read_bytes() == b"an earlier result"
+    assert not (tmp_path / "run.h5").exists()

@@ -273,6 +273,12 @@ def _run(args) -> int:
     with FileLock(out):          # a second writer of `out` is refused before any work
         guard_output(out, inputs=(args.case, cfg.excitation.signal_file or None),
                      overwrite=args.overwrite, resume_hint=True)
+        if args.replicas > 1:            # replica r >= 1 goes beside `out`: the same rule
+            from .replicas import replica_path
+
+            for r in range(1, args.replicas):
+                guard_output(replica_path(out, r), overwrite=args.overwrite,
+                             inputs=(args.case, cfg.excitation.signal_file or None))
         print(f"granudamp run: {cfg.plan()}" + (
             "" if args.precision is None else
             f"; then on to {'E_d' if cfg.excitation.drive == 'container' else 'xi'} within "
