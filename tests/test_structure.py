@@ -31,7 +31,7 @@ def test_the_python_package_has_no_import_cycles():
 def test_only_the_layout_module_does_arithmetic_on_state_indices():
     # y(2 + n + k), y(3 + 3*n:...), 2 + 6*n: offsets written by hand
     pattern = re.compile(r"\by\(\s*\d+\s*\+|\b\d+\s*\+\s*\d*\s*\*?\s*n\b\s*[:+)]")
-    for f in (ROOT / "fortran").glob("*.f90"):
+    for f in (ROOT / "fortran").rglob("*.f90"):
         if f.name == "gd_state.f90":
             continue
         for k, line in enumerate(f.read_text().splitlines(), 1):

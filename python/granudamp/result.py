@@ -22,7 +22,7 @@ __all__ = ["State", "Result", "load", "FORMAT"]
 
 def state_layout(n: int, cap: int) -> dict:
     """Where each part of the kernel's state vector y is, as slices (the order of
-    fortran/gd_state.f90): x_m, v_m, the six granule arrays, the ledger, the force's
+    fortran/state/gd_state.f90): x_m, v_m, the six granule arrays, the ledger, the force's
     Fourier integrals, the wall and the pair slip springs (`cap` slots) -- the part
     RK4 integrates -- then the pair list's reference positions."""
     sizes = [("x_m", 1), ("v_m", 1), *((k, n) for k in kernel.GRANULE),
