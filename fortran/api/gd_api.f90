@@ -1,19 +1,21 @@
 ! The f2py face of the kernel: plain subroutines over explicit-shape arrays.
 !
-! f2py cannot wrap derived types, so every call hands over the case as namelist
-! text; `read_config` and `build_model` (the same code the standalone solver
-! runs) turn it into the model each time.  Errors come back as (ierr, msg),
-! never as a STOP.  Types are spelled double precision / integer(kind=8) here
-! because f2py reads this file.
+! f2py cannot wrap derived types: `gd_open` reads a case from namelist text and builds
+! its model once (`read_config` and `build_model`, the same code the standalone solver
+! runs), keeps it in the registry (gd_registry) and returns a handle, which every later
+! call names; `gd_close` lets it go.  Errors come back as (ierr, msg), never as a STOP.
+! Types are spelled double precision / integer(kind=8) here because f2py reads this file.
 
-!> Derived model quantities (names: gd_names('info')) for a namelist text, and the
-!! one-line plan of its run (what granudamp-solve prints before it starts).
-subroutine gd_prepare(text, info, plan, ierr, msg)
+!> Build the model of a namelist text and keep it: its handle (0 on error), its derived
+!! quantities (names: gd_names('info')) and the one-line plan of its run.
+subroutine gd_open(text, handle, info, plan, ierr, msg)
   use gd_errors, only: error_t
   use gd_config, only: config_t, read_config
   use gd_params, only: model_t, build_model, model_info, n_info, plan_text
+  use gd_registry, only: register
   implicit none
   character(len=*), intent(in) :: text
+  integer, intent(out) :: handle
   double precision, intent(out) :: info(40)
   character(len=512), intent(out) :: plan
   integer, intent(out) :: ierr
@@ -21,15 +23,24 @@ subroutine gd_prepare(text, info, plan, ierr, msg)
   type(config_t) :: cfg
   type(model_t) :: m
   type(error_t) :: err
-  info = 0; plan = ''
+  handle = 0; info = 0; plan = ''
   call read_config(text, cfg, err)
   if (err%code == 0) call build_model(cfg, m, err)
   if (err%code == 0) then
     info(1:n_info) = model_info(m)
     plan = plan_text(m)
+    call register(m, handle)
   end if
   ierr = err%code; msg = err%message
-end subroutine gd_prepare
+end subroutine gd_open
+
+!> Let go of the model of a handle.
+subroutine gd_close(handle)
+  use gd_registry, only: release
+  implicit none
+  integer, intent(in) :: handle
+  call release(handle)
+end subroutine gd_close
 
 !> Space-separated names: which = 'series', 'energy', 'info', 'granules', or one of
 !! these with '_units' appended for their SI units.
@@ -75,35 +86,38 @@ subroutine gd_echo(text, out, ierr, msg)
 end subroutine gd_echo
 
 !> The initial grid layout (MODEL.md Sect. 1), unsettled, and its pair list.
-subroutine gd_initial_state(text, ny, cap, y, pairs, np, ierr, msg)
+subroutine gd_initial_state(handle, ny, cap, y, pairs, np, ierr, msg)
   use gd_errors, only: error_t
   use gd_params, only: model_t
   use gd_grid, only: initial_state
-  use gd_run, only: load_case
+  use gd_run, only: check_sizes
+  use gd_registry, only: lookup
   implicit none
-  character(len=*), intent(in) :: text
+  integer, intent(in) :: handle
   integer, intent(in) :: ny, cap
   double precision, intent(out) :: y(ny)
   integer, intent(out) :: pairs(2, cap)
   integer, intent(out) :: np
   integer, intent(out) :: ierr
   character(len=512), intent(out) :: msg
-  type(model_t) :: m
+  type(model_t), pointer :: m
   type(error_t) :: err
   y = 0; pairs = 0; np = 0
-  call load_case(text, ny, cap, m, err)
+  m => lookup(handle)
+  call check_sizes(m, handle, ny, cap, err)
   if (err%code == 0) call initial_state(m, y, pairs, np, err)
   ierr = err%code; msg = err%message
 end subroutine gd_initial_state
 
 !> Settle the granules under gravity in the resting container (MODEL.md Sect. 4).
-subroutine gd_settle(text, ny, cap, y, pairs, np, t_used, ierr, msg)
+subroutine gd_settle(handle, ny, cap, y, pairs, np, t_used, ierr, msg)
   use gd_errors, only: error_t
   use gd_params, only: model_t
   use gd_integrate, only: settle
-  use gd_run, only: load_case
+  use gd_run, only: check_sizes
+  use gd_registry, only: lookup
   implicit none
-  character(len=*), intent(in) :: text
+  integer, intent(in) :: handle
   integer, intent(in) :: ny, cap
   double precision, intent(inout) :: y(ny)
   integer, intent(inout) :: pairs(2, cap)
@@ -111,24 +125,26 @@ subroutine gd_settle(text, ny, cap, y, pairs, np, t_used, ierr, msg)
   double precision, intent(out) :: t_used
   integer, intent(out) :: ierr
   character(len=512), intent(out) :: msg
-  type(model_t) :: m
+  type(model_t), pointer :: m
   type(error_t) :: err
   t_used = 0
-  call load_case(text, ny, cap, m, err)
+  m => lookup(handle)
+  call check_sizes(m, handle, ny, cap, err)
   if (err%code == 0) call settle(m, y, pairs, np, t_used, err)
   ierr = err%code; msg = err%message
 end subroutine gd_settle
 
 !> Advance `nsamp` samples of `every` steps each from step `istep`, keeping the
 !! granule snapshots of the samples from index `sample0` on into `gran`; see gd_run.
-subroutine gd_advance(text, ny, cap, n, nsamp, ngran, every, sample0, y, pairs, np, istep, &
+subroutine gd_advance(handle, ny, cap, n, nsamp, ngran, every, sample0, y, pairs, np, istep, &
                       series, energy, gran, n_violations, ndone, ierr, msg)
   use gd_kinds, only: i8
   use gd_errors, only: error_t, set_error, GD_BAD_INPUT
   use gd_params, only: model_t
-  use gd_run, only: advance, load_case
+  use gd_run, only: advance, check_sizes
+  use gd_registry, only: lookup
   implicit none
-  character(len=*), intent(in) :: text
+  integer, intent(in) :: handle
   integer, intent(in) :: ny, cap, n, nsamp, ngran, every, sample0
   double precision, intent(inout) :: y(ny)
   integer, intent(inout) :: pairs(2, cap)
@@ -141,13 +157,16 @@ subroutine gd_advance(text, ny, cap, n, nsamp, ngran, every, sample0, y, pairs, 
   integer, intent(out) :: ndone
   integer, intent(out) :: ierr
   character(len=512), intent(out) :: msg
-  type(model_t) :: m
+  type(model_t), pointer :: m
   type(error_t) :: err
   integer(i8) :: step
   ndone = 0
-  call load_case(text, ny, cap, m, err)
-  if (err%code == 0 .and. n /= m%n) call set_error(err, GD_BAD_INPUT, &
-    'the granule arrays have the wrong size for this case')
+  m => lookup(handle)
+  call check_sizes(m, handle, ny, cap, err)
+  if (err%code == 0) then
+    if (n /= m%n) call set_error(err, GD_BAD_INPUT, &
+      'the granule arrays have the wrong size for this case')
+  end if
   if (err%code == 0) then
     step = istep
     call advance(m, y, pairs, np, step, nsamp, every, sample0, series, energy, gran, &

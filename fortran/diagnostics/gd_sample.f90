@@ -4,10 +4,13 @@ module gd_sample
   use gd_kinds, only: wp
   use gd_errors, only: error_t, set_error, GD_BLOWUP
   use gd_config, only: real_str, int_str
-  use gd_state, only: n_ledger, n_walls, IMPULSE_COS, IMPULSE_SIN
+  use gd_state, only: view_t, view, IMPULSE_COS, IMPULSE_SIN
   use gd_params, only: model_t, n_series, n_energy, DRIVE_CONTAINER
-  use gd_forces, only: rhs, drive_motion, container_motion, n_diag
+  use gd_forces, only: rhs, n_diag
+  use gd_drive, only: drive_motion, container_motion
   use gd_signal, only: signal_value
+  use gd_particles, only: kinetic_translation, kinetic_rotation, gravity_energy
+  use gd_tangential, only: stored_energy
   implicit none
   private
   public :: record_sample
@@ -38,21 +41,23 @@ contains
   subroutine record_sample(m, t, y, pairs, np, series, energy, gran, n_violations, err)
     type(model_t), intent(in) :: m
     real(wp), intent(in) :: t
-    real(wp), intent(in) :: y(:)
+    real(wp), intent(in), target, contiguous :: y(:)
     integer, intent(in) :: pairs(:, :), np
     real(wp), intent(out) :: series(n_series)
     real(wp), intent(out) :: energy(n_energy)
     real(wp), intent(out) :: gran(:, :)       !! (n, 6): z_h z_v theta v_h v_v omega
     integer, intent(inout) :: n_violations
     type(error_t), intent(inout) :: err
-    real(wp), allocatable :: yc(:), dy(:)
-    real(wp) :: diag(n_diag), xb, vb, ab, xm, vm, am, ledger(n_ledger), stored(6)
+    real(wp), allocatable, target :: yc(:), dy(:)
+    real(wp) :: diag(n_diag), xb, vb, ab, xm, vm, am, stored(6), r_deep
     logical :: primary
     integer :: i, a, b
-    associate (o => m%s, n => m%n)
+    type(view_t) :: st, sc    !! the state, and the state as the next step sees it
+    st = view(m%s, y, np)
+    associate (n => m%n)
       if (.not. all(abs(y) <= huge(1.0_wp))) then
         do i = 1, n      ! the first granule whose position or velocity is not finite
-          if (.not. all(abs(y(o%z_h + i:o%omega + i:n)) <= huge(1.0_wp))) exit
+          if (.not. all(abs(st%granules(i, :)) <= huge(1.0_wp))) exit
         end do
         if (i <= n) then
           call set_error(err, GD_BLOWUP, 'the run blew up at t = '//real_str(t)// &
@@ -70,7 +75,10 @@ contains
       yc = y
       allocate (dy(size(y)))
       call rhs(m, t, yc, dy, pairs, np, .false., .true., diag)
-      if (diag(4) > 0.5_wp*m%r) then
+      sc = view(m%s, yc, np)
+      r_deep = m%p%r_max                       ! the radius of the deepest-overlapping granule
+      if (nint(diag(5)) >= 1) r_deep = m%p%radius(nint(diag(5)))
+      if (diag(4) > 0.5_wp*r_deep) then
         call set_error(err, GD_BLOWUP, 'the run blew up at t = '//real_str(t)// &
           ' s: granule '//int_str(nint(diag(5)))//' overlaps by '//real_str(diag(4))// &
           ' m, more than radius/2; reduce run.dt or raise the contact stiffness')
@@ -83,28 +91,26 @@ contains
       else if (primary) then
         call drive_motion(m, t, xb, vb, ab)
       end if
-      call container_motion(m, t, y, .false., xm, vm, am)
+      call container_motion(m, t, st%x_m, st%v_m, .false., xm, vm, am)
       series = [t, xb, vb, ab, xm, vm, diag(6), diag(1), diag(2), &
-        yc(o%impulse + IMPULSE_COS), yc(o%impulse + IMPULSE_SIN)]
-      ledger = yc(o%ledger + 1:o%ledger + n_ledger)
+        sc%impulse(IMPULSE_COS), sc%impulse(IMPULSE_SIN)]
       stored = 0.0_wp
       if (primary) stored(1) = 0.5_wp*m%M*vm**2                              ! primary
-      stored(2) = 0.5_wp*m%m_p*(sum(y(o%v_h + 1:o%v_h + n)**2) + &
-        sum(y(o%v_v + 1:o%v_v + n)**2))                                        ! translation
-      stored(3) = 0.5_wp*m%I_p*sum(y(o%omega + 1:o%omega + n)**2)            ! rotation
+      stored(2) = kinetic_translation(m%p, st%v_h, st%v_v)                   ! translation
+      stored(3) = kinetic_rotation(m%p, st%omega)                            ! rotation
       if (primary) stored(4) = 0.5_wp*m%K*(xm - xb)**2                       ! spring K
-      stored(5) = m%m_p*m%g*sum(y(o%z_v + 1:o%z_v + n))                      ! gravity
+      stored(5) = gravity_energy(m%p, m%g, st%z_v)                           ! gravity
       if (primary .and. m%vertical) stored(5) = stored(5) + m%M*m%g*xm
-      stored(6) = diag(3) + 0.5_wp*m%wall%kt*sum(yc(o%xi_wall + 1:o%xi_wall + n_walls*n)**2) + &
-        0.5_wp*m%gran%kt*sum(yc(o%xi_pair + 1:o%xi_pair + np)**2)            ! contacts
-      energy = [ledger(1), sum(ledger(2:)), sum(stored), ledger(2:), stored]
-      gran = reshape(y(o%positions(1):o%velocities(2)), [n, 6])   ! z_h .. omega, in order
+      stored(6) = diag(3) + stored_energy(m%wall%tangential, sc%wall_histories) + &
+        stored_energy(m%gran%tangential, sc%xi_pair)                         ! contacts
+      energy = [sc%ledger(1), sum(sc%ledger(2:)), sum(stored), sc%ledger(2:), stored]
+      gran = st%granules                                  ! z_h .. omega, in order
       if (m%general) return
       ! lattice check: any overlapping pair that is not a grid neighbour
       do a = 1, n - 1
         do b = a + 1, n
-          if ((y(o%z_h + a) - y(o%z_h + b))**2 + (y(o%z_v + a) - y(o%z_v + b))**2 >= &
-              4.0_wp*m%r**2) cycle
+          if ((st%z_h(a) - st%z_h(b))**2 + (st%z_v(a) - st%z_v(b))**2 >= &
+              (m%p%radius(a) + m%p%radius(b))**2) cycle
           if (neighbours(a, b)) cycle
           n_violations = n_violations + 1
         end do

@@ -16,7 +16,8 @@ module gd_neighbours
   use gd_kinds, only: wp
   use gd_errors, only: error_t, set_error, GD_BLOWUP
   use gd_config, only: int_str
-  use gd_state, only: LEDGER_FRICTION_GRANULE
+  use gd_state, only: LEDGER_FRICTION_GRANULE, view_t, view
+  use gd_tangential, only: spring_energy
   use gd_params, only: model_t
   implicit none
   private
@@ -27,24 +28,26 @@ contains
   !> Whether the pair list must be rebuilt before the next force evaluation: some
   !! granule has moved by skin/2 or more since the last build, less the mean
   !! displacement of all granules (or the reference is unset, NaN).
-  pure logical function pairs_stale(m, y)
+  logical function pairs_stale(m, y)
     type(model_t), intent(in) :: m
-    real(wp), intent(in) :: y(:)
+    real(wp), intent(in), target, contiguous :: y(:)
     real(wp) :: shift_h, shift_v, moved2
     integer :: i
-    associate (s => m%s, n => m%n)
+    type(view_t) :: st
+    st = view(m%s, y, 0)
+    associate (n => m%n)
       pairs_stale = .false.
       if (n == 0) return
       shift_h = 0.0_wp; shift_v = 0.0_wp
       do i = 1, n
-        shift_h = shift_h + (y(s%z_h + i) - y(s%ref_h + i))
-        shift_v = shift_v + (y(s%z_v + i) - y(s%ref_v + i))
+        shift_h = shift_h + (st%z_h(i) - st%ref_h(i))
+        shift_v = shift_v + (st%z_v(i) - st%ref_v(i))
       end do
       shift_h = shift_h/n; shift_v = shift_v/n
       moved2 = 0.0_wp
       do i = 1, n
-        moved2 = max(moved2, (y(s%z_h + i) - y(s%ref_h + i) - shift_h)**2 + &
-                             (y(s%z_v + i) - y(s%ref_v + i) - shift_v)**2)
+        moved2 = max(moved2, (st%z_h(i) - st%ref_h(i) - shift_h)**2 + &
+                             (st%z_v(i) - st%ref_v(i) - shift_v)**2)
       end do
       pairs_stale = .not. (moved2 < (0.5_wp*m%skin)**2)     ! NaN: stale
     end associate
@@ -56,7 +59,7 @@ contains
   !! reference (ref_h, ref_v).
   subroutine rebuild_pairs(m, y, pairs, np, err)
     type(model_t), intent(in) :: m
-    real(wp), intent(inout) :: y(:)
+    real(wp), intent(inout), target, contiguous :: y(:)
     integer, intent(inout) :: pairs(:, :)
     integer, intent(inout) :: np
     type(error_t), intent(inout) :: err
@@ -64,15 +67,17 @@ contains
     real(wp), allocatable :: newh(:)
     integer :: i, j, k, ko, nbx, nby, bx, by, cx, cy, nc, a, b, tmp
     real(wp) :: cut2, shed, cell, xmin, ymin, xmax, ymax
+    type(view_t) :: st
     allocate (newp(2, m%cap), newh(m%cap))
-    associate (s => m%s, n => m%n)
-      cut2 = (2.0_wp*m%r + m%skin)**2
+    st = view(m%s, y, m%cap)
+    associate (n => m%n)
+      cut2 = (2.0_wp*m%p%r_max + m%skin)**2
       k = 0; ko = 1; shed = 0.0_wp
       ! the cell list
-      cell = 2.0_wp*m%r + m%skin
+      cell = 2.0_wp*m%p%r_max + m%skin
       if (n > 0) then
-        xmin = minval(y(s%z_h + 1:s%z_h + n)); xmax = maxval(y(s%z_h + 1:s%z_h + n))
-        ymin = minval(y(s%z_v + 1:s%z_v + n)); ymax = maxval(y(s%z_v + 1:s%z_v + n))
+        xmin = minval(st%z_h); xmax = maxval(st%z_h)
+        ymin = minval(st%z_v); ymax = maxval(st%z_v)
       else
         xmin = 0.0_wp; xmax = 0.0_wp; ymin = 0.0_wp; ymax = 0.0_wp
       end if
@@ -89,18 +94,18 @@ contains
       allocate (head(nbx, nby), next(n), cand(n))
       head = 0
       do i = n, 1, -1                   ! each bin's list in increasing granule order
-        bx = int((y(s%z_h + i) - xmin)/cell) + 1; by = int((y(s%z_v + i) - ymin)/cell) + 1
+        bx = int((st%z_h(i) - xmin)/cell) + 1; by = int((st%z_v(i) - ymin)/cell) + 1
         next(i) = head(bx, by); head(bx, by) = i
       end do
       do i = 1, n - 1
-        bx = int((y(s%z_h + i) - xmin)/cell) + 1; by = int((y(s%z_v + i) - ymin)/cell) + 1
+        bx = int((st%z_h(i) - xmin)/cell) + 1; by = int((st%z_v(i) - ymin)/cell) + 1
         nc = 0                          ! neighbours j > i, then sorted: the list stays (i, j) ordered
         do cx = max(1, bx - 1), min(nbx, bx + 1)
           do cy = max(1, by - 1), min(nby, by + 1)
             j = head(cx, cy)
             do while (j > 0)
               if (j > i) then
-                if ((y(s%z_h + i) - y(s%z_h + j))**2 + (y(s%z_v + i) - y(s%z_v + j))**2 &
+                if ((st%z_h(i) - st%z_h(j))**2 + (st%z_v(i) - st%z_v(j))**2 &
                     < cut2) then
                   nc = nc + 1; cand(nc) = j
                 end if
@@ -129,28 +134,27 @@ contains
           newh(k) = 0.0_wp
           do while (ko <= np)     ! listed pairs before (i, j) are dropped
             if (pairs(1, ko) > i .or. (pairs(1, ko) == i .and. pairs(2, ko) >= j)) exit
-            shed = shed + 0.5_wp*m%gran%kt*y(s%xi_pair + ko)**2
+            shed = shed + spring_energy(m%gran%tangential, st%xi_pair(ko))
             ko = ko + 1
           end do
           if (ko <= np) then
             if (pairs(1, ko) == i .and. pairs(2, ko) == j) then
-              newh(k) = y(s%xi_pair + ko); ko = ko + 1
+              newh(k) = st%xi_pair(ko); ko = ko + 1
             end if
           end if
         end do
       end do
       do while (ko <= np)
-        shed = shed + 0.5_wp*m%gran%kt*y(s%xi_pair + ko)**2
+        shed = shed + spring_energy(m%gran%tangential, st%xi_pair(ko))
         ko = ko + 1
       end do
       np = k
       pairs(:, 1:k) = newp(:, 1:k)
       pairs(:, k + 1:) = 0
-      y(s%xi_pair + 1:s%xi_pair + m%cap) = 0.0_wp
-      y(s%xi_pair + 1:s%xi_pair + k) = newh(1:k)
-      y(s%ledger + LEDGER_FRICTION_GRANULE) = y(s%ledger + LEDGER_FRICTION_GRANULE) + shed
-      y(s%ref_h + 1:s%ref_h + n) = y(s%z_h + 1:s%z_h + n)
-      y(s%ref_v + 1:s%ref_v + n) = y(s%z_v + 1:s%z_v + n)
+      st%xi_pair = 0.0_wp
+      st%xi_pair(1:k) = newh(1:k)
+      st%ledger(LEDGER_FRICTION_GRANULE) = st%ledger(LEDGER_FRICTION_GRANULE) + shed
+      st%ref_h = st%z_h; st%ref_v = st%z_v
     end associate
   end subroutine rebuild_pairs
 end module gd_neighbours

@@ -3,14 +3,15 @@
 module gd_run
   use gd_kinds, only: wp, i8
   use gd_errors, only: error_t, set_error, GD_BAD_INPUT
-  use gd_config, only: config_t, read_config, int_str
-  use gd_params, only: model_t, build_model, state_size, n_series, n_energy
+  use gd_config, only: int_str
+  use gd_params, only: model_t, state_size, n_series, n_energy
   use gd_neighbours, only: rebuild_pairs, pairs_stale
-  use gd_integrate, only: integrate
+  use gd_integrate, only: integrate, make_stepper
+  use gd_stepper, only: stepper_t
   use gd_sample, only: record_sample
   implicit none
   private
-  public :: advance, load_case
+  public :: advance, check_sizes
 
 contains
 
@@ -25,7 +26,7 @@ contains
   subroutine advance(m, y, pairs, np, istep, nsamp, every, sample0, series, energy, gran, &
                      n_violations, ndone, err)
     type(model_t), intent(in) :: m
-    real(wp), intent(inout) :: y(:)
+    real(wp), intent(inout), contiguous :: y(:)
     integer, intent(inout) :: pairs(:, :)      !! (2, cap) pair list
     integer, intent(inout) :: np               !! pairs in use
     integer(i8), intent(inout) :: istep
@@ -37,10 +38,12 @@ contains
     integer, intent(inout) :: n_violations
     integer, intent(out) :: ndone
     type(error_t), intent(inout) :: err
-    real(wp), allocatable :: work(:, :), g(:, :)
+    class(stepper_t), allocatable :: stepper
+    real(wp), allocatable :: g(:, :)
     real(wp) :: row_s(n_series), row_e(n_energy)
     integer :: s, kept
-    allocate (work(size(y), 4), g(m%n, 6))
+    call make_stepper(m, stepper)
+    allocate (g(m%n, 6))
     kept = 0
     ndone = 0
     ! a state edited by hand may bring no list, or a stale one (its reference says so)
@@ -51,8 +54,8 @@ contains
     do s = 1, nsamp
       if (every > 0) then
         if (istep >= m%nsteps) return
-        call integrate(m, y, pairs, np, istep, int(min(int(every, i8), m%nsteps - istep)), &
-                       .false., work, err)
+        call integrate(m, stepper, y, pairs, np, istep, int(min(int(every, i8), &
+                       m%nsteps - istep)), .false., err)
       end if
       if (err%code /= 0) return
       call record_sample(m, istep*m%dt, y, pairs, np, row_s, row_e, g, n_violations, err)
@@ -68,19 +71,18 @@ contains
       ndone = s
     end do
   end subroutine advance
-  !> Read and build a case from namelist text; check the sizes of a state vector
-  !! (ny) and pair list (cap) handed in for it.
-  subroutine load_case(text, ny, cap, m, err)
-    character(len=*), intent(in) :: text
-    integer, intent(in) :: ny, cap
-    type(model_t), intent(out) :: m
+  !> Check that a model was found (m associated; `handle` names it in the message) and
+  !! the sizes of a state vector (ny) and pair list (cap) handed in for it.
+  subroutine check_sizes(m, handle, ny, cap, err)
+    type(model_t), pointer, intent(in) :: m
+    integer, intent(in) :: handle, ny, cap
     type(error_t), intent(inout) :: err
-    type(config_t) :: cfg
-    call read_config(text, cfg, err)
-    if (err%code == 0) call build_model(cfg, m, err)
-    if (err%code /= 0) return
-    if (ny /= state_size(m) .or. cap /= m%cap) call set_error(err, GD_BAD_INPUT, &
-      'the state vector has '//int_str(ny)//' entries and the pair list '//int_str(cap)// &
-      ' slots, but this case needs '//int_str(state_size(m))//' and '//int_str(m%cap))
-  end subroutine load_case
+    if (.not. associated(m)) then
+      call set_error(err, GD_BAD_INPUT, 'no model is open under handle '//int_str(handle))
+    else if (ny /= state_size(m) .or. cap /= m%cap) then
+      call set_error(err, GD_BAD_INPUT, 'the state vector has '//int_str(ny)// &
+        ' entries and the pair list '//int_str(cap)//' slots, but this case needs '// &
+        int_str(state_size(m))//' and '//int_str(m%cap))
+    end if
+  end subroutine check_sizes
 end module gd_run

@@ -6,6 +6,7 @@ module gd_grid
   use gd_config, only: int_str
   use gd_params, only: model_t, LAYOUT_HEX, LAYOUT_RANDOM, hex_odd_count
   use gd_neighbours, only: rebuild_pairs
+  use gd_state, only: view_t, view
   implicit none
   private
   public :: initial_state
@@ -19,19 +20,22 @@ contains
   !! The pair list starts as the grid neighbours (lattice) or all near pairs (general).
   subroutine initial_state(m, y, pairs, np, err)
     type(model_t), intent(in) :: m
-    real(wp), intent(out) :: y(:)
+    real(wp), intent(out), target, contiguous :: y(:)
     integer, intent(out) :: pairs(:, :)   !! (2, cap)
     integer, intent(out) :: np
     type(error_t), intent(inout) :: err
     integer :: k, i, j, n
     integer(i8) :: state              !! the random layout's generator
-    real(wp) :: x0, y0
+    real(wp) :: x0, y0, r   !! r: the granules' radius [m]
+    type(view_t) :: st      !! y by name
     n = m%n
+    r = m%p%r_max
     y = 0.0_wp
+    st = view(m%s, y, 0)
     pairs = 0
-    x0 = 0.5_wp*(m%width - 2.0_wp*m%r*min(m%q, max(n, 1)))
+    x0 = 0.5_wp*(m%width - 2.0_wp*r*min(m%q, max(n, 1)))
     y0 = 0.0_wp
-    y(m%s%x_m) = m%x_rest
+    st%x_m = m%x_rest
     if (m%vertical) then
       y0 = m%x_rest
     else
@@ -46,8 +50,8 @@ contains
     case default
       do k = 1, n
         i = (k - 1)/m%q + 1; j = mod(k - 1, m%q) + 1
-        y(m%s%z_h + k) = x0 + m%r + 2.0_wp*m%r*(j - 1)
-        y(m%s%z_v + k) = y0 + m%r + 2.0_wp*m%r*(i - 1)
+        st%z_h(k) = x0 + r + 2.0_wp*r*(j - 1)
+        st%z_v(k) = y0 + r + 2.0_wp*r*(i - 1)
       end do
     end select
     np = 0
@@ -59,25 +63,24 @@ contains
         if (j < m%q .and. k + 1 <= n) call add(k, k + 1)
         if (k + m%q <= n) call add(k, k + m%q)
       end do
-      y(m%s%ref_h + 1:m%s%ref_h + n) = y(m%s%z_h + 1:m%s%z_h + n)   ! (a lattice never
-      y(m%s%ref_v + 1:m%s%ref_v + n) = y(m%s%z_v + 1:m%s%z_v + n)   ! rebuilds its list)
+      st%ref_h = st%z_h; st%ref_v = st%z_v   ! (a lattice never rebuilds its list)
     end if
   contains
     !> Rows sqrt(3) r apart, every other one shifted by r, the packing centred.
     subroutine hexagonal()
       integer :: row, placed, in_row, q_odd
       real(wp) :: shift, span, start
-      q_odd = hex_odd_count(m%q, m%width, m%r)
-      span = 2.0_wp*m%r*m%q + merge(m%r, 0.0_wp, q_odd == m%q)   ! both kinds of row
+      q_odd = hex_odd_count(m%q, m%width, r)
+      span = 2.0_wp*r*m%q + merge(r, 0.0_wp, q_odd == m%q)   ! both kinds of row
       start = merge(0.0_wp, m%x_rest, m%vertical) + 0.5_wp*(m%width - span)
       placed = 0; row = 0
       do while (placed < n)
         in_row = min(merge(m%q, q_odd, mod(row, 2) == 0), n - placed)
-        shift = merge(0.0_wp, m%r, mod(row, 2) == 0)
+        shift = merge(0.0_wp, r, mod(row, 2) == 0)
         do j = 1, in_row
           k = placed + j
-          y(m%s%z_h + k) = start + shift + m%r + 2.0_wp*m%r*(j - 1)
-          y(m%s%z_v + k) = y0 + m%r + sqrt(3.0_wp)*m%r*row
+          st%z_h(k) = start + shift + r + 2.0_wp*r*(j - 1)
+          st%z_v(k) = y0 + r + sqrt(3.0_wp)*r*row
         end do
         placed = placed + in_row; row = row + 1
       end do
@@ -95,20 +98,20 @@ contains
       state = ieor(int(m%seed, i8), 88172645463325252_i8)
       if (state == 0) state = 88172645463325252_i8
       x_wall = merge(0.0_wp, m%x_rest, m%vertical)     ! the container's left wall
-      nbx = max(1, int(m%width/(2.0_wp*m%r))); nby = max(1, int(m%bed_height/(2.0_wp*m%r)))
+      nbx = max(1, int(m%width/(2.0_wp*r))); nby = max(1, int(m%bed_height/(2.0_wp*r)))
       allocate (head(nbx, nby), next(n), px(n), py(n))
       head = 0; next = 0
       do k = 1, n
         do tries = 1, 100000
-          u = m%r + (m%width - 2.0_wp*m%r)*uniform()
-          v = m%r + max(m%bed_height - 2.0_wp*m%r, 0.0_wp)*uniform()
+          u = r + (m%width - 2.0_wp*r)*uniform()
+          v = r + max(m%bed_height - 2.0_wp*r, 0.0_wp)*uniform()
           bx = bin(u, m%width, nbx); by = bin(v, m%bed_height, nby)
           free = .true.
           do cx = max(1, bx - 1), min(nbx, bx + 1)
             do cy = max(1, by - 1), min(nby, by + 1)
               other = head(cx, cy)
               do while (other > 0 .and. free)
-                free = (u - px(other))**2 + (v - py(other))**2 >= 4.0_wp*m%r**2
+                free = (u - px(other))**2 + (v - py(other))**2 >= 4.0_wp*r**2
                 other = next(other)
               end do
             end do
@@ -124,8 +127,8 @@ contains
         px(k) = u; py(k) = v
         next(k) = head(bx, by); head(bx, by) = k
       end do
-      y(m%s%z_h + 1:m%s%z_h + n) = x_wall + px
-      y(m%s%z_v + 1:m%s%z_v + n) = y0 + py
+      st%z_h = x_wall + px
+      st%z_v = y0 + py
     end subroutine random_bed
 
     pure integer function bin(v, extent, nb)

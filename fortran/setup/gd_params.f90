@@ -8,9 +8,14 @@ module gd_params
   use gd_system, only: available_memory
   use gd_state, only: layout_t, make_layout, n_ledger, n_impulse, n_walls
   use gd_signal, only: signal_t, load_signal
-  use gd_contact, only: contact_t, effective_modulus, hertz_stiffness, collision, &
-    damping_for_restitution, LAW_LINEAR, LAW_HERTZ, FRICTION_SGN, FRICTION_REGULARIZED, &
-    FRICTION_HISTORY, FRICTION_LINEAR_HISTORY, has_history
+  use gd_normal, only: effective_modulus
+  use gd_damping, only: DAMPING_LINEAR, DAMPING_TSUJI
+  use gd_tangential, only: FRICTION_SGN, FRICTION_REGULARIZED, FRICTION_HISTORY, &
+    FRICTION_LINEAR_HISTORY, has_history
+  use gd_contact, only: contact_t, make_contact, contact_time
+  use gd_geometry, only: reduced, wall_reduced
+  use gd_particles, only: particles_t, cylinders
+  use gd_walls, only: walls_t, box_walls
   implicit none
   private
   public :: model_t, build_model, state_size, model_info, plan_text, hex_odd_count
@@ -55,8 +60,10 @@ module gd_params
     integer :: n = 0, q = 1, rows = 0   !! granules, columns, rows
     integer :: layout = LAYOUT_GRID, seed = 1
     real(wp) :: bed_height = 0.0_wp     !! height of the starting bed [m]
-    real(wp) :: r, m_p, I_p, g          !! [m], [kg], [kg m^2], [m/s^2]
-    type(contact_t) :: wall, gran
+    type(particles_t) :: p              !! the granules: radius, mass, inertia
+    real(wp) :: g                       !! gravity [m/s^2]
+    type(walls_t) :: walls              !! the container's walls
+    type(contact_t) :: wall, gran       !! the contact laws granule-wall and granule-granule
     logical :: general = .false.        !! topology: all pairs (Verlet list) or lattice
     integer :: cap = 1                  !! capacity of the pair list
     type(layout_t) :: s                 !! where each part of the state vector is
@@ -96,6 +103,8 @@ contains
     type(error_t), intent(inout) :: err
     real(wp) :: e_w, e_g, t_c_w, t_c_g, period, t_total, xi0, lam
     real(wp) :: n_real, samples_real, snapshots_real, ny_real
+    real(wp) :: r, m_p, i_p             !! a granule's radius [m], mass [kg], inertia [kg m^2]
+    integer :: damping_model, friction_model
     call positive('primary.mass', cfg%mass, 'kg')
     call positive('primary.stiffness', cfg%stiffness, 'N/m')
     call nonneg('primary.damping', cfg%damping, 'N s/m')
@@ -130,17 +139,17 @@ contains
     if (cfg%output_every < 0) call bad('run.output_every = '//int_str(cfg%output_every)// &
       ' is not allowed: it must be >= 0 (0: automatic)')
     select case (cfg%damping_law)
-    case ('linear'); m%wall%damping_law = LAW_LINEAR
-    case ('hertz'); m%wall%damping_law = LAW_HERTZ
+    case ('linear'); damping_model = DAMPING_LINEAR
+    case ('hertz'); damping_model = DAMPING_TSUJI
     case default
       call bad('contact.damping_law = '''//trim(cfg%damping_law)// &
         ''' is not allowed: it must be ''linear'' or ''hertz''')
     end select
     select case (cfg%friction_law)
-    case ('sgn'); m%wall%friction_law = FRICTION_SGN
-    case ('regularized'); m%wall%friction_law = FRICTION_REGULARIZED
-    case ('history'); m%wall%friction_law = FRICTION_HISTORY
-    case ('linear_history'); m%wall%friction_law = FRICTION_LINEAR_HISTORY
+    case ('sgn'); friction_model = FRICTION_SGN
+    case ('regularized'); friction_model = FRICTION_REGULARIZED
+    case ('history'); friction_model = FRICTION_HISTORY
+    case ('linear_history'); friction_model = FRICTION_LINEAR_HISTORY
     case default
       call bad('contact.friction_law = '''//trim(cfg%friction_law)// &
         ''' is not allowed: it must be ''history'', ''linear_history'' (LAMMPS), ''sgn'''// &
@@ -183,16 +192,16 @@ contains
     ! granules and layout
     m%M = cfg%mass; m%K = cfg%stiffness; m%C = cfg%damping
     m%width = cfg%width
-    m%r = cfg%radius
-    m%m_p = cfg%density*pi*cfg%radius**2*cfg%length
-    m%I_p = 0.5_wp*m%m_p*cfg%radius**2
+    r = cfg%radius
+    m_p = cfg%density*pi*cfg%radius**2*cfg%length
+    i_p = 0.5_wp*m_p*cfg%radius**2
     m%g = cfg%gravity
     if (cfg%number >= 0) then
       n_real = real(cfg%number, wp)
     else
-      n_real = cfg%total_mass/m%m_p
+      n_real = cfg%total_mass/m_p
     end if
-    if (.not. (m%m_p > 0.0_wp .and. m%I_p > 0.0_wp .and. n_real < max_granules)) then
+    if (.not. (m_p > 0.0_wp .and. i_p > 0.0_wp .and. n_real < max_granules)) then
       call bad('granules: '//trim(granule_count_text())//', more than the '// &
         real_str(max_granules)//' granules a case can hold (their state alone needs '// &
         trim(bytes_text(8.0_wp*8.0_wp*(6.0_wp + n_walls)*n_real))//' of memory; this machine has '// &
@@ -201,6 +210,7 @@ contains
       return
     end if
     m%n = nint(n_real)
+    m%p = cylinders(m%n, r, cfg%length, cfg%density)
     m%q = cfg%columns
     m%seed = cfg%seed
     select case (cfg%layout)
@@ -242,7 +252,7 @@ contains
 
     ! pair list: lattice = the grid neighbours for good; general = a Verlet list
     ! (cut-off 2r + skin) rebuilt as the granules move, with room for 3 pairs a granule
-    m%skin = 0.4_wp*m%r
+    m%skin = 0.4_wp*r
     if (m%general) then
       m%cap = max(8, 3*m%n)
     else
@@ -251,27 +261,23 @@ contains
     m%s = make_layout(m%n, m%cap)
 
     ! contacts (MODEL.md Sect. 2)
-    m%gran%damping_law = m%wall%damping_law; m%gran%friction_law = m%wall%friction_law
-    m%wall%no_tension = cfg%no_tension; m%gran%no_tension = cfg%no_tension
-    m%wall%mu = cfg%mu_wall; m%gran%mu = cfg%mu_granule
-    m%wall%v_slip = cfg%slip_velocity; m%gran%v_slip = cfg%slip_velocity
-    m%wall%m_eff = m%m_p; m%gran%m_eff = 0.5_wp*m%m_p
     e_w = effective_modulus(cfg%youngs_modulus, cfg%poisson_ratio, cfg%wall_youngs_modulus, &
       cfg%wall_poisson_ratio)
     e_g = effective_modulus(cfg%youngs_modulus, cfg%poisson_ratio, cfg%youngs_modulus, &
       cfg%poisson_ratio)
-    m%wall%k = merge(cfg%k_wall, hertz_stiffness(e_w, m%r), cfg%k_wall > 0.0_wp)
-    m%gran%k = merge(cfg%k_granule, hertz_stiffness(e_g, 0.5_wp*m%r), cfg%k_granule > 0.0_wp)
-    call set_damping(m%wall, cfg%c_wall, cfg%restitution_wall)
-    call set_damping(m%gran, cfg%c_granule, cfg%restitution_granule)
-    call set_tangential(m%wall, cfg%restitution_wall)
-    call set_tangential(m%gran, cfg%restitution_granule)
+    m%wall = make_contact(damping_model, friction_model, cfg%no_tension, cfg%k_wall, e_w, &
+      wall_reduced(r), wall_reduced(m_p), cfg%c_wall, cfg%restitution_wall, cfg%mu_wall, &
+      cfg%slip_velocity, cfg%tangential_stiffness_ratio, cfg%reference_velocity)
+    m%gran = make_contact(damping_model, friction_model, cfg%no_tension, cfg%k_granule, e_g, &
+      reduced(r, r), reduced(m_p, m_p), cfg%c_granule, cfg%restitution_granule, &
+      cfg%mu_granule, cfg%slip_velocity, cfg%tangential_stiffness_ratio, cfg%reference_velocity)
+    m%walls = box_walls(m%width, m%has_lid, m%lid)
 
     ! excitation
     if (cfg%frequency > 0.0_wp) then
       m%omega = 2.0_wp*pi*cfg%frequency
     else
-      m%omega = sqrt(m%K/(m%M + m%n*m%m_p))
+      m%omega = sqrt(m%K/(m%M + m%n*m_p))
     end if
     period = 2.0_wp*pi/m%omega
     m%a_drive = cfg%acceleration
@@ -284,10 +290,10 @@ contains
       m%t_ramp = 0.0_wp                       ! the signal is the whole excitation
     end if
     ! a vertical primary rests at its static deflection under its own and the granules' weight
-    if (m%vertical .and. m%drive == DRIVE_BASE) m%x_rest = -(m%M + m%n*m%m_p)*m%g/m%K
+    if (m%vertical .and. m%drive == DRIVE_BASE) m%x_rest = -(m%M + m%n*m_p)*m%g/m%K
 
     ! time step: Hertz contact time at the largest expected impact speed (MODEL.md Sect. 4)
-    xi0 = m%C/(2.0_wp*sqrt(m%K*(m%M + m%n*m%m_p)))
+    xi0 = m%C/(2.0_wp*sqrt(m%K*(m%M + m%n*m_p)))
     if (m%drive == DRIVE_CONTAINER) then   ! granules meet walls moving at up to a/w
       m%v_impact = max(cfg%reference_velocity, 2.0_wp*m%a_drive/m%omega)
     else                                   ! resonant amplification of the base motion
@@ -299,21 +305,21 @@ contains
     m%t_c = min(t_c_w, t_c_g)
     m%dt_stable = huge(1.0_wp)
     if (m%n > 0) m%dt_stable = m%t_c/10.0_wp
-    if (m%wall%damping_law == LAW_LINEAR .and. m%n > 0) then
-      if (m%wall%c > 0.0_wp) m%dt_stable = min(m%dt_stable, 2.0_wp*m%wall%m_eff/m%wall%c)
-      if (m%gran%c > 0.0_wp) m%dt_stable = min(m%dt_stable, 2.0_wp*m%gran%m_eff/m%gran%c)
+    if (m%wall%damping%model == DAMPING_LINEAR .and. m%n > 0) then
+      if (m%wall%damping%c > 0.0_wp) m%dt_stable = min(m%dt_stable, 2.0_wp*m%wall%m_eff/m%wall%damping%c)
+      if (m%gran%damping%c > 0.0_wp) m%dt_stable = min(m%dt_stable, 2.0_wp*m%gran%m_eff/m%gran%damping%c)
     end if
     m%dt_stable = min(m%dt_stable, period/20.0_wp)                     ! excitation
     if (m%drive == DRIVE_BASE) m%dt_stable = min(m%dt_stable, 2.5_wp/sqrt(m%K/m%M))   ! primary
-    if (has_history(m%wall) .and. m%n > 0) then  ! tangential springs
-      m%dt_stable = min(m%dt_stable, 0.5_wp/sqrt(max(m%wall%kt*3.0_wp/m%wall%m_eff, &
-        m%gran%kt*3.0_wp/m%gran%m_eff)))
+    if (has_history(m%wall%tangential) .and. m%n > 0) then  ! tangential springs
+      m%dt_stable = min(m%dt_stable, 0.5_wp/sqrt(max(m%wall%tangential%kt*3.0_wp/m%wall%m_eff, &
+        m%gran%tangential%kt*3.0_wp/m%gran%m_eff)))
     end if
-    if (m%wall%friction_law == FRICTION_REGULARIZED .and. m%n > 0) then
+    if (m%wall%tangential%model == FRICTION_REGULARIZED .and. m%n > 0) then
       ! tanh friction is a viscous law of slope mu*F_n/v_slip near stick; a granule pair
       ! under the weight of the rows above relaxes its slip at rate
       ! lambda = mu*F_n/v_slip*(1/m + r^2/I)*2 = 6 mu rows g/v_slip; RK4 needs lambda*dt < 2.78
-      lam = 6.0_wp*max(m%wall%mu, m%gran%mu)*m%rows*max(m%g, 1.0_wp)/cfg%slip_velocity
+      lam = 6.0_wp*max(m%wall%tangential%mu, m%gran%tangential%mu)*m%rows*max(m%g, 1.0_wp)/cfg%slip_velocity
       if (lam > 0.0_wp) m%dt_stable = min(m%dt_stable, 2.5_wp/lam)
     end if
     if (cfg%dt > 0.0_wp) then
@@ -395,40 +401,6 @@ contains
 
   contains
 
-    !> c from a linear c, or from the restitution coefficient (MODEL.md Sect. 2).
-    subroutine set_damping(cp, c_given, e)
-      type(contact_t), intent(inout) :: cp
-      real(wp), intent(in) :: c_given, e
-      real(wp) :: length_scale, time_scale
-      if (cp%damping_law == LAW_HERTZ) then
-        cp%alpha = cached_alpha(e, 0.25_wp, cp%no_tension)
-        cp%c = cp%alpha*sqrt(cp%m_eff*cp%k)
-      else if (c_given >= 0.0_wp) then
-        cp%c = c_given
-        length_scale = (cp%m_eff*cfg%reference_velocity**2/cp%k)**0.4_wp
-        time_scale = length_scale/cfg%reference_velocity
-        cp%alpha = cp%c*time_scale/cp%m_eff
-      else
-        cp%alpha = cached_alpha(e, 0.0_wp, cp%no_tension)
-        length_scale = (cp%m_eff*cfg%reference_velocity**2/cp%k)**0.4_wp
-        time_scale = length_scale/cfg%reference_velocity
-        cp%c = cp%alpha*cp%m_eff/time_scale
-      end if
-    end subroutine set_damping
-
-    !> 'history' friction: k_t = ratio * (tangent normal stiffness at the peak of an impact
-    !! at reference_velocity); c_t gives the tangential spring-mass (m_eff/3: translation
-    !! and rotation of cylinders) the damping ratio of a linear spring with restitution e.
-    subroutine set_tangential(cp, e)
-      type(contact_t), intent(inout) :: cp
-      real(wp), intent(in) :: e
-      real(wp) :: d_peak, zeta
-      d_peak = (1.25_wp*cp%m_eff*cfg%reference_velocity**2/cp%k)**0.4_wp
-      cp%kt = cfg%tangential_stiffness_ratio*1.5_wp*cp%k*sqrt(d_peak)
-      zeta = -log(e)/sqrt(pi**2 + log(e)**2)
-      cp%ct = 2.0_wp*zeta*sqrt(cp%kt*cp%m_eff/3.0_wp)
-    end subroutine set_tangential
-
     subroutine bad(message)
       character(len=*), intent(in) :: message
       call set_error(err, GD_BAD_INPUT, message)
@@ -439,7 +411,7 @@ contains
         s = 'number = '//int_str(cfg%number)
       else
         s = 'total_mass = '//real_str(cfg%total_mass)//' kg is '//real_str(n_real)// &
-          ' granules of '//real_str(m%m_p)//' kg'
+          ' granules of '//real_str(m_p)//' kg'
       end if
     end function granule_count_text
     subroutine positive(field, x, unit)
@@ -493,50 +465,18 @@ contains
     end do
   end function hex_rows
 
-  !> Hertz contact time at impact speed v: t_c = s_c*(m_eff/k)^0.4*v^-0.2, undamped
-  !! (s_c = 3.2181 from `collision`; = 2.87*(m^2/(R E^2 v))^(1/5) for k = 4/3 E sqrt(R)).
-  function contact_time(cp, v) result(t_c)
-    type(contact_t), intent(in) :: cp
-    real(wp), intent(in) :: v
-    real(wp) :: t_c
-    real(wp), save :: s_c = -1.0_wp
-    real(wp) :: e
-    if (s_c < 0.0_wp) call collision(0.0_wp, 0.0_wp, .false., e, s_c)
-    t_c = s_c*(cp%m_eff/cp%k)**0.4_wp*v**(-0.2_wp)
-  end function contact_time
-
-  !> `damping_for_restitution` with a small memo: every kernel call rebuilds the model.
-  function cached_alpha(e, p, no_tension) result(a)
-    real(wp), intent(in) :: e, p
-    logical, intent(in) :: no_tension
-    real(wp) :: a
-    integer, parameter :: nmemo = 8
-    real(wp), save :: memo_e(nmemo) = -1.0_wp, memo_p(nmemo) = -1.0_wp, memo_a(nmemo) = 0.0_wp
-    logical, save :: memo_nt(nmemo) = .false.
-    integer, save :: next = 1
-    integer :: i
-    do i = 1, nmemo
-      if (memo_e(i) == e .and. memo_p(i) == p .and. (memo_nt(i) .eqv. no_tension)) then
-        a = memo_a(i)
-        return
-      end if
-    end do
-    a = damping_for_restitution(e, p, no_tension)
-    memo_e(next) = e; memo_p(next) = p; memo_nt(next) = no_tension; memo_a(next) = a
-    next = mod(next, nmemo) + 1
-  end function cached_alpha
-
   !> Derived quantities, in the order of `info_names` (SI units).
   function model_info(m) result(info)
     type(model_t), intent(in) :: m
     real(wp) :: info(n_info)
-    info = [real(m%n, wp), real(m%q, wp), real(m%rows, wp), m%m_p, m%I_p, m%n*m%m_p, &
-      m%wall%k, m%gran%k, m%wall%c, m%gran%c, m%wall%alpha, m%gran%alpha, m%t_c, m%dt, &
+    info = [real(m%n, wp), real(m%q, wp), real(m%rows, wp), m%p%m_max, m%p%i_max, &
+      m%n*m%p%m_max, m%wall%normal%k, m%gran%normal%k, m%wall%damping%c, m%gran%damping%c, &
+      m%wall%damping%alpha, m%gran%damping%alpha, m%t_c, m%dt, &
       m%dt_stable, m%omega, m%omega/(2.0_wp*pi), m%t_ramp, real(m%nsteps, wp), &
       real(m%every, wp), real(m%nsamples, wp), real(m%cap, wp), m%v_impact, &
-      merge(m%lid, 0.0_wp, m%has_lid), m%wall%kt, m%gran%kt, real(state_size(m), wp), &
+      merge(m%lid, 0.0_wp, m%has_lid), m%wall%tangential%kt, m%gran%tangential%kt, real(state_size(m), wp), &
       real(m%granule_every, wp), real(m%granule_samples, wp), m%memory, m%wall_estimate, &
-      m%x_rest, m%wall%ct, m%gran%ct]
+      m%x_rest, m%wall%tangential%ct, m%gran%tangential%ct]
   end function model_info
 
   !> What a run is about to do, in one line: granules, steps, samples, memory, wall time.

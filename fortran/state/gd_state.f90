@@ -11,15 +11,17 @@
 !! when the pair list was last built (ref_h, ref_v: the displacement test's reference,
 !! constant between builds, NaN for "build it now").
 !!
-!! A block is addressed as `y(s%z_h + i)` for granule i, or as a whole with
-!! `y(block(s%z_h, s%n))`-style sections: `s%z_h` is the offset of the block.
+!! Other modules see y through a `view_t` of named arrays (`view`); only this
+!! module knows where a block starts.
 module gd_state
+  use gd_kinds, only: wp
+  use gd_walls, only: n_walls => n_wall_slots
   implicit none
   private
-  public :: layout_t, make_layout, wall_springs, n_ledger, n_impulse, IMPULSE_COS, IMPULSE_SIN
+  public :: layout_t, make_layout, n_ledger, n_impulse, IMPULSE_COS, IMPULSE_SIN
   public :: LEDGER_INPUT, LEDGER_PRIMARY_DAMPER, LEDGER_NORMAL_WALL, LEDGER_NORMAL_GRANULE
-  public :: LEDGER_FRICTION_WALL, LEDGER_FRICTION_GRANULE
-  public :: WALL_BOTTOM, WALL_LID, WALL_LEFT, WALL_RIGHT, n_walls
+  public :: LEDGER_FRICTION_WALL, LEDGER_FRICTION_GRANULE, n_walls
+  public :: view_t, view, integrated_size
 
   integer, parameter :: n_ledger = 6
   !> the Fourier integrals of the force on the container: int F cos(w t) dt, int F sin(w t) dt
@@ -28,9 +30,6 @@ module gd_state
   integer, parameter :: LEDGER_INPUT = 1, LEDGER_PRIMARY_DAMPER = 2, LEDGER_NORMAL_WALL = 3
   integer, parameter :: LEDGER_NORMAL_GRANULE = 4, LEDGER_FRICTION_WALL = 5
   integer, parameter :: LEDGER_FRICTION_GRANULE = 6
-  !> the container's walls, in the order of a granule's wall slip springs
-  integer, parameter :: WALL_BOTTOM = 1, WALL_LID = 2, WALL_LEFT = 3, WALL_RIGHT = 4
-  integer, parameter :: n_walls = 4
 
   !> Offsets of the blocks of y: entry k of block b is y(s%b + k).
   type :: layout_t
@@ -50,7 +49,58 @@ module gd_state
     integer :: references(2) = [3, 2]    !! first and last index of ref_h .. ref_v
   end type layout_t
 
+  !> The blocks of a state vector (or of its rate) as named arrays, pointing into it.
+  !! x_m, v_m: the container; per granule z_h .. omega; ledger, impulse; xi_wall (n_walls,
+  !! n): granule i's slip spring at wall slot w is xi_wall(w, i); xi_pair: the pair list's
+  !! slots in use; ref_h, ref_v: the pair list's reference positions (only in a full
+  !! state); granules (n, 6): z_h .. omega as columns.
+  type :: view_t
+    real(wp), pointer :: x_m => null(), v_m => null()
+    real(wp), pointer, contiguous :: z_h(:) => null(), z_v(:) => null(), theta(:) => null()
+    real(wp), pointer, contiguous :: v_h(:) => null(), v_v(:) => null(), omega(:) => null()
+    real(wp), pointer, contiguous :: ledger(:) => null(), impulse(:) => null()
+    real(wp), pointer, contiguous :: xi_wall(:, :) => null(), xi_pair(:) => null()
+    real(wp), pointer, contiguous :: wall_histories(:) => null()   !! xi_wall as one array
+    real(wp), pointer, contiguous :: ref_h(:) => null(), ref_v(:) => null()
+    real(wp), pointer, contiguous :: granules(:, :) => null()
+    !> the contact histories: the wall springs, then the pair list's slots in use
+    real(wp), pointer, contiguous :: histories(:) => null()
+  end type view_t
+
 contains
+
+  !> Named views into y (a state, or the rate of one): the pair list's slots in use are
+  !! the first np; y may end there (the part a stepper integrates), or hold it all.
+  function view(s, y, np) result(v)
+    type(layout_t), intent(in) :: s
+    real(wp), intent(in), target, contiguous :: y(:)
+    integer, intent(in) :: np
+    type(view_t) :: v
+    integer :: n
+    n = s%n
+    v%x_m => y(s%x_m); v%v_m => y(s%v_m)
+    v%z_h => y(s%z_h + 1:s%z_h + n); v%z_v => y(s%z_v + 1:s%z_v + n)
+    v%theta => y(s%theta + 1:s%theta + n)
+    v%v_h => y(s%v_h + 1:s%v_h + n); v%v_v => y(s%v_v + 1:s%v_v + n)
+    v%omega => y(s%omega + 1:s%omega + n)
+    v%granules(1:n, 1:6) => y(s%positions(1):s%velocities(2))
+    v%ledger => y(s%ledger + 1:s%ledger + n_ledger)
+    v%impulse => y(s%impulse + 1:s%impulse + n_impulse)
+    v%xi_wall(1:n_walls, 1:n) => y(s%xi_wall + 1:s%xi_wall + n_walls*n)
+    v%wall_histories => y(s%xi_wall + 1:s%xi_wall + n_walls*n)
+    v%xi_pair => y(s%xi_pair + 1:s%xi_pair + np)
+    v%histories => y(s%xi_wall + 1:s%xi_pair + np)
+    if (size(y) >= s%size) then
+      v%ref_h => y(s%ref_h + 1:s%ref_h + n); v%ref_v => y(s%ref_v + 1:s%ref_v + n)
+    end if
+  end function view
+
+  !> Entries a stepper advances with np pairs in use: y(1:integrated_size(s, np)).
+  pure integer function integrated_size(s, np)
+    type(layout_t), intent(in) :: s
+    integer, intent(in) :: np
+    integrated_size = s%xi_pair + np
+  end function integrated_size
 
   !> The layout for n granules and a pair list of `cap` slots.
   pure function make_layout(n, cap) result(s)
@@ -71,10 +121,4 @@ contains
     s%references = [s%ref_h + 1, s%size]
   end function make_layout
 
-  !> Offset of granule i's wall slip springs within the xi_wall block: its spring at
-  !! wall w (WALL_BOTTOM ... WALL_RIGHT) is y(s%xi_wall + wall_springs(i) + w).
-  pure integer function wall_springs(i)
-    integer, intent(in) :: i
-    wall_springs = n_walls*(i - 1)
-  end function wall_springs
 end module gd_state

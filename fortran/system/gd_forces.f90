@@ -1,74 +1,24 @@
-!> The forces: the drive (base or container), contacts (gd_contact) between granules
-!! and with the container, the primary system (paper Eq. 1, horizontal or vertical),
-!! and the energy ledger's rates.
+!> The equations of motion: the state's rate from the drive (gd_drive), the contacts
+!! between granules and with the container's walls (one contact law, gd_contact, on the
+!! geometry of gd_geometry and gd_walls), the primary system (paper Eq. 1, horizontal or
+!! vertical), and the rates of the ledger and the force fundamentals (gd_ledger).
 module gd_forces
   use gd_kinds, only: wp
-  use gd_state, only: wall_springs, WALL_BOTTOM, WALL_LID, WALL_LEFT, WALL_RIGHT, &
-    LEDGER_INPUT, LEDGER_PRIMARY_DAMPER, LEDGER_NORMAL_WALL, LEDGER_NORMAL_GRANULE, &
-    LEDGER_FRICTION_WALL, LEDGER_FRICTION_GRANULE, IMPULSE_COS, IMPULSE_SIN
-  use gd_contact, only: normal_force, tangential_force, project_history
+  use gd_state, only: view_t, view
+  use gd_contact, only: contact_t, normal_force, contact_energy
+  use gd_tangential, only: tangential_force, project_history
+  use gd_geometry, only: geometry_t, pair_geometry
+  use gd_walls, only: walls_t
   use gd_params, only: model_t, DRIVE_CONTAINER
-  use gd_signal, only: signal_value
+  use gd_drive, only: drive_motion, container_motion, frame_acceleration
+  use gd_ledger, only: tally_t, ledger_rates, impulse_rates, book_shed
   implicit none
   private
-  public :: drive_motion, rhs, container_motion, n_diag
+  public :: rhs, n_diag
 
   integer, parameter :: n_diag = 6   !! entries of rhs's diagnostics
 
-  !> Sums over the contacts besides their forces (pair_contacts, then wall_contacts).
-  type :: tally_t
-    real(wp) :: p_normal_granule = 0.0_wp, p_normal_wall = 0.0_wp     !! normal damping power [W]
-    real(wp) :: p_friction_granule = 0.0_wp, p_friction_wall = 0.0_wp !! friction power [W]
-    real(wp) :: shed_granule = 0.0_wp, shed_wall = 0.0_wp  !! energy shed by the caps' projection [J]
-    real(wp) :: u_el = 0.0_wp    !! elastic energy of all contacts, (2/5) k delta^2.5 each [J]
-    real(wp) :: dmax = 0.0_wp    !! largest overlap [m]
-    integer :: imax = 0          !! its granule
-  end type tally_t
-
 contains
-
-  !> Motion of the driven part (the base, or the container for drive = 'container'):
-  !! u = -(a/w^2) R(t) sin(w t) with a quintic ramp R (C2), and its exact first and
-  !! second derivatives.  [m], [m/s], [m/s^2]
-  pure subroutine drive_motion(m, t, xb, vb, ab)
-    type(model_t), intent(in) :: m
-    real(wp), intent(in) :: t
-    real(wp), intent(out) :: xb, vb, ab
-    real(wp) :: x0, s, c, rr, r1, r2, tau, w
-    w = m%omega
-    x0 = m%a_drive/w**2
-    s = sin(w*t); c = cos(w*t)
-    if (m%t_ramp > 0.0_wp .and. t < m%t_ramp) then
-      tau = max(t, 0.0_wp)/m%t_ramp
-      rr = tau**3*(10.0_wp - 15.0_wp*tau + 6.0_wp*tau**2)
-      r1 = 30.0_wp*tau**2*(1.0_wp - tau)**2/m%t_ramp
-      r2 = 60.0_wp*tau*(1.0_wp - tau)*(1.0_wp - 2.0_wp*tau)/m%t_ramp**2
-    else
-      rr = 1.0_wp; r1 = 0.0_wp; r2 = 0.0_wp
-    end if
-    xb = -x0*rr*s
-    vb = -x0*(r1*s + rr*w*c)
-    ab = -x0*(r2*s + 2.0_wp*r1*w*c - rr*w*w*s)
-  end subroutine drive_motion
-
-  !> The container along the primary's axis at time t: position [m], velocity [m/s]
-  !! (the state's for the base drive, the prescribed motion for drive = 'container').
-  pure subroutine container_motion(m, t, y, fixed, xm, vm, am)
-    type(model_t), intent(in) :: m
-    real(wp), intent(in) :: t, y(:)
-    logical, intent(in) :: fixed
-    real(wp), intent(out) :: xm, vm, am   !! am: prescribed acceleration (0 for the base
-                                          !! drive and for a measured frame: see rhs)
-    am = 0.0_wp
-    if (m%measured) then    ! the driven part's frame: the state's (a driven container rests)
-      xm = y(m%s%x_m); vm = y(m%s%v_m)
-    else if (m%drive == DRIVE_CONTAINER .and. .not. fixed) then
-      call drive_motion(m, t, xm, vm, am)
-      xm = xm + m%x_rest
-    else
-      xm = y(m%s%x_m); vm = y(m%s%v_m)
-    end if
-  end subroutine container_motion
 
   !> Time derivative of the state (MODEL.md Sects. 3 and 7), the ledger rates and slip rates.
   !!
@@ -77,24 +27,20 @@ contains
   !! along the axis: the base drive's container coordinate is x = x_m - x_b and its
   !! rate, the driven container rests; the work input is the pseudo-forces' work.
   !! The container moves along the primary's axis, x or (direction = 'vertical') y:
-  !! its offset is (u_m, 0) or (0, u_m), u_m = y(x_m), all its walls with it.  With the
+  !! its offset is (u_m, 0) or (0, u_m), u_m = x_m, all its walls with it.  With the
   !! base drive u_m obeys paper Eq. 1 (plus -M g when vertical); with drive = 'container'
   !! it follows the prescribed motion exactly and M, K, C play no part.
-  !! Lever arms: friction acts at the contact point, a distance d/2 = r - delta/2 from
-  !! each centre of a granule pair and r - delta from the centre at a wall.  (MODEL.md
-  !! writes r; with r the pair's angular momentum drifts at the rate -delta*F_t, with
-  !! the true arm it is conserved exactly, and slip and torque use the same arm so the
-  !! friction power stays -F_t s.)
   !! With `fixed` the container is held where it is and the base is still (settling).
-  !! With `project` (first RK4 stage only) the slip springs in y are first brought
-  !! back within their Coulomb caps, and the energy they shed is added to the ledger in y.
+  !! With `project` (a stepper's first evaluation of a step) the slip springs in y are
+  !! first brought back within their Coulomb caps, and the energy they shed is added to
+  !! the ledger in y.  y and dy hold the integrated part of a state with np pairs in use.
   !! diag = [F_gx [N], F_gy [N] (force of the granules on the container), contact elastic
   !! energy [J], largest overlap [m], its granule, container acceleration along the axis [m/s^2]]
   subroutine rhs(m, t, y, dy, pairs, np, fixed, project, diag)
     type(model_t), intent(in) :: m
     real(wp), intent(in) :: t
-    real(wp), intent(inout) :: y(:)
-    real(wp), intent(out) :: dy(:)
+    real(wp), intent(inout), target, contiguous :: y(:)
+    real(wp), intent(out), target, contiguous :: dy(:)
     integer, intent(in) :: pairs(:, :), np
     logical, intent(in) :: fixed, project
     real(wp), intent(out) :: diag(n_diag)
@@ -104,17 +50,14 @@ contains
     real(wp) :: fgx, fgy, f_axis        !! force of the granules on the container [N]
     real(wp) :: a_frame                 !! acceleration of a measured driven part [m/s^2]
     type(tally_t) :: tally
-    integer :: n, v_axis
+    type(view_t) :: s, r                !! the state and its rate, by name
 
-    n = m%n
-    associate (o => m%s)
-    xb = 0.0_wp; vb = 0.0_wp; ab = 0.0_wp; a_frame = 0.0_wp
-    if (m%measured) then
-      if (.not. fixed) a_frame = signal_value(m%signal, t)
-    else if (.not. fixed .and. m%drive /= DRIVE_CONTAINER) then
+    s = view(m%s, y, np); r = view(m%s, dy, np)
+    xb = 0.0_wp; vb = 0.0_wp; ab = 0.0_wp
+    a_frame = frame_acceleration(m, t, fixed)
+    if (.not. m%measured .and. .not. fixed .and. m%drive /= DRIVE_CONTAINER) &
       call drive_motion(m, t, xb, vb, ab)
-    end if
-    call container_motion(m, t, y, fixed, um, vm, am)
+    call container_motion(m, t, s%x_m, s%v_m, fixed, um, vm, am)
     if (m%measured .and. m%drive == DRIVE_CONTAINER) then   ! it rests in its own frame
       vm = 0.0_wp; am = a_frame
     end if
@@ -123,128 +66,93 @@ contains
     else
       c = [um, 0.0_wp]; cv = [vm, 0.0_wp]
     end if
-    fx = 0.0_wp; fy = -m%m_p*m%g; tq = 0.0_wp
+    fx = 0.0_wp; fy = -m%p%mass*m%g; tq = 0.0_wp
     if (m%measured) then         ! the pseudo-force of the driven part's frame
       if (m%vertical) then
-        fy = fy - m%m_p*a_frame
+        fy = fy - m%p%mass*a_frame
       else
-        fx = -m%m_p*a_frame
+        fx = -m%p%mass*a_frame
       end if
     end if
-    dy(o%xi_wall + 1:o%xi_pair + np) = 0.0_wp   ! slip rates of open contacts (y and dy
-    ! may end there: the free slots of the pair list, past np, are not integrated)
-    call pair_contacts(m, y, dy, pairs, np, project, fx, fy, tq, tally)
-    call wall_contacts(m, y, dy, c, cv, project, fx, fy, tq, fgx, fgy, tally)
+    r%histories = 0.0_wp          ! slip rates of open contacts
+    call pair_contacts(m%gran, m%p%radius, s%z_h, s%z_v, s%v_h, s%v_v, s%omega, s%xi_pair, &
+                       r%xi_pair, pairs, np, project, fx, fy, tq, tally)
+    call wall_contacts(m%wall, m%walls, m%p%radius, s%z_h, s%z_v, s%v_h, s%v_v, s%omega, &
+                       s%xi_wall, r%xi_wall, c, cv, project, fx, fy, tq, fgx, fgy, tally)
 
     ! the container along its axis: paper Eq. 1 (base drive) or the prescribed motion
     f_axis = merge(fgy, fgx, m%vertical)
     x = um - xb; xd = vm - vb
     if (fixed) then
-      dy(o%x_m) = 0.0_wp; dy(o%v_m) = 0.0_wp; am = 0.0_wp
+      r%x_m = 0.0_wp; r%v_m = 0.0_wp; am = 0.0_wp
     else if (m%drive == DRIVE_CONTAINER .and. m%measured) then   ! the frame's walls rest
-      dy(o%x_m) = 0.0_wp; dy(o%v_m) = 0.0_wp
+      r%x_m = 0.0_wp; r%v_m = 0.0_wp
     else if (m%drive == DRIVE_CONTAINER) then
-      dy(o%x_m) = vm; dy(o%v_m) = am
+      r%x_m = vm; r%v_m = am
     else      ! paper Eq. 1; in a measured frame x = u_m, with the pseudo-force -M a
       am = (-m%K*x - m%C*xd + f_axis - merge(m%M*m%g, 0.0_wp, m%vertical) - m%M*a_frame)/m%M
-      dy(o%x_m) = vm; dy(o%v_m) = am
+      r%x_m = vm; r%v_m = am
       am = am + a_frame            ! reported: the container's absolute acceleration
     end if
-    dy(o%z_h + 1:o%z_h + n) = y(o%v_h + 1:o%v_h + n)
-    dy(o%z_v + 1:o%z_v + n) = y(o%v_v + 1:o%v_v + n)
-    dy(o%theta + 1:o%theta + n) = y(o%omega + 1:o%omega + n)
-    dy(o%v_h + 1:o%v_h + n) = fx/m%m_p
-    dy(o%v_v + 1:o%v_v + n) = fy/m%m_p
-    dy(o%omega + 1:o%omega + n) = tq/m%I_p
-    ! ledger: the work input, then the dissipations.  Base drive: the base pushes the
-    ! spring-damper with -(K x + C xd) and moves at xd_b; container drive: the container
-    ! pushes the granules with -f_axis and moves at v_c (MODEL.md Sect. 7).
-    if (m%measured) then        ! the pseudo-forces' work in the driven frame
-      v_axis = merge(o%v_v, o%v_h, m%vertical)    ! the granules' velocities along the axis
-      dy(o%ledger + LEDGER_INPUT) = -a_frame*(m%m_p*sum(y(v_axis + 1:v_axis + n)) + &
-        merge(0.0_wp, m%M*vm, m%drive == DRIVE_CONTAINER))
-      dy(o%ledger + LEDGER_PRIMARY_DAMPER) = merge(0.0_wp, m%C*xd*xd, m%drive == DRIVE_CONTAINER)
-    else if (m%drive == DRIVE_CONTAINER) then
-      dy(o%ledger + LEDGER_INPUT) = merge(0.0_wp, -f_axis*vm, fixed)
-      dy(o%ledger + LEDGER_PRIMARY_DAMPER) = 0.0_wp
+    r%z_h = s%v_h; r%z_v = s%v_v; r%theta = s%omega
+    r%v_h = fx/m%p%mass; r%v_v = fy/m%p%mass; r%omega = tq/m%p%inertia
+    if (m%vertical) then
+      call ledger_rates(m, fixed, x, xd, vb, vm, f_axis, a_frame, s%v_v, tally, r%ledger)
     else
-      dy(o%ledger + LEDGER_INPUT) = -(m%K*x + m%C*xd)*vb
-      dy(o%ledger + LEDGER_PRIMARY_DAMPER) = m%C*xd*xd
+      call ledger_rates(m, fixed, x, xd, vb, vm, f_axis, a_frame, s%v_h, tally, r%ledger)
     end if
-    dy(o%ledger + LEDGER_NORMAL_WALL) = tally%p_normal_wall
-    dy(o%ledger + LEDGER_NORMAL_GRANULE) = tally%p_normal_granule
-    dy(o%ledger + LEDGER_FRICTION_WALL) = tally%p_friction_wall
-    dy(o%ledger + LEDGER_FRICTION_GRANULE) = tally%p_friction_granule
-    ! Fourier integrals of the force on the container (exact fundamentals, see gd_state)
-    if (fixed) then
-      dy(o%impulse + IMPULSE_COS) = 0.0_wp; dy(o%impulse + IMPULSE_SIN) = 0.0_wp
-    else
-      dy(o%impulse + IMPULSE_COS) = f_axis*cos(m%omega*t)
-      dy(o%impulse + IMPULSE_SIN) = f_axis*sin(m%omega*t)
-    end if
-    if (project) then
-      y(o%ledger + LEDGER_FRICTION_WALL) = y(o%ledger + LEDGER_FRICTION_WALL) + tally%shed_wall
-      y(o%ledger + LEDGER_FRICTION_GRANULE) = y(o%ledger + LEDGER_FRICTION_GRANULE) + tally%shed_granule
-    end if
+    call impulse_rates(m, t, fixed, f_axis, r%impulse)
+    if (project) call book_shed(tally, s%ledger)
     diag = [fgx, fgy, tally%u_el, tally%dmax, real(tally%imax, wp), am]
-    end associate
-
   end subroutine rhs
 
-  !> Granule-granule contacts: their forces and torques added to fx, fy, tq, their slip
-  !! rates into dy (and, with `project`, their springs in y brought within the cap first),
-  !! their ledger rates and stored energy into `tally`.
-  subroutine pair_contacts(m, y, dy, pairs, np, project, fx, fy, tq, tally)
-    type(model_t), intent(in) :: m
-    real(wp), intent(inout) :: y(:), dy(:)
+  !> Granule-granule contacts of law `law` on the pair list: their forces and torques
+  !! added to fx, fy, tq, their slip rates into dxi (and, with `project`, their springs
+  !! xi brought within the cap first), their ledger rates and stored energy into `tally`.
+  subroutine pair_contacts(law, rad, zh, zv, vh, vv, om, xi, dxi, pairs, np, project, &
+                           fx, fy, tq, tally)
+    type(contact_t), intent(in) :: law
+    real(wp), intent(in), contiguous :: rad(:)        !! radii [m]
+    real(wp), intent(in), contiguous :: zh(:), zv(:), vh(:), vv(:), om(:)
+    real(wp), intent(inout), contiguous :: xi(:)      !! slip springs of the slots [m]
+    real(wp), intent(inout), contiguous :: dxi(:)     !! their rates [m/s]
     integer, intent(in) :: pairs(:, :), np
     logical, intent(in) :: project
     real(wp), intent(inout), contiguous :: fx(:), fy(:), tq(:)   !! [N], [N], [N m]
     type(tally_t), intent(inout) :: tally
-    real(wp) :: dx, dz, d2, d, nx, ny, delta, ddelta, dvx, dvy, fn, fel, s, ft, fxk, fyk
-    real(wp) :: two_r, pw, dxi, shed, arm, p_normal, p_friction, shed_sum, u_el, dmax
-    integer :: k, i, j, h, imax
-    integer :: zh, zv, vh, vv, om, xp   !! offsets of the state's blocks (gd_state)
-    ! the sums and offsets live in locals, so that the loop keeps them in registers
-    zh = m%s%z_h; zv = m%s%z_v; vh = m%s%v_h; vv = m%s%v_v; om = m%s%omega
-    xp = m%s%xi_pair
-    two_r = 2.0_wp*m%r
+    type(geometry_t) :: g
+    real(wp) :: dx, dz, d2, reach, ddelta, dvx, dvy, fn, fel, s, ft, fxk, fyk
+    real(wp) :: pw, p_normal, p_friction, shed_sum, u_el, dmax
+    integer :: k, i, j, imax
+    ! the sums live in locals, so that the loop keeps them in registers
     p_normal = 0.0_wp; p_friction = 0.0_wp; shed_sum = 0.0_wp
     u_el = tally%u_el; dmax = tally%dmax; imax = tally%imax
     do k = 1, np
-      i = pairs(1, k); j = pairs(2, k); h = xp + k
-      dx = y(zh + i) - y(zh + j); dz = y(zv + i) - y(zv + j)
+      i = pairs(1, k); j = pairs(2, k)
+      dx = zh(i) - zh(j); dz = zv(i) - zv(j)
       d2 = dx*dx + dz*dz
-      if (d2 >= two_r*two_r) then
-        if (project .and. y(h) /= 0.0_wp) then
-          call project_history(m%gran, 0.0_wp, .false., 0.0_wp, y(h), shed)
-          shed_sum = shed_sum + shed
-        end if
+      reach = rad(i) + rad(j)
+      if (d2 >= reach*reach) then
+        if (project .and. xi(k) /= 0.0_wp) call release(law, xi(k), shed_sum)
         cycle
       end if
-      d = sqrt(d2)
-      nx = dx/d; ny = dz/d
-      delta = two_r - d
-      dvx = y(vh + i) - y(vh + j); dvy = y(vv + i) - y(vv + j)
-      ddelta = -(dvx*nx + dvy*ny)
-      call normal_force(m%gran, delta, ddelta, fn, fel)
-      arm = 0.5_wp*d              ! centre to contact point (mid-overlap): conserves L exactly
-      s = -dvx*ny + dvy*nx - arm*(y(om + i) + y(om + j))   ! slip along t = (-n_y, n_x)
-      if (project) then
-        call project_history(m%gran, fn, .true., s, y(h), shed)
-        shed_sum = shed_sum + shed
-      end if
-      call tangential_force(m%gran, fn, s, y(h), ft, pw, dxi)
-      dy(h) = dxi
-      fxk = fn*nx - ft*ny; fyk = fn*ny + ft*nx
+      g = pair_geometry(rad(i), rad(j), dx, dz, sqrt(d2))
+      dvx = vh(i) - vh(j); dvy = vv(i) - vv(j)
+      ddelta = -(dvx*g%nx + dvy*g%ny)
+      ! slip along t = (-n_y, n_x): arm_i om_i + arm_j om_j, written as
+      ! (d (om_i + om_j) + (r_i - r_j)(om_i - om_j))/2
+      s = -dvx*g%ny + dvy*g%nx - 0.5_wp*(g%d*(om(i) + om(j)) + (rad(i) - rad(j))*(om(i) - om(j)))
+      call contact_force(law, project, g%delta, ddelta, s, xi(k), dxi(k), fn, fel, ft, pw, &
+                         shed_sum)
+      fxk = fn*g%nx - ft*g%ny; fyk = fn*g%ny + ft*g%nx
       fx(i) = fx(i) + fxk; fy(i) = fy(i) + fyk
       fx(j) = fx(j) - fxk; fy(j) = fy(j) - fyk
-      tq(i) = tq(i) - arm*ft; tq(j) = tq(j) - arm*ft
+      tq(i) = tq(i) - g%arm_i*ft; tq(j) = tq(j) - g%arm_j*ft
       p_normal = p_normal + (fn - fel)*ddelta
       p_friction = p_friction + pw
-      u_el = u_el + 0.4_wp*fel*delta
-      if (delta > dmax) then
-        dmax = delta; imax = i
+      u_el = u_el + contact_energy(law, g%delta, fel)
+      if (g%delta > dmax) then
+        dmax = g%delta; imax = i
       end if
     end do
     tally%p_normal_granule = p_normal; tally%p_friction_granule = p_friction
@@ -252,109 +160,109 @@ contains
     tally%u_el = u_el; tally%dmax = dmax; tally%imax = imax
   end subroutine pair_contacts
 
-  !> Granule-container contacts at the bottom, lid, left and right wall: forces and
-  !! torques added to fx, fy, tq, the container taking minus what each granule receives
-  !! (fgx, fgy); slip rates, projection and tallies as pair_contacts.
-  subroutine wall_contacts(m, y, dy, c, cv, project, fx, fy, tq, fgx, fgy, tally)
-    type(model_t), intent(in) :: m
-    real(wp), intent(inout) :: y(:), dy(:)
+  !> Granule-wall contacts of law `law` at every wall of `walls`: forces and torques added
+  !! to fx, fy, tq, the container taking minus what each granule receives (fgx, fgy);
+  !! slip rates, projection and tallies as pair_contacts.
+  subroutine wall_contacts(law, walls, rad, zh, zv, vh, vv, om, xi, dxi, c, cv, project, &
+                           fx, fy, tq, fgx, fgy, tally)
+    type(contact_t), intent(in) :: law
+    type(walls_t), intent(in) :: walls
+    real(wp), intent(in), contiguous :: rad(:)        !! radii [m]
+    real(wp), intent(in), contiguous :: zh(:), zv(:), vh(:), vv(:), om(:)
+    real(wp), intent(inout), contiguous :: xi(:, :)   !! (wall slot, granule) slip springs [m]
+    real(wp), intent(inout), contiguous :: dxi(:, :)  !! their rates [m/s]
     real(wp), intent(in) :: c(2), cv(2)       !! container offset [m] and velocity [m/s] (x, y)
     logical, intent(in) :: project
     real(wp), intent(inout), contiguous :: fx(:), fy(:), tq(:)   !! [N], [N], [N m]
     real(wp), intent(out) :: fgx, fgy         !! force of the granules on the container [N]
     type(tally_t), intent(inout) :: tally
-    real(wp) :: r, delta, ddelta, s, arm, fn, ft, p_normal, p_friction, shed_sum, u_el, dmax
-    integer :: i, w0, imax
-    integer :: zh, zv, vh, vv, om, xw   !! offsets of the state's blocks (gd_state)
-    zh = m%s%z_h; zv = m%s%z_v; vh = m%s%v_h; vv = m%s%v_v; om = m%s%omega
-    xw = m%s%xi_wall
-    r = m%r
+    real(wp) :: r, delta, ddelta, s, arm, fn, fel, ft, pw
+    real(wp) :: p_normal, p_friction, shed_sum, u_el, dmax
+    integer :: i, k, imax
     fgx = 0.0_wp; fgy = 0.0_wp
     p_normal = 0.0_wp; p_friction = 0.0_wp; shed_sum = 0.0_wp
     u_el = tally%u_el; dmax = tally%dmax; imax = tally%imax
-    do i = 1, m%n
-      w0 = xw + wall_springs(i)    ! granule i's slip spring at wall w: y(w0 + w)
-      ! bottom, normal +y, contact point (0, -r)
-      delta = r - (y(zv + i) - c(2))
-      if (delta > 0.0_wp) then
-        ddelta = -(y(vv + i) - cv(2))
-        arm = r - delta             ! centre to the wall surface
-        s = y(vh + i) + arm*y(om + i) - cv(1)
-        call contact(w0 + WALL_BOTTOM)
-        fy(i) = fy(i) + fn; fx(i) = fx(i) + ft; tq(i) = tq(i) + arm*ft
-        fgx = fgx - ft; fgy = fgy - fn
-      else if (project .and. y(w0 + WALL_BOTTOM) /= 0.0_wp) then
-        call release(w0 + WALL_BOTTOM)
-      end if
-      ! lid, normal -y, contact point (0, +r)
-      if (m%has_lid) then
-        delta = r - (c(2) + m%lid - y(zv + i))
-        if (delta > 0.0_wp) then
-          ddelta = y(vv + i) - cv(2)
+    do i = 1, size(rad)
+      r = rad(i)
+      do k = 1, walls%floors           ! floors and lids: normal along y, tangent along x
+        associate (w => walls%w(k))
+          delta = r - w%sense*(zv(i) - (c(2) + w%offset))
+          if (.not. delta > 0.0_wp) then
+            if (project .and. xi(w%slot, i) /= 0.0_wp) &   ! opened: the spring relaxes
+              call release(law, xi(w%slot, i), shed_sum)
+            cycle
+          end if
+          arm = r - delta             ! centre to the wall surface
+          ddelta = -w%sense*(vv(i) - cv(2))
+          s = vh(i) + w%rot*arm*om(i) - cv(1)     ! slip of the contact point
+          call contact_force(law, project, delta, ddelta, s, xi(w%slot, i), dxi(w%slot, i), &
+                             fn, fel, ft, pw, shed_sum)
+          fy(i) = fy(i) + w%sense*fn; fx(i) = fx(i) + ft; tq(i) = tq(i) + w%rot*arm*ft
+          fgx = fgx - ft; fgy = fgy - w%sense*fn
+          p_normal = p_normal + (fn - fel)*ddelta     ! normal damping power >= 0
+          p_friction = p_friction + pw
+          u_el = u_el + contact_energy(law, delta, fel)
+          if (delta > dmax) then
+            dmax = delta; imax = i
+          end if
+        end associate
+      end do
+      do k = walls%floors + 1, walls%count   ! side walls: normal along x, tangent along y
+        associate (w => walls%w(k))
+          delta = r - w%sense*(zh(i) - (c(1) + w%offset))
+          if (.not. delta > 0.0_wp) then
+            if (project .and. xi(w%slot, i) /= 0.0_wp) call release(law, xi(w%slot, i), shed_sum)
+            cycle
+          end if
           arm = r - delta
-          s = y(vh + i) - arm*y(om + i) - cv(1)
-          call contact(w0 + WALL_LID)
-          fy(i) = fy(i) - fn; fx(i) = fx(i) + ft; tq(i) = tq(i) - arm*ft
-          fgx = fgx - ft; fgy = fgy + fn
-        else if (project .and. y(w0 + WALL_LID) /= 0.0_wp) then
-          call release(w0 + WALL_LID)
-        end if
-      end if
-      ! left wall, normal +x, contact point (-r, 0)
-      delta = r - (y(zh + i) - c(1))
-      if (delta > 0.0_wp) then
-        ddelta = -(y(vh + i) - cv(1))
-        arm = r - delta
-        s = y(vv + i) - cv(2) - arm*y(om + i)
-        call contact(w0 + WALL_LEFT)
-        fx(i) = fx(i) + fn; fy(i) = fy(i) + ft; tq(i) = tq(i) - arm*ft
-        fgx = fgx - fn; fgy = fgy - ft
-      else if (project .and. y(w0 + WALL_LEFT) /= 0.0_wp) then
-        call release(w0 + WALL_LEFT)
-      end if
-      ! right wall, normal -x, contact point (+r, 0)
-      delta = r - (c(1) + m%width - y(zh + i))
-      if (delta > 0.0_wp) then
-        ddelta = y(vh + i) - cv(1)
-        arm = r - delta
-        s = y(vv + i) - cv(2) + arm*y(om + i)
-        call contact(w0 + WALL_RIGHT)
-        fx(i) = fx(i) - fn; fy(i) = fy(i) + ft; tq(i) = tq(i) + arm*ft
-        fgx = fgx + fn; fgy = fgy - ft
-      else if (project .and. y(w0 + WALL_RIGHT) /= 0.0_wp) then
-        call release(w0 + WALL_RIGHT)
-      end if
+          ddelta = -w%sense*(vh(i) - cv(1))
+          ! (the sums of the slip in this order for either orientation: results are
+          ! reproducible bit for bit)
+          s = vv(i) - cv(2) + w%rot*arm*om(i)
+          call contact_force(law, project, delta, ddelta, s, xi(w%slot, i), dxi(w%slot, i), &
+                             fn, fel, ft, pw, shed_sum)
+          fx(i) = fx(i) + w%sense*fn; fy(i) = fy(i) + ft; tq(i) = tq(i) + w%rot*arm*ft
+          fgx = fgx - w%sense*fn; fgy = fgy - ft
+          p_normal = p_normal + (fn - fel)*ddelta
+          p_friction = p_friction + pw
+          u_el = u_el + contact_energy(law, delta, fel)
+          if (delta > dmax) then
+            dmax = delta; imax = i
+          end if
+        end associate
+      end do
     end do
     tally%p_normal_wall = p_normal; tally%p_friction_wall = p_friction
     tally%shed_wall = shed_sum
     tally%u_el = u_el; tally%dmax = dmax; tally%imax = imax
-
-  contains
-    !> Normal and friction force of the wall contact at `slot` (delta, ddelta, s set).
-    subroutine contact(slot)
-      integer, intent(in) :: slot
-      real(wp) :: fel, pw, dxi, shed
-      call normal_force(m%wall, delta, ddelta, fn, fel)
-      if (project) then
-        call project_history(m%wall, fn, .true., s, y(slot), shed)
-        shed_sum = shed_sum + shed
-      end if
-      call tangential_force(m%wall, fn, s, y(slot), ft, pw, dxi)
-      dy(slot) = dxi
-      p_normal = p_normal + (fn - fel)*ddelta     ! normal damping power >= 0
-      p_friction = p_friction + pw
-      u_el = u_el + 0.4_wp*fel*delta      ! (2/5) k delta^2.5
-      if (delta > dmax) then
-        dmax = delta; imax = i
-      end if
-    end subroutine contact
-
-    !> A wall contact that has opened: its slip spring relaxes to zero.
-    subroutine release(slot)
-      integer, intent(in) :: slot
-      real(wp) :: shed
-      call project_history(m%wall, 0.0_wp, .false., 0.0_wp, y(slot), shed)
-      shed_sum = shed_sum + shed
-    end subroutine release
   end subroutine wall_contacts
+
+  !> One closed contact of law `law`: its normal force fn [N] (elastic part fel), with
+  !! `project` its history xi first brought within the cap (the energy it sheds added to
+  !! `shed` [J]), its friction force ft [N] and power pw [W], and the history's rate dxi,
+  !! at overlap delta [m], approach rate ddelta [m/s] and slip s [m/s].
+  pure subroutine contact_force(law, project, delta, ddelta, s, xi, dxi, fn, fel, ft, pw, shed)
+    type(contact_t), intent(in) :: law
+    logical, intent(in) :: project
+    real(wp), intent(in) :: delta, ddelta, s
+    real(wp), intent(inout) :: xi, shed
+    real(wp), intent(out) :: dxi, fn, fel, ft, pw
+    real(wp) :: released
+    call normal_force(law, delta, ddelta, fn, fel)
+    if (project) then
+      call project_history(law%tangential, fn, .true., s, xi, released)
+      shed = shed + released
+    end if
+    call tangential_force(law%tangential, fn, s, xi, ft, pw, dxi)
+  end subroutine contact_force
+
+  !> A contact that has opened: its history xi relaxes to zero, the energy it held added
+  !! to `shed` [J].
+  pure subroutine release(law, xi, shed)
+    type(contact_t), intent(in) :: law
+    real(wp), intent(inout) :: xi, shed
+    real(wp) :: released
+    call project_history(law%tangential, 0.0_wp, .false., 0.0_wp, xi, released)
+    shed = shed + released
+  end subroutine release
 end module gd_forces

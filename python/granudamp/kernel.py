@@ -1,17 +1,21 @@
 """Thin access to the compiled Fortran kernel (``granudamp._kernel``, built by f2py).
 
-Every call passes the case as namelist text; the kernel parses and validates it
-with the same code as the standalone solver.  Error codes become exceptions.
+Every call names the case by its namelist text; the kernel parses, validates and
+derives it once (the same code as the standalone solver) and keeps the model under a
+handle, which this module remembers for the most recent cases (`Model`).  Error codes
+become exceptions.
 """
 
 from __future__ import annotations
+
+from collections import OrderedDict
 
 import numpy as np
 
 from . import _kernel as _k
 from .errors import ConfigError, SimulationError
 
-__all__ = ["SimulationError", "prepare", "plan", "names", "units"]
+__all__ = ["SimulationError", "Model", "model", "prepare", "plan", "names", "units"]
 
 N_LEDGER = 6  # input, primary_damper, normal_wall, normal_granule, friction_wall, friction_granule
 N_IMPULSE = 2  # int F cos(w t) dt, int F sin(w t) dt of the force on the container [N s]
@@ -50,21 +54,56 @@ INTEGER_INFO = ("number", "columns", "rows", "nsteps", "output_every", "nsamples
                 "pair_capacity", "state_size", "granule_every", "granule_samples")
 
 
+class Model:
+    """A case built by the kernel and held open under a handle: its derived quantities
+    (`info`, SI, keyed by name) and the one-line plan of its run."""
+
+    def __init__(self, text: str):
+        handle, info, plan, ierr, msg = _k.gd_open(text)
+        _check(ierr, msg)
+        self.handle = int(handle)
+        self.info = dict(zip(INFO, info[: len(INFO)].tolist()))
+        for key in INTEGER_INFO:
+            self.info[key] = int(round(self.info[key]))
+        self.plan = _text(plan)
+
+    def close(self) -> None:
+        if self.handle:
+            _k.gd_close(self.handle)
+            self.handle = 0
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:       # interpreter shutdown: the module may be gone
+            pass
+
+
+_OPEN: OrderedDict[str, Model] = OrderedDict()
+_KEEP = 8       # models held open, the most recently used
+
+
+def model(text: str) -> Model:
+    """The model of a case, built once while it stays among the most recently used."""
+    m = _OPEN.get(text)
+    if m is None:
+        m = Model(text)
+        _OPEN[text] = m
+        while len(_OPEN) > _KEEP:
+            _OPEN.popitem(last=False)[1].close()
+    else:
+        _OPEN.move_to_end(text)
+    return m
+
+
 def prepare(text: str) -> dict:
     """Validate a case and return the derived quantities (SI) keyed by name."""
-    info, _, ierr, msg = _k.gd_prepare(text)
-    _check(ierr, msg)
-    out = dict(zip(INFO, info[: len(INFO)].tolist()))
-    for key in INTEGER_INFO:
-        out[key] = int(round(out[key]))
-    return out
+    return dict(model(text).info)
 
 
 def plan(text: str) -> str:
     """One line: granules, steps, samples, memory and estimated wall time of a run of `text`."""
-    _, out, ierr, msg = _k.gd_prepare(text)
-    _check(ierr, msg)
-    return _text(out)
+    return model(text).plan
 
 
 def echo(text: str) -> str:
@@ -76,14 +115,15 @@ def echo(text: str) -> str:
 
 def initial_state(text: str, info: dict):
     """The unsettled grid: state vector y, pair list (2, capacity) and pairs in use."""
-    y, pairs, npairs, ierr, msg = _k.gd_initial_state(text, info["state_size"], info["pair_capacity"])
+    y, pairs, npairs, ierr, msg = _k.gd_initial_state(model(text).handle, info["state_size"],
+                                                      info["pair_capacity"])
     _check(ierr, msg)
     return y, np.asfortranarray(pairs), np.array(npairs, dtype=np.int32)
 
 
 def settle(text: str, y: np.ndarray, pairs: np.ndarray, npairs: np.ndarray) -> float:
     """Settle in place; returns the settling time used [s]."""
-    t_used, ierr, msg = _k.gd_settle(text, y, pairs, npairs)
+    t_used, ierr, msg = _k.gd_settle(model(text).handle, y, pairs, npairs)
     _check(ierr, msg)
     return float(t_used)
 
@@ -95,6 +135,7 @@ def advance(text, y, pairs, npairs, istep, nsamp, every, sample0, series, energy
     Granule snapshots of the samples from run index `sample0` on (those the case's
     ``output.granule_every`` keeps) go into the rows of `gran`, in order.
     """
-    ndone, ierr, msg = _k.gd_advance(text, every, sample0, y, pairs, npairs, istep, series,
-                                     energy, gran, violations, nsamp=nsamp, ngran=gran.shape[0])
+    ndone, ierr, msg = _k.gd_advance(model(text).handle, every, sample0, y, pairs, npairs, istep,
+                                     series, energy, gran, violations, nsamp=nsamp,
+                                     ngran=gran.shape[0])
     return int(ndone), int(ierr), _text(msg)

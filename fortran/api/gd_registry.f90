@@ -1,0 +1,61 @@
+!> The models the Python extension holds open, by handle.
+!!
+!! f2py cannot hand a derived type to Python, so the extension keeps each model it builds
+!! here and gives Python an integer handle for it: a case is read, checked and derived once
+!! (gd_params) and every later call finds it by handle.  This registry is the extension's
+!! only state; the kernel beneath it keeps none.
+module gd_registry
+  use gd_params, only: model_t
+  implicit none
+  private
+  public :: register, lookup, release
+
+  type :: entry_t
+    logical :: used = .false.
+    type(model_t) :: m
+  end type entry_t
+
+  type(entry_t), allocatable, target, save :: entries(:)
+
+contains
+
+  !> Keep model m; its handle (>= 1).
+  subroutine register(m, handle)
+    type(model_t), intent(in) :: m
+    integer, intent(out) :: handle
+    type(entry_t), allocatable :: grown(:)
+    integer :: i
+    if (.not. allocated(entries)) allocate (entries(8))
+    do i = 1, size(entries)
+      if (.not. entries(i)%used) exit
+    end do
+    if (i > size(entries)) then
+      allocate (grown(2*size(entries)))
+      grown(1:size(entries)) = entries
+      call move_alloc(grown, entries)
+    end if
+    entries(i)%m = m
+    entries(i)%used = .true.
+    handle = i
+  end subroutine register
+
+  !> The model of a handle, or null() if the handle holds none.
+  function lookup(handle) result(m)
+    integer, intent(in) :: handle
+    type(model_t), pointer :: m
+    m => null()
+    if (.not. allocated(entries)) return
+    if (handle < 1 .or. handle > size(entries)) return
+    if (entries(handle)%used) m => entries(handle)%m
+  end function lookup
+
+  !> Let go of a handle's model (an unknown handle: nothing happens).
+  subroutine release(handle)
+    integer, intent(in) :: handle
+    type(model_t) :: empty
+    if (.not. allocated(entries)) return
+    if (handle < 1 .or. handle > size(entries)) return
+    entries(handle)%m = empty
+    entries(handle)%used = .false.
+  end subroutine release
+end module gd_registry
