@@ -12,7 +12,7 @@ subroutine gd_open(text, handle, info, plan, ierr, msg)
   use gd_errors, only: error_t
   use gd_config, only: config_t, read_config
   use gd_params, only: model_t, build_model, model_info, n_info, plan_text
-  use gd_registry, only: register
+  use gd_registry, only: register, memo
   implicit none
   character(len=*), intent(in) :: text
   integer, intent(out) :: handle
@@ -25,7 +25,7 @@ subroutine gd_open(text, handle, info, plan, ierr, msg)
   type(error_t) :: err
   handle = 0; info = 0; plan = ''
   call read_config(text, cfg, err)
-  if (err%code == 0) call build_model(cfg, m, err)
+  if (err%code == 0) call build_model(cfg, m, err, memo)
   if (err%code == 0) then
     info(1:n_info) = model_info(m)
     plan = plan_text(m)

@@ -1,14 +1,15 @@
 !> The models the Python extension holds open, by handle.
 !!
 !! f2py cannot hand a derived type to Python, so the extension keeps each model it builds
-!! here and gives Python an integer handle for it: a case is read, checked and derived once
+!! here (with the dampings earlier builds found, `memo`) and gives Python an integer handle for it: a case is read, checked and derived once
 !! (gd_params) and every later call finds it by handle.  This registry is the extension's
 !! only state; the kernel beneath it keeps none.
 module gd_registry
   use gd_params, only: model_t
+  use gd_damping, only: damping_memo_t
   implicit none
   private
-  public :: register, lookup, release
+  public :: register, lookup, release, memo
 
   type :: entry_t
     logical :: used = .false.
@@ -16,6 +17,8 @@ module gd_registry
   end type entry_t
 
   type(entry_t), allocatable, target, save :: entries(:)
+  !> dampings of restitution coefficients found by earlier builds
+  type(damping_memo_t), save :: memo
 
 contains
 

@@ -6,7 +6,7 @@
 module gd_contact
   use gd_kinds, only: wp
   use gd_normal, only: normal_t, elastic_force, elastic_energy, hertz_normal
-  use gd_damping, only: damping_t, damping_force, prepare_damping, collision
+  use gd_damping, only: damping_t, damping_force, prepare_damping, collision, damping_memo_t
   use gd_tangential, only: tangential_t, prepare_tangential, history_size
   implicit none
   private
@@ -28,20 +28,23 @@ contains
   !! (k_given [N/m^1.5] when > 0, else from the effective modulus e_eff [Pa]), the damping
   !! `damping_model` (c_given [N s/m] when >= 0 and linear, else from the restitution e),
   !! the friction `friction_model` (mu, v_slip [m/s], tangential stiffness ratio), the
-  !! impact speed v_ref [m/s] that relates the dimensionless constants to the physical ones.
-  pure function make_contact(damping_model, friction_model, no_tension, k_given, e_eff, &
-                             r_eff, m_eff, c_given, e, mu, v_slip, ratio, v_ref) result(cp)
+  !! impact speed v_ref [m/s] that relates the dimensionless constants to the physical ones;
+  !! `memo`: dampings found before (gd_damping).
+  pure subroutine make_contact(damping_model, friction_model, no_tension, k_given, e_eff, &
+                               r_eff, m_eff, c_given, e, mu, v_slip, ratio, v_ref, cp, memo)
     integer, intent(in) :: damping_model, friction_model
     logical, intent(in) :: no_tension
     real(wp), intent(in) :: k_given, e_eff, r_eff, m_eff, c_given, e, mu, v_slip, ratio, v_ref
-    type(contact_t) :: cp
+    type(contact_t), intent(out) :: cp
+    type(damping_memo_t), intent(inout), optional :: memo
     cp%no_tension = no_tension
     cp%r_eff = r_eff; cp%m_eff = m_eff
     cp%normal = hertz_normal(k_given, e_eff, r_eff)
-    cp%damping = prepare_damping(damping_model, c_given, e, no_tension, m_eff, cp%normal%k, v_ref)
+    call prepare_damping(damping_model, c_given, e, no_tension, m_eff, cp%normal%k, v_ref, &
+                         cp%damping, memo)
     cp%tangential = prepare_tangential(friction_model, mu, v_slip, ratio, e, m_eff, &
       cp%normal%k, v_ref)
-  end function make_contact
+  end subroutine make_contact
 
   !> Normal force magnitude for overlap `delta` > 0 and approach rate `ddelta`.
   pure subroutine normal_force(cp, delta, ddelta, fn, fel)

@@ -9,7 +9,7 @@ module gd_damping
   implicit none
   private
   public :: damping_t, DAMPING_LINEAR, DAMPING_TSUJI, damping_force, prepare_damping
-  public :: collision, damping_for_restitution
+  public :: collision, damping_for_restitution, damping_memo_t
 
   integer, parameter :: DAMPING_LINEAR = 1   !! F_d = c ddelta              (paper)
   integer, parameter :: DAMPING_TSUJI = 2    !! F_d = c delta^0.25 ddelta   (Tsuji)
@@ -20,6 +20,14 @@ module gd_damping
     real(wp) :: c = 0.0_wp       !! linear [N s/m]; Tsuji: alpha*sqrt(m_eff*k) [N s/m^1.25]
     real(wp) :: alpha = 0.0_wp   !! dimensionless damping (see `collision`) [-]
   end type damping_t
+
+  !> Dimensionless dampings found before, for a caller that builds many models (the
+  !! bisection on `collision` takes milliseconds); owned by the caller, the kernel keeps none.
+  type :: damping_memo_t
+    integer :: next = 1
+    real(wp) :: e(8) = -1.0_wp, p(8) = -1.0_wp, a(8) = 0.0_wp
+    logical :: no_tension(8) = .false.
+  end type damping_memo_t
 
 contains
 
@@ -39,15 +47,20 @@ contains
   !> The dashpot of a contact of reduced mass m_eff [kg] and Hertz stiffness k [N/m^1.5]:
   !! 'linear' with c_given >= 0 takes it, else (and always for Tsuji) the damping that gives
   !! restitution e; alpha and c are related through the impact at v_ref [m/s] (MODEL.md Sect. 2).
-  pure function prepare_damping(model, c_given, e, no_tension, m_eff, k, v_ref) result(dp)
+  pure subroutine prepare_damping(model, c_given, e, no_tension, m_eff, k, v_ref, dp, memo)
     integer, intent(in) :: model
     real(wp), intent(in) :: c_given, e, m_eff, k, v_ref
     logical, intent(in) :: no_tension
-    type(damping_t) :: dp
+    type(damping_t), intent(out) :: dp
+    type(damping_memo_t), intent(inout), optional :: memo
     real(wp) :: length_scale, time_scale
     dp%model = model
     if (model == DAMPING_TSUJI) then
-      dp%alpha = damping_for_restitution(e, 0.25_wp, no_tension)
+      if (present(memo)) then
+        call memo_damping(memo, e, 0.25_wp, no_tension, dp%alpha)
+      else
+        dp%alpha = damping_for_restitution(e, 0.25_wp, no_tension)
+      end if
       dp%c = dp%alpha*sqrt(m_eff*k)
     else if (c_given >= 0.0_wp) then
       dp%c = c_given
@@ -55,12 +68,35 @@ contains
       time_scale = length_scale/v_ref
       dp%alpha = dp%c*time_scale/m_eff
     else
-      dp%alpha = damping_for_restitution(e, 0.0_wp, no_tension)
+      if (present(memo)) then
+        call memo_damping(memo, e, 0.0_wp, no_tension, dp%alpha)
+      else
+        dp%alpha = damping_for_restitution(e, 0.0_wp, no_tension)
+      end if
       length_scale = (m_eff*v_ref**2/k)**0.4_wp
       time_scale = length_scale/v_ref
       dp%c = dp%alpha*m_eff/time_scale
     end if
-  end function prepare_damping
+  end subroutine prepare_damping
+
+  !> damping_for_restitution(e, p, no_tension) from the memo, or found and kept there.
+  pure subroutine memo_damping(memo, e, p, no_tension, a)
+    type(damping_memo_t), intent(inout) :: memo
+    real(wp), intent(in) :: e, p
+    logical, intent(in) :: no_tension
+    real(wp), intent(out) :: a
+    integer :: i
+    do i = 1, size(memo%e)
+      if (memo%e(i) == e .and. memo%p(i) == p .and. (memo%no_tension(i) .eqv. no_tension)) then
+        a = memo%a(i)
+        return
+      end if
+    end do
+    a = damping_for_restitution(e, p, no_tension)
+    memo%e(memo%next) = e; memo%p(memo%next) = p; memo%a(memo%next) = a
+    memo%no_tension(memo%next) = no_tension
+    memo%next = mod(memo%next, size(memo%e)) + 1
+  end subroutine memo_damping
 
   !> One head-on collision in dimensionless form.
   !!

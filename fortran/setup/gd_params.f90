@@ -9,7 +9,7 @@ module gd_params
   use gd_state, only: layout_t, make_layout, n_ledger, n_impulse, n_walls
   use gd_signal, only: signal_t, load_signal
   use gd_normal, only: effective_modulus
-  use gd_damping, only: DAMPING_LINEAR, DAMPING_TSUJI
+  use gd_damping, only: DAMPING_LINEAR, DAMPING_TSUJI, damping_memo_t
   use gd_tangential, only: FRICTION_SGN, FRICTION_REGULARIZED, FRICTION_HISTORY, &
     FRICTION_LINEAR_HISTORY, has_history
   use gd_contact, only: contact_t, make_contact, contact_time
@@ -96,11 +96,13 @@ contains
 
   ! ================================================================ setup
 
-  !> Validate a configuration and derive the model (Hertz constants, damping, dt, lattice).
-  subroutine build_model(cfg, m, err)
+  !> Validate a configuration and derive the model (Hertz constants, damping, dt, lattice);
+  !! `memo`: the dampings of restitution coefficients found before (a caller's, gd_damping).
+  subroutine build_model(cfg, m, err, memo)
     type(config_t), intent(in) :: cfg
     type(model_t), intent(out) :: m
     type(error_t), intent(inout) :: err
+    type(damping_memo_t), intent(inout), optional :: memo
     real(wp) :: e_w, e_g, t_c_w, t_c_g, period, t_total, xi0, lam
     real(wp) :: n_real, samples_real, snapshots_real, ny_real
     real(wp) :: r, m_p, i_p             !! a granule's radius [m], mass [kg], inertia [kg m^2]
@@ -265,12 +267,13 @@ contains
       cfg%wall_poisson_ratio)
     e_g = effective_modulus(cfg%youngs_modulus, cfg%poisson_ratio, cfg%youngs_modulus, &
       cfg%poisson_ratio)
-    m%wall = make_contact(damping_model, friction_model, cfg%no_tension, cfg%k_wall, e_w, &
+    call make_contact(damping_model, friction_model, cfg%no_tension, cfg%k_wall, e_w, &
       wall_reduced(r), wall_reduced(m_p), cfg%c_wall, cfg%restitution_wall, cfg%mu_wall, &
-      cfg%slip_velocity, cfg%tangential_stiffness_ratio, cfg%reference_velocity)
-    m%gran = make_contact(damping_model, friction_model, cfg%no_tension, cfg%k_granule, e_g, &
+      cfg%slip_velocity, cfg%tangential_stiffness_ratio, cfg%reference_velocity, m%wall, memo)
+    call make_contact(damping_model, friction_model, cfg%no_tension, cfg%k_granule, e_g, &
       reduced(r, r), reduced(m_p, m_p), cfg%c_granule, cfg%restitution_granule, &
-      cfg%mu_granule, cfg%slip_velocity, cfg%tangential_stiffness_ratio, cfg%reference_velocity)
+      cfg%mu_granule, cfg%slip_velocity, cfg%tangential_stiffness_ratio, cfg%reference_velocity, &
+      m%gran, memo)
     m%walls = box_walls(m%width, m%has_lid, m%lid)
 
     ! excitation

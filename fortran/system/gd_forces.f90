@@ -176,15 +176,41 @@ contains
     real(wp), intent(inout), contiguous :: fx(:), fy(:), tq(:)   !! [N], [N], [N m]
     real(wp), intent(out) :: fgx, fgy         !! force of the granules on the container [N]
     type(tally_t), intent(inout) :: tally
-    real(wp) :: r, delta, ddelta, s, arm, fn, fel, ft, pw
+    real(wp) :: r, delta, ddelta, s, arm, fn, fel, ft, pw, plane
     real(wp) :: p_normal, p_friction, shed_sum, u_el, dmax
-    integer :: i, k, imax
+    integer :: i, k, imax, bit
+    integer :: touch(size(rad))   !! bit k - 1: the granule meets wall k
     fgx = 0.0_wp; fgy = 0.0_wp
     p_normal = 0.0_wp; p_friction = 0.0_wp; shed_sum = 0.0_wp
     u_el = tally%u_el; dmax = tally%dmax; imax = tally%imax
+    ! which walls each granule touches, or holds a history at to release: a pass per
+    ! wall over all granules (it vectorises), then the contacts in granule order
+    touch = 0
+    do k = 1, walls%count
+      associate (w => walls%w(k))
+        plane = c(w%axis) + w%offset
+        bit = ibset(0, k - 1)
+        if (w%axis == 2) then
+          do i = 1, size(rad)
+            if (rad(i) - w%sense*(zv(i) - plane) > 0.0_wp) touch(i) = ior(touch(i), bit)
+          end do
+        else
+          do i = 1, size(rad)
+            if (rad(i) - w%sense*(zh(i) - plane) > 0.0_wp) touch(i) = ior(touch(i), bit)
+          end do
+        end if
+        if (project) then
+          do i = 1, size(rad)
+            if (xi(w%slot, i) /= 0.0_wp) touch(i) = ior(touch(i), bit)
+          end do
+        end if
+      end associate
+    end do
     do i = 1, size(rad)
+      if (touch(i) == 0) cycle
       r = rad(i)
       do k = 1, walls%floors           ! floors and lids: normal along y, tangent along x
+        if (.not. btest(touch(i), k - 1)) cycle
         associate (w => walls%w(k))
           delta = r - w%sense*(zv(i) - (c(2) + w%offset))
           if (.not. delta > 0.0_wp) then
@@ -208,6 +234,7 @@ contains
         end associate
       end do
       do k = walls%floors + 1, walls%count   ! side walls: normal along x, tangent along y
+        if (.not. btest(touch(i), k - 1)) cycle
         associate (w => walls%w(k))
           delta = r - w%sense*(zh(i) - (c(1) + w%offset))
           if (.not. delta > 0.0_wp) then
