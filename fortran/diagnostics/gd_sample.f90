@@ -53,7 +53,7 @@ contains
     logical :: primary
     integer :: i, a, b
     type(view_t) :: st, sc    !! the state, and the state as the next step sees it
-    st = view(m%s, y, np)
+    call view(m%s, y, np, st)
     associate (n => m%n)
       if (.not. all(abs(y) <= huge(1.0_wp))) then
         do i = 1, n      ! the first granule whose position or velocity is not finite
@@ -75,7 +75,7 @@ contains
       yc = y
       allocate (dy(size(y)))
       call rhs(m, t, yc, dy, pairs, np, .false., .true., diag)
-      sc = view(m%s, yc, np)
+      call view(m%s, yc, np, sc)
       r_deep = m%p%r_max                       ! the radius of the deepest-overlapping granule
       if (nint(diag(5)) >= 1) r_deep = m%p%radius(nint(diag(5)))
       if (diag(4) > 0.5_wp*r_deep) then

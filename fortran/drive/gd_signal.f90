@@ -10,9 +10,8 @@
 !!
 !! The signal's own time axis is shifted so that its first sample is at t = 0, the
 !! start of the excitation.  It must be uniformly sampled (each time within 1 % of a
-!! sample interval of the uniform grid: printing rounds times).  A file is read once
-!! per process and kept while its size and both ends are unchanged (the f2py layer
-!! rebuilds the model at every kernel call).
+!! sample interval of the uniform grid: printing rounds times).  A file is read when
+!! its model is built.
 module gd_signal
   use gd_kinds, only: wp, i8
   use gd_errors, only: error_t, set_error, GD_BAD_INPUT
@@ -29,57 +28,16 @@ module gd_signal
   end type signal_t
 
   ! the cache: one file
-  character(len=:), allocatable, save :: cached_path
-  integer, save :: cached_stamp(2) = -1
-  type(signal_t), save :: cached
 
 contains
 
-  !> The signal of `path` (cached while the file is unchanged).
+  !> The signal of `path`.
   subroutine load_signal(path, sig, err)
     character(len=*), intent(in) :: path
     type(signal_t), intent(out) :: sig
     type(error_t), intent(inout) :: err
-    integer :: stamp(2)
-    call file_stamp(path, stamp)
-    if (allocated(cached_path)) then
-      if (cached_path == path .and. all(stamp == cached_stamp) .and. stamp(1) >= 0) then
-        sig = cached
-        return
-      end if
-    end if
     call read_signal(path, sig, err)
-    if (err%code /= 0) return
-    cached = sig; cached_path = path; cached_stamp = stamp
   end subroutine load_signal
-
-  !> A fingerprint of a file: its size [B] and a hash of its first and last 4 kB
-  !! (-1 when it cannot be read): a changed file is read again.
-  subroutine file_stamp(path, stamp)
-    character(len=*), intent(in) :: path
-    integer, intent(out) :: stamp(2)
-    integer, parameter :: part = 4096
-    integer :: u, ios, size_b, k
-    integer(i8) :: h
-    character(len=part) :: head, tail
-    logical :: there
-    stamp = -1
-    inquire (file=path, exist=there, size=size_b)
-    if (.not. there .or. size_b < 0) return
-    open (newunit=u, file=path, access='stream', form='unformatted', status='old', &
-          action='read', iostat=ios)
-    if (ios /= 0) return
-    head = ''; tail = ''
-    read (u, iostat=ios) head(1:min(part, size_b))
-    if (size_b > part) read (u, pos=size_b - part + 1, iostat=ios) tail
-    close (u)
-    h = 5381_i8
-    do k = 1, part                      ! a djb2-like hash of both ends, kept below 2^31
-      h = mod(h*33_i8 + ichar(head(k:k)), 2147483647_i8)
-      h = mod(h*33_i8 + ichar(tail(k:k)), 2147483647_i8)
-    end do
-    stamp = [size_b, int(h)]
-  end subroutine file_stamp
 
   !> Read and check a CSV signal: every problem is one sentence naming the file and line.
   subroutine read_signal(path, sig, err)

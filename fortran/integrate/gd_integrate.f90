@@ -88,7 +88,7 @@ contains
       if (quiet*m%dt >= window) exit
     end do
     t_used = min(k, kmax)*m%dt
-    st = view(m%s, y, np)
+    call view(m%s, y, np, st)
     st%x_m = m%x_rest; st%v_m = 0.0_wp
     st%ledger = 0.0_wp
     st%impulse = 0.0_wp
@@ -112,7 +112,7 @@ contains
     type(model_t), intent(in) :: m
     real(wp), intent(in), target, contiguous :: y(:)
     type(view_t) :: st
-    st = view(m%s, y, 0)
+    call view(m%s, y, 0, st)
     kinetic_granules = kinetic_translation(m%p, st%v_h, st%v_v) + &
       kinetic_rotation(m%p, st%omega)
   end function kinetic_granules

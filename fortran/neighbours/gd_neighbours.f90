@@ -31,27 +31,33 @@ contains
   logical function pairs_stale(m, y)
     type(model_t), intent(in) :: m
     real(wp), intent(in), target, contiguous :: y(:)
-    real(wp) :: shift_h, shift_v, moved2
-    integer :: i
     type(view_t) :: st
-    st = view(m%s, y, 0)
-    associate (n => m%n)
-      pairs_stale = .false.
-      if (n == 0) return
-      shift_h = 0.0_wp; shift_v = 0.0_wp
-      do i = 1, n
-        shift_h = shift_h + (st%z_h(i) - st%ref_h(i))
-        shift_v = shift_v + (st%z_v(i) - st%ref_v(i))
-      end do
-      shift_h = shift_h/n; shift_v = shift_v/n
-      moved2 = 0.0_wp
-      do i = 1, n
-        moved2 = max(moved2, (st%z_h(i) - st%ref_h(i) - shift_h)**2 + &
-                             (st%z_v(i) - st%ref_v(i) - shift_v)**2)
-      end do
-      pairs_stale = .not. (moved2 < (0.5_wp*m%skin)**2)     ! NaN: stale
-    end associate
+    pairs_stale = .false.
+    if (m%n == 0) return
+    call view(m%s, y, 0, st)
+    pairs_stale = moved_half_skin(st%z_h, st%z_v, st%ref_h, st%ref_v, m%skin)
   end function pairs_stale
+
+  !> Has some granule at (zh, zv) moved by skin/2 or more from (rh, rv) [m], less the mean
+  !! displacement (NaN: yes)?
+  pure logical function moved_half_skin(zh, zv, rh, rv, skin) result(moved)
+    real(wp), intent(in), contiguous :: zh(:), zv(:), rh(:), rv(:)
+    real(wp), intent(in) :: skin
+    real(wp) :: shift_h, shift_v, moved2
+    integer :: i, n
+    n = size(zh)
+    shift_h = 0.0_wp; shift_v = 0.0_wp
+    do i = 1, n
+      shift_h = shift_h + (zh(i) - rh(i))
+      shift_v = shift_v + (zv(i) - rv(i))
+    end do
+    shift_h = shift_h/n; shift_v = shift_v/n
+    moved2 = 0.0_wp
+    do i = 1, n
+      moved2 = max(moved2, (zh(i) - rh(i) - shift_h)**2 + (zv(i) - rv(i) - shift_v)**2)
+    end do
+    moved = .not. (moved2 < (0.5_wp*skin)**2)
+  end function moved_half_skin
 
   !> Verlet list: every pair closer than 2r + skin, sorted (i < j); the slip springs of
   !! pairs still listed are carried over, those of dropped pairs (apart, so open) are
@@ -69,7 +75,7 @@ contains
     real(wp) :: cut2, shed, cell, xmin, ymin, xmax, ymax
     type(view_t) :: st
     allocate (newp(2, m%cap), newh(m%cap))
-    st = view(m%s, y, m%cap)
+    call view(m%s, y, m%cap, st)
     associate (n => m%n)
       cut2 = (2.0_wp*m%p%r_max + m%skin)**2
       k = 0; ko = 1; shed = 0.0_wp

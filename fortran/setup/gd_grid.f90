@@ -31,7 +31,7 @@ contains
     n = m%n
     r = m%p%r_max
     y = 0.0_wp
-    st = view(m%s, y, 0)
+    call view(m%s, y, 0, st)
     pairs = 0
     x0 = 0.5_wp*(m%width - 2.0_wp*r*min(m%q, max(n, 1)))
     y0 = 0.0_wp

@@ -53,29 +53,29 @@ module gd_state
   !! x_m, v_m: the container; per granule z_h .. omega; ledger, impulse; xi_wall (n_walls,
   !! n): granule i's slip spring at wall slot w is xi_wall(w, i); xi_pair: the pair list's
   !! slots in use; ref_h, ref_v: the pair list's reference positions (only in a full
-  !! state); granules (n, 6): z_h .. omega as columns.
+  !! state, else null); granules (n, 6): z_h .. omega as columns.
   type :: view_t
-    real(wp), pointer :: x_m => null(), v_m => null()
-    real(wp), pointer, contiguous :: z_h(:) => null(), z_v(:) => null(), theta(:) => null()
-    real(wp), pointer, contiguous :: v_h(:) => null(), v_v(:) => null(), omega(:) => null()
-    real(wp), pointer, contiguous :: ledger(:) => null(), impulse(:) => null()
-    real(wp), pointer, contiguous :: xi_wall(:, :) => null(), xi_pair(:) => null()
-    real(wp), pointer, contiguous :: wall_histories(:) => null()   !! xi_wall as one array
-    real(wp), pointer, contiguous :: ref_h(:) => null(), ref_v(:) => null()
-    real(wp), pointer, contiguous :: granules(:, :) => null()
+    real(wp), pointer :: x_m, v_m
+    real(wp), pointer, contiguous :: z_h(:), z_v(:), theta(:)
+    real(wp), pointer, contiguous :: v_h(:), v_v(:), omega(:)
+    real(wp), pointer, contiguous :: ledger(:), impulse(:)
+    real(wp), pointer, contiguous :: xi_wall(:, :), xi_pair(:)
+    real(wp), pointer, contiguous :: wall_histories(:)   !! xi_wall as one array
+    real(wp), pointer, contiguous :: ref_h(:), ref_v(:)
+    real(wp), pointer, contiguous :: granules(:, :)
     !> the contact histories: the wall springs, then the pair list's slots in use
-    real(wp), pointer, contiguous :: histories(:) => null()
+    real(wp), pointer, contiguous :: histories(:)
   end type view_t
 
 contains
 
   !> Named views into y (a state, or the rate of one): the pair list's slots in use are
   !! the first np; y may end there (the part a stepper integrates), or hold it all.
-  function view(s, y, np) result(v)
+  subroutine view(s, y, np, v)
     type(layout_t), intent(in) :: s
     real(wp), intent(in), target, contiguous :: y(:)
     integer, intent(in) :: np
-    type(view_t) :: v
+    type(view_t), intent(out) :: v
     integer :: n
     n = s%n
     v%x_m => y(s%x_m); v%v_m => y(s%v_m)
@@ -92,8 +92,10 @@ contains
     v%histories => y(s%xi_wall + 1:s%xi_pair + np)
     if (size(y) >= s%size) then
       v%ref_h => y(s%ref_h + 1:s%ref_h + n); v%ref_v => y(s%ref_v + 1:s%ref_v + n)
+    else
+      nullify (v%ref_h, v%ref_v)
     end if
-  end function view
+  end subroutine view
 
   !> Entries a stepper advances with np pairs in use: y(1:integrated_size(s, np)).
   pure integer function integrated_size(s, np)

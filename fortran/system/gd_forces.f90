@@ -52,7 +52,7 @@ contains
     type(tally_t) :: tally
     type(view_t) :: s, r                !! the state and its rate, by name
 
-    s = view(m%s, y, np); r = view(m%s, dy, np)
+    call view(m%s, y, np, s); call view(m%s, dy, np, r)
     xb = 0.0_wp; vb = 0.0_wp; ab = 0.0_wp
     a_frame = frame_acceleration(m, t, fixed)
     if (.not. m%measured .and. .not. fixed .and. m%drive /= DRIVE_CONTAINER) &
@@ -75,7 +75,7 @@ contains
       end if
     end if
     r%histories = 0.0_wp          ! slip rates of open contacts
-    call pair_contacts(m%gran, m%p%radius, s%z_h, s%z_v, s%v_h, s%v_v, s%omega, s%xi_pair, &
+    call pair_contacts(m%gran, m%p%uniform, m%p%radius, s%z_h, s%z_v, s%v_h, s%v_v, s%omega, s%xi_pair, &
                        r%xi_pair, pairs, np, project, fx, fy, tq, tally)
     call wall_contacts(m%wall, m%walls, m%p%radius, s%z_h, s%z_v, s%v_h, s%v_v, s%omega, &
                        s%xi_wall, r%xi_wall, c, cv, project, fx, fy, tq, fgx, fgy, tally)
@@ -109,9 +109,10 @@ contains
   !> Granule-granule contacts of law `law` on the pair list: their forces and torques
   !! added to fx, fy, tq, their slip rates into dxi (and, with `project`, their springs
   !! xi brought within the cap first), their ledger rates and stored energy into `tally`.
-  subroutine pair_contacts(law, rad, zh, zv, vh, vv, om, xi, dxi, pairs, np, project, &
+  subroutine pair_contacts(law, uniform, rad, zh, zv, vh, vv, om, xi, dxi, pairs, np, project, &
                            fx, fy, tq, tally)
     type(contact_t), intent(in) :: law
+    logical, intent(in) :: uniform                    !! all radii alike (read once)
     real(wp), intent(in), contiguous :: rad(:)        !! radii [m]
     real(wp), intent(in), contiguous :: zh(:), zv(:), vh(:), vv(:), om(:)
     real(wp), intent(inout), contiguous :: xi(:)      !! slip springs of the slots [m]
@@ -121,7 +122,7 @@ contains
     real(wp), intent(inout), contiguous :: fx(:), fy(:), tq(:)   !! [N], [N], [N m]
     type(tally_t), intent(inout) :: tally
     type(geometry_t) :: g
-    real(wp) :: dx, dz, d2, reach, ddelta, dvx, dvy, fn, fel, s, ft, fxk, fyk
+    real(wp) :: dx, dz, d2, reach, ddelta, dvx, dvy, fn, fel, s, ft, fxk, fyk, ri, rj
     real(wp) :: pw, p_normal, p_friction, shed_sum, u_el, dmax
     integer :: k, i, j, imax
     ! the sums live in locals, so that the loop keeps them in registers
@@ -131,17 +132,22 @@ contains
       i = pairs(1, k); j = pairs(2, k)
       dx = zh(i) - zh(j); dz = zv(i) - zv(j)
       d2 = dx*dx + dz*dz
-      reach = rad(i) + rad(j)
+      if (uniform) then
+        ri = rad(1); rj = ri
+      else
+        ri = rad(i); rj = rad(j)
+      end if
+      reach = ri + rj
       if (d2 >= reach*reach) then
         if (project .and. xi(k) /= 0.0_wp) call release(law, xi(k), shed_sum)
         cycle
       end if
-      g = pair_geometry(rad(i), rad(j), dx, dz, sqrt(d2))
+      g = pair_geometry(ri, rj, dx, dz, sqrt(d2))
       dvx = vh(i) - vh(j); dvy = vv(i) - vv(j)
       ddelta = -(dvx*g%nx + dvy*g%ny)
       ! slip along t = (-n_y, n_x): arm_i om_i + arm_j om_j, written as
       ! (d (om_i + om_j) + (r_i - r_j)(om_i - om_j))/2
-      s = -dvx*g%ny + dvy*g%nx - 0.5_wp*(g%d*(om(i) + om(j)) + (rad(i) - rad(j))*(om(i) - om(j)))
+      s = -dvx*g%ny + dvy*g%nx - 0.5_wp*(g%d*(om(i) + om(j)) + (ri - rj)*(om(i) - om(j)))
       call contact_force(law, project, g%delta, ddelta, s, xi(k), dxi(k), fn, fel, ft, pw, &
                          shed_sum)
       fxk = fn*g%nx - ft*g%ny; fyk = fn*g%ny + ft*g%nx

@@ -8,6 +8,8 @@ become exceptions.
 
 from __future__ import annotations
 
+import os
+import re
 from collections import OrderedDict
 
 import numpy as np
@@ -79,20 +81,37 @@ class Model:
             pass
 
 
-_OPEN: OrderedDict[str, Model] = OrderedDict()
+_OPEN: OrderedDict = OrderedDict()   # _key(text) -> Model
 _KEEP = 8       # models held open, the most recently used
+
+
+_SIGNAL = re.compile(r"""signal_file\s*=\s*(['"])(.*?)\1""", re.IGNORECASE)
+
+
+def _key(text: str):
+    """A case's text, with the size and time of the signal file it names (a changed
+    file is read again)."""
+    found = _SIGNAL.search(text)
+    if not found or not found.group(2):
+        return text
+    try:
+        st = os.stat(found.group(2))
+    except OSError:
+        return text, None
+    return text, st.st_size, st.st_mtime_ns
 
 
 def model(text: str) -> Model:
     """The model of a case, built once while it stays among the most recently used."""
-    m = _OPEN.get(text)
+    key = _key(text)
+    m = _OPEN.get(key)
     if m is None:
         m = Model(text)
-        _OPEN[text] = m
+        _OPEN[key] = m
         while len(_OPEN) > _KEEP:
             _OPEN.popitem(last=False)[1].close()
     else:
-        _OPEN.move_to_end(text)
+        _OPEN.move_to_end(key)
     return m
 
 
