@@ -158,3 +158,19 @@ def test_windows_line_ends_and_a_header_read_alike(tmp_path):
         cfg.excitation.signal_file = str(p)
         out.append(gd.simulate(cfg, progress=False).xdd_b)
     np.testing.assert_array_equal(out[0], out[1])
+
+
+def test_a_rewritten_signal_file_is_read_again(tmp_path):
+    # the same case text names the file: the kernel's model of it must not keep the old signal
+    cfg = small(0.0, **{"primary.damping": 377.0, "run.cycles": 2})
+    t = np.arange(0, 0.1 + 1e-12, 1 / 20000.0)
+    a_t = ramped_sine(t, 2.0, 30.0, 1.0)
+    path = tmp_path / "a.csv"
+    cfg.excitation.signal_file = str(path)
+    write_csv(path, t, a_t, header=False)
+    once = gd.simulate(cfg, progress=False)
+    write_csv(path, t, 2 * a_t, header=True)        # twice the signal, and a longer file
+    twice = gd.simulate(cfg, progress=False)
+    x1, x2 = once.x_m - once.x_b, twice.x_m - twice.x_b   # an empty primary: linear
+    np.testing.assert_allclose(x2, 2 * x1, rtol=0, atol=1e-9 * np.abs(x1).max())
+    assert np.abs(x1).max() > 0
