@@ -6,7 +6,7 @@ module gd_params
   use gd_errors, only: error_t, set_error, GD_BAD_INPUT, GD_UNSTABLE
   use gd_config, only: config_t, real_str, int_str, bytes_text, duration_text
   use gd_system, only: available_memory
-  use gd_state, only: layout_t, make_layout, n_ledger, n_impulse, n_walls
+  use gd_state, only: layout_t, make_layout, n_walls
   use gd_signal, only: signal_t, load_signal
   use gd_normal, only: effective_modulus
   use gd_damping, only: DAMPING_LINEAR, DAMPING_TSUJI, damping_memo_t
@@ -382,7 +382,7 @@ contains
     ! memory of a run streamed to its file (granudamp-solve, granudamp run): state, RK4
     ! stages and scratch, pair list; the series (Python keeps them, twice while it hands
     ! them over) and one block of granule snapshots, at most 16 MB (twice)  [B]
-    ny_real = 2.0_wp + (8.0_wp + n_walls)*m%n + n_ledger + n_impulse + m%cap   ! gd_state's layout
+    ny_real = real(state_size(m), wp)
     m%memory = 8.0_wp*(8.0_wp*ny_real + 2.0_wp*m%cap + 2.0_wp*samples_real*(n_series + n_energy)) + &
       2.0_wp*min(48.0_wp*m%n*snapshots_real, 16.0_wp*2**20)
     if (samples_real > real(huge(1), wp) .or. m%memory > available_memory()) then
