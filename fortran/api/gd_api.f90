@@ -3,29 +3,47 @@
 ! f2py cannot wrap derived types: `gd_open` reads a case from namelist text and builds
 ! its model once (`read_config` and `build_model`, the same code the standalone solver
 ! runs), keeps it in the registry (gd_registry) and returns a handle, which every later
-! call names; `gd_close` lets it go.  Errors come back as (ierr, msg), never as a STOP.
-! Types are spelled double precision / integer(kind=8) here because f2py reads this file.
+! call names; `gd_close` lets it go.  A measured signal is read once by the caller
+! (`gd_read_signal`) and handed to `gd_open` as its samples and their spline's curvature
+! (sig_dt, sig_table(ns, 2)): the model owns them, and no later call reads the file.
+! Errors come back as (ierr, msg), never as a STOP.  Types are spelled double precision /
+! integer(kind=8) here because f2py reads this file.
 
 !> Build the model of a namelist text and keep it: its handle (0 on error), its derived
 !! quantities (names: gd_names('info')) and the one-line plan of its run.
-subroutine gd_open(text, handle, info, plan, ierr, msg)
+!! The case's measured signal, already read: ns samples every sig_dt [s] in
+!! sig_table(:, 1) [m/s^2] and their spline's curvature in sig_table(:, 2) [m/s^4]; with
+!! ns = 0 the model reads the case's signal_file itself, and `read_file` says it did (1;
+!! else 0): such a model holds the file as it was when opened.
+subroutine gd_open(text, handle, info, plan, read_file, ierr, msg, ns, sig_dt, sig_table)
   use gd_errors, only: error_t
   use gd_config, only: config_t, read_config
   use gd_params, only: model_t, build_model, model_info, n_info, plan_text
+  use gd_signal, only: signal_t, make_signal
   use gd_registry, only: register, memo
   implicit none
   character(len=*), intent(in) :: text
+  integer, intent(in) :: ns
+  double precision, intent(in) :: sig_dt, sig_table(ns, 2)
   integer, intent(out) :: handle
   double precision, intent(out) :: info(40)
   character(len=512), intent(out) :: plan
+  integer, intent(out) :: read_file
   integer, intent(out) :: ierr
   character(len=512), intent(out) :: msg
   type(config_t) :: cfg
   type(model_t) :: m
   type(error_t) :: err
-  handle = 0; info = 0; plan = ''
+  type(signal_t) :: sig
+  handle = 0; info = 0; plan = ''; read_file = 0
   call read_config(text, cfg, err)
-  if (err%code == 0) call build_model(cfg, m, err, memo)
+  if (err%code == 0 .and. ns > 0) then
+    call make_signal(sig_dt, sig_table(:, 1), sig, sig_table(:, 2))
+    call build_model(cfg, m, err, memo, sig)
+  else if (err%code == 0) then
+    call build_model(cfg, m, err, memo)
+    if (m%measured) read_file = 1
+  end if
   if (err%code == 0) then
     info(1:n_info) = model_info(m)
     plan = plan_text(m)
@@ -85,7 +103,7 @@ subroutine gd_echo(text, out, ierr, msg)
   ierr = err%code; msg = err%message
 end subroutine gd_echo
 
-!> The initial grid layout (MODEL.md Sect. 1), unsettled, and its pair list.
+!> The initial grid layout (docs/model.md, Sect. 1), unsettled, and its pair list.
 subroutine gd_initial_state(handle, ny, cap, y, pairs, np, ierr, msg)
   use gd_errors, only: error_t
   use gd_params, only: model_t
@@ -109,7 +127,7 @@ subroutine gd_initial_state(handle, ny, cap, y, pairs, np, ierr, msg)
   ierr = err%code; msg = err%message
 end subroutine gd_initial_state
 
-!> Settle the granules under gravity in the resting container (MODEL.md Sect. 4).
+!> Settle the granules under gravity in the resting container (docs/model.md, Sect. 5).
 subroutine gd_settle(handle, ny, cap, y, pairs, np, t_used, ierr, msg)
   use gd_errors, only: error_t
   use gd_params, only: model_t
@@ -175,3 +193,32 @@ subroutine gd_advance(handle, ny, cap, n, nsamp, ngran, every, sample0, y, pairs
   end if
   ierr = err%code; msg = err%message
 end subroutine gd_advance
+
+!> Parse the text of a CSV signal file (`name`: the file, for messages; gd_signal's
+!! rules): `ns` samples every dt [s], the first at t = 0, in table(1:ns, 1) [m/s^2] and
+!! their spline's curvature in table(1:ns, 2) [m/s^4]; cap >= the lines of the text.
+subroutine gd_read_signal(content, name, cap, table, ns, dt, ierr, msg)
+  use gd_errors, only: error_t, set_error, GD_BAD_INPUT
+  use gd_signal, only: signal_t, parse_signal
+  implicit none
+  character(len=*), intent(in) :: content, name
+  integer, intent(in) :: cap
+  double precision, intent(out) :: table(cap, 2)
+  integer, intent(out) :: ns
+  double precision, intent(out) :: dt
+  integer, intent(out) :: ierr
+  character(len=512), intent(out) :: msg
+  type(signal_t) :: sig
+  type(error_t) :: err
+  table = 0; ns = 0; dt = 0
+  call parse_signal(content, name, sig, err)
+  if (err%code == 0 .and. size(sig%a) > cap) call set_error(err, GD_BAD_INPUT, &
+    'excitation.signal_file '''//name//''' holds more samples than lines')
+  if (err%code == 0) then
+    ns = size(sig%a)
+    table(1:ns, 1) = sig%a
+    table(1:ns, 2) = sig%curvature
+    dt = sig%dt
+  end if
+  ierr = err%code; msg = err%message
+end subroutine gd_read_signal

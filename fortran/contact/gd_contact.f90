@@ -2,15 +2,17 @@
 !! and a tangential friction (gd_tangential), in the spirit of LAMMPS's granular
 !! sub-models.  Granule-granule and granule-wall contacts use the same code with their
 !! own constants, prepared once for the contact's reduced radius and mass (gd_geometry;
-!! MODEL.md Sect. 2).
+!! docs/model.md, Sects. 2 and 3).
 module gd_contact
   use gd_kinds, only: wp
   use gd_normal, only: normal_t, elastic_force, elastic_energy, hertz_normal
-  use gd_damping, only: damping_t, damping_force, prepare_damping, collision, damping_memo_t
+  use gd_damping, only: damping_t, damping_force, prepare_damping, collision, damping_memo_t, &
+    DAMPING_TSUJI
   use gd_tangential, only: tangential_t, prepare_tangential, history_size
   implicit none
   private
-  public :: contact_t, make_contact, normal_force, contact_energy, contact_history, contact_time
+  public :: contact_t, make_contact, normal_force, contact_energy, contact_history, contact_time, &
+    dashpot_time
 
   !> A contact law: its three parts, and the reduced radius and mass it was prepared for.
   type :: contact_t
@@ -83,4 +85,18 @@ contains
     call collision(0.0_wp, 0.0_wp, .false., e, s_c)
     t_c = s_c*(cp%m_eff/cp%normal%k)**0.4_wp*v**(-0.2_wp)
   end function contact_time
+
+  !> Relaxation time m_eff/c_eff of the contact's dashpot [s] (huge without damping):
+  !! c_eff = c for the linear law, c delta_max^(1/4) for Tsuji's, with delta_max the
+  !! undamped Hertz overlap at impact speed v [m/s], (5 m_eff v^2/(4 k))^(2/5) (an upper bound).
+  pure function dashpot_time(cp, v) result(t_d)
+    type(contact_t), intent(in) :: cp
+    real(wp), intent(in) :: v
+    real(wp) :: t_d, c_eff
+    c_eff = cp%damping%c
+    if (cp%damping%model == DAMPING_TSUJI .and. cp%normal%k > 0.0_wp) &
+      c_eff = cp%damping%c*(1.25_wp*cp%m_eff*v*v/cp%normal%k)**0.1_wp
+    t_d = huge(1.0_wp)
+    if (c_eff > 0.0_wp) t_d = cp%m_eff/c_eff
+  end function dashpot_time
 end module gd_contact

@@ -46,7 +46,7 @@ contains
 
   !> The dashpot of a contact of reduced mass m_eff [kg] and Hertz stiffness k [N/m^1.5]:
   !! 'linear' with c_given >= 0 takes it, else (and always for Tsuji) the damping that gives
-  !! restitution e; alpha and c are related through the impact at v_ref [m/s] (MODEL.md Sect. 2).
+  !! restitution e; alpha and c are related through the impact at v_ref [m/s] (docs/model.md, Sect. 2).
   pure subroutine prepare_damping(model, c_given, e, no_tension, m_eff, k, v_ref, dp, memo)
     integer, intent(in) :: model
     real(wp), intent(in) :: c_given, e, m_eff, k, v_ref

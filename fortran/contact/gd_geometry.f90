@@ -24,7 +24,8 @@ contains
   !> Geometry of granules of radii ri, rj [m] whose centres are (dx, dz) apart (i - j),
   !! at distance d = |(dx, dz)| < ri + rj [m].  The contact point is the middle of the
   !! overlap: arm_i = r_i - delta/2 = (d + r_i - r_j)/2 (with it the pair's angular
-  !! momentum is conserved exactly, and slip and torque use the same arms).
+  !! momentum is conserved exactly, and slip and torque use the same arms; docs/model.md,
+  !! Sect. 3).
   pure function pair_geometry(ri, rj, dx, dz, d) result(g)
     real(wp), intent(in) :: ri, rj, dx, dz, d
     type(geometry_t) :: g

@@ -10,7 +10,7 @@ module gd_normal
   public :: normal_t, NORMAL_HERTZ, elastic_force, elastic_energy, hertz_normal
   public :: effective_modulus, hertz_stiffness
 
-  !> Hertz: F = k delta^1.5 with k = (4/3) E_eff sqrt(R_eff)  (MODEL.md Sect. 2; the paper
+  !> Hertz: F = k delta^1.5 with k = (4/3) E_eff sqrt(R_eff)  (docs/model.md, Sect. 2; the paper
   !! uses it for its cylinders)
   integer, parameter :: NORMAL_HERTZ = 1
 

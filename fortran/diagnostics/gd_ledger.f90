@@ -28,7 +28,7 @@ contains
 
   !> Rates of the ledger's entries [W].  The work input: base drive, the base pushes the
   !! spring-damper with -(K x + C xd) and moves at vb; container drive, the container
-  !! pushes the granules with -f_axis and moves at vm (MODEL.md Sect. 7); a measured
+  !! pushes the granules with -f_axis and moves at vm (docs/model.md, Sect. 9); a measured
   !! signal, the pseudo-forces' work in the driven frame (v_axis: the granules' velocities
   !! along the axis).  Then the dissipation by mechanism from the contacts' tally.
   pure subroutine ledger_rates(m, fixed, x, xd, vb, vm, f_axis, a_frame, v_axis, tally, rate)

@@ -12,7 +12,7 @@ module gd_params
   use gd_damping, only: DAMPING_LINEAR, DAMPING_TSUJI, damping_memo_t
   use gd_tangential, only: FRICTION_SGN, FRICTION_REGULARIZED, FRICTION_HISTORY, &
     FRICTION_LINEAR_HISTORY, has_history
-  use gd_contact, only: contact_t, make_contact, contact_time
+  use gd_contact, only: contact_t, make_contact, contact_time, dashpot_time
   use gd_geometry, only: reduced, wall_reduced
   use gd_particles, only: particles_t, cylinders
   use gd_walls, only: walls_t, box_walls
@@ -23,7 +23,7 @@ module gd_params
   public :: DRIVE_BASE, DRIVE_CONTAINER, LAYOUT_GRID, LAYOUT_HEX, LAYOUT_RANDOM
 
   !> What moves by prescription: the base under the primary (paper Eq. 1), or the
-  !! container itself (the damper on its own, MODEL.md Sect. 7)
+  !! container itself (the damper on its own, docs/model.md, Sect. 9)
   integer, parameter :: DRIVE_BASE = 1, DRIVE_CONTAINER = 2
   !> The starting bed (gd_grid): the paper's square grid, a hexagonal packing, or
   !! granules placed at random (no overlap) with a seed
@@ -36,6 +36,12 @@ module gd_params
   integer, parameter :: n_info = 34
   !> Automatic time step: the Hertz contact time over this many steps (benchmarks/bench_timestep.py)
   real(wp), parameter :: steps_per_contact = 32.0_wp
+  !> Automatic time step: the dashpot's relaxation time m_eff/c_eff over this many steps.
+  !! RK4 books the dashpot's power at its stages; once c dt/m_eff is near 1 (the stable
+  !! limit is 2) that quadrature departs from the kinetic energy the step removes, and
+  !! the ledger over-counts dissipation (by 8 % at c dt/m_eff = 1).  At 1/10 the
+  !! ledger closes to a few 1e-4 for any c (tests/test_ledger_closure.py).
+  real(wp), parameter :: steps_per_dashpot = 10.0_wp
   real(wp), parameter :: max_granules = 1.0e8_wp   !! the state vector's index must fit an integer
   real(wp), parameter :: max_steps = 1.0e15_wp     !! step counter of a run
   real(wp), parameter :: cost_per_contact = 8.5e-9_wp   !! wall time of one contact evaluation [s]
@@ -73,7 +79,7 @@ module gd_params
     real(wp) :: x_rest = 0.0_wp         !! container's rest position along its axis [m]
     real(wp) :: a_drive, omega, t_ramp  !! driven part's acceleration [m/s^2], [rad/s], [s]
     !> A measured acceleration of the driven part replaces the sine: the model then works
-    !! in the driven part's frame (its acceleration a body force, MODEL.md Sect. 7)
+    !! in the driven part's frame (its acceleration a body force, docs/model.md, Sect. 9)
     logical :: measured = .false.
     type(signal_t) :: signal
     real(wp) :: dt, dt_stable, t_c, v_impact   !! [s], [s], [s], [m/s]
@@ -97,12 +103,15 @@ contains
   ! ================================================================ setup
 
   !> Validate a configuration and derive the model (Hertz constants, damping, dt, lattice);
-  !! `memo`: the dampings of restitution coefficients found before (a caller's, gd_damping).
-  subroutine build_model(cfg, m, err, memo)
+  !! `memo`: the dampings of restitution coefficients found before (a caller's, gd_damping);
+  !! `signal`: the case's measured signal already read (the Python API reads it once per
+  !! run), which the model then owns; absent, build_model reads `cfg%signal_file` itself.
+  subroutine build_model(cfg, m, err, memo, signal)
     type(config_t), intent(in) :: cfg
     type(model_t), intent(out) :: m
     type(error_t), intent(inout) :: err
     type(damping_memo_t), intent(inout), optional :: memo
+    type(signal_t), intent(in), optional :: signal
     real(wp) :: e_w, e_g, t_c_w, t_c_g, period, t_total, xi0, lam
     real(wp) :: n_real, samples_real, snapshots_real, ny_real
     real(wp) :: r, m_p, i_p             !! a granule's radius [m], mass [kg], inertia [kg m^2]
@@ -262,7 +271,7 @@ contains
     end if
     m%s = make_layout(m%n, m%cap)
 
-    ! contacts (MODEL.md Sect. 2)
+    ! contacts (docs/model.md, Sects. 2 and 3)
     e_w = effective_modulus(cfg%youngs_modulus, cfg%poisson_ratio, cfg%wall_youngs_modulus, &
       cfg%wall_poisson_ratio)
     e_g = effective_modulus(cfg%youngs_modulus, cfg%poisson_ratio, cfg%youngs_modulus, &
@@ -287,15 +296,19 @@ contains
     m%t_ramp = cfg%ramp_cycles*period
     m%measured = len_trim(cfg%signal_file) > 0
     if (m%measured) then
-      call load_signal(trim(cfg%signal_file), m%signal, err)
-      if (err%code /= 0) return
+      if (present(signal)) then
+        m%signal = signal
+      else
+        call load_signal(trim(cfg%signal_file), m%signal, err)
+        if (err%code /= 0) return
+      end if
       m%a_drive = maxval(abs(m%signal%a))     ! the amplitude, for the impact speed below
       m%t_ramp = 0.0_wp                       ! the signal is the whole excitation
     end if
     ! a vertical primary rests at its static deflection under its own and the granules' weight
     if (m%vertical .and. m%drive == DRIVE_BASE) m%x_rest = -(m%M + m%n*m_p)*m%g/m%K
 
-    ! time step: Hertz contact time at the largest expected impact speed (MODEL.md Sect. 4)
+    ! time step: Hertz contact time at the largest expected impact speed (docs/model.md, Sect. 5)
     xi0 = m%C/(2.0_wp*sqrt(m%K*(m%M + m%n*m_p)))
     if (m%drive == DRIVE_CONTAINER) then   ! granules meet walls moving at up to a/w
       m%v_impact = max(cfg%reference_velocity, 2.0_wp*m%a_drive/m%omega)
@@ -336,7 +349,9 @@ contains
         return
       end if
     else if (m%n > 0) then
-      m%dt = min(m%t_c/steps_per_contact, 0.5_wp*m%dt_stable, period/2000.0_wp)
+      m%dt = min(m%t_c/steps_per_contact, 0.5_wp*m%dt_stable, period/2000.0_wp, &
+        dashpot_time(m%wall, m%v_impact)/steps_per_dashpot, &
+        dashpot_time(m%gran, m%v_impact)/steps_per_dashpot)
     else
       m%dt = min(period/2000.0_wp, 0.5_wp*m%dt_stable)
     end if
@@ -353,15 +368,20 @@ contains
         '; lower run.cycles or run.duration, or raise run.dt')
       return
     end if
-    m%nsteps = max(1_i8, nint(t_total/m%dt, i8))
+    ! whole steps up to the end, not one short of it: a run of 6 cycles holds 6 whole
+    ! cycles (the tolerance only absorbs the rounding of t_total/dt itself)
+    m%nsteps = max(1_i8, ceiling(t_total/m%dt*(1.0_wp - 8.0_wp*epsilon(1.0_wp)), i8))
     if (m%measured) then
-      if (m%nsteps*m%dt > m%signal%span*(1.0_wp + 1.0e-9_wp)) then
+      if (t_total > m%signal%span*(1.0_wp + 1.0e-9_wp)) then
         call bad('excitation.signal_file '''//trim(cfg%signal_file)//''' holds '// &
-          real_str(m%signal%span)//' s of signal, the run needs '//real_str(m%nsteps*m%dt)// &
+          real_str(m%signal%span)//' s of signal, the run needs '//real_str(t_total)// &
           ' s (run.cycles at the excitation frequency, or run.duration); shorten the run'// &
           ' or give a longer signal')
         return
       end if
+      ! a signal exactly as long as the run: end at its last sample (within one step)
+      m%nsteps = max(1_i8, min(m%nsteps, &
+        floor(m%signal%span/m%dt*(1.0_wp + 8.0_wp*epsilon(1.0_wp)), i8)))
     end if
     if (cfg%output_every > 0) then
       m%every = cfg%output_every
@@ -373,8 +393,20 @@ contains
     if (cfg%granule_every < 0) call bad('output.granule_every = '// &
       int_str(cfg%granule_every)//' is not allowed: it must be >= 0 (0: no granule snapshots)')
     m%granule_every = cfg%granule_every
+    if (samples_real > real(huge(1), wp)) then
+      if (cfg%duration > 0.0_wp) then
+        call bad('run.duration = '//real_str(cfg%duration)//' s is not allowed: it makes '// &
+          real_str(samples_real)//' samples, more than '//int_str(huge(1))//' (the most a'// &
+          ' run records); lower run.duration or raise run.output_every')
+      else
+        call bad('run.cycles = '//int_str(cfg%cycles)//' is not allowed: it makes '// &
+          real_str(samples_real)//' samples, more than '//int_str(huge(1))//' (the most a'// &
+          ' run records); lower run.cycles or raise run.output_every')
+      end if
+      return
+    end if
     if (m%granule_every > 0) then
-      snapshots_real = real(ceiling(samples_real/m%granule_every), wp)
+      snapshots_real = real(ceiling(samples_real/m%granule_every, i8), wp)
     else
       snapshots_real = 0.0_wp
     end if

@@ -20,7 +20,7 @@ module gd_forces
 
 contains
 
-  !> Time derivative of the state (MODEL.md Sects. 3 and 7), the ledger rates and slip rates.
+  !> Time derivative of the state (docs/model.md, Sects. 4 and 9), the ledger rates and slip rates.
   !!
   !! With a measured signal (m%measured) the equations are written in the frame of the
   !! driven part, whose acceleration a(t) is then a body force -m a(t) on every body

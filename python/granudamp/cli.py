@@ -7,6 +7,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from ._version import __version__
+
 __all__ = ["main"]
 
 
@@ -47,10 +49,23 @@ def _precision(text: str) -> float:
     return p
 
 
+def _replicas(text: str) -> int:
+    try:
+        r = int(text)
+    except ValueError:
+        r = 0
+    if r < 1:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not allowed: replicas is a whole number >= 1 (independent starts "
+            "of the case), e.g. 3")
+    return r
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="granudamp", description="Granular damper simulation "
                                 "and analysis (SI units). Commands: run, analyze, sweep, frf, predict, "
-                                "export, animate, plot.")
+                                "export, animate, plot, cases.")
+    p.add_argument("--version", action="version", version=f"granudamp {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
 
     r = sub.add_parser("run", help="simulate one case and write its HDF5 result")
@@ -66,6 +81,10 @@ def _parser() -> argparse.ArgumentParser:
                    help="run past run.cycles until xi_error/xi <= P (e.g. 0.03) and steady")
     r.add_argument("--max-cycles", type=int, default=None,
                    help="longest run for --precision [cycles] (default 600)")
+    r.add_argument("--replicas", type=_replicas, default=1, metavar="R",
+                   help="run R independent starts of the case (in parallel) and pool them: "
+                        "errors cover the scatter between runs too; replica r >= 1 goes to "
+                        "OUT-stem.replica<r>.h5 (default 1)")
 
     a = sub.add_parser("analyze", help="m_eq, m_rel, xi and the mechanism split of a result file")
     a.add_argument("file", help="HDF5 result of granudamp run, granudamp-solve or simulate")
@@ -101,6 +120,9 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--fixed-length", action="store_true",
                    help="run each case exactly run.cycles, whatever its precision")
     s.add_argument("--overwrite", action="store_true", help="start a new file instead of resuming")
+    s.add_argument("--replicas", type=_replicas, default=1, metavar="R",
+                   help="R independent starts of each case, pooled (errors cover the "
+                        "scatter between runs; --precision tests the pooled error) (default 1)")
 
     fr = sub.add_parser("frf", help="stepped-sine frequency response of the coupled system, "
                         "resumable")
@@ -140,7 +162,9 @@ def _parser() -> argparse.ArgumentParser:
     ex = sub.add_parser("export", help="a result file for viewers: XDMF (ParaView) or a LAMMPS "
                         "dump (OVITO, VMD)")
     ex.add_argument("file", help="HDF5 result with granule snapshots")
-    ex.add_argument("--format", choices=("xdmf", "lammps"), default="xdmf")
+    ex.add_argument("--format", choices=("xdmf", "lammps"), default="xdmf",
+                    help="xdmf: an XDMF file that points into FILE (ParaView, VisIt); lammps: a "
+                         "LAMMPS text dump (OVITO, VMD) (default: xdmf)")
     ex.add_argument("--out", default=None, help="output file (default: beside FILE, .xdmf or .dump)")
 
     an = sub.add_parser("animate", help="an animation of the bed (mp4 with ffmpeg, else gif)")
@@ -148,11 +172,12 @@ def _parser() -> argparse.ArgumentParser:
     an.add_argument("--out", default="bed.mp4", help="bed.mp4 or bed.gif (default bed.mp4)")
     an.add_argument("--color", choices=("speed", "spin"), default="speed",
                     help="colour the granules by speed or spin (default speed)")
-    an.add_argument("--fps", type=int, default=20)
-    an.add_argument("--max-frames", type=int, default=400)
+    an.add_argument("--fps", type=int, default=20, help="frames per second (default 20)")
+    an.add_argument("--max-frames", type=int, default=400,
+                    help="at most this many frames, evenly spaced over the snapshots (default 400)")
 
     pl = sub.add_parser("plot", help="redraw the figures of a sweep, frf or prediction file")
-    pl.add_argument("file")
+    pl.add_argument("file", help="HDF5 file of granudamp sweep, frf or predict")
     pl.add_argument("--figures", default="figures", help="output folder (default: figures)")
     pl.add_argument("--loops", action="store_true",
                     help="also each case's Lissajous loops and time histories (figures/<case>/)")
@@ -206,12 +231,23 @@ def _run(args) -> int:
         f"; then on to {'E_d' if cfg.excitation.drive == 'container' else 'xi'} within "
         f"{100 * args.precision:g} % (at most "
         f"{args.max_cycles or DEFAULT_MAX_CYCLES} cycles)"), file=sys.stderr, flush=True)
+    if args.replicas > 1:
+        import os
+
+        print(f"granudamp run: {args.replicas} replicas (the settled bed thrown up with seeds "
+              f"{cfg.granules.seed}..{cfg.granules.seed + args.replicas - 1} and settled "
+              f"again) on {min(args.replicas, os.cpu_count() or 1)} processes",
+              file=sys.stderr, flush=True)
     res = simulate(cfg, progress=True, precision=args.precision, max_cycles=args.max_cycles,
-                   out=out)
+                   out=out, replicas=args.replicas)
     reached = "" if res.precision_reached is None else (
         ", precision reached" if res.precision_reached else ", precision NOT reached")
     print(f"wrote {out} ({len(res.t)} samples, {res.info['number']} granules"
           f"{', interrupted' if res.interrupted else ''}{reached})")
+    if res.replicas is not None:
+        for p in res.replicas.paths[1:]:
+            print(f"wrote {p}")
+        print(res.replicas)
     if args.figures:
         a = analyze(res)
         print(a)
@@ -253,7 +289,7 @@ def _sweep(args) -> int:
                 scheduler=args.scheduler, overrides=args.set,
                 analysis_cycles=args.analysis_cycles, precision=precision,
                 max_cycles=args.max_cycles or DEFAULT_SWEEP_MAX_CYCLES,
-                overwrite=args.overwrite, progress=True)
+                overwrite=args.overwrite, progress=True, replicas=args.replicas)
     print(f"{res.path}: {len(res.names)} cases ({len(res.computed)} computed now, "
           f"{len(res.skipped)} already there, {len(res.failed)} failed)")
     if len(res.names):
@@ -288,22 +324,23 @@ def summary_table(s, drive: str = "base") -> str:
     if drive == "container":
         return _drive_table(s)
     head = ["m [kg]", "n", "a_b [m/s^2]", "f [Hz]", "m_eq [kg]", "m_rel [kg]", "xi [-]",
-            "X [um]", "cycles", "steady", "precision", "rot. KE share"]
+            "X [um]", "cycles", "steady", "precision", "rot. KE share", "closure"]
     rows = [[f"{s['total_mass'][i]:.3g}", f"{s['number'][i]:.0f}",
              f"{s['acceleration'][i]:.3g}", f"{s['frequency'][i]:.4g}",
              _pm(s, i, "m_eq", "{:.3f}"), _pm(s, i, "m_rel", "{:.3f}"),
              _pm(s, i, "xi", "{:.4f}"), _pm(s, i, "X", "{:.0f}", 1e6),
              f"{s['cycles_used'][i]:.0f}/{s['cycles_run'][i]:.0f}",
              "yes" if s["steady"][i] else "NO", _precision_cell(s, i, "xi", "xi_error"),
-             f"{s['rotational_share'][i]:.3f}"] for i in range(len(s["total_mass"]))]
+             f"{s['rotational_share'][i]:.3f}", _closure_cell(s, i)]
+            for i in range(len(s["total_mass"]))]
     return _text_table(head, rows, "(+- one standard error; cycles: analysed/run; "
-                                   "precision: xi_error/xi)")
+                                   "precision: xi_error/xi; closure: the energy ledger's)")
 
 
 def _drive_table(s) -> str:
     """The summary of a prescribed-drive sweep: effective mass and dissipation per cycle."""
     head = ["m [kg]", "n", "a_c [m/s^2]", "f [Hz]", "X_c [um]", "m_eff/m", "c_eff [N s/m]",
-            "E_d [mJ/cycle]", "E_d/(m X^2 w^2)", "cycles", "steady", "precision"]
+            "E_d [mJ/cycle]", "E_d/(m X^2 w^2)", "cycles", "steady", "precision", "closure"]
     rows = [[f"{s['total_mass'][i]:.3g}", f"{s['number'][i]:.0f}",
              f"{s['acceleration'][i]:.3g}", f"{s['frequency'][i]:.4g}",
              f"{1e6 * s['X_c'][i]:.0f}", _pm(s, i, "m_eff_ratio", "{:.3f}"),
@@ -311,10 +348,21 @@ def _drive_table(s) -> str:
              _pm(s, i, "E_d_normalized", "{:.4f}"),
              f"{s['cycles_used'][i]:.0f}/{s['cycles_run'][i]:.0f}",
              "yes" if s["steady"][i] else "NO",
-             _precision_cell(s, i, "E_d_force", "E_d_force_error")]
+             _precision_cell(s, i, "E_d_force", "E_d_force_error"), _closure_cell(s, i)]
             for i in range(len(s["total_mass"]))]
     return _text_table(head, rows, "(+- one standard error; cycles: analysed/run; "
-                                   "precision: relative error of E_d)")
+                                   "precision: relative error of E_d; closure: the energy "
+                                   "ledger's)")
+
+
+def _closure_cell(s, i) -> str:
+    """The case's energy closure, and NO when it is above the limit."""
+    from .result import CLOSURE_LIMIT
+
+    if "energy_closure" not in s:
+        return "-"
+    c = float(s["energy_closure"][i])
+    return f"{c:.1e}" + (" NO" if c > CLOSURE_LIMIT else "")
 
 
 def _frf(args) -> int:
@@ -328,6 +376,9 @@ def _frf(args) -> int:
               cycles=args.cycles or DEFAULT_FRF_CYCLES, overwrite=args.overwrite, progress=True)
     print(f"{res.path}: {len(res.summary['frequency'])} steps ({res.computed} computed now)")
     print(frf_table(res.summary, res.direction))
+    for i, why in enumerate(res.reasons):
+        if why:
+            print(f"not steady: {res.direction[i]} {res.summary['frequency'][i]:g} Hz: {why}")
     if args.figures:
         print(f"figure in {args.figures}/frf.png")
     return 0

@@ -1,15 +1,18 @@
 """Thin access to the compiled Fortran kernel (``granudamp._kernel``, built by f2py).
 
-Every call names the case by its namelist text; the kernel parses, validates and
-derives it once (the same code as the standalone solver) and keeps the model under a
-handle, which this module remembers for the most recent cases (`Model`).  Error codes
-become exceptions.
+Every call names the case by its namelist text (UTF-8: comments and paths may hold any
+character); the kernel parses, validates and derives it once (the same code as the
+standalone solver) and keeps the model under a handle, which this module remembers for
+the most recent cases (`Model`).  A measured signal (``excitation.signal_file``) is read
+once by the caller (:func:`read_signal`, granudamp.signalfile) and handed to the model
+when it is built, as its samples: the model owns them, so a run's drive cannot change
+while it goes, and a model is found again by the case's text and the checksum of the
+signal it was given.  Without a signal a case that names a file has the kernel read it
+itself, each time: such a model is not remembered.  Error codes become exceptions.
 """
 
 from __future__ import annotations
 
-import os
-import re
 from collections import OrderedDict
 
 import numpy as np
@@ -17,7 +20,8 @@ import numpy as np
 from . import _kernel as _k
 from .errors import ConfigError, SimulationError
 
-__all__ = ["SimulationError", "Model", "model", "prepare", "plan", "names", "units"]
+__all__ = ["SimulationError", "Model", "model", "read_signal", "prepare", "plan", "names",
+           "units"]
 
 N_LEDGER = 6  # input, primary_damper, normal_wall, normal_granule, friction_wall, friction_granule
 N_IMPULSE = 2  # int F cos(w t) dt, int F sin(w t) dt of the force on the container [N s]
@@ -27,6 +31,19 @@ def _text(raw) -> str:
     if isinstance(raw, bytes):
         return raw.decode("utf-8", "replace").rstrip("\x00 ").strip()
     return str(np.asarray(raw).tobytes().decode("utf-8", "replace")).rstrip("\x00 ").strip()
+
+
+def _bytes(text: str) -> bytes:
+    """Namelist or CSV text as the kernel reads it: UTF-8 bytes (f2py takes ASCII str only)."""
+    return text.encode("utf-8") if isinstance(text, str) else bytes(text)
+
+
+_NO_SIGNAL = (0.0, np.zeros((0, 2), order="F"))
+
+
+def _signal(signal) -> tuple[float, np.ndarray]:
+    """(dt [s], table) of a signal read by :func:`read_signal` (None: none)."""
+    return _NO_SIGNAL if signal is None else (float(signal.dt), signal.table)
 
 
 def _check(ierr: int, msg) -> None:
@@ -56,14 +73,29 @@ INTEGER_INFO = ("number", "columns", "rows", "nsteps", "output_every", "nsamples
                 "pair_capacity", "state_size", "granule_every", "granule_samples")
 
 
+def read_signal(content: bytes, name: str) -> tuple[float, np.ndarray]:
+    """Parse the bytes of a CSV signal file (`name` for messages) with the kernel's reader:
+    (sampling interval dt [s], table (samples, 2)): the samples a [m/s^2], the first at
+    t = 0, and their spline's curvature [m/s^4], as a model takes them."""
+    table, ns, dt, ierr, msg = _k.gd_read_signal(_bytes(content), _bytes(name),
+                                                 content.count(b"\n") + 1)
+    _check(ierr, msg)
+    return float(dt), np.asfortranarray(table[:int(ns)])
+
+
 class Model:
     """A case built by the kernel and held open under a handle: its derived quantities
-    (`info`, SI, keyed by name) and the one-line plan of its run."""
+    (`info`, SI, keyed by name) and the one-line plan of its run.
 
-    def __init__(self, text: str):
-        handle, info, plan, ierr, msg = _k.gd_open(text)
+    signal: the case's measured signal already read (granudamp.signalfile.Signal), which
+    the model keeps; None: the kernel reads the case's signal file, if it names one
+    (`read_file` then says so)."""
+
+    def __init__(self, text: str, signal=None):
+        handle, info, plan, read_file, ierr, msg = _k.gd_open(_bytes(text), *_signal(signal))
         _check(ierr, msg)
         self.handle = int(handle)
+        self.read_file = bool(read_file)
         self.info = dict(zip(INFO, info[: len(INFO)].tolist()))
         for key in INTEGER_INFO:
             self.info[key] = int(round(self.info[key]))
@@ -81,80 +113,73 @@ class Model:
             pass
 
 
-_OPEN: OrderedDict = OrderedDict()   # _key(text) -> Model
+_OPEN: OrderedDict = OrderedDict()   # (text, SHA-256 of the signal or None) -> Model
 _KEEP = 8       # models held open, the most recently used
 
 
-_SIGNAL = re.compile(r"""signal_file\s*=\s*(['"])(.*?)\1""", re.IGNORECASE)
-
-
-def _key(text: str):
-    """A case's text, with the size and time of the signal file it names (a changed
-    file is read again)."""
-    found = _SIGNAL.search(text)
-    if not found or not found.group(2):
-        return text
-    try:
-        st = os.stat(found.group(2))
-    except OSError:
-        return text, None
-    return text, st.st_size, st.st_mtime_ns
-
-
-def model(text: str) -> Model:
-    """The model of a case, built once while it stays among the most recently used."""
-    key = _key(text)
+def model(text: str, signal=None) -> Model:
+    """The model of a case (and of the signal handed to it), built once while it stays
+    among the most recently used.  A model whose kernel read the case's signal file
+    itself (no `signal` handed) is built anew each time, so it sees the file as it is."""
+    key = (text, None if signal is None else signal.sha256)
     m = _OPEN.get(key)
-    if m is None:
-        m = Model(text)
+    if m is not None:
+        _OPEN.move_to_end(key)
+        return m
+    m = Model(text, signal)
+    if not m.read_file:
         _OPEN[key] = m
         while len(_OPEN) > _KEEP:
             _OPEN.popitem(last=False)[1].close()
-    else:
-        _OPEN.move_to_end(key)
     return m
 
 
-def prepare(text: str) -> dict:
-    """Validate a case and return the derived quantities (SI) keyed by name."""
-    return dict(model(text).info)
+def prepare(text: str, signal=None) -> dict:
+    """Validate a case and return the derived quantities (SI) keyed by name.
+
+    signal: the case's measured signal already read (granudamp.signalfile.Signal)."""
+    return dict(model(text, signal).info)
 
 
-def plan(text: str) -> str:
+def plan(text: str, signal=None) -> str:
     """One line: granules, steps, samples, memory and estimated wall time of a run of `text`."""
-    return model(text).plan
+    return model(text, signal).plan
 
 
 def echo(text: str) -> str:
     """The full namelist the kernel reads from `text` (defaults where absent)."""
-    out, ierr, msg = _k.gd_echo(text)
+    out, ierr, msg = _k.gd_echo(_bytes(text))
     _check(ierr, msg)
     return _text(out)
 
 
-def initial_state(text: str, info: dict):
+def initial_state(text: str, info: dict, signal=None):
     """The unsettled grid: state vector y, pair list (2, capacity) and pairs in use."""
-    y, pairs, npairs, ierr, msg = _k.gd_initial_state(model(text).handle, info["state_size"],
+    m = model(text, signal)          # held to the end of the call: it may be uncached
+    y, pairs, npairs, ierr, msg = _k.gd_initial_state(m.handle, info["state_size"],
                                                       info["pair_capacity"])
     _check(ierr, msg)
     return y, np.asfortranarray(pairs), np.array(npairs, dtype=np.int32)
 
 
-def settle(text: str, y: np.ndarray, pairs: np.ndarray, npairs: np.ndarray) -> float:
+def settle(text: str, y: np.ndarray, pairs: np.ndarray, npairs: np.ndarray,
+           signal=None) -> float:
     """Settle in place; returns the settling time used [s]."""
-    t_used, ierr, msg = _k.gd_settle(model(text).handle, y, pairs, npairs)
+    m = model(text, signal)
+    t_used, ierr, msg = _k.gd_settle(m.handle, y, pairs, npairs)
     _check(ierr, msg)
     return float(t_used)
 
 
 def advance(text, y, pairs, npairs, istep, nsamp, every, sample0, series, energy, gran,
-            violations):
+            violations, signal=None):
     """Advance in place; returns (samples recorded, error code, message).
 
     Granule snapshots of the samples from run index `sample0` on (those the case's
     ``output.granule_every`` keeps) go into the rows of `gran`, in order.
     """
-    ndone, ierr, msg = _k.gd_advance(model(text).handle, every, sample0, y, pairs, npairs, istep,
+    m = model(text, signal)
+    ndone, ierr, msg = _k.gd_advance(m.handle, every, sample0, y, pairs, npairs, istep,
                                      series, energy, gran, violations, nsamp=nsamp,
                                      ngran=gran.shape[0])
     return int(ndone), int(ierr), _text(msg)

@@ -16,8 +16,20 @@ from . import kernel
 from .config import Config
 from .resultfile import FORMAT, FileArray, ResultWriter, append_run, open_result, read_state
 
-__all__ = ["State", "Result", "load", "FORMAT"]
+__all__ = ["State", "Result", "load", "FORMAT", "write_replicas", "load_replicas",
+           "CLOSURE_LIMIT", "closure_warning"]
 
+#: largest energy closure, max |E(t) - E(0) - (W_in - D)| / max(|W_in|, D), a run passes [-]
+CLOSURE_LIMIT = 1e-3
+
+
+def closure_warning(closure: float) -> str:
+    """The one warning line of a run whose energy ledger does not close ("" if it does)."""
+    if not closure > CLOSURE_LIMIT:
+        return ""
+    return (f"warning: the energy ledger closes only to {closure:.2g} of the energy it books "
+            f"(limit {CLOSURE_LIMIT:g}): the dissipation it books is off by as much; "
+            "lower run.dt")
 
 
 def state_layout(n: int, cap: int) -> dict:
@@ -52,6 +64,37 @@ class State:
     ``pair_reference`` [m] (granule x [z_h, z_v]): the positions at the list's last
     build, which the kernel's displacement test measures from (``None``: rebuild the
     list before the first step).
+
+    Attributes
+    ----------
+    x_m : float
+        Container displacement along the primary's axis [m].
+    v_m : float
+        Container velocity [m/s].
+    z_h, z_v : numpy.ndarray
+        Horizontal and vertical position of each granule's centre [m].
+    theta : numpy.ndarray
+        Rotation of each granule, counter-clockwise positive [rad].
+    v_h, v_v : numpy.ndarray
+        Horizontal and vertical velocity of each granule [m/s].
+    omega : numpy.ndarray
+        Angular velocity of each granule, counter-clockwise positive [rad/s].
+    ledger : numpy.ndarray
+        Energy accumulators: input, primary_damper, normal_wall, normal_granule,
+        friction_wall, friction_granule [J].
+    impulse : numpy.ndarray
+        ``int F cos(w t) dt`` and ``int F sin(w t) dt`` of the granules' force on the
+        container along its axis since the start of the excitation [N s].
+    step : int
+        Excitation steps already taken (``t = step * dt``) [-].
+    xi_wall : numpy.ndarray or None
+        Slip displacement of each granule's contact with [bottom, lid, left, right] [m].
+    pairs : numpy.ndarray or None
+        The pair list, 0-based ``(i, j)`` with ``i < j``; None: the kernel makes it.
+    xi_pair : numpy.ndarray or None
+        Slip displacement of each pair on the list [m].
+    pair_reference : numpy.ndarray or None
+        Positions ``[z_h, z_v]`` of each granule at the list's last build [m].
     """
 
     x_m: float
@@ -152,6 +195,41 @@ class Result:
     names to 1-D arrays [J]: ``input`` (work of the base), ``dissipated``,
     ``stored`` and the breakdown (see ``resultfile.ENERGY_UNITS``);
     ``stored - stored[0] = input - dissipated`` to integration accuracy.
+
+    Attributes
+    ----------
+    config : Config
+        The case as it was run.
+    series : dict of numpy.ndarray
+        The 1-D series above, one value per sample (SI units as listed).
+    granules : dict of numpy.ndarray or FileArray
+        ``z_h z_v`` [m], ``theta`` [rad], ``v_h v_v`` [m/s], ``omega`` [rad/s] at each
+        snapshot, shape ``[snapshot, granule]``.
+    energy : dict of numpy.ndarray
+        The energy ledger at each sample [J].
+    info : dict
+        Derived quantities of the case (Hertz constants, ``dt`` [s], sizes, estimates;
+        units in ``granudamp.kernel.units('info')``).
+    final_state : State
+        The state at the last sample, to continue from.
+    namelist : str
+        The namelist text of the run as it was done.
+    settle_time_used : float
+        Time the bed took to settle before the excitation [s].
+    lattice_violations : int
+        Samples at which non-neighbours overlapped under ``topology = 'lattice'`` [-].
+    interrupted : bool
+        The run was stopped (Ctrl-C, or a kill of the writer) before its end.
+    error : str
+        Why the run failed, or empty.
+    granule_index : numpy.ndarray
+        Sample index of each granule snapshot [-].
+    precision : float
+        Requested ``xi_error / xi`` (nan: a run of fixed length) [-].
+    precision_reached : bool or None
+        Whether that precision was reached; None when none was requested.
+    max_cycles : int or None
+        Longest run allowed for the precision [cycles].
     """
 
     config: Config
@@ -169,6 +247,11 @@ class Result:
     precision: float = float("nan")           #: requested xi_error / xi (nan: fixed length) [-]
     precision_reached: bool | None = None     #: None: no precision was requested
     max_cycles: int | None = None             #: longest run allowed for the precision
+    signal_file: str = ""                     #: absolute path of the measured drive read
+    signal_sha256: str = ""                   #: SHA-256 (hex) of that file's bytes
+    #: a run of ``replicas > 1``: its :class:`~granudamp.replicas.ReplicaSet` (this result
+    #: is replica 0); None for a single run
+    replicas: object = None
 
     def __post_init__(self):
         if self.granule_index is None:          # snapshots at samples 0, ge, 2 ge, ...
@@ -218,7 +301,26 @@ class Result:
                       granule_index=np.concatenate([self.granule_index,
                                                     rest.granule_index[gskip:] + offset]),
                       precision=rest.precision, precision_reached=rest.precision_reached,
-                      max_cycles=rest.max_cycles)
+                      max_cycles=rest.max_cycles, signal_file=rest.signal_file,
+                      signal_sha256=rest.signal_sha256)
+
+    @property
+    def energy_closure(self) -> float:
+        """max |E(t) - E(0) - (W_in - D)| over the run, divided by the larger of |W_in| and
+        D over the run [-] (nan when neither moved): how far the ledger's dissipation can
+        be from what the motion lost (D: a run without input, a bed coming to rest)."""
+        e = self.energy
+        if not len(e["input"]):
+            return float("nan")
+        scale = max(abs(float(e[k][-1] - e[k][0])) for k in ("input", "dissipated"))
+        if not scale > 0:
+            return float("nan")
+        return float(np.abs(self.energy_residual()).max() / scale)
+
+    @property
+    def closure_ok(self) -> bool:
+        """The ledger closes within CLOSURE_LIMIT (True when there is nothing to close)."""
+        return not self.energy_closure > CLOSURE_LIMIT
 
     def energy_residual(self) -> np.ndarray:
         """(E(t) - E(0)) - (W_in - D) [J]: zero to integration accuracy."""
@@ -235,7 +337,9 @@ class Result:
         w = ResultWriter(tmp, self.config, self.namelist or self.config.to_namelist_text(),
                          self.info, settle_time_used=self.settle_time_used,
                          precision=None if np.isnan(self.precision) else self.precision,
-                         max_cycles=self.max_cycles)
+                         max_cycles=self.max_cycles,
+                         signal=(self.signal_file, self.signal_sha256) if self.signal_sha256
+                         else None)
         try:
             append_run(w, self.series, self.energy, self.granules)
             y, pairs, npairs = self.final_state.pack(self.info)
@@ -303,6 +407,8 @@ def load(path: str | Path) -> Result:
             precision=float(f.attrs.get("precision", float("nan"))),
             precision_reached=_reached(f.attrs.get("precision_reached", -1.0)),
             max_cycles=int(f.attrs.get("max_cycles", 0)) or None,
+            signal_file=_attr_str(f.attrs.get("signal_file", "")),
+            signal_sha256=_attr_str(f.attrs.get("signal_sha256", "")),
         )
     return res
 
@@ -323,3 +429,82 @@ def _capacity(size: int, n: int) -> int:
 def _reached(v) -> bool | None:
     v = float(v)
     return None if v < 0 else bool(v)
+
+
+def _replica_units(name: str) -> str:
+    from .sweepfile import ANALYSIS_UNITS
+
+    if name in ANALYSIS_UNITS:
+        return ANALYSIS_UNITS[name]
+    return "J" if name.startswith("E_d") else "-"
+
+
+def write_replicas(path: str | Path, replicas) -> None:
+    """Add the replicas of a run and their pooled estimates to its result file `path`
+    (replica 0's), as the group ``/replicas``::
+
+        /replicas          attrs: replicas R, method, precision (nan: none),
+                           precision_reached (-1: no precision), note
+            seed [R]       seed of each replica's throw (granules.seed + r)
+            file [R]       each replica's result file, relative to this file's folder
+            values/<name>  [R] each replica's estimate (units attribute)
+            errors/<name>  [R] its standard error from within that run
+            pooled/<name>  scalar, the pooled estimate; attrs error (within and between
+                           runs), within_error, between_sd (the same units)
+    """
+    import h5py
+
+    path = Path(path)
+    rs = replicas
+    with h5py.File(path, "a") as f:
+        if "replicas" in f:
+            del f["replicas"]
+        g = f.create_group("replicas")
+        g.attrs["replicas"] = rs.replicas
+        g.attrs["method"] = ("random effects: DerSimonian-Laird between-run variance, "
+                             "modified Knapp-Hartung error; ratios from pooled cycle means")
+        g.attrs["precision"] = rs.precision
+        g.attrs["precision_reached"] = -1.0 if rs.precision_reached is None else float(
+            rs.precision_reached)
+        g.attrs["note"] = rs.note
+        g.create_dataset("seed", data=np.array(rs.seeds, dtype=np.int64)).attrs["units"] = "-"
+        files = [path.name] + [Path(p).name for p in rs.paths[1:]]
+        g.create_dataset("file", data=np.array(files, dtype=h5py.string_dtype()))
+        per = rs.estimates
+        for sub in ("values", "errors", "pooled"):
+            g.create_group(sub)
+        for name, p in rs.pooled.items():
+            unit = _replica_units(name)
+            v = g["values"].create_dataset(name, data=[d.get(name, (np.nan, np.nan))[0]
+                                                       for d in per])
+            e = g["errors"].create_dataset(name, data=[d.get(name, (np.nan, np.nan))[1]
+                                                       for d in per])
+            d = g["pooled"].create_dataset(name, data=float(p.value))
+            for ds in (v, e, d):
+                ds.attrs["units"] = unit
+            d.attrs["error"] = float(p.error)
+            d.attrs["within_error"] = float(p.within_error)
+            d.attrs["between_sd"] = float(p.between_sd)
+
+
+def load_replicas(path: str | Path) -> dict | None:
+    """The ``/replicas`` group of a result file as a dict (None for a single run):
+    ``replicas``, ``seed``, ``file``, ``precision``, ``precision_reached``, ``note``,
+    ``values``/``errors`` (name -> array over replicas) and ``pooled`` (name ->
+    dict of value, error, within_error, between_sd)."""
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        if "replicas" not in f:
+            return None
+        g = f["replicas"]
+        return {"replicas": int(g.attrs["replicas"]), "seed": g["seed"][()],
+                "file": [_attr_str(x) for x in g["file"][()]],
+                "precision": float(g.attrs["precision"]),
+                "precision_reached": _reached(g.attrs["precision_reached"]),
+                "note": _attr_str(g.attrs["note"]),
+                "values": {k: g["values"][k][()] for k in g["values"]},
+                "errors": {k: g["errors"][k][()] for k in g["errors"]},
+                "pooled": {k: {"value": float(d[()]), **{a: float(d.attrs[a]) for a in
+                                                        ("error", "within_error", "between_sd")}}
+                           for k, d in g["pooled"].items()}}

@@ -11,6 +11,7 @@ import math
 import os
 import time
 import warnings
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Callable
 
@@ -19,10 +20,11 @@ import numpy as np
 from . import kernel
 from .config import Config
 from .errors import ConfigError
-from .result import Result, State, load
+from .result import Result, State, closure_warning, load, write_replicas
 from .resultfile import FileArray, ResultWriter, append_run
+from .signalfile import Signal, case_signal, check_resume
 
-__all__ = ["simulate", "initial_state", "resume", "DEFAULT_MAX_CYCLES"]
+__all__ = ["simulate", "initial_state", "resume", "run_replicas", "DEFAULT_MAX_CYCLES"]
 
 _CHUNK_SECONDS = 0.25  # wall time per kernel call: keeps Ctrl-C and the progress bar responsive
 _SNAPSHOT_BYTES = 16 * 2**20   # granule snapshots a kernel call may hand over at once [B]
@@ -31,23 +33,27 @@ DEFAULT_MAX_CYCLES = 600
 
 
 def initial_state(cfg: Config, settle: bool = False) -> State:
-    """The paper's grid (MODEL.md Sect. 1) at rest, optionally settled under gravity.
+    """The starting bed of `cfg` at rest, optionally settled under gravity.
 
-    The returned :class:`State` is editable; pass it to :func:`simulate` (which
+    The bed is ``granules.layout``: the paper's grid, a hexagonal packing or a
+    random one (docs/model.md, Sect. 1).  The returned :class:`State` is editable; pass it to :func:`simulate` (which
     then does not settle again).
     """
     text = cfg.to_namelist_text()
-    info = kernel.prepare(text)
-    y, pairs, npairs = kernel.initial_state(text, info)
+    signal = case_signal(cfg)
+    info = kernel.prepare(text, signal)
+    y, pairs, npairs = kernel.initial_state(text, info, signal)
     if settle:
-        kernel.settle(text, y, pairs, npairs)
+        kernel.settle(text, y, pairs, npairs, signal)
     return State.unpack(y, pairs, npairs, info["number"])
 
 
 def simulate(cfg: Config, state: State | None = None,
              progress: bool | None | Callable[[int, int], None] = None, *,
              precision: float | None = None, max_cycles: int | None = None,
-             history: Result | None = None, out: str | Path | None = None) -> Result:
+             history: Result | None = None, out: str | Path | None = None,
+             signal: Signal | None = None,
+             replicas: int = 1) -> Result:
     """Simulate the case `cfg` and return its :class:`Result`.
 
     state:      start here instead of the settled grid (no settling then); a
@@ -65,31 +71,55 @@ def simulate(cfg: Config, state: State | None = None,
                 readable at every moment and kept if the run is killed; the result's
                 granule arrays are then read from it when used, so memory does not
                 grow with the run.  With `history`, the file starts with its samples.
+    signal:     the case's measured drive already read (granudamp.signalfile); None:
+                ``excitation.signal_file`` is read once, here, and its samples drive
+                the whole run (a file replaced meanwhile changes nothing).  The
+                result records its absolute path and SHA-256.
+    replicas:   run this many independent starts of the case (granudamp.replicas), in
+                parallel where cores allow, and pool their estimates; the result is
+                replica 0 with ``result.replicas`` (a ReplicaSet: every replica and the
+                pooled estimates) and, with `precision`, the rule applies to the pooled
+                error.  With `out`, replica r >= 1 goes to ``<out stem>.replica<r>.h5``
+                and `out` gains the group ``/replicas``.
 
     Ctrl-C stops the run between kernel chunks and returns the partial result
     (``result.interrupted``).  A blow-up raises :class:`SimulationError` whose
     ``.result`` holds the samples computed before it.
     """
+    if not (isinstance(replicas, (int, np.integer)) and not isinstance(replicas, bool)
+            and replicas == 1):
+        return _simulate_replicas(cfg, state, progress, precision, max_cycles, history, out,
+                                  replicas)
+    if signal is None:
+        signal = case_signal(cfg)
+    elif not cfg.excitation.signal_file.strip():
+        raise ValueError(f"signal = {signal.path} is given but the case has no "
+                         "excitation.signal_file: set it, or give no signal")
+    if (history is not None and history.signal_sha256 and signal is not None
+            and signal.sha256 != history.signal_sha256):
+        raise ConfigError(f"the run to continue was driven by {history.signal_file} of SHA-256 "
+                          f"{history.signal_sha256[:16]}..., this one by {signal.path} "
+                          f"({signal.sha256[:16]}...): a continued run keeps its drive")
     run_cfg = cfg
     if precision is not None:
-        run_cfg = _extended(cfg, precision, max_cycles)
+        run_cfg = _extended(cfg, precision, max_cycles, signal)
     text = run_cfg.to_namelist_text()
-    info = kernel.prepare(text)
+    info = kernel.prepare(text, signal)
     n = info["number"]
     if out is None:
         _check_held_snapshots(info)
     settle_used = 0.0
     if state is None:
-        y, pairs, npairs = kernel.initial_state(text, info)
+        y, pairs, npairs = kernel.initial_state(text, info, signal)
         if cfg.run.settle_time > 0:
-            settle_used = kernel.settle(text, y, pairs, npairs)
+            settle_used = kernel.settle(text, y, pairs, npairs, signal)
         step0 = 0
     else:
         if state.n != n:
             raise ValueError(f"the state has {state.n} granules but the case has {n}")
         if state.pairs is None and cfg.run.topology == "lattice":
             state = state.copy()
-            _, p0, n0 = kernel.initial_state(text, info)
+            _, p0, n0 = kernel.initial_state(text, info, signal)
             state.pairs = p0[:, :int(n0)].T - 1
         y, pairs, npairs = state.pack(info)
         step0 = int(state.step)
@@ -98,12 +128,15 @@ def simulate(cfg: Config, state: State | None = None,
         raise ValueError(f"state.step = {step0} is not a multiple of output_every = {every}")
     first = min(step0 // every, total - 1) if step0 < nsteps else total - 1
     nsamp = total - first if step0 < nsteps else 0
-    end_min = kernel.prepare(cfg.to_namelist_text())["nsteps"] if precision is not None else nsteps
+    end_min = (kernel.prepare(cfg.to_namelist_text(), signal)["nsteps"] if precision is not None
+               else nsteps)
 
     writer = None
     if out is not None:
-        writer = _open_writer(out, cfg, text, info, settle_used, precision, max_cycles, history)
-    samples = _Samples(n, info["granule_every"], first, writer, skip=history is not None)
+        writer = _open_writer(out, cfg, text, info, settle_used, precision, max_cycles, history,
+                              signal)
+    samples = _Samples(n, info["granule_every"], first, writer, skip=history is not None,
+                       signal=signal)
     istep = np.array(step0, dtype=np.int64)
     violations = np.array(0, dtype=np.int32)
     bar, callback = _progress(progress, nsamp, info)
@@ -156,7 +189,7 @@ def simulate(cfg: Config, state: State | None = None,
             reached = bool(not error and _precise(run_cfg, info, samples, precision, history))
         final_cfg = cfg.copy()            # the run as it was done: to its last step
         final_cfg.run.duration = int(istep) * info["dt"]
-        info = kernel.prepare(final_cfg.to_namelist_text())
+        info = kernel.prepare(final_cfg.to_namelist_text(), signal)
     elif precision is not None:
         final_cfg = cfg.copy()
     series, energy, granules = samples.arrays()
@@ -177,11 +210,15 @@ def simulate(cfg: Config, state: State | None = None,
         precision=float("nan") if precision is None else float(precision),
         precision_reached=reached,
         max_cycles=max_cycles or (DEFAULT_MAX_CYCLES if precision is not None else None),
+        signal_file="" if signal is None else str(signal.path),
+        signal_sha256="" if signal is None else signal.sha256,
     )
     if writer is not None and history is not None:
         result = load(writer.path)          # the history and this run: the whole file
     if error:
         raise kernel.SimulationError(error, result)
+    if not result.closure_ok:
+        warnings.warn(closure_warning(result.energy_closure), RuntimeWarning, stacklevel=2)
     if result.lattice_violations:
         warnings.warn(f"{result.lattice_violations} sampled overlaps between lattice "
                       "non-neighbours: the lattice topology assumption failed in this run",
@@ -189,14 +226,33 @@ def simulate(cfg: Config, state: State | None = None,
     return result
 
 
-def _extended(cfg: Config, precision: float, max_cycles: int | None) -> Config:
+def _simulate_replicas(cfg, state, progress, precision, max_cycles, history, out,
+                       replicas) -> Result:
+    """simulate(..., replicas=R): run R replicas and return replica 0, the set attached."""
+    from .replicas import check_replicas
+
+    check_replicas(replicas)
+    if state is not None or history is not None:
+        raise ValueError("replicas start from their own settled beds: simulate(..., "
+                         "replicas=R) takes no state or history")
+    rs = run_replicas(cfg, replicas, precision=precision, max_cycles=max_cycles, out=out,
+                      progress=progress)
+    res = rs.results[0]
+    res.replicas = rs
+    if precision is not None:
+        res.precision, res.precision_reached = float(precision), rs.precision_reached
+    return res
+
+
+def _extended(cfg: Config, precision: float, max_cycles: int | None,
+              signal: Signal | None = None) -> Config:
     """The case run to max_cycles (the kernel's end); the precision loop stops it earlier."""
     if not (isinstance(precision, (int, float)) and math.isfinite(precision) and precision > 0):
         raise ConfigError(f"precision = {precision!r} is not allowed: it must be a finite "
                           "relative standard error > 0, e.g. 0.03")
     most = DEFAULT_MAX_CYCLES if max_cycles is None else max_cycles
     if cfg.run.duration > 0:
-        least = cfg.run.duration * kernel.prepare(cfg.to_namelist_text())["frequency"]
+        least = cfg.run.duration * kernel.prepare(cfg.to_namelist_text(), signal)["frequency"]
     else:
         least = cfg.run.cycles
     if not (isinstance(most, (int, np.integer)) and most >= max(least, 1)):
@@ -253,9 +309,10 @@ class _Samples:
     """
 
     def __init__(self, n: int, granule_every: int, first: int,
-                 writer: ResultWriter | None = None, skip: bool = False):
+                 writer: ResultWriter | None = None, skip: bool = False,
+                 signal: Signal | None = None):
         self.n, self.ge, self.first = n, granule_every, first
-        self.writer, self.skip = writer, skip
+        self.writer, self.skip, self.signal = writer, skip, signal
         self.done = 0
         self._series, self._energy, self._gran = [], [], []
         # the most samples one kernel call may take: its snapshots within _SNAPSHOT_BYTES
@@ -273,7 +330,7 @@ class _Samples:
         e = np.zeros((m, len(kernel.ENERGY)), order="F")
         g = np.zeros((max(ng, 1), self.n, len(kernel.GRANULE)), order="F")
         k, ierr, msg = kernel.advance(text, y, pairs, npairs, istep, m, every, s0, s, e,
-                                      g[:ng] if ng else g[:0], violations)
+                                      g[:ng] if ng else g[:0], violations, self.signal)
         kept = self._snapshots(s0 + k) - self._snapshots(s0)
         self._series.append(s[:k])
         self._energy.append(e[:k])
@@ -338,13 +395,14 @@ def _check_held_snapshots(info: dict) -> None:
 
 
 def _open_writer(out, cfg: Config, text: str, info: dict, settle_used: float, precision,
-                 max_cycles, history: Result | None) -> ResultWriter:
+                 max_cycles, history: Result | None, signal: Signal | None) -> ResultWriter:
     """The result file of a streamed run, holding the history's samples if resumed."""
     writer = ResultWriter(
         out, cfg, text, info,
         settle_time_used=history.settle_time_used if history else settle_used,
         precision=precision,
-        max_cycles=max_cycles or (DEFAULT_MAX_CYCLES if precision is not None else None))
+        max_cycles=max_cycles or (DEFAULT_MAX_CYCLES if precision is not None else None),
+        signal=None if signal is None else (str(signal.path), signal.sha256))
     if history is not None:
         append_run(writer, history.series, history.energy, history.granules)
     return writer
@@ -362,14 +420,17 @@ def _progress(progress, total, info):
     return bar, None
 
 
-def resume(path, progress=None, save: bool = True) -> Result:
+def resume(path: str | Path, progress: bool | None | Callable[[int, int], None] = None,
+           save: bool = True) -> Result:
     """Continue an interrupted run stored in `path` to its end (and write it back).
 
     Works on files of ``Result.to_hdf5`` and of streamed runs (``granudamp run``,
     ``granudamp-solve``, ``simulate(out=...)``), also of a run killed while it wrote.
     With `save` the whole run is streamed to a new file beside `path` (its samples so
     far first), renamed over `path` when it ends: an interrupted resume loses nothing.
-    A complete run is returned as it is.
+    A complete run is returned as it is.  A run driven by a measured signal continues
+    only with the file it started with: its name resolved to the same absolute path, its
+    contents of the same SHA-256 (else :class:`ConfigError`).
     """
     path = Path(path)
     done = load(path)
@@ -377,13 +438,150 @@ def resume(path, progress=None, save: bool = True) -> Result:
         return done
     if done.error:
         raise ValueError(f"{path} ended in an error, not an interruption: {done.error}")
+    signal = check_resume(path, done.config, done.signal_file, done.signal_sha256)
     precision = None if np.isnan(done.precision) else done.precision
     if not save:
         return done.then(simulate(done.config, done.final_state, progress=progress,
                                   precision=precision, max_cycles=done.max_cycles,
-                                  history=done))
+                                  history=done, signal=signal))
     part = path.with_name(path.name + ".resume.part")
     simulate(done.config, done.final_state, progress=progress, precision=precision,
-             max_cycles=done.max_cycles, history=done, out=part)
+             max_cycles=done.max_cycles, history=done, out=part, signal=signal)
     part.replace(path)
     return load(path)
+
+
+# ------------------------------------------------------------ replicas
+
+def _least_cycles(cfg: Config) -> int:
+    if cfg.run.duration > 0:
+        info = kernel.prepare(cfg.to_namelist_text())
+        return max(1, int(np.ceil(cfg.run.duration * info["frequency"] - 1e-9)))
+    return int(cfg.run.cycles)
+
+
+def _to_cycles(cfg: Config, cycles: int) -> Config:
+    """The case run for `cycles` cycles, rounded up to whole output intervals (as
+    ``run.duration``), so that a replica can be continued from its end."""
+    c = cfg.copy()
+    c.run.cycles = int(cycles)
+    c.run.duration = 0.0
+    info = kernel.prepare(c.to_namelist_text())
+    every, dt = int(info["output_every"]), float(info["dt"])
+    steps = -(-int(info["nsteps"]) // every) * every
+    c.run.duration = steps * dt
+    info = kernel.prepare(c.to_namelist_text())
+    if int(info["nsteps"]) != steps or int(info["output_every"]) != every:
+        raise RuntimeError(f"cannot align the run to {steps} steps of output_every = {every}")
+    return c
+
+
+def _start_replica(text: str, replica: int, out: str | None) -> Result:
+    """Replica `replica` of the case `text` from its own start to the case's end."""
+    from .replicas import replica_state
+
+    cfg = Config.from_namelist_text(text)
+    state = replica_state(cfg, replica)
+    res = simulate(cfg, state, progress=False, out=out)
+    return load(out) if out is not None else res
+
+
+def _extend_replica(text: str, state: State | None, out: str | None) -> Result:
+    """Continue a replica (from `state`, or the file `out`) to the end of `text`.
+
+    In memory only the continuation comes back (the caller joins it); a file is
+    continued beside itself and renamed over it, so an interruption loses nothing."""
+    cfg = Config.from_namelist_text(text)
+    if out is None:
+        return simulate(cfg, state, progress=False)
+    path = Path(out)
+    done = load(path)
+    part = path.with_name(path.name + ".extend.part")
+    try:
+        simulate(cfg, done.final_state, progress=False, history=done, out=part)
+    except Exception:
+        part.unlink(missing_ok=True)       # `path` still holds the replica so far
+        raise
+    part.replace(path)                     # also when interrupted: then resumable
+    return load(path)
+
+
+def _map(pool, fn, args_list):
+    """fn over args_list, in `pool` if there is one; a replica cut short stops them all
+    (its file, if any, keeps what it computed)."""
+    if pool is None:
+        results = [fn(*a) for a in args_list]
+    else:
+        futures = [pool.submit(fn, *a) for a in args_list]
+        results = [f.result() for f in futures]
+    for r, res in enumerate(results):
+        if res.interrupted or res.error:
+            raise KeyboardInterrupt(f"replica {r} was interrupted")
+    return results
+
+
+def run_replicas(cfg: Config, replicas: int, *, precision: float | None = None,
+                 max_cycles: int | None = None, out: str | Path | None = None,
+                 workers: int | None = None, progress=None,
+                 analysis_cycles: int | None = None) -> "ReplicaSet":
+    """Run `replicas` independent starts of `cfg` (in parallel where cores allow) and pool.
+
+    precision: run every replica past the case's end, a tenth of the run at a time (at
+    least 5 cycles), until the pooled error of xi (container drive: E_d_force) over its
+    value is at most `precision` [-], or `max_cycles` (default 600).
+    out: replica 0 is written to `out`, replica r to :func:`replica_path`.
+    workers: processes (default: the cores, at most `replicas`; 1: in this process).
+    analysis_cycles: None analyses each replica after its transient (MSER); an integer,
+    its last that many whole cycles.
+    """
+    from .analysis import analyze as analyze_all
+    from .replicas import (ReplicaSet, check_replicas, pool_analyses, relative_pooled_error,
+                           replica_path, replica_seed)
+
+    def analyze(res):
+        if analysis_cycles is None:
+            return analyze_all(res)
+        T = 2 * np.pi / res.info["omega"]
+        whole = max(1, int(np.floor((res.t[-1] - res.t[0]) / T * (1 + 1e-12))))
+        return analyze_all(res, cycles=min(int(analysis_cycles), whole))
+
+    R = check_replicas(replicas)
+    if precision is not None:
+        _extended(cfg, precision, max_cycles)        # the same refusals as one run
+    most = (max_cycles or DEFAULT_MAX_CYCLES) if precision is not None else None
+    paths = [None if out is None else str(replica_path(out, r)) for r in range(R)]
+    nproc = min(R, workers or os.cpu_count() or 1)
+    pool = ProcessPoolExecutor(max_workers=nproc) if nproc > 1 else None
+    drive = "container" if cfg.excitation.drive == "container" else "base"
+    try:
+        cycles = _least_cycles(cfg)
+        text = (cfg if precision is None else _to_cycles(cfg, cycles)).to_namelist_text()
+        results = _map(pool, _start_replica, [(text, r, paths[r]) for r in range(R)])
+        analyses = [analyze(res) for res in results]
+        pooled = pool_analyses(analyses)
+        reached = None
+        while precision is not None:
+            reached = bool(relative_pooled_error(pooled, drive) <= precision
+                           and all(bool(a.steady) for a in analyses))
+            if reached or cycles >= most:
+                break
+            cycles = min(most, cycles + max(5, int(np.ceil(0.1 * cycles))))
+            text = _to_cycles(cfg, cycles).to_namelist_text()
+            parts = _map(pool, _extend_replica,
+                         [(text, None if paths[r] else results[r].final_state, paths[r])
+                          for r in range(R)])
+            results = parts if out is not None else [a.then(b) for a, b in zip(results, parts)]
+            analyses = [analyze(res) for res in results]
+            pooled = pool_analyses(analyses)
+    finally:
+        if pool is not None:
+            pool.shutdown(wait=False, cancel_futures=True)
+    rs = ReplicaSet(results=results, analyses=analyses, pooled=pooled,
+                    seeds=[replica_seed(cfg, r) for r in range(R)],
+                    precision=float("nan") if precision is None else float(precision),
+                    precision_reached=reached, paths=[p for p in paths if p])
+    if rs.note:
+        warnings.warn(rs.note, RuntimeWarning, stacklevel=2)
+    if out is not None:
+        write_replicas(out, rs)
+    return rs
