@@ -32,7 +32,8 @@ def test_the_xdmf_file_is_read_back_by_vtks_reader_as_the_result(result_file):
                            "xdmf"], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     xdmf = path.with_suffix(".xdmf")
-    assert xdmf.stat().st_size < 200_000          # it points into the HDF5 file, no copy
+    # it points into the HDF5 file: a snapshot costs the same for any number of granules
+    assert xdmf.stat().st_size < 40 * res.n + 2500 * res.z_h.shape[0]
     reader = vtk_xdmf.vtkXdmfReader()
     reader.SetFileName(str(xdmf))
     reader.UpdateInformation()
@@ -81,6 +82,7 @@ def test_the_lammps_dump_has_the_lammps_layout(result_file):
     assert int(lines[k * frame + 1]) == round(res.granule_t[k] / res.info["dt"])
 
 
+@pytest.mark.slow
 def test_an_animation_has_a_frame_per_snapshot(result_file, tmp_path):
     from PIL import Image
 
@@ -93,6 +95,7 @@ def test_an_animation_has_a_frame_per_snapshot(result_file, tmp_path):
         assert im.n_frames == res.z_h.shape[0]
 
 
+@pytest.mark.slow
 def test_a_result_without_snapshots_is_refused_in_one_line(tmp_path):
     cfg = gd.default_config(total_mass=0.3)
     cfg.run.cycles = 1

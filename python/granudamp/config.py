@@ -162,8 +162,9 @@ class Output(_Group):
     """Where granudamp-solve writes its result."""
 
     file: str = _f("granudamp_run.h5", "-", "HDF5 result file of granudamp-solve")
-    granule_every: int = _f(1, "-", "keep granule snapshots every N samples (the series keep "
-                            "every sample); 0: none")
+    granule_every: int = _f(-1, "-", "granule snapshots (for viewers and animations) every N "
+                            "samples, the series keep every sample; < 0: about 8 a cycle "
+                            "(every 13th sample at the automatic sampling); 0: none")
 
 
 _SECTIONS = {
@@ -418,7 +419,7 @@ ALLOWED: dict[str, tuple[str, str]] = {
     "run.topology": ("'general', 'lattice'", ""),
     "run.gravity": (">= 0", ""),
     "output.file": ("path", ""),
-    "output.granule_every": ("integer >= 0", "0: no granule snapshots"),
+    "output.granule_every": ("integer", "< 0: about 8 snapshots a cycle; 0: none"),
 }
 
 

@@ -13,25 +13,16 @@ from pathlib import Path
 import numpy as np
 
 from . import kernel
+from .closure import CLOSURE_LIMIT, closure_warning
+from .units import estimate_units
 from .config import Config
-from .resultfile import FORMAT, FileArray, ResultWriter, append_run, open_result, read_state
+from .resultfile import (FORMAT, FileArray, ResultWriter, append_run, damaged, open_result,
+                         read_state)
 
 __all__ = ["State", "Result", "load", "FORMAT", "write_replicas", "load_replicas",
            "CLOSURE_LIMIT", "closure_warning"]
 
 #: largest energy closure, max |E(t) - E(0) - (W_in - D)| / max(|W_in|, D), a run passes [-]
-CLOSURE_LIMIT = 1e-3
-
-
-def closure_warning(closure: float) -> str:
-    """The one warning line of a run whose energy ledger does not close ("" if it does)."""
-    if not closure > CLOSURE_LIMIT:
-        return ""
-    return (f"warning: the energy ledger closes only to {closure:.2g} of the energy it books "
-            f"(limit {CLOSURE_LIMIT:g}): the dissipation it books is off by as much; "
-            "lower run.dt")
-
-
 def state_layout(n: int, cap: int) -> dict:
     """Where each part of the kernel's state vector y is, as slices (the order of
     fortran/state/gd_state.f90): x_m, v_m, the six granule arrays, the ledger, the force's
@@ -386,8 +377,9 @@ def load(path: str | Path) -> Result:
             samples = len(f["series"]["t"])
             snapshots = len(f["granules"]["z_h"]) if "z_h" in f["granules"] else 0
         # the committed samples (a run still writing, or killed, may hold more)
-        series = {k: f["series"][k][:samples] for k in kernel.SERIES if k in f["series"]}
-        energy = {k: f["energy"][k][:samples] for k in f["energy"]}
+        series = {k: _read(path, f["series"][k], samples) for k in kernel.SERIES
+                  if k in f["series"]}
+        energy = {k: _read(path, f["energy"][k], samples) for k in f["energy"]}
         granules = {}
         for k in kernel.GRANULE:
             if k in f["granules"]:
@@ -413,6 +405,14 @@ def load(path: str | Path) -> Result:
     return res
 
 
+def _read(path: Path, d, samples: int) -> np.ndarray:
+    """The first `samples` values of the dataset `d` of `path`; a failed checksum says so."""
+    try:
+        return d[:samples]
+    except OSError as exc:
+        raise damaged(path, d.name, exc) from None
+
+
 def _with_pair_reference(y: np.ndarray, n: int, cap: int) -> np.ndarray:
     """A state vector of a file written before the pair list's reference positions
     (format_version 1) gets them as NaN: the list is rebuilt at the first step."""
@@ -431,14 +431,6 @@ def _reached(v) -> bool | None:
     return None if v < 0 else bool(v)
 
 
-def _replica_units(name: str) -> str:
-    from .sweepfile import ANALYSIS_UNITS
-
-    if name in ANALYSIS_UNITS:
-        return ANALYSIS_UNITS[name]
-    return "J" if name.startswith("E_d") else "-"
-
-
 def write_replicas(path: str | Path, replicas) -> None:
     """Add the replicas of a run and their pooled estimates to its result file `path`
     (replica 0's), as the group ``/replicas``::
@@ -452,6 +444,7 @@ def write_replicas(path: str | Path, replicas) -> None:
             pooled/<name>  scalar, the pooled estimate; attrs error (within and between
                            runs), within_error, between_sd (the same units)
     """
+
     import h5py
 
     path = Path(path)
@@ -474,7 +467,7 @@ def write_replicas(path: str | Path, replicas) -> None:
         for sub in ("values", "errors", "pooled"):
             g.create_group(sub)
         for name, p in rs.pooled.items():
-            unit = _replica_units(name)
+            unit = estimate_units(name)
             v = g["values"].create_dataset(name, data=[d.get(name, (np.nan, np.nan))[0]
                                                        for d in per])
             e = g["errors"].create_dataset(name, data=[d.get(name, (np.nan, np.nan))[1]
