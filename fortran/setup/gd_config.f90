@@ -63,13 +63,14 @@ module gd_config
     real(wp) :: ramp_cycles = 5.0_wp           !! smooth start over this many cycles [-]
     character(len=path_len) :: signal_file = ''   !! measured acceleration (CSV t, a); '': the sine
     ! &run
-    real(wp) :: dt = 0.0_wp                    !! [s]; 0: t_c/32 (benchmarks/bench_timestep.py)
+    real(wp) :: dt = 0.0_wp                    !! [s]; 0: t_c/11 (benchmarks/bench_timestep.py)
     integer :: cycles = 120                    !! excitation cycles [-]
     real(wp) :: duration = 0.0_wp              !! [s]; > 0 overrides cycles
     real(wp) :: settle_time = 0.2_wp           !! longest settling under gravity [s]; 0: none
     integer :: output_every = 0                !! steps per sample; 0: about 100 samples per cycle
     character(len=name_len) :: topology = 'general'     !! 'general' | 'lattice'
     real(wp) :: gravity = 9.81_wp              !! g [m/s^2]
+    logical :: allow_unstable_dt = .false.     !! accept dt above the stable step (to measure it)
     ! &output
     character(len=path_len) :: file = 'granudamp_run.h5'  !! HDF5 result of granudamp-solve
     integer :: granule_every = -1              !! granule snapshots every N samples; 0: none;
@@ -488,21 +489,25 @@ contains
     real(wp) :: dt, duration, settle_time, gravity
     integer :: cycles, output_every
     character(len=name_len) :: topology
+    logical :: allow_unstable_dt
     integer :: ios
     character(len=msg_len) :: iomsg
-    namelist /run/ dt, cycles, duration, settle_time, output_every, topology, gravity
+    namelist /run/ dt, cycles, duration, settle_time, output_every, topology, gravity, &
+      allow_unstable_dt
     dt = cfg%dt; cycles = cfg%cycles; duration = cfg%duration; settle_time = cfg%settle_time
     output_every = cfg%output_every; topology = cfg%topology; gravity = cfg%gravity
+    allow_unstable_dt = cfg%allow_unstable_dt
     iomsg = ''
     if (present(unit)) then
       write (unit, nml=run)
       return
     end if
     read (lines, nml=run, iostat=ios, iomsg=iomsg)
-    call nml_status('run', 'dt, cycles, duration, settle_time, output_every, topology, gravity', &
-      ios, iomsg, err, lines, 'cycles output_every')
+    call nml_status('run', 'dt, cycles, duration, settle_time, output_every, topology, gravity, '// &
+      'allow_unstable_dt', ios, iomsg, err, lines, 'cycles output_every')
     cfg%dt = dt; cfg%cycles = cycles; cfg%duration = duration; cfg%settle_time = settle_time
     cfg%output_every = output_every; cfg%topology = lower(topology); cfg%gravity = gravity
+    cfg%allow_unstable_dt = allow_unstable_dt
   end subroutine group_run
 
   subroutine group_output(cfg, err, lines, unit)

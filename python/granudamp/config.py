@@ -145,7 +145,10 @@ class Excitation(_Group):
 class Run(_Group):
     """Integration and sampling."""
 
-    dt: float = _f(0.0, "s", "RK4 step; 0: Hertz contact time / 32 (benchmarks/bench_timestep.py)")
+    dt: float = _f(0.0, "s", "RK4 step; 0: Hertz contact time / 11, the coarsest step whose "
+                   "xi, m_eq and E_d agree with the finest and whose ledger closes to 1e-3 "
+                   "(benchmarks/bench_timestep.py); refused above the stable step (t_c/3, or a "
+                   "lower relaxation limit)")
     cycles: int = _f(120, "-", "excitation cycles to run (after settling); with a precision, "
                      "the least")
     duration: float = _f(0.0, "s", "> 0: run this long instead of `cycles` (the last sample "
@@ -155,6 +158,9 @@ class Run(_Group):
                            "(or per run, if shorter)")
     topology: str = _f("general", "-", "'general': all pairs (Verlet list); 'lattice': grid neighbours only (the paper)")
     gravity: float = _f(9.81, "m/s^2", "g")
+    allow_unstable_dt: bool = _f(False, "-", "accept run.dt above the stable step, to measure "
+                                 "where a bed blows up (benchmarks/bench_timestep.py); such a "
+                                 "run may stop with a blow-up or a diverged ledger")
 
 
 @dataclass
@@ -412,6 +418,7 @@ ALLOWED: dict[str, tuple[str, str]] = {
     "excitation.ramp_cycles": (">= 0", ""),
     "excitation.signal_file": ("path", "'': the sine"),
     "run.dt": (">= 0", "0: automatic; at most the stable step"),
+    "run.allow_unstable_dt": ("logical", ""),
     "run.cycles": ("integer >= 1", "when duration is 0"),
     "run.duration": (">= 0", "0: use cycles"),
     "run.settle_time": (">= 0", ""),
