@@ -81,7 +81,7 @@ def test_every_citation_of_the_model_page_names_a_section_it_has():
     sections = _model_sections()
     assert sorted(sections) == list(range(1, len(sections) + 1))
     cited = 0
-    for path in [*ROOT.glob("fortran/*.f90"), *ROOT.glob("python/granudamp/*.py"),
+    for path in [*ROOT.glob("fortran/**/*.f90"), *ROOT.glob("python/granudamp/*.py"),
                  *ROOT.glob("tests/*.py")]:
         text = " ".join(path.read_text().replace("!!", " ").replace("#", " ").split())
         outside = set(re.findall(r"\b([A-Z][A-Z_]*\.md)\b", text)) - {"README.md", "CHANGELOG.md"}

@@ -1,21 +1,27 @@
 """Thin access to the compiled Fortran kernel (``granudamp._kernel``, built by f2py).
 
-Every call passes the case as namelist text (UTF-8: comments and paths may hold any
-character); the kernel parses and validates it with the same code as the standalone
-solver.  A measured signal (``excitation.signal_file``) is read once by the caller
-(:func:`read_signal`, granudamp.signalfile) and handed to every call as its samples,
-so a run's drive cannot change while it goes; without it a call reads the case's
-file itself.  Error codes become exceptions.
+Every call names the case by its namelist text (UTF-8: comments and paths may hold any
+character); the kernel parses, validates and derives it once (the same code as the
+standalone solver) and keeps the model under a handle, which this module remembers for
+the most recent cases (`Model`).  A measured signal (``excitation.signal_file``) is read
+once by the caller (:func:`read_signal`, granudamp.signalfile) and handed to the model
+when it is built, as its samples: the model owns them, so a run's drive cannot change
+while it goes, and a model is found again by the case's text and the checksum of the
+signal it was given.  Without a signal a case that names a file has the kernel read it
+itself, each time: such a model is not remembered.  Error codes become exceptions.
 """
 
 from __future__ import annotations
+
+from collections import OrderedDict
 
 import numpy as np
 
 from . import _kernel as _k
 from .errors import ConfigError, SimulationError
 
-__all__ = ["SimulationError", "prepare", "plan", "names", "units"]
+__all__ = ["SimulationError", "Model", "model", "read_signal", "prepare", "plan", "names",
+           "units"]
 
 N_LEDGER = 6  # input, primary_damper, normal_wall, normal_granule, friction_wall, friction_granule
 N_IMPULSE = 2  # int F cos(w t) dt, int F sin(w t) dt of the force on the container [N s]
@@ -70,30 +76,74 @@ INTEGER_INFO = ("number", "columns", "rows", "nsteps", "output_every", "nsamples
 def read_signal(content: bytes, name: str) -> tuple[float, np.ndarray]:
     """Parse the bytes of a CSV signal file (`name` for messages) with the kernel's reader:
     (sampling interval dt [s], table (samples, 2)): the samples a [m/s^2], the first at
-    t = 0, and their spline's curvature [m/s^4], as every call takes them."""
+    t = 0, and their spline's curvature [m/s^4], as a model takes them."""
     table, ns, dt, ierr, msg = _k.gd_read_signal(_bytes(content), _bytes(name),
                                                  content.count(b"\n") + 1)
     _check(ierr, msg)
     return float(dt), np.asfortranarray(table[:int(ns)])
 
 
+class Model:
+    """A case built by the kernel and held open under a handle: its derived quantities
+    (`info`, SI, keyed by name) and the one-line plan of its run.
+
+    signal: the case's measured signal already read (granudamp.signalfile.Signal), which
+    the model keeps; None: the kernel reads the case's signal file, if it names one
+    (`read_file` then says so)."""
+
+    def __init__(self, text: str, signal=None):
+        handle, info, plan, read_file, ierr, msg = _k.gd_open(_bytes(text), *_signal(signal))
+        _check(ierr, msg)
+        self.handle = int(handle)
+        self.read_file = bool(read_file)
+        self.info = dict(zip(INFO, info[: len(INFO)].tolist()))
+        for key in INTEGER_INFO:
+            self.info[key] = int(round(self.info[key]))
+        self.plan = _text(plan)
+
+    def close(self) -> None:
+        if self.handle:
+            _k.gd_close(self.handle)
+            self.handle = 0
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:       # interpreter shutdown: the module may be gone
+            pass
+
+
+_OPEN: OrderedDict = OrderedDict()   # (text, SHA-256 of the signal or None) -> Model
+_KEEP = 8       # models held open, the most recently used
+
+
+def model(text: str, signal=None) -> Model:
+    """The model of a case (and of the signal handed to it), built once while it stays
+    among the most recently used.  A model whose kernel read the case's signal file
+    itself (no `signal` handed) is built anew each time, so it sees the file as it is."""
+    key = (text, None if signal is None else signal.sha256)
+    m = _OPEN.get(key)
+    if m is not None:
+        _OPEN.move_to_end(key)
+        return m
+    m = Model(text, signal)
+    if not m.read_file:
+        _OPEN[key] = m
+        while len(_OPEN) > _KEEP:
+            _OPEN.popitem(last=False)[1].close()
+    return m
+
+
 def prepare(text: str, signal=None) -> dict:
     """Validate a case and return the derived quantities (SI) keyed by name.
 
     signal: the case's measured signal already read (granudamp.signalfile.Signal)."""
-    info, _, ierr, msg = _k.gd_prepare(_bytes(text), *_signal(signal))
-    _check(ierr, msg)
-    out = dict(zip(INFO, info[: len(INFO)].tolist()))
-    for key in INTEGER_INFO:
-        out[key] = int(round(out[key]))
-    return out
+    return dict(model(text, signal).info)
 
 
 def plan(text: str, signal=None) -> str:
     """One line: granules, steps, samples, memory and estimated wall time of a run of `text`."""
-    _, out, ierr, msg = _k.gd_prepare(_bytes(text), *_signal(signal))
-    _check(ierr, msg)
-    return _text(out)
+    return model(text, signal).plan
 
 
 def echo(text: str) -> str:
@@ -105,8 +155,9 @@ def echo(text: str) -> str:
 
 def initial_state(text: str, info: dict, signal=None):
     """The unsettled grid: state vector y, pair list (2, capacity) and pairs in use."""
-    y, pairs, npairs, ierr, msg = _k.gd_initial_state(_bytes(text), info["state_size"],
-                                                      info["pair_capacity"], *_signal(signal))
+    m = model(text, signal)          # held to the end of the call: it may be uncached
+    y, pairs, npairs, ierr, msg = _k.gd_initial_state(m.handle, info["state_size"],
+                                                      info["pair_capacity"])
     _check(ierr, msg)
     return y, np.asfortranarray(pairs), np.array(npairs, dtype=np.int32)
 
@@ -114,7 +165,8 @@ def initial_state(text: str, info: dict, signal=None):
 def settle(text: str, y: np.ndarray, pairs: np.ndarray, npairs: np.ndarray,
            signal=None) -> float:
     """Settle in place; returns the settling time used [s]."""
-    t_used, ierr, msg = _k.gd_settle(_bytes(text), y, pairs, npairs, *_signal(signal))
+    m = model(text, signal)
+    t_used, ierr, msg = _k.gd_settle(m.handle, y, pairs, npairs)
     _check(ierr, msg)
     return float(t_used)
 
@@ -126,7 +178,8 @@ def advance(text, y, pairs, npairs, istep, nsamp, every, sample0, series, energy
     Granule snapshots of the samples from run index `sample0` on (those the case's
     ``output.granule_every`` keeps) go into the rows of `gran`, in order.
     """
-    ndone, ierr, msg = _k.gd_advance(_bytes(text), every, sample0, y, pairs, npairs, istep,
-                                     series, energy, gran, violations, *_signal(signal),
-                                     nsamp=nsamp, ngran=gran.shape[0])
+    m = model(text, signal)
+    ndone, ierr, msg = _k.gd_advance(m.handle, every, sample0, y, pairs, npairs, istep,
+                                     series, energy, gran, violations, nsamp=nsamp,
+                                     ngran=gran.shape[0])
     return int(ndone), int(ierr), _text(msg)

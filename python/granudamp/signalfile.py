@@ -1,7 +1,7 @@
 """The measured drive of a case (``excitation.signal_file``), read once per run.
 
 A run reads its CSV file once (:func:`read_signal`): the bytes are hashed
-(SHA-256) and parsed by the kernel's reader (``fortran/gd_signal.f90``: a UTF-8
+(SHA-256) and parsed by the kernel's reader (``fortran/drive/gd_signal.f90``: a UTF-8
 byte-order mark skipped, a first line without a number taken as a header, a line
 mixing numbers and other text an error naming the file, the line and its text),
 and the samples are handed to every kernel call.  A file replaced while the run

@@ -17,9 +17,9 @@
 !! The signal's own time axis is shifted so that its first sample is at t = 0, the
 !! start of the excitation.  It must be uniformly sampled (each time within 1 % of a
 !! sample interval of the uniform grid: printing rounds times).  Nothing is kept
-!! between calls: the solver reads the file once; the Python API reads it once per run
-!! (`gd_read_signal`) and hands the samples and their spline to every kernel call
-!! (`make_signal`).
+!! here: the solver reads the file once; the Python API reads it once per run
+!! (`gd_read_signal`) and hands the samples and their spline to the model it opens
+!! (`make_signal`), which owns them.
 module gd_signal
   use gd_kinds, only: wp
   use gd_errors, only: error_t, set_error, GD_BAD_INPUT

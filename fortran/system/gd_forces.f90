@@ -1,0 +1,301 @@
+!> The equations of motion: the state's rate from the drive (gd_drive), the contacts
+!! between granules and with the container's walls (one contact law, gd_contact, on the
+!! geometry of gd_geometry and gd_walls), the primary system (paper Eq. 1, horizontal or
+!! vertical), and the rates of the ledger and the force fundamentals (gd_ledger).
+module gd_forces
+  use gd_kinds, only: wp
+  use gd_state, only: view_t, view
+  use gd_contact, only: contact_t, normal_force, contact_energy
+  use gd_tangential, only: tangential_force, project_history
+  use gd_geometry, only: geometry_t, pair_geometry
+  use gd_walls, only: walls_t
+  use gd_params, only: model_t, DRIVE_CONTAINER
+  use gd_drive, only: drive_motion, container_motion, frame_acceleration
+  use gd_ledger, only: tally_t, ledger_rates, impulse_rates, book_shed
+  implicit none
+  private
+  public :: rhs, n_diag
+
+  integer, parameter :: n_diag = 6   !! entries of rhs's diagnostics
+
+contains
+
+  !> Time derivative of the state (docs/model.md, Sects. 4 and 9), the ledger rates and slip rates.
+  !!
+  !! With a measured signal (m%measured) the equations are written in the frame of the
+  !! driven part, whose acceleration a(t) is then a body force -m a(t) on every body
+  !! along the axis: the base drive's container coordinate is x = x_m - x_b and its
+  !! rate, the driven container rests; the work input is the pseudo-forces' work.
+  !! The container moves along the primary's axis, x or (direction = 'vertical') y:
+  !! its offset is (u_m, 0) or (0, u_m), u_m = x_m, all its walls with it.  With the
+  !! base drive u_m obeys paper Eq. 1 (plus -M g when vertical); with drive = 'container'
+  !! it follows the prescribed motion exactly and M, K, C play no part.
+  !! With `fixed` the container is held where it is and the base is still (settling).
+  !! With `project` (a stepper's first evaluation of a step) the slip springs in y are
+  !! first brought back within their Coulomb caps, and the energy they shed is added to
+  !! the ledger in y.  y and dy hold the integrated part of a state with np pairs in use.
+  !! diag = [F_gx [N], F_gy [N] (force of the granules on the container), contact elastic
+  !! energy [J], largest overlap [m], its granule, container acceleration along the axis [m/s^2]]
+  subroutine rhs(m, t, y, dy, pairs, np, fixed, project, diag)
+    type(model_t), intent(in) :: m
+    real(wp), intent(in) :: t
+    real(wp), intent(inout), target, contiguous :: y(:)
+    real(wp), intent(out), target, contiguous :: dy(:)
+    integer, intent(in) :: pairs(:, :), np
+    logical, intent(in) :: fixed, project
+    real(wp), intent(out) :: diag(n_diag)
+    real(wp) :: fx(m%n), fy(m%n), tq(m%n)   !! force [N] and torque [N m] on each granule
+    real(wp) :: um, vm, am, xb, vb, ab, x, xd
+    real(wp) :: c(2), cv(2)             !! container offset [m] and velocity [m/s] (x, y)
+    real(wp) :: fgx, fgy, f_axis        !! force of the granules on the container [N]
+    real(wp) :: a_frame                 !! acceleration of a measured driven part [m/s^2]
+    type(tally_t) :: tally
+    type(view_t) :: s, r                !! the state and its rate, by name
+
+    call view(m%s, y, np, s); call view(m%s, dy, np, r)
+    xb = 0.0_wp; vb = 0.0_wp; ab = 0.0_wp
+    a_frame = frame_acceleration(m, t, fixed)
+    if (.not. m%measured .and. .not. fixed .and. m%drive /= DRIVE_CONTAINER) &
+      call drive_motion(m, t, xb, vb, ab)
+    call container_motion(m, t, s%x_m, s%v_m, fixed, um, vm, am)
+    if (m%measured .and. m%drive == DRIVE_CONTAINER) then   ! it rests in its own frame
+      vm = 0.0_wp; am = a_frame
+    end if
+    if (m%vertical) then
+      c = [0.0_wp, um]; cv = [0.0_wp, vm]
+    else
+      c = [um, 0.0_wp]; cv = [vm, 0.0_wp]
+    end if
+    fx = 0.0_wp; fy = -m%p%mass*m%g; tq = 0.0_wp
+    if (m%measured) then         ! the pseudo-force of the driven part's frame
+      if (m%vertical) then
+        fy = fy - m%p%mass*a_frame
+      else
+        fx = -m%p%mass*a_frame
+      end if
+    end if
+    r%histories = 0.0_wp          ! slip rates of open contacts
+    call pair_contacts(m%gran, m%p%uniform, m%p%radius, s%z_h, s%z_v, s%v_h, s%v_v, s%omega, s%xi_pair, &
+                       r%xi_pair, pairs, np, project, fx, fy, tq, tally)
+    call wall_contacts(m%wall, m%walls, m%p%radius, s%z_h, s%z_v, s%v_h, s%v_v, s%omega, &
+                       s%xi_wall, r%xi_wall, c, cv, project, fx, fy, tq, fgx, fgy, tally)
+
+    ! the container along its axis: paper Eq. 1 (base drive) or the prescribed motion
+    f_axis = merge(fgy, fgx, m%vertical)
+    x = um - xb; xd = vm - vb
+    if (fixed) then
+      r%x_m = 0.0_wp; r%v_m = 0.0_wp; am = 0.0_wp
+    else if (m%drive == DRIVE_CONTAINER .and. m%measured) then   ! the frame's walls rest
+      r%x_m = 0.0_wp; r%v_m = 0.0_wp
+    else if (m%drive == DRIVE_CONTAINER) then
+      r%x_m = vm; r%v_m = am
+    else      ! paper Eq. 1; in a measured frame x = u_m, with the pseudo-force -M a
+      am = (-m%K*x - m%C*xd + f_axis - merge(m%M*m%g, 0.0_wp, m%vertical) - m%M*a_frame)/m%M
+      r%x_m = vm; r%v_m = am
+      am = am + a_frame            ! reported: the container's absolute acceleration
+    end if
+    r%z_h = s%v_h; r%z_v = s%v_v; r%theta = s%omega
+    r%v_h = fx/m%p%mass; r%v_v = fy/m%p%mass; r%omega = tq/m%p%inertia
+    if (m%vertical) then
+      call ledger_rates(m, fixed, x, xd, vb, vm, f_axis, a_frame, s%v_v, tally, r%ledger)
+    else
+      call ledger_rates(m, fixed, x, xd, vb, vm, f_axis, a_frame, s%v_h, tally, r%ledger)
+    end if
+    call impulse_rates(m, t, fixed, f_axis, r%impulse)
+    if (project) call book_shed(tally, s%ledger)
+    diag = [fgx, fgy, tally%u_el, tally%dmax, real(tally%imax, wp), am]
+  end subroutine rhs
+
+  !> Granule-granule contacts of law `law` on the pair list: their forces and torques
+  !! added to fx, fy, tq, their slip rates into dxi (and, with `project`, their springs
+  !! xi brought within the cap first), their ledger rates and stored energy into `tally`.
+  subroutine pair_contacts(law, uniform, rad, zh, zv, vh, vv, om, xi, dxi, pairs, np, project, &
+                           fx, fy, tq, tally)
+    type(contact_t), intent(in) :: law
+    logical, intent(in) :: uniform                    !! all radii alike (read once)
+    real(wp), intent(in), contiguous :: rad(:)        !! radii [m]
+    real(wp), intent(in), contiguous :: zh(:), zv(:), vh(:), vv(:), om(:)
+    real(wp), intent(inout), contiguous :: xi(:)      !! slip springs of the slots [m]
+    real(wp), intent(inout), contiguous :: dxi(:)     !! their rates [m/s]
+    integer, intent(in) :: pairs(:, :), np
+    logical, intent(in) :: project
+    real(wp), intent(inout), contiguous :: fx(:), fy(:), tq(:)   !! [N], [N], [N m]
+    type(tally_t), intent(inout) :: tally
+    type(geometry_t) :: g
+    real(wp) :: dx, dz, d2, reach, ddelta, dvx, dvy, fn, fel, s, ft, fxk, fyk, ri, rj
+    real(wp) :: pw, p_normal, p_friction, shed_sum, u_el, dmax
+    integer :: k, i, j, imax
+    ! the sums live in locals, so that the loop keeps them in registers
+    p_normal = 0.0_wp; p_friction = 0.0_wp; shed_sum = 0.0_wp
+    u_el = tally%u_el; dmax = tally%dmax; imax = tally%imax
+    do k = 1, np
+      i = pairs(1, k); j = pairs(2, k)
+      dx = zh(i) - zh(j); dz = zv(i) - zv(j)
+      d2 = dx*dx + dz*dz
+      if (uniform) then
+        ri = rad(1); rj = ri
+      else
+        ri = rad(i); rj = rad(j)
+      end if
+      reach = ri + rj
+      if (d2 >= reach*reach) then
+        if (project .and. xi(k) /= 0.0_wp) call release(law, xi(k), shed_sum)
+        cycle
+      end if
+      g = pair_geometry(ri, rj, dx, dz, sqrt(d2))
+      dvx = vh(i) - vh(j); dvy = vv(i) - vv(j)
+      ddelta = -(dvx*g%nx + dvy*g%ny)
+      ! slip along t = (-n_y, n_x): arm_i om_i + arm_j om_j, written as
+      ! (d (om_i + om_j) + (r_i - r_j)(om_i - om_j))/2
+      s = -dvx*g%ny + dvy*g%nx - 0.5_wp*(g%d*(om(i) + om(j)) + (ri - rj)*(om(i) - om(j)))
+      call contact_force(law, project, g%delta, ddelta, s, xi(k), dxi(k), fn, fel, ft, pw, &
+                         shed_sum)
+      fxk = fn*g%nx - ft*g%ny; fyk = fn*g%ny + ft*g%nx
+      fx(i) = fx(i) + fxk; fy(i) = fy(i) + fyk
+      fx(j) = fx(j) - fxk; fy(j) = fy(j) - fyk
+      tq(i) = tq(i) - g%arm_i*ft; tq(j) = tq(j) - g%arm_j*ft
+      p_normal = p_normal + (fn - fel)*ddelta
+      p_friction = p_friction + pw
+      u_el = u_el + contact_energy(law, g%delta, fel)
+      if (g%delta > dmax) then
+        dmax = g%delta; imax = i
+      end if
+    end do
+    tally%p_normal_granule = p_normal; tally%p_friction_granule = p_friction
+    tally%shed_granule = shed_sum
+    tally%u_el = u_el; tally%dmax = dmax; tally%imax = imax
+  end subroutine pair_contacts
+
+  !> Granule-wall contacts of law `law` at every wall of `walls`: forces and torques added
+  !! to fx, fy, tq, the container taking minus what each granule receives (fgx, fgy);
+  !! slip rates, projection and tallies as pair_contacts.
+  subroutine wall_contacts(law, walls, rad, zh, zv, vh, vv, om, xi, dxi, c, cv, project, &
+                           fx, fy, tq, fgx, fgy, tally)
+    type(contact_t), intent(in) :: law
+    type(walls_t), intent(in) :: walls
+    real(wp), intent(in), contiguous :: rad(:)        !! radii [m]
+    real(wp), intent(in), contiguous :: zh(:), zv(:), vh(:), vv(:), om(:)
+    real(wp), intent(inout), contiguous :: xi(:, :)   !! (wall slot, granule) slip springs [m]
+    real(wp), intent(inout), contiguous :: dxi(:, :)  !! their rates [m/s]
+    real(wp), intent(in) :: c(2), cv(2)       !! container offset [m] and velocity [m/s] (x, y)
+    logical, intent(in) :: project
+    real(wp), intent(inout), contiguous :: fx(:), fy(:), tq(:)   !! [N], [N], [N m]
+    real(wp), intent(out) :: fgx, fgy         !! force of the granules on the container [N]
+    type(tally_t), intent(inout) :: tally
+    real(wp) :: r, delta, ddelta, s, arm, fn, fel, ft, pw, plane
+    real(wp) :: p_normal, p_friction, shed_sum, u_el, dmax
+    integer :: i, k, imax, bit
+    integer :: touch(size(rad))   !! bit k - 1: the granule meets wall k
+    fgx = 0.0_wp; fgy = 0.0_wp
+    p_normal = 0.0_wp; p_friction = 0.0_wp; shed_sum = 0.0_wp
+    u_el = tally%u_el; dmax = tally%dmax; imax = tally%imax
+    ! which walls each granule touches, or holds a history at to release: a pass per
+    ! wall over all granules (it vectorises), then the contacts in granule order
+    touch = 0
+    do k = 1, walls%count
+      associate (w => walls%w(k))
+        plane = c(w%axis) + w%offset
+        bit = ibset(0, k - 1)
+        if (w%axis == 2) then
+          do i = 1, size(rad)
+            if (rad(i) - w%sense*(zv(i) - plane) > 0.0_wp) touch(i) = ior(touch(i), bit)
+          end do
+        else
+          do i = 1, size(rad)
+            if (rad(i) - w%sense*(zh(i) - plane) > 0.0_wp) touch(i) = ior(touch(i), bit)
+          end do
+        end if
+        if (project) then
+          do i = 1, size(rad)
+            if (xi(w%slot, i) /= 0.0_wp) touch(i) = ior(touch(i), bit)
+          end do
+        end if
+      end associate
+    end do
+    do i = 1, size(rad)
+      if (touch(i) == 0) cycle
+      r = rad(i)
+      do k = 1, walls%floors           ! floors and lids: normal along y, tangent along x
+        if (.not. btest(touch(i), k - 1)) cycle
+        associate (w => walls%w(k))
+          delta = r - w%sense*(zv(i) - (c(2) + w%offset))
+          if (.not. delta > 0.0_wp) then
+            if (project .and. xi(w%slot, i) /= 0.0_wp) &   ! opened: the spring relaxes
+              call release(law, xi(w%slot, i), shed_sum)
+            cycle
+          end if
+          arm = r - delta             ! centre to the wall surface
+          ddelta = -w%sense*(vv(i) - cv(2))
+          s = vh(i) + w%rot*arm*om(i) - cv(1)     ! slip of the contact point
+          call contact_force(law, project, delta, ddelta, s, xi(w%slot, i), dxi(w%slot, i), &
+                             fn, fel, ft, pw, shed_sum)
+          fy(i) = fy(i) + w%sense*fn; fx(i) = fx(i) + ft; tq(i) = tq(i) + w%rot*arm*ft
+          fgx = fgx - ft; fgy = fgy - w%sense*fn
+          p_normal = p_normal + (fn - fel)*ddelta     ! normal damping power >= 0
+          p_friction = p_friction + pw
+          u_el = u_el + contact_energy(law, delta, fel)
+          if (delta > dmax) then
+            dmax = delta; imax = i
+          end if
+        end associate
+      end do
+      do k = walls%floors + 1, walls%count   ! side walls: normal along x, tangent along y
+        if (.not. btest(touch(i), k - 1)) cycle
+        associate (w => walls%w(k))
+          delta = r - w%sense*(zh(i) - (c(1) + w%offset))
+          if (.not. delta > 0.0_wp) then
+            if (project .and. xi(w%slot, i) /= 0.0_wp) call release(law, xi(w%slot, i), shed_sum)
+            cycle
+          end if
+          arm = r - delta
+          ddelta = -w%sense*(vh(i) - cv(1))
+          ! (the sums of the slip in this order for either orientation: results are
+          ! reproducible bit for bit)
+          s = vv(i) - cv(2) + w%rot*arm*om(i)
+          call contact_force(law, project, delta, ddelta, s, xi(w%slot, i), dxi(w%slot, i), &
+                             fn, fel, ft, pw, shed_sum)
+          fx(i) = fx(i) + w%sense*fn; fy(i) = fy(i) + ft; tq(i) = tq(i) + w%rot*arm*ft
+          fgx = fgx - w%sense*fn; fgy = fgy - ft
+          p_normal = p_normal + (fn - fel)*ddelta
+          p_friction = p_friction + pw
+          u_el = u_el + contact_energy(law, delta, fel)
+          if (delta > dmax) then
+            dmax = delta; imax = i
+          end if
+        end associate
+      end do
+    end do
+    tally%p_normal_wall = p_normal; tally%p_friction_wall = p_friction
+    tally%shed_wall = shed_sum
+    tally%u_el = u_el; tally%dmax = dmax; tally%imax = imax
+  end subroutine wall_contacts
+
+  !> One closed contact of law `law`: its normal force fn [N] (elastic part fel), with
+  !! `project` its history xi first brought within the cap (the energy it sheds added to
+  !! `shed` [J]), its friction force ft [N] and power pw [W], and the history's rate dxi,
+  !! at overlap delta [m], approach rate ddelta [m/s] and slip s [m/s].
+  pure subroutine contact_force(law, project, delta, ddelta, s, xi, dxi, fn, fel, ft, pw, shed)
+    type(contact_t), intent(in) :: law
+    logical, intent(in) :: project
+    real(wp), intent(in) :: delta, ddelta, s
+    real(wp), intent(inout) :: xi, shed
+    real(wp), intent(out) :: dxi, fn, fel, ft, pw
+    real(wp) :: released
+    call normal_force(law, delta, ddelta, fn, fel)
+    if (project) then
+      call project_history(law%tangential, fn, .true., s, xi, released)
+      shed = shed + released
+    end if
+    call tangential_force(law%tangential, fn, s, xi, ft, pw, dxi)
+  end subroutine contact_force
+
+  !> A contact that has opened: its history xi relaxes to zero, the energy it held added
+  !! to `shed` [J].
+  pure subroutine release(law, xi, shed)
+    type(contact_t), intent(in) :: law
+    real(wp), intent(inout) :: xi, shed
+    real(wp) :: released
+    call project_history(law%tangential, 0.0_wp, .false., 0.0_wp, xi, released)
+    shed = shed + released
+  end subroutine release
+end module gd_forces
