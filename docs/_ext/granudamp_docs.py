@@ -10,6 +10,7 @@ reference cannot drift from the code.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 
@@ -77,7 +78,17 @@ def _env_ready(app, env, *args) -> None:
     env.granudamp_fields = _documented_fields()
 
 
+def _escape_bars(app, what, name, obj, options, lines):
+    """Docstrings write absolute values in plain text (``max |E - E0| / |W_in|``), which
+    reStructuredText would read as substitution references: keep those bars literal.
+    Lines of inline literals and of tables are left as they are."""
+    for i, line in enumerate(lines):
+        if "|" in line and "``" not in line and not line.lstrip().startswith(("|", "+")):
+            lines[i] = re.sub(r"(?<!\\)\|", r"\\|", line)
+
+
 def setup(app):
+    app.connect("autodoc-process-docstring", _escape_bars, priority=600)
     app.connect("builder-inited", _builder_inited)
     app.connect("env-before-read-docs", _env_ready)
     app.connect("autodoc-skip-member", _skip_member)
