@@ -79,7 +79,7 @@ version_conf = configuration_data({'VERSION': meson.project_version()})
 gd_version_f90 = configure_file(input: 'fortran/gd_version.f90.in', output: 'gd_version.f90',
   configuration: version_conf)
 executable('granudamp-solve',
-  gd_version_f90, 'fortran/gd_hdf5.f90', 'fortran/granudamp_solve.f90',
+  gd_version_f90, 'fortran/gd_os.c', 'fortran/gd_hdf5.f90', 'fortran/granudamp_solve.f90',
   link_with: kernel_lib,
   dependencies: hdf5_dep,
   fortran_args: kernel_args,

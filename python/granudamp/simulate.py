@@ -145,7 +145,9 @@ def simulate(cfg: Config, state: State | None = None,
     chunk = 1
     period_steps = 2 * np.pi / info["omega"] / info["dt"]
     next_check = _next_check(step0, end_min, period_steps)
+    stop = _StopRequest()
     try:
+        stop.install()
         if nsamp > 0:  # the starting sample, then chunks of `every` steps per sample
             ierr, msg = samples.advance(text, y, pairs, npairs, istep, 1, 0, violations)
             samples.checkpoint(y, pairs, npairs, istep)
@@ -153,6 +155,7 @@ def simulate(cfg: Config, state: State | None = None,
             if bar is not None:
                 bar.update(samples.done)
         while samples.done < nsamp and not error:
+            stop.check()
             m = min(chunk, nsamp - samples.done, samples.most)
             if precision is not None:     # stop at the next precision check
                 m = max(1, min(m, -(-(next_check - int(istep)) // every)))
@@ -183,6 +186,7 @@ def simulate(cfg: Config, state: State | None = None,
             writer.abandon()        # the file keeps its samples, marked interrupted
         raise
     finally:
+        stop.restore()
         if bar is not None:
             bar.close()
 
@@ -245,6 +249,42 @@ def _simulate_replicas(cfg, state, progress, precision, max_cycles, history, out
     if precision is not None:
         res.precision, res.precision_reached = float(precision), rs.precision_reached
     return res
+
+
+class _StopRequest:
+    """Ctrl-C (and SIGTERM) during a run: noted by the signal handler and acted on
+    between kernel chunks.  Raised where the signal lands, a KeyboardInterrupt could meet
+    the clean-up of an HDF5 object, which swallows it (the run then went on to its end)."""
+
+    def __init__(self):
+        self.signum = None
+        self.previous = {}
+
+    def install(self) -> None:
+        import signal
+        import threading
+
+        if threading.current_thread() is not threading.main_thread():
+            return
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            try:
+                self.previous[sig] = signal.signal(sig, self._note)
+            except (ValueError, OSError):
+                pass
+
+    def _note(self, signum, frame) -> None:
+        self.signum = signum
+
+    def check(self) -> None:
+        if self.signum is not None:
+            raise KeyboardInterrupt(f"signal {self.signum}")
+
+    def restore(self) -> None:
+        import signal
+
+        for sig, handler in self.previous.items():
+            signal.signal(sig, handler if handler is not None else signal.SIG_DFL)
+        self.previous = {}
 
 
 def _extended(cfg: Config, precision: float, max_cycles: int | None,
@@ -407,7 +447,11 @@ def _open_writer(out, cfg: Config, text: str, info: dict, settle_used: float, pr
         max_cycles=max_cycles or (DEFAULT_MAX_CYCLES if precision is not None else None),
         signal=None if signal is None else (str(signal.path), signal.sha256))
     if history is not None:
-        append_run(writer, history.series, history.energy, history.granules)
+        try:
+            append_run(writer, history.series, history.energy, history.granules)
+        except BaseException:
+            writer.abandon()
+            raise
     return writer
 
 
@@ -432,10 +476,15 @@ def resume(path: str | Path, progress: bool | None | Callable[[int, int], None] 
     ``granudamp-solve``, ``simulate(out=...)``), also of a run killed while it wrote.
     With `save` the whole run is streamed to a new file beside `path` (its samples so
     far first), renamed over `path` when it ends: an interrupted resume loses nothing.
-    A complete run is returned as it is.  A run driven by a measured signal continues
-    only with the file it started with: its name resolved to the same absolute path, its
-    contents of the same SHA-256 (else :class:`ConfigError`).
+    `path` is locked (``PATH.lock``) meanwhile: a second writer is refused.  If the
+    new file cannot be written to its end (a full disk), it replaces `path` only if it
+    holds more samples, and the error is raised.  A complete run is returned as it is.
+    A run driven by a measured signal continues only with the file it started with: its
+    name resolved to the same absolute path, its contents of the same SHA-256 (else
+    :class:`ConfigError`).
     """
+    from .safefile import FileLock, OutputError, part_path, remove_stale_parts
+
     path = Path(path)
     done = load(path)
     if done.complete:
@@ -448,11 +497,32 @@ def resume(path: str | Path, progress: bool | None | Callable[[int, int], None] 
         return done.then(simulate(done.config, done.final_state, progress=progress,
                                   precision=precision, max_cycles=done.max_cycles,
                                   history=done, signal=signal))
-    part = path.with_name(path.name + ".resume.part")
-    simulate(done.config, done.final_state, progress=progress, precision=precision,
-             max_cycles=done.max_cycles, history=done, out=part, signal=signal)
-    part.replace(path)
+    with FileLock(path):
+        remove_stale_parts(path)
+        part = part_path(path)
+        try:
+            simulate(done.config, done.final_state, progress=progress, precision=precision,
+                     max_cycles=done.max_cycles, history=done, out=part, signal=signal)
+        except OutputError:
+            _keep_longer(part, path, len(done.t))
+            raise
+        except BaseException:
+            part.unlink(missing_ok=True)
+            raise
+        part.replace(path)
     return load(path)
+
+
+def _keep_longer(part: Path, path: Path, samples: int) -> None:
+    """After a failed resume: the new file replaces `path` if it holds more samples."""
+    try:
+        longer = len(load(part).t) > samples
+    except (OSError, ValueError, KeyError, RuntimeError):
+        longer = False
+    if longer:
+        part.replace(path)
+    else:
+        part.unlink(missing_ok=True)
 
 
 # ------------------------------------------------------------ replicas
