@@ -39,7 +39,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 
 import granudamp as gd  # noqa: E402
-from faults import (GRANUDAMP, children, error_lines, parts_left, running, small_disk,  # noqa: E402
+from faults import (GRANUDAMP, children, error_lines, half_its_file, parts_left, running, small_disk,  # noqa: E402
                     tiny_case, wait_for)
 
 SOLVER = shutil.which("granudamp-solve") or str(Path(sys.executable).parent / "granudamp-solve")
@@ -71,7 +71,8 @@ def trial_disk(rng: random.Random, folder: Path) -> str:
     front = rng.choice(["python", "solver"])
     cfg = tiny_case(rng.randint(10, 30))
     nml = cfg.to_namelist(folder / "case.nml")
-    with small_disk(folder, rng.uniform(8.5, 14)) as (disk, limit):
+    # a disk from a fifth of the planned file to a little more than the whole of it
+    with small_disk(folder, rng.uniform(0.4, 2.4) * half_its_file(cfg)) as (disk, limit):
         out = disk / "run.h5"
         proc = subprocess.run(_run_cmd(front, nml, out), capture_output=True, text=True,
                               timeout=300, preexec_fn=limit)

@@ -19,12 +19,17 @@ GRANUDAMP = [sys.executable, "-m", "granudamp"]
 
 def tiny_case(cycles: float = 25, granule_every: int = 1) -> gd.Config:
     """32 granules, unsettled: about 100 samples a cycle, a second of wall time per 10
-    cycles; with a snapshot at every sample its file outgrows a 10 MB disk in ~15 cycles."""
+    cycles (with a snapshot at every sample, its file is :func:`half_its_file` x 2)."""
     cfg = gd.default_config(total_mass=1.0)
     cfg.run.cycles = cycles
     cfg.run.settle_time = 0.0
     cfg.output.granule_every = granule_every
     return cfg
+
+
+def half_its_file(cfg: gd.Config) -> float:
+    """Half the size of the result file `cfg` plans [MB]: a disk that fills mid-run."""
+    return 0.5 * float(cfg.validate()["file_size_estimate"]) / 2**20
 
 
 @contextlib.contextmanager

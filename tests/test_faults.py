@@ -16,8 +16,8 @@ import pytest
 
 import granudamp as gd
 from conftest import solver_path
-from faults import (GRANUDAMP, children, error_lines, parts_left, running, small_disk,
-                    tiny_case, wait_for)
+from faults import (GRANUDAMP, children, error_lines, half_its_file, parts_left, running,
+                    small_disk, tiny_case, wait_for)
 from granudamp.safefile import FileLock, OutputBusy, OutputExists
 
 
@@ -36,7 +36,7 @@ def _resumed_equals_uninterrupted(path, tmp_path, cfg):
 def test_a_full_disk_is_one_line_and_exit_3_with_every_sample_before_it_kept(tmp_path, front):
     cfg = tiny_case()
     nml = cfg.to_namelist(tmp_path / "case.nml")
-    with small_disk(tmp_path, 10) as (disk, limit):
+    with small_disk(tmp_path, half_its_file(cfg)) as (disk, limit):
         out = disk / "run.h5"
         cmd = ([*GRANUDAMP, "run", str(nml), "--out", str(out)] if front == "python"
                else [solver_path(), str(nml), str(out)])
@@ -63,7 +63,7 @@ def test_an_hdf5_write_that_fails_anyway_does_not_crash(tmp_path):
               "rf.check_room = lambda path, n: None\n"
               "from granudamp.cli import main\n"
               "sys.exit(main(sys.argv[1:]))\n")
-    with small_disk(tmp_path, 10) as (disk, limit):
+    with small_disk(tmp_path, half_its_file(cfg)) as (disk, limit):
         out = disk / "run.h5"
         proc = subprocess.run([sys.executable, "-c", script, "run", str(nml), "--out", str(out)],
                               capture_output=True, text=True, timeout=120, preexec_fn=limit)

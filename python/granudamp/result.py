@@ -390,6 +390,12 @@ def _load(path: Path) -> Result:
     with open_result(path) as f:
         fmt = _attr_str(f.attrs.get("format", b""))
         if fmt != FORMAT:
+            from .safefile import hdf5_extent
+
+            size, end, writing = hdf5_extent(path)
+            if writing or (end is not None and size < end):   # its writer wrote this first
+                raise OSError(errno.EIO, f"{path} is truncated ({size} bytes): its root "
+                              "attributes are not in it (a copy cut short?)")
             raise ValueError(f"{path} is not a granudamp result file (format attribute {fmt!r})")
         text = _attr_str(f.attrs["namelist"])
         info = {k: f["info"][k][()] for k in f["info"]}
