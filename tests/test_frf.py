@@ -169,3 +169,16 @@ def test_granudamp_predict_runs_on_a_real_map(tmp_path):
     for f in pred.unresolved:
         assert f"{f:g}" in proc.stderr
     assert (tmp_path / "fig" / "frf.png").exists()
+
+
+def test_the_frf_help_states_the_defaults_the_command_uses():
+    """`granudamp frf --help` names the least cycles, precision and longest run that a step
+    gets when the options are left out (the parser leaves them None)."""
+    from granudamp.cli import _parser
+    from granudamp.frf import DEFAULT_FRF_CYCLES, DEFAULT_FRF_MAX_CYCLES, DEFAULT_FRF_PRECISION
+
+    frf_parser = _parser()._subparsers._group_actions[0].choices["frf"]
+    helps = {a.dest: a.help for a in frf_parser._actions}
+    assert f"(default {DEFAULT_FRF_CYCLES})" in helps["cycles"]
+    assert f"(default {DEFAULT_FRF_PRECISION:g})" in helps["precision"]
+    assert f"(default {DEFAULT_FRF_MAX_CYCLES})" in helps["max_cycles"]
