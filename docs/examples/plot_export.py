@@ -25,9 +25,10 @@ for key, value in {"excitation.drive": "container", "excitation.acceleration": 2
                    "run.cycles": 3, "output.granule_every": 5}.items():
     cfg.set(key, value)
 res = gd.simulate(cfg, out=work / "run.h5", progress=False)
-for path in (work / "run.h5", export_xdmf(work / "run.h5"), export_lammps_dump(work / "run.h5")):
+dump = export_lammps_dump(work / "run.h5")       # an existing output needs overwrite=True
+for path in (work / "run.h5", export_xdmf(work / "run.h5"), dump):
     print(f"{path.name:10s} {path.stat().st_size / 1e3:10.1f} kB")
-print(export_lammps_dump(work / "run.h5").read_text().splitlines()[:9])
+print(dump.read_text().splitlines()[:9])
 
 # %%
 # The last snapshot, drawn to scale and coloured by speed, as the viewers show it.
