@@ -18,7 +18,7 @@ DOCS = ROOT / "docs"
 
 #: pages whose snippets run longer than a few seconds (a whole run each)
 SLOW_PAGES = {"README.md", "docs/getting-started.md", "docs/guide/runs.md",
-              "docs/guide/beds.md"}
+              "docs/guide/beds.md", "docs/guide/viewers.md"}
 PAGES = ["README.md", "docs/getting-started.md",
          *sorted(str(p.relative_to(ROOT)) for p in (DOCS / "guide").glob("*.md"))]
 

@@ -120,6 +120,7 @@ def test_the_wiggle_input_moves_the_walls_and_measures_the_energy_only_when_aske
             assert expr.split("*vcm")[0].endswith(f"{st.n * info['particle_mass']:.17g}")
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(lammps_executable() is None, reason="LAMMPS (lmp) is not installed")
 def test_wiggled_walls_put_in_the_container_frame_work_to_first_order_in_dt(tmp_path):
     """The sliding row of 13 cylinders in steady state: the walls moved by wiggle (lab

@@ -54,13 +54,13 @@ def assert_ledger_closes(res):
     return a
 
 
-@pytest.mark.parametrize("c_wall", [600.0, 6000.0, 2e4, 6e4])
+@pytest.mark.parametrize("c_wall", [600.0, 6000.0, 2e4, pytest.param(6e4, marks=pytest.mark.slow)])
 def test_linear_dashpot_ledger_closes_up_to_a_stiff_dashpot(c_wall):
     cfg = bouncing_granule("linear", c_wall=c_wall)   # m/c = 1.5 us at c = 2e4
     assert_ledger_closes(gd.simulate(cfg, progress=False))
 
 
-@pytest.mark.parametrize("restitution", [0.6, 0.05, 0.001])
+@pytest.mark.parametrize("restitution", [0.6, 0.05, pytest.param(0.001, marks=pytest.mark.slow)])
 def test_tsuji_dashpot_ledger_closes_down_to_a_dead_impact(restitution):
     cfg = bouncing_granule("hertz", restitution=restitution)
     assert_ledger_closes(gd.simulate(cfg, progress=False))
