@@ -55,7 +55,8 @@ contains
     type(view_t) :: st, sc    !! the state, and the state as the next step sees it
     call view(m%s, y, np, st)
     associate (n => m%n)
-      if (.not. all(abs(y) <= huge(1.0_wp))) then
+      ! (the Verlet kick block, last, is NaN until its first evaluation)
+      if (.not. all(abs(y(1:m%s%size - m%s%n_kick)) <= huge(1.0_wp))) then
         do i = 1, n      ! the first granule whose position or velocity is not finite
           if (.not. all(abs(st%granules(i, :)) <= huge(1.0_wp))) exit
         end do

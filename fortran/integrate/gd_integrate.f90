@@ -1,14 +1,16 @@
-!> Time integration: runs of steps of a stepper (gd_stepper; RK4, gd_rk4) with the pair
+!> Time integration: runs of steps of a stepper (gd_stepper; RK4, gd_rk4; velocity
+!! Verlet, gd_verlet) with the pair
 !! list kept valid, and settling under gravity.
 module gd_integrate
   use gd_kinds, only: wp, i8, pi
   use gd_errors, only: error_t
-  use gd_state, only: view_t, view
-  use gd_params, only: model_t, state_size
+  use gd_state, only: view_t, view, forget_kick
+  use gd_params, only: model_t, state_size, INTEGRATOR_VERLET
   use gd_neighbours, only: rebuild_pairs, pairs_stale
   use gd_particles, only: kinetic_translation, kinetic_rotation
   use gd_stepper, only: stepper_t
   use gd_rk4, only: rk4_stepper
+  use gd_verlet, only: verlet_stepper
   implicit none
   private
   public :: make_stepper, integrate, settle, kinetic_granules
@@ -19,7 +21,11 @@ contains
   subroutine make_stepper(m, stepper)
     type(model_t), intent(in) :: m
     class(stepper_t), allocatable, intent(out) :: stepper
-    allocate (stepper, source=rk4_stepper(state_size(m)))
+    if (m%integrator == INTEGRATOR_VERLET) then
+      allocate (stepper, source=verlet_stepper(state_size(m)))
+    else
+      allocate (stepper, source=rk4_stepper(state_size(m)))
+    end if
   end subroutine make_stepper
 
   !> `nsteps` steps of `stepper` from step `istep` (t = istep*dt); a general pair list is
@@ -92,6 +98,7 @@ contains
     st%x_m = m%x_rest; st%v_m = 0.0_wp
     st%ledger = 0.0_wp
     st%impulse = 0.0_wp
+    call forget_kick(m%s, y)     ! the held container's rates are not the driven one's
   end subroutine settle
 
   !> Twice the period of the bed's slowest vertical mode [s]: a column of `rows` granules

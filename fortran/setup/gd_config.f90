@@ -71,6 +71,7 @@ module gd_config
     character(len=name_len) :: topology = 'general'     !! 'general' | 'lattice'
     real(wp) :: gravity = 9.81_wp              !! g [m/s^2]
     logical :: allow_unstable_dt = .false.     !! accept dt above the stable step (to measure it)
+    character(len=name_len) :: integrator = 'rk4'   !! 'rk4' (the paper) | 'verlet' (LAMMPS's)
     ! &output
     character(len=path_len) :: file = 'granudamp_run.h5'  !! HDF5 result of granudamp-solve
     integer :: granule_every = -1              !! granule snapshots every N samples; 0: none;
@@ -488,15 +489,15 @@ contains
     integer, intent(in), optional :: unit                !! or write to this unit
     real(wp) :: dt, duration, settle_time, gravity
     integer :: cycles, output_every
-    character(len=name_len) :: topology
+    character(len=name_len) :: topology, integrator
     logical :: allow_unstable_dt
     integer :: ios
     character(len=msg_len) :: iomsg
     namelist /run/ dt, cycles, duration, settle_time, output_every, topology, gravity, &
-      allow_unstable_dt
+      allow_unstable_dt, integrator
     dt = cfg%dt; cycles = cfg%cycles; duration = cfg%duration; settle_time = cfg%settle_time
     output_every = cfg%output_every; topology = cfg%topology; gravity = cfg%gravity
-    allow_unstable_dt = cfg%allow_unstable_dt
+    allow_unstable_dt = cfg%allow_unstable_dt; integrator = cfg%integrator
     iomsg = ''
     if (present(unit)) then
       write (unit, nml=run)
@@ -504,10 +505,10 @@ contains
     end if
     read (lines, nml=run, iostat=ios, iomsg=iomsg)
     call nml_status('run', 'dt, cycles, duration, settle_time, output_every, topology, gravity, '// &
-      'allow_unstable_dt', ios, iomsg, err, lines, 'cycles output_every')
+      'allow_unstable_dt, integrator', ios, iomsg, err, lines, 'cycles output_every')
     cfg%dt = dt; cfg%cycles = cycles; cfg%duration = duration; cfg%settle_time = settle_time
     cfg%output_every = output_every; cfg%topology = lower(topology); cfg%gravity = gravity
-    cfg%allow_unstable_dt = allow_unstable_dt
+    cfg%allow_unstable_dt = allow_unstable_dt; cfg%integrator = lower(integrator)
   end subroutine group_run
 
   subroutine group_output(cfg, err, lines, unit)

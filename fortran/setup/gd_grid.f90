@@ -6,7 +6,7 @@ module gd_grid
   use gd_config, only: int_str
   use gd_params, only: model_t, LAYOUT_HEX, LAYOUT_RANDOM, hex_odd_count
   use gd_neighbours, only: rebuild_pairs
-  use gd_state, only: view_t, view
+  use gd_state, only: view_t, view, forget_kick
   implicit none
   private
   public :: initial_state
@@ -31,6 +31,7 @@ contains
     n = m%n
     r = m%p%r_max
     y = 0.0_wp
+    call forget_kick(m%s, y)
     call view(m%s, y, 0, st)
     pairs = 0
     x0 = 0.5_wp*(m%width - 2.0_wp*r*min(m%q, max(n, 1)))

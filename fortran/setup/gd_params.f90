@@ -21,10 +21,14 @@ module gd_params
   public :: model_t, build_model, state_size, model_info, plan_text, hex_odd_count
   public :: info_names, info_units, n_info, n_series, n_energy
   public :: DRIVE_BASE, DRIVE_CONTAINER, LAYOUT_GRID, LAYOUT_HEX, LAYOUT_RANDOM
+  public :: INTEGRATOR_RK4, INTEGRATOR_VERLET
 
   !> What moves by prescription: the base under the primary (paper Eq. 1), or the
   !! container itself (the damper on its own, docs/model.md, Sect. 9)
   integer, parameter :: DRIVE_BASE = 1, DRIVE_CONTAINER = 2
+  !> The time stepper: classical RK4 (the paper, gd_rk4) or velocity Verlet (LAMMPS's
+  !! fix nve with nve/sphere disc, gd_verlet)
+  integer, parameter :: INTEGRATOR_RK4 = 1, INTEGRATOR_VERLET = 2
   !> The starting bed (gd_grid): the paper's square grid, a hexagonal packing, or
   !! granules placed at random (no overlap) with a seed
   integer, parameter :: LAYOUT_GRID = 1, LAYOUT_HEX = 2, LAYOUT_RANDOM = 3
@@ -92,6 +96,7 @@ module gd_params
     type(layout_t) :: s                 !! where each part of the state vector is
     real(wp) :: skin = 0.0_wp           !! Verlet skin [m]
     integer :: drive = DRIVE_BASE       !! DRIVE_BASE or DRIVE_CONTAINER
+    integer :: integrator = INTEGRATOR_RK4   !! INTEGRATOR_RK4 or INTEGRATOR_VERLET
     logical :: vertical = .false.       !! the primary (container) moves along y, not x
     real(wp) :: x_rest = 0.0_wp         !! container's rest position along its axis [m]
     real(wp) :: a_drive, omega, t_ramp  !! driven part's acceleration [m/s^2], [rad/s], [s]
@@ -205,6 +210,13 @@ contains
       call bad('run.topology = '''//trim(cfg%topology)// &
         ''' is not allowed: it must be ''general'' (all pairs) or ''lattice'' (grid neighbours)')
     end select
+    select case (cfg%integrator)
+    case ('rk4'); m%integrator = INTEGRATOR_RK4
+    case ('verlet'); m%integrator = INTEGRATOR_VERLET
+    case default
+      call bad('run.integrator = '''//trim(cfg%integrator)// &
+        ''' is not allowed: it must be ''rk4'' (the paper) or ''verlet'' (velocity Verlet, LAMMPS)')
+    end select
     call positive('contact.tangential_stiffness_ratio', cfg%tangential_stiffness_ratio, '-')
     call finite('contact.c_wall', cfg%c_wall, 'N s/m (< 0: from restitution_wall)')
     call finite('contact.c_granule', cfg%c_granule, 'N s/m (< 0: from restitution_granule)')
@@ -287,7 +299,7 @@ contains
     else
       m%cap = max(1, 2*m%n)
     end if
-    m%s = make_layout(m%n, m%cap)
+    m%s = make_layout(m%n, m%cap, kick=m%integrator == INTEGRATOR_VERLET)
 
     ! contacts (docs/model.md, Sects. 2 and 3)
     e_w = effective_modulus(cfg%youngs_modulus, cfg%poisson_ratio, cfg%wall_youngs_modulus, &

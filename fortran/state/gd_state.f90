@@ -9,19 +9,24 @@
 !! slip springs are integrated by the same RK4 stages as the motion: RK4 advances
 !! y(1:s%integrated).  Past them, not integrated: the granules' positions z_h, z_v [m]
 !! when the pair list was last built (ref_h, ref_v: the displacement test's reference,
-!! constant between builds, NaN for "build it now").
+!! constant between builds, NaN for "build it now").  Last, only for the velocity Verlet
+!! stepper (gd_verlet), the rates of the kicked entries at the last force evaluation
+!! (`kick`: d v_m/dt, then the rates of v_h .. omega, the ledger and the integrals, in
+!! their order in y; NaN for "evaluate them now"): the next step's first half kick uses
+!! them, so a run resumed or split into several calls steps exactly as one run.
 !!
 !! Other modules see y through a `view_t` of named arrays (`view`); only this
 !! module knows where a block starts.
 module gd_state
   use gd_kinds, only: wp
   use gd_walls, only: n_walls => n_wall_slots
+  use, intrinsic :: ieee_arithmetic, only: ieee_value, ieee_quiet_nan
   implicit none
   private
   public :: layout_t, make_layout, n_ledger, n_impulse, IMPULSE_COS, IMPULSE_SIN
   public :: LEDGER_INPUT, LEDGER_PRIMARY_DAMPER, LEDGER_NORMAL_WALL, LEDGER_NORMAL_GRANULE
   public :: LEDGER_FRICTION_WALL, LEDGER_FRICTION_GRANULE, n_walls
-  public :: view_t, view, integrated_size
+  public :: view_t, view, integrated_size, forget_kick
 
   integer, parameter :: n_ledger = 6
   !> the Fourier integrals of the force on the container: int F cos(w t) dt, int F sin(w t) dt
@@ -43,10 +48,13 @@ module gd_state
     integer :: xi_pair = 2           !! cap
     integer :: integrated = 2        !! entries RK4 advances: y(1:integrated)
     integer :: ref_h = 2, ref_v = 2  !! n each: positions at the pair list's last build
+    integer :: kick = 2              !! n_kick: the kicked entries' last rates (Verlet)
+    integer :: n_kick = 0            !! 0 or 1 + kicked(2) - kicked(1) + 1
     integer :: size = 2              !! length of y
     integer :: positions(2) = [3, 2]     !! first and last index of z_h .. theta
     integer :: velocities(2) = [3, 2]    !! first and last index of v_h .. omega
     integer :: references(2) = [3, 2]    !! first and last index of ref_h .. ref_v
+    integer :: kicked(2) = [3, 2]        !! first and last index of v_h .. the integrals
   end type layout_t
 
   !> The blocks of a state vector (or of its rate) as named arrays, pointing into it.
@@ -62,6 +70,9 @@ module gd_state
     real(wp), pointer, contiguous :: xi_wall(:, :), xi_pair(:)
     real(wp), pointer, contiguous :: wall_histories(:)   !! xi_wall as one array
     real(wp), pointer, contiguous :: ref_h(:), ref_v(:)
+    !> kick(1): the last d v_m/dt; kick(2:): the last rates of y(kicked(1):kicked(2))
+    !! (only in a full state of a layout with a kick block, else null)
+    real(wp), pointer, contiguous :: kick(:)
     real(wp), pointer, contiguous :: granules(:, :)
     !> the contact histories: the wall springs, then the pair list's slots in use
     real(wp), pointer, contiguous :: histories(:)
@@ -95,6 +106,11 @@ contains
     else
       nullify (v%ref_h, v%ref_v)
     end if
+    if (size(y) >= s%size .and. s%n_kick > 0) then
+      v%kick => y(s%kick + 1:s%kick + s%n_kick)
+    else
+      nullify (v%kick)
+    end if
   end subroutine view
 
   !> Entries a stepper advances with np pairs in use: y(1:integrated_size(s, np)).
@@ -104,9 +120,19 @@ contains
     integrated_size = s%xi_pair + np
   end function integrated_size
 
-  !> The layout for n granules and a pair list of `cap` slots.
-  pure function make_layout(n, cap) result(s)
+  !> Mark the kick block of a full state y (if its layout has one) as stale: the next
+  !! Verlet step evaluates the rates first.
+  subroutine forget_kick(s, y)
+    type(layout_t), intent(in) :: s
+    real(wp), intent(inout) :: y(:)
+    if (s%n_kick > 0) y(s%kick + 1:s%kick + s%n_kick) = ieee_value(1.0_wp, ieee_quiet_nan)
+  end subroutine forget_kick
+
+  !> The layout for n granules and a pair list of `cap` slots; with `kick`, a kick block
+  !! (the velocity Verlet stepper's).
+  pure function make_layout(n, cap, kick) result(s)
     integer, intent(in) :: n, cap
+    logical, intent(in), optional :: kick
     type(layout_t) :: s
     s%n = n; s%cap = cap
     s%z_h = 2; s%z_v = s%z_h + n; s%theta = s%z_v + n
@@ -117,10 +143,16 @@ contains
     s%xi_pair = s%xi_wall + n_walls*n
     s%integrated = s%xi_pair + cap
     s%ref_h = s%integrated; s%ref_v = s%ref_h + n
-    s%size = s%ref_v + n
+    s%kick = s%ref_v + n
+    s%kicked = [s%v_h + 1, s%impulse + n_impulse]
+    s%n_kick = 0
+    if (present(kick)) then
+      if (kick) s%n_kick = 1 + s%kicked(2) - s%kicked(1) + 1
+    end if
+    s%size = s%kick + s%n_kick
     s%positions = [s%z_h + 1, s%theta + n]
     s%velocities = [s%v_h + 1, s%omega + n]
-    s%references = [s%ref_h + 1, s%size]
+    s%references = [s%ref_h + 1, s%ref_v + n]
   end function make_layout
 
 end module gd_state

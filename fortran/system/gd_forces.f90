@@ -6,7 +6,7 @@ module gd_forces
   use gd_kinds, only: wp
   use gd_state, only: view_t, view
   use gd_contact, only: contact_t, normal_force, contact_energy
-  use gd_tangential, only: tangential_force, project_history
+  use gd_tangential, only: tangential_force, project_history, has_history, spring_energy
   use gd_geometry, only: geometry_t, pair_geometry
   use gd_walls, only: walls_t
   use gd_params, only: model_t, DRIVE_CONTAINER
@@ -34,9 +34,12 @@ contains
   !! With `project` (a stepper's first evaluation of a step) the slip springs in y are
   !! first brought back within their Coulomb caps, and the energy they shed is added to
   !! the ledger in y.  y and dy hold the integrated part of a state with np pairs in use.
+  !! With `advance` = h > 0 (the velocity Verlet stepper, gd_verlet) each closed contact's
+  !! slip spring is first advanced by its slip times h, then capped (with `project`), then
+  !! its force computed from it, as LAMMPS does; RK4 integrates the springs instead (0).
   !! diag = [F_gx [N], F_gy [N] (force of the granules on the container), contact elastic
   !! energy [J], largest overlap [m], its granule, container acceleration along the axis [m/s^2]]
-  subroutine rhs(m, t, y, dy, pairs, np, fixed, project, diag)
+  subroutine rhs(m, t, y, dy, pairs, np, fixed, project, diag, advance)
     type(model_t), intent(in) :: m
     real(wp), intent(in) :: t
     real(wp), intent(inout), target, contiguous :: y(:)
@@ -44,6 +47,7 @@ contains
     integer, intent(in) :: pairs(:, :), np
     logical, intent(in) :: fixed, project
     real(wp), intent(out) :: diag(n_diag)
+    real(wp), intent(in), optional :: advance   !! h [s]: advance the springs by slip*h first
     real(wp) :: fx(m%n), fy(m%n), tq(m%n)   !! force [N] and torque [N m] on each granule
     real(wp) :: um, vm, am, xb, vb, ab, x, xd
     real(wp) :: c(2), cv(2)             !! container offset [m] and velocity [m/s] (x, y)
@@ -51,6 +55,9 @@ contains
     real(wp) :: a_frame                 !! acceleration of a measured driven part [m/s^2]
     type(tally_t) :: tally
     type(view_t) :: s, r                !! the state and its rate, by name
+    real(wp) :: h
+    h = 0.0_wp
+    if (present(advance)) h = advance
 
     call view(m%s, y, np, s); call view(m%s, dy, np, r)
     xb = 0.0_wp; vb = 0.0_wp; ab = 0.0_wp
@@ -76,9 +83,9 @@ contains
     end if
     r%histories = 0.0_wp          ! slip rates of open contacts
     call pair_contacts(m%gran, m%p%uniform, m%p%radius, s%z_h, s%z_v, s%v_h, s%v_v, s%omega, s%xi_pair, &
-                       r%xi_pair, pairs, np, project, fx, fy, tq, tally)
+                       r%xi_pair, pairs, np, project, h, fx, fy, tq, tally)
     call wall_contacts(m%wall, m%walls, m%p%radius, s%z_h, s%z_v, s%v_h, s%v_v, s%omega, &
-                       s%xi_wall, r%xi_wall, c, cv, project, fx, fy, tq, fgx, fgy, tally)
+                       s%xi_wall, r%xi_wall, c, cv, project, h, fx, fy, tq, fgx, fgy, tally)
 
     ! the container along its axis: paper Eq. 1 (base drive) or the prescribed motion
     f_axis = merge(fgy, fgx, m%vertical)
@@ -110,7 +117,7 @@ contains
   !! added to fx, fy, tq, their slip rates into dxi (and, with `project`, their springs
   !! xi brought within the cap first), their ledger rates and stored energy into `tally`.
   subroutine pair_contacts(law, uniform, rad, zh, zv, vh, vv, om, xi, dxi, pairs, np, project, &
-                           fx, fy, tq, tally)
+                           h, fx, fy, tq, tally)
     type(contact_t), intent(in) :: law
     logical, intent(in) :: uniform                    !! all radii alike (read once)
     real(wp), intent(in), contiguous :: rad(:)        !! radii [m]
@@ -119,6 +126,7 @@ contains
     real(wp), intent(inout), contiguous :: dxi(:)     !! their rates [m/s]
     integer, intent(in) :: pairs(:, :), np
     logical, intent(in) :: project
+    real(wp), intent(in) :: h                         !! advance the springs by slip*h [s]
     real(wp), intent(inout), contiguous :: fx(:), fy(:), tq(:)   !! [N], [N], [N m]
     type(tally_t), intent(inout) :: tally
     type(geometry_t) :: g
@@ -148,7 +156,7 @@ contains
       ! slip along t = (-n_y, n_x): arm_i om_i + arm_j om_j, written as
       ! (d (om_i + om_j) + (r_i - r_j)(om_i - om_j))/2
       s = -dvx*g%ny + dvy*g%nx - 0.5_wp*(g%d*(om(i) + om(j)) + (ri - rj)*(om(i) - om(j)))
-      call contact_force(law, project, g%delta, ddelta, s, xi(k), dxi(k), fn, fel, ft, pw, &
+      call contact_force(law, project, h, g%delta, ddelta, s, xi(k), dxi(k), fn, fel, ft, pw, &
                          shed_sum)
       fxk = fn*g%nx - ft*g%ny; fyk = fn*g%ny + ft*g%nx
       fx(i) = fx(i) + fxk; fy(i) = fy(i) + fyk
@@ -170,7 +178,7 @@ contains
   !! to fx, fy, tq, the container taking minus what each granule receives (fgx, fgy);
   !! slip rates, projection and tallies as pair_contacts.
   subroutine wall_contacts(law, walls, rad, zh, zv, vh, vv, om, xi, dxi, c, cv, project, &
-                           fx, fy, tq, fgx, fgy, tally)
+                           h, fx, fy, tq, fgx, fgy, tally)
     type(contact_t), intent(in) :: law
     type(walls_t), intent(in) :: walls
     real(wp), intent(in), contiguous :: rad(:)        !! radii [m]
@@ -179,6 +187,7 @@ contains
     real(wp), intent(inout), contiguous :: dxi(:, :)  !! their rates [m/s]
     real(wp), intent(in) :: c(2), cv(2)       !! container offset [m] and velocity [m/s] (x, y)
     logical, intent(in) :: project
+    real(wp), intent(in) :: h                 !! advance the springs by slip*h [s]
     real(wp), intent(inout), contiguous :: fx(:), fy(:), tq(:)   !! [N], [N], [N m]
     real(wp), intent(out) :: fgx, fgy         !! force of the granules on the container [N]
     type(tally_t), intent(inout) :: tally
@@ -227,7 +236,7 @@ contains
           arm = r - delta             ! centre to the wall surface
           ddelta = -w%sense*(vv(i) - cv(2))
           s = vh(i) + w%rot*arm*om(i) - cv(1)     ! slip of the contact point
-          call contact_force(law, project, delta, ddelta, s, xi(w%slot, i), dxi(w%slot, i), &
+          call contact_force(law, project, h, delta, ddelta, s, xi(w%slot, i), dxi(w%slot, i), &
                              fn, fel, ft, pw, shed_sum)
           fy(i) = fy(i) + w%sense*fn; fx(i) = fx(i) + ft; tq(i) = tq(i) + w%rot*arm*ft
           fgx = fgx - ft; fgy = fgy - w%sense*fn
@@ -252,7 +261,7 @@ contains
           ! (the sums of the slip in this order for either orientation: results are
           ! reproducible bit for bit)
           s = vv(i) - cv(2) + w%rot*arm*om(i)
-          call contact_force(law, project, delta, ddelta, s, xi(w%slot, i), dxi(w%slot, i), &
+          call contact_force(law, project, h, delta, ddelta, s, xi(w%slot, i), dxi(w%slot, i), &
                              fn, fel, ft, pw, shed_sum)
           fx(i) = fx(i) + w%sense*fn; fy(i) = fy(i) + ft; tq(i) = tq(i) + w%rot*arm*ft
           fgx = fgx - w%sense*fn; fgy = fgy - ft
@@ -273,20 +282,29 @@ contains
   !> One closed contact of law `law`: its normal force fn [N] (elastic part fel), with
   !! `project` its history xi first brought within the cap (the energy it sheds added to
   !! `shed` [J]), its friction force ft [N] and power pw [W], and the history's rate dxi,
-  !! at overlap delta [m], approach rate ddelta [m/s] and slip s [m/s].
-  pure subroutine contact_force(law, project, delta, ddelta, s, xi, dxi, fn, fel, ft, pw, shed)
+  !! at overlap delta [m], approach rate ddelta [m/s] and slip s [m/s].  With h > 0 [s]
+  !! the history first advances by s h (a velocity Verlet step, as LAMMPS).
+  pure subroutine contact_force(law, project, h, delta, ddelta, s, xi, dxi, fn, fel, ft, pw, shed)
     type(contact_t), intent(in) :: law
     logical, intent(in) :: project
-    real(wp), intent(in) :: delta, ddelta, s
+    real(wp), intent(in) :: h, delta, ddelta, s
     real(wp), intent(inout) :: xi, shed
     real(wp), intent(out) :: dxi, fn, fel, ft, pw
     real(wp) :: released
     call normal_force(law, delta, ddelta, fn, fel)
+    if (h > 0.0_wp .and. has_history(law%tangential)) then
+      ! the spring's energy changes here, not at the rate k_t xi s: book the change
+      ! (as energy shed, negative when loaded) and leave -F_t s as the power
+      released = spring_energy(law%tangential, xi)
+      xi = xi + s*h
+      shed = shed + released - spring_energy(law%tangential, xi)
+    end if
     if (project) then
       call project_history(law%tangential, fn, .true., s, xi, released)
       shed = shed + released
     end if
     call tangential_force(law%tangential, fn, s, xi, ft, pw, dxi)
+    if (h > 0.0_wp .and. has_history(law%tangential)) pw = -ft*s
   end subroutine contact_force
 
   !> A contact that has opened: its history xi relaxes to zero, the energy it held added

@@ -1,0 +1,79 @@
+!> The velocity Verlet step, LAMMPS's scheme (fix nve, rotation as fix nve/sphere disc).
+!!
+!! Half kick, drift, forces, half kick: the velocities (container, granules' translation
+!! and rotation) take half a step of the rates of the last force evaluation, the
+!! positions a whole step at those half-step velocities, the forces are evaluated there
+!! (the contact histories advanced by slip times dt and capped inside the evaluation,
+!! as LAMMPS's pair styles do), and the velocities take the second half step of the new
+!! rates.  The energy ledger and the force fundamentals are kicked with the velocities,
+!! so each step adds dt/2 (rate before + rate after): the trapezoid rule on the powers
+!! and forces at the force evaluations.  The rates of the last evaluation live in the
+!! state's kick block (gd_state), not here: a run resumed or split into several calls
+!! steps exactly as one run.
+module gd_verlet
+  use gd_kinds, only: wp
+  use gd_params, only: model_t
+  use gd_state, only: integrated_size, view_t, view
+  use gd_forces, only: rhs, n_diag
+  use gd_stepper, only: stepper_t
+  use, intrinsic :: ieee_arithmetic, only: ieee_is_nan
+  implicit none
+  private
+  public :: verlet_t, verlet_stepper
+
+  !> Velocity Verlet and its scratch: the rate of the integrated part of the state.
+  type, extends(stepper_t) :: verlet_t
+    real(wp), allocatable :: rate(:)   !! (state size)
+  contains
+    procedure :: step => verlet_step
+  end type verlet_t
+
+contains
+
+  !> A velocity Verlet stepper for states of ny entries.
+  function verlet_stepper(ny) result(s)
+    integer, intent(in) :: ny
+    type(verlet_t) :: s
+    allocate (s%rate(ny))
+  end function verlet_stepper
+
+  !> One velocity Verlet step of length m%dt from time t of a full state y (with its kick
+  !! block); when that block is stale (NaN: a new or settled state) the rates are first
+  !! evaluated at (t, y), as LAMMPS's setup does before the first step.
+  subroutine verlet_step(self, m, t, y, pairs, np, fixed)
+    class(verlet_t), intent(inout) :: self
+    type(model_t), intent(in) :: m
+    real(wp), intent(in) :: t
+    real(wp), intent(inout), contiguous :: y(:)
+    integer, intent(in) :: pairs(:, :), np
+    logical, intent(in) :: fixed
+    real(wp) :: h, diag(n_diag)
+    integer :: ni
+    type(view_t) :: st
+    h = m%dt
+    ni = integrated_size(m%s, np)
+    call view(m%s, y, np, st)
+    if (ieee_is_nan(st%kick(1))) then
+      call rhs(m, t, y(1:ni), self%rate(1:ni), pairs, np, fixed, .true., diag)
+      call keep_rates()
+    end if
+    call half_kick()
+    st%x_m = st%x_m + h*st%v_m                       ! drift
+    st%z_h = st%z_h + h*st%v_h; st%z_v = st%z_v + h*st%v_v
+    st%theta = st%theta + h*st%omega
+    call rhs(m, t + h, y(1:ni), self%rate(1:ni), pairs, np, fixed, .true., diag, advance=h)
+    call keep_rates()
+    call half_kick()
+  contains
+    !> The kick block takes the rates of the evaluation just made.
+    subroutine keep_rates()
+      st%kick(1) = self%rate(m%s%v_m)
+      st%kick(2:) = self%rate(m%s%kicked(1):m%s%kicked(2))
+    end subroutine keep_rates
+    !> Velocities, ledger and integrals: half a step of the kick block's rates.
+    subroutine half_kick()
+      st%v_m = st%v_m + 0.5_wp*h*st%kick(1)
+      y(m%s%kicked(1):m%s%kicked(2)) = y(m%s%kicked(1):m%s%kicked(2)) + 0.5_wp*h*st%kick(2:)
+    end subroutine half_kick
+  end subroutine verlet_step
+end module gd_verlet
