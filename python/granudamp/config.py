@@ -161,6 +161,9 @@ class Run(_Group):
     allow_unstable_dt: bool = _f(False, "-", "accept run.dt above the stable step, to measure "
                                  "where a bed blows up (benchmarks/bench_timestep.py); such a "
                                  "run may stop with a blow-up or a diverged ledger")
+    integrator: str = _f("rk4", "-", "'rk4': classical Runge-Kutta (the paper); 'verlet': "
+                         "velocity Verlet as LAMMPS (fix nve/sphere disc, histories advanced "
+                         "and capped in the force evaluation)")
 
 
 @dataclass
@@ -424,6 +427,7 @@ ALLOWED: dict[str, tuple[str, str]] = {
     "run.settle_time": (">= 0", ""),
     "run.output_every": ("integer >= 0", "0: automatic"),
     "run.topology": ("'general', 'lattice'", ""),
+    "run.integrator": ("'rk4', 'verlet'", ""),
     "run.gravity": (">= 0", ""),
     "output.file": ("path", ""),
     "output.granule_every": ("integer", "< 0: about 8 snapshots a cycle; 0: none"),

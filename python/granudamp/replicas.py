@@ -70,7 +70,7 @@ def replica_state(cfg: Config, replica: int) -> State | None:
     y, pairs, npairs = kernel.initial_state(text, info)
     if cfg.run.settle_time > 0:
         kernel.settle(text, y, pairs, npairs)
-    st = State.unpack(y, pairs, npairs, info["number"])
+    st = State.unpack(y, pairs, npairs, info["number"], capacity=info["pair_capacity"])
     n = st.n
     rng = np.random.default_rng(replica_seed(cfg, replica))
     r = cfg.granules.radius
@@ -84,7 +84,7 @@ def replica_state(cfg: Config, replica: int) -> State | None:
     text = again.to_namelist_text()
     y, pairs, npairs = st.pack(info)
     kernel.settle(text, y, pairs, npairs)
-    return State.unpack(y, pairs, npairs, n)
+    return State.unpack(y, pairs, npairs, n, capacity=info["pair_capacity"])
 
 
 def replica_path(out: str | Path, replica: int) -> Path:

@@ -24,14 +24,23 @@ __all__ = ["State", "Result", "load", "FORMAT", "write_replicas", "load_replicas
            "CLOSURE_LIMIT", "closure_warning"]
 
 #: largest energy closure, max |E(t) - E(0) - (W_in - D)| / max(|W_in|, D), a run passes [-]
-def state_layout(n: int, cap: int) -> dict:
+def kick_size(n: int) -> int:
+    """Entries of the velocity Verlet stepper's kick block for n granules: the rates of
+    v_m, v_h, v_v, omega, the ledger and the Fourier integrals at the last force
+    evaluation."""
+    return 1 + 3 * n + kernel.N_LEDGER + kernel.N_IMPULSE
+
+
+def state_layout(n: int, cap: int, kick: bool = False) -> dict:
     """Where each part of the kernel's state vector y is, as slices (the order of
     fortran/state/gd_state.f90): x_m, v_m, the six granule arrays, the ledger, the force's
     Fourier integrals, the wall and the pair slip springs (`cap` slots) -- the part
-    RK4 integrates -- then the pair list's reference positions."""
+    RK4 integrates -- then the pair list's reference positions and, with `kick`
+    (run.integrator = 'verlet'), the kick block."""
     sizes = [("x_m", 1), ("v_m", 1), *((k, n) for k in kernel.GRANULE),
              ("ledger", kernel.N_LEDGER), ("impulse", kernel.N_IMPULSE),
-             ("xi_wall", 4 * n), ("xi_pair", cap), ("ref_h", n), ("ref_v", n)]
+             ("xi_wall", 4 * n), ("xi_pair", cap), ("ref_h", n), ("ref_v", n),
+             ("kick", kick_size(n) if kick else 0)]
     out, at = {}, 0
     for name, size in sizes:
         out[name] = slice(at, at + size)
@@ -55,7 +64,10 @@ class State:
     ``pairs = None`` lets the kernel make the list (lattice: the grid neighbours);
     ``pair_reference`` [m] (granule x [z_h, z_v]): the positions at the list's last
     build, which the kernel's displacement test measures from (``None``: rebuild the
-    list before the first step).
+    list before the first step); ``kick``: under ``run.integrator = 'verlet'``, the
+    rates of the last force evaluation that the next step's first half kick uses
+    (``None``: evaluated before the first step; set it to None after editing the
+    positions or velocities of a state that has one).
 
     Attributes
     ----------
@@ -87,6 +99,10 @@ class State:
         Slip displacement of each pair on the list [m].
     pair_reference : numpy.ndarray or None
         Positions ``[z_h, z_v]`` of each granule at the list's last build [m].
+    kick : numpy.ndarray or None
+        Velocity Verlet only: d v_m/dt [m/s^2], then the rates of v_h, v_v [m/s^2],
+        omega [rad/s^2], the ledger [W] and the integrals [N] at the last force
+        evaluation; None (or NaN): evaluated before the next step.
     """
 
     x_m: float
@@ -104,6 +120,7 @@ class State:
     pairs: np.ndarray | None = None
     xi_pair: np.ndarray | None = None
     pair_reference: np.ndarray | None = None
+    kick: np.ndarray | None = None
 
     @property
     def n(self) -> int:
@@ -149,15 +166,26 @@ class State:
         y = np.concatenate([[float(self.x_m), float(self.v_m)], *parts, ledger, impulse,
                             xw.ravel(), xp, ref[:, 0], ref[:, 1]])
         assert state_layout(n, cap)["ref_v"].stop == y.size        # the kernel's order
+        if info["state_size"] == y.size + kick_size(n):            # velocity Verlet
+            kick = (np.full(kick_size(n), np.nan) if self.kick is None
+                    else np.asarray(self.kick, dtype=float).ravel())
+            if kick.size != kick_size(n):
+                raise ValueError(f"State.kick has {kick.size} entries, expected {kick_size(n)}")
+            y = np.concatenate([y, kick])
         if y.size != info["state_size"]:
             raise ValueError(f"the state has {n} granules but the case needs {info['number']}")
         return y, pairs, np.array(npairs, dtype=np.int32)
 
     @classmethod
-    def unpack(cls, y: np.ndarray, pairs: np.ndarray, npairs: int, n: int, step: int = 0) -> "State":
+    def unpack(cls, y: np.ndarray, pairs: np.ndarray, npairs: int, n: int, step: int = 0,
+               capacity: int | None = None) -> "State":
+        """The state of a kernel state vector y; `capacity`: the pair list's slots
+        (``info["pair_capacity"]``; None: y has no kick block)."""
         y = np.asarray(y, dtype=float)
         npairs = int(npairs)
-        at = state_layout(n, _capacity(y.size, n))
+        cap = _capacity(y.size, n) if capacity is None else int(capacity)
+        at = state_layout(n, cap, kick=y.size > state_layout(n, cap)["ref_v"].stop)
+        kick = y[at["kick"]].copy() if at["kick"].stop > at["kick"].start else None
         return cls(x_m=float(y[at["x_m"]][0]), v_m=float(y[at["v_m"]][0]),
                    ledger=y[at["ledger"]].copy(), impulse=y[at["impulse"]].copy(),
                    step=int(step),
@@ -165,7 +193,7 @@ class State:
                    pairs=(np.asarray(pairs)[:, :npairs].T - 1).astype(np.int64),
                    xi_pair=y[at["xi_pair"]][:npairs].copy(),
                    pair_reference=np.column_stack([y[at["ref_h"]], y[at["ref_v"]]]),
-                   **{k: y[at[k]].copy() for k in kernel.GRANULE})
+                   kick=kick, **{k: y[at[k]].copy() for k in kernel.GRANULE})
 
     def copy(self) -> "State":
         import copy as _copy
@@ -422,7 +450,8 @@ def _load(path: Path) -> Result:
         res = Result(
             config=Config.from_namelist_text(text),
             series=series, granules=granules, energy=energy, info=info,
-            final_state=State.unpack(y, pairs.T, len(pairs), n, istep), namelist=text,
+            final_state=State.unpack(y, pairs.T, len(pairs), n, istep,
+                                     capacity=info.get("pair_capacity")), namelist=text,
             settle_time_used=float(f.attrs.get("settle_time_used", 0.0)),
             lattice_violations=int(round(float(f.attrs.get("lattice_violations", 0)))),
             interrupted=bool(float(f.attrs.get("interrupted", 0.0))),

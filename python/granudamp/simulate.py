@@ -45,7 +45,7 @@ def initial_state(cfg: Config, settle: bool = False) -> State:
     y, pairs, npairs = kernel.initial_state(text, info, signal)
     if settle:
         kernel.settle(text, y, pairs, npairs, signal)
-    return State.unpack(y, pairs, npairs, info["number"])
+    return State.unpack(y, pairs, npairs, info["number"], capacity=info["pair_capacity"])
 
 
 def simulate(cfg: Config, state: State | None = None,
@@ -207,7 +207,7 @@ def simulate(cfg: Config, state: State | None = None,
     result = Result(
         config=final_cfg.copy(),
         series=series, granules=granules, energy=energy, info=info,
-        final_state=State.unpack(y, pairs, npairs, n, int(istep)),
+        final_state=State.unpack(y, pairs, npairs, n, int(istep), capacity=info["pair_capacity"]),
         namelist=final_cfg.to_namelist_text(),
         settle_time_used=settle_used,
         lattice_violations=int(violations),
