@@ -53,13 +53,20 @@ contains
     real(wp) :: c(2), cv(2)             !! container offset [m] and velocity [m/s] (x, y)
     real(wp) :: fgx, fgy, f_axis        !! force of the granules on the container [N]
     real(wp) :: a_frame                 !! acceleration of a measured driven part [m/s^2]
+    real(wp) :: ac, ca(2)               !! Verlet: the walls' acceleration [m/s^2] (x, y)
     type(tally_t) :: tally
     type(view_t) :: s, r                !! the state and its rate, by name
     real(wp) :: h
+    !> Verlet: each closed contact's friction and normal damping force (ft, fn - fel) [N]
+    real(wp), allocatable :: f_pair(:, :), f_wall(:, :, :)
     h = 0.0_wp
     if (present(advance)) h = advance
 
     call view(m%s, y, np, s); call view(m%s, dy, np, r)
+    if (h > 0.0_wp) then
+      allocate (f_pair(2, np), f_wall(2, size(s%xi_wall, 1), m%n))
+      f_pair = 0.0_wp; f_wall = 0.0_wp
+    end if
     xb = 0.0_wp; vb = 0.0_wp; ab = 0.0_wp
     a_frame = frame_acceleration(m, t, fixed)
     if (.not. m%measured .and. .not. fixed .and. m%drive /= DRIVE_CONTAINER) &
@@ -83,9 +90,10 @@ contains
     end if
     r%histories = 0.0_wp          ! slip rates of open contacts
     call pair_contacts(m%gran, m%p%uniform, m%p%radius, s%z_h, s%z_v, s%v_h, s%v_v, s%omega, s%xi_pair, &
-                       r%xi_pair, pairs, np, project, h, fx, fy, tq, tally)
+                       r%xi_pair, pairs, np, project, h, fx, fy, tq, tally, f_pair)
     call wall_contacts(m%wall, m%walls, m%p%radius, s%z_h, s%z_v, s%v_h, s%v_v, s%omega, &
-                       s%xi_wall, r%xi_wall, c, cv, project, h, fx, fy, tq, fgx, fgy, tally)
+                       s%xi_wall, r%xi_wall, c, cv, project, h, fx, fy, tq, fgx, fgy, tally, &
+                       f_wall)
 
     ! the container along its axis: paper Eq. 1 (base drive) or the prescribed motion
     f_axis = merge(fgy, fgx, m%vertical)
@@ -103,6 +111,24 @@ contains
     end if
     r%z_h = s%v_h; r%z_v = s%v_v; r%theta = s%omega
     r%v_h = fx/m%p%mass; r%v_v = fy/m%p%mass; r%omega = tq/m%p%inertia
+    if (h > 0.0_wp) then
+      ! Verlet applies these forces over two half kicks, in which the velocities end at
+      ! the step's end: their work on the bodies is h F . v(t + h) exactly, v(t + h) =
+      ! v + (h/2) dv/dt, so the contacts' powers are booked at those velocities.  The
+      ! walls' acceleration is the container's as kicked (the base drive; a prescribed
+      ! or held container's walls move at the velocity the contacts saw).
+      ac = 0.0_wp
+      if (.not. fixed .and. m%drive /= DRIVE_CONTAINER) ac = r%v_m
+      if (m%vertical) then
+        ca = [0.0_wp, ac]
+      else
+        ca = [ac, 0.0_wp]
+      end if
+      call pair_powers_at_end(m%p%uniform, m%p%radius, s%z_h, s%z_v, r%v_h, r%v_v, r%omega, &
+                              pairs, np, f_pair, 0.5_wp*h, tally)
+      call wall_powers_at_end(m%walls, m%p%radius, s%z_h, s%z_v, r%v_h, r%v_v, r%omega, c, ca, &
+                              f_wall, 0.5_wp*h, tally)
+    end if
     if (m%vertical) then
       call ledger_rates(m, fixed, x, xd, vb, vm, f_axis, a_frame, s%v_v, tally, r%ledger)
     else
@@ -117,7 +143,7 @@ contains
   !! added to fx, fy, tq, their slip rates into dxi (and, with `project`, their springs
   !! xi brought within the cap first), their ledger rates and stored energy into `tally`.
   subroutine pair_contacts(law, uniform, rad, zh, zv, vh, vv, om, xi, dxi, pairs, np, project, &
-                           h, fx, fy, tq, tally)
+                           h, fx, fy, tq, tally, f_keep)
     type(contact_t), intent(in) :: law
     logical, intent(in) :: uniform                    !! all radii alike (read once)
     real(wp), intent(in), contiguous :: rad(:)        !! radii [m]
@@ -129,6 +155,8 @@ contains
     real(wp), intent(in) :: h                         !! advance the springs by slip*h [s]
     real(wp), intent(inout), contiguous :: fx(:), fy(:), tq(:)   !! [N], [N], [N m]
     type(tally_t), intent(inout) :: tally
+    !> (ft, fn - fel) of each closed contact [N], kept when allocated (Verlet)
+    real(wp), intent(inout), allocatable :: f_keep(:, :)
     type(geometry_t) :: g
     real(wp) :: dx, dz, d2, reach, ddelta, dvx, dvy, fn, fel, s, ft, fxk, fyk, ri, rj
     real(wp) :: pw, p_normal, p_friction, shed_sum, u_el, dmax
@@ -158,6 +186,7 @@ contains
       s = -dvx*g%ny + dvy*g%nx - 0.5_wp*(g%d*(om(i) + om(j)) + (ri - rj)*(om(i) - om(j)))
       call contact_force(law, project, h, g%delta, ddelta, s, xi(k), dxi(k), fn, fel, ft, pw, &
                          shed_sum)
+      if (allocated(f_keep)) f_keep(:, k) = [ft, fn - fel]
       fxk = fn*g%nx - ft*g%ny; fyk = fn*g%ny + ft*g%nx
       fx(i) = fx(i) + fxk; fy(i) = fy(i) + fyk
       fx(j) = fx(j) - fxk; fy(j) = fy(j) - fyk
@@ -178,7 +207,7 @@ contains
   !! to fx, fy, tq, the container taking minus what each granule receives (fgx, fgy);
   !! slip rates, projection and tallies as pair_contacts.
   subroutine wall_contacts(law, walls, rad, zh, zv, vh, vv, om, xi, dxi, c, cv, project, &
-                           h, fx, fy, tq, fgx, fgy, tally)
+                           h, fx, fy, tq, fgx, fgy, tally, f_keep)
     type(contact_t), intent(in) :: law
     type(walls_t), intent(in) :: walls
     real(wp), intent(in), contiguous :: rad(:)        !! radii [m]
@@ -191,6 +220,8 @@ contains
     real(wp), intent(inout), contiguous :: fx(:), fy(:), tq(:)   !! [N], [N], [N m]
     real(wp), intent(out) :: fgx, fgy         !! force of the granules on the container [N]
     type(tally_t), intent(inout) :: tally
+    !> (ft, fn - fel) [N] of each closed contact (wall slot, granule), kept when allocated
+    real(wp), intent(inout), allocatable :: f_keep(:, :, :)
     real(wp) :: r, delta, ddelta, s, arm, fn, fel, ft, pw, plane
     real(wp) :: p_normal, p_friction, shed_sum, u_el, dmax
     integer :: i, k, imax, bit
@@ -238,6 +269,7 @@ contains
           s = vh(i) + w%rot*arm*om(i) - cv(1)     ! slip of the contact point
           call contact_force(law, project, h, delta, ddelta, s, xi(w%slot, i), dxi(w%slot, i), &
                              fn, fel, ft, pw, shed_sum)
+          if (allocated(f_keep)) f_keep(:, w%slot, i) = [ft, fn - fel]
           fy(i) = fy(i) + w%sense*fn; fx(i) = fx(i) + ft; tq(i) = tq(i) + w%rot*arm*ft
           fgx = fgx - ft; fgy = fgy - w%sense*fn
           p_normal = p_normal + (fn - fel)*ddelta     ! normal damping power >= 0
@@ -263,6 +295,7 @@ contains
           s = vv(i) - cv(2) + w%rot*arm*om(i)
           call contact_force(law, project, h, delta, ddelta, s, xi(w%slot, i), dxi(w%slot, i), &
                              fn, fel, ft, pw, shed_sum)
+          if (allocated(f_keep)) f_keep(:, w%slot, i) = [ft, fn - fel]
           fx(i) = fx(i) + w%sense*fn; fy(i) = fy(i) + ft; tq(i) = tq(i) + w%rot*arm*ft
           fgx = fgx - w%sense*fn; fgy = fgy - ft
           p_normal = p_normal + (fn - fel)*ddelta
@@ -278,6 +311,77 @@ contains
     tally%shed_wall = shed_sum
     tally%u_el = u_el; tally%dmax = dmax; tally%imax = imax
   end subroutine wall_contacts
+
+  !> Verlet: the pair contacts' friction and damping powers moved from the evaluation's
+  !! velocities to the step's end, v + hh dv/dt (hh = dt/2): each closed contact adds
+  !! -ft (slip rate of the accelerations) hh and (fn - fel) (approach rate of them) hh,
+  !! in the slip and approach of pair_contacts (f_keep from it, ah, av, al the rates).
+  subroutine pair_powers_at_end(uniform, rad, zh, zv, ah, av, al, pairs, np, f_keep, hh, tally)
+    logical, intent(in) :: uniform
+    real(wp), intent(in), contiguous :: rad(:), zh(:), zv(:)   !! [m]
+    real(wp), intent(in), contiguous :: ah(:), av(:), al(:)    !! [m/s^2], [rad/s^2]
+    integer, intent(in) :: pairs(:, :), np
+    real(wp), intent(in) :: f_keep(:, :)     !! (ft, fn - fel) [N]
+    real(wp), intent(in) :: hh               !! [s]
+    type(tally_t), intent(inout) :: tally
+    type(geometry_t) :: g
+    real(wp) :: dx, dz, ri, rj, dax, day, sa, da, p_normal, p_friction
+    integer :: k, i, j
+    p_normal = 0.0_wp; p_friction = 0.0_wp
+    do k = 1, np
+      if (f_keep(1, k) == 0.0_wp .and. f_keep(2, k) == 0.0_wp) cycle
+      i = pairs(1, k); j = pairs(2, k)
+      if (uniform) then
+        ri = rad(1); rj = ri
+      else
+        ri = rad(i); rj = rad(j)
+      end if
+      dx = zh(i) - zh(j); dz = zv(i) - zv(j)
+      g = pair_geometry(ri, rj, dx, dz, sqrt(dx*dx + dz*dz))
+      dax = ah(i) - ah(j); day = av(i) - av(j)
+      da = -(dax*g%nx + day*g%ny)
+      sa = -dax*g%ny + day*g%nx - 0.5_wp*(g%d*(al(i) + al(j)) + (ri - rj)*(al(i) - al(j)))
+      p_friction = p_friction - f_keep(1, k)*sa*hh
+      p_normal = p_normal + f_keep(2, k)*da*hh
+    end do
+    tally%p_normal_granule = tally%p_normal_granule + p_normal
+    tally%p_friction_granule = tally%p_friction_granule + p_friction
+  end subroutine pair_powers_at_end
+
+  !> Verlet: the wall contacts' powers moved to the step's end as pair_powers_at_end, the
+  !! walls at offset c [m] accelerating at ca [m/s^2] (x, y).
+  subroutine wall_powers_at_end(walls, rad, zh, zv, ah, av, al, c, ca, f_keep, hh, tally)
+    type(walls_t), intent(in) :: walls
+    real(wp), intent(in), contiguous :: rad(:), zh(:), zv(:)   !! [m]
+    real(wp), intent(in), contiguous :: ah(:), av(:), al(:)    !! [m/s^2], [rad/s^2]
+    real(wp), intent(in) :: c(2), ca(2)
+    real(wp), intent(in) :: f_keep(:, :, :)  !! (ft, fn - fel) [N] by (wall slot, granule)
+    real(wp), intent(in) :: hh               !! [s]
+    type(tally_t), intent(inout) :: tally
+    real(wp) :: arm, sa, da, p_normal, p_friction
+    integer :: i, k
+    p_normal = 0.0_wp; p_friction = 0.0_wp
+    do i = 1, size(rad)
+      do k = 1, walls%count
+        associate (w => walls%w(k))
+          if (f_keep(1, w%slot, i) == 0.0_wp .and. f_keep(2, w%slot, i) == 0.0_wp) cycle
+          if (k <= walls%floors) then
+            arm = rad(i) - (rad(i) - w%sense*(zv(i) - (c(2) + w%offset)))
+            da = -w%sense*(av(i) - ca(2))
+            sa = ah(i) + w%rot*arm*al(i) - ca(1)
+          else
+            arm = rad(i) - (rad(i) - w%sense*(zh(i) - (c(1) + w%offset)))
+            da = -w%sense*(ah(i) - ca(1))
+            sa = av(i) - ca(2) + w%rot*arm*al(i)
+          end if
+          p_friction = p_friction - f_keep(1, w%slot, i)*sa*hh
+          p_normal = p_normal + f_keep(2, w%slot, i)*da*hh
+        end associate
+      end do
+    end do
+    tally%p_normal_wall = tally%p_normal_wall + p_normal
+    tally%p_friction_wall = tally%p_friction_wall + p_friction
+  end subroutine wall_powers_at_end
 
   !> One closed contact of law `law`: its normal force fn [N] (elastic part fel), with
   !! `project` its history xi first brought within the cap (the energy it sheds added to
