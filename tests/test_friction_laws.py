@@ -56,9 +56,13 @@ def lammps_oblique_impact(info, r, v0, w0=0.0, dt=2e-8, t_end=4e-4):
     return v[0], v[1], w
 
 
-def granudamp_oblique_impact(law, v0, w0=0.0):
+INTEGRATORS = ["rk4", "verlet"]
+
+
+def granudamp_oblique_impact(law, v0, w0=0.0, integrator="rk4"):
     cfg = single_granule_case(**{"contact.friction_law": law, "run.gravity": 0.0,
-                                 "run.duration": 4e-4, "contact.mu_wall": 0.3})
+                                 "run.duration": 4e-4, "contact.mu_wall": 0.3,
+                                 "run.integrator": integrator})
     r = cfg.granules.radius
     cfg.run.dt = cfg.validate()["contact_time"] / 400
     st = state_of(cfg, z_v=[r + 1e-6], v_h=[v0[0]], v_v=[v0[1]], omega=[w0])
@@ -66,11 +70,12 @@ def granudamp_oblique_impact(law, v0, w0=0.0):
     return cfg, res.final_state.v_h[0], res.final_state.v_v[0], res.final_state.omega[0]
 
 
+@pytest.mark.parametrize("integrator", INTEGRATORS)
 @pytest.mark.parametrize("v0", [(0.2, -0.5), (0.3, -0.5)])
-def test_linear_history_is_lammps_while_sliding_and_history_is_not(v0):
+def test_linear_history_is_lammps_while_sliding_and_history_is_not(v0, integrator):
     """Slides, then sticks and rolls off: the laws differ in the spring left by the slide.
     (Measured: linear_history within 0.07 % of the oracle; history 2-3 % off in spin.)"""
-    cfg, vx, vy, w = granudamp_oblique_impact("linear_history", v0)
+    cfg, vx, vy, w = granudamp_oblique_impact("linear_history", v0, integrator=integrator)
     info = cfg.validate()
     info["mu_wall"] = cfg.contact.mu_wall
     r = cfg.granules.radius
@@ -80,14 +85,15 @@ def test_linear_history_is_lammps_while_sliding_and_history_is_not(v0):
     assert vy == pytest.approx(ref[1], abs=2e-3 * abs(v0[1]))
     assert w * r == pytest.approx(ref[2] * r, abs=2e-3 * scale)
     # the same impact with the spring alone capped ends measurably elsewhere
-    _, vx_h, _, w_h = granudamp_oblique_impact("history", v0)
+    _, vx_h, _, w_h = granudamp_oblique_impact("history", v0, integrator=integrator)
     assert max(abs(vx_h - ref[0]), abs(w_h - ref[2]) * r) > 1.5e-2 * scale
 
 
-def test_with_the_tangential_dashpot_off_the_two_laws_agree():
+@pytest.mark.parametrize("integrator", INTEGRATORS)
+def test_with_the_tangential_dashpot_off_the_two_laws_agree(integrator):
     """c_t = 0 (restitution 1 sets zeta = 0): spring alone and spring + dashpot are one cap."""
     v0 = (0.5, -0.3)
-    changes = {"contact.restitution_wall": 1.0}
+    changes = {"contact.restitution_wall": 1.0, "run.integrator": integrator}
     out = []
     for law in ("history", "linear_history"):
         cfg = single_granule_case(**{"contact.friction_law": law, "run.gravity": 0.0,
@@ -99,3 +105,23 @@ def test_with_the_tangential_dashpot_off_the_two_laws_agree():
         fs = gd.simulate(cfg, st, progress=False).final_state
         out.append((fs.v_h[0], fs.omega[0] * r))
     np.testing.assert_allclose(out[0], out[1], rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize("v0, w0", [((0.2, -0.5), 0.0), ((0.3, -0.5), 0.0), ((0.1, -0.4), 80.0)])
+def test_verlet_steps_as_lammps_at_the_same_step(v0, w0):
+    """Under run.integrator = 'verlet' the kernel runs LAMMPS's algorithm itself: at the
+    same dt the oracle's transcription and the kernel agree to rounding, not to the
+    integration error (RK4 at this step is 1e-4 away)."""
+    cfg, vx, vy, w = granudamp_oblique_impact("linear_history", v0, w0, integrator="verlet")
+    info = cfg.validate()
+    info["mu_wall"] = cfg.contact.mu_wall
+    r = cfg.granules.radius
+    dt = cfg.run.dt
+    steps = int(round(cfg.run.duration / dt))
+    ref = lammps_oblique_impact(info, r, v0, w0, dt=dt, t_end=(steps + 0.5) * dt)
+    scale = np.hypot(*v0)
+    assert abs(vx - ref[0]) < 1e-9 * scale
+    assert abs(vy - ref[1]) < 1e-9 * scale
+    assert abs(w - ref[2]) * r < 1e-9 * scale
+    # and it slid: the outgoing spin is far from rolling without slip at the end
+    assert abs(ref[0] - v0[0]) > 1e-2 * scale
