@@ -474,10 +474,11 @@ contains
     m%file_size = file_overhead + 8.0_wp*samples_real*(n_series + n_energy) + &
       6.0_wp*snapshots_real*snapshot_bytes + 16.0_wp*ny_real + 16.0_wp*m%cap
     ! wall time: a step's own cost and its contact evaluations (pairs ~ 1.8n, walls 3n, 4
-    ! stages a step; benchmarks/bench_kernel.py); the pair list's rebuilds (O(n), when a
+    ! stages a RK4 step; a Verlet step, one evaluation and its power pass, costs about
+    ! 1.4 of them; benchmarks/bench_kernel.py); the pair list's rebuilds (O(n), when a
     ! granule has moved half the skin) are rare and cost about one evaluation  [s]
     m%wall_estimate = (real(m%nsteps, wp) + m%settle_time/m%dt)*(cost_per_step + &
-      4.0_wp*4.5_wp*m%n*cost_per_contact)
+      merge(1.4_wp, 4.0_wp, m%integrator == INTEGRATOR_VERLET)*4.5_wp*m%n*cost_per_contact)
 
   contains
 
@@ -563,8 +564,10 @@ contains
   !! its result file, wall time.
   function plan_text(m) result(s)
     type(model_t), intent(in) :: m
-    character(len=:), allocatable :: s
-    s = int_str(m%n)//' granules, '//real_str(real(m%nsteps, wp))//' RK4 steps of '// &
+    character(len=:), allocatable :: s, scheme
+    scheme = 'RK4'
+    if (m%integrator == INTEGRATOR_VERLET) scheme = 'Verlet'
+    s = int_str(m%n)//' granules, '//real_str(real(m%nsteps, wp))//' '//scheme//' steps of '// &
       real_str(m%dt)//' s ('//real_str(m%nsteps*m%dt)//' s at '// &
       real_str(m%omega/(2.0_wp*pi))//' Hz), '//int_str(m%nsamples)//' samples, '// &
       int_str(m%granule_samples)//' granule snapshots, memory about '//bytes_text(m%memory)// &
