@@ -7,6 +7,9 @@ machine.  Medians of repeated timings; targets: <= 20 ns per contact
 evaluation on one core, >= 30x the oracle.
 
     python benchmarks/bench_kernel.py [--mass 5] [--steps 4000] [--repeat 5]
+                                      [--integrator rk4|verlet]
+
+(--integrator verlet: one force evaluation a step; the oracle stays RK4.)
 """
 
 from __future__ import annotations
@@ -35,9 +38,12 @@ def main():
     p.add_argument("--steps", type=int, default=4000)
     p.add_argument("--repeat", type=int, default=5)
     p.add_argument("--oracle-steps", type=int, default=20)
+    p.add_argument("--integrator", choices=["rk4", "verlet"], default="rk4")
     args = p.parse_args()
 
     cfg = gd.default_config(total_mass=args.mass)
+    cfg.run.integrator = args.integrator
+    stages = 4 if args.integrator == "rk4" else 1
     text = cfg.to_namelist_text()
     info = kernel.prepare(text)
     n = info["number"]
@@ -57,7 +63,7 @@ def main():
         k, ierr, msg = kernel.advance(text, y, pairs, npairs, istep, 1, args.steps, 0, *out, viol)
         times.append(time.perf_counter() - t0)
         assert ierr == 0, msg
-        evals.append(args.steps * 4 * (int(npairs) + walls * n))
+        evals.append(args.steps * stages * (int(npairs) + walls * n))
     t_kernel = statistics.median(times)
     per_step = t_kernel / args.steps
     ns_eval = t_kernel / statistics.median(evals) * 1e9
@@ -76,9 +82,10 @@ def main():
           f"{int(np0)} pairs on the list after settling")
     print(f"kernel: {args.steps} steps x {args.repeat}, median {t_kernel:.3f} s "
           f"(spread {min(times):.3f}-{max(times):.3f} s)")
-    print(f"  {per_step * 1e6:.2f} us per RK4 step, {n / per_step:.3e} granule-steps/s")
+    print(f"  {per_step * 1e6:.2f} us per {args.integrator} step, {n / per_step:.3e} "
+          "granule-steps/s")
     print(f"  {ns_eval:.2f} ns per contact evaluation (pairs on the list + {walls} walls per "
-          f"granule, 4 stages a step)   target <= {TARGET_NS:g}: "
+          f"granule, {stages} evaluation(s) a step)   target <= {TARGET_NS:g}: "
           f"{'met' if ns_eval <= TARGET_NS else 'MISSED'}")
     print(f"  one excitation cycle: {2 * np.pi / info['omega'] / info['dt']:.0f} steps, "
           f"{2 * np.pi / info['omega'] / info['dt'] * per_step:.2f} s")
