@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import re
 import resource
 import signal
 import subprocess
@@ -58,13 +59,19 @@ def small_disk(folder: Path, megabytes: float):
             subprocess.run(["umount", "-l", str(disk)], capture_output=True)
 
 
+#: a progress line of the `granudamp` logger (stderr not a terminal): "2026-01-01 12:00:00
+#: granudamp n=32: stopped, ..."
+_LOG_LINE = re.compile(r"^\d{4}-\d\d-\d\d \d\d:\d\d:\d\d granudamp ")
+
+
 def error_lines(stderr: str) -> list[str]:
     """The lines of stderr that are not the plan, a progress bar or a progress line."""
     out = []
     for line in stderr.replace("\r", "\n").splitlines():
         s = line.strip()
         if not s or " %  (t = " in s or "sample/s" in s or "estimated wall time" in s \
-                or s.startswith("granudamp n=") or "it/s]" in s:
+                or s.startswith("granudamp n=") or "it/s]" in s \
+                or _LOG_LINE.match(s):
             continue
         out.append(s)
     return out

@@ -74,6 +74,9 @@ def long_case():
     cfg.run.cycles = 30
     cfg.run.settle_time = 0.01
     cfg.excitation.base_acceleration = 5.0
+    # a run long enough to be caught growing and killed (at the default step it can end
+    # between two looks at the file)
+    cfg.run.dt = cfg.validate()["contact_time"] / 32
     return cfg
 
 
