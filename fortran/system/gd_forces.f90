@@ -6,7 +6,7 @@ module gd_forces
   use gd_kinds, only: wp
   use gd_state, only: view_t, view
   use gd_contact, only: contact_t, normal_force, contact_energy
-  use gd_tangential, only: tangential_force, project_history
+  use gd_tangential, only: tangential_force, project_history, has_history, spring_energy
   use gd_geometry, only: geometry_t, pair_geometry
   use gd_walls, only: walls_t
   use gd_params, only: model_t, DRIVE_CONTAINER
@@ -34,9 +34,12 @@ contains
   !! With `project` (a stepper's first evaluation of a step) the slip springs in y are
   !! first brought back within their Coulomb caps, and the energy they shed is added to
   !! the ledger in y.  y and dy hold the integrated part of a state with np pairs in use.
+  !! With `advance` = h > 0 (the velocity Verlet stepper, gd_verlet) each closed contact's
+  !! slip spring is first advanced by its slip times h, then capped (with `project`), then
+  !! its force computed from it, as LAMMPS does; RK4 integrates the springs instead (0).
   !! diag = [F_gx [N], F_gy [N] (force of the granules on the container), contact elastic
   !! energy [J], largest overlap [m], its granule, container acceleration along the axis [m/s^2]]
-  subroutine rhs(m, t, y, dy, pairs, np, fixed, project, diag)
+  subroutine rhs(m, t, y, dy, pairs, np, fixed, project, diag, advance)
     type(model_t), intent(in) :: m
     real(wp), intent(in) :: t
     real(wp), intent(inout), target, contiguous :: y(:)
@@ -44,15 +47,26 @@ contains
     integer, intent(in) :: pairs(:, :), np
     logical, intent(in) :: fixed, project
     real(wp), intent(out) :: diag(n_diag)
+    real(wp), intent(in), optional :: advance   !! h [s]: advance the springs by slip*h first
     real(wp) :: fx(m%n), fy(m%n), tq(m%n)   !! force [N] and torque [N m] on each granule
     real(wp) :: um, vm, am, xb, vb, ab, x, xd
     real(wp) :: c(2), cv(2)             !! container offset [m] and velocity [m/s] (x, y)
     real(wp) :: fgx, fgy, f_axis        !! force of the granules on the container [N]
     real(wp) :: a_frame                 !! acceleration of a measured driven part [m/s^2]
+    real(wp) :: ac, ca(2)               !! Verlet: the walls' acceleration [m/s^2] (x, y)
     type(tally_t) :: tally
     type(view_t) :: s, r                !! the state and its rate, by name
+    real(wp) :: h
+    !> Verlet: each closed contact's friction and normal damping force (ft, fn - fel) [N]
+    real(wp), allocatable :: f_pair(:, :), f_wall(:, :, :)
+    h = 0.0_wp
+    if (present(advance)) h = advance
 
     call view(m%s, y, np, s); call view(m%s, dy, np, r)
+    if (h > 0.0_wp) then
+      allocate (f_pair(2, np), f_wall(2, size(s%xi_wall, 1), m%n))
+      f_pair = 0.0_wp; f_wall = 0.0_wp
+    end if
     xb = 0.0_wp; vb = 0.0_wp; ab = 0.0_wp
     a_frame = frame_acceleration(m, t, fixed)
     if (.not. m%measured .and. .not. fixed .and. m%drive /= DRIVE_CONTAINER) &
@@ -76,9 +90,10 @@ contains
     end if
     r%histories = 0.0_wp          ! slip rates of open contacts
     call pair_contacts(m%gran, m%p%uniform, m%p%radius, s%z_h, s%z_v, s%v_h, s%v_v, s%omega, s%xi_pair, &
-                       r%xi_pair, pairs, np, project, fx, fy, tq, tally)
+                       r%xi_pair, pairs, np, project, h, fx, fy, tq, tally, f_pair)
     call wall_contacts(m%wall, m%walls, m%p%radius, s%z_h, s%z_v, s%v_h, s%v_v, s%omega, &
-                       s%xi_wall, r%xi_wall, c, cv, project, fx, fy, tq, fgx, fgy, tally)
+                       s%xi_wall, r%xi_wall, c, cv, project, h, fx, fy, tq, fgx, fgy, tally, &
+                       f_wall)
 
     ! the container along its axis: paper Eq. 1 (base drive) or the prescribed motion
     f_axis = merge(fgy, fgx, m%vertical)
@@ -96,6 +111,24 @@ contains
     end if
     r%z_h = s%v_h; r%z_v = s%v_v; r%theta = s%omega
     r%v_h = fx/m%p%mass; r%v_v = fy/m%p%mass; r%omega = tq/m%p%inertia
+    if (h > 0.0_wp) then
+      ! Verlet applies these forces over two half kicks, in which the velocities end at
+      ! the step's end: their work on the bodies is h F . v(t + h) exactly, v(t + h) =
+      ! v + (h/2) dv/dt, so the contacts' powers are booked at those velocities.  The
+      ! walls' acceleration is the container's as kicked (the base drive; a prescribed
+      ! or held container's walls move at the velocity the contacts saw).
+      ac = 0.0_wp
+      if (.not. fixed .and. m%drive /= DRIVE_CONTAINER) ac = r%v_m
+      if (m%vertical) then
+        ca = [0.0_wp, ac]
+      else
+        ca = [ac, 0.0_wp]
+      end if
+      call pair_powers_at_end(m%p%uniform, m%p%radius, s%z_h, s%z_v, r%v_h, r%v_v, r%omega, &
+                              pairs, np, f_pair, 0.5_wp*h, tally)
+      call wall_powers_at_end(m%walls, m%p%radius, s%z_h, s%z_v, r%v_h, r%v_v, r%omega, c, ca, &
+                              f_wall, 0.5_wp*h, tally)
+    end if
     if (m%vertical) then
       call ledger_rates(m, fixed, x, xd, vb, vm, f_axis, a_frame, s%v_v, tally, r%ledger)
     else
@@ -110,7 +143,7 @@ contains
   !! added to fx, fy, tq, their slip rates into dxi (and, with `project`, their springs
   !! xi brought within the cap first), their ledger rates and stored energy into `tally`.
   subroutine pair_contacts(law, uniform, rad, zh, zv, vh, vv, om, xi, dxi, pairs, np, project, &
-                           fx, fy, tq, tally)
+                           h, fx, fy, tq, tally, f_keep)
     type(contact_t), intent(in) :: law
     logical, intent(in) :: uniform                    !! all radii alike (read once)
     real(wp), intent(in), contiguous :: rad(:)        !! radii [m]
@@ -119,8 +152,11 @@ contains
     real(wp), intent(inout), contiguous :: dxi(:)     !! their rates [m/s]
     integer, intent(in) :: pairs(:, :), np
     logical, intent(in) :: project
+    real(wp), intent(in) :: h                         !! advance the springs by slip*h [s]
     real(wp), intent(inout), contiguous :: fx(:), fy(:), tq(:)   !! [N], [N], [N m]
     type(tally_t), intent(inout) :: tally
+    !> (ft, fn - fel) of each closed contact [N], kept when allocated (Verlet)
+    real(wp), intent(inout), allocatable :: f_keep(:, :)
     type(geometry_t) :: g
     real(wp) :: dx, dz, d2, reach, ddelta, dvx, dvy, fn, fel, s, ft, fxk, fyk, ri, rj
     real(wp) :: pw, p_normal, p_friction, shed_sum, u_el, dmax
@@ -148,8 +184,9 @@ contains
       ! slip along t = (-n_y, n_x): arm_i om_i + arm_j om_j, written as
       ! (d (om_i + om_j) + (r_i - r_j)(om_i - om_j))/2
       s = -dvx*g%ny + dvy*g%nx - 0.5_wp*(g%d*(om(i) + om(j)) + (ri - rj)*(om(i) - om(j)))
-      call contact_force(law, project, g%delta, ddelta, s, xi(k), dxi(k), fn, fel, ft, pw, &
+      call contact_force(law, project, h, g%delta, ddelta, s, xi(k), dxi(k), fn, fel, ft, pw, &
                          shed_sum)
+      if (allocated(f_keep)) f_keep(:, k) = [ft, fn - fel]
       fxk = fn*g%nx - ft*g%ny; fyk = fn*g%ny + ft*g%nx
       fx(i) = fx(i) + fxk; fy(i) = fy(i) + fyk
       fx(j) = fx(j) - fxk; fy(j) = fy(j) - fyk
@@ -170,7 +207,7 @@ contains
   !! to fx, fy, tq, the container taking minus what each granule receives (fgx, fgy);
   !! slip rates, projection and tallies as pair_contacts.
   subroutine wall_contacts(law, walls, rad, zh, zv, vh, vv, om, xi, dxi, c, cv, project, &
-                           fx, fy, tq, fgx, fgy, tally)
+                           h, fx, fy, tq, fgx, fgy, tally, f_keep)
     type(contact_t), intent(in) :: law
     type(walls_t), intent(in) :: walls
     real(wp), intent(in), contiguous :: rad(:)        !! radii [m]
@@ -179,9 +216,12 @@ contains
     real(wp), intent(inout), contiguous :: dxi(:, :)  !! their rates [m/s]
     real(wp), intent(in) :: c(2), cv(2)       !! container offset [m] and velocity [m/s] (x, y)
     logical, intent(in) :: project
+    real(wp), intent(in) :: h                 !! advance the springs by slip*h [s]
     real(wp), intent(inout), contiguous :: fx(:), fy(:), tq(:)   !! [N], [N], [N m]
     real(wp), intent(out) :: fgx, fgy         !! force of the granules on the container [N]
     type(tally_t), intent(inout) :: tally
+    !> (ft, fn - fel) [N] of each closed contact (wall slot, granule), kept when allocated
+    real(wp), intent(inout), allocatable :: f_keep(:, :, :)
     real(wp) :: r, delta, ddelta, s, arm, fn, fel, ft, pw, plane
     real(wp) :: p_normal, p_friction, shed_sum, u_el, dmax
     integer :: i, k, imax, bit
@@ -227,8 +267,9 @@ contains
           arm = r - delta             ! centre to the wall surface
           ddelta = -w%sense*(vv(i) - cv(2))
           s = vh(i) + w%rot*arm*om(i) - cv(1)     ! slip of the contact point
-          call contact_force(law, project, delta, ddelta, s, xi(w%slot, i), dxi(w%slot, i), &
+          call contact_force(law, project, h, delta, ddelta, s, xi(w%slot, i), dxi(w%slot, i), &
                              fn, fel, ft, pw, shed_sum)
+          if (allocated(f_keep)) f_keep(:, w%slot, i) = [ft, fn - fel]
           fy(i) = fy(i) + w%sense*fn; fx(i) = fx(i) + ft; tq(i) = tq(i) + w%rot*arm*ft
           fgx = fgx - ft; fgy = fgy - w%sense*fn
           p_normal = p_normal + (fn - fel)*ddelta     ! normal damping power >= 0
@@ -252,8 +293,9 @@ contains
           ! (the sums of the slip in this order for either orientation: results are
           ! reproducible bit for bit)
           s = vv(i) - cv(2) + w%rot*arm*om(i)
-          call contact_force(law, project, delta, ddelta, s, xi(w%slot, i), dxi(w%slot, i), &
+          call contact_force(law, project, h, delta, ddelta, s, xi(w%slot, i), dxi(w%slot, i), &
                              fn, fel, ft, pw, shed_sum)
+          if (allocated(f_keep)) f_keep(:, w%slot, i) = [ft, fn - fel]
           fx(i) = fx(i) + w%sense*fn; fy(i) = fy(i) + ft; tq(i) = tq(i) + w%rot*arm*ft
           fgx = fgx - w%sense*fn; fgy = fgy - ft
           p_normal = p_normal + (fn - fel)*ddelta
@@ -270,23 +312,103 @@ contains
     tally%u_el = u_el; tally%dmax = dmax; tally%imax = imax
   end subroutine wall_contacts
 
+  !> Verlet: the pair contacts' friction and damping powers moved from the evaluation's
+  !! velocities to the step's end, v + hh dv/dt (hh = dt/2): each closed contact adds
+  !! -ft (slip rate of the accelerations) hh and (fn - fel) (approach rate of them) hh,
+  !! in the slip and approach of pair_contacts (f_keep from it, ah, av, al the rates).
+  subroutine pair_powers_at_end(uniform, rad, zh, zv, ah, av, al, pairs, np, f_keep, hh, tally)
+    logical, intent(in) :: uniform
+    real(wp), intent(in), contiguous :: rad(:), zh(:), zv(:)   !! [m]
+    real(wp), intent(in), contiguous :: ah(:), av(:), al(:)    !! [m/s^2], [rad/s^2]
+    integer, intent(in) :: pairs(:, :), np
+    real(wp), intent(in) :: f_keep(:, :)     !! (ft, fn - fel) [N]
+    real(wp), intent(in) :: hh               !! [s]
+    type(tally_t), intent(inout) :: tally
+    type(geometry_t) :: g
+    real(wp) :: dx, dz, ri, rj, dax, day, sa, da, p_normal, p_friction
+    integer :: k, i, j
+    p_normal = 0.0_wp; p_friction = 0.0_wp
+    do k = 1, np
+      if (f_keep(1, k) == 0.0_wp .and. f_keep(2, k) == 0.0_wp) cycle
+      i = pairs(1, k); j = pairs(2, k)
+      if (uniform) then
+        ri = rad(1); rj = ri
+      else
+        ri = rad(i); rj = rad(j)
+      end if
+      dx = zh(i) - zh(j); dz = zv(i) - zv(j)
+      g = pair_geometry(ri, rj, dx, dz, sqrt(dx*dx + dz*dz))
+      dax = ah(i) - ah(j); day = av(i) - av(j)
+      da = -(dax*g%nx + day*g%ny)
+      sa = -dax*g%ny + day*g%nx - 0.5_wp*(g%d*(al(i) + al(j)) + (ri - rj)*(al(i) - al(j)))
+      p_friction = p_friction - f_keep(1, k)*sa*hh
+      p_normal = p_normal + f_keep(2, k)*da*hh
+    end do
+    tally%p_normal_granule = tally%p_normal_granule + p_normal
+    tally%p_friction_granule = tally%p_friction_granule + p_friction
+  end subroutine pair_powers_at_end
+
+  !> Verlet: the wall contacts' powers moved to the step's end as pair_powers_at_end, the
+  !! walls at offset c [m] accelerating at ca [m/s^2] (x, y).
+  subroutine wall_powers_at_end(walls, rad, zh, zv, ah, av, al, c, ca, f_keep, hh, tally)
+    type(walls_t), intent(in) :: walls
+    real(wp), intent(in), contiguous :: rad(:), zh(:), zv(:)   !! [m]
+    real(wp), intent(in), contiguous :: ah(:), av(:), al(:)    !! [m/s^2], [rad/s^2]
+    real(wp), intent(in) :: c(2), ca(2)
+    real(wp), intent(in) :: f_keep(:, :, :)  !! (ft, fn - fel) [N] by (wall slot, granule)
+    real(wp), intent(in) :: hh               !! [s]
+    type(tally_t), intent(inout) :: tally
+    real(wp) :: arm, sa, da, p_normal, p_friction
+    integer :: i, k
+    p_normal = 0.0_wp; p_friction = 0.0_wp
+    do i = 1, size(rad)
+      do k = 1, walls%count
+        associate (w => walls%w(k))
+          if (f_keep(1, w%slot, i) == 0.0_wp .and. f_keep(2, w%slot, i) == 0.0_wp) cycle
+          if (k <= walls%floors) then
+            arm = rad(i) - (rad(i) - w%sense*(zv(i) - (c(2) + w%offset)))
+            da = -w%sense*(av(i) - ca(2))
+            sa = ah(i) + w%rot*arm*al(i) - ca(1)
+          else
+            arm = rad(i) - (rad(i) - w%sense*(zh(i) - (c(1) + w%offset)))
+            da = -w%sense*(ah(i) - ca(1))
+            sa = av(i) - ca(2) + w%rot*arm*al(i)
+          end if
+          p_friction = p_friction - f_keep(1, w%slot, i)*sa*hh
+          p_normal = p_normal + f_keep(2, w%slot, i)*da*hh
+        end associate
+      end do
+    end do
+    tally%p_normal_wall = tally%p_normal_wall + p_normal
+    tally%p_friction_wall = tally%p_friction_wall + p_friction
+  end subroutine wall_powers_at_end
+
   !> One closed contact of law `law`: its normal force fn [N] (elastic part fel), with
   !! `project` its history xi first brought within the cap (the energy it sheds added to
   !! `shed` [J]), its friction force ft [N] and power pw [W], and the history's rate dxi,
-  !! at overlap delta [m], approach rate ddelta [m/s] and slip s [m/s].
-  pure subroutine contact_force(law, project, delta, ddelta, s, xi, dxi, fn, fel, ft, pw, shed)
+  !! at overlap delta [m], approach rate ddelta [m/s] and slip s [m/s].  With h > 0 [s]
+  !! the history first advances by s h (a velocity Verlet step, as LAMMPS).
+  pure subroutine contact_force(law, project, h, delta, ddelta, s, xi, dxi, fn, fel, ft, pw, shed)
     type(contact_t), intent(in) :: law
     logical, intent(in) :: project
-    real(wp), intent(in) :: delta, ddelta, s
+    real(wp), intent(in) :: h, delta, ddelta, s
     real(wp), intent(inout) :: xi, shed
     real(wp), intent(out) :: dxi, fn, fel, ft, pw
     real(wp) :: released
     call normal_force(law, delta, ddelta, fn, fel)
+    if (h > 0.0_wp .and. has_history(law%tangential)) then
+      ! the spring's energy changes here, not at the rate k_t xi s: book the change
+      ! (as energy shed, negative when loaded) and leave -F_t s as the power
+      released = spring_energy(law%tangential, xi)
+      xi = xi + s*h
+      shed = shed + released - spring_energy(law%tangential, xi)
+    end if
     if (project) then
       call project_history(law%tangential, fn, .true., s, xi, released)
       shed = shed + released
     end if
     call tangential_force(law%tangential, fn, s, xi, ft, pw, dxi)
+    if (h > 0.0_wp .and. has_history(law%tangential)) pw = -ft*s
   end subroutine contact_force
 
   !> A contact that has opened: its history xi relaxes to zero, the energy it held added
