@@ -42,6 +42,11 @@ module gd_params
   !! whose xi, m_eq and E_d agree with the finest step's and whose energy ledger closes to
   !! 1e-3 on the 2, 4 and 6 kg default cases (benchmarks/bench_timestep.py)
   real(wp), parameter :: steps_per_contact = 11.0_wp
+  !> Automatic velocity-Verlet step: the Hertz contact time over this many steps.  At
+  !! t_c/11 a Verlet ledger closes only to 1.6e-3 - 4.1e-3 on the 1-7 kg default cases; at
+  !! t_c/22 to 3.7e-4 - 9.4e-4, with xi and m_eq within two errors of RK4's at its own
+  !! default step (benchmarks/bench_sweep.py --set run.integrator=verlet)
+  real(wp), parameter :: verlet_steps_per_contact = 22.0_wp
   !> The stable step: the Hertz contact time over this many steps.  RK4 beds run stable
   !! up to t_c/measured_steps_per_contact and blow up at coarser steps (the 2, 4 and 6 kg
   !! default cases, benchmarks/bench_timestep.py); the limit keeps stable_margin below it.
@@ -387,7 +392,9 @@ contains
         return
       end if
     else if (m%n > 0) then
-      m%dt = min(m%t_c/steps_per_contact, m%dt_stable, 0.5_wp*dt_near, period/2000.0_wp, &
+      m%dt = min(m%t_c/merge(verlet_steps_per_contact, steps_per_contact, &
+                             m%integrator == INTEGRATOR_VERLET), &
+        m%dt_stable, 0.5_wp*dt_near, period/2000.0_wp, &
         dashpot_time(m%wall, m%v_impact)/steps_per_dashpot, &
         dashpot_time(m%gran, m%v_impact)/steps_per_dashpot)
     else

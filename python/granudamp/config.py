@@ -145,10 +145,11 @@ class Excitation(_Group):
 class Run(_Group):
     """Integration and sampling."""
 
-    dt: float = _f(0.0, "s", "RK4 step; 0: Hertz contact time / 11, the coarsest step whose "
-                   "xi, m_eq and E_d agree with the finest and whose ledger closes to 1e-3 "
-                   "(benchmarks/bench_timestep.py); refused above the stable step (t_c/3, or a "
-                   "lower relaxation limit)")
+    dt: float = _f(0.0, "s", "time step; 0: Hertz contact time / 11 under RK4, the coarsest "
+                   "step whose xi, m_eq and E_d agree with the finest and whose ledger closes "
+                   "to 1e-3 (benchmarks/bench_timestep.py), / 22 under Verlet, whose ledger "
+                   "closes to 1e-3 there; refused above the stable step (t_c/3, or a lower "
+                   "relaxation limit)")
     cycles: int = _f(120, "-", "excitation cycles to run (after settling); with a precision, "
                      "the least")
     duration: float = _f(0.0, "s", "> 0: run this long instead of `cycles` (the last sample "
