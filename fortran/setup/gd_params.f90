@@ -44,7 +44,7 @@ module gd_params
   real(wp), parameter :: steps_per_contact = 11.0_wp
   !> Automatic velocity-Verlet step: the Hertz contact time over this many steps.  At
   !! t_c/11 a Verlet ledger closes only to 1.6e-3 - 4.1e-3 on the 1-7 kg default cases; at
-  !! t_c/22 to 3.7e-4 - 9.4e-4, with xi and m_eq within two errors of RK4's at its own
+  !! t_c/22 to 3.8e-4 - 1.0e-3, with xi and m_eq within two errors of RK4's at its own
   !! default step (benchmarks/bench_sweep.py --set run.integrator=verlet)
   real(wp), parameter :: verlet_steps_per_contact = 22.0_wp
   !> The stable step: the Hertz contact time over this many steps.  RK4 beds run stable
