@@ -70,7 +70,7 @@ import granudamp as gd  # noqa: E402
 
 TOLERANCE = 0.01          # E_d within 1 % of the code's own small-step limit
 AMPLITUDE = 500e-6        # container amplitude [m]
-INTEGRATORS = ("rk4",)    # granudamp's integrators in the race (run.integrator)
+INTEGRATORS = ("rk4", "verlet")    # granudamp's integrators in the race (run.integrator)
 # granules -> (steps per cycle to try, start cycles, measured cycles): the larger beds
 # fewer; granudamp ramps the drive in over the first start cycle
 BEDS = {162: ((4000, 8000, 16000, 32000, 64000), 2, 2),
