@@ -165,3 +165,21 @@ def test_the_automatic_verlet_step_is_half_rk4s_and_its_default_run_closes():
     coarse.run.dt = a["dt"]
     with pytest.warns(RuntimeWarning, match="energy ledger closes only"):
         assert gd.simulate(coarse, progress=False).energy_closure > 1e-3
+
+
+def test_each_integrator_refuses_steps_above_its_own_measured_stable_step():
+    """Beds run stable to t_c/1.5 under RK4 and to t_c/2.5 under Verlet
+    (benchmarks/bench_timestep.py); with a margin of 2 the kernel refuses run.dt above
+    t_c/3 and t_c/5, naming the field, the value and the limit."""
+    for integrator, divisor in (("rk4", 3.0), ("verlet", 5.0)):
+        cfg = gd.default_config(total_mass=2.0)
+        cfg.contact.friction_law = "sgn"          # no tangential springs: the contacts bind
+        cfg.run.integrator = integrator
+        info = cfg.validate()
+        assert info["contact_time"] / info["dt_stable"] == pytest.approx(divisor, rel=1e-12)
+        cfg.run.dt = info["contact_time"] / 4
+        if integrator == "rk4":
+            cfg.validate()
+        else:
+            with pytest.raises(gd.ConfigError, match=r"run\.dt = .* is not allowed.*t_c/2\.5"):
+                cfg.validate()

@@ -47,12 +47,13 @@ module gd_params
   !! t_c/22 to 3.8e-4 - 1.0e-3, with xi and m_eq within two errors of RK4's at its own
   !! default step (benchmarks/bench_sweep.py --set run.integrator=verlet)
   real(wp), parameter :: verlet_steps_per_contact = 22.0_wp
-  !> The stable step: the Hertz contact time over this many steps.  RK4 beds run stable
-  !! up to t_c/measured_steps_per_contact and blow up at coarser steps (the 2, 4 and 6 kg
-  !! default cases, benchmarks/bench_timestep.py); the limit keeps stable_margin below it.
-  real(wp), parameter :: measured_steps_per_contact = 1.5_wp
+  !> The stable step: the Hertz contact time over this many steps, by integrator.  Beds
+  !! run stable up to t_c/1.5 under RK4 and t_c/2.5 under Verlet and blow up at coarser
+  !! steps (the 2, 4 and 6 kg default cases, benchmarks/bench_timestep.py); the limit keeps
+  !! stable_margin below it.
+  real(wp), parameter :: rk4_measured_steps_per_contact = 1.5_wp
+  real(wp), parameter :: verlet_measured_steps_per_contact = 2.5_wp
   real(wp), parameter :: stable_margin = 2.0_wp
-  real(wp), parameter :: stable_steps_per_contact = measured_steps_per_contact*stable_margin
   !> Automatic time step: the dashpot's relaxation time m_eff/c_eff over this many steps.
   !! RK4 books the dashpot's power at its stages; once c dt/m_eff is near 1 (the stable
   !! limit is 2) that quadrature departs from the kinetic energy the step removes, and
@@ -141,6 +142,7 @@ contains
     type(damping_memo_t), intent(inout), optional :: memo
     type(signal_t), intent(in), optional :: signal
     real(wp) :: e_w, e_g, t_c_w, t_c_g, period, t_total, xi0, lam, dt_near
+    real(wp) :: stable_divisor   !! t_c over the coarsest step at which the integrator's beds run stable
     real(wp) :: n_real, samples_real, snapshots_real, ny_real, snapshot_bytes
     real(wp) :: r, m_p, i_p             !! a granule's radius [m], mass [kg], inertia [kg m^2]
     integer :: damping_model, friction_model
@@ -357,7 +359,9 @@ contains
     ! limits with their own margin: the contacts (measured), the tangential springs
     ! (0.5/w, where RK4 is stable to 2.8/w)
     m%dt_stable = huge(1.0_wp)
-    if (m%n > 0) m%dt_stable = m%t_c/stable_steps_per_contact
+    stable_divisor = merge(verlet_measured_steps_per_contact, rk4_measured_steps_per_contact, &
+                     m%integrator == INTEGRATOR_VERLET)
+    if (m%n > 0) m%dt_stable = m%t_c/(stable_divisor*stable_margin)
     if (has_history(m%wall%tangential) .and. m%n > 0) then  ! tangential springs
       m%dt_stable = min(m%dt_stable, 0.5_wp/sqrt(max(m%wall%tangential%kt*3.0_wp/m%wall%m_eff, &
         m%gran%tangential%kt*3.0_wp/m%gran%m_eff)))
@@ -384,8 +388,8 @@ contains
         call set_error(err, GD_UNSTABLE, 'run.dt = '//real_str(cfg%dt)// &
           ' s is not allowed: it is above the stable step '//real_str(m%dt_stable)// &
           ' s (the Hertz contact time '//real_str(m%t_c)//' s / '// &
-          real_str(stable_steps_per_contact)//': beds run stable to t_c/'// &
-          real_str(measured_steps_per_contact)//', kept with a margin of '// &
+          real_str(stable_divisor*stable_margin)//': beds run stable to t_c/'// &
+          real_str(stable_divisor)//' under '//trim(cfg%integrator)//', kept with a margin of '// &
           real_str(stable_margin)//'; or the damping and'// &
           ' friction relaxation limits); use run.dt <= '// &
           real_str(m%dt_stable)//' or 0 for automatic')
