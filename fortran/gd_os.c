@@ -98,25 +98,15 @@ void gd_lock_release(int fd, const char *lock_path)
     close(fd);
 }
 
+double gd_free_bytes(const char *path);
+
 /* 1 if `nbytes` more can be written to the file `path` (the file system's free space
  * and the process's file-size limit), else 0 with *reason the errno to report. */
 int gd_room(const char *path, double nbytes, int *reason)
 {
     *reason = 0;
-    char dir[4096];
-    size_t len = strlen(path);
-    if (len >= sizeof dir)
-        return 1;
-    memcpy(dir, path, len + 1);
-    char *slash = strrchr(dir, '/');
-    if (slash == NULL)
-        strcpy(dir, ".");
-    else if (slash == dir)
-        dir[1] = '\0';
-    else
-        *slash = '\0';
-    struct statvfs v;
-    if (statvfs(dir, &v) == 0 && (double)v.f_bavail * (double)v.f_frsize < nbytes) {
+    double free_bytes = gd_free_bytes(path);
+    if (free_bytes >= 0.0 && free_bytes < nbytes) {
         *reason = ENOSPC;
         return 0;
     }
