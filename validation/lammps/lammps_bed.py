@@ -112,24 +112,13 @@ def _write_data(cfg, info, state, d: Path) -> None:
     (d / "bed.data").write_text("\n".join(lines) + "\n")
 
 
-def write_lammps_case(cfg, info, state, directory: Path, cycles: int, steps_per_cycle: int,
-                      log_every: int | None = None) -> Path:
-    """Write bed.data and in.bed for `cycles` drive cycles from granudamp `state`."""
-    if cfg.excitation.drive != "container" or cfg.primary.direction != "horizontal":
-        raise ValueError("the LAMMPS comparison is for drive = 'container', horizontal")
-    d = Path(directory)
-    _write_data(cfg, info, state, d)
-    r, width = cfg.granules.radius, cfg.container.width
-    co = lammps_coefficients(cfg, info)
-    T = 2 * math.pi / info["omega"]
-    dt = T / steps_per_cycle
-    script = f"""# written by granudamp validation/lammps (SI units)
-units si
-dimension 2
-atom_style sphere
-boundary f f p
-atom_modify map array
-comm_modify vel yes
+def _bed_header(cfg, info, co: dict, *, atom_map: bool = False) -> str:
+    """The lines both inputs open with: the 2-D box, the bed of bed.data (radius, mass),
+    the neighbour list and the granular pair style."""
+    r = cfg.granules.radius
+    return ("units si\ndimension 2\natom_style sphere\nboundary f f p\n"
+            + ("atom_modify map array\n" if atom_map else "")
+            + f"""comm_modify vel yes
 read_data bed.data
 set atom * diameter {2 * r:.17g}
 set atom * mass {info['particle_mass']:.17g}
@@ -137,7 +126,22 @@ neighbor {0.2 * r:.17g} bin
 neigh_modify every 1 delay 0 check yes
 pair_style granular
 pair_coeff * * {_model(co['granule'])}
-fix wallx all wall/gran granular {_model(co['wall'])} xplane 0.0 {width:.17g}
+""")
+
+
+def write_lammps_case(cfg, info, state, directory: Path, cycles: int, steps_per_cycle: int,
+                      log_every: int | None = None) -> Path:
+    """Write bed.data and in.bed for `cycles` drive cycles from granudamp `state`."""
+    if cfg.excitation.drive != "container" or cfg.primary.direction != "horizontal":
+        raise ValueError("the LAMMPS comparison is for drive = 'container', horizontal")
+    d = Path(directory)
+    _write_data(cfg, info, state, d)
+    width = cfg.container.width
+    co = lammps_coefficients(cfg, info)
+    T = 2 * math.pi / info["omega"]
+    dt = T / steps_per_cycle
+    script = f"""# written by granudamp validation/lammps (SI units)
+{_bed_header(cfg, info, co, atom_map=True)}fix wallx all wall/gran granular {_model(co['wall'])} xplane 0.0 {width:.17g}
 fix wally all wall/gran granular {_model(co['wall'])} yplane 0.0 NULL
 fix grav all gravity {cfg.run.gravity:.17g} vector 0 -1 0
 {_acceleration_variables(cfg, info)}variable fx atom -mass*v_ac
@@ -174,7 +178,7 @@ def write_lammps_wiggle_case(cfg, info, state, directory: Path, cycles: int,
         raise ValueError("the LAMMPS comparison is for drive = 'container', horizontal")
     d = Path(directory)
     _write_data(cfg, info, state, d)
-    r, width = cfg.granules.radius, cfg.container.width
+    width = cfg.container.width
     co = lammps_coefficients(cfg, info)
     w = info["omega"]
     T = 2 * math.pi / w
@@ -187,19 +191,7 @@ def write_lammps_wiggle_case(cfg, info, state, directory: Path, cycles: int,
              f"fix work all ave/time 1 {steps_per_cycle} {steps_per_cycle} v_P file power.txt\n"
              if energy else "")
     script = f"""# written by granudamp validation/lammps (SI units): walls moved by wiggle
-units si
-dimension 2
-atom_style sphere
-boundary f f p
-comm_modify vel yes
-read_data bed.data
-set atom * diameter {2 * r:.17g}
-set atom * mass {info['particle_mass']:.17g}
-neighbor {0.2 * r:.17g} bin
-neigh_modify every 1 delay 0 check yes
-pair_style granular
-pair_coeff * * {_model(co['granule'])}
-fix wallx all wall/gran granular {_model(co['wall'])} xplane 0.0 {width:.17g} {wiggle}
+{_bed_header(cfg, info, co)}fix wallx all wall/gran granular {_model(co['wall'])} xplane 0.0 {width:.17g} {wiggle}
 fix wally all wall/gran granular {_model(co['wall'])} yplane 0.0 NULL {wiggle}
 fix grav all gravity {cfg.run.gravity:.17g} vector 0 -1 0
 fix integrate all nve/sphere disc
