@@ -6,7 +6,9 @@
 !!   /info/<name>      scalar derived quantities (units attribute)
 !!   /series/<name>    1-D [sample], extendible
 !!   /energy/<name>    1-D [sample], extendible, J
-!!   /granules/<name>  2-D [snapshot, granule], extendible
+!!   /granules/<name>  2-D [snapshot, granule], extendible: the kernel's snapshot columns,
+!!                     six for discs (2-D), nine for spheres (3-D); /info/dimension says
+!!   /particles/<name> 1-D [granule]: radius [m], mass [kg], inertia [kg m^2] of each granule
 !!   /state/           the state the samples end at (resuming), in two slots written in
 !!                     turn: y [2, size], istep [2], pairs [2, capacity, 2] (1-based),
 !!                     npairs [2], samples [2] and snapshots [2] it comes after;
@@ -107,13 +109,16 @@ module gd_hdf5
 
 contains
 
-  !> Create the file with its attributes, /info and empty growing datasets; SWMR on.
+  !> Create the file with its attributes, /info, /particles (each granule's radius [m],
+  !! mass [kg] and moment of inertia [kg m^2]) and empty growing datasets; SWMR on.
   subroutine open_stream(st, path, namelist_text, info, info_names, info_units, &
                          series_names, series_units, gran_names, gran_units, energy_names, &
-                         energy_units, n, ny, cap, settle_used, drive, direction, ok)
+                         energy_units, n, ny, cap, settle_used, drive, direction, radius, &
+                         mass, inertia, ok)
     type(stream_t), intent(out) :: st
     character(len=*), intent(in) :: path, namelist_text, drive, direction
     real(wp), intent(in) :: info(:), settle_used
+    real(wp), intent(in) :: radius(:), mass(:), inertia(:)
     character(len=*), intent(in) :: info_names, info_units, series_names, series_units
     character(len=*), intent(in) :: gran_names, gran_units, energy_names, energy_units
     integer, intent(in) :: n, ny, cap
@@ -176,6 +181,11 @@ contains
                    [int(max(n, 1), hsize_t), rows], word(gran_units, i), compress, st%gran(i))
     end do
     call h5gclose_f(gid, h)
+    call h5gcreate_f(st%fid, 'particles', gid, h)
+    call vector(gid, 'radius', radius, 'm')
+    call vector(gid, 'mass', mass, 'kg')
+    call vector(gid, 'inertia', inertia, 'kg*m^2')
+    call h5gclose_f(gid, h)
 
     call h5gcreate_f(st%fid, 'state', gid, h)
     call fixed(gid, 'y', [int(ny, hsize_t), 2_hsize_t], H5T_NATIVE_DOUBLE, &
@@ -198,7 +208,8 @@ contains
   end subroutine open_stream
 
   !> Append a block of samples and the granule snapshots among them, write the state
-  !! they end at, flush.  series (k, n_series), energy (k, n_energy), gran (s, n, 6).
+  !! they end at, flush.  series (k, n_series), energy (k, n_energy), gran (s, n, columns):
+  !! the snapshot columns in the order of the names open_stream was given.
   subroutine append_stream(st, series, energy, gran, y, pairs, np, istep, ok)
     type(stream_t), intent(inout) :: st
     real(wp), intent(in) :: series(:, :), energy(:, :), gran(:, :, :), y(:)
@@ -534,6 +545,30 @@ contains
     call h5sclose_f(space, h)
     call attr_string(dset, 'units', units)
   end subroutine fixed
+
+  !> A 1-D dataset of doubles written once, whole: one chunk with a Fletcher32 checksum
+  !! (none for an empty one), as granudamp.resultfile's `_dataset` makes it.
+  subroutine vector(loc, name, values, units)
+    integer(hid_t), intent(in) :: loc
+    character(len=*), intent(in) :: name, units
+    real(wp), intent(in) :: values(:)
+    integer(hid_t) :: space, dcpl, dset
+    integer(hsize_t) :: dims(1)
+    integer :: h
+    dims = size(values, kind=hsize_t)
+    call h5pcreate_f(H5P_DATASET_CREATE_F, dcpl, h)
+    call h5screate_simple_f(1, dims, space, h)
+    if (dims(1) > 0) then
+      call h5pset_chunk_f(dcpl, 1, dims, h)
+      call h5pset_fletcher32_f(dcpl, h)
+    end if
+    call h5dcreate_f(loc, name, H5T_NATIVE_DOUBLE, space, dset, h, dcpl)
+    if (dims(1) > 0) call h5dwrite_f(dset, H5T_NATIVE_DOUBLE, values, dims, h)
+    call attr_string(dset, 'units', units)
+    call h5dclose_f(dset, h)
+    call h5pclose_f(dcpl, h)
+    call h5sclose_f(space, h)
+  end subroutine vector
 
   !> The number of blank-separated words of s.
   pure integer function words(s)

@@ -21,7 +21,7 @@ from . import _kernel as _k
 from .errors import ConfigError, SimulationError
 
 __all__ = ["SimulationError", "Model", "model", "read_signal", "prepare", "plan", "names",
-           "units"]
+           "units", "granule_names", "granule_units", "particles"]
 
 N_LEDGER = 6  # input, primary_damper, normal_wall, normal_granule, friction_wall, friction_granule
 N_IMPULSE = 2  # int F cos(w t) dt, int F sin(w t) dt of the force on the container [N s]
@@ -56,7 +56,8 @@ def _check(ierr: int, msg) -> None:
 
 
 def names(which: str) -> list[str]:
-    """Column names defined by the kernel: 'series', 'energy', 'info', 'granules'."""
+    """Column names defined by the kernel: 'series', 'energy', 'info', 'granules' (the
+    snapshot columns of discs, 2-D), 'granules_3d' (of spheres, 3-D)."""
     return _text(_k.gd_names(which)).split()
 
 
@@ -69,8 +70,26 @@ SERIES = names("series")
 ENERGY = names("energy")
 INFO = names("info")
 GRANULE = names("granules")
+GRANULE_3D = names("granules_3d")
 INTEGER_INFO = ("number", "columns", "rows", "nsteps", "output_every", "nsamples",
                 "pair_capacity", "state_size", "granule_every", "granule_samples")
+
+
+def granule_names(dimension: int = 2) -> list[str]:
+    """The granule snapshot columns of a case whose granules move in `dimension` (2: the
+    discs, ``kernel.names('granules')``; 3: spheres, ``kernel.names('granules_3d')``), in
+    the kernel's order."""
+    if dimension == 2:
+        return GRANULE
+    if dimension == 3 and GRANULE_3D:
+        return GRANULE_3D
+    raise ValueError(f"dimension = {dimension!r}: the kernel's granules move in 2 "
+                     f"{'or 3 ' if GRANULE_3D else ''}dimensions")
+
+
+def granule_units(dimension: int = 2) -> dict[str, str]:
+    """SI units of the snapshot columns of :func:`granule_names` (`dimension`)."""
+    return units("granules" if dimension == 2 else "granules_3d")
 
 
 def read_signal(content: bytes, name: str) -> tuple[float, np.ndarray]:
@@ -144,6 +163,16 @@ def prepare(text: str, signal=None) -> dict:
 def plan(text: str, signal=None) -> str:
     """One line: granules, steps, samples, memory and estimated wall time of a run of `text`."""
     return model(text, signal).plan
+
+
+def particles(text: str, signal=None) -> dict[str, np.ndarray]:
+    """Each granule's radius [m], mass [kg] and moment of inertia [kg m^2] in the case
+    `text` (arrays [granule], the kernel's order: the columns of its snapshots)."""
+    m = model(text, signal)
+    radius, mass, inertia, ierr, msg = _k.gd_particles(m.handle, m.info["number"])
+    _check(ierr, msg)
+    return {"radius": np.array(radius, dtype=float), "mass": np.array(mass, dtype=float),
+            "inertia": np.array(inertia, dtype=float)}
 
 
 def echo(text: str) -> str:

@@ -17,8 +17,8 @@ from . import kernel
 from .closure import CLOSURE_LIMIT, closure_warning
 from .units import estimate_units
 from .config import Config
-from .resultfile import (FORMAT, FileArray, ResultWriter, append_run, damaged, open_result,
-                         read_state)
+from .resultfile import (FORMAT, FileArray, ResultWriter, append_run, case_particles, damaged,
+                         granule_columns, open_result, read_particles, read_state)
 
 __all__ = ["State", "Result", "load", "FORMAT", "write_replicas", "load_replicas",
            "CLOSURE_LIMIT", "closure_warning"]
@@ -223,8 +223,11 @@ class Result:
     series : dict of numpy.ndarray
         The 1-D series above, one value per sample (SI units as listed).
     granules : dict of numpy.ndarray or FileArray
-        ``z_h z_v`` [m], ``theta`` [rad], ``v_h v_v`` [m/s], ``omega`` [rad/s] at each
-        snapshot, shape ``[snapshot, granule]``.
+        The kernel's snapshot columns (:attr:`granule_names`) at each snapshot, shape
+        ``[snapshot, granule]``: for discs (2-D) ``z_h z_v`` [m], ``theta`` [rad],
+        ``v_h v_v`` [m/s], ``omega`` [rad/s] (counter-clockwise positive); for spheres
+        (3-D) ``z_h z_v z_d`` [m], ``v_h v_v v_d`` [m/s] and ``omega_h omega_v omega``
+        [rad/s], the angular velocity about x, y and z.
     energy : dict of numpy.ndarray
         The energy ledger at each sample [J].
     info : dict
@@ -250,6 +253,10 @@ class Result:
         Whether that precision was reached; None when none was requested.
     max_cycles : int or None
         Longest run allowed for the precision [cycles].
+    particles : dict of numpy.ndarray
+        Each granule's ``radius`` [m], ``mass`` [kg] and ``inertia`` (moment of inertia)
+        [kg m^2], shape ``[granule]`` (also as :attr:`radius`, :attr:`mass`,
+        :attr:`inertia`).
     """
 
     config: Config
@@ -272,8 +279,12 @@ class Result:
     #: a run of ``replicas > 1``: its :class:`~granudamp.replicas.ReplicaSet` (this result
     #: is replica 0); None for a single run
     replicas: object = None
+    #: each granule's radius [m], mass [kg], inertia [kg m^2]; None: the case's equal discs
+    particles: dict | None = None
 
     def __post_init__(self):
+        if self.particles is None:
+            self.particles = case_particles(self.config, self.info)
         if self.granule_index is None:          # snapshots at samples 0, ge, 2 ge, ...
             ge = int(self.info.get("granule_every", 1))
             count = len(next(iter(self.granules.values()))) if self.granules else 0
@@ -295,6 +306,32 @@ class Result:
     @property
     def n(self) -> int:
         return int(self.info["number"])
+
+    @property
+    def dimension(self) -> int:
+        """Dimensions the granules move in: 2 (discs) or 3 (spheres) [-]."""
+        return int(round(float(self.info.get("dimension", 2))))
+
+    @property
+    def granule_names(self) -> list[str]:
+        """The snapshot columns of this run, in the kernel's order."""
+        return granule_columns(self.info)
+
+    @property
+    def radius(self) -> np.ndarray:
+        """Each granule's radius [m]."""
+        return self.particles["radius"]
+
+    @property
+    def mass(self) -> np.ndarray:
+        """Each granule's mass [kg]."""
+        return self.particles["mass"]
+
+    @property
+    def inertia(self) -> np.ndarray:
+        """Each granule's moment of inertia [kg m^2] (about its axis for discs; any axis
+        through its centre for spheres)."""
+        return self.particles["inertia"]
 
     @property
     def complete(self) -> bool:
@@ -322,7 +359,7 @@ class Result:
                                                     rest.granule_index[gskip:] + offset]),
                       precision=rest.precision, precision_reached=rest.precision_reached,
                       max_cycles=rest.max_cycles, signal_file=rest.signal_file,
-                      signal_sha256=rest.signal_sha256)
+                      signal_sha256=rest.signal_sha256, particles=rest.particles)
 
     @property
     def energy_closure(self) -> float:
@@ -364,7 +401,7 @@ class Result:
                                  self.namelist or self.config.to_namelist_text(), self.info,
                                  settle_time_used=self.settle_time_used,
                                  precision=None if np.isnan(self.precision) else self.precision,
-                                 max_cycles=self.max_cycles,
+                                 max_cycles=self.max_cycles, particles=self.particles,
                                  signal=(self.signal_file, self.signal_sha256)
                                  if self.signal_sha256 else None)
                 try:
@@ -434,13 +471,15 @@ def _load(path: Path) -> Result:
         if samples is None:             # the older layout: every dataset whole
             samples = len(f["series"]["t"])
             snapshots = len(f["granules"]["z_h"]) if "z_h" in f["granules"] else 0
+        config = Config.from_namelist_text(text)
+        particles = read_particles(f, config, info)
         _check_within(path, f, samples, snapshots)
         # the committed samples (a run still writing, or killed, may hold more)
         series = {k: _read(path, f["series"][k], samples) for k in kernel.SERIES
                   if k in f["series"]}
         energy = {k: _read(path, f["energy"][k], samples) for k in f["energy"]}
         granules = {}
-        for k in kernel.GRANULE:
+        for k in granule_columns(info):
             if k in f["granules"]:
                 d = f["granules"][k]
                 granules[k] = FileArray(path, f"granules/{k}", (snapshots, *d.shape[1:]),
@@ -448,7 +487,7 @@ def _load(path: Path) -> Result:
         n = info["number"]
         y = _with_pair_reference(y, n, info.get("pair_capacity", 0))
         res = Result(
-            config=Config.from_namelist_text(text),
+            config=config, particles=particles,
             series=series, granules=granules, energy=energy, info=info,
             final_state=State.unpack(y, pairs.T, len(pairs), n, istep,
                                      capacity=info.get("pair_capacity")), namelist=text,

@@ -11,7 +11,13 @@ Layout (both writers: this module and ``fortran/gd_hdf5.f90``; SI units, a
     /info/<name>      scalar derived quantities
     /series/<name>    1-D [sample], extendible
     /energy/<name>    1-D [sample], extendible [J]
-    /granules/<name>  2-D [snapshot, granule], extendible (``output.granule_every``)
+    /granules/<name>  2-D [snapshot, granule], extendible (``output.granule_every``): the
+                      kernel's snapshot columns, six for discs (2-D: z_h z_v theta v_h v_v
+                      omega), nine for spheres (3-D: z_h z_v z_d v_h v_v v_d omega_h
+                      omega_v omega); /info/dimension says which (no such entry: 2)
+    /particles/<name> 1-D [granule]: each granule's radius [m], mass [kg] and moment of
+                      inertia [kg m^2] (a file without them: every granule has the case's
+                      granules.radius, info particle_mass and particle_inertia)
     /state/           the state the samples end at, in two slots [2, ...] written in
                       turn: y [2, size] (its layout: granudamp.result.state_layout),
                       istep [2], pairs [2, capacity, 2] (1-based) of which npairs [2]
@@ -60,13 +66,18 @@ from . import kernel
 from .safefile import (FileLock, OutputError, check_room, check_whole, io_reason,
                        keep_broken, open_hdf5_read)
 
-__all__ = ["ResultWriter", "FileArray", "open_result", "append_run", "read_state", "FORMAT"]
+__all__ = ["ResultWriter", "FileArray", "open_result", "append_run", "read_state", "FORMAT",
+           "PARTICLES", "PARTICLE_UNITS", "granule_columns", "read_particles",
+           "case_particles"]
 
 FORMAT = "granudamp-result"
 FORMAT_VERSION = 2.0
 SERIES_UNITS = kernel.units("series")
 ENERGY_UNITS = kernel.units("energy")
-GRANULE_UNITS = kernel.units("granules")
+GRANULE_UNITS = {**kernel.units("granules"), **kernel.granule_units(3)}
+#: each granule's constants in /particles, and their units
+PARTICLES = ("radius", "mass", "inertia")
+PARTICLE_UNITS = {"radius": "m", "mass": "kg", "inertia": "kg*m^2"}
 INFO_UNITS = kernel.units("info")
 STATE_UNITS = "SI (x_m v_m z_h z_v theta v_h v_v omega ledger impulse xi_wall xi_pair ref_h ref_v)"
 CHUNK_BYTES = 1 << 12          #: size of an uncompressed growing dataset's chunk [B]
@@ -77,6 +88,35 @@ GZIP_LEVEL = 1                 #: gzip level (9 shrinks DEM doubles 1 % more, sl
 #: read; a newer library's own formats for filtered datasets they cannot
 LIBVER = ("v110", "latest")
 _MARGIN = 1 << 20              #: room kept for HDF5's metadata and the final attributes [B]
+
+
+def granule_columns(info: dict) -> list[str]:
+    """The granule snapshot columns of a case of derived quantities `info`, in the kernel's
+    order: 2-D (discs) or 3-D (spheres) by ``info["dimension"]`` (absent: 2)."""
+    return kernel.granule_names(int(round(float(info.get("dimension", 2)))))
+
+
+def case_particles(config, info: dict) -> dict:
+    """Each granule's radius [m], mass [kg] and moment of inertia [kg m^2] of a 2-D bed of
+    equal discs, from its case: what a file without /particles holds."""
+    n = int(info["number"])
+    return {"radius": np.full(n, float(config.granules.radius)),
+            "mass": np.full(n, float(info["particle_mass"])),
+            "inertia": np.full(n, float(info["particle_inertia"]))}
+
+
+def read_particles(f: h5py.File, config, info: dict) -> dict:
+    """The /particles of an open result file as arrays [granule] (see the module), or the
+    case's equal discs for a file written without them."""
+    if "particles" not in f:
+        return case_particles(config, info)
+    out = {}
+    for k in PARTICLES:
+        try:
+            out[k] = np.asarray(f["particles"][k][()], dtype=float)
+        except OSError as exc:
+            raise damaged(f.filename, f"particles/{k}", exc) from None
+    return out
 
 
 def open_result(path: str | Path) -> h5py.File:
@@ -139,13 +179,22 @@ class ResultWriter:
     settle_time_used [s], precision [-] (None: a fixed length), max_cycles: as the
               root attributes record them
     signal:   (absolute path, SHA-256) of the measured drive read; None: the case has none
+    particles: each granule's radius [m], mass [kg] and inertia [kg m^2] (arrays [n]
+              keyed by name, as ``kernel.particles`` gives them)
     """
 
     def __init__(self, path: str | Path, config, namelist: str, info: dict, *,
                  settle_time_used: float, precision: float | None, max_cycles: int | None,
-                 signal: tuple[str, str] | None = None):
+                 particles: dict, signal: tuple[str, str] | None = None):
         self.path = Path(path)
         self.n = int(info["number"])
+        self.columns = granule_columns(info)       #: the snapshot columns, kernel order
+        self.particles = {k: np.asarray(particles[k], dtype=float).reshape(-1)
+                          for k in PARTICLES}
+        for k, v in self.particles.items():
+            if v.size != self.n:
+                raise ValueError(f"particles[{k!r}] has {v.size} entries, expected "
+                                 f"{self.n} (one per granule)")
         state_size, capacity = int(info["state_size"]), int(info["pair_capacity"])
         attrs = {"namelist": namelist, "writer": "granudamp (Python)",
                  "drive": config.excitation.drive, "direction": config.primary.direction,
@@ -193,9 +242,12 @@ class ResultWriter:
         g = f.create_group("granules")
         compress = 8 * n >= COMPRESSED_SNAPSHOT_BYTES
         rows = 1 if compress else max(1, CHUNK_BYTES // (8 * max(n, 1)))
-        for k in kernel.GRANULE:
+        for k in self.columns:
             _dataset(g, k, (0, n), (rows, max(n, 1)), GRANULE_UNITS.get(k, "-"), growing=True,
                      compress=compress)
+        g = f.create_group("particles")      # one chunk each: written once, whole
+        for k in PARTICLES:
+            _dataset(g, k, (n,), (max(n, 1),), PARTICLE_UNITS[k])[...] = self.particles[k]
         g = f.create_group("state")          # a chunk a slot: writing one leaves the other
         _dataset(g, "y", (2, state_size), (1, state_size), STATE_UNITS)
         _dataset(g, "istep", (2,), (1,), "-")
@@ -239,7 +291,7 @@ class ResultWriter:
         grow = (len(kernel.SERIES) + len(kernel.ENERGY)) * chunks(self.samples, k, rows) * \
             rows * 8
         grow_rows = max(1, CHUNK_BYTES // (8 * max(self.n, 1)))
-        grow += len(kernel.GRANULE) * chunks(self.snapshots, s, grow_rows) * grow_rows * \
+        grow += len(self.columns) * chunks(self.snapshots, s, grow_rows) * grow_rows * \
             max(self.n, 1) * 8
         try:
             check_room(self.path, grow + _MARGIN)
@@ -249,7 +301,7 @@ class ResultWriter:
 
     def append(self, series: np.ndarray, energy: np.ndarray, granules: np.ndarray) -> None:
         """Samples: series (k, len(SERIES)) and energy (k, len(ENERGY)) rows, and the
-        granule snapshots among them (s, n, len(GRANULE)); in the kernel's column order."""
+        granule snapshots among them (s, n, len(self.columns)); in the kernel's column order."""
         if self.broken:
             raise OutputError(errno.EIO, f"cannot write {self.path}: an earlier write failed")
         k, s = len(series), len(granules)
@@ -267,7 +319,7 @@ class ResultWriter:
                 d.resize((at + k,))
                 if k:
                     d[at:] = block[:, j]
-        for j, name in enumerate(kernel.GRANULE):
+        for j, name in enumerate(self.columns):
             d = self._open(f"granules/{name}")
             d.resize((self.snapshots + s, self.n))
             if s:
@@ -382,14 +434,15 @@ def append_run(writer: ResultWriter, series: dict, energy: dict, granules: dict)
         return np.column_stack([np.asarray(store[k], dtype=float) for k in names]) if length \
             else np.zeros((0, len(names)))
     k = len(series["t"])
+    names = writer.columns
     writer.append(columns(series, kernel.SERIES, k), columns(energy, kernel.ENERGY, k),
-                  np.zeros((0, writer.n, len(kernel.GRANULE))))
-    count = len(granules[kernel.GRANULE[0]]) if granules else 0
-    block = max(1, CHUNK_BYTES * 64 // (8 * len(kernel.GRANULE) * max(writer.n, 1)))
+                  np.zeros((0, writer.n, len(names))))
+    count = len(granules[names[0]]) if granules else 0
+    block = max(1, CHUNK_BYTES * 64 // (8 * len(names) * max(writer.n, 1)))
     none = np.zeros((0, len(kernel.SERIES)))
     for a in range(0, count, block):
         g = np.stack([np.asarray(granules[k][a:a + block], dtype=float)
-                      for k in kernel.GRANULE], axis=-1)
+                      for k in names], axis=-1)
         writer.append(none, np.zeros((0, len(kernel.ENERGY))), g)
 
 

@@ -21,7 +21,7 @@ from . import kernel
 from .config import Config
 from .errors import ConfigError
 from .result import Result, State, closure_warning, load, write_replicas
-from .resultfile import FileArray, ResultWriter, append_run
+from .resultfile import FileArray, ResultWriter, append_run, case_particles, granule_columns
 from .signalfile import Signal, case_signal, check_resume
 
 __all__ = ["simulate", "initial_state", "resume", "run_replicas", "DEFAULT_MAX_CYCLES"]
@@ -132,12 +132,13 @@ def simulate(cfg: Config, state: State | None = None,
     end_min = (kernel.prepare(cfg.to_namelist_text(), signal)["nsteps"] if precision is not None
                else nsteps)
 
+    particles = case_particles(cfg, info)
     writer = None
     if out is not None:
         writer = _open_writer(out, cfg, text, info, settle_used, precision, max_cycles, history,
-                              signal)
+                              signal, particles)
     samples = _Samples(n, info["granule_every"], first, writer, skip=history is not None,
-                       signal=signal)
+                       signal=signal, columns=granule_columns(info))
     istep = np.array(step0, dtype=np.int64)
     violations = np.array(0, dtype=np.int32)
     bar, callback = _progress(progress, nsamp, info, text)
@@ -219,6 +220,7 @@ def simulate(cfg: Config, state: State | None = None,
         max_cycles=max_cycles or (DEFAULT_MAX_CYCLES if precision is not None else None),
         signal_file="" if signal is None else str(signal.path),
         signal_sha256="" if signal is None else signal.sha256,
+        particles=particles,
     )
     if writer is not None and history is not None:
         result = load(writer.path)          # the history and this run: the whole file
@@ -353,13 +355,15 @@ class _Samples:
 
     def __init__(self, n: int, granule_every: int, first: int,
                  writer: ResultWriter | None = None, skip: bool = False,
-                 signal: Signal | None = None):
+                 signal: Signal | None = None, columns: list[str] | None = None):
         self.n, self.ge, self.first = n, granule_every, first
         self.writer, self.skip, self.signal = writer, skip, signal
+        self.columns = list(kernel.GRANULE if columns is None else columns)
         self.done = 0
         self._series, self._energy, self._gran = [], [], []
         # the most samples one kernel call may take: its snapshots within _SNAPSHOT_BYTES
-        self.most = (max(1, _SNAPSHOT_BYTES // (48 * max(n, 1))) * granule_every
+        snapshot = 8 * len(self.columns) * max(n, 1)           # one snapshot [B]
+        self.most = (max(1, _SNAPSHOT_BYTES // snapshot) * granule_every
                      if granule_every > 0 else 2**31 - 1)
 
     def _snapshots(self, k: int) -> int:
@@ -371,7 +375,7 @@ class _Samples:
         ng = self._snapshots(s0 + m) - self._snapshots(s0)
         s = np.zeros((m, len(kernel.SERIES)), order="F")
         e = np.zeros((m, len(kernel.ENERGY)), order="F")
-        g = np.zeros((max(ng, 1), self.n, len(kernel.GRANULE)), order="F")
+        g = np.zeros((max(ng, 1), self.n, len(self.columns)), order="F")
         k, ierr, msg = kernel.advance(text, y, pairs, npairs, istep, m, every, s0, s, e,
                                       g[:ng] if ng else g[:0], violations, self.signal)
         kept = self._snapshots(s0 + k) - self._snapshots(s0)
@@ -406,11 +410,11 @@ class _Samples:
         if self.writer is not None:            # read from the file when used
             shape = (self.writer.snapshots, self.n)
             return series, energy, {k: FileArray(self.writer.path, f"granules/{k}", shape)
-                                    for k in kernel.GRANULE}
+                                    for k in self.columns}
         g = (np.concatenate(self._gran) if self._gran
-             else np.zeros((0, self.n, len(kernel.GRANULE))))
+             else np.zeros((0, self.n, len(self.columns))))
         return series, energy, {k: np.ascontiguousarray(g[:, :, i])
-                                for i, k in enumerate(kernel.GRANULE)}
+                                for i, k in enumerate(self.columns)}
 
     def granule_index(self) -> np.ndarray:
         """Indices into the series of the kept granule snapshots."""
@@ -422,7 +426,8 @@ class _Samples:
 
 def _check_held_snapshots(info: dict) -> None:
     """A run not streamed to a file holds its granule snapshots: refuse one that cannot."""
-    held = 48.0 * info["number"] * info["granule_samples"]     # 6 doubles a granule [B]
+    # a double per column a granule (six for discs, nine for spheres) [B]
+    held = 8.0 * len(granule_columns(info)) * info["number"] * info["granule_samples"]
     try:
         with open("/proc/meminfo") as fh:
             avail = next(int(line.split()[1]) * 1024 for line in fh
@@ -438,10 +443,11 @@ def _check_held_snapshots(info: dict) -> None:
 
 
 def _open_writer(out, cfg: Config, text: str, info: dict, settle_used: float, precision,
-                 max_cycles, history: Result | None, signal: Signal | None) -> ResultWriter:
+                 max_cycles, history: Result | None, signal: Signal | None,
+                 particles: dict) -> ResultWriter:
     """The result file of a streamed run, holding the history's samples if resumed."""
     writer = ResultWriter(
-        out, cfg, text, info,
+        out, cfg, text, info, particles=particles,
         settle_time_used=history.settle_time_used if history else settle_used,
         precision=precision,
         max_cycles=max_cycles or (DEFAULT_MAX_CYCLES if precision is not None else None),
