@@ -187,6 +187,12 @@ def _parser() -> argparse.ArgumentParser:
     an.add_argument("--fps", type=int, default=20, help="frames per second (default 20)")
     an.add_argument("--max-frames", type=int, default=400,
                     help="at most this many frames, evenly spaced over the snapshots (default 400)")
+    an.add_argument("--view", choices=("projection", "slice"), default=None,
+                    help="spheres only: all of them seen along z, the nearest on top "
+                         "(projection, the default), or the slice z = --slice-at")
+    an.add_argument("--slice-at", type=float, default=None, metavar="Z",
+                    help="spheres, --view slice: the plane z [m] (default: the container's "
+                         "middle)")
     an.add_argument("--overwrite", action="store_true", help="replace an existing output file")
 
     pl = sub.add_parser("plot", help="redraw the figures of a sweep, frf or prediction file")
@@ -494,7 +500,7 @@ def _export(args) -> int:
 def _animate(args) -> int:
     from .animate import animate
 
-    print(f"wrote {animate(args.file, args.out, color=args.color, fps=args.fps, max_frames=args.max_frames, overwrite=args.overwrite)}")
+    print(f"wrote {animate(args.file, args.out, color=args.color, fps=args.fps, max_frames=args.max_frames, overwrite=args.overwrite, view=args.view, slice_at=args.slice_at)}")
     return 0
 
 
