@@ -72,7 +72,8 @@ INFO = names("info")
 GRANULE = names("granules")
 GRANULE_3D = names("granules_3d")
 INTEGER_INFO = ("number", "columns", "rows", "nsteps", "output_every", "nsamples",
-                "pair_capacity", "state_size", "granule_every", "granule_samples")
+                "pair_capacity", "state_size", "granule_every", "granule_samples",
+                "dimension")
 
 
 def granule_names(dimension: int = 2) -> list[str]:
@@ -117,7 +118,8 @@ class Model:
         self.read_file = bool(read_file)
         self.info = dict(zip(INFO, info[: len(INFO)].tolist()))
         for key in INTEGER_INFO:
-            self.info[key] = int(round(self.info[key]))
+            if key in self.info:
+                self.info[key] = int(round(self.info[key]))
         self.plan = _text(plan)
 
     def close(self) -> None:

@@ -23,24 +23,37 @@ from .resultfile import (FORMAT, FileArray, ResultWriter, append_run, case_parti
 __all__ = ["State", "Result", "load", "FORMAT", "write_replicas", "load_replicas",
            "CLOSURE_LIMIT", "closure_warning"]
 
-#: largest energy closure, max |E(t) - E(0) - (W_in - D)| / max(|W_in|, D), a run passes [-]
-def kick_size(n: int) -> int:
+#: the state's granule blocks in 3-D (spheres), in the kernel's order
+GRANULE_3D_STATE = ("z_h", "z_v", "z_d", "v_h", "v_v", "v_d", "omega_h", "omega_v", "omega")
+#: wall history slots of a granule: discs [bottom, lid, left, right]; spheres [bottom,
+#: lid, left (a bore: its curved wall), right, front, back]
+WALL_SLOTS = {2: 4, 3: 6}
+#: entries of one contact's slip history: a scalar (2-D), a vector (3-D)
+HISTORY = {2: 1, 3: 3}
+
+
+def kick_size(n: int, dimension: int = 2) -> int:
     """Entries of the velocity Verlet stepper's kick block for n granules: the rates of
-    v_m, v_h, v_v, omega, the ledger and the Fourier integrals at the last force
-    evaluation."""
-    return 1 + 3 * n + kernel.N_LEDGER + kernel.N_IMPULSE
+    v_m, of the granules' velocities (v_h, v_v, omega; spheres: v_h .. omega, six), of the
+    ledger and of the Fourier integrals at the last force evaluation."""
+    return 1 + (3 if dimension == 2 else 6) * n + kernel.N_LEDGER + kernel.N_IMPULSE
 
 
-def state_layout(n: int, cap: int, kick: bool = False) -> dict:
+def state_layout(n: int, cap: int, kick: bool = False, dimension: int = 2) -> dict:
     """Where each part of the kernel's state vector y is, as slices (the order of
-    fortran/state/gd_state.f90): x_m, v_m, the six granule arrays, the ledger, the force's
-    Fourier integrals, the wall and the pair slip springs (`cap` slots) -- the part
-    RK4 integrates -- then the pair list's reference positions and, with `kick`
+    fortran/state/gd_state.f90): x_m, v_m, the granule arrays (discs: the six of
+    ``kernel.names('granules')``; spheres: z_h z_v z_d v_h v_v v_d omega_h omega_v omega),
+    the ledger, the force's Fourier integrals, the wall and the pair slip springs (`cap`
+    slots; spheres: a vector of 3 each) -- the part RK4 integrates -- then the pair
+    list's reference positions (spheres: with ref_d) and, with `kick`
     (run.integrator = 'verlet'), the kick block."""
-    sizes = [("x_m", 1), ("v_m", 1), *((k, n) for k in kernel.GRANULE),
+    hist = HISTORY[dimension]
+    granule = kernel.GRANULE if dimension == 2 else GRANULE_3D_STATE
+    refs = ("ref_h", "ref_v") if dimension == 2 else ("ref_h", "ref_v", "ref_d")
+    sizes = [("x_m", 1), ("v_m", 1), *((k, n) for k in granule),
              ("ledger", kernel.N_LEDGER), ("impulse", kernel.N_IMPULSE),
-             ("xi_wall", 4 * n), ("xi_pair", cap), ("ref_h", n), ("ref_v", n),
-             ("kick", kick_size(n) if kick else 0)]
+             ("xi_wall", hist * WALL_SLOTS[dimension] * n), ("xi_pair", hist * cap),
+             *((k, n) for k in refs), ("kick", kick_size(n, dimension) if kick else 0)]
     out, at = {}, 0
     for name, size in sizes:
         out[name] = slice(at, at + size)
@@ -54,15 +67,21 @@ class State:
 
     ``x_m`` [m], ``v_m`` [m/s]: container; per granule ``z_h z_v`` [m],
     ``theta`` [rad], ``v_h v_v`` [m/s], ``omega`` [rad/s] (counter-clockwise
-    positive); ``ledger`` [J]: the energy accumulators (input, primary_damper,
+    positive); for spheres (3-D) also ``z_d`` [m], ``v_d`` [m/s] and the angular
+    velocity about x and y, ``omega_h``, ``omega_v`` [rad/s] (``omega``: about z), and
+    no ``theta`` (None: spheres keep no orientation); ``ledger`` [J]: the energy
+    accumulators (input, primary_damper,
     normal_wall, normal_granule, friction_wall, friction_granule); ``step``:
     excitation steps already taken (t = step*dt).  Contact history of
     ``friction_law = 'history'``: ``xi_wall`` [m] (granule x [bottom, lid, left,
-    right]) and ``xi_pair`` [m] for the granule pairs ``pairs`` (0-based, i < j);
+    right]; spheres granule x [bottom, lid, left or the bore, right, front, back] x
+    3) and ``xi_pair`` [m] for the granule pairs ``pairs`` (0-based, i < j; spheres:
+    pair x 3);
     ``impulse`` [N s]: int F cos(w t) dt and int F sin(w t) dt of the granules' force on
     the container along its axis, since the start of the excitation;
     ``pairs = None`` lets the kernel make the list (lattice: the grid neighbours);
-    ``pair_reference`` [m] (granule x [z_h, z_v]): the positions at the list's last
+    ``pair_reference`` [m] (granule x [z_h, z_v], spheres [z_h, z_v, z_d]): the
+    positions at the list's last
     build, which the kernel's displacement test measures from (``None``: rebuild the
     list before the first step); ``kick``: under ``run.integrator = 'verlet'``, the
     rates of the last force evaluation that the next step's first half kick uses
@@ -77,12 +96,12 @@ class State:
         Container velocity [m/s].
     z_h, z_v : numpy.ndarray
         Horizontal and vertical position of each granule's centre [m].
-    theta : numpy.ndarray
-        Rotation of each granule, counter-clockwise positive [rad].
+    theta : numpy.ndarray or None
+        Rotation of each granule, counter-clockwise positive [rad]; None for spheres.
     v_h, v_v : numpy.ndarray
         Horizontal and vertical velocity of each granule [m/s].
     omega : numpy.ndarray
-        Angular velocity of each granule, counter-clockwise positive [rad/s].
+        Angular velocity of each granule about z, counter-clockwise positive [rad/s].
     ledger : numpy.ndarray
         Energy accumulators: input, primary_damper, normal_wall, normal_granule,
         friction_wall, friction_granule [J].
@@ -92,24 +111,31 @@ class State:
     step : int
         Excitation steps already taken (``t = step * dt``) [-].
     xi_wall : numpy.ndarray or None
-        Slip displacement of each granule's contact with [bottom, lid, left, right] [m].
+        Slip displacement of each granule's contact with [bottom, lid, left, right] [m]
+        (spheres: shape (n, 6, 3), a vector at each of six wall slots).
     pairs : numpy.ndarray or None
         The pair list, 0-based ``(i, j)`` with ``i < j``; None: the kernel makes it.
     xi_pair : numpy.ndarray or None
-        Slip displacement of each pair on the list [m].
+        Slip displacement of each pair on the list [m] (spheres: shape (pairs, 3)).
     pair_reference : numpy.ndarray or None
-        Positions ``[z_h, z_v]`` of each granule at the list's last build [m].
+        Positions ``[z_h, z_v]`` (spheres ``[z_h, z_v, z_d]``) of each granule at the
+        list's last build [m].
     kick : numpy.ndarray or None
         Velocity Verlet only: d v_m/dt [m/s^2], then the rates of v_h, v_v [m/s^2],
-        omega [rad/s^2], the ledger [W] and the integrals [N] at the last force
-        evaluation; None (or NaN): evaluated before the next step.
+        omega [rad/s^2] (spheres: of v_h, v_v, v_d, omega_h, omega_v, omega), the
+        ledger [W] and the integrals [N] at the last force evaluation; None (or NaN):
+        evaluated before the next step.
+    z_d, v_d : numpy.ndarray or None
+        Spheres: depth position [m] and velocity [m/s] of each granule; None for discs.
+    omega_h, omega_v : numpy.ndarray or None
+        Spheres: angular velocity about x and y [rad/s]; None for discs.
     """
 
     x_m: float
     v_m: float
     z_h: np.ndarray
     z_v: np.ndarray
-    theta: np.ndarray
+    theta: np.ndarray | None
     v_h: np.ndarray
     v_v: np.ndarray
     omega: np.ndarray
@@ -121,16 +147,31 @@ class State:
     xi_pair: np.ndarray | None = None
     pair_reference: np.ndarray | None = None
     kick: np.ndarray | None = None
+    z_d: np.ndarray | None = None
+    v_d: np.ndarray | None = None
+    omega_h: np.ndarray | None = None
+    omega_v: np.ndarray | None = None
 
     @property
     def n(self) -> int:
         return int(np.size(self.z_h))
 
+    @property
+    def dimension(self) -> int:
+        """2 for discs, 3 for spheres (a state with ``z_d``)."""
+        return 2 if self.z_d is None else 3
+
     def pack(self, info: dict):
         """(y, pairs (2, capacity) 1-based, pairs in use) for the kernel."""
         n = self.n
+        dim = int(round(float(info.get("dimension", 2))))
+        if dim != self.dimension:
+            have = "spheres (3-D: it has z_d)" if self.dimension == 3 else "discs (2-D)"
+            raise ValueError(f"the state is of {have} but the case's granules move in "
+                             f"{dim}-D (granules.shape)")
+        hist, slots = HISTORY[dim], WALL_SLOTS[dim]
         parts = []
-        for name in kernel.GRANULE:
+        for name in (kernel.GRANULE if dim == 2 else GRANULE_3D_STATE):
             p = np.atleast_1d(np.asarray(getattr(self, name), dtype=float)).ravel()
             if p.size != n:
                 raise ValueError(f"State.{name} has {p.size} entries, expected {n} (one per granule)")
@@ -141,16 +182,18 @@ class State:
         impulse = np.asarray(self.impulse, dtype=float).ravel()
         if impulse.size != kernel.N_IMPULSE:
             raise ValueError(f"State.impulse has {impulse.size} entries, expected {kernel.N_IMPULSE}")
-        xw = np.zeros((n, 4)) if self.xi_wall is None else np.asarray(self.xi_wall, dtype=float)
-        if xw.shape != (n, 4):
-            raise ValueError(f"State.xi_wall has shape {xw.shape}, expected ({n}, 4)")
-        ref = (np.full((n, 2), np.nan) if self.pair_reference is None
+        wall_shape = (n, slots) if dim == 2 else (n, slots, hist)
+        xw = (np.zeros(wall_shape) if self.xi_wall is None
+              else np.asarray(self.xi_wall, dtype=float))
+        if xw.shape != wall_shape:
+            raise ValueError(f"State.xi_wall has shape {xw.shape}, expected {wall_shape}")
+        ref = (np.full((n, dim), np.nan) if self.pair_reference is None
                else np.asarray(self.pair_reference, dtype=float))
-        if ref.shape != (n, 2):
-            raise ValueError(f"State.pair_reference has shape {ref.shape}, expected ({n}, 2)")
+        if ref.shape != (n, dim):
+            raise ValueError(f"State.pair_reference has shape {ref.shape}, expected ({n}, {dim})")
         cap = info["pair_capacity"]
         pairs = np.zeros((2, cap), dtype=np.int32, order="F")
-        xp = np.zeros(cap)
+        xp = np.zeros((cap, hist))
         npairs = 0
         if self.pairs is not None:
             pr = np.asarray(self.pairs, dtype=np.int64).reshape(-1, 2)
@@ -162,15 +205,16 @@ class State:
             order = np.lexsort((pr[:, 1], pr[:, 0]))
             pairs[:, :npairs] = pr[order].T + 1
             if self.xi_pair is not None:
-                xp[:npairs] = np.asarray(self.xi_pair, dtype=float)[order]
+                xp[:npairs] = np.asarray(self.xi_pair, dtype=float).reshape(-1, hist)[order]
         y = np.concatenate([[float(self.x_m), float(self.v_m)], *parts, ledger, impulse,
-                            xw.ravel(), xp, ref[:, 0], ref[:, 1]])
-        assert state_layout(n, cap)["ref_v"].stop == y.size        # the kernel's order
-        if info["state_size"] == y.size + kick_size(n):            # velocity Verlet
-            kick = (np.full(kick_size(n), np.nan) if self.kick is None
+                            xw.ravel(), xp.ravel(), *(ref[:, k] for k in range(dim))])
+        assert state_layout(n, cap, dimension=dim)["kick"].start == y.size   # the kernel's order
+        k_size = kick_size(n, dim)
+        if info["state_size"] == y.size + k_size:                            # velocity Verlet
+            kick = (np.full(k_size, np.nan) if self.kick is None
                     else np.asarray(self.kick, dtype=float).ravel())
-            if kick.size != kick_size(n):
-                raise ValueError(f"State.kick has {kick.size} entries, expected {kick_size(n)}")
+            if kick.size != k_size:
+                raise ValueError(f"State.kick has {kick.size} entries, expected {k_size}")
             y = np.concatenate([y, kick])
         if y.size != info["state_size"]:
             raise ValueError(f"the state has {n} granules but the case needs {info['number']}")
@@ -178,22 +222,33 @@ class State:
 
     @classmethod
     def unpack(cls, y: np.ndarray, pairs: np.ndarray, npairs: int, n: int, step: int = 0,
-               capacity: int | None = None) -> "State":
+               capacity: int | None = None, dimension: int | None = None) -> "State":
         """The state of a kernel state vector y; `capacity`: the pair list's slots
-        (``info["pair_capacity"]``; None: y has no kick block)."""
+        (``info["pair_capacity"]``; None: y has no kick block); `dimension`: 2 (discs)
+        or 3 (spheres), ``info["dimension"]`` (None: the one y's size fits, given the
+        capacity; else 2)."""
         y = np.asarray(y, dtype=float)
         npairs = int(npairs)
-        cap = _capacity(y.size, n) if capacity is None else int(capacity)
-        at = state_layout(n, cap, kick=y.size > state_layout(n, cap)["ref_v"].stop)
+        dim = _dimension(y.size, n, capacity) if dimension is None else int(dimension)
+        cap = _capacity(y.size, n, dim) if capacity is None else int(capacity)
+        at = state_layout(n, cap, kick=y.size > state_layout(n, cap, dimension=dim)["kick"].start,
+                          dimension=dim)
         kick = y[at["kick"]].copy() if at["kick"].stop > at["kick"].start else None
+        hist, slots = HISTORY[dim], WALL_SLOTS[dim]
+        refs = ("ref_h", "ref_v") if dim == 2 else ("ref_h", "ref_v", "ref_d")
+        xi_pair = y[at["xi_pair"]].reshape(cap, hist)[:npairs].copy()
+        granule = {k: y[at[k]].copy() for k in (kernel.GRANULE if dim == 2 else GRANULE_3D_STATE)}
+        if dim == 3:
+            granule["theta"] = None
         return cls(x_m=float(y[at["x_m"]][0]), v_m=float(y[at["v_m"]][0]),
                    ledger=y[at["ledger"]].copy(), impulse=y[at["impulse"]].copy(),
                    step=int(step),
-                   xi_wall=y[at["xi_wall"]].reshape(n, 4).copy(),
+                   xi_wall=y[at["xi_wall"]].reshape((n, slots) if dim == 2 else
+                                                    (n, slots, hist)).copy(),
                    pairs=(np.asarray(pairs)[:, :npairs].T - 1).astype(np.int64),
-                   xi_pair=y[at["xi_pair"]][:npairs].copy(),
-                   pair_reference=np.column_stack([y[at["ref_h"]], y[at["ref_v"]]]),
-                   kick=kick, **{k: y[at[k]].copy() for k in kernel.GRANULE})
+                   xi_pair=xi_pair.ravel() if dim == 2 else xi_pair,
+                   pair_reference=np.column_stack([y[at[k]] for k in refs]),
+                   kick=kick, **granule)
 
     def copy(self) -> "State":
         import copy as _copy
@@ -485,12 +540,14 @@ def _load(path: Path) -> Result:
                 granules[k] = FileArray(path, f"granules/{k}", (snapshots, *d.shape[1:]),
                                         d.dtype)
         n = info["number"]
-        y = _with_pair_reference(y, n, info.get("pair_capacity", 0))
+        dim = int(round(float(info.get("dimension", 2))))
+        y = _with_pair_reference(y, n, info.get("pair_capacity", 0), dim)
         res = Result(
             config=config, particles=particles,
             series=series, granules=granules, energy=energy, info=info,
             final_state=State.unpack(y, pairs.T, len(pairs), n, istep,
-                                     capacity=info.get("pair_capacity")), namelist=text,
+                                     capacity=info.get("pair_capacity"), dimension=dim),
+            namelist=text,
             settle_time_used=float(f.attrs.get("settle_time_used", 0.0)),
             lattice_violations=int(round(float(f.attrs.get("lattice_violations", 0)))),
             interrupted=bool(float(f.attrs.get("interrupted", 0.0))),
@@ -526,17 +583,30 @@ def _check_within(path: Path, f, samples: int, snapshots: int) -> None:
         check_within(path, f["state"][k], 2)
 
 
-def _with_pair_reference(y: np.ndarray, n: int, cap: int) -> np.ndarray:
+def _with_pair_reference(y: np.ndarray, n: int, cap: int, dimension: int = 2) -> np.ndarray:
     """A state vector of a file written before the pair list's reference positions
-    (format_version 1) gets them as NaN: the list is rebuilt at the first step."""
-    if y.size == state_layout(n, cap)["xi_pair"].stop:
+    (format_version 1, discs) gets them as NaN: the list is rebuilt at the first step."""
+    if dimension == 2 and y.size == state_layout(n, cap)["xi_pair"].stop:
         y = np.concatenate([y, np.full(2 * n, np.nan)])
     return y
 
 
-def _capacity(size: int, n: int) -> int:
-    """The pair list's slots in a state vector of `size` entries for n granules."""
-    return size - state_layout(n, 0)["ref_v"].stop
+def _capacity(size: int, n: int, dimension: int = 2) -> int:
+    """The pair list's slots in a state vector of `size` entries (no kick block) for n
+    granules."""
+    return (size - state_layout(n, 0, dimension=dimension)["kick"].start) // HISTORY[dimension]
+
+
+def _dimension(size: int, n: int, capacity: int | None) -> int:
+    """The dimension whose state vector of n granules and `capacity` slots has `size`
+    entries, with or without a kick block (capacity None: 2)."""
+    if capacity is None:
+        return 2
+    for dim in (2, 3):
+        base = state_layout(n, int(capacity), dimension=dim)["kick"].start
+        if size in (base, base + kick_size(n, dim)):
+            return dim
+    return 2
 
 
 def _reached(v) -> bool | None:
