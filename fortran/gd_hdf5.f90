@@ -48,6 +48,11 @@ module gd_hdf5
   integer, parameter :: compressed_snapshot_bytes = 1024
   integer, parameter :: gzip_level = 1         !! (9 shrinks DEM doubles 1 % more, slower)
   real(wp), parameter :: margin_bytes = 1048576.0_wp  !! room kept for metadata [B]
+  !> the units attribute of /state/y: its blocks, in order (gd_state), of discs and spheres
+  character(len=*), parameter :: state_units_2d = &
+    'SI (x_m v_m z_h z_v theta v_h v_v omega ledger impulse xi_wall xi_pair ref_h ref_v)'
+  character(len=*), parameter :: state_units_3d = 'SI (x_m v_m z_h z_v z_d v_h v_v v_d '// &
+    'omega_h omega_v omega ledger impulse xi_wall xi_pair ref_h ref_v ref_d)'
 
   !> An open result file and its growing datasets.
   type :: stream_t
@@ -114,11 +119,12 @@ contains
   subroutine open_stream(st, path, namelist_text, info, info_names, info_units, &
                          series_names, series_units, gran_names, gran_units, energy_names, &
                          energy_units, n, ny, cap, settle_used, drive, direction, radius, &
-                         mass, inertia, ok)
+                         mass, inertia, dim, ok)
     type(stream_t), intent(out) :: st
     character(len=*), intent(in) :: path, namelist_text, drive, direction
     real(wp), intent(in) :: info(:), settle_used
     real(wp), intent(in) :: radius(:), mass(:), inertia(:)
+    integer, intent(in) :: dim            !! dimensions of the motion: 2 (discs), 3 (spheres)
     character(len=*), intent(in) :: info_names, info_units, series_names, series_units
     character(len=*), intent(in) :: gran_names, gran_units, energy_names, energy_units
     integer, intent(in) :: n, ny, cap
@@ -188,8 +194,11 @@ contains
     call h5gclose_f(gid, h)
 
     call h5gcreate_f(st%fid, 'state', gid, h)
-    call fixed(gid, 'y', [int(ny, hsize_t), 2_hsize_t], H5T_NATIVE_DOUBLE, &
-      'SI (x_m v_m z_h z_v theta v_h v_v omega ledger impulse xi_wall xi_pair ref_h ref_v)', st%y)
+    if (dim == 3) then
+      call fixed(gid, 'y', [int(ny, hsize_t), 2_hsize_t], H5T_NATIVE_DOUBLE, state_units_3d, st%y)
+    else
+      call fixed(gid, 'y', [int(ny, hsize_t), 2_hsize_t], H5T_NATIVE_DOUBLE, state_units_2d, st%y)
+    end if
     call fixed(gid, 'istep', [2_hsize_t], H5T_NATIVE_DOUBLE, '-', st%istep)
     call fixed(gid, 'pairs', [2_hsize_t, int(cap, hsize_t), 2_hsize_t], H5T_NATIVE_INTEGER, &
       '- (1-based)', st%pairs)

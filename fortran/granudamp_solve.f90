@@ -120,7 +120,7 @@ program granudamp_solve
   call open_stream(out, out_path, text, model_info(m), info_names, info_units, &
     series_names, series_units, granule_names, granule_units, energy_names, energy_units, &
     m%n, size(y), m%cap, settle_used, trim(cfg%drive), trim(cfg%direction), m%p%radius, &
-    m%p%mass, m%p%inertia, ok)
+    m%p%mass, m%p%inertia, m%p%dim, ok)
   if (.not. ok) call fail_output()
 
   istep = 0; nviol = 0

@@ -79,7 +79,11 @@ GRANULE_UNITS = {**kernel.units("granules"), **kernel.granule_units(3)}
 PARTICLES = ("radius", "mass", "inertia")
 PARTICLE_UNITS = {"radius": "m", "mass": "kg", "inertia": "kg*m^2"}
 INFO_UNITS = kernel.units("info")
-STATE_UNITS = "SI (x_m v_m z_h z_v theta v_h v_v omega ledger impulse xi_wall xi_pair ref_h ref_v)"
+#: the units attribute of /state/y, naming its blocks in order, of discs (2) and spheres (3)
+STATE_UNITS = {2: "SI (x_m v_m z_h z_v theta v_h v_v omega ledger impulse xi_wall xi_pair "
+                  "ref_h ref_v)",
+               3: "SI (x_m v_m z_h z_v z_d v_h v_v v_d omega_h omega_v omega ledger impulse "
+                  "xi_wall xi_pair ref_h ref_v ref_d)"}
 CHUNK_BYTES = 1 << 12          #: size of an uncompressed growing dataset's chunk [B]
 #: a granule snapshot of at least this size [B] is compressed, a chunk on its own
 COMPRESSED_SNAPSHOT_BYTES = 1024
@@ -249,7 +253,8 @@ class ResultWriter:
         for k in PARTICLES:
             _dataset(g, k, (n,), (max(n, 1),), PARTICLE_UNITS[k])[...] = self.particles[k]
         g = f.create_group("state")          # a chunk a slot: writing one leaves the other
-        _dataset(g, "y", (2, state_size), (1, state_size), STATE_UNITS)
+        dim = int(round(float(info.get("dimension", 2))))
+        _dataset(g, "y", (2, state_size), (1, state_size), STATE_UNITS[dim])
         _dataset(g, "istep", (2,), (1,), "-")
         _dataset(g, "pairs", (2, capacity, 2), (1, capacity, 2), "- (1-based)", dtype=np.int32)
         for k in ("npairs", "samples", "snapshots"):
