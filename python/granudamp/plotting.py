@@ -383,19 +383,26 @@ def frf_figure(path, directory, overlay=None) -> list[Path]:
 
 def beds_figure(beds, path, titles=None) -> list[Path]:
     """Beds side by side, to scale: `beds` a list of (Config, State) (e.g. settled
-    layouts), written to `path` (.png and .pdf)."""
+    layouts), written to `path` (.png and .pdf).  Each granule is drawn at its own
+    radius; spheres are seen along z, the nearest (smallest z) on top."""
     from matplotlib.collections import EllipseCollection
 
+    from . import kernel
     from .export import container_outline
 
     plt = _plt()
     fig, axes = plt.subplots(1, len(beds), figsize=(4.2 * len(beds), 3.2), squeeze=False)
     for k, (cfg, st) in enumerate(beds):
         ax = axes[0, k]
-        r = cfg.granules.radius
+        radius = kernel.particles(cfg.to_namelist_text())["radius"]
+        r = float(np.max(radius))
         top = float(np.max(st.z_v)) + 2 * r
-        ax.add_collection(EllipseCollection(widths=2 * r, heights=2 * r, angles=0, units="xy",
-                                            offsets=np.column_stack([st.z_h, st.z_v]),
+        order = (np.arange(st.n) if st.dimension == 2
+                 else np.argsort(-np.asarray(st.z_d), kind="stable"))   # farthest first
+        d = 2 * radius[order]
+        ax.add_collection(EllipseCollection(widths=d, heights=d, angles=0, units="xy",
+                                            offsets=np.column_stack([st.z_h[order],
+                                                                     st.z_v[order]]),
                                             offset_transform=ax.transData, facecolor="C0",
                                             edgecolor="k", linewidths=0.3))
         ax.plot(*container_outline(cfg, float(st.x_m), top).T, color="k", lw=1.5)

@@ -4,8 +4,9 @@ A granular bed keeps one arrangement for longer than a run, so a run's mean
 belongs to its arrangement and its error (from within the run) misses the
 scatter between arrangements.  Replica ``r`` (0, 1, ..., R - 1) starts from
 the case's settled bed thrown up again: every granule gets a random velocity,
-of the speed that lifts it ``KICK_HEIGHT`` radii, upward at a random angle,
-and a random spin, from ``numpy.random.default_rng(granules.seed + r)``
+of the speed that lifts it ``KICK_HEIGHT`` of its radii, upward at a random angle
+(spheres: in a random direction of the upper half-sphere), and a random spin (spheres:
+about each axis), from ``numpy.random.default_rng(granules.seed + r)``
 (R starts that are exchangeable draws), and the bed settles again
 (for up to ``RESETTLE_TIME``, or the case's ``run.settle_time`` if longer)
 before the excitation starts.  The top rows land in another arrangement and
@@ -70,21 +71,31 @@ def replica_state(cfg: Config, replica: int) -> State | None:
     y, pairs, npairs = kernel.initial_state(text, info)
     if cfg.run.settle_time > 0:
         kernel.settle(text, y, pairs, npairs)
-    st = State.unpack(y, pairs, npairs, info["number"], capacity=info["pair_capacity"])
+    dim = info.get("dimension", 2)
+    st = State.unpack(y, pairs, npairs, info["number"], capacity=info["pair_capacity"],
+                      dimension=dim)
     n = st.n
     rng = np.random.default_rng(replica_seed(cfg, replica))
-    r = cfg.granules.radius
+    r = kernel.particles(text)["radius"]                                   # [m], each
     speed = np.sqrt(2.0 * max(cfg.run.gravity, 1.0) * KICK_HEIGHT * r)     # [m/s]
-    angle = rng.uniform(0.0, np.pi, n)                                     # upward half-plane
-    st.v_h = speed * np.cos(angle)
-    st.v_v = speed * np.sin(angle)
-    st.omega = rng.uniform(-1.0, 1.0, n) * speed / r                       # [rad/s]
+    if dim == 2:
+        angle = rng.uniform(0.0, np.pi, n)                                 # upward half-plane
+        st.v_h = speed * np.cos(angle)
+        st.v_v = speed * np.sin(angle)
+        st.omega = rng.uniform(-1.0, 1.0, n) * speed / r                   # [rad/s]
+    else:                       # spheres: upward, uniform over the half-sphere of directions
+        u = rng.normal(size=(n, 3))
+        u[:, 1] = np.abs(u[:, 1])
+        u /= np.linalg.norm(u, axis=1)[:, None]
+        st.v_h, st.v_v, st.v_d = (speed * u[:, k] for k in range(3))
+        spin = rng.uniform(-1.0, 1.0, (n, 3)) * (speed / r)[:, None]      # [rad/s]
+        st.omega_h, st.omega_v, st.omega = (spin[:, k] for k in range(3))
     again = cfg.copy()
     again.run.settle_time = max(cfg.run.settle_time, RESETTLE_TIME)
     text = again.to_namelist_text()
     y, pairs, npairs = st.pack(info)
     kernel.settle(text, y, pairs, npairs)
-    return State.unpack(y, pairs, npairs, n, capacity=info["pair_capacity"])
+    return State.unpack(y, pairs, npairs, n, capacity=info["pair_capacity"], dimension=dim)
 
 
 def replica_path(out: str | Path, replica: int) -> Path:

@@ -21,7 +21,7 @@ from . import kernel
 from .config import Config
 from .errors import ConfigError
 from .result import Result, State, closure_warning, load, write_replicas
-from .resultfile import FileArray, ResultWriter, append_run, case_particles, granule_columns
+from .resultfile import FileArray, ResultWriter, append_run, granule_columns
 from .signalfile import Signal, case_signal, check_resume
 
 __all__ = ["simulate", "initial_state", "resume", "run_replicas", "DEFAULT_MAX_CYCLES"]
@@ -133,7 +133,7 @@ def simulate(cfg: Config, state: State | None = None,
     end_min = (kernel.prepare(cfg.to_namelist_text(), signal)["nsteps"] if precision is not None
                else nsteps)
 
-    particles = case_particles(cfg, info)
+    particles = kernel.particles(text, signal)
     writer = None
     if out is not None:
         writer = _open_writer(out, cfg, text, info, settle_used, precision, max_cycles, history,
