@@ -27,7 +27,7 @@ program granudamp_solve
   use gd_grid, only: initial_state
   use gd_integrate, only: settle
   use gd_sample, only: series_names, series_units, energy_names, energy_units, granule_names, &
-    granule_units
+    granule_units, granule_names_3d, granule_units_3d
   use gd_run, only: advance
   use gd_hdf5, only: stream_t, open_stream, append_stream, close_stream, lock_output, &
     release_output, exit_now, os_reason, path_exists, same_path
@@ -36,6 +36,7 @@ program granudamp_solve
 
   character(len=:), allocatable :: arg, out_path, text
   character(len=:), allocatable :: word_arg
+  character(len=:), allocatable :: column_names, column_units   ! the granule snapshots' columns
   type(config_t) :: cfg
   type(model_t) :: m
   type(error_t) :: err
@@ -114,11 +115,15 @@ program granudamp_solve
   ! memory the samples take
   most = max(1, m%nsamples/100)
   if (m%granule_every > 0) most = max(1, min(most, int(min(0.5_wp*huge(1), &
-    buffer_bytes/(48.0_wp*max(m%n, 1))*m%granule_every))))
+    buffer_bytes/(8.0_wp*m%s%columns*max(m%n, 1))*m%granule_every))))
   allocate (series(most, n_series), energy(most, n_energy))
-  allocate (gran(snapshots(most) + 1, m%n, 6))
+  allocate (gran(snapshots(most) + 1, m%n, m%s%columns))
+  column_names = granule_names; column_units = granule_units
+  if (m%p%dim == 3) then
+    column_names = granule_names_3d; column_units = granule_units_3d
+  end if
   call open_stream(out, out_path, text, model_info(m), info_names, info_units, &
-    series_names, series_units, granule_names, granule_units, energy_names, energy_units, &
+    series_names, series_units, column_names, column_units, energy_names, energy_units, &
     m%n, size(y), m%cap, settle_used, trim(cfg%drive), trim(cfg%direction), ok)
   if (.not. ok) call fail_output()
 

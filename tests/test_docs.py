@@ -114,10 +114,19 @@ def test_the_version_is_one_number_everywhere():
     assert re.search(rf"version: '{re.escape(version)}'", meson)
 
 
+#: Fields whose range holds only beside another setting: that setting, for the probes.
+PROBE_CONTEXT = {"container.shape": {"granules.shape": "sphere"},
+                 "granules.radius_spread": {"granules.radius_distribution": "uniform",
+                                            "granules.columns": 5}}
+
+
 def _refused(key: str, value) -> str | None:
-    """The kernel's message when `key` = `value` is refused on the default case, else None."""
+    """The kernel's message when `key` = `value` is refused on the default case (with its
+    PROBE_CONTEXT), else None."""
     cfg = gd.default_config(total_mass=1.0)
     try:
+        for other, setting in PROBE_CONTEXT.get(key, {}).items():
+            cfg.set(other, setting)
         cfg.set(key, value)
         cfg.plan()
     except gd.ConfigError as err:
@@ -136,6 +145,8 @@ def _probes(rng: str) -> tuple[list, list]:
         return [float("nan"), float("inf")], []
     if rng == "[0, 0.5)":
         return [-1e-3, 0.5], [0.0, 0.499]
+    if rng == "[0, 1)":
+        return [-1e-3, 1.0], [0.0, 0.999]
     if rng == "(0, 1]":
         return [0.0, 1.001], [1.0]
     if rng == "integer >= 1":

@@ -65,7 +65,7 @@ end subroutine gd_close
 subroutine gd_names(which, names)
   use gd_params, only: info_names, info_units
   use gd_sample, only: series_names, energy_names, series_units, energy_units, &
-    granule_names, granule_units
+    granule_names, granule_units, granule_names_3d, granule_units_3d
   implicit none
   character(len=*), intent(in) :: which
   character(len=1024), intent(out) :: names
@@ -78,6 +78,8 @@ subroutine gd_names(which, names)
   case ('energy_units'); names = energy_units
   case ('info_units'); names = info_units
   case ('granules_units'); names = granule_units
+  case ('granules_3d'); names = granule_names_3d
+  case ('granules_3d_units'); names = granule_units_3d
   case default; names = ''
   end select
 end subroutine gd_names
@@ -154,7 +156,7 @@ end subroutine gd_settle
 
 !> Advance `nsamp` samples of `every` steps each from step `istep`, keeping the
 !! granule snapshots of the samples from index `sample0` on into `gran`; see gd_run.
-subroutine gd_advance(handle, ny, cap, n, nsamp, ngran, every, sample0, y, pairs, np, istep, &
+subroutine gd_advance(handle, ny, cap, n, nsamp, ngran, ncol, every, sample0, y, pairs, np, istep, &
                       series, energy, gran, n_violations, ndone, ierr, msg)
   use gd_kinds, only: i8
   use gd_errors, only: error_t, set_error, GD_BAD_INPUT
@@ -163,14 +165,14 @@ subroutine gd_advance(handle, ny, cap, n, nsamp, ngran, every, sample0, y, pairs
   use gd_registry, only: lookup
   implicit none
   integer, intent(in) :: handle
-  integer, intent(in) :: ny, cap, n, nsamp, ngran, every, sample0
+  integer, intent(in) :: ny, cap, n, nsamp, ngran, ncol, every, sample0
   double precision, intent(inout) :: y(ny)
   integer, intent(inout) :: pairs(2, cap)
   integer, intent(inout) :: np
   integer(kind=8), intent(inout) :: istep
   double precision, intent(inout) :: series(nsamp, 11)
   double precision, intent(inout) :: energy(nsamp, 14)
-  double precision, intent(inout) :: gran(ngran, n, 6)
+  double precision, intent(inout) :: gran(ngran, n, ncol)
   integer, intent(inout) :: n_violations
   integer, intent(out) :: ndone
   integer, intent(out) :: ierr
@@ -182,7 +184,7 @@ subroutine gd_advance(handle, ny, cap, n, nsamp, ngran, every, sample0, y, pairs
   m => lookup(handle)
   call check_sizes(m, handle, ny, cap, err)
   if (err%code == 0) then
-    if (n /= m%n) call set_error(err, GD_BAD_INPUT, &
+    if (n /= m%n .or. ncol /= m%s%columns) call set_error(err, GD_BAD_INPUT, &
       'the granule arrays have the wrong size for this case')
   end if
   if (err%code == 0) then
@@ -193,6 +195,33 @@ subroutine gd_advance(handle, ny, cap, n, nsamp, ngran, every, sample0, y, pairs
   end if
   ierr = err%code; msg = err%message
 end subroutine gd_advance
+
+!> Each granule's radius [m], mass [kg] and moment of inertia [kg m^2] of the model of a
+!! handle (n: its granules, info's 'number').
+subroutine gd_particles(handle, n, radius, mass, inertia, ierr, msg)
+  use gd_errors, only: error_t, set_error, GD_BAD_INPUT
+  use gd_params, only: model_t
+  use gd_registry, only: lookup
+  use gd_config, only: int_str
+  implicit none
+  integer, intent(in) :: handle, n
+  double precision, intent(out) :: radius(n), mass(n), inertia(n)
+  integer, intent(out) :: ierr
+  character(len=512), intent(out) :: msg
+  type(model_t), pointer :: m
+  type(error_t) :: err
+  radius = 0; mass = 0; inertia = 0
+  m => lookup(handle)
+  if (.not. associated(m)) then
+    call set_error(err, GD_BAD_INPUT, 'no model is open under handle '//int_str(handle))
+  else if (n /= m%n) then
+    call set_error(err, GD_BAD_INPUT, 'the case has '//int_str(m%n)//' granules, not '// &
+      int_str(n))
+  else
+    radius = m%p%radius; mass = m%p%mass; inertia = m%p%inertia
+  end if
+  ierr = err%code; msg = err%message
+end subroutine gd_particles
 
 !> Parse the text of a CSV signal file (`name`: the file, for messages; gd_signal's
 !! rules): `ns` samples every dt [s], the first at t = 0, in table(1:ns, 1) [m/s^2] and

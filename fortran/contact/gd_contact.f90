@@ -7,12 +7,12 @@ module gd_contact
   use gd_kinds, only: wp
   use gd_normal, only: normal_t, elastic_force, elastic_energy, hertz_normal
   use gd_damping, only: damping_t, damping_force, prepare_damping, collision, damping_memo_t, &
-    DAMPING_TSUJI
-  use gd_tangential, only: tangential_t, prepare_tangential, history_size
+    DAMPING_TSUJI, scale_damping
+  use gd_tangential, only: tangential_t, prepare_tangential, history_size, scale_tangential
   implicit none
   private
   public :: contact_t, make_contact, normal_force, contact_energy, contact_history, contact_time, &
-    dashpot_time
+    dashpot_time, law_for
 
   !> A contact law: its three parts, and the reduced radius and mass it was prepared for.
   type :: contact_t
@@ -22,6 +22,10 @@ module gd_contact
     logical :: no_tension = .true.  !! clip F_n at zero: a contact pushes, never pulls
     real(wp) :: r_eff = 0.0_wp      !! reduced radius [m]
     real(wp) :: m_eff = 0.0_wp      !! reduced mass [kg]
+    !> what the law was made from, to make it again for another pair (`law_for`): the
+    !! given spring [N/m^1.5] (0: Hertz), the effective modulus [Pa], the given dashpot
+    !! [N s/m] (< 0: from the restitution), the impact speed of reference [m/s]
+    real(wp) :: k_given = 0.0_wp, e_eff = 0.0_wp, c_given = -1.0_wp, v_ref = 1.0_wp
   end type contact_t
 
 contains
@@ -32,21 +36,39 @@ contains
   !! the friction `friction_model` (mu, v_slip [m/s], tangential stiffness ratio), the
   !! impact speed v_ref [m/s] that relates the dimensionless constants to the physical ones;
   !! `memo`: dampings found before (gd_damping).
+  !! `mass_divisor`: m_eff over the tangential spring-mass (gd_tangential; default cylinders').
   pure subroutine make_contact(damping_model, friction_model, no_tension, k_given, e_eff, &
-                               r_eff, m_eff, c_given, e, mu, v_slip, ratio, v_ref, cp, memo)
+                               r_eff, m_eff, c_given, e, mu, v_slip, ratio, v_ref, cp, memo, &
+                               mass_divisor)
     integer, intent(in) :: damping_model, friction_model
     logical, intent(in) :: no_tension
     real(wp), intent(in) :: k_given, e_eff, r_eff, m_eff, c_given, e, mu, v_slip, ratio, v_ref
     type(contact_t), intent(out) :: cp
     type(damping_memo_t), intent(inout), optional :: memo
+    real(wp), intent(in), optional :: mass_divisor
     cp%no_tension = no_tension
     cp%r_eff = r_eff; cp%m_eff = m_eff
+    cp%k_given = k_given; cp%e_eff = e_eff; cp%c_given = c_given; cp%v_ref = v_ref
     cp%normal = hertz_normal(k_given, e_eff, r_eff)
     call prepare_damping(damping_model, c_given, e, no_tension, m_eff, cp%normal%k, v_ref, &
                          cp%damping, memo)
     cp%tangential = prepare_tangential(friction_model, mu, v_slip, ratio, e, m_eff, &
-      cp%normal%k, v_ref)
+      cp%normal%k, v_ref, mass_divisor)
   end subroutine make_contact
+
+  !> The law `cp` made again for a contact of reduced radius r_eff [m] and mass m_eff
+  !! [kg] (a pair of unequal granules, docs/model.md, Sect. 13): the same materials,
+  !! restitution and friction, its spring, dashpot and tangential constants for that pair.
+  pure function law_for(cp, r_eff, m_eff) result(c)
+    type(contact_t), intent(in) :: cp
+    real(wp), intent(in) :: r_eff, m_eff
+    type(contact_t) :: c
+    c = cp
+    c%r_eff = r_eff; c%m_eff = m_eff
+    c%normal = hertz_normal(cp%k_given, cp%e_eff, r_eff)
+    call scale_damping(c%damping, cp%c_given, m_eff, c%normal%k, cp%v_ref)
+    call scale_tangential(c%tangential, m_eff, c%normal%k, cp%v_ref)
+  end function law_for
 
   !> Normal force magnitude for overlap `delta` > 0 and approach rate `ddelta`.
   pure subroutine normal_force(cp, delta, ddelta, fn, fel)

@@ -9,7 +9,7 @@ module gd_damping
   implicit none
   private
   public :: damping_t, DAMPING_LINEAR, DAMPING_TSUJI, damping_force, prepare_damping
-  public :: collision, damping_for_restitution, damping_memo_t
+  public :: collision, damping_for_restitution, damping_memo_t, scale_damping
 
   integer, parameter :: DAMPING_LINEAR = 1   !! F_d = c ddelta              (paper)
   integer, parameter :: DAMPING_TSUJI = 2    !! F_d = c delta^0.25 ddelta   (Tsuji)
@@ -53,7 +53,6 @@ contains
     logical, intent(in) :: no_tension
     type(damping_t), intent(out) :: dp
     type(damping_memo_t), intent(inout), optional :: memo
-    real(wp) :: length_scale, time_scale
     dp%model = model
     if (model == DAMPING_TSUJI) then
       if (present(memo)) then
@@ -61,6 +60,25 @@ contains
       else
         dp%alpha = damping_for_restitution(e, 0.25_wp, no_tension)
       end if
+    else if (c_given < 0.0_wp) then
+      if (present(memo)) then
+        call memo_damping(memo, e, 0.0_wp, no_tension, dp%alpha)
+      else
+        dp%alpha = damping_for_restitution(e, 0.0_wp, no_tension)
+      end if
+    end if
+    call scale_damping(dp, c_given, m_eff, k, v_ref)
+  end subroutine prepare_damping
+
+  !> The dashpot dp (its model and, unless 'linear' with c_given >= 0, its dimensionless
+  !! alpha set) of a contact of reduced mass m_eff [kg] and Hertz stiffness k [N/m^1.5]:
+  !! Tsuji c = alpha sqrt(m_eff k); linear c = c_given, or alpha m_eff/T with T the time
+  !! scale of an impact at v_ref [m/s] (`collision`).
+  pure subroutine scale_damping(dp, c_given, m_eff, k, v_ref)
+    type(damping_t), intent(inout) :: dp
+    real(wp), intent(in) :: c_given, m_eff, k, v_ref
+    real(wp) :: length_scale, time_scale
+    if (dp%model == DAMPING_TSUJI) then
       dp%c = dp%alpha*sqrt(m_eff*k)
     else if (c_given >= 0.0_wp) then
       dp%c = c_given
@@ -68,16 +86,11 @@ contains
       time_scale = length_scale/v_ref
       dp%alpha = dp%c*time_scale/m_eff
     else
-      if (present(memo)) then
-        call memo_damping(memo, e, 0.0_wp, no_tension, dp%alpha)
-      else
-        dp%alpha = damping_for_restitution(e, 0.0_wp, no_tension)
-      end if
       length_scale = (m_eff*v_ref**2/k)**0.4_wp
       time_scale = length_scale/v_ref
       dp%c = dp%alpha*m_eff/time_scale
     end if
-  end subroutine prepare_damping
+  end subroutine scale_damping
 
   !> damping_for_restitution(e, p, no_tension) from the memo, or found and kept there.
   pure subroutine memo_damping(memo, e, p, no_tension, a)

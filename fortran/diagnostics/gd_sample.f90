@@ -11,10 +11,13 @@ module gd_sample
   use gd_signal, only: signal_value
   use gd_particles, only: kinetic_translation, kinetic_rotation, gravity_energy
   use gd_tangential, only: stored_energy
+  use gd_contact, only: contact_t, law_for
+  use gd_geometry, only: reduced, wall_reduced
   implicit none
   private
   public :: record_sample
   public :: series_names, energy_names, series_units, energy_units, granule_names, granule_units
+  public :: granule_names_3d, granule_units_3d
 
   !> Names (and order) of the sampled columns; the units are in `series_units`.
   !! x_b ..: the base (zero for drive = 'container'); x_m ..: the container along the
@@ -32,6 +35,9 @@ module gd_sample
   character(len=*), parameter :: energy_units = 'J J J J J J J J J J J J J J'
   character(len=*), parameter :: granule_names = 'z_h z_v theta v_h v_v omega'
   character(len=*), parameter :: granule_units = 'm m rad m/s m/s rad/s'
+  !> Spheres (3-D): position, velocity, angular velocity about x, y, z
+  character(len=*), parameter :: granule_names_3d = 'z_h z_v z_d v_h v_v v_d omega_h omega_v omega'
+  character(len=*), parameter :: granule_units_3d = 'm m m m/s m/s m/s rad/s rad/s rad/s'
 
 contains
 
@@ -45,7 +51,7 @@ contains
     integer, intent(in) :: pairs(:, :), np
     real(wp), intent(out) :: series(n_series)
     real(wp), intent(out) :: energy(n_energy)
-    real(wp), intent(out) :: gran(:, :)       !! (n, 6): z_h z_v theta v_h v_v omega
+    real(wp), intent(out) :: gran(:, :)       !! (n, 6): z_h z_v theta v_h v_v omega (3-D: 9)
     integer, intent(inout) :: n_violations
     type(error_t), intent(inout) :: err
     real(wp), allocatable, target :: yc(:), dy(:)
@@ -97,13 +103,22 @@ contains
         sc%impulse(IMPULSE_COS), sc%impulse(IMPULSE_SIN)]
       stored = 0.0_wp
       if (primary) stored(1) = 0.5_wp*m%M*vm**2                              ! primary
-      stored(2) = kinetic_translation(m%p, st%v_h, st%v_v)                   ! translation
-      stored(3) = kinetic_rotation(m%p, st%omega)                            ! rotation
+      if (m%p%dim == 3) then
+        stored(2) = kinetic_translation(m%p, st%v_h, st%v_v, st%v_d)
+        stored(3) = kinetic_rotation(m%p, st%omega, st%omega_h, st%omega_v)
+      else
+        stored(2) = kinetic_translation(m%p, st%v_h, st%v_v)                 ! translation
+        stored(3) = kinetic_rotation(m%p, st%omega)                          ! rotation
+      end if
       if (primary) stored(4) = 0.5_wp*m%K*(xm - xb)**2                       ! spring K
       stored(5) = gravity_energy(m%p, m%g, st%z_v)                           ! gravity
       if (primary .and. m%vertical) stored(5) = stored(5) + m%M*m%g*xm
-      stored(6) = diag(3) + stored_energy(m%wall%tangential, sc%wall_histories) + &
-        stored_energy(m%gran%tangential, sc%xi_pair)                         ! contacts
+      if (m%p%uniform) then                                                  ! contacts
+        stored(6) = diag(3) + stored_energy(m%wall%tangential, sc%wall_histories) + &
+          stored_energy(m%gran%tangential, sc%histories(size(sc%wall_histories) + 1:))
+      else
+        stored(6) = diag(3) + spring_energies(m, sc, pairs, np)
+      end if
       energy = [sc%ledger(1), sum(sc%ledger(2:)), sum(stored), sc%ledger(2:), stored]
       gran = st%granules                                  ! z_h .. omega, in order
       if (m%general) return
@@ -125,4 +140,28 @@ contains
       neighbours = (ia == ib .and. abs(ja - jb) == 1) .or. (ja == jb .and. abs(ia - ib) == 1)
     end function neighbours
   end subroutine record_sample
+
+  !> Energy stored in the slip springs of a bed of unequal granules (its state's view sc)
+  !! [J]: k_t |xi|^2/2 each, with each contact's own k_t (gd_contact's law_for).
+  real(wp) function spring_energies(m, sc, pairs, np) result(u)
+    type(model_t), intent(in) :: m
+    type(view_t), intent(in) :: sc
+    integer, intent(in) :: pairs(:, :), np
+    real(wp), pointer, contiguous :: xi_w(:, :), xi_p(:, :)
+    integer :: i, k, h
+    type(contact_t) :: lw
+    h = m%s%hist
+    xi_w(1:h*m%s%wall_slots, 1:m%n) => sc%wall_histories
+    xi_p(1:h, 1:np) => sc%histories(size(sc%wall_histories) + 1:)
+    u = 0.0_wp
+    do i = 1, m%n
+      lw = law_for(m%wall, wall_reduced(m%p%radius(i)), wall_reduced(m%p%mass(i)))
+      u = u + stored_energy(lw%tangential, xi_w(:, i))
+    end do
+    do k = 1, np
+      lw = law_for(m%gran, reduced(m%p%radius(pairs(1, k)), m%p%radius(pairs(2, k))), &
+        reduced(m%p%mass(pairs(1, k)), m%p%mass(pairs(2, k))))
+      u = u + stored_energy(lw%tangential, xi_p(:, k))
+    end do
+  end function spring_energies
 end module gd_sample

@@ -120,7 +120,12 @@ contains
     real(wp), intent(in), target, contiguous :: y(:)
     type(view_t) :: st
     call view(m%s, y, 0, st)
-    kinetic_granules = kinetic_translation(m%p, st%v_h, st%v_v) + &
-      kinetic_rotation(m%p, st%omega)
+    if (m%p%dim == 3) then
+      kinetic_granules = kinetic_translation(m%p, st%v_h, st%v_v, st%v_d) + &
+        kinetic_rotation(m%p, st%omega, st%omega_h, st%omega_v)
+    else
+      kinetic_granules = kinetic_translation(m%p, st%v_h, st%v_v) + &
+        kinetic_rotation(m%p, st%omega)
+    end if
   end function kinetic_granules
 end module gd_integrate

@@ -60,7 +60,11 @@ contains
     call half_kick()
     st%x_m = st%x_m + h*st%v_m                       ! drift
     st%z_h = st%z_h + h*st%v_h; st%z_v = st%z_v + h*st%v_v
-    st%theta = st%theta + h*st%omega
+    if (m%p%dim == 3) then
+      st%z_d = st%z_d + h*st%v_d                     ! (spheres keep no orientation)
+    else
+      st%theta = st%theta + h*st%omega
+    end if
     call rhs(m, t + h, y(1:ni), self%rate(1:ni), pairs, np, fixed, .true., diag, advance=h)
     call keep_rates()
     call half_kick()

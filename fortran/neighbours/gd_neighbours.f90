@@ -12,6 +12,8 @@
 !! the common shift) are below skin/2 have changed their distance by |d_i - d_j| <
 !! skin, so no pair outside the list can have come into contact; a shift common to all
 !! (the bed riding with the container) cannot close a gap and costs no rebuild.
+!! Spheres (3-D) have bins in three dimensions (27 neighbouring bins) and a slip vector
+!! per slot; unequal granules are listed within 2 r_max + skin.
 module gd_neighbours
   use gd_kinds, only: wp
   use gd_errors, only: error_t, set_error, GD_BLOWUP
@@ -19,6 +21,8 @@ module gd_neighbours
   use gd_state, only: LEDGER_FRICTION_GRANULE, view_t, view
   use gd_tangential, only: spring_energy
   use gd_params, only: model_t
+  use gd_contact, only: contact_t, law_for
+  use gd_geometry, only: reduced
   implicit none
   private
   public :: rebuild_pairs, pairs_stale
@@ -35,15 +39,21 @@ contains
     pairs_stale = .false.
     if (m%n == 0) return
     call view(m%s, y, 0, st)
-    pairs_stale = moved_half_skin(st%z_h, st%z_v, st%ref_h, st%ref_v, m%skin)
+    if (m%s%dim == 3) then
+      pairs_stale = moved_half_skin(st%z_h, st%z_v, st%ref_h, st%ref_v, m%skin, st%z_d, st%ref_d)
+    else
+      pairs_stale = moved_half_skin(st%z_h, st%z_v, st%ref_h, st%ref_v, m%skin)
+    end if
   end function pairs_stale
 
   !> Has some granule at (zh, zv) moved by skin/2 or more from (rh, rv) [m], less the mean
   !! displacement (NaN: yes)?
-  pure logical function moved_half_skin(zh, zv, rh, rv, skin) result(moved)
+  !! (3-D: zd, rd the depth coordinates)
+  pure logical function moved_half_skin(zh, zv, rh, rv, skin, zd, rd) result(moved)
     real(wp), intent(in), contiguous :: zh(:), zv(:), rh(:), rv(:)
     real(wp), intent(in) :: skin
-    real(wp) :: shift_h, shift_v, moved2
+    real(wp), intent(in), contiguous, optional :: zd(:), rd(:)
+    real(wp) :: shift_h, shift_v, shift_d, moved2
     integer :: i, n
     n = size(zh)
     shift_h = 0.0_wp; shift_v = 0.0_wp
@@ -53,9 +63,17 @@ contains
     end do
     shift_h = shift_h/n; shift_v = shift_v/n
     moved2 = 0.0_wp
-    do i = 1, n
-      moved2 = max(moved2, (zh(i) - rh(i) - shift_h)**2 + (zv(i) - rv(i) - shift_v)**2)
-    end do
+    if (present(zd)) then
+      shift_d = sum(zd - rd)/n
+      do i = 1, n
+        moved2 = max(moved2, (zh(i) - rh(i) - shift_h)**2 + (zv(i) - rv(i) - shift_v)**2 + &
+                     (zd(i) - rd(i) - shift_d)**2)
+      end do
+    else
+      do i = 1, n
+        moved2 = max(moved2, (zh(i) - rh(i) - shift_h)**2 + (zv(i) - rv(i) - shift_v)**2)
+      end do
+    end if
     moved = .not. (moved2 < (0.5_wp*skin)**2)
   end function moved_half_skin
 
@@ -69,13 +87,25 @@ contains
     integer, intent(inout) :: pairs(:, :)
     integer, intent(inout) :: np
     type(error_t), intent(inout) :: err
-    integer, allocatable :: newp(:, :), head(:, :), next(:), cand(:)
-    real(wp), allocatable :: newh(:)
-    integer :: i, j, k, ko, nbx, nby, bx, by, cx, cy, nc, a, b, tmp
-    real(wp) :: cut2, shed, cell, xmin, ymin, xmax, ymax
+    integer, allocatable :: newp(:, :), head(:, :, :), next(:), cand(:)
+    real(wp), allocatable :: newh(:, :)
+    real(wp), pointer, contiguous :: xi(:, :)   !! (hist, cap) the slots' springs
+    real(wp), pointer, contiguous :: zd(:)      !! depth coordinates (3-D; else zeros)
+    real(wp), allocatable, target :: flat(:)
+    integer :: i, j, k, ko, nbx, nby, nbz, bx, by, bz, cx, cy, cz, nc, a, b, tmp, hist
+    real(wp) :: cut2, shed, cell, xmin, ymin, zmin, xmax, ymax, zmax, d2
+    logical :: deep                             !! 3-D
     type(view_t) :: st
-    allocate (newp(2, m%cap), newh(m%cap))
+    hist = m%s%hist
+    deep = m%s%dim == 3
+    allocate (newp(2, m%cap), newh(hist, m%cap))
     call view(m%s, y, m%cap, st)
+    xi(1:hist, 1:m%cap) => st%histories(size(st%wall_histories) + 1:)
+    if (deep) then
+      zd => st%z_d
+    else
+      allocate (flat(m%n)); flat = 0.0_wp; zd => flat
+    end if
     associate (n => m%n)
       cut2 = (2.0_wp*m%p%r_max + m%skin)**2
       k = 0; ko = 1; shed = 0.0_wp
@@ -84,39 +114,44 @@ contains
       if (n > 0) then
         xmin = minval(st%z_h); xmax = maxval(st%z_h)
         ymin = minval(st%z_v); ymax = maxval(st%z_v)
+        zmin = minval(zd); zmax = maxval(zd)
       else
-        xmin = 0.0_wp; xmax = 0.0_wp; ymin = 0.0_wp; ymax = 0.0_wp
+        xmin = 0.0_wp; xmax = 0.0_wp; ymin = 0.0_wp; ymax = 0.0_wp; zmin = 0.0_wp; zmax = 0.0_wp
       end if
-      if (.not. (xmax - xmin <= 1.0e6_wp*cell .and. ymax - ymin <= 1.0e6_wp*cell)) then
+      if (.not. (xmax - xmin <= 1.0e6_wp*cell .and. ymax - ymin <= 1.0e6_wp*cell .and. &
+                 zmax - zmin <= 1.0e6_wp*cell)) then
         call set_error(err, GD_BLOWUP, 'the granules spread over more than a million '// &
           'granule diameters (a granule escaped the container?)')
         return
       end if
-      nbx = max(1, int((xmax - xmin)/cell) + 1); nby = max(1, int((ymax - ymin)/cell) + 1)
-      do while (real(nbx, wp)*nby > 4.0_wp*n + 16.0_wp)   ! a sparse bed: fewer, wider bins
+      call bins()
+      do while (real(nbx, wp)*nby*nbz > 4.0_wp*n + 16.0_wp)   ! a sparse bed: fewer, wider bins
         cell = 2.0_wp*cell
-        nbx = max(1, int((xmax - xmin)/cell) + 1); nby = max(1, int((ymax - ymin)/cell) + 1)
+        call bins()
       end do
-      allocate (head(nbx, nby), next(n), cand(n))
+      allocate (head(nbx, nby, nbz), next(n), cand(n))
       head = 0
       do i = n, 1, -1                   ! each bin's list in increasing granule order
-        bx = int((st%z_h(i) - xmin)/cell) + 1; by = int((st%z_v(i) - ymin)/cell) + 1
-        next(i) = head(bx, by); head(bx, by) = i
+        call bin_of(i, bx, by, bz)
+        next(i) = head(bx, by, bz); head(bx, by, bz) = i
       end do
       do i = 1, n - 1
-        bx = int((st%z_h(i) - xmin)/cell) + 1; by = int((st%z_v(i) - ymin)/cell) + 1
+        call bin_of(i, bx, by, bz)
         nc = 0                          ! neighbours j > i, then sorted: the list stays (i, j) ordered
         do cx = max(1, bx - 1), min(nbx, bx + 1)
           do cy = max(1, by - 1), min(nby, by + 1)
-            j = head(cx, cy)
-            do while (j > 0)
-              if (j > i) then
-                if ((st%z_h(i) - st%z_h(j))**2 + (st%z_v(i) - st%z_v(j))**2 &
-                    < cut2) then
-                  nc = nc + 1; cand(nc) = j
+            do cz = max(1, bz - 1), min(nbz, bz + 1)
+              j = head(cx, cy, cz)
+              do while (j > 0)
+                if (j > i) then
+                  d2 = (st%z_h(i) - st%z_h(j))**2 + (st%z_v(i) - st%z_v(j))**2
+                  if (deep) d2 = d2 + (zd(i) - zd(j))**2
+                  if (d2 < cut2) then
+                    nc = nc + 1; cand(nc) = j
+                  end if
                 end if
-              end if
-              j = next(j)
+                j = next(j)
+              end do
             end do
           end do
         end do
@@ -133,34 +168,62 @@ contains
           k = k + 1
           if (k > m%cap) then
             call set_error(err, GD_BLOWUP, 'the neighbour list overflowed ('// &
-              int_str(m%cap)//' pairs): granules are packed denser than a 2-D crystal')
+              int_str(m%cap)//' pairs): granules are packed denser than a crystal')
             return
           end if
           newp(:, k) = [i, j]
-          newh(k) = 0.0_wp
+          newh(:, k) = 0.0_wp
           do while (ko <= np)     ! listed pairs before (i, j) are dropped
             if (pairs(1, ko) > i .or. (pairs(1, ko) == i .and. pairs(2, ko) >= j)) exit
-            shed = shed + spring_energy(m%gran%tangential, st%xi_pair(ko))
+            shed = shed + dropped_energy(ko)
             ko = ko + 1
           end do
           if (ko <= np) then
             if (pairs(1, ko) == i .and. pairs(2, ko) == j) then
-              newh(k) = st%xi_pair(ko); ko = ko + 1
+              newh(:, k) = xi(:, ko); ko = ko + 1
             end if
           end if
         end do
       end do
       do while (ko <= np)
-        shed = shed + spring_energy(m%gran%tangential, st%xi_pair(ko))
+        shed = shed + dropped_energy(ko)
         ko = ko + 1
       end do
       np = k
       pairs(:, 1:k) = newp(:, 1:k)
       pairs(:, k + 1:) = 0
-      st%xi_pair = 0.0_wp
-      st%xi_pair(1:k) = newh(1:k)
+      xi = 0.0_wp
+      xi(:, 1:k) = newh(:, 1:k)
       st%ledger(LEDGER_FRICTION_GRANULE) = st%ledger(LEDGER_FRICTION_GRANULE) + shed
       st%ref_h = st%z_h; st%ref_v = st%z_v
+      if (deep) st%ref_d = st%z_d
     end associate
+  contains
+    subroutine bins()
+      nbx = max(1, int((xmax - xmin)/cell) + 1); nby = max(1, int((ymax - ymin)/cell) + 1)
+      nbz = 1
+      if (deep) nbz = max(1, int((zmax - zmin)/cell) + 1)
+    end subroutine bins
+    subroutine bin_of(g, gx, gy, gz)
+      integer, intent(in) :: g
+      integer, intent(out) :: gx, gy, gz
+      gx = int((st%z_h(g) - xmin)/cell) + 1; gy = int((st%z_v(g) - ymin)/cell) + 1
+      gz = 1
+      if (deep) gz = int((zd(g) - zmin)/cell) + 1
+    end subroutine bin_of
+    !> The spring energy of listed slot `slot` [J], released when the pair is dropped.
+    real(wp) function dropped_energy(slot) result(u)
+      integer, intent(in) :: slot
+      integer :: p1, p2
+      type(contact_t) :: lw
+      if (m%p%uniform) then
+        u = sum(spring_energy(m%gran%tangential, xi(:, slot)))
+      else
+        p1 = pairs(1, slot); p2 = pairs(2, slot)
+        lw = law_for(m%gran, reduced(m%p%radius(p1), m%p%radius(p2)), &
+          reduced(m%p%mass(p1), m%p%mass(p2)))
+        u = sum(spring_energy(lw%tangential, xi(:, slot)))
+      end if
+    end function dropped_energy
   end subroutine rebuild_pairs
 end module gd_neighbours

@@ -34,7 +34,7 @@ contains
     integer, intent(in) :: sample0             !! index in the run of the first sample
     real(wp), intent(inout) :: series(:, :)    !! (nsamp, n_series)
     real(wp), intent(inout) :: energy(:, :)    !! (nsamp, n_energy)
-    real(wp), intent(inout) :: gran(:, :, :)   !! (snapshots of this call, n, 6)
+    real(wp), intent(inout) :: gran(:, :, :)   !! (snapshots of this call, n, columns: 6 or 9)
     integer, intent(inout) :: n_violations
     integer, intent(out) :: ndone
     type(error_t), intent(inout) :: err
@@ -43,7 +43,7 @@ contains
     real(wp) :: row_s(n_series), row_e(n_energy)
     integer :: s, kept
     call make_stepper(m, stepper)
-    allocate (g(m%n, 6))
+    allocate (g(m%n, m%s%columns))
     kept = 0
     ndone = 0
     ! a state edited by hand may bring no list, or a stale one (its reference says so)

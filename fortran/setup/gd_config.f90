@@ -30,6 +30,8 @@ module gd_config
     real(wp) :: lid_height = 0.0_wp            !! lid height h [m]; <= 0: open top
     real(wp) :: wall_youngs_modulus = 206.0e9_wp   !! [Pa]
     real(wp) :: wall_poisson_ratio = 0.3_wp        !! [-]
+    character(len=name_len) :: container_shape = 'box'  !! 'box' | 'bore' (a vertical cylindrical hole)
+    real(wp) :: depth = 0.0_wp                 !! box extent along z, spheres [m]; 0: = width
     ! &granules
     integer :: number = -1                     !! n; < 0: from total_mass
     real(wp) :: total_mass = 5.0_wp            !! m [kg], used when number < 0
@@ -40,7 +42,10 @@ module gd_config
     real(wp) :: poisson_ratio = 0.3_wp         !! [-]
     integer :: columns = 20                    !! q, granules per row [-]
     character(len=name_len) :: layout = 'grid'  !! starting bed: 'grid' | 'hex' | 'random'
-    integer :: seed = 1                        !! seed of the 'random' layout [-]
+    integer :: seed = 1                        !! seed of the 'random' layout and of the radii [-]
+    character(len=name_len) :: shape = 'cylinder'  !! 'cylinder' (2-D, the paper's) | 'sphere' (3-D)
+    character(len=name_len) :: radius_distribution = 'mono'  !! 'mono' | 'uniform' | 'lognormal'
+    real(wp) :: radius_spread = 0.0_wp         !! uniform: half-width / radius; lognormal: sigma of ln r [-]
     ! &contact
     character(len=name_len) :: damping_law = 'linear'   !! 'linear' | 'hertz'
     real(wp) :: c_wall = -1.0_wp               !! linear law [N s/m]; < 0: from restitution_wall
@@ -347,21 +352,25 @@ contains
     type(error_t), intent(inout) :: err
     character(len=*), intent(in), optional :: lines(:)   !! read from these
     integer, intent(in), optional :: unit                !! or write to this unit
-    real(wp) :: width, lid_height, youngs_modulus, poisson_ratio
+    real(wp) :: width, lid_height, youngs_modulus, poisson_ratio, depth
+    character(len=name_len) :: shape
     integer :: ios
     character(len=msg_len) :: iomsg
-    namelist /container/ width, lid_height, youngs_modulus, poisson_ratio
+    namelist /container/ width, lid_height, youngs_modulus, poisson_ratio, shape, depth
     width = cfg%width; lid_height = cfg%lid_height
     youngs_modulus = cfg%wall_youngs_modulus; poisson_ratio = cfg%wall_poisson_ratio
+    shape = cfg%container_shape; depth = cfg%depth
     iomsg = ''
     if (present(unit)) then
       write (unit, nml=container)
       return
     end if
     read (lines, nml=container, iostat=ios, iomsg=iomsg)
-    call nml_status('container', 'width, lid_height, youngs_modulus, poisson_ratio', ios, iomsg, err)
+    call nml_status('container', 'width, lid_height, youngs_modulus, poisson_ratio, shape, '// &
+      'depth', ios, iomsg, err)
     cfg%width = width; cfg%lid_height = lid_height
     cfg%wall_youngs_modulus = youngs_modulus; cfg%wall_poisson_ratio = poisson_ratio
+    cfg%container_shape = lower(shape); cfg%depth = depth
   end subroutine group_container
 
   subroutine group_granules(cfg, err, lines, unit)
@@ -370,16 +379,19 @@ contains
     character(len=*), intent(in), optional :: lines(:)   !! read from these
     integer, intent(in), optional :: unit                !! or write to this unit
     integer :: number, columns, seed
-    character(len=name_len) :: layout
+    character(len=name_len) :: layout, shape, radius_distribution
     real(wp) :: total_mass, radius, length, density, youngs_modulus, poisson_ratio
+    real(wp) :: radius_spread
     integer :: ios
     character(len=msg_len) :: iomsg
     namelist /granules/ number, total_mass, radius, length, density, youngs_modulus, &
-      poisson_ratio, columns, layout, seed
+      poisson_ratio, columns, layout, seed, shape, radius_distribution, radius_spread
     number = cfg%number; total_mass = cfg%total_mass; radius = cfg%radius
     length = cfg%length; density = cfg%density; youngs_modulus = cfg%youngs_modulus
     poisson_ratio = cfg%poisson_ratio; columns = cfg%columns
     layout = cfg%layout; seed = cfg%seed
+    shape = cfg%shape; radius_distribution = cfg%radius_distribution
+    radius_spread = cfg%radius_spread
     iomsg = ''
     if (present(unit)) then
       write (unit, nml=granules)
@@ -387,12 +399,14 @@ contains
     end if
     read (lines, nml=granules, iostat=ios, iomsg=iomsg)
     call nml_status('granules', 'number, total_mass, radius, length, density, '// &
-      'youngs_modulus, poisson_ratio, columns, layout, seed', ios, iomsg, err, lines, &
-      'number columns seed')
+      'youngs_modulus, poisson_ratio, columns, layout, seed, shape, radius_distribution, '// &
+      'radius_spread', ios, iomsg, err, lines, 'number columns seed')
     cfg%number = number; cfg%total_mass = total_mass; cfg%radius = radius
     cfg%length = length; cfg%density = density; cfg%youngs_modulus = youngs_modulus
     cfg%poisson_ratio = poisson_ratio; cfg%columns = columns
     cfg%layout = lower(layout); cfg%seed = seed
+    cfg%shape = lower(shape); cfg%radius_distribution = lower(radius_distribution)
+    cfg%radius_spread = radius_spread
   end subroutine group_granules
 
   subroutine group_contact(cfg, err, lines, unit)

@@ -4,7 +4,8 @@ module gd_grid
   use gd_kinds, only: wp, i8
   use gd_errors, only: error_t, set_error, GD_BAD_INPUT
   use gd_config, only: int_str
-  use gd_params, only: model_t, LAYOUT_HEX, LAYOUT_RANDOM, hex_odd_count
+  use gd_params, only: model_t, LAYOUT_HEX, LAYOUT_RANDOM, hex_odd_count, layer_sites, &
+    CONTAINER_BORE
   use gd_neighbours, only: rebuild_pairs
   use gd_state, only: view_t, view, forget_kick
   implicit none
@@ -42,19 +43,20 @@ contains
     else
       x0 = x0 + m%x_rest
     end if
-    select case (m%layout)
-    case (LAYOUT_HEX)
-      call hexagonal()
-    case (LAYOUT_RANDOM)
-      call random_bed()
+    if (m%p%dim == 3) then
+      call sphere_bed()
       if (err%code /= 0) return
-    case default
-      do k = 1, n
-        i = (k - 1)/m%q + 1; j = mod(k - 1, m%q) + 1
-        st%z_h(k) = x0 + r + 2.0_wp*r*(j - 1)
-        st%z_v(k) = y0 + r + 2.0_wp*r*(i - 1)
-      end do
-    end select
+    else
+      select case (m%layout)
+      case (LAYOUT_HEX)
+        call hexagonal()
+      case (LAYOUT_RANDOM)
+        call random_bed()
+        if (err%code /= 0) return
+      case default
+        call square()
+      end select
+    end if
     np = 0
     if (m%general) then
       call rebuild_pairs(m, y, pairs, np, err)
@@ -67,6 +69,98 @@ contains
       st%ref_h = st%z_h; st%ref_v = st%z_v   ! (a lattice never rebuilds its list)
     end if
   contains
+    !> The paper's grid: rows of q from the bottom, pitch 2r.
+    subroutine square()
+      do k = 1, n
+        i = (k - 1)/m%q + 1; j = mod(k - 1, m%q) + 1
+        st%z_h(k) = x0 + r + 2.0_wp*r*(j - 1)
+        st%z_v(k) = y0 + r + 2.0_wp*r*(i - 1)
+      end do
+    end subroutine square
+
+    !> Spheres (docs/model.md, Sect. 12): 'grid' and 'hex', layers of the sites of
+    !! `layer_sites` from the bottom (pitch 2r, or for 'hex' every other layer shifted by
+    !! (r, r) and layers sqrt(2) r apart: a face-centred cubic packing); 'random', random
+    !! sequential addition in the container up to the bed's height.  r: the largest radius.
+    subroutine sphere_bed()
+      integer :: layer, placed, count, a
+      real(wp), allocatable :: xs(:), zs(:)
+      real(wp) :: pitch, x_wall
+      x_wall = merge(0.0_wp, m%x_rest, m%vertical)
+      if (m%layout == LAYOUT_RANDOM) then
+        call random_spheres(x_wall)
+        return
+      end if
+      pitch = merge(sqrt(2.0_wp)*r, 2.0_wp*r, m%layout == LAYOUT_HEX)
+      placed = 0; layer = 0
+      do while (placed < n)
+        call layer_sites(m, mod(layer, 2) == 1 .and. m%layout == LAYOUT_HEX, xs, zs, count)
+        do a = 1, min(count, n - placed)
+          k = placed + a
+          st%z_h(k) = x_wall + xs(a)
+          st%z_v(k) = y0 + r + pitch*layer
+          st%z_d(k) = zs(a)
+        end do
+        placed = placed + min(count, n - placed); layer = layer + 1
+      end do
+    end subroutine sphere_bed
+
+    !> Random sequential addition of spheres in the box [0, width] x [0, bed_height] x
+    !! [0, depth] or in the bore (xorshift64 from granules.seed), checked against those
+    !! placed through bins of 2 r_max.
+    subroutine random_spheres(x_wall)
+      real(wp), intent(in) :: x_wall
+      integer :: nbx, nby, nbz, bx, by, bz, cx, cy, cz, tries, other
+      integer, allocatable :: head(:, :, :), next(:)
+      real(wp), allocatable :: px(:), py(:), pz(:)
+      real(wp) :: u, v, w, rk, extent_z
+      logical :: free
+      state = ieor(int(m%seed, i8), 88172645463325252_i8)
+      if (state == 0) state = 88172645463325252_i8
+      extent_z = m%depth
+      nbx = max(1, int(m%width/(2.0_wp*r))); nby = max(1, int(m%bed_height/(2.0_wp*r)))
+      nbz = max(1, int(extent_z/(2.0_wp*r)))
+      allocate (head(nbx, nby, nbz), next(n), px(n), py(n), pz(n))
+      head = 0; next = 0
+      do k = 1, n
+        rk = m%p%radius(k)
+        free = .false.
+        do tries = 1, 100000
+          u = rk + (m%width - 2.0_wp*rk)*uniform()
+          v = rk + max(m%bed_height - 2.0_wp*rk, 0.0_wp)*uniform()
+          w = rk + (extent_z - 2.0_wp*rk)*uniform()
+          if (m%container == CONTAINER_BORE) then
+            if ((u - 0.5_wp*m%width)**2 + (w - 0.5_wp*m%width)**2 > (0.5_wp*m%width - rk)**2) cycle
+          end if
+          bx = bin(u, m%width, nbx); by = bin(v, m%bed_height, nby); bz = bin(w, extent_z, nbz)
+          free = .true.
+          do cx = max(1, bx - 1), min(nbx, bx + 1)
+            do cy = max(1, by - 1), min(nby, by + 1)
+              do cz = max(1, bz - 1), min(nbz, bz + 1)
+                other = head(cx, cy, cz)
+                do while (other > 0 .and. free)
+                  free = (u - px(other))**2 + (v - py(other))**2 + (w - pz(other))**2 >= &
+                    (rk + m%p%radius(other))**2
+                  other = next(other)
+                end do
+              end do
+            end do
+          end do
+          if (free) exit
+        end do
+        if (.not. free) then
+          call set_error(err, GD_BAD_INPUT, 'granules.layout = ''random'': sphere '// &
+            int_str(k)//' of '//int_str(n)//' found no free place; use fewer granules or a'// &
+            ' larger container')
+          return
+        end if
+        px(k) = u; py(k) = v; pz(k) = w
+        next(k) = head(bx, by, bz); head(bx, by, bz) = k
+      end do
+      st%z_h = x_wall + px
+      st%z_v = y0 + py
+      st%z_d = pz
+    end subroutine random_spheres
     !> Rows sqrt(3) r apart, every other one shifted by r, the packing centred.
     subroutine hexagonal()
       integer :: row, placed, in_row, q_odd

@@ -11,17 +11,18 @@ module gd_params
   use gd_normal, only: effective_modulus
   use gd_damping, only: DAMPING_LINEAR, DAMPING_TSUJI, damping_memo_t
   use gd_tangential, only: FRICTION_SGN, FRICTION_REGULARIZED, FRICTION_HISTORY, &
-    FRICTION_LINEAR_HISTORY, has_history
+    FRICTION_LINEAR_HISTORY, has_history, TANGENTIAL_MASS_CYLINDER, TANGENTIAL_MASS_SPHERE
   use gd_contact, only: contact_t, make_contact, contact_time, dashpot_time
   use gd_geometry, only: reduced, wall_reduced
-  use gd_particles, only: particles_t, cylinders
-  use gd_walls, only: walls_t, box_walls
+  use gd_particles, only: particles_t, particle_set, draw_radii, granule_mass, total_mass, &
+    SHAPE_CYLINDER, SHAPE_SPHERE, RADII_MONO, RADII_UNIFORM, RADII_LOGNORMAL
+  use gd_walls, only: walls_t, box_walls, box_walls_3d, bore_walls
   implicit none
   private
   public :: model_t, build_model, state_size, model_info, plan_text, hex_odd_count
   public :: info_names, info_units, n_info, n_series, n_energy
   public :: DRIVE_BASE, DRIVE_CONTAINER, LAYOUT_GRID, LAYOUT_HEX, LAYOUT_RANDOM
-  public :: INTEGRATOR_RK4, INTEGRATOR_VERLET
+  public :: INTEGRATOR_RK4, INTEGRATOR_VERLET, CONTAINER_BOX, CONTAINER_BORE, layer_sites
 
   !> What moves by prescription: the base under the primary (paper Eq. 1), or the
   !! container itself (the damper on its own, docs/model.md, Sect. 9)
@@ -32,12 +33,14 @@ module gd_params
   !> The starting bed (gd_grid): the paper's square grid, a hexagonal packing, or
   !! granules placed at random (no overlap) with a seed
   integer, parameter :: LAYOUT_GRID = 1, LAYOUT_HEX = 2, LAYOUT_RANDOM = 3
-  !> packing fraction of the box a 'random' layout fills [-]
-  real(wp), parameter :: random_fill = 0.35_wp
+  !> packing fraction of the box a 'random' layout fills [-] (cylinders, spheres)
+  real(wp), parameter :: random_fill = 0.35_wp, random_fill_3d = 0.25_wp
+  !> The container of spheres: a box, or a bore (a vertical cylindrical hole)
+  integer, parameter :: CONTAINER_BOX = 1, CONTAINER_BORE = 2
 
   integer, parameter :: n_series = 11   !! columns of a sample (gd_sample names them)
   integer, parameter :: n_energy = 14   !! energy entries of a sample
-  integer, parameter :: n_info = 35
+  integer, parameter :: n_info = 38
   !> Automatic time step: the Hertz contact time over this many steps, the coarsest RK4 step
   !! whose xi, m_eq and E_d agree with the finest step's and whose energy ledger closes to
   !! 1e-3 on the 2, 4 and 6 kg default cases (benchmarks/bench_timestep.py)
@@ -76,21 +79,25 @@ module gd_params
 
   !> c_* is [N s/m] for damping_law 'linear' and [N s/m^1.25] for 'hertz'.
   character(len=*), parameter :: info_units = '- - - kg kg*m^2 kg N/m^1.5 N/m^1.5 '// &
-    'N*s/m^p N*s/m^p - - s s s rad/s Hz s - - - - m/s m N/m N/m - - - B s m N*s/m N*s/m B'
+    'N*s/m^p N*s/m^p - - s s s rad/s Hz s - - - - m/s m N/m N/m - - - B s m N*s/m N*s/m B '// &
+    '- m m'
   character(len=*), parameter :: info_names = 'number columns rows particle_mass '// &
     'particle_inertia total_mass k_wall k_granule c_wall c_granule alpha_wall alpha_granule '// &
     'contact_time dt dt_stable omega frequency ramp_time nsteps output_every nsamples '// &
     'pair_capacity impact_velocity lid_height kt_wall kt_granule state_size '// &
     'granule_every granule_samples memory_estimate wall_time_estimate rest_position '// &
-    'ct_wall ct_granule file_size_estimate'
+    'ct_wall ct_granule file_size_estimate dimension radius_min radius_max'
 
   !> Everything the equations of motion need, derived once from a `config_t`.
   type :: model_t
     real(wp) :: M, K, C                 !! primary mass [kg], spring [N/m], damper [N s/m]
-    real(wp) :: width                   !! container inner width [m]
+    real(wp) :: width                   !! container inner width [m] (a bore: its diameter)
+    real(wp) :: depth = 0.0_wp          !! box extent along z (spheres) [m]
+    integer :: container = CONTAINER_BOX
     real(wp) :: lid = 0.0_wp            !! lid height [m] (only when has_lid)
     logical :: has_lid = .false.
-    integer :: n = 0, q = 1, rows = 0   !! granules, columns, rows
+    integer :: n = 0, q = 1, rows = 0   !! granules, columns, rows (spheres: layers)
+    real(wp) :: mass_total = 0.0_wp     !! the granules' total mass [kg]
     integer :: layout = LAYOUT_GRID, seed = 1
     real(wp) :: bed_height = 0.0_wp     !! height of the starting bed [m]
     type(particles_t) :: p              !! the granules: radius, mass, inertia
@@ -145,7 +152,10 @@ contains
     real(wp) :: stable_divisor   !! t_c over the coarsest step at which the integrator's beds run stable
     real(wp) :: n_real, samples_real, snapshots_real, ny_real, snapshot_bytes
     real(wp) :: r, m_p, i_p             !! a granule's radius [m], mass [kg], inertia [kg m^2]
-    integer :: damping_model, friction_model
+    real(wp) :: r_ref, m_ref            !! the smallest granule's radius [m] and mass [kg]
+    real(wp) :: divisor                 !! m_eff over the tangential spring-mass [-]
+    real(wp), allocatable :: radii(:)   !! [m]
+    integer :: damping_model, friction_model, shape, distribution
     call positive('primary.mass', cfg%mass, 'kg')
     call positive('primary.stiffness', cfg%stiffness, 'N/m')
     call nonneg('primary.damping', cfg%damping, 'N s/m')
@@ -238,11 +248,60 @@ contains
     if (err%code /= 0) return
 
     ! granules and layout
+    select case (cfg%shape)
+    case ('cylinder'); shape = SHAPE_CYLINDER
+    case ('sphere'); shape = SHAPE_SPHERE
+    case default
+      call bad('granules.shape = '''//trim(cfg%shape)//''' is not allowed: it must be'// &
+        ' ''cylinder'' (2-D, the paper''s) or ''sphere'' (3-D)')
+    end select
+    select case (cfg%radius_distribution)
+    case ('mono'); distribution = RADII_MONO
+    case ('uniform'); distribution = RADII_UNIFORM
+    case ('lognormal'); distribution = RADII_LOGNORMAL
+    case default
+      call bad('granules.radius_distribution = '''//trim(cfg%radius_distribution)// &
+        ''' is not allowed: it must be ''mono'', ''uniform'' or ''lognormal''')
+    end select
+    select case (cfg%container_shape)
+    case ('box'); m%container = CONTAINER_BOX
+    case ('bore'); m%container = CONTAINER_BORE
+    case default
+      call bad('container.shape = '''//trim(cfg%container_shape)//''' is not allowed: it'// &
+        ' must be ''box'' or ''bore'' (a vertical cylindrical hole, spheres only)')
+    end select
+    if (err%code /= 0) return
+    if (distribution == RADII_UNIFORM .and. .not. (cfg%radius_spread >= 0.0_wp .and. &
+        cfg%radius_spread < 1.0_wp)) call bad('granules.radius_spread = '// &
+      real_str(cfg%radius_spread)//' is not allowed with radius_distribution = ''uniform'':'// &
+      ' it must be in [0, 1) [-]')
+    if (distribution == RADII_LOGNORMAL .and. .not. (cfg%radius_spread >= 0.0_wp .and. &
+        cfg%radius_spread <= 1.0_wp)) call bad('granules.radius_spread = '// &
+      real_str(cfg%radius_spread)//' is not allowed with radius_distribution = ''lognormal'':'// &
+      ' it must be in [0, 1] [-]')
+    if (distribution == RADII_MONO .and. cfg%radius_spread /= 0.0_wp) call bad( &
+      'granules.radius_spread = '//real_str(cfg%radius_spread)//' is not allowed with'// &
+      ' radius_distribution = ''mono'': it must be 0 (or choose ''uniform'' or ''lognormal'')')
+    call nonneg('container.depth', cfg%depth, 'm (0: equal to width)')
+    if (shape == SHAPE_CYLINDER .and. m%container == CONTAINER_BORE) call bad( &
+      'container.shape = ''bore'' is not allowed with granules.shape = ''cylinder'': a bore'// &
+      ' holds spheres (use granules.shape = ''sphere'', or container.shape = ''box'')')
+    if (shape == SHAPE_CYLINDER .and. cfg%depth /= 0.0_wp) call bad('container.depth = '// &
+      real_str(cfg%depth)//' m is not allowed with granules.shape = ''cylinder'': cylinders'// &
+      ' move in the plane (their length is granules.length); use 0')
+    if (shape == SHAPE_SPHERE .and. cfg%topology == 'lattice') call bad('run.topology ='// &
+      ' ''lattice'' is not allowed with granules.shape = ''sphere'': use ''general''')
+    if (distribution /= RADII_MONO .and. cfg%topology == 'lattice') call bad('run.topology ='// &
+      ' ''lattice'' is not allowed with radius_distribution = '''// &
+      trim(cfg%radius_distribution)//''': use ''general''')
+    if (err%code /= 0) return
     m%M = cfg%mass; m%K = cfg%stiffness; m%C = cfg%damping
     m%width = cfg%width
+    m%depth = merge(cfg%depth, cfg%width, cfg%depth > 0.0_wp)
+    if (m%container == CONTAINER_BORE) m%depth = cfg%width
     r = cfg%radius
-    m_p = cfg%density*pi*cfg%radius**2*cfg%length
-    i_p = 0.5_wp*m_p*cfg%radius**2
+    m_p = granule_mass(shape, r, cfg%length, cfg%density)
+    i_p = merge(0.4_wp, 0.5_wp, shape == SHAPE_SPHERE)*m_p*cfg%radius**2
     m%g = cfg%gravity
     if (cfg%number >= 0) then
       n_real = real(cfg%number, wp)
@@ -257,8 +316,12 @@ contains
         ' or granules.number, or raise granules.radius')
       return
     end if
-    m%n = nint(n_real)
-    m%p = cylinders(m%n, r, cfg%length, cfg%density)
+    call draw_radii(distribution, r, cfg%radius_spread, cfg%seed, cfg%number, cfg%total_mass, &
+                    shape, cfg%length, cfg%density, int(max_granules), radii)
+    m%p = particle_set(shape, radii, cfg%length, cfg%density)
+    m%n = m%p%n
+    m%mass_total = total_mass(m%p)
+    if (m%n > 0) r = m%p%r_max          ! the starting bed's pitch: the largest granule's
     m%q = cfg%columns
     m%seed = cfg%seed
     select case (cfg%layout)
@@ -269,22 +332,31 @@ contains
       call bad('granules.layout = '''//trim(cfg%layout)//''' is not allowed: it must be'// &
         ' ''grid'' (the paper''s), ''hex'' or ''random'' (with granules.seed)')
     end select
-    if (m%n > 0 .and. cfg%width < 2.0_wp*cfg%radius*min(m%q, m%n)) call bad( &
+    if (m%n > 0 .and. shape == SHAPE_CYLINDER .and. cfg%width < 2.0_wp*r*min(m%q, m%n)) call bad( &
       'container.width = '//real_str(cfg%width)//' m is not allowed: '// &
-      int_str(min(m%q, m%n))//' columns of radius '//real_str(cfg%radius)// &
-      ' m need width >= 2*radius*columns = '//real_str(2.0_wp*cfg%radius*min(m%q, m%n))//' m')
+      int_str(min(m%q, m%n))//' columns of radius '//real_str(r)// &
+      ' m need width >= 2*radius*columns = '//real_str(2.0_wp*r*min(m%q, m%n))//' m')
+    if (m%n > 0 .and. shape == SHAPE_SPHERE .and. min(m%width, m%depth) < 2.0_wp*r) call bad( &
+      'container.width = '//real_str(m%width)//' m and depth = '//real_str(m%depth)// &
+      ' m are not allowed: a sphere of radius '//real_str(r)//' m needs both >= '// &
+      real_str(2.0_wp*r)//' m')
     if (err%code /= 0) return
-    select case (m%layout)
-    case (LAYOUT_HEX)                    ! rows of q and (offset by r) q or q - 1
-      m%rows = hex_rows(m%n, m%q, hex_odd_count(m%q, cfg%width, cfg%radius))
-      m%bed_height = 2.0_wp*cfg%radius + max(m%rows - 1, 0)*sqrt(3.0_wp)*cfg%radius
-    case (LAYOUT_RANDOM)                 ! a box of the width filled to random_fill
-      m%bed_height = max(2.0_wp*cfg%radius, m%n*pi*cfg%radius**2/(random_fill*cfg%width))
-      m%rows = max(1, ceiling(m%bed_height/(2.0_wp*cfg%radius)))
-    case default
-      m%rows = (m%n + m%q - 1)/m%q
-      m%bed_height = 2.0_wp*cfg%radius*m%rows
-    end select
+    if (shape == SHAPE_SPHERE) then
+      call sphere_bed_extent()
+      if (err%code /= 0) return
+    else
+      select case (m%layout)
+      case (LAYOUT_HEX)                    ! rows of q and (offset by r) q or q - 1
+        m%rows = hex_rows(m%n, m%q, hex_odd_count(m%q, cfg%width, r))
+        m%bed_height = 2.0_wp*r + max(m%rows - 1, 0)*sqrt(3.0_wp)*r
+      case (LAYOUT_RANDOM)                 ! a box of the width filled to random_fill
+        m%bed_height = max(2.0_wp*r, m%n*pi*r**2/(random_fill*cfg%width))
+        m%rows = max(1, ceiling(m%bed_height/(2.0_wp*r)))
+      case default
+        m%rows = (m%n + m%q - 1)/m%q
+        m%bed_height = 2.0_wp*r*m%rows
+      end select
+    end if
     m%has_lid = cfg%lid_height > 0.0_wp
     if (m%has_lid) then
       m%lid = cfg%lid_height
@@ -299,34 +371,54 @@ contains
     if (err%code /= 0) return
 
     ! pair list: lattice = the grid neighbours for good; general = a Verlet list
-    ! (cut-off 2r + skin) rebuilt as the granules move, with room for 3 pairs a granule
+    ! (cut-off 2 r_max + skin) rebuilt as the granules move, with room for 3 pairs a
+    ! cylinder (4 in a bed of unequal ones) and 8 a sphere
     m%skin = 0.4_wp*r
-    if (m%general) then
+    if (m%general .and. shape == SHAPE_SPHERE) then
+      m%cap = max(16, 8*m%n)
+    else if (m%general .and. .not. m%p%uniform) then
+      m%cap = max(8, 4*m%n)
+    else if (m%general) then
       m%cap = max(8, 3*m%n)
     else
       m%cap = max(1, 2*m%n)
     end if
-    m%s = make_layout(m%n, m%cap, kick=m%integrator == INTEGRATOR_VERLET)
+    m%s = make_layout(m%n, m%cap, kick=m%integrator == INTEGRATOR_VERLET, dim=m%p%dim)
 
-    ! contacts (docs/model.md, Sects. 2 and 3)
+    ! contacts (docs/model.md, Sects. 2 and 3), made for the smallest granule (whose
+    ! contacts are the fastest and set the step; those of larger ones follow per pair,
+    ! gd_contact's law_for)
+    r_ref = r; m_ref = m_p
+    if (m%n > 0) then
+      r_ref = m%p%r_min
+      m_ref = granule_mass(shape, r_ref, cfg%length, cfg%density)
+    end if
+    divisor = merge(TANGENTIAL_MASS_SPHERE, TANGENTIAL_MASS_CYLINDER, shape == SHAPE_SPHERE)
     e_w = effective_modulus(cfg%youngs_modulus, cfg%poisson_ratio, cfg%wall_youngs_modulus, &
       cfg%wall_poisson_ratio)
     e_g = effective_modulus(cfg%youngs_modulus, cfg%poisson_ratio, cfg%youngs_modulus, &
       cfg%poisson_ratio)
     call make_contact(damping_model, friction_model, cfg%no_tension, cfg%k_wall, e_w, &
-      wall_reduced(r), wall_reduced(m_p), cfg%c_wall, cfg%restitution_wall, cfg%mu_wall, &
-      cfg%slip_velocity, cfg%tangential_stiffness_ratio, cfg%reference_velocity, m%wall, memo)
+      wall_reduced(r_ref), wall_reduced(m_ref), cfg%c_wall, cfg%restitution_wall, cfg%mu_wall, &
+      cfg%slip_velocity, cfg%tangential_stiffness_ratio, cfg%reference_velocity, m%wall, memo, &
+      divisor)
     call make_contact(damping_model, friction_model, cfg%no_tension, cfg%k_granule, e_g, &
-      reduced(r, r), reduced(m_p, m_p), cfg%c_granule, cfg%restitution_granule, &
+      reduced(r_ref, r_ref), reduced(m_ref, m_ref), cfg%c_granule, cfg%restitution_granule, &
       cfg%mu_granule, cfg%slip_velocity, cfg%tangential_stiffness_ratio, cfg%reference_velocity, &
-      m%gran, memo)
-    m%walls = box_walls(m%width, m%has_lid, m%lid)
+      m%gran, memo, divisor)
+    if (shape == SHAPE_CYLINDER) then
+      m%walls = box_walls(m%width, m%has_lid, m%lid)
+    else if (m%container == CONTAINER_BORE) then
+      m%walls = bore_walls(m%width, m%has_lid, m%lid)
+    else
+      m%walls = box_walls_3d(m%width, m%depth, m%has_lid, m%lid)
+    end if
 
     ! excitation
     if (cfg%frequency > 0.0_wp) then
       m%omega = 2.0_wp*pi*cfg%frequency
     else
-      m%omega = sqrt(m%K/(m%M + m%n*m_p))
+      m%omega = sqrt(m%K/(m%M + m%mass_total))
     end if
     period = 2.0_wp*pi/m%omega
     m%a_drive = cfg%acceleration
@@ -343,10 +435,10 @@ contains
       m%t_ramp = 0.0_wp                       ! the signal is the whole excitation
     end if
     ! a vertical primary rests at its static deflection under its own and the granules' weight
-    if (m%vertical .and. m%drive == DRIVE_BASE) m%x_rest = -(m%M + m%n*m_p)*m%g/m%K
+    if (m%vertical .and. m%drive == DRIVE_BASE) m%x_rest = -(m%M + m%mass_total)*m%g/m%K
 
     ! time step: Hertz contact time at the largest expected impact speed (docs/model.md, Sect. 5)
-    xi0 = m%C/(2.0_wp*sqrt(m%K*(m%M + m%n*m_p)))
+    xi0 = m%C/(2.0_wp*sqrt(m%K*(m%M + m%mass_total)))
     if (m%drive == DRIVE_CONTAINER) then   ! granules meet walls moving at up to a/w
       m%v_impact = max(cfg%reference_velocity, 2.0_wp*m%a_drive/m%omega)
     else                                   ! resonant amplification of the base motion
@@ -363,8 +455,9 @@ contains
                      m%integrator == INTEGRATOR_VERLET)
     if (m%n > 0) m%dt_stable = m%t_c/(stable_divisor*stable_margin)
     if (has_history(m%wall%tangential) .and. m%n > 0) then  ! tangential springs
-      m%dt_stable = min(m%dt_stable, 0.5_wp/sqrt(max(m%wall%tangential%kt*3.0_wp/m%wall%m_eff, &
-        m%gran%tangential%kt*3.0_wp/m%gran%m_eff)))
+      m%dt_stable = min(m%dt_stable, 0.5_wp/sqrt(max( &
+        m%wall%tangential%kt*m%wall%tangential%mass_divisor/m%wall%m_eff, &
+        m%gran%tangential%kt*m%gran%tangential%mass_divisor/m%gran%m_eff)))
     end if
     ! limits near RK4's own bound: the automatic step keeps to half of them
     dt_near = huge(1.0_wp)
@@ -465,7 +558,7 @@ contains
     ! them over) and one block of granule snapshots, at most 16 MB (twice)  [B]
     ny_real = real(state_size(m), wp)
     m%memory = 8.0_wp*(8.0_wp*ny_real + 2.0_wp*m%cap + 2.0_wp*samples_real*(n_series + n_energy)) + &
-      2.0_wp*min(48.0_wp*m%n*snapshots_real, 16.0_wp*2**20)
+      2.0_wp*min(8.0_wp*m%s%columns*m%n*snapshots_real, 16.0_wp*2**20)
     if (samples_real > real(huge(1), wp) .or. m%memory > available_memory()) then
       call bad('this case needs about '//trim(bytes_text(m%memory))//' of memory ('// &
         int_str(m%n)//' granules, '//real_str(samples_real)//' samples, '// &
@@ -477,19 +570,21 @@ contains
     end if
     m%nsamples = int(samples_real)
     m%granule_samples = int(snapshots_real)
-    ! the result file: the series and energy columns, the granule snapshots (6 arrays),
+    ! the result file: the series and energy columns, the granule snapshots (6 arrays in
+    ! 2-D, 9 in 3-D),
     ! the two state slots, the fixed part  [B]
     snapshot_bytes = 8.0_wp*m%n
     if (snapshot_bytes >= compressed_snapshot_bytes) snapshot_bytes = &
       compressed_fraction*snapshot_bytes + chunk_overhead
     m%file_size = file_overhead + 8.0_wp*samples_real*(n_series + n_energy) + &
-      6.0_wp*snapshots_real*snapshot_bytes + 16.0_wp*ny_real + 16.0_wp*m%cap
+      m%s%columns*snapshots_real*snapshot_bytes + 16.0_wp*ny_real + 16.0_wp*m%cap
     ! wall time: a step's own cost and its contact evaluations (pairs ~ 1.8n, walls 3n, 4
     ! stages a RK4 step; a Verlet step, one evaluation and its power pass, costs about
     ! 1.4 of them; benchmarks/bench_kernel.py); the pair list's rebuilds (O(n), when a
     ! granule has moved half the skin) are rare and cost about one evaluation  [s]
     m%wall_estimate = (real(m%nsteps, wp) + m%settle_time/m%dt)*(cost_per_step + &
-      merge(1.4_wp, 4.0_wp, m%integrator == INTEGRATOR_VERLET)*4.5_wp*m%n*cost_per_contact)
+      merge(1.4_wp, 4.0_wp, m%integrator == INTEGRATOR_VERLET)*merge(14.0_wp, 4.5_wp, m%p%dim == 3)* &
+      m%n*cost_per_contact)
 
   contains
 
@@ -497,6 +592,33 @@ contains
       character(len=*), intent(in) :: message
       call set_error(err, GD_BAD_INPUT, message)
     end subroutine bad
+    !> Spheres: the starting bed's layers (rows) and height [m] (docs/model.md, Sect. 12).
+    subroutine sphere_bed_extent()
+      integer :: even, odd, left
+      real(wp), allocatable :: xs(:), zs(:)
+      real(wp) :: area
+      if (m%layout == LAYOUT_RANDOM) then
+        area = m%width*m%depth
+        if (m%container == CONTAINER_BORE) area = 0.25_wp*pi*m%width**2
+        m%bed_height = max(2.0_wp*r, m%n*4.0_wp/3.0_wp*pi*r**3/(random_fill_3d*area))
+        m%rows = max(1, ceiling(m%bed_height/(2.0_wp*r)))
+        return
+      end if
+      call layer_sites(m, .false., xs, zs, even)
+      call layer_sites(m, m%layout == LAYOUT_HEX, xs, zs, odd)
+      if (even < 1 .or. odd < 1) then
+        call bad('container.width = '//real_str(m%width)//' m holds no layer of spheres of'// &
+          ' radius '//real_str(r)//' m; widen the container')
+        return
+      end if
+      m%rows = 0; left = m%n
+      do while (left > 0)
+        left = left - merge(even, odd, mod(m%rows, 2) == 0)
+        m%rows = m%rows + 1
+      end do
+      m%bed_height = 2.0_wp*r + max(m%rows - 1, 0)*merge(sqrt(2.0_wp), 2.0_wp, &
+        m%layout == LAYOUT_HEX)*r
+    end subroutine sphere_bed_extent
     function granule_count_text() result(s)
       character(len=200) :: s
       if (cfg%number >= 0) then
@@ -538,6 +660,68 @@ contains
     end subroutine restitution
   end subroutine build_model
 
+  !> The sites (x, z) [m] of one layer of a starting bed of spheres, in the container's
+  !! frame (docs/model.md, Sect. 12): a square lattice of pitch 2 r_max, in a box
+  !! min(columns, what fits) along x by what fits along z, centred; in a bore the
+  !! lattice's sites whose sphere fits inside it.  `shifted` (the odd layers of 'hex'):
+  !! the lattice moved by (r, r), with one site fewer along an axis where it does not fit.
+  pure subroutine layer_sites(m, shifted, xs, zs, count)
+    type(model_t), intent(in) :: m
+    logical, intent(in) :: shifted
+    real(wp), allocatable, intent(out) :: xs(:), zs(:)
+    integer, intent(out) :: count
+    real(wp) :: r, shift, x0, z0, xc, zc, reach
+    integer :: nx, nz, a, b, span
+    r = m%p%r_max
+    shift = merge(r, 0.0_wp, shifted)
+    count = 0
+    if (m%container == CONTAINER_BORE) then
+      reach = 0.5_wp*m%width - r          ! the farthest a centre may be from the axis
+      span = int(0.5_wp*m%width/(2.0_wp*r)) + 1
+      allocate (xs((2*span + 1)**2), zs((2*span + 1)**2))
+      do b = -span, span
+        do a = -span, span
+          xc = shift + 2.0_wp*r*a; zc = shift + 2.0_wp*r*b
+          if (xc*xc + zc*zc > reach*reach .or. reach < 0.0_wp) cycle
+          count = count + 1
+          xs(count) = 0.5_wp*m%width + xc; zs(count) = 0.5_wp*m%width + zc
+        end do
+      end do
+      return
+    end if
+    call row(m%width, min(max(m%q, 1), int(m%width/(2.0_wp*r))), x0, nx)
+    call row(m%depth, int(m%depth/(2.0_wp*r)), z0, nz)
+    allocate (xs(max(nx, 0)*max(nz, 0)), zs(max(nx, 0)*max(nz, 0)))
+    do b = 1, nz
+      do a = 1, nx
+        count = count + 1
+        xs(count) = x0 + r + 2.0_wp*r*(a - 1)
+        zs(count) = z0 + r + 2.0_wp*r*(b - 1)
+      end do
+    end do
+  contains
+    !> Along an extent [m] holding `full` sites: where this layer's first site's sphere
+    !! starts [m] and how many it has; 'hex' layers are centred together, the odd ones
+    !! r further on (2-D's hexagonal rows, hex_odd_count, the same way).
+    pure subroutine row(extent, full, start, sites)
+      real(wp), intent(in) :: extent
+      integer, intent(in) :: full
+      real(wp), intent(out) :: start
+      integer, intent(out) :: sites
+      integer :: odd_sites
+      real(wp) :: span
+      if (m%layout /= LAYOUT_HEX) then
+        sites = full; start = 0.5_wp*(extent - 2.0_wp*r*full)
+        return
+      end if
+      odd_sites = full
+      if (extent < 2.0_wp*r*full + r) odd_sites = full - 1
+      span = 2.0_wp*r*full + merge(r, 0.0_wp, odd_sites == full)
+      start = 0.5_wp*(extent - span) + shift
+      sites = merge(odd_sites, full, shifted)
+    end subroutine row
+  end subroutine layer_sites
+
   !> Granules in an offset row of a hexagonal packing: q if q of them fit shifted by r.
   pure integer function hex_odd_count(q, width, r) result(k)
     integer, intent(in) :: q
@@ -562,13 +746,14 @@ contains
     type(model_t), intent(in) :: m
     real(wp) :: info(n_info)
     info = [real(m%n, wp), real(m%q, wp), real(m%rows, wp), m%p%m_max, m%p%i_max, &
-      m%n*m%p%m_max, m%wall%normal%k, m%gran%normal%k, m%wall%damping%c, m%gran%damping%c, &
+      m%mass_total, m%wall%normal%k, m%gran%normal%k, m%wall%damping%c, m%gran%damping%c, &
       m%wall%damping%alpha, m%gran%damping%alpha, m%t_c, m%dt, &
       m%dt_stable, m%omega, m%omega/(2.0_wp*pi), m%t_ramp, real(m%nsteps, wp), &
       real(m%every, wp), real(m%nsamples, wp), real(m%cap, wp), m%v_impact, &
       merge(m%lid, 0.0_wp, m%has_lid), m%wall%tangential%kt, m%gran%tangential%kt, real(state_size(m), wp), &
       real(m%granule_every, wp), real(m%granule_samples, wp), m%memory, m%wall_estimate, &
-      m%x_rest, m%wall%tangential%ct, m%gran%tangential%ct, m%file_size]
+      m%x_rest, m%wall%tangential%ct, m%gran%tangential%ct, m%file_size, real(m%p%dim, wp), &
+      m%p%r_min, m%p%r_max]
   end function model_info
 
   !> What a run is about to do, in one line: granules, steps, samples, memory, the size of

@@ -15,11 +15,16 @@
 !! their order in y; NaN for "evaluate them now"): the next step's first half kick uses
 !! them, so a run resumed or split into several calls steps exactly as one run.
 !!
+!! Spheres (3-D, docs/model.md, Sect. 11) have per granule z_h, z_v, z_d [m], v_h, v_v,
+!! v_d [m/s] and omega_h, omega_v, omega [rad/s] (angular velocity about x, y, z; no
+!! orientation), six wall slots a granule and a slip vector (3 entries) per contact;
+!! the pair list's reference positions gain ref_d.
+!!
 !! Other modules see y through a `view_t` of named arrays (`view`); only this
 !! module knows where a block starts.
 module gd_state
   use gd_kinds, only: wp
-  use gd_walls, only: n_walls => n_wall_slots
+  use gd_walls, only: n_walls => n_wall_slots, n_wall_slots_3d
   use, intrinsic :: ieee_arithmetic, only: ieee_value, ieee_quiet_nan
   implicit none
   private
@@ -40,6 +45,12 @@ module gd_state
   type :: layout_t
     integer :: n = 0                 !! granules
     integer :: cap = 0               !! slots of the pair list
+    integer :: dim = 2               !! 2: cylinders in the plane; 3: spheres
+    integer :: hist = 1              !! history entries of a contact: 1 (2-D), 3 (3-D)
+    integer :: wall_slots = n_walls  !! wall history slots a granule has
+    integer :: columns = 6           !! a granule's entries: positions then velocities
+    integer :: z_d = 2, v_d = 2, omega_h = 2, omega_v = 2   !! n each (3-D only)
+    integer :: ref_d = 2             !! n (3-D only)
     integer :: x_m = 1, v_m = 2      !! the container (indices)
     integer :: z_h = 2, z_v = 2, theta = 2, v_h = 2, v_v = 2, omega = 2   !! n each
     integer :: ledger = 2            !! n_ledger
@@ -70,6 +81,10 @@ module gd_state
     real(wp), pointer, contiguous :: xi_wall(:, :), xi_pair(:)
     real(wp), pointer, contiguous :: wall_histories(:)   !! xi_wall as one array
     real(wp), pointer, contiguous :: ref_h(:), ref_v(:)
+    !> 3-D only (else zero length): depth position and velocity, angular velocity about
+    !! x and y, reference depth; the slip vectors (3, wall slot, n) and (3, np)
+    real(wp), pointer, contiguous :: z_d(:), v_d(:), omega_h(:), omega_v(:), ref_d(:)
+    real(wp), pointer, contiguous :: xi_wall3(:, :, :), xi_pair3(:, :)
     !> kick(1): the last d v_m/dt; kick(2:): the last rates of y(kicked(1):kicked(2))
     !! (only in a full state of a layout with a kick block, else null)
     real(wp), pointer, contiguous :: kick(:)
@@ -87,24 +102,37 @@ contains
     real(wp), intent(in), target, contiguous :: y(:)
     integer, intent(in) :: np
     type(view_t), intent(out) :: v
-    integer :: n
-    n = s%n
+    integer :: n, nw, n3
+    n = s%n; nw = s%wall_slots
+    n3 = merge(n, 0, s%dim == 3)
     v%x_m => y(s%x_m); v%v_m => y(s%v_m)
     v%z_h => y(s%z_h + 1:s%z_h + n); v%z_v => y(s%z_v + 1:s%z_v + n)
-    v%theta => y(s%theta + 1:s%theta + n)
+    v%theta => y(s%theta + 1:s%theta + n - n3)
     v%v_h => y(s%v_h + 1:s%v_h + n); v%v_v => y(s%v_v + 1:s%v_v + n)
     v%omega => y(s%omega + 1:s%omega + n)
-    v%granules(1:n, 1:6) => y(s%positions(1):s%velocities(2))
+    v%z_d => y(s%z_d + 1:s%z_d + n3); v%v_d => y(s%v_d + 1:s%v_d + n3)
+    v%omega_h => y(s%omega_h + 1:s%omega_h + n3); v%omega_v => y(s%omega_v + 1:s%omega_v + n3)
+    v%granules(1:n, 1:s%columns) => y(s%positions(1):s%velocities(2))
     v%ledger => y(s%ledger + 1:s%ledger + n_ledger)
     v%impulse => y(s%impulse + 1:s%impulse + n_impulse)
-    v%xi_wall(1:n_walls, 1:n) => y(s%xi_wall + 1:s%xi_wall + n_walls*n)
-    v%wall_histories => y(s%xi_wall + 1:s%xi_wall + n_walls*n)
-    v%xi_pair => y(s%xi_pair + 1:s%xi_pair + np)
-    v%histories => y(s%xi_wall + 1:s%xi_pair + np)
+    if (s%dim == 3) then
+      v%xi_wall(1:0, 1:0) => y(s%xi_wall + 1:s%xi_wall)
+      v%xi_pair => y(s%xi_pair + 1:s%xi_pair)
+      v%xi_wall3(1:3, 1:nw, 1:n) => y(s%xi_wall + 1:s%xi_wall + 3*nw*n)
+      v%xi_pair3(1:3, 1:np) => y(s%xi_pair + 1:s%xi_pair + 3*np)
+    else
+      v%xi_wall(1:nw, 1:n) => y(s%xi_wall + 1:s%xi_wall + nw*n)
+      v%xi_pair => y(s%xi_pair + 1:s%xi_pair + np)
+      v%xi_wall3(1:3, 1:0, 1:0) => y(s%xi_wall + 1:s%xi_wall)
+      v%xi_pair3(1:3, 1:0) => y(s%xi_pair + 1:s%xi_pair)
+    end if
+    v%wall_histories => y(s%xi_wall + 1:s%xi_pair)
+    v%histories => y(s%xi_wall + 1:s%xi_pair + s%hist*np)
     if (size(y) >= s%size) then
       v%ref_h => y(s%ref_h + 1:s%ref_h + n); v%ref_v => y(s%ref_v + 1:s%ref_v + n)
+      v%ref_d => y(s%ref_d + 1:s%ref_d + n3)
     else
-      nullify (v%ref_h, v%ref_v)
+      nullify (v%ref_h, v%ref_v, v%ref_d)
     end if
     if (size(y) >= s%size .and. s%n_kick > 0) then
       v%kick => y(s%kick + 1:s%kick + s%n_kick)
@@ -117,7 +145,7 @@ contains
   pure integer function integrated_size(s, np)
     type(layout_t), intent(in) :: s
     integer, intent(in) :: np
-    integrated_size = s%xi_pair + np
+    integrated_size = s%xi_pair + s%hist*np
   end function integrated_size
 
   !> Mark the kick block of a full state y (if its layout has one) as stale: the next
@@ -129,30 +157,42 @@ contains
   end subroutine forget_kick
 
   !> The layout for n granules and a pair list of `cap` slots; with `kick`, a kick block
-  !! (the velocity Verlet stepper's).
-  pure function make_layout(n, cap, kick) result(s)
+  !! (the velocity Verlet stepper's); dim = 3: spheres (default 2, cylinders).
+  pure function make_layout(n, cap, kick, dim) result(s)
     integer, intent(in) :: n, cap
     logical, intent(in), optional :: kick
+    integer, intent(in), optional :: dim
     type(layout_t) :: s
     s%n = n; s%cap = cap
-    s%z_h = 2; s%z_v = s%z_h + n; s%theta = s%z_v + n
-    s%v_h = s%theta + n; s%v_v = s%v_h + n; s%omega = s%v_v + n
+    if (present(dim)) s%dim = dim
+    if (s%dim == 3) then
+      s%hist = 3; s%wall_slots = n_wall_slots_3d; s%columns = 9
+      s%z_h = 2; s%z_v = s%z_h + n; s%z_d = s%z_v + n
+      s%theta = s%z_d + n                ! (no orientation: zero length)
+      s%v_h = s%z_d + n; s%v_v = s%v_h + n; s%v_d = s%v_v + n
+      s%omega_h = s%v_d + n; s%omega_v = s%omega_h + n; s%omega = s%omega_v + n
+    else
+      s%hist = 1; s%wall_slots = n_walls; s%columns = 6
+      s%z_h = 2; s%z_v = s%z_h + n; s%theta = s%z_v + n
+      s%v_h = s%theta + n; s%v_v = s%v_h + n; s%omega = s%v_v + n
+    end if
     s%ledger = s%omega + n
     s%impulse = s%ledger + n_ledger
     s%xi_wall = s%impulse + n_impulse
-    s%xi_pair = s%xi_wall + n_walls*n
-    s%integrated = s%xi_pair + cap
+    s%xi_pair = s%xi_wall + s%hist*s%wall_slots*n
+    s%integrated = s%xi_pair + s%hist*cap
     s%ref_h = s%integrated; s%ref_v = s%ref_h + n
-    s%kick = s%ref_v + n
+    s%ref_d = s%ref_v + n
+    s%kick = s%ref_d + merge(n, 0, s%dim == 3)
     s%kicked = [s%v_h + 1, s%impulse + n_impulse]
     s%n_kick = 0
     if (present(kick)) then
       if (kick) s%n_kick = 1 + s%kicked(2) - s%kicked(1) + 1
     end if
     s%size = s%kick + s%n_kick
-    s%positions = [s%z_h + 1, s%theta + n]
+    s%positions = [s%z_h + 1, s%v_h]
     s%velocities = [s%v_h + 1, s%omega + n]
-    s%references = [s%ref_h + 1, s%ref_v + n]
+    s%references = [s%ref_h + 1, s%kick]
   end function make_layout
 
 end module gd_state

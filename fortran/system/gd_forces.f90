@@ -12,6 +12,11 @@ module gd_forces
   use gd_params, only: model_t, DRIVE_CONTAINER
   use gd_drive, only: drive_motion, container_motion, frame_acceleration
   use gd_ledger, only: tally_t, ledger_rates, impulse_rates, book_shed
+  use gd_contacts3d, only: sphere_pair_contacts, sphere_wall_contacts, sphere_pair_powers_at_end, &
+    sphere_wall_powers_at_end, n_keep
+  use gd_particles, only: particles_t
+  use gd_geometry, only: reduced, wall_reduced
+  use gd_contact, only: law_for
   implicit none
   private
   public :: rhs, n_diag
@@ -50,20 +55,28 @@ contains
     real(wp), intent(in), optional :: advance   !! h [s]: advance the springs by slip*h first
     real(wp) :: fx(m%n), fy(m%n), tq(m%n)   !! force [N] and torque [N m] on each granule
     real(wp) :: um, vm, am, xb, vb, ab, x, xd
-    real(wp) :: c(2), cv(2)             !! container offset [m] and velocity [m/s] (x, y)
-    real(wp) :: fgx, fgy, f_axis        !! force of the granules on the container [N]
+    real(wp) :: c(3), cv(3)             !! container offset [m] and velocity [m/s] (x, y, z)
+    real(wp) :: fg(3)                   !! force of the granules on the container [N]
+    real(wp) :: f_axis                  !! its component along the primary's axis [N]
     real(wp) :: a_frame                 !! acceleration of a measured driven part [m/s^2]
-    real(wp) :: ac, ca(2)               !! Verlet: the walls' acceleration [m/s^2] (x, y)
+    real(wp) :: ac, ca(3)               !! Verlet: the walls' acceleration [m/s^2] (x, y, z)
     type(tally_t) :: tally
     type(view_t) :: s, r                !! the state and its rate, by name
     real(wp) :: h
+    integer :: axis                     !! the primary's axis: 1 (x) or 2 (y)
     !> Verlet: each closed contact's friction and normal damping force (ft, fn - fel) [N]
     real(wp), allocatable :: f_pair(:, :), f_wall(:, :, :)
+    !> spheres: force (n, 3) [N] and torque (n, 3) [N m] on each
+    real(wp), allocatable :: f3(:, :), tq3(:, :)
+    real(wp), pointer, contiguous :: x3(:, :), v3(:, :), w3(:, :), a3(:, :), al3(:, :)
     h = 0.0_wp
     if (present(advance)) h = advance
 
     call view(m%s, y, np, s); call view(m%s, dy, np, r)
-    if (h > 0.0_wp) then
+    if (h > 0.0_wp .and. m%p%dim == 3) then
+      allocate (f_pair(n_keep, np), f_wall(n_keep, size(s%xi_wall3, 2), m%n))
+      f_pair = 0.0_wp; f_wall = 0.0_wp
+    else if (h > 0.0_wp) then
       allocate (f_pair(2, np), f_wall(2, size(s%xi_wall, 1), m%n))
       f_pair = 0.0_wp; f_wall = 0.0_wp
     end if
@@ -75,11 +88,9 @@ contains
     if (m%measured .and. m%drive == DRIVE_CONTAINER) then   ! it rests in its own frame
       vm = 0.0_wp; am = a_frame
     end if
-    if (m%vertical) then
-      c = [0.0_wp, um]; cv = [0.0_wp, vm]
-    else
-      c = [um, 0.0_wp]; cv = [vm, 0.0_wp]
-    end if
+    axis = merge(2, 1, m%vertical)
+    c = 0.0_wp; cv = 0.0_wp
+    c(axis) = um; cv(axis) = vm
     fx = 0.0_wp; fy = -m%p%mass*m%g; tq = 0.0_wp
     if (m%measured) then         ! the pseudo-force of the driven part's frame
       if (m%vertical) then
@@ -89,14 +100,25 @@ contains
       end if
     end if
     r%histories = 0.0_wp          ! slip rates of open contacts
-    call pair_contacts(m%gran, m%p%uniform, m%p%radius, s%z_h, s%z_v, s%v_h, s%v_v, s%omega, s%xi_pair, &
-                       r%xi_pair, pairs, np, project, h, fx, fy, tq, tally, f_pair)
-    call wall_contacts(m%wall, m%walls, m%p%radius, s%z_h, s%z_v, s%v_h, s%v_v, s%omega, &
-                       s%xi_wall, r%xi_wall, c, cv, project, h, fx, fy, tq, fgx, fgy, tally, &
-                       f_wall)
+    if (m%p%dim == 3) then
+      allocate (f3(m%n, 3), tq3(m%n, 3))
+      f3(:, 1) = fx; f3(:, 2) = fy; f3(:, 3) = 0.0_wp; tq3 = 0.0_wp
+      call columns(s, x3, v3, w3)
+      call sphere_pair_contacts(m%gran, m%p, x3, v3, w3, s%xi_pair3, r%xi_pair3, pairs, np, &
+                                project, h, f3, tq3, tally, f_pair)
+      call sphere_wall_contacts(m%wall, m%walls, m%p, x3, v3, w3, s%xi_wall3, r%xi_wall3, c, cv, &
+                                project, h, f3, tq3, fg, tally, f_wall)
+    else
+      call pair_contacts(m%gran, m%p, s%z_h, s%z_v, s%v_h, s%v_v, s%omega, s%xi_pair, &
+                         r%xi_pair, pairs, np, project, h, fx, fy, tq, tally, f_pair)
+      call wall_contacts(m%wall, m%walls, m%p, s%z_h, s%z_v, s%v_h, s%v_v, s%omega, &
+                         s%xi_wall, r%xi_wall, c(1:2), cv(1:2), project, h, fx, fy, tq, fg(1), &
+                         fg(2), tally, f_wall)
+      fg(3) = 0.0_wp
+    end if
 
     ! the container along its axis: paper Eq. 1 (base drive) or the prescribed motion
-    f_axis = merge(fgy, fgx, m%vertical)
+    f_axis = fg(axis)
     x = um - xb; xd = vm - vb
     if (fixed) then
       r%x_m = 0.0_wp; r%v_m = 0.0_wp; am = 0.0_wp
@@ -109,8 +131,15 @@ contains
       r%x_m = vm; r%v_m = am
       am = am + a_frame            ! reported: the container's absolute acceleration
     end if
-    r%z_h = s%v_h; r%z_v = s%v_v; r%theta = s%omega
-    r%v_h = fx/m%p%mass; r%v_v = fy/m%p%mass; r%omega = tq/m%p%inertia
+    if (m%p%dim == 3) then
+      r%z_h = s%v_h; r%z_v = s%v_v; r%z_d = s%v_d
+      r%v_h = f3(:, 1)/m%p%mass; r%v_v = f3(:, 2)/m%p%mass; r%v_d = f3(:, 3)/m%p%mass
+      r%omega_h = tq3(:, 1)/m%p%inertia; r%omega_v = tq3(:, 2)/m%p%inertia
+      r%omega = tq3(:, 3)/m%p%inertia
+    else
+      r%z_h = s%v_h; r%z_v = s%v_v; r%theta = s%omega
+      r%v_h = fx/m%p%mass; r%v_v = fy/m%p%mass; r%omega = tq/m%p%inertia
+    end if
     if (h > 0.0_wp) then
       ! Verlet applies these forces over two half kicks, in which the velocities end at
       ! the step's end: their work on the bodies is h F . v(t + h) exactly, v(t + h) =
@@ -119,15 +148,17 @@ contains
       ! or held container's walls move at the velocity the contacts saw).
       ac = 0.0_wp
       if (.not. fixed .and. m%drive /= DRIVE_CONTAINER) ac = r%v_m
-      if (m%vertical) then
-        ca = [0.0_wp, ac]
+      ca = 0.0_wp; ca(axis) = ac
+      if (m%p%dim == 3) then
+        call columns(r, a3, al3)
+        call sphere_pair_powers_at_end(m%p, x3, a3, al3, pairs, np, f_pair, 0.5_wp*h, tally)
+        call sphere_wall_powers_at_end(m%walls, m%p, x3, a3, al3, c, ca, f_wall, 0.5_wp*h, tally)
       else
-        ca = [ac, 0.0_wp]
+        call pair_powers_at_end(m%p%uniform, m%p%radius, s%z_h, s%z_v, r%v_h, r%v_v, r%omega, &
+                                pairs, np, f_pair, 0.5_wp*h, tally)
+        call wall_powers_at_end(m%walls, m%p%radius, s%z_h, s%z_v, r%v_h, r%v_v, r%omega, c(1:2), &
+                                ca(1:2), f_wall, 0.5_wp*h, tally)
       end if
-      call pair_powers_at_end(m%p%uniform, m%p%radius, s%z_h, s%z_v, r%v_h, r%v_v, r%omega, &
-                              pairs, np, f_pair, 0.5_wp*h, tally)
-      call wall_powers_at_end(m%walls, m%p%radius, s%z_h, s%z_v, r%v_h, r%v_v, r%omega, c, ca, &
-                              f_wall, 0.5_wp*h, tally)
     end if
     if (m%vertical) then
       call ledger_rates(m, fixed, x, xd, vb, vm, f_axis, a_frame, s%v_v, tally, r%ledger)
@@ -136,17 +167,33 @@ contains
     end if
     call impulse_rates(m, t, fixed, f_axis, r%impulse)
     if (project) call book_shed(tally, s%ledger)
-    diag = [fgx, fgy, tally%u_el, tally%dmax, real(tally%imax, wp), am]
+    diag = [fg(1), fg(2), tally%u_el, tally%dmax, real(tally%imax, wp), am]
   end subroutine rhs
+
+  !> Spheres: the positions (n, 3) of a state (or the velocities of its rate), the
+  !! velocities (n, 3) and the angular velocities (n, 3) (or the accelerations), as
+  !! columns x, y, z of the state's blocks.
+  subroutine columns(v, pos, vel, ang)
+    type(view_t), intent(in) :: v
+    real(wp), pointer, contiguous, intent(out) :: pos(:, :), vel(:, :)
+    real(wp), pointer, contiguous, intent(out), optional :: ang(:, :)
+    if (present(ang)) then
+      pos => v%granules(:, 1:3)
+      vel => v%granules(:, 4:6)
+      ang => v%granules(:, 7:9)
+    else       ! a rate: its velocity columns are the positions' rates
+      pos => v%granules(:, 4:6)
+      vel => v%granules(:, 7:9)
+    end if
+  end subroutine columns
 
   !> Granule-granule contacts of law `law` on the pair list: their forces and torques
   !! added to fx, fy, tq, their slip rates into dxi (and, with `project`, their springs
   !! xi brought within the cap first), their ledger rates and stored energy into `tally`.
-  subroutine pair_contacts(law, uniform, rad, zh, zv, vh, vv, om, xi, dxi, pairs, np, project, &
+  subroutine pair_contacts(law, p, zh, zv, vh, vv, om, xi, dxi, pairs, np, project, &
                            h, fx, fy, tq, tally, f_keep)
-    type(contact_t), intent(in) :: law
-    logical, intent(in) :: uniform                    !! all radii alike (read once)
-    real(wp), intent(in), contiguous :: rad(:)        !! radii [m]
+    type(contact_t), intent(in) :: law               !! (made again per pair when unequal)
+    type(particles_t), intent(in) :: p               !! radii, masses
     real(wp), intent(in), contiguous :: zh(:), zv(:), vh(:), vv(:), om(:)
     real(wp), intent(inout), contiguous :: xi(:)      !! slip springs of the slots [m]
     real(wp), intent(inout), contiguous :: dxi(:)     !! their rates [m/s]
@@ -158,33 +205,41 @@ contains
     !> (ft, fn - fel) of each closed contact [N], kept when allocated (Verlet)
     real(wp), intent(inout), allocatable :: f_keep(:, :)
     type(geometry_t) :: g
+    type(contact_t) :: lw                             !! the law of the pair in hand
     real(wp) :: dx, dz, d2, reach, ddelta, dvx, dvy, fn, fel, s, ft, fxk, fyk, ri, rj
     real(wp) :: pw, p_normal, p_friction, shed_sum, u_el, dmax
     integer :: k, i, j, imax
+    logical :: uniform
     ! the sums live in locals, so that the loop keeps them in registers
     p_normal = 0.0_wp; p_friction = 0.0_wp; shed_sum = 0.0_wp
     u_el = tally%u_el; dmax = tally%dmax; imax = tally%imax
+    uniform = p%uniform
+    lw = law
     do k = 1, np
       i = pairs(1, k); j = pairs(2, k)
       dx = zh(i) - zh(j); dz = zv(i) - zv(j)
       d2 = dx*dx + dz*dz
       if (uniform) then
-        ri = rad(1); rj = ri
+        ri = p%radius(1); rj = ri
       else
-        ri = rad(i); rj = rad(j)
+        ri = p%radius(i); rj = p%radius(j)
       end if
       reach = ri + rj
       if (d2 >= reach*reach) then
-        if (project .and. xi(k) /= 0.0_wp) call release(law, xi(k), shed_sum)
+        if (project .and. xi(k) /= 0.0_wp) then
+          if (.not. uniform) lw = law_for(law, reduced(ri, rj), reduced(p%mass(i), p%mass(j)))
+          call release(lw, xi(k), shed_sum)
+        end if
         cycle
       end if
+      if (.not. uniform) lw = law_for(law, reduced(ri, rj), reduced(p%mass(i), p%mass(j)))
       g = pair_geometry(ri, rj, dx, dz, sqrt(d2))
       dvx = vh(i) - vh(j); dvy = vv(i) - vv(j)
       ddelta = -(dvx*g%nx + dvy*g%ny)
       ! slip along t = (-n_y, n_x): arm_i om_i + arm_j om_j, written as
       ! (d (om_i + om_j) + (r_i - r_j)(om_i - om_j))/2
       s = -dvx*g%ny + dvy*g%nx - 0.5_wp*(g%d*(om(i) + om(j)) + (ri - rj)*(om(i) - om(j)))
-      call contact_force(law, project, h, g%delta, ddelta, s, xi(k), dxi(k), fn, fel, ft, pw, &
+      call contact_force(lw, project, h, g%delta, ddelta, s, xi(k), dxi(k), fn, fel, ft, pw, &
                          shed_sum)
       if (allocated(f_keep)) f_keep(:, k) = [ft, fn - fel]
       fxk = fn*g%nx - ft*g%ny; fyk = fn*g%ny + ft*g%nx
@@ -193,7 +248,7 @@ contains
       tq(i) = tq(i) - g%arm_i*ft; tq(j) = tq(j) - g%arm_j*ft
       p_normal = p_normal + (fn - fel)*ddelta
       p_friction = p_friction + pw
-      u_el = u_el + contact_energy(law, g%delta, fel)
+      u_el = u_el + contact_energy(lw, g%delta, fel)
       if (g%delta > dmax) then
         dmax = g%delta; imax = i
       end if
@@ -206,11 +261,11 @@ contains
   !> Granule-wall contacts of law `law` at every wall of `walls`: forces and torques added
   !! to fx, fy, tq, the container taking minus what each granule receives (fgx, fgy);
   !! slip rates, projection and tallies as pair_contacts.
-  subroutine wall_contacts(law, walls, rad, zh, zv, vh, vv, om, xi, dxi, c, cv, project, &
+  subroutine wall_contacts(law, walls, p, zh, zv, vh, vv, om, xi, dxi, c, cv, project, &
                            h, fx, fy, tq, fgx, fgy, tally, f_keep)
-    type(contact_t), intent(in) :: law
+    type(contact_t), intent(in) :: law               !! (made again per granule when unequal)
     type(walls_t), intent(in) :: walls
-    real(wp), intent(in), contiguous :: rad(:)        !! radii [m]
+    type(particles_t), intent(in), target :: p       !! radii, masses
     real(wp), intent(in), contiguous :: zh(:), zv(:), vh(:), vv(:), om(:)
     real(wp), intent(inout), contiguous :: xi(:, :)   !! (wall slot, granule) slip springs [m]
     real(wp), intent(inout), contiguous :: dxi(:, :)  !! their rates [m/s]
@@ -225,7 +280,11 @@ contains
     real(wp) :: r, delta, ddelta, s, arm, fn, fel, ft, pw, plane
     real(wp) :: p_normal, p_friction, shed_sum, u_el, dmax
     integer :: i, k, imax, bit
-    integer :: touch(size(rad))   !! bit k - 1: the granule meets wall k
+    integer :: touch(p%n)         !! bit k - 1: the granule meets wall k
+    real(wp), pointer, contiguous :: rad(:)          !! radii [m]
+    type(contact_t) :: lw                            !! the law of the granule in hand
+    rad => p%radius
+    lw = law
     fgx = 0.0_wp; fgy = 0.0_wp
     p_normal = 0.0_wp; p_friction = 0.0_wp; shed_sum = 0.0_wp
     u_el = tally%u_el; dmax = tally%dmax; imax = tally%imax
@@ -255,26 +314,27 @@ contains
     do i = 1, size(rad)
       if (touch(i) == 0) cycle
       r = rad(i)
+      if (.not. p%uniform) lw = law_for(law, wall_reduced(r), wall_reduced(p%mass(i)))
       do k = 1, walls%floors           ! floors and lids: normal along y, tangent along x
         if (.not. btest(touch(i), k - 1)) cycle
         associate (w => walls%w(k))
           delta = r - w%sense*(zv(i) - (c(2) + w%offset))
           if (.not. delta > 0.0_wp) then
             if (project .and. xi(w%slot, i) /= 0.0_wp) &   ! opened: the spring relaxes
-              call release(law, xi(w%slot, i), shed_sum)
+              call release(lw, xi(w%slot, i), shed_sum)
             cycle
           end if
           arm = r - delta             ! centre to the wall surface
           ddelta = -w%sense*(vv(i) - cv(2))
           s = vh(i) + w%rot*arm*om(i) - cv(1)     ! slip of the contact point
-          call contact_force(law, project, h, delta, ddelta, s, xi(w%slot, i), dxi(w%slot, i), &
+          call contact_force(lw, project, h, delta, ddelta, s, xi(w%slot, i), dxi(w%slot, i), &
                              fn, fel, ft, pw, shed_sum)
           if (allocated(f_keep)) f_keep(:, w%slot, i) = [ft, fn - fel]
           fy(i) = fy(i) + w%sense*fn; fx(i) = fx(i) + ft; tq(i) = tq(i) + w%rot*arm*ft
           fgx = fgx - ft; fgy = fgy - w%sense*fn
           p_normal = p_normal + (fn - fel)*ddelta     ! normal damping power >= 0
           p_friction = p_friction + pw
-          u_el = u_el + contact_energy(law, delta, fel)
+          u_el = u_el + contact_energy(lw, delta, fel)
           if (delta > dmax) then
             dmax = delta; imax = i
           end if
@@ -285,7 +345,7 @@ contains
         associate (w => walls%w(k))
           delta = r - w%sense*(zh(i) - (c(1) + w%offset))
           if (.not. delta > 0.0_wp) then
-            if (project .and. xi(w%slot, i) /= 0.0_wp) call release(law, xi(w%slot, i), shed_sum)
+            if (project .and. xi(w%slot, i) /= 0.0_wp) call release(lw, xi(w%slot, i), shed_sum)
             cycle
           end if
           arm = r - delta
@@ -293,14 +353,14 @@ contains
           ! (the sums of the slip in this order for either orientation: results are
           ! reproducible bit for bit)
           s = vv(i) - cv(2) + w%rot*arm*om(i)
-          call contact_force(law, project, h, delta, ddelta, s, xi(w%slot, i), dxi(w%slot, i), &
+          call contact_force(lw, project, h, delta, ddelta, s, xi(w%slot, i), dxi(w%slot, i), &
                              fn, fel, ft, pw, shed_sum)
           if (allocated(f_keep)) f_keep(:, w%slot, i) = [ft, fn - fel]
           fx(i) = fx(i) + w%sense*fn; fy(i) = fy(i) + ft; tq(i) = tq(i) + w%rot*arm*ft
           fgx = fgx - w%sense*fn; fgy = fgy - ft
           p_normal = p_normal + (fn - fel)*ddelta
           p_friction = p_friction + pw
-          u_el = u_el + contact_energy(law, delta, fel)
+          u_el = u_el + contact_energy(lw, delta, fel)
           if (delta > dmax) then
             dmax = delta; imax = i
           end if

@@ -1,5 +1,7 @@
 !> The container's walls as geometry: each a plane, given by the axis of its normal, the
-!! sense of the normal (into the container) and its position in the container's frame.
+!! sense of the normal (into the container) and its position in the container's frame;
+!! in 3-D also a vertical cylinder (a bore), by its axis's position and its radius
+!! (docs/model.md, Sect. 12).
 !!
 !! A granule of radius r at position p meets wall w at overlap delta = r - gap, gap =
 !! sense (p(axis) - (c(axis) + offset)), c the container's offset; the contact law is the
@@ -9,15 +11,22 @@ module gd_walls
   use gd_kinds, only: wp
   implicit none
   private
-  public :: wall_t, walls_t, box_walls, n_wall_slots
-  public :: WALL_BOTTOM, WALL_LID, WALL_LEFT, WALL_RIGHT
+  public :: wall_t, walls_t, box_walls, n_wall_slots, box_walls_3d, bore_walls, wall_gap
+  public :: WALL_BOTTOM, WALL_LID, WALL_LEFT, WALL_RIGHT, WALL_FRONT, WALL_BACK, WALL_BORE
+  public :: n_wall_slots_3d, WALL_PLANE, WALL_CYLINDER
 
   !> The box's walls, in the order of a granule's wall history slots
   integer, parameter :: WALL_BOTTOM = 1, WALL_LID = 2, WALL_LEFT = 3, WALL_RIGHT = 4
-  integer, parameter :: n_wall_slots = 4   !! history slots a granule has for walls
+  integer, parameter :: n_wall_slots = 4   !! history slots a granule has for walls (2-D)
+  !> 3-D: the box's front (z = 0) and back (z = depth) walls; the bore's curved wall
+  integer, parameter :: WALL_FRONT = 5, WALL_BACK = 6, WALL_BORE = 3
+  integer, parameter :: n_wall_slots_3d = 6   !! history slots a sphere has for walls
+  !> A wall's shape: a plane, or a cylinder about a vertical (y) axis seen from inside
+  integer, parameter :: WALL_PLANE = 1, WALL_CYLINDER = 2
 
   type :: wall_t
-    integer :: axis = 2          !! coordinate along the normal: 1 (x) or 2 (y)
+    integer :: kind = WALL_PLANE
+    integer :: axis = 2          !! coordinate along the normal: 1 (x), 2 (y) or 3 (z)
     integer :: tangent = 1       !! the other coordinate
     real(wp) :: sense = 1.0_wp   !! +1: the normal points along +axis, -1: along -axis
     !> +-1: the contact point's velocity along the tangent from the granule's rotation
@@ -25,13 +34,16 @@ module gd_walls
     real(wp) :: rot = 1.0_wp
     real(wp) :: offset = 0.0_wp  !! position of the plane along axis in the container's frame [m]
     integer :: slot = WALL_BOTTOM   !! the granule's history slot at this wall
+    !> a cylinder: its axis at (x, z) = centre in the container's frame [m], its radius [m]
+    real(wp) :: centre(2) = 0.0_wp
+    real(wp) :: radius = 0.0_wp
   end type wall_t
 
   !> The walls, floors and lids (normal along y) first: w(1:floors), then the sides.
   type :: walls_t
     integer :: count = 0
     integer :: floors = 0
-    type(wall_t) :: w(n_wall_slots)
+    type(wall_t) :: w(n_wall_slots_3d)
   end type walls_t
 
 contains
@@ -62,4 +74,72 @@ contains
       b%w(b%count)%slot = slot
     end subroutine add
   end function box_walls
+
+  !> The 3-D box [0, width] x [0, lid] x [0, depth] [m] (open top without a lid): bottom,
+  !! lid, left, right, front, back.
+  pure function box_walls_3d(width, depth, has_lid, lid) result(b)
+    real(wp), intent(in) :: width, depth, lid
+    logical, intent(in) :: has_lid
+    type(walls_t) :: b
+    b%count = 0
+    call add_plane(b, 2, 1.0_wp, 0.0_wp, WALL_BOTTOM)
+    if (has_lid) call add_plane(b, 2, -1.0_wp, lid, WALL_LID)
+    b%floors = b%count
+    call add_plane(b, 1, 1.0_wp, 0.0_wp, WALL_LEFT)
+    call add_plane(b, 1, -1.0_wp, width, WALL_RIGHT)
+    call add_plane(b, 3, 1.0_wp, 0.0_wp, WALL_FRONT)
+    call add_plane(b, 3, -1.0_wp, depth, WALL_BACK)
+  end function box_walls_3d
+
+  !> A bore of the given diameter [m], its axis vertical through (x, z) = (d/2, d/2):
+  !! bottom, lid (when has_lid, at height lid [m]) and the curved wall.
+  pure function bore_walls(diameter, has_lid, lid) result(b)
+    real(wp), intent(in) :: diameter, lid
+    logical, intent(in) :: has_lid
+    type(walls_t) :: b
+    b%count = 0
+    call add_plane(b, 2, 1.0_wp, 0.0_wp, WALL_BOTTOM)
+    if (has_lid) call add_plane(b, 2, -1.0_wp, lid, WALL_LID)
+    b%floors = b%count
+    b%count = b%count + 1
+    b%w(b%count)%kind = WALL_CYLINDER
+    b%w(b%count)%centre = [0.5_wp*diameter, 0.5_wp*diameter]
+    b%w(b%count)%radius = 0.5_wp*diameter
+    b%w(b%count)%slot = WALL_BORE
+  end function bore_walls
+
+  pure subroutine add_plane(b, axis, sense, offset, slot)
+    type(walls_t), intent(inout) :: b
+    integer, intent(in) :: axis, slot
+    real(wp), intent(in) :: sense, offset
+    b%count = b%count + 1
+    b%w(b%count)%kind = WALL_PLANE
+    b%w(b%count)%axis = axis
+    b%w(b%count)%sense = sense
+    b%w(b%count)%offset = offset
+    b%w(b%count)%slot = slot
+  end subroutine add_plane
+
+  !> 3-D: the gap [m] between a point p [m] and wall w of the container at offset c [m],
+  !! and the wall's unit normal at the nearest point, into the container [-].
+  pure subroutine wall_gap(w, p, c, gap, normal)
+    type(wall_t), intent(in) :: w
+    real(wp), intent(in) :: p(3), c(3)
+    real(wp), intent(out) :: gap, normal(3)
+    real(wp) :: dx, dz, rho
+    if (w%kind == WALL_CYLINDER) then
+      dx = p(1) - (c(1) + w%centre(1)); dz = p(3) - (c(3) + w%centre(2))
+      rho = sqrt(dx*dx + dz*dz)
+      gap = w%radius - rho
+      if (rho > 0.0_wp) then
+        normal = [-dx/rho, 0.0_wp, -dz/rho]
+      else
+        normal = [-1.0_wp, 0.0_wp, 0.0_wp]
+      end if
+    else
+      gap = w%sense*(p(w%axis) - (c(w%axis) + w%offset))
+      normal = 0.0_wp
+      normal(w%axis) = w%sense
+    end if
+  end subroutine wall_gap
 end module gd_walls

@@ -75,16 +75,21 @@ class Primary(_Group):
 class Container(_Group):
     """Container (inner dimensions) and its wall material."""
 
-    width: float = _f(0.201, "m", "l, inner width; must be >= 2*radius*columns")
+    width: float = _f(0.201, "m", "l, inner width along x; must be >= 2*radius*columns; a "
+                      "bore's diameter")
     lid_height: float = _f(0.0, "m", "h, height of the lid above the bottom; <= 0: open top")
     youngs_modulus: float = _f(206e9, "Pa", "E of the walls")
     poisson_ratio: float = _f(0.3, "-", "nu of the walls")
+    shape: str = _f("box", "-", "'box' (walls at x = 0, width; spheres also z = 0, depth) or "
+                    "'bore' (a vertical cylindrical hole of diameter width; spheres only)")
+    depth: float = _f(0.0, "m", "extent of a box of spheres along z; 0: equal to width "
+                      "(cylinders: 0, their length is granules.length)")
 
 
 @dataclass
 class Granules(_Group):
-    """Identical solid cylinders, axis along z, starting on the paper's square grid (or
-    another layout)."""
+    """Solid cylinders (axis along z, the paper's) or spheres, of one radius or a spread
+    of radii, starting on the paper's square grid (or another layout)."""
 
     number: int = _f(-1, "-", "n; < 0: round(total_mass/m_p)")
     total_mass: float = _f(5.0, "kg", "m, total granular mass (used when number < 0)")
@@ -97,7 +102,15 @@ class Granules(_Group):
     layout: str = _f("grid", "-", "starting bed: 'grid' (the paper's square grid), 'hex' "
                      "(rows sqrt(3) r apart, every other one shifted by r) or 'random' (no "
                      "overlap, a box filled to 35 %, from seed); settling makes each a bed")
-    seed: int = _f(1, "-", "seed of layout = 'random' (the same seed, the same bed)")
+    seed: int = _f(1, "-", "seed of layout = 'random' and of the radii (the same seed, the "
+                   "same bed)")
+    shape: str = _f("cylinder", "-", "'cylinder' (2-D: discs of length L in the x-y plane, the "
+                    "paper's) or 'sphere' (3-D: m_p = rho*4/3*pi*r^3, I = 2/5 m_p r^2)")
+    radius_distribution: str = _f("mono", "-", "'mono' (every radius r), 'uniform' (r*(1 +- "
+                                  "radius_spread)) or 'lognormal' (mean r, sigma of ln r = "
+                                  "radius_spread, cut at 3 sigma); radii drawn from seed")
+    radius_spread: float = _f(0.0, "-", "width of the radius distribution: 'uniform' in [0, 1), "
+                              "'lognormal' in [0, 1]; 'mono': 0")
 
 
 @dataclass
@@ -392,6 +405,8 @@ ALLOWED: dict[str, tuple[str, str]] = {
     "container.lid_height": ("finite", "<= 0: open top; else above the starting bed"),
     "container.youngs_modulus": ("> 0", ""),
     "container.poisson_ratio": ("[0, 0.5)", ""),
+    "container.shape": ("'box', 'bore'", "'bore' needs granules.shape = 'sphere'"),
+    "container.depth": (">= 0", "0: equal to width; cylinders need 0"),
     "granules.number": ("integer", "< 0: from total_mass"),
     "granules.total_mass": (">= 0", "used when number < 0"),
     "granules.radius": ("> 0", ""),
@@ -402,6 +417,10 @@ ALLOWED: dict[str, tuple[str, str]] = {
     "granules.columns": ("integer >= 1", ""),
     "granules.layout": ("'grid', 'hex', 'random'", "run.topology = 'lattice' needs 'grid'"),
     "granules.seed": ("integer", ""),
+    "granules.shape": ("'cylinder', 'sphere'", "spheres need run.topology = 'general'"),
+    "granules.radius_distribution": ("'mono', 'uniform', 'lognormal'",
+                                     "not 'mono': run.topology = 'general'"),
+    "granules.radius_spread": ("[0, 1)", "'mono': 0; 'lognormal': [0, 1]"),
     "contact.damping_law": ("'linear', 'hertz'", ""),
     "contact.c_wall": ("finite", "< 0: from restitution_wall; must be < 0 with 'hertz'"),
     "contact.c_granule": ("finite", "< 0: from restitution_granule; must be < 0 with 'hertz'"),
