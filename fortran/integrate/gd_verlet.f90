@@ -13,7 +13,7 @@
 module gd_verlet
   use gd_kinds, only: wp
   use gd_params, only: model_t
-  use gd_state, only: integrated_size, view_t, view
+  use gd_state, only: integrated_size, view_t, view, keep_kick, apply_kick
   use gd_forces, only: rhs, n_diag
   use gd_stepper, only: stepper_t
   use, intrinsic :: ieee_arithmetic, only: ieee_is_nan
@@ -71,13 +71,11 @@ contains
   contains
     !> The kick block takes the rates of the evaluation just made.
     subroutine keep_rates()
-      st%kick(1) = self%rate(m%s%v_m)
-      st%kick(2:) = self%rate(m%s%kicked(1):m%s%kicked(2))
+      call keep_kick(m%s, y, self%rate(1:ni))
     end subroutine keep_rates
     !> Velocities, ledger and integrals: half a step of the kick block's rates.
     subroutine half_kick()
-      st%v_m = st%v_m + 0.5_wp*h*st%kick(1)
-      y(m%s%kicked(1):m%s%kicked(2)) = y(m%s%kicked(1):m%s%kicked(2)) + 0.5_wp*h*st%kick(2:)
+      call apply_kick(m%s, y, h)
     end subroutine half_kick
   end subroutine verlet_step
 end module gd_verlet

@@ -16,7 +16,7 @@ module gd_params
   use gd_geometry, only: reduced, wall_reduced
   use gd_particles, only: particles_t, particle_set, draw_radii, granule_mass, total_mass, &
     SHAPE_CYLINDER, SHAPE_SPHERE, RADII_MONO, RADII_UNIFORM, RADII_LOGNORMAL
-  use gd_walls, only: walls_t, box_walls, box_walls_3d, bore_walls
+  use gd_walls, only: walls_t, box_walls, box_walls_3d, bore_walls, WALL_BORE, n_wall_slots_3d
   implicit none
   private
   public :: model_t, build_model, state_size, model_info, plan_text, hex_odd_count
@@ -383,7 +383,9 @@ contains
     else
       m%cap = max(1, 2*m%n)
     end if
-    m%s = make_layout(m%n, m%cap, kick=m%integrator == INTEGRATOR_VERLET, dim=m%p%dim)
+    ! a bore's walls (floor, lid, curved wall) take three history slots a sphere, a box six
+    m%s = make_layout(m%n, m%cap, kick=m%integrator == INTEGRATOR_VERLET, dim=m%p%dim, &
+                      wall_slots=merge(WALL_BORE, n_wall_slots_3d, m%container == CONTAINER_BORE))
 
     ! contacts (docs/model.md, Sects. 2 and 3), made for the smallest granule (whose
     ! contacts are the fastest and set the step; those of larger ones follow per pair,

@@ -31,7 +31,7 @@ module gd_state
   public :: layout_t, make_layout, n_ledger, n_impulse, IMPULSE_COS, IMPULSE_SIN
   public :: LEDGER_INPUT, LEDGER_PRIMARY_DAMPER, LEDGER_NORMAL_WALL, LEDGER_NORMAL_GRANULE
   public :: LEDGER_FRICTION_WALL, LEDGER_FRICTION_GRANULE, n_walls
-  public :: view_t, view, integrated_size, forget_kick
+  public :: view_t, view, integrated_size, forget_kick, keep_kick, apply_kick
 
   integer, parameter :: n_ledger = 6
   !> the Fourier integrals of the force on the container: int F cos(w t) dt, int F sin(w t) dt
@@ -148,6 +148,26 @@ contains
     integrated_size = s%xi_pair + s%hist*np
   end function integrated_size
 
+  !> Velocity Verlet: the kick block of a full state y takes the rates `rate` of its
+  !! integrated part (d v_m/dt, then those of v_h .. the integrals).
+  subroutine keep_kick(s, y, rate)
+    type(layout_t), intent(in) :: s
+    real(wp), intent(inout) :: y(:)
+    real(wp), intent(in) :: rate(:)
+    y(s%kick + 1) = rate(s%v_m)
+    y(s%kick + 2:s%kick + s%n_kick) = rate(s%kicked(1):s%kicked(2))
+  end subroutine keep_kick
+
+  !> Velocity Verlet: half a step h/2 [s] of the kick block's rates for the container's
+  !! velocity and the kicked entries (velocities, ledger, integrals) of a full state y.
+  subroutine apply_kick(s, y, h)
+    type(layout_t), intent(in) :: s
+    real(wp), intent(inout) :: y(:)
+    real(wp), intent(in) :: h
+    y(s%v_m) = y(s%v_m) + 0.5_wp*h*y(s%kick + 1)
+    y(s%kicked(1):s%kicked(2)) = y(s%kicked(1):s%kicked(2)) + 0.5_wp*h*y(s%kick + 2:s%kick + s%n_kick)
+  end subroutine apply_kick
+
   !> Mark the kick block of a full state y (if its layout has one) as stale: the next
   !! Verlet step evaluates the rates first.
   subroutine forget_kick(s, y)
@@ -157,16 +177,18 @@ contains
   end subroutine forget_kick
 
   !> The layout for n granules and a pair list of `cap` slots; with `kick`, a kick block
-  !! (the velocity Verlet stepper's); dim = 3: spheres (default 2, cylinders).
-  pure function make_layout(n, cap, kick, dim) result(s)
+  !! (the velocity Verlet stepper's); dim = 3: spheres (default 2, cylinders), with
+  !! `wall_slots` history slots a sphere (default 6, a box's walls).
+  pure function make_layout(n, cap, kick, dim, wall_slots) result(s)
     integer, intent(in) :: n, cap
     logical, intent(in), optional :: kick
-    integer, intent(in), optional :: dim
+    integer, intent(in), optional :: dim, wall_slots
     type(layout_t) :: s
     s%n = n; s%cap = cap
     if (present(dim)) s%dim = dim
     if (s%dim == 3) then
       s%hist = 3; s%wall_slots = n_wall_slots_3d; s%columns = 9
+      if (present(wall_slots)) s%wall_slots = wall_slots
       s%z_h = 2; s%z_v = s%z_h + n; s%z_d = s%z_v + n
       s%theta = s%z_d + n                ! (no orientation: zero length)
       s%v_h = s%z_d + n; s%v_v = s%v_h + n; s%v_d = s%v_v + n

@@ -13,7 +13,7 @@ module gd_contacts3d
   use gd_contact, only: contact_t, normal_force, contact_energy, law_for
   use gd_tangential, only: tangential_force_3d, project_history_3d, rotate_history, has_history
   use gd_geometry, only: reduced, wall_reduced
-  use gd_walls, only: walls_t, wall_gap
+  use gd_walls, only: walls_t, wall_gap, WALL_PLANE
   use gd_particles, only: particles_t
   use gd_ledger, only: tally_t
   implicit none
@@ -110,7 +110,7 @@ contains
     real(wp) :: nrm(3), dv(3), vt(3), ft(3), fk(3), pos(3)
     real(wp) :: r, gap, delta, arm, ddelta, fn, fel, pw
     real(wp) :: p_normal, p_friction, shed_sum, u_el, dmax
-    integer :: i, k, imax, slot
+    integer :: i, k, imax, slot, axis
     fg = 0.0_wp
     p_normal = 0.0_wp; p_friction = 0.0_wp; shed_sum = 0.0_wp
     u_el = tally%u_el; dmax = tally%dmax; imax = tally%imax
@@ -120,7 +120,15 @@ contains
       pos = x(i, :)
       do k = 1, walls%count
         slot = walls%w(k)%slot
-        call wall_gap(walls%w(k), pos, c, gap, nrm)
+        if (walls%w(k)%kind == WALL_PLANE) then    ! (wall_gap's plane, without the call)
+          axis = walls%w(k)%axis
+          gap = walls%w(k)%sense*(pos(axis) - (c(axis) + walls%w(k)%offset))
+          if (gap < r) then
+            nrm = 0.0_wp; nrm(axis) = walls%w(k)%sense
+          end if
+        else
+          call wall_gap(walls%w(k), pos, c, gap, nrm)
+        end if
         delta = r - gap
         if (.not. delta > 0.0_wp) then
           if (project .and. any(xi(:, slot, i) /= 0.0_wp)) then
