@@ -13,7 +13,7 @@
 module gd_verlet
   use gd_kinds, only: wp
   use gd_params, only: model_t
-  use gd_state, only: integrated_size, view_t, view
+  use gd_state, only: integrated_size, view_t, view, keep_kick, apply_kick
   use gd_forces, only: rhs, n_diag
   use gd_stepper, only: stepper_t
   use, intrinsic :: ieee_arithmetic, only: ieee_is_nan
@@ -60,20 +60,22 @@ contains
     call half_kick()
     st%x_m = st%x_m + h*st%v_m                       ! drift
     st%z_h = st%z_h + h*st%v_h; st%z_v = st%z_v + h*st%v_v
-    st%theta = st%theta + h*st%omega
+    if (m%p%dim == 3) then
+      st%z_d = st%z_d + h*st%v_d                     ! (spheres keep no orientation)
+    else
+      st%theta = st%theta + h*st%omega
+    end if
     call rhs(m, t + h, y(1:ni), self%rate(1:ni), pairs, np, fixed, .true., diag, advance=h)
     call keep_rates()
     call half_kick()
   contains
     !> The kick block takes the rates of the evaluation just made.
     subroutine keep_rates()
-      st%kick(1) = self%rate(m%s%v_m)
-      st%kick(2:) = self%rate(m%s%kicked(1):m%s%kicked(2))
+      call keep_kick(m%s, y, self%rate(1:ni))
     end subroutine keep_rates
     !> Velocities, ledger and integrals: half a step of the kick block's rates.
     subroutine half_kick()
-      st%v_m = st%v_m + 0.5_wp*h*st%kick(1)
-      y(m%s%kicked(1):m%s%kicked(2)) = y(m%s%kicked(1):m%s%kicked(2)) + 0.5_wp*h*st%kick(2:)
+      call apply_kick(m%s, y, h)
     end subroutine half_kick
   end subroutine verlet_step
 end module gd_verlet
