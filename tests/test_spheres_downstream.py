@@ -158,7 +158,8 @@ def test_a_sphere_run_continued_from_its_state_is_the_run_in_one_go(name, integr
     one = gd.simulate(whole, progress=False)
     first = gd.simulate(half, progress=False)
     st = first.final_state
-    assert st.dimension == 3 and st.theta is None and st.xi_wall.shape == (st.n, 6, 3)
+    slots = 3 if name == "sphere_bore" else 6          # [bottom, lid, bore] or six planes
+    assert st.dimension == 3 and st.theta is None and st.xi_wall.shape == (st.n, slots, 3)
     assert st.xi_pair.shape == (len(st.pairs), 3) and np.any(st.xi_pair != 0)
     y, _, _ = st.pack(first.info)
     np.testing.assert_array_equal(gd.State.unpack(*st.pack(first.info), st.n, st.step,
@@ -352,3 +353,21 @@ def test_a_file_written_without_particles_reads_as_equal_discs_of_the_case(tmp_p
     np.testing.assert_allclose(res.inertia, 0.5 * rho * np.pi * r**4 * L, rtol=1e-14)
     np.testing.assert_array_equal(res.mass, m)
     assert res.dimension == 2 and res.granule_names == NAMES_2D
+
+
+@pytest.mark.parametrize("container, integrator, slots", [("box", "rk4", 6), ("bore", "verlet", 3)])
+def test_three_spheres_keep_their_containers_wall_slots_through_a_file(tmp_path, container,
+                                                                        integrator, slots):
+    """(Three spheres: a box's state under RK4 is as long as a bore's under Verlet.)"""
+    cfg = small(shape="sphere", container=container, **{"granules.number": 3,
+                                                         "run.integrator": integrator,
+                                                         "run.cycles": 1})
+    res = gd.simulate(cfg, progress=False)
+    back = gd.load(res.to_hdf5(tmp_path / "r.h5"))
+    for st in (res.final_state, back.final_state):
+        assert st.xi_wall.shape == (3, slots, 3)
+    np.testing.assert_array_equal(back.final_state.pack(back.info, back.config)[0],
+                                  res.final_state.pack(res.info, cfg)[0])
+    with pytest.raises(ValueError, match="fits a box and a bore"):
+        gd.State.unpack(*res.final_state.pack(res.info, cfg), 3,
+                        capacity=res.info["pair_capacity"])

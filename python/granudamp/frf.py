@@ -128,7 +128,7 @@ def run_step(text: str, state_arrays, precision, max_cycles, prior: dict | None 
         y, pairs = state_arrays
         state = State.unpack(y, pairs, pairs.shape[1], info["number"], 0,
                              capacity=info["pair_capacity"],
-                             dimension=info.get("dimension", 2))
+                             dimension=info.get("dimension", 2), config=cfg)
         state.ledger = np.zeros_like(state.ledger)
         state.impulse = np.zeros_like(state.impulse)
     ramp = int(np.ceil(cfg.excitation.ramp_cycles))
@@ -191,7 +191,7 @@ def run_step(text: str, state_arrays, precision, max_cycles, prior: dict | None 
             analysed = int(np.ceil(window * min(max((worst / precision) ** 2, 1.5), 4.0)))
         if not a.steady:
             analysed = max(analysed, 2 * window)
-    y, pairs, npairs = res.final_state.pack(res.info)
+    y, pairs, npairs = res.final_state.pack(res.info, res.config)
     steady = not reasons
     return {"analysis": {k: float(getattr(a, k)) for k in KEPT_SCALARS} | {
                 "steady": bool(steady), "frequency": f},

@@ -73,7 +73,7 @@ def replica_state(cfg: Config, replica: int) -> State | None:
         kernel.settle(text, y, pairs, npairs)
     dim = info.get("dimension", 2)
     st = State.unpack(y, pairs, npairs, info["number"], capacity=info["pair_capacity"],
-                      dimension=dim)
+                      dimension=dim, config=cfg)
     n = st.n
     rng = np.random.default_rng(replica_seed(cfg, replica))
     r = kernel.particles(text)["radius"]                                   # [m], each
@@ -93,9 +93,10 @@ def replica_state(cfg: Config, replica: int) -> State | None:
     again = cfg.copy()
     again.run.settle_time = max(cfg.run.settle_time, RESETTLE_TIME)
     text = again.to_namelist_text()
-    y, pairs, npairs = st.pack(info)
+    y, pairs, npairs = st.pack(info, cfg)
     kernel.settle(text, y, pairs, npairs)
-    return State.unpack(y, pairs, npairs, n, capacity=info["pair_capacity"], dimension=dim)
+    return State.unpack(y, pairs, npairs, n, capacity=info["pair_capacity"], dimension=dim,
+                        config=cfg)
 
 
 def replica_path(out: str | Path, replica: int) -> Path:

@@ -25,9 +25,10 @@ __all__ = ["State", "Result", "load", "FORMAT", "write_replicas", "load_replicas
 
 #: the state's granule blocks in 3-D (spheres), in the kernel's order
 GRANULE_3D_STATE = ("z_h", "z_v", "z_d", "v_h", "v_v", "v_d", "omega_h", "omega_v", "omega")
-#: wall history slots of a granule: discs [bottom, lid, left, right]; spheres [bottom,
-#: lid, left (a bore: its curved wall), right, front, back]
+#: wall history slots of a granule: discs [bottom, lid, left, right]; spheres in a box
+#: [bottom, lid, left, right, front, back], in a bore [bottom, lid, the curved wall]
 WALL_SLOTS = {2: 4, 3: 6}
+BORE_WALL_SLOTS = 3
 #: entries of one contact's slip history: a scalar (2-D), a vector (3-D)
 HISTORY = {2: 1, 3: 3}
 
@@ -39,20 +40,23 @@ def kick_size(n: int, dimension: int = 2) -> int:
     return 1 + (3 if dimension == 2 else 6) * n + kernel.N_LEDGER + kernel.N_IMPULSE
 
 
-def state_layout(n: int, cap: int, kick: bool = False, dimension: int = 2) -> dict:
+def state_layout(n: int, cap: int, kick: bool = False, dimension: int = 2,
+                 wall_slots: int | None = None) -> dict:
     """Where each part of the kernel's state vector y is, as slices (the order of
     fortran/state/gd_state.f90): x_m, v_m, the granule arrays (discs: the six of
     ``kernel.names('granules')``; spheres: z_h z_v z_d v_h v_v v_d omega_h omega_v omega),
     the ledger, the force's Fourier integrals, the wall and the pair slip springs (`cap`
     slots; spheres: a vector of 3 each) -- the part RK4 integrates -- then the pair
     list's reference positions (spheres: with ref_d) and, with `kick`
-    (run.integrator = 'verlet'), the kick block."""
+    (run.integrator = 'verlet'), the kick block.  wall_slots: a granule's wall history
+    slots (None: WALL_SLOTS, a box's; spheres in a bore: BORE_WALL_SLOTS)."""
     hist = HISTORY[dimension]
+    slots = WALL_SLOTS[dimension] if wall_slots is None else int(wall_slots)
     granule = kernel.GRANULE if dimension == 2 else GRANULE_3D_STATE
     refs = ("ref_h", "ref_v") if dimension == 2 else ("ref_h", "ref_v", "ref_d")
     sizes = [("x_m", 1), ("v_m", 1), *((k, n) for k in granule),
              ("ledger", kernel.N_LEDGER), ("impulse", kernel.N_IMPULSE),
-             ("xi_wall", hist * WALL_SLOTS[dimension] * n), ("xi_pair", hist * cap),
+             ("xi_wall", hist * slots * n), ("xi_pair", hist * cap),
              *((k, n) for k in refs), ("kick", kick_size(n, dimension) if kick else 0)]
     out, at = {}, 0
     for name, size in sizes:
@@ -112,7 +116,8 @@ class State:
         Excitation steps already taken (``t = step * dt``) [-].
     xi_wall : numpy.ndarray or None
         Slip displacement of each granule's contact with [bottom, lid, left, right] [m]
-        (spheres: shape (n, 6, 3), a vector at each of six wall slots).
+        (spheres: shape (n, slots, 3), a vector at each wall slot: six in a box, three
+        in a bore, [bottom, lid, the curved wall]).
     pairs : numpy.ndarray or None
         The pair list, 0-based ``(i, j)`` with ``i < j``; None: the kernel makes it.
     xi_pair : numpy.ndarray or None
@@ -161,15 +166,20 @@ class State:
         """2 for discs, 3 for spheres (a state with ``z_d``)."""
         return 2 if self.z_d is None else 3
 
-    def pack(self, info: dict):
-        """(y, pairs (2, capacity) 1-based, pairs in use) for the kernel."""
+    def pack(self, info: dict, config: Config | None = None):
+        """(y, pairs (2, capacity) 1-based, pairs in use) for the kernel; `config`: the
+        case (None: its container is the one the state size fits; give it for a bed of
+        three spheres, whose sizes in a box and in a bore under velocity Verlet agree)."""
         n = self.n
         dim = int(round(float(info.get("dimension", 2))))
         if dim != self.dimension:
             have = "spheres (3-D: it has z_d)" if self.dimension == 3 else "discs (2-D)"
             raise ValueError(f"the state is of {have} but the case's granules move in "
                              f"{dim}-D (granules.shape)")
-        hist, slots = HISTORY[dim], WALL_SLOTS[dim]
+        cap = info["pair_capacity"]
+        hist = HISTORY[dim]
+        slots = _wall_slots(int(info["state_size"]), n, cap, dim, config,
+                            None if self.xi_wall is None else np.shape(self.xi_wall))
         parts = []
         for name in (kernel.GRANULE if dim == 2 else GRANULE_3D_STATE):
             p = np.atleast_1d(np.asarray(getattr(self, name), dtype=float)).ravel()
@@ -191,7 +201,6 @@ class State:
                else np.asarray(self.pair_reference, dtype=float))
         if ref.shape != (n, dim):
             raise ValueError(f"State.pair_reference has shape {ref.shape}, expected ({n}, {dim})")
-        cap = info["pair_capacity"]
         pairs = np.zeros((2, cap), dtype=np.int32, order="F")
         xp = np.zeros((cap, hist))
         npairs = 0
@@ -208,7 +217,7 @@ class State:
                 xp[:npairs] = np.asarray(self.xi_pair, dtype=float).reshape(-1, hist)[order]
         y = np.concatenate([[float(self.x_m), float(self.v_m)], *parts, ledger, impulse,
                             xw.ravel(), xp.ravel(), *(ref[:, k] for k in range(dim))])
-        assert state_layout(n, cap, dimension=dim)["kick"].start == y.size   # the kernel's order
+        assert state_layout(n, cap, dimension=dim, wall_slots=slots)["kick"].start == y.size
         k_size = kick_size(n, dim)
         if info["state_size"] == y.size + k_size:                            # velocity Verlet
             kick = (np.full(k_size, np.nan) if self.kick is None
@@ -222,19 +231,24 @@ class State:
 
     @classmethod
     def unpack(cls, y: np.ndarray, pairs: np.ndarray, npairs: int, n: int, step: int = 0,
-               capacity: int | None = None, dimension: int | None = None) -> "State":
+               capacity: int | None = None, dimension: int | None = None,
+               config: Config | None = None) -> "State":
         """The state of a kernel state vector y; `capacity`: the pair list's slots
         (``info["pair_capacity"]``; None: y has no kick block); `dimension`: 2 (discs)
         or 3 (spheres), ``info["dimension"]`` (None: the one y's size fits, given the
-        capacity; else 2)."""
+        capacity; else 2); `config`: the case (see :meth:`pack`)."""
         y = np.asarray(y, dtype=float)
         npairs = int(npairs)
         dim = _dimension(y.size, n, capacity) if dimension is None else int(dimension)
+        if dim == 3 and capacity is None:
+            raise ValueError("State.unpack of spheres needs the pair list's capacity "
+                             "(capacity=info['pair_capacity'])")
         cap = _capacity(y.size, n, dim) if capacity is None else int(capacity)
-        at = state_layout(n, cap, kick=y.size > state_layout(n, cap, dimension=dim)["kick"].start,
-                          dimension=dim)
+        slots = _wall_slots(y.size, n, cap, dim, config)
+        plain = state_layout(n, cap, dimension=dim, wall_slots=slots)["kick"].start
+        at = state_layout(n, cap, kick=y.size > plain, dimension=dim, wall_slots=slots)
         kick = y[at["kick"]].copy() if at["kick"].stop > at["kick"].start else None
-        hist, slots = HISTORY[dim], WALL_SLOTS[dim]
+        hist = HISTORY[dim]
         refs = ("ref_h", "ref_v") if dim == 2 else ("ref_h", "ref_v", "ref_d")
         xi_pair = y[at["xi_pair"]].reshape(cap, hist)[:npairs].copy()
         granule = {k: y[at[k]].copy() for k in (kernel.GRANULE if dim == 2 else GRANULE_3D_STATE)}
@@ -461,7 +475,7 @@ class Result:
                                  if self.signal_sha256 else None)
                 try:
                     append_run(w, self.series, self.energy, self.granules)
-                    y, pairs, npairs = self.final_state.pack(self.info)
+                    y, pairs, npairs = self.final_state.pack(self.info, self.config)
                     w.checkpoint(y, pairs, int(npairs), self.final_state.step)
                 except BaseException:
                     w.abandon()
@@ -546,7 +560,8 @@ def _load(path: Path) -> Result:
             config=config, particles=particles,
             series=series, granules=granules, energy=energy, info=info,
             final_state=State.unpack(y, pairs.T, len(pairs), n, istep,
-                                     capacity=info.get("pair_capacity"), dimension=dim),
+                                     capacity=info.get("pair_capacity"), dimension=dim,
+                                     config=config),
             namelist=text,
             settle_time_used=float(f.attrs.get("settle_time_used", 0.0)),
             lattice_violations=int(round(float(f.attrs.get("lattice_violations", 0)))),
@@ -597,16 +612,46 @@ def _capacity(size: int, n: int, dimension: int = 2) -> int:
     return (size - state_layout(n, 0, dimension=dimension)["kick"].start) // HISTORY[dimension]
 
 
+def _fits(size: int, n: int, cap: int, dim: int, slots: int) -> bool:
+    """Is `size` the length of such a state vector, with or without a kick block?"""
+    base = state_layout(n, cap, dimension=dim, wall_slots=slots)["kick"].start
+    return size in (base, base + kick_size(n, dim))
+
+
 def _dimension(size: int, n: int, capacity: int | None) -> int:
     """The dimension whose state vector of n granules and `capacity` slots has `size`
     entries, with or without a kick block (capacity None: 2)."""
     if capacity is None:
         return 2
-    for dim in (2, 3):
-        base = state_layout(n, int(capacity), dimension=dim)["kick"].start
-        if size in (base, base + kick_size(n, dim)):
-            return dim
+    if any(_fits(size, n, int(capacity), 3, s) for s in (WALL_SLOTS[3], BORE_WALL_SLOTS)):
+        return 3
     return 2
+
+
+def wall_slots(config: Config) -> int:
+    """A granule's wall history slots in the state of the case `config`: discs 4; spheres
+    6 in a box, 3 in a bore."""
+    if config.granules.shape != "sphere":
+        return WALL_SLOTS[2]
+    return BORE_WALL_SLOTS if config.container.shape == "bore" else WALL_SLOTS[3]
+
+
+def _wall_slots(size: int, n: int, cap: int, dim: int, config: Config | None = None,
+                wall_shape: tuple | None = None) -> int:
+    """A granule's wall history slots in a state vector of `size` entries: the case's
+    (`config`), else the one the size fits (discs 4; spheres 6 in a box, 3 in a bore),
+    else that of a given xi_wall of shape `wall_shape`."""
+    if config is not None:
+        return wall_slots(config)
+    if dim == 2:
+        return WALL_SLOTS[2]
+    fit = [s for s in (WALL_SLOTS[3], BORE_WALL_SLOTS) if _fits(size, n, cap, 3, s)]
+    if len(fit) == 1:
+        return fit[0]
+    if wall_shape is not None and len(wall_shape) == 3 and wall_shape[1] in fit:
+        return int(wall_shape[1])
+    raise ValueError(f"a state of {n} spheres of {size} entries fits a box and a bore: "
+                     "give the case (config=...) to say which")
 
 
 def _reached(v) -> bool | None:

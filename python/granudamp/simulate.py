@@ -46,7 +46,7 @@ def initial_state(cfg: Config, settle: bool = False) -> State:
     if settle:
         kernel.settle(text, y, pairs, npairs, signal)
     return State.unpack(y, pairs, npairs, info["number"], capacity=info["pair_capacity"],
-                        dimension=info.get("dimension", 2))
+                        dimension=info.get("dimension", 2), config=cfg)
 
 
 def simulate(cfg: Config, state: State | None = None,
@@ -123,7 +123,7 @@ def simulate(cfg: Config, state: State | None = None,
             state = state.copy()
             _, p0, n0 = kernel.initial_state(text, info, signal)
             state.pairs = p0[:, :int(n0)].T - 1
-        y, pairs, npairs = state.pack(info)
+        y, pairs, npairs = state.pack(info, cfg)
         step0 = int(state.step)
     every, total, nsteps = info["output_every"], info["nsamples"], info["nsteps"]
     if step0 % every and step0 != nsteps:
@@ -210,7 +210,7 @@ def simulate(cfg: Config, state: State | None = None,
         config=final_cfg.copy(),
         series=series, granules=granules, energy=energy, info=info,
         final_state=State.unpack(y, pairs, npairs, n, int(istep), capacity=info["pair_capacity"],
-                                 dimension=info.get("dimension", 2)),
+                                 dimension=info.get("dimension", 2), config=cfg),
         namelist=final_cfg.to_namelist_text(),
         settle_time_used=settle_used,
         lattice_violations=int(violations),
