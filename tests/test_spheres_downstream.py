@@ -172,11 +172,18 @@ def test_a_sphere_run_continued_from_its_state_is_the_run_in_one_go(name, integr
     np.testing.assert_array_equal(both.z_d, one.z_d)
 
 
-def test_a_disc_state_is_refused_by_a_sphere_case():
+def test_a_state_of_the_other_shape_is_refused_in_one_line():
     disc = gd.simulate(small(**{"run.cycles": 1, "output.granule_every": 0}), progress=False)
     sphere = small(shape="sphere")
     with pytest.raises(ValueError, match="discs .*3-D"):
         disc.final_state.pack(sphere.validate())
+    st = gd.initial_state(sphere)
+    st.theta = np.zeros(st.n)
+    with pytest.raises(ValueError, match="spheres keep no orientation"):
+        st.pack(sphere.validate(), sphere)
+    st.theta, st.v_d = None, None
+    with pytest.raises(ValueError, match="State.v_d is None"):
+        st.pack(sphere.validate(), sphere)
 
 
 # ------------------------------------------------------------------ viewers

@@ -176,6 +176,15 @@ class State:
             have = "spheres (3-D: it has z_d)" if self.dimension == 3 else "discs (2-D)"
             raise ValueError(f"the state is of {have} but the case's granules move in "
                              f"{dim}-D (granules.shape)")
+        if dim == 3 and self.theta is not None:
+            raise ValueError("State.theta is set, but spheres keep no orientation: a "
+                             "sphere's state has theta = None (its spin is omega_h, omega_v, "
+                             "omega)")
+        missing = [k for k in ("v_d", "omega_h", "omega_v")
+                   if dim == 3 and getattr(self, k) is None]
+        if missing:
+            raise ValueError(f"State.{missing[0]} is None: a sphere's state needs z_d, v_d, "
+                             "omega_h and omega_v (one entry per granule)")
         cap = info["pair_capacity"]
         hist = HISTORY[dim]
         slots = _wall_slots(int(info["state_size"]), n, cap, dim, config,
