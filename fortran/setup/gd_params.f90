@@ -350,7 +350,11 @@ contains
         m%rows = hex_rows(m%n, m%q, hex_odd_count(m%q, cfg%width, r))
         m%bed_height = 2.0_wp*r + max(m%rows - 1, 0)*sqrt(3.0_wp)*r
       case (LAYOUT_RANDOM)                 ! a box of the width filled to random_fill
-        m%bed_height = max(2.0_wp*r, m%n*pi*r**2/(random_fill*cfg%width))
+        if (m%p%uniform) then
+          m%bed_height = max(2.0_wp*r, m%n*pi*r**2/(random_fill*cfg%width))
+        else                               ! by the granules' own areas
+          m%bed_height = max(2.0_wp*r, sum(pi*m%p%radius**2)/(random_fill*cfg%width))
+        end if
         m%rows = max(1, ceiling(m%bed_height/(2.0_wp*r)))
       case default
         m%rows = (m%n + m%q - 1)/m%q
@@ -372,12 +376,21 @@ contains
 
     ! pair list: lattice = the grid neighbours for good; general = a Verlet list
     ! (cut-off 2 r_max + skin) rebuilt as the granules move, with room for 3 pairs a
-    ! cylinder (4 in a bed of unequal ones) and 8 a sphere
+    ! cylinder and 8 a sphere (beds of unequal granules: below)
     m%skin = 0.4_wp*r
-    if (m%general .and. shape == SHAPE_SPHERE) then
+    if (m%general .and. .not. m%p%uniform) then
+      ! unequal granules: the pairs within the cut-off c = 2 r_max + skin of a granule in
+      ! a dense bed, about half of c^3/<r^3> 0.74 (spheres) or c^2/<r^2> 0.91 (cylinders),
+      ! with room for half as many again
+      if (shape == SHAPE_SPHERE) then
+        m%cap = max(16, 8*m%n, ceiling(1.5_wp*0.5_wp*0.74_wp*(2.0_wp*r + m%skin)**3/ &
+          (sum(m%p%radius**3)/m%n)*m%n))
+      else
+        m%cap = max(8, 4*m%n, ceiling(1.5_wp*0.5_wp*0.91_wp*(2.0_wp*r + m%skin)**2/ &
+          (sum(m%p%radius**2)/m%n)*m%n))
+      end if
+    else if (m%general .and. shape == SHAPE_SPHERE) then
       m%cap = max(16, 8*m%n)
-    else if (m%general .and. .not. m%p%uniform) then
-      m%cap = max(8, 4*m%n)
     else if (m%general) then
       m%cap = max(8, 3*m%n)
     else
@@ -602,7 +615,7 @@ contains
       if (m%layout == LAYOUT_RANDOM) then
         area = m%width*m%depth
         if (m%container == CONTAINER_BORE) area = 0.25_wp*pi*m%width**2
-        m%bed_height = max(2.0_wp*r, m%n*4.0_wp/3.0_wp*pi*r**3/(random_fill_3d*area))
+        m%bed_height = max(2.0_wp*r, sum(4.0_wp/3.0_wp*pi*m%p%radius**3)/(random_fill_3d*area))
         m%rows = max(1, ceiling(m%bed_height/(2.0_wp*r)))
         return
       end if
