@@ -126,7 +126,7 @@ def export_xdmf(path: str | Path, out: str | Path | None = None, *,
     radii (``/particles/radius``; a file without them: the case's radius, written
     once); only the container, which the file does not hold, is written at each
     snapshot: about 2 kB a snapshot whatever the number of granules (a bore's 100
-    segments: about 10 kB)."""
+    segments: about 14 kB)."""
     from .resultfile import open_result
     from .safefile import replacing
 
