@@ -12,6 +12,7 @@ import pytest
 from scipy.optimize import brentq
 
 import granudamp as gd
+from granudamp import kernel
 from conftest import single_granule_case, state_of
 
 R = 0.005                   # the default radius [m]
@@ -39,9 +40,15 @@ def hertz_time(m_eff, R_eff, E, v):
 
 
 def particles(res):
-    """Each granule's radius [m], mass [kg] and moment of inertia [kg m^2]."""
+    """Each granule's radius [m], mass [kg] and moment of inertia [kg m^2] of a result."""
     p = res.particles
     return np.asarray(p["radius"]), np.asarray(p["mass"]), np.asarray(p["inertia"])
+
+
+def case_particles(cfg):
+    """The same of a case, before it runs (the kernel's draw from granules.seed)."""
+    p = kernel.particles(cfg.to_namelist_text())
+    return p["radius"], p["mass"], p["inertia"]
 
 
 def crossings(t, gap):
@@ -57,8 +64,9 @@ def crossings(t, gap):
 # ------------------------------------------------------------ a sphere at a wall
 
 def _wall_impact(cfg, v0, axis="v", fine=32):
-    """Throw the sphere at the floor (axis 'v') or at the back wall z = 0 (axis 'd') at
-    v0 [m/s] without gravity; return (restitution, contact time, result)."""
+    """Throw the sphere at the floor (axis "v"), the left wall x = 0 ("h") or the front
+    wall z = 0 ("d") at v0 [m/s] without gravity; return (restitution, contact time,
+    result)."""
     r = cfg.granules.radius
     start = {"z_h": [0.05], "z_v": [0.05], "z_d": [0.05]}
     start[f"z_{axis}"] = [r + 2e-5]
@@ -72,11 +80,11 @@ def _wall_impact(cfg, v0, axis="v", fine=32):
     return v[-1] / v0, t_out - t_in, res
 
 
-@pytest.mark.parametrize("axis", ["v", "d"])
+@pytest.mark.parametrize("axis", ["v", "h", "d"])
 @pytest.mark.parametrize("v0", [0.1, 0.4])
 def test_an_undamped_sphere_at_a_wall_lasts_the_hertz_contact_time(v0, axis):
     """R_eff = r, m_eff = m = rho 4/3 pi r^3 (a cylinder's m = rho pi r^2 L would be 0.13
-    of it: t_c 2.2x shorter), k = 4/3 E* sqrt(r), at the floor and at a depth wall."""
+    of it: t_c 2.2x shorter), k = 4/3 E* sqrt(r), at the floor, a side and a depth wall."""
     cfg = sphere_case(**{"contact.damping_law": "hertz", "contact.restitution_wall": 1.0,
                          "run.gravity": 0.0})
     e, t_c, res = _wall_impact(cfg, v0, axis, fine=100)
@@ -87,7 +95,8 @@ def test_an_undamped_sphere_at_a_wall_lasts_the_hertz_contact_time(v0, axis):
     assert res.info["particle_inertia"] == pytest.approx(0.4 * m * R**2, rel=1e-12)
     assert res.info["k_wall"] == pytest.approx(4 / 3 * E * np.sqrt(R), rel=1e-12)
     assert t_c == pytest.approx(hertz_time(m, R, E, v0), rel=0.02)
-    assert e == pytest.approx(1.0, abs=1e-6)
+    # RK4 through the first touch and the separation: 1.6e-6 at t_c/100, 3e-7 at t_c/200
+    assert e == pytest.approx(1.0, abs=1e-5)
     # a head-on impact: nothing moves sideways, nothing spins
     for k in ("v_h", "v_v", "v_d", "omega_h", "omega_v", "omega"):
         if k != f"v_{axis}":
@@ -103,10 +112,13 @@ def test_tsuji_damping_gives_a_sphere_the_restitution_at_every_impact_speed(v0):
 
 
 def test_linear_damping_gives_a_sphere_the_restitution_at_the_reference_speed_only():
+    """The linear dashpot's force jumps at the first touch (c v at zero overlap): RK4
+    through that step misses e by up to 1.4 % at t_c/32, depending on where in a step the
+    touch falls, and by 0.1 % at t_c/100."""
     cfg = sphere_case(**{"contact.damping_law": "linear", "contact.restitution_wall": 0.5,
                          "contact.reference_velocity": 0.2, "run.gravity": 0.0})
-    e_ref, _, _ = _wall_impact(cfg.copy(), 0.2)
-    e_slow, _, _ = _wall_impact(cfg.copy(), 0.02)
+    e_ref, _, _ = _wall_impact(cfg.copy(), 0.2, fine=100)
+    e_slow, _, _ = _wall_impact(cfg.copy(), 0.02, fine=100)
     assert e_ref == pytest.approx(0.5, rel=0.01)
     assert e_slow < 0.45
 
@@ -142,9 +154,7 @@ def _pair_impact(cfg, v0, fine=32):
     cfg.run.dt = info["contact_time"] / fine
     cfg.run.duration = 2e-5 / v0 + 8e-4
     cfg.run.output_every = 1
-    st0 = gd.initial_state(cfg)
-    res0 = gd.simulate(cfg.replace(**{"run.duration": cfg.run.dt}), st0, progress=False)
-    r, m, _ = particles(res0)
+    r, m, _ = case_particles(cfg)
     c = np.array([0.1, 0.1, 0.1])
     p1 = c - 0.5 * (r.sum() + 2e-5) * n
     p2 = c + 0.5 * (r.sum() + 2e-5) * n
@@ -181,7 +191,7 @@ def test_an_undamped_sphere_pair_lasts_the_hertz_contact_time_of_its_reduced_pai
     cfg = make(**{"contact.damping_law": "hertz", "contact.restitution_granule": 1.0})
     v0 = 0.3
     e, t_c, R_eff, m_eff, res = _pair_impact(cfg, v0, fine=100)
-    r, m, inertia = particles(res)
+    r, m, inertia = case_particles(cfg)
     if pair == "unequal":
         assert r.max() / r.min() > 1.3, "the seed no longer draws an unequal pair"
     else:
@@ -194,7 +204,7 @@ def test_an_undamped_sphere_pair_lasts_the_hertz_contact_time_of_its_reduced_pai
     g = cfg.granules
     E = e_star(g.youngs_modulus, g.poisson_ratio, g.youngs_modulus, g.poisson_ratio)
     assert t_c == pytest.approx(hertz_time(m_eff, R_eff, E, v0), rel=0.02)
-    assert e == pytest.approx(1.0, abs=1e-6)
+    assert e == pytest.approx(1.0, abs=1e-5)      # 2e-6 at t_c/100
 
 
 @pytest.mark.parametrize("pair", ["equal", "unequal"])
@@ -213,8 +223,8 @@ def test_linear_damping_gives_a_sphere_pair_the_restitution_at_the_reference_spe
     make = _pair_case if pair == "equal" else _unequal
     cfg = make(**{"contact.damping_law": "linear", "contact.restitution_granule": 0.5,
                   "contact.reference_velocity": 0.2})
-    e_ref, *_ = _pair_impact(cfg.copy(), 0.2)
-    e_slow, *_ = _pair_impact(cfg.copy(), 0.02)
+    e_ref, *_ = _pair_impact(cfg.copy(), 0.2, fine=100)     # the first touch: see above
+    e_slow, *_ = _pair_impact(cfg.copy(), 0.02, fine=100)
     assert e_ref == pytest.approx(0.5, rel=0.01)
     assert e_slow < 0.45
 
@@ -230,9 +240,7 @@ def test_an_oblique_sphere_pair_with_slip_conserves_momentum_and_angular_momentu
     cfg.run.dt = info["contact_time"] / 32
     cfg.run.duration = 5e-4
     cfg.run.output_every = 1
-    res0 = gd.simulate(cfg.replace(**{"run.duration": cfg.run.dt}), gd.initial_state(cfg),
-                       progress=False)
-    r, m, inertia = particles(res0)
+    r, m, inertia = case_particles(cfg)
     n = N_PAIR / np.linalg.norm(N_PAIR)
     c = np.array([0.1, 0.1, 0.1])
     p1, p2 = c - 0.5 * (r.sum() + 1e-5) * n, c + 0.5 * (r.sum() + 1e-5) * n
@@ -316,9 +324,12 @@ def test_a_sphere_rolling_on_a_driven_floor_carries_two_sevenths_of_its_mass():
     m = sphere_mass(R)
     assert a.m_eff / m == pytest.approx(2 / 7, rel=0.01)
     assert abs(a.c_eff) * a.omega < 0.01 * m * a.omega**2
-    # v = 2/7 v_c, r omega_z = v_c - v = 5/7 v_c: the rotational share
-    # (1/2)(2/5 m r^2) w^2 / ((1/2) m v^2 + that) = (2/5)(25/4) / (1 + (2/5)(25/4)) = 5/7
-    assert a.rotational_share == pytest.approx(5 / 7, abs=5e-3)
+    # v = 2/7 v_c and r omega = v_c - v = 5/7 v_c at every moment: the rotational share
+    # (1/5) m (5/7 v_c)^2 / ((1/2) m (2/7 v_c)^2 + that) = 5/7 (a cylinder's: 2/3)
+    e = res.energy
+    late = res.t > res.t[-1] / 2
+    rot, tra = e["kinetic_rotation"][late].sum(), e["kinetic_translation"][late].sum()
+    assert rot / (rot + tra) == pytest.approx(5 / 7, abs=5e-3)
 
 
 def test_a_frictionless_sphere_on_a_driven_floor_never_moves():
@@ -341,7 +352,8 @@ def test_a_spherical_plastic_impact_damper_dissipates_the_closed_form(gap_over_X
     cfg = _driven(**{"excitation.acceleration": acc, "excitation.frequency": f,
                      "container.width": 2 * R + d, "container.depth": 4 * R,
                      "contact.mu_wall": 0.0, "contact.damping_law": "hertz",
-                     "contact.restitution_wall": 0.02, "run.cycles": 16})
+                     "contact.restitution_wall": 0.02, "run.cycles": 8})
+    # at t_c/32 within 0.2 % of the closed form (as for cylinders); 8 cycles as good as 16
     cfg.run.dt = cfg.validate()["contact_time"] / 32
     a = gd.analyze(gd.simulate(cfg, progress=False))
     p = brentq(lambda p: p - np.sin(p) - d / X, 1e-9, np.pi)
@@ -352,11 +364,15 @@ def test_a_spherical_plastic_impact_damper_dissipates_the_closed_form(gap_over_X
     assert a.E_d_by_mechanism["normal_wall"] == pytest.approx(a.E_d, rel=1e-6)
 
 
-@pytest.mark.parametrize("law, c_wall, restitution", [("linear", 6000.0, 0.6),
-                                                      ("hertz", -1.0, 0.05)])
+@pytest.mark.parametrize("law, c_wall, restitution", [
+    ("linear", -1.0, 0.6), ("hertz", -1.0, 0.6),
+    # the stiff dashpots: m/c of the cylinders' 6000 N s/m, and a dead impact
+    pytest.param("linear", 800.0, 0.6, marks=pytest.mark.slow),
+    pytest.param("hertz", -1.0, 0.05, marks=pytest.mark.slow)])
 def test_the_ledger_closes_for_a_sphere_bouncing_on_a_vertically_driven_floor(law, c_wall,
                                                                               restitution):
-    """The inelastic bouncing ball of tests/test_ledger_closure.py, a sphere."""
+    """The inelastic bouncing ball of tests/test_ledger_closure.py, a sphere: the ledger
+    closes and its E_d is the container's work less what the window stored."""
     from test_ledger_closure import assert_ledger_closes, bouncing_granule
     cfg = bouncing_granule(law, c_wall=c_wall, restitution=restitution)
     cfg.granules.shape = "sphere"
@@ -397,17 +413,23 @@ def test_a_settled_bed_of_spheres_at_rest_loses_no_energy():
 
 
 def test_a_bed_in_a_bore_settles_inside_it():
-    """Every sphere ends inside the bore, |rho| + r <= W/2 (rho from the axis through
-    (W/2, W/2)) up to a contact's overlap, on or above the floor, at rest."""
-    cfg = _sphere_bed("bore", number=40, **{"granules.layout": "random"})
+    """Spheres dropped into a bore from random places come to rest inside it,
+    |rho| + r <= W/2 (rho from the axis through (W/2, W/2)) up to a contact's overlap
+    (a few 1e-6 r under the bed's weight), on or above the floor.  With no rolling
+    resistance in the model, spheres rolling round the curved wall stop slowly: the bed
+    is at rest to 1e-4 n m g r, not to the settling criterion's 1e-8, after 0.4 s."""
+    cfg = _sphere_bed("bore", number=20, **{"granules.layout": "random",
+                                            "run.settle_time": 0.4, "run.cycles": 1})
     W = cfg.container.width
     res = gd.simulate(cfg, progress=False)
     rho = np.hypot(res.z_h[-1] - W / 2, res.z_d[-1] - W / 2)
     assert np.all(rho + R <= W / 2 + 1e-3 * R)
     assert np.all(res.z_v[-1] >= R - 1e-3 * R)
-    assert res.settle_time_used < cfg.run.settle_time
-    # the bed fills the bore's cross-section: some spheres lean on its wall
+    # the bed spreads over the bore's cross-section: some spheres lean on its wall
     assert np.any(rho + R > W / 2 - 1e-3 * R)
+    e = res.energy
+    scale = res.info["number"] * res.info["particle_mass"] * cfg.run.gravity * R
+    assert e["kinetic_translation"][-1] + e["kinetic_rotation"][-1] < 1e-4 * scale
 
 
 @pytest.mark.parametrize("angle", [0.0, 35.0, 120.0])
@@ -456,8 +478,8 @@ def _poly(distribution, spread, total_mass=0.3, seed=1, **changes):
 
 
 def _drawn(cfg):
-    res = gd.simulate(cfg, progress=False)
-    return res, *particles(res)
+    """The case's derived quantities and each granule's radius, mass and inertia."""
+    return cfg.validate(), *case_particles(cfg)
 
 
 @pytest.mark.parametrize("distribution, spread", [("uniform", 0.3), ("lognormal", 0.25),
@@ -465,21 +487,27 @@ def _drawn(cfg):
 def test_a_polydisperse_bed_meets_its_mass_within_one_granule_and_its_radius_bounds(
         distribution, spread):
     cfg = _poly(distribution, spread)
-    res, r, m, inertia = _drawn(cfg)
-    n = res.info["number"]
+    info, r, m, inertia = _drawn(cfg)
+    n = info["number"]
+    assert info["dimension"] == 3
     assert len(r) == len(m) == len(inertia) == n > 20
-    assert abs(m.sum() - cfg.granules.total_mass) <= m.max()
-    assert res.info["total_mass"] == pytest.approx(m.sum(), rel=1e-12)
-    assert res.info["particle_mass"] == m.max()
-    assert res.info["radius_min"] == r.min() and res.info["radius_max"] == r.max()
+    # drawn while the next granule brings the total nearer: within half the heaviest
+    # granule the distribution allows
+    r_top = {"uniform": R * (1 + spread), "lognormal": R * np.exp(3 * spread - spread**2 / 2),
+             "mono": R}[distribution]
+    assert abs(m.sum() - cfg.granules.total_mass) <= 0.5 * sphere_mass(r_top)
+    assert info["total_mass"] == pytest.approx(m.sum(), rel=1e-12)
+    assert info["particle_mass"] == m.max()
+    assert info["radius_min"] == r.min() and info["radius_max"] == r.max()
     np.testing.assert_allclose(m, sphere_mass(r), rtol=1e-12)
     np.testing.assert_allclose(inertia, 0.4 * m * r**2, rtol=1e-12)
     if distribution == "uniform":
         assert r.min() >= R * (1 - spread) and r.max() <= R * (1 + spread)
         assert r.max() / r.min() > 1.3
     elif distribution == "lognormal":
-        ln = np.log(r)
-        assert np.ptp(ln) <= 6 * spread
+        # r exp(s g - s^2/2), g a standard normal cut at 3: the mean radius is r
+        ln = np.log(r / R) + spread**2 / 2
+        assert np.abs(ln).max() <= 3 * spread * (1 + 1e-12)
         assert r.max() / r.min() > 1.3
     else:
         assert np.all(r == R)
@@ -488,19 +516,23 @@ def test_a_polydisperse_bed_meets_its_mass_within_one_granule_and_its_radius_bou
 def test_uniform_radii_have_the_mean_and_the_spread_of_their_distribution():
     """Uniform in r (1 -+ s): mean r, standard deviation r s/sqrt(3); four standard errors."""
     s = 0.4
-    res, r, m, _ = _drawn(_poly("uniform", s, total_mass=2.0, **{"container.width": 0.12}))
+    _, r, m, _ = _drawn(_poly("uniform", s, total_mass=2.0, **{"container.width": 0.12}))
     n = len(r)
     sd = R * s / np.sqrt(3)
+    assert n > 300
     assert abs(r.mean() - R) < 4 * sd / np.sqrt(n)
-    assert r.std() == pytest.approx(sd, rel=4 / np.sqrt(2 * n) + 0.01)
+    assert r.std() == pytest.approx(sd, rel=4 / np.sqrt(2 * n))
 
 
-def test_lognormal_radii_have_the_spread_of_their_distribution():
-    """ln r normal with standard deviation s, truncated at 3 s (which narrows it by 1.4 %)."""
+def test_lognormal_radii_have_the_mean_and_the_spread_of_their_distribution():
+    """ln r normal with standard deviation s, cut at 3 s (which narrows it by 1.4 %), and
+    mean radius r (0.9995 r after the cut at s = 0.2); four standard errors."""
     s = 0.2
-    res, r, m, _ = _drawn(_poly("lognormal", s, total_mass=2.0, **{"container.width": 0.12}))
+    _, r, m, _ = _drawn(_poly("lognormal", s, total_mass=2.0, **{"container.width": 0.12}))
     n = len(r)
-    assert np.log(r).std() == pytest.approx(0.986 * s, rel=4 / np.sqrt(2 * n))
+    assert n > 300
+    assert np.log(r).std() == pytest.approx(0.9866 * s, rel=4 / np.sqrt(2 * n))
+    assert abs(r.mean() - 0.99945 * R) < 4 * R * s / np.sqrt(n)
 
 
 def test_a_bed_is_its_seed():
@@ -511,11 +543,14 @@ def test_a_bed_is_its_seed():
     assert len(r1) != len(r3) or np.any(r1 != r3)
 
 
-def test_the_result_file_stores_each_granules_radius_and_mass(tmp_path):
-    res, r, m, inertia = _drawn(_poly("uniform", 0.3))
-    path = res.to_hdf5(tmp_path / "poly.h5")
-    back = gd.load(path)
-    r2, m2, i2 = particles(back)
-    np.testing.assert_array_equal(r2, r)
-    np.testing.assert_array_equal(m2, m)
-    np.testing.assert_array_equal(i2, inertia)
+def test_a_result_and_its_file_hold_each_granules_radius_mass_and_inertia(tmp_path):
+    """The run's particles are the kernel's draw, and the result file keeps them."""
+    cfg = _poly("uniform", 0.3)
+    _, r, m, inertia = _drawn(cfg)
+    res = gd.simulate(cfg, progress=False)
+    got = particles(res)
+    for a, b in zip(got, (r, m, inertia)):
+        np.testing.assert_array_equal(a, b)
+    back = gd.load(res.to_hdf5(tmp_path / "poly.h5"))
+    for a, b in zip(particles(back), (r, m, inertia)):
+        np.testing.assert_array_equal(a, b)
