@@ -396,17 +396,18 @@ def _sphere_bed(container="box", number=40, **changes):
 
 
 def test_a_settled_bed_of_spheres_at_rest_loses_no_energy():
-    """No drive: the bed keeps its energy (dissipation and kinetic energy stay at the
-    settling threshold's scale, 1e-8 n m g r) and the ledger closes on that scale."""
+    """No drive: the bed keeps its energy.  Its dissipation and kinetic energy stay far
+    below the settling threshold, 1e-8 n m g r (measured: 6e-12 and 9e-13 of n m g r),
+    and the ledger closes on that scale (4e-15)."""
     cfg = _sphere_bed()
     res = gd.simulate(cfg, progress=False)
     n, m, g = res.info["number"], res.info["particle_mass"], cfg.run.gravity
     scale = n * m * g * R
     e = res.energy
     assert res.settle_time_used < cfg.run.settle_time          # it did settle
-    assert e["dissipated"][-1] - e["dissipated"][0] < 1e-7 * scale
-    assert e["kinetic_translation"].max() + e["kinetic_rotation"].max() < 1e-7 * scale
-    assert np.abs(res.energy_residual()).max() < 1e-9 * scale
+    assert e["dissipated"][-1] - e["dissipated"][0] < 1e-9 * scale
+    assert e["kinetic_translation"].max() + e["kinetic_rotation"].max() < 1e-9 * scale
+    assert np.abs(res.energy_residual()).max() < 1e-12 * scale
     # the bed stands still
     for k in ("z_h", "z_v", "z_d"):
         assert np.ptp(res.granules[k], axis=0).max() < 1e-6 * R, k
