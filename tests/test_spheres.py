@@ -458,6 +458,37 @@ def test_a_sphere_thrown_radially_at_a_bore_bounces_back_radially(angle):
     assert np.abs(np.stack([res.omega_h, res.omega_v, res.omega])).max() < 1e-6
 
 
+@pytest.mark.parametrize("law", ["history", "sgn"])
+def test_a_sphere_sliding_round_a_bore_ends_rolling_at_five_sevenths(law):
+    """Without gravity a sphere sent along the bore's wall without spin is held on it by
+    the centripetal normal force alone.  Friction along the wall changes its speed,
+    m dv/dt = F, and its spin about y, I dw/dt = -a F (arm a = r - delta, contact point
+    +a rho/|rho| from the centre), so I w + m a v is kept: rolling, v = a w, it goes on
+    at v = v0/(1 + I/(m a^2)) = 5/7 v0 spinning at w = +v/a about +y for a slide along
+    +z at rho along +x.  The contact normal turns all the way, so the slip spring is
+    carried round in the tangent plane; wrong signs of the wall's slip or torque end
+    elsewhere (a slip of v + a w never stops)."""
+    W = 0.04
+    cfg = sphere_case(**{"container.shape": "bore", "container.width": W,
+                         "contact.friction_law": law, "contact.damping_law": "hertz",
+                         "contact.restitution_wall": 0.5, "run.gravity": 0.0})
+    v0 = 0.2
+    st = state_of(cfg, z_h=[W / 2 + (W / 2 - R)], z_v=[0.02], z_d=[W / 2], v_d=[v0])
+    cfg.run.duration = 0.3              # rolling after about 0.07 s
+    res = gd.simulate(cfg, st, progress=False)
+    late = res.t > 0.2
+    speed = np.hypot(res.v_h[late, 0], res.v_d[late, 0])
+    rho = np.hypot(res.z_h[late, 0] - W / 2, res.z_d[late, 0] - W / 2)
+    assert speed.mean() == pytest.approx(5 / 7 * v0, rel=2e-3)
+    assert res.omega_v[late, 0].mean() == pytest.approx(5 / 7 * v0 / R, rel=2e-3)
+    assert np.abs(res.omega_h[late, 0]).max() < 1e-6 * v0 / R
+    assert np.abs(res.omega[late, 0]).max() < 1e-6 * v0 / R
+    assert np.abs(rho - (W / 2 - R)).max() < 1e-4 * R          # on the wall all the way
+    # it went round, and the contact normal with it: 3.0 rad in 0.3 s
+    angle = np.unwrap(np.arctan2(res.z_d[:, 0] - W / 2, res.z_h[:, 0] - W / 2))
+    assert angle[-1] - angle[0] > 2.5
+
+
 def test_cylinders_in_a_bore_are_refused():
     cfg = gd.default_config(total_mass=0.5)
     cfg.container.shape = "bore"
