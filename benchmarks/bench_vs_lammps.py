@@ -110,7 +110,8 @@ def settled(n: int, n_steps: int, seed: int, cache: Path | None) -> gd.State:
     return state
 
 
-def granudamp_run(integrator):
+def granudamp_run(integrator, case=case):
+    """A code of the race: granudamp with `integrator` on the beds of `case`."""
     def run(n, n_steps, start, cycles, state, timed=False):
         cfg = case(n, n_steps, start + cycles, integrator)
         t0, c0 = time.perf_counter(), time.process_time()
@@ -122,22 +123,28 @@ def granudamp_run(integrator):
     return run
 
 
-def lammps_run(n, n_steps, start, cycles, state, timed=False):
-    """timed: the run without the power (its loop time and breakdown); else the energy
-    run (its work; its time includes the power's reductions at every step)."""
-    cfg = case(n, n_steps, start + cycles)
-    info = cfg.validate()
-    with tempfile.TemporaryDirectory(prefix="granudamp-race-") as tmp:
-        d = Path(tmp)
-        write_lammps_wiggle_case(cfg, info, state, d, start + cycles, n_steps,
-                                 energy=not timed)
-        loop = run_lammps(d)
-        timing = read_timing(d)
-        out = {"wall": loop, "cpu": timing["CPU"], "nsteps": (start + cycles) * n_steps,
-               "timing": timing, "last": read_last_thermo(d)}
-        if not timed:
-            out["work"] = float(read_cycle_energy(d, 1.0 / FREQUENCY).sum())
-    return out
+def lammps_runner(case=case, write=write_lammps_wiggle_case):
+    """A code of the race: LAMMPS on the beds of `case`, its input written by `write`
+    (cfg, info, state, directory, cycles, steps_per_cycle, energy=)."""
+    def run(n, n_steps, start, cycles, state, timed=False):
+        """timed: the run without the power (its loop time and breakdown); else the energy
+        run (its work; its time includes the power's reductions at every step)."""
+        cfg = case(n, n_steps, start + cycles)
+        info = cfg.validate()
+        with tempfile.TemporaryDirectory(prefix="granudamp-race-") as tmp:
+            d = Path(tmp)
+            write(cfg, info, state, d, start + cycles, n_steps, energy=not timed)
+            loop = run_lammps(d)
+            timing = read_timing(d)
+            out = {"wall": loop, "cpu": timing["CPU"], "nsteps": (start + cycles) * n_steps,
+                   "timing": timing, "last": read_last_thermo(d)}
+            if not timed:
+                out["work"] = float(read_cycle_energy(d, 1.0 / FREQUENCY).sum())
+        return out
+    return run
+
+
+lammps_run = lammps_runner()
 
 
 def breakdown(t: dict) -> str:
@@ -158,10 +165,11 @@ def needed_step(rows, code, steps):
     return steps[-1], band
 
 
-def race(n, steps, start, cycles, repeat, seed, cache, codes):
+def race(n, steps, start, cycles, repeat, state, codes):
+    """The race of `codes` (name -> run) on the bed `state` of about `n` granules: each
+    code's work at every step of `steps`, its needed step, `repeat` timings there."""
     print(f"\n## bed of about {n} granules: {start} start cycles + {cycles}, dt = T/N for N in "
           f"{', '.join(map(str, steps))}", flush=True)
-    state = settled(n, steps[0], seed, cache)
     rows = {}
     for code, run in codes.items():
         for N in steps:
@@ -212,34 +220,9 @@ def race(n, steps, start, cycles, repeat, seed, cache, codes):
     return out
 
 
-def main() -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--beds", type=int, nargs="+", default=sorted(BEDS),
-                   help="bed sizes [granules] (default: 162 2000 20000)")
-    p.add_argument("--start", type=int, default=None, help="cycles to start the drive")
-    p.add_argument("--cycles", type=int, default=None, help="cycles measured after the start")
-    p.add_argument("--steps", type=int, nargs="+", default=None,
-                   help="steps per drive cycle to try (dt = T/N)")
-    p.add_argument("--repeat", type=int, default=3, help="timings at the needed step")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--cache", type=Path, default=None, help="folder for the settled beds")
-    args = p.parse_args()
-    if lammps_executable() is None:
-        print("bench_vs_lammps: skipped: LAMMPS is not installed (apt-get install lammps)")
-        return 0
-    os.environ.setdefault("OMP_NUM_THREADS", "1")
-    codes = {f"granudamp ({name})": granudamp_run(name) for name in INTEGRATORS}
-    codes["LAMMPS (wiggle)"] = lammps_run
-    print(f"bench_vs_lammps: load average {' '.join(f'{v:.2f}' for v in os.getloadavg())} "
-          f"on {os.cpu_count()} cores at the start", flush=True)
-    results = {}
-    for n in args.beds:
-        steps, start, cycles = BEDS.get(n, BEDS[max(BEDS)])
-        steps = sorted(args.steps or steps)
-        start = args.start if args.start is not None else start
-        cycles = args.cycles or cycles
-        results[n] = race(n, steps, start, cycles, args.repeat, args.seed, args.cache, codes)
-    lmp = "LAMMPS (wiggle)"
+def summary(results, repeat, lmp="LAMMPS (wiggle)") -> None:
+    """The race's table (every bed and code: needed step, tolerance, us per step,
+    s per simulated s, LAMMPS's breakdown) and each code's speed relative to `lmp`."""
     print("\n| bed | code | needed step | tolerance | us per step (wall, CPU) | "
           "s per simulated s | LAMMPS: Pair, Neigh, Comm, Output, Modify, Other [s] |")
     print("|---|---|---|---|---|---|---|")
@@ -251,7 +234,7 @@ def main() -> int:
                   f"| {100 * r['band']:.2f} % | {r['us_per_step']:.1f}, "
                   f"{r['cpu_us_per_step']:.1f} | {r['s_per_s']:.2f} | {tcell} |")
     print(f"\nbaseline {lmp} at equal accuracy (wall time per simulated second, medians of "
-          f"{args.repeat}; CPU time beside it):")
+          f"{repeat}; CPU time beside it):")
     for n, res in results.items():
         for code, r in res.items():
             if code != lmp:
@@ -259,7 +242,53 @@ def main() -> int:
                 cpu = res[lmp]["cpu_s_per_s"] / r["cpu_s_per_s"]
                 print(f"  {r['granules']:6d} granules: {code} is {ratio:.2f}x as fast as LAMMPS "
                       f"({'ahead' if ratio > 1 else 'behind'}; CPU time {cpu:.2f}x)")
-    print(f"load average at the end: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+
+
+def arguments(doc: str, beds) -> argparse.Namespace:
+    """The race's command line (`beds`: the default bed sizes)."""
+    p = argparse.ArgumentParser(description=doc.splitlines()[0])
+    p.add_argument("--beds", type=int, nargs="+", default=sorted(beds),
+                   help=f"bed sizes [granules] (default: {' '.join(map(str, sorted(beds)))})")
+    p.add_argument("--start", type=int, default=None, help="cycles to start the drive")
+    p.add_argument("--cycles", type=int, default=None, help="cycles measured after the start")
+    p.add_argument("--steps", type=int, nargs="+", default=None,
+                   help="steps per drive cycle to try (dt = T/N)")
+    p.add_argument("--repeat", type=int, default=3, help="timings at the needed step")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--cache", type=Path, default=None, help="folder for the settled beds")
+    return p.parse_args()
+
+
+def load() -> str:
+    return " ".join(f"{v:.2f}" for v in os.getloadavg())
+
+
+def run_races(args, beds, settle, codes, name) -> dict:
+    """Every bed of `args.beds` (its steps, start and measured cycles from `beds` unless
+    the command line sets them), settled by `settle` (n, n_steps, seed, cache), raced."""
+    if lammps_executable() is None:
+        print(f"{name}: skipped: LAMMPS is not installed (apt-get install lammps)")
+        return {}
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    print(f"{name}: load average {load()} on {os.cpu_count()} cores at the start", flush=True)
+    results = {}
+    for n in args.beds:
+        steps, start, cycles = beds.get(n, beds[max(beds)])
+        steps = sorted(args.steps or steps)
+        start = args.start if args.start is not None else start
+        cycles = args.cycles or cycles
+        state = settle(n, steps[0], args.seed, args.cache)
+        results[n] = race(n, steps, start, cycles, args.repeat, state, codes)
+    summary(results, args.repeat)
+    print(f"load average at the end: {load()}")
+    return results
+
+
+def main() -> int:
+    args = arguments(__doc__, BEDS)
+    codes = {f"granudamp ({name})": granudamp_run(name) for name in INTEGRATORS}
+    codes["LAMMPS (wiggle)"] = lammps_run
+    run_races(args, BEDS, settled, codes, "bench_vs_lammps")
     return 0
 
 

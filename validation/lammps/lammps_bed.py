@@ -27,6 +27,15 @@ keeps its place and slides at the walls' velocity A w sin w t), nothing else
 evaluated at every step, thermo once a cycle.  Its energy is measured in a
 separate run of the same input (``energy=True``), which adds the wall power;
 the timed run (``energy=False``) follows the same trajectory to the last bit.
+
+`write_lammps_sphere_case` writes granudamp's 3-D bed (``granules.shape =
+'sphere'``, a box) the same way: ``dimension 3``, ``fix nve/sphere`` (I = 2/5 m r^2),
+each sphere's diameter and mass from granudamp's (`SphereBed`), and the box's six
+planes (``xplane 0 width``, ``yplane 0 lid`` or ``NULL`` for an open top,
+``zplane 0 depth``) moved by the same ``wiggle x A T``: the side walls move, the
+floor, lid and the two walls normal to z slide at v_c.  The same pair law and
+wall law as in 2-D (docs/model.md, Sects. 2 and 3): Hertz with k_n = k /
+sqrt(R_eff), ``damping velocity`` with c, ``tangential linear_history``.
 """
 
 from __future__ import annotations
@@ -34,11 +43,13 @@ from __future__ import annotations
 import math
 import shutil
 import subprocess
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 __all__ = ["lammps_executable", "write_lammps_case", "write_lammps_wiggle_case", "run_lammps",
+           "SphereBed", "write_lammps_sphere_case",
            "read_cycle_energy", "read_timing", "read_last_thermo", "lammps_coefficients", "TIMING_SECTIONS"]
 
 TIMING_SECTIONS = ("Pair", "Neigh", "Comm", "Output", "Modify", "Other")
@@ -60,6 +71,10 @@ def lammps_coefficients(cfg, info) -> dict:
                          "(LAMMPS's `damping velocity`)")
     if cfg.contact.friction_law not in ("linear_history", "history"):
         raise ValueError("the LAMMPS comparison needs a history friction law")
+    if getattr(cfg.granules, "radius_distribution", "mono") != "mono":
+        raise ValueError(f"granules.radius_distribution = '{cfg.granules.radius_distribution}': "
+                         "the LAMMPS comparison maps one pair constant c onto LAMMPS's "
+                         "(allowed: 'mono')")
     r = cfg.granules.radius
     out = {}
     for kind, r_eff, mu in (("granule", r / 2, cfg.contact.mu_granule),
@@ -112,10 +127,23 @@ def _write_data(cfg, info, state, d: Path) -> None:
     (d / "bed.data").write_text("\n".join(lines) + "\n")
 
 
-def _bed_header(cfg, info, co: dict, *, atom_map: bool = False) -> str:
-    """The lines both inputs open with: the 2-D box, the bed of bed.data (radius, mass),
-    the neighbour list and the granular pair style."""
+def _bed_header(cfg, info, co: dict, *, atom_map: bool = False, dimension: int = 2) -> str:
+    """The lines every input opens with: the box (2-D: discs of one radius and mass set
+    here; 3-D: each sphere's diameter and density in bed.data), the bed of bed.data, the
+    neighbour list and the granular pair style."""
     r = cfg.granules.radius
+    if dimension == 3:
+        return f"""units si
+dimension 3
+atom_style sphere
+boundary f f f
+comm_modify vel yes
+read_data bed.data
+neighbor {0.2 * r:.17g} bin
+neigh_modify every 1 delay 0 check yes
+pair_style granular
+pair_coeff * * {_model(co['granule'])}
+"""
     return ("units si\ndimension 2\natom_style sphere\nboundary f f p\n"
             + ("atom_modify map array\n" if atom_map else "")
             + f"""comm_modify vel yes
@@ -132,8 +160,7 @@ pair_coeff * * {_model(co['granule'])}
 def write_lammps_case(cfg, info, state, directory: Path, cycles: int, steps_per_cycle: int,
                       log_every: int | None = None) -> Path:
     """Write bed.data and in.bed for `cycles` drive cycles from granudamp `state`."""
-    if cfg.excitation.drive != "container" or cfg.primary.direction != "horizontal":
-        raise ValueError("the LAMMPS comparison is for drive = 'container', horizontal")
+    _check_container_drive(cfg)
     d = Path(directory)
     _write_data(cfg, info, state, d)
     width = cfg.container.width
@@ -174,34 +201,140 @@ def write_lammps_wiggle_case(cfg, info, state, directory: Path, cycles: int,
     a_c = A w^2 cos w t; its reductions cost at every step, so the timed run is
     the one without it (the same trajectory: no variable acts on the granules).
     """
-    if cfg.excitation.drive != "container" or cfg.primary.direction != "horizontal":
-        raise ValueError("the LAMMPS comparison is for drive = 'container', horizontal")
+    _check_container_drive(cfg)
     d = Path(directory)
     _write_data(cfg, info, state, d)
-    width = cfg.container.width
     co = lammps_coefficients(cfg, info)
+    planes = (("x", "0.0", f"{cfg.container.width:.17g}"), ("y", "0.0", "NULL"))
+    body = _wiggle_body(cfg, info, co, planes, state.n * info["particle_mass"], cycles,
+                        steps_per_cycle, energy,
+                        "fix integrate all nve/sphere disc\nfix plane all enforce2d\n")
+    script = ("# written by granudamp validation/lammps (SI units): walls moved by wiggle\n"
+              + _bed_header(cfg, info, co) + body)
+    (d / "in.bed").write_text(script)
+    return d / "in.bed"
+
+
+def _check_container_drive(cfg) -> None:
+    if cfg.excitation.drive != "container" or cfg.primary.direction != "horizontal":
+        raise ValueError("the LAMMPS comparison is for drive = 'container', horizontal")
+
+
+def _wiggle_body(cfg, info, co: dict, planes, mass: float, cycles: int, steps_per_cycle: int,
+                 energy: bool, integrate: str) -> str:
+    """The lines after the header of a wiggle input: the walls (one fix per axis of
+    `planes`, (axis, lo, hi)) moved by ``wiggle x A T``, gravity, `integrate`, the walls'
+    power on the bed of `mass` [kg] with `energy`, the step and thermo once a cycle."""
     w = info["omega"]
     T = 2 * math.pi / w
     amp = cfg.excitation.acceleration / w**2
     dt = T / steps_per_cycle
-    mass = state.n * info["particle_mass"]
     wiggle = f"wiggle x {amp:.17g} {T:.17g}"
+    walls = "".join(f"fix wall{axis} all wall/gran granular {_model(co['wall'])} "
+                    f"{axis}plane {lo} {hi} {wiggle}\n" for axis, lo, hi in planes)
     power = (f'variable P equal "-{amp * w**2:.17g}*cos({w:.17g}*time)*{mass:.17g}'
              '*vcm(all,x)"\n'
              f"fix work all ave/time 1 {steps_per_cycle} {steps_per_cycle} v_P file power.txt\n"
              if energy else "")
-    script = f"""# written by granudamp validation/lammps (SI units): walls moved by wiggle
-{_bed_header(cfg, info, co)}fix wallx all wall/gran granular {_model(co['wall'])} xplane 0.0 {width:.17g} {wiggle}
-fix wally all wall/gran granular {_model(co['wall'])} yplane 0.0 NULL {wiggle}
-fix grav all gravity {cfg.run.gravity:.17g} vector 0 -1 0
-fix integrate all nve/sphere disc
-fix plane all enforce2d
-{power}timestep {dt:.17g}
+    return f"""{walls}fix grav all gravity {cfg.run.gravity:.17g} vector 0 -1 0
+{integrate}{power}timestep {dt:.17g}
 thermo {steps_per_cycle}
 thermo_style custom step time ke
 thermo_modify format float %.17g
 run {cycles * steps_per_cycle}
 """
+
+
+@dataclass
+class SphereBed:
+    """A bed of spheres as LAMMPS reads it (SI units, the container's frame at rest).
+
+    Attributes
+    ----------
+    x : numpy.ndarray
+        Centres (n, 3): horizontal, vertical, depth [m].
+    v : numpy.ndarray
+        Velocities (n, 3) [m/s].
+    omega : numpy.ndarray
+        Angular velocities (n, 3) about x, y, z [rad/s].
+    radius : numpy.ndarray
+        Radii (n,) [m].
+    mass : numpy.ndarray
+        Masses (n,) [kg].
+    """
+
+    x: np.ndarray
+    v: np.ndarray
+    omega: np.ndarray
+    radius: np.ndarray
+    mass: np.ndarray
+
+    @property
+    def n(self) -> int:
+        return len(self.radius)
+
+
+def _box(cfg) -> tuple[float, float, float]:
+    """(width, lid height (<= 0: open), depth) of a box [m]; depth 0 means the width."""
+    depth = cfg.container.depth if cfg.container.depth > 0 else cfg.container.width
+    return cfg.container.width, cfg.container.lid_height, depth
+
+
+def _write_sphere_data(bed: SphereBed, box, amplitude: float, d: Path) -> None:
+    """bed.data: the spheres of `bed` (diameter, density from the mass, positions,
+    velocities, spins) in a LAMMPS box holding the container of extent `box` moved
+    by up to 2 `amplitude` along x."""
+    d.mkdir(parents=True, exist_ok=True)
+    width, lid, depth = box
+    margin = 2 * float(np.max(bed.radius))
+    top = lid + margin if lid > 0 else float(np.max(bed.x[:, 1])) + 0.5
+    density = bed.mass / (4.0 / 3.0 * math.pi * bed.radius**3)
+    lines = ["granudamp bed of spheres (SI units)", "", f"{bed.n} atoms", "1 atom types", "",
+             f"{-margin:.17g} {width + 2 * amplitude + margin:.17g} xlo xhi",
+             f"{-margin:.17g} {top:.17g} ylo yhi",
+             f"{-margin:.17g} {depth + margin:.17g} zlo zhi", "", "Atoms # sphere", ""]
+    for i in range(bed.n):
+        x, y, z = bed.x[i]
+        lines.append(f"{i + 1} 1 {2 * bed.radius[i]:.17g} {density[i]:.17g} {x:.17g} {y:.17g} "
+                     f"{z:.17g}")
+    lines += ["", "Velocities", ""]
+    for i in range(bed.n):
+        lines.append(f"{i + 1} " + " ".join(f"{u:.17g}" for u in (*bed.v[i], *bed.omega[i])))
+    (d / "bed.data").write_text("\n".join(lines) + "\n")
+
+
+def write_lammps_sphere_case(cfg, info, bed: SphereBed, directory: Path, cycles: int,
+                             steps_per_cycle: int, energy: bool = False) -> Path:
+    """Write bed.data and in.bed for `cycles` drive cycles of granudamp's 3-D bed of
+    spheres `bed` in its box, the box's six planes moved by ``wiggle``.
+
+    As `write_lammps_wiggle_case` (the walls move by A (1 - cos w t) from rest, the
+    walls' power per cycle into power.txt with `energy`), in 3-D: ``dimension 3``,
+    ``fix nve/sphere`` (solid spheres, I = 2/5 m r^2), each sphere's diameter and
+    mass in bed.data, one ``fix wall/gran`` per axis: ``xplane 0 width``, ``yplane 0
+    lid`` (``NULL``: an open top) and ``zplane 0 depth``.
+    """
+    _check_container_drive(cfg)
+    if getattr(cfg.granules, "shape", "cylinder") != "sphere":
+        raise ValueError(f"granules.shape = '{getattr(cfg.granules, 'shape', 'cylinder')}': "
+                         "write_lammps_sphere_case writes spheres (allowed: 'sphere'; "
+                         "cylinders: write_lammps_wiggle_case)")
+    if getattr(cfg.container, "shape", "box") != "box":
+        raise ValueError(f"container.shape = '{cfg.container.shape}': LAMMPS's flat walls "
+                         "make a box (allowed: 'box')")
+    d = Path(directory)
+    box = _box(cfg)
+    amp = cfg.excitation.acceleration / info["omega"]**2
+    _write_sphere_data(bed, box, amp, d)
+    co = lammps_coefficients(cfg, info)
+    width, lid, depth = box
+    planes = (("x", "0.0", f"{width:.17g}"),
+              ("y", "0.0", f"{lid:.17g}" if lid > 0 else "NULL"),
+              ("z", "0.0", f"{depth:.17g}"))
+    body = _wiggle_body(cfg, info, co, planes, float(np.sum(bed.mass)), cycles,
+                        steps_per_cycle, energy, "fix integrate all nve/sphere\n")
+    script = ("# written by granudamp validation/lammps (SI units): spheres in a box, "
+              "walls moved by wiggle\n" + _bed_header(cfg, info, co, dimension=3) + body)
     (d / "in.bed").write_text(script)
     return d / "in.bed"
 
