@@ -95,13 +95,15 @@ def case(n: int, n_steps: int, cycles: int, integrator: str = "rk4") -> gd.Confi
     return cfg
 
 
-def settled(n: int, n_steps: int, seed: int, cache: Path | None) -> gd.State:
-    """The settled, seeded bed of `n` granules (settled at dt = T/n_steps), cached."""
-    path = cache / f"race_bed_{n}_seed{seed}_T{n_steps}.pkl" if cache else None
+def settled(n: int, n_steps: int, seed: int, cache: Path | None, case=case,
+            seeded=seeded_state, tag: str = "race_bed") -> gd.State:
+    """The settled bed of about `n` granules of `case` (settled at dt = T/n_steps),
+    seeded by `seeded` (cfg, seed), cached in `cache` as `tag`_<n>_seed<seed>_T<n_steps>."""
+    path = cache / f"{tag}_{n}_seed{seed}_T{n_steps}.pkl" if cache else None
     if path is not None and path.exists():
         return pickle.loads(path.read_bytes())
     t0 = time.perf_counter()
-    state = seeded_state(case(n, n_steps, 1), seed)
+    state = seeded(case(n, n_steps, 1), seed)
     print(f"  settled the bed of {state.n} granules in {time.perf_counter() - t0:.0f} s",
           flush=True)
     if path is not None:
@@ -110,12 +112,13 @@ def settled(n: int, n_steps: int, seed: int, cache: Path | None) -> gd.State:
     return state
 
 
-def granudamp_run(integrator, case=case):
-    """A code of the race: granudamp with `integrator` on the beds of `case`."""
+def granudamp_run(integrator, case=case, simulate=gd.simulate):
+    """A code of the race: granudamp with `integrator` on the beds of `case`, run by
+    `simulate` (cfg, state, progress=False)."""
     def run(n, n_steps, start, cycles, state, timed=False):
         cfg = case(n, n_steps, start + cycles, integrator)
         t0, c0 = time.perf_counter(), time.process_time()
-        res = gd.simulate(cfg, state, progress=False)
+        res = simulate(cfg, state, progress=False)
         wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         nsteps = int(res.info["nsteps"])
         return {"work": float(container_frame_work(res).sum()), "wall": wall, "cpu": cpu,
@@ -136,7 +139,8 @@ def lammps_runner(case=case, write=write_lammps_wiggle_case):
             write(cfg, info, state, d, start + cycles, n_steps, energy=not timed)
             loop = run_lammps(d)
             timing = read_timing(d)
-            out = {"wall": loop, "cpu": timing["CPU"], "nsteps": (start + cycles) * n_steps,
+            out = {"wall": loop, "cpu": timing["CPU"],
+                   "nsteps": int(round((start + cycles) * n_steps)),
                    "timing": timing, "last": read_last_thermo(d)}
             if not timed:
                 out["work"] = float(read_cycle_energy(d, 1.0 / FREQUENCY).sum())
@@ -153,7 +157,10 @@ def breakdown(t: dict) -> str:
 
 def needed_step(rows, code, steps):
     """The coarsest N from which every finer step is within the tolerance of the finest,
-    and the tolerance (1 %, or twice the spread of the three finest steps)."""
+    and the tolerance (1 %, or twice the spread of the three finest steps); one step
+    tried: that step, tolerance not measured (NaN)."""
+    if len(steps) == 1:
+        return steps[0], float("nan")
     ref = rows[code, steps[-1]]["work"]
     band = TOLERANCE
     if len(steps) >= 4:

@@ -28,3 +28,22 @@ def sampled_every_step(cfg: gd.Config, steps: int) -> gd.Config:
     cfg.run.duration = 1e-3                     # (a length to validate dt with)
     cfg.run.duration = steps * cfg.validate()["dt"]
     return cfg
+
+
+def sphere_box(n: int, layers: int = 10) -> gd.Config:
+    """n spheres in a hexagonal bed `layers` deep, a box as wide as deep holding
+    n / layers spheres a layer (width sqrt(n / layers) diameters, at least 10, and 2 %
+    room), the container driven horizontally (27 Hz, 500 um); unsettled, no granule
+    snapshots.  The beds of benchmarks/bench_scaling_3d.py."""
+    cfg = gd.default_config()
+    cfg.granules.shape = "sphere"
+    cfg.granules.number = n
+    cfg.granules.layout = "hex"
+    side = max(10.0, float(np.sqrt(n / layers)))
+    cfg.container.width = cfg.container.depth = 2 * cfg.granules.radius * side * 1.02
+    cfg.excitation.drive = "container"
+    cfg.excitation.frequency = 27.0
+    cfg.excitation.acceleration = 500e-6 * (2 * np.pi * 27.0) ** 2
+    cfg.run.settle_time = 0.0
+    cfg.output.granule_every = 0
+    return cfg

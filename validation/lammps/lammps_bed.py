@@ -220,11 +220,12 @@ def _check_container_drive(cfg) -> None:
         raise ValueError("the LAMMPS comparison is for drive = 'container', horizontal")
 
 
-def _wiggle_body(cfg, info, co: dict, planes, mass: float, cycles: int, steps_per_cycle: int,
-                 energy: bool, integrate: str) -> str:
+def _wiggle_body(cfg, info, co: dict, planes, mass: float, cycles: float, steps_per_cycle: int,
+                 energy: bool, integrate: str, thermo: str = "ke") -> str:
     """The lines after the header of a wiggle input: the walls (one fix per axis of
     `planes`, (axis, lo, hi)) moved by ``wiggle x A T``, gravity, `integrate`, the walls'
-    power on the bed of `mass` [kg] with `energy`, the step and thermo once a cycle."""
+    power on the bed of `mass` [kg] with `energy`, the step and thermo once a cycle
+    (step, time and `thermo`)."""
     w = info["omega"]
     T = 2 * math.pi / w
     amp = cfg.excitation.acceleration / w**2
@@ -239,9 +240,9 @@ def _wiggle_body(cfg, info, co: dict, planes, mass: float, cycles: int, steps_pe
     return f"""{walls}fix grav all gravity {cfg.run.gravity:.17g} vector 0 -1 0
 {integrate}{power}timestep {dt:.17g}
 thermo {steps_per_cycle}
-thermo_style custom step time ke
+thermo_style custom step time {thermo}
 thermo_modify format float %.17g
-run {cycles * steps_per_cycle}
+run {int(round(cycles * steps_per_cycle))}
 """
 
 
@@ -312,7 +313,10 @@ def write_lammps_sphere_case(cfg, info, bed: SphereBed, directory: Path, cycles:
     walls' power per cycle into power.txt with `energy`), in 3-D: ``dimension 3``,
     ``fix nve/sphere`` (solid spheres, I = 2/5 m r^2), each sphere's diameter and
     mass in bed.data, one ``fix wall/gran`` per axis: ``xplane 0 width``, ``yplane 0
-    lid`` (``NULL``: an open top) and ``zplane 0 depth``.
+    lid`` (``NULL``: an open top) and ``zplane 0 depth``.  Thermo: step, time, the
+    translational and the rotational kinetic energy [J] (``compute ke``,
+    ``erotate/sphere``: summed over the spheres, unlike thermo's ``ke``, which LAMMPS
+    derives from the temperature and so reads 0 for one sphere).
     """
     _check_container_drive(cfg)
     if getattr(cfg.granules, "shape", "cylinder") != "sphere":
@@ -332,7 +336,10 @@ def write_lammps_sphere_case(cfg, info, bed: SphereBed, directory: Path, cycles:
               ("y", "0.0", f"{lid:.17g}" if lid > 0 else "NULL"),
               ("z", "0.0", f"{depth:.17g}"))
     body = _wiggle_body(cfg, info, co, planes, float(np.sum(bed.mass)), cycles,
-                        steps_per_cycle, energy, "fix integrate all nve/sphere\n")
+                        steps_per_cycle, energy,
+                        "fix integrate all nve/sphere\ncompute translation all ke\n"
+                        "compute rotation all erotate/sphere\n",
+                        "c_translation c_rotation")
     script = ("# written by granudamp validation/lammps (SI units): spheres in a box, "
               "walls moved by wiggle\n" + _bed_header(cfg, info, co, dimension=3) + body)
     (d / "in.bed").write_text(script)
