@@ -7,6 +7,7 @@ module gd_grid
   use gd_params, only: model_t, LAYOUT_HEX, LAYOUT_RANDOM, hex_odd_count, layer_sites, &
     CONTAINER_BORE
   use gd_neighbours, only: rebuild_pairs
+  use gd_order, only: spatial_order, spatial_order_min
   use gd_state, only: view_t, view, forget_kick
   implicit none
   private
@@ -107,11 +108,12 @@ contains
 
     !> Random sequential addition of spheres in the box [0, width] x [0, bed_height] x
     !! [0, depth] or in the bore (xorshift64 from granules.seed), checked against those
-    !! placed through bins of 2 r_max.
+    !! placed through bins of 2 r_max; a bed of at least gd_order's spatial_order_min equal
+    !! spheres is then numbered in spatial order (gd_order).
     subroutine random_spheres(x_wall)
       real(wp), intent(in) :: x_wall
       integer :: nbx, nby, nbz, bx, by, bz, cx, cy, cz, tries, other
-      integer, allocatable :: head(:, :, :), next(:)
+      integer, allocatable :: head(:, :, :), next(:), perm(:)
       real(wp), allocatable :: px(:), py(:), pz(:)
       real(wp) :: u, v, w, rk, extent_z
       logical :: free
@@ -157,6 +159,11 @@ contains
         px(k) = u; py(k) = v; pz(k) = w
         next(k) = head(bx, by, bz); head(bx, by, bz) = k
       end do
+      if (n >= spatial_order_min .and. m%p%uniform) then   ! (unequal spheres keep their places)
+        allocate (perm(n))
+        call spatial_order(2.0_wp*r, px, py, perm, pz)
+        px = px(perm); py = py(perm); pz = pz(perm)
+      end if
       st%z_h = x_wall + px
       st%z_v = y0 + py
       st%z_d = pz
@@ -183,10 +190,12 @@ contains
 
     !> Random sequential addition in the box [0, width] x [0, bed_height] (xorshift64
     !! from granules.seed, so both front doors and every compiler place the same bed);
-    !! overlaps are checked against the granules already placed through bins of 2r.
+    !! overlaps are checked against the granules already placed through bins of 2r.  A bed
+    !! of at least gd_order's spatial_order_min granules is then numbered in spatial order
+    !! (gd_order), so that the force loop finds each granule's neighbours near it in memory.
     subroutine random_bed()
       integer :: nbx, nby, bx, by, cx, cy, tries, other
-      integer, allocatable :: head(:, :), next(:)
+      integer, allocatable :: head(:, :), next(:), perm(:)
       real(wp), allocatable :: px(:), py(:)
       real(wp) :: u, v, x_wall
       logical :: free
@@ -222,6 +231,11 @@ contains
         px(k) = u; py(k) = v
         next(k) = head(bx, by); head(bx, by) = k
       end do
+      if (n >= spatial_order_min) then   ! (every place is free for the largest cylinder)
+        allocate (perm(n))
+        call spatial_order(2.0_wp*r, px, py, perm)
+        px = px(perm); py = py(perm)
+      end if
       st%z_h = x_wall + px
       st%z_v = y0 + py
     end subroutine random_bed
