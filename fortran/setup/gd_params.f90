@@ -613,9 +613,12 @@ contains
       real(wp), allocatable :: xs(:), zs(:)
       real(wp) :: area
       if (m%layout == LAYOUT_RANDOM) then
-        area = m%width*m%depth
-        if (m%container == CONTAINER_BORE) area = 0.25_wp*pi*m%width**2
-        m%bed_height = max(2.0_wp*r, sum(4.0_wp/3.0_wp*pi*m%p%radius**3)/(random_fill_3d*area))
+        ! the centres reach a floor area less one radius at every wall, and a height of
+        ! the bed's less 2r: that space filled to random_fill_3d by the spheres' volume
+        area = (m%width - 2.0_wp*r)*(m%depth - 2.0_wp*r)
+        if (m%container == CONTAINER_BORE) area = pi*(0.5_wp*m%width - r)**2
+        area = max(area, (2.0_wp*r)**2)
+        m%bed_height = 2.0_wp*r + sum(4.0_wp/3.0_wp*pi*m%p%radius**3)/(random_fill_3d*area)
         m%rows = max(1, ceiling(m%bed_height/(2.0_wp*r)))
         return
       end if
