@@ -327,13 +327,15 @@ class Result:
     @property
     def energy_closure(self) -> float:
         """max |E(t) - E(0) - (W_in - D)| over the run, divided by the larger of |W_in| and
-        D over the run [-] (nan when neither moved): how far the ledger's dissipation can
-        be from what the motion lost (D: a run without input, a bed coming to rest)."""
+        D over the run [-] (nan when neither moved beyond 1e-9 of the stored energy, as in
+        an elastic bounce): how far the ledger's dissipation can be from what the motion
+        lost (D: a run without input, a bed coming to rest)."""
         e = self.energy
         if not len(e["input"]):
             return float("nan")
         scale = max(abs(float(e[k][-1] - e[k][0])) for k in ("input", "dissipated"))
-        if not scale > 0:
+        # nothing booked beyond rounding (an elastic bounce, a granule at rest): no closure
+        if not scale > 1e-9 * float(np.abs(e["stored"]).max()):
             return float("nan")
         return float(np.abs(self.energy_residual()).max() / scale)
 
