@@ -21,7 +21,10 @@ module gd_contacts3d
   public :: sphere_pair_contacts, sphere_wall_contacts, sphere_pair_powers_at_end
   public :: sphere_wall_powers_at_end, n_keep
 
-  integer, parameter :: n_keep = 4   !! per contact kept for Verlet: F_t (3), fn - fel [N]
+  !> per contact kept for Verlet: F_t (3), fn - fel [N], the normal n (3) [-] and the
+  !! lever arms (pairs: a_i, a_j; walls: the arm and 0) [m]; an open contact has a
+  !! first arm of 0 (and nothing else set)
+  integer, parameter :: n_keep = 9
 
 contains
 
@@ -35,12 +38,12 @@ contains
                                   tally, f_keep)
     type(contact_t), intent(in) :: law
     type(particles_t), intent(in) :: p
-    real(wp), intent(in) :: x(:, :), v(:, :), w(:, :)   !! (n, 3) [m], [m/s], [rad/s]
-    real(wp), intent(inout) :: xi(:, :), dxi(:, :)      !! (3, np) [m], [m/s]
+    real(wp), intent(in), contiguous :: x(:, :), v(:, :), w(:, :)   !! (n, 3) [m], [m/s], [rad/s]
+    real(wp), intent(inout), contiguous :: xi(:, :), dxi(:, :)      !! (3, np) [m], [m/s]
     integer, intent(in) :: pairs(:, :), np
     logical, intent(in) :: project
     real(wp), intent(in) :: h
-    real(wp), intent(inout) :: f(:, :), tq(:, :)        !! (n, 3)
+    real(wp), intent(inout), contiguous :: f(:, :), tq(:, :)        !! (n, 3)
     type(tally_t), intent(inout) :: tally
     real(wp), intent(inout), allocatable :: f_keep(:, :)
     type(contact_t) :: lw
@@ -59,6 +62,7 @@ contains
       if (.not. p%uniform) lw = law_for(law, reduced(ri, rj), reduced(p%mass(i), p%mass(j)))
       if (d2 >= (ri + rj)**2) then
         if (project) call release(lw, xi(:, k), shed_sum)
+        if (allocated(f_keep)) f_keep(8, k) = 0.0_wp     ! open: its arm says so
         cycle
       end if
       dist = sqrt(d2)
@@ -71,7 +75,7 @@ contains
       vt = dv - cross(rot, n) + ddelta*n
       call contact_force_3d(lw, project, h, delta, ddelta, vt, n, xi(:, k), dxi(:, k), fn, fel, &
                             ft, pw, shed_sum)
-      if (allocated(f_keep)) f_keep(:, k) = [ft, fn - fel]
+      if (allocated(f_keep)) f_keep(:, k) = [ft, fn - fel, n, arm_i, arm_j]
       fk = fn*n + ft
       f(i, :) = f(i, :) + fk; f(j, :) = f(j, :) - fk
       nxf = cross(n, ft)
@@ -97,12 +101,12 @@ contains
     type(contact_t), intent(in) :: law
     type(walls_t), intent(in) :: walls
     type(particles_t), intent(in) :: p
-    real(wp), intent(in) :: x(:, :), v(:, :), w(:, :)
-    real(wp), intent(inout) :: xi(:, :, :), dxi(:, :, :)
+    real(wp), intent(in), contiguous :: x(:, :), v(:, :), w(:, :)
+    real(wp), intent(inout), contiguous :: xi(:, :, :), dxi(:, :, :)
     real(wp), intent(in) :: c(3), cv(3)
     logical, intent(in) :: project
     real(wp), intent(in) :: h
-    real(wp), intent(inout) :: f(:, :), tq(:, :)
+    real(wp), intent(inout), contiguous :: f(:, :), tq(:, :)
     real(wp), intent(out) :: fg(3)
     type(tally_t), intent(inout) :: tally
     real(wp), intent(inout), allocatable :: f_keep(:, :, :)
@@ -131,6 +135,7 @@ contains
         end if
         delta = r - gap
         if (.not. delta > 0.0_wp) then
+          if (allocated(f_keep)) f_keep(8, slot, i) = 0.0_wp   ! open: its arm says so
           if (project .and. any(xi(:, slot, i) /= 0.0_wp)) then
             if (.not. p%uniform) lw = law_for(law, wall_reduced(r), wall_reduced(p%mass(i)))
             call release(lw, xi(:, slot, i), shed_sum)
@@ -144,7 +149,7 @@ contains
         vt = dv - arm*cross(w(i, :), nrm) + ddelta*nrm
         call contact_force_3d(lw, project, h, delta, ddelta, vt, nrm, xi(:, slot, i), &
                               dxi(:, slot, i), fn, fel, ft, pw, shed_sum)
-        if (allocated(f_keep)) f_keep(:, slot, i) = [ft, fn - fel]
+        if (allocated(f_keep)) f_keep(:, slot, i) = [ft, fn - fel, nrm, arm, 0.0_wp]
         fk = fn*nrm + ft
         f(i, :) = f(i, :) + fk
         tq(i, :) = tq(i, :) - arm*cross(nrm, ft)
@@ -168,25 +173,21 @@ contains
   !! a (n, 3) [m/s^2], al (n, 3) [rad/s^2] the rates, f_keep from sphere_pair_contacts.
   subroutine sphere_pair_powers_at_end(p, x, a, al, pairs, np, f_keep, hh, tally)
     type(particles_t), intent(in) :: p
-    real(wp), intent(in) :: x(:, :), a(:, :), al(:, :)
+    real(wp), intent(in), contiguous :: x(:, :), a(:, :), al(:, :)
     integer, intent(in) :: pairs(:, :), np
-    real(wp), intent(in) :: f_keep(:, :)
+    real(wp), intent(in), contiguous :: f_keep(:, :)
     real(wp), intent(in) :: hh
     type(tally_t), intent(inout) :: tally
-    real(wp) :: d(3), n(3), da(3), sa(3), dist, ri, rj, arm_i, arm_j, dn, p_normal, p_friction
+    real(wp) :: n(3), da(3), sa(3), dn, p_normal, p_friction
     integer :: k, i, j
     p_normal = 0.0_wp; p_friction = 0.0_wp
     do k = 1, np
-      if (all(f_keep(:, k) == 0.0_wp)) cycle
+      if (f_keep(8, k) == 0.0_wp) cycle           ! open (a closed contact has a_i > 0)
       i = pairs(1, k); j = pairs(2, k)
-      ri = p%radius(i); rj = p%radius(j)
-      d = x(i, :) - x(j, :)
-      dist = sqrt(d(1)**2 + d(2)**2 + d(3)**2)
-      n = d/dist
-      arm_i = 0.5_wp*(dist + (ri - rj)); arm_j = 0.5_wp*(dist + (rj - ri))
+      n = f_keep(5:7, k)
       da = a(i, :) - a(j, :)
       dn = -(da(1)*n(1) + da(2)*n(2) + da(3)*n(3))
-      sa = da - cross(arm_i*al(i, :) + arm_j*al(j, :), n) + dn*n
+      sa = da - cross(f_keep(8, k)*al(i, :) + f_keep(9, k)*al(j, :), n) + dn*n
       p_friction = p_friction - (f_keep(1, k)*sa(1) + f_keep(2, k)*sa(2) + f_keep(3, k)*sa(3))*hh
       p_normal = p_normal + f_keep(4, k)*dn*hh
     end do
@@ -199,22 +200,22 @@ contains
   subroutine sphere_wall_powers_at_end(walls, p, x, a, al, c, ca, f_keep, hh, tally)
     type(walls_t), intent(in) :: walls
     type(particles_t), intent(in) :: p
-    real(wp), intent(in) :: x(:, :), a(:, :), al(:, :)
+    real(wp), intent(in), contiguous :: x(:, :), a(:, :), al(:, :)
     real(wp), intent(in) :: c(3), ca(3)
-    real(wp), intent(in) :: f_keep(:, :, :)
+    real(wp), intent(in), contiguous :: f_keep(:, :, :)
     real(wp), intent(in) :: hh
     type(tally_t), intent(inout) :: tally
-    real(wp) :: nrm(3), da(3), sa(3), gap, dn, p_normal, p_friction
+    real(wp) :: nrm(3), da(3), sa(3), dn, p_normal, p_friction
     integer :: i, k, slot
     p_normal = 0.0_wp; p_friction = 0.0_wp
     do i = 1, p%n
       do k = 1, walls%count
         slot = walls%w(k)%slot
-        if (all(f_keep(:, slot, i) == 0.0_wp)) cycle
-        call wall_gap(walls%w(k), x(i, :), c, gap, nrm)
+        if (f_keep(8, slot, i) == 0.0_wp) cycle   ! open (a closed contact has an arm > 0)
+        nrm = f_keep(5:7, slot, i)
         da = a(i, :) - ca
         dn = -(da(1)*nrm(1) + da(2)*nrm(2) + da(3)*nrm(3))
-        sa = da - gap*cross(al(i, :), nrm) + dn*nrm
+        sa = da - f_keep(8, slot, i)*cross(al(i, :), nrm) + dn*nrm
         p_friction = p_friction - (f_keep(1, slot, i)*sa(1) + f_keep(2, slot, i)*sa(2) + &
                                    f_keep(3, slot, i)*sa(3))*hh
         p_normal = p_normal + f_keep(4, slot, i)*dn*hh

@@ -73,9 +73,8 @@ contains
     if (present(advance)) h = advance
 
     call view(m%s, y, np, s); call view(m%s, dy, np, r)
-    if (h > 0.0_wp .and. m%p%dim == 3) then
+    if (h > 0.0_wp .and. m%p%dim == 3) then     ! (every entry written by the contacts)
       allocate (f_pair(n_keep, np), f_wall(n_keep, size(s%xi_wall3, 2), m%n))
-      f_pair = 0.0_wp; f_wall = 0.0_wp
     else if (h > 0.0_wp) then
       allocate (f_pair(2, np), f_wall(2, size(s%xi_wall, 1), m%n))
       f_pair = 0.0_wp; f_wall = 0.0_wp
