@@ -56,12 +56,12 @@ contains
     lw = law
     do k = 1, np
       i = pairs(1, k); j = pairs(2, k)
-      d = x(i, :) - x(j, :)
+      d = x(i, 1:3) - x(j, 1:3)
       d2 = d(1)**2 + d(2)**2 + d(3)**2
       ri = p%radius(i); rj = p%radius(j)
       if (.not. p%uniform) lw = law_for(law, reduced(ri, rj), reduced(p%mass(i), p%mass(j)))
       if (d2 >= (ri + rj)**2) then
-        if (project) call release(lw, xi(:, k), shed_sum)
+        if (project) call release(lw, xi(1:3, k), shed_sum)
         if (allocated(f_keep)) f_keep(8, k) = 0.0_wp     ! open: its arm says so
         cycle
       end if
@@ -69,17 +69,17 @@ contains
       n = d/dist
       delta = (ri + rj) - dist
       arm_i = 0.5_wp*(dist + (ri - rj)); arm_j = 0.5_wp*(dist + (rj - ri))
-      dv = v(i, :) - v(j, :)
+      dv = v(i, 1:3) - v(j, 1:3)
       ddelta = -(dv(1)*n(1) + dv(2)*n(2) + dv(3)*n(3))
-      rot = arm_i*w(i, :) + arm_j*w(j, :)
+      rot = arm_i*w(i, 1:3) + arm_j*w(j, 1:3)
       vt = dv - cross(rot, n) + ddelta*n
-      call contact_force_3d(lw, project, h, delta, ddelta, vt, n, xi(:, k), dxi(:, k), fn, fel, &
+      call contact_force_3d(lw, project, h, delta, ddelta, vt, n, xi(1:3, k), dxi(1:3, k), fn, fel, &
                             ft, pw, shed_sum)
-      if (allocated(f_keep)) f_keep(:, k) = [ft, fn - fel, n, arm_i, arm_j]
+      if (allocated(f_keep)) f_keep(1:n_keep, k) = [ft, fn - fel, n, arm_i, arm_j]
       fk = fn*n + ft
-      f(i, :) = f(i, :) + fk; f(j, :) = f(j, :) - fk
+      f(i, 1:3) = f(i, 1:3) + fk; f(j, 1:3) = f(j, 1:3) - fk
       nxf = cross(n, ft)
-      tq(i, :) = tq(i, :) - arm_i*nxf; tq(j, :) = tq(j, :) - arm_j*nxf
+      tq(i, 1:3) = tq(i, 1:3) - arm_i*nxf; tq(j, 1:3) = tq(j, 1:3) - arm_j*nxf
       p_normal = p_normal + (fn - fel)*ddelta
       p_friction = p_friction + pw
       u_el = u_el + contact_energy(lw, delta, fel)
@@ -121,7 +121,7 @@ contains
     lw = law
     do i = 1, p%n
       r = p%radius(i)
-      pos = x(i, :)
+      pos = x(i, 1:3)
       do k = 1, walls%count
         slot = walls%w(k)%slot
         if (walls%w(k)%kind == WALL_PLANE) then    ! (wall_gap's plane, without the call)
@@ -136,23 +136,24 @@ contains
         delta = r - gap
         if (.not. delta > 0.0_wp) then
           if (allocated(f_keep)) f_keep(8, slot, i) = 0.0_wp   ! open: its arm says so
-          if (project .and. any(xi(:, slot, i) /= 0.0_wp)) then
+          if (project .and. (xi(1, slot, i) /= 0.0_wp .or. xi(2, slot, i) /= 0.0_wp .or. &
+                              xi(3, slot, i) /= 0.0_wp)) then
             if (.not. p%uniform) lw = law_for(law, wall_reduced(r), wall_reduced(p%mass(i)))
-            call release(lw, xi(:, slot, i), shed_sum)
+            call release(lw, xi(1:3, slot, i), shed_sum)
           end if
           cycle
         end if
         if (.not. p%uniform) lw = law_for(law, wall_reduced(r), wall_reduced(p%mass(i)))
         arm = gap                          ! centre to the wall surface
-        dv = v(i, :) - cv
+        dv = v(i, 1:3) - cv
         ddelta = -(dv(1)*nrm(1) + dv(2)*nrm(2) + dv(3)*nrm(3))
-        vt = dv - arm*cross(w(i, :), nrm) + ddelta*nrm
-        call contact_force_3d(lw, project, h, delta, ddelta, vt, nrm, xi(:, slot, i), &
-                              dxi(:, slot, i), fn, fel, ft, pw, shed_sum)
-        if (allocated(f_keep)) f_keep(:, slot, i) = [ft, fn - fel, nrm, arm, 0.0_wp]
+        vt = dv - arm*cross(w(i, 1:3), nrm) + ddelta*nrm
+        call contact_force_3d(lw, project, h, delta, ddelta, vt, nrm, xi(1:3, slot, i), &
+                              dxi(1:3, slot, i), fn, fel, ft, pw, shed_sum)
+        if (allocated(f_keep)) f_keep(1:n_keep, slot, i) = [ft, fn - fel, nrm, arm, 0.0_wp]
         fk = fn*nrm + ft
-        f(i, :) = f(i, :) + fk
-        tq(i, :) = tq(i, :) - arm*cross(nrm, ft)
+        f(i, 1:3) = f(i, 1:3) + fk
+        tq(i, 1:3) = tq(i, 1:3) - arm*cross(nrm, ft)
         fg = fg - fk
         p_normal = p_normal + (fn - fel)*ddelta
         p_friction = p_friction + pw
@@ -185,9 +186,9 @@ contains
       if (f_keep(8, k) == 0.0_wp) cycle           ! open (a closed contact has a_i > 0)
       i = pairs(1, k); j = pairs(2, k)
       n = f_keep(5:7, k)
-      da = a(i, :) - a(j, :)
+      da = a(i, 1:3) - a(j, 1:3)
       dn = -(da(1)*n(1) + da(2)*n(2) + da(3)*n(3))
-      sa = da - cross(f_keep(8, k)*al(i, :) + f_keep(9, k)*al(j, :), n) + dn*n
+      sa = da - cross(f_keep(8, k)*al(i, 1:3) + f_keep(9, k)*al(j, 1:3), n) + dn*n
       p_friction = p_friction - (f_keep(1, k)*sa(1) + f_keep(2, k)*sa(2) + f_keep(3, k)*sa(3))*hh
       p_normal = p_normal + f_keep(4, k)*dn*hh
     end do
@@ -213,9 +214,9 @@ contains
         slot = walls%w(k)%slot
         if (f_keep(8, slot, i) == 0.0_wp) cycle   ! open (a closed contact has an arm > 0)
         nrm = f_keep(5:7, slot, i)
-        da = a(i, :) - ca
+        da = a(i, 1:3) - ca
         dn = -(da(1)*nrm(1) + da(2)*nrm(2) + da(3)*nrm(3))
-        sa = da - f_keep(8, slot, i)*cross(al(i, :), nrm) + dn*nrm
+        sa = da - f_keep(8, slot, i)*cross(al(i, 1:3), nrm) + dn*nrm
         p_friction = p_friction - (f_keep(1, slot, i)*sa(1) + f_keep(2, slot, i)*sa(2) + &
                                    f_keep(3, slot, i)*sa(3))*hh
         p_normal = p_normal + f_keep(4, slot, i)*dn*hh
