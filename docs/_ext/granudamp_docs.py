@@ -3,7 +3,8 @@
 ``reference/_generated/namelist_fields.md``: every namelist field with its default,
 unit and meaning, from the field table of :mod:`granudamp.config`
 (:func:`granudamp.config.reference_markdown`); ``reference/_generated/result_units.md``:
-the names and units of the result file's series, energy, granule and info datasets,
+the names and units of the result file's series, energy, granule, particle and info
+datasets,
 from the kernel that writes them.  Written before the sources are read, so the
 reference cannot drift from the code.
 """
@@ -24,6 +25,7 @@ def write_generated(srcdir: Path) -> list[Path]:
     """Write the generated reference pages under `srcdir`/reference/_generated."""
     from granudamp import kernel
     from granudamp.config import reference_markdown
+    from granudamp.resultfile import PARTICLE_UNITS
 
     out = srcdir / "reference" / "_generated"
     out.mkdir(parents=True, exist_ok=True)
@@ -32,7 +34,9 @@ def write_generated(srcdir: Path) -> list[Path]:
         "result_units.md": "\n".join(
             _units_table("series", kernel.units("series"))
             + _units_table("energy", kernel.units("energy"))
-            + _units_table("granules", kernel.units("granules"))
+            + _units_table("granules (cylinders, 2-D)", kernel.units("granules"))
+            + _units_table("granules (spheres, 3-D)", kernel.units("granules_3d"))
+            + _units_table("particles", PARTICLE_UNITS)
             + _units_table("info", kernel.units("info"))),
     }
     written = []
