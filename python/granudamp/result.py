@@ -23,8 +23,6 @@ from .resultfile import (FORMAT, FileArray, ResultWriter, append_run, case_parti
 __all__ = ["State", "Result", "load", "FORMAT", "write_replicas", "load_replicas",
            "CLOSURE_LIMIT", "closure_warning"]
 
-#: the state's granule blocks in 3-D (spheres), in the kernel's order
-GRANULE_3D_STATE = ("z_h", "z_v", "z_d", "v_h", "v_v", "v_d", "omega_h", "omega_v", "omega")
 #: wall history slots of a granule: discs [bottom, lid, left, right]; spheres in a box
 #: [bottom, lid, left, right, front, back], in a bore [bottom, lid, the curved wall]
 WALL_SLOTS = {2: 4, 3: 6}
@@ -52,7 +50,7 @@ def state_layout(n: int, cap: int, kick: bool = False, dimension: int = 2,
     slots (None: WALL_SLOTS, a box's; spheres in a bore: BORE_WALL_SLOTS)."""
     hist = HISTORY[dimension]
     slots = WALL_SLOTS[dimension] if wall_slots is None else int(wall_slots)
-    granule = kernel.GRANULE if dimension == 2 else GRANULE_3D_STATE
+    granule = kernel.granule_names(dimension)       # the state's blocks: the snapshot columns
     refs = ("ref_h", "ref_v") if dimension == 2 else ("ref_h", "ref_v", "ref_d")
     sizes = [("x_m", 1), ("v_m", 1), *((k, n) for k in granule),
              ("ledger", kernel.N_LEDGER), ("impulse", kernel.N_IMPULSE),
@@ -190,7 +188,7 @@ class State:
         slots = _wall_slots(int(info["state_size"]), n, cap, dim, config,
                             None if self.xi_wall is None else np.shape(self.xi_wall))
         parts = []
-        for name in (kernel.GRANULE if dim == 2 else GRANULE_3D_STATE):
+        for name in kernel.granule_names(dim):
             p = np.atleast_1d(np.asarray(getattr(self, name), dtype=float)).ravel()
             if p.size != n:
                 raise ValueError(f"State.{name} has {p.size} entries, expected {n} (one per granule)")
@@ -260,7 +258,7 @@ class State:
         hist = HISTORY[dim]
         refs = ("ref_h", "ref_v") if dim == 2 else ("ref_h", "ref_v", "ref_d")
         xi_pair = y[at["xi_pair"]].reshape(cap, hist)[:npairs].copy()
-        granule = {k: y[at[k]].copy() for k in (kernel.GRANULE if dim == 2 else GRANULE_3D_STATE)}
+        granule = {k: y[at[k]].copy() for k in kernel.granule_names(dim)}
         if dim == 3:
             granule["theta"] = None
         return cls(x_m=float(y[at["x_m"]][0]), v_m=float(y[at["v_m"]][0]),
