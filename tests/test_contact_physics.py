@@ -14,8 +14,8 @@ def _impact(cfg, v0):
     cfg.run.duration = 3e-5 / v0 + 6e-4
     if cfg.run.dt == 0:
         # the law to 1 %: at t_c/32 RK4 through the corners of one contact misses e by
-        # 0.4 % at most, at t_c/10 by up to 2 % (a bed's xi, m_eq and E_d
-        # do not show it: benchmarks/bench_timestep.py)
+        # 0.4 % at most (Tsuji; the linear law's jump at the touch: 1.2 %), at t_c/10 by
+        # up to 2 % (a bed's xi, m_eq and E_d do not show it: benchmarks/bench_timestep.py)
         cfg.run.dt = cfg.validate()["contact_time"] / 32
     res = gd.simulate(cfg, st, progress=False)
     t, zv, vv = res.t, res.z_v[:, 0], res.v_v[:, 0]
@@ -39,6 +39,10 @@ def test_linear_damping_gives_the_restitution_at_the_reference_speed_only():
     cfg = single_granule_case(**{"contact.damping_law": "linear", "contact.restitution_wall": 0.5,
                                  "contact.reference_velocity": 0.2, "run.gravity": 0.0,
                                  "run.output_every": 1})
+    # the linear dashpot's force jumps at the first touch (c v at zero overlap): at t_c/32
+    # RK4 misses e by up to 1.2 % depending on where in a step the touch falls (0.494 to
+    # 0.506 over 13 starting gaps), at t_c/100 by 0.1 %
+    cfg.run.dt = cfg.validate()["contact_time"] / 100
     e_ref, _, _ = _impact(cfg.copy(), 0.2)
     e_slow, _, _ = _impact(cfg.copy(), 0.02)
     assert e_ref == pytest.approx(0.5, rel=0.01)
