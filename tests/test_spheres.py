@@ -332,6 +332,19 @@ def test_a_sphere_rolling_on_a_driven_floor_carries_two_sevenths_of_its_mass():
     assert rot / (rot + tra) == pytest.approx(5 / 7, abs=5e-3)
 
 
+@pytest.mark.parametrize("held", ["between the walls", "on a vertical floor"])
+def test_a_sphere_that_cannot_lag_the_container_carries_all_its_mass(held):
+    """Held between the side walls (width 2 r), or on a floor driven vertically below 1 g,
+    the sphere moves with the container: m_eff = m (not 2/7 m)."""
+    if held == "between the walls":
+        cfg = _driven(**{"excitation.acceleration": 2.0, "container.width": 2 * R})
+    else:
+        cfg = _driven(**{"excitation.acceleration": 3.0, "primary.direction": "vertical"})
+    res = gd.simulate(cfg, progress=False)
+    a = gd.analyze(res)
+    assert a.m_eff / sphere_mass(R) == pytest.approx(1.0, rel=0.01)
+
+
 def test_a_frictionless_sphere_on_a_driven_floor_never_moves():
     cfg = _driven(**{"excitation.acceleration": 2.0, "contact.mu_wall": 0.0,
                      "output.granule_every": 1})
