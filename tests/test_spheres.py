@@ -580,6 +580,34 @@ def test_lognormal_radii_have_the_mean_and_the_spread_of_their_distribution():
     assert abs(r.mean() - 0.99945 * R) < 4 * R * s / np.sqrt(n)
 
 
+@pytest.mark.parametrize("distribution, spread", [("mono", 0.0), ("uniform", 0.3),
+                                                  ("lognormal", 0.25)])
+@pytest.mark.parametrize("container", ["box", "bore"])
+@pytest.mark.parametrize("layout", ["grid", "hex", "random"])
+def test_every_layout_fills_every_container_with_equal_and_unequal_spheres(layout, container,
+                                                                          distribution, spread):
+    """0.3 kg of spheres in a container 0.1 m wide (and deep): every granule placed, none
+    overlapping another or a wall."""
+    cfg = _poly(distribution, spread, **{"granules.layout": layout, "granules.columns": 8,
+                                         "container.shape": container,
+                                         "container.width": 0.1})
+    info, r, _, _ = _drawn(cfg)
+    st = gd.initial_state(cfg)
+    W = cfg.container.width
+    x = np.stack([st.z_h, st.z_v, st.z_d], axis=1)
+    assert len(x) == info["number"] == len(r)
+    d = np.linalg.norm(x[:, None, :] - x[None, :, :], axis=-1)
+    i, j = np.triu_indices(len(r), 1)
+    assert np.all(d[i, j] >= (r[i] + r[j]) * (1 - 1e-12))
+    assert np.all(st.z_v >= r * (1 - 1e-12))
+    if container == "box":
+        for z in (st.z_h, st.z_d):
+            assert np.all(z >= r * (1 - 1e-12)) and np.all(z <= W - r * (1 - 1e-12))
+    else:
+        rho = np.hypot(st.z_h - W / 2, st.z_d - W / 2)
+        assert np.all(rho + r <= W / 2 * (1 + 1e-12))
+
+
 def test_a_bed_is_its_seed():
     _, r1, *_ = _drawn(_poly("uniform", 0.3, seed=5))
     _, r2, *_ = _drawn(_poly("uniform", 0.3, seed=5))
@@ -590,7 +618,7 @@ def test_a_bed_is_its_seed():
 
 def test_a_result_and_its_file_hold_each_granules_radius_mass_and_inertia(tmp_path):
     """The run's particles are the kernel's draw, and the result file keeps them."""
-    cfg = _poly("uniform", 0.3)
+    cfg = _poly("uniform", 0.3, **{"granules.layout": "grid", "granules.columns": 10})
     _, r, m, inertia = _drawn(cfg)
     res = gd.simulate(cfg, progress=False)
     got = particles(res)
