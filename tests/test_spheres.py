@@ -426,6 +426,32 @@ def test_a_settled_bed_of_spheres_at_rest_loses_no_energy():
         assert np.ptp(res.granules[k], axis=0).max() < 1e-6 * R, k
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("distribution, spread", [("mono", 0.0), ("uniform", 0.3)])
+def test_the_ledger_closes_for_a_shaken_bed_of_spheres_with_every_mechanism(distribution,
+                                                                           spread):
+    """A bed of equal or unequal spheres under a lid, shaken hard (30 m/s^2, 25 Hz):
+    every mechanism dissipates, and E(t) - E(0) = W_in - D holds to 1e-4 of the input
+    (each unequal pair with its own constants, its own elastic and spring energy)."""
+    cfg = gd.default_config(total_mass=0.12)
+    for k, v in {"granules.shape": "sphere", "granules.radius_distribution": distribution,
+                 "granules.radius_spread": spread, "granules.layout": "grid",
+                 "granules.columns": 4, "container.width": 0.042,
+                 "container.lid_height": 0.05, "excitation.drive": "container",
+                 "excitation.acceleration": 30.0, "excitation.frequency": 25.0,
+                 "excitation.ramp_cycles": 1, "run.cycles": 3, "run.settle_time": 0.05,
+                 "output.granule_every": 0}.items():
+        cfg.set(k, v)
+    cfg.run.dt = cfg.validate()["contact_time"] / 64    # the caps' O(dt^2): 1.7e-4 at /32
+    res = gd.simulate(cfg, progress=False)
+    e = res.energy
+    w_in = e["input"][-1]
+    assert w_in > 0
+    for k in ("normal_wall", "normal_granule", "friction_wall", "friction_granule"):
+        assert e[k][-1] > 1e-4 * w_in, f"{k} is not active in this run"
+    assert np.abs(res.energy_residual()).max() < 1e-4 * w_in
+
+
 def test_a_bed_in_a_bore_settles_inside_it():
     """Spheres dropped into a bore from random places come to rest inside it,
     |rho| + r <= W/2 (rho from the axis through (W/2, W/2)) up to a contact's overlap
