@@ -1,8 +1,9 @@
 """Spheres in 3-D, box and bore containers and polydisperse beds against closed forms
 (docs/model.md, Sects. 11-13).
 
-Every check goes through the public API (``granudamp.simulate`` on a ``Config``), as
-the 2-D tests do, with tolerances that a sign error or a factor of two breaks.
+Every check goes through the public API (``granudamp.simulate`` on a ``Config``, the
+radii a case draws through ``granudamp.kernel.particles``), as the 2-D tests do, with
+tolerances that a sign error or a factor of two breaks.
 Axes: x (h) along the drive, y (v) up, z (d) depth; omega_h, omega_v, omega are the
 angular velocities about x, y and z.
 """
