@@ -1,8 +1,9 @@
 """Spheres in 3-D, box and bore containers and polydisperse beds against closed forms
 (docs/model.md, Sects. 11-13).
 
-Every check goes through the public API (``granudamp.simulate`` on a ``Config``), as
-the 2-D tests do, with tolerances that a sign error or a factor of two breaks.
+Every check goes through the public API (``granudamp.simulate`` on a ``Config``, the
+radii a case draws through ``granudamp.kernel.particles``), as the 2-D tests do, with
+tolerances that a sign error or a factor of two breaks.
 Axes: x (h) along the drive, y (v) up, z (d) depth; omega_h, omega_v, omega are the
 angular velocities about x, y and z.
 """
@@ -332,6 +333,19 @@ def test_a_sphere_rolling_on_a_driven_floor_carries_two_sevenths_of_its_mass():
     assert rot / (rot + tra) == pytest.approx(5 / 7, abs=5e-3)
 
 
+@pytest.mark.parametrize("held", ["between the walls", "on a vertical floor"])
+def test_a_sphere_that_cannot_lag_the_container_carries_all_its_mass(held):
+    """Held between the side walls (width 2 r), or on a floor driven vertically below 1 g,
+    the sphere moves with the container: m_eff = m (not 2/7 m)."""
+    if held == "between the walls":
+        cfg = _driven(**{"excitation.acceleration": 2.0, "container.width": 2 * R})
+    else:
+        cfg = _driven(**{"excitation.acceleration": 3.0, "primary.direction": "vertical"})
+    res = gd.simulate(cfg, progress=False)
+    a = gd.analyze(res)
+    assert a.m_eff / sphere_mass(R) == pytest.approx(1.0, rel=0.01)
+
+
 def test_a_frictionless_sphere_on_a_driven_floor_never_moves():
     cfg = _driven(**{"excitation.acceleration": 2.0, "contact.mu_wall": 0.0,
                      "output.granule_every": 1})
@@ -411,6 +425,32 @@ def test_a_settled_bed_of_spheres_at_rest_loses_no_energy():
     # the bed stands still
     for k in ("z_h", "z_v", "z_d"):
         assert np.ptp(res.granules[k], axis=0).max() < 1e-6 * R, k
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("distribution, spread", [("mono", 0.0), ("uniform", 0.3)])
+def test_the_ledger_closes_for_a_shaken_bed_of_spheres_with_every_mechanism(distribution,
+                                                                           spread):
+    """A bed of equal or unequal spheres under a lid, shaken hard (30 m/s^2, 25 Hz):
+    every mechanism dissipates, and E(t) - E(0) = W_in - D holds to 1e-4 of the input
+    (each unequal pair with its own constants, its own elastic and spring energy)."""
+    cfg = gd.default_config(total_mass=0.12)
+    for k, v in {"granules.shape": "sphere", "granules.radius_distribution": distribution,
+                 "granules.radius_spread": spread, "granules.layout": "grid",
+                 "granules.columns": 4, "container.width": 0.042,
+                 "container.lid_height": 0.05, "excitation.drive": "container",
+                 "excitation.acceleration": 30.0, "excitation.frequency": 25.0,
+                 "excitation.ramp_cycles": 1, "run.cycles": 3, "run.settle_time": 0.05,
+                 "output.granule_every": 0}.items():
+        cfg.set(k, v)
+    cfg.run.dt = cfg.validate()["contact_time"] / 64    # the caps' O(dt^2): 1.7e-4 at /32
+    res = gd.simulate(cfg, progress=False)
+    e = res.energy
+    w_in = e["input"][-1]
+    assert w_in > 0
+    for k in ("normal_wall", "normal_granule", "friction_wall", "friction_granule"):
+        assert e[k][-1] > 1e-4 * w_in, f"{k} is not active in this run"
+    assert np.abs(res.energy_residual()).max() < 1e-4 * w_in
 
 
 def test_a_bed_in_a_bore_settles_inside_it():
@@ -567,6 +607,34 @@ def test_lognormal_radii_have_the_mean_and_the_spread_of_their_distribution():
     assert abs(r.mean() - 0.99945 * R) < 4 * R * s / np.sqrt(n)
 
 
+@pytest.mark.parametrize("distribution, spread", [("mono", 0.0), ("uniform", 0.3),
+                                                  ("lognormal", 0.25)])
+@pytest.mark.parametrize("container", ["box", "bore"])
+@pytest.mark.parametrize("layout", ["grid", "hex", "random"])
+def test_every_layout_fills_every_container_with_equal_and_unequal_spheres(layout, container,
+                                                                          distribution, spread):
+    """0.3 kg of spheres in a container 0.1 m wide (and deep): every granule placed, none
+    overlapping another or a wall."""
+    cfg = _poly(distribution, spread, **{"granules.layout": layout, "granules.columns": 8,
+                                         "container.shape": container,
+                                         "container.width": 0.1})
+    info, r, _, _ = _drawn(cfg)
+    st = gd.initial_state(cfg)
+    W = cfg.container.width
+    x = np.stack([st.z_h, st.z_v, st.z_d], axis=1)
+    assert len(x) == info["number"] == len(r)
+    d = np.linalg.norm(x[:, None, :] - x[None, :, :], axis=-1)
+    i, j = np.triu_indices(len(r), 1)
+    assert np.all(d[i, j] >= (r[i] + r[j]) * (1 - 1e-12))
+    assert np.all(st.z_v >= r * (1 - 1e-12))
+    if container == "box":
+        for z in (st.z_h, st.z_d):
+            assert np.all(z >= r * (1 - 1e-12)) and np.all(z <= W - r * (1 - 1e-12))
+    else:
+        rho = np.hypot(st.z_h - W / 2, st.z_d - W / 2)
+        assert np.all(rho + r <= W / 2 * (1 + 1e-12))
+
+
 def test_a_bed_is_its_seed():
     _, r1, *_ = _drawn(_poly("uniform", 0.3, seed=5))
     _, r2, *_ = _drawn(_poly("uniform", 0.3, seed=5))
@@ -577,7 +645,7 @@ def test_a_bed_is_its_seed():
 
 def test_a_result_and_its_file_hold_each_granules_radius_mass_and_inertia(tmp_path):
     """The run's particles are the kernel's draw, and the result file keeps them."""
-    cfg = _poly("uniform", 0.3)
+    cfg = _poly("uniform", 0.3, **{"granules.layout": "grid", "granules.columns": 10})
     _, r, m, inertia = _drawn(cfg)
     res = gd.simulate(cfg, progress=False)
     got = particles(res)
