@@ -196,8 +196,9 @@ def race(n, steps, start, cycles, repeat, state, codes):
         cells = [f"{100 * (rows[code, N]['work'] / ref - 1):+.2f} %" for N in steps[:-1]]
         print(f"| {code} | " + " | ".join(cells + [f"{1e3 * ref:.4f} mJ"]) + " |")
     for code in codes:
-        print(f"  {code}: needs T/{needed[code]} (tolerance {100 * bands[code]:.2f} % of its "
-              "finest step)")
+        print(f"  {code}: needs T/{needed[code]} " + (
+            "(one step tried: accuracy not measured)" if math.isnan(bands[code]) else
+            f"(tolerance {100 * bands[code]:.2f} % of its finest step)"))
     # timing at the needed steps, the codes alternating
     timed = {code: [] for code in codes}
     for k in range(repeat):
@@ -237,8 +238,9 @@ def summary(results, repeat, lmp="LAMMPS (wiggle)") -> None:
         for code, r in res.items():
             t = r.get("timing")
             tcell = ", ".join(f"{t[s]:.3g}" for s in TIMING_SECTIONS) if t else ""
+            band = "not measured" if math.isnan(r["band"]) else f"{100 * r['band']:.2f} %"
             print(f"| {r['granules']} | {code} | T/{r['N']} ({1e6 / FREQUENCY / r['N']:.2f} us) "
-                  f"| {100 * r['band']:.2f} % | {r['us_per_step']:.1f}, "
+                  f"| {band} | {r['us_per_step']:.1f}, "
                   f"{r['cpu_us_per_step']:.1f} | {r['s_per_s']:.2f} | {tcell} |")
     print(f"\nbaseline {lmp} at equal accuracy (wall time per simulated second, medians of "
           f"{repeat}; CPU time beside it):")

@@ -11,11 +11,15 @@ at every step tried, its needed step (the coarsest within 1 % of its own finest,
 or within twice the spread of its three finest where the bed's chaos parts them
 more), then `--repeat` timings at the needed steps, the codes alternating,
 LAMMPS's Pair/Neigh/Comm/Output/Modify/Other breakdown printed for every timed
-run; the medians and the ratios at equal accuracy.  The larger bed runs fewer
-cycles at fewer steps (BEDS), to keep it to minutes on a shared machine.
+run; the medians and the ratios at equal accuracy.  The smaller bed tries T/8000
+(the coarsest step granudamp allows these spheres) and T/16000; the larger is timed
+over 400 steps at T/8000 only (BEDS; accuracy not measured), to keep the race to
+minutes on a shared machine.  The beds settle briefly (SETTLE_TIME, velocity
+Verlet): both codes start from the same state, which is what the race needs.
 
-* granudamp: `gd.simulate`, both integrators (run.integrator 'rk4', 'verlet'),
-  a one-cycle quintic ramp, its energy ledger computed at every step;
+* granudamp: the case through its kernel (validation/lammps/sphere_runs.py, one
+  sample a cycle), both integrators (run.integrator 'rk4', 'verlet'), a one-cycle
+  quintic ramp, its energy ledger computed at every step;
 * LAMMPS: the box's six planes moved by ``fix wall/gran ... wiggle x A T``
   (write_lammps_sphere_case), thermo once a cycle; the work from a separate run
   with the walls' power averaged per cycle (the same trajectory).
