@@ -1,16 +1,27 @@
-"""Cost per granule-step from 200 to 50,000 granules: does the kernel scale as O(n)?
+"""Cost per granule-step from 200 to 200,000 granules: does the kernel scale as O(n)?
 
-A bed of n granules (random layout, a container 2*sqrt(n) diameters wide, settled
-briefly), `--steps` RK4 steps through the kernel with one sample at the end; ns per
-granule-step, median of `--repeat`, and the ratio to the smallest bed (the named
-baseline of this benchmark).  Target: flat within 1.5x up to 50,000 granules.
+A bed of n granules (tests/beds.py: `wide_bed`, hexagonal rows in a container 2*sqrt(n)
+diameters wide; with --shape sphere `wide_sphere_bed`, face-centred cubic layers in a
+box 2*n^(1/3) diameters wide and deep), unsettled, `--steps` steps through the kernel
+with one sample at the end: CPU time (of this process: the kernel runs on one core) per
+granule-step, median of `--repeat`, and its ratio to the 2,500-granule bed, the named
+baseline of this benchmark.  Target: every bed from 2,500 granules up within 1.3x of it.
+The load average before and after is printed with the table: on a shared machine the
+large beds, bound by the memory's bandwidth, and the small ones, in the cache, are slowed
+differently by other jobs.
 
-    python benchmarks/bench_scaling.py [--sizes 200 2000 20000 50000] [--steps 200]
+--layout random starts from a random bed instead; --shuffle numbers the granules of the
+bed at random first (the same bed, its pair list rebuilt: what memory order costs).
+
+    python benchmarks/bench_scaling.py [--sizes 200 2500 20000 50000 200000] [--steps 100]
+        [--repeat 3] [--shape cylinder|sphere] [--layout hex|random] [--integrator rk4|verlet]
+        [--shuffle]
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import sys
 import time
@@ -20,39 +31,84 @@ import numpy as np
 
 from granudamp import kernel
 
-TARGET = 1.5
+TARGET = 1.3
+BASELINE = 2500
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from beds import wide_bed as case  # noqa: E402  (the beds, shared with the tests)
+from beds import wide_bed, wide_sphere_bed  # noqa: E402  (the beds, shared with the tests)
+
+
+def shuffled(y: np.ndarray, info: dict, seed: int = 1) -> np.ndarray:
+    """The state y with its granules numbered at random (RK4 states, before any step):
+    the granule columns permuted alike, the pair list's reference positions NaN, so that
+    the kernel rebuilds the list first."""
+    n, dim = int(info["number"]), int(info["dimension"])
+    cols = 6 if dim == 2 else 9
+    perm = np.random.default_rng(seed).permutation(n)
+    y = y.copy()
+    g = y[2:2 + cols * n].reshape(cols, n)         # z_h .. omega, one column each
+    g[:] = g[:, perm]
+    y[len(y) - dim * n:] = np.nan                  # ref_h, ref_v (, ref_d): the last block
+    return y
 
 
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--sizes", type=int, nargs="+", default=[200, 2000, 20000, 50000])
-    p.add_argument("--steps", type=int, default=200)
+    p.add_argument("--sizes", type=int, nargs="+", default=[200, 2500, 20000, 50000, 200000])
+    p.add_argument("--steps", type=int, default=100)
     p.add_argument("--repeat", type=int, default=3)
+    p.add_argument("--shape", choices=["cylinder", "sphere"], default="cylinder")
+    p.add_argument("--layout", choices=["hex", "random"], default="hex")
+    p.add_argument("--integrator", choices=["rk4", "verlet"], default="rk4")
+    p.add_argument("--shuffle", action="store_true")
     args = p.parse_args()
-    base = None
-    print(f"{'granules':>9s} {'ns per granule-step':>20s} {'ratio to the smallest':>22s}")
+    if args.shuffle and args.integrator != "rk4":
+        p.error("--shuffle needs --integrator rk4 (a Verlet state ends with its kick block)")
+    print(f"load average before: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+    print(f"{'granules':>9s} {'pairs':>9s} {'ns per granule-step':>20s} "
+          f"{'spread':>15s}")
+    rows = []
     for n in args.sizes:
-        cfg = case(n)
+        cfg = (wide_bed if args.shape == "cylinder" else wide_sphere_bed)(n)
+        cfg.granules.layout = args.layout
+        cfg.run.integrator = args.integrator
         text = cfg.to_namelist_text()
         info = kernel.prepare(text)
         y0, pairs0, np0 = kernel.initial_state(text, info)
+        if args.shuffle:
+            y0 = shuffled(y0, info)
+        cols = 6 if info["dimension"] == 2 else 9
         times = []
         for _ in range(args.repeat):
             y, pairs, npairs = y0.copy(), pairs0.copy(order="F"), np0.copy()
             out = (np.zeros((1, len(kernel.SERIES)), order="F"),
-                   np.zeros((1, len(kernel.ENERGY)), order="F"), np.zeros((1, n, 6), order="F"))
-            t0 = time.perf_counter()
+                   np.zeros((1, len(kernel.ENERGY)), order="F"),
+                   np.zeros((1, n, cols), order="F"))
+            t0 = time.process_time()
             _, ierr, msg = kernel.advance(text, y, pairs, npairs, np.array(0, dtype=np.int64),
                                           1, args.steps, 0, *out, np.array(0, dtype=np.int32))
-            times.append(time.perf_counter() - t0)
+            times.append(time.process_time() - t0)
             assert ierr == 0, msg
-        ns = statistics.median(times) / (args.steps * n) * 1e9
-        base = base or ns
-        print(f"{n:9d} {ns:20.1f} {ns / base:22.2f}", flush=True)
-    print(f"target: flat within {TARGET}x of the smallest bed")
+        ns = [t / (args.steps * n) * 1e9 for t in times]
+        rows.append((n, int(npairs), statistics.median(ns), min(ns), max(ns)))
+        print(f"{n:9d} {int(npairs):9d} {rows[-1][2]:20.1f} {f'{min(ns):.0f}-{max(ns):.0f}':>15s}",
+              flush=True)
+    print(f"load average after:  {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+    base = next((r[2] for r in rows if r[0] == BASELINE), None)
+    if base is None:
+        print(f"(no {BASELINE:,}-granule bed among --sizes: no ratios)")
+        return 0
+    print(f"ratios to the {BASELINE:,}-granule bed (median {base:.1f} ns), "
+          f"target within {TARGET}x from {BASELINE:,} granules up:")
+    worst = 1.0
+    for n, _, ns, _, _ in rows:
+        mark = ""
+        if n >= BASELINE:
+            worst = max(worst, ns / base)
+            mark = "" if ns / base <= TARGET else "  above the target"
+        print(f"{n:9d} {ns / base:8.2f}{mark}")
+    print(f"largest ratio from {BASELINE:,} up: {worst:.2f} "
+          f"(target {TARGET}: {'met' if worst <= TARGET else 'not met'})")
     return 0
 
 

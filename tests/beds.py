@@ -28,3 +28,22 @@ def sampled_every_step(cfg: gd.Config, steps: int) -> gd.Config:
     cfg.run.duration = 1e-3                     # (a length to validate dt with)
     cfg.run.duration = steps * cfg.validate()["dt"]
     return cfg
+
+
+def wide_sphere_bed(n: int) -> gd.Config:
+    """n spheres in face-centred cubic layers ('hex') in a square box 2 n^(1/3) diameters
+    wide and deep (at least 6), a primary mass 4x the spheres' (at least the default
+    20 kg) tuned to the default frequency; unsettled, no granule snapshots.  The 3-D beds
+    of benchmarks/bench_scaling.py (--shape sphere)."""
+    cfg = gd.default_config()
+    cfg.granules.shape = "sphere"
+    cfg.granules.number = n
+    cfg.granules.columns = max(6, int(2 * n ** (1 / 3)))
+    cfg.container.width = 2 * cfg.granules.radius * cfg.granules.columns * 1.02
+    cfg.granules.layout = "hex"
+    sphere = cfg.granules.density * 4 / 3 * np.pi * cfg.granules.radius ** 3
+    cfg.primary.mass = max(20.0, 4 * n * sphere)
+    cfg.primary.stiffness = 7.1e5 * cfg.primary.mass / 20.0
+    cfg.run.settle_time = 0.0
+    cfg.output.granule_every = 0
+    return cfg

@@ -97,3 +97,40 @@ def test_the_cell_list_finds_every_pair_a_full_search_finds():
     expected = sorted(zip(i.tolist(), j.tolist()))
     assert [tuple(p) for p in st.pairs.tolist()] == expected
     assert len(expected) > 20                       # a real list, not a trivial one
+
+
+
+def cell_keys(cfg):
+    """(row, depth in 3-D, column) of each granule's cell of 2r from the bed's lowest
+    corner, in the order of the kernel's state vector (its columns z_h, z_v (, z_d) start
+    at entry 2)."""
+    from granudamp import kernel
+    text = cfg.to_namelist_text()
+    info = kernel.prepare(text)
+    y, _, _ = kernel.initial_state(text, info)
+    n, dim = int(info["number"]), int(info["dimension"])
+    z = y[2:2 + dim * n].reshape(dim, n)
+    cell = lambda c: np.floor((c - c.min()) / (2 * cfg.granules.radius))   # noqa: E731
+    return np.column_stack([cell(z[1])] + ([cell(z[2])] if dim == 3 else []) + [cell(z[0])])
+
+
+def in_cell_order(keys):
+    """Whether the rows of `keys` come in lexicographic order."""
+    step = np.diff(keys, axis=0)
+    first = np.argmax(step != 0, axis=1)               # the first coordinate that changes
+    return bool(np.all(step[np.arange(len(step)), first] >= 0))
+
+
+@pytest.mark.parametrize("shape", ["cylinder", "sphere"])
+def test_a_random_bed_of_10000_granules_is_numbered_in_cell_rows_a_smaller_one_as_placed(shape):
+    """gd_order: from 10,000 granules a random bed comes row by row from the bottom (in
+    3-D each layer of cells in rows from the front), each row from the left, so that the
+    force loop finds neighbours near in memory; below that the granules keep the order of
+    their random placement (today's random beds, bit for bit)."""
+    from beds import wide_bed, wide_sphere_bed
+    for n, ordered in ((10000, True), (9999, False)):
+        cfg = (wide_bed if shape == "cylinder" else wide_sphere_bed)(n)
+        cfg.granules.layout = "random"
+        keys = cell_keys(cfg)
+        assert len(keys) == n
+        assert in_cell_order(keys) == ordered, n
