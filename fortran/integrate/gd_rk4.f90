@@ -22,7 +22,7 @@ contains
   function rk4_stepper(ny) result(s)
     integer, intent(in) :: ny
     type(rk4_t) :: s
-    allocate (s%work(ny, 5))
+    allocate (s%work(ny, 4))
   end function rk4_stepper
 
   !> One classical fourth-order Runge-Kutta step of length m%dt from time t, of the
@@ -42,23 +42,19 @@ contains
     h = m%dt
     ni = integrated_size(m%s, np)
     associate (u => y(1:ni), k1 => self%work(1:ni, 1), k2 => self%work(1:ni, 2), &
-               k3 => self%work(1:ni, 3), k4 => self%work(1:ni, 4), yt => self%work(1:ni, 5))
+               k3 => self%work(1:ni, 3), yt => self%work(1:ni, 4))
       call rhs(m, t, u, k1, pairs, np, fixed, .true., diag)
-      do concurrent (i = 1:ni)
-        yt(i) = u(i) + 0.5_wp*h*k1(i)
-      end do
+      yt = u + 0.5_wp*h*k1
       call rhs(m, t + 0.5_wp*h, yt, k2, pairs, np, fixed, .false., diag)
-      do concurrent (i = 1:ni)
-        yt(i) = u(i) + 0.5_wp*h*k2(i)
+      do concurrent (i = 1:ni)                ! k1 now holds k1 + 2 k2
+        k1(i) = k1(i) + 2.0_wp*k2(i); yt(i) = u(i) + 0.5_wp*h*k2(i)
       end do
       call rhs(m, t + 0.5_wp*h, yt, k3, pairs, np, fixed, .false., diag)
       do concurrent (i = 1:ni)
-        yt(i) = u(i) + h*k3(i)
+        k1(i) = k1(i) + 2.0_wp*k3(i); yt(i) = u(i) + h*k3(i)
       end do
-      call rhs(m, t + h, yt, k4, pairs, np, fixed, .false., diag)
-      do concurrent (i = 1:ni)
-        u(i) = u(i) + h/6.0_wp*(((k1(i) + 2.0_wp*k2(i)) + 2.0_wp*k3(i)) + k4(i))
-      end do
+      call rhs(m, t + h, yt, k2, pairs, np, fixed, .false., diag) ! k2 now holds k4
+      u = u + h/6.0_wp*(k1 + k2)
     end associate
   end subroutine rk4_step
 end module gd_rk4
