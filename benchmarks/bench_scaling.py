@@ -1,9 +1,8 @@
 """Cost per granule-step from 200 to 200,000 granules: does the kernel scale as O(n)?
 
-A bed of n granules (tests/beds.py: `wide_bed`, hexagonal rows in a container 2*sqrt(n)
-diameters wide; with --shape sphere `wide_sphere_bed`, face-centred cubic layers in a
-box 2*n^(1/3) diameters wide and deep), unsettled, `--steps` steps through the kernel
-with one sample at the end: CPU time (of this process: the kernel runs on one core) per
+A bed of n granules (tests/beds.py `wide_bed`: hexagonal rows in a container 2*sqrt(n)
+diameters wide; for spheres see bench_scaling_3d.py), unsettled, `--steps` steps through
+the kernel with one sample at the end: CPU time (of this process: the kernel runs on one core) per
 granule-step, median of `--repeat`, and its ratio to the 2,500-granule bed, the named
 baseline of this benchmark.  Target: every bed from 2,500 granules up within 1.3x of it.
 The load average before and after is printed with the table: on a shared machine the
@@ -14,8 +13,7 @@ differently by other jobs.
 bed at random first (the same bed, its pair list rebuilt: what memory order costs).
 
     python benchmarks/bench_scaling.py [--sizes 200 2500 20000 50000 200000] [--steps 100]
-        [--repeat 3] [--shape cylinder|sphere] [--layout hex|random] [--integrator rk4|verlet]
-        [--shuffle]
+        [--repeat 3] [--layout hex|random] [--integrator rk4|verlet] [--shuffle]
 """
 
 from __future__ import annotations
@@ -35,7 +33,7 @@ TARGET = 1.3
 BASELINE = 2500
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from beds import wide_bed, wide_sphere_bed  # noqa: E402  (the beds, shared with the tests)
+from beds import wide_bed  # noqa: E402  (the beds, shared with the tests)
 
 
 def shuffled(y: np.ndarray, info: dict, seed: int = 1) -> np.ndarray:
@@ -57,7 +55,6 @@ def main() -> int:
     p.add_argument("--sizes", type=int, nargs="+", default=[200, 2500, 20000, 50000, 200000])
     p.add_argument("--steps", type=int, default=100)
     p.add_argument("--repeat", type=int, default=3)
-    p.add_argument("--shape", choices=["cylinder", "sphere"], default="cylinder")
     p.add_argument("--layout", choices=["hex", "random"], default="hex")
     p.add_argument("--integrator", choices=["rk4", "verlet"], default="rk4")
     p.add_argument("--shuffle", action="store_true")
@@ -69,7 +66,7 @@ def main() -> int:
           f"{'spread':>15s}")
     rows = []
     for n in args.sizes:
-        cfg = (wide_bed if args.shape == "cylinder" else wide_sphere_bed)(n)
+        cfg = wide_bed(n)
         cfg.granules.layout = args.layout
         cfg.run.integrator = args.integrator
         text = cfg.to_namelist_text()

@@ -30,20 +30,20 @@ def sampled_every_step(cfg: gd.Config, steps: int) -> gd.Config:
     return cfg
 
 
-def wide_sphere_bed(n: int) -> gd.Config:
-    """n spheres in face-centred cubic layers ('hex') in a square box 2 n^(1/3) diameters
-    wide and deep (at least 6), a primary mass 4x the spheres' (at least the default
-    20 kg) tuned to the default frequency; unsettled, no granule snapshots.  The 3-D beds
-    of benchmarks/bench_scaling.py (--shape sphere)."""
+def sphere_box(n: int, layers: int = 10) -> gd.Config:
+    """n spheres in a hexagonal bed `layers` deep, a box as wide as deep holding
+    n / layers spheres a layer (width sqrt(n / layers) diameters, at least 10, and 2 %
+    room), the container driven horizontally (27 Hz, 500 um); unsettled, no granule
+    snapshots.  The beds of benchmarks/bench_scaling_3d.py."""
     cfg = gd.default_config()
     cfg.granules.shape = "sphere"
     cfg.granules.number = n
-    cfg.granules.columns = max(6, int(2 * n ** (1 / 3)))
-    cfg.container.width = 2 * cfg.granules.radius * cfg.granules.columns * 1.02
     cfg.granules.layout = "hex"
-    sphere = cfg.granules.density * 4 / 3 * np.pi * cfg.granules.radius ** 3
-    cfg.primary.mass = max(20.0, 4 * n * sphere)
-    cfg.primary.stiffness = 7.1e5 * cfg.primary.mass / 20.0
+    side = max(10.0, float(np.sqrt(n / layers)))
+    cfg.container.width = cfg.container.depth = 2 * cfg.granules.radius * side * 1.02
+    cfg.excitation.drive = "container"
+    cfg.excitation.frequency = 27.0
+    cfg.excitation.acceleration = 500e-6 * (2 * np.pi * 27.0) ** 2
     cfg.run.settle_time = 0.0
     cfg.output.granule_every = 0
     return cfg

@@ -127,9 +127,9 @@ def test_a_random_bed_of_10000_granules_is_numbered_in_cell_rows_a_smaller_one_a
     3-D each layer of cells in rows from the front), each row from the left, so that the
     force loop finds neighbours near in memory; below that the granules keep the order of
     their random placement (today's random beds, bit for bit)."""
-    from beds import wide_bed, wide_sphere_bed
+    from beds import sphere_box, wide_bed
     for n, ordered in ((10000, True), (9999, False)):
-        cfg = (wide_bed if shape == "cylinder" else wide_sphere_bed)(n)
+        cfg = (wide_bed if shape == "cylinder" else sphere_box)(n)
         cfg.granules.layout = "random"
         keys = cell_keys(cfg)
         assert len(keys) == n
