@@ -89,7 +89,7 @@ contains
       real(wp) :: pitch, x_wall
       x_wall = merge(0.0_wp, m%x_rest, m%vertical)
       if (m%layout == LAYOUT_RANDOM) then
-        call random_spheres(x_wall)
+        call random_bed()
         return
       end if
       pitch = merge(sqrt(2.0_wp)*r, 2.0_wp*r, m%layout == LAYOUT_HEX)
@@ -106,68 +106,6 @@ contains
       end do
     end subroutine sphere_bed
 
-    !> Random sequential addition of spheres in the box [0, width] x [0, bed_height] x
-    !! [0, depth] or in the bore (xorshift64 from granules.seed), checked against those
-    !! placed through bins of 2 r_max; a bed of at least gd_order's spatial_order_min equal
-    !! spheres is then numbered in spatial order (gd_order).
-    subroutine random_spheres(x_wall)
-      real(wp), intent(in) :: x_wall
-      integer :: nbx, nby, nbz, bx, by, bz, cx, cy, cz, tries, other
-      integer, allocatable :: head(:, :, :), next(:), perm(:)
-      real(wp), allocatable :: px(:), py(:), pz(:)
-      real(wp) :: u, v, w, rk, extent_z
-      logical :: free
-      state = ieor(int(m%seed, i8), 88172645463325252_i8)
-      if (state == 0) state = 88172645463325252_i8
-      extent_z = m%depth
-      nbx = max(1, int(m%width/(2.0_wp*r))); nby = max(1, int(m%bed_height/(2.0_wp*r)))
-      nbz = max(1, int(extent_z/(2.0_wp*r)))
-      allocate (head(nbx, nby, nbz), next(n), px(n), py(n), pz(n))
-      head = 0; next = 0
-      do k = 1, n
-        rk = m%p%radius(k)
-        free = .false.
-        do tries = 1, 100000
-          u = rk + (m%width - 2.0_wp*rk)*uniform()
-          v = rk + max(m%bed_height - 2.0_wp*rk, 0.0_wp)*uniform()
-          w = rk + (extent_z - 2.0_wp*rk)*uniform()
-          if (m%container == CONTAINER_BORE) then
-            if ((u - 0.5_wp*m%width)**2 + (w - 0.5_wp*m%width)**2 > (0.5_wp*m%width - rk)**2) cycle
-          end if
-          bx = bin(u, m%width, nbx); by = bin(v, m%bed_height, nby); bz = bin(w, extent_z, nbz)
-          free = .true.
-          do cx = max(1, bx - 1), min(nbx, bx + 1)
-            do cy = max(1, by - 1), min(nby, by + 1)
-              do cz = max(1, bz - 1), min(nbz, bz + 1)
-                other = head(cx, cy, cz)
-                do while (other > 0 .and. free)
-                  free = (u - px(other))**2 + (v - py(other))**2 + (w - pz(other))**2 >= &
-                    (rk + m%p%radius(other))**2
-                  other = next(other)
-                end do
-              end do
-            end do
-          end do
-          if (free) exit
-        end do
-        if (.not. free) then
-          call set_error(err, GD_BAD_INPUT, 'granules.layout = ''random'': sphere '// &
-            int_str(k)//' of '//int_str(n)//' found no free place; use fewer granules or a'// &
-            ' larger container')
-          return
-        end if
-        px(k) = u; py(k) = v; pz(k) = w
-        next(k) = head(bx, by, bz); head(bx, by, bz) = k
-      end do
-      if (n >= spatial_order_min .and. m%p%uniform) then   ! (unequal spheres keep their places)
-        allocate (perm(n))
-        call spatial_order(2.0_wp*r, px, py, perm, pz)
-        px = px(perm); py = py(perm); pz = pz(perm)
-      end if
-      st%z_h = x_wall + px
-      st%z_v = y0 + py
-      st%z_d = pz
-    end subroutine random_spheres
     !> Rows sqrt(3) r apart, every other one shifted by r, the packing centred.
     subroutine hexagonal()
       integer :: row, placed, in_row, q_odd
@@ -188,35 +126,57 @@ contains
       end do
     end subroutine hexagonal
 
-    !> Random sequential addition in the box [0, width] x [0, bed_height] (xorshift64
-    !! from granules.seed, so both front doors and every compiler place the same bed);
-    !! overlaps are checked against the granules already placed through bins of 2r.  A bed
-    !! of at least gd_order's spatial_order_min granules is then numbered in spatial order
-    !! (gd_order), so that the force loop finds each granule's neighbours near it in memory.
+    !> Random sequential addition (xorshift64 from granules.seed, so both front doors and
+    !! every compiler place the same bed): cylinders in the box [0, width] x [0,
+    !! bed_height], each taken as the largest (r, so any radius fits its place); spheres
+    !! in the box [0, width] x [0, bed_height] x [0, depth] or the bore, each at its own
+    !! radius.  Overlaps are checked against the granules already placed through bins of
+    !! 2r; a bed of at least gd_order's spatial_order_min granules (spheres: of equal
+    !! ones, whose numbers carry no radius) is then numbered in spatial order (gd_order).
     subroutine random_bed()
-      integer :: nbx, nby, bx, by, cx, cy, tries, other
-      integer, allocatable :: head(:, :), next(:), perm(:)
-      real(wp), allocatable :: px(:), py(:)
-      real(wp) :: u, v, x_wall
-      logical :: free
+      integer :: nbx, nby, nbz, bx, by, bz, cx, cy, cz, tries, other
+      integer, allocatable :: head(:, :, :), next(:), perm(:)
+      real(wp), allocatable :: px(:), py(:), pz(:)
+      real(wp) :: u, v, w, rk, d2, reach2, x_wall
+      logical :: free, deep
+      deep = m%p%dim == 3
       state = ieor(int(m%seed, i8), 88172645463325252_i8)
       if (state == 0) state = 88172645463325252_i8
       x_wall = merge(0.0_wp, m%x_rest, m%vertical)     ! the container's left wall
       nbx = max(1, int(m%width/(2.0_wp*r))); nby = max(1, int(m%bed_height/(2.0_wp*r)))
-      allocate (head(nbx, nby), next(n), px(n), py(n))
-      head = 0; next = 0
+      nbz = 1
+      if (deep) nbz = max(1, int(m%depth/(2.0_wp*r)))
+      allocate (head(nbx, nby, nbz), next(n), px(n), py(n), pz(n))
+      head = 0; next = 0; pz = 0.0_wp; bz = 1; w = 0.0_wp
+      reach2 = 4.0_wp*r**2
       do k = 1, n
+        rk = r
+        if (deep) rk = m%p%radius(k)
+        free = .false.
         do tries = 1, 100000
-          u = r + (m%width - 2.0_wp*r)*uniform()
-          v = r + max(m%bed_height - 2.0_wp*r, 0.0_wp)*uniform()
+          u = rk + (m%width - 2.0_wp*rk)*uniform()
+          v = rk + max(m%bed_height - 2.0_wp*rk, 0.0_wp)*uniform()
+          if (deep) then
+            w = rk + (m%depth - 2.0_wp*rk)*uniform()
+            if (m%container == CONTAINER_BORE .and. (u - 0.5_wp*m%width)**2 + &
+                (w - 0.5_wp*m%width)**2 > (0.5_wp*m%width - rk)**2) cycle
+            bz = bin(w, m%depth, nbz)
+          end if
           bx = bin(u, m%width, nbx); by = bin(v, m%bed_height, nby)
           free = .true.
           do cx = max(1, bx - 1), min(nbx, bx + 1)
             do cy = max(1, by - 1), min(nby, by + 1)
-              other = head(cx, cy)
-              do while (other > 0 .and. free)
-                free = (u - px(other))**2 + (v - py(other))**2 >= 4.0_wp*r**2
-                other = next(other)
+              do cz = max(1, bz - 1), min(nbz, bz + 1)
+                other = head(cx, cy, cz)
+                do while (other > 0 .and. free)
+                  d2 = (u - px(other))**2 + (v - py(other))**2
+                  if (deep) then
+                    d2 = d2 + (w - pz(other))**2
+                    reach2 = (rk + m%p%radius(other))**2
+                  end if
+                  free = d2 >= reach2
+                  other = next(other)
+                end do
               end do
             end do
           end do
@@ -225,19 +185,24 @@ contains
         if (.not. free) then
           call set_error(err, GD_BAD_INPUT, 'granules.layout = ''random'': granule '// &
             int_str(k)//' of '//int_str(n)//' found no free place; use fewer granules or a'// &
-            ' wider container')
+            ' larger container')
           return
         end if
-        px(k) = u; py(k) = v
-        next(k) = head(bx, by); head(bx, by) = k
+        px(k) = u; py(k) = v; pz(k) = w
+        next(k) = head(bx, by, bz); head(bx, by, bz) = k
       end do
-      if (n >= spatial_order_min) then   ! (every place is free for the largest cylinder)
+      if (n >= spatial_order_min .and. (m%p%uniform .or. .not. deep)) then
         allocate (perm(n))
-        call spatial_order(2.0_wp*r, px, py, perm)
-        px = px(perm); py = py(perm)
+        if (deep) then
+          call spatial_order(2.0_wp*r, px, py, perm, pz)
+        else
+          call spatial_order(2.0_wp*r, px, py, perm)
+        end if
+        px = px(perm); py = py(perm); pz = pz(perm)
       end if
       st%z_h = x_wall + px
       st%z_v = y0 + py
+      if (deep) st%z_d = pz
     end subroutine random_bed
 
     pure integer function bin(v, extent, nb)
