@@ -15,9 +15,15 @@ project('granudamp', ['c', 'fortran'],
 fc = meson.get_compiler('fortran')
 # -finline-limit: with GCC's default limits the link-time inliner still calls the friction
 # law (tangential_force, project_history) at every contact; inlined, the force loop runs
-# 1.21x faster, the same numbers bit for bit (benchmarks/bench_builds.py)
+# 1.21x faster, the same numbers bit for bit (benchmarks/bench_builds.py).  --param
+# large-function-*: rhs holds the cylinders' and the spheres' contact loops; with GCC's
+# default growth limits the inliner leaves the 2-D friction law called out of line again
+# (the default 5 kg case's force evaluation: 82M instructions against 74M at baeca7d,
+# callgrind); with these, 71M, the same numbers bit for bit
 kernel_args = fc.get_supported_arguments(['-O3', '-fno-range-check',
-                                          '-fno-semantic-interposition', '-finline-limit=2000'])
+                                          '-fno-semantic-interposition', '-finline-limit=2000',
+                                          '--param=large-function-growth=400',
+                                          '--param=large-function-insns=8000'])
 
 py = import('python').find_installation(pure: false)
 py_dep = py.dependency()

@@ -110,7 +110,7 @@ contains
     else
       call pair_contacts(m%gran, m%p, s%z_h, s%z_v, s%v_h, s%v_v, s%omega, s%xi_pair, &
                          r%xi_pair, pairs, np, project, h, fx, fy, tq, tally, f_pair)
-      call wall_contacts(m%wall, m%walls, m%p, s%z_h, s%z_v, s%v_h, s%v_v, s%omega, &
+      call wall_contacts(m%wall, m%walls, m%p, m%p%radius, s%z_h, s%z_v, s%v_h, s%v_v, s%omega, &
                          s%xi_wall, r%xi_wall, c(1:2), cv(1:2), project, h, fx, fy, tq, fg(1), &
                          fg(2), tally, f_wall)
       fg(3) = 0.0_wp
@@ -260,11 +260,12 @@ contains
   !> Granule-wall contacts of law `law` at every wall of `walls`: forces and torques added
   !! to fx, fy, tq, the container taking minus what each granule receives (fgx, fgy);
   !! slip rates, projection and tallies as pair_contacts.
-  subroutine wall_contacts(law, walls, p, zh, zv, vh, vv, om, xi, dxi, c, cv, project, &
+  subroutine wall_contacts(law, walls, p, rad, zh, zv, vh, vv, om, xi, dxi, c, cv, project, &
                            h, fx, fy, tq, fgx, fgy, tally, f_keep)
     type(contact_t), intent(in) :: law               !! (made again per granule when unequal)
     type(walls_t), intent(in) :: walls
-    type(particles_t), intent(in), target :: p       !! radii, masses
+    type(particles_t), intent(in) :: p               !! masses (of unequal granules)
+    real(wp), intent(in), contiguous :: rad(:)       !! radii [m]
     real(wp), intent(in), contiguous :: zh(:), zv(:), vh(:), vv(:), om(:)
     real(wp), intent(inout), contiguous :: xi(:, :)   !! (wall slot, granule) slip springs [m]
     real(wp), intent(inout), contiguous :: dxi(:, :)  !! their rates [m/s]
@@ -279,10 +280,8 @@ contains
     real(wp) :: r, delta, ddelta, s, arm, fn, fel, ft, pw, plane
     real(wp) :: p_normal, p_friction, shed_sum, u_el, dmax
     integer :: i, k, imax, bit
-    integer :: touch(p%n)         !! bit k - 1: the granule meets wall k
-    real(wp), pointer, contiguous :: rad(:)          !! radii [m]
+    integer :: touch(size(rad))   !! bit k - 1: the granule meets wall k
     type(contact_t) :: lw                            !! the law of the granule in hand
-    rad => p%radius
     lw = law
     fgx = 0.0_wp; fgy = 0.0_wp
     p_normal = 0.0_wp; p_friction = 0.0_wp; shed_sum = 0.0_wp
