@@ -8,6 +8,7 @@
 !! over velocities, the order of the arithmetic that results are compared with bit for bit.
 module gd_particles
   use gd_kinds, only: wp, pi, i8
+  use gd_random, only: rng_t, seeded, uniform
   implicit none
   private
   public :: particles_t, cylinders, particle_set, kinetic_translation, kinetic_rotation
@@ -119,7 +120,7 @@ contains
     integer, intent(in) :: limit            !! most granules to draw
     real(wp), allocatable, intent(out) :: radius(:)
     real(wp), allocatable :: grown(:)
-    integer(i8) :: state
+    type(rng_t) :: rng
     integer :: n
     real(wp) :: total, ri, mi
     if (distribution == RADII_MONO) then
@@ -132,8 +133,7 @@ contains
       radius = r
       return
     end if
-    state = ieor(int(seed, i8), 2685821657736338717_i8)
-    if (state == 0) state = 2685821657736338717_i8
+    rng = seeded(seed, 2685821657736338717_i8)
     allocate (radius(16))
     n = 0; total = 0.0_wp
     do
@@ -156,10 +156,10 @@ contains
     real(wp) function one_radius() result(x)
       real(wp) :: g, u1, u2
       if (distribution == RADII_UNIFORM) then
-        x = r*(1.0_wp + spread*(2.0_wp*uniform() - 1.0_wp))
+        x = r*(1.0_wp + spread*(2.0_wp*uniform(rng) - 1.0_wp))
       else
         do          ! Box-Muller, cut at 3 sigma
-          u1 = uniform(); u2 = uniform()
+          u1 = uniform(rng); u2 = uniform(rng)
           if (u1 <= 0.0_wp) cycle
           g = sqrt(-2.0_wp*log(u1))*cos(2.0_wp*pi*u2)
           if (abs(g) <= 3.0_wp) exit
@@ -167,13 +167,6 @@ contains
         x = r*exp(spread*g - 0.5_wp*spread**2)
       end if
     end function one_radius
-    !> xorshift64 (Marsaglia 13, 7, 17): uniform in [0, 1) from the top 53 bits
-    real(wp) function uniform()
-      state = ieor(state, ishft(state, 13))
-      state = ieor(state, ishft(state, -7))
-      state = ieor(state, ishft(state, 17))
-      uniform = real(ishft(state, -11), wp)*2.0_wp**(-53)
-    end function uniform
   end subroutine draw_radii
 
   !> Translational kinetic energy of velocities (vh, vv[, vd]) [m/s]  [J]

@@ -9,6 +9,7 @@ module gd_grid
   use gd_neighbours, only: rebuild_pairs
   use gd_order, only: spatial_order, spatial_order_min
   use gd_state, only: view_t, view, forget_kick
+  use gd_random, only: rng_t, seeded, uniform
   implicit none
   private
   public :: initial_state
@@ -27,7 +28,7 @@ contains
     integer, intent(out) :: np
     type(error_t), intent(inout) :: err
     integer :: k, i, j, n
-    integer(i8) :: state              !! the random layout's generator
+    type(rng_t) :: rng                !! the random layout's generator
     real(wp) :: x0, y0, r   !! r: the granules' radius [m]
     type(view_t) :: st      !! y by name
     n = m%n
@@ -140,8 +141,7 @@ contains
       real(wp) :: u, v, w, rk, d2, reach2, x_wall
       logical :: free, deep
       deep = m%p%dim == 3
-      state = ieor(int(m%seed, i8), 88172645463325252_i8)
-      if (state == 0) state = 88172645463325252_i8
+      rng = seeded(m%seed, 88172645463325252_i8)
       x_wall = merge(0.0_wp, m%x_rest, m%vertical)     ! the container's left wall
       nbx = max(1, int(m%width/(2.0_wp*r))); nby = max(1, int(m%bed_height/(2.0_wp*r)))
       nbz = 1
@@ -154,10 +154,10 @@ contains
         if (deep) rk = m%p%radius(k)
         free = .false.
         do tries = 1, 100000
-          u = rk + (m%width - 2.0_wp*rk)*uniform()
-          v = rk + max(m%bed_height - 2.0_wp*rk, 0.0_wp)*uniform()
+          u = rk + (m%width - 2.0_wp*rk)*uniform(rng)
+          v = rk + max(m%bed_height - 2.0_wp*rk, 0.0_wp)*uniform(rng)
           if (deep) then
-            w = rk + (m%depth - 2.0_wp*rk)*uniform()
+            w = rk + (m%depth - 2.0_wp*rk)*uniform(rng)
             if (m%container == CONTAINER_BORE .and. (u - 0.5_wp*m%width)**2 + &
                 (w - 0.5_wp*m%width)**2 > (0.5_wp*m%width - rk)**2) cycle
             bz = bin(w, m%depth, nbz)
@@ -210,14 +210,6 @@ contains
       integer, intent(in) :: nb
       bin = min(nb, max(1, int(v/extent*nb) + 1))
     end function bin
-
-    !> xorshift64 (Marsaglia 13, 7, 17): a uniform number in [0, 1) from the top 53 bits
-    real(wp) function uniform()
-      state = ieor(state, ishft(state, 13))
-      state = ieor(state, ishft(state, -7))
-      state = ieor(state, ishft(state, 17))
-      uniform = real(ishft(state, -11), wp)*2.0_wp**(-53)
-    end function uniform
 
     subroutine add(a, b)
       integer, intent(in) :: a, b
