@@ -16,14 +16,17 @@ module gd_verlet
   use gd_state, only: integrated_size, view_t, view, keep_kick, apply_kick
   use gd_forces, only: rhs, n_diag
   use gd_stepper, only: stepper_t
+  use gd_wall_list, only: wall_list_t, list_near_walls
   use, intrinsic :: ieee_arithmetic, only: ieee_is_nan
   implicit none
   private
   public :: verlet_t, verlet_stepper
 
-  !> Velocity Verlet and its scratch: the rate of the integrated part of the state.
+  !> Velocity Verlet and its scratch: the rate of the integrated part of the state, and
+  !! the wall list (the granules that may meet a wall at the force evaluation).
   type, extends(stepper_t) :: verlet_t
     real(wp), allocatable :: rate(:)   !! (state size)
+    type(wall_list_t) :: walls
   contains
     procedure :: step => verlet_step
   end type verlet_t
@@ -54,7 +57,9 @@ contains
     ni = integrated_size(m%s, np)
     call view(m%s, y, np, st)
     if (ieee_is_nan(st%kick(1))) then
-      call rhs(m, t, y(1:ni), self%rate(1:ni), pairs, np, fixed, .true., diag)
+      call list_near_walls(m, t, y, fixed, self%walls)
+      call rhs(m, t, y(1:ni), self%rate(1:ni), pairs, np, fixed, .true., diag, &
+               near=self%walls%granule(1:self%walls%count))
       call keep_rates()
     end if
     call half_kick()
@@ -65,7 +70,9 @@ contains
     else
       st%theta = st%theta + h*st%omega
     end if
-    call rhs(m, t + h, y(1:ni), self%rate(1:ni), pairs, np, fixed, .true., diag, advance=h)
+    call list_near_walls(m, t + h, y, fixed, self%walls)
+    call rhs(m, t + h, y(1:ni), self%rate(1:ni), pairs, np, fixed, .true., diag, advance=h, &
+             near=self%walls%granule(1:self%walls%count))
     call keep_rates()
     call half_kick()
   contains

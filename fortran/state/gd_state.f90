@@ -31,7 +31,7 @@ module gd_state
   public :: layout_t, make_layout, n_ledger, n_impulse, IMPULSE_COS, IMPULSE_SIN
   public :: LEDGER_INPUT, LEDGER_PRIMARY_DAMPER, LEDGER_NORMAL_WALL, LEDGER_NORMAL_GRANULE
   public :: LEDGER_FRICTION_WALL, LEDGER_FRICTION_GRANULE, n_walls
-  public :: view_t, view, integrated_size, forget_kick, keep_kick, apply_kick
+  public :: view_t, view, integrated_size, forget_kick, keep_kick, apply_kick, live_spans
 
   integer, parameter :: n_ledger = 6
   !> the Fourier integrals of the force on the container: int F cos(w t) dt, int F sin(w t) dt
@@ -147,6 +147,41 @@ contains
     integer, intent(in) :: np
     integrated_size = s%xi_pair + s%hist*np
   end function integrated_size
+
+  !> The spans of y(1:integrated_size(s, np)) a stepper advances when only the granules
+  !! `listed` (increasing; gd_wall_list) may hold wall springs in the step: all but the
+  !! wall springs, and the listed granules' wall springs, as [first, last] in spans(:,
+  !! 1:count), adjacent spans merged (every granule listed: one span).  The wall springs
+  !! left out are zero with zero rates.
+  subroutine live_spans(s, np, listed, spans, count)
+    type(layout_t), intent(in) :: s
+    integer, intent(in) :: np
+    integer, intent(in) :: listed(:)
+    integer, allocatable, intent(inout) :: spans(:, :)
+    integer, intent(out) :: count
+    integer :: per, q, first
+    if (allocated(spans)) then
+      if (size(spans, 2) < size(listed) + 2) deallocate (spans)
+    end if
+    if (.not. allocated(spans)) allocate (spans(2, size(listed) + 2))
+    per = s%hist*s%wall_slots              ! a granule's wall springs, contiguous
+    count = 1; spans(:, 1) = [1, s%xi_wall]
+    do q = 1, size(listed)
+      first = s%xi_wall + (listed(q) - 1)*per + 1
+      call add(first, first + per - 1)
+    end do
+    call add(s%xi_pair + 1, integrated_size(s, np))
+  contains
+    subroutine add(a, b)
+      integer, intent(in) :: a, b
+      if (b < a) return
+      if (spans(2, count) == a - 1) then
+        spans(2, count) = b
+      else
+        count = count + 1; spans(:, count) = [a, b]
+      end if
+    end subroutine add
+  end subroutine live_spans
 
   !> Velocity Verlet: the kick block of a full state y takes the rates `rate` of its
   !! integrated part (d v_m/dt, then those of v_h .. the integrals).

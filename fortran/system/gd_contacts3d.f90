@@ -92,15 +92,17 @@ contains
     tally%u_el = u_el; tally%dmax = dmax; tally%imax = imax
   end subroutine sphere_pair_contacts
 
-  !> Sphere-wall contacts of law `law` at every wall of `walls`, the container at offset
-  !! c [m] moving at cv [m/s]: forces and torques added to f, tq, the container taking
-  !! minus what each sphere receives (fg [N]); springs xi, dxi (3, wall slot, n); the rest
-  !! as sphere_pair_contacts (f_keep (n_keep, wall slot, n)).
-  subroutine sphere_wall_contacts(law, walls, p, x, v, w, xi, dxi, c, cv, project, h, f, tq, &
-                                  fg, tally, f_keep)
+  !> Contacts of law `law` of the spheres `near` with every wall of `walls`, the container
+  !! at offset c [m] moving at cv [m/s]: forces and torques added to f, tq, the container
+  !! taking minus what each sphere receives (fg [N]); springs xi, dxi (3, wall slot, n),
+  !! the rates of these spheres only; the rest as sphere_pair_contacts (f_keep (n_keep,
+  !! wall slot, n), of these spheres).
+  subroutine sphere_wall_contacts(law, walls, p, near, x, v, w, xi, dxi, c, cv, project, h, f, &
+                                  tq, fg, tally, f_keep)
     type(contact_t), intent(in) :: law
     type(walls_t), intent(in) :: walls
     type(particles_t), intent(in) :: p
+    integer, intent(in), contiguous :: near(:)      !! the spheres looked at, increasing
     real(wp), intent(in), contiguous :: x(:, :), v(:, :), w(:, :)
     real(wp), intent(inout), contiguous :: xi(:, :, :), dxi(:, :, :)
     real(wp), intent(in) :: c(3), cv(3)
@@ -114,12 +116,14 @@ contains
     real(wp) :: nrm(3), dv(3), vt(3), ft(3), fk(3), pos(3)
     real(wp) :: r, gap, delta, arm, ddelta, fn, fel, pw
     real(wp) :: p_normal, p_friction, shed_sum, u_el, dmax
-    integer :: i, k, imax, slot, axis
+    integer :: i, k, q, imax, slot, axis
     fg = 0.0_wp
     p_normal = 0.0_wp; p_friction = 0.0_wp; shed_sum = 0.0_wp
     u_el = tally%u_el; dmax = tally%dmax; imax = tally%imax
     lw = law
-    do i = 1, p%n
+    do q = 1, size(near)
+      i = near(q)
+      dxi(:, :, i) = 0.0_wp
       r = p%radius(i)
       pos = x(i, 1:3)
       do k = 1, walls%count
@@ -198,18 +202,19 @@ contains
 
   !> Verlet: the wall contacts' powers moved to the step's end as
   !! sphere_pair_powers_at_end, the walls at offset c [m] accelerating at ca [m/s^2].
-  subroutine sphere_wall_powers_at_end(walls, p, x, a, al, c, ca, f_keep, hh, tally)
+  subroutine sphere_wall_powers_at_end(walls, near, x, a, al, c, ca, f_keep, hh, tally)
     type(walls_t), intent(in) :: walls
-    type(particles_t), intent(in) :: p
+    integer, intent(in), contiguous :: near(:)      !! the spheres sphere_wall_contacts looked at
     real(wp), intent(in), contiguous :: x(:, :), a(:, :), al(:, :)
     real(wp), intent(in) :: c(3), ca(3)
     real(wp), intent(in), contiguous :: f_keep(:, :, :)
     real(wp), intent(in) :: hh
     type(tally_t), intent(inout) :: tally
     real(wp) :: nrm(3), da(3), sa(3), dn, p_normal, p_friction
-    integer :: i, k, slot
+    integer :: i, k, q, slot
     p_normal = 0.0_wp; p_friction = 0.0_wp
-    do i = 1, p%n
+    do q = 1, size(near)
+      i = near(q)
       do k = 1, walls%count
         slot = walls%w(k)%slot
         if (f_keep(8, slot, i) == 0.0_wp) cycle   ! open (a closed contact has an arm > 0)

@@ -44,7 +44,9 @@ contains
   !! its force computed from it, as LAMMPS does; RK4 integrates the springs instead (0).
   !! diag = [F_gx [N], F_gy [N] (force of the granules on the container), contact elastic
   !! energy [J], largest overlap [m], its granule, container acceleration along the axis [m/s^2]]
-  subroutine rhs(m, t, y, dy, pairs, np, fixed, project, diag, advance)
+  !! With `near` (gd_wall_list) only those granules are looked at for wall contacts, and
+  !! only their wall springs' rates are written; without it, every granule.
+  subroutine rhs(m, t, y, dy, pairs, np, fixed, project, diag, advance, near)
     type(model_t), intent(in) :: m
     real(wp), intent(in) :: t
     real(wp), intent(inout), target, contiguous :: y(:)
@@ -53,6 +55,7 @@ contains
     logical, intent(in) :: fixed, project
     real(wp), intent(out) :: diag(n_diag)
     real(wp), intent(in), optional :: advance   !! h [s]: advance the springs by slip*h first
+    integer, intent(in), optional :: near(:)    !! the granules that may meet a wall, increasing
     real(wp) :: fx(m%n), fy(m%n), tq(m%n)   !! force [N] and torque [N m] on each granule
     real(wp) :: um, vm, am, xb, vb, ab, x, xd
     real(wp) :: c(3), cv(3)             !! container offset [m] and velocity [m/s] (x, y, z)
@@ -69,15 +72,22 @@ contains
     !> spheres: force (n, 3) [N] and torque (n, 3) [N m] on each
     real(wp), allocatable :: f3(:, :), tq3(:, :)
     real(wp), pointer, contiguous :: x3(:, :), v3(:, :), w3(:, :), a3(:, :), al3(:, :)
+    integer, allocatable :: listed(:)   !! the granules looked at for wall contacts
+    integer :: i
     h = 0.0_wp
     if (present(advance)) h = advance
+    if (present(near)) then
+      listed = near
+    else
+      listed = [(i, i = 1, m%n)]
+    end if
 
     call view(m%s, y, np, s); call view(m%s, dy, np, r)
     if (h > 0.0_wp .and. m%p%dim == 3) then     ! (every entry written by the contacts)
       allocate (f_pair(n_keep, np), f_wall(n_keep, size(s%xi_wall3, 2), m%n))
     else if (h > 0.0_wp) then
-      allocate (f_pair(2, np), f_wall(2, size(s%xi_wall, 1), m%n))
-      f_pair = 0.0_wp; f_wall = 0.0_wp
+      allocate (f_pair(2, np), f_wall(2, size(s%xi_wall, 1), m%n))   ! (f_wall: by wall_contacts)
+      f_pair = 0.0_wp
     end if
     xb = 0.0_wp; vb = 0.0_wp; ab = 0.0_wp
     a_frame = frame_acceleration(m, t, fixed)
@@ -98,21 +108,21 @@ contains
         fx = -m%p%mass*a_frame
       end if
     end if
-    r%histories = 0.0_wp          ! slip rates of open contacts
+    r%xi_pair = 0.0_wp; r%xi_pair3 = 0.0_wp   ! slip rates of open contacts (walls': below)
     if (m%p%dim == 3) then
       allocate (f3(m%n, 3), tq3(m%n, 3))
       f3(:, 1) = fx; f3(:, 2) = fy; f3(:, 3) = 0.0_wp; tq3 = 0.0_wp
       call columns(s, x3, v3, w3)
       call sphere_pair_contacts(m%gran, m%p, x3, v3, w3, s%xi_pair3, r%xi_pair3, pairs, np, &
                                 project, h, f3, tq3, tally, f_pair)
-      call sphere_wall_contacts(m%wall, m%walls, m%p, x3, v3, w3, s%xi_wall3, r%xi_wall3, c, cv, &
-                                project, h, f3, tq3, fg, tally, f_wall)
+      call sphere_wall_contacts(m%wall, m%walls, m%p, listed, x3, v3, w3, s%xi_wall3, r%xi_wall3, &
+                                c, cv, project, h, f3, tq3, fg, tally, f_wall)
     else
       call pair_contacts(m%gran, m%p, s%z_h, s%z_v, s%v_h, s%v_v, s%omega, s%xi_pair, &
                          r%xi_pair, pairs, np, project, h, fx, fy, tq, tally, f_pair)
-      call wall_contacts(m%wall, m%walls, m%p, m%p%radius, s%z_h, s%z_v, s%v_h, s%v_v, s%omega, &
-                         s%xi_wall, r%xi_wall, c(1:2), cv(1:2), project, h, fx, fy, tq, fg(1), &
-                         fg(2), tally, f_wall)
+      call wall_contacts(m%wall, m%walls, m%p, m%p%radius, listed, s%z_h, s%z_v, s%v_h, s%v_v, &
+                         s%omega, s%xi_wall, r%xi_wall, c(1:2), cv(1:2), project, h, fx, fy, tq, &
+                         fg(1), fg(2), tally, f_wall)
       fg(3) = 0.0_wp
     end if
 
@@ -151,12 +161,13 @@ contains
       if (m%p%dim == 3) then
         call columns(r, a3, al3)
         call sphere_pair_powers_at_end(m%p, x3, a3, al3, pairs, np, f_pair, 0.5_wp*h, tally)
-        call sphere_wall_powers_at_end(m%walls, m%p, x3, a3, al3, c, ca, f_wall, 0.5_wp*h, tally)
+        call sphere_wall_powers_at_end(m%walls, listed, x3, a3, al3, c, ca, f_wall, 0.5_wp*h, &
+                                       tally)
       else
         call pair_powers_at_end(m%p%uniform, m%p%radius, s%z_h, s%z_v, r%v_h, r%v_v, r%omega, &
                                 pairs, np, f_pair, 0.5_wp*h, tally)
-        call wall_powers_at_end(m%walls, m%p%radius, s%z_h, s%z_v, r%v_h, r%v_v, r%omega, c(1:2), &
-                                ca(1:2), f_wall, 0.5_wp*h, tally)
+        call wall_powers_at_end(m%walls, m%p%radius, listed, s%z_h, s%z_v, r%v_h, r%v_v, r%omega, &
+                                c(1:2), ca(1:2), f_wall, 0.5_wp*h, tally)
       end if
     end if
     if (m%vertical) then
@@ -257,15 +268,16 @@ contains
     tally%u_el = u_el; tally%dmax = dmax; tally%imax = imax
   end subroutine pair_contacts
 
-  !> Granule-wall contacts of law `law` at every wall of `walls`: forces and torques added
-  !! to fx, fy, tq, the container taking minus what each granule receives (fgx, fgy);
-  !! slip rates, projection and tallies as pair_contacts.
-  subroutine wall_contacts(law, walls, p, rad, zh, zv, vh, vv, om, xi, dxi, c, cv, project, &
-                           h, fx, fy, tq, fgx, fgy, tally, f_keep)
+  !> Contacts of law `law` of the granules `near` with every wall of `walls`: forces and
+  !! torques added to fx, fy, tq, the container taking minus what each granule receives
+  !! (fgx, fgy); slip rates (of these granules only), projection and tallies as pair_contacts.
+  subroutine wall_contacts(law, walls, p, rad, near, zh, zv, vh, vv, om, xi, dxi, c, cv, &
+                           project, h, fx, fy, tq, fgx, fgy, tally, f_keep)
     type(contact_t), intent(in) :: law               !! (made again per granule when unequal)
     type(walls_t), intent(in) :: walls
     type(particles_t), intent(in) :: p               !! masses (of unequal granules)
     real(wp), intent(in), contiguous :: rad(:)       !! radii [m]
+    integer, intent(in), contiguous :: near(:)       !! the granules looked at, increasing
     real(wp), intent(in), contiguous :: zh(:), zv(:), vh(:), vv(:), om(:)
     real(wp), intent(inout), contiguous :: xi(:, :)   !! (wall slot, granule) slip springs [m]
     real(wp), intent(inout), contiguous :: dxi(:, :)  !! their rates [m/s]
@@ -277,44 +289,35 @@ contains
     type(tally_t), intent(inout) :: tally
     !> (ft, fn - fel) [N] of each closed contact (wall slot, granule), kept when allocated
     real(wp), intent(inout), allocatable :: f_keep(:, :, :)
-    real(wp) :: r, delta, ddelta, s, arm, fn, fel, ft, pw, plane
+    real(wp) :: r, delta, ddelta, s, arm, fn, fel, ft, pw, along
     real(wp) :: p_normal, p_friction, shed_sum, u_el, dmax
-    integer :: i, k, imax, bit
-    integer :: touch(size(rad))   !! bit k - 1: the granule meets wall k
+    integer :: i, k, q, imax
+    integer :: touch              !! bit k - 1: the granule meets wall k (or must release it)
     type(contact_t) :: lw                            !! the law of the granule in hand
     lw = law
     fgx = 0.0_wp; fgy = 0.0_wp
     p_normal = 0.0_wp; p_friction = 0.0_wp; shed_sum = 0.0_wp
     u_el = tally%u_el; dmax = tally%dmax; imax = tally%imax
-    ! which walls each granule touches, or holds a history at to release: a pass per
-    ! wall over all granules (it vectorises), then the contacts in granule order
-    touch = 0
-    do k = 1, walls%count
-      associate (w => walls%w(k))
-        plane = c(w%axis) + w%offset
-        bit = ibset(0, k - 1)
-        if (w%axis == 2) then
-          do i = 1, size(rad)
-            if (rad(i) - w%sense*(zv(i) - plane) > 0.0_wp) touch(i) = ior(touch(i), bit)
-          end do
-        else
-          do i = 1, size(rad)
-            if (rad(i) - w%sense*(zh(i) - plane) > 0.0_wp) touch(i) = ior(touch(i), bit)
-          end do
-        end if
-        if (project) then
-          do i = 1, size(rad)
-            if (xi(w%slot, i) /= 0.0_wp) touch(i) = ior(touch(i), bit)
-          end do
-        end if
-      end associate
-    end do
-    do i = 1, size(rad)
-      if (touch(i) == 0) cycle
+    do q = 1, size(near)             ! the contacts in granule order
+      i = near(q)
+      dxi(:, i) = 0.0_wp
+      if (allocated(f_keep)) f_keep(:, :, i) = 0.0_wp
+      ! the walls the granule touches, or holds a history at to release
+      touch = 0
+      do k = 1, walls%count
+        associate (w => walls%w(k))
+          along = merge(zv(i), zh(i), w%axis == 2)
+          if (rad(i) - w%sense*(along - (c(w%axis) + w%offset)) > 0.0_wp) touch = ibset(touch, k - 1)
+          if (project) then
+            if (xi(w%slot, i) /= 0.0_wp) touch = ibset(touch, k - 1)
+          end if
+        end associate
+      end do
+      if (touch == 0) cycle
       r = rad(i)
       if (.not. p%uniform) lw = law_for(law, wall_reduced(r), wall_reduced(p%mass(i)))
       do k = 1, walls%floors           ! floors and lids: normal along y, tangent along x
-        if (.not. btest(touch(i), k - 1)) cycle
+        if (.not. btest(touch, k - 1)) cycle
         associate (w => walls%w(k))
           delta = r - w%sense*(zv(i) - (c(2) + w%offset))
           if (.not. delta > 0.0_wp) then
@@ -339,7 +342,7 @@ contains
         end associate
       end do
       do k = walls%floors + 1, walls%count   ! side walls: normal along x, tangent along y
-        if (.not. btest(touch(i), k - 1)) cycle
+        if (.not. btest(touch, k - 1)) cycle
         associate (w => walls%w(k))
           delta = r - w%sense*(zh(i) - (c(1) + w%offset))
           if (.not. delta > 0.0_wp) then
@@ -408,18 +411,20 @@ contains
 
   !> Verlet: the wall contacts' powers moved to the step's end as pair_powers_at_end, the
   !! walls at offset c [m] accelerating at ca [m/s^2] (x, y).
-  subroutine wall_powers_at_end(walls, rad, zh, zv, ah, av, al, c, ca, f_keep, hh, tally)
+  subroutine wall_powers_at_end(walls, rad, near, zh, zv, ah, av, al, c, ca, f_keep, hh, tally)
     type(walls_t), intent(in) :: walls
     real(wp), intent(in), contiguous :: rad(:), zh(:), zv(:)   !! [m]
+    integer, intent(in), contiguous :: near(:)       !! the granules wall_contacts looked at
     real(wp), intent(in), contiguous :: ah(:), av(:), al(:)    !! [m/s^2], [rad/s^2]
     real(wp), intent(in) :: c(2), ca(2)
     real(wp), intent(in) :: f_keep(:, :, :)  !! (ft, fn - fel) [N] by (wall slot, granule)
     real(wp), intent(in) :: hh               !! [s]
     type(tally_t), intent(inout) :: tally
     real(wp) :: arm, sa, da, p_normal, p_friction
-    integer :: i, k
+    integer :: i, k, q
     p_normal = 0.0_wp; p_friction = 0.0_wp
-    do i = 1, size(rad)
+    do q = 1, size(near)
+      i = near(q)
       do k = 1, walls%count
         associate (w => walls%w(k))
           if (f_keep(1, w%slot, i) == 0.0_wp .and. f_keep(2, w%slot, i) == 0.0_wp) cycle
