@@ -2,16 +2,18 @@
 module gd_rk4
   use gd_kinds, only: wp
   use gd_params, only: model_t
-  use gd_state, only: integrated_size, live_spans
+  use gd_state, only: integrated_size, live_spans, view_t, view
   use gd_forces, only: rhs, n_diag
   use gd_stepper, only: stepper_t
   use gd_wall_list, only: wall_list_t, list_near_walls
+  use gd_stage, only: stage_t, STAGE_FIRST, STAGE_MIDDLE, STAGE_LAST
   implicit none
   private
   public :: rk4_t, rk4_stepper
 
-  !> RK4 and its scratch: three stages and a trial state, the wall list and the spans
-  !! of the state it leaves to advance.
+  !> RK4 and its scratch: the weighted sum of the rates, a rate and two trial states
+  !! (one read while the other is written), the wall list and the spans of the state it
+  !! advances itself.
   type, extends(stepper_t) :: rk4_t
     real(wp), allocatable :: work(:, :)   !! (state size, 4)
     type(wall_list_t) :: walls            !! the granules that may meet a wall in the step
@@ -34,51 +36,67 @@ contains
   !! of the pair list's free slots past np have no rate (they are zero, gd_neighbours),
   !! and the list's reference positions are not integrated.  The wall springs are
   !! advanced only for the granules that may meet a wall in the step (gd_wall_list):
-  !! the others' are zero with zero rates, and every entry advanced takes the same
-  !! arithmetic as in a step of the whole state.  The first evaluation brings the
-  !! contact histories within their caps.
+  !! the others' are zero with zero rates.  The granules' positions and velocities take
+  !! their stage arithmetic inside each evaluation (gd_stage), the rest of the state
+  !! here; every entry takes the same arithmetic as in a step of stored rates.  The first
+  !! evaluation brings the contact histories within their caps.
   subroutine rk4_step(self, m, t, y, pairs, np, fixed)
-    class(rk4_t), intent(inout) :: self
+    class(rk4_t), intent(inout), target :: self
     type(model_t), intent(in) :: m
     real(wp), intent(in) :: t
-    real(wp), intent(inout), contiguous :: y(:)
+    real(wp), intent(inout), contiguous, target :: y(:)
     integer, intent(in) :: pairs(:, :), np
     logical, intent(in) :: fixed
     real(wp) :: h, diag(n_diag)
     integer :: ni, i, g, n_spans
+    type(stage_t) :: stage
     h = m%dt
     ni = integrated_size(m%s, np)
     call list_near_walls(m, t, y, fixed, self%walls)
-    associate (u => y(1:ni), k1 => self%work(1:ni, 1), k2 => self%work(1:ni, 2), &
-               k3 => self%work(1:ni, 3), yt => self%work(1:ni, 4), &
+    associate (u => y(1:ni), acc => self%work(1:ni, 1), k => self%work(1:ni, 2), &
+               ya => self%work(1:ni, 3), yb => self%work(1:ni, 4), &
                near => self%walls%granule(1:self%walls%count))
-      call live_spans(m%s, np, near, self%spans, n_spans)
+      call live_spans(m%s, np, near, .false., self%spans, n_spans)
       associate (spans => self%spans(:, 1:n_spans))
-        call rhs(m, t, u, k1, pairs, np, fixed, .true., diag, near=near)
+        stage%u => granules_of(y(1:ni)); stage%acc => granules_of(self%work(1:ni, 1))
+        stage%kind = STAGE_FIRST; stage%c = 0.5_wp*h; stage%next => granules_of(self%work(1:ni, 3))
+        call rhs(m, t, u, acc, pairs, np, fixed, .true., diag, near=near, stage=stage)
         do g = 1, n_spans
           do concurrent (i = spans(1, g):spans(2, g))
-            yt(i) = u(i) + 0.5_wp*h*k1(i)
+            ya(i) = u(i) + 0.5_wp*h*acc(i)
           end do
         end do
-        call rhs(m, t + 0.5_wp*h, yt, k2, pairs, np, fixed, .false., diag, near=near)
-        do g = 1, n_spans
-          do concurrent (i = spans(1, g):spans(2, g))      ! k1 now holds k1 + 2 k2
-            k1(i) = k1(i) + 2.0_wp*k2(i); yt(i) = u(i) + 0.5_wp*h*k2(i)
-          end do
-        end do
-        call rhs(m, t + 0.5_wp*h, yt, k3, pairs, np, fixed, .false., diag, near=near)
+        stage%kind = STAGE_MIDDLE; stage%next => granules_of(self%work(1:ni, 4))
+        call rhs(m, t + 0.5_wp*h, ya, k, pairs, np, fixed, .false., diag, near=near, stage=stage)
         do g = 1, n_spans
           do concurrent (i = spans(1, g):spans(2, g))
-            k1(i) = k1(i) + 2.0_wp*k3(i); yt(i) = u(i) + h*k3(i)
+            acc(i) = acc(i) + 2.0_wp*k(i); yb(i) = u(i) + 0.5_wp*h*k(i)
           end do
         end do
-        call rhs(m, t + h, yt, k2, pairs, np, fixed, .false., diag, near=near) ! k2 now holds k4
+        stage%c = h; stage%next => granules_of(self%work(1:ni, 3))
+        call rhs(m, t + 0.5_wp*h, yb, k, pairs, np, fixed, .false., diag, near=near, stage=stage)
         do g = 1, n_spans
           do concurrent (i = spans(1, g):spans(2, g))
-            u(i) = u(i) + h/6.0_wp*(k1(i) + k2(i))
+            acc(i) = acc(i) + 2.0_wp*k(i); ya(i) = u(i) + h*k(i)
+          end do
+        end do
+        stage%kind = STAGE_LAST; stage%c = h/6.0_wp; stage%next => null()
+        call rhs(m, t + h, ya, k, pairs, np, fixed, .false., diag, near=near, stage=stage)
+        do g = 1, n_spans
+          do concurrent (i = spans(1, g):spans(2, g))
+            u(i) = u(i) + h/6.0_wp*(acc(i) + k(i))
           end do
         end do
       end associate
     end associate
+  contains
+    !> The granules' block (n, columns) of a state-sized array.
+    function granules_of(a) result(block)
+      real(wp), intent(in), target, contiguous :: a(:)
+      real(wp), pointer, contiguous :: block(:, :)
+      type(view_t) :: v
+      call view(m%s, a, np, v)
+      block => v%granules
+    end function granules_of
   end subroutine rk4_step
 end module gd_rk4

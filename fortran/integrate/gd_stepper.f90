@@ -20,10 +20,10 @@ module gd_stepper
     !> One step of length m%dt from time t (fixed: the container held, the base still).
     subroutine step_interface(self, m, t, y, pairs, np, fixed)
       import :: stepper_t, model_t, wp
-      class(stepper_t), intent(inout) :: self
+      class(stepper_t), intent(inout), target :: self
       type(model_t), intent(in) :: m
       real(wp), intent(in) :: t
-      real(wp), intent(inout), contiguous :: y(:)
+      real(wp), intent(inout), contiguous, target :: y(:)
       integer, intent(in) :: pairs(:, :), np
       logical, intent(in) :: fixed
     end subroutine step_interface

@@ -44,10 +44,10 @@ contains
   !! block); when that block is stale (NaN: a new or settled state) the rates are first
   !! evaluated at (t, y), as LAMMPS's setup does before the first step.
   subroutine verlet_step(self, m, t, y, pairs, np, fixed)
-    class(verlet_t), intent(inout) :: self
+    class(verlet_t), intent(inout), target :: self
     type(model_t), intent(in) :: m
     real(wp), intent(in) :: t
-    real(wp), intent(inout), contiguous :: y(:)
+    real(wp), intent(inout), contiguous, target :: y(:)
     integer, intent(in) :: pairs(:, :), np
     logical, intent(in) :: fixed
     real(wp) :: h, diag(n_diag)

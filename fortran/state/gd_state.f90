@@ -150,22 +150,26 @@ contains
 
   !> The spans of y(1:integrated_size(s, np)) a stepper advances when only the granules
   !! `listed` (increasing; gd_wall_list) may hold wall springs in the step: all but the
-  !! wall springs, and the listed granules' wall springs, as [first, last] in spans(:,
-  !! 1:count), adjacent spans merged (every granule listed: one span).  The wall springs
-  !! left out are zero with zero rates.
-  subroutine live_spans(s, np, listed, spans, count)
+  !! wall springs and, with `granules` false, the granules' block (their positions and
+  !! velocities, which RK4 then advances through gd_stage); and the listed granules'
+  !! wall springs.  As [first, last] in spans(:, 1:count), adjacent spans merged.  The
+  !! wall springs left out are zero with zero rates.
+  subroutine live_spans(s, np, listed, granules, spans, count)
     type(layout_t), intent(in) :: s
     integer, intent(in) :: np
     integer, intent(in) :: listed(:)
+    logical, intent(in) :: granules
     integer, allocatable, intent(inout) :: spans(:, :)
     integer, intent(out) :: count
     integer :: per, q, first
     if (allocated(spans)) then
-      if (size(spans, 2) < size(listed) + 2) deallocate (spans)
+      if (size(spans, 2) < size(listed) + 3) deallocate (spans)
     end if
-    if (.not. allocated(spans)) allocate (spans(2, size(listed) + 2))
+    if (.not. allocated(spans)) allocate (spans(2, size(listed) + 3))
     per = s%hist*s%wall_slots              ! a granule's wall springs, contiguous
-    count = 1; spans(:, 1) = [1, s%xi_wall]
+    count = 1; spans(:, 1) = [1, s%v_m]     ! the container
+    if (granules) call add(s%positions(1), s%velocities(2))
+    call add(s%ledger + 1, s%xi_wall)      ! the ledger and the integrals
     do q = 1, size(listed)
       first = s%xi_wall + (listed(q) - 1)*per + 1
       call add(first, first + per - 1)

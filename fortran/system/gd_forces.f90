@@ -17,6 +17,7 @@ module gd_forces
   use gd_particles, only: particles_t
   use gd_geometry, only: reduced, wall_reduced
   use gd_contact, only: law_for
+  use gd_stage, only: stage_t, take
   implicit none
   private
   public :: rhs, n_diag
@@ -45,8 +46,10 @@ contains
   !! diag = [F_gx [N], F_gy [N] (force of the granules on the container), contact elastic
   !! energy [J], largest overlap [m], its granule, container acceleration along the axis [m/s^2]]
   !! With `near` (gd_wall_list) only those granules are looked at for wall contacts, and
-  !! only their wall springs' rates are written; without it, every granule.
-  subroutine rhs(m, t, y, dy, pairs, np, fixed, project, diag, advance, near)
+  !! only their wall springs' rates are written; without it, every granule.  With
+  !! `stage` (RK4, gd_stage) the granules' rates go to the stage's arithmetic instead of
+  !! dy (whose granule block is then left as it was).
+  subroutine rhs(m, t, y, dy, pairs, np, fixed, project, diag, advance, near, stage)
     type(model_t), intent(in) :: m
     real(wp), intent(in) :: t
     real(wp), intent(inout), target, contiguous :: y(:)
@@ -56,6 +59,7 @@ contains
     real(wp), intent(out) :: diag(n_diag)
     real(wp), intent(in), optional :: advance   !! h [s]: advance the springs by slip*h first
     integer, intent(in), optional :: near(:)    !! the granules that may meet a wall, increasing
+    type(stage_t), intent(in), optional :: stage   !! RK4's stage, for the granules' rates
     real(wp) :: fx(m%n), fy(m%n), tq(m%n)   !! force [N] and torque [N m] on each granule
     real(wp) :: um, vm, am, xb, vb, ab, x, xd
     real(wp) :: c(3), cv(3)             !! container offset [m] and velocity [m/s] (x, y, z)
@@ -140,7 +144,25 @@ contains
       r%x_m = vm; r%v_m = am
       am = am + a_frame            ! reported: the container's absolute acceleration
     end if
-    if (m%p%dim == 3) then
+    if (present(stage)) then        ! RK4: the granules' rates, column by column, into its stage
+      if (m%p%dim == 3) then
+        do i = 1, 3
+          call take(stage, i, v3(:, i))
+        end do
+        do i = 1, 3
+          f3(:, i) = f3(:, i)/m%p%mass
+          call take(stage, 3 + i, f3(:, i))
+        end do
+        do i = 1, 3
+          tq3(:, i) = tq3(:, i)/m%p%inertia
+          call take(stage, 6 + i, tq3(:, i))
+        end do
+      else
+        fx = fx/m%p%mass; fy = fy/m%p%mass; tq = tq/m%p%inertia
+        call take(stage, 1, s%v_h); call take(stage, 2, s%v_v); call take(stage, 3, s%omega)
+        call take(stage, 4, fx); call take(stage, 5, fy); call take(stage, 6, tq)
+      end if
+    else if (m%p%dim == 3) then
       r%z_h = s%v_h; r%z_v = s%v_v; r%z_d = s%v_d
       r%v_h = f3(:, 1)/m%p%mass; r%v_v = f3(:, 2)/m%p%mass; r%v_d = f3(:, 3)/m%p%mass
       r%omega_h = tq3(:, 1)/m%p%inertia; r%omega_v = tq3(:, 2)/m%p%inertia
