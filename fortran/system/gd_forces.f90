@@ -43,6 +43,8 @@ contains
   !! With `advance` = h > 0 (the velocity Verlet stepper, gd_verlet) each closed contact's
   !! slip spring is first advanced by its slip times h, then capped (with `project`), then
   !! its force computed from it, as LAMMPS does; RK4 integrates the springs instead (0).
+  !! Verlet drifts by the velocities themselves: with h > 0 the positions' rates in dy are
+  !! not written.
   !! diag = [F_gx [N], F_gy [N] (force of the granules on the container), contact elastic
   !! energy [J], largest overlap [m], its granule, container acceleration along the axis [m/s^2]]
   !! With `near` (gd_wall_list) only those granules are looked at for wall contacts, and
@@ -89,9 +91,8 @@ contains
     call view(m%s, y, np, s); call view(m%s, dy, np, r)
     if (h > 0.0_wp .and. m%p%dim == 3) then     ! (every entry written by the contacts)
       allocate (f_pair(n_keep, np), f_wall(n_keep, size(s%xi_wall3, 2), m%n))
-    else if (h > 0.0_wp) then
-      allocate (f_pair(2, np), f_wall(2, size(s%xi_wall, 1), m%n))   ! (f_wall: by wall_contacts)
-      f_pair = 0.0_wp
+    else if (h > 0.0_wp) then           ! (zero for open contacts, by the contacts too)
+      allocate (f_pair(2, np), f_wall(2, size(s%xi_wall, 1), m%n))
     end if
     xb = 0.0_wp; vb = 0.0_wp; ab = 0.0_wp
     a_frame = frame_acceleration(m, t, fixed)
@@ -162,13 +163,17 @@ contains
         call take(stage, 1, s%v_h); call take(stage, 2, s%v_v); call take(stage, 3, s%omega)
         call take(stage, 4, fx); call take(stage, 5, fy); call take(stage, 6, tq)
       end if
-    else if (m%p%dim == 3) then
-      r%z_h = s%v_h; r%z_v = s%v_v; r%z_d = s%v_d
+    else if (m%p%dim == 3) then       ! (Verlet, h > 0, drifts by the velocities themselves)
+      if (h == 0.0_wp) then
+        r%z_h = s%v_h; r%z_v = s%v_v; r%z_d = s%v_d
+      end if
       r%v_h = f3(:, 1)/m%p%mass; r%v_v = f3(:, 2)/m%p%mass; r%v_d = f3(:, 3)/m%p%mass
       r%omega_h = tq3(:, 1)/m%p%inertia; r%omega_v = tq3(:, 2)/m%p%inertia
       r%omega = tq3(:, 3)/m%p%inertia
     else
-      r%z_h = s%v_h; r%z_v = s%v_v; r%theta = s%omega
+      if (h == 0.0_wp) then
+        r%z_h = s%v_h; r%z_v = s%v_v; r%theta = s%omega
+      end if
       r%v_h = fx/m%p%mass; r%v_v = fy/m%p%mass; r%omega = tq/m%p%inertia
     end if
     if (h > 0.0_wp) then
@@ -262,6 +267,7 @@ contains
           if (.not. uniform) lw = law_for(law, reduced(ri, rj), reduced(p%mass(i), p%mass(j)))
           call release(lw, xi(k), shed_sum)
         end if
+        if (allocated(f_keep)) f_keep(:, k) = 0.0_wp   ! open
         cycle
       end if
       if (.not. uniform) lw = law_for(law, reduced(ri, rj), reduced(p%mass(i), p%mass(j)))
