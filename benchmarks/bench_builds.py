@@ -27,17 +27,12 @@ from pathlib import Path
 
 import numpy as np
 
-RUN = r'''
-import sys, time, importlib.util, importlib.machinery
+from extension import LOAD_BUILD  # (benchmarks/extension.py)
+
+RUN = LOAD_BUILD + r'''
+import time
 import numpy as np
 build, cycles, out = sys.argv[1], int(sys.argv[2]), sys.argv[3]
-if build:
-    path = next(__import__("pathlib").Path(build).glob("_kernel.cpython-*.so"))
-    loader = importlib.machinery.ExtensionFileLoader("granudamp._kernel", str(path))
-    spec = importlib.util.spec_from_file_location("granudamp._kernel", path, loader=loader)
-    mod = importlib.util.module_from_spec(spec)
-    loader.exec_module(mod)
-    sys.modules["granudamp._kernel"] = mod
 import granudamp as gd
 cfg = gd.default_config(total_mass=5.0)
 cfg.run.cycles = cycles

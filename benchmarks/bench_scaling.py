@@ -2,9 +2,10 @@
 
 A bed of n granules (tests/beds.py `wide_bed`: hexagonal rows in a container 2*sqrt(n)
 diameters wide; for spheres see bench_scaling_3d.py), unsettled, `--steps` steps through
-the kernel with one sample at the end: CPU time (of this process: the kernel runs on one core) per
-granule-step, median of `--repeat`, and its ratio to the 2,500-granule bed, the named
-baseline of this benchmark.  Target: every bed from 2,500 granules up within 1.3x of it.
+the kernel with one sample at the end, or more for a small bed, so that each timing covers
+at least `--work` granule-steps (about a second): CPU time (of this process: the kernel
+runs on one core) per granule-step, median of `--repeat`, and its ratio to the
+2,500-granule bed, the named baseline of this benchmark.  Target: every bed from 2,500 granules up within 1.3x of it.
 The load average before and after is printed with the table: on a shared machine the
 large beds, bound by the memory's bandwidth, and the small ones, in the cache, are slowed
 differently by other jobs.
@@ -12,8 +13,15 @@ differently by other jobs.
 --layout random starts from a random bed instead; --shuffle numbers the granules of the
 bed at random first (the same bed, its pair list rebuilt: what memory order costs).
 
+--against BUILD times another build's kernel (a directory holding its _kernel.*.so: a
+meson build directory, or an installed granudamp's folder) side by side with this one:
+each timing in a fresh process, the two builds alternated bed by bed, round by round, so
+that the machine's drift falls on both alike; it prints both builds' ratios, the cost of
+this build against the other's at each size, and whether their states agree bit for bit.
+
     python benchmarks/bench_scaling.py [--sizes 200 2500 20000 50000 200000] [--steps 100]
-        [--repeat 3] [--layout hex|random] [--integrator rk4|verlet] [--shuffle]
+        [--work 4000000] [--repeat 3] [--layout hex|random] [--integrator rk4|verlet] [--shuffle]
+        [--against BUILD]
 """
 
 from __future__ import annotations
@@ -21,12 +29,15 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
+from extension import LOAD_BUILD  # (benchmarks/extension.py)
 from granudamp import kernel
 
 TARGET = 1.3
@@ -50,18 +61,95 @@ def shuffled(y: np.ndarray, info: dict, seed: int = 1) -> np.ndarray:
     return y
 
 
+RUN = LOAD_BUILD + r'''
+import hashlib, time
+import numpy as np
+from granudamp import kernel
+text, steps = open(sys.argv[2]).read(), int(sys.argv[3])
+info = kernel.prepare(text)
+n, cols = int(info["number"]), 6 if int(info["dimension"]) == 2 else 9
+y, pairs, npairs = kernel.initial_state(text, info)
+pairs = pairs.copy(order="F")
+out = (np.zeros((1, len(kernel.SERIES)), order="F"), np.zeros((1, len(kernel.ENERGY)), order="F"),
+       np.zeros((1, n, cols), order="F"))
+t0 = time.process_time()
+_, ierr, msg = kernel.advance(text, y, pairs, npairs, np.array(0, dtype=np.int64), 1, steps, 0,
+                              *out, np.array(0, dtype=np.int32))
+t = time.process_time() - t0
+assert ierr == 0, msg
+print(t / (steps * n) * 1e9, hashlib.sha256(y.tobytes()).hexdigest())
+'''
+
+
+def in_child(build: str, namelist: Path, steps: int) -> tuple[float, str]:
+    """ns per granule-step (CPU) of `steps` steps of the bed in `namelist` through the
+    kernel of `build` ('' : the installed one), in a fresh process; and its state's hash."""
+    proc = subprocess.run([sys.executable, "-c", RUN, build, str(namelist), str(steps)],
+                          capture_output=True, text=True, check=True)
+    ns, digest = proc.stdout.split()[-2:]
+    return float(ns), digest
+
+
+def steps_for(n: int, args) -> int:
+    """Steps of a bed of n granules: --steps, or enough for --work granule-steps."""
+    return max(args.steps, -(-args.work // n))
+
+
+def side_by_side(args) -> int:
+    """--against: this build and another, alternated, each timing in its own process."""
+    folder = Path(tempfile.mkdtemp(prefix="bench_scaling_"))
+    builds = {"this": "", "other": args.against}
+    times = {(b, n): [] for b in builds for n in args.sizes}
+    digests = {}
+    beds = {}
+    for n in args.sizes:
+        cfg = wide_bed(n)
+        cfg.granules.layout = args.layout
+        cfg.run.integrator = args.integrator
+        beds[n] = folder / f"bed{n}.nml"
+        beds[n].write_text(cfg.to_namelist_text())
+    for _ in range(args.repeat):
+        for n in args.sizes:
+            for b, build in builds.items():
+                ns, digests[b, n] = in_child(build, beds[n], steps_for(n, args))
+                times[b, n].append(ns)
+    print(f"load average after:  {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+    med = {k: statistics.median(v) for k, v in times.items()}
+    print(f"this build and {args.against}, alternated {args.repeat} times (CPU-time medians; "
+          f"ratio: to the same build's {BASELINE:,}-granule bed):")
+    print(f"{'granules':>9s} {'this: ns':>9s} {'ratio':>6s} {'other: ns':>10s} {'ratio':>6s} "
+          f"{'this/other':>11s} {'same state':>11s}")
+    for n in args.sizes:
+        r = [med[b, n] / med[b, BASELINE] if BASELINE in args.sizes else float("nan")
+             for b in builds]
+        same = "yes" if digests["this", n] == digests["other", n] else "NO"
+        print(f"{n:9d} {med['this', n]:9.1f} {r[0]:6.2f} {med['other', n]:10.1f} {r[1]:6.2f} "
+              f"{med['this', n] / med['other', n]:11.2f} {same:>11s}")
+    return 0
+
+
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--sizes", type=int, nargs="+", default=[200, 2500, 20000, 50000, 200000])
     p.add_argument("--steps", type=int, default=100)
+    p.add_argument("--work", type=int, default=4_000_000,
+                   help="granule-steps a timing covers at least (small beds take more steps)")
     p.add_argument("--repeat", type=int, default=3)
     p.add_argument("--layout", choices=["hex", "random"], default="hex")
     p.add_argument("--integrator", choices=["rk4", "verlet"], default="rk4")
     p.add_argument("--shuffle", action="store_true")
+    p.add_argument("--against", metavar="BUILD", default="",
+                   help="another build's kernel (a folder holding _kernel.*.so) to alternate with")
     args = p.parse_args()
+    if args.against and args.shuffle:
+        p.error("--against times the beds as built: leave out --shuffle")
+    if args.against and not list(Path(args.against).glob("_kernel.cpython-*.so")):
+        p.error(f"--against {args.against}: no _kernel.cpython-*.so in that folder")
     if args.shuffle and args.integrator != "rk4":
         p.error("--shuffle needs --integrator rk4 (a Verlet state ends with its kick block)")
     print(f"load average before: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+    if args.against:
+        return side_by_side(args)
     print(f"{'granules':>9s} {'pairs':>9s} {'ns per granule-step':>20s} "
           f"{'spread':>15s}")
     rows = []
@@ -75,6 +163,7 @@ def main() -> int:
         if args.shuffle:
             y0 = shuffled(y0, info)
         cols = 6 if info["dimension"] == 2 else 9
+        steps = steps_for(n, args)
         times = []
         for _ in range(args.repeat):
             y, pairs, npairs = y0.copy(), pairs0.copy(order="F"), np0.copy()
@@ -83,10 +172,10 @@ def main() -> int:
                    np.zeros((1, n, cols), order="F"))
             t0 = time.process_time()
             _, ierr, msg = kernel.advance(text, y, pairs, npairs, np.array(0, dtype=np.int64),
-                                          1, args.steps, 0, *out, np.array(0, dtype=np.int32))
+                                          1, steps, 0, *out, np.array(0, dtype=np.int32))
             times.append(time.process_time() - t0)
             assert ierr == 0, msg
-        ns = [t / (args.steps * n) * 1e9 for t in times]
+        ns = [t / (steps * n) * 1e9 for t in times]
         rows.append((n, int(npairs), statistics.median(ns), min(ns), max(ns)))
         print(f"{n:9d} {int(npairs):9d} {rows[-1][2]:20.1f} {f'{min(ns):.0f}-{max(ns):.0f}':>15s}",
               flush=True)
