@@ -50,6 +50,7 @@ contains
     real(wp) :: h, diag(n_diag)
     integer :: ni, i, g, n_spans
     type(stage_t) :: stage
+    real(wp), pointer, contiguous :: next_a(:, :), next_b(:, :)   !! the trial states' granules
     h = m%dt
     ni = integrated_size(m%s, np)
     call list_near_walls(m, t, y, fixed, self%walls)
@@ -58,22 +59,23 @@ contains
                near => self%walls%granule(1:self%walls%count))
       call live_spans(m%s, np, near, .false., self%spans, n_spans)
       associate (spans => self%spans(:, 1:n_spans))
-        stage%u => granules_of(y(1:ni)); stage%acc => granules_of(self%work(1:ni, 1))
-        stage%kind = STAGE_FIRST; stage%c = 0.5_wp*h; stage%next => granules_of(self%work(1:ni, 3))
+        stage%u => granules_of(u); stage%acc => granules_of(acc)
+        next_a => granules_of(ya); next_b => granules_of(yb)
+        stage%kind = STAGE_FIRST; stage%c = 0.5_wp*h; stage%next => next_a
         call rhs(m, t, u, acc, pairs, np, fixed, .true., diag, near=near, stage=stage)
         do g = 1, n_spans
           do concurrent (i = spans(1, g):spans(2, g))
             ya(i) = u(i) + 0.5_wp*h*acc(i)
           end do
         end do
-        stage%kind = STAGE_MIDDLE; stage%next => granules_of(self%work(1:ni, 4))
+        stage%kind = STAGE_MIDDLE; stage%next => next_b
         call rhs(m, t + 0.5_wp*h, ya, k, pairs, np, fixed, .false., diag, near=near, stage=stage)
         do g = 1, n_spans
           do concurrent (i = spans(1, g):spans(2, g))
             acc(i) = acc(i) + 2.0_wp*k(i); yb(i) = u(i) + 0.5_wp*h*k(i)
           end do
         end do
-        stage%c = h; stage%next => granules_of(self%work(1:ni, 3))
+        stage%c = h; stage%next => next_a
         call rhs(m, t + 0.5_wp*h, yb, k, pairs, np, fixed, .false., diag, near=near, stage=stage)
         do g = 1, n_spans
           do concurrent (i = spans(1, g):spans(2, g))
