@@ -15,24 +15,24 @@ E_WALL = 0.5
 
 
 def _thrown(shape, container, integrator):
-    """One granule in the middle of a container 20 radii wide, 12 radii off the floor,
-    thrown at 0.3 m/s along +x without gravity: first listed a few steps before it meets
-    the wall; returns the run and its speed."""
+    """One granule in a container 20 radii wide, 2 radii (five skins) from its side wall,
+    7 from the bore's axis and 12 off the floor, thrown at 1 m/s along +x without gravity:
+    listed only a few steps before it meets the wall; returns the run and its speed."""
     cfg = single_granule_case(**{"granules.shape": shape, "container.shape": container,
                                  "contact.damping_law": "hertz",
                                  "contact.restitution_wall": E_WALL, "run.gravity": 0.0,
-                                 "run.integrator": integrator, "run.output_every": 1})
+                                 "run.integrator": integrator, "run.output_every": 5})
     r = cfg.granules.radius
     w = 20 * r
     cfg.container.width = w
     if shape == "sphere" and container == "box":
         cfg.container.depth = w
-    v0 = 0.3
-    arrays = dict(z_h=[0.5 * w], z_v=[12 * r], v_h=[v0])
+    v0 = 1.0
+    arrays = dict(z_h=[w - 3 * r], z_v=[12 * r], v_h=[v0])
     if shape == "sphere":
         arrays["z_d"] = [0.5 * w]
     st = state_of(cfg, **arrays)
-    cfg.run.duration = (0.5 * w - r) / v0 * 1.6     # there, the bounce and a way back
+    cfg.run.duration = 4 * r / v0                    # there, the bounce and a way back
     cfg.run.dt = cfg.validate()["contact_time"] / 100
     return gd.simulate(cfg, st, progress=False), v0
 
@@ -73,6 +73,7 @@ def _wide_bed(integrator):
 
 # (a short run of a bed settled for 20 ms only: its ledger closes to 1e-3, and says so;
 # what is compared here is one run with the other)
+@pytest.mark.slow
 @pytest.mark.filterwarnings("ignore:warning. the energy ledger closes only")
 @pytest.mark.parametrize("integrator", ["rk4", "verlet"])
 def test_a_wide_bed_continued_from_its_state_is_the_run_in_one_go(integrator):
