@@ -6,7 +6,7 @@ module gd_rk4
   use gd_forces, only: rhs, n_diag
   use gd_stepper, only: stepper_t
   use gd_wall_list, only: wall_list_t, list_near_walls
-  use gd_stage, only: stage_t, STAGE_FIRST, STAGE_MIDDLE, STAGE_LAST
+  use gd_stage, only: stage_t, trial, middle, last, STAGE_FIRST, STAGE_MIDDLE, STAGE_LAST
   implicit none
   private
   public :: rk4_t, rk4_stepper
@@ -48,7 +48,7 @@ contains
     integer, intent(in) :: pairs(:, :), np
     logical, intent(in) :: fixed
     real(wp) :: h, diag(n_diag)
-    integer :: ni, i, g, n_spans
+    integer :: ni, g, n_spans
     type(stage_t) :: stage
     real(wp), pointer, contiguous :: next_a(:, :), next_b(:, :)   !! the trial states' granules
     h = m%dt
@@ -63,31 +63,31 @@ contains
         next_a => granules_of(ya); next_b => granules_of(yb)
         stage%kind = STAGE_FIRST; stage%c = 0.5_wp*h; stage%next => next_a
         call rhs(m, t, u, acc, pairs, np, fixed, .true., diag, near=near, stage=stage)
-        do g = 1, n_spans
-          do concurrent (i = spans(1, g):spans(2, g))
-            ya(i) = u(i) + 0.5_wp*h*acc(i)
-          end do
+        do g = 1, n_spans            ! the rest of the state, span by span (acc holds k1)
+          associate (e => spans(1, g), f => spans(2, g))
+            call trial(u(e:f), 0.5_wp*h, acc(e:f), ya(e:f))
+          end associate
         end do
         stage%kind = STAGE_MIDDLE; stage%next => next_b
         call rhs(m, t + 0.5_wp*h, ya, k, pairs, np, fixed, .false., diag, near=near, stage=stage)
         do g = 1, n_spans
-          do concurrent (i = spans(1, g):spans(2, g))
-            acc(i) = acc(i) + 2.0_wp*k(i); yb(i) = u(i) + 0.5_wp*h*k(i)
-          end do
+          associate (e => spans(1, g), f => spans(2, g))
+            call middle(u(e:f), 0.5_wp*h, k(e:f), acc(e:f), yb(e:f))
+          end associate
         end do
         stage%c = h; stage%next => next_a
         call rhs(m, t + 0.5_wp*h, yb, k, pairs, np, fixed, .false., diag, near=near, stage=stage)
         do g = 1, n_spans
-          do concurrent (i = spans(1, g):spans(2, g))
-            acc(i) = acc(i) + 2.0_wp*k(i); ya(i) = u(i) + h*k(i)
-          end do
+          associate (e => spans(1, g), f => spans(2, g))
+            call middle(u(e:f), h, k(e:f), acc(e:f), ya(e:f))
+          end associate
         end do
         stage%kind = STAGE_LAST; stage%c = h/6.0_wp; stage%next => null()
         call rhs(m, t + h, ya, k, pairs, np, fixed, .false., diag, near=near, stage=stage)
         do g = 1, n_spans
-          do concurrent (i = spans(1, g):spans(2, g))
-            u(i) = u(i) + h/6.0_wp*(acc(i) + k(i))
-          end do
+          associate (e => spans(1, g), f => spans(2, g))
+            call last(u(e:f), h/6.0_wp, acc(e:f), k(e:f))
+          end associate
         end do
       end associate
     end associate

@@ -13,11 +13,14 @@
 !! - first stage:  acc = k;            next = u + c k   (c = h/2)
 !! - middle stages: acc = acc + 2 k;   next = u + c k   (c = h/2, then h)
 !! - last stage:   u = u + c (acc + k)                  (c = h/6)
+!!
+!! RK4 does the same arithmetic on the rest of the state with `trial`, `middle` and
+!! `last`, so each stage's formula is written once.
 module gd_stage
   use gd_kinds, only: wp
   implicit none
   private
-  public :: stage_t, take, STAGE_FIRST, STAGE_MIDDLE, STAGE_LAST
+  public :: stage_t, take, trial, middle, last, STAGE_FIRST, STAGE_MIDDLE, STAGE_LAST
 
   integer, parameter :: STAGE_FIRST = 1, STAGE_MIDDLE = 2, STAGE_LAST = 3
 
@@ -38,22 +41,59 @@ contains
     type(stage_t), intent(in) :: stage
     integer, intent(in) :: col
     real(wp), intent(in), contiguous :: k(:)
-    integer :: i
-    associate (u => stage%u(:, col), acc => stage%acc(:, col), c => stage%c)
-      select case (stage%kind)
-      case (STAGE_FIRST)
-        do concurrent (i = 1:size(k))
-          acc(i) = k(i); stage%next(i, col) = u(i) + c*k(i)
-        end do
-      case (STAGE_MIDDLE)
-        do concurrent (i = 1:size(k))
-          acc(i) = acc(i) + 2.0_wp*k(i); stage%next(i, col) = u(i) + c*k(i)
-        end do
-      case default
-        do concurrent (i = 1:size(k))
-          u(i) = u(i) + c*(acc(i) + k(i))
-        end do
-      end select
-    end associate
+    select case (stage%kind)
+    case (STAGE_FIRST)
+      call first(stage%u(:, col), stage%c, k, stage%acc(:, col), stage%next(:, col))
+    case (STAGE_MIDDLE)
+      call middle(stage%u(:, col), stage%c, k, stage%acc(:, col), stage%next(:, col))
+    case default
+      call last(stage%u(:, col), stage%c, stage%acc(:, col), k)
+    end select
   end subroutine take
+
+  !> The first stage on entries of rates k: acc = k, next = u + c k.
+  pure subroutine first(u, c, k, acc, next)
+    real(wp), intent(in), contiguous :: u(:), k(:)
+    real(wp), intent(in) :: c
+    real(wp), intent(out), contiguous :: acc(:), next(:)
+    integer :: i
+    do concurrent (i = 1:size(k))
+      acc(i) = k(i); next(i) = u(i) + c*k(i)
+    end do
+  end subroutine first
+
+  !> A trial state from rates k alone: next = u + c k (the first stage, its rates
+  !! already in acc).
+  pure subroutine trial(u, c, k, next)
+    real(wp), intent(in), contiguous :: u(:), k(:)
+    real(wp), intent(in) :: c
+    real(wp), intent(out), contiguous :: next(:)
+    integer :: i
+    do concurrent (i = 1:size(k))
+      next(i) = u(i) + c*k(i)
+    end do
+  end subroutine trial
+
+  !> A middle stage on entries of rates k: acc = acc + 2 k, next = u + c k.
+  pure subroutine middle(u, c, k, acc, next)
+    real(wp), intent(in), contiguous :: u(:), k(:)
+    real(wp), intent(in) :: c
+    real(wp), intent(inout), contiguous :: acc(:)
+    real(wp), intent(out), contiguous :: next(:)
+    integer :: i
+    do concurrent (i = 1:size(k))
+      acc(i) = acc(i) + 2.0_wp*k(i); next(i) = u(i) + c*k(i)
+    end do
+  end subroutine middle
+
+  !> The last stage on entries of rates k: u = u + c (acc + k).
+  pure subroutine last(u, c, acc, k)
+    real(wp), intent(inout), contiguous :: u(:)
+    real(wp), intent(in) :: c
+    real(wp), intent(in), contiguous :: acc(:), k(:)
+    integer :: i
+    do concurrent (i = 1:size(k))
+      u(i) = u(i) + c*(acc(i) + k(i))
+    end do
+  end subroutine last
 end module gd_stage

@@ -60,7 +60,7 @@ contains
     logical, intent(in) :: fixed, project
     real(wp), intent(out) :: diag(n_diag)
     real(wp), intent(in), optional :: advance   !! h [s]: advance the springs by slip*h first
-    integer, intent(in), optional :: near(:)    !! the granules that may meet a wall, increasing
+    integer, intent(in), optional, target, contiguous :: near(:)   !! may meet a wall, increasing
     type(stage_t), intent(in), optional :: stage   !! RK4's stage, for the granules' rates
     real(wp) :: fx(m%n), fy(m%n), tq(m%n)   !! force [N] and torque [N m] on each granule
     real(wp) :: um, vm, am, xb, vb, ab, x, xd
@@ -78,14 +78,16 @@ contains
     !> spheres: force (n, 3) [N] and torque (n, 3) [N m] on each
     real(wp), allocatable :: f3(:, :), tq3(:, :)
     real(wp), pointer, contiguous :: x3(:, :), v3(:, :), w3(:, :), a3(:, :), al3(:, :)
-    integer, allocatable :: listed(:)   !! the granules looked at for wall contacts
+    integer, pointer, contiguous :: listed(:)   !! the granules looked at for wall contacts
+    integer, allocatable, target :: every(:)    !! (without `near`: all of them)
     integer :: i
     h = 0.0_wp
     if (present(advance)) h = advance
     if (present(near)) then
-      listed = near
+      listed => near
     else
-      listed = [(i, i = 1, m%n)]
+      every = [(i, i = 1, m%n)]
+      listed => every
     end if
 
     call view(m%s, y, np, s); call view(m%s, dy, np, r)
