@@ -1,7 +1,11 @@
 """Shared helpers for the granudamp tests (SI units throughout)."""
 
+import os
 import shutil
+import signal
+import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -46,3 +50,23 @@ def solver_path() -> str:
     if found is None:
         pytest.fail("granudamp-solve is not installed next to this Python or on PATH")
     return found
+
+
+def killed_solver_run(nml: Path, out: Path, samples: int) -> gd.Result:
+    """Run granudamp-solve on `nml` into `out` with a checkpoint every 0.2 s, kill it
+    (SIGKILL) once the file holds more than `samples` samples (at most 120 s), and return
+    what the file holds then."""
+    env = dict(os.environ, GRANUDAMP_CHECKPOINT_SECONDS="0.2")
+    proc = subprocess.Popen([solver_path(), str(nml), str(out)], env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while time.time() < deadline and proc.poll() is None:
+        try:
+            if out.exists() and len(gd.load(out).t) > samples:
+                break
+        except (OSError, KeyError, ValueError):   # caught between two writes
+            pass
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    return gd.load(out)                 # readable after kill -9

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import granudamp as gd
-from conftest import solver_path
+from conftest import killed_solver_run, solver_path
 from granudamp import kernel
 from granudamp.export import container_depth
 from granudamp.simulate import _to_cycles
@@ -384,28 +384,11 @@ def test_three_spheres_keep_their_containers_wall_slots_through_a_file(tmp_path,
 def test_a_killed_solvers_sphere_run_is_resumed_by_python_as_it_would_have_gone(tmp_path):
     """The solver's 3-D state slots (slip vectors, a bore's three wall slots, references)
     read back and continued by Python."""
-    import os
-    import signal
-    import time
-
     cfg = small(shape="sphere", container="bore", distribution="uniform", spread=0.2,
                 **{"run.cycles": 12, "output.granule_every": 40})
     nml = cfg.to_namelist(tmp_path / "case.nml")
     out = tmp_path / "long.h5"
-    env = dict(os.environ, GRANUDAMP_CHECKPOINT_SECONDS="0.2")
-    proc = subprocess.Popen([solver_path(), str(nml), str(out)], env=env,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.time() + 120
-    while time.time() < deadline and proc.poll() is None:
-        try:
-            if out.exists() and len(gd.load(out).t) > 200:
-                break
-        except (OSError, KeyError, ValueError):   # caught between two writes
-            pass
-        time.sleep(0.02)
-    proc.send_signal(signal.SIGKILL)
-    proc.wait()
-    part = gd.load(out)
+    part = killed_solver_run(nml, out, samples=200)
     assert part.interrupted and 1 < len(part.t) < part.info["nsamples"]
     assert part.final_state.xi_wall.shape == (part.n, 3, 3)
     full = gd.resume(out, progress=False)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import granudamp as gd
-from conftest import solver_path
+from conftest import killed_solver_run, solver_path
 from granudamp.result import _attr_str
 
 
@@ -109,28 +109,11 @@ def test_solver_rejects_bad_input_in_one_sentence(tmp_path, text, words):
 
 
 def test_killed_solver_keeps_its_checkpoint_and_python_resumes_it(tmp_path):
-    import os
-    import signal
-    import time
-
     cfg = small_case()
     cfg.run.cycles = 36
     nml = cfg.to_namelist(tmp_path / "case.nml")
     out = tmp_path / "long.h5"
-    env = dict(os.environ, GRANUDAMP_CHECKPOINT_SECONDS="0.2")
-    proc = subprocess.Popen([solver_path(), str(nml), str(out)], env=env,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.time() + 120
-    while time.time() < deadline and proc.poll() is None:   # until a checkpoint has samples
-        try:
-            if out.exists() and len(gd.load(out).t) > 1:
-                break
-        except (OSError, KeyError, ValueError):   # caught between two writes
-            pass
-        time.sleep(0.02)
-    proc.send_signal(signal.SIGKILL)
-    proc.wait()
-    part = gd.load(out)                 # readable after kill -9
+    part = killed_solver_run(nml, out, samples=1)   # once a checkpoint has samples
     assert part.interrupted and not part.complete
     assert 1 < len(part.t) < part.info["nsamples"]
     full = gd.resume(out, progress=False)
