@@ -61,30 +61,39 @@ def shuffled(y: np.ndarray, info: dict, seed: int = 1) -> np.ndarray:
     return y
 
 
+def time_bed(text: str, y0: np.ndarray, pairs0: np.ndarray, np0, steps: int
+             ) -> tuple[float, np.ndarray]:
+    """ns per granule-step (CPU time of this process) of `steps` kernel steps of the case
+    `text` from the state (y0, pairs0, np0), one sample at the end; and the final state."""
+    info = kernel.prepare(text)
+    n, cols = int(info["number"]), 6 if int(info["dimension"]) == 2 else 9
+    y, pairs, npairs = y0.copy(), pairs0.copy(order="F"), np.copy(np0)
+    out = (np.zeros((1, len(kernel.SERIES)), order="F"),
+           np.zeros((1, len(kernel.ENERGY)), order="F"), np.zeros((1, n, cols), order="F"))
+    t0 = time.process_time()
+    _, ierr, msg = kernel.advance(text, y, pairs, npairs, np.array(0, dtype=np.int64), 1, steps,
+                                  0, *out, np.array(0, dtype=np.int32))
+    t = time.process_time() - t0
+    assert ierr == 0, msg
+    return t / (steps * n) * 1e9, y
+
+
 RUN = LOAD_BUILD + r'''
-import hashlib, time
-import numpy as np
-from granudamp import kernel
-text, steps = open(sys.argv[2]).read(), int(sys.argv[3])
-info = kernel.prepare(text)
-n, cols = int(info["number"]), 6 if int(info["dimension"]) == 2 else 9
-y, pairs, npairs = kernel.initial_state(text, info)
-pairs = pairs.copy(order="F")
-out = (np.zeros((1, len(kernel.SERIES)), order="F"), np.zeros((1, len(kernel.ENERGY)), order="F"),
-       np.zeros((1, n, cols), order="F"))
-t0 = time.process_time()
-_, ierr, msg = kernel.advance(text, y, pairs, npairs, np.array(0, dtype=np.int64), 1, steps, 0,
-                              *out, np.array(0, dtype=np.int32))
-t = time.process_time() - t0
-assert ierr == 0, msg
-print(t / (steps * n) * 1e9, hashlib.sha256(y.tobytes()).hexdigest())
+import hashlib
+sys.path.insert(0, sys.argv[4])
+from bench_scaling import kernel, time_bed      # (the kernel of the build loaded above)
+text = open(sys.argv[2]).read()
+y0, pairs0, np0 = kernel.initial_state(text, kernel.prepare(text))
+ns, y = time_bed(text, y0, pairs0, np0, int(sys.argv[3]))
+print(ns, hashlib.sha256(y.tobytes()).hexdigest())
 '''
 
 
 def in_child(build: str, namelist: Path, steps: int) -> tuple[float, str]:
     """ns per granule-step (CPU) of `steps` steps of the bed in `namelist` through the
     kernel of `build` ('' : the installed one), in a fresh process; and its state's hash."""
-    proc = subprocess.run([sys.executable, "-c", RUN, build, str(namelist), str(steps)],
+    proc = subprocess.run([sys.executable, "-c", RUN, build, str(namelist), str(steps),
+                           str(Path(__file__).resolve().parent)],
                           capture_output=True, text=True, check=True)
     ns, digest = proc.stdout.split()[-2:]
     return float(ns), digest
@@ -162,22 +171,10 @@ def main() -> int:
         y0, pairs0, np0 = kernel.initial_state(text, info)
         if args.shuffle:
             y0 = shuffled(y0, info)
-        cols = 6 if info["dimension"] == 2 else 9
         steps = steps_for(n, args)
-        times = []
-        for _ in range(args.repeat):
-            y, pairs, npairs = y0.copy(), pairs0.copy(order="F"), np0.copy()
-            out = (np.zeros((1, len(kernel.SERIES)), order="F"),
-                   np.zeros((1, len(kernel.ENERGY)), order="F"),
-                   np.zeros((1, n, cols), order="F"))
-            t0 = time.process_time()
-            _, ierr, msg = kernel.advance(text, y, pairs, npairs, np.array(0, dtype=np.int64),
-                                          1, steps, 0, *out, np.array(0, dtype=np.int32))
-            times.append(time.process_time() - t0)
-            assert ierr == 0, msg
-        ns = [t / (steps * n) * 1e9 for t in times]
-        rows.append((n, int(npairs), statistics.median(ns), min(ns), max(ns)))
-        print(f"{n:9d} {int(npairs):9d} {rows[-1][2]:20.1f} {f'{min(ns):.0f}-{max(ns):.0f}':>15s}",
+        ns = [time_bed(text, y0, pairs0, np0, steps)[0] for _ in range(args.repeat)]
+        rows.append((n, int(np0), statistics.median(ns), min(ns), max(ns)))
+        print(f"{n:9d} {rows[-1][1]:9d} {rows[-1][2]:20.1f} {f'{min(ns):.0f}-{max(ns):.0f}':>15s}",
               flush=True)
     print(f"load average after:  {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
     base = next((r[2] for r in rows if r[0] == BASELINE), None)
