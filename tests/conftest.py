@@ -107,25 +107,28 @@ def _guarded(simulate):
     return guarded
 
 
-@pytest.fixture(autouse=True)
-def ledger_guard(monkeypatch):
-    """Runs at the automatic step fail the test when their ledger does not close."""
-    simulate_module = sys.modules["granudamp.simulate"]   # (granudamp.simulate: the function)
-    sweep_module = sys.modules["granudamp.sweep"]
+@pytest.fixture(autouse=True, scope="session")
+def ledger_guard():
+    """Runs at the automatic step fail the test when their ledger does not close: for the
+    whole session, so that the runs of module- and session-scoped fixtures are guarded too
+    (they fail the tests that use them)."""
+    with pytest.MonkeyPatch.context() as monkeypatch:
+        simulate_module = sys.modules["granudamp.simulate"]   # (granudamp.simulate: the function)
+        sweep_module = sys.modules["granudamp.sweep"]
 
-    original = simulate_module.simulate
-    guarded = _guarded(original)
-    for name, module in list(sys.modules.items()):
-        if (name == "granudamp" or name.startswith("granudamp.")) and \
-                getattr(module, "simulate", None) is original:
-            monkeypatch.setattr(module, "simulate", guarded)
-    outcome = sweep_module._outcome
+        original = simulate_module.simulate
+        guarded = _guarded(original)
+        for name, module in list(sys.modules.items()):
+            if (name == "granudamp" or name.startswith("granudamp.")) and \
+                    getattr(module, "simulate", None) is original:
+                monkeypatch.setattr(module, "simulate", guarded)
+        outcome = sweep_module._outcome
 
-    def guarded_outcome(get):
-        record = outcome(get)
-        if isinstance(record, LedgerNotClosed):
-            raise record
-        return record
+        def guarded_outcome(get):
+            record = outcome(get)
+            if isinstance(record, LedgerNotClosed):
+                raise record
+            return record
 
-    monkeypatch.setattr(sweep_module, "_outcome", guarded_outcome)
-    yield
+        monkeypatch.setattr(sweep_module, "_outcome", guarded_outcome)
+        yield

@@ -54,19 +54,9 @@ def _soft_floor(law, integrator):
                           "contact.damping_law": "hertz", "contact.restitution_wall": 0.2})
 
 
-#: Verlet with 'linear_history' books the slide's friction to first order in dt: the
-#: ledger closes to 8.9e-4 of the sphere's energy at dt = 2e-5 s and 4.4e-4 at 1e-5 s
-#: (the motion itself is right: v and omega end within 1e-5 of the closed form), where
-#: 'history' closes to 2.8e-7 and 7.0e-8 and RK4 to 1e-12 with either law
-VERLET_LINEAR_HISTORY_LEDGER = pytest.mark.xfail(
-    strict=True, reason="velocity Verlet books 'linear_history' sliding friction to first "
-    "order in dt: the ledger closes to 8.9e-4 on this slide")
-
-
 @pytest.mark.parametrize("integrator", ["rk4", "verlet"])
 @pytest.mark.parametrize("law", ["history", "linear_history"])
-def test_a_sphere_on_a_soft_floor_rolls_on_the_lever_arm_r_minus_delta(law, integrator,
-                                                                       request):
+def test_a_sphere_on_a_soft_floor_rolls_on_the_lever_arm_r_minus_delta(law, integrator):
     """Sent sliding at v0 from rest at its static overlap delta (k delta^1.5 = m g), the
     sphere slides at v0 - mu g t, then rolls: its contact point, a = r - delta below the
     centre, is at rest, v + a omega_z = 0, and the angular momentum about that point,
@@ -104,11 +94,11 @@ def test_a_sphere_on_a_soft_floor_rolls_on_the_lever_arm_r_minus_delta(law, inte
     e = res.energy
     e0 = 0.5 * m * v0**2
     assert e["kinetic_translation"][0] == pytest.approx(e0, rel=1e-12)
-    if integrator == "verlet" and law == "linear_history":   # the motion is right; its ledger:
-        request.applymarker(VERLET_LINEAR_HISTORY_LEDGER)
     q = 0.4 * R**2 / a**2
     assert e["friction_wall"][-1] == pytest.approx(q / (1 + q) * e0, rel=1e-5)
-    closes = {"rk4": 1e-10, "verlet": 2e-6}[integrator]     # 1e-12; 2.8e-7 (second order)
+    # measured: RK4 6e-13 / 2e-13, Verlet 2.8e-7 (second order) with either law (Verlet's
+    # first evaluation books the work its forces take, -F_t . v_t, not a spring's rate)
+    closes = {"rk4": 1e-10, "verlet": 2e-6}[integrator]
     assert np.abs(res.energy_residual()).max() < closes * e0
 
 

@@ -90,3 +90,43 @@ def test_a_closing_run_prints_its_closure_and_no_warning():
     rows = {k: v for k, v, _ in a.table()}
     assert 0 < rows["energy_closure"] < CLOSURE_LIMIT and rows["closure_ok"] == 1.0
     assert "warning" not in str(a)
+
+
+def _frictionless_pairs_in_a_lattice(shape: str) -> gd.Config:
+    """A lattice of granules (their side neighbours touching to the last bit, so that
+    they touch and part from one stage of a step to the next) on a floor with friction,
+    shaken horizontally for two cycles; no friction between the granules."""
+    cfg = gd.default_config(total_mass=0.15 if shape == "sphere" else 0.6)
+    cfg.granules.shape = shape
+    if shape == "sphere":
+        cfg.container.width, cfg.container.depth, cfg.granules.columns = 0.04, 0.03, 3
+    else:
+        cfg.granules.columns = 8
+    cfg.contact.mu_granule = 0.0
+    cfg.excitation.drive = "container"
+    cfg.excitation.acceleration, cfg.excitation.frequency = 30.0, 25.0
+    cfg.excitation.ramp_cycles = 1.0
+    cfg.run.cycles = 2
+    cfg.run.settle_time = 0.05
+    cfg.output.granule_every = 0
+    return cfg
+
+
+@pytest.mark.parametrize("divisor", [11, 18])
+@pytest.mark.parametrize("shape", ["sphere", "cylinder"])
+def test_pairs_without_friction_book_no_friction_at_any_step(shape, divisor):
+    """With mu_granule = 0 no force acts along a pair's tangent, so the pairs' friction
+    entry must stay zero and the ledger close to rounding.  The slip springs of such
+    contacts are capped at zero force yet grow by the slip within a step; a ledger that
+    booked their energy at the rate k_t xi s (RK4's quadrature of it, switched on and off
+    as the touching pairs close and open from stage to stage) books a dissipation the
+    motion never loses: 0.25 of the input for the spheres at t_c/11, 2e-4 for the
+    cylinders.  The energy of the springs is booked from the springs themselves."""
+    cfg = _frictionless_pairs_in_a_lattice(shape)
+    cfg.run.integrator = "rk4"
+    cfg.run.dt = cfg.validate()["contact_time"] / divisor
+    res = gd.simulate(cfg, progress=False)
+    e = res.energy
+    assert e["input"][-1] > 1e-5                   # the floor's friction drives the bed
+    assert abs(e["friction_granule"][-1]) < 1e-9 * e["input"][-1]     # measured 2e-14
+    assert res.energy_closure < 1e-8                                   # measured 5e-10

@@ -148,17 +148,8 @@ def test_the_solvers_file_has_the_python_writers_layout_and_numbers(runs, name):
                                    err_msg=k)
 
 
-#: RK4 books a pair-friction dissipation the motion does not lose in this box bed,
-#: intermittently in the step (docs/performance.md, "The automatic step on every kind of
-#: case"): its ledger stays open at the automatic step and the ledger guard fails the run
-BOX_RK4_LEDGER = pytest.mark.xfail(raises=AssertionError, strict=True, reason=(
-    "the sphere box's RK4 ledger closes only to 0.089 at the automatic step t_c/18 (a "
-    "pair-friction booking defect of RK4 in 3-D, not the step: 6e-4 at t_c/20, 7e-2 at "
-    "t_c/24, with mu_granule = 0 too)"))
-
-
 @pytest.mark.parametrize("name, integrator", [
-    pytest.param("sphere_box", "rk4", marks=BOX_RK4_LEDGER), ("sphere_box", "verlet"),
+    ("sphere_box", "rk4"), ("sphere_box", "verlet"),
     ("sphere_bore", "rk4"), ("sphere_bore", "verlet")])
 def test_a_sphere_run_continued_from_its_state_is_the_run_in_one_go(name, integrator):
     """State packs and unpacks the spheres' state vector whole: slip vectors, references,

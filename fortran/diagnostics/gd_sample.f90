@@ -5,13 +5,10 @@ module gd_sample
   use gd_errors, only: error_t, set_error, GD_BLOWUP
   use gd_text, only: real_str, int_str
   use gd_state, only: view_t, view, IMPULSE_COS, IMPULSE_SIN
-  use gd_dynamics, only: dynamics_t, rhs, n_diag
+  use gd_dynamics, only: dynamics_t, rhs, n_diag, slip_spring_energies
   use gd_drive, only: drive_motion, container_motion, DRIVE_CONTAINER
   use gd_signal, only: signal_value
   use gd_particles, only: kinetic_translation, kinetic_rotation, gravity_energy
-  use gd_tangential, only: stored_energy
-  use gd_contact, only: contact_t, law_for
-  use gd_geometry, only: reduced, wall_reduced
   implicit none
   private
   public :: record_sample
@@ -60,7 +57,7 @@ contains
     integer, intent(inout) :: n_violations
     type(error_t), intent(inout) :: err
     real(wp), allocatable, target :: yc(:), dy(:)
-    real(wp) :: diag(n_diag), xb, vb, ab, xm, vm, am, stored(6), r_deep
+    real(wp) :: diag(n_diag), xb, vb, ab, xm, vm, am, stored(6), r_deep, u_wall, u_pair
     logical :: primary
     integer :: i, a, b
     type(view_t) :: st, sc    !! the state, and the state as the next step sees it
@@ -120,12 +117,8 @@ contains
       if (primary .and. m%primary%vertical) stored(5) = stored(5) + m%primary%M*m%g*xm
       ! contacts: their elastic energy and the torque laws' springs' (diag(3), the
       ! contact loops'), the slip springs' (here)
-      if (m%p%uniform) then
-        stored(6) = diag(3) + stored_energy(m%wall%tangential, sc%wall_histories) + &
-          stored_energy(m%gran%tangential, sc%pair_histories)
-      else
-        stored(6) = diag(3) + spring_energies(m, sc, pairs, np)
-      end if
+      call slip_spring_energies(m, yc, pairs, np, u_wall, u_pair)
+      stored(6) = diag(3) + u_wall + u_pair
       energy = [sc%ledger(1), sum(sc%ledger(2:)), sum(stored), sc%ledger(2:), stored]
       gran = st%granules                                  ! z_h .. omega, in order
       if (lattice_q == 0) return
@@ -147,28 +140,4 @@ contains
       neighbours = (ia == ib .and. abs(ja - jb) == 1) .or. (ja == jb .and. abs(ia - ib) == 1)
     end function neighbours
   end subroutine record_sample
-
-  !> Energy stored in the slip springs of a bed of unequal granules (its state's view sc)
-  !! [J]: k_t |xi|^2/2 each, with each contact's own k_t (gd_contact's law_for).
-  real(wp) function spring_energies(m, sc, pairs, np) result(u)
-    type(dynamics_t), intent(in) :: m
-    type(view_t), intent(in) :: sc
-    integer, intent(in) :: pairs(:, :), np
-    real(wp), pointer, contiguous :: xi_w(:, :), xi_p(:, :)
-    integer :: i, k, h
-    type(contact_t) :: lw
-    h = m%s%hist
-    xi_w(1:h*m%s%wall_slots, 1:m%p%n) => sc%wall_histories
-    xi_p(1:h, 1:np) => sc%pair_histories
-    u = 0.0_wp
-    do i = 1, m%p%n
-      lw = law_for(m%wall, wall_reduced(m%p%radius(i)), wall_reduced(m%p%mass(i)))
-      u = u + stored_energy(lw%tangential, xi_w(:, i))
-    end do
-    do k = 1, np
-      lw = law_for(m%gran, reduced(m%p%radius(pairs(1, k)), m%p%radius(pairs(2, k))), &
-        reduced(m%p%mass(pairs(1, k)), m%p%mass(pairs(2, k))))
-      u = u + stored_energy(lw%tangential, xi_p(:, k))
-    end do
-  end function spring_energies
 end module gd_sample

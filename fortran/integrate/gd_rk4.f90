@@ -1,8 +1,9 @@
 !> The classical fourth-order Runge-Kutta step (the paper: Runge-Kutta, fixed step).
 module gd_rk4
   use gd_kinds, only: wp
-  use gd_state, only: integrated_size, live_spans, view_t, view
-  use gd_dynamics, only: dynamics_t, rhs, n_diag, container_offset
+  use gd_state, only: integrated_size, live_spans, view_t, view, LEDGER_FRICTION_WALL, &
+    LEDGER_FRICTION_GRANULE
+  use gd_dynamics, only: dynamics_t, rhs, n_diag, container_offset, slip_spring_energies
   use gd_stepper, only: stepper_t
   use gd_wall_list, only: wall_list_t, list_near_walls
   use gd_stage, only: stage_t, trial, middle, last, STAGE_FIRST, STAGE_MIDDLE, STAGE_LAST
@@ -41,7 +42,11 @@ contains
   !! the others' are zero with zero rates.  The granules' positions and velocities take
   !! their stage arithmetic inside each evaluation (gd_stage), the rest of the state
   !! here; every entry takes the same arithmetic as in a step of stored rates.  The first
-  !! evaluation brings the contact histories within their caps.
+  !! evaluation brings the contact histories within their caps.  The friction entries of
+  !! the ledger integrate the work the friction forces take from the bodies; the change
+  !! of the slip springs' energy over the step, from the capped springs at its start to
+  !! the springs at its end, is booked here, exactly (a spring's energy is a function of
+  !! the state, as the contacts' elastic energy is).
   subroutine rk4_step(self, dyn, t, y, pairs, np, fixed)
     class(rk4_t), intent(inout), target :: self
     type(dynamics_t), intent(in) :: dyn
@@ -50,8 +55,10 @@ contains
     integer, intent(in) :: pairs(:, :), np
     logical, intent(in) :: fixed
     real(wp) :: h, diag(n_diag)
+    real(wp) :: u_wall, u_pair, u_wall_end, u_pair_end   !! the slip springs' energy [J]
     integer :: ni, g, n_spans
     type(stage_t) :: stage
+    type(view_t) :: st
     real(wp), pointer, contiguous :: next_a(:, :), next_b(:, :)   !! the trial states' granules
     h = self%dt
     ni = integrated_size(dyn%s, np)
@@ -66,6 +73,7 @@ contains
         next_a => granules_of(ya); next_b => granules_of(yb)
         stage%kind = STAGE_FIRST; stage%c = 0.5_wp*h; stage%next => next_a
         call rhs(dyn, t, u, acc, pairs, np, fixed, .true., diag, near=near, stage=stage)
+        call slip_spring_energies(dyn, u, pairs, np, u_wall, u_pair)
         do g = 1, n_spans            ! the rest of the state, span by span (acc holds k1)
           associate (e => spans(1, g), f => spans(2, g))
             call trial(u(e:f), 0.5_wp*h, acc(e:f), ya(e:f))
@@ -92,6 +100,11 @@ contains
             call last(u(e:f), h/6.0_wp, acc(e:f), k(e:f))
           end associate
         end do
+        call slip_spring_energies(dyn, u, pairs, np, u_wall_end, u_pair_end)
+        call view(dyn%s, u, np, st)
+        st%ledger(LEDGER_FRICTION_WALL) = st%ledger(LEDGER_FRICTION_WALL) + (u_wall - u_wall_end)
+        st%ledger(LEDGER_FRICTION_GRANULE) = st%ledger(LEDGER_FRICTION_GRANULE) + &
+          (u_pair - u_pair_end)
       end associate
     end associate
   contains

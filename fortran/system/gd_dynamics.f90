@@ -13,7 +13,9 @@ module gd_dynamics
   use gd_stage, only: stage_t, take
   use gd_particles, only: particles_t
   use gd_container, only: container_t
-  use gd_contact, only: contact_t, tally_t
+  use gd_contact, only: contact_t, tally_t, law_for
+  use gd_geometry, only: reduced, wall_reduced
+  use gd_tangential, only: stored_energy
   use gd_primary, only: primary_t
   use gd_drive, only: drive_t, drive_motion, container_motion, frame_acceleration, &
     DRIVE_CONTAINER
@@ -28,6 +30,7 @@ module gd_dynamics
   implicit none
   private
   public :: dynamics_t, dynamics_fields, gravity_namelist, rhs, container_offset, n_diag
+  public :: slip_spring_energies
 
   integer, parameter :: n_diag = 6   !! entries of rhs's diagnostics
 
@@ -311,4 +314,37 @@ contains
       vel => v%granules(:, 7:9)
     end if
   end subroutine columns
+  !> Energy held by the slip springs of constant stiffness in a state y with np pairs in
+  !! use, k_t |xi|^2/2 each with its contact's k_t: of the wall contacts (u_wall) and of
+  !! the pair contacts (u_pair) [J].  (A spring whose stiffness follows the overlap,
+  !! mindlin's, is its contact's: 0 here.)
+  subroutine slip_spring_energies(dyn, y, pairs, np, u_wall, u_pair)
+    type(dynamics_t), intent(in) :: dyn
+    real(wp), intent(in), target, contiguous :: y(:)
+    integer, intent(in) :: pairs(:, :), np
+    real(wp), intent(out) :: u_wall, u_pair
+    real(wp), pointer, contiguous :: xi_w(:, :), xi_p(:, :)
+    type(view_t) :: sv
+    type(contact_t) :: lw
+    integer :: i, k, h
+    call view(dyn%s, y, np, sv)
+    if (dyn%p%uniform) then
+      u_wall = stored_energy(dyn%wall%tangential, sv%wall_histories)
+      u_pair = stored_energy(dyn%gran%tangential, sv%pair_histories)
+      return
+    end if
+    h = dyn%s%hist
+    xi_w(1:h*dyn%s%wall_slots, 1:dyn%p%n) => sv%wall_histories
+    xi_p(1:h, 1:np) => sv%pair_histories
+    u_wall = 0.0_wp; u_pair = 0.0_wp
+    do i = 1, dyn%p%n
+      lw = law_for(dyn%wall, wall_reduced(dyn%p%radius(i)), wall_reduced(dyn%p%mass(i)))
+      u_wall = u_wall + stored_energy(lw%tangential, xi_w(:, i))
+    end do
+    do k = 1, np
+      lw = law_for(dyn%gran, reduced(dyn%p%radius(pairs(1, k)), dyn%p%radius(pairs(2, k))), &
+        reduced(dyn%p%mass(pairs(1, k)), dyn%p%mass(pairs(2, k))))
+      u_pair = u_pair + stored_energy(lw%tangential, xi_p(:, k))
+    end do
+  end subroutine slip_spring_energies
 end module gd_dynamics

@@ -262,12 +262,16 @@ contains
     end if
   end function stored_energy
 
-  !> Friction force, its dissipated power and the rate of the slip displacement, 2-D:
-  !! at normal force fn [N], slip s [m/s] and slip displacement xi [m] (history laws) of a
-  !! contact of overlap delta [m], approach rate ddelta [m/s] and normal dashpot dp (a law
-  !! may follow them); memoryless laws: power = -F_t s, xi unused.  `advanced`: the
-  !! caller has advanced the spring by the step's slip and booked the change of its energy
-  !! (velocity Verlet), the power is then the work taken from the bodies, -F_t s.
+  !> Friction force, its power and the rate of the slip displacement, 2-D: at normal
+  !! force fn [N], slip s [m/s] and slip displacement xi [m] (history laws) of a contact
+  !! of overlap delta [m], approach rate ddelta [m/s] and normal dashpot dp (a law may
+  !! follow them).  The power is the work the force takes from the bodies, -F_t s, for
+  !! every law whose spring has a constant stiffness: the change of such a spring's
+  !! energy is booked from the spring itself (RK4: the steppers' `slip_spring_energies`
+  !! at each step's ends; velocity Verlet, `advanced`: where the caller advances it by
+  !! the step's slip), never as the rate k_t xi s, whose quadrature loses the spring's
+  !! energy when the slip starts and stops within a step.  mindlin's spring, whose
+  !! stiffness follows the overlap, books the rate of its energy here.
   pure subroutine tangential_force(tp, dp, delta, ddelta, advanced, fn, s, xi, ft, power, dxi)
     type(tangential_t), intent(in) :: tp
     type(damping_t), intent(in) :: dp
@@ -279,7 +283,7 @@ contains
                          delta, ddelta, advanced, abs(fn), s, xi, ft, power, dxi)
     else if (has_history(tp)) then
       call spring_force(tp%kt, tp%ct, tp%mu, fn, s, xi, ft, power, dxi)
-      if (advanced) power = -ft*s
+      power = -ft*s
     else
       ft = coulomb_force(tp%model == FRICTION_REGULARIZED, tp%mu, tp%v_slip, fn, s)
       power = -ft*s
@@ -302,7 +306,7 @@ contains
                             delta, ddelta, advanced, fn, vt, n, xi, ft, power, dxi)
     else if (has_history(tp)) then
       call spring_force_3d(tp%kt, tp%ct, tp%mu, fn, vt, n, xi, ft, power, dxi)
-      if (advanced) power = -(ft(1)*vt(1) + ft(2)*vt(2) + ft(3)*vt(3))
+      power = -(ft(1)*vt(1) + ft(2)*vt(2) + ft(3)*vt(3))
     else
       call coulomb_force_3d(tp%model == FRICTION_REGULARIZED, tp%mu, tp%v_slip, fn, vt, ft)
       power = -(ft(1)*vt(1) + ft(2)*vt(2) + ft(3)*vt(3))
