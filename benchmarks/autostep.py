@@ -43,10 +43,11 @@ CLOSURE_LIMIT = 1e-3
 #: integrator.  'loose': discs under a base drive, whose bound (the bare primary's
 #: resonance) over-states the bed's real impacts 2.7-4.9 times (the bed damps and detunes
 #: that resonance); 'tight': a prescribed drive, whose bound the bed meets, and spheres
-#: under a base drive (1.7-1.9 times).  Measured: bench_autostep.py.  (Verlet at t_c/22
+#: under a base drive (1.7-1.9 times); RK4 needs no more steps for those (its ledger
+#: closes to 1.2e-4 - 3e-4 at t_c/8 there).  Measured: bench_autostep.py.  (Verlet at t_c/22
 #: closes the 2 kg default case only to 1.0e-3 - 1.1e-3; at t_c/24 to 8.5e-4.)
 STEPS_PER_CONTACT = {("loose", "rk4"): 11.0, ("loose", "verlet"): 24.0,
-                     ("tight", "rk4"): 18.0, ("tight", "verlet"): 36.0}
+                     ("tight", "rk4"): 11.0, ("tight", "verlet"): 36.0}
 #: steps per dashpot relaxation time m_eff/c_eff (docs/model.md, Sect. 5)
 STEPS_PER_DASHPOT = 10.0
 #: the resonant amplification the base drive's bound allows at most [-]

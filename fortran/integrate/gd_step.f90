@@ -34,11 +34,13 @@ module gd_step
   !! under a base drive: the bare primary's resonance, which the bed damps and detunes,
   !! over-states the impacts at contact onset 2.7-4.9 times) needs 11 RK4 steps and 24
   !! Verlet steps; a tight one (a prescribed drive, whose bound the bed meets with oblique,
-  !! sliding impacts; spheres under a base drive, over-stated 1.7-1.9 times) 18 and 36.
-  !! Each is the coarsest whose ledger closes within 1e-3 on the cases it serves and whose
-  !! xi, m_eq, E_d agree with a step four times finer (benchmarks/bench_autostep.py).
+  !! sliding impacts; spheres under a base drive, over-stated 1.7-1.9 times) 11 and 36:
+  !! RK4's ledger closes to 1.2e-4 - 3e-4 at t_c/8 on those cases, Verlet's, of second
+  !! order with a larger constant, to 1.1e-3 - 1.2e-3 at t_c/24.  Each is the coarsest
+  !! whose ledger closes within 1e-3 on the cases it serves and whose xi, m_eq, E_d agree
+  !! with a step four times finer (benchmarks/bench_autostep.py).
   real(wp), parameter :: loose_rk4_steps = 11.0_wp, loose_verlet_steps = 24.0_wp
-  real(wp), parameter :: tight_rk4_steps = 18.0_wp, tight_verlet_steps = 36.0_wp
+  real(wp), parameter :: tight_rk4_steps = 11.0_wp, tight_verlet_steps = 36.0_wp
   !> The base drive's bound: the bare primary's resonant amplification, at most this [-]
   real(wp), parameter :: max_amplification = 100.0_wp
   !> RK4 and 'regularized' friction: the step over the tanh law's relaxation time
@@ -88,8 +90,8 @@ contains
     type(fields_t), intent(inout) :: fl
     call describe(fl, 'run', 'dt', 's', '>= 0', '0: automatic; at most the stable step', &
       'time step; 0: chosen from the case (docs/model.md, Sect. 5): the Hertz contact time'// &
-      ' at the largest impact speed the drive can produce over 11 (RK4) or 24 (Verlet)'// &
-      ' steps under a base drive of cylinders, 18 or 36 under a prescribed drive or for'// &
+      ' at the largest impact speed the drive can produce over 11 RK4 steps, or 24 Verlet'// &
+      ' steps under a base drive of cylinders and 36 under a prescribed drive or for'// &
       ' spheres, capped by the dashpots, under RK4 by sgn and regularized friction, and by'// &
       ' the excitation period; at it the ledger closes to 1e-3'// &
       ' (benchmarks/bench_autostep.py); refused above the stable step (t_c/3, or a lower'// &
