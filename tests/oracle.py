@@ -76,7 +76,7 @@ class Oracle:
             ft = -kt * xi - ct * s
             cap = mu * fn
             ft = np.where(np.abs(ft) > cap, np.sign(ft) * cap, ft)
-            return ft, -ft * s - kt * xi * s, s
+            return ft, -ft * s, s      # (the spring's energy: booked by `step` from xi)
         if self.friction == "sgn":
             ft = -mu * fn * np.sign(s)
         else:
@@ -170,13 +170,25 @@ class Oracle:
         return np.concatenate([[vm, am], vh, vv, w, fx / self.m, fy / self.m, tq / self.I,
                                ledger, dxw.ravel(), dxp])
 
+    def springs(self, y):
+        """Energy of the slip springs in y: the walls', the pairs' [J]."""
+        *_, xw, xp = self.split(y)
+        return 0.5 * self.wall[3] * np.sum(xw**2), 0.5 * self.gran[3] * np.sum(xp**2)
+
     def step(self, t, y):
+        """One RK4 step; the friction entries book the springs' energy as capped at the
+        step's start less their energy at its end (docs/model.md, Sect. 6)."""
         h = self.dt
         k1 = self.rhs(t, y, project=True)
+        start = self.springs(y)
         k2 = self.rhs(t + h / 2, y + h / 2 * k1)
         k3 = self.rhs(t + h / 2, y + h / 2 * k2)
         k4 = self.rhs(t + h, y + h * k3)
-        return y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        y = y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        end = self.springs(y)
+        y[2 + 6 * self.n + 4] += start[0] - end[0]
+        y[2 + 6 * self.n + 5] += start[1] - end[1]
+        return y
 
     def from_state(self, state):
         """Oracle state vector from a granudamp State (pair history mapped onto all pairs)."""

@@ -198,11 +198,6 @@ def test_bad_drive_direction_and_friction_law_are_named(field, value, allowed):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(raises=AssertionError, strict=True, reason=(
-    "one row of cylinders on a driven floor under 'history' friction: its ledger closes only "
-    "to 0.10-0.14 rolling at 4 m/s^2 (input and loss of a few 1e-5 J) and 1.8e-3 - 2.6e-3 "
-    "sliding at 20 m/s^2 at the automatic step (docs/performance.md, the sliding row), so the "
-    "ledger guard fails the sweep"))
 def test_a_prescribed_drive_sweep_keeps_m_eff_and_E_d_with_errors_and_draws_them(tmp_path):
     """One row of cylinders: rolling (m_eff = m/3, no loss) below 3 mu g, sliding above."""
     res = gd.sweep(masses=[0.3, 0.6], accelerations=[4.0, 20.0], out=tmp_path / "d.h5",

@@ -275,14 +275,11 @@ def test_a_damper_that_lets_go_above_an_acceleration_gives_a_jump(tmp_path):
 
 @pytest.mark.slow
 def test_granudamp_predict_runs_on_a_real_map(tmp_path):
-    # One row of discs on the driven floor: rolling at 2 m/s^2, sliding at 20 m/s^2, whose
-    # ledgers do not close at the automatic step (test_drive.py, the prescribed-drive
-    # sweep); this test is of the prediction, so it pins the step (t_c/18 of this case).
+    # One row of discs on the driven floor: rolling at 2 m/s^2, sliding at 20 m/s^2.
     gd.sweep(masses=[0.3], accelerations=[2.0, 20.0], frequencies=[28.0, 32.0],
              out=tmp_path / "m.h5", precision=None, progress=False, workers=2,
              overrides={"excitation.drive": "container", "run.cycles": 8,
-                        "excitation.ramp_cycles": 2, "run.settle_time": 0.02,
-                        "run.dt": 6e-6})
+                        "excitation.ramp_cycles": 2, "run.settle_time": 0.02})
     proc = subprocess.run([sys.executable, "-m", "granudamp", "predict", str(tmp_path / "m.h5"),
                            "--frequencies", "28:32:1", "--out", str(tmp_path / "p.h5"),
                            "--figures", str(tmp_path / "fig")], capture_output=True, text=True)
