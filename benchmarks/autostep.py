@@ -48,6 +48,9 @@ CLOSURE_LIMIT = 1e-3
 #: closes the 2 kg default case only to 1.0e-3 - 1.1e-3; at t_c/24 to 8.5e-4.)
 STEPS_PER_CONTACT = {("loose", "rk4"): 11.0, ("loose", "verlet"): 24.0,
                      ("tight", "rk4"): 11.0, ("tight", "verlet"): 36.0}
+#: RK4 under a tight bound with 'mindlin' friction: its spring's energy, a function of the
+#: overlap, is booked as a rate, resolved only over finer steps (gd_step's rated_rk4_steps)
+RATED_RK4_STEPS = 18.0
 #: steps per dashpot relaxation time m_eff/c_eff (docs/model.md, Sect. 5)
 STEPS_PER_DASHPOT = 10.0
 #: the resonant amplification the base drive's bound allows at most [-]
@@ -170,6 +173,8 @@ def auto_step(cfg: gd.Config, info: dict | None = None) -> Step:
             limits[f"sgn chatter ({where}): {SGN_CHATTER:g} v* m_t/(mu F_peak)"] = \
                 SGN_CHATTER * v * m_eff / (div * mu * f_peak)
     N = STEPS_PER_CONTACT[(bound, integrator)]
+    if integrator == "rk4" and bound == "tight" and cfg.contact.friction_law == "mindlin":
+        N = RATED_RK4_STEPS
     limits[f"contact: t_c(v*)/{N:g}"] = t_c / N
     limits["stable step"] = info["dt_stable"]
     dt_near = period / 20.0

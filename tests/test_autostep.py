@@ -109,6 +109,13 @@ def test_a_prescribed_drive_bounds_its_impacts_by_a_granule_thrown_off_the_walls
         cfg = _container(e=e)
         info = cfg.validate()
         assert info["impact_velocity"] == pytest.approx(2 * (1 + e) * 14.4 / w, rel=1e-12)
+        assert info["dt"] == pytest.approx(info["contact_time"] / 11, rel=1e-12)
+        cfg.run.integrator = "verlet"
+        info = cfg.validate()
+        assert info["dt"] == pytest.approx(info["contact_time"] / 36, rel=1e-12)
+        cfg.run.integrator = "rk4"       # mindlin's spring booked as a rate: finer
+        cfg.contact.friction_law = "mindlin"
+        info = cfg.validate()
         assert info["dt"] == pytest.approx(info["contact_time"] / 18, rel=1e-12)
     given = _container(e=0.6)                               # a given c: e bounded by 1
     given.contact.c_wall = given.contact.c_granule = 10.0

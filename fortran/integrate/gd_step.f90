@@ -17,7 +17,7 @@ module gd_step
   use gd_fields, only: fields_t, describe, names_of, bad, check_nonneg
   use gd_contact, only: contact_t, contact_time, dashpot_time, peak_force
   use gd_damping, only: DAMPING_LINEAR
-  use gd_tangential, only: has_history, FRICTION_REGULARIZED, FRICTION_SGN
+  use gd_tangential, only: has_history, FRICTION_REGULARIZED, FRICTION_SGN, FRICTION_MINDLIN
   use gd_normal, only: static_overlap, stiffness_at
   use gd_primary, only: primary_t
   use gd_drive, only: drive_t, DRIVE_CONTAINER, DRIVE_BASE
@@ -41,6 +41,10 @@ module gd_step
   !! with a step four times finer (benchmarks/bench_autostep.py).
   real(wp), parameter :: loose_rk4_steps = 11.0_wp, loose_verlet_steps = 24.0_wp
   real(wp), parameter :: tight_rk4_steps = 11.0_wp, tight_verlet_steps = 36.0_wp
+  !> RK4 under a tight bound with 'mindlin' friction, whose spring's energy, a function of
+  !! the overlap, is booked as a rate its quadrature resolves only over finer steps (a
+  !! shaken bed of spheres closes to 3e-3 at t_c/11, 4e-5 at t_c/22)
+  real(wp), parameter :: rated_rk4_steps = 18.0_wp
   !> The base drive's bound: the bare primary's resonant amplification, at most this [-]
   real(wp), parameter :: max_amplification = 100.0_wp
   !> RK4 and 'regularized' friction: the step over the tanh law's relaxation time
@@ -158,6 +162,7 @@ contains
     type(drive_t), intent(in), optional :: drive
     real(wp) :: period, dt_near, lam, stable_divisor, delta, k_lin, dt_auto
     logical :: tight
+    logical :: rated     !! a slip spring whose energy the ledger books as a rate (mindlin)
     if (kind_only) then
       call check_nonneg(err, 'run.dt', inp%dt, 's (0: automatic)')
       call check_nonneg(err, 'run.settle_time', inp%settle_time, 's')
@@ -174,6 +179,8 @@ contains
     period = 2.0_wp*pi/drive%omega
     call impact_speed(wall, primary, drive, m_total, e_max, g, st%v_impact, tight)
     tight = tight .or. sphere
+    rated = wall%tangential%model == FRICTION_MINDLIN .or. &
+      gran%tangential%model == FRICTION_MINDLIN
     st%t_c = min(contact_time(wall, st%v_impact), contact_time(gran, st%v_impact))
     ! limits with their own margin: the contacts (measured), the tangential springs
     ! (0.5/w, where RK4 is stable to 2.8/w)
@@ -219,7 +226,7 @@ contains
         return
       end if
     else if (n > 0) then
-      dt_auto = st%t_c/contact_steps(st%integrator, tight)
+      dt_auto = st%t_c/contact_steps(st%integrator, tight, rated)
       dt_auto = min(dt_auto, dashpot_time(wall, st%v_impact)/steps_per_dashpot, &
                     dashpot_time(gran, st%v_impact)/steps_per_dashpot)
       if (st%integrator == INTEGRATOR_RK4) dt_auto = min(dt_auto, &
@@ -272,12 +279,15 @@ contains
   end subroutine impact_speed
 
   !> Steps per Hertz contact at v*: by integrator, and whether v* bounds the impacts
-  !! tightly (`impact_speed`) [-].
-  pure real(wp) function contact_steps(integrator, tight) result(steps)
+  !! tightly (`impact_speed`), and whether a slip spring's energy is booked as a rate
+  !! (`rated`: mindlin) [-].
+  pure real(wp) function contact_steps(integrator, tight, rated) result(steps)
     integer, intent(in) :: integrator
-    logical, intent(in) :: tight
+    logical, intent(in) :: tight, rated
     if (integrator == INTEGRATOR_VERLET) then
       steps = merge(tight_verlet_steps, loose_verlet_steps, tight)
+    else if (tight .and. rated) then
+      steps = rated_rk4_steps
     else
       steps = merge(tight_rk4_steps, loose_rk4_steps, tight)
     end if
