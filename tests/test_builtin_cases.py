@@ -27,12 +27,12 @@ def test_the_paper_case_is_the_default_config():
 
 def test_the_sphere_case_is_the_papers_primary_carrying_half_inch_steel_balls():
     """M, K, C the paper's; balls of 12.7 mm, 8.42 g; 16 x 4 a layer in the box; 1 kg and
-    7 kg are 119 and 831 balls in 2 and 13 layers; Verlet; the same base drive."""
+    7 kg are 119 and 831 balls in 2 and 13 layers; RK4; the same base drive."""
     paper, cfg = builtin_case("paper", 1.0), builtin_case("spheres", 1.0)
     assert (cfg.primary.mass, cfg.primary.stiffness, cfg.primary.damping) == (
         paper.primary.mass, paper.primary.stiffness, paper.primary.damping)
     assert cfg.to_dict()["excitation"] == paper.to_dict()["excitation"]
-    assert cfg.granules.shape == "sphere" and cfg.run.integrator == "verlet"
+    assert cfg.granules.shape == "sphere" and cfg.run.integrator == "rk4"
     info = cfg.validate()
     assert info["dimension"] == 3
     assert info["particle_mass"] == pytest.approx(7850 * 4 / 3 * 3.141592653589793

@@ -12,7 +12,7 @@ namelist file or the name of a built-in case:
     The same primary system carrying a box of half-inch (12.7 mm) steel bearing balls,
     a 3-D particle damper as one is built: the box has the paper's footprint sized to
     whole balls (204.2 x 51.8 mm, 16 x 4 balls a layer), open at the top, and the
-    1-7 kg sweep fills it with 119 to 831 balls (2 to 13 layers); velocity Verlet
+    1-7 kg sweep fills it with 119 to 831 balls (2 to 13 layers); RK4
     (``cases/spheres_sweep.nml``).
 
 Each namelist says field by field why it holds what it holds.
@@ -33,7 +33,7 @@ BUILTIN_CASES: dict[str, tuple[str, str]] = {
     "paper": ("paper_sweep.nml", "the paper's 2-D damper: steel cylinders in a box "
                                  "on a 20 kg primary (the default)"),
     "spheres": ("spheres_sweep.nml", "the paper's primary carrying a box of half-inch "
-                                     "steel balls (3-D, velocity Verlet)"),
+                                     "steel balls (3-D)"),
 }
 
 
