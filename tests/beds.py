@@ -47,3 +47,27 @@ def sphere_box(n: int, layers: int = 10) -> gd.Config:
     cfg.run.settle_time = 0.0
     cfg.output.granule_every = 0
     return cfg
+
+
+def shaken_lidded_bed(shape: str, **changes) -> gd.Config:
+    """A small bed under a lid (4 columns, 42 mm wide, lid at 50 mm), its container shaken
+    horizontally hard (30 m/s^2, 25 Hz, one ramp cycle, two cycles) so that every mechanism
+    of the ledger works: normal damping and friction at the walls and between granules.
+    `changes` (field: value) set the law under test; the step is t_c/32."""
+    cfg = gd.default_config(total_mass=0.08 if shape == "sphere" else 0.3)
+    for key, value in {"granules.shape": shape, "granules.columns": 4,
+                       "container.width": 0.042, "container.lid_height": 0.05,
+                       "excitation.drive": "container", "excitation.acceleration": 30.0,
+                       "excitation.frequency": 25.0, "excitation.ramp_cycles": 1,
+                       "run.cycles": 2, "run.settle_time": 0.03, "output.granule_every": 0,
+                       **changes}.items():
+        cfg.set(key, value)
+    cfg.run.dt = cfg.validate()["contact_time"] / 32
+    return cfg
+
+
+def every_mechanism_booked(res) -> bool:
+    """Does each dissipation entry of the ledger hold more than 1e-4 of the work input?"""
+    e = res.energy
+    return all(e[key][-1] > 1e-4 * e["input"][-1]
+               for key in ("normal_wall", "normal_granule", "friction_wall", "friction_granule"))

@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 
 import granudamp as gd
+from beds import every_mechanism_booked, shaken_lidded_bed
 from conftest import single_granule_case, solver_path, state_of
 
 R = 0.005          # the default radius [m]
@@ -209,22 +210,12 @@ def test_a_sphere_pair_on_a_linear_spring_has_its_reduced_mass():
 def test_the_ledger_closes_for_a_shaken_bed_on_linear_springs(shape):
     """A small bed under a lid, shaken hard (30 m/s^2, 25 Hz), every mechanism on:
     E(t) - E(0) = W_in - D with the stored energy k delta^2/2, to 3e-4 of the energy
-    booked at t_c/32 (measured 1.2e-3 and 1.8e-3 at t_c/11, 1.3e-4 and 3.8e-4 at t_c/22:
-    the truncation at the spring's kink at the touch, falling with the step)."""
-    cfg = gd.default_config(total_mass=0.08 if shape == "sphere" else 0.3)
-    for key, value in {"granules.shape": shape, "granules.columns": 4,
-                       "container.width": 0.042, "container.lid_height": 0.05,
-                       "contact.normal_law": "hooke", "excitation.drive": "container",
-                       "excitation.acceleration": 30.0, "excitation.frequency": 25.0,
-                       "excitation.ramp_cycles": 1, "run.cycles": 2, "run.settle_time": 0.03,
-                       "output.granule_every": 0}.items():
-        cfg.set(key, value)
-    cfg.run.dt = cfg.validate()["contact_time"] / 32
+    booked at t_c/32 (cylinders, spheres measured 5.5e-4, 4.1e-4 at t_c/11; 8.4e-5,
+    8.5e-5 at t_c/22; 2e-5, 1.1e-4 at t_c/32: the truncation at the spring's kink at the
+    touch, falling with the step)."""
+    cfg = shaken_lidded_bed(shape, **{"contact.normal_law": "hooke"})
     res = gd.simulate(cfg, progress=False)
-    e = res.energy
-    w_in = e["input"][-1]
-    for key in ("normal_wall", "normal_granule", "friction_wall", "friction_granule"):
-        assert e[key][-1] > 1e-4 * w_in, f"{key} is not active in this run"
+    assert every_mechanism_booked(res)
     assert res.energy_closure < 3e-4
 
 

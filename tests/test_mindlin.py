@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 
 import granudamp as gd
+from beds import every_mechanism_booked, shaken_lidded_bed
 from conftest import single_granule_case, solver_path, state_of
 
 R = 0.005
@@ -280,20 +281,9 @@ def test_an_impact_sliding_throughout_takes_the_coulomb_impulse(xt, damping):
 def test_the_ledger_closes_for_a_shaken_bed_on_mindlin_springs(shape):
     """A small bed under a lid, shaken hard, every mechanism on: the ledger closes, the
     spring energies booked at each contact's overlap (3e-4 at t_c/32)."""
-    cfg = gd.default_config(total_mass=0.08 if shape == "sphere" else 0.3)
-    for key, value in {"granules.shape": shape, "granules.columns": 4,
-                       "container.width": 0.042, "container.lid_height": 0.05,
-                       "contact.friction_law": "mindlin", "excitation.drive": "container",
-                       "excitation.acceleration": 30.0, "excitation.frequency": 25.0,
-                       "excitation.ramp_cycles": 1, "run.cycles": 2, "run.settle_time": 0.03,
-                       "output.granule_every": 0}.items():
-        cfg.set(key, value)
-    cfg.run.dt = cfg.validate()["contact_time"] / 32
+    cfg = shaken_lidded_bed(shape, **{"contact.friction_law": "mindlin"})
     res = gd.simulate(cfg, progress=False)
-    e = res.energy
-    w_in = e["input"][-1]
-    for key in ("normal_wall", "normal_granule", "friction_wall", "friction_granule"):
-        assert e[key][-1] > 1e-4 * w_in, f"{key} is not active in this run"
+    assert every_mechanism_booked(res)
     assert res.energy_closure < 3e-4
 
 
