@@ -84,15 +84,18 @@ def test_with_granules_the_csv_and_the_sine_dissipate_alike(tmp_path, drive):
         assert db.A_c == pytest.approx(12.0, rel=1e-4)
 
 
+@pytest.mark.parametrize("integrator", ["rk4", "verlet"])
 @pytest.mark.parametrize("drive", ["base", "container"])
-def test_the_driven_frames_ledger_closes(tmp_path, drive):
+def test_the_driven_frames_ledger_closes(tmp_path, drive, integrator):
     """In the driven part's frame the work input is that of the pseudo-forces -m a(t).
     Frictionless granules that strike the walls: the ledger closes as the lab frame's
-    does, at RK4's O(dt^2) through the corners of impacts (measured: the same closure,
-    2e-5 base and 2.5e-4 container at t_c/32, both falling 4x a halving)."""
+    does, at the integrators' O(dt^2) through the corners of impacts.  Velocity Verlet
+    books the pseudo-force's work at the step's end velocities, where its two half kicks
+    apply it; at the half-step velocities it would be first order (falling 2x)."""
     _, sig = pair(tmp_path, small(1.0, drive, **{"contact.mu_wall": 0.0,
                                                  "contact.mu_granule": 0.0,
-                                                 "container.width": 0.2005}), 0.2)
+                                                 "container.width": 0.2005,
+                                                 "run.integrator": integrator}), 0.2)
     closure = []
     for k in (1, 2):
         cfg = sig.copy()
@@ -101,8 +104,9 @@ def test_the_driven_frames_ledger_closes(tmp_path, drive):
         e = r.energy
         assert e["normal_wall"][-1] > 1e-3 * e["input"][-1] > 0     # the walls are struck
         closure.append(np.abs(r.energy_residual()).max() / e["dissipated"][-1])
-    assert closure[0] < 5e-4
-    assert closure[1] < closure[0] / 3
+    # measured at t_c/32: RK4 7.8e-6 base, 2.4e-5 container; Verlet 3.4e-4, 1.2e-3
+    assert closure[0] < {"rk4": 5e-4, "verlet": 2e-3}[integrator]
+    assert closure[1] < closure[0] / 3     # (Verlet at half-step velocities: 1.6x, base)
 
 
 def test_the_reconstruction_adds_nothing_above_the_signal_band(tmp_path):

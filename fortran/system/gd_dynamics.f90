@@ -286,7 +286,17 @@ contains
                                                            0.5_wp*h, tally)
       end if
     end if
-    if (dyn%primary%vertical) then
+    if (h > 0.0_wp) then      ! Verlet: forces times the velocities at the step's end
+      if (dyn%primary%vertical) then
+        call ledger_rates(dyn%drive, dyn%primary, dyn%p, fixed, x, xd, vb, vm, f_axis, &
+                          a_frame, s%v_v, tally, r%ledger, xd_end=xd + 0.5_wp*h*r%v_m, &
+                          vm_end=vm + 0.5_wp*h*r%v_m, v_axis_end=s%v_v + 0.5_wp*h*r%v_v)
+      else
+        call ledger_rates(dyn%drive, dyn%primary, dyn%p, fixed, x, xd, vb, vm, f_axis, &
+                          a_frame, s%v_h, tally, r%ledger, xd_end=xd + 0.5_wp*h*r%v_m, &
+                          vm_end=vm + 0.5_wp*h*r%v_m, v_axis_end=s%v_h + 0.5_wp*h*r%v_h)
+      end if
+    else if (dyn%primary%vertical) then
       call ledger_rates(dyn%drive, dyn%primary, dyn%p, fixed, x, xd, vb, vm, f_axis, a_frame, &
                         s%v_v, tally, r%ledger)
     else

@@ -24,8 +24,13 @@ contains
   !! pushes the granules with -f_axis and moves at vm (docs/model.md, Sect. 9); a measured
   !! signal, the pseudo-forces' work in the driven frame (v_axis: the granules' velocities
   !! along the axis).  Then the dissipation by mechanism from the contacts' tally.
+  !! Velocity Verlet evaluates its forces at the half-step velocities and applies them over
+  !! two half kicks that end at the step's end: the work of a force is then h F . v(t + h)
+  !! exactly, so the products of a force with a velocity take that velocity, `xd_end`
+  !! (the primary's damper) and `v_axis_end`, `vm_end` (the pseudo-force's work), when
+  !! given; RK4 takes the velocities of its stage.
   pure subroutine ledger_rates(drive, primary, p, fixed, x, xd, vb, vm, f_axis, a_frame, v_axis, &
-                              tally, rate)
+                              tally, rate, xd_end, vm_end, v_axis_end)
     type(drive_t), intent(in) :: drive
     type(primary_t), intent(in) :: primary
     type(particles_t), intent(in) :: p
@@ -37,16 +42,28 @@ contains
     real(wp), intent(in) :: v_axis(:)  !! [m/s]
     type(tally_t), intent(in) :: tally
     real(wp), intent(out) :: rate(:)   !! (n_ledger)
+    real(wp), intent(in), optional :: xd_end, vm_end   !! [m/s]
+    real(wp), intent(in), optional :: v_axis_end(:)    !! [m/s]
+    real(wp) :: xd_work, vm_work
+    xd_work = xd; vm_work = vm
+    if (present(xd_end)) xd_work = xd_end
+    if (present(vm_end)) vm_work = vm_end
     if (drive%measured) then
-      rate(LEDGER_INPUT) = -a_frame*(momentum_sum(p, v_axis) + &
-        merge(0.0_wp, primary%M*vm, drive%kind == DRIVE_CONTAINER))
-      rate(LEDGER_PRIMARY_DAMPER) = merge(0.0_wp, primary%C*xd*xd, drive%kind == DRIVE_CONTAINER)
+      if (present(v_axis_end)) then
+        rate(LEDGER_INPUT) = -a_frame*momentum_sum(p, v_axis_end)
+      else
+        rate(LEDGER_INPUT) = -a_frame*momentum_sum(p, v_axis)
+      end if
+      if (drive%kind /= DRIVE_CONTAINER) rate(LEDGER_INPUT) = rate(LEDGER_INPUT) - &
+        a_frame*primary%M*vm_work
+      rate(LEDGER_PRIMARY_DAMPER) = merge(0.0_wp, primary%C*xd*xd_work, &
+        drive%kind == DRIVE_CONTAINER)
     else if (drive%kind == DRIVE_CONTAINER) then
       rate(LEDGER_INPUT) = merge(0.0_wp, -f_axis*vm, fixed)
       rate(LEDGER_PRIMARY_DAMPER) = 0.0_wp
     else
       rate(LEDGER_INPUT) = -(primary%K*x + primary%C*xd)*vb
-      rate(LEDGER_PRIMARY_DAMPER) = primary%C*xd*xd
+      rate(LEDGER_PRIMARY_DAMPER) = primary%C*xd*xd_work
     end if
     rate(LEDGER_NORMAL_WALL) = tally%p_normal_wall
     rate(LEDGER_NORMAL_GRANULE) = tally%p_normal_granule
