@@ -184,7 +184,10 @@ contains
         fx = -dyn%p%mass*a_frame
       end if
     end if
-    r%xi_pair = 0.0_wp; r%xi_pair3 = 0.0_wp   ! slip rates of open contacts (walls': below)
+    ! slip rates of open contacts (walls': below); velocity Verlet advances the spheres'
+    ! springs inside the contacts and never reads their rates: those of open pairs unset
+    r%xi_pair = 0.0_wp
+    if (h == 0.0_wp) r%xi_pair3 = 0.0_wp
     if (dyn%gran%turns) r%torque_pair = 0.0_wp  ! (and the rates of their torque laws' springs)
     if (dyn%p%dim == 3) then
       allocate (f3(dyn%p%n, 3), tq3(dyn%p%n, 3))

@@ -120,12 +120,15 @@ contains
       d = x(i, 1:3) - x(j, 1:3)
       d2 = d(1)**2 + d(2)**2 + d(3)**2
       ri = p%radius(i); rj = p%radius(j)
-      if (.not. p%uniform) lw = law_for(law, reduced(ri, rj), reduced(p%mass(i), p%mass(j)))
-      if (d2 >= (ri + rj)**2) then
-        if (project) call release(lw, xi(1:3, k), acc%shed)
+      if (d2 >= (ri + rj)**2) then         ! open: its spring, if any, relaxes
+        if (project .and. any(xi(1:3, k) /= 0.0_wp)) then
+          if (.not. p%uniform) lw = law_for(law, reduced(ri, rj), reduced(p%mass(i), p%mass(j)))
+          call release(lw, xi(1:3, k), acc%shed)
+        end if
         if (allocated(f_keep)) f_keep(8, k) = 0.0_wp     ! open: its arm says so
         cycle
       end if
+      if (.not. p%uniform) lw = law_for(law, reduced(ri, rj), reduced(p%mass(i), p%mass(j)))
       dist = sqrt(d2)
       n = d/dist
       delta = (ri + rj) - dist

@@ -118,12 +118,12 @@ contains
     real(wp), intent(in) :: kt, ct, mu, fn
     real(wp), intent(in) :: vt(3), n(3), xi(3)
     real(wp), intent(out) :: ft(3), power, dxi(3)
-    real(wp) :: cap, mag, xn
+    real(wp) :: cap, mag2, xn
     xn = xi(1)*n(1) + xi(2)*n(2) + xi(3)*n(3)
     ft = -kt*(xi - xn*n) - ct*vt
     cap = mu*abs(fn)
-    mag = sqrt(ft(1)**2 + ft(2)**2 + ft(3)**2)
-    if (mag > cap) ft = ft*(cap/mag)
+    mag2 = ft(1)**2 + ft(2)**2 + ft(3)**2
+    if (mag2 > cap*cap) ft = ft*(cap/sqrt(mag2))     ! sliding (compared by squares)
     power = -(ft(1)*vt(1) + ft(2)*vt(2) + ft(3)*vt(3)) - &
       kt*(xi(1)*vt(1) + xi(2)*vt(2) + xi(3)*vt(3))
     dxi = vt
@@ -170,19 +170,19 @@ contains
     logical, intent(in) :: rescale, active
     real(wp), intent(inout) :: xi(3)
     real(wp), intent(out) :: shed
-    real(wp) :: cap, trial(3), mag, x_new(3), before
+    real(wp) :: cap, trial(3), mag2, x_new(3), before
     shed = 0.0_wp
     before = xi(1)**2 + xi(2)**2 + xi(3)**2
     cap = mu*fn
     if (.not. active .or. fn <= 0.0_wp) then
       if (before == 0.0_wp) return
       x_new = 0.0_wp
-    else if (rescale) then
+    else if (rescale) then          ! (the caps compared by squares: a root only to slide)
       trial = -kt*xi - ct*vt
-      mag = sqrt(trial(1)**2 + trial(2)**2 + trial(3)**2)
-      if (mag <= cap) return
-      x_new = -(trial*(cap/mag) + ct*vt)/kt
-    else if (kt*sqrt(before) > cap) then
+      mag2 = trial(1)**2 + trial(2)**2 + trial(3)**2
+      if (mag2 <= cap*cap) return
+      x_new = -(trial*(cap/sqrt(mag2)) + ct*vt)/kt
+    else if ((kt*kt)*before > cap*cap) then
       x_new = xi*(cap/(kt*sqrt(before)))
     else
       return
