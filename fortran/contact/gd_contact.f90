@@ -33,7 +33,7 @@ module gd_contact
   use gd_tangential, only: tangential_input_t, tangential_t, tangential_fields, &
     tangential_namelist, tangential_model, prepare_tangential, scale_tangential, has_history, &
     spring_energy_at, spring_energy_3d, tangential_force, tangential_force_3d, project_history, &
-    project_history_3d, rotate_history, contact_spring_energy, FRICTION_HISTORY, &
+    capped_force_3d, rotate_history, contact_spring_energy, FRICTION_HISTORY, &
     FRICTION_LINEAR_HISTORY
   use gd_rolling, only: rolling_input_t, rolling_t, rolling_fields, rolling_namelist, &
     rolling_model, prepare_rolling, rolling_entries, rolling_torque, rolling_torque_3d, &
@@ -391,7 +391,8 @@ contains
 
   !> One closed contact of a sphere (3-D), as `contact_force_1d` with the slip vt [m/s]
   !! and the spring xi [m] vectors: with `project` the spring is first turned into the
-  !! tangent plane of the unit normal n and brought within the cap.
+  !! tangent plane of the unit normal n, then brought within the cap and the friction
+  !! force taken from it in one pass (gd_tangential's `capped_force_3d`).
   pure subroutine contact_force_3d(law, project, h, delta, ddelta, vt, n, xi, dxi, fn, fel, &
                                    ft, pw, shed)
     type(contact_t), intent(in) :: law
@@ -408,9 +409,11 @@ contains
         xi = xi + vt*h
         shed = shed + released - spring_3d(law, delta, xi)
       end if
-      if (project) then
-        call project_history_3d(law%tangential, law%damping, delta, fn, .true., vt, xi, released)
+      if (project) then         ! capped, and its force from it, in one pass
+        call capped_force_3d(law%tangential, law%damping, delta, ddelta, h > 0.0_wp, fn, vt, n, &
+                             xi, ft, pw, dxi, released)
         shed = shed + released
+        return
       end if
     end if
     call tangential_force_3d(law%tangential, law%damping, delta, ddelta, h > 0.0_wp, fn, vt, n, &

@@ -130,7 +130,7 @@ contains
       end if
       if (.not. p%uniform) lw = law_for(law, reduced(ri, rj), reduced(p%mass(i), p%mass(j)))
       dist = sqrt(d2)
-      n = d/dist
+      n = d*(1.0_wp/dist)                  ! (one reciprocal for the three components)
       delta = (ri + rj) - dist
       arm_i = 0.5_wp*(dist + (ri - rj)); arm_j = 0.5_wp*(dist + (rj - ri))
       dv = v(i, 1:3) - v(j, 1:3)

@@ -22,7 +22,8 @@ module gd_cundall
   implicit none
   private
   public :: cundall_input_t, cundall_fields, cundall_namelist, check_cundall
-  public :: spring_force, spring_force_3d, cap_spring, cap_spring_3d, rotate_history
+  public :: spring_force, spring_force_3d, cap_spring, cap_spring_3d, capped_spring_force_3d
+  public :: rotate_history
   public :: spring_damping_ratio, spring_constants
 
   !> k_t over the normal spring's stiffness at the peak of the reference impact [-].
@@ -190,6 +191,37 @@ contains
     shed = 0.5_wp*kt*(before - (x_new(1)**2 + x_new(2)**2 + x_new(3)**2))
     xi = x_new
   end subroutine cap_spring_3d
+
+  !> 3-D, a pressed contact (fn > 0 [N]) whose spring xi [m] lies in the tangent plane
+  !! (`rotate_history`): the cap of `cap_spring_3d` and the force of `spring_force_3d` in
+  !! one pass, the friction force being the trial force F_t = -k_t xi - c_t vt while the
+  !! contact sticks, |F_t| <= mu F_n (compared by squares: a square root only to slide).
+  !! 'history' (rescale false): the spring first brought to k_t |xi| <= mu F_n, then the
+  !! force capped at mu F_n.  'linear_history' (rescale): a sliding contact's force is the
+  !! trial force put on the cap, and its spring is set to give it, -k_t xi = F_t + c_t vt.
+  !! The spring energy released, k_t (xi^2 - xi_new^2)/2, into `shed` [J].
+  pure subroutine capped_spring_force_3d(kt, ct, mu, rescale, fn, vt, xi, ft, shed)
+    real(wp), intent(in) :: kt, ct, mu, fn, vt(3)
+    logical, intent(in) :: rescale
+    real(wp), intent(inout) :: xi(3)
+    real(wp), intent(out) :: ft(3), shed
+    real(wp) :: cap, before, mag2
+    shed = 0.0_wp
+    cap = mu*fn
+    before = xi(1)**2 + xi(2)**2 + xi(3)**2
+    if (.not. rescale .and. (kt*kt)*before > cap*cap) then    ! the spring alone on the cap
+      xi = xi*(cap/(kt*sqrt(before)))
+      shed = 0.5_wp*kt*(before - (xi(1)**2 + xi(2)**2 + xi(3)**2))
+    end if
+    ft = -kt*xi - ct*vt
+    mag2 = ft(1)**2 + ft(2)**2 + ft(3)**2
+    if (mag2 <= cap*cap) return                               ! sticks
+    ft = ft*(cap/sqrt(mag2))                                  ! slides, on the cap
+    if (rescale) then
+      xi = -(ft + ct*vt)/kt
+      shed = 0.5_wp*kt*(before - (xi(1)**2 + xi(2)**2 + xi(3)**2))
+    end if
+  end subroutine capped_spring_force_3d
 
   !> Turn the slip spring xi [m] into the tangent plane of unit normal n, keeping its
   !! length (so its energy): the contact has rolled (LAMMPS's granular models do the same).

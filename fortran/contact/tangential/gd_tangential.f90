@@ -21,8 +21,8 @@ module gd_tangential
   use gd_coulomb, only: coulomb_input_t, coulomb_fields, coulomb_namelist, check_coulomb, &
     coulomb_force, coulomb_force_3d
   use gd_cundall, only: cundall_input_t, cundall_fields, cundall_namelist, check_cundall, &
-    spring_force, spring_force_3d, cap_spring, cap_spring_3d, rotate_history, &
-    spring_damping_ratio, spring_constants
+    spring_force, spring_force_3d, cap_spring, cap_spring_3d, capped_spring_force_3d, &
+    rotate_history, spring_damping_ratio, spring_constants
   use gd_mindlin, only: mindlin_input_t, mindlin_fields, mindlin_namelist, check_mindlin, &
     mindlin_coefficient, mindlin_stiffness, mindlin_energy, mindlin_force, mindlin_force_3d, &
     mindlin_cap, mindlin_cap_3d
@@ -32,7 +32,7 @@ module gd_tangential
   public :: tangential_model, prepare_tangential, scale_tangential, has_history
   public :: spring_energy, spring_energy_at, spring_energy_3d, stored_energy, contact_spring_energy
   public :: tangential_force, tangential_force_3d
-  public :: project_history, project_history_3d, rotate_history, friction_laws
+  public :: project_history, project_history_3d, capped_force_3d, rotate_history, friction_laws
   public :: TANGENTIAL_MASS_CYLINDER, TANGENTIAL_MASS_SPHERE
   public :: FRICTION_SGN, FRICTION_REGULARIZED, FRICTION_HISTORY, FRICTION_LINEAR_HISTORY
   public :: FRICTION_MINDLIN
@@ -313,6 +313,31 @@ contains
       dxi = 0.0_wp
     end if
   end subroutine tangential_force_3d
+
+  !> 3-D, a closed contact's spring xi [m] (turned into the tangent plane of n) brought
+  !! within the Coulomb cap, the energy released into `shed` [J], and the friction force
+  !! ft [N], its power [W] and the spring's rate dxi [m/s] from it: `project_history_3d`
+  !! then `tangential_force_3d`, the Cundall-Strack laws of a pressed contact (fn > 0) in
+  !! one pass (gd_cundall's `capped_spring_force_3d`).
+  pure subroutine capped_force_3d(tp, dp, delta, ddelta, advanced, fn, vt, n, xi, ft, power, &
+                                  dxi, shed)
+    type(tangential_t), intent(in) :: tp
+    type(damping_t), intent(in) :: dp
+    real(wp), intent(in) :: delta, ddelta, fn, vt(3), n(3)
+    logical, intent(in) :: advanced
+    real(wp), intent(inout) :: xi(3)
+    real(wp), intent(out) :: ft(3), power, dxi(3), shed
+    if ((tp%model == FRICTION_HISTORY .or. tp%model == FRICTION_LINEAR_HISTORY) .and. &
+        fn > 0.0_wp) then
+      call capped_spring_force_3d(tp%kt, tp%ct, tp%mu, tp%model == FRICTION_LINEAR_HISTORY, &
+                                  fn, vt, xi, ft, shed)
+      power = -(ft(1)*vt(1) + ft(2)*vt(2) + ft(3)*vt(3))
+      dxi = vt
+    else
+      call project_history_3d(tp, dp, delta, fn, .true., vt, xi, shed)
+      call tangential_force_3d(tp, dp, delta, ddelta, advanced, fn, vt, n, xi, ft, power, dxi)
+    end if
+  end subroutine capped_force_3d
 
   !> Bring the slip spring xi [m] of a contact of overlap delta [m] and normal dashpot dp
   !! back within the Coulomb cap (contact open: to zero), the energy released into `shed`
