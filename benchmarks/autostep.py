@@ -21,10 +21,16 @@ import math
 import zlib
 from dataclasses import dataclass, field
 
+import sys
+from pathlib import Path
+
 import numpy as np
 
 import granudamp as gd
 from granudamp.sweep import default_case_path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from beds import ramped_sine  # noqa: E402
 
 #: the Hertz contact time in units of (m_eff/k)^(2/5) v^(-1/5): an undamped impact,
 #: 2 (5/4)^(2/5) int_0^1 du / sqrt(1 - u^(5/2)) = 2 (5/4)^(2/5) (2/5) B(2/5, 1/2) [-]
@@ -403,18 +409,6 @@ def _spin_start(cfg):
     return st
 
 
-def _ramped_sine(t, a, f, ramp_cycles):
-    """d^2/dt^2 of -(a/w^2) R(t) sin(w t), the built-in drive (quintic ramp R)."""
-    w = 2 * np.pi * f
-    tr = ramp_cycles / f
-    tau = np.clip(t / tr, 0, 1)
-    R = tau**3 * (10 - 15 * tau + 6 * tau**2)
-    R1 = 30 * tau**2 * (1 - tau) ** 2 / tr
-    R2 = 60 * tau * (1 - tau) * (1 - 2 * tau) / tr**2
-    return -(a / w**2) * (R2 * np.sin(w * t) + 2 * R1 * w * np.cos(w * t)
-                          - R * w**2 * np.sin(w * t))
-
-
 def _measured(drive: str) -> Case:
     """tests/test_signal.py's bed (0.5 kg at 30 Hz: one row resting on the floor) driven by
     its own sine as a CSV."""
@@ -431,7 +425,7 @@ def _csv_sine(cfg: gd.Config, cycles: float) -> tuple:
     settling and a window after it)."""
     f = cfg.excitation.frequency
     t = np.arange(0, cycles / f + 1e-12, 1 / 20000.0)
-    return t, _ramped_sine(t, cfg.excitation.acceleration, f, cfg.excitation.ramp_cycles)
+    return t, ramped_sine(t, cfg.excitation.acceleration, f, cfg.excitation.ramp_cycles)
 
 
 def cases() -> dict[str, Case]:

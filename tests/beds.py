@@ -71,3 +71,14 @@ def every_mechanism_booked(res) -> bool:
     e = res.energy
     return all(e[key][-1] > 1e-4 * e["input"][-1]
                for key in ("normal_wall", "normal_granule", "friction_wall", "friction_granule"))
+
+
+def ramped_sine(t, a, f, ramp_cycles):
+    """d^2/dt^2 of -(a/w^2) R(t) sin(w t), the built-in excitation (quintic ramp R)."""
+    w = 2 * np.pi * f
+    tr = ramp_cycles / f
+    tau = np.clip(t / tr, 0, 1)
+    R = tau**3 * (10 - 15 * tau + 6 * tau**2)
+    R1 = 30 * tau**2 * (1 - tau) ** 2 / tr
+    R2 = 60 * tau * (1 - tau) * (1 - 2 * tau) / tr**2
+    return -(a / w**2) * (R2 * np.sin(w * t) + 2 * R1 * w * np.cos(w * t) - R * w**2 * np.sin(w * t))

@@ -6,18 +6,8 @@ import numpy as np
 import pytest
 
 import granudamp as gd
+from beds import ramped_sine
 from conftest import solver_path
-
-
-def ramped_sine(t, a, f, ramp_cycles):
-    """d^2/dt^2 of -(a/w^2) R(t) sin(w t), the built-in excitation (quintic ramp R)."""
-    w = 2 * np.pi * f
-    tr = ramp_cycles / f
-    tau = np.clip(t / tr, 0, 1)
-    R = tau**3 * (10 - 15 * tau + 6 * tau**2)
-    R1 = 30 * tau**2 * (1 - tau) ** 2 / tr
-    R2 = 60 * tau * (1 - tau) * (1 - 2 * tau) / tr**2
-    return -(a / w**2) * (R2 * np.sin(w * t) + 2 * R1 * w * np.cos(w * t) - R * w**2 * np.sin(w * t))
 
 
 def write_csv(path, t, a, header=True, sep=","):
