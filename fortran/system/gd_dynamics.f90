@@ -15,7 +15,7 @@ module gd_dynamics
   use gd_container, only: container_t
   use gd_contact, only: contact_t, tally_t, law_for
   use gd_geometry, only: reduced, wall_reduced
-  use gd_tangential, only: stored_energy
+  use gd_tangential, only: stored_energy, has_history, FRICTION_MINDLIN
   use gd_primary, only: primary_t
   use gd_drive, only: drive_t, drive_motion, container_motion, frame_acceleration, &
     DRIVE_CONTAINER
@@ -340,6 +340,8 @@ contains
     type(view_t) :: sv
     type(contact_t) :: lw
     integer :: i, k, h
+    u_wall = 0.0_wp; u_pair = 0.0_wp
+    if (.not. (holds(dyn%wall) .or. holds(dyn%gran))) return   ! sgn, regularized, mindlin
     call view(dyn%s, y, np, sv)
     if (dyn%p%uniform) then
       u_wall = stored_energy(dyn%wall%tangential, sv%wall_histories)
@@ -349,7 +351,6 @@ contains
     h = dyn%s%hist
     xi_w(1:h*dyn%s%wall_slots, 1:dyn%p%n) => sv%wall_histories
     xi_p(1:h, 1:np) => sv%pair_histories
-    u_wall = 0.0_wp; u_pair = 0.0_wp
     do i = 1, dyn%p%n
       lw = law_for(dyn%wall, wall_reduced(dyn%p%radius(i)), wall_reduced(dyn%p%mass(i)))
       u_wall = u_wall + stored_energy(lw%tangential, xi_w(:, i))
@@ -359,5 +360,11 @@ contains
         reduced(dyn%p%mass(pairs(1, k)), dyn%p%mass(pairs(2, k))))
       u_pair = u_pair + stored_energy(lw%tangential, xi_p(:, k))
     end do
+  contains
+    !> Does the law keep a slip spring of constant stiffness?
+    pure logical function holds(cp)
+      type(contact_t), intent(in) :: cp
+      holds = has_history(cp%tangential) .and. cp%tangential%model /= FRICTION_MINDLIN
+    end function holds
   end subroutine slip_spring_energies
 end module gd_dynamics
