@@ -21,7 +21,7 @@ module gd_dynamics
     DRIVE_CONTAINER
   use gd_ledger, only: ledger_rates, impulse_rates, book_shed
   use gd_pair_contacts, only: pair_contacts, sphere_pair_contacts, pair_powers_at_end, &
-    sphere_pair_powers_at_end, n_keep
+    sphere_pair_powers_at_end, n_keep, n_keep_2d
   use gd_wall_contacts, only: wall_contacts, sphere_wall_contacts, wall_powers_at_end, &
     sphere_wall_powers_at_end
   use gd_torque_contacts, only: pair_torques, sphere_pair_torques, wall_torques, &
@@ -160,7 +160,7 @@ contains
     if (h > 0.0_wp .and. dyn%p%dim == 3) then     ! (every entry written by the contacts)
       allocate (f_pair(n_keep, np), f_wall(n_keep, size(s%xi_wall3, 2), dyn%p%n))
     else if (h > 0.0_wp) then           ! (zero for open contacts, by the contacts too)
-      allocate (f_pair(2, np), f_wall(2, size(s%xi_wall, 1), dyn%p%n))
+      allocate (f_pair(n_keep_2d, np), f_wall(2, size(s%xi_wall, 1), dyn%p%n))
     end if
     if (h > 0.0_wp .and. dyn%gran%turns) allocate (t_pair(merge(3, 1, dyn%p%dim == 3), np))
     if (h > 0.0_wp .and. dyn%wall%turns) &
@@ -280,8 +280,8 @@ contains
         if (dyn%wall%turns) call sphere_wall_torque_powers_at_end(dyn%box%walls, listed, al3, t_wall, &
                                                                   0.5_wp*h, tally)
       else
-        call pair_powers_at_end(dyn%p%uniform, dyn%p%radius, s%z_h, s%z_v, r%v_h, r%v_v, r%omega, &
-                                pairs, np, f_pair, 0.5_wp*h, tally)
+        call pair_powers_at_end(dyn%p%uniform, dyn%p%radius, r%v_h, r%v_v, r%omega, pairs, np, &
+                                f_pair, 0.5_wp*h, tally)
         call wall_powers_at_end(dyn%box%walls, dyn%p%radius, listed, s%z_h, s%z_v, r%v_h, r%v_v, r%omega, &
                                 c(1:2), ca(1:2), f_wall, 0.5_wp*h, tally)
         if (dyn%gran%turns) call pair_torque_powers_at_end(r%omega, pairs, np, t_pair, 0.5_wp*h, tally)

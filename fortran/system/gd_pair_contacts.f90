@@ -17,12 +17,16 @@ module gd_pair_contacts
   implicit none
   private
   public :: pair_contacts, sphere_pair_contacts, pair_powers_at_end, sphere_pair_powers_at_end
-  public :: n_keep, cross
+  public :: n_keep, n_keep_2d, cross
 
   !> per sphere contact kept for Verlet: F_t (3), fn - fel [N], the normal n (3) [-] and
   !! the lever arms (pairs: a_i, a_j; walls: the arm and 0) [m]; an open contact has a
   !! first arm of 0 (and nothing else set)
   integer, parameter :: n_keep = 9
+
+  !> per disc pair contact kept for Verlet: ft, fn - fel [N], the normal nx, ny [-] and
+  !! the centres' distance d [m]; an open contact has ft = fn - fel = 0
+  integer, parameter :: n_keep_2d = 5
 
 contains
 
@@ -41,7 +45,8 @@ contains
     real(wp), intent(in) :: h                         !! advance the springs by slip*h [s]
     real(wp), intent(inout), contiguous :: fx(:), fy(:), tq(:)   !! [N], [N], [N m]
     type(tally_t), intent(inout) :: tally
-    !> (ft, fn - fel) of each closed contact [N], kept when allocated (Verlet)
+    !> (ft, fn - fel) [N] of each closed contact and its normal (nx, ny) [-] and distance
+    !! d [m], kept when allocated (Verlet, n_keep_2d entries)
     real(wp), intent(inout), allocatable :: f_keep(:, :)
     type(geometry_t) :: g
     type(contact_t) :: lw                             !! the law of the pair in hand
@@ -79,7 +84,7 @@ contains
       s = -dvx*g%ny + dvy*g%nx - 0.5_wp*(g%d*(om(i) + om(j)) + (ri - rj)*(om(i) - om(j)))
       call contact_force(lw, project, h, g%delta, ddelta, s, xi(k), dxi(k), fn, fel, ft, pw, &
                          acc%shed)
-      if (allocated(f_keep)) f_keep(:, k) = [ft, fn - fel]
+      if (allocated(f_keep)) f_keep(:, k) = [ft, fn - fel, g%nx, g%ny, g%d]
       fxk = fn*g%nx - ft*g%ny; fyk = fn*g%ny + ft*g%nx
       fx(i) = fx(i) + fxk; fy(i) = fy(i) + fyk
       fx(j) = fx(j) - fxk; fy(j) = fy(j) - fyk
@@ -152,17 +157,17 @@ contains
   !> Verlet: the disc contacts' friction and damping powers moved from the evaluation's
   !! velocities to the step's end, v + hh dv/dt (hh = dt/2): each closed contact adds
   !! -ft (slip rate of the accelerations) hh and (fn - fel) (approach rate of them) hh,
-  !! in the slip and approach of pair_contacts (f_keep from it, ah, av, al the rates).
-  subroutine pair_powers_at_end(uniform, rad, zh, zv, ah, av, al, pairs, np, f_keep, hh, tally)
+  !! in the slip and approach of pair_contacts (f_keep from it: the normal and distance
+  !! of each contact as it saw them; ah, av, al the rates).
+  subroutine pair_powers_at_end(uniform, rad, ah, av, al, pairs, np, f_keep, hh, tally)
     logical, intent(in) :: uniform
-    real(wp), intent(in), contiguous :: rad(:), zh(:), zv(:)   !! [m]
+    real(wp), intent(in), contiguous :: rad(:)                 !! [m]
     real(wp), intent(in), contiguous :: ah(:), av(:), al(:)    !! [m/s^2], [rad/s^2]
     integer, intent(in) :: pairs(:, :), np
-    real(wp), intent(in) :: f_keep(:, :)     !! (ft, fn - fel) [N]
+    real(wp), intent(in) :: f_keep(:, :)     !! (ft, fn - fel, nx, ny, d) of pair_contacts
     real(wp), intent(in) :: hh               !! [s]
     type(tally_t), intent(inout) :: tally
-    type(geometry_t) :: g
-    real(wp) :: dx, dz, ri, rj, dax, day, sa, da, p_normal, p_friction
+    real(wp) :: ri, rj, nx, ny, dax, day, sa, da, p_normal, p_friction
     integer :: k, i, j
     p_normal = 0.0_wp; p_friction = 0.0_wp
     do k = 1, np
@@ -173,11 +178,10 @@ contains
       else
         ri = rad(i); rj = rad(j)
       end if
-      dx = zh(i) - zh(j); dz = zv(i) - zv(j)
-      g = pair_geometry(ri, rj, dx, dz, sqrt(dx*dx + dz*dz))
+      nx = f_keep(3, k); ny = f_keep(4, k)
       dax = ah(i) - ah(j); day = av(i) - av(j)
-      da = -(dax*g%nx + day*g%ny)
-      sa = -dax*g%ny + day*g%nx - 0.5_wp*(g%d*(al(i) + al(j)) + (ri - rj)*(al(i) - al(j)))
+      da = -(dax*nx + day*ny)
+      sa = -dax*ny + day*nx - 0.5_wp*(f_keep(5, k)*(al(i) + al(j)) + (ri - rj)*(al(i) - al(j)))
       p_friction = p_friction - f_keep(1, k)*sa*hh
       p_normal = p_normal + f_keep(2, k)*da*hh
     end do
