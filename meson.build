@@ -25,6 +25,9 @@ kernel_args = fc.get_supported_arguments(['-O3', '-fno-range-check',
                                           '--param=large-function-growth=400',
                                           '--param=large-function-insns=8000'])
 
+# OpenMP: run.threads shares a step's contact loops between threads (gd_blocks)
+omp_dep = dependency('openmp', language: 'fortran')
+
 py = import('python').find_installation(pure: false)
 py_dep = py.dependency()
 
@@ -46,6 +49,7 @@ kernel_lib = static_library('granudamp_kernel',
   'fortran/core/gd_text.f90',
   'fortran/core/gd_namelist.f90',
   'fortran/core/gd_fields.f90',
+  'fortran/core/gd_blocks.f90',
   'fortran/particles/gd_particles.f90',
   'fortran/contact/gd_geometry.f90',
   'fortran/contact/gd_materials.f90',
@@ -89,6 +93,7 @@ kernel_lib = static_library('granudamp_kernel',
   'fortran/output/gd_format.f90',
   'fortran/model/gd_model.f90',
   fortran_args: kernel_args,
+  dependencies: omp_dep,
   pic: true,
 )
 
@@ -106,7 +111,7 @@ py.extension_module('_kernel',
   incdir_f2py / 'fortranobject.c',
   link_with: kernel_lib,
   fortran_args: kernel_args,
-  dependencies: [py_dep, np_dep],
+  dependencies: [py_dep, np_dep, omp_dep],
   link_language: 'fortran',
   install: true,
   subdir: 'granudamp',
@@ -125,7 +130,7 @@ gd_version_f90 = configure_file(input: 'fortran/gd_version.f90.in', output: 'gd_
 executable('granudamp-solve',
   gd_version_f90, 'fortran/gd_os.c', 'fortran/output/gd_hdf5.f90', 'fortran/granudamp_solve.f90',
   link_with: kernel_lib,
-  dependencies: hdf5_dep,
+  dependencies: [hdf5_dep, omp_dep],
   fortran_args: kernel_args,
   install: true,
 )

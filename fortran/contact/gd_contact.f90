@@ -45,7 +45,7 @@ module gd_contact
   private
   public :: contact_input_t, contact_t, contact_fields, contact_namelist, contact_models
   public :: make_contact, law_for, wall_law, normal_force, contact_energy, contact_time, dashpot_time
-  public :: contact_force, release, tally_t, contact_sums_t, start_sums, book, pair_sums
+  public :: contact_force, release, tally_t, contact_sums_t, start_sums, book, pair_sums, add_sums
   public :: contact_models_of, torque_entries, contact_torque, release_torques, torque_energy
   public :: peak_force, restitution_bound
   public :: wall_sums, contact_info_names, contact_info_units, contact_info
@@ -471,6 +471,21 @@ contains
       acc%dmax = delta; acc%imax = i
     end if
   end subroutine book
+
+  !> The sums `more` of a later block of a loop's contacts added to those before it, acc
+  !! (gd_blocks): powers, energy shed and elastic energy summed, the largest overlap the
+  !! first of the loop's largest, as one pass over the contacts in order keeps it.
+  pure subroutine add_sums(acc, more)
+    type(contact_sums_t), intent(inout) :: acc
+    type(contact_sums_t), intent(in) :: more
+    acc%p_normal = acc%p_normal + more%p_normal
+    acc%p_friction = acc%p_friction + more%p_friction
+    acc%shed = acc%shed + more%shed
+    acc%u_el = acc%u_el + more%u_el
+    if (more%dmax > acc%dmax) then
+      acc%dmax = more%dmax; acc%imax = more%imax
+    end if
+  end subroutine add_sums
 
   !> The sums of the pair contacts into the tally.
   pure subroutine pair_sums(acc, tally)

@@ -12,6 +12,7 @@
 !! steps exactly as one run.
 module gd_verlet
   use gd_kinds, only: wp
+  use gd_blocks, only: axpy
   use gd_state, only: integrated_size, view_t, view, keep_kick, apply_kick
   use gd_dynamics, only: dynamics_t, rhs, n_diag, container_offset
   use gd_stepper, only: stepper_t
@@ -67,11 +68,11 @@ contains
     end if
     call half_kick()
     st%x_m = st%x_m + h*st%v_m                       ! drift
-    st%z_h = st%z_h + h*st%v_h; st%z_v = st%z_v + h*st%v_v
+    call axpy(st%z_h, h, st%v_h); call axpy(st%z_v, h, st%v_v)
     if (dyn%p%dim == 3) then
-      st%z_d = st%z_d + h*st%v_d                     ! (spheres keep no orientation)
+      call axpy(st%z_d, h, st%v_d)                   ! (spheres keep no orientation)
     else
-      st%theta = st%theta + h*st%omega
+      call axpy(st%theta, h, st%omega)
     end if
     call list_near_walls(dyn%box%walls, dyn%p, dyn%s, self%skin, &
                          container_offset(dyn, t + h, y, fixed), y, self%walls)

@@ -22,6 +22,7 @@ module gd_wall_list
   use gd_state, only: layout_t, view_t, view
   use gd_walls, only: walls_t, wall_gap, WALL_PLANE
   use gd_particles, only: particles_t
+  use gd_blocks, only: threads_on, ENTRIES_SHARED
   implicit none
   private
   public :: wall_list_t, list_near_walls
@@ -71,9 +72,11 @@ contains
           case (2); along => st%z_v
           case default; along => st%z_d
           end select
+          !$omp parallel do simd schedule(static) if (p%n >= ENTRIES_SHARED .and. threads_on())
           do i = 1, p%n
             if (w%sense*(along(i) - plane) - r(i) < skin) list%near(i) = .true.
           end do
+          !$omp end parallel do simd
         else
           do i = 1, p%n
             call wall_gap(w, [st%z_h(i), st%z_v(i), st%z_d(i)], c, gap, normal)

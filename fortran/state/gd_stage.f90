@@ -18,6 +18,7 @@
 !! `last`, so each stage's formula is written once.
 module gd_stage
   use gd_kinds, only: wp
+  use gd_blocks, only: threads_on, ENTRIES_SHARED
   implicit none
   private
   public :: stage_t, take, trial, middle, last, STAGE_FIRST, STAGE_MIDDLE, STAGE_LAST
@@ -52,48 +53,56 @@ contains
   end subroutine take
 
   !> The first stage on entries of rates k: acc = k, next = u + c k.
-  pure subroutine first(u, c, k, acc, next)
+  subroutine first(u, c, k, acc, next)
     real(wp), intent(in), contiguous :: u(:), k(:)
     real(wp), intent(in) :: c
     real(wp), intent(out), contiguous :: acc(:), next(:)
     integer :: i
-    do concurrent (i = 1:size(k))
+    !$omp parallel do simd schedule(static) if (size(k) >= ENTRIES_SHARED .and. threads_on())
+    do i = 1, size(k)
       acc(i) = k(i); next(i) = u(i) + c*k(i)
     end do
+    !$omp end parallel do simd
   end subroutine first
 
   !> A trial state from rates k alone: next = u + c k (the first stage, its rates
   !! already in acc).
-  pure subroutine trial(u, c, k, next)
+  subroutine trial(u, c, k, next)
     real(wp), intent(in), contiguous :: u(:), k(:)
     real(wp), intent(in) :: c
     real(wp), intent(out), contiguous :: next(:)
     integer :: i
-    do concurrent (i = 1:size(k))
+    !$omp parallel do simd schedule(static) if (size(k) >= ENTRIES_SHARED .and. threads_on())
+    do i = 1, size(k)
       next(i) = u(i) + c*k(i)
     end do
+    !$omp end parallel do simd
   end subroutine trial
 
   !> A middle stage on entries of rates k: acc = acc + 2 k, next = u + c k.
-  pure subroutine middle(u, c, k, acc, next)
+  subroutine middle(u, c, k, acc, next)
     real(wp), intent(in), contiguous :: u(:), k(:)
     real(wp), intent(in) :: c
     real(wp), intent(inout), contiguous :: acc(:)
     real(wp), intent(out), contiguous :: next(:)
     integer :: i
-    do concurrent (i = 1:size(k))
+    !$omp parallel do simd schedule(static) if (size(k) >= ENTRIES_SHARED .and. threads_on())
+    do i = 1, size(k)
       acc(i) = acc(i) + 2.0_wp*k(i); next(i) = u(i) + c*k(i)
     end do
+    !$omp end parallel do simd
   end subroutine middle
 
   !> The last stage on entries of rates k: u = u + c (acc + k).
-  pure subroutine last(u, c, acc, k)
+  subroutine last(u, c, acc, k)
     real(wp), intent(inout), contiguous :: u(:)
     real(wp), intent(in) :: c
     real(wp), intent(in), contiguous :: acc(:), k(:)
     integer :: i
-    do concurrent (i = 1:size(k))
+    !$omp parallel do simd schedule(static) if (size(k) >= ENTRIES_SHARED .and. threads_on())
+    do i = 1, size(k)
       u(i) = u(i) + c*(acc(i) + k(i))
     end do
+    !$omp end parallel do simd
   end subroutine last
 end module gd_stage

@@ -32,6 +32,7 @@
 !! module knows where a block starts.
 module gd_state
   use gd_kinds, only: wp
+  use gd_blocks, only: axpy, copy_into
   use gd_walls, only: n_walls => n_wall_slots, n_wall_slots_3d
   use, intrinsic :: ieee_arithmetic, only: ieee_value, ieee_quiet_nan
   implicit none
@@ -235,7 +236,7 @@ contains
     real(wp), intent(inout) :: y(:)
     real(wp), intent(in) :: rate(:)
     y(s%kick + 1) = rate(s%v_m)
-    y(s%kick + 2:s%kick + s%n_kick) = rate(s%kicked(1):s%kicked(2))
+    call copy_into(y(s%kick + 2:s%kick + s%n_kick), rate(s%kicked(1):s%kicked(2)))
   end subroutine keep_kick
 
   !> Velocity Verlet: half a step h/2 [s] of the kick block's rates for the container's
@@ -245,7 +246,7 @@ contains
     real(wp), intent(inout) :: y(:)
     real(wp), intent(in) :: h
     y(s%v_m) = y(s%v_m) + 0.5_wp*h*y(s%kick + 1)
-    y(s%kicked(1):s%kicked(2)) = y(s%kicked(1):s%kicked(2)) + 0.5_wp*h*y(s%kick + 2:s%kick + s%n_kick)
+    call axpy(y(s%kicked(1):s%kicked(2)), 0.5_wp*h, y(s%kick + 2:s%kick + s%n_kick))
   end subroutine apply_kick
 
   !> Mark the kick block of a full state y (if its layout has one) as stale: the next

@@ -11,9 +11,11 @@
 module gd_pair_contacts
   use gd_kinds, only: wp
   use gd_contact, only: contact_t, normal_force, contact_energy, law_for, contact_force, &
-    release, tally_t, contact_sums_t, start_sums, book, pair_sums
+    release, tally_t, contact_sums_t, start_sums, book, pair_sums, add_sums
   use gd_geometry, only: geometry_t, pair_geometry, reduced
   use gd_particles, only: particles_t
+  use gd_blocks, only: block_count, block_range, threads_on, block_load_t, open_load, add_load, &
+    PAIRS_PER_BLOCK
   implicit none
   private
   public :: pair_contacts, sphere_pair_contacts, pair_powers_at_end, sphere_pair_powers_at_end
@@ -32,32 +34,77 @@ contains
 
   !> Disc-disc contacts of law `law` on the pair list: their forces and torques added to
   !! fx, fy, tq, their slip rates into dxi (and, with `project`, their springs xi brought
-  !! within the cap first), their ledger rates and stored energy into `tally`.
+  !! within the cap first), their ledger rates and stored energy into `tally`.  The list
+  !! is cut into fixed blocks that threads share (gd_blocks).
   subroutine pair_contacts(law, p, zh, zv, vh, vv, om, xi, dxi, pairs, np, project, &
                            h, fx, fy, tq, tally, f_keep)
+    type(contact_t), intent(in) :: law
+    type(particles_t), intent(in) :: p
+    real(wp), intent(in), contiguous :: zh(:), zv(:), vh(:), vv(:), om(:)
+    real(wp), intent(inout), contiguous :: xi(:), dxi(:)
+    integer, intent(in) :: pairs(:, :), np
+    logical, intent(in) :: project
+    real(wp), intent(in) :: h
+    real(wp), intent(inout), contiguous :: fx(:), fy(:), tq(:)
+    type(tally_t), intent(inout) :: tally
+    real(wp), intent(inout), allocatable :: f_keep(:, :)
+    type(block_load_t), allocatable :: loads(:)
+    type(contact_sums_t), allocatable :: sums(:)
+    integer :: nb, b, first, last
+    nb = block_count(np, PAIRS_PER_BLOCK)
+    allocate (loads(nb), sums(nb))
+    sums(1) = start_sums(tally)
+    !$omp parallel do schedule(dynamic) private(first, last) if (nb > 1 .and. threads_on())
+    do b = 1, nb
+      call block_range(np, nb, b, first, last)
+      if (b == 1) then
+        call disc_pairs(law, p, zh, zv, vh, vv, om, xi, dxi, pairs, first, last, project, h, 1, &
+                        fx, fy, tq, sums(b), f_keep)
+      else
+        call open_load(loads(b), pairs, first, last, 3)
+        call disc_pairs(law, p, zh, zv, vh, vv, om, xi, dxi, pairs, first, last, project, h, &
+                        loads(b)%lo, loads(b)%f(:, 1), loads(b)%f(:, 2), loads(b)%f(:, 3), &
+                        sums(b), f_keep)
+      end if
+    end do
+    !$omp end parallel do
+    if (nb > 1) then
+      call add_load(loads, 1, fx); call add_load(loads, 2, fy); call add_load(loads, 3, tq)
+      do b = 2, nb
+        call add_sums(sums(1), sums(b))
+      end do
+    end if
+    call pair_sums(sums(1), tally)
+  end subroutine pair_contacts
+
+  !> The disc pairs first:last of the list (pair_contacts): their forces and torques
+  !! added to fx, fy, tq (granules lo, lo + 1, ...), their sums to acc.
+  subroutine disc_pairs(law, p, zh, zv, vh, vv, om, xi, dxi, pairs, first, last, project, &
+                        h, lo, fx, fy, tq, sums, f_keep)
     type(contact_t), intent(in) :: law               !! (made again per pair when unequal)
     type(particles_t), intent(in) :: p               !! radii, masses
     real(wp), intent(in), contiguous :: zh(:), zv(:), vh(:), vv(:), om(:)
     real(wp), intent(inout), contiguous :: xi(:)      !! slip springs of the slots [m]
     real(wp), intent(inout), contiguous :: dxi(:)     !! their rates [m/s]
-    integer, intent(in) :: pairs(:, :), np
+    integer, intent(in) :: pairs(:, :), first, last
     logical, intent(in) :: project
     real(wp), intent(in) :: h                         !! advance the springs by slip*h [s]
-    real(wp), intent(inout), contiguous :: fx(:), fy(:), tq(:)   !! [N], [N], [N m]
-    type(tally_t), intent(inout) :: tally
+    integer, intent(in) :: lo                         !! the first granule of the loads
+    real(wp), intent(inout), contiguous :: fx(lo:), fy(lo:), tq(lo:)   !! [N], [N], [N m]
+    type(contact_sums_t), intent(inout) :: sums    !! (a block's: kept in acc meanwhile)
+    type(contact_sums_t) :: acc                     !! (a local, in registers, not shared)
     !> (ft, fn - fel) [N] of each closed contact and its normal (nx, ny) [-] and distance
     !! d [m], kept when allocated (Verlet, n_keep_2d entries)
     real(wp), intent(inout), allocatable :: f_keep(:, :)
     type(geometry_t) :: g
     type(contact_t) :: lw                             !! the law of the pair in hand
-    type(contact_sums_t) :: acc                       !! (in locals, so in registers)
     real(wp) :: dx, dz, d2, reach, ddelta, dvx, dvy, fn, fel, s, ft, fxk, fyk, ri, rj, pw
     integer :: k, i, j
     logical :: uniform
-    acc = start_sums(tally)
+    acc = sums
     uniform = p%uniform
     lw = law
-    do k = 1, np
+    do k = first, last
       i = pairs(1, k); j = pairs(2, k)
       dx = zh(i) - zh(j); dz = zv(i) - zv(j)
       d2 = dx*dx + dz*dz
@@ -92,15 +139,16 @@ contains
       call book(acc, fn, fel, ddelta, pw, contact_energy(lw, g%delta, fel, xi(k)), g%delta, &
                 i)
     end do
-    call pair_sums(acc, tally)
-  end subroutine pair_contacts
+    sums = acc
+    end subroutine disc_pairs
 
   !> Sphere-sphere contacts of law `law` (made again per pair for unequal spheres) on the
   !! pair list: forces f (n, 3) [N] and torques tq (n, 3) [N m] added, the slip springs'
   !! rates into dxi (3, np) (with `project`, the springs xi turned into the tangent plane
   !! and brought within the cap first), ledger rates and stored energy into `tally`;
   !! with h > 0 [s] (Verlet) the springs advance by vt h first and what the power pass
-  !! needs of each closed contact goes into f_keep (n_keep, np) when allocated.
+  !! needs of each closed contact goes into f_keep (n_keep, np) when allocated.  The list
+  !! is cut into fixed blocks that threads share (gd_blocks).
   subroutine sphere_pair_contacts(law, p, x, v, w, xi, dxi, pairs, np, project, h, f, tq, &
                                   tally, f_keep)
     type(contact_t), intent(in) :: law
@@ -113,14 +161,59 @@ contains
     real(wp), intent(inout), contiguous :: f(:, :), tq(:, :)        !! (n, 3)
     type(tally_t), intent(inout) :: tally
     real(wp), intent(inout), allocatable :: f_keep(:, :)
+    type(block_load_t), allocatable :: loads(:)
+    type(contact_sums_t), allocatable :: sums(:)
+    integer :: nb, b, c, first, last
+    nb = block_count(np, PAIRS_PER_BLOCK)
+    allocate (loads(nb), sums(nb))
+    sums(1) = start_sums(tally)
+    !$omp parallel do schedule(dynamic) private(first, last) if (nb > 1 .and. threads_on())
+    do b = 1, nb
+      call block_range(np, nb, b, first, last)
+      if (b == 1) then
+        call sphere_pairs(law, p, x, v, w, xi, dxi, pairs, first, last, project, h, 1, f, tq, &
+                          sums(b), f_keep)
+      else
+        call open_load(loads(b), pairs, first, last, 6)
+        call sphere_pairs(law, p, x, v, w, xi, dxi, pairs, first, last, project, h, loads(b)%lo, &
+                          loads(b)%f(:, 1:3), loads(b)%f(:, 4:6), sums(b), f_keep)
+      end if
+    end do
+    !$omp end parallel do
+    if (nb > 1) then
+      do c = 1, 3
+        call add_load(loads, c, f(:, c)); call add_load(loads, 3 + c, tq(:, c))
+      end do
+      do b = 2, nb
+        call add_sums(sums(1), sums(b))
+      end do
+    end if
+    call pair_sums(sums(1), tally)
+  end subroutine sphere_pair_contacts
+
+  !> The sphere pairs first:last of the list (sphere_pair_contacts): forces and torques
+  !! added to f, tq (granules lo, lo + 1, ...), their sums to acc.
+  subroutine sphere_pairs(law, p, x, v, w, xi, dxi, pairs, first, last, project, h, lo, f, tq, &
+                          sums, f_keep)
+    type(contact_t), intent(in) :: law
+    type(particles_t), intent(in) :: p
+    real(wp), intent(in), contiguous :: x(:, :), v(:, :), w(:, :)   !! (n, 3) [m], [m/s], [rad/s]
+    real(wp), intent(inout), contiguous :: xi(:, :), dxi(:, :)      !! (3, np) [m], [m/s]
+    integer, intent(in) :: pairs(:, :), first, last
+    logical, intent(in) :: project
+    real(wp), intent(in) :: h
+    integer, intent(in) :: lo                                       !! the loads' first granule
+    real(wp), intent(inout), contiguous :: f(lo:, :), tq(lo:, :)    !! (granules, 3)
+    type(contact_sums_t), intent(inout) :: sums    !! (a block's: kept in acc meanwhile)
+    type(contact_sums_t) :: acc                     !! (a local, in registers, not shared)
+    real(wp), intent(inout), allocatable :: f_keep(:, :)
     type(contact_t) :: lw
-    type(contact_sums_t) :: acc
     real(wp) :: d(3), n(3), dv(3), rot(3), vt(3), ft(3), fk(3), nxf(3)
     real(wp) :: d2, dist, ri, rj, delta, arm_i, arm_j, ddelta, fn, fel, pw
     integer :: k, i, j
-    acc = start_sums(tally)
+    acc = sums
     lw = law
-    do k = 1, np
+    do k = first, last
       i = pairs(1, k); j = pairs(2, k)
       d = x(i, 1:3) - x(j, 1:3)
       d2 = d(1)**2 + d(2)**2 + d(3)**2
@@ -151,8 +244,8 @@ contains
       tq(i, 1:3) = tq(i, 1:3) - arm_i*nxf; tq(j, 1:3) = tq(j, 1:3) - arm_j*nxf
       call book(acc, fn, fel, ddelta, pw, contact_energy(lw, delta, fel, xi(1:3, k)), delta, i)
     end do
-    call pair_sums(acc, tally)
-  end subroutine sphere_pair_contacts
+    sums = acc
+    end subroutine sphere_pairs
 
   !> Verlet: the disc contacts' friction and damping powers moved from the evaluation's
   !! velocities to the step's end, v + hh dv/dt (hh = dt/2): each closed contact adds
@@ -167,26 +260,41 @@ contains
     real(wp), intent(in) :: f_keep(:, :)     !! (ft, fn - fel, nx, ny, d) of pair_contacts
     real(wp), intent(in) :: hh               !! [s]
     type(tally_t), intent(inout) :: tally
-    real(wp) :: ri, rj, nx, ny, dax, day, sa, da, p_normal, p_friction
-    integer :: k, i, j
+    real(wp) :: ri, rj, nx, ny, dax, day, sa, da
+    real(wp), allocatable :: p_normal(:), p_friction(:)    !! of each block (gd_blocks)
+    real(wp) :: pn, pf                                     !! the block's, in registers
+    integer :: k, i, j, nb, b, first, last
+    nb = block_count(np, PAIRS_PER_BLOCK)
+    allocate (p_normal(nb), p_friction(nb))
     p_normal = 0.0_wp; p_friction = 0.0_wp
-    do k = 1, np
-      if (f_keep(1, k) == 0.0_wp .and. f_keep(2, k) == 0.0_wp) cycle
-      i = pairs(1, k); j = pairs(2, k)
-      if (uniform) then
-        ri = rad(1); rj = ri
-      else
-        ri = rad(i); rj = rad(j)
-      end if
-      nx = f_keep(3, k); ny = f_keep(4, k)
-      dax = ah(i) - ah(j); day = av(i) - av(j)
-      da = -(dax*nx + day*ny)
-      sa = -dax*ny + day*nx - 0.5_wp*(f_keep(5, k)*(al(i) + al(j)) + (ri - rj)*(al(i) - al(j)))
-      p_friction = p_friction - f_keep(1, k)*sa*hh
-      p_normal = p_normal + f_keep(2, k)*da*hh
+    !$omp parallel do schedule(dynamic) private(k, i, j, ri, rj, nx, ny, dax, day, sa, da, &
+    !$omp first, last, pn, pf) if (nb > 1 .and. threads_on())
+    do b = 1, nb
+      call block_range(np, nb, b, first, last)
+      pn = 0.0_wp; pf = 0.0_wp
+      do k = first, last
+        if (f_keep(1, k) == 0.0_wp .and. f_keep(2, k) == 0.0_wp) cycle
+        i = pairs(1, k); j = pairs(2, k)
+        if (uniform) then
+          ri = rad(1); rj = ri
+        else
+          ri = rad(i); rj = rad(j)
+        end if
+        nx = f_keep(3, k); ny = f_keep(4, k)
+        dax = ah(i) - ah(j); day = av(i) - av(j)
+        da = -(dax*nx + day*ny)
+        sa = -dax*ny + day*nx - 0.5_wp*(f_keep(5, k)*(al(i) + al(j)) + (ri - rj)*(al(i) - al(j)))
+        pf = pf - f_keep(1, k)*sa*hh
+        pn = pn + f_keep(2, k)*da*hh
+      end do
+      p_normal(b) = pn; p_friction(b) = pf
     end do
-    tally%p_normal_granule = tally%p_normal_granule + p_normal
-    tally%p_friction_granule = tally%p_friction_granule + p_friction
+    !$omp end parallel do
+    do b = 2, nb
+      p_normal(1) = p_normal(1) + p_normal(b); p_friction(1) = p_friction(1) + p_friction(b)
+    end do
+    tally%p_normal_granule = tally%p_normal_granule + p_normal(1)
+    tally%p_friction_granule = tally%p_friction_granule + p_friction(1)
   end subroutine pair_powers_at_end
 
   !> Verlet: the sphere contacts' powers moved to the step's end as pair_powers_at_end:
@@ -200,21 +308,37 @@ contains
     real(wp), intent(in), contiguous :: f_keep(:, :)
     real(wp), intent(in) :: hh
     type(tally_t), intent(inout) :: tally
-    real(wp) :: n(3), da(3), sa(3), dn, p_normal, p_friction
-    integer :: k, i, j
+    real(wp) :: n(3), da(3), sa(3), dn
+    real(wp), allocatable :: p_normal(:), p_friction(:)    !! of each block (gd_blocks)
+    real(wp) :: pn, pf                                     !! the block's, in registers
+    integer :: k, i, j, nb, b, first, last
+    nb = block_count(np, PAIRS_PER_BLOCK)
+    allocate (p_normal(nb), p_friction(nb))
     p_normal = 0.0_wp; p_friction = 0.0_wp
-    do k = 1, np
-      if (f_keep(8, k) == 0.0_wp) cycle           ! open (a closed contact has a_i > 0)
-      i = pairs(1, k); j = pairs(2, k)
-      n = f_keep(5:7, k)
-      da = a(i, 1:3) - a(j, 1:3)
-      dn = -(da(1)*n(1) + da(2)*n(2) + da(3)*n(3))
-      sa = da - cross(f_keep(8, k)*al(i, 1:3) + f_keep(9, k)*al(j, 1:3), n) + dn*n
-      p_friction = p_friction - (f_keep(1, k)*sa(1) + f_keep(2, k)*sa(2) + f_keep(3, k)*sa(3))*hh
-      p_normal = p_normal + f_keep(4, k)*dn*hh
+    !$omp parallel do schedule(dynamic) private(k, i, j, n, da, sa, dn, first, last, pn, pf) &
+    !$omp if (nb > 1 .and. threads_on())
+    do b = 1, nb
+      call block_range(np, nb, b, first, last)
+      pn = 0.0_wp; pf = 0.0_wp
+      do k = first, last
+        if (f_keep(8, k) == 0.0_wp) cycle           ! open (a closed contact has a_i > 0)
+        i = pairs(1, k); j = pairs(2, k)
+        n = f_keep(5:7, k)
+        da = a(i, 1:3) - a(j, 1:3)
+        dn = -(da(1)*n(1) + da(2)*n(2) + da(3)*n(3))
+        sa = da - cross(f_keep(8, k)*al(i, 1:3) + f_keep(9, k)*al(j, 1:3), n) + dn*n
+        pf = pf - (f_keep(1, k)*sa(1) + f_keep(2, k)*sa(2) + &
+                                         f_keep(3, k)*sa(3))*hh
+        pn = pn + f_keep(4, k)*dn*hh
+      end do
+      p_normal(b) = pn; p_friction(b) = pf
     end do
-    tally%p_normal_granule = tally%p_normal_granule + p_normal
-    tally%p_friction_granule = tally%p_friction_granule + p_friction
+    !$omp end parallel do
+    do b = 2, nb
+      p_normal(1) = p_normal(1) + p_normal(b); p_friction(1) = p_friction(1) + p_friction(b)
+    end do
+    tally%p_normal_granule = tally%p_normal_granule + p_normal(1)
+    tally%p_friction_granule = tally%p_friction_granule + p_friction(1)
   end subroutine sphere_pair_powers_at_end
 
   pure function cross(a, b) result(c)

@@ -6,12 +6,13 @@
 module gd_wall_contacts
   use gd_kinds, only: wp
   use gd_contact, only: contact_t, contact_energy, law_for, wall_law, contact_force, release, &
-    tally_t, contact_sums_t, start_sums, book, wall_sums
+    tally_t, contact_sums_t, start_sums, book, wall_sums, add_sums
   use gd_geometry, only: wall_reduced
   use gd_walls, only: wall_t, walls_t, wall_gap, disc_wall_gap, disc_slip, contact_radius, &
     n_wall_slots_3d
   use gd_particles, only: particles_t
   use gd_pair_contacts, only: n_keep, cross
+  use gd_blocks, only: block_count, block_range, threads_on, GRANULES_PER_BLOCK
   implicit none
   private
   public :: wall_contacts, sphere_wall_contacts, wall_powers_at_end, sphere_wall_powers_at_end
@@ -21,14 +22,57 @@ contains
   !> Contacts of law `law` of the discs `near` with every wall of `walls`, the container
   !! at offset c [m] moving at cv [m/s] (x, y): forces and torques added to fx, fy, tq,
   !! the container taking minus what each disc receives (fgx, fgy); slip rates (of these
-  !! discs only), projection and tallies as gd_pair_contacts's pair_contacts.
+  !! discs only), projection and tallies as gd_pair_contacts's pair_contacts.  The discs
+  !! are cut into fixed blocks that threads share (gd_blocks: each writes only its own
+  !! discs' loads; the container's force and the sums are added in block order).
   subroutine wall_contacts(law, walls, p, rad, near, zh, zv, vh, vv, om, xi, dxi, c, cv, &
                            project, h, fx, fy, tq, fgx, fgy, tally, f_keep)
+    type(contact_t), intent(in) :: law
+    type(walls_t), intent(in) :: walls
+    type(particles_t), intent(in) :: p
+    real(wp), intent(in), contiguous :: rad(:)
+    integer, intent(in), contiguous :: near(:)
+    real(wp), intent(in), contiguous :: zh(:), zv(:), vh(:), vv(:), om(:)
+    real(wp), intent(inout), contiguous :: xi(:, :), dxi(:, :)
+    real(wp), intent(in) :: c(2), cv(2)
+    logical, intent(in) :: project
+    real(wp), intent(in) :: h
+    real(wp), intent(inout), contiguous :: fx(:), fy(:), tq(:)
+    real(wp), intent(out) :: fgx, fgy
+    type(tally_t), intent(inout) :: tally
+    real(wp), intent(inout), allocatable :: f_keep(:, :, :)
+    type(contact_sums_t), allocatable :: sums(:)
+    real(wp), allocatable :: fg(:, :)          !! (2, block) the container's force [N]
+    integer :: nb, b, first, last
+    nb = block_count(size(near), GRANULES_PER_BLOCK)
+    allocate (sums(nb), fg(2, nb))
+    sums(1) = start_sums(tally)
+    fg = 0.0_wp
+    !$omp parallel do schedule(dynamic) private(first, last) if (nb > 1 .and. threads_on())
+    do b = 1, nb
+      call block_range(size(near), nb, b, first, last)
+      call disc_walls(law, walls, p, rad, near, first, last, zh, zv, vh, vv, om, xi, dxi, c, cv, &
+                      project, h, fx, fy, tq, fg(1, b), fg(2, b), sums(b), f_keep)
+    end do
+    !$omp end parallel do
+    do b = 2, nb
+      fg(:, 1) = fg(:, 1) + fg(:, b)
+      call add_sums(sums(1), sums(b))
+    end do
+    fgx = fg(1, 1); fgy = fg(2, 1)
+    call wall_sums(sums(1), tally)
+  end subroutine wall_contacts
+
+  !> The wall contacts of discs near(first:last) (wall_contacts): what the container
+  !! takes added to fgx, fgy, the sums to acc.
+  subroutine disc_walls(law, walls, p, rad, near, first, last, zh, zv, vh, vv, om, xi, dxi, &
+                        c, cv, project, h, fx, fy, tq, fg_x, fg_y, sums, f_keep)
     type(contact_t), intent(in) :: law               !! (made again per disc when unequal)
     type(walls_t), intent(in) :: walls
     type(particles_t), intent(in) :: p               !! masses (of unequal discs)
     real(wp), intent(in), contiguous :: rad(:)       !! radii [m]
     integer, intent(in), contiguous :: near(:)       !! the discs looked at, increasing
+    integer, intent(in) :: first, last
     real(wp), intent(in), contiguous :: zh(:), zv(:), vh(:), vv(:), om(:)
     real(wp), intent(inout), contiguous :: xi(:, :)   !! (wall slot, disc) slip springs [m]
     real(wp), intent(inout), contiguous :: dxi(:, :)  !! their rates [m/s]
@@ -36,19 +80,19 @@ contains
     logical, intent(in) :: project
     real(wp), intent(in) :: h                 !! advance the springs by slip*h [s]
     real(wp), intent(inout), contiguous :: fx(:), fy(:), tq(:)   !! [N], [N], [N m]
-    real(wp), intent(out) :: fgx, fgy         !! force of the discs on the container [N]
-    type(tally_t), intent(inout) :: tally
+    real(wp), intent(inout) :: fg_x, fg_y     !! force of the discs on the container [N]
+    type(contact_sums_t), intent(inout) :: sums    !! (a block's: kept in acc meanwhile)
+    type(contact_sums_t) :: acc                     !! (a local, in registers, not shared)
     !> (ft, fn - fel) [N] of each closed contact (wall slot, disc), kept when allocated
     real(wp), intent(inout), allocatable :: f_keep(:, :, :)
     real(wp) :: r, delta, ddelta, s, arm, fn, fel, ft, pw, pos(2), vel(2), f2(2)
     integer :: i, k, q
     logical :: made                  !! lw is the law of the disc in hand (made once, when needed)
     type(contact_t) :: lw
-    type(contact_sums_t) :: acc
+    real(wp) :: fgx, fgy
+    acc = sums; fgx = fg_x; fgy = fg_y
     lw = law
-    fgx = 0.0_wp; fgy = 0.0_wp
-    acc = start_sums(tally)
-    do q = 1, size(near)             ! the contacts in disc order
+    do q = first, last               ! the contacts in disc order
       i = near(q)
       dxi(:, i) = 0.0_wp
       if (allocated(f_keep)) f_keep(:, :, i) = 0.0_wp
@@ -82,21 +126,22 @@ contains
         end associate
       end do
     end do
-    call wall_sums(acc, tally)
-  end subroutine wall_contacts
+    sums = acc; fg_x = fgx; fg_y = fgy
+    end subroutine disc_walls
 
   !> Contacts of law `law` of the spheres `near` with every wall of `walls`, the container
   !! at offset c [m] moving at cv [m/s]: forces and torques added to f, tq, the container
   !! taking minus what each sphere receives (fg [N]); springs xi, dxi (3, wall slot, n),
   !! the rates of these spheres only; the rest as sphere_pair_contacts (f_keep (n_keep,
   !! wall slot, n), of these spheres).  Each wall's contact takes its law for the radius
-  !! that wall gives it (`law_at`), made once a call for equal spheres.
+  !! that wall gives it (`law_at`), made once a block for equal spheres.  The spheres are
+  !! cut into fixed blocks that threads share, as wall_contacts's discs.
   subroutine sphere_wall_contacts(law, walls, p, near, x, v, w, xi, dxi, c, cv, project, h, f, &
                                   tq, fg, tally, f_keep)
     type(contact_t), intent(in) :: law
     type(walls_t), intent(in) :: walls
     type(particles_t), intent(in) :: p
-    integer, intent(in), contiguous :: near(:)      !! the spheres looked at, increasing
+    integer, intent(in), contiguous :: near(:)
     real(wp), intent(in), contiguous :: x(:, :), v(:, :), w(:, :)
     real(wp), intent(inout), contiguous :: xi(:, :, :), dxi(:, :, :)
     real(wp), intent(in) :: c(3), cv(3)
@@ -106,19 +151,59 @@ contains
     real(wp), intent(out) :: fg(3)
     type(tally_t), intent(inout) :: tally
     real(wp), intent(inout), allocatable :: f_keep(:, :, :)
+    type(contact_sums_t), allocatable :: sums(:)
+    real(wp), allocatable :: fgb(:, :)          !! (3, block) the container's force [N]
+    integer :: nb, b, first, last
+    nb = block_count(size(near), GRANULES_PER_BLOCK)
+    allocate (sums(nb), fgb(3, nb))
+    sums(1) = start_sums(tally)
+    fgb = 0.0_wp
+    !$omp parallel do schedule(dynamic) private(first, last) if (nb > 1 .and. threads_on())
+    do b = 1, nb
+      call block_range(size(near), nb, b, first, last)
+      call sphere_walls(law, walls, p, near, first, last, x, v, w, xi, dxi, c, cv, project, h, &
+                        f, tq, fgb(:, b), sums(b), f_keep)
+    end do
+    !$omp end parallel do
+    do b = 2, nb
+      fgb(:, 1) = fgb(:, 1) + fgb(:, b)
+      call add_sums(sums(1), sums(b))
+    end do
+    fg = fgb(:, 1)
+    call wall_sums(sums(1), tally)
+  end subroutine sphere_wall_contacts
+
+  !> The wall contacts of spheres near(first:last) (sphere_wall_contacts): what the
+  !! container takes added to fg, the sums to acc.
+  subroutine sphere_walls(law, walls, p, near, first, last, x, v, w, xi, dxi, c, cv, project, &
+                          h, f, tq, fg_block, sums, f_keep)
+    type(contact_t), intent(in) :: law
+    type(walls_t), intent(in) :: walls
+    type(particles_t), intent(in) :: p
+    integer, intent(in), contiguous :: near(:)      !! the spheres looked at, increasing
+    integer, intent(in) :: first, last
+    real(wp), intent(in), contiguous :: x(:, :), v(:, :), w(:, :)
+    real(wp), intent(inout), contiguous :: xi(:, :, :), dxi(:, :, :)
+    real(wp), intent(in) :: c(3), cv(3)
+    logical, intent(in) :: project
+    real(wp), intent(in) :: h
+    real(wp), intent(inout), contiguous :: f(:, :), tq(:, :)
+    real(wp), intent(inout) :: fg_block(3)   !! the container's force [N]
+    type(contact_sums_t), intent(inout) :: sums    !! (a block's: kept in acc meanwhile)
+    type(contact_sums_t) :: acc                     !! (a local, in registers, not shared)
+    real(wp), intent(inout), allocatable :: f_keep(:, :, :)
     type(contact_t) :: lw(n_wall_slots_3d)      !! the law at each wall
-    type(contact_sums_t) :: acc
     real(wp) :: nrm(3), dv(3), vt(3), ft(3), fk(3), pos(3)
     real(wp) :: r, gap, delta, arm, ddelta, fn, fel, pw
     integer :: i, k, q, slot
-    fg = 0.0_wp
-    acc = start_sums(tally)
+    real(wp) :: fg(3)
+    acc = sums; fg = fg_block
     if (p%uniform .and. p%n > 0) then
       do k = 1, walls%count
         lw(k) = law_at(walls%w(k), law, p%radius(1))
       end do
     end if
-    do q = 1, size(near)
+    do q = first, last
       i = near(q)
       dxi(:, :, i) = 0.0_wp
       r = p%radius(i)
@@ -154,8 +239,8 @@ contains
                   delta, i)
       end do
     end do
-    call wall_sums(acc, tally)
-  end subroutine sphere_wall_contacts
+    sums = acc; fg_block = fg
+    end subroutine sphere_walls
 
   !> The law of a sphere of radius r [m] at wall w, `law` (made for it at a plane wall) made
   !! again for the radius the wall gives the contact (gd_walls' `contact_radius`); at a
@@ -185,25 +270,40 @@ contains
     real(wp), intent(in) :: f_keep(:, :, :)  !! (ft, fn - fel) [N] by (wall slot, disc)
     real(wp), intent(in) :: hh               !! [s]
     type(tally_t), intent(inout) :: tally
-    real(wp) :: arm, sa, da, p_normal, p_friction, acc(2)
-    integer :: i, k, q
+    real(wp) :: arm, sa, da, acc(2)
+    real(wp), allocatable :: p_normal(:), p_friction(:)    !! of each block (gd_blocks)
+    real(wp) :: pn, pf                                     !! the block's, in registers
+    integer :: i, k, q, nb, b, first, last
+    nb = block_count(size(near), GRANULES_PER_BLOCK)
+    allocate (p_normal(nb), p_friction(nb))
     p_normal = 0.0_wp; p_friction = 0.0_wp
-    do q = 1, size(near)
-      i = near(q)
-      acc = [ah(i), av(i)]
-      do k = 1, walls%count
-        associate (w => walls%w(k))
-          if (f_keep(1, w%slot, i) == 0.0_wp .and. f_keep(2, w%slot, i) == 0.0_wp) cycle
-          arm = rad(i) - (rad(i) - disc_wall_gap(w, [zh(i), zv(i)], c))
-          da = -w%sense*(acc(w%axis) - ca(w%axis))
-          sa = disc_slip(w, acc(w%tangent), ca(w%tangent), w%rot*arm*al(i))
-          p_friction = p_friction - f_keep(1, w%slot, i)*sa*hh
-          p_normal = p_normal + f_keep(2, w%slot, i)*da*hh
-        end associate
+    !$omp parallel do schedule(dynamic) private(i, k, q, arm, sa, da, acc, first, last, pn, pf) &
+    !$omp if (nb > 1 .and. threads_on())
+    do b = 1, nb
+      call block_range(size(near), nb, b, first, last)
+      pn = 0.0_wp; pf = 0.0_wp
+      do q = first, last
+        i = near(q)
+        acc = [ah(i), av(i)]
+        do k = 1, walls%count
+          associate (w => walls%w(k))
+            if (f_keep(1, w%slot, i) == 0.0_wp .and. f_keep(2, w%slot, i) == 0.0_wp) cycle
+            arm = rad(i) - (rad(i) - disc_wall_gap(w, [zh(i), zv(i)], c))
+            da = -w%sense*(acc(w%axis) - ca(w%axis))
+            sa = disc_slip(w, acc(w%tangent), ca(w%tangent), w%rot*arm*al(i))
+            pf = pf - f_keep(1, w%slot, i)*sa*hh
+            pn = pn + f_keep(2, w%slot, i)*da*hh
+          end associate
+        end do
       end do
+      p_normal(b) = pn; p_friction(b) = pf
     end do
-    tally%p_normal_wall = tally%p_normal_wall + p_normal
-    tally%p_friction_wall = tally%p_friction_wall + p_friction
+    !$omp end parallel do
+    do b = 2, nb
+      p_normal(1) = p_normal(1) + p_normal(b); p_friction(1) = p_friction(1) + p_friction(b)
+    end do
+    tally%p_normal_wall = tally%p_normal_wall + p_normal(1)
+    tally%p_friction_wall = tally%p_friction_wall + p_friction(1)
   end subroutine wall_powers_at_end
 
   !> Verlet: the sphere-wall contacts' powers moved to the step's end as
@@ -216,24 +316,39 @@ contains
     real(wp), intent(in), contiguous :: f_keep(:, :, :)
     real(wp), intent(in) :: hh
     type(tally_t), intent(inout) :: tally
-    real(wp) :: nrm(3), da(3), sa(3), dn, p_normal, p_friction
-    integer :: i, k, q, slot
+    real(wp) :: nrm(3), da(3), sa(3), dn
+    real(wp), allocatable :: p_normal(:), p_friction(:)    !! of each block (gd_blocks)
+    real(wp) :: pn, pf                                     !! the block's, in registers
+    integer :: i, k, q, slot, nb, b, first, last
+    nb = block_count(size(near), GRANULES_PER_BLOCK)
+    allocate (p_normal(nb), p_friction(nb))
     p_normal = 0.0_wp; p_friction = 0.0_wp
-    do q = 1, size(near)
-      i = near(q)
-      do k = 1, walls%count
-        slot = walls%w(k)%slot
-        if (f_keep(8, slot, i) == 0.0_wp) cycle   ! open (a closed contact has an arm > 0)
-        nrm = f_keep(5:7, slot, i)
-        da = a(i, 1:3) - ca
-        dn = -(da(1)*nrm(1) + da(2)*nrm(2) + da(3)*nrm(3))
-        sa = da - f_keep(8, slot, i)*cross(al(i, 1:3), nrm) + dn*nrm
-        p_friction = p_friction - (f_keep(1, slot, i)*sa(1) + f_keep(2, slot, i)*sa(2) + &
-                                   f_keep(3, slot, i)*sa(3))*hh
-        p_normal = p_normal + f_keep(4, slot, i)*dn*hh
+    !$omp parallel do schedule(dynamic) private(i, k, q, slot, nrm, da, sa, dn, first, last, pn, pf) &
+    !$omp if (nb > 1 .and. threads_on())
+    do b = 1, nb
+      call block_range(size(near), nb, b, first, last)
+      pn = 0.0_wp; pf = 0.0_wp
+      do q = first, last
+        i = near(q)
+        do k = 1, walls%count
+          slot = walls%w(k)%slot
+          if (f_keep(8, slot, i) == 0.0_wp) cycle   ! open (a closed contact has an arm > 0)
+          nrm = f_keep(5:7, slot, i)
+          da = a(i, 1:3) - ca
+          dn = -(da(1)*nrm(1) + da(2)*nrm(2) + da(3)*nrm(3))
+          sa = da - f_keep(8, slot, i)*cross(al(i, 1:3), nrm) + dn*nrm
+          pf = pf - (f_keep(1, slot, i)*sa(1) + f_keep(2, slot, i)*sa(2) + &
+                                           f_keep(3, slot, i)*sa(3))*hh
+          pn = pn + f_keep(4, slot, i)*dn*hh
+        end do
       end do
+      p_normal(b) = pn; p_friction(b) = pf
     end do
-    tally%p_normal_wall = tally%p_normal_wall + p_normal
-    tally%p_friction_wall = tally%p_friction_wall + p_friction
+    !$omp end parallel do
+    do b = 2, nb
+      p_normal(1) = p_normal(1) + p_normal(b); p_friction(1) = p_friction(1) + p_friction(b)
+    end do
+    tally%p_normal_wall = tally%p_normal_wall + p_normal(1)
+    tally%p_friction_wall = tally%p_friction_wall + p_friction(1)
   end subroutine sphere_wall_powers_at_end
 end module gd_wall_contacts

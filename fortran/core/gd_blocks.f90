@@ -1,0 +1,115 @@
+!> Fixed blocks of a loop over contacts, so that OpenMP threads can share the loop and
+!! the numbers stay the same bit for bit for any number of threads (docs/performance.md,
+!! "Threads"), and the passes over long arrays that threads share entry by entry.
+!!
+!! A loop that adds each pair's force to both of its granules as it goes cannot be run
+!! by two threads at once (both might add to one granule), and a reduction over
+!! threads adds in an order that depends on their number.  Instead the loop is cut into
+!! blocks fixed by its length alone, never by the threads: the contacts of a block are
+!! added in their order into the block's own load (the first block's into the granules'
+!! loads themselves), and the other blocks' loads are then added to the granules in
+!! block order.  Any thread may run any block; each granule receives the same sums in
+!! the same order.  A loop shorter than two blocks is one block: the plain serial loop.
+module gd_blocks
+  use gd_kinds, only: wp
+  !$ use omp_lib, only: omp_get_max_threads
+  implicit none
+  private
+  public :: block_count, block_range, threads_on, PAIRS_PER_BLOCK, GRANULES_PER_BLOCK
+  public :: block_load_t, open_load, add_load, axpy, copy_into, ENTRIES_SHARED
+
+  !> contacts of a pair block (a loop of fewer than twice this many is one block)
+  integer, parameter :: PAIRS_PER_BLOCK = 1024
+  !> granules of a block of the wall contacts' loop
+  integer, parameter :: GRANULES_PER_BLOCK = 512
+  !> blocks of a loop at most (the threads that can share it)
+  integer, parameter :: MAX_BLOCKS = 64
+  !> entries of an array pass below which one thread does it all
+  integer, parameter :: ENTRIES_SHARED = 8192
+
+  !> The load (forces, torques: its components) a pair block gives the granules lo:hi
+  !! its pairs touch, added up from zero in the block's order.
+  type :: block_load_t
+    integer :: lo = 1, hi = 0
+    real(wp), allocatable :: f(:, :)    !! (lo:hi, components) [N] or [N m]
+  end type block_load_t
+
+contains
+
+  !> The blocks of a loop over n items, at about `per_block` items a block: 1 below two
+  !! blocks, at most MAX_BLOCKS.
+  pure integer function block_count(n, per_block) result(nb)
+    integer, intent(in) :: n, per_block
+    nb = max(1, min(MAX_BLOCKS, n/per_block))
+  end function block_count
+
+  !> Items first:last of block b of nb over n items (the blocks differ by at most one).
+  pure subroutine block_range(n, nb, b, first, last)
+    integer, intent(in) :: n, nb, b
+    integer, intent(out) :: first, last
+    first = int(int(b - 1, 8)*n/nb) + 1
+    last = int(int(b, 8)*n/nb)
+  end subroutine block_range
+
+  !> The load of the block of pairs first:last (sorted by first granule, each (i, j) with
+  !! i < j), of `components` components, zero over the granules the block touches.
+  pure subroutine open_load(load, pairs, first, last, components)
+    type(block_load_t), intent(out) :: load
+    integer, intent(in) :: pairs(:, :), first, last, components
+    load%lo = pairs(1, first)
+    load%hi = maxval(pairs(2, first:last))
+    allocate (load%f(load%lo:load%hi, components))
+    load%f = 0.0_wp
+  end subroutine open_load
+
+  !> Component `col` of the loads of blocks 2, 3, ... added to x (the granules' [N] or
+  !! [N m], block 1's already in it), block after block: the same order for any number of
+  !! threads, which share the granules out in fixed stretches.
+  subroutine add_load(loads, col, x)
+    type(block_load_t), intent(in) :: loads(:)
+    integer, intent(in) :: col
+    real(wp), intent(inout), contiguous :: x(:)
+    integer :: c, b, i, lo, hi
+    !$omp parallel do schedule(static) private(b, i, lo, hi) if (threads_on())
+    do c = 1, (size(x) + GRANULES_PER_BLOCK - 1)/GRANULES_PER_BLOCK
+      lo = (c - 1)*GRANULES_PER_BLOCK + 1; hi = min(size(x), c*GRANULES_PER_BLOCK)
+      do b = 2, size(loads)
+        do i = max(lo, loads(b)%lo), min(hi, loads(b)%hi)
+          x(i) = x(i) + loads(b)%f(i, col)
+        end do
+      end do
+    end do
+    !$omp end parallel do
+  end subroutine add_load
+
+  !> y = y + a x, entry by entry (the same numbers however the entries are shared out).
+  subroutine axpy(y, a, x)
+    real(wp), intent(inout), contiguous :: y(:)
+    real(wp), intent(in) :: a
+    real(wp), intent(in), contiguous :: x(:)
+    integer :: i
+    !$omp parallel do simd schedule(static) if (size(y) >= ENTRIES_SHARED .and. threads_on())
+    do i = 1, size(y)
+      y(i) = y(i) + a*x(i)
+    end do
+    !$omp end parallel do simd
+  end subroutine axpy
+
+  !> y = x, entry by entry.
+  subroutine copy_into(y, x)
+    real(wp), intent(out), contiguous :: y(:)
+    real(wp), intent(in), contiguous :: x(:)
+    integer :: i
+    !$omp parallel do simd schedule(static) if (size(y) >= ENTRIES_SHARED .and. threads_on())
+    do i = 1, size(y)
+      y(i) = x(i)
+    end do
+    !$omp end parallel do simd
+  end subroutine copy_into
+
+  !> Does the run have more than one thread to share its loops (run.threads)?
+  logical function threads_on()
+    threads_on = .false.
+    !$ threads_on = omp_get_max_threads() > 1
+  end function threads_on
+end module gd_blocks
