@@ -16,7 +16,7 @@ module gd_blocks
   implicit none
   private
   public :: block_count, block_range, threads_on, PAIRS_PER_BLOCK, GRANULES_PER_BLOCK
-  public :: block_load_t, open_load, add_load, axpy, copy_into, ENTRIES_SHARED
+  public :: block_load_t, open_load, add_load, axpy, copy_into, fill, sum_of_squares, ENTRIES_SHARED
 
   !> contacts of a pair block (a loop of fewer than twice this many is one block)
   integer, parameter :: PAIRS_PER_BLOCK = 1024
@@ -106,6 +106,43 @@ contains
     end do
     !$omp end parallel do simd
   end subroutine copy_into
+
+  !> y = v, every entry.
+  subroutine fill(y, v)
+    real(wp), intent(out), contiguous :: y(:)
+    real(wp), intent(in) :: v
+    integer :: i
+    !$omp parallel do simd schedule(static) if (size(y) >= ENTRIES_SHARED .and. threads_on())
+    do i = 1, size(y)
+      y(i) = v
+    end do
+    !$omp end parallel do simd
+  end subroutine fill
+
+  !> The sum of the squares of x, in fixed blocks of ENTRIES_SHARED entries added in
+  !! order (one block, below two: the plain sum in the entries' order).
+  function sum_of_squares(x) result(s)
+    real(wp), intent(in), contiguous :: x(:)
+    real(wp) :: s
+    real(wp), allocatable :: part(:)
+    integer :: nb, b, first, last
+    nb = block_count(size(x), ENTRIES_SHARED)
+    if (nb == 1) then
+      s = sum(x**2)
+      return
+    end if
+    allocate (part(nb))
+    !$omp parallel do schedule(static) private(first, last) if (threads_on())
+    do b = 1, nb
+      call block_range(size(x), nb, b, first, last)
+      part(b) = sum(x(first:last)**2)
+    end do
+    !$omp end parallel do
+    s = part(1)
+    do b = 2, nb
+      s = s + part(b)
+    end do
+  end function sum_of_squares
 
   !> Does the run have more than one thread to share its loops (run.threads)?
   logical function threads_on()

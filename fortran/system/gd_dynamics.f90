@@ -15,7 +15,8 @@ module gd_dynamics
   use gd_container, only: container_t
   use gd_contact, only: contact_t, tally_t, law_for
   use gd_geometry, only: reduced, wall_reduced
-  use gd_tangential, only: stored_energy, has_history, FRICTION_MINDLIN
+  use gd_tangential, only: stored_energy, stored_energy_of, has_history, FRICTION_MINDLIN
+  use gd_blocks, only: sum_of_squares, fill
   use gd_primary, only: primary_t
   use gd_drive, only: drive_t, drive_motion, container_motion, frame_acceleration, &
     DRIVE_CONTAINER
@@ -186,8 +187,8 @@ contains
     end if
     ! slip rates of open contacts (walls': below); velocity Verlet advances the spheres'
     ! springs inside the contacts and never reads their rates: those of open pairs unset
-    r%xi_pair = 0.0_wp
-    if (h == 0.0_wp) r%xi_pair3 = 0.0_wp
+    call fill(r%xi_pair, 0.0_wp)
+    if (h == 0.0_wp .and. size(r%xi_pair3) > 0) call fill(r%pair_histories, 0.0_wp)
     if (dyn%gran%turns) r%torque_pair = 0.0_wp  ! (and the rates of their torque laws' springs)
     if (dyn%p%dim == 3) then
       allocate (f3(dyn%p%n, 3), tq3(dyn%p%n, 3))
@@ -344,8 +345,8 @@ contains
     if (.not. (holds(dyn%wall) .or. holds(dyn%gran))) return   ! sgn, regularized, mindlin
     call view(dyn%s, y, np, sv)
     if (dyn%p%uniform) then
-      u_wall = stored_energy(dyn%wall%tangential, sv%wall_histories)
-      u_pair = stored_energy(dyn%gran%tangential, sv%pair_histories)
+      u_wall = stored_energy_of(dyn%wall%tangential, sum_of_squares(sv%wall_histories))
+      u_pair = stored_energy_of(dyn%gran%tangential, sum_of_squares(sv%pair_histories))
       return
     end if
     h = dyn%s%hist

@@ -31,6 +31,7 @@ module gd_tangential
   public :: tangential_input_t, tangential_t, tangential_fields, tangential_namelist
   public :: tangential_model, prepare_tangential, scale_tangential, has_history
   public :: spring_energy, spring_energy_at, spring_energy_3d, stored_energy, contact_spring_energy
+  public :: stored_energy_of
   public :: tangential_force, tangential_force_3d
   public :: project_history, project_history_3d, capped_force_3d, rotate_history, friction_laws
   public :: TANGENTIAL_MASS_CYLINDER, TANGENTIAL_MASS_SPHERE
@@ -261,6 +262,17 @@ contains
       u = 0.5_wp*tp%kt*sum(xi**2)
     end if
   end function stored_energy
+
+  !> stored_energy of springs whose squares sum to sum_sq [m^2] (the caller's sum) [J].
+  pure real(wp) function stored_energy_of(tp, sum_sq) result(u)
+    type(tangential_t), intent(in) :: tp
+    real(wp), intent(in) :: sum_sq
+    if (tp%model == FRICTION_MINDLIN) then
+      u = 0.0_wp
+    else
+      u = 0.5_wp*tp%kt*sum_sq
+    end if
+  end function stored_energy_of
 
   !> Friction force, its power and the rate of the slip displacement, 2-D: at normal
   !! force fn [N], slip s [m/s] and slip displacement xi [m] (history laws) of a contact

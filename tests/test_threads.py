@@ -1,0 +1,101 @@
+"""run.threads: a case's steps shared by OpenMP threads give the same numbers, bit for bit,
+as on one thread, and the blocks the threads share lose no contact.
+
+The pair list is cut into blocks fixed by its length (1,024 pairs a block, one block below
+2,048), the granules of the wall contacts into blocks of 512; each block adds its contacts
+in order into a load of its own, and the loads and the blocks' sums are added in block
+order.  Any thread may run any block, so a run on two threads must equal the run on one
+exactly: every series, snapshot, ledger entry and the final state.  The beds here are
+large enough to be cut into several blocks of each kind.
+"""
+
+import numpy as np
+import pytest
+
+import granudamp as gd
+from beds import sphere_box, wide_bed
+
+PAIRS_PER_BLOCK = 1024         # fortran/core/gd_blocks.f90
+GRANULES_PER_BLOCK = 512
+
+
+def _numbers(res: gd.Result) -> dict[str, np.ndarray]:
+    out = {f"series.{k}": np.asarray(v) for k, v in res.series.items()}
+    out.update({f"energy.{k}": np.asarray(v) for k, v in res.energy.items()})
+    st = res.final_state
+    for k in ("z_h", "z_v", "z_d", "theta", "v_h", "v_v", "v_d", "omega_h", "omega_v", "omega",
+              "ledger", "impulse", "xi_wall", "xi_pair", "pair_reference", "kick"):
+        v = getattr(st, k)
+        if v is not None:
+            out[f"final.{k}"] = np.asarray(v, dtype=float)
+    return out
+
+
+def _stirred(cfg: gd.Config, steps: int, speed: float = 0.05) -> tuple[gd.Config, gd.State]:
+    """`cfg` for `steps` steps from its unsettled bed with random velocities (up to
+    `speed` [m/s]) and spins, so that granules collide, slide and meet the walls."""
+    cfg.run.settle_time = 0.0
+    cfg.excitation.ramp_cycles = 0.0
+    st = gd.initial_state(cfg, settle=False)
+    rng = np.random.default_rng(7)
+    n = len(st.v_h)
+    st.v_h = st.v_h + speed * rng.uniform(-1, 1, n)
+    st.v_v = st.v_v + speed * rng.uniform(-1, 1, n)
+    if st.v_d is not None:
+        st.v_d = st.v_d + speed * rng.uniform(-1, 1, n)
+    st.omega = st.omega + rng.uniform(-20, 20, n)
+    info = cfg.validate()
+    cfg.run.duration = steps * info["dt"]
+    cfg.run.output_every = max(1, steps // 20)
+    return cfg, st
+
+
+BEDS = {
+    "cylinders rk4": lambda: (wide_bed(1500), "rk4", 300),
+    "cylinders verlet": lambda: (wide_bed(1500), "verlet", 600),
+    "spheres rk4 box": lambda: (sphere_box(1200, layers=12), "rk4", 150),
+    "spheres verlet bore": lambda: (sphere_box(1200, layers=12), "verlet", 300),
+}
+
+
+@pytest.mark.parametrize("bed", list(BEDS))
+def test_two_threads_give_the_same_numbers_bit_for_bit_as_one(bed):
+    cfg, integrator, steps = BEDS[bed]()
+    cfg.run.integrator = integrator
+    if bed.endswith("bore"):
+        cfg.container.shape = "bore"
+        cfg.container.width = cfg.container.depth
+    cfg, st = _stirred(cfg, steps)
+    one = gd.simulate(cfg.replace(run__threads=1), st, progress=False)
+    two = gd.simulate(cfg.replace(run__threads=2), st, progress=False)
+    # the bed is cut into several blocks of pairs (and of granules at the walls)
+    assert len(one.final_state.pairs) >= 2 * PAIRS_PER_BLOCK, len(one.final_state.pairs)
+    assert np.sum(one.final_state.ledger[1:]) > 0              # contacts dissipate
+    a, b = _numbers(one), _numbers(two)
+    assert a.keys() == b.keys()
+    for k in a:
+        np.testing.assert_array_equal(a[k], b[k], err_msg=k)
+
+
+@pytest.mark.parametrize("shape", ["cylinder", "sphere"])
+def test_the_blocks_keep_every_contact(shape):
+    """A stirred bed cut into blocks: its energy ledger closes (a block whose load were
+    lost gives the granules other forces than the contacts whose work is booked: with
+    the blocks' x loads dropped the ledger closes to 55 and 80 of the input, not 1e-4),
+    and without gravity and wall friction, in a bed that meets only the floor, the
+    horizontal momentum stays what it was to rounding (each pair's forces cancel)."""
+    cfg = wide_bed(1500) if shape == "cylinder" else sphere_box(1200, layers=12)
+    cfg.run.gravity = 0.0
+    cfg.contact.mu_wall = 0.0
+    cfg.excitation.acceleration = 0.0
+    cfg.run.threads = 2
+    cfg, st = _stirred(cfg, 200, speed=0.02)
+    m = gd.kernel.particles(cfg.to_namelist_text())["mass"]
+    res = gd.simulate(cfg, st, progress=False)
+    fin = res.final_state
+    assert len(fin.pairs) >= 2 * PAIRS_PER_BLOCK
+    moved = np.abs(fin.v_h - st.v_h)
+    assert np.max(moved) > 1e-4                         # contacts changed the velocities
+    assert res.energy_closure < 1e-3
+    scale = np.sum(m * np.abs(fin.v_h))
+    assert abs(np.sum(m * fin.v_h) - np.sum(m * st.v_h)) < 1e-12 * scale
