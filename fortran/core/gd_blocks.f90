@@ -16,7 +16,8 @@ module gd_blocks
   implicit none
   private
   public :: block_count, block_range, threads_on, PAIRS_PER_BLOCK, GRANULES_PER_BLOCK
-  public :: block_load_t, open_load, add_load, axpy, copy_into, fill, sum_of_squares, ENTRIES_SHARED
+  public :: block_load_t, open_load, add_loads, add_loads_3d
+  public :: axpy, copy_into, fill, sum_of_squares, ENTRIES_SHARED
 
   !> contacts of a pair block (a loop of fewer than twice this many is one block)
   integer, parameter :: PAIRS_PER_BLOCK = 1024
@@ -62,25 +63,47 @@ contains
     load%f = 0.0_wp
   end subroutine open_load
 
-  !> Component `col` of the loads of blocks 2, 3, ... added to x (the granules' [N] or
-  !! [N m], block 1's already in it), block after block: the same order for any number of
-  !! threads, which share the granules out in fixed stretches.
-  subroutine add_load(loads, col, x)
+  !> The loads of blocks 2, 3, ... added to the granules' x1, x2, x3 (their components
+  !! 1, 2, 3; block 1's already in them) [N] or [N m], block after block: the same order
+  !! for any number of threads, which share the granules out in fixed stretches.
+  subroutine add_loads(loads, x1, x2, x3)
     type(block_load_t), intent(in) :: loads(:)
-    integer, intent(in) :: col
-    real(wp), intent(inout), contiguous :: x(:)
+    real(wp), intent(inout), contiguous :: x1(:), x2(:), x3(:)
     integer :: c, b, i, lo, hi
     !$omp parallel do schedule(static) private(b, i, lo, hi) if (threads_on())
-    do c = 1, (size(x) + GRANULES_PER_BLOCK - 1)/GRANULES_PER_BLOCK
-      lo = (c - 1)*GRANULES_PER_BLOCK + 1; hi = min(size(x), c*GRANULES_PER_BLOCK)
+    do c = 1, (size(x1) + GRANULES_PER_BLOCK - 1)/GRANULES_PER_BLOCK
+      lo = (c - 1)*GRANULES_PER_BLOCK + 1; hi = min(size(x1), c*GRANULES_PER_BLOCK)
       do b = 2, size(loads)
         do i = max(lo, loads(b)%lo), min(hi, loads(b)%hi)
-          x(i) = x(i) + loads(b)%f(i, col)
+          x1(i) = x1(i) + loads(b)%f(i, 1)
+          x2(i) = x2(i) + loads(b)%f(i, 2)
+          x3(i) = x3(i) + loads(b)%f(i, 3)
         end do
       end do
     end do
     !$omp end parallel do
-  end subroutine add_load
+  end subroutine add_loads
+
+  !> As add_loads for spheres: components 1:3 of the loads into f (n, 3) [N], 4:6 into
+  !! tq (n, 3) [N m].
+  subroutine add_loads_3d(loads, f, tq)
+    type(block_load_t), intent(in) :: loads(:)
+    real(wp), intent(inout), contiguous :: f(:, :), tq(:, :)
+    integer :: c, b, i, lo, hi, k
+    !$omp parallel do schedule(static) private(b, i, lo, hi, k) if (threads_on())
+    do c = 1, (size(f, 1) + GRANULES_PER_BLOCK - 1)/GRANULES_PER_BLOCK
+      lo = (c - 1)*GRANULES_PER_BLOCK + 1; hi = min(size(f, 1), c*GRANULES_PER_BLOCK)
+      do b = 2, size(loads)
+        do k = 1, 3
+          do i = max(lo, loads(b)%lo), min(hi, loads(b)%hi)
+            f(i, k) = f(i, k) + loads(b)%f(i, k)
+            tq(i, k) = tq(i, k) + loads(b)%f(i, 3 + k)
+          end do
+        end do
+      end do
+    end do
+    !$omp end parallel do
+  end subroutine add_loads_3d
 
   !> y = y + a x, entry by entry (the same numbers however the entries are shared out).
   subroutine axpy(y, a, x)

@@ -47,8 +47,7 @@ contains
     real(wp), intent(in), target, contiguous :: y(:)
     type(wall_list_t), intent(inout) :: list
     type(view_t) :: st
-    real(wp) :: plane, gap, normal(3)
-    real(wp), pointer, contiguous :: along(:)   !! the granules' coordinates along a normal
+    real(wp) :: gap, normal(3), pos(3)
     integer :: i, k, q
     if (.not. allocated(list%granule)) allocate (list%granule(p%n), list%near(p%n))
     call view(s, y, 0, st)
@@ -63,28 +62,24 @@ contains
         list%near(i) = holds_spring(i)
       end do
     end if
-    do k = 1, walls%count             ! the granules within the margin of a wall
-      associate (w => walls%w(k), r => p%radius)
-        if (w%kind == WALL_PLANE) then
-          plane = c(w%axis) + w%offset
-          select case (w%axis)
-          case (1); along => st%z_h
-          case (2); along => st%z_v
-          case default; along => st%z_d
-          end select
-          !$omp parallel do simd schedule(static) if (p%n >= ENTRIES_SHARED .and. threads_on())
-          do i = 1, p%n
-            if (w%sense*(along(i) - plane) - r(i) < skin) list%near(i) = .true.
-          end do
-          !$omp end parallel do simd
-        else
-          do i = 1, p%n
-            call wall_gap(w, [st%z_h(i), st%z_v(i), st%z_d(i)], c, gap, normal)
-            if (gap - r(i) < skin) list%near(i) = .true.
-          end do
-        end if
-      end associate
+    ! the granules within the margin of a wall (one pass over them, that threads share)
+    !$omp parallel do schedule(static) private(k, pos, gap, normal) &
+    !$omp if (p%n*walls%count >= ENTRIES_SHARED .and. threads_on())
+    do i = 1, p%n
+      pos = [st%z_h(i), st%z_v(i), 0.0_wp]
+      if (s%dim == 3) pos(3) = st%z_d(i)
+      do k = 1, walls%count
+        associate (w => walls%w(k))
+          if (w%kind == WALL_PLANE) then
+            gap = w%sense*(pos(w%axis) - (c(w%axis) + w%offset))
+          else
+            call wall_gap(w, pos, c, gap, normal)
+          end if
+          if (gap - p%radius(i) < skin) list%near(i) = .true.
+        end associate
+      end do
     end do
+    !$omp end parallel do
     list%count = 0
     do i = 1, p%n
       if (list%near(i)) then

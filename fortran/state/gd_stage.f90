@@ -21,7 +21,7 @@ module gd_stage
   use gd_blocks, only: threads_on, ENTRIES_SHARED
   implicit none
   private
-  public :: stage_t, take, trial, middle, last, STAGE_FIRST, STAGE_MIDDLE, STAGE_LAST
+  public :: stage_t, take, take3, trial, middle, last, STAGE_FIRST, STAGE_MIDDLE, STAGE_LAST
 
   integer, parameter :: STAGE_FIRST = 1, STAGE_MIDDLE = 2, STAGE_LAST = 3
 
@@ -51,6 +51,45 @@ contains
       call last(stage%u(:, col), stage%c, stage%acc(:, col), k)
     end select
   end subroutine take
+
+  !> take on three columns col, col + 1, col + 2 of rates k1, k2, k3 at once (one pass
+  !! that threads share, the same arithmetic entry by entry as take's).
+  subroutine take3(stage, col, k1, k2, k3)
+    type(stage_t), intent(in) :: stage
+    integer, intent(in) :: col
+    real(wp), intent(in), contiguous :: k1(:), k2(:), k3(:)
+    integer :: i
+    logical :: shared
+    shared = 3*size(k1) >= ENTRIES_SHARED .and. threads_on()
+    associate (u => stage%u, acc => stage%acc, nx => stage%next, c => stage%c)
+      select case (stage%kind)
+      case (STAGE_FIRST)
+        !$omp parallel do simd schedule(static) if (shared)
+        do i = 1, size(k1)
+          acc(i, col) = k1(i); nx(i, col) = u(i, col) + c*k1(i)
+          acc(i, col + 1) = k2(i); nx(i, col + 1) = u(i, col + 1) + c*k2(i)
+          acc(i, col + 2) = k3(i); nx(i, col + 2) = u(i, col + 2) + c*k3(i)
+        end do
+        !$omp end parallel do simd
+      case (STAGE_MIDDLE)
+        !$omp parallel do simd schedule(static) if (shared)
+        do i = 1, size(k1)
+          acc(i, col) = acc(i, col) + 2.0_wp*k1(i); nx(i, col) = u(i, col) + c*k1(i)
+          acc(i, col + 1) = acc(i, col + 1) + 2.0_wp*k2(i); nx(i, col + 1) = u(i, col + 1) + c*k2(i)
+          acc(i, col + 2) = acc(i, col + 2) + 2.0_wp*k3(i); nx(i, col + 2) = u(i, col + 2) + c*k3(i)
+        end do
+        !$omp end parallel do simd
+      case default
+        !$omp parallel do simd schedule(static) if (shared)
+        do i = 1, size(k1)
+          u(i, col) = u(i, col) + c*(acc(i, col) + k1(i))
+          u(i, col + 1) = u(i, col + 1) + c*(acc(i, col + 1) + k2(i))
+          u(i, col + 2) = u(i, col + 2) + c*(acc(i, col + 2) + k3(i))
+        end do
+        !$omp end parallel do simd
+      end select
+    end associate
+  end subroutine take3
 
   !> The first stage on entries of rates k: acc = k, next = u + c k.
   subroutine first(u, c, k, acc, next)

@@ -10,7 +10,7 @@ module gd_dynamics
   use gd_namelist, only: namelist_t, echo_t, group_slice, nml_status, echo_group
   use gd_fields, only: fields_t, describe, check_nonneg
   use gd_state, only: layout_t, view_t, view, container_of
-  use gd_stage, only: stage_t, take
+  use gd_stage, only: stage_t, take3
   use gd_particles, only: particles_t
   use gd_container, only: container_t
   use gd_contact, only: contact_t, tally_t, law_for
@@ -233,21 +233,17 @@ contains
     end if
     if (present(stage)) then        ! RK4: the granules' rates, column by column, into its stage
       if (dyn%p%dim == 3) then
-        do i = 1, 3
-          call take(stage, i, v3(:, i))
-        end do
+        call take3(stage, 1, v3(:, 1), v3(:, 2), v3(:, 3))
         do i = 1, 3
           f3(:, i) = f3(:, i)/dyn%p%mass
-          call take(stage, 3 + i, f3(:, i))
-        end do
-        do i = 1, 3
           tq3(:, i) = tq3(:, i)/dyn%p%inertia
-          call take(stage, 6 + i, tq3(:, i))
         end do
+        call take3(stage, 4, f3(:, 1), f3(:, 2), f3(:, 3))
+        call take3(stage, 7, tq3(:, 1), tq3(:, 2), tq3(:, 3))
       else
         fx = fx/dyn%p%mass; fy = fy/dyn%p%mass; tq = tq/dyn%p%inertia
-        call take(stage, 1, s%v_h); call take(stage, 2, s%v_v); call take(stage, 3, s%omega)
-        call take(stage, 4, fx); call take(stage, 5, fy); call take(stage, 6, tq)
+        call take3(stage, 1, s%v_h, s%v_v, s%omega)
+        call take3(stage, 4, fx, fy, tq)
       end if
     else if (dyn%p%dim == 3) then       ! (Verlet, h > 0, drifts by the velocities themselves)
       if (h == 0.0_wp) then

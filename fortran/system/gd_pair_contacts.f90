@@ -14,8 +14,8 @@ module gd_pair_contacts
     release, tally_t, contact_sums_t, start_sums, book, pair_sums, add_sums
   use gd_geometry, only: geometry_t, pair_geometry, reduced
   use gd_particles, only: particles_t
-  use gd_blocks, only: block_count, block_range, threads_on, block_load_t, open_load, add_load, &
-    PAIRS_PER_BLOCK
+  use gd_blocks, only: block_count, block_range, threads_on, block_load_t, open_load, add_loads, &
+    add_loads_3d, PAIRS_PER_BLOCK
   implicit none
   private
   public :: pair_contacts, sphere_pair_contacts, pair_powers_at_end, sphere_pair_powers_at_end
@@ -69,7 +69,7 @@ contains
     end do
     !$omp end parallel do
     if (nb > 1) then
-      call add_load(loads, 1, fx); call add_load(loads, 2, fy); call add_load(loads, 3, tq)
+      call add_loads(loads, fx, fy, tq)
       do b = 2, nb
         call add_sums(sums(1), sums(b))
       end do
@@ -163,7 +163,7 @@ contains
     real(wp), intent(inout), allocatable :: f_keep(:, :)
     type(block_load_t), allocatable :: loads(:)
     type(contact_sums_t), allocatable :: sums(:)
-    integer :: nb, b, c, first, last
+    integer :: nb, b, first, last
     nb = block_count(np, PAIRS_PER_BLOCK)
     allocate (loads(nb), sums(nb))
     sums(1) = start_sums(tally)
@@ -181,9 +181,7 @@ contains
     end do
     !$omp end parallel do
     if (nb > 1) then
-      do c = 1, 3
-        call add_load(loads, c, f(:, c)); call add_load(loads, 3 + c, tq(:, c))
-      end do
+      call add_loads_3d(loads, f, tq)
       do b = 2, nb
         call add_sums(sums(1), sums(b))
       end do
