@@ -25,6 +25,14 @@ kernel_args = fc.get_supported_arguments(['-O3', '-fno-range-check',
                                           '--param=large-function-growth=400',
                                           '--param=large-function-insns=8000'])
 
+# OpenMP: the kernel's contact and integration passes run on run.threads threads (gfortran's
+# -fopenmp and libgomp, which come with the compiler)
+omp_dep = dependency('openmp', language: 'fortran', required: false)
+if not omp_dep.found()
+  error('granudamp needs OpenMP for Fortran (gfortran brings it: libgomp). On ' +
+        'Debian/Ubuntu: apt-get install gfortran (or run ./scripts/setup.sh)')
+endif
+
 py = import('python').find_installation(pure: false)
 py_dep = py.dependency()
 
@@ -89,6 +97,7 @@ kernel_lib = static_library('granudamp_kernel',
   'fortran/output/gd_format.f90',
   'fortran/model/gd_model.f90',
   fortran_args: kernel_args,
+  dependencies: omp_dep,
   pic: true,
 )
 
@@ -106,7 +115,7 @@ py.extension_module('_kernel',
   incdir_f2py / 'fortranobject.c',
   link_with: kernel_lib,
   fortran_args: kernel_args,
-  dependencies: [py_dep, np_dep],
+  dependencies: [py_dep, np_dep, omp_dep],
   link_language: 'fortran',
   install: true,
   subdir: 'granudamp',
@@ -125,7 +134,7 @@ gd_version_f90 = configure_file(input: 'fortran/gd_version.f90.in', output: 'gd_
 executable('granudamp-solve',
   gd_version_f90, 'fortran/gd_os.c', 'fortran/output/gd_hdf5.f90', 'fortran/granudamp_solve.f90',
   link_with: kernel_lib,
-  dependencies: hdf5_dep,
+  dependencies: [hdf5_dep, omp_dep],
   fortran_args: kernel_args,
   install: true,
 )
