@@ -27,7 +27,7 @@ program granudamp_solve
   use gd_integrate, only: settle
   use gd_sample, only: series_names, series_units, energy_names, energy_units, granule_names, &
     granule_units, granule_names_3d, granule_units_3d, n_series, n_energy
-  use gd_run, only: advance
+  use gd_run, only: advance, use_threads
   use gd_hdf5, only: stream_t, open_stream, append_stream, close_stream, lock_output, &
     release_output, exit_now, os_reason, path_exists, same_path
   use gd_version, only: version
@@ -106,6 +106,7 @@ program granudamp_solve
   write (error_unit, '(a)') 'granudamp-solve: '//plan_text(m)
   flush (error_unit)
   allocate (y(m%dyn%s%size), pairs(2, m%pl%cap))
+  call use_threads(m%plan)      ! run.threads, for every step of the run below
   call initial_state(m%bed, m%dyn%p, m%dyn%box, m%dyn%primary, m%dyn%s, m%pl, m%dyn%gran, y, &
                      pairs, np, err)
   if (err%code == 0) call settle(m%dyn, m%st, m%pl, y, pairs, np, settle_used, err)

@@ -170,6 +170,7 @@ subroutine gd_initial_state(handle, ny, cap, y, pairs, np, ierr, msg)
   use gd_errors, only: error_t
   use gd_model, only: model_t
   use gd_bed, only: initial_state
+  use gd_run, only: use_threads
   use gd_registry, only: lookup, check_sizes
   implicit none
   integer, intent(in) :: handle
@@ -184,6 +185,7 @@ subroutine gd_initial_state(handle, ny, cap, y, pairs, np, ierr, msg)
   y = 0; pairs = 0; np = 0
   m => lookup(handle)
   call check_sizes(m, handle, ny, cap, err)
+  if (err%code == 0) call use_threads(m%plan)
   if (err%code == 0) call initial_state(m%bed, m%dyn%p, m%dyn%box, m%dyn%primary, m%dyn%s, &
                                         m%pl, m%dyn%gran, y, pairs, np, err)
   ierr = err%code; msg = err%message
@@ -194,6 +196,7 @@ subroutine gd_settle(handle, ny, cap, y, pairs, np, t_used, ierr, msg)
   use gd_errors, only: error_t
   use gd_model, only: model_t
   use gd_integrate, only: settle
+  use gd_run, only: use_threads
   use gd_registry, only: lookup, check_sizes
   implicit none
   integer, intent(in) :: handle
@@ -209,6 +212,7 @@ subroutine gd_settle(handle, ny, cap, y, pairs, np, t_used, ierr, msg)
   t_used = 0
   m => lookup(handle)
   call check_sizes(m, handle, ny, cap, err)
+  if (err%code == 0) call use_threads(m%plan)
   if (err%code == 0) call settle(m%dyn, m%st, m%pl, y, pairs, np, t_used, err)
   ierr = err%code; msg = err%message
 end subroutine gd_settle
@@ -220,7 +224,7 @@ subroutine gd_advance(handle, ny, cap, n, nsamp, ngran, ncol, every, sample0, y,
   use gd_kinds, only: i8
   use gd_errors, only: error_t, set_error, GD_BAD_INPUT
   use gd_model, only: model_t
-  use gd_run, only: advance
+  use gd_run, only: advance, use_threads
   use gd_registry, only: lookup, check_sizes
   implicit none
   integer, intent(in) :: handle
@@ -248,12 +252,22 @@ subroutine gd_advance(handle, ny, cap, n, nsamp, ngran, ncol, every, sample0, y,
   end if
   if (err%code == 0) then
     step = istep
+    call use_threads(m%plan)
     call advance(m%dyn, m%st, m%pl, m%plan, m%lattice_q, y, pairs, np, step, nsamp, every, &
                  sample0, series, energy, gran, n_violations, ndone, err)
     istep = step
   end if
   ierr = err%code; msg = err%message
 end subroutine gd_advance
+
+!> The OpenMP threads the kernel's parallel passes use now: the run.threads of the model
+!! the last gd_initial_state, gd_settle or gd_advance stepped (each sets them first).
+subroutine gd_threads(threads)
+  use gd_run, only: kernel_threads
+  implicit none
+  integer, intent(out) :: threads
+  threads = kernel_threads()
+end subroutine gd_threads
 
 !> Each granule's radius [m], mass [kg] and moment of inertia [kg m^2] of the model of a
 !! handle (n: its granules, info's 'number').

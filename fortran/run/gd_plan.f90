@@ -1,6 +1,7 @@
 !> A run's length and what it records (&run cycles, duration, output_every; &output
 !! granule_every, file): the steps it takes, the samples and the granule snapshots it
-!! keeps, and where the standalone solver writes them.
+!! keeps, where the standalone solver writes them, and the threads its kernel uses
+!! (&run threads).
 module gd_plan
   use gd_kinds, only: wp, i8, pi
   use gd_errors, only: error_t, msg_len
@@ -28,6 +29,7 @@ module gd_plan
     integer :: output_every = 0                !! steps per sample; 0: automatic
     character(len=path_len) :: file = 'granudamp_run.h5'   !! granudamp-solve's result
     integer :: granule_every = -1              !! snapshots every N samples; 0: none; < 0: ~8 a cycle
+    integer :: threads = 1                     !! OpenMP threads of the run's kernel [-]
   end type plan_input_t
 
   !> What a run does and records.
@@ -40,6 +42,7 @@ module gd_plan
     real(wp) :: samples_real = 1.0_wp          !! nsamples before it is known to fit
     real(wp) :: snapshots_real = 0.0_wp        !! granule_samples likewise
     character(len=:), allocatable :: file      !! granudamp-solve's result file
+    integer :: threads = 1                     !! OpenMP threads the run's kernel uses
   end type plan_t
 
 contains
@@ -52,6 +55,9 @@ contains
       '> 0: run this long instead of `cycles` (the last sample is at the end)')
     call describe(fl, 'run', 'output_every', '-', 'integer >= 0', '0: automatic', &
       'RK4 steps per sample; 0: about 100 samples per cycle (or per run, if shorter)')
+    call describe(fl, 'run', 'threads', '-', 'integer >= 1', '', &
+      'OpenMP threads the kernel uses to step the run (its contact and integration passes);'// &
+      ' the results do not depend on it')
     call describe(fl, 'output', 'file', '-', 'path', '', 'HDF5 result file of granudamp-solve')
     call describe(fl, 'output', 'granule_every', '-', 'integer', &
       '< 0: about 8 snapshots a cycle; 0: none', 'granule snapshots (for viewers and'// &
@@ -65,14 +71,15 @@ contains
     type(error_t), intent(inout) :: err
     type(namelist_t), intent(inout), optional :: nml
     type(echo_t), intent(inout), optional :: echo
-    integer :: cycles, output_every
+    integer :: cycles, output_every, threads
     real(wp) :: duration
-    namelist /run/ cycles, duration, output_every
+    namelist /run/ cycles, duration, output_every, threads
     character(len=:), allocatable :: lines(:), names
     character(len=msg_len) :: iomsg
     type(fields_t) :: fl
     integer :: ios, u
     cycles = inp%cycles; duration = inp%duration; output_every = inp%output_every
+    threads = inp%threads
     if (present(echo)) then
       open (newunit=u, status='scratch', action='readwrite', form='formatted', delim='apostrophe')
       write (u, nml=run)
@@ -83,8 +90,9 @@ contains
     call group_slice(nml, 'run', names, lines)
     iomsg = ''
     read (lines, nml=run, iostat=ios, iomsg=iomsg)
-    call nml_status('run', names, ios, iomsg, err, lines, 'cycles output_every')
+    call nml_status('run', names, ios, iomsg, err, lines, 'cycles output_every threads')
     inp%cycles = cycles; inp%duration = duration; inp%output_every = output_every
+    inp%threads = threads
   end subroutine run_plan_namelist
 
   !> Read (nml) or write (echo) &output.
@@ -134,7 +142,10 @@ contains
         int_str(inp%cycles)//' is not allowed: it must be >= 1 when run.duration is 0')
       if (inp%output_every < 0) call bad(err, 'run.output_every = '// &
         int_str(inp%output_every)//' is not allowed: it must be >= 0 (0: automatic)')
+      if (inp%threads < 1) call bad(err, 'run.threads = '//int_str(inp%threads)// &
+        ' is not allowed: it must be an integer >= 1 (the OpenMP threads of the run)')
       pl%file = trim(inp%file)
+      pl%threads = inp%threads
       return
     end if
     period = 2.0_wp*pi/drive%omega

@@ -1,6 +1,8 @@
 !> The run loop shared by the f2py extension and the standalone solver:
-!! advance a state by a number of samples, recording each one.
+!! advance a state by a number of samples, recording each one; and the threads a run's
+!! kernel uses (run.threads), set before any entry steps it.
 module gd_run
+  use omp_lib, only: omp_set_num_threads, omp_get_max_threads
   use gd_kinds, only: wp, i8
   use gd_errors, only: error_t
   use gd_dynamics, only: dynamics_t
@@ -12,9 +14,23 @@ module gd_run
   use gd_plan, only: plan_t
   implicit none
   private
-  public :: advance
+  public :: advance, use_threads, kernel_threads
 
 contains
+
+  !> Let the kernel's OpenMP parallel regions that follow (on this thread) use the run's
+  !! threads, run.threads (plan%threads).  Every entry that builds, settles or advances a
+  !! run's state calls it first (the f2py API and granudamp-solve): the thread count is
+  !! the plan's, not a setting left behind by the run before.
+  subroutine use_threads(plan)
+    type(plan_t), intent(in) :: plan
+    call omp_set_num_threads(max(1, plan%threads))
+  end subroutine use_threads
+
+  !> The threads the kernel's next parallel region will use (OpenMP's nthreads-var).
+  integer function kernel_threads()
+    kernel_threads = omp_get_max_threads()
+  end function kernel_threads
 
   !> Take `every` steps and record a sample, `nsamp` times (every = 0: record the current
   !! state once per sample).  The run ends at step plan%nsteps: the last interval is
