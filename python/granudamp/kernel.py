@@ -13,16 +13,24 @@ itself, each time: such a model is not remembered.  Error codes become exception
 
 from __future__ import annotations
 
+import os
 from collections import OrderedDict
 
 import numpy as np
 
-from . import _kernel as _k
+# The kernel's OpenMP threads (run.threads) sleep while they wait for work, unless the user
+# chose otherwise: libgomp's default lets a waiting thread spin for a while, and on a
+# loaded machine (a sweep's workers on 2 cores) a spinning thread takes the core from the
+# thread it waits for.  libgomp reads this once, when the extension loads it: so before
+# the import below.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
+from . import _kernel as _k  # noqa: E402 - after OMP_WAIT_POLICY
 from .errors import ConfigError, SimulationError
 
 __all__ = ["SimulationError", "Model", "model", "read_signal", "prepare", "plan", "names",
            "units", "granule_names", "granule_units", "particles", "fields", "result_format",
-           "Layout", "state_layout"]
+           "Layout", "state_layout", "threads"]
 
 N_LEDGER = 6  # input, primary_damper, normal_wall, normal_granule, friction_wall, friction_granule
 N_IMPULSE = 2  # int F cos(w t) dt, int F sin(w t) dt of the force on the container [N s]
@@ -265,6 +273,12 @@ def settle(text: str, y: np.ndarray, pairs: np.ndarray, npairs: np.ndarray,
     t_used, ierr, msg = _k.gd_settle(m.handle, y, pairs, npairs)
     _check(ierr, msg)
     return float(t_used)
+
+
+def threads() -> int:
+    """The OpenMP threads the kernel steps with now: the ``run.threads`` of the case whose
+    state it last built, settled or advanced (each of these sets them first)."""
+    return int(_k.gd_threads())
 
 
 def advance(text, y, pairs, npairs, istep, nsamp, every, sample0, series, energy, gran,
