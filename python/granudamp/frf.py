@@ -47,7 +47,6 @@ The file is kept by :mod:`granudamp.frffile` (resumable, complete at every momen
 from __future__ import annotations
 
 import itertools
-import os
 import time
 from concurrent.futures import FIRST_COMPLETED, wait
 from pathlib import Path
@@ -290,7 +289,8 @@ def frf(case: str | Path | Config | None = None, *, frequencies: Sequence[float]
         workers: int | None = None, overrides: Iterable[str] | dict = (),
         precision: float | None = DEFAULT_FRF_PRECISION,
         max_cycles: int | None = DEFAULT_FRF_MAX_CYCLES, cycles: int = DEFAULT_FRF_CYCLES,
-        overwrite: bool = False, progress: bool | None = None) -> FrfResult:
+        overwrite: bool = False, progress: bool | None = None,
+        threads: int | None = None) -> FrfResult:
     """Stepped-sine frequency response of the coupled system for each mass.
 
     frequencies [Hz] (any order: sorted, then walked up and/or down), masses [kg]
@@ -302,7 +302,10 @@ def frf(case: str | Path | Config | None = None, *, frequencies: Sequence[float]
     result's ``reasons`` say which steps are not steady and why.  Chains (mass x direction) run in parallel on `workers`
     processes; a chain's steps run in order, each from the bed the last one left.
     Killed at any moment, the same call continues every chain from its last
-    finished step.  `figures`: write frf.png there.
+    finished step.  `figures`: write frf.png there.  `threads`: the OpenMP threads of
+    each step (its ``run.threads``; None: the case's), with `workers` = cores // threads
+    unless `workers` is given; the numbers do not depend on them, and the file names its
+    case without them (a run resumed on other threads goes on).
     """
     from .safefile import FileLock, guard_output
 
@@ -312,15 +315,18 @@ def frf(case: str | Path | Config | None = None, *, frequencies: Sequence[float]
         return _frf_locked(case, frequencies=frequencies, masses=masses, direction=direction,
                            out=out, figures=figures, workers=workers, overrides=overrides,
                            precision=precision, max_cycles=max_cycles, cycles=cycles,
-                           overwrite=overwrite, progress=progress)
+                           overwrite=overwrite, progress=progress, threads=threads)
 
 
 def _frf_locked(case, *, frequencies, masses, direction, out, figures, workers, overrides,
-                precision, max_cycles, cycles, overwrite, progress) -> FrfResult:
+                precision, max_cycles, cycles, overwrite, progress, threads) -> FrfResult:
     """The frequency response, its file locked."""
+    from .cores import check_threads, share_cores
     from .sweep import _base_config
 
     base = _base_config(case, overrides)
+    threads = check_threads(base.run.threads if threads is None else threads)
+    base.run.threads = 1        # the case as the file names it; each step gets `threads`
     if base.excitation.drive != "base":
         raise ConfigError("a frequency response is of the coupled system: excitation.drive "
                           "must be 'base' (for the damper on its own, sweep a container drive)")
@@ -355,7 +361,7 @@ def _frf_locked(case, *, frequencies, masses, direction, out, figures, workers, 
         bar = Progress(total, "step", "granudamp frf", progress, initial=total - steps_left,
                        estimate=estimate if steps_left else "", announce=True)
     computed = 0
-    nproc = max(1, min(workers or os.cpu_count() or 1, len(todo)))
+    nproc = max(1, min(share_cores(threads, workers), len(todo)))
     pool = worker_pool(nproc)
     running = {}
 
@@ -367,6 +373,7 @@ def _frf_locked(case, *, frequencies, masses, direction, out, figures, workers, 
         state = last_state(out, name) if k else None
         prior = last_analysis(out, name) if k else None
         cfg = _step_case(base, m, fs[k], k == 0, cycles)
+        cfg.run.threads = threads
         fut = pool.submit(run_step, cfg.to_namelist_text(), state, precision, max_cycles,
                           prior)
         running[fut] = (name, k)

@@ -746,7 +746,8 @@ def run_replicas(cfg: Config, replicas: int, *, precision: float | None = None,
     least 5 cycles), until the pooled error of xi (container drive: E_d_force) over its
     value is at most `precision` [-], or `max_cycles` (default 600).
     out: replica 0 is written to `out`, replica r to :func:`replica_path`.
-    workers: processes (default: the cores, at most `replicas`; 1: in this process).
+    workers: processes (default: the cores divided by the case's ``run.threads``, at most
+    `replicas`; 1: in this process).
     analysis_cycles: None analyses each replica after its transient (MSER); an integer,
     its last that many whole cycles.
     cost: as for :func:`simulate`, summed over the replicas run in this process
@@ -754,6 +755,7 @@ def run_replicas(cfg: Config, replicas: int, *, precision: float | None = None,
     pooled checks counted under ``'checks'``.
     """
     from .analysis import analyze as analyze_all
+    from .cores import share_cores
     from .replicas import (ReplicaSet, check_replicas, pool_analyses, relative_pooled_error,
                            replica_path, replica_seed, settled_bed)
 
@@ -769,7 +771,9 @@ def run_replicas(cfg: Config, replicas: int, *, precision: float | None = None,
         _extended(cfg, precision, max_cycles)        # the same refusals as one run
     most = (max_cycles or DEFAULT_MAX_CYCLES) if precision is not None else None
     paths = [None if out is None else str(replica_path(out, r)) for r in range(R)]
-    nproc = min(R, workers or os.cpu_count() or 1)
+    # each replica steps on the case's run.threads: as many processes as keep
+    # processes x threads <= cores, unless `workers` says otherwise
+    nproc = min(R, share_cores(cfg.run.threads, workers))
     pool = ProcessPoolExecutor(max_workers=nproc) if nproc > 1 else None
     drive = "container" if cfg.excitation.drive == "container" else "base"
     here = cost if pool is None else None       # CPU time is seen only in this process

@@ -14,7 +14,11 @@ The cases start costliest first (the kernel's estimate of a case's cost per cycl
 :func:`case_cost`), each on the first worker free, so that the cases left when workers
 fall idle are the short ones; each case records the CPU time it took, in all and in
 the kernel's steps, its settling and its precision checks.  A case gets one thread per
-worker unless the cases are fewer than the cores (:func:`case_threads`).
+worker unless the cases are fewer than the cores (:func:`case_threads`); given a number
+of threads a case (``run.threads``), the cores are shared out at that many a worker
+(:func:`granudamp.cores.share_cores`).  A case's numbers do not depend on its threads:
+the file names a case without them (``run.threads = 1`` in its namelist) and records
+them beside it.
 
 The file is kept by :mod:`granudamp.sweepfile`; the sweep holds its lock
 (``OUT.lock``) while it runs.  Worker processes end when the sweep's process ends,
@@ -41,6 +45,7 @@ import numpy as np
 from .analysis import analyze
 from .builtin import builtin_case_path, case_path
 from .config import Config, ConfigError
+from .cores import check_threads, share_cores
 from .simulate import simulate
 from .sweepfile import (ANALYSIS_UNITS, HEADLINE_ESTIMATES, SUMMARY_COLUMNS, CaseStore,
                         SweepResult, finished_cases, init_file, load_sweep, remove)
@@ -79,6 +84,8 @@ def case_grid(base: Config, masses, accelerations, frequencies):
     A name holds its grid point's values exactly (:func:`exact_number`), so distinct
     points have distinct names; a value given twice is one grid point.
     A sweep reads no granule histories: its cases keep none (``output.granule_every = 0``).
+    A case is named without its threads (``run.threads = 1``): the schedule gives them
+    (:func:`run_case`), and its numbers do not depend on them.
     """
     def distinct(values):
         return list(dict.fromkeys(float(v) for v in values))
@@ -87,6 +94,7 @@ def case_grid(base: Config, masses, accelerations, frequencies):
                                      distinct(masses)):
         cfg = base.copy()
         cfg.output.granule_every = 0
+        cfg.run.threads = 1
         cfg.granules.total_mass = float(m)
         cfg.granules.number = -1
         cfg.excitation.acceleration = float(a)
@@ -142,17 +150,16 @@ def run_case(name: str, text: str, analysis_cycles: int | None, precision: float
     last that many.  precision: run on (up to max_cycles) until xi_error/xi is this small.
     replicas: run that many independent starts of the case, one after the other, and
     keep their pooled estimates (the precision rule then tests the pooled error).
-    threads: the threads the schedule gives the case (:func:`case_threads`); the case
-    runs with them where the kernel takes a thread count (``run.threads``), on one
-    thread otherwise.  A case's numbers do not depend on it.
+    threads: the threads the schedule gives the case (:func:`case_threads`,
+    :func:`granudamp.cores.share_cores`): its ``run.threads``.  A case's numbers do not
+    depend on it.
 
     The record holds the case's CPU time in this process [s] (``cpu_time``) and its
     parts: the kernel's steps, the settling and the precision checks.
     """
     t0, cpu0 = time.perf_counter(), time.process_time()
     cfg = Config.from_namelist_text(text)
-    if threads > 1 and hasattr(cfg.run, "threads"):
-        cfg.run.threads = int(threads)
+    cfg.run.threads = int(threads)
     cost: dict = {}
     if replicas > 1:
         from .simulate import run_replicas
@@ -283,7 +290,7 @@ def sweep(case: str | Path | Config | None = None, *, masses: Sequence[float] = 
           precision: float | None = DEFAULT_PRECISION,
           max_cycles: int | None = DEFAULT_SWEEP_MAX_CYCLES,
           overwrite: bool = False, progress: bool | None = None,
-          replicas: int = DEFAULT_SWEEP_REPLICAS) -> SweepResult:
+          replicas: int = DEFAULT_SWEEP_REPLICAS, threads: int | None = None) -> SweepResult:
     """Run the grid masses x accelerations x frequencies on a case and keep it in `out`.
 
     Parameters
@@ -303,7 +310,8 @@ def sweep(case: str | Path | Config | None = None, *, masses: Sequence[float] = 
     figures : str, Path or None
         Folder for the sweep's figures (None: none).
     workers : int or None
-        Local worker processes (default: the number of cores).
+        Local worker processes (default: the number of cores, divided by `threads` when
+        it is given).
     scheduler : str or None
         Address of a Dask distributed scheduler: the cases run on its workers.
     overrides : iterable of str, or dict
@@ -325,6 +333,12 @@ def sweep(case: str | Path | Config | None = None, *, masses: Sequence[float] = 
         other in the case's worker and pooled: every estimate's error covers the scatter
         within the runs and between them; the precision rule tests the pooled error. Each
         case file keeps every replica's estimates (``/replicas``).
+    threads : int or None
+        OpenMP threads of each case (its ``run.threads``), with `workers` = cores //
+        threads unless `workers` is given.  None: the case's ``run.threads`` if it sets
+        more than 1, else one thread a case while the cases fill the cores and the cores
+        shared among the last ones (:func:`case_threads`).  On a Dask cluster a case
+        runs on `threads` (default 1).
 
     Returns
     -------
@@ -332,6 +346,10 @@ def sweep(case: str | Path | Config | None = None, *, masses: Sequence[float] = 
         The summary of every finished case in the file.
     """
     base = _base_config(case, overrides)
+    threads = check_threads(threads)
+    own = check_threads(base.run.threads)      # the case's own (--set run.threads=N)
+    if threads is None and own > 1:
+        threads = own
     if frequencies is None:
         frequencies = (base.excitation.frequency,)
     for label, values in (("masses", masses), ("accelerations", accelerations),
@@ -346,7 +364,7 @@ def sweep(case: str | Path | Config | None = None, *, masses: Sequence[float] = 
             raise ConfigError(f"case {name}: {exc}") from None
     from .replicas import check_replicas
 
-    job = _Job(analysis_cycles, precision, max_cycles, check_replicas(replicas))
+    job = _Job(analysis_cycles, precision, max_cycles, check_replicas(replicas), threads)
     if precision is not None:       # refuse a bad precision or maximum before any case runs
         from .simulate import _extended
 
@@ -379,7 +397,7 @@ def _sweep_locked(out: Path, base: Config, cases, job: "_Job", figures, workers,
     configs = dict(cases)
     costs = {n: case_cost(configs[n], job) for n in todo}
     todo = longest_first(todo, costs)
-    nproc = 1 if scheduler else min(workers or os.cpu_count() or 1, max(len(todo), 1))
+    nproc = 1 if scheduler else min(share_cores(job.threads, workers), max(len(todo), 1))
     estimate = (_estimate(todo, configs, job, nproc, scheduler)
                 if progress is not False and todo else "")
     bar = _bar(len(order), len(done), progress, estimate)
@@ -558,6 +576,7 @@ class _Job:
     precision: float | None
     max_cycles: int | None
     replicas: int = 1
+    threads: int | None = None      #: each case's threads; None: the schedule's (case_threads)
 
     def attrs(self) -> dict:
         return {"analysis_cycles": int(self.analysis_cycles or 0),
@@ -580,7 +599,8 @@ def _estimate(todo, cases, job, nproc, scheduler) -> str:
             ext = _extended(cfg, job.precision, job.max_cycles)
             most.append(job.replicas
                         * kernel.prepare(ext.to_namelist_text())["wall_time_estimate"])
-    where = "on the Dask cluster" if scheduler else f"on {nproc} worker(s)"
+    where = "on the Dask cluster" if scheduler else f"on {nproc} worker(s)" + (
+        "" if job.threads is None else f" of {job.threads} thread(s)")
     span = _duration(sum(least)) if job.precision is None else (
         f"{_duration(sum(least))} (run.cycles) to {_duration(sum(most))} (max_cycles = "
         f"{job.max_cycles or DEFAULT_SWEEP_MAX_CYCLES})")
@@ -615,8 +635,9 @@ def _execute(todo, texts, job, workers, scheduler):
         with Client(scheduler) as client:
             # Dask starts the highest priority first: the order of `todo`
             futures = {client.submit(run_case, n, texts[n], job.analysis_cycles, job.precision,
-                                     job.max_cycles, job.replicas, key=f"granudamp-{n}",
-                                     pure=False, priority=len(todo) - i): n
+                                     job.max_cycles, job.replicas, job.threads or 1,
+                                     key=f"granudamp-{n}", pure=False,
+                                     priority=len(todo) - i): n
                        for i, n in enumerate(todo)}
             try:
                 for fut in dask_completed(list(futures)):
@@ -625,10 +646,14 @@ def _execute(todo, texts, job, workers, scheduler):
                 client.cancel(list(futures))
         return
     cores = os.cpu_count() or 1
-    nproc = workers or cores
+    nproc = share_cores(job.threads, workers, cores)
+
+    def case_threads_of(unfinished: int) -> int:      # the sweep's, or the schedule's
+        return job.threads or case_threads(cores, unfinished)
+
     if nproc == 1:
         for i, n in enumerate(todo):
-            threads = case_threads(cores, len(todo) - i)
+            threads = case_threads_of(len(todo) - i)
             yield n, _outcome(lambda: run_case(n, texts[n], job.analysis_cycles, job.precision,
                                                job.max_cycles, job.replicas, threads))
         return
@@ -640,7 +665,7 @@ def _execute(todo, texts, job, workers, scheduler):
     def start() -> None:            # a case for each idle worker, costliest first
         while queue and len(running) < nproc:
             n = queue.pop(0)
-            threads = case_threads(cores, len(queue) + len(running) + 1)
+            threads = case_threads_of(len(queue) + len(running) + 1)
             running[pool.submit(run_case, n, texts[n], job.analysis_cycles, job.precision,
                                 job.max_cycles, job.replicas, threads)] = n
 
