@@ -68,6 +68,18 @@ def _replicas(text: str) -> int:
     return r
 
 
+def _threads(text: str) -> int:
+    try:
+        t = int(text)
+    except ValueError:
+        t = 0
+    if t < 1:
+        raise argparse.ArgumentTypeError(
+            f"run.threads = {text!r} is not allowed: it must be an integer >= 1 (the OpenMP "
+            "threads of each run), e.g. 2")
+    return t
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="granudamp", description="Granular damper simulation "
                                 "and analysis (SI units). Commands: run, analyze, sweep, frf, predict, "
@@ -93,6 +105,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="run R independent starts of the case (in parallel) and pool them: "
                         "errors cover the scatter between runs too; replica r >= 1 goes to "
                         "OUT-stem.replica<r>.h5 (default 1)")
+    r.add_argument("--threads", type=_threads, default=None, metavar="N",
+                   help="OpenMP threads of the run's kernel (sets run.threads; the results "
+                        "do not depend on it; replicas run on cores // N processes)")
     r.add_argument("--overwrite", action="store_true",
                    help="replace an existing output file (an interrupted run in it is lost: "
                         "continue it with --resume instead)")
@@ -117,7 +132,12 @@ def _parser() -> argparse.ArgumentParser:
                         "frequency with rigid granules (default: the case's)")
     s.add_argument("--out", default="granudamp_sweep.h5", help="HDF5 sweep file")
     s.add_argument("--figures", default=None, help="folder for Figs. 5, 6 and xi by mechanism")
-    s.add_argument("--workers", type=int, default=None, help="local worker processes (default: cores)")
+    s.add_argument("--workers", type=int, default=None,
+                   help="local worker processes (default: cores, or cores // --threads)")
+    s.add_argument("--threads", type=_threads, default=None, metavar="N",
+                   help="OpenMP threads of each case (sets run.threads; the results do not "
+                        "depend on it) (default: one a worker, the cores shared among the "
+                        "last cases)")
     s.add_argument("--scheduler", default=None,
                    help="Dask distributed scheduler address (tcp://host:port): run the cases there")
     s.add_argument("--set", action="append", default=[], metavar="SECTION.FIELD=VALUE",
@@ -149,7 +169,11 @@ def _parser() -> argparse.ArgumentParser:
     fr.add_argument("--out", default="granudamp_frf.h5", help="HDF5 frequency-response file")
     fr.add_argument("--figures", default=None, help="folder for frf.png")
     fr.add_argument("--workers", type=int, default=None,
-                    help="local worker processes, one chain (mass x direction) each")
+                    help="local worker processes, one chain (mass x direction) each "
+                         "(default: cores, or cores // --threads)")
+    fr.add_argument("--threads", type=_threads, default=None, metavar="N",
+                    help="OpenMP threads of each step (sets run.threads; the results do not "
+                         "depend on it) (default: the case's run.threads)")
     fr.add_argument("--set", action="append", default=[], metavar="SECTION.FIELD=VALUE",
                     help="override a case field (repeatable)")
     fr.add_argument("--cycles", type=int, default=None,
@@ -271,6 +295,9 @@ def _run(args) -> int:
     if args.resume:
         from .simulate import resume
 
+        if args.threads is not None:
+            raise ValueError("--threads does not apply to --resume: the run continues on "
+                             "the run.threads it was started with")
         res = resume(args.resume, progress=True)
         print(f"wrote {args.resume} ({len(res.t)} samples, "
               f"{'complete' if res.complete else 'interrupted again'})")
@@ -280,6 +307,8 @@ def _run(args) -> int:
         cfg.granules.total_mass, cfg.granules.number = args.mass, -1
     for s in args.set:
         cfg.set(*_split_override(s))
+    if args.threads is not None:
+        cfg.run.threads = args.threads
     out = Path(args.out or cfg.output.file)
     with FileLock(out):          # a second writer of `out` is refused before any work
         guard_output(out, inputs=(args.case, cfg.excitation.signal_file or None),
@@ -296,11 +325,12 @@ def _run(args) -> int:
             f"{100 * args.precision:g} % (at most "
             f"{args.max_cycles or DEFAULT_MAX_CYCLES} cycles)"), file=sys.stderr, flush=True)
         if args.replicas > 1:
-            import os
+            from .cores import share_cores
 
             print(f"granudamp run: {args.replicas} replicas (the settled bed thrown up with "
                   f"seeds {cfg.granules.seed}..{cfg.granules.seed + args.replicas - 1} and "
-                  f"settled again) on {min(args.replicas, os.cpu_count() or 1)} processes",
+                  f"settled again) on "
+                  f"{min(args.replicas, share_cores(cfg.run.threads, None))} processes",
                   file=sys.stderr, flush=True)
         res = simulate(cfg, progress=True, precision=args.precision,
                        max_cycles=args.max_cycles, out=out, replicas=args.replicas)
@@ -373,7 +403,8 @@ def _sweep(args) -> int:
                 scheduler=args.scheduler, overrides=args.set,
                 analysis_cycles=args.analysis_cycles, precision=precision,
                 max_cycles=args.max_cycles or DEFAULT_SWEEP_MAX_CYCLES,
-                overwrite=args.overwrite, progress=True, replicas=args.replicas)
+                overwrite=args.overwrite, progress=True, replicas=args.replicas,
+                threads=args.threads)
     print(f"{res.path}: {len(res.names)} cases ({len(res.computed)} computed now, "
           f"{len(res.skipped)} already there, {len(res.failed)} failed)")
     if len(res.names):
@@ -457,7 +488,8 @@ def _frf(args) -> int:
               workers=args.workers, overrides=args.set,
               precision=args.precision or DEFAULT_FRF_PRECISION,
               max_cycles=args.max_cycles or DEFAULT_FRF_MAX_CYCLES,
-              cycles=args.cycles or DEFAULT_FRF_CYCLES, overwrite=args.overwrite, progress=True)
+              cycles=args.cycles or DEFAULT_FRF_CYCLES, overwrite=args.overwrite, progress=True,
+              threads=args.threads)
     print(f"{res.path}: {len(res.summary['frequency'])} steps ({res.computed} computed now)")
     print(frf_table(res.summary, res.direction))
     for i, why in enumerate(res.reasons):
