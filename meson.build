@@ -25,8 +25,13 @@ kernel_args = fc.get_supported_arguments(['-O3', '-fno-range-check',
                                           '--param=large-function-growth=400',
                                           '--param=large-function-insns=8000'])
 
-# OpenMP: run.threads shares a step's contact loops between threads (gd_blocks)
-omp_dep = dependency('openmp', language: 'fortran')
+# OpenMP: run.threads shares a step's contact loops and long array passes between threads
+# (core/gd_blocks.f90; gfortran's -fopenmp and libgomp, which come with the compiler)
+omp_dep = dependency('openmp', language: 'fortran', required: false)
+if not omp_dep.found()
+  error('granudamp needs OpenMP for Fortran (gfortran brings it: libgomp). On ' +
+        'Debian/Ubuntu: apt-get install gfortran (or run ./scripts/setup.sh)')
+endif
 
 py = import('python').find_installation(pure: false)
 py_dep = py.dependency()
