@@ -30,7 +30,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 from beds import sphere_box, wide_bed  # noqa: E402  (the beds, shared with the tests)
 
-TARGET = 1.8          # issue 24: at least 1.8x on 2 cores
+TARGET = 1.8          # the speed-up asked of two threads on 2 cores
 
 BEDS = {"spheres": (sphere_box, 5000), "cylinders": (wide_bed, 20000)}
 

@@ -5,8 +5,9 @@ The pair list is cut into blocks fixed by its length (1,024 pairs a block, one b
 2,048), the granules of the wall contacts into blocks of 512; each block adds its contacts
 in order into a load of its own, and the loads and the blocks' sums are added in block
 order.  Any thread may run any block, so a run on two threads must equal the run on one
-exactly: every series, snapshot, ledger entry and the final state.  The beds here are
-large enough to be cut into several blocks of each kind.
+exactly: every series, ledger entry and the final state.  The beds here are cut into
+several pair blocks; the 5,000 spheres also into blocks of wall contacts, and the 3,000
+discs' passes over the state are long enough for threads to share them.
 """
 
 import numpy as np
@@ -50,10 +51,16 @@ def _stirred(cfg: gd.Config, steps: int, speed: float = 0.05) -> tuple[gd.Config
     return cfg, st
 
 
-BEDS = {
-    "cylinders rk4": lambda: (wide_bed(1500), "rk4", 300),
-    "cylinders verlet": lambda: (wide_bed(1500), "verlet", 600),
-    "spheres rk4 box": lambda: (sphere_box(1200, layers=12), "rk4", 150),
+ENTRIES_SHARED = 8192          # passes over fewer entries run on one thread
+
+BEDS = {  # (config, integrator, steps); each cut into several pair blocks
+    # 3,000 discs: RK4's stage arithmetic (3n entries a pass), the kick block, the wall
+    # list's scan and the pairs' rates are long enough to be shared too
+    "cylinders rk4": lambda: (wide_bed(3000), "rk4", 150),
+    "cylinders verlet": lambda: (wide_bed(3000), "verlet", 300),
+    "cylinders rk4 rolling": lambda: (wide_bed(3000), "rk4", 100),
+    # two layers: over 1,024 spheres on the floor, so the wall contacts are cut into blocks
+    "spheres rk4 box": lambda: (sphere_box(5000, layers=2), "rk4", 50),
     "spheres verlet bore": lambda: (sphere_box(1200, layers=12), "verlet", 300),
 }
 
@@ -65,11 +72,20 @@ def test_two_threads_give_the_same_numbers_bit_for_bit_as_one(bed):
     if bed.endswith("bore"):
         cfg.container.shape = "bore"
         cfg.container.width = cfg.container.depth
+    if bed.endswith("rolling"):         # the torque laws run on one thread, after the blocks
+        cfg.contact.rolling_law = "sds"
     cfg, st = _stirred(cfg, steps)
     one = gd.simulate(cfg.replace(run__threads=1), st, progress=False)
     two = gd.simulate(cfg.replace(run__threads=2), st, progress=False)
-    # the bed is cut into several blocks of pairs (and of granules at the walls)
+    # the bed is cut into several blocks of pairs (and, on the floor, of granules at walls)
     assert len(one.final_state.pairs) >= 2 * PAIRS_PER_BLOCK, len(one.final_state.pairs)
+    if bed.startswith("cylinders"):
+        assert 3 * len(st.z_h) >= ENTRIES_SHARED
+    if bed == "spheres rk4 box":
+        r, c = cfg.granules.radius, cfg.container          # within 0.4 r of a wall
+        gaps = [st.z_v, st.z_h, c.width - st.z_h, st.z_d, c.depth - st.z_d]
+        near = np.sum(np.any([g - r < 0.4 * r for g in gaps], axis=0))
+        assert near >= 2 * GRANULES_PER_BLOCK, near
     assert np.sum(one.final_state.ledger[1:]) > 0              # contacts dissipate
     a, b = _numbers(one), _numbers(two)
     assert a.keys() == b.keys()

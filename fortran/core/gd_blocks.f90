@@ -17,7 +17,7 @@ module gd_blocks
   private
   public :: block_count, block_range, threads_on, PAIRS_PER_BLOCK, GRANULES_PER_BLOCK
   public :: block_load_t, open_load, add_loads, add_loads_3d
-  public :: axpy, copy_into, fill, sum_of_squares, ENTRIES_SHARED
+  public :: axpy, copy_into, fill, sum_of_squares, shared, ENTRIES_SHARED
 
   !> contacts of a pair block (a loop of fewer than twice this many is one block)
   integer, parameter :: PAIRS_PER_BLOCK = 1024
@@ -52,20 +52,22 @@ contains
     last = int(int(b, 8)*n/nb)
   end subroutine block_range
 
-  !> The load of the block of pairs first:last (sorted by first granule, each (i, j) with
-  !! i < j), of `components` components, zero over the granules the block touches.
+  !> The load of the block of pairs first:last, of `components` components, zero over
+  !! the granules the block touches (a short stretch where the list is sorted by first
+  !! granule and the granules are numbered in space).
   pure subroutine open_load(load, pairs, first, last, components)
     type(block_load_t), intent(out) :: load
     integer, intent(in) :: pairs(:, :), first, last, components
-    load%lo = pairs(1, first)
-    load%hi = maxval(pairs(2, first:last))
+    load%lo = min(minval(pairs(1, first:last)), minval(pairs(2, first:last)))
+    load%hi = max(maxval(pairs(1, first:last)), maxval(pairs(2, first:last)))
     allocate (load%f(load%lo:load%hi, components))
     load%f = 0.0_wp
   end subroutine open_load
 
   !> The loads of blocks 2, 3, ... added to the granules' x1, x2, x3 (their components
   !! 1, 2, 3; block 1's already in them) [N] or [N m], block after block: the same order
-  !! for any number of threads, which share the granules out in fixed stretches.
+  !! for any number of threads, which share the granules out in stretches of
+  !! GRANULES_PER_BLOCK (any stretch gives the same sums).
   subroutine add_loads(loads, x1, x2, x3)
     type(block_load_t), intent(in) :: loads(:)
     real(wp), intent(inout), contiguous :: x1(:), x2(:), x3(:)
@@ -111,7 +113,11 @@ contains
     real(wp), intent(in) :: a
     real(wp), intent(in), contiguous :: x(:)
     integer :: i
-    !$omp parallel do simd schedule(static) if (size(y) >= ENTRIES_SHARED .and. threads_on())
+    if (.not. shared(size(y))) then
+      y = y + a*x
+      return
+    end if
+    !$omp parallel do simd schedule(static)
     do i = 1, size(y)
       y(i) = y(i) + a*x(i)
     end do
@@ -123,7 +129,11 @@ contains
     real(wp), intent(out), contiguous :: y(:)
     real(wp), intent(in), contiguous :: x(:)
     integer :: i
-    !$omp parallel do simd schedule(static) if (size(y) >= ENTRIES_SHARED .and. threads_on())
+    if (.not. shared(size(y))) then
+      y = x
+      return
+    end if
+    !$omp parallel do simd schedule(static)
     do i = 1, size(y)
       y(i) = x(i)
     end do
@@ -135,7 +145,11 @@ contains
     real(wp), intent(out), contiguous :: y(:)
     real(wp), intent(in) :: v
     integer :: i
-    !$omp parallel do simd schedule(static) if (size(y) >= ENTRIES_SHARED .and. threads_on())
+    if (.not. shared(size(y))) then
+      y = v
+      return
+    end if
+    !$omp parallel do simd schedule(static)
     do i = 1, size(y)
       y(i) = v
     end do
@@ -166,6 +180,14 @@ contains
       s = s + part(b)
     end do
   end function sum_of_squares
+
+  !> Is a pass over n entries long enough to share between threads, and are there threads
+  !! to share it?  (A shorter pass runs as plain array arithmetic, without OpenMP.)
+  logical function shared(n)
+    integer, intent(in) :: n
+    shared = n >= ENTRIES_SHARED
+    if (shared) shared = threads_on()
+  end function shared
 
   !> Does the run have more than one thread to share its loops (run.threads)?
   logical function threads_on()

@@ -22,7 +22,7 @@ module gd_wall_list
   use gd_state, only: layout_t, view_t, view
   use gd_walls, only: walls_t, wall_gap, WALL_PLANE
   use gd_particles, only: particles_t
-  use gd_blocks, only: threads_on, ENTRIES_SHARED
+  use gd_blocks, only: shared
   implicit none
   private
   public :: wall_list_t, list_near_walls
@@ -47,7 +47,8 @@ contains
     real(wp), intent(in), target, contiguous :: y(:)
     type(wall_list_t), intent(inout) :: list
     type(view_t) :: st
-    real(wp) :: gap, normal(3), pos(3)
+    real(wp) :: plane, gap, normal(3), pos(3)
+    real(wp), pointer, contiguous :: along(:)   !! the granules' coordinates along a normal
     integer :: i, k, q
     if (.not. allocated(list%granule)) allocate (list%granule(p%n), list%near(p%n))
     call view(s, y, 0, st)
@@ -62,24 +63,45 @@ contains
         list%near(i) = holds_spring(i)
       end do
     end if
-    ! the granules within the margin of a wall (one pass over them, that threads share)
-    !$omp parallel do schedule(static) private(k, pos, gap, normal) &
-    !$omp if (p%n*walls%count >= ENTRIES_SHARED .and. threads_on())
-    do i = 1, p%n
-      pos = [st%z_h(i), st%z_v(i), 0.0_wp]
-      if (s%dim == 3) pos(3) = st%z_d(i)
+    if (.not. shared(p%n*walls%count)) then   ! the granules within the margin of a wall
       do k = 1, walls%count
-        associate (w => walls%w(k))
+        associate (w => walls%w(k), r => p%radius)
           if (w%kind == WALL_PLANE) then
-            gap = w%sense*(pos(w%axis) - (c(w%axis) + w%offset))
+            plane = c(w%axis) + w%offset
+            select case (w%axis)
+            case (1); along => st%z_h
+            case (2); along => st%z_v
+            case default; along => st%z_d
+            end select
+            do i = 1, p%n
+              if (w%sense*(along(i) - plane) - r(i) < skin) list%near(i) = .true.
+            end do
           else
-            call wall_gap(w, pos, c, gap, normal)
+            do i = 1, p%n
+              call wall_gap(w, [st%z_h(i), st%z_v(i), st%z_d(i)], c, gap, normal)
+              if (gap - r(i) < skin) list%near(i) = .true.
+            end do
           end if
-          if (gap - p%radius(i) < skin) list%near(i) = .true.
         end associate
       end do
-    end do
-    !$omp end parallel do
+    else            ! the same tests in one pass over the granules, that threads share
+      !$omp parallel do schedule(static) private(k, pos, gap, normal)
+      do i = 1, p%n
+        pos = [st%z_h(i), st%z_v(i), 0.0_wp]
+        if (s%dim == 3) pos(3) = st%z_d(i)
+        do k = 1, walls%count
+          associate (w => walls%w(k))
+            if (w%kind == WALL_PLANE) then
+              gap = w%sense*(pos(w%axis) - (c(w%axis) + w%offset))
+            else
+              call wall_gap(w, pos, c, gap, normal)
+            end if
+            if (gap - p%radius(i) < skin) list%near(i) = .true.
+          end associate
+        end do
+      end do
+      !$omp end parallel do
+    end if
     list%count = 0
     do i = 1, p%n
       if (list%near(i)) then

@@ -4,8 +4,10 @@
 !! The granules' block of the state (positions and velocities, gd_state's `granules`)
 !! is most of a large bed's state.  Storing its rates at each evaluation and reading
 !! them back for the stage arithmetic sweeps it twice more per stage, through memory
-!! once the bed outgrows the cache; so the evaluation (gd_dynamics's rhs) hands each
-!! column of rates to `take`, which does the stage's arithmetic on it at once.  The
+!! once the bed outgrows the cache; so the evaluation (gd_dynamics's rhs) hands its
+!! columns of rates, three at a time, to `take3`, which does the stage's arithmetic on
+!! them at once (column by column through `take`, or, where threads share a long pass,
+!! in one pass over the granules).  The
 !! arithmetic is the same as RK4's on stored rates, entry by entry, and so are the
 !! numbers.  With u the step's start, acc the weighted sum of the rates so far, k the
 !! rate just made and `next` the next evaluation's state:
@@ -15,10 +17,10 @@
 !! - last stage:   u = u + c (acc + k)                  (c = h/6)
 !!
 !! RK4 does the same arithmetic on the rest of the state with `trial`, `middle` and
-!! `last`, so each stage's formula is written once.
+!! `last`; `take3`'s shared pass writes the formulas once more, for three columns.
 module gd_stage
   use gd_kinds, only: wp
-  use gd_blocks, only: threads_on, ENTRIES_SHARED
+  use gd_blocks, only: shared
   implicit none
   private
   public :: stage_t, take, take3, trial, middle, last, STAGE_FIRST, STAGE_MIDDLE, STAGE_LAST
@@ -59,12 +61,14 @@ contains
     integer, intent(in) :: col
     real(wp), intent(in), contiguous :: k1(:), k2(:), k3(:)
     integer :: i
-    logical :: shared
-    shared = 3*size(k1) >= ENTRIES_SHARED .and. threads_on()
+    if (.not. shared(3*size(k1))) then      ! column by column, as take
+      call take(stage, col, k1); call take(stage, col + 1, k2); call take(stage, col + 2, k3)
+      return
+    end if
     associate (u => stage%u, acc => stage%acc, nx => stage%next, c => stage%c)
       select case (stage%kind)
       case (STAGE_FIRST)
-        !$omp parallel do simd schedule(static) if (shared)
+        !$omp parallel do simd schedule(static)
         do i = 1, size(k1)
           acc(i, col) = k1(i); nx(i, col) = u(i, col) + c*k1(i)
           acc(i, col + 1) = k2(i); nx(i, col + 1) = u(i, col + 1) + c*k2(i)
@@ -72,7 +76,7 @@ contains
         end do
         !$omp end parallel do simd
       case (STAGE_MIDDLE)
-        !$omp parallel do simd schedule(static) if (shared)
+        !$omp parallel do simd schedule(static)
         do i = 1, size(k1)
           acc(i, col) = acc(i, col) + 2.0_wp*k1(i); nx(i, col) = u(i, col) + c*k1(i)
           acc(i, col + 1) = acc(i, col + 1) + 2.0_wp*k2(i); nx(i, col + 1) = u(i, col + 1) + c*k2(i)
@@ -80,7 +84,7 @@ contains
         end do
         !$omp end parallel do simd
       case default
-        !$omp parallel do simd schedule(static) if (shared)
+        !$omp parallel do simd schedule(static)
         do i = 1, size(k1)
           u(i, col) = u(i, col) + c*(acc(i, col) + k1(i))
           u(i, col + 1) = u(i, col + 1) + c*(acc(i, col + 1) + k2(i))
@@ -97,7 +101,13 @@ contains
     real(wp), intent(in) :: c
     real(wp), intent(out), contiguous :: acc(:), next(:)
     integer :: i
-    !$omp parallel do simd schedule(static) if (size(k) >= ENTRIES_SHARED .and. threads_on())
+    if (.not. shared(size(k))) then
+      do concurrent (i = 1:size(k))
+        acc(i) = k(i); next(i) = u(i) + c*k(i)
+      end do
+      return
+    end if
+    !$omp parallel do simd schedule(static)
     do i = 1, size(k)
       acc(i) = k(i); next(i) = u(i) + c*k(i)
     end do
@@ -111,7 +121,13 @@ contains
     real(wp), intent(in) :: c
     real(wp), intent(out), contiguous :: next(:)
     integer :: i
-    !$omp parallel do simd schedule(static) if (size(k) >= ENTRIES_SHARED .and. threads_on())
+    if (.not. shared(size(k))) then
+      do concurrent (i = 1:size(k))
+        next(i) = u(i) + c*k(i)
+      end do
+      return
+    end if
+    !$omp parallel do simd schedule(static)
     do i = 1, size(k)
       next(i) = u(i) + c*k(i)
     end do
@@ -125,7 +141,13 @@ contains
     real(wp), intent(inout), contiguous :: acc(:)
     real(wp), intent(out), contiguous :: next(:)
     integer :: i
-    !$omp parallel do simd schedule(static) if (size(k) >= ENTRIES_SHARED .and. threads_on())
+    if (.not. shared(size(k))) then
+      do concurrent (i = 1:size(k))
+        acc(i) = acc(i) + 2.0_wp*k(i); next(i) = u(i) + c*k(i)
+      end do
+      return
+    end if
+    !$omp parallel do simd schedule(static)
     do i = 1, size(k)
       acc(i) = acc(i) + 2.0_wp*k(i); next(i) = u(i) + c*k(i)
     end do
@@ -138,7 +160,13 @@ contains
     real(wp), intent(in) :: c
     real(wp), intent(in), contiguous :: acc(:), k(:)
     integer :: i
-    !$omp parallel do simd schedule(static) if (size(k) >= ENTRIES_SHARED .and. threads_on())
+    if (.not. shared(size(k))) then
+      do concurrent (i = 1:size(k))
+        u(i) = u(i) + c*(acc(i) + k(i))
+      end do
+      return
+    end if
+    !$omp parallel do simd schedule(static)
     do i = 1, size(k)
       u(i) = u(i) + c*(acc(i) + k(i))
     end do

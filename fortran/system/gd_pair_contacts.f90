@@ -50,12 +50,33 @@ contains
     real(wp), intent(inout), allocatable :: f_keep(:, :)
     type(block_load_t), allocatable :: loads(:)
     type(contact_sums_t), allocatable :: sums(:)
-    integer :: nb, b, first, last
+    integer :: nb, b
     nb = block_count(np, PAIRS_PER_BLOCK)
     allocate (loads(nb), sums(nb))
     sums(1) = start_sums(tally)
-    !$omp parallel do schedule(dynamic) private(first, last) if (nb > 1 .and. threads_on())
-    do b = 1, nb
+    if (nb > 1 .and. threads_on()) then
+      !$omp parallel do schedule(dynamic)
+      do b = 1, nb
+        call run_block(b)
+      end do
+      !$omp end parallel do
+    else
+      do b = 1, nb
+        call run_block(b)
+      end do
+    end if
+    if (nb > 1) then
+      call add_loads(loads, fx, fy, tq)
+      do b = 2, nb
+        call add_sums(sums(1), sums(b))
+      end do
+    end if
+    call pair_sums(sums(1), tally)
+  contains
+    !> Block b of the loop (gd_blocks), its contacts in their order.
+    subroutine run_block(b)
+      integer, intent(in) :: b
+      integer :: first, last
       call block_range(np, nb, b, first, last)
       if (b == 1) then
         call disc_pairs(law, p, zh, zv, vh, vv, om, xi, dxi, pairs, first, last, project, h, 1, &
@@ -66,19 +87,11 @@ contains
                         loads(b)%lo, loads(b)%f(:, 1), loads(b)%f(:, 2), loads(b)%f(:, 3), &
                         sums(b), f_keep)
       end if
-    end do
-    !$omp end parallel do
-    if (nb > 1) then
-      call add_loads(loads, fx, fy, tq)
-      do b = 2, nb
-        call add_sums(sums(1), sums(b))
-      end do
-    end if
-    call pair_sums(sums(1), tally)
+    end subroutine run_block
   end subroutine pair_contacts
 
   !> The disc pairs first:last of the list (pair_contacts): their forces and torques
-  !! added to fx, fy, tq (granules lo, lo + 1, ...), their sums to acc.
+  !! added to fx, fy, tq (granules lo, lo + 1, ...), their sums added to `sums`.
   subroutine disc_pairs(law, p, zh, zv, vh, vv, om, xi, dxi, pairs, first, last, project, &
                         h, lo, fx, fy, tq, sums, f_keep)
     type(contact_t), intent(in) :: law               !! (made again per pair when unequal)
@@ -140,7 +153,7 @@ contains
                 i)
     end do
     sums = acc
-    end subroutine disc_pairs
+  end subroutine disc_pairs
 
   !> Sphere-sphere contacts of law `law` (made again per pair for unequal spheres) on the
   !! pair list: forces f (n, 3) [N] and torques tq (n, 3) [N m] added, the slip springs'
@@ -163,12 +176,33 @@ contains
     real(wp), intent(inout), allocatable :: f_keep(:, :)
     type(block_load_t), allocatable :: loads(:)
     type(contact_sums_t), allocatable :: sums(:)
-    integer :: nb, b, first, last
+    integer :: nb, b
     nb = block_count(np, PAIRS_PER_BLOCK)
     allocate (loads(nb), sums(nb))
     sums(1) = start_sums(tally)
-    !$omp parallel do schedule(dynamic) private(first, last) if (nb > 1 .and. threads_on())
-    do b = 1, nb
+    if (nb > 1 .and. threads_on()) then
+      !$omp parallel do schedule(dynamic)
+      do b = 1, nb
+        call run_block(b)
+      end do
+      !$omp end parallel do
+    else
+      do b = 1, nb
+        call run_block(b)
+      end do
+    end if
+    if (nb > 1) then
+      call add_loads_3d(loads, f, tq)
+      do b = 2, nb
+        call add_sums(sums(1), sums(b))
+      end do
+    end if
+    call pair_sums(sums(1), tally)
+  contains
+    !> Block b of the loop (gd_blocks), its contacts in their order.
+    subroutine run_block(b)
+      integer, intent(in) :: b
+      integer :: first, last
       call block_range(np, nb, b, first, last)
       if (b == 1) then
         call sphere_pairs(law, p, x, v, w, xi, dxi, pairs, first, last, project, h, 1, f, tq, &
@@ -178,19 +212,11 @@ contains
         call sphere_pairs(law, p, x, v, w, xi, dxi, pairs, first, last, project, h, loads(b)%lo, &
                           loads(b)%f(:, 1:3), loads(b)%f(:, 4:6), sums(b), f_keep)
       end if
-    end do
-    !$omp end parallel do
-    if (nb > 1) then
-      call add_loads_3d(loads, f, tq)
-      do b = 2, nb
-        call add_sums(sums(1), sums(b))
-      end do
-    end if
-    call pair_sums(sums(1), tally)
+    end subroutine run_block
   end subroutine sphere_pair_contacts
 
   !> The sphere pairs first:last of the list (sphere_pair_contacts): forces and torques
-  !! added to f, tq (granules lo, lo + 1, ...), their sums to acc.
+  !! added to f, tq (granules lo, lo + 1, ...), their sums added to `sums`.
   subroutine sphere_pairs(law, p, x, v, w, xi, dxi, pairs, first, last, project, h, lo, f, tq, &
                           sums, f_keep)
     type(contact_t), intent(in) :: law
@@ -243,7 +269,7 @@ contains
       call book(acc, fn, fel, ddelta, pw, contact_energy(lw, delta, fel, xi(1:3, k)), delta, i)
     end do
     sums = acc
-    end subroutine sphere_pairs
+  end subroutine sphere_pairs
 
   !> Verlet: the disc contacts' friction and damping powers moved from the evaluation's
   !! velocities to the step's end, v + hh dv/dt (hh = dt/2): each closed contact adds
@@ -258,16 +284,34 @@ contains
     real(wp), intent(in) :: f_keep(:, :)     !! (ft, fn - fel, nx, ny, d) of pair_contacts
     real(wp), intent(in) :: hh               !! [s]
     type(tally_t), intent(inout) :: tally
-    real(wp) :: ri, rj, nx, ny, dax, day, sa, da
     real(wp), allocatable :: p_normal(:), p_friction(:)    !! of each block (gd_blocks)
-    real(wp) :: pn, pf                                     !! the block's, in registers
-    integer :: k, i, j, nb, b, first, last
+    integer :: nb, b
     nb = block_count(np, PAIRS_PER_BLOCK)
     allocate (p_normal(nb), p_friction(nb))
     p_normal = 0.0_wp; p_friction = 0.0_wp
-    !$omp parallel do schedule(dynamic) private(k, i, j, ri, rj, nx, ny, dax, day, sa, da, &
-    !$omp first, last, pn, pf) if (nb > 1 .and. threads_on())
-    do b = 1, nb
+    if (nb > 1 .and. threads_on()) then
+      !$omp parallel do schedule(dynamic)
+      do b = 1, nb
+        call run_block(b)
+      end do
+      !$omp end parallel do
+    else
+      do b = 1, nb
+        call run_block(b)
+      end do
+    end if
+    do b = 2, nb
+      p_normal(1) = p_normal(1) + p_normal(b); p_friction(1) = p_friction(1) + p_friction(b)
+    end do
+    tally%p_normal_granule = tally%p_normal_granule + p_normal(1)
+    tally%p_friction_granule = tally%p_friction_granule + p_friction(1)
+  contains
+    !> Block b of the loop (gd_blocks), its contacts in their order.
+    subroutine run_block(b)
+      integer, intent(in) :: b
+      real(wp) :: ri, rj, nx, ny, dax, day, sa, da
+      real(wp) :: pn, pf                 !! the block's powers [W], in registers
+      integer :: k, i, j, first, last
       call block_range(np, nb, b, first, last)
       pn = 0.0_wp; pf = 0.0_wp
       do k = first, last
@@ -286,13 +330,7 @@ contains
         pn = pn + f_keep(2, k)*da*hh
       end do
       p_normal(b) = pn; p_friction(b) = pf
-    end do
-    !$omp end parallel do
-    do b = 2, nb
-      p_normal(1) = p_normal(1) + p_normal(b); p_friction(1) = p_friction(1) + p_friction(b)
-    end do
-    tally%p_normal_granule = tally%p_normal_granule + p_normal(1)
-    tally%p_friction_granule = tally%p_friction_granule + p_friction(1)
+    end subroutine run_block
   end subroutine pair_powers_at_end
 
   !> Verlet: the sphere contacts' powers moved to the step's end as pair_powers_at_end:
@@ -306,16 +344,34 @@ contains
     real(wp), intent(in), contiguous :: f_keep(:, :)
     real(wp), intent(in) :: hh
     type(tally_t), intent(inout) :: tally
-    real(wp) :: n(3), da(3), sa(3), dn
     real(wp), allocatable :: p_normal(:), p_friction(:)    !! of each block (gd_blocks)
-    real(wp) :: pn, pf                                     !! the block's, in registers
-    integer :: k, i, j, nb, b, first, last
+    integer :: nb, b
     nb = block_count(np, PAIRS_PER_BLOCK)
     allocate (p_normal(nb), p_friction(nb))
     p_normal = 0.0_wp; p_friction = 0.0_wp
-    !$omp parallel do schedule(dynamic) private(k, i, j, n, da, sa, dn, first, last, pn, pf) &
-    !$omp if (nb > 1 .and. threads_on())
-    do b = 1, nb
+    if (nb > 1 .and. threads_on()) then
+      !$omp parallel do schedule(dynamic)
+      do b = 1, nb
+        call run_block(b)
+      end do
+      !$omp end parallel do
+    else
+      do b = 1, nb
+        call run_block(b)
+      end do
+    end if
+    do b = 2, nb
+      p_normal(1) = p_normal(1) + p_normal(b); p_friction(1) = p_friction(1) + p_friction(b)
+    end do
+    tally%p_normal_granule = tally%p_normal_granule + p_normal(1)
+    tally%p_friction_granule = tally%p_friction_granule + p_friction(1)
+  contains
+    !> Block b of the loop (gd_blocks), its contacts in their order.
+    subroutine run_block(b)
+      integer, intent(in) :: b
+      real(wp) :: n(3), da(3), sa(3), dn
+      real(wp) :: pn, pf                 !! the block's powers [W], in registers
+      integer :: k, i, j, first, last
       call block_range(np, nb, b, first, last)
       pn = 0.0_wp; pf = 0.0_wp
       do k = first, last
@@ -325,18 +381,11 @@ contains
         da = a(i, 1:3) - a(j, 1:3)
         dn = -(da(1)*n(1) + da(2)*n(2) + da(3)*n(3))
         sa = da - cross(f_keep(8, k)*al(i, 1:3) + f_keep(9, k)*al(j, 1:3), n) + dn*n
-        pf = pf - (f_keep(1, k)*sa(1) + f_keep(2, k)*sa(2) + &
-                                         f_keep(3, k)*sa(3))*hh
+        pf = pf - (f_keep(1, k)*sa(1) + f_keep(2, k)*sa(2) + f_keep(3, k)*sa(3))*hh
         pn = pn + f_keep(4, k)*dn*hh
       end do
       p_normal(b) = pn; p_friction(b) = pf
-    end do
-    !$omp end parallel do
-    do b = 2, nb
-      p_normal(1) = p_normal(1) + p_normal(b); p_friction(1) = p_friction(1) + p_friction(b)
-    end do
-    tally%p_normal_granule = tally%p_normal_granule + p_normal(1)
-    tally%p_friction_granule = tally%p_friction_granule + p_friction(1)
+    end subroutine run_block
   end subroutine sphere_pair_powers_at_end
 
   pure function cross(a, b) result(c)

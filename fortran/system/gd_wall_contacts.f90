@@ -43,28 +43,42 @@ contains
     real(wp), intent(inout), allocatable :: f_keep(:, :, :)
     type(contact_sums_t), allocatable :: sums(:)
     real(wp), allocatable :: fg(:, :)          !! (2, block) the container's force [N]
-    integer :: nb, b, first, last
+    integer :: nb, b
     nb = block_count(size(near), GRANULES_PER_BLOCK)
     allocate (sums(nb), fg(2, nb))
     sums(1) = start_sums(tally)
     fg = 0.0_wp
-    !$omp parallel do schedule(dynamic) private(first, last) if (nb > 1 .and. threads_on())
-    do b = 1, nb
-      call block_range(size(near), nb, b, first, last)
-      call disc_walls(law, walls, p, rad, near, first, last, zh, zv, vh, vv, om, xi, dxi, c, cv, &
-                      project, h, fx, fy, tq, fg(1, b), fg(2, b), sums(b), f_keep)
-    end do
-    !$omp end parallel do
+    if (nb > 1 .and. threads_on()) then
+      !$omp parallel do schedule(dynamic)
+      do b = 1, nb
+        call run_block(b)
+      end do
+      !$omp end parallel do
+    else
+      do b = 1, nb
+        call run_block(b)
+      end do
+    end if
     do b = 2, nb
       fg(:, 1) = fg(:, 1) + fg(:, b)
       call add_sums(sums(1), sums(b))
     end do
     fgx = fg(1, 1); fgy = fg(2, 1)
     call wall_sums(sums(1), tally)
+  contains
+    !> Block b of the loop (gd_blocks), its contacts in their order.
+    subroutine run_block(b)
+      integer, intent(in) :: b
+      integer :: first, last
+      call block_range(size(near), nb, b, first, last)
+      call disc_walls(law, walls, p, rad, near, first, last, zh, zv, vh, vv, om, xi, dxi, c, cv, &
+                      project, h, fx, fy, tq, fg(1, b), fg(2, b), sums(b), f_keep)
+    end subroutine run_block
   end subroutine wall_contacts
 
   !> The wall contacts of discs near(first:last) (wall_contacts): what the container
-  !! takes added to fgx, fgy, the sums to acc.
+  !! takes added to fg_x, fg_y, the sums added to `sums` (both kept in locals meanwhile:
+  !! in registers, and no thread writes into another block's cache line).
   subroutine disc_walls(law, walls, p, rad, near, first, last, zh, zv, vh, vv, om, xi, dxi, &
                         c, cv, project, h, fx, fy, tq, fg_x, fg_y, sums, f_keep)
     type(contact_t), intent(in) :: law               !! (made again per disc when unequal)
@@ -121,13 +135,13 @@ contains
           f2(w%axis) = w%sense*fn; f2(w%tangent) = ft
           fx(i) = fx(i) + f2(1); fy(i) = fy(i) + f2(2); tq(i) = tq(i) + w%rot*arm*ft
           fgx = fgx - f2(1); fgy = fgy - f2(2)
-          call book(acc, fn, fel, ddelta, pw, contact_energy(lw, delta, fel, xi(w%slot, i)), delta, &
-                    i)
+          call book(acc, fn, fel, ddelta, pw, contact_energy(lw, delta, fel, xi(w%slot, i)), &
+                    delta, i)
         end associate
       end do
     end do
     sums = acc; fg_x = fgx; fg_y = fgy
-    end subroutine disc_walls
+  end subroutine disc_walls
 
   !> Contacts of law `law` of the spheres `near` with every wall of `walls`, the container
   !! at offset c [m] moving at cv [m/s]: forces and torques added to f, tq, the container
@@ -153,28 +167,42 @@ contains
     real(wp), intent(inout), allocatable :: f_keep(:, :, :)
     type(contact_sums_t), allocatable :: sums(:)
     real(wp), allocatable :: fgb(:, :)          !! (3, block) the container's force [N]
-    integer :: nb, b, first, last
+    integer :: nb, b
     nb = block_count(size(near), GRANULES_PER_BLOCK)
     allocate (sums(nb), fgb(3, nb))
     sums(1) = start_sums(tally)
     fgb = 0.0_wp
-    !$omp parallel do schedule(dynamic) private(first, last) if (nb > 1 .and. threads_on())
-    do b = 1, nb
-      call block_range(size(near), nb, b, first, last)
-      call sphere_walls(law, walls, p, near, first, last, x, v, w, xi, dxi, c, cv, project, h, &
-                        f, tq, fgb(:, b), sums(b), f_keep)
-    end do
-    !$omp end parallel do
+    if (nb > 1 .and. threads_on()) then
+      !$omp parallel do schedule(dynamic)
+      do b = 1, nb
+        call run_block(b)
+      end do
+      !$omp end parallel do
+    else
+      do b = 1, nb
+        call run_block(b)
+      end do
+    end if
     do b = 2, nb
       fgb(:, 1) = fgb(:, 1) + fgb(:, b)
       call add_sums(sums(1), sums(b))
     end do
     fg = fgb(:, 1)
     call wall_sums(sums(1), tally)
+  contains
+    !> Block b of the loop (gd_blocks), its contacts in their order.
+    subroutine run_block(b)
+      integer, intent(in) :: b
+      integer :: first, last
+      call block_range(size(near), nb, b, first, last)
+      call sphere_walls(law, walls, p, near, first, last, x, v, w, xi, dxi, c, cv, project, h, &
+                        f, tq, fgb(:, b), sums(b), f_keep)
+    end subroutine run_block
   end subroutine sphere_wall_contacts
 
   !> The wall contacts of spheres near(first:last) (sphere_wall_contacts): what the
-  !! container takes added to fg, the sums to acc.
+  !! container takes added to fg_block, the sums added to `sums` (both kept in locals
+  !! meanwhile, as disc_walls's).
   subroutine sphere_walls(law, walls, p, near, first, last, x, v, w, xi, dxi, c, cv, project, &
                           h, f, tq, fg_block, sums, f_keep)
     type(contact_t), intent(in) :: law
@@ -240,7 +268,7 @@ contains
       end do
     end do
     sums = acc; fg_block = fg
-    end subroutine sphere_walls
+  end subroutine sphere_walls
 
   !> The law of a sphere of radius r [m] at wall w, `law` (made for it at a plane wall) made
   !! again for the radius the wall gives the contact (gd_walls' `contact_radius`); at a
@@ -270,16 +298,34 @@ contains
     real(wp), intent(in) :: f_keep(:, :, :)  !! (ft, fn - fel) [N] by (wall slot, disc)
     real(wp), intent(in) :: hh               !! [s]
     type(tally_t), intent(inout) :: tally
-    real(wp) :: arm, sa, da, acc(2)
     real(wp), allocatable :: p_normal(:), p_friction(:)    !! of each block (gd_blocks)
-    real(wp) :: pn, pf                                     !! the block's, in registers
-    integer :: i, k, q, nb, b, first, last
+    integer :: nb, b
     nb = block_count(size(near), GRANULES_PER_BLOCK)
     allocate (p_normal(nb), p_friction(nb))
     p_normal = 0.0_wp; p_friction = 0.0_wp
-    !$omp parallel do schedule(dynamic) private(i, k, q, arm, sa, da, acc, first, last, pn, pf) &
-    !$omp if (nb > 1 .and. threads_on())
-    do b = 1, nb
+    if (nb > 1 .and. threads_on()) then
+      !$omp parallel do schedule(dynamic)
+      do b = 1, nb
+        call run_block(b)
+      end do
+      !$omp end parallel do
+    else
+      do b = 1, nb
+        call run_block(b)
+      end do
+    end if
+    do b = 2, nb
+      p_normal(1) = p_normal(1) + p_normal(b); p_friction(1) = p_friction(1) + p_friction(b)
+    end do
+    tally%p_normal_wall = tally%p_normal_wall + p_normal(1)
+    tally%p_friction_wall = tally%p_friction_wall + p_friction(1)
+  contains
+    !> Block b of the loop (gd_blocks), its contacts in their order.
+    subroutine run_block(b)
+      integer, intent(in) :: b
+      real(wp) :: arm, sa, da, acc(2)
+      real(wp) :: pn, pf                 !! the block's powers [W], in registers
+      integer :: i, k, q, first, last
       call block_range(size(near), nb, b, first, last)
       pn = 0.0_wp; pf = 0.0_wp
       do q = first, last
@@ -297,13 +343,7 @@ contains
         end do
       end do
       p_normal(b) = pn; p_friction(b) = pf
-    end do
-    !$omp end parallel do
-    do b = 2, nb
-      p_normal(1) = p_normal(1) + p_normal(b); p_friction(1) = p_friction(1) + p_friction(b)
-    end do
-    tally%p_normal_wall = tally%p_normal_wall + p_normal(1)
-    tally%p_friction_wall = tally%p_friction_wall + p_friction(1)
+    end subroutine run_block
   end subroutine wall_powers_at_end
 
   !> Verlet: the sphere-wall contacts' powers moved to the step's end as
@@ -316,16 +356,34 @@ contains
     real(wp), intent(in), contiguous :: f_keep(:, :, :)
     real(wp), intent(in) :: hh
     type(tally_t), intent(inout) :: tally
-    real(wp) :: nrm(3), da(3), sa(3), dn
     real(wp), allocatable :: p_normal(:), p_friction(:)    !! of each block (gd_blocks)
-    real(wp) :: pn, pf                                     !! the block's, in registers
-    integer :: i, k, q, slot, nb, b, first, last
+    integer :: nb, b
     nb = block_count(size(near), GRANULES_PER_BLOCK)
     allocate (p_normal(nb), p_friction(nb))
     p_normal = 0.0_wp; p_friction = 0.0_wp
-    !$omp parallel do schedule(dynamic) private(i, k, q, slot, nrm, da, sa, dn, first, last, pn, pf) &
-    !$omp if (nb > 1 .and. threads_on())
-    do b = 1, nb
+    if (nb > 1 .and. threads_on()) then
+      !$omp parallel do schedule(dynamic)
+      do b = 1, nb
+        call run_block(b)
+      end do
+      !$omp end parallel do
+    else
+      do b = 1, nb
+        call run_block(b)
+      end do
+    end if
+    do b = 2, nb
+      p_normal(1) = p_normal(1) + p_normal(b); p_friction(1) = p_friction(1) + p_friction(b)
+    end do
+    tally%p_normal_wall = tally%p_normal_wall + p_normal(1)
+    tally%p_friction_wall = tally%p_friction_wall + p_friction(1)
+  contains
+    !> Block b of the loop (gd_blocks), its contacts in their order.
+    subroutine run_block(b)
+      integer, intent(in) :: b
+      real(wp) :: nrm(3), da(3), sa(3), dn
+      real(wp) :: pn, pf                 !! the block's powers [W], in registers
+      integer :: i, k, q, slot, first, last
       call block_range(size(near), nb, b, first, last)
       pn = 0.0_wp; pf = 0.0_wp
       do q = first, last
@@ -338,17 +396,11 @@ contains
           dn = -(da(1)*nrm(1) + da(2)*nrm(2) + da(3)*nrm(3))
           sa = da - f_keep(8, slot, i)*cross(al(i, 1:3), nrm) + dn*nrm
           pf = pf - (f_keep(1, slot, i)*sa(1) + f_keep(2, slot, i)*sa(2) + &
-                                           f_keep(3, slot, i)*sa(3))*hh
+                     f_keep(3, slot, i)*sa(3))*hh
           pn = pn + f_keep(4, slot, i)*dn*hh
         end do
       end do
       p_normal(b) = pn; p_friction(b) = pf
-    end do
-    !$omp end parallel do
-    do b = 2, nb
-      p_normal(1) = p_normal(1) + p_normal(b); p_friction(1) = p_friction(1) + p_friction(b)
-    end do
-    tally%p_normal_wall = tally%p_normal_wall + p_normal(1)
-    tally%p_friction_wall = tally%p_friction_wall + p_friction(1)
+    end subroutine run_block
   end subroutine sphere_wall_powers_at_end
 end module gd_wall_contacts
