@@ -16,7 +16,7 @@ module gd_blocks
   implicit none
   private
   public :: block_count, block_range, threads_on, PAIRS_PER_BLOCK, GRANULES_PER_BLOCK
-  public :: block_load_t, open_load, add_loads, add_loads_3d
+  public :: block_load_t, open_load, add_loads, add_loads_3d, MAX_BLOCKS
   public :: axpy, copy_into, fill, sum_of_squares, shared, ENTRIES_SHARED
 
   !> contacts of a pair block (a loop of fewer than twice this many is one block)

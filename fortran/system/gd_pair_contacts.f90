@@ -15,7 +15,7 @@ module gd_pair_contacts
   use gd_geometry, only: geometry_t, pair_geometry, reduced
   use gd_particles, only: particles_t
   use gd_blocks, only: block_count, block_range, threads_on, block_load_t, open_load, add_loads, &
-    add_loads_3d, PAIRS_PER_BLOCK
+    add_loads_3d, PAIRS_PER_BLOCK, MAX_BLOCKS
   implicit none
   private
   public :: pair_contacts, sphere_pair_contacts, pair_powers_at_end, sphere_pair_powers_at_end
@@ -50,8 +50,16 @@ contains
     real(wp), intent(inout), allocatable :: f_keep(:, :)
     type(block_load_t), allocatable :: loads(:)
     type(contact_sums_t), allocatable :: sums(:)
+    type(contact_sums_t) :: sums1                   !! (one block's)
     integer :: nb, b
     nb = block_count(np, PAIRS_PER_BLOCK)
+    if (nb == 1) then                  ! one block: the plain loop, nothing shared
+      sums1 = start_sums(tally)
+      call disc_pairs(law, p, zh, zv, vh, vv, om, xi, dxi, pairs, 1, np, project, h, 1, fx, fy, tq, &
+                      sums1, f_keep)
+      call pair_sums(sums1, tally)
+      return
+    end if
     allocate (loads(nb), sums(nb))
     sums(1) = start_sums(tally)
     if (nb > 1 .and. threads_on()) then
@@ -176,8 +184,16 @@ contains
     real(wp), intent(inout), allocatable :: f_keep(:, :)
     type(block_load_t), allocatable :: loads(:)
     type(contact_sums_t), allocatable :: sums(:)
+    type(contact_sums_t) :: sums1                   !! (one block's)
     integer :: nb, b
     nb = block_count(np, PAIRS_PER_BLOCK)
+    if (nb == 1) then                  ! one block: the plain loop, nothing shared
+      sums1 = start_sums(tally)
+      call sphere_pairs(law, p, x, v, w, xi, dxi, pairs, 1, np, project, h, 1, f, tq, sums1, &
+                        f_keep)
+      call pair_sums(sums1, tally)
+      return
+    end if
     allocate (loads(nb), sums(nb))
     sums(1) = start_sums(tally)
     if (nb > 1 .and. threads_on()) then
@@ -281,23 +297,26 @@ contains
     real(wp), intent(in), contiguous :: rad(:)                 !! [m]
     real(wp), intent(in), contiguous :: ah(:), av(:), al(:)    !! [m/s^2], [rad/s^2]
     integer, intent(in) :: pairs(:, :), np
-    real(wp), intent(in) :: f_keep(:, :)     !! (ft, fn - fel, nx, ny, d) of pair_contacts
+    real(wp), intent(in), contiguous :: f_keep(:, :)   !! (ft, fn - fel, nx, ny, d)
     real(wp), intent(in) :: hh               !! [s]
     type(tally_t), intent(inout) :: tally
-    real(wp), allocatable :: p_normal(:), p_friction(:)    !! of each block (gd_blocks)
-    integer :: nb, b
+    real(wp) :: p_normal(MAX_BLOCKS), p_friction(MAX_BLOCKS)   !! of each block [W]
+    integer :: nb, b, first, last
     nb = block_count(np, PAIRS_PER_BLOCK)
-    allocate (p_normal(nb), p_friction(nb))
-    p_normal = 0.0_wp; p_friction = 0.0_wp
+    p_normal(1:nb) = 0.0_wp; p_friction(1:nb) = 0.0_wp
     if (nb > 1 .and. threads_on()) then
-      !$omp parallel do schedule(dynamic)
+      !$omp parallel do schedule(dynamic) private(first, last)
       do b = 1, nb
-        call run_block(b)
+        call block_range(np, nb, b, first, last)
+        call disc_pair_powers(uniform, rad, ah, av, al, pairs, first, last, f_keep, hh, &
+                              p_normal(b), p_friction(b))
       end do
       !$omp end parallel do
     else
       do b = 1, nb
-        call run_block(b)
+        call block_range(np, nb, b, first, last)
+        call disc_pair_powers(uniform, rad, ah, av, al, pairs, first, last, f_keep, hh, &
+                              p_normal(b), p_friction(b))
       end do
     end if
     do b = 2, nb
@@ -305,33 +324,38 @@ contains
     end do
     tally%p_normal_granule = tally%p_normal_granule + p_normal(1)
     tally%p_friction_granule = tally%p_friction_granule + p_friction(1)
-  contains
-    !> Block b of the loop (gd_blocks), its contacts in their order.
-    subroutine run_block(b)
-      integer, intent(in) :: b
-      real(wp) :: ri, rj, nx, ny, dax, day, sa, da
-      real(wp) :: pn, pf                 !! the block's powers [W], in registers
-      integer :: k, i, j, first, last
-      call block_range(np, nb, b, first, last)
-      pn = 0.0_wp; pf = 0.0_wp
-      do k = first, last
-        if (f_keep(1, k) == 0.0_wp .and. f_keep(2, k) == 0.0_wp) cycle
-        i = pairs(1, k); j = pairs(2, k)
-        if (uniform) then
-          ri = rad(1); rj = ri
-        else
-          ri = rad(i); rj = rad(j)
-        end if
-        nx = f_keep(3, k); ny = f_keep(4, k)
-        dax = ah(i) - ah(j); day = av(i) - av(j)
-        da = -(dax*nx + day*ny)
-        sa = -dax*ny + day*nx - 0.5_wp*(f_keep(5, k)*(al(i) + al(j)) + (ri - rj)*(al(i) - al(j)))
-        pf = pf - f_keep(1, k)*sa*hh
-        pn = pn + f_keep(2, k)*da*hh
-      end do
-      p_normal(b) = pn; p_friction(b) = pf
-    end subroutine run_block
   end subroutine pair_powers_at_end
+
+  !> The powers at the step's end of the disc pairs first:last (pair_powers_at_end):
+  !! p_n, p_f [W] summed from zero in their order.
+  subroutine disc_pair_powers(uniform, rad, ah, av, al, pairs, first, last, f_keep, hh, p_n, p_f)
+    logical, intent(in) :: uniform
+    real(wp), intent(in), contiguous :: rad(:), ah(:), av(:), al(:)
+    integer, intent(in) :: pairs(:, :), first, last
+    real(wp), intent(in), contiguous :: f_keep(:, :)
+    real(wp), intent(in) :: hh
+    real(wp), intent(out) :: p_n, p_f                !! [W]
+    real(wp) :: pn, pf                               !! (in registers, not shared)
+    real(wp) :: ri, rj, nx, ny, dax, day, sa, da
+    integer :: k, i, j
+    pn = 0.0_wp; pf = 0.0_wp
+    do k = first, last
+      if (f_keep(1, k) == 0.0_wp .and. f_keep(2, k) == 0.0_wp) cycle
+      i = pairs(1, k); j = pairs(2, k)
+      if (uniform) then
+        ri = rad(1); rj = ri
+      else
+        ri = rad(i); rj = rad(j)
+      end if
+      nx = f_keep(3, k); ny = f_keep(4, k)
+      dax = ah(i) - ah(j); day = av(i) - av(j)
+      da = -(dax*nx + day*ny)
+      sa = -dax*ny + day*nx - 0.5_wp*(f_keep(5, k)*(al(i) + al(j)) + (ri - rj)*(al(i) - al(j)))
+      pf = pf - f_keep(1, k)*sa*hh
+      pn = pn + f_keep(2, k)*da*hh
+    end do
+    p_n = pn; p_f = pf
+    end subroutine disc_pair_powers
 
   !> Verlet: the sphere contacts' powers moved to the step's end as pair_powers_at_end:
   !! each closed contact adds -F_t . (slip rate of the accelerations) hh and (fn - fel)
@@ -344,20 +368,21 @@ contains
     real(wp), intent(in), contiguous :: f_keep(:, :)
     real(wp), intent(in) :: hh
     type(tally_t), intent(inout) :: tally
-    real(wp), allocatable :: p_normal(:), p_friction(:)    !! of each block (gd_blocks)
-    integer :: nb, b
+    real(wp) :: p_normal(MAX_BLOCKS), p_friction(MAX_BLOCKS)   !! of each block [W]
+    integer :: nb, b, first, last
     nb = block_count(np, PAIRS_PER_BLOCK)
-    allocate (p_normal(nb), p_friction(nb))
-    p_normal = 0.0_wp; p_friction = 0.0_wp
+    p_normal(1:nb) = 0.0_wp; p_friction(1:nb) = 0.0_wp
     if (nb > 1 .and. threads_on()) then
-      !$omp parallel do schedule(dynamic)
+      !$omp parallel do schedule(dynamic) private(first, last)
       do b = 1, nb
-        call run_block(b)
+        call block_range(np, nb, b, first, last)
+        call sphere_pair_powers(a, al, pairs, first, last, f_keep, hh, p_normal(b), p_friction(b))
       end do
       !$omp end parallel do
     else
       do b = 1, nb
-        call run_block(b)
+        call block_range(np, nb, b, first, last)
+        call sphere_pair_powers(a, al, pairs, first, last, f_keep, hh, p_normal(b), p_friction(b))
       end do
     end if
     do b = 2, nb
@@ -365,28 +390,32 @@ contains
     end do
     tally%p_normal_granule = tally%p_normal_granule + p_normal(1)
     tally%p_friction_granule = tally%p_friction_granule + p_friction(1)
-  contains
-    !> Block b of the loop (gd_blocks), its contacts in their order.
-    subroutine run_block(b)
-      integer, intent(in) :: b
-      real(wp) :: n(3), da(3), sa(3), dn
-      real(wp) :: pn, pf                 !! the block's powers [W], in registers
-      integer :: k, i, j, first, last
-      call block_range(np, nb, b, first, last)
-      pn = 0.0_wp; pf = 0.0_wp
-      do k = first, last
-        if (f_keep(8, k) == 0.0_wp) cycle           ! open (a closed contact has a_i > 0)
-        i = pairs(1, k); j = pairs(2, k)
-        n = f_keep(5:7, k)
-        da = a(i, 1:3) - a(j, 1:3)
-        dn = -(da(1)*n(1) + da(2)*n(2) + da(3)*n(3))
-        sa = da - cross(f_keep(8, k)*al(i, 1:3) + f_keep(9, k)*al(j, 1:3), n) + dn*n
-        pf = pf - (f_keep(1, k)*sa(1) + f_keep(2, k)*sa(2) + f_keep(3, k)*sa(3))*hh
-        pn = pn + f_keep(4, k)*dn*hh
-      end do
-      p_normal(b) = pn; p_friction(b) = pf
-    end subroutine run_block
   end subroutine sphere_pair_powers_at_end
+
+  !> The powers at the step's end of the sphere pairs first:last
+  !! (sphere_pair_powers_at_end): p_n, p_f [W] summed from zero in their order.
+  subroutine sphere_pair_powers(a, al, pairs, first, last, f_keep, hh, p_n, p_f)
+    real(wp), intent(in), contiguous :: a(:, :), al(:, :)
+    integer, intent(in) :: pairs(:, :), first, last
+    real(wp), intent(in), contiguous :: f_keep(:, :)
+    real(wp), intent(in) :: hh
+    real(wp), intent(out) :: p_n, p_f                !! [W]
+    real(wp) :: pn, pf                               !! (in registers, not shared)
+    real(wp) :: n(3), da(3), sa(3), dn
+    integer :: k, i, j
+    pn = 0.0_wp; pf = 0.0_wp
+    do k = first, last
+      if (f_keep(8, k) == 0.0_wp) cycle           ! open (a closed contact has a_i > 0)
+      i = pairs(1, k); j = pairs(2, k)
+      n = f_keep(5:7, k)
+      da = a(i, 1:3) - a(j, 1:3)
+      dn = -(da(1)*n(1) + da(2)*n(2) + da(3)*n(3))
+      sa = da - cross(f_keep(8, k)*al(i, 1:3) + f_keep(9, k)*al(j, 1:3), n) + dn*n
+      pf = pf - (f_keep(1, k)*sa(1) + f_keep(2, k)*sa(2) + f_keep(3, k)*sa(3))*hh
+      pn = pn + f_keep(4, k)*dn*hh
+    end do
+    p_n = pn; p_f = pf
+    end subroutine sphere_pair_powers
 
   pure function cross(a, b) result(c)
     real(wp), intent(in) :: a(3), b(3)

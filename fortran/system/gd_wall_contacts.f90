@@ -12,7 +12,7 @@ module gd_wall_contacts
     n_wall_slots_3d
   use gd_particles, only: particles_t
   use gd_pair_contacts, only: n_keep, cross
-  use gd_blocks, only: block_count, block_range, threads_on, GRANULES_PER_BLOCK
+  use gd_blocks, only: block_count, block_range, threads_on, GRANULES_PER_BLOCK, MAX_BLOCKS
   implicit none
   private
   public :: wall_contacts, sphere_wall_contacts, wall_powers_at_end, sphere_wall_powers_at_end
@@ -42,9 +42,18 @@ contains
     type(tally_t), intent(inout) :: tally
     real(wp), intent(inout), allocatable :: f_keep(:, :, :)
     type(contact_sums_t), allocatable :: sums(:)
+    type(contact_sums_t) :: sums1                   !! (one block's)
     real(wp), allocatable :: fg(:, :)          !! (2, block) the container's force [N]
     integer :: nb, b
     nb = block_count(size(near), GRANULES_PER_BLOCK)
+    if (nb == 1) then                  ! one block: the plain loop, nothing shared
+      sums1 = start_sums(tally)
+      fgx = 0.0_wp; fgy = 0.0_wp
+      call disc_walls(law, walls, p, rad, near, 1, size(near), zh, zv, vh, vv, om, xi, dxi, c, &
+                      cv, project, h, fx, fy, tq, fgx, fgy, sums1, f_keep)
+      call wall_sums(sums1, tally)
+      return
+    end if
     allocate (sums(nb), fg(2, nb))
     sums(1) = start_sums(tally)
     fg = 0.0_wp
@@ -166,9 +175,18 @@ contains
     type(tally_t), intent(inout) :: tally
     real(wp), intent(inout), allocatable :: f_keep(:, :, :)
     type(contact_sums_t), allocatable :: sums(:)
+    type(contact_sums_t) :: sums1                   !! (one block's)
     real(wp), allocatable :: fgb(:, :)          !! (3, block) the container's force [N]
     integer :: nb, b
     nb = block_count(size(near), GRANULES_PER_BLOCK)
+    if (nb == 1) then                  ! one block: the plain loop, nothing shared
+      sums1 = start_sums(tally)
+      fg = 0.0_wp
+      call sphere_walls(law, walls, p, near, 1, size(near), x, v, w, xi, dxi, c, cv, project, &
+                        h, f, tq, fg, sums1, f_keep)
+      call wall_sums(sums1, tally)
+      return
+    end if
     allocate (sums(nb), fgb(3, nb))
     sums(1) = start_sums(tally)
     fgb = 0.0_wp
@@ -295,14 +313,13 @@ contains
     integer, intent(in), contiguous :: near(:)       !! the discs wall_contacts looked at
     real(wp), intent(in), contiguous :: ah(:), av(:), al(:)    !! [m/s^2], [rad/s^2]
     real(wp), intent(in) :: c(2), ca(2)
-    real(wp), intent(in) :: f_keep(:, :, :)  !! (ft, fn - fel) [N] by (wall slot, disc)
+    real(wp), intent(in), contiguous :: f_keep(:, :, :)  !! (ft, fn - fel) [N] by (wall slot, disc)
     real(wp), intent(in) :: hh               !! [s]
     type(tally_t), intent(inout) :: tally
-    real(wp), allocatable :: p_normal(:), p_friction(:)    !! of each block (gd_blocks)
+    real(wp) :: p_normal(MAX_BLOCKS), p_friction(MAX_BLOCKS)   !! of each block [W]
     integer :: nb, b
     nb = block_count(size(near), GRANULES_PER_BLOCK)
-    allocate (p_normal(nb), p_friction(nb))
-    p_normal = 0.0_wp; p_friction = 0.0_wp
+    p_normal(1:nb) = 0.0_wp; p_friction(1:nb) = 0.0_wp
     if (nb > 1 .and. threads_on()) then
       !$omp parallel do schedule(dynamic)
       do b = 1, nb
@@ -356,11 +373,10 @@ contains
     real(wp), intent(in), contiguous :: f_keep(:, :, :)
     real(wp), intent(in) :: hh
     type(tally_t), intent(inout) :: tally
-    real(wp), allocatable :: p_normal(:), p_friction(:)    !! of each block (gd_blocks)
+    real(wp) :: p_normal(MAX_BLOCKS), p_friction(MAX_BLOCKS)   !! of each block [W]
     integer :: nb, b
     nb = block_count(size(near), GRANULES_PER_BLOCK)
-    allocate (p_normal(nb), p_friction(nb))
-    p_normal = 0.0_wp; p_friction = 0.0_wp
+    p_normal(1:nb) = 0.0_wp; p_friction(1:nb) = 0.0_wp
     if (nb > 1 .and. threads_on()) then
       !$omp parallel do schedule(dynamic)
       do b = 1, nb
