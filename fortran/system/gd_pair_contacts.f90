@@ -55,30 +55,22 @@ contains
     nb = block_count(np, PAIRS_PER_BLOCK)
     if (nb == 1) then                  ! one block: the plain loop, nothing shared
       sums1 = start_sums(tally)
-      call disc_pairs(law, p, zh, zv, vh, vv, om, xi, dxi, pairs, 1, np, project, h, 1, fx, fy, tq, &
-                      sums1, f_keep)
+      call disc_pairs(law, p, zh, zv, vh, vv, om, xi, dxi, pairs, 1, np, project, h, 1, fx, fy, &
+                      tq, sums1, f_keep)
       call pair_sums(sums1, tally)
       return
     end if
     allocate (loads(nb), sums(nb))
     sums(1) = start_sums(tally)
-    if (nb > 1 .and. threads_on()) then
-      !$omp parallel do schedule(dynamic)
-      do b = 1, nb
-        call run_block(b)
-      end do
-      !$omp end parallel do
-    else
-      do b = 1, nb
-        call run_block(b)
-      end do
-    end if
-    if (nb > 1) then
-      call add_loads(loads, fx, fy, tq)
-      do b = 2, nb
-        call add_sums(sums(1), sums(b))
-      end do
-    end if
+    !$omp parallel do schedule(dynamic) if (threads_on())
+    do b = 1, nb
+      call run_block(b)
+    end do
+    !$omp end parallel do
+    call add_loads(loads, fx, fy, tq)
+    do b = 2, nb
+      call add_sums(sums(1), sums(b))
+    end do
     call pair_sums(sums(1), tally)
   contains
     !> Block b of the loop (gd_blocks), its contacts in their order.
@@ -196,23 +188,15 @@ contains
     end if
     allocate (loads(nb), sums(nb))
     sums(1) = start_sums(tally)
-    if (nb > 1 .and. threads_on()) then
-      !$omp parallel do schedule(dynamic)
-      do b = 1, nb
-        call run_block(b)
-      end do
-      !$omp end parallel do
-    else
-      do b = 1, nb
-        call run_block(b)
-      end do
-    end if
-    if (nb > 1) then
-      call add_loads_3d(loads, f, tq)
-      do b = 2, nb
-        call add_sums(sums(1), sums(b))
-      end do
-    end if
+    !$omp parallel do schedule(dynamic) if (threads_on())
+    do b = 1, nb
+      call run_block(b)
+    end do
+    !$omp end parallel do
+    call add_loads_3d(loads, f, tq)
+    do b = 2, nb
+      call add_sums(sums(1), sums(b))
+    end do
     call pair_sums(sums(1), tally)
   contains
     !> Block b of the loop (gd_blocks), its contacts in their order.
@@ -304,21 +288,13 @@ contains
     integer :: nb, b, first, last
     nb = block_count(np, PAIRS_PER_BLOCK)
     p_normal(1:nb) = 0.0_wp; p_friction(1:nb) = 0.0_wp
-    if (nb > 1 .and. threads_on()) then
-      !$omp parallel do schedule(dynamic) private(first, last)
-      do b = 1, nb
-        call block_range(np, nb, b, first, last)
-        call disc_pair_powers(uniform, rad, ah, av, al, pairs, first, last, f_keep, hh, &
-                              p_normal(b), p_friction(b))
-      end do
-      !$omp end parallel do
-    else
-      do b = 1, nb
-        call block_range(np, nb, b, first, last)
-        call disc_pair_powers(uniform, rad, ah, av, al, pairs, first, last, f_keep, hh, &
-                              p_normal(b), p_friction(b))
-      end do
-    end if
+    !$omp parallel do schedule(dynamic) private(first, last) if (threads_on())
+    do b = 1, nb
+      call block_range(np, nb, b, first, last)
+      call disc_pair_powers(uniform, rad, ah, av, al, pairs, first, last, f_keep, hh, &
+                            p_normal(b), p_friction(b))
+    end do
+    !$omp end parallel do
     do b = 2, nb
       p_normal(1) = p_normal(1) + p_normal(b); p_friction(1) = p_friction(1) + p_friction(b)
     end do
@@ -372,19 +348,12 @@ contains
     integer :: nb, b, first, last
     nb = block_count(np, PAIRS_PER_BLOCK)
     p_normal(1:nb) = 0.0_wp; p_friction(1:nb) = 0.0_wp
-    if (nb > 1 .and. threads_on()) then
-      !$omp parallel do schedule(dynamic) private(first, last)
-      do b = 1, nb
-        call block_range(np, nb, b, first, last)
-        call sphere_pair_powers(a, al, pairs, first, last, f_keep, hh, p_normal(b), p_friction(b))
-      end do
-      !$omp end parallel do
-    else
-      do b = 1, nb
-        call block_range(np, nb, b, first, last)
-        call sphere_pair_powers(a, al, pairs, first, last, f_keep, hh, p_normal(b), p_friction(b))
-      end do
-    end if
+    !$omp parallel do schedule(dynamic) private(first, last) if (threads_on())
+    do b = 1, nb
+      call block_range(np, nb, b, first, last)
+      call sphere_pair_powers(a, al, pairs, first, last, f_keep, hh, p_normal(b), p_friction(b))
+    end do
+    !$omp end parallel do
     do b = 2, nb
       p_normal(1) = p_normal(1) + p_normal(b); p_friction(1) = p_friction(1) + p_friction(b)
     end do

@@ -57,17 +57,11 @@ contains
     allocate (sums(nb), fg(2, nb))
     sums(1) = start_sums(tally)
     fg = 0.0_wp
-    if (nb > 1 .and. threads_on()) then
-      !$omp parallel do schedule(dynamic)
-      do b = 1, nb
-        call run_block(b)
-      end do
-      !$omp end parallel do
-    else
-      do b = 1, nb
-        call run_block(b)
-      end do
-    end if
+    !$omp parallel do schedule(dynamic) if (threads_on())
+    do b = 1, nb
+      call run_block(b)
+    end do
+    !$omp end parallel do
     do b = 2, nb
       fg(:, 1) = fg(:, 1) + fg(:, b)
       call add_sums(sums(1), sums(b))
@@ -190,17 +184,11 @@ contains
     allocate (sums(nb), fgb(3, nb))
     sums(1) = start_sums(tally)
     fgb = 0.0_wp
-    if (nb > 1 .and. threads_on()) then
-      !$omp parallel do schedule(dynamic)
-      do b = 1, nb
-        call run_block(b)
-      end do
-      !$omp end parallel do
-    else
-      do b = 1, nb
-        call run_block(b)
-      end do
-    end if
+    !$omp parallel do schedule(dynamic) if (threads_on())
+    do b = 1, nb
+      call run_block(b)
+    end do
+    !$omp end parallel do
     do b = 2, nb
       fgb(:, 1) = fgb(:, 1) + fgb(:, b)
       call add_sums(sums(1), sums(b))
@@ -320,17 +308,11 @@ contains
     integer :: nb, b
     nb = block_count(size(near), GRANULES_PER_BLOCK)
     p_normal(1:nb) = 0.0_wp; p_friction(1:nb) = 0.0_wp
-    if (nb > 1 .and. threads_on()) then
-      !$omp parallel do schedule(dynamic)
-      do b = 1, nb
-        call run_block(b)
-      end do
-      !$omp end parallel do
-    else
-      do b = 1, nb
-        call run_block(b)
-      end do
-    end if
+    !$omp parallel do schedule(dynamic) if (threads_on())
+    do b = 1, nb
+      call run_block(b)
+    end do
+    !$omp end parallel do
     do b = 2, nb
       p_normal(1) = p_normal(1) + p_normal(b); p_friction(1) = p_friction(1) + p_friction(b)
     end do
@@ -377,17 +359,11 @@ contains
     integer :: nb, b
     nb = block_count(size(near), GRANULES_PER_BLOCK)
     p_normal(1:nb) = 0.0_wp; p_friction(1:nb) = 0.0_wp
-    if (nb > 1 .and. threads_on()) then
-      !$omp parallel do schedule(dynamic)
-      do b = 1, nb
-        call run_block(b)
-      end do
-      !$omp end parallel do
-    else
-      do b = 1, nb
-        call run_block(b)
-      end do
-    end if
+    !$omp parallel do schedule(dynamic) if (threads_on())
+    do b = 1, nb
+      call run_block(b)
+    end do
+    !$omp end parallel do
     do b = 2, nb
       p_normal(1) = p_normal(1) + p_normal(b); p_friction(1) = p_friction(1) + p_friction(b)
     end do
