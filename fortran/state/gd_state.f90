@@ -233,8 +233,8 @@ contains
   !! integrated part (d v_m/dt, then those of v_h .. the integrals).
   subroutine keep_kick(s, y, rate)
     type(layout_t), intent(in) :: s
-    real(wp), intent(inout) :: y(:)
-    real(wp), intent(in) :: rate(:)
+    real(wp), intent(inout), contiguous :: y(:)   !! (contiguous: their sections pass to
+    real(wp), intent(in), contiguous :: rate(:)   !! copy_into as they are, not copied first)
     y(s%kick + 1) = rate(s%v_m)
     call copy_into(y(s%kick + 2:s%kick + s%n_kick), rate(s%kicked(1):s%kicked(2)))
   end subroutine keep_kick
@@ -243,7 +243,7 @@ contains
   !! velocity and the kicked entries (velocities, ledger, integrals) of a full state y.
   subroutine apply_kick(s, y, h)
     type(layout_t), intent(in) :: s
-    real(wp), intent(inout) :: y(:)
+    real(wp), intent(inout), contiguous :: y(:)   !! (its sections pass to axpy as they are)
     real(wp), intent(in) :: h
     y(s%v_m) = y(s%v_m) + 0.5_wp*h*y(s%kick + 1)
     call axpy(y(s%kicked(1):s%kicked(2)), 0.5_wp*h, y(s%kick + 2:s%kick + s%n_kick))
