@@ -54,13 +54,18 @@ contains
 
   !> The load of the block of pairs first:last, of `components` components, zero over
   !! the granules the block touches (a short stretch where the list is sorted by first
-  !! granule and the granules are numbered in space).
+  !! granule and the granules are numbered in space).  Its array is kept from call to call
+  !! and allocated again only where that stretch changes (a new pair list).
   pure subroutine open_load(load, pairs, first, last, components)
-    type(block_load_t), intent(out) :: load
+    type(block_load_t), intent(inout) :: load
     integer, intent(in) :: pairs(:, :), first, last, components
     load%lo = min(minval(pairs(1, first:last)), minval(pairs(2, first:last)))
     load%hi = max(maxval(pairs(1, first:last)), maxval(pairs(2, first:last)))
-    allocate (load%f(load%lo:load%hi, components))
+    if (allocated(load%f)) then
+      if (lbound(load%f, 1) /= load%lo .or. ubound(load%f, 1) /= load%hi .or. &
+          size(load%f, 2) /= components) deallocate (load%f)
+    end if
+    if (.not. allocated(load%f)) allocate (load%f(load%lo:load%hi, components))
     load%f = 0.0_wp
   end subroutine open_load
 

@@ -3,7 +3,8 @@ module gd_rk4
   use gd_kinds, only: wp
   use gd_state, only: integrated_size, live_spans, view_t, view, LEDGER_FRICTION_WALL, &
     LEDGER_FRICTION_GRANULE
-  use gd_dynamics, only: dynamics_t, rhs, n_diag, container_offset, slip_spring_energies
+  use gd_dynamics, only: dynamics_t, rhs, rhs_scratch_t, n_diag, container_offset, &
+    slip_spring_energies
   use gd_stepper, only: stepper_t
   use gd_wall_list, only: wall_list_t, list_near_walls
   use gd_stage, only: stage_t, trial, middle, last, STAGE_FIRST, STAGE_MIDDLE, STAGE_LAST
@@ -12,12 +13,13 @@ module gd_rk4
   public :: rk4_t, rk4_stepper
 
   !> RK4 and its scratch: the weighted sum of the rates, a rate and two trial states
-  !! (one read while the other is written), the wall list and the spans of the state it
-  !! advances itself.
+  !! (one read while the other is written), the wall list, the spans of the state it
+  !! advances itself and the force evaluations' own arrays.
   type, extends(stepper_t) :: rk4_t
     real(wp), allocatable :: work(:, :)   !! (state size, 4)
     type(wall_list_t) :: walls            !! the granules that may meet a wall in the step
     integer, allocatable :: spans(:, :)   !! (2, count) the entries advanced: [first, last]
+    type(rhs_scratch_t) :: scratch        !! the force evaluations' arrays, kept from step to step
   contains
     procedure :: step => rk4_step
   end type rk4_t
@@ -72,7 +74,8 @@ contains
         stage%u => granules_of(u); stage%acc => granules_of(acc)
         next_a => granules_of(ya); next_b => granules_of(yb)
         stage%kind = STAGE_FIRST; stage%c = 0.5_wp*h; stage%next => next_a
-        call rhs(dyn, t, u, acc, pairs, np, fixed, .true., diag, near=near, stage=stage)
+        call rhs(dyn, t, u, acc, pairs, np, fixed, .true., diag, near=near, stage=stage, &
+                 scratch=self%scratch)
         call slip_spring_energies(dyn, u, pairs, np, u_wall, u_pair)
         do g = 1, n_spans            ! the rest of the state, span by span (acc holds k1)
           associate (e => spans(1, g), f => spans(2, g))
@@ -80,21 +83,24 @@ contains
           end associate
         end do
         stage%kind = STAGE_MIDDLE; stage%next => next_b
-        call rhs(dyn, t + 0.5_wp*h, ya, k, pairs, np, fixed, .false., diag, near=near, stage=stage)
+        call rhs(dyn, t + 0.5_wp*h, ya, k, pairs, np, fixed, .false., diag, near=near, stage=stage, &
+                 scratch=self%scratch)
         do g = 1, n_spans
           associate (e => spans(1, g), f => spans(2, g))
             call middle(u(e:f), 0.5_wp*h, k(e:f), acc(e:f), yb(e:f))
           end associate
         end do
         stage%c = h; stage%next => next_a
-        call rhs(dyn, t + 0.5_wp*h, yb, k, pairs, np, fixed, .false., diag, near=near, stage=stage)
+        call rhs(dyn, t + 0.5_wp*h, yb, k, pairs, np, fixed, .false., diag, near=near, stage=stage, &
+                 scratch=self%scratch)
         do g = 1, n_spans
           associate (e => spans(1, g), f => spans(2, g))
             call middle(u(e:f), h, k(e:f), acc(e:f), ya(e:f))
           end associate
         end do
         stage%kind = STAGE_LAST; stage%c = h/6.0_wp; stage%next => null()
-        call rhs(dyn, t + h, ya, k, pairs, np, fixed, .false., diag, near=near, stage=stage)
+        call rhs(dyn, t + h, ya, k, pairs, np, fixed, .false., diag, near=near, stage=stage, &
+                 scratch=self%scratch)
         do g = 1, n_spans
           associate (e => spans(1, g), f => spans(2, g))
             call last(u(e:f), h/6.0_wp, acc(e:f), k(e:f))

@@ -14,7 +14,7 @@ module gd_verlet
   use gd_kinds, only: wp
   use gd_blocks, only: axpy
   use gd_state, only: integrated_size, view_t, view, keep_kick, apply_kick
-  use gd_dynamics, only: dynamics_t, rhs, n_diag, container_offset
+  use gd_dynamics, only: dynamics_t, rhs, rhs_scratch_t, n_diag, container_offset
   use gd_stepper, only: stepper_t
   use gd_wall_list, only: wall_list_t, list_near_walls
   use, intrinsic :: ieee_arithmetic, only: ieee_is_nan
@@ -22,11 +22,13 @@ module gd_verlet
   private
   public :: verlet_t, verlet_stepper
 
-  !> Velocity Verlet and its scratch: the rate of the integrated part of the state, and
-  !! the wall list (the granules that may meet a wall at the force evaluation).
+  !> Velocity Verlet and its scratch: the rate of the integrated part of the state, the
+  !! wall list (the granules that may meet a wall at the force evaluation) and the force
+  !! evaluation's own arrays.
   type, extends(stepper_t) :: verlet_t
     real(wp), allocatable :: rate(:)   !! (state size)
     type(wall_list_t) :: walls
+    type(rhs_scratch_t) :: scratch     !! the force evaluations' arrays, kept from step to step
   contains
     procedure :: step => verlet_step
   end type verlet_t
@@ -63,7 +65,7 @@ contains
       call list_near_walls(dyn%box%walls, dyn%p, dyn%s, self%skin, &
                            container_offset(dyn, t, y, fixed), y, self%walls)
       call rhs(dyn, t, y(1:ni), self%rate(1:ni), pairs, np, fixed, .true., diag, &
-               near=self%walls%granule(1:self%walls%count))
+               near=self%walls%granule(1:self%walls%count), scratch=self%scratch)
       call keep_rates()
     end if
     call half_kick()
@@ -77,7 +79,7 @@ contains
     call list_near_walls(dyn%box%walls, dyn%p, dyn%s, self%skin, &
                          container_offset(dyn, t + h, y, fixed), y, self%walls)
     call rhs(dyn, t + h, y(1:ni), self%rate(1:ni), pairs, np, fixed, .true., diag, advance=h, &
-             near=self%walls%granule(1:self%walls%count))
+             near=self%walls%granule(1:self%walls%count), scratch=self%scratch)
     call keep_rates()
     call half_kick()
   contains

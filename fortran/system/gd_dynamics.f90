@@ -16,7 +16,7 @@ module gd_dynamics
   use gd_contact, only: contact_t, tally_t, law_for
   use gd_geometry, only: reduced, wall_reduced
   use gd_tangential, only: stored_energy, stored_energy_of, has_history, FRICTION_MINDLIN
-  use gd_blocks, only: sum_of_squares, fill
+  use gd_blocks, only: sum_of_squares, fill, block_load_t
   use gd_primary, only: primary_t
   use gd_drive, only: drive_t, drive_motion, container_motion, frame_acceleration, &
     DRIVE_CONTAINER
@@ -31,9 +31,22 @@ module gd_dynamics
   implicit none
   private
   public :: dynamics_t, dynamics_fields, gravity_namelist, rhs, container_offset, n_diag
-  public :: slip_spring_energies
+  public :: slip_spring_energies, rhs_scratch_t
 
   integer, parameter :: n_diag = 6   !! entries of rhs's diagnostics
+
+  !> The arrays of the bed's size that a force evaluation fills, kept by the stepper from
+  !! step to step.  Allocated and freed at each evaluation, an array of more than the C
+  !! library's 32 MiB (Verlet's per-contact forces of some 80,000 spheres) is mapped fresh
+  !! from the system each time and costs a page fault every 4 KiB it is written: at
+  !! 1,000,000 spheres more time than the step's arithmetic.
+  type :: rhs_scratch_t
+    real(wp), allocatable :: f3(:, :), tq3(:, :)   !! spheres: force [N], torque [N m] (n, 3)
+    !> velocity Verlet: each closed contact's forces and torques for its powers at the
+    !! step's end (allocated only in the evaluations that advance the springs)
+    real(wp), allocatable :: f_pair(:, :), f_wall(:, :, :), t_pair(:, :), t_wall(:, :, :)
+    type(block_load_t), allocatable :: loads(:)   !! the pair blocks' loads (gd_blocks)
+  end type rhs_scratch_t
 
   !> Everything the equations of motion need.
   type :: dynamics_t
@@ -117,7 +130,7 @@ contains
   !! only their wall springs' rates are written; without it, every granule.  With
   !! `stage` (RK4, gd_stage) the granules' rates go to the stage's arithmetic instead of
   !! dy (whose granule block is then left as it was).
-  subroutine rhs(dyn, t, y, dy, pairs, np, fixed, project, diag, advance, near, stage)
+  subroutine rhs(dyn, t, y, dy, pairs, np, fixed, project, diag, advance, near, stage, scratch)
     type(dynamics_t), intent(in) :: dyn
     real(wp), intent(in) :: t
     real(wp), intent(inout), target, contiguous :: y(:)
@@ -128,6 +141,7 @@ contains
     real(wp), intent(in), optional :: advance   !! h [s]: advance the springs by slip*h first
     integer, intent(in), optional, target, contiguous :: near(:)   !! may meet a wall, increasing
     type(stage_t), intent(in), optional :: stage   !! RK4's stage, for the granules' rates
+    type(rhs_scratch_t), intent(inout), optional, target :: scratch   !! the caller's, kept
     real(wp) :: fx(dyn%p%n), fy(dyn%p%n), tq(dyn%p%n)   !! force [N] and torque [N m] on each granule
     real(wp) :: um, vm, am, xb, vb, ab, x, xd
     real(wp) :: c(3), cv(3)             !! container offset [m] and velocity [m/s] (x, y, z)
@@ -139,11 +153,9 @@ contains
     type(view_t) :: s, r                !! the state and its rate, by name
     real(wp) :: h
     integer :: axis                     !! the primary's axis: 1 (x) or 2 (y)
-    !> Verlet: each closed contact's friction and normal damping force (ft, fn - fel) [N];
-    !! with torque laws, their torque on the granule [N m] (1 a disc's contact, 3 a sphere's)
-    real(wp), allocatable :: f_pair(:, :), f_wall(:, :, :), t_pair(:, :), t_wall(:, :, :)
-    !> spheres: force (n, 3) [N] and torque (n, 3) [N m] on each
-    real(wp), allocatable :: f3(:, :), tq3(:, :)
+    type(rhs_scratch_t), target :: own   !! (the scratch, when the caller keeps none)
+    type(rhs_scratch_t), pointer :: sc
+    real(wp), pointer, contiguous :: f3(:, :), tq3(:, :)   !! spheres: force [N], torque [N m] (n, 3)
     real(wp), pointer, contiguous :: x3(:, :), v3(:, :), w3(:, :), a3(:, :), al3(:, :)
     integer, pointer, contiguous :: listed(:)   !! the granules looked at for wall contacts
     integer, allocatable, target :: every(:)    !! (without `near`: all of them)
@@ -158,14 +170,9 @@ contains
     end if
 
     call view(dyn%s, y, np, s); call view(dyn%s, dy, np, r)
-    if (h > 0.0_wp .and. dyn%p%dim == 3) then     ! (every entry written by the contacts)
-      allocate (f_pair(n_keep, np), f_wall(n_keep, size(s%xi_wall3, 2), dyn%p%n))
-    else if (h > 0.0_wp) then           ! (zero for open contacts, by the contacts too)
-      allocate (f_pair(n_keep_2d, np), f_wall(2, size(s%xi_wall, 1), dyn%p%n))
-    end if
-    if (h > 0.0_wp .and. dyn%gran%turns) allocate (t_pair(merge(3, 1, dyn%p%dim == 3), np))
-    if (h > 0.0_wp .and. dyn%wall%turns) &
-      allocate (t_wall(merge(3, 1, dyn%p%dim == 3), dyn%s%wall_slots, dyn%p%n))
+    sc => own
+    if (present(scratch)) sc => scratch
+    call make_room(dyn, size(pairs, 2), h > 0.0_wp, sc)
     xb = 0.0_wp; vb = 0.0_wp; ab = 0.0_wp
     a_frame = frame_acceleration(dyn%drive, t, fixed)
     if (.not. dyn%drive%measured .and. .not. fixed .and. dyn%drive%kind /= DRIVE_CONTAINER) &
@@ -191,29 +198,30 @@ contains
     if (h == 0.0_wp .and. size(r%xi_pair3) > 0) call fill(r%pair_histories, 0.0_wp)
     if (dyn%gran%turns) r%torque_pair = 0.0_wp  ! (and the rates of their torque laws' springs)
     if (dyn%p%dim == 3) then
-      allocate (f3(dyn%p%n, 3), tq3(dyn%p%n, 3))
+      f3 => sc%f3; tq3 => sc%tq3
       f3(:, 1) = fx; f3(:, 2) = fy; f3(:, 3) = 0.0_wp; tq3 = 0.0_wp
       call columns(s, x3, v3, w3)
       call sphere_pair_contacts(dyn%gran, dyn%p, x3, v3, w3, s%xi_pair3, r%xi_pair3, pairs, np, &
-                                project, h, f3, tq3, tally, f_pair)
+                                project, h, f3, tq3, tally, sc%f_pair, sc%loads)
       call sphere_wall_contacts(dyn%wall, dyn%box%walls, dyn%p, listed, x3, v3, w3, s%xi_wall3, r%xi_wall3, &
-                                c, cv, project, h, f3, tq3, fg, tally, f_wall)
+                                c, cv, project, h, f3, tq3, fg, tally, sc%f_wall)
       if (dyn%gran%turns) call sphere_pair_torques(dyn%gran, dyn%p, x3, v3, w3, s%torque_pair, &
-        r%torque_pair, pairs, np, project, h, tq3, tally, t_pair)
+        r%torque_pair, pairs, np, project, h, tq3, tally, sc%t_pair)
       if (dyn%wall%turns) call sphere_wall_torques(dyn%wall, dyn%box%walls, dyn%p, listed, x3, v3, &
-        w3, s%torque_wall, r%torque_wall, c, cv, project, h, tq3, tally, t_wall)
+        w3, s%torque_wall, r%torque_wall, c, cv, project, h, tq3, tally, sc%t_wall)
     else
       call pair_contacts(dyn%gran, dyn%p, s%z_h, s%z_v, s%v_h, s%v_v, s%omega, s%xi_pair, &
-                         r%xi_pair, pairs, np, project, h, fx, fy, tq, tally, f_pair)
+                         r%xi_pair, pairs, np, project, h, fx, fy, tq, tally, sc%f_pair, &
+                         sc%loads)
       call wall_contacts(dyn%wall, dyn%box%walls, dyn%p, dyn%p%radius, listed, s%z_h, s%z_v, s%v_h, s%v_v, &
                          s%omega, s%xi_wall, r%xi_wall, c(1:2), cv(1:2), project, h, fx, fy, tq, &
-                         fg(1), fg(2), tally, f_wall)
+                         fg(1), fg(2), tally, sc%f_wall)
       fg(3) = 0.0_wp
       if (dyn%gran%turns) call pair_torques(dyn%gran, dyn%p, s%z_h, s%z_v, s%v_h, s%v_v, s%omega, &
-        s%torque_pair, r%torque_pair, pairs, np, project, h, tq, tally, t_pair)
+        s%torque_pair, r%torque_pair, pairs, np, project, h, tq, tally, sc%t_pair)
       if (dyn%wall%turns) call wall_torques(dyn%wall, dyn%box%walls, dyn%p, listed, s%z_h, s%z_v, &
         s%v_h, s%v_v, s%omega, s%torque_wall, r%torque_wall, c(1:2), cv(1:2), project, h, tq, &
-        tally, t_wall)
+        tally, sc%t_wall)
     end if
 
     ! the container along its axis: paper Eq. 1 (base drive) or the prescribed motion
@@ -269,20 +277,20 @@ contains
       ca = 0.0_wp; ca(axis) = ac
       if (dyn%p%dim == 3) then
         call columns(r, a3, al3)
-        call sphere_pair_powers_at_end(dyn%p, x3, a3, al3, pairs, np, f_pair, 0.5_wp*h, tally)
-        call sphere_wall_powers_at_end(dyn%box%walls, listed, x3, a3, al3, c, ca, f_wall, 0.5_wp*h, &
+        call sphere_pair_powers_at_end(dyn%p, x3, a3, al3, pairs, np, sc%f_pair, 0.5_wp*h, tally)
+        call sphere_wall_powers_at_end(dyn%box%walls, listed, x3, a3, al3, c, ca, sc%f_wall, 0.5_wp*h, &
                                        tally)
-        if (dyn%gran%turns) call sphere_pair_torque_powers_at_end(al3, pairs, np, t_pair, 0.5_wp*h, &
+        if (dyn%gran%turns) call sphere_pair_torque_powers_at_end(al3, pairs, np, sc%t_pair, 0.5_wp*h, &
                                                                   tally)
-        if (dyn%wall%turns) call sphere_wall_torque_powers_at_end(dyn%box%walls, listed, al3, t_wall, &
+        if (dyn%wall%turns) call sphere_wall_torque_powers_at_end(dyn%box%walls, listed, al3, sc%t_wall, &
                                                                   0.5_wp*h, tally)
       else
         call pair_powers_at_end(dyn%p%uniform, dyn%p%radius, r%v_h, r%v_v, r%omega, pairs, np, &
-                                f_pair, 0.5_wp*h, tally)
+                                sc%f_pair, 0.5_wp*h, tally)
         call wall_powers_at_end(dyn%box%walls, dyn%p%radius, listed, s%z_h, s%z_v, r%v_h, r%v_v, r%omega, &
-                                c(1:2), ca(1:2), f_wall, 0.5_wp*h, tally)
-        if (dyn%gran%turns) call pair_torque_powers_at_end(r%omega, pairs, np, t_pair, 0.5_wp*h, tally)
-        if (dyn%wall%turns) call wall_torque_powers_at_end(dyn%box%walls, listed, r%omega, t_wall, &
+                                c(1:2), ca(1:2), sc%f_wall, 0.5_wp*h, tally)
+        if (dyn%gran%turns) call pair_torque_powers_at_end(r%omega, pairs, np, sc%t_pair, 0.5_wp*h, tally)
+        if (dyn%wall%turns) call wall_torque_powers_at_end(dyn%box%walls, listed, r%omega, sc%t_wall, &
                                                            0.5_wp*h, tally)
       end if
     end if
@@ -307,6 +315,55 @@ contains
     if (project) call book_shed(tally, s%ledger)
     diag = [fg(1), fg(2), tally%u_el, tally%dmax, real(tally%imax, wp), am]
   end subroutine rhs
+
+  !> The scratch sized for the bed and a pair list of `capacity` slots: the spheres' loads,
+  !! and Verlet's per-contact forces when the evaluation advances the springs (`keep`),
+  !! not otherwise (the contacts keep them exactly when they are allocated).  Allocated
+  !! only where the shape changes: a step of a long run allocates nothing.
+  subroutine make_room(dyn, capacity, keep, sc)
+    type(dynamics_t), intent(in) :: dyn
+    integer, intent(in) :: capacity
+    logical, intent(in) :: keep
+    type(rhs_scratch_t), intent(inout) :: sc
+    integer :: n, turn
+    n = dyn%p%n
+    turn = merge(3, 1, dyn%p%dim == 3)        ! a torque's components
+    if (dyn%p%dim == 3) then
+      call fit2(sc%f3, n, 3); call fit2(sc%tq3, n, 3)
+    end if
+    if (.not. keep) then
+      if (allocated(sc%f_pair)) deallocate (sc%f_pair, sc%f_wall)
+      if (allocated(sc%t_pair)) deallocate (sc%t_pair)
+      if (allocated(sc%t_wall)) deallocate (sc%t_wall)
+      return
+    end if
+    if (dyn%p%dim == 3) then                  ! (every entry written by the contacts)
+      call fit2(sc%f_pair, n_keep, capacity); call fit3(sc%f_wall, n_keep, dyn%s%wall_slots, n)
+    else                                      ! (zero for open contacts, by the contacts too)
+      call fit2(sc%f_pair, n_keep_2d, capacity); call fit3(sc%f_wall, 2, dyn%s%wall_slots, n)
+    end if
+    if (dyn%gran%turns) call fit2(sc%t_pair, turn, capacity)
+    if (dyn%wall%turns) call fit3(sc%t_wall, turn, dyn%s%wall_slots, n)
+  contains
+    subroutine fit2(a, n1, n2)
+      real(wp), intent(inout), allocatable :: a(:, :)
+      integer, intent(in) :: n1, n2
+      if (allocated(a)) then
+        if (all(shape(a) == [n1, n2])) return
+        deallocate (a)
+      end if
+      allocate (a(n1, n2))
+    end subroutine fit2
+    subroutine fit3(a, n1, n2, n3)
+      real(wp), intent(inout), allocatable :: a(:, :, :)
+      integer, intent(in) :: n1, n2, n3
+      if (allocated(a)) then
+        if (all(shape(a) == [n1, n2, n3])) return
+        deallocate (a)
+      end if
+      allocate (a(n1, n2, n3))
+    end subroutine fit3
+  end subroutine make_room
 
   !> Spheres: the positions (n, 3) of a state (or the velocities of its rate), the
   !! velocities (n, 3) and the angular velocities (n, 3) (or the accelerations), as

@@ -37,7 +37,7 @@ contains
   !! within the cap first), their ledger rates and stored energy into `tally`.  The list
   !! is cut into fixed blocks that threads share (gd_blocks).
   subroutine pair_contacts(law, p, zh, zv, vh, vv, om, xi, dxi, pairs, np, project, &
-                           h, fx, fy, tq, tally, f_keep)
+                           h, fx, fy, tq, tally, f_keep, loads)
     type(contact_t), intent(in) :: law
     type(particles_t), intent(in) :: p
     real(wp), intent(in), contiguous :: zh(:), zv(:), vh(:), vv(:), om(:)
@@ -48,7 +48,7 @@ contains
     real(wp), intent(inout), contiguous :: fx(:), fy(:), tq(:)
     type(tally_t), intent(inout) :: tally
     real(wp), intent(inout), allocatable :: f_keep(:, :)
-    type(block_load_t), allocatable :: loads(:)
+    type(block_load_t), intent(inout), allocatable :: loads(:)   !! the blocks', kept by the caller
     type(contact_sums_t), allocatable :: sums(:)
     type(contact_sums_t) :: sums1                   !! (one block's)
     integer :: nb, b
@@ -60,7 +60,11 @@ contains
       call pair_sums(sums1, tally)
       return
     end if
-    allocate (loads(nb), sums(nb))
+    if (allocated(loads)) then
+      if (size(loads) /= nb) deallocate (loads)
+    end if
+    if (.not. allocated(loads)) allocate (loads(nb))
+    allocate (sums(nb))
     sums(1) = start_sums(tally)
     !$omp parallel do schedule(dynamic) if (threads_on())
     do b = 1, nb
@@ -163,7 +167,7 @@ contains
   !! needs of each closed contact goes into f_keep (n_keep, np) when allocated.  The list
   !! is cut into fixed blocks that threads share (gd_blocks).
   subroutine sphere_pair_contacts(law, p, x, v, w, xi, dxi, pairs, np, project, h, f, tq, &
-                                  tally, f_keep)
+                                  tally, f_keep, loads)
     type(contact_t), intent(in) :: law
     type(particles_t), intent(in) :: p
     real(wp), intent(in), contiguous :: x(:, :), v(:, :), w(:, :)   !! (n, 3) [m], [m/s], [rad/s]
@@ -174,7 +178,7 @@ contains
     real(wp), intent(inout), contiguous :: f(:, :), tq(:, :)        !! (n, 3)
     type(tally_t), intent(inout) :: tally
     real(wp), intent(inout), allocatable :: f_keep(:, :)
-    type(block_load_t), allocatable :: loads(:)
+    type(block_load_t), intent(inout), allocatable :: loads(:)   !! the blocks', kept by the caller
     type(contact_sums_t), allocatable :: sums(:)
     type(contact_sums_t) :: sums1                   !! (one block's)
     integer :: nb, b
@@ -186,7 +190,11 @@ contains
       call pair_sums(sums1, tally)
       return
     end if
-    allocate (loads(nb), sums(nb))
+    if (allocated(loads)) then
+      if (size(loads) /= nb) deallocate (loads)
+    end if
+    if (.not. allocated(loads)) allocate (loads(nb))
+    allocate (sums(nb))
     sums(1) = start_sums(tally)
     !$omp parallel do schedule(dynamic) if (threads_on())
     do b = 1, nb
