@@ -112,6 +112,8 @@ ROLLING = "fortran/contact/rolling/gd_rolling.f90"
 TWISTING = "fortran/contact/twisting/gd_twisting.f90"
 ROLLING_TESTS = ("tests/test_rolling.py", "-k", "not shaken and not solver")
 TWISTING_TESTS = ("tests/test_twisting.py",)
+BLOCKS = "fortran/core/gd_blocks.f90"
+BLOCKS_TESTS = ("tests/test_threads.py", "-k", "keep_every_contact")
 #: in gd_walls.f90, the 3-D box (its lid line is the bore's too)
 BOX_3D = "pure function box_walls_3d"
 
@@ -334,6 +336,10 @@ MUTANTS = [
     Mutant("concave bore: the equivalent radius without its square root", GEOMETRY,
            "r_c = r*sqrt(w%radius/(w%radius - r))", "r_c = r*(w%radius/(w%radius - r))",
            CONCAVE_TESTS),
+    # the pair blocks' loads, kept from one force evaluation to the next (gd_blocks)
+    Mutant("blocks: a kept load not zeroed before its block adds into it", BLOCKS,
+           "    load%f = 0.0_wp\n  end subroutine open_load", "  end subroutine open_load",
+           BLOCKS_TESTS),
 ]
 
 
