@@ -9,8 +9,8 @@ module gd_integrate
   use gd_dynamics, only: dynamics_t
   use gd_step, only: step_t, INTEGRATOR_VERLET
   use gd_stepper, only: stepper_t
-  use gd_rk4, only: rk4_stepper
-  use gd_verlet, only: verlet_stepper
+  use gd_rk4, only: rk4_t, start_rk4
+  use gd_verlet, only: verlet_t, start_verlet
   implicit none
   private
   public :: make_stepper, integrate, settle, kinetic_granules
@@ -25,10 +25,16 @@ contains
     type(pair_list_t), intent(in) :: pl
     class(stepper_t), allocatable, intent(out) :: stepper
     if (st%integrator == INTEGRATOR_VERLET) then
-      allocate (stepper, source=verlet_stepper(dyn%s%size, st%dt, pl%skin))
+      allocate (verlet_t :: stepper)
     else
-      allocate (stepper, source=rk4_stepper(dyn%s%size, st%dt, pl%skin))
+      allocate (rk4_t :: stepper)
     end if
+    select type (stepper)         ! (made in place, not copied: its arrays are the state's size)
+    type is (verlet_t)
+      call start_verlet(stepper, dyn%s%size, st%dt, pl%skin)
+    type is (rk4_t)
+      call start_rk4(stepper, dyn%s%size, st%dt, pl%skin)
+    end select
   end subroutine make_stepper
 
   !> `nsteps` steps of `stepper` from step `istep` (t = istep*dt); a general pair list is

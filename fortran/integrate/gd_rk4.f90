@@ -10,7 +10,7 @@ module gd_rk4
   use gd_stage, only: stage_t, trial, middle, last, STAGE_FIRST, STAGE_MIDDLE, STAGE_LAST
   implicit none
   private
-  public :: rk4_t, rk4_stepper
+  public :: rk4_t, start_rk4
 
   !> RK4 and its scratch: the weighted sum of the rates, a rate and two trial states
   !! (one read while the other is written), the wall list, the spans of the state it
@@ -26,15 +26,15 @@ module gd_rk4
 
 contains
 
-  !> An RK4 stepper of step dt [s] for states of ny entries, looking for wall contacts
+  !> s: an RK4 stepper of step dt [s] for states of ny entries, looking for wall contacts
   !! within `skin` [m] of the walls.
-  function rk4_stepper(ny, dt, skin) result(s)
+  subroutine start_rk4(s, ny, dt, skin)
+    type(rk4_t), intent(out) :: s
     integer, intent(in) :: ny
     real(wp), intent(in) :: dt, skin
-    type(rk4_t) :: s
     allocate (s%work(ny, 4))
     s%dt = dt; s%skin = skin
-  end function rk4_stepper
+  end subroutine start_rk4
 
   !> One classical fourth-order Runge-Kutta step of length self%dt from time t, of the
   !! integrated part of the state in use (gd_state's `integrated_size`): the slip springs

@@ -20,7 +20,7 @@ module gd_verlet
   use, intrinsic :: ieee_arithmetic, only: ieee_is_nan
   implicit none
   private
-  public :: verlet_t, verlet_stepper
+  public :: verlet_t, start_verlet
 
   !> Velocity Verlet and its scratch: the rate of the integrated part of the state, the
   !! wall list (the granules that may meet a wall at the force evaluation) and the force
@@ -35,15 +35,15 @@ module gd_verlet
 
 contains
 
-  !> A velocity Verlet stepper of step dt [s] for states of ny entries, looking for wall
-  !! contacts within `skin` [m] of the walls.
-  function verlet_stepper(ny, dt, skin) result(s)
+  !> s: a velocity Verlet stepper of step dt [s] for states of ny entries, looking for
+  !! wall contacts within `skin` [m] of the walls.
+  subroutine start_verlet(s, ny, dt, skin)
+    type(verlet_t), intent(out) :: s
     integer, intent(in) :: ny
     real(wp), intent(in) :: dt, skin
-    type(verlet_t) :: s
     allocate (s%rate(ny))
     s%dt = dt; s%skin = skin
-  end function verlet_stepper
+  end subroutine start_verlet
 
   !> One velocity Verlet step of length self%dt from time t of a full state y (with its kick
   !! block); when that block is stale (NaN: a new or settled state) the rates are first
