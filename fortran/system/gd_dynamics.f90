@@ -319,7 +319,7 @@ contains
   !> The scratch sized for the bed and a pair list of `capacity` slots: the spheres' loads,
   !! and Verlet's per-contact forces when the evaluation advances the springs (`keep`),
   !! not otherwise (the contacts keep them exactly when they are allocated).  Allocated
-  !! only where the shape changes: a step of a long run allocates nothing.
+  !! only where the shape changes: a step of a long run allocates none of them.
   subroutine make_room(dyn, capacity, keep, sc)
     type(dynamics_t), intent(in) :: dyn
     integer, intent(in) :: capacity
