@@ -16,7 +16,7 @@ module gd_blocks
   implicit none
   private
   public :: block_count, block_range, threads_on, PAIRS_PER_BLOCK, GRANULES_PER_BLOCK
-  public :: block_load_t, open_load, add_loads, add_loads_3d, MAX_BLOCKS
+  public :: block_load_t, keep_loads, open_load, add_loads, add_loads_3d, MAX_BLOCKS
   public :: axpy, copy_into, fill, sum_of_squares, shared, ENTRIES_SHARED
 
   !> contacts of a pair block (a loop of fewer than twice this many is one block)
@@ -51,6 +51,18 @@ contains
     first = int(int(b - 1, 8)*n/nb) + 1
     last = int(int(b, 8)*n/nb)
   end subroutine block_range
+
+  !> The loads of a loop's nb blocks, kept by the caller from call to call: made again
+  !! only when the count changes (each load keeps its array too: open_load).
+  subroutine keep_loads(loads, nb)
+    type(block_load_t), intent(inout), allocatable :: loads(:)
+    integer, intent(in) :: nb
+    if (allocated(loads)) then
+      if (size(loads) == nb) return
+      deallocate (loads)
+    end if
+    allocate (loads(nb))
+  end subroutine keep_loads
 
   !> The load of the block of pairs first:last, of `components` components, zero over
   !! the granules the block touches (a short stretch where the list is sorted by first

@@ -14,8 +14,8 @@ module gd_pair_contacts
     release, tally_t, contact_sums_t, start_sums, book, pair_sums, add_sums
   use gd_geometry, only: geometry_t, pair_geometry, reduced
   use gd_particles, only: particles_t
-  use gd_blocks, only: block_count, block_range, threads_on, block_load_t, open_load, add_loads, &
-    add_loads_3d, PAIRS_PER_BLOCK, MAX_BLOCKS
+  use gd_blocks, only: block_count, block_range, threads_on, block_load_t, keep_loads, open_load, &
+    add_loads, add_loads_3d, PAIRS_PER_BLOCK, MAX_BLOCKS
   implicit none
   private
   public :: pair_contacts, sphere_pair_contacts, pair_powers_at_end, sphere_pair_powers_at_end
@@ -60,10 +60,7 @@ contains
       call pair_sums(sums1, tally)
       return
     end if
-    if (allocated(loads)) then
-      if (size(loads) /= nb) deallocate (loads)
-    end if
-    if (.not. allocated(loads)) allocate (loads(nb))
+    call keep_loads(loads, nb)
     allocate (sums(nb))
     sums(1) = start_sums(tally)
     !$omp parallel do schedule(dynamic) if (threads_on())
@@ -190,10 +187,7 @@ contains
       call pair_sums(sums1, tally)
       return
     end if
-    if (allocated(loads)) then
-      if (size(loads) /= nb) deallocate (loads)
-    end if
-    if (.not. allocated(loads)) allocate (loads(nb))
+    call keep_loads(loads, nb)
     allocate (sums(nb))
     sums(1) = start_sums(tally)
     !$omp parallel do schedule(dynamic) if (threads_on())
