@@ -71,8 +71,12 @@ contains
   pure subroutine open_load(load, pairs, first, last, components)
     type(block_load_t), intent(inout) :: load
     integer, intent(in) :: pairs(:, :), first, last, components
-    load%lo = min(minval(pairs(1, first:last)), minval(pairs(2, first:last)))
-    load%hi = max(maxval(pairs(1, first:last)), maxval(pairs(2, first:last)))
+    integer :: k
+    load%lo = pairs(1, first); load%hi = pairs(1, first)
+    do k = first, last            ! (both granules of each pair in one pass)
+      load%lo = min(load%lo, pairs(1, k), pairs(2, k))
+      load%hi = max(load%hi, pairs(1, k), pairs(2, k))
+    end do
     if (allocated(load%f)) then
       if (lbound(load%f, 1) /= load%lo .or. ubound(load%f, 1) /= load%hi .or. &
           size(load%f, 2) /= components) deallocate (load%f)
