@@ -45,7 +45,8 @@ module gd_contact
   private
   public :: contact_input_t, contact_t, contact_fields, contact_namelist, contact_models
   public :: make_contact, law_for, wall_law, normal_force, contact_energy, contact_time, dashpot_time
-  public :: contact_force, release, tally_t, contact_sums_t, start_sums, book, pair_sums, add_sums
+  public :: contact_force, release, tally_t, contact_sums_t, start_sums, book, book_measures, &
+    pair_sums, add_sums
   public :: contact_models_of, torque_entries, contact_torque, release_torques, torque_energy
   public :: peak_force, restitution_bound
   public :: wall_sums, contact_info_names, contact_info_units, contact_info
@@ -96,6 +97,9 @@ module gd_contact
     real(wp) :: u_el = 0.0_wp    !! elastic energy of all contacts [J]
     real(wp) :: dmax = 0.0_wp    !! largest overlap [m]
     integer :: imax = 0          !! its granule
+    !> Sum u_el and find dmax: a sample reads them; a step's evaluations, which do not,
+    !! leave them at zero (the powers and the shed energy are summed always)
+    logical :: measure = .true.
   end type tally_t
 
   !> What one loop over contacts adds up, kept in locals while it runs.
@@ -103,6 +107,7 @@ module gd_contact
     real(wp) :: p_normal = 0.0_wp, p_friction = 0.0_wp, shed = 0.0_wp   !! [W], [W], [J]
     real(wp) :: u_el = 0.0_wp, dmax = 0.0_wp                            !! [J], [m]
     integer :: imax = 0
+    logical :: measure = .true.       !! (the tally's: sum u_el, dmax)
   end type contact_sums_t
 
   !> The torques of one closed contact beyond its friction's (a disc's, a sphere's)
@@ -455,22 +460,30 @@ contains
     type(tally_t), intent(in) :: tally
     type(contact_sums_t) :: acc
     acc%u_el = tally%u_el; acc%dmax = tally%dmax; acc%imax = tally%imax
+    acc%measure = tally%measure
   end function start_sums
 
-  !> Add one closed contact of granule i to the sums: its normal force fn and elastic part
+  !> Add one closed contact's powers to the sums: its normal force fn and elastic part
   !! fel [N] at approach rate ddelta [m/s] (normal damping power (fn - fel) ddelta), its
-  !! friction power pw [W], the energy u [J] of its spring, its overlap delta [m].
-  pure subroutine book(acc, fn, fel, ddelta, pw, u, delta, i)
+  !! friction power pw [W].
+  pure subroutine book(acc, fn, fel, ddelta, pw)
     type(contact_sums_t), intent(inout) :: acc
-    real(wp), intent(in) :: fn, fel, ddelta, pw, u, delta
-    integer, intent(in) :: i
+    real(wp), intent(in) :: fn, fel, ddelta, pw
     acc%p_normal = acc%p_normal + (fn - fel)*ddelta   ! normal damping power >= 0
     acc%p_friction = acc%p_friction + pw
+  end subroutine book
+
+  !> Add one closed contact of granule i to the measures (when acc%measure): the energy
+  !! u [J] its springs hold, its overlap delta [m].
+  pure subroutine book_measures(acc, u, delta, i)
+    type(contact_sums_t), intent(inout) :: acc
+    real(wp), intent(in) :: u, delta
+    integer, intent(in) :: i
     acc%u_el = acc%u_el + u
     if (delta > acc%dmax) then
       acc%dmax = delta; acc%imax = i
     end if
-  end subroutine book
+  end subroutine book_measures
 
   !> The sums `more` of a later block of a loop's contacts added to those before it, acc
   !! (gd_blocks): powers, energy shed and elastic energy summed, the largest overlap the

@@ -3,7 +3,7 @@ module gd_rk4
   use gd_kinds, only: wp
   use gd_state, only: integrated_size, live_spans, view_t, view, LEDGER_FRICTION_WALL, &
     LEDGER_FRICTION_GRANULE
-  use gd_dynamics, only: dynamics_t, rhs, rhs_scratch_t, n_diag, container_offset, &
+  use gd_dynamics, only: dynamics_t, rhs, rhs_scratch_t, container_offset, &
     slip_spring_energies
   use gd_stepper, only: stepper_t
   use gd_wall_list, only: wall_list_t, list_near_walls
@@ -56,7 +56,7 @@ contains
     real(wp), intent(inout), contiguous, target :: y(:)
     integer, intent(in) :: pairs(:, :), np
     logical, intent(in) :: fixed
-    real(wp) :: h, diag(n_diag)
+    real(wp) :: h
     real(wp) :: u_wall, u_pair, u_wall_end, u_pair_end   !! the slip springs' energy [J]
     integer :: ni, g, n_spans
     type(stage_t) :: stage
@@ -74,7 +74,7 @@ contains
         stage%u => granules_of(u); stage%acc => granules_of(acc)
         next_a => granules_of(ya); next_b => granules_of(yb)
         stage%kind = STAGE_FIRST; stage%c = 0.5_wp*h; stage%next => next_a
-        call rhs(dyn, t, u, acc, pairs, np, fixed, .true., diag, near=near, stage=stage, &
+        call rhs(dyn, t, u, acc, pairs, np, fixed, .true., near=near, stage=stage, &
                  scratch=self%scratch)
         call slip_spring_energies(dyn, u, pairs, np, u_wall, u_pair)
         do g = 1, n_spans            ! the rest of the state, span by span (acc holds k1)
@@ -83,7 +83,7 @@ contains
           end associate
         end do
         stage%kind = STAGE_MIDDLE; stage%next => next_b
-        call rhs(dyn, t + 0.5_wp*h, ya, k, pairs, np, fixed, .false., diag, near=near, stage=stage, &
+        call rhs(dyn, t + 0.5_wp*h, ya, k, pairs, np, fixed, .false., near=near, stage=stage, &
                  scratch=self%scratch)
         do g = 1, n_spans
           associate (e => spans(1, g), f => spans(2, g))
@@ -91,7 +91,7 @@ contains
           end associate
         end do
         stage%c = h; stage%next => next_a
-        call rhs(dyn, t + 0.5_wp*h, yb, k, pairs, np, fixed, .false., diag, near=near, stage=stage, &
+        call rhs(dyn, t + 0.5_wp*h, yb, k, pairs, np, fixed, .false., near=near, stage=stage, &
                  scratch=self%scratch)
         do g = 1, n_spans
           associate (e => spans(1, g), f => spans(2, g))
@@ -99,7 +99,7 @@ contains
           end associate
         end do
         stage%kind = STAGE_LAST; stage%c = h/6.0_wp; stage%next => null()
-        call rhs(dyn, t + h, ya, k, pairs, np, fixed, .false., diag, near=near, stage=stage, &
+        call rhs(dyn, t + h, ya, k, pairs, np, fixed, .false., near=near, stage=stage, &
                  scratch=self%scratch)
         do g = 1, n_spans
           associate (e => spans(1, g), f => spans(2, g))

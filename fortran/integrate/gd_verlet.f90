@@ -14,7 +14,7 @@ module gd_verlet
   use gd_kinds, only: wp
   use gd_blocks, only: axpy
   use gd_state, only: integrated_size, view_t, view, keep_kick, apply_kick
-  use gd_dynamics, only: dynamics_t, rhs, rhs_scratch_t, n_diag, container_offset
+  use gd_dynamics, only: dynamics_t, rhs, rhs_scratch_t, container_offset
   use gd_stepper, only: stepper_t
   use gd_wall_list, only: wall_list_t, list_near_walls
   use, intrinsic :: ieee_arithmetic, only: ieee_is_nan
@@ -55,7 +55,7 @@ contains
     real(wp), intent(inout), contiguous, target :: y(:)
     integer, intent(in) :: pairs(:, :), np
     logical, intent(in) :: fixed
-    real(wp) :: h, diag(n_diag)
+    real(wp) :: h
     integer :: ni
     type(view_t) :: st
     h = self%dt
@@ -64,7 +64,7 @@ contains
     if (ieee_is_nan(st%kick(1))) then
       call list_near_walls(dyn%box%walls, dyn%p, dyn%s, self%skin, &
                            container_offset(dyn, t, y, fixed), y, self%walls)
-      call rhs(dyn, t, y(1:ni), self%rate(1:ni), pairs, np, fixed, .true., diag, &
+      call rhs(dyn, t, y(1:ni), self%rate(1:ni), pairs, np, fixed, .true., &
                near=self%walls%granule(1:self%walls%count), scratch=self%scratch)
       call keep_rates()
     end if
@@ -78,7 +78,7 @@ contains
     end if
     call list_near_walls(dyn%box%walls, dyn%p, dyn%s, self%skin, &
                          container_offset(dyn, t + h, y, fixed), y, self%walls)
-    call rhs(dyn, t + h, y(1:ni), self%rate(1:ni), pairs, np, fixed, .true., diag, advance=h, &
+    call rhs(dyn, t + h, y(1:ni), self%rate(1:ni), pairs, np, fixed, .true., advance=h, &
              near=self%walls%granule(1:self%walls%count), scratch=self%scratch)
     call keep_rates()
     call half_kick()

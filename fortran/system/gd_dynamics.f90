@@ -125,7 +125,9 @@ contains
   !! Verlet drifts by the velocities themselves: with h > 0 the positions' rates in dy are
   !! not written.
   !! diag = [F_gx [N], F_gy [N] (force of the granules on the container), contact elastic
-  !! energy [J], largest overlap [m], its granule, container acceleration along the axis [m/s^2]]
+  !! energy [J], largest overlap [m], its granule, container acceleration along the axis [m/s^2]],
+  !! when asked for (a sample): without it the contacts do not sum their elastic energy
+  !! nor look for the largest overlap.
   !! With `near` (gd_wall_list) only those granules are looked at for wall contacts, and
   !! only their wall springs' rates are written; without it, every granule.  With
   !! `stage` (RK4, gd_stage) the granules' rates go to the stage's arithmetic instead of
@@ -137,7 +139,7 @@ contains
     real(wp), intent(out), target, contiguous :: dy(:)
     integer, intent(in) :: pairs(:, :), np
     logical, intent(in) :: fixed, project
-    real(wp), intent(out) :: diag(n_diag)
+    real(wp), intent(out), optional :: diag(n_diag)
     real(wp), intent(in), optional :: advance   !! h [s]: advance the springs by slip*h first
     integer, intent(in), optional, target, contiguous :: near(:)   !! may meet a wall, increasing
     type(stage_t), intent(in), optional :: stage   !! RK4's stage, for the granules' rates
@@ -162,6 +164,7 @@ contains
     integer :: i
     h = 0.0_wp
     if (present(advance)) h = advance
+    tally%measure = present(diag)
     if (present(near)) then
       listed => near
     else
@@ -313,7 +316,7 @@ contains
     end if
     call impulse_rates(dyn%drive%omega, t, fixed, f_axis, r%impulse)
     if (project) call book_shed(tally, s%ledger)
-    diag = [fg(1), fg(2), tally%u_el, tally%dmax, real(tally%imax, wp), am]
+    if (present(diag)) diag = [fg(1), fg(2), tally%u_el, tally%dmax, real(tally%imax, wp), am]
   end subroutine rhs
 
   !> The scratch sized for the bed and a pair list of `capacity` slots: the spheres' loads,

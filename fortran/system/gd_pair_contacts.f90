@@ -11,7 +11,7 @@
 module gd_pair_contacts
   use gd_kinds, only: wp
   use gd_contact, only: contact_t, normal_force, contact_energy, law_for, contact_force, &
-    release, tally_t, contact_sums_t, start_sums, book, pair_sums, add_sums
+    release, tally_t, contact_sums_t, start_sums, book, book_measures, pair_sums, add_sums
   use gd_geometry, only: geometry_t, pair_geometry, reduced
   use gd_particles, only: particles_t
   use gd_blocks, only: block_count, block_range, threads_on, block_load_t, keep_loads, open_load, &
@@ -150,8 +150,8 @@ contains
       fx(i) = fx(i) + fxk; fy(i) = fy(i) + fyk
       fx(j) = fx(j) - fxk; fy(j) = fy(j) - fyk
       tq(i) = tq(i) - g%arm_i*ft; tq(j) = tq(j) - g%arm_j*ft
-      call book(acc, fn, fel, ddelta, pw, contact_energy(lw, g%delta, fel, xi(k)), g%delta, &
-                i)
+      call book(acc, fn, fel, ddelta, pw)
+      if (acc%measure) call book_measures(acc, contact_energy(lw, g%delta, fel, xi(k)), g%delta, i)
     end do
     sums = acc
   end subroutine disc_pairs
@@ -268,7 +268,8 @@ contains
       f(i, 1:3) = f(i, 1:3) + fk; f(j, 1:3) = f(j, 1:3) - fk
       nxf = cross(n, ft)
       tq(i, 1:3) = tq(i, 1:3) - arm_i*nxf; tq(j, 1:3) = tq(j, 1:3) - arm_j*nxf
-      call book(acc, fn, fel, ddelta, pw, contact_energy(lw, delta, fel, xi(1:3, k)), delta, i)
+      call book(acc, fn, fel, ddelta, pw)
+      if (acc%measure) call book_measures(acc, contact_energy(lw, delta, fel, xi(1:3, k)), delta, i)
     end do
     sums = acc
   end subroutine sphere_pairs

@@ -6,7 +6,7 @@
 module gd_wall_contacts
   use gd_kinds, only: wp
   use gd_contact, only: contact_t, contact_energy, law_for, wall_law, contact_force, release, &
-    tally_t, contact_sums_t, start_sums, book, wall_sums, add_sums
+    tally_t, contact_sums_t, start_sums, book, book_measures, wall_sums, add_sums
   use gd_geometry, only: wall_reduced
   use gd_walls, only: wall_t, walls_t, wall_gap, disc_wall_gap, disc_slip, contact_radius, &
     n_wall_slots_3d
@@ -138,8 +138,9 @@ contains
           f2(w%axis) = w%sense*fn; f2(w%tangent) = ft
           fx(i) = fx(i) + f2(1); fy(i) = fy(i) + f2(2); tq(i) = tq(i) + w%rot*arm*ft
           fgx = fgx - f2(1); fgy = fgy - f2(2)
-          call book(acc, fn, fel, ddelta, pw, contact_energy(lw, delta, fel, xi(w%slot, i)), &
-                    delta, i)
+          call book(acc, fn, fel, ddelta, pw)
+          if (acc%measure) call book_measures(acc, contact_energy(lw, delta, fel, xi(w%slot, i)), &
+                                              delta, i)
         end associate
       end do
     end do
@@ -269,8 +270,9 @@ contains
         f(i, 1:3) = f(i, 1:3) + fk
         tq(i, 1:3) = tq(i, 1:3) - arm*cross(nrm, ft)
         fg = fg - fk
-        call book(acc, fn, fel, ddelta, pw, contact_energy(lw(k), delta, fel, xi(1:3, slot, i)), &
-                  delta, i)
+        call book(acc, fn, fel, ddelta, pw)
+        if (acc%measure) call book_measures(acc, contact_energy(lw(k), delta, fel, &
+                                            xi(1:3, slot, i)), delta, i)
       end do
     end do
     sums = acc; fg_block = fg
