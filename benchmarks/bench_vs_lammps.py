@@ -39,7 +39,9 @@ loop's, from its "% CPU use"), which the machine's other load changes less.  Ski
 a message, where LAMMPS (`lmp`) is not installed.
 
     python benchmarks/bench_vs_lammps.py [--beds 162 2000 20000] [--start 2] [--cycles 2]
-        [--steps 4000 8000 16000 32000 64000] [--repeat 3] [--cache DIR]
+        [--steps 4000 8000 16000 32000 64000] [--repeat 3] [--cache DIR] [--cores 2]
+
+(``--cores N``: each timed run on N cores, granudamp on N threads, LAMMPS on N MPI ranks.)
 
 By default each bed has its own steps and cycles (the larger beds fewer, to keep
 a run to minutes: BEDS); --steps, --start and --cycles override them for every bed.
@@ -151,11 +153,14 @@ def settled(n: int, n_steps: int, seed: int, cache: Path | None, case=case,
     return state
 
 
-def granudamp_run(integrator, case=case, simulate=gd.simulate):
+def granudamp_run(integrator, case=case, simulate=gd.simulate, cores=1):
     """A code of the race: granudamp with `integrator` on the beds of `case`, run by
-    `simulate` (cfg, state, progress=False)."""
+    `simulate` (cfg, state, progress=False); its timed runs on `cores` threads
+    (run.threads), its accuracy runs on one (the same numbers on any number)."""
     def run(n, n_steps, start, cycles, state, timed=False):
         cfg = case(n, n_steps, start + cycles, integrator)
+        if timed:
+            cfg.run.threads = cores
         t0, c0 = time.perf_counter(), time.process_time()
         res = simulate(cfg, state, progress=False)
         wall, cpu = time.perf_counter() - t0, time.process_time() - c0
@@ -166,9 +171,10 @@ def granudamp_run(integrator, case=case, simulate=gd.simulate):
     return run
 
 
-def lammps_runner(case=case, write=write_lammps_wiggle_case):
+def lammps_runner(case=case, write=write_lammps_wiggle_case, cores=1):
     """A code of the race: LAMMPS on the beds of `case`, its input written by `write`
-    (cfg, info, state, directory, cycles, steps_per_cycle, energy=)."""
+    (cfg, info, state, directory, cycles, steps_per_cycle, energy=); its timed runs on
+    `cores` MPI ranks (mpirun: LAMMPS's way to use more cores), its energy runs on one."""
     def run(n, n_steps, start, cycles, state, timed=False):
         """timed: the run without the power (its loop time and breakdown); else the energy
         run (its work; its time includes the power's reductions at every step)."""
@@ -177,7 +183,7 @@ def lammps_runner(case=case, write=write_lammps_wiggle_case):
         with tempfile.TemporaryDirectory(prefix="granudamp-race-") as tmp:
             d = Path(tmp)
             write(cfg, info, state, d, start + cycles, n_steps, energy=not timed)
-            loop = run_lammps(d)
+            loop = run_lammps(d, ranks=cores if timed else 1)
             timing = read_timing(d)
             out = {"wall": loop, "cpu": timing["CPU"],
                    "nsteps": int(round((start + cycles) * n_steps)),
@@ -472,10 +478,13 @@ def arguments(doc: str, beds, protocol: str = "work", extra=None) -> argparse.Na
                    "this JSON file as the runs end")
     p.add_argument("--timing", type=float, nargs=2, default=None, metavar=("START", "CYCLES"),
                    help="start and measured cycles of the timed runs (steady protocol)")
+    p.add_argument("--cores", type=int, default=1,
+                   help="cores of each timed run: granudamp on as many threads (run.threads), "
+                   "LAMMPS on as many MPI ranks (default 1; the accuracy runs use one)")
     if extra is not None:
         extra(p)
     args = p.parse_args()
-    for name in ("seeds", "workers", "repeat"):
+    for name in ("seeds", "workers", "repeat", "cores"):
         value = getattr(args, name)
         if value is not None and value < 1:
             p.error(f"--{name} = {value}: must be a whole number >= 1")
@@ -524,8 +533,8 @@ def run_races(args, beds, settle, codes, name, after=None) -> dict:
 
 def main() -> int:
     args = arguments(__doc__, BEDS)
-    codes = {f"granudamp ({name})": granudamp_run(name) for name in INTEGRATORS}
-    codes["LAMMPS (wiggle)"] = lammps_run
+    codes = {f"granudamp ({name})": granudamp_run(name, cores=args.cores) for name in INTEGRATORS}
+    codes["LAMMPS (wiggle)"] = lammps_runner(cores=args.cores)
     run_races(args, BEDS, settled, codes, "bench_vs_lammps")
     return 0
 

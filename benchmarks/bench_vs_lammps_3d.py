@@ -48,8 +48,14 @@ from its energy balance: the walls' work (the trapezoid rule, in the box's frame
 less the change of the bed's energy (kinetic, gravity, Hertz springs of the pairs
 and walls, from dumps at the window's ends; its slip springs are not in the dump).
 
+``--cores N`` times each code on N cores (the accuracy runs stay on one each): granudamp
+on N threads (run.threads, the same numbers as on one), LAMMPS on N MPI ranks
+(``mpirun -np N lmp``: Debian's LAMMPS has no OpenMP styles, so ranks are how its users
+use more cores); compare the wall times.
+
     python benchmarks/bench_vs_lammps_3d.py [--beds 1000 20000] [--steps ...] [--repeat 3]
         [--seeds 3] [--workers 2] [--protocol steady|work] [--cache DIR] [--save FILE]
+        [--cores 2]
     python benchmarks/bench_vs_lammps_3d.py --order [--window 0.25]
 
 Skipped, with a message, where LAMMPS (`lmp`) is not installed.
@@ -186,13 +192,14 @@ def per_sphere(n, state, results) -> None:
           f"per sphere-step at the bed's working set ({work_bytes / 2**20:.1f} MB, triad "
           f"{here / 1e9:.1f} GB/s), {f_mem:.1f} ns from memory ({memory / 1e9:.1f} GB/s); "
           f"load {load()}")
-    print("| code | step | ns per sphere-step (CPU) | ns per contact (CPU) | over the floor |")
-    print("|---|---|---|---|---|")
+    print("| code | step | ns per sphere-step (CPU) | ns per contact (CPU) | over the floor | "
+          "ns per sphere-step (wall) |")
+    print("|---|---|---|---|---|---|")
     for code, r in results.items():
         ns = 1e3 * r["cpu_us_per_step"] / state.n
         print(f"| {code} | T/{r['N']} | {ns:.0f} | "
               f"{1e3 * r['cpu_us_per_step'] / (c['closed'] + c['walls']):.0f} | "
-              f"{ns / f_here:.0f}x |")
+              f"{ns / f_here:.0f}x | {1e3 * r['us_per_step'] / state.n:.0f} |")
 
 
 # ---------------------------------------------------------------- --order
@@ -358,9 +365,9 @@ def main() -> int:
             return 2
         return order_study(args)
     # (in this order: the race's two codes first, RK4 last, its runs the longest)
-    codes = {VERLET: granudamp_run("verlet", case, simulate),
-             LAMMPS: lammps_runner(lammps_case, write_spheres),
-             RK4: granudamp_run("rk4", case, simulate)}
+    codes = {VERLET: granudamp_run("verlet", case, simulate, args.cores),
+             LAMMPS: lammps_runner(lammps_case, write_spheres, args.cores),
+             RK4: granudamp_run("rk4", case, simulate, args.cores)}
     run_races(args, BEDS, driven_bed, codes, "bench_vs_lammps_3d", after=per_sphere)
     return 0
 

@@ -43,6 +43,7 @@ sqrt(R_eff), ``damping velocity`` with c, ``tangential linear_history``.
 from __future__ import annotations
 
 import math
+import os
 import shutil
 import subprocess
 from dataclasses import dataclass
@@ -369,14 +370,23 @@ def write_lammps_sphere_case(cfg, info, bed: SphereBed, directory: Path, cycles:
     return d / "in.bed"
 
 
-def run_lammps(directory: Path, executable: str | None = None) -> float:
-    """Run in.bed in `directory`; returns LAMMPS's loop time [s] (wall, one core)."""
+def run_lammps(directory: Path, executable: str | None = None, ranks: int = 1) -> float:
+    """Run in.bed in `directory` on `ranks` MPI ranks (mpirun, when more than one);
+    returns LAMMPS's loop time [s] (wall)."""
     exe = executable or lammps_executable()
     if exe is None:
         raise FileNotFoundError("LAMMPS (lmp) is not installed: apt-get install lammps")
     d = Path(directory)
-    proc = subprocess.run([exe, "-in", "in.bed", "-log", "log.lammps", "-screen", "none"],
-                          cwd=d, capture_output=True, text=True)
+    cmd = [exe, "-in", "in.bed", "-log", "log.lammps", "-screen", "none"]
+    env = None
+    if ranks > 1:
+        mpirun = shutil.which("mpirun")
+        if mpirun is None:
+            raise FileNotFoundError("mpirun is not installed: apt-get install openmpi-bin")
+        cmd = [mpirun, "-np", str(ranks)] + cmd
+        if os.geteuid() == 0:      # Open MPI refuses root unless told
+            env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
+    proc = subprocess.run(cmd, cwd=d, capture_output=True, text=True, env=env)
     if proc.returncode != 0:
         tail = (d / "log.lammps").read_text()[-2000:] if (d / "log.lammps").exists() else ""
         raise RuntimeError(f"LAMMPS failed in {d}: {proc.stderr[-500:]}{tail}")
