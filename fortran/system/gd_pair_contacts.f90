@@ -62,6 +62,7 @@ contains
     end if
     call keep_loads(loads, nb)
     allocate (sums(nb))
+    sums%measure = tally%measure     ! (the later blocks measure as the tally asks)
     sums(1) = start_sums(tally)
     !$omp parallel do schedule(dynamic) if (threads_on())
     do b = 1, nb
@@ -189,6 +190,7 @@ contains
     end if
     call keep_loads(loads, nb)
     allocate (sums(nb))
+    sums%measure = tally%measure     ! (the later blocks measure as the tally asks)
     sums(1) = start_sums(tally)
     !$omp parallel do schedule(dynamic) if (threads_on())
     do b = 1, nb

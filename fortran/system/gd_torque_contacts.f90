@@ -73,7 +73,7 @@ contains
     end do
     tally%p_friction_granule = tally%p_friction_granule + power
     tally%shed_granule = tally%shed_granule + shed
-    tally%u_el = tally%u_el + stored
+    if (tally%measure) tally%u_el = tally%u_el + stored
   end subroutine pair_torques
 
   !> Sphere-sphere contacts as `pair_torques`: positions x, velocities v and spins w (n, 3)
@@ -121,7 +121,7 @@ contains
     end do
     tally%p_friction_granule = tally%p_friction_granule + power
     tally%shed_granule = tally%shed_granule + shed
-    tally%u_el = tally%u_el + stored
+    if (tally%measure) tally%u_el = tally%u_el + stored
   end subroutine sphere_pair_torques
 
   !> Contacts of law `law` of the discs `near` with every wall of `walls`, the container
@@ -174,7 +174,7 @@ contains
     end do
     tally%p_friction_wall = tally%p_friction_wall + power
     tally%shed_wall = tally%shed_wall + shed
-    tally%u_el = tally%u_el + stored
+    if (tally%measure) tally%u_el = tally%u_el + stored
   end subroutine wall_torques
 
   !> Contacts of law `law` of the spheres `near` with every wall of `walls` as
@@ -232,7 +232,7 @@ contains
     end do
     tally%p_friction_wall = tally%p_friction_wall + power
     tally%shed_wall = tally%shed_wall + shed
-    tally%u_el = tally%u_el + stored
+    if (tally%measure) tally%u_el = tally%u_el + stored
   end subroutine sphere_wall_torques
 
   !> Verlet: the torque laws' power of the disc contacts moved from the evaluation's spins

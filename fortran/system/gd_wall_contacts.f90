@@ -55,6 +55,7 @@ contains
       return
     end if
     allocate (sums(nb), fg(2, nb))
+    sums%measure = tally%measure     ! (the later blocks measure as the tally asks)
     sums(1) = start_sums(tally)
     fg = 0.0_wp
     !$omp parallel do schedule(dynamic) if (threads_on())
@@ -183,6 +184,7 @@ contains
       return
     end if
     allocate (sums(nb), fgb(3, nb))
+    sums%measure = tally%measure     ! (the later blocks measure as the tally asks)
     sums(1) = start_sums(tally)
     fgb = 0.0_wp
     !$omp parallel do schedule(dynamic) if (threads_on())
