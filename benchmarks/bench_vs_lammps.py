@@ -185,7 +185,7 @@ def lammps_runner(case=case, write=write_lammps_wiggle_case, cores=1):
             write(cfg, info, state, d, start + cycles, n_steps, energy=not timed)
             loop = run_lammps(d, ranks=cores if timed else 1)
             timing = read_timing(d)
-            out = {"wall": loop, "cpu": timing["CPU"],
+            out = {"wall": loop, "cpu": timing["CPU"], "cores": cores if timed else 1,
                    "nsteps": int(round((start + cycles) * n_steps)),
                    "timing": timing, "last": read_last_thermo(d)}
             if not timed:
@@ -255,8 +255,8 @@ def race(n, steps, start, cycles, repeat, state, codes):
             extra = ""
             if "timing" in r:
                 extra = "; " + breakdown(r["timing"])
-                if r["last"] != rows[code, needed[code]]["last"]:
-                    extra += "; NOT the energy run's trajectory"
+                if r["last"] != rows[code, needed[code]]["last"] and r.get("cores", 1) == 1:
+                    extra += "; NOT the energy run's trajectory"   # (N ranks sum in another order)
             print(f"  timed {k + 1}/{repeat} {code:16s} T/{needed[code]}: "
                   f"{1e6 * r['wall'] / r['nsteps']:.1f} us/step wall, "
                   f"{1e6 * r['cpu'] / r['nsteps']:.1f} us/step CPU{extra}", flush=True)
@@ -488,6 +488,8 @@ def arguments(doc: str, beds, protocol: str = "work", extra=None) -> argparse.Na
         value = getattr(args, name)
         if value is not None and value < 1:
             p.error(f"--{name} = {value}: must be a whole number >= 1")
+    if args.cores > (os.cpu_count() or 1):
+        p.error(f"--cores = {args.cores}: this machine has {os.cpu_count()} cores")
     return args
 
 

@@ -56,7 +56,7 @@ use more cores); compare the wall times.
     python benchmarks/bench_vs_lammps_3d.py [--beds 1000 20000] [--steps ...] [--repeat 3]
         [--seeds 3] [--workers 2] [--protocol steady|work] [--cache DIR] [--save FILE]
         [--cores 2]
-    python benchmarks/bench_vs_lammps_3d.py --order [--window 0.25]
+    python benchmarks/bench_vs_lammps_3d.py --order [--window 0.25] [--plot order.png]
 
 Skipped, with a message, where LAMMPS (`lmp`) is not installed.
 """
@@ -336,6 +336,7 @@ def order_study(args) -> int:
         runners[f"{LAMMPS}, balance"] = lammps_window_ed
     else:
         print("  LAMMPS is not installed: granudamp's integrators only")
+    study = {}                        # bed -> code -> {N: relative error}
     for bed, state in beds.items():
         print(f"\n### {bed} bed ({state.n} spheres)\n")
         print("| code | " + " | ".join(f"T/{N}" for N in steps) + " | order |")
@@ -344,11 +345,44 @@ def order_study(args) -> int:
             ed = {N: run(state, N, window) for N in steps}
             ref = ed[steps[-1]]
             errors = {N: ed[N] - ref for N in steps[:-1]}
+            study.setdefault(bed, {})[code] = {N: errors[N] / ref for N in steps[:-1]}
             cells = [f"{100 * errors[N] / ref:+.3g} %" for N in steps[:-1]]
             print(f"| {code} | " + " | ".join(cells) + f" | {1e3 * ref:.5f} mJ | "
                   f"{order(errors):.2f} |", flush=True)
+    if args.plot is not None and len(steps) > 1:
+        plot_order(study, steps[-1], window, args.plot)
+        print(f"\nfigure: {args.plot}")
     print(f"\nload average at the end: {load()}")
     return 0
+
+
+def plot_order(study: dict, finest: int, window: float, path: Path) -> None:
+    """The order study as a figure: each code's |relative error| in E_d against dt
+    (log-log), one panel a bed, the fitted order in the legend, slopes 1 and 2 drawn."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, len(study), figsize=(5.2 * len(study), 4.2), sharey=True)
+    axes = np.atleast_1d(axes)
+    for ax, (bed, codes) in zip(axes, study.items()):
+        for code, errors in codes.items():
+            dt = np.array([1e6 / FREQUENCY / N for N in errors])        # [us]
+            err = np.array([abs(e) for e in errors.values()])
+            shown = err > 0
+            ax.loglog(dt[shown], 100 * err[shown], "o-", label=f"{code}: order "
+                      f"{order({N: e for N, e in errors.items()}):.1f}")
+        dt = np.array([1e6 / FREQUENCY / N for N in next(iter(codes.values()))])
+        for slope, style in ((1, ":"), (2, "--")):
+            ax.loglog(dt, 0.05 * (dt / dt[0]) ** slope, "k" + style, lw=0.8,
+                      label=f"slope {slope}")
+        ax.set_title(f"{bed} bed")
+        ax.set_xlabel("time step dt [us]")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7)
+    axes[0].set_ylabel(f"|error in E_d| over {window:g} cycles [%] (against T/{finest})")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
 
 
 def main() -> int:
@@ -357,6 +391,8 @@ def main() -> int:
                        help="each integrator's error in E_d against dt, with its order")
         p.add_argument("--window", type=float, default=ORDER_WINDOW,
                        help=f"--order: the window [cycles] (default {ORDER_WINDOW})")
+        p.add_argument("--plot", type=Path, default=None,
+                       help="--order: draw the errors against dt into this image (PNG)")
     args = arguments(__doc__, BEDS, protocol="steady", extra=more)
     if args.order:
         if not args.window > 0:

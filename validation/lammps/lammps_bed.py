@@ -399,13 +399,16 @@ def run_lammps(directory: Path, executable: str | None = None, ranks: int = 1) -
 def read_timing(directory: Path) -> dict:
     """LAMMPS's timing breakdown of the run in `directory` (log.lammps): the average
     time [s] of each section of TIMING_SECTIONS, 'Loop', the loop's wall time [s], and
-    'CPU', the loop's CPU time [s] (its wall time times LAMMPS's "% CPU use")."""
+    'CPU', the loop's CPU time [s] over all its processes (its wall time times LAMMPS's
+    "% CPU use", an average over the MPI tasks and OpenMP threads it names)."""
     out = {}
     for line in (Path(directory) / "log.lammps").read_text().splitlines():
         if line.startswith("Loop time of"):
             out["Loop"] = float(line.split()[3])
-        if "% CPU use with" in line:
-            out["CPU"] = out["Loop"] * float(line.split("%")[0]) / 100
+        if "% CPU use with" in line:      # "99.9% CPU use with 2 MPI tasks x 1 OpenMP threads"
+            words = line.split()
+            tasks = int(words[words.index("MPI") - 1]) * int(words[words.index("OpenMP") - 1])
+            out["CPU"] = out["Loop"] * float(line.split("%")[0]) / 100 * tasks
         cells = [c.strip() for c in line.split("|")]
         if len(cells) == 6 and cells[0] in TIMING_SECTIONS:
             out[cells[0]] = float(cells[2])
