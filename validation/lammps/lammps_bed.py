@@ -154,13 +154,16 @@ def _write_data(cfg, info, state, d: Path) -> None:
 def _bed_header(cfg, info, co: dict, *, atom_map: bool = False, dimension: int = 2) -> str:
     """The lines every input opens with: the box (2-D: discs of one radius and mass set
     here; 3-D: each sphere's diameter and density in bed.data), the bed of bed.data, the
-    neighbour list and the granular pair style."""
+    neighbour list and the granular pair style.  On several MPI ranks the box is cut
+    across, never along the vertical (y): the bed lies on the floor, and LAMMPS's own
+    choice cuts the longest side, which leaves the empty space above it to a rank."""
     r = cfg.granules.radius
     if dimension == 3:
         return f"""units si
 dimension 3
 atom_style sphere
 boundary f f f
+processors * 1 *
 comm_modify vel yes
 read_data bed.data
 neighbor {0.2 * r:.17g} bin
@@ -168,7 +171,7 @@ neigh_modify every 1 delay 0 check yes
 pair_style granular
 pair_coeff * * {_model(co['granule'])}
 """
-    return ("units si\ndimension 2\natom_style sphere\nboundary f f p\n"
+    return ("units si\ndimension 2\natom_style sphere\nboundary f f p\nprocessors * 1 1\n"
             + ("atom_modify map array\n" if atom_map else "")
             + f"""comm_modify vel yes
 read_data bed.data
