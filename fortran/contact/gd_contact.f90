@@ -45,8 +45,8 @@ module gd_contact
   private
   public :: contact_input_t, contact_t, contact_fields, contact_namelist, contact_models
   public :: make_contact, law_for, wall_law, normal_force, contact_energy, contact_time, dashpot_time
-  public :: contact_force, release, tally_t, contact_sums_t, start_sums, book, book_measures, &
-    pair_sums, add_sums
+  public :: contact_force, release, tally_t, contact_sums_t, start_sums, block_sums, book, &
+    book_measures, pair_sums, add_sums
   public :: contact_models_of, torque_entries, contact_torque, release_torques, torque_energy
   public :: peak_force, restitution_bound
   public :: wall_sums, contact_info_names, contact_info_units, contact_info
@@ -462,6 +462,16 @@ contains
     acc%u_el = tally%u_el; acc%dmax = tally%dmax; acc%imax = tally%imax
     acc%measure = tally%measure
   end function start_sums
+
+  !> The sums of a loop cut into nb blocks (gd_blocks): the first block's started from the
+  !! tally (start_sums), the later ones' from zero, every one measuring as the tally asks.
+  pure function block_sums(tally, nb) result(sums)
+    type(tally_t), intent(in) :: tally
+    integer, intent(in) :: nb
+    type(contact_sums_t) :: sums(nb)
+    sums%measure = tally%measure
+    sums(1) = start_sums(tally)
+  end function block_sums
 
   !> Add one closed contact's powers to the sums: its normal force fn and elastic part
   !! fel [N] at approach rate ddelta [m/s] (normal damping power (fn - fel) ddelta), its

@@ -11,7 +11,8 @@
 module gd_pair_contacts
   use gd_kinds, only: wp
   use gd_contact, only: contact_t, normal_force, contact_energy, law_for, contact_force, &
-    release, tally_t, contact_sums_t, start_sums, book, book_measures, pair_sums, add_sums
+    release, tally_t, contact_sums_t, start_sums, block_sums, book, book_measures, pair_sums, &
+    add_sums
   use gd_geometry, only: geometry_t, pair_geometry, reduced
   use gd_particles, only: particles_t
   use gd_blocks, only: block_count, block_range, threads_on, block_load_t, keep_loads, open_load, &
@@ -61,9 +62,7 @@ contains
       return
     end if
     call keep_loads(loads, nb)
-    allocate (sums(nb))
-    sums%measure = tally%measure     ! (the later blocks measure as the tally asks)
-    sums(1) = start_sums(tally)
+    sums = block_sums(tally, nb)
     !$omp parallel do schedule(dynamic) if (threads_on())
     do b = 1, nb
       call run_block(b)
@@ -189,9 +188,7 @@ contains
       return
     end if
     call keep_loads(loads, nb)
-    allocate (sums(nb))
-    sums%measure = tally%measure     ! (the later blocks measure as the tally asks)
-    sums(1) = start_sums(tally)
+    sums = block_sums(tally, nb)
     !$omp parallel do schedule(dynamic) if (threads_on())
     do b = 1, nb
       call run_block(b)

@@ -6,7 +6,7 @@
 module gd_wall_contacts
   use gd_kinds, only: wp
   use gd_contact, only: contact_t, contact_energy, law_for, wall_law, contact_force, release, &
-    tally_t, contact_sums_t, start_sums, book, book_measures, wall_sums, add_sums
+    tally_t, contact_sums_t, start_sums, block_sums, book, book_measures, wall_sums, add_sums
   use gd_geometry, only: wall_reduced
   use gd_walls, only: wall_t, walls_t, wall_gap, disc_wall_gap, disc_slip, contact_radius, &
     n_wall_slots_3d
@@ -54,9 +54,8 @@ contains
       call wall_sums(sums1, tally)
       return
     end if
-    allocate (sums(nb), fg(2, nb))
-    sums%measure = tally%measure     ! (the later blocks measure as the tally asks)
-    sums(1) = start_sums(tally)
+    allocate (fg(2, nb))
+    sums = block_sums(tally, nb)
     fg = 0.0_wp
     !$omp parallel do schedule(dynamic) if (threads_on())
     do b = 1, nb
@@ -183,9 +182,8 @@ contains
       call wall_sums(sums1, tally)
       return
     end if
-    allocate (sums(nb), fgb(3, nb))
-    sums%measure = tally%measure     ! (the later blocks measure as the tally asks)
-    sums(1) = start_sums(tally)
+    allocate (fgb(3, nb))
+    sums = block_sums(tally, nb)
     fgb = 0.0_wp
     !$omp parallel do schedule(dynamic) if (threads_on())
     do b = 1, nb
