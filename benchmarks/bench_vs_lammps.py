@@ -195,9 +195,6 @@ def lammps_runner(case=case, write=write_lammps_wiggle_case, cores=1):
     return run
 
 
-lammps_run = lammps_runner()
-
-
 def breakdown(t: dict) -> str:
     return ", ".join(f"{k} {t[k]:.3g} s" for k in TIMING_SECTIONS) + f" (loop {t['Loop']:.3g} s)"
 

@@ -369,8 +369,8 @@ def plot_order(study: dict, finest: int, window: float, path: Path) -> None:
             dt = np.array([1e6 / FREQUENCY / N for N in errors])        # [us]
             err = np.array([abs(e) for e in errors.values()])
             shown = err > 0
-            ax.loglog(dt[shown], 100 * err[shown], "o-", label=f"{code}: order "
-                      f"{order({N: e for N, e in errors.items()}):.1f}")
+            ax.loglog(dt[shown], 100 * err[shown], "o-",
+                      label=f"{code}: order {order(errors):.1f}")
         dt = np.array([1e6 / FREQUENCY / N for N in next(iter(codes.values()))])
         for slope, style in ((1, ":"), (2, "--")):
             ax.loglog(dt, 0.05 * (dt / dt[0]) ** slope, "k" + style, lw=0.8,
