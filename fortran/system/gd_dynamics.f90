@@ -16,7 +16,7 @@ module gd_dynamics
   use gd_contact, only: contact_t, tally_t, law_for
   use gd_geometry, only: reduced, wall_reduced
   use gd_tangential, only: stored_energy, stored_energy_of, has_history, FRICTION_MINDLIN
-  use gd_blocks, only: sum_of_squares, fill, block_load_t
+  use gd_blocks, only: sum_of_squares, fill, block_load_t, shared
   use gd_primary, only: primary_t
   use gd_drive, only: drive_t, drive_motion, container_motion, frame_acceleration, &
     DRIVE_CONTAINER
@@ -187,14 +187,6 @@ contains
     axis = merge(2, 1, dyn%primary%vertical)
     c = 0.0_wp; cv = 0.0_wp
     c(axis) = um; cv(axis) = vm
-    fx = 0.0_wp; fy = -dyn%p%mass*dyn%g; tq = 0.0_wp
-    if (dyn%drive%measured) then   ! the pseudo-force of the driven part's frame
-      if (dyn%primary%vertical) then
-        fy = fy - dyn%p%mass*a_frame
-      else
-        fx = -dyn%p%mass*a_frame
-      end if
-    end if
     ! slip rates of open contacts (walls': below); velocity Verlet advances the spheres'
     ! springs inside the contacts and never reads their rates: those of open pairs unset
     call fill(r%xi_pair, 0.0_wp)
@@ -202,7 +194,7 @@ contains
     if (dyn%gran%turns) r%torque_pair = 0.0_wp  ! (and the rates of their torque laws' springs)
     if (dyn%p%dim == 3) then
       f3 => sc%f3; tq3 => sc%tq3
-      f3(:, 1) = fx; f3(:, 2) = fy; f3(:, 3) = 0.0_wp; tq3 = 0.0_wp
+      call sphere_body_loads(dyn, a_frame, f3, tq3)
       call columns(s, x3, v3, w3)
       call sphere_pair_contacts(dyn%gran, dyn%p, x3, v3, w3, s%xi_pair3, r%xi_pair3, pairs, np, &
                                 project, h, f3, tq3, tally, sc%f_pair, sc%loads)
@@ -213,6 +205,7 @@ contains
       if (dyn%wall%turns) call sphere_wall_torques(dyn%wall, dyn%box%walls, dyn%p, listed, x3, v3, &
         w3, s%torque_wall, r%torque_wall, c, cv, project, h, tq3, tally, sc%t_wall)
     else
+      call disc_body_loads(dyn, a_frame, fx, fy, tq)
       call pair_contacts(dyn%gran, dyn%p, s%z_h, s%z_v, s%v_h, s%v_v, s%omega, s%xi_pair, &
                          r%xi_pair, pairs, np, project, h, fx, fy, tq, tally, sc%f_pair, &
                          sc%loads)
@@ -242,32 +235,26 @@ contains
       r%x_m = vm; r%v_m = am
       am = am + a_frame            ! reported: the container's absolute acceleration
     end if
-    if (present(stage)) then        ! RK4: the granules' rates, column by column, into its stage
-      if (dyn%p%dim == 3) then
+    ! the accelerations, into the rate; RK4 takes the granules' rates, three columns at a
+    ! time, into its stage
+    if (dyn%p%dim == 3) then
+      call columns(r, a3, al3)
+      call sphere_accelerations(dyn%p, f3, tq3, a3, al3)
+      if (present(stage)) then
         call take3(stage, 1, v3(:, 1), v3(:, 2), v3(:, 3))
-        do i = 1, 3
-          f3(:, i) = f3(:, i)/dyn%p%mass
-          tq3(:, i) = tq3(:, i)/dyn%p%inertia
-        end do
-        call take3(stage, 4, f3(:, 1), f3(:, 2), f3(:, 3))
-        call take3(stage, 7, tq3(:, 1), tq3(:, 2), tq3(:, 3))
-      else
-        fx = fx/dyn%p%mass; fy = fy/dyn%p%mass; tq = tq/dyn%p%inertia
-        call take3(stage, 1, s%v_h, s%v_v, s%omega)
-        call take3(stage, 4, fx, fy, tq)
-      end if
-    else if (dyn%p%dim == 3) then       ! (Verlet, h > 0, drifts by the velocities themselves)
-      if (h == 0.0_wp) then
+        call take3(stage, 4, a3(:, 1), a3(:, 2), a3(:, 3))
+        call take3(stage, 7, al3(:, 1), al3(:, 2), al3(:, 3))
+      else if (h == 0.0_wp) then   ! (Verlet, h > 0, drifts by the velocities themselves)
         r%z_h = s%v_h; r%z_v = s%v_v; r%z_d = s%v_d
       end if
-      r%v_h = f3(:, 1)/dyn%p%mass; r%v_v = f3(:, 2)/dyn%p%mass; r%v_d = f3(:, 3)/dyn%p%mass
-      r%omega_h = tq3(:, 1)/dyn%p%inertia; r%omega_v = tq3(:, 2)/dyn%p%inertia
-      r%omega = tq3(:, 3)/dyn%p%inertia
     else
-      if (h == 0.0_wp) then
+      call disc_accelerations(dyn%p, fx, fy, tq, r%v_h, r%v_v, r%omega)
+      if (present(stage)) then
+        call take3(stage, 1, s%v_h, s%v_v, s%omega)
+        call take3(stage, 4, r%v_h, r%v_v, r%omega)
+      else if (h == 0.0_wp) then
         r%z_h = s%v_h; r%z_v = s%v_v; r%theta = s%omega
       end if
-      r%v_h = fx/dyn%p%mass; r%v_v = fy/dyn%p%mass; r%omega = tq/dyn%p%inertia
     end if
     if (h > 0.0_wp) then
       ! Verlet applies these forces over two half kicks, in which the velocities end at
@@ -279,7 +266,6 @@ contains
       if (.not. fixed .and. dyn%drive%kind /= DRIVE_CONTAINER) ac = r%v_m
       ca = 0.0_wp; ca(axis) = ac
       if (dyn%p%dim == 3) then
-        call columns(r, a3, al3)
         call sphere_pair_powers_at_end(dyn%p, x3, a3, al3, pairs, np, sc%f_pair, 0.5_wp*h, tally)
         call sphere_wall_powers_at_end(dyn%box%walls, listed, x3, a3, al3, c, ca, sc%f_wall, 0.5_wp*h, &
                                        tally)
@@ -301,11 +287,11 @@ contains
       if (dyn%primary%vertical) then
         call ledger_rates(dyn%drive, dyn%primary, dyn%p, fixed, x, xd, vb, vm, f_axis, &
                           a_frame, s%v_v, tally, r%ledger, xd_end=xd + 0.5_wp*h*r%v_m, &
-                          vm_end=vm + 0.5_wp*h*r%v_m, v_axis_end=s%v_v + 0.5_wp*h*r%v_v)
+                          vm_end=vm + 0.5_wp*h*r%v_m, a_axis=r%v_v, hh=0.5_wp*h)
       else
         call ledger_rates(dyn%drive, dyn%primary, dyn%p, fixed, x, xd, vb, vm, f_axis, &
                           a_frame, s%v_h, tally, r%ledger, xd_end=xd + 0.5_wp*h*r%v_m, &
-                          vm_end=vm + 0.5_wp*h*r%v_m, v_axis_end=s%v_h + 0.5_wp*h*r%v_h)
+                          vm_end=vm + 0.5_wp*h*r%v_m, a_axis=r%v_h, hh=0.5_wp*h)
       end if
     else if (dyn%primary%vertical) then
       call ledger_rates(dyn%drive, dyn%primary, dyn%p, fixed, x, xd, vb, vm, f_axis, a_frame, &
@@ -367,6 +353,83 @@ contains
       allocate (a(n1, n2, n3))
     end subroutine fit3
   end subroutine make_room
+
+  !> The loads on the discs before their contacts (frame_load): forces fx, fy [N], no
+  !! torque tq [N m].  One pass over the discs, shared by the threads when it is long
+  !! (gd_blocks).
+  subroutine disc_body_loads(dyn, a_frame, fx, fy, tq)
+    type(dynamics_t), intent(in) :: dyn
+    real(wp), intent(in) :: a_frame                   !! [m/s^2]
+    real(wp), intent(out), contiguous :: fx(:), fy(:), tq(:)
+    integer :: i
+    !$omp parallel do simd schedule(static) if (shared(3*size(fx)))
+    do i = 1, size(fx)
+      call frame_load(dyn, a_frame, dyn%p%mass(i), fx(i), fy(i))
+      tq(i) = 0.0_wp
+    end do
+    !$omp end parallel do simd
+  end subroutine disc_body_loads
+
+  !> The same for spheres: forces f (n, 3) [N], no torques tq (n, 3) [N m].
+  subroutine sphere_body_loads(dyn, a_frame, f, tq)
+    type(dynamics_t), intent(in) :: dyn
+    real(wp), intent(in) :: a_frame                   !! [m/s^2]
+    real(wp), intent(out), contiguous :: f(:, :), tq(:, :)
+    integer :: i
+    !$omp parallel do simd schedule(static) if (shared(6*size(f, 1)))
+    do i = 1, size(f, 1)
+      call frame_load(dyn, a_frame, dyn%p%mass(i), f(i, 1), f(i, 2))
+      f(i, 3) = 0.0_wp
+      tq(i, 1) = 0.0_wp; tq(i, 2) = 0.0_wp; tq(i, 3) = 0.0_wp
+    end do
+    !$omp end parallel do simd
+  end subroutine sphere_body_loads
+
+  !> The load on a granule of mass m [kg] before its contacts: its weight along -y and,
+  !! in a measured frame of acceleration a_frame [m/s^2], the frame's pseudo-force
+  !! -m a_frame along the primary's axis (fx, fy [N]).
+  pure subroutine frame_load(dyn, a_frame, m, fx, fy)
+    type(dynamics_t), intent(in) :: dyn
+    real(wp), intent(in) :: a_frame, m
+    real(wp), intent(out) :: fx, fy
+    fx = 0.0_wp; fy = -m*dyn%g
+    if (dyn%drive%measured) then
+      if (dyn%primary%vertical) then
+        fy = fy - m*a_frame
+      else
+        fx = -m*a_frame
+      end if
+    end if
+  end subroutine frame_load
+
+  !> The discs' accelerations from their loads: ah = fx/m, av = fy/m [m/s^2] and
+  !! al = tq/I [rad/s^2].  One pass, shared by the threads when it is long.
+  subroutine disc_accelerations(p, fx, fy, tq, ah, av, al)
+    type(particles_t), intent(in) :: p
+    real(wp), intent(in), contiguous :: fx(:), fy(:), tq(:)     !! [N], [N m]
+    real(wp), intent(out), contiguous :: ah(:), av(:), al(:)
+    integer :: i
+    !$omp parallel do simd schedule(static) if (shared(3*size(fx)))
+    do i = 1, size(fx)
+      ah(i) = fx(i)/p%mass(i); av(i) = fy(i)/p%mass(i); al(i) = tq(i)/p%inertia(i)
+    end do
+    !$omp end parallel do simd
+  end subroutine disc_accelerations
+
+  !> The spheres' accelerations a = f/m [m/s^2] and al = tq/I [rad/s^2], (n, 3) each.
+  subroutine sphere_accelerations(p, f, tq, a, al)
+    type(particles_t), intent(in) :: p
+    real(wp), intent(in), contiguous :: f(:, :), tq(:, :)       !! [N], [N m]
+    real(wp), intent(out), contiguous :: a(:, :), al(:, :)
+    integer :: i, k
+    !$omp parallel do simd schedule(static) private(k) if (shared(6*size(f, 1)))
+    do i = 1, size(f, 1)
+      do k = 1, 3
+        a(i, k) = f(i, k)/p%mass(i); al(i, k) = tq(i, k)/p%inertia(i)
+      end do
+    end do
+    !$omp end parallel do simd
+  end subroutine sphere_accelerations
 
   !> Spheres: the positions (n, 3) of a state (or the velocities of its rate), the
   !! velocities (n, 3) and the angular velocities (n, 3) (or the accelerations), as

@@ -27,10 +27,11 @@ contains
   !! Velocity Verlet evaluates its forces at the half-step velocities and applies them over
   !! two half kicks that end at the step's end: the work of a force is then h F . v(t + h)
   !! exactly, so the products of a force with a velocity take that velocity, `xd_end`
-  !! (the primary's damper) and `v_axis_end`, `vm_end` (the pseudo-force's work), when
+  !! (the primary's damper), `vm_end` and v_axis + hh a_axis (the pseudo-force's work:
+  !! the granules' accelerations along the axis, `a_axis`, over the half step `hh`), when
   !! given; RK4 takes the velocities of its stage.
   pure subroutine ledger_rates(drive, primary, p, fixed, x, xd, vb, vm, f_axis, a_frame, v_axis, &
-                              tally, rate, xd_end, vm_end, v_axis_end)
+                              tally, rate, xd_end, vm_end, a_axis, hh)
     type(drive_t), intent(in) :: drive
     type(primary_t), intent(in) :: primary
     type(particles_t), intent(in) :: p
@@ -43,14 +44,15 @@ contains
     type(tally_t), intent(in) :: tally
     real(wp), intent(out) :: rate(:)   !! (n_ledger)
     real(wp), intent(in), optional :: xd_end, vm_end   !! [m/s]
-    real(wp), intent(in), optional :: v_axis_end(:)    !! [m/s]
+    real(wp), intent(in), optional :: a_axis(:)        !! [m/s^2]
+    real(wp), intent(in), optional :: hh               !! [s]
     real(wp) :: xd_work, vm_work
     xd_work = xd; vm_work = vm
     if (present(xd_end)) xd_work = xd_end
     if (present(vm_end)) vm_work = vm_end
     if (drive%measured) then
-      if (present(v_axis_end)) then
-        rate(LEDGER_INPUT) = -a_frame*momentum_sum(p, v_axis_end)
+      if (present(a_axis)) then      ! (the velocities at the step's end made only here)
+        rate(LEDGER_INPUT) = -a_frame*momentum_sum(p, v_axis + hh*a_axis)
       else
         rate(LEDGER_INPUT) = -a_frame*momentum_sum(p, v_axis)
       end if
