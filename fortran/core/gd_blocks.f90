@@ -21,8 +21,9 @@ module gd_blocks
 
   !> contacts of a pair block (a loop of fewer than twice this many is one block)
   integer, parameter :: PAIRS_PER_BLOCK = 1024
-  !> granules of a block of the wall contacts' loop
-  integer, parameter :: GRANULES_PER_BLOCK = 512
+  !> granules of a block of the wall contacts' loop (small: a bed lists only its outer
+  !! granules near the walls, and two threads need two blocks of them)
+  integer, parameter :: GRANULES_PER_BLOCK = 128
   !> blocks of a loop at most (the threads that can share it)
   integer, parameter :: MAX_BLOCKS = 64
   !> entries of an array pass below which one thread does it all
