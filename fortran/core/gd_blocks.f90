@@ -18,6 +18,7 @@ module gd_blocks
   public :: block_count, block_range, threads_on, PAIRS_PER_BLOCK, GRANULES_PER_BLOCK
   public :: block_load_t, keep_loads, open_load, add_loads, add_loads_3d, MAX_BLOCKS
   public :: axpy, copy_into, fill, sum_of_squares, shared, ENTRIES_SHARED
+  public :: kept_axpy, axpy_drift
 
   !> contacts of a pair block (a loop of fewer than twice this many is one block)
   integer, parameter :: PAIRS_PER_BLOCK = 1024
@@ -145,6 +146,51 @@ contains
     end do
     !$omp end parallel do simd
   end subroutine axpy
+
+  !> y = y + a x and keep = x, entry by entry, in one pass (the same numbers as copy_into
+  !! then axpy).
+  subroutine kept_axpy(y, a, x, keep)
+    real(wp), intent(inout), contiguous :: y(:)
+    real(wp), intent(in) :: a
+    real(wp), intent(in), contiguous :: x(:)
+    real(wp), intent(out), contiguous :: keep(:)
+    integer :: i
+    if (.not. shared(size(y))) then
+      keep = x; y = y + a*x
+      return
+    end if
+    !$omp parallel do simd schedule(static)
+    do i = 1, size(y)
+      keep(i) = x(i); y(i) = y(i) + a*x(i)
+    end do
+    !$omp end parallel do simd
+  end subroutine kept_axpy
+
+  !> y = y + a x, then z = z + b y on the first size(z) entries of y, in one pass (the
+  !! same numbers as the two axpy one after the other).
+  subroutine axpy_drift(y, a, x, z, b)
+    real(wp), intent(inout), contiguous :: y(:), z(:)
+    real(wp), intent(in) :: a, b
+    real(wp), intent(in), contiguous :: x(:)
+    integer :: i
+    if (.not. shared(size(y))) then
+      y = y + a*x
+      z = z + b*y(1:size(z))
+      return
+    end if
+    !$omp parallel
+    !$omp do simd schedule(static)
+    do i = 1, size(z)
+      y(i) = y(i) + a*x(i); z(i) = z(i) + b*y(i)
+    end do
+    !$omp end do simd nowait
+    !$omp do simd schedule(static)
+    do i = size(z) + 1, size(y)
+      y(i) = y(i) + a*x(i)
+    end do
+    !$omp end do simd
+    !$omp end parallel
+  end subroutine axpy_drift
 
   !> y = x, entry by entry.
   subroutine copy_into(y, x)

@@ -12,8 +12,7 @@
 !! steps exactly as one run.
 module gd_verlet
   use gd_kinds, only: wp
-  use gd_blocks, only: axpy
-  use gd_state, only: integrated_size, view_t, view, keep_kick, apply_kick
+  use gd_state, only: integrated_size, view_t, view, keep_kick, keep_and_kick, kick_and_drift
   use gd_dynamics, only: dynamics_t, rhs, rhs_scratch_t, container_offset
   use gd_stepper, only: stepper_t
   use gd_wall_list, only: wall_list_t, list_near_walls
@@ -68,28 +67,17 @@ contains
                near=self%walls%granule(1:self%walls%count), scratch=self%scratch)
       call keep_rates()
     end if
-    call half_kick()
-    st%x_m = st%x_m + h*st%v_m                       ! drift
-    call axpy(st%z_h, h, st%v_h); call axpy(st%z_v, h, st%v_v)
-    if (dyn%p%dim == 3) then
-      call axpy(st%z_d, h, st%v_d)                   ! (spheres keep no orientation)
-    else
-      call axpy(st%theta, h, st%omega)
-    end if
+    call kick_and_drift(dyn%s, y, h)                 ! half a kick, the granules' drift
+    st%x_m = st%x_m + h*st%v_m                       ! the container's drift
     call list_near_walls(dyn%box%walls, dyn%p, dyn%s, self%skin, &
                          container_offset(dyn, t + h, y, fixed), y, self%walls)
     call rhs(dyn, t + h, y(1:ni), self%rate(1:ni), pairs, np, fixed, .true., advance=h, &
              near=self%walls%granule(1:self%walls%count), scratch=self%scratch)
-    call keep_rates()
-    call half_kick()
+    call keep_and_kick(dyn%s, y, self%rate(1:ni), h)   ! the rates kept, half a kick
   contains
     !> The kick block takes the rates of the evaluation just made.
     subroutine keep_rates()
       call keep_kick(dyn%s, y, self%rate(1:ni))
     end subroutine keep_rates
-    !> Velocities, ledger and integrals: half a step of the kick block's rates.
-    subroutine half_kick()
-      call apply_kick(dyn%s, y, h)
-    end subroutine half_kick
   end subroutine verlet_step
 end module gd_verlet

@@ -50,21 +50,43 @@ contains
     real(wp) :: plane, gap, normal(3), pos(3)
     real(wp), pointer, contiguous :: along(:)   !! the granules' coordinates along a normal
     integer :: i, k, q
+    logical :: first, listed
     if (.not. allocated(list%granule)) allocate (list%granule(p%n), list%near(p%n))
     call view(s, y, 0, st)
-    list%near = .false.
-    if (list%count < 0) then          ! the springs held: of every granule the first time,
-      do i = 1, p%n
-        list%near(i) = holds_spring(i)
+    first = list%count < 0            ! (else near holds the last list: near(i), i listed)
+    if (shared(p%n*walls%count)) then  ! one pass over the granules, that threads share:
+      !$omp parallel do schedule(static) private(k, pos, gap, normal, listed)
+      do i = 1, p%n                    ! the springs held (of every granule the first
+        listed = .false.               ! time, else of the last list's), the margins
+        if (first .or. list%near(i)) listed = holds_spring(i)
+        pos = [st%z_h(i), st%z_v(i), 0.0_wp]
+        if (s%dim == 3) pos(3) = st%z_d(i)
+        do k = 1, walls%count
+          associate (w => walls%w(k))
+            if (w%kind == WALL_PLANE) then
+              gap = w%sense*(pos(w%axis) - (c(w%axis) + w%offset))
+            else
+              call wall_gap(w, pos, c, gap, normal)
+            end if
+            if (gap - p%radius(i) < skin) listed = .true.
+          end associate
+        end do
+        list%near(i) = listed
       end do
-    else                              ! else of the last list's granules
-      do q = 1, list%count
-        i = list%granule(q)
-        list%near(i) = holds_spring(i)
-      end do
-    end if
-    if (.not. shared(p%n*walls%count)) then   ! the granules within the margin of a wall
-      do k = 1, walls%count
+      !$omp end parallel do
+    else
+      if (first) then                  ! the springs held: of every granule the first time,
+        do i = 1, p%n
+          list%near(i) = holds_spring(i)
+        end do
+      else                             ! else of the last list's granules
+        list%near = .false.
+        do q = 1, list%count
+          i = list%granule(q)
+          list%near(i) = holds_spring(i)
+        end do
+      end if
+      do k = 1, walls%count            ! the granules within the margin of a wall
         associate (w => walls%w(k), r => p%radius)
           if (w%kind == WALL_PLANE) then
             plane = c(w%axis) + w%offset
@@ -84,23 +106,6 @@ contains
           end if
         end associate
       end do
-    else            ! the same tests in one pass over the granules, that threads share
-      !$omp parallel do schedule(static) private(k, pos, gap, normal)
-      do i = 1, p%n
-        pos = [st%z_h(i), st%z_v(i), 0.0_wp]
-        if (s%dim == 3) pos(3) = st%z_d(i)
-        do k = 1, walls%count
-          associate (w => walls%w(k))
-            if (w%kind == WALL_PLANE) then
-              gap = w%sense*(pos(w%axis) - (c(w%axis) + w%offset))
-            else
-              call wall_gap(w, pos, c, gap, normal)
-            end if
-            if (gap - p%radius(i) < skin) list%near(i) = .true.
-          end associate
-        end do
-      end do
-      !$omp end parallel do
     end if
     list%count = 0
     do i = 1, p%n

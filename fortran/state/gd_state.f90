@@ -32,7 +32,7 @@
 !! module knows where a block starts.
 module gd_state
   use gd_kinds, only: wp
-  use gd_blocks, only: axpy, copy_into
+  use gd_blocks, only: axpy, copy_into, kept_axpy, axpy_drift
   use gd_walls, only: n_walls => n_wall_slots, n_wall_slots_3d
   use, intrinsic :: ieee_arithmetic, only: ieee_value, ieee_quiet_nan
   implicit none
@@ -41,6 +41,7 @@ module gd_state
   public :: LEDGER_INPUT, LEDGER_PRIMARY_DAMPER, LEDGER_NORMAL_WALL, LEDGER_NORMAL_GRANULE
   public :: LEDGER_FRICTION_WALL, LEDGER_FRICTION_GRANULE, n_walls
   public :: view_t, view, integrated_size, forget_kick, keep_kick, apply_kick, live_spans
+  public :: keep_and_kick, kick_and_drift
   public :: layout_blocks, block_names, container_of, torque_parts
 
   integer, parameter :: n_ledger = 6
@@ -248,6 +249,31 @@ contains
     y(s%v_m) = y(s%v_m) + 0.5_wp*h*y(s%kick + 1)
     call axpy(y(s%kicked(1):s%kicked(2)), 0.5_wp*h, y(s%kick + 2:s%kick + s%n_kick))
   end subroutine apply_kick
+
+  !> Velocity Verlet: keep_kick then apply_kick, in one pass.
+  subroutine keep_and_kick(s, y, rate, h)
+    type(layout_t), intent(in) :: s
+    real(wp), intent(inout), contiguous :: y(:)
+    real(wp), intent(in), contiguous :: rate(:)
+    real(wp), intent(in) :: h
+    y(s%kick + 1) = rate(s%v_m)
+    y(s%v_m) = y(s%v_m) + 0.5_wp*h*y(s%kick + 1)
+    call kept_axpy(y(s%kicked(1):s%kicked(2)), 0.5_wp*h, rate(s%kicked(1):s%kicked(2)), &
+                   y(s%kick + 2:s%kick + s%n_kick))
+  end subroutine keep_and_kick
+
+  !> Velocity Verlet: apply_kick, then the granules' drift by a whole step h [s] at the
+  !! velocities it gives: the positions (z_h, z_v, and theta or, spheres keeping no
+  !! orientation, z_d) by the velocities that lead the kicked entries (v_h, v_v, and
+  !! omega or v_d), in one pass.  (The container's drift is the caller's.)
+  subroutine kick_and_drift(s, y, h)
+    type(layout_t), intent(in) :: s
+    real(wp), intent(inout), contiguous :: y(:)
+    real(wp), intent(in) :: h
+    y(s%v_m) = y(s%v_m) + 0.5_wp*h*y(s%kick + 1)
+    call axpy_drift(y(s%kicked(1):s%kicked(2)), 0.5_wp*h, y(s%kick + 2:s%kick + s%n_kick), &
+                    y(s%positions(1):s%positions(2)), h)
+  end subroutine kick_and_drift
 
   !> Mark the kick block of a full state y (if its layout has one) as stale: the next
   !! Verlet step evaluates the rates first.
