@@ -16,7 +16,7 @@ module gd_dynamics
   use gd_contact, only: contact_t, tally_t, law_for
   use gd_geometry, only: reduced, wall_reduced
   use gd_tangential, only: stored_energy, stored_energy_of, has_history, FRICTION_MINDLIN
-  use gd_blocks, only: sum_of_squares, fill, block_load_t, shared
+  use gd_blocks, only: sum_of_squares, fill, block_load_t
   use gd_primary, only: primary_t
   use gd_drive, only: drive_t, drive_motion, container_motion, frame_acceleration, &
     DRIVE_CONTAINER
@@ -355,19 +355,17 @@ contains
   end subroutine make_room
 
   !> The loads on the discs before their contacts (frame_load): forces fx, fy [N], no
-  !! torque tq [N m].  One pass over the discs, shared by the threads when it is long
-  !! (gd_blocks).
+  !! torque tq [N m].  One pass over the discs on one thread: a pass this light costs
+  !! less than waking a second thread for it (benchmarks/bench_region_cost.py).
   subroutine disc_body_loads(dyn, a_frame, fx, fy, tq)
     type(dynamics_t), intent(in) :: dyn
     real(wp), intent(in) :: a_frame                   !! [m/s^2]
     real(wp), intent(out), contiguous :: fx(:), fy(:), tq(:)
     integer :: i
-    !$omp parallel do simd schedule(static) if (shared(3*size(fx)))
     do i = 1, size(fx)
       call frame_load(dyn, a_frame, dyn%p%mass(i), fx(i), fy(i))
       tq(i) = 0.0_wp
     end do
-    !$omp end parallel do simd
   end subroutine disc_body_loads
 
   !> The same for spheres: forces f (n, 3) [N], no torques tq (n, 3) [N m].
@@ -376,13 +374,10 @@ contains
     real(wp), intent(in) :: a_frame                   !! [m/s^2]
     real(wp), intent(out), contiguous :: f(:, :), tq(:, :)
     integer :: i
-    !$omp parallel do simd schedule(static) if (shared(6*size(f, 1)))
     do i = 1, size(f, 1)
       call frame_load(dyn, a_frame, dyn%p%mass(i), f(i, 1), f(i, 2))
-      f(i, 3) = 0.0_wp
-      tq(i, 1) = 0.0_wp; tq(i, 2) = 0.0_wp; tq(i, 3) = 0.0_wp
     end do
-    !$omp end parallel do simd
+    f(:, 3) = 0.0_wp; tq = 0.0_wp
   end subroutine sphere_body_loads
 
   !> The load on a granule of mass m [kg] before its contacts: its weight along -y and,
@@ -403,17 +398,15 @@ contains
   end subroutine frame_load
 
   !> The discs' accelerations from their loads: ah = fx/m, av = fy/m [m/s^2] and
-  !! al = tq/I [rad/s^2].  One pass, shared by the threads when it is long.
+  !! al = tq/I [rad/s^2].  One pass, on one thread (as disc_body_loads).
   subroutine disc_accelerations(p, fx, fy, tq, ah, av, al)
     type(particles_t), intent(in) :: p
     real(wp), intent(in), contiguous :: fx(:), fy(:), tq(:)     !! [N], [N m]
     real(wp), intent(out), contiguous :: ah(:), av(:), al(:)
     integer :: i
-    !$omp parallel do simd schedule(static) if (shared(3*size(fx)))
     do i = 1, size(fx)
       ah(i) = fx(i)/p%mass(i); av(i) = fy(i)/p%mass(i); al(i) = tq(i)/p%inertia(i)
     end do
-    !$omp end parallel do simd
   end subroutine disc_accelerations
 
   !> The spheres' accelerations a = f/m [m/s^2] and al = tq/I [rad/s^2], (n, 3) each.
@@ -421,14 +414,10 @@ contains
     type(particles_t), intent(in) :: p
     real(wp), intent(in), contiguous :: f(:, :), tq(:, :)       !! [N], [N m]
     real(wp), intent(out), contiguous :: a(:, :), al(:, :)
-    integer :: i, k
-    !$omp parallel do simd schedule(static) private(k) if (shared(6*size(f, 1)))
-    do i = 1, size(f, 1)
-      do k = 1, 3
-        a(i, k) = f(i, k)/p%mass(i); al(i, k) = tq(i, k)/p%inertia(i)
-      end do
+    integer :: k
+    do k = 1, 3
+      a(:, k) = f(:, k)/p%mass; al(:, k) = tq(:, k)/p%inertia
     end do
-    !$omp end parallel do simd
   end subroutine sphere_accelerations
 
   !> Spheres: the positions (n, 3) of a state (or the velocities of its rate), the
