@@ -7,10 +7,12 @@ process; one thread and two alternate (1 2 1 2 ...) `--repeat` times so that the
 machine's drift falls on both alike.  Printed per bed and integrator: the medians of
 wall time and of CPU time (of the whole process: all its threads) per granule-step, the
 speed-up (wall time on one thread over wall time on two, the named baseline being one
-thread), the CPU time two threads spend against one (their overhead), and whether the
-two final states agree bit for bit (they must: the numbers do not depend on the number
-of threads).  The load average before and after is printed: on a shared machine a
-second thread only helps when a core is free, so read the speed-up beside the load.
+thread), the CPU time two threads spend against one (their overhead), the context
+switches a step on two threads (each wakes a sleeping thread; bench_serial_share.py
+counts the parallel regions), and whether the two final states agree bit for bit
+(they must: the numbers do not depend on the number of threads).  The load average
+before and after is printed: on a shared machine a second thread only helps when a
+core is free, so read the speed-up beside the load.
 
     python benchmarks/bench_threads.py [--beds spheres cylinders] [--steps 200]
         [--repeat 5] [--integrators verlet rk4] [--threads 2]
@@ -35,9 +37,16 @@ TARGET = 1.8          # the speed-up asked of two threads on 2 cores
 BEDS = {"spheres": (sphere_box, 5000), "cylinders": (wide_bed, 20000)}
 
 RUN = r'''
-import hashlib, sys, time
+import glob, hashlib, sys, time
 import numpy as np
 from granudamp import kernel
+def switches():   # context switches of all the process's threads so far (Linux)
+    n = 0
+    for f in glob.glob("/proc/self/task/*/status"):
+        for line in open(f):
+            if line.startswith(("voluntary_ctxt_switches", "nonvoluntary_ctxt_switches")):
+                n += int(line.split()[1])
+    return n
 text, steps = open(sys.argv[1]).read(), int(sys.argv[2])
 info = kernel.prepare(text)
 n, cols = int(info["number"]), 6 if int(info["dimension"]) == 2 else 9
@@ -45,23 +54,25 @@ y, pairs, npairs = kernel.initial_state(text, info)
 y, pairs, npairs = y.copy(), pairs.copy(order="F"), np.copy(npairs)
 out = (np.zeros((1, len(kernel.SERIES)), order="F"),
        np.zeros((1, len(kernel.ENERGY)), order="F"), np.zeros((1, n, cols), order="F"))
-w0, c0 = time.perf_counter(), time.process_time()
+s0, w0, c0 = switches(), time.perf_counter(), time.process_time()
 _, ierr, msg = kernel.advance(text, y, pairs, npairs, np.array(0, dtype=np.int64), 1, steps,
                               0, *out, np.array(0, dtype=np.int32))
 w, c = time.perf_counter() - w0, time.process_time() - c0
+sw = switches() - s0
 assert ierr == 0, msg
-print(w / (steps * n) * 1e9, c / (steps * n) * 1e9, int(npairs),
+print(w / (steps * n) * 1e9, c / (steps * n) * 1e9, int(npairs), sw / steps,
       hashlib.sha256(y.tobytes()).hexdigest())
 '''
 
 
-def timed(namelist: Path, steps: int, env: dict) -> tuple[float, float, int, str]:
+def timed(namelist: Path, steps: int, env: dict) -> tuple[float, float, int, str, float]:
     """(wall ns, CPU ns) per granule-step of `steps` steps of the case in `namelist`, its
-    pairs listed and its final state's hash, in a fresh process."""
+    pairs listed, its final state's hash and the context switches a step (of all the
+    process's threads: a sleeping thread woken counts one), in a fresh process."""
     proc = subprocess.run([sys.executable, "-c", RUN, str(namelist), str(steps)],
                           capture_output=True, text=True, check=True, env=env)
-    wall, cpu, npairs, digest = proc.stdout.split()[-4:]
-    return float(wall), float(cpu), int(npairs), digest
+    wall, cpu, npairs, sw, digest = proc.stdout.split()[-5:]
+    return float(wall), float(cpu), int(npairs), digest, float(sw)
 
 
 def main() -> int:
@@ -98,8 +109,9 @@ def main() -> int:
             wall = {t: statistics.median(g[0] for g in got[t]) for t in counts}
             cpu = {t: statistics.median(g[1] for g in got[t]) for t in counts}
             ratios = [a[0] / b[0] for a, b in zip(got[1], got[args.threads])]
+            woken = statistics.median(g[4] for g in got[args.threads])
             same = len({g[3] for t in counts for g in got[t]}) == 1
-            rows.append((bed, n, integrator, got[1][0][2], wall, cpu, ratios, same))
+            rows.append((bed, n, integrator, got[1][0][2], wall, cpu, ratios, same, woken))
             print(f"  {bed} {integrator}: done", flush=True)
     print(f"load average after:  {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
     t2 = args.threads
@@ -108,13 +120,15 @@ def main() -> int:
           f"pairs' ratios and their range; target {TARGET}x):")
     print(f"{'bed':>10s} {'n':>6s} {'integr.':>7s} {'pairs':>7s} {'wall 1':>8s} "
           f"{f'wall {t2}':>8s} {'speed-up':>9s} {'range':>11s} {'CPU 1':>8s} {f'CPU {t2}':>8s} "
-          f"{f'CPU {t2}/1':>8s} {'same bits':>9s}")
-    for bed, n, integrator, npairs, wall, cpu, ratios, same in rows:
+          f"{f'CPU {t2}/1':>8s} {'switches':>8s} {'same bits':>9s}")
+    for bed, n, integrator, npairs, wall, cpu, ratios, same, woken in rows:
         print(f"{bed:>10s} {n:6d} {integrator:>7s} {npairs:7d} {wall[1]:8.1f} {wall[t2]:8.1f} "
               f"{statistics.median(ratios):9.2f} {f'{min(ratios):.2f}-{max(ratios):.2f}':>11s} "
-              f"{cpu[1]:8.1f} {cpu[t2]:8.1f} {cpu[t2] / cpu[1]:8.2f} "
+              f"{cpu[1]:8.1f} {cpu[t2]:8.1f} {cpu[t2] / cpu[1]:8.2f} {woken:8.1f} "
               f"{'yes' if same else 'NO':>9s}")
-    return 0 if all(r[-1] for r in rows) else 1
+    print(f"(switches: context switches a step on {t2} threads, median; each wakes a "
+          f"sleeping thread at a parallel region or barrier)")
+    return 0 if all(r[7] for r in rows) else 1
 
 
 if __name__ == "__main__":
