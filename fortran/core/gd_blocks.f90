@@ -17,7 +17,7 @@ module gd_blocks
   private
   public :: block_count, block_range, threads_on, PAIRS_PER_BLOCK, GRANULES_PER_BLOCK
   public :: block_load_t, keep_loads, open_load, add_loads, add_loads_3d, MAX_BLOCKS
-  public :: axpy, copy_into, fill, sum_of_squares, shared, ENTRIES_SHARED
+  public :: copy_into, fill, sum_of_squares, shared, ENTRIES_SHARED
   public :: kept_axpy, axpy_drift
 
   !> contacts of a pair block (a loop of fewer than twice this many is one block)
@@ -130,25 +130,8 @@ contains
     !$omp end parallel do
   end subroutine add_loads_3d
 
-  !> y = y + a x, entry by entry (the same numbers however the entries are shared out).
-  subroutine axpy(y, a, x)
-    real(wp), intent(inout), contiguous :: y(:)
-    real(wp), intent(in) :: a
-    real(wp), intent(in), contiguous :: x(:)
-    integer :: i
-    if (.not. shared(size(y))) then
-      y = y + a*x
-      return
-    end if
-    !$omp parallel do simd schedule(static)
-    do i = 1, size(y)
-      y(i) = y(i) + a*x(i)
-    end do
-    !$omp end parallel do simd
-  end subroutine axpy
-
-  !> y = y + a x and keep = x, entry by entry, in one pass (the same numbers as copy_into
-  !! then axpy).
+  !> y = y + a x and keep = x, entry by entry, in one pass (the same numbers however the
+  !! entries are shared out).
   subroutine kept_axpy(y, a, x, keep)
     real(wp), intent(inout), contiguous :: y(:)
     real(wp), intent(in) :: a
@@ -167,7 +150,7 @@ contains
   end subroutine kept_axpy
 
   !> y = y + a x, then z = z + b y on the first size(z) entries of y, in one pass (the
-  !! same numbers as the two axpy one after the other).
+  !! same numbers as the two passes one after the other, however shared out).
   subroutine axpy_drift(y, a, x, z, b)
     real(wp), intent(inout), contiguous :: y(:), z(:)
     real(wp), intent(in) :: a, b

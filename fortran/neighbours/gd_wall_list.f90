@@ -51,7 +51,10 @@ contains
     real(wp), pointer, contiguous :: along(:)   !! the granules' coordinates along a normal
     integer :: i, k, q
     logical :: first, listed
-    if (.not. allocated(list%granule)) allocate (list%granule(p%n), list%near(p%n))
+    if (.not. allocated(list%granule)) then
+      allocate (list%granule(p%n), list%near(p%n))
+      list%near = .false.
+    end if
     call view(s, y, 0, st)
     first = list%count < 0            ! (else near holds the last list: near(i), i listed)
     if (shared(p%n*walls%count)) then  ! one pass over the granules, that threads share:

@@ -32,7 +32,7 @@
 !! module knows where a block starts.
 module gd_state
   use gd_kinds, only: wp
-  use gd_blocks, only: axpy, copy_into, kept_axpy, axpy_drift
+  use gd_blocks, only: copy_into, kept_axpy, axpy_drift
   use gd_walls, only: n_walls => n_wall_slots, n_wall_slots_3d
   use, intrinsic :: ieee_arithmetic, only: ieee_value, ieee_quiet_nan
   implicit none
@@ -40,7 +40,7 @@ module gd_state
   public :: layout_t, make_layout, n_ledger, n_impulse, IMPULSE_COS, IMPULSE_SIN
   public :: LEDGER_INPUT, LEDGER_PRIMARY_DAMPER, LEDGER_NORMAL_WALL, LEDGER_NORMAL_GRANULE
   public :: LEDGER_FRICTION_WALL, LEDGER_FRICTION_GRANULE, n_walls
-  public :: view_t, view, integrated_size, forget_kick, keep_kick, apply_kick, live_spans
+  public :: view_t, view, integrated_size, forget_kick, keep_kick, live_spans
   public :: keep_and_kick, kick_and_drift
   public :: layout_blocks, block_names, container_of, torque_parts
 
@@ -240,17 +240,9 @@ contains
     call copy_into(y(s%kick + 2:s%kick + s%n_kick), rate(s%kicked(1):s%kicked(2)))
   end subroutine keep_kick
 
-  !> Velocity Verlet: half a step h/2 [s] of the kick block's rates for the container's
-  !! velocity and the kicked entries (velocities, ledger, integrals) of a full state y.
-  subroutine apply_kick(s, y, h)
-    type(layout_t), intent(in) :: s
-    real(wp), intent(inout), contiguous :: y(:)   !! (its sections pass to axpy as they are)
-    real(wp), intent(in) :: h
-    y(s%v_m) = y(s%v_m) + 0.5_wp*h*y(s%kick + 1)
-    call axpy(y(s%kicked(1):s%kicked(2)), 0.5_wp*h, y(s%kick + 2:s%kick + s%n_kick))
-  end subroutine apply_kick
-
-  !> Velocity Verlet: keep_kick then apply_kick, in one pass.
+  !> Velocity Verlet: the kick block takes the rates `rate` (as keep_kick), and half a
+  !! step h/2 [s] of them goes to the container's velocity and the kicked entries
+  !! (velocities, ledger, integrals) of a full state y, in one pass.
   subroutine keep_and_kick(s, y, rate, h)
     type(layout_t), intent(in) :: s
     real(wp), intent(inout), contiguous :: y(:)
@@ -262,8 +254,8 @@ contains
                    y(s%kick + 2:s%kick + s%n_kick))
   end subroutine keep_and_kick
 
-  !> Velocity Verlet: apply_kick, then the granules' drift by a whole step h [s] at the
-  !! velocities it gives: the positions (z_h, z_v, and theta or, spheres keeping no
+  !> Velocity Verlet: half a step h/2 [s] of the kick block's rates (as keep_and_kick's
+  !! kick), then the granules' drift by a whole step h at the velocities it gives: the positions (z_h, z_v, and theta or, spheres keeping no
   !! orientation, z_d) by the velocities that lead the kicked entries (v_h, v_v, and
   !! omega or v_d), in one pass.  (The container's drift is the caller's.)
   subroutine kick_and_drift(s, y, h)

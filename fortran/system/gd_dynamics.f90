@@ -144,7 +144,9 @@ contains
     integer, intent(in), optional, target, contiguous :: near(:)   !! may meet a wall, increasing
     type(stage_t), intent(in), optional :: stage   !! RK4's stage, for the granules' rates
     type(rhs_scratch_t), intent(inout), optional, target :: scratch   !! the caller's, kept
-    real(wp) :: fx(dyn%p%n), fy(dyn%p%n), tq(dyn%p%n)   !! force [N] and torque [N m] on each granule
+    !> discs: force [N] and torque [N m] on each (spheres keep theirs in the scratch)
+    real(wp) :: fx(merge(dyn%p%n, 0, dyn%p%dim /= 3)), fy(merge(dyn%p%n, 0, dyn%p%dim /= 3)), &
+      tq(merge(dyn%p%n, 0, dyn%p%dim /= 3))
     real(wp) :: um, vm, am, xb, vb, ab, x, xd
     real(wp) :: c(3), cv(3)             !! container offset [m] and velocity [m/s] (x, y, z)
     real(wp) :: fg(3)                   !! force of the granules on the container [N]
