@@ -22,15 +22,16 @@ module gd_geometry
 contains
 
   !> Geometry of granules of radii ri, rj [m] whose centres are (dx, dz) apart (i - j),
-  !! at distance d = |(dx, dz)| < ri + rj [m].  The contact point is the middle of the
-  !! overlap: arm_i = r_i - delta/2 = (d + r_i - r_j)/2 (with it the pair's angular
-  !! momentum is conserved exactly, and slip and torque use the same arms; docs/model.md,
-  !! Sect. 3).
-  pure function pair_geometry(ri, rj, dx, dz, d) result(g)
-    real(wp), intent(in) :: ri, rj, dx, dz, d
+  !! at distance d = |(dx, dz)| < ri + rj [m], inv_d = 1/d [1/m] (the normal takes one
+  !! division for both components, which the caller may make ahead for a run of pairs).
+  !! The contact point is the middle of the overlap: arm_i = r_i - delta/2 = (d + r_i -
+  !! r_j)/2 (with it the pair's angular momentum is conserved exactly, and slip and
+  !! torque use the same arms; docs/model.md, Sect. 3).
+  pure function pair_geometry(ri, rj, dx, dz, d, inv_d) result(g)
+    real(wp), intent(in) :: ri, rj, dx, dz, d, inv_d
     type(geometry_t) :: g
     g%d = d
-    g%nx = dx/d; g%ny = dz/d
+    g%nx = dx*inv_d; g%ny = dz*inv_d
     g%delta = (ri + rj) - d
     g%arm_i = 0.5_wp*(d + (ri - rj))
     g%arm_j = 0.5_wp*(d + (rj - ri))

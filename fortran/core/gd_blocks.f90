@@ -17,7 +17,7 @@ module gd_blocks
   private
   public :: block_count, block_range, threads_on, PAIRS_PER_BLOCK, GRANULES_PER_BLOCK
   public :: block_load_t, keep_loads, open_load, add_loads, add_loads_3d, MAX_BLOCKS
-  public :: copy_into, fill, sum_of_squares, shared, ENTRIES_SHARED
+  public :: copy_into, fill, sum_of_squares, listed_sum_of_squares, shared, ENTRIES_SHARED
   public :: kept_axpy, axpy_drift
 
   !> contacts of a pair block (a loop of fewer than twice this many is one block)
@@ -231,6 +231,48 @@ contains
       s = s + part(b)
     end do
   end function sum_of_squares
+
+  !> Sum of x(e)**2 over the records of `per` entries of the listed records only (record
+  !! g is x((g-1)*per + 1 : g*per), `listed` increasing), the others being zero: in
+  !! record order, so that it equals sum_of_squares(x) bit for bit on one block (a zero
+  !! entry adds nothing exactly).  Longer passes go in fixed blocks of listed records.
+  function listed_sum_of_squares(x, per, listed) result(s)
+    real(wp), intent(in), contiguous :: x(:)
+    integer, intent(in) :: per
+    integer, intent(in), contiguous :: listed(:)
+    real(wp) :: s
+    real(wp), allocatable :: part(:)
+    integer :: nb, b, first, last
+    nb = block_count(per*size(listed), ENTRIES_SHARED)
+    if (nb == 1) then
+      s = records(1, size(listed))
+      return
+    end if
+    allocate (part(nb))
+    !$omp parallel do schedule(static) private(first, last) if (threads_on())
+    do b = 1, nb
+      call block_range(size(listed), nb, b, first, last)
+      part(b) = records(first, last)
+    end do
+    !$omp end parallel do
+    s = part(1)
+    do b = 2, nb
+      s = s + part(b)
+    end do
+  contains
+    !> The sum over listed(first:last), record by record, entry by entry.
+    real(wp) function records(first, last) result(t)
+      integer, intent(in) :: first, last
+      integer :: q, e, base
+      t = 0.0_wp
+      do q = first, last
+        base = (listed(q) - 1)*per
+        do e = base + 1, base + per
+          t = t + x(e)**2
+        end do
+      end do
+    end function records
+  end function listed_sum_of_squares
 
   !> Is a pass over n entries long enough to share between threads, and are there threads
   !! to share it?  (A shorter pass runs as plain array arithmetic, without OpenMP.)

@@ -62,6 +62,8 @@ module gd_particles
     real(wp), allocatable :: radius(:)   !! [m]
     real(wp), allocatable :: mass(:)     !! [kg]
     real(wp), allocatable :: inertia(:)  !! about the axis of rotation [kg m^2]
+    !> 1/mass [1/kg] and 1/inertia [1/(kg m^2)]: the discs' accelerations multiply by these
+    real(wp), allocatable :: inv_mass(:), inv_inertia(:)
   end type particles_t
 
 contains
@@ -80,6 +82,7 @@ contains
     p%radius = r; p%mass = m
     p%i_max = 0.5_wp*m*r**2
     p%inertia = p%i_max
+    p%inv_mass = 1.0_wp/p%mass; p%inv_inertia = 1.0_wp/p%inertia
   end function cylinders
 
   !> Mass of a granule of radius r [m] of the shape (cylinders of `length` [m]) and
@@ -126,6 +129,7 @@ contains
       p%r_max = maxval(radius); p%r_min = minval(radius)
       p%m_max = maxval(p%mass); p%i_max = maxval(p%inertia)
     end if
+    p%inv_mass = 1.0_wp/p%mass; p%inv_inertia = 1.0_wp/p%inertia
   end function particle_set
 
   !> Total mass of the granules [kg] (n m for a uniform set, as results are compared).

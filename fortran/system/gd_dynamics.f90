@@ -16,7 +16,7 @@ module gd_dynamics
   use gd_contact, only: contact_t, tally_t, law_for
   use gd_geometry, only: reduced, wall_reduced
   use gd_tangential, only: stored_energy, stored_energy_of, has_history, FRICTION_MINDLIN
-  use gd_blocks, only: sum_of_squares, fill, block_load_t
+  use gd_blocks, only: sum_of_squares, listed_sum_of_squares, fill, block_load_t
   use gd_primary, only: primary_t
   use gd_drive, only: drive_t, drive_motion, container_motion, frame_acceleration, &
     DRIVE_CONTAINER
@@ -407,7 +407,7 @@ contains
     real(wp), intent(out), contiguous :: ah(:), av(:), al(:)
     integer :: i
     do i = 1, size(fx)
-      ah(i) = fx(i)/p%mass(i); av(i) = fy(i)/p%mass(i); al(i) = tq(i)/p%inertia(i)
+      ah(i) = fx(i)*p%inv_mass(i); av(i) = fy(i)*p%inv_mass(i); al(i) = tq(i)*p%inv_inertia(i)
     end do
   end subroutine disc_accelerations
 
@@ -441,12 +441,15 @@ contains
   !> Energy held by the slip springs of constant stiffness in a state y with np pairs in
   !! use, k_t |xi|^2/2 each with its contact's k_t: of the wall contacts (u_wall) and of
   !! the pair contacts (u_pair) [J].  (A spring whose stiffness follows the overlap,
-  !! mindlin's, is its contact's: 0 here.)
-  subroutine slip_spring_energies(dyn, y, pairs, np, u_wall, u_pair)
+  !! mindlin's, is its contact's: 0 here.)  With `near` (a stepper's wall list,
+  !! gd_wall_list), only the listed granules' wall springs are read: the others are
+  !! zero, so the sums are the same.
+  subroutine slip_spring_energies(dyn, y, pairs, np, u_wall, u_pair, near)
     type(dynamics_t), intent(in) :: dyn
     real(wp), intent(in), target, contiguous :: y(:)
     integer, intent(in) :: pairs(:, :), np
     real(wp), intent(out) :: u_wall, u_pair
+    integer, intent(in), optional, contiguous :: near(:)   !! increasing
     real(wp), pointer, contiguous :: xi_w(:, :), xi_p(:, :)
     type(view_t) :: sv
     type(contact_t) :: lw
@@ -454,24 +457,40 @@ contains
     u_wall = 0.0_wp; u_pair = 0.0_wp
     if (.not. (holds(dyn%wall) .or. holds(dyn%gran))) return   ! sgn, regularized, mindlin
     call view(dyn%s, y, np, sv)
+    h = dyn%s%hist
     if (dyn%p%uniform) then
-      u_wall = stored_energy_of(dyn%wall%tangential, sum_of_squares(sv%wall_histories))
+      if (present(near)) then
+        u_wall = stored_energy_of(dyn%wall%tangential, &
+                                  listed_sum_of_squares(sv%wall_histories, h*dyn%s%wall_slots, near))
+      else
+        u_wall = stored_energy_of(dyn%wall%tangential, sum_of_squares(sv%wall_histories))
+      end if
       u_pair = stored_energy_of(dyn%gran%tangential, sum_of_squares(sv%pair_histories))
       return
     end if
-    h = dyn%s%hist
     xi_w(1:h*dyn%s%wall_slots, 1:dyn%p%n) => sv%wall_histories
     xi_p(1:h, 1:np) => sv%pair_histories
-    do i = 1, dyn%p%n
-      lw = law_for(dyn%wall, wall_reduced(dyn%p%radius(i)), wall_reduced(dyn%p%mass(i)))
-      u_wall = u_wall + stored_energy(lw%tangential, xi_w(:, i))
-    end do
+    if (present(near)) then
+      do k = 1, size(near)
+        u_wall = u_wall + wall_spring(near(k))
+      end do
+    else
+      do i = 1, dyn%p%n
+        u_wall = u_wall + wall_spring(i)
+      end do
+    end if
     do k = 1, np
       lw = law_for(dyn%gran, reduced(dyn%p%radius(pairs(1, k)), dyn%p%radius(pairs(2, k))), &
         reduced(dyn%p%mass(pairs(1, k)), dyn%p%mass(pairs(2, k))))
       u_pair = u_pair + stored_energy(lw%tangential, xi_p(:, k))
     end do
   contains
+    !> The energy of granule g's wall springs [J].
+    real(wp) function wall_spring(g) result(u)
+      integer, intent(in) :: g
+      lw = law_for(dyn%wall, wall_reduced(dyn%p%radius(g)), wall_reduced(dyn%p%mass(g)))
+      u = stored_energy(lw%tangential, xi_w(:, g))
+    end function wall_spring
     !> Does the law keep a slip spring of constant stiffness?
     pure logical function holds(cp)
       type(contact_t), intent(in) :: cp

@@ -31,6 +31,9 @@ module gd_pair_contacts
   !! the centres' distance d [m]; an open contact has ft = fn - fel = 0
   integer, parameter :: n_keep_2d = 5
 
+  !> disc pairs whose distances are made ahead of their contacts, in one run (disc_pairs)
+  integer, parameter :: PAIRS_AHEAD = 32
+
 contains
 
   !> Disc-disc contacts of law `law` on the pair list: their forces and torques added to
@@ -112,46 +115,60 @@ contains
     real(wp), intent(inout), allocatable :: f_keep(:, :)
     type(geometry_t) :: g
     type(contact_t) :: lw                             !! the law of the pair in hand
-    real(wp) :: dx, dz, d2, reach, ddelta, dvx, dvy, fn, fel, s, ft, fxk, fyk, ri, rj, pw
-    integer :: k, i, j
+    !> a run of pairs' centre offsets (i - j) [m], squared distances [m^2], distances [m]
+    !! and their reciprocals [1/m], made ahead of the run's contacts
+    real(wp) :: cdx(PAIRS_AHEAD), cdz(PAIRS_AHEAD), cd2(PAIRS_AHEAD), cd(PAIRS_AHEAD), &
+      cinv(PAIRS_AHEAD)
+    real(wp) :: reach, ddelta, dvx, dvy, fn, fel, s, ft, fxk, fyk, ri, rj, pw
+    integer :: k, i, j, k0, c
     logical :: uniform
     acc = sums
     uniform = p%uniform
     lw = law
-    do k = first, last
-      i = pairs(1, k); j = pairs(2, k)
-      dx = zh(i) - zh(j); dz = zv(i) - zv(j)
-      d2 = dx*dx + dz*dz
-      if (uniform) then
-        ri = p%radius(1); rj = ri
-      else
-        ri = p%radius(i); rj = p%radius(j)
-      end if
-      reach = ri + rj
-      if (d2 >= reach*reach) then
-        if (project .and. xi(k) /= 0.0_wp) then
-          if (.not. uniform) lw = law_for(law, reduced(ri, rj), reduced(p%mass(i), p%mass(j)))
-          call release(lw, xi(k), acc%shed)
+    do k0 = first, last, PAIRS_AHEAD
+      ! the distances of the run first: their square roots and divisions, independent of
+      ! one another, overlap, where one pair's would hold up its contact's arithmetic
+      do k = k0, min(last, k0 + PAIRS_AHEAD - 1)
+        c = k - k0 + 1
+        i = pairs(1, k); j = pairs(2, k)
+        cdx(c) = zh(i) - zh(j); cdz(c) = zv(i) - zv(j)
+        cd2(c) = cdx(c)*cdx(c) + cdz(c)*cdz(c)
+        cd(c) = sqrt(cd2(c)); cinv(c) = 1.0_wp/cd(c)
+      end do
+      do k = k0, min(last, k0 + PAIRS_AHEAD - 1)
+        c = k - k0 + 1
+        i = pairs(1, k); j = pairs(2, k)
+        if (uniform) then
+          ri = p%radius(1); rj = ri
+        else
+          ri = p%radius(i); rj = p%radius(j)
         end if
-        if (allocated(f_keep)) f_keep(:, k) = 0.0_wp   ! open
-        cycle
-      end if
-      if (.not. uniform) lw = law_for(law, reduced(ri, rj), reduced(p%mass(i), p%mass(j)))
-      g = pair_geometry(ri, rj, dx, dz, sqrt(d2))
-      dvx = vh(i) - vh(j); dvy = vv(i) - vv(j)
-      ddelta = -(dvx*g%nx + dvy*g%ny)
-      ! slip along t = (-n_y, n_x): arm_i om_i + arm_j om_j, written as
-      ! (d (om_i + om_j) + (r_i - r_j)(om_i - om_j))/2
-      s = -dvx*g%ny + dvy*g%nx - 0.5_wp*(g%d*(om(i) + om(j)) + (ri - rj)*(om(i) - om(j)))
-      call contact_force(lw, project, h, g%delta, ddelta, s, xi(k), dxi(k), fn, fel, ft, pw, &
-                         acc%shed)
-      if (allocated(f_keep)) f_keep(:, k) = [ft, fn - fel, g%nx, g%ny, g%d]
-      fxk = fn*g%nx - ft*g%ny; fyk = fn*g%ny + ft*g%nx
-      fx(i) = fx(i) + fxk; fy(i) = fy(i) + fyk
-      fx(j) = fx(j) - fxk; fy(j) = fy(j) - fyk
-      tq(i) = tq(i) - g%arm_i*ft; tq(j) = tq(j) - g%arm_j*ft
-      call book(acc, fn, fel, ddelta, pw)
-      if (acc%measure) call book_measures(acc, contact_energy(lw, g%delta, fel, xi(k)), g%delta, i)
+        reach = ri + rj
+        if (cd2(c) >= reach*reach) then
+          if (project .and. xi(k) /= 0.0_wp) then
+            if (.not. uniform) lw = law_for(law, reduced(ri, rj), reduced(p%mass(i), p%mass(j)))
+            call release(lw, xi(k), acc%shed)
+          end if
+          if (allocated(f_keep)) f_keep(:, k) = 0.0_wp   ! open
+          cycle
+        end if
+        if (.not. uniform) lw = law_for(law, reduced(ri, rj), reduced(p%mass(i), p%mass(j)))
+        g = pair_geometry(ri, rj, cdx(c), cdz(c), cd(c), cinv(c))
+        dvx = vh(i) - vh(j); dvy = vv(i) - vv(j)
+        ddelta = -(dvx*g%nx + dvy*g%ny)
+        ! slip along t = (-n_y, n_x): arm_i om_i + arm_j om_j, written as
+        ! (d (om_i + om_j) + (r_i - r_j)(om_i - om_j))/2
+        s = -dvx*g%ny + dvy*g%nx - 0.5_wp*(g%d*(om(i) + om(j)) + (ri - rj)*(om(i) - om(j)))
+        call contact_force(lw, project, h, g%delta, ddelta, s, xi(k), dxi(k), fn, fel, ft, pw, &
+                           acc%shed)
+        if (allocated(f_keep)) f_keep(:, k) = [ft, fn - fel, g%nx, g%ny, g%d]
+        fxk = fn*g%nx - ft*g%ny; fyk = fn*g%ny + ft*g%nx
+        fx(i) = fx(i) + fxk; fy(i) = fy(i) + fyk
+        fx(j) = fx(j) - fxk; fy(j) = fy(j) - fyk
+        tq(i) = tq(i) - g%arm_i*ft; tq(j) = tq(j) - g%arm_j*ft
+        call book(acc, fn, fel, ddelta, pw)
+        if (acc%measure) call book_measures(acc, contact_energy(lw, g%delta, fel, xi(k)), g%delta, i)
+      end do
     end do
     sums = acc
   end subroutine disc_pairs

@@ -48,7 +48,7 @@ contains
     real(wp), intent(inout), allocatable :: t_keep(:, :)
     type(geometry_t) :: g
     type(contact_t) :: lw
-    real(wp) :: dx, dz, d2, ri, rj, ddelta, fn, fel, tr, pr, ur, power, shed, stored
+    real(wp) :: dx, dz, d2, d, ri, rj, ddelta, fn, fel, tr, pr, ur, power, shed, stored
     integer :: k, i, j
     power = 0.0_wp; shed = 0.0_wp; stored = 0.0_wp
     lw = law
@@ -63,7 +63,8 @@ contains
         if (allocated(t_keep)) t_keep(1, k) = 0.0_wp
         cycle
       end if
-      g = pair_geometry(ri, rj, dx, dz, sqrt(d2))
+      d = sqrt(d2)
+      g = pair_geometry(ri, rj, dx, dz, d, 1.0_wp/d)
       ddelta = -((vh(i) - vh(j))*g%nx + (vv(i) - vv(j))*g%ny)
       call normal_force(lw, g%delta, ddelta, fn, fel)
       call contact_torque(lw, project, h, fn, om(i) - om(j), xt(:, k), dxt(:, k), tr, pr, ur, shed)
