@@ -15,7 +15,10 @@ prints a SHA-256 of each run's series, energies, granule snapshots and final sta
 ``--check`` exits 1 and names the cases whose numbers changed.  The hashes hold for one
 compiler and one set of build flags (the file records the compiler's version): a new
 compiler may round differently, and the file is then recorded again from the build before
-the change.  Each case also prints its ledger closure, so a changed hash can be judged.
+the change.  A change that means to round differently (a product by a stored reciprocal
+for a division) records it again after itself, having shown the difference is rounding
+(docs/developer.md).  Each case also prints its ledger closure, so a changed hash can be
+judged.
 """
 
 from __future__ import annotations
