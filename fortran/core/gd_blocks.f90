@@ -232,10 +232,11 @@ contains
     end do
   end function sum_of_squares
 
-  !> Sum of x(e)**2 over the records of `per` entries of the listed records only (record
-  !! g is x((g-1)*per + 1 : g*per), `listed` increasing), the others being zero: in
-  !! record order, so that it equals sum_of_squares(x) bit for bit on one block (a zero
-  !! entry adds nothing exactly).  Longer passes go in fixed blocks of listed records.
+  !> sum_of_squares(x) where only the listed records of `per` entries hold nonzero
+  !! entries (record g is x((g-1)*per + 1 : g*per), `listed` increasing): the same blocks
+  !! of x and, within each, the listed records' entries in their order, so that the sum
+  !! is sum_of_squares(x)'s bit for bit (a zero entry adds nothing exactly), at the cost
+  !! of the listed entries only.
   function listed_sum_of_squares(x, per, listed) result(s)
     real(wp), intent(in), contiguous :: x(:)
     integer, intent(in) :: per
@@ -243,16 +244,16 @@ contains
     real(wp) :: s
     real(wp), allocatable :: part(:)
     integer :: nb, b, first, last
-    nb = block_count(per*size(listed), ENTRIES_SHARED)
+    nb = block_count(size(x), ENTRIES_SHARED)
     if (nb == 1) then
-      s = records(1, size(listed))
+      s = entries(1, size(x))
       return
     end if
     allocate (part(nb))
     !$omp parallel do schedule(static) private(first, last) if (threads_on())
     do b = 1, nb
-      call block_range(size(listed), nb, b, first, last)
-      part(b) = records(first, last)
+      call block_range(size(x), nb, b, first, last)
+      part(b) = entries(first, last)
     end do
     !$omp end parallel do
     s = part(1)
@@ -260,18 +261,28 @@ contains
       s = s + part(b)
     end do
   contains
-    !> The sum over listed(first:last), record by record, entry by entry.
-    real(wp) function records(first, last) result(t)
+    !> The sum of the listed records' entries among x(first:last), in order.
+    real(wp) function entries(first, last) result(t)
       integer, intent(in) :: first, last
-      integer :: q, e, base
+      integer :: lo, hi, mid, q, e, base
+      lo = 1; hi = size(listed) + 1       ! the first listed record ending at or after `first`
+      do while (lo < hi)
+        mid = (lo + hi)/2
+        if (listed(mid)*per < first) then
+          lo = mid + 1
+        else
+          hi = mid
+        end if
+      end do
       t = 0.0_wp
-      do q = first, last
+      do q = lo, size(listed)
         base = (listed(q) - 1)*per
-        do e = base + 1, base + per
+        if (base >= last) exit
+        do e = max(first, base + 1), min(last, base + per)
           t = t + x(e)**2
         end do
       end do
-    end function records
+    end function entries
   end function listed_sum_of_squares
 
   !> Is a pass over n entries long enough to share between threads, and are there threads

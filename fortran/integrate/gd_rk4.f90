@@ -76,7 +76,7 @@ contains
         stage%kind = STAGE_FIRST; stage%c = 0.5_wp*h; stage%next => next_a
         call rhs(dyn, t, u, acc, pairs, np, fixed, .true., near=near, stage=stage, &
                  scratch=self%scratch)
-        call slip_spring_energies(dyn, u, pairs, np, u_wall, u_pair, near)
+        call slip_spring_energies(dyn, u, pairs, np, u_wall, u_pair, near=near)
         do g = 1, n_spans            ! the rest of the state, span by span (acc holds k1)
           associate (e => spans(1, g), f => spans(2, g))
             call trial(u(e:f), 0.5_wp*h, acc(e:f), ya(e:f))
@@ -106,7 +106,7 @@ contains
             call last(u(e:f), h/6.0_wp, acc(e:f), k(e:f))
           end associate
         end do
-        call slip_spring_energies(dyn, u, pairs, np, u_wall_end, u_pair_end, near)
+        call slip_spring_energies(dyn, u, pairs, np, u_wall_end, u_pair_end, near=near)
         call view(dyn%s, u, np, st)
         st%ledger(LEDGER_FRICTION_WALL) = st%ledger(LEDGER_FRICTION_WALL) + (u_wall - u_wall_end)
         st%ledger(LEDGER_FRICTION_GRANULE) = st%ledger(LEDGER_FRICTION_GRANULE) + &

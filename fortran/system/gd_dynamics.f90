@@ -460,8 +460,8 @@ contains
     h = dyn%s%hist
     if (dyn%p%uniform) then
       if (present(near)) then
-        u_wall = stored_energy_of(dyn%wall%tangential, &
-                                  listed_sum_of_squares(sv%wall_histories, h*dyn%s%wall_slots, near))
+        u_wall = stored_energy_of(dyn%wall%tangential, listed_sum_of_squares( &
+          sv%wall_histories, h*dyn%s%wall_slots, near))
       else
         u_wall = stored_energy_of(dyn%wall%tangential, sum_of_squares(sv%wall_histories))
       end if
@@ -488,8 +488,9 @@ contains
     !> The energy of granule g's wall springs [J].
     real(wp) function wall_spring(g) result(u)
       integer, intent(in) :: g
-      lw = law_for(dyn%wall, wall_reduced(dyn%p%radius(g)), wall_reduced(dyn%p%mass(g)))
-      u = stored_energy(lw%tangential, xi_w(:, g))
+      type(contact_t) :: lg          !! granule g's wall law
+      lg = law_for(dyn%wall, wall_reduced(dyn%p%radius(g)), wall_reduced(dyn%p%mass(g)))
+      u = stored_energy(lg%tangential, xi_w(:, g))
     end function wall_spring
     !> Does the law keep a slip spring of constant stiffness?
     pure logical function holds(cp)

@@ -167,7 +167,8 @@ contains
         fx(j) = fx(j) - fxk; fy(j) = fy(j) - fyk
         tq(i) = tq(i) - g%arm_i*ft; tq(j) = tq(j) - g%arm_j*ft
         call book(acc, fn, fel, ddelta, pw)
-        if (acc%measure) call book_measures(acc, contact_energy(lw, g%delta, fel, xi(k)), g%delta, i)
+        if (acc%measure) &
+          call book_measures(acc, contact_energy(lw, g%delta, fel, xi(k)), g%delta, i)
       end do
     end do
     sums = acc
