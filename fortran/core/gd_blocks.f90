@@ -17,7 +17,7 @@ module gd_blocks
   private
   public :: block_count, block_range, threads_on, PAIRS_PER_BLOCK, GRANULES_PER_BLOCK
   public :: block_load_t, keep_loads, open_load, add_loads, add_loads_3d, MAX_BLOCKS
-  public :: copy_into, fill, sum_of_squares, listed_sum_of_squares, shared, ENTRIES_SHARED
+  public :: copy_into, fill, sum_of_squares, shared, ENTRIES_SHARED
   public :: kept_axpy, axpy_drift
 
   !> contacts of a pair block (a loop of fewer than twice this many is one block)
@@ -208,52 +208,28 @@ contains
   end subroutine fill
 
   !> The sum of the squares of x, in fixed blocks of ENTRIES_SHARED entries added in
-  !! order (one block, below two: the plain sum in the entries' order).
-  function sum_of_squares(x) result(s)
+  !! order (one block, below two: the plain sum in the entries' order).  With `listed`
+  !! (increasing), only the listed records of `per` entries hold nonzero entries (record
+  !! g is x((g-1)*per + 1 : g*per)): each block then adds only the listed records'
+  !! entries in it, in their order, the same sum bit for bit (a zero entry adds nothing
+  !! exactly) at the cost of the listed entries.
+  function sum_of_squares(x, per, listed) result(s)
     real(wp), intent(in), contiguous :: x(:)
+    integer, intent(in), optional :: per
+    integer, intent(in), optional, contiguous :: listed(:)
     real(wp) :: s
     real(wp), allocatable :: part(:)
     integer :: nb, b, first, last
     nb = block_count(size(x), ENTRIES_SHARED)
     if (nb == 1) then
-      s = sum(x**2)
+      s = block_sum(1, size(x))
       return
     end if
     allocate (part(nb))
     !$omp parallel do schedule(static) private(first, last) if (threads_on())
     do b = 1, nb
       call block_range(size(x), nb, b, first, last)
-      part(b) = sum(x(first:last)**2)
-    end do
-    !$omp end parallel do
-    s = part(1)
-    do b = 2, nb
-      s = s + part(b)
-    end do
-  end function sum_of_squares
-
-  !> sum_of_squares(x) where only the listed records of `per` entries hold nonzero
-  !! entries (record g is x((g-1)*per + 1 : g*per), `listed` increasing): the same blocks
-  !! of x and, within each, the listed records' entries in their order, so that the sum
-  !! is sum_of_squares(x)'s bit for bit (a zero entry adds nothing exactly), at the cost
-  !! of the listed entries only.
-  function listed_sum_of_squares(x, per, listed) result(s)
-    real(wp), intent(in), contiguous :: x(:)
-    integer, intent(in) :: per
-    integer, intent(in), contiguous :: listed(:)
-    real(wp) :: s
-    real(wp), allocatable :: part(:)
-    integer :: nb, b, first, last
-    nb = block_count(size(x), ENTRIES_SHARED)
-    if (nb == 1) then
-      s = entries(1, size(x))
-      return
-    end if
-    allocate (part(nb))
-    !$omp parallel do schedule(static) private(first, last) if (threads_on())
-    do b = 1, nb
-      call block_range(size(x), nb, b, first, last)
-      part(b) = entries(first, last)
+      part(b) = block_sum(first, last)
     end do
     !$omp end parallel do
     s = part(1)
@@ -261,10 +237,15 @@ contains
       s = s + part(b)
     end do
   contains
-    !> The sum of the listed records' entries among x(first:last), in order.
-    real(wp) function entries(first, last) result(t)
+    !> The sum of the squares of x(first:last) (with `listed`: of the listed records'
+    !! entries among them), in order.
+    real(wp) function block_sum(first, last) result(t)
       integer, intent(in) :: first, last
       integer :: lo, hi, mid, q, e, base
+      if (.not. present(listed)) then
+        t = sum(x(first:last)**2)
+        return
+      end if
       lo = 1; hi = size(listed) + 1       ! the first listed record ending at or after `first`
       do while (lo < hi)
         mid = (lo + hi)/2
@@ -282,8 +263,8 @@ contains
           t = t + x(e)**2
         end do
       end do
-    end function entries
-  end function listed_sum_of_squares
+    end function block_sum
+  end function sum_of_squares
 
   !> Is a pass over n entries long enough to share between threads, and are there threads
   !! to share it?  (A shorter pass runs as plain array arithmetic, without OpenMP.)

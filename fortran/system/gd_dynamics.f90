@@ -16,7 +16,7 @@ module gd_dynamics
   use gd_contact, only: contact_t, tally_t, law_for
   use gd_geometry, only: reduced, wall_reduced
   use gd_tangential, only: stored_energy, stored_energy_of, has_history, FRICTION_MINDLIN
-  use gd_blocks, only: sum_of_squares, listed_sum_of_squares, fill, block_load_t
+  use gd_blocks, only: sum_of_squares, fill, block_load_t
   use gd_primary, only: primary_t
   use gd_drive, only: drive_t, drive_motion, container_motion, frame_acceleration, &
     DRIVE_CONTAINER
@@ -460,8 +460,8 @@ contains
     h = dyn%s%hist
     if (dyn%p%uniform) then
       if (present(near)) then
-        u_wall = stored_energy_of(dyn%wall%tangential, listed_sum_of_squares( &
-          sv%wall_histories, h*dyn%s%wall_slots, near))
+        u_wall = stored_energy_of(dyn%wall%tangential, sum_of_squares(sv%wall_histories, &
+                                                                      h*dyn%s%wall_slots, near))
       else
         u_wall = stored_energy_of(dyn%wall%tangential, sum_of_squares(sv%wall_histories))
       end if
