@@ -6,8 +6,9 @@ The pair list is cut into blocks fixed by its length (1,024 pairs a block, one b
 in order into a load of its own, and the loads and the blocks' sums are added in block
 order.  Any thread may run any block, so a run on two threads must equal the run on one
 exactly: every series, ledger entry and the final state.  The beds here are cut into
-several pair blocks; the 5,000 spheres also into blocks of wall contacts, and the 3,000
-discs' passes over the state are long enough for threads to share them.
+several pair blocks; the 5,000 spheres also into blocks of wall contacts, and the 12,000
+discs' passes over the state (32,768 entries or more) are long enough for threads to share
+them.
 """
 
 import numpy as np
@@ -51,18 +52,21 @@ def _stirred(cfg: gd.Config, steps: int, speed: float = 0.05) -> tuple[gd.Config
     return cfg, st
 
 
-ENTRIES_SHARED = 8192          # passes over fewer entries run on one thread
+ENTRIES_SHARED = 32768         # passes over fewer entries run on one thread
 
 BEDS = {  # (config, integrator, steps); each cut into several pair blocks
-    # 3,000 discs: RK4's stage arithmetic (3n entries a pass), the kick block, the wall
-    # list's scan and the pairs' rates are long enough to be shared too
     "cylinders rk4": lambda: (wide_bed(3000), "rk4", 150),
     "cylinders verlet": lambda: (wide_bed(3000), "verlet", 300),
     "cylinders rk4 rolling": lambda: (wide_bed(3000), "rk4", 100),
     # two layers: over 1,024 spheres on the floor, so the wall contacts are cut into blocks
     "spheres rk4 box": lambda: (sphere_box(5000, layers=2), "rk4", 50),
     "spheres verlet bore": lambda: (sphere_box(1200, layers=12), "verlet", 300),
+    # 12,000 discs: RK4's stage arithmetic (3n entries a pass), the kick block, the wall
+    # list's scan (4n) and the pairs' rates are long enough to be shared too
+    "cylinders rk4 passes shared": lambda: (wide_bed(12_000), "rk4", 40),
+    "cylinders verlet passes shared": lambda: (wide_bed(12_000), "verlet", 80),
 }
+PASSES_SHARED = {"cylinders rk4 passes shared", "cylinders verlet passes shared"}
 
 
 @pytest.mark.parametrize("bed", list(BEDS))
@@ -79,7 +83,7 @@ def test_two_threads_give_the_same_numbers_bit_for_bit_as_one(bed):
     two = gd.simulate(cfg.replace(run__threads=2), st, progress=False)
     # the bed is cut into several blocks of pairs (and, on the floor, of granules at walls)
     assert len(one.final_state.pairs) >= 2 * PAIRS_PER_BLOCK, len(one.final_state.pairs)
-    if bed.startswith("cylinders"):
+    if bed in PASSES_SHARED:
         assert 3 * len(st.z_h) >= ENTRIES_SHARED
     if bed == "spheres rk4 box":
         r, c = cfg.granules.radius, cfg.container          # within 0.4 r of a wall

@@ -112,15 +112,19 @@ def test_the_solver_and_the_command_line_run_on_the_threads_asked(tmp_path, caps
     assert "--threads does not apply to --resume" in capsys.readouterr().err
 
 
-def test_waiting_threads_sleep_unless_the_user_chose_a_wait_policy():
-    code = "import os, granudamp; print(os.environ['OMP_WAIT_POLICY'])"
-    env = {k: v for k, v in os.environ.items() if k != "OMP_WAIT_POLICY"}
-    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
-                         text=True, check=True).stdout.strip()
-    assert out == "PASSIVE"
-    out = subprocess.run([sys.executable, "-c", code], env=env | {"OMP_WAIT_POLICY": "ACTIVE"},
-                         capture_output=True, text=True, check=True).stdout.strip()
-    assert out == "ACTIVE"
+def test_waiting_threads_spin_briefly_then_sleep_unless_the_user_chose_a_wait_policy():
+    code = ("import os, granudamp; "
+            "print(os.environ.get('OMP_WAIT_POLICY'), os.environ.get('GOMP_SPINCOUNT'))")
+    env = {k: v for k, v in os.environ.items() if k not in ("OMP_WAIT_POLICY", "GOMP_SPINCOUNT")}
+
+    def policy(**chosen):
+        return subprocess.run([sys.executable, "-c", code], env=env | chosen, capture_output=True,
+                              text=True, check=True).stdout.split()
+
+    assert policy() == ["PASSIVE", "1000"]
+    # the user's choice stands, and a spin count is not added to a policy the user set
+    assert policy(OMP_WAIT_POLICY="ACTIVE") == ["ACTIVE", "None"]
+    assert policy(GOMP_SPINCOUNT="50000") == ["None", "50000"]
 
 
 def test_workers_times_threads_stay_within_the_cores_by_default():

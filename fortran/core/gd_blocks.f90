@@ -27,8 +27,13 @@ module gd_blocks
   integer, parameter :: GRANULES_PER_BLOCK = 128
   !> blocks of a loop at most (the threads that can share it)
   integer, parameter :: MAX_BLOCKS = 64
-  !> entries of an array pass below which one thread does it all
-  integer, parameter :: ENTRIES_SHARED = 8192
+  !> entries of an array pass below which one thread does it all: where two threads
+  !! that spin briefly before they sleep (the package's wait policy) do a light pass no
+  !! slower than one (benchmarks/bench_region_cost.py, docs/performance.md "Threads")
+  integer, parameter :: ENTRIES_SHARED = 32768
+  !> entries of a block of sum_of_squares (fixed by itself, not by the threads: the sums'
+  !! grouping, so their bits)
+  integer, parameter :: ENTRIES_SUMMED = 8192
 
   !> The load (forces, torques: its components) a pair block gives the granules lo:hi
   !! its pairs touch, added up from zero in the block's order.
@@ -207,7 +212,7 @@ contains
     !$omp end parallel do simd
   end subroutine fill
 
-  !> The sum of the squares of x, in fixed blocks of ENTRIES_SHARED entries added in
+  !> The sum of the squares of x, in fixed blocks of ENTRIES_SUMMED entries added in
   !! order (one block, below two: the plain sum in the entries' order).  With `listed`
   !! (increasing), only the listed records of `per` entries hold nonzero entries (record
   !! g is x((g-1)*per + 1 : g*per)): each block then adds only the listed records'
@@ -220,13 +225,13 @@ contains
     real(wp) :: s
     real(wp), allocatable :: part(:)
     integer :: nb, b, first, last
-    nb = block_count(size(x), ENTRIES_SHARED)
+    nb = block_count(size(x), ENTRIES_SUMMED)
     if (nb == 1) then
       s = block_sum(1, size(x))
       return
     end if
     allocate (part(nb))
-    !$omp parallel do schedule(static) private(first, last) if (threads_on())
+    !$omp parallel do schedule(static) private(first, last) if (shared(size(x)))
     do b = 1, nb
       call block_range(size(x), nb, b, first, last)
       part(b) = block_sum(first, last)
