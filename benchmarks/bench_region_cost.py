@@ -1,7 +1,7 @@
 """Threads in one case: what a parallel region costs against the pass it shares.
 
 The kernel shares a pass entry by entry (y = y + a x and its kin, gd_blocks) between
-threads once it has ENTRIES_SHARED entries (1,048,576, chosen from this measurement).
+threads once it has ENTRIES_SHARED entries (32,768, chosen from this measurement).
 Each such pass is a parallel region, and a region wakes the team's other thread: with
 waiting threads sleeping (OMP_WAIT_POLICY=PASSIVE) that is a system call and, on a
 virtual machine, the other core brought back from its halt.  This script compiles a small

@@ -42,7 +42,9 @@ from bench_threads import BEDS, RUN  # noqa: E402  (the same beds and the same r
 def counted(namelist: Path, steps: int, folder: Path, pythonpath: str | None) -> dict:
     """Instruction counts of `steps` steps of the case in `namelist` on two threads."""
     out = folder / "cg.%p"
-    env = dict(os.environ, OMP_NUM_THREADS="2", OMP_WAIT_POLICY="PASSIVE")
+    # waiting threads sleep at once: callgrind runs one thread at a time, and the turns
+    # of a spinning thread (the package's default spins 1,000) would count as its work
+    env = dict(os.environ, OMP_NUM_THREADS="2", OMP_WAIT_POLICY="PASSIVE", GOMP_SPINCOUNT="0")
     if pythonpath:
         env["PYTHONPATH"] = pythonpath
     for f in folder.glob("cg.*"):

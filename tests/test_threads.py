@@ -11,6 +11,9 @@ discs' passes over the state (32,768 entries or more) are long enough for thread
 them.
 """
 
+import re
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -83,8 +86,10 @@ def test_two_threads_give_the_same_numbers_bit_for_bit_as_one(bed):
     two = gd.simulate(cfg.replace(run__threads=2), st, progress=False)
     # the bed is cut into several blocks of pairs (and, on the floor, of granules at walls)
     assert len(one.final_state.pairs) >= 2 * PAIRS_PER_BLOCK, len(one.final_state.pairs)
-    if bed in PASSES_SHARED:
-        assert 3 * len(st.z_h) >= ENTRIES_SHARED
+    if bed in PASSES_SHARED:  # each kind of shared pass: 3n, the pairs' rates, n x walls
+        n = len(st.z_h)
+        assert 3 * n >= ENTRIES_SHARED and len(one.final_state.pairs) >= ENTRIES_SHARED
+        assert n * 3 >= ENTRIES_SHARED           # (a box has 3 walls or more)
     if bed == "spheres rk4 box":
         r, c = cfg.granules.radius, cfg.container          # within 0.4 r of a wall
         gaps = [st.z_v, st.z_h, c.width - st.z_h, st.z_d, c.depth - st.z_d]
@@ -119,3 +124,14 @@ def test_the_blocks_keep_every_contact(shape):
     assert res.energy_closure < 1e-3
     scale = np.sum(m * np.abs(fin.v_h))
     assert abs(np.sum(m * fin.v_h) - np.sum(m * st.v_h)) < 1e-12 * scale
+
+
+def test_the_sizes_here_are_the_kernels():
+    """The block sizes and the shared passes' threshold these tests are built on are
+    those of fortran/core/gd_blocks.f90 (a change there must be a change here)."""
+    source = (Path(__file__).resolve().parents[1] / "fortran" / "core" / "gd_blocks.f90").read_text()
+    for name, value in (("PAIRS_PER_BLOCK", PAIRS_PER_BLOCK),
+                        ("GRANULES_PER_BLOCK", GRANULES_PER_BLOCK),
+                        ("ENTRIES_SHARED", ENTRIES_SHARED)):
+        found = re.search(rf"integer, parameter :: {name} = (\d+)", source)
+        assert found and int(found.group(1)) == value, name

@@ -122,6 +122,11 @@ def test_waiting_threads_spin_briefly_then_sleep_unless_the_user_chose_a_wait_po
                               text=True, check=True).stdout.split()
 
     assert policy() == ["PASSIVE", "1000"]
+    # and libgomp, loaded by the kernel after them, took both
+    shown = subprocess.run([sys.executable, "-c", "import granudamp.kernel"],
+                           env=env | {"OMP_DISPLAY_ENV": "VERBOSE"}, capture_output=True,
+                           text=True, check=True).stderr
+    assert "OMP_WAIT_POLICY = 'PASSIVE'" in shown and "GOMP_SPINCOUNT = '1000'" in shown
     # the user's choice stands, and a spin count is not added to a policy the user set
     assert policy(OMP_WAIT_POLICY="ACTIVE") == ["ACTIVE", "None"]
     assert policy(GOMP_SPINCOUNT="50000") == ["None", "50000"]

@@ -22,10 +22,10 @@ import numpy as np
 # sleeping, unless the user chose otherwise.  libgomp's default spins for some 300,000
 # turns, and on a loaded machine (a sweep's workers on 2 cores) a spinning thread takes
 # the core from the thread it waits for; a thread that sleeps at once is slow to wake (a
-# system call and, on a virtual machine, a halted core brought back: some 20-90 us, more
-# than a pass of a step between two parallel regions).  1,000 turns (GOMP_SPINCOUNT,
-# libgomp's) span most of those gaps and cost little where another process holds a core
-# (docs/performance.md, "Threads").  libgomp reads both once, when the extension loads
+# system call and, on a virtual machine, a halted core brought back: 20-80 us, more than
+# a pass of a step between two parallel regions).  1,000 turns (GOMP_SPINCOUNT,
+# libgomp's) span most of those gaps; where another process holds a core they cost some
+# 15 % more than sleeping at once (docs/performance.md, "Threads").  libgomp reads both once, when the extension loads
 # it: so before the import below.
 if "OMP_WAIT_POLICY" not in os.environ and "GOMP_SPINCOUNT" not in os.environ:
     os.environ["OMP_WAIT_POLICY"] = "PASSIVE"
