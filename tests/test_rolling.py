@@ -172,26 +172,25 @@ def _turning_bed(**changes):
 
 
 @pytest.mark.slow
-def test_a_shaken_bed_with_rolling_and_twisting_resistance_closes_its_ledger():
-    """Every pair and wall contact rolls and twists: E(t) - E(0) = W_in - D to 2e-4 of
-    the input at contact_time/64 (the friction caps' O(dt^2), the same bed without the
-    torque laws: 6.6e-5; with them: 8.8e-5, their wall friction up from 0.33 to 0.46 of
-    the input), with the springs of the torque laws in the stored energy and
-    their dissipation in the friction's: the walls' share of the input grows from 0.33
-    without the laws to 0.46 with them, the pairs' hardly moves (their contacts are
-    brief impacts in this bed)."""
-    cfg = _turning_bed()
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_a_shaken_bed_with_rolling_and_twisting_resistance_closes_its_ledger(seed):
+    """Every pair and wall contact rolls and twists: E(t) - E(0) = W_in - D to 2e-5 of
+    the input at contact_time/64 (measured: 1.1e-6 to 2.8e-6 on these three beds), with
+    the springs of the torque laws in the stored energy and their dissipation in the
+    friction's, on three beds laid from different seeds (each a chaotic trajectory).
+
+    How the laws shift the dissipation between walls and pairs is a property of the
+    trajectory, not of the laws: the walls' share of the input with the laws against
+    without was 0.49 / 0.40, 0.87 / 0.72 and 0.78 / 0.86 on these beds, so no such
+    share is asserted here."""
+    cfg = _turning_bed(**{"granules.seed": seed})
     cfg.run.dt = cfg.validate()["contact_time"] / 64
     res = gd.simulate(cfg, progress=False)
     e = res.energy
     w_in = e["input"][-1]
     assert w_in > 0
-    assert np.abs(res.energy_residual()).max() < 2e-4 * w_in
-    plain = _turning_bed(**{"contact.rolling_law": "none", "contact.twisting_law": "none"})
-    plain.run.dt = cfg.run.dt
-    without = gd.simulate(plain, progress=False).energy
-    share = e["friction_wall"][-1] / w_in
-    assert share > without["friction_wall"][-1] / without["input"][-1] + 0.05
+    assert e["friction_wall"][-1] > 0 and e["friction_granule"][-1] > 0
+    assert np.abs(res.energy_residual()).max() < 2e-5 * w_in
 
 
 def test_a_run_continued_from_its_state_is_the_run_in_one_go(tmp_path):
