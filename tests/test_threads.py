@@ -69,7 +69,6 @@ BEDS = {  # (config, integrator, steps); each cut into several pair blocks
     "cylinders rk4 passes shared": lambda: (wide_bed(12_000), "rk4", 40),
     "cylinders verlet passes shared": lambda: (wide_bed(12_000), "verlet", 80),
 }
-PASSES_SHARED = {"cylinders rk4 passes shared", "cylinders verlet passes shared"}
 
 
 @pytest.mark.parametrize("bed", list(BEDS))
@@ -86,10 +85,9 @@ def test_two_threads_give_the_same_numbers_bit_for_bit_as_one(bed):
     two = gd.simulate(cfg.replace(run__threads=2), st, progress=False)
     # the bed is cut into several blocks of pairs (and, on the floor, of granules at walls)
     assert len(one.final_state.pairs) >= 2 * PAIRS_PER_BLOCK, len(one.final_state.pairs)
-    if bed in PASSES_SHARED:  # each kind of shared pass: 3n, the pairs' rates, n x walls
-        n = len(st.z_h)
-        assert 3 * n >= ENTRIES_SHARED and len(one.final_state.pairs) >= ENTRIES_SHARED
-        assert n * 3 >= ENTRIES_SHARED           # (a box has 3 walls or more)
+    if bed.endswith("passes shared"):  # 3n entries (and n x walls, 3 walls or more); the pairs
+        assert 3 * len(st.z_h) >= ENTRIES_SHARED
+        assert len(one.final_state.pairs) >= ENTRIES_SHARED
     if bed == "spheres rk4 box":
         r, c = cfg.granules.radius, cfg.container          # within 0.4 r of a wall
         gaps = [st.z_v, st.z_h, c.width - st.z_h, st.z_d, c.depth - st.z_d]

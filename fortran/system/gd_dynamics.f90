@@ -459,12 +459,8 @@ contains
     call view(dyn%s, y, np, sv)
     h = dyn%s%hist
     if (dyn%p%uniform) then
-      if (present(near)) then
-        u_wall = stored_energy_of(dyn%wall%tangential, sum_of_squares(sv%wall_histories, &
-                                                                      h*dyn%s%wall_slots, near))
-      else
-        u_wall = stored_energy_of(dyn%wall%tangential, sum_of_squares(sv%wall_histories))
-      end if
+      u_wall = stored_energy_of(dyn%wall%tangential, sum_of_squares(sv%wall_histories, &
+                                                                    h*dyn%s%wall_slots, near))
       u_pair = stored_energy_of(dyn%gran%tangential, sum_of_squares(sv%pair_histories))
       return
     end if

@@ -25,8 +25,8 @@ import numpy as np
 # system call and, on a virtual machine, a halted core brought back: 20-80 us, more than
 # a pass of a step between two parallel regions).  1,000 turns (GOMP_SPINCOUNT,
 # libgomp's) span most of those gaps; where another process holds a core they cost some
-# 15 % more than sleeping at once (docs/performance.md, "Threads").  libgomp reads both once, when the extension loads
-# it: so before the import below.
+# 15 % more than sleeping at once (docs/performance.md, "Threads").  libgomp reads both
+# once, when the extension loads it: so before the import below.
 if "OMP_WAIT_POLICY" not in os.environ and "GOMP_SPINCOUNT" not in os.environ:
     os.environ["OMP_WAIT_POLICY"] = "PASSIVE"
     os.environ["GOMP_SPINCOUNT"] = "1000"
