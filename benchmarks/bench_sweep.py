@@ -1,5 +1,6 @@
 """Wall time of the main job, the default sweep (1-7 kg on cases/paper_sweep.nml, each case
-at the default precision), on this machine, and where its time goes.
+at the default precision), or of the sphere damper's (`--case spheres`), on this machine,
+and where its time goes.
 
 Runs the README's command, `granudamp sweep --out granudamp_sweep.h5 --figures
 figures` (default case, masses, precision and maximum cycles, the local worker
@@ -17,8 +18,8 @@ depend less on other users of the machine than wall times do, but not nothing:
 cache sharing and context switches make them grow with the load, so the load
 average before and after is printed, and comparisons are made side by side.
 
-    python benchmarks/bench_sweep.py [--workers N] [--masses 1 2 3 4 5 6 7] [--precision 0.03]
-        [--max-cycles 400] [--set run.integrator=verlet] [--keep DIR]
+    python benchmarks/bench_sweep.py [--case spheres] [--workers N] [--masses 1 2 3 4 5 6 7]
+        [--precision 0.03] [--max-cycles 400] [--set run.integrator=verlet] [--keep DIR]
         [--against PYTHON] [--repeat 1] [--granule-step-ns NS]
 
 --keep DIR keeps the sweep file and its figures (as the README's command writes them) in DIR.
@@ -54,8 +55,10 @@ import granudamp as gd
 from granudamp.cli import summary_table
 from granudamp.sweep import case_cost, longest_first, makespan
 
-#: the targets of the main job on an idle 2-core machine [s] (wall time)
-TARGETS_S = {"rk4": 90.0, "verlet": 60.0}
+#: the targets of each built-in case's sweep on an idle 2-core machine [s] (wall time), by
+#: case and integrator
+TARGETS_S = {("paper", "rk4"): 90.0, ("paper", "verlet"): 60.0,
+             ("spheres", "rk4"): 900.0, ("spheres", "verlet"): 900.0}
 
 
 def load() -> str:
@@ -155,7 +158,8 @@ def _schedule_costs(res) -> dict:
                          SimpleNamespace(replicas=1)) for n in res.names}
 
 
-def report(run: dict, workers: int, label: str, granule_step_ns: float | None = None) -> float:
+def report(run: dict, workers: int, label: str, granule_step_ns: float | None = None,
+           case: str = "paper") -> float:
     """Print the run's figures, per case and in all; return its idle-machine estimate [s].
 
     granule_step_ns: the kernel's CPU time per granule-step on an idle machine [ns]; then
@@ -200,9 +204,9 @@ def report(run: dict, workers: int, label: str, granule_step_ns: float | None = 
     print(f"  wall time {run['wall']:.1f} s; CPU time of the command and its workers "
           f"{run['cpu']:.1f} s (polled): {run['workers_cpu'] / workers:.1f} s per worker, "
           f"{run['parent']:.1f} s in the parent (start-up, file, figures)")
-    # the targets are the main job's: its masses, precision and cycles on 2 workers
+    # the targets are the built-in case's sweep: its masses, precision and cycles on 2 workers
     main_job = run["main_job"] and workers == 2
-    target = TARGETS_S.get(integrator) if main_job else None
+    target = TARGETS_S.get((case, integrator)) if main_job else None
     verdict = "" if target is None else (
         f" (target {target:.0f} s for {integrator}: {'met' if idle <= target else 'MISSED'})")
     print(f"  wall time on {workers} idle cores at these CPU times: {idle:.1f} s{verdict} (CPU "
@@ -224,6 +228,8 @@ def report(run: dict, workers: int, label: str, granule_step_ns: float | None = 
 
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--case", default="paper", choices=sorted({c for c, _ in TARGETS_S}),
+                   help="the built-in case swept (default: paper, the main job)")
     p.add_argument("--workers", type=int, default=None)
     p.add_argument("--masses", type=float, nargs="+", default=None,
                    help="default: the command's own (1 to 7 kg)")
@@ -238,7 +244,7 @@ def main():
                         "print the idle wall time with the kernel's steps at that cost")
     p.add_argument("--repeat", type=int, default=1, help="pairs with --against (default 1)")
     args = p.parse_args()
-    extra = []
+    extra = [] if args.case == "paper" else ["--case", args.case]   # older builds: no --case
     if args.workers:
         extra += ["--workers", str(args.workers)]
     if args.masses:
@@ -257,7 +263,7 @@ def main():
         folder.mkdir(parents=True, exist_ok=True)
         if not args.against:
             run = run_once(sys.executable, extra, folder, main_job)
-            report(run, workers, "this installation", args.granule_step_ns)
+            report(run, workers, "this installation", args.granule_step_ns, args.case)
             print(summary_table(run["summary"]))
             return 0
         other = folder / "against"
@@ -269,7 +275,7 @@ def main():
                                          ("other", args.against, other)):
                 run = run_once(python, extra, where, main_job)
                 pair[label] = (run, report(run, workers, f"pair {k + 1}, {label}",
-                                            args.granule_step_ns))
+                                            args.granule_step_ns, args.case))
             (a, ia), (b, ib) = pair["this"], pair["other"]
             r = {"idle estimate": ia / ib, "CPU per worker": a["workers_cpu"] / b["workers_cpu"],
                  "wall": a["wall"] / b["wall"]}

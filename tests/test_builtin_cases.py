@@ -26,13 +26,15 @@ def test_the_paper_case_is_the_default_config():
 
 
 def test_the_sphere_case_is_the_papers_primary_carrying_half_inch_steel_balls():
-    """M, K, C the paper's; balls of 12.7 mm, 8.42 g; 16 x 4 a layer in the box; 1 kg and
-    7 kg are 119 and 831 balls in 2 and 13 layers; RK4; the same base drive."""
+    """M, K, C the paper's; balls of 12.7 mm, 8.42 g, poured (a random bed); 16 x 4 a
+    layer in the box, so 1 kg and 7 kg are 119 and 831 balls, 2 and 13 layers' worth;
+    RK4; the same base drive."""
     paper, cfg = builtin_case("paper", 1.0), builtin_case("spheres", 1.0)
     assert (cfg.primary.mass, cfg.primary.stiffness, cfg.primary.damping) == (
         paper.primary.mass, paper.primary.stiffness, paper.primary.damping)
     assert cfg.to_dict()["excitation"] == paper.to_dict()["excitation"]
     assert cfg.granules.shape == "sphere" and cfg.run.integrator == "rk4"
+    assert cfg.granules.layout == "random"
     info = cfg.validate()
     assert info["dimension"] == 3
     assert info["particle_mass"] == pytest.approx(7850 * 4 / 3 * 3.141592653589793
@@ -41,11 +43,24 @@ def test_the_sphere_case_is_the_papers_primary_carrying_half_inch_steel_balls():
     assert (info["number"], info["columns"]) == (119, 16)
     cfg.granules.total_mass = 7.0
     info = cfg.validate()
-    assert (info["number"], info["rows"]) == (831, 13)
+    assert info["number"] == 831 and -(-831 // 64) == 13
     # a layer of 16 x 4 balls fits the box with 1 mm to spare either way
     d = 2 * cfg.granules.radius
     assert cfg.container.width - 16 * d == pytest.approx(1e-3, abs=1e-9)
     assert cfg.container.depth - 4 * d == pytest.approx(1e-3, abs=1e-9)
+
+
+@pytest.mark.parametrize("mass", [1.0, 4.0, 7.0])
+def test_the_sphere_cases_step_is_what_its_namelist_says_at_every_mass_of_the_sweep(mass):
+    """run.dt is t_c/7 at the automatic step's impact speed (t_c/7.0 to t_c/7.3 over the
+    sweep: t_c falls as the heavier charge lowers the drive frequency), coarser than the
+    automatic step and below the stable step."""
+    cfg = builtin_case("spheres", mass)
+    info = cfg.validate()
+    assert 7.0 <= info["contact_time"] / cfg.run.dt <= 7.3
+    assert info["dt"] == cfg.run.dt < info["dt_stable"]
+    cfg.run.dt = 0.0
+    assert cfg.validate()["dt"] < 0.7 * info["dt"]
 
 
 def test_a_name_that_is_neither_a_file_nor_a_built_in_case_is_refused_listing_them(tmp_path):
