@@ -53,7 +53,8 @@ contains
     call describe(fl, 'granules', 'layout', '-', "'grid', 'hex', 'random'", &
       'run.topology = ''lattice'' needs ''grid''', 'starting bed: ''grid'' (the paper''s'// &
       ' square grid), ''hex'' (rows sqrt(3) r apart, every other one shifted by r) or'// &
-      ' ''random'' (no overlap, a box filled to 35 %, from seed); settling makes each a bed')
+      ' ''random'' (no overlap, a box filled to 35 %, spheres 25 %, from seed); settling'// &
+      ' makes each a bed')
   end subroutine bed_fields
 
   !> Read (nml) or write (echo) the bed's fields of &granules.

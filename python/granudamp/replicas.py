@@ -32,6 +32,7 @@ from . import kernel
 from .config import Config
 from .errors import ConfigError
 from .result import State
+from .settling import settle
 from .statistics import Pooled, pool_estimates, pool_replicas
 
 __all__ = ["ReplicaSet", "replica_state", "settled_bed", "replica_seed", "pool_analyses",
@@ -73,7 +74,7 @@ def settled_bed(cfg: Config) -> State:
     info = kernel.prepare(text)
     y, pairs, npairs = kernel.initial_state(text, info)
     if cfg.run.settle_time > 0:
-        kernel.settle(text, y, pairs, npairs)
+        settle(cfg, text, y, pairs, npairs, info)
     return State.unpack(y, pairs, npairs, info)
 
 
@@ -109,7 +110,7 @@ def replica_state(cfg: Config, replica: int, settled: State | None = None) -> St
     again.run.settle_time = max(cfg.run.settle_time, RESETTLE_TIME)
     text = again.to_namelist_text()
     y, pairs, npairs = st.pack(info, cfg)
-    kernel.settle(text, y, pairs, npairs)
+    settle(again, text, y, pairs, npairs, info)
     return State.unpack(y, pairs, npairs, info)
 
 

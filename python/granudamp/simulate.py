@@ -22,6 +22,7 @@ from .config import Config
 from .errors import ConfigError
 from .result import Result, State, closure_warning, load, write_replicas
 from .resultfile import FileArray, ResultWriter, append_run, granule_columns
+from .settling import settle as settle_bed
 from .signalfile import Signal, case_signal, check_resume
 
 __all__ = ["simulate", "initial_state", "resume", "run_replicas", "DEFAULT_MAX_CYCLES"]
@@ -44,7 +45,7 @@ def initial_state(cfg: Config, settle: bool = False) -> State:
     info = kernel.prepare(text, signal)
     y, pairs, npairs = kernel.initial_state(text, info, signal)
     if settle:
-        kernel.settle(text, y, pairs, npairs, signal)
+        settle_bed(cfg, text, y, pairs, npairs, info, signal)
     return State.unpack(y, pairs, npairs, info)
 
 
@@ -119,7 +120,7 @@ def simulate(cfg: Config, state: State | None = None,
         y, pairs, npairs = kernel.initial_state(text, info, signal)
         if cfg.run.settle_time > 0:
             cpu0 = time.process_time()
-            settle_used = kernel.settle(text, y, pairs, npairs, signal)
+            settle_used = settle_bed(run_cfg, text, y, pairs, npairs, info, signal)
             cpu_settle = time.process_time() - cpu0
         step0 = 0
     else:
