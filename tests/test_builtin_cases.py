@@ -43,7 +43,7 @@ def test_the_sphere_case_is_the_papers_primary_carrying_half_inch_steel_balls():
     assert (info["number"], info["columns"]) == (119, 16)
     cfg.granules.total_mass = 7.0
     info = cfg.validate()
-    assert info["number"] == 831 and -(-831 // 64) == 13
+    assert info["number"] == 831
     # a layer of 16 x 4 balls fits the box with 1 mm to spare either way
     d = 2 * cfg.granules.radius
     assert cfg.container.width - 16 * d == pytest.approx(1e-3, abs=1e-9)

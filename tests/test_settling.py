@@ -52,8 +52,8 @@ def test_a_pour_settled_too_briefly_says_so_in_one_line_and_one_settled_enough_d
     assert len(caught) == 1
     line = str(caught[0].message)
     assert "\n" not in line and "run.settle_time = 0.02 s" in line
-    state, caught = _settled(_poured(40, 0.4))
-    assert caught == []
     cfg = _poured(40, 0.4)
-    assert kinetic_ratio(state, kernel.particles(cfg.to_namelist_text()), 9.81) \
+    state, caught = _settled(cfg)
+    assert caught == []
+    assert kinetic_ratio(state, kernel.particles(cfg.to_namelist_text()), cfg.run.gravity) \
         < 0.1 * STILL_MOVING
