@@ -24,7 +24,7 @@ program granudamp_solve
   use gd_model, only: case_input_t, model_t, read_case, build_model, model_info, plan_text, &
     info_names, info_units
   use gd_bed, only: initial_state
-  use gd_integrate, only: settle
+  use gd_integrate, only: settle, settle_note
   use gd_sample, only: series_names, series_units, energy_names, energy_units, granule_names, &
     granule_units, granule_names_3d, granule_units_3d, n_series, n_energy
   use gd_run, only: advance, use_threads
@@ -47,10 +47,11 @@ program granudamp_solve
   integer(i8) :: istep
   integer :: nviol, ndone, want, done, block, most, last_pct, pct
   integer(i8) :: clock_rate, clock_start, clock_now
-  real(wp) :: settle_used, seconds
+  real(wp) :: settle_used, settle_moving, seconds
   real(wp) :: checkpoint_seconds = 30.0_wp   ! GRANUDAMP_CHECKPOINT_SECONDS overrides
   real(wp), parameter :: buffer_bytes = 16.0_wp*2**20   ! granule snapshots held at once
   character(len=64) :: env
+  character(len=:), allocatable :: note
   integer :: env_status
   integer :: lock_fd = -1, holder, iarg, npos
   logical :: ok, overwrite = .false.
@@ -109,8 +110,11 @@ program granudamp_solve
   call use_threads(m%plan)      ! run.threads, for every step of the run below
   call initial_state(m%bed, m%dyn%p, m%dyn%box, m%dyn%primary, m%dyn%s, m%pl, m%dyn%gran, y, &
                      pairs, np, err)
-  if (err%code == 0) call settle(m%dyn, m%st, m%pl, y, pairs, np, settle_used, err)
+  if (err%code == 0) call settle(m%dyn, m%st, m%pl, y, pairs, np, settle_used, settle_moving, &
+                                 err)
   if (err%code /= 0) call fail(trim(err%message), 1)
+  note = settle_note(m%st, settle_used, settle_moving)
+  if (len(note) > 0) write (error_unit, '(a)') 'granudamp-solve: warning: '//note
   call get_environment_variable('GRANUDAMP_CHECKPOINT_SECONDS', env, status=env_status)
   if (env_status == 0) read (env, *, iostat=env_status) checkpoint_seconds
   ! a block: at most 1 % of the run and 16 MB of snapshots; its buffers are all the
@@ -126,7 +130,7 @@ program granudamp_solve
   end if
   call open_stream(out, out_path, text, model_info(m), info_names, info_units, &
     series_names, series_units, column_names, column_units, energy_names, energy_units, &
-    m%dyn%p%n, size(y), m%pl%cap, settle_used, trim(cfg%drive%drive), &
+    m%dyn%p%n, size(y), m%pl%cap, settle_used, settle_moving, trim(cfg%drive%drive), &
     trim(cfg%primary%direction), m%dyn%p%radius, m%dyn%p%mass, m%dyn%p%inertia, m%dyn%p%dim, &
     state_units(m%dyn%s), ok)
   if (.not. ok) call fail_output()

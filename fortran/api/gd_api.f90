@@ -191,11 +191,13 @@ subroutine gd_initial_state(handle, ny, cap, y, pairs, np, ierr, msg)
   ierr = err%code; msg = err%message
 end subroutine gd_initial_state
 
-!> Settle the granules under gravity in the resting container (docs/model.md, Sect. 5).
-subroutine gd_settle(handle, ny, cap, y, pairs, np, t_used, ierr, msg)
+!> Settle the granules under gravity in the resting container (docs/model.md, Sect. 5):
+!! t_used [s] the settling time used, `moving` [-] the bed's kinetic energy at the end over
+!! sum(m_i g r_i), `note` one line when the bed was still moving then (blank otherwise).
+subroutine gd_settle(handle, ny, cap, y, pairs, np, t_used, moving, note, ierr, msg)
   use gd_errors, only: error_t
   use gd_model, only: model_t
-  use gd_integrate, only: settle
+  use gd_integrate, only: settle, settle_note
   use gd_run, only: use_threads
   use gd_registry, only: lookup, check_sizes
   implicit none
@@ -204,18 +206,47 @@ subroutine gd_settle(handle, ny, cap, y, pairs, np, t_used, ierr, msg)
   double precision, intent(inout) :: y(ny)
   integer, intent(inout) :: pairs(2, cap)
   integer, intent(inout) :: np
-  double precision, intent(out) :: t_used
+  double precision, intent(out) :: t_used, moving
+  character(len=512), intent(out) :: note
   integer, intent(out) :: ierr
   character(len=512), intent(out) :: msg
   type(model_t), pointer :: m
   type(error_t) :: err
-  t_used = 0
+  t_used = 0; moving = 0; note = ''
   m => lookup(handle)
   call check_sizes(m, handle, ny, cap, err)
   if (err%code == 0) call use_threads(m%plan)
-  if (err%code == 0) call settle(m%dyn, m%st, m%pl, y, pairs, np, t_used, err)
+  if (err%code == 0) call settle(m%dyn, m%st, m%pl, y, pairs, np, t_used, moving, err)
+  if (err%code == 0) note = settle_note(m%st, t_used, moving)
   ierr = err%code; msg = err%message
 end subroutine gd_settle
+
+!> The granules' kinetic energy in the state y (translation and rotation) over
+!! sum(m_i g r_i), g at least 1 m/s^2 [-]: settling's measure of a bed still moving.
+subroutine gd_kinetic_ratio(handle, ny, y, ratio, ierr, msg)
+  use gd_errors, only: error_t
+  use gd_model, only: model_t
+  use gd_integrate, only: kinetic_ratio
+  use gd_registry, only: lookup, check_sizes
+  implicit none
+  integer, intent(in) :: handle
+  integer, intent(in) :: ny
+  double precision, intent(in) :: y(ny)
+  double precision, intent(out) :: ratio
+  integer, intent(out) :: ierr
+  character(len=512), intent(out) :: msg
+  type(model_t), pointer :: m
+  type(error_t) :: err
+  ratio = 0
+  m => lookup(handle)
+  if (associated(m)) then
+    call check_sizes(m, handle, ny, m%pl%cap, err)   ! (the state only: no pair list here)
+  else
+    call check_sizes(m, handle, ny, 0, err)
+  end if
+  if (err%code == 0) ratio = kinetic_ratio(m%dyn, y)
+  ierr = err%code; msg = err%message
+end subroutine gd_kinetic_ratio
 
 !> Advance `nsamp` samples of `every` steps each from step `istep`, keeping the
 !! granule snapshots of the samples from index `sample0` on into `gran`; see gd_run.

@@ -6,6 +6,7 @@ module gd_integrate
   use gd_state, only: view_t, view, forget_kick
   use gd_neighbours, only: pair_list_t, rebuild_pairs, pairs_stale
   use gd_particles, only: kinetic_translation, kinetic_rotation
+  use gd_text, only: real_str
   use gd_dynamics, only: dynamics_t
   use gd_step, only: step_t, INTEGRATOR_VERLET
   use gd_stepper, only: stepper_t
@@ -13,7 +14,15 @@ module gd_integrate
   use gd_verlet, only: verlet_t, start_verlet
   implicit none
   private
-  public :: make_stepper, integrate, settle, kinetic_granules
+  public :: make_stepper, integrate, settle, kinetic_granules, kinetic_ratio, settle_note
+  public :: STILL_MOVING
+
+  !> The granules' kinetic energy over sum(m_i g r_i) (kinetic_ratio: the energy of
+  !! lifting each granule by its own radius) above which a bed is still moving when its
+  !! settling ends [-] (docs/model.md, Sect. 5).  A bed at rest that still rings is far
+  !! below it: the built-in sphere damper's 7 kg pour is at 11 after 0.2 s of settling
+  !! (its top balls still falling) and at 1.6e-3 after 0.4 s.
+  real(wp), parameter :: STILL_MOVING = 0.1_wp
 
 contains
 
@@ -72,21 +81,24 @@ contains
   !! Done when the granules' kinetic energy has stayed below 1e-8 of n m_p g r for a
   !! whole settle window (gd_step), checked 40 times a window: a bed still ringing in
   !! its slowest mode passes through low kinetic energy twice a period but cannot stay
-  !! there for two periods, so it cannot stop on a turning point.  At most settle_time.
-  subroutine settle(dyn, st, pl, y, pairs, np, t_used, err)
+  !! there for two periods, so it cannot stop on a turning point.  At most settle_time;
+  !! `moving` is the bed's kinetic_ratio when settling ends (settle_note says what a
+  !! bed still moving then means).
+  subroutine settle(dyn, st, pl, y, pairs, np, t_used, moving, err)
     type(dynamics_t), intent(in) :: dyn
     type(step_t), intent(in) :: st
     type(pair_list_t), intent(in) :: pl
     real(wp), intent(inout), target, contiguous :: y(:)
     integer, intent(inout) :: pairs(:, :), np
     real(wp), intent(out) :: t_used   !! settling time actually used [s]
+    real(wp), intent(out) :: moving   !! kinetic_ratio at the end [-]
     type(error_t), intent(inout) :: err
     class(stepper_t), allocatable :: stepper
     type(view_t) :: sv
     integer(i8) :: kmax, k, quiet, dummy
     integer :: check
     real(wp) :: tol
-    t_used = 0.0_wp
+    t_used = 0.0_wp; moving = 0.0_wp
     if (dyn%p%n == 0 .or. st%settle_time <= 0.0_wp) return
     call make_stepper(dyn, st, pl, stepper)
     kmax = max(1_i8, nint(st%settle_time/st%dt, i8))
@@ -106,6 +118,7 @@ contains
       if (quiet*st%dt >= st%settle_window) exit
     end do
     t_used = min(k, kmax)*st%dt
+    moving = kinetic_ratio(dyn, y)
     call view(dyn%s, y, np, sv)
     sv%x_m = dyn%primary%x_rest; sv%v_m = 0.0_wp
     sv%ledger = 0.0_wp
@@ -127,4 +140,38 @@ contains
         kinetic_rotation(dyn%p, sv%omega)
     end if
   end function kinetic_granules
+
+  !> The granules' kinetic energy (kinetic_granules) over sum(m_i g r_i), the energy of
+  !! lifting each granule by its own radius, g at least 1 m/s^2 (as the test of rest in
+  !! settle takes it, so a bed without gravity has a scale too) [-].  A granule falling
+  !! from a height h has h/r; one spinning at w about its axis, (I/(m r^2)) r w^2/(2 g).
+  real(wp) function kinetic_ratio(dyn, y)
+    type(dynamics_t), intent(in) :: dyn
+    real(wp), intent(in), target, contiguous :: y(:)
+    kinetic_ratio = 0.0_wp
+    if (dyn%p%n == 0) return
+    kinetic_ratio = kinetic_granules(dyn, y)/(sum(dyn%p%mass*dyn%p%radius)*max(dyn%g, 1.0_wp))
+  end function kinetic_ratio
+
+  !> One line for a bed still moving when its settling ended (settle used the whole
+  !! settle_time, t_used [s], and its kinetic_ratio, `moving`, is above STILL_MOVING):
+  !! the excitation then starts with granules in the air; empty otherwise.
+  function settle_note(st, t_used, moving) result(note)
+    type(step_t), intent(in) :: st
+    real(wp), intent(in) :: t_used, moving
+    character(len=:), allocatable :: note
+    note = ''
+    if (t_used < st%settle_time - 0.5_wp*st%dt .or. .not. moving > STILL_MOVING) return
+    note = 'the bed was still moving when its settling ended (its kinetic energy after the '// &
+      'whole run.settle_time = '//real_str(st%settle_time)//' s is '// &
+      real_str(three_digits(moving))//' times that of lifting each granule by its radius; at '// &
+      'rest it is below '//real_str(STILL_MOVING)//'): raise run.settle_time'
+  contains
+    real(wp) function three_digits(x)     ! x > 0 to 3 significant digits
+      real(wp), intent(in) :: x
+      real(wp) :: unit
+      unit = 10.0_wp**(floor(log10(x)) - 2)
+      three_digits = nint(x/unit)*unit
+    end function three_digits
+  end function settle_note
 end module gd_integrate

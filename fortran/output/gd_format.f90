@@ -3,8 +3,10 @@
 !! (granudamp.resultfile, which reads these values from the kernel: `format_text`).
 !!
 !!   /            attrs: namelist (the case as given), format, writer, format_version,
-!!                       drive, direction, settle_time_used [s], interrupted (1 until the
-!!                       run has ended), error, lattice_violations
+!!                       drive, direction, settle_time_used [s], settle_kinetic_ratio [-]
+!!                       (the granules' kinetic energy when settling ended over
+!!                       sum(m_i g r_i): above 0.1 the bed was still moving), interrupted
+!!                       (1 until the run has ended), error, lattice_violations
 !!   /info/<name>      scalar derived quantities (units attribute)
 !!   /series/<name>    1-D [sample], extendible
 !!   /energy/<name>    1-D [sample], extendible, J

@@ -90,11 +90,12 @@ contains
   !! mass [kg] and moment of inertia [kg m^2]) and empty growing datasets; SWMR on.
   subroutine open_stream(st, path, namelist_text, info, info_names, info_units, &
                          series_names, series_units, gran_names, gran_units, energy_names, &
-                         energy_units, n, ny, cap, settle_used, drive, direction, radius, &
-                         mass, inertia, dim, state_units, ok)
+                         energy_units, n, ny, cap, settle_used, settle_moving, drive, &
+                         direction, radius, mass, inertia, dim, state_units, ok)
     type(stream_t), intent(out) :: st
     character(len=*), intent(in) :: path, namelist_text, drive, direction
-    real(wp), intent(in) :: info(:), settle_used
+    real(wp), intent(in) :: info(:), settle_used   !! [s]
+    real(wp), intent(in) :: settle_moving   !! the kinetic ratio settling ended at [-]
     real(wp), intent(in) :: radius(:), mass(:), inertia(:)
     integer, intent(in) :: dim            !! dimensions of the motion: 2 (discs), 3 (spheres)
     character(len=*), intent(in) :: state_units   !! the units attribute of /state/y (gd_format)
@@ -130,6 +131,7 @@ contains
     call attr_real(st%fid, 'format_version', format_version)
     call attr_real(st%fid, 'interrupted', 1.0_wp)
     call attr_real(st%fid, 'settle_time_used', settle_used)
+    call attr_real(st%fid, 'settle_kinetic_ratio', settle_moving)
     call attr_real(st%fid, 'lattice_violations', 0.0_wp)
 
     call h5gcreate_f(st%fid, 'info', gid, h)

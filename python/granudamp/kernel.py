@@ -273,12 +273,24 @@ def initial_state(text: str, info: dict, signal=None):
 
 
 def settle(text: str, y: np.ndarray, pairs: np.ndarray, npairs: np.ndarray,
-           signal=None) -> float:
-    """Settle in place; returns the settling time used [s]."""
+           signal=None) -> tuple[float, float, str]:
+    """Settle in place; returns the settling time used [s], the bed's kinetic energy at
+    the end over sum(m_i g r_i) (:func:`kinetic_ratio`) [-] and one line when the bed was
+    still moving then ('' otherwise)."""
     m = model(text, signal)
-    t_used, ierr, msg = _k.gd_settle(m.handle, y, pairs, npairs)
+    t_used, moving, note, ierr, msg = _k.gd_settle(m.handle, y, pairs, npairs)
     _check(ierr, msg)
-    return float(t_used)
+    return float(t_used), float(moving), _text(note)
+
+
+def kinetic_ratio(text: str, y: np.ndarray, signal=None) -> float:
+    """The granules' kinetic energy in the state `y`, translation and rotation, over
+    sum(m_i g r_i), the energy of lifting each granule by its own radius, g at least
+    1 m/s^2 [-]: settling's measure of a bed still moving."""
+    m = model(text, signal)
+    ratio, ierr, msg = _k.gd_kinetic_ratio(m.handle, np.asarray(y, dtype=float))
+    _check(ierr, msg)
+    return float(ratio)
 
 
 def threads() -> int:

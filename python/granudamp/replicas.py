@@ -74,7 +74,7 @@ def settled_bed(cfg: Config) -> State:
     info = kernel.prepare(text)
     y, pairs, npairs = kernel.initial_state(text, info)
     if cfg.run.settle_time > 0:
-        settle(cfg, text, y, pairs, npairs, info)
+        settle(text, y, pairs, npairs)
     return State.unpack(y, pairs, npairs, info)
 
 
@@ -110,7 +110,7 @@ def replica_state(cfg: Config, replica: int, settled: State | None = None) -> St
     again.run.settle_time = max(cfg.run.settle_time, RESETTLE_TIME)
     text = again.to_namelist_text()
     y, pairs, npairs = st.pack(info, cfg)
-    settle(again, text, y, pairs, npairs, info)
+    settle(text, y, pairs, npairs)
     return State.unpack(y, pairs, npairs, info)
 
 

@@ -335,6 +335,10 @@ class Result:
         The namelist text of the run as it was done.
     settle_time_used : float
         Time the bed took to settle before the excitation [s].
+    settle_kinetic_ratio : float
+        The granules' kinetic energy when settling ended over sum(m_i g r_i), the energy
+        of lifting each granule by its radius [-]: above 0.1 the bed was still moving
+        (the run said so); 0 for a run that did not settle.
     lattice_violations : int
         Samples at which non-neighbours overlapped under ``topology = 'lattice'`` [-].
     interrupted : bool
@@ -363,6 +367,7 @@ class Result:
     final_state: State
     namelist: str = ""
     settle_time_used: float = 0.0
+    settle_kinetic_ratio: float = 0.0
     lattice_violations: int = 0
     interrupted: bool = False
     error: str = ""
@@ -449,6 +454,7 @@ class Result:
                       energy=join(self.energy, rest.energy, skip), info=rest.info,
                       final_state=rest.final_state, namelist=rest.namelist,
                       settle_time_used=self.settle_time_used,
+                      settle_kinetic_ratio=self.settle_kinetic_ratio,
                       lattice_violations=self.lattice_violations + rest.lattice_violations,
                       interrupted=rest.interrupted, error=rest.error,
                       granule_index=np.concatenate([self.granule_index,
@@ -498,6 +504,7 @@ class Result:
                 w = ResultWriter(tmp, self.config,
                                  self.namelist or self.config.to_namelist_text(), self.info,
                                  settle_time_used=self.settle_time_used,
+                                 settle_kinetic_ratio=self.settle_kinetic_ratio,
                                  precision=None if np.isnan(self.precision) else self.precision,
                                  max_cycles=self.max_cycles, particles=self.particles,
                                  signal=(self.signal_file, self.signal_sha256)
@@ -593,6 +600,7 @@ def _load(path: Path) -> Result:
             final_state=State.unpack(y, pairs.T, len(pairs), info, istep),
             namelist=text,
             settle_time_used=float(f.attrs.get("settle_time_used", 0.0)),
+            settle_kinetic_ratio=float(f.attrs.get("settle_kinetic_ratio", 0.0)),
             lattice_violations=int(round(float(f.attrs.get("lattice_violations", 0)))),
             interrupted=bool(float(f.attrs.get("interrupted", 0.0))),
             error=_attr_str(f.attrs.get("error", "")),

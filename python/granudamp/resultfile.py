@@ -5,8 +5,10 @@ kernel defines once for both in ``fortran/output/gd_format.f90``, whose values t
 module takes from the kernel; SI units, a ``units`` attribute on every dataset)::
 
     /                 attrs: namelist, format = "granudamp-result", writer, format_version,
-                      drive, direction, settle_time_used [s], interrupted (1 until the run
-                      has ended), error, lattice_violations, precision, precision_reached,
+                      drive, direction, settle_time_used [s], settle_kinetic_ratio [-]
+                      (the granules' kinetic energy when settling ended over
+                      sum(m_i g r_i): above 0.1 the bed was still moving), interrupted (1
+                      until the run has ended), error, lattice_violations, precision, precision_reached,
                       max_cycles; signal_file, signal_sha256 (the absolute path and
                       SHA-256 of the measured drive read, when the case has one)
     /info/<name>      scalar derived quantities
@@ -179,8 +181,8 @@ class ResultWriter:
     path:     the file (created, or truncated); locked (``PATH.lock``) until close
     config, namelist: the case and its text as run; info: its derived quantities (the
               granules, the state vector's size and the pair list's capacity with them)
-    settle_time_used [s], precision [-] (None: a fixed length), max_cycles: as the
-              root attributes record them
+    settle_time_used [s], settle_kinetic_ratio [-], precision [-] (None: a fixed length),
+              max_cycles: as the root attributes record them
     signal:   (absolute path, SHA-256) of the measured drive read; None: the case has none
     particles: each granule's radius [m], mass [kg] and inertia [kg m^2] (arrays [n]
               keyed by name, as ``kernel.particles`` gives them)
@@ -188,7 +190,8 @@ class ResultWriter:
 
     def __init__(self, path: str | Path, config, namelist: str, info: dict, *,
                  settle_time_used: float, precision: float | None, max_cycles: int | None,
-                 particles: dict, signal: tuple[str, str] | None = None):
+                 particles: dict, signal: tuple[str, str] | None = None,
+                 settle_kinetic_ratio: float = 0.0):
         self.path = Path(path)
         self.n = int(info["number"])
         self.columns = granule_columns(info)       #: the snapshot columns, kernel order
@@ -202,6 +205,7 @@ class ResultWriter:
         attrs = {"namelist": namelist, "writer": "granudamp (Python)",
                  "drive": config.excitation.drive, "direction": config.primary.direction,
                  "settle_time_used": float(settle_time_used),
+                 "settle_kinetic_ratio": float(settle_kinetic_ratio),
                  "precision": float("nan") if precision is None else float(precision),
                  "precision_reached": -1.0, "max_cycles": float(max_cycles or 0)}
         if signal is not None:

@@ -45,7 +45,7 @@ def initial_state(cfg: Config, settle: bool = False) -> State:
     info = kernel.prepare(text, signal)
     y, pairs, npairs = kernel.initial_state(text, info, signal)
     if settle:
-        settle_bed(cfg, text, y, pairs, npairs, info, signal)
+        settle_bed(text, y, pairs, npairs, signal)
     return State.unpack(y, pairs, npairs, info)
 
 
@@ -114,13 +114,13 @@ def simulate(cfg: Config, state: State | None = None,
     n = info["number"]
     if out is None:
         _check_held_snapshots(info)
-    settle_used = 0.0
+    settle_used = settle_moving = 0.0
     cpu_settle = 0.0
     if state is None:
         y, pairs, npairs = kernel.initial_state(text, info, signal)
         if cfg.run.settle_time > 0:
             cpu0 = time.process_time()
-            settle_used = settle_bed(run_cfg, text, y, pairs, npairs, info, signal)
+            settle_used, settle_moving = settle_bed(text, y, pairs, npairs, signal)
             cpu_settle = time.process_time() - cpu0
         step0 = 0
     else:
@@ -143,8 +143,8 @@ def simulate(cfg: Config, state: State | None = None,
     particles = kernel.particles(text, signal)
     writer = None
     if out is not None:
-        writer = _open_writer(out, cfg, text, info, settle_used, precision, max_cycles, history,
-                              signal, particles)
+        writer = _open_writer(out, cfg, text, info, (settle_used, settle_moving), precision,
+                              max_cycles, history, signal, particles)
     samples = _Samples(n, info["granule_every"], first, writer, skip=history is not None,
                        signal=signal, columns=granule_columns(info))
     istep = np.array(step0, dtype=np.int64)
@@ -239,6 +239,7 @@ def simulate(cfg: Config, state: State | None = None,
         final_state=State.unpack(y, pairs, npairs, info, int(istep)),
         namelist=final_cfg.to_namelist_text(),
         settle_time_used=settle_used,
+        settle_kinetic_ratio=settle_moving,
         lattice_violations=int(violations),
         interrupted=interrupted,
         error=error,
@@ -572,13 +573,16 @@ def _check_held_snapshots(info: dict) -> None:
                           "output.granule_every (0: none)")
 
 
-def _open_writer(out, cfg: Config, text: str, info: dict, settle_used: float, precision,
-                 max_cycles, history: Result | None, signal: Signal | None,
+def _open_writer(out, cfg: Config, text: str, info: dict, settled: tuple[float, float],
+                 precision, max_cycles, history: Result | None, signal: Signal | None,
                  particles: dict) -> ResultWriter:
-    """The result file of a streamed run, holding the history's samples if resumed."""
+    """The result file of a streamed run, holding the history's samples if resumed;
+    settled: the settling time used [s] and the kinetic ratio it ended at [-]."""
+    if history is not None:
+        settled = (history.settle_time_used, history.settle_kinetic_ratio)
     writer = ResultWriter(
         out, cfg, text, info, particles=particles,
-        settle_time_used=history.settle_time_used if history else settle_used,
+        settle_time_used=settled[0], settle_kinetic_ratio=settled[1],
         precision=precision,
         max_cycles=max_cycles or (DEFAULT_MAX_CYCLES if precision is not None else None),
         signal=None if signal is None else (str(signal.path), signal.sha256))
