@@ -99,9 +99,24 @@ contains
   subroutine add_loads(loads, x1, x2, x3)
     type(block_load_t), intent(in) :: loads(:)
     real(wp), intent(inout), contiguous :: x1(:), x2(:), x3(:)
-    integer :: c, b, i, lo, hi
-    !$omp parallel do schedule(static) private(b, i, lo, hi) if (threads_on())
-    do c = 1, (size(x1) + GRANULES_PER_BLOCK - 1)/GRANULES_PER_BLOCK
+    integer :: c, nc
+    nc = (size(x1) + GRANULES_PER_BLOCK - 1)/GRANULES_PER_BLOCK
+    if (threads_on()) then
+      !$omp parallel do schedule(static)
+      do c = 1, nc
+        call add_stretch(c)
+      end do
+      !$omp end parallel do
+    else                               ! one thread: the stretches in turn, outside OpenMP
+      do c = 1, nc
+        call add_stretch(c)
+      end do
+    end if
+  contains
+    !> Stretch c of the granules (GRANULES_PER_BLOCK of them), every later block's load in it.
+    subroutine add_stretch(c)
+      integer, intent(in) :: c
+      integer :: b, i, lo, hi
       lo = (c - 1)*GRANULES_PER_BLOCK + 1; hi = min(size(x1), c*GRANULES_PER_BLOCK)
       do b = 2, size(loads)
         do i = max(lo, loads(b)%lo), min(hi, loads(b)%hi)
@@ -110,8 +125,7 @@ contains
           x3(i) = x3(i) + loads(b)%f(i, 3)
         end do
       end do
-    end do
-    !$omp end parallel do
+    end subroutine add_stretch
   end subroutine add_loads
 
   !> As add_loads for spheres: components 1:3 of the loads into f (n, 3) [N], 4:6 into
@@ -119,9 +133,24 @@ contains
   subroutine add_loads_3d(loads, f, tq)
     type(block_load_t), intent(in) :: loads(:)
     real(wp), intent(inout), contiguous :: f(:, :), tq(:, :)
-    integer :: c, b, i, lo, hi, k
-    !$omp parallel do schedule(static) private(b, i, lo, hi, k) if (threads_on())
-    do c = 1, (size(f, 1) + GRANULES_PER_BLOCK - 1)/GRANULES_PER_BLOCK
+    integer :: c, nc
+    nc = (size(f, 1) + GRANULES_PER_BLOCK - 1)/GRANULES_PER_BLOCK
+    if (threads_on()) then
+      !$omp parallel do schedule(static)
+      do c = 1, nc
+        call add_stretch(c)
+      end do
+      !$omp end parallel do
+    else                               ! one thread: the stretches in turn, outside OpenMP
+      do c = 1, nc
+        call add_stretch(c)
+      end do
+    end if
+  contains
+    !> Stretch c of the spheres (GRANULES_PER_BLOCK of them), every later block's load in it.
+    subroutine add_stretch(c)
+      integer, intent(in) :: c
+      integer :: b, i, lo, hi, k
       lo = (c - 1)*GRANULES_PER_BLOCK + 1; hi = min(size(f, 1), c*GRANULES_PER_BLOCK)
       do b = 2, size(loads)
         do k = 1, 3
@@ -131,8 +160,7 @@ contains
           end do
         end do
       end do
-    end do
-    !$omp end parallel do
+    end subroutine add_stretch
   end subroutine add_loads_3d
 
   !> y = y + a x and keep = x, entry by entry, in one pass (the same numbers however the
@@ -224,24 +252,37 @@ contains
     integer, intent(in), optional, contiguous :: listed(:)
     real(wp) :: s
     real(wp), allocatable :: part(:)
-    integer :: nb, b, first, last
+    integer :: nb, b
     nb = block_count(size(x), ENTRIES_SUMMED)
     if (nb == 1) then
       s = block_sum(1, size(x))
       return
     end if
     allocate (part(nb))
-    !$omp parallel do schedule(static) private(first, last) if (shared(size(x)))
-    do b = 1, nb
-      call block_range(size(x), nb, b, first, last)
-      part(b) = block_sum(first, last)
-    end do
-    !$omp end parallel do
+    if (shared(size(x))) then
+      !$omp parallel do schedule(static)
+      do b = 1, nb
+        part(b) = part_sum(b)
+      end do
+      !$omp end parallel do
+    else                               ! one thread, or too few entries to share
+      do b = 1, nb
+        part(b) = part_sum(b)
+      end do
+    end if
     s = part(1)
     do b = 2, nb
       s = s + part(b)
     end do
   contains
+    !> The sum of block b of the nb blocks of x (block_sum).
+    real(wp) function part_sum(b)
+      integer, intent(in) :: b
+      integer :: first, last
+      call block_range(size(x), nb, b, first, last)
+      part_sum = block_sum(first, last)
+    end function part_sum
+
     !> The sum of the squares of x(first:last) (with `listed`: of the listed records'
     !! entries among them), in order.
     real(wp) function block_sum(first, last) result(t)

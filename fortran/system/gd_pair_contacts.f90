@@ -66,11 +66,17 @@ contains
     end if
     call keep_loads(loads, nb)
     sums = block_sums(tally, nb)
-    !$omp parallel do schedule(dynamic) if (threads_on())
-    do b = 1, nb
-      call run_block(b)
-    end do
-    !$omp end parallel do
+    if (threads_on()) then
+      !$omp parallel do schedule(dynamic)
+      do b = 1, nb
+        call run_block(b)
+      end do
+      !$omp end parallel do
+    else                               ! one thread: the blocks in turn, outside OpenMP
+      do b = 1, nb
+        call run_block(b)
+      end do
+    end if
     call add_loads(loads, fx, fy, tq)
     do b = 2, nb
       call add_sums(sums(1), sums(b))
@@ -207,11 +213,17 @@ contains
     end if
     call keep_loads(loads, nb)
     sums = block_sums(tally, nb)
-    !$omp parallel do schedule(dynamic) if (threads_on())
-    do b = 1, nb
-      call run_block(b)
-    end do
-    !$omp end parallel do
+    if (threads_on()) then
+      !$omp parallel do schedule(dynamic)
+      do b = 1, nb
+        call run_block(b)
+      end do
+      !$omp end parallel do
+    else                               ! one thread: the blocks in turn, outside OpenMP
+      do b = 1, nb
+        call run_block(b)
+      end do
+    end if
     call add_loads_3d(loads, f, tq)
     do b = 2, nb
       call add_sums(sums(1), sums(b))
@@ -305,21 +317,34 @@ contains
     real(wp), intent(in) :: hh               !! [s]
     type(tally_t), intent(inout) :: tally
     real(wp) :: p_normal(MAX_BLOCKS), p_friction(MAX_BLOCKS)   !! of each block [W]
-    integer :: nb, b, first, last
+    integer :: nb, b
     nb = block_count(np, PAIRS_PER_BLOCK)
     p_normal(1:nb) = 0.0_wp; p_friction(1:nb) = 0.0_wp
-    !$omp parallel do schedule(dynamic) private(first, last) if (threads_on())
-    do b = 1, nb
-      call block_range(np, nb, b, first, last)
-      call disc_pair_powers(uniform, rad, ah, av, al, pairs, first, last, f_keep, hh, &
-                            p_normal(b), p_friction(b))
-    end do
-    !$omp end parallel do
+    if (threads_on()) then
+      !$omp parallel do schedule(dynamic)
+      do b = 1, nb
+        call run_block(b)
+      end do
+      !$omp end parallel do
+    else                               ! one thread: the blocks in turn, outside OpenMP
+      do b = 1, nb
+        call run_block(b)
+      end do
+    end if
     do b = 2, nb
       p_normal(1) = p_normal(1) + p_normal(b); p_friction(1) = p_friction(1) + p_friction(b)
     end do
     tally%p_normal_granule = tally%p_normal_granule + p_normal(1)
     tally%p_friction_granule = tally%p_friction_granule + p_friction(1)
+  contains
+    !> Block b of the pass (gd_blocks), its contacts in their order.
+    subroutine run_block(b)
+      integer, intent(in) :: b
+      integer :: first, last
+      call block_range(np, nb, b, first, last)
+      call disc_pair_powers(uniform, rad, ah, av, al, pairs, first, last, f_keep, hh, &
+                            p_normal(b), p_friction(b))
+    end subroutine run_block
   end subroutine pair_powers_at_end
 
   !> The powers at the step's end of the disc pairs first:last (pair_powers_at_end):
@@ -365,20 +390,33 @@ contains
     real(wp), intent(in) :: hh
     type(tally_t), intent(inout) :: tally
     real(wp) :: p_normal(MAX_BLOCKS), p_friction(MAX_BLOCKS)   !! of each block [W]
-    integer :: nb, b, first, last
+    integer :: nb, b
     nb = block_count(np, PAIRS_PER_BLOCK)
     p_normal(1:nb) = 0.0_wp; p_friction(1:nb) = 0.0_wp
-    !$omp parallel do schedule(dynamic) private(first, last) if (threads_on())
-    do b = 1, nb
-      call block_range(np, nb, b, first, last)
-      call sphere_pair_powers(a, al, pairs, first, last, f_keep, hh, p_normal(b), p_friction(b))
-    end do
-    !$omp end parallel do
+    if (threads_on()) then
+      !$omp parallel do schedule(dynamic)
+      do b = 1, nb
+        call run_block(b)
+      end do
+      !$omp end parallel do
+    else                               ! one thread: the blocks in turn, outside OpenMP
+      do b = 1, nb
+        call run_block(b)
+      end do
+    end if
     do b = 2, nb
       p_normal(1) = p_normal(1) + p_normal(b); p_friction(1) = p_friction(1) + p_friction(b)
     end do
     tally%p_normal_granule = tally%p_normal_granule + p_normal(1)
     tally%p_friction_granule = tally%p_friction_granule + p_friction(1)
+  contains
+    !> Block b of the pass (gd_blocks), its contacts in their order.
+    subroutine run_block(b)
+      integer, intent(in) :: b
+      integer :: first, last
+      call block_range(np, nb, b, first, last)
+      call sphere_pair_powers(a, al, pairs, first, last, f_keep, hh, p_normal(b), p_friction(b))
+    end subroutine run_block
   end subroutine sphere_pair_powers_at_end
 
   !> The powers at the step's end of the sphere pairs first:last

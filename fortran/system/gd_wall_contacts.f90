@@ -57,11 +57,17 @@ contains
     allocate (fg(2, nb))
     sums = block_sums(tally, nb)
     fg = 0.0_wp
-    !$omp parallel do schedule(dynamic) if (threads_on())
-    do b = 1, nb
-      call run_block(b)
-    end do
-    !$omp end parallel do
+    if (threads_on()) then
+      !$omp parallel do schedule(dynamic)
+      do b = 1, nb
+        call run_block(b)
+      end do
+      !$omp end parallel do
+    else                               ! one thread: the blocks in turn, outside OpenMP
+      do b = 1, nb
+        call run_block(b)
+      end do
+    end if
     do b = 2, nb
       fg(:, 1) = fg(:, 1) + fg(:, b)
       call add_sums(sums(1), sums(b))
@@ -185,11 +191,17 @@ contains
     allocate (fgb(3, nb))
     sums = block_sums(tally, nb)
     fgb = 0.0_wp
-    !$omp parallel do schedule(dynamic) if (threads_on())
-    do b = 1, nb
-      call run_block(b)
-    end do
-    !$omp end parallel do
+    if (threads_on()) then
+      !$omp parallel do schedule(dynamic)
+      do b = 1, nb
+        call run_block(b)
+      end do
+      !$omp end parallel do
+    else                               ! one thread: the blocks in turn, outside OpenMP
+      do b = 1, nb
+        call run_block(b)
+      end do
+    end if
     do b = 2, nb
       fgb(:, 1) = fgb(:, 1) + fgb(:, b)
       call add_sums(sums(1), sums(b))
@@ -310,11 +322,17 @@ contains
     integer :: nb, b
     nb = block_count(size(near), GRANULES_PER_BLOCK)
     p_normal(1:nb) = 0.0_wp; p_friction(1:nb) = 0.0_wp
-    !$omp parallel do schedule(dynamic) if (threads_on())
-    do b = 1, nb
-      call run_block(b)
-    end do
-    !$omp end parallel do
+    if (threads_on()) then
+      !$omp parallel do schedule(dynamic)
+      do b = 1, nb
+        call run_block(b)
+      end do
+      !$omp end parallel do
+    else                               ! one thread: the blocks in turn, outside OpenMP
+      do b = 1, nb
+        call run_block(b)
+      end do
+    end if
     do b = 2, nb
       p_normal(1) = p_normal(1) + p_normal(b); p_friction(1) = p_friction(1) + p_friction(b)
     end do
@@ -361,11 +379,17 @@ contains
     integer :: nb, b
     nb = block_count(size(near), GRANULES_PER_BLOCK)
     p_normal(1:nb) = 0.0_wp; p_friction(1:nb) = 0.0_wp
-    !$omp parallel do schedule(dynamic) if (threads_on())
-    do b = 1, nb
-      call run_block(b)
-    end do
-    !$omp end parallel do
+    if (threads_on()) then
+      !$omp parallel do schedule(dynamic)
+      do b = 1, nb
+        call run_block(b)
+      end do
+      !$omp end parallel do
+    else                               ! one thread: the blocks in turn, outside OpenMP
+      do b = 1, nb
+        call run_block(b)
+      end do
+    end if
     do b = 2, nb
       p_normal(1) = p_normal(1) + p_normal(b); p_friction(1) = p_friction(1) + p_friction(b)
     end do
