@@ -42,6 +42,7 @@ module gd_dynamics
   !! 1,000,000 spheres more time than the step's arithmetic.
   type :: rhs_scratch_t
     real(wp), allocatable :: f3(:, :), tq3(:, :)   !! spheres: force [N], torque [N m] (n, 3)
+    real(wp), allocatable :: f2(:, :)    !! discs: force x, y [N] and torque [N m] (n, 3)
     !> velocity Verlet: each closed contact's forces and torques for its powers at the
     !! step's end (allocated only in the evaluations that advance the springs)
     real(wp), allocatable :: f_pair(:, :), f_wall(:, :, :), t_pair(:, :), t_wall(:, :, :)
@@ -144,9 +145,8 @@ contains
     integer, intent(in), optional, target, contiguous :: near(:)   !! may meet a wall, increasing
     type(stage_t), intent(in), optional :: stage   !! RK4's stage, for the granules' rates
     type(rhs_scratch_t), intent(inout), optional, target :: scratch   !! the caller's, kept
-    !> discs: force [N] and torque [N m] on each (spheres keep theirs in the scratch)
-    real(wp) :: fx(merge(dyn%p%n, 0, dyn%p%dim /= 3)), fy(merge(dyn%p%n, 0, dyn%p%dim /= 3)), &
-      tq(merge(dyn%p%n, 0, dyn%p%dim /= 3))
+    !> discs: force [N] and torque [N m] on each (the scratch's f2)
+    real(wp), pointer, contiguous :: fx(:), fy(:), tq(:)
     real(wp) :: um, vm, am, xb, vb, ab, x, xd
     real(wp) :: c(3), cv(3)             !! container offset [m] and velocity [m/s] (x, y, z)
     real(wp) :: fg(3)                   !! force of the granules on the container [N]
@@ -157,7 +157,7 @@ contains
     type(view_t) :: s, r                !! the state and its rate, by name
     real(wp) :: h
     integer :: axis                     !! the primary's axis: 1 (x) or 2 (y)
-    type(rhs_scratch_t), target :: own   !! (the scratch, when the caller keeps none)
+    type(rhs_scratch_t), allocatable, target :: own   !! (the scratch, when the caller keeps none)
     type(rhs_scratch_t), pointer :: sc
     real(wp), pointer, contiguous :: f3(:, :), tq3(:, :)   !! spheres: force [N], torque [N m] (n, 3)
     real(wp), pointer, contiguous :: x3(:, :), v3(:, :), w3(:, :), a3(:, :), al3(:, :)
@@ -175,8 +175,12 @@ contains
     end if
 
     call view(dyn%s, y, np, s); call view(dyn%s, dy, np, r)
-    sc => own
-    if (present(scratch)) sc => scratch
+    if (present(scratch)) then
+      sc => scratch
+    else
+      allocate (own)
+      sc => own
+    end if
     call make_room(dyn, size(pairs, 2), h > 0.0_wp, sc)
     xb = 0.0_wp; vb = 0.0_wp; ab = 0.0_wp
     a_frame = frame_acceleration(dyn%drive, t, fixed)
@@ -207,6 +211,7 @@ contains
       if (dyn%wall%turns) call sphere_wall_torques(dyn%wall, dyn%box%walls, dyn%p, listed, x3, v3, &
         w3, s%torque_wall, r%torque_wall, c, cv, project, h, tq3, tally, sc%t_wall)
     else
+      fx => sc%f2(:, 1); fy => sc%f2(:, 2); tq => sc%f2(:, 3)
       call disc_body_loads(dyn, a_frame, fx, fy, tq)
       call pair_contacts(dyn%gran, dyn%p, s%z_h, s%z_v, s%v_h, s%v_v, s%omega, s%xi_pair, &
                          r%xi_pair, pairs, np, project, h, fx, fy, tq, tally, sc%f_pair, &
@@ -307,7 +312,7 @@ contains
     if (present(diag)) diag = [fg(1), fg(2), tally%u_el, tally%dmax, real(tally%imax, wp), am]
   end subroutine rhs
 
-  !> The scratch sized for the bed and a pair list of `capacity` slots: the spheres' loads,
+  !> The scratch sized for the bed and a pair list of `capacity` slots: the granules' loads,
   !! and Verlet's per-contact forces when the evaluation advances the springs (`keep`),
   !! not otherwise (the contacts keep them exactly when they are allocated).  Allocated
   !! only where the shape changes: a step of a long run allocates none of them.
@@ -321,6 +326,8 @@ contains
     turn = merge(3, 1, dyn%p%dim == 3)        ! a torque's components
     if (dyn%p%dim == 3) then
       call fit2(sc%f3, n, 3); call fit2(sc%tq3, n, 3)
+    else
+      call fit2(sc%f2, n, 3)
     end if
     if (.not. keep) then
       if (allocated(sc%f_pair)) deallocate (sc%f_pair, sc%f_wall)

@@ -155,7 +155,7 @@ contains
             if (.not. uniform) lw = law_for(law, reduced(ri, rj), reduced(p%mass(i), p%mass(j)))
             call release(lw, xi(k), acc%shed)
           end if
-          if (allocated(f_keep)) f_keep(:, k) = 0.0_wp   ! open
+          if (allocated(f_keep)) f_keep(1:2, k) = 0.0_wp   ! open: ft = fn - fel = 0
           cycle
         end if
         if (.not. uniform) lw = law_for(law, reduced(ri, rj), reduced(p%mass(i), p%mass(j)))

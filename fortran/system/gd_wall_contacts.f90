@@ -106,7 +106,8 @@ contains
     real(wp), intent(inout) :: fg_x, fg_y     !! force of the discs on the container [N]
     type(contact_sums_t), intent(inout) :: sums    !! (a block's: kept in acc meanwhile)
     type(contact_sums_t) :: acc                     !! (a local, in registers, not shared)
-    !> (ft, fn - fel) [N] of each closed contact (wall slot, disc), kept when allocated
+    !> (ft, fn - fel) [N] of each contact (wall slot, disc) at a wall, 0 when open (a slot
+    !! without a wall is not written), kept when allocated
     real(wp), intent(inout), allocatable :: f_keep(:, :, :)
     real(wp) :: r, delta, ddelta, s, arm, fn, fel, ft, pw, pos(2), vel(2), f2(2)
     integer :: i, k, q
@@ -118,7 +119,6 @@ contains
     do q = first, last               ! the contacts in disc order
       i = near(q)
       dxi(:, i) = 0.0_wp
-      if (allocated(f_keep)) f_keep(:, :, i) = 0.0_wp
       r = rad(i)
       pos = [zh(i), zv(i)]; vel = [vh(i), vv(i)]
       made = p%uniform
@@ -126,6 +126,7 @@ contains
         associate (w => walls%w(k))
           delta = r - disc_wall_gap(w, pos, c)
           if (.not. delta > 0.0_wp) then
+            if (allocated(f_keep)) f_keep(1:2, w%slot, i) = 0.0_wp   ! open: ft = fn - fel = 0
             if (project .and. xi(w%slot, i) /= 0.0_wp) then   ! opened: the spring relaxes
               if (.not. made) lw = law_for(law, wall_reduced(r), wall_reduced(p%mass(i)))
               made = .true.
