@@ -55,6 +55,7 @@ program granudamp_solve
   integer :: env_status
   integer :: lock_fd = -1, holder, iarg, npos
   logical :: ok, overwrite = .false.
+  logical :: settle_rested     ! settling ended by its test of rest
 
   ! arguments: the namelist, the output (optional), --overwrite anywhere
   npos = 0
@@ -111,9 +112,9 @@ program granudamp_solve
   call initial_state(m%bed, m%dyn%p, m%dyn%box, m%dyn%primary, m%dyn%s, m%pl, m%dyn%gran, y, &
                      pairs, np, err)
   if (err%code == 0) call settle(m%dyn, m%st, m%pl, y, pairs, np, settle_used, settle_moving, &
-                                 err)
+                                 settle_rested, err)
   if (err%code /= 0) call fail(trim(err%message), 1)
-  note = settle_note(m%st, settle_used, settle_moving)
+  note = settle_note(m%st, settle_rested, settle_moving)
   if (len(note) > 0) write (error_unit, '(a)') 'granudamp-solve: warning: '//note
   call get_environment_variable('GRANUDAMP_CHECKPOINT_SECONDS', env, status=env_status)
   if (env_status == 0) read (env, *, iostat=env_status) checkpoint_seconds

@@ -117,7 +117,8 @@ def test_both_writers_store_every_dataset_alike(tmp_path, shape):
         assert solver[name] == python[name], name
     assert solver["granules/z_h"][3] == python["granules/z_h"][3] == "gzip"
     common = {"namelist", "format", "format_version", "writer", "drive", "direction",
-              "settle_time_used", "interrupted", "error", "lattice_violations"}
+              "settle_time_used", "settle_kinetic_ratio", "interrupted", "error",
+              "lattice_violations"}
     assert common <= solver_attrs and common <= python_attrs
 
 

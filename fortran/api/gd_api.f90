@@ -212,12 +212,13 @@ subroutine gd_settle(handle, ny, cap, y, pairs, np, t_used, moving, note, ierr, 
   character(len=512), intent(out) :: msg
   type(model_t), pointer :: m
   type(error_t) :: err
+  logical :: at_rest
   t_used = 0; moving = 0; note = ''
   m => lookup(handle)
   call check_sizes(m, handle, ny, cap, err)
   if (err%code == 0) call use_threads(m%plan)
-  if (err%code == 0) call settle(m%dyn, m%st, m%pl, y, pairs, np, t_used, moving, err)
-  if (err%code == 0) note = settle_note(m%st, t_used, moving)
+  if (err%code == 0) call settle(m%dyn, m%st, m%pl, y, pairs, np, t_used, moving, at_rest, err)
+  if (err%code == 0) note = settle_note(m%st, at_rest, moving)
   ierr = err%code; msg = err%message
 end subroutine gd_settle
 

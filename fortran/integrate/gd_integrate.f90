@@ -7,6 +7,7 @@ module gd_integrate
   use gd_neighbours, only: pair_list_t, rebuild_pairs, pairs_stale
   use gd_particles, only: kinetic_translation, kinetic_rotation
   use gd_text, only: real_str
+  use, intrinsic :: ieee_arithmetic, only: ieee_is_finite
   use gd_dynamics, only: dynamics_t
   use gd_step, only: step_t, INTEGRATOR_VERLET
   use gd_stepper, only: stepper_t
@@ -82,9 +83,9 @@ contains
   !! whole settle window (gd_step), checked 40 times a window: a bed still ringing in
   !! its slowest mode passes through low kinetic energy twice a period but cannot stay
   !! there for two periods, so it cannot stop on a turning point.  At most settle_time;
-  !! `moving` is the bed's kinetic_ratio when settling ends (settle_note says what a
-  !! bed still moving then means).
-  subroutine settle(dyn, st, pl, y, pairs, np, t_used, moving, err)
+  !! `moving` is the bed's kinetic_ratio when settling ends, `at_rest` whether it ended
+  !! by that test (settle_note says what a bed still moving at the limit means).
+  subroutine settle(dyn, st, pl, y, pairs, np, t_used, moving, at_rest, err)
     type(dynamics_t), intent(in) :: dyn
     type(step_t), intent(in) :: st
     type(pair_list_t), intent(in) :: pl
@@ -92,13 +93,14 @@ contains
     integer, intent(inout) :: pairs(:, :), np
     real(wp), intent(out) :: t_used   !! settling time actually used [s]
     real(wp), intent(out) :: moving   !! kinetic_ratio at the end [-]
+    logical, intent(out) :: at_rest   !! ended by the test of rest (or had nothing to settle)
     type(error_t), intent(inout) :: err
     class(stepper_t), allocatable :: stepper
     type(view_t) :: sv
     integer(i8) :: kmax, k, quiet, dummy
     integer :: check
     real(wp) :: tol
-    t_used = 0.0_wp; moving = 0.0_wp
+    t_used = 0.0_wp; moving = 0.0_wp; at_rest = .true.
     if (dyn%p%n == 0 .or. st%settle_time <= 0.0_wp) return
     call make_stepper(dyn, st, pl, stepper)
     kmax = max(1_i8, nint(st%settle_time/st%dt, i8))
@@ -118,6 +120,7 @@ contains
       if (quiet*st%dt >= st%settle_window) exit
     end do
     t_used = min(k, kmax)*st%dt
+    at_rest = quiet*st%dt >= st%settle_window
     moving = kinetic_ratio(dyn, y)
     call view(dyn%s, y, np, sv)
     sv%x_m = dyn%primary%x_rest; sv%v_m = 0.0_wp
@@ -153,23 +156,26 @@ contains
     kinetic_ratio = kinetic_granules(dyn, y)/(sum(dyn%p%mass*dyn%p%radius)*max(dyn%g, 1.0_wp))
   end function kinetic_ratio
 
-  !> One line for a bed still moving when its settling ended (settle used the whole
-  !! settle_time, t_used [s], and its kinetic_ratio, `moving`, is above STILL_MOVING):
-  !! the excitation then starts with granules in the air; empty otherwise.
-  function settle_note(st, t_used, moving) result(note)
+  !> One line for a bed still moving when its settling ended (settle ran to settle_time,
+  !! not `at_rest`, and its kinetic_ratio, `moving`, is above STILL_MOVING): the
+  !! excitation then starts with granules in the air; empty otherwise.
+  function settle_note(st, at_rest, moving) result(note)
     type(step_t), intent(in) :: st
-    real(wp), intent(in) :: t_used, moving
+    logical, intent(in) :: at_rest
+    real(wp), intent(in) :: moving
     character(len=:), allocatable :: note
     note = ''
-    if (t_used < st%settle_time - 0.5_wp*st%dt .or. .not. moving > STILL_MOVING) return
+    if (at_rest .or. .not. moving > STILL_MOVING) return
     note = 'the bed was still moving when its settling ended (its kinetic energy after the '// &
       'whole run.settle_time = '//real_str(st%settle_time)//' s is '// &
       real_str(three_digits(moving))//' times that of lifting each granule by its radius; at '// &
       'rest it is below '//real_str(STILL_MOVING)//'): raise run.settle_time'
   contains
-    real(wp) function three_digits(x)     ! x > 0 to 3 significant digits
+    real(wp) function three_digits(x)     ! x > 0 to 3 significant digits (inf as it is)
       real(wp), intent(in) :: x
       real(wp) :: unit
+      three_digits = x
+      if (.not. ieee_is_finite(x)) return
       unit = 10.0_wp**(floor(log10(x)) - 2)
       three_digits = nint(x/unit)*unit
     end function three_digits

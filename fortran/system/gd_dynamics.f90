@@ -157,7 +157,9 @@ contains
     type(view_t) :: s, r                !! the state and its rate, by name
     real(wp) :: h
     integer :: axis                     !! the primary's axis: 1 (x) or 2 (y)
-    type(rhs_scratch_t), allocatable, target :: own   !! (the scratch, when the caller keeps none)
+    !> the scratch when the caller keeps none (allocatable: an evaluation with the caller's
+    !! neither builds nor frees one)
+    type(rhs_scratch_t), allocatable, target :: own
     type(rhs_scratch_t), pointer :: sc
     real(wp), pointer, contiguous :: f3(:, :), tq3(:, :)   !! spheres: force [N], torque [N m] (n, 3)
     real(wp), pointer, contiguous :: x3(:, :), v3(:, :), w3(:, :), a3(:, :), al3(:, :)
@@ -335,9 +337,11 @@ contains
       if (allocated(sc%t_wall)) deallocate (sc%t_wall)
       return
     end if
-    if (dyn%p%dim == 3) then                  ! (every entry written by the contacts)
+    ! (the contacts write every entry of a closed contact, and of an open one the entries
+    ! the power passes test: spheres the first arm, discs ft and fn - fel)
+    if (dyn%p%dim == 3) then
       call fit2(sc%f_pair, n_keep, capacity); call fit3(sc%f_wall, n_keep, dyn%s%wall_slots, n)
-    else                                      ! (zero for open contacts, by the contacts too)
+    else
       call fit2(sc%f_pair, n_keep_2d, capacity); call fit3(sc%f_wall, 2, dyn%s%wall_slots, n)
     end if
     if (dyn%gran%turns) call fit2(sc%t_pair, turn, capacity)

@@ -338,7 +338,8 @@ class Result:
     settle_kinetic_ratio : float
         The granules' kinetic energy when settling ended over sum(m_i g r_i), the energy
         of lifting each granule by its radius [-]: above 0.1 the bed was still moving
-        (the run said so); 0 for a run that did not settle.
+        (the run said so); 0 for a run that did not settle its own bed (one started from
+        a given state, as replicas are: they settle before it, and warn there).
     lattice_violations : int
         Samples at which non-neighbours overlapped under ``topology = 'lattice'`` [-].
     interrupted : bool
