@@ -323,3 +323,32 @@ def test_counter_spun_cylinders_meeting_head_on_lose_spin_by_the_rolling_impulse
     dw = res.omega[-1] - res.omega[0]
     np.testing.assert_allclose(dw, [-expected, +expected], rtol=0, atol=1e-2 * expected)
     assert res.energy_closure < 1e-3
+
+
+@pytest.mark.parametrize("shape, law, field, k", [
+    ("sphere", "rolling", "k_roll", 1e9), ("cylinder", "rolling", "k_roll", 1e9),
+    ("sphere", "twisting", "k_twist", 1e5)])
+def test_a_stiff_torque_spring_sets_the_automatic_step_to_half_its_period_over_pi(
+        shape, law, field, k):
+    """A body turns on the spring at w^2 = k_roll R_eff^2 sum(1/I) (rolling) or
+    k_twist sum(1/I) (twisting), I = m r^2/(d - 1): 2/5 m r^2 for a sphere (d = 7/2),
+    1/2 m r^2 for a cylinder (d = 3).  Against a wall (which does not turn) sum(1/I) = 1/I
+    at R_eff = r; between two equal granules 2/I at R_eff = r/2.  So the wall's rolling is
+    the faster (k r^2/I against k r^2/(2 I)) and the pair's twisting (2 k/I against k/I).
+    The automatic step is 0.5/w of the faster, and the stable step stays the contacts'
+    and the slip springs'."""
+    base = gd.default_config(0.08)
+    base.granules.shape = shape
+    cfg = base.copy()
+    setattr(cfg.contact, f"{law}_law", "sds")
+    setattr(cfg.contact, field, k)
+    info, plain = cfg.validate(), base.validate()
+    m, r = info["particle_mass"], cfg.granules.radius
+    inertia = m * r**2 * (0.4 if shape == "sphere" else 0.5)
+    w = np.sqrt(k * r**2 / inertia) if law == "rolling" else np.sqrt(2 * k / inertia)
+    assert 0.5 / w < 0.5 * plain["dt"]                    # the spring binds, by far
+    assert info["dt"] == pytest.approx(0.5 / w, rel=1e-12)
+    assert info["dt_stable"] == plain["dt_stable"]
+    soft = cfg.copy()
+    setattr(soft.contact, field, k * 1e-6)                # soft: the contacts' step
+    assert soft.validate()["dt"] == plain["dt"]

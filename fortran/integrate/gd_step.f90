@@ -19,6 +19,8 @@ module gd_step
   use gd_damping, only: DAMPING_LINEAR
   use gd_tangential, only: has_history, FRICTION_REGULARIZED, FRICTION_SGN, FRICTION_MINDLIN
   use gd_normal, only: static_overlap, stiffness_at
+  use gd_rolling, only: ROLLING_SDS
+  use gd_twisting, only: TWISTING_SDS
   use gd_primary, only: primary_t
   use gd_drive, only: drive_t, DRIVE_CONTAINER, DRIVE_BASE
   implicit none
@@ -231,6 +233,7 @@ contains
                     dashpot_time(gran, st%v_impact)/steps_per_dashpot)
       if (st%integrator == INTEGRATOR_RK4) dt_auto = min(dt_auto, &
         friction_step(wall, st%v_impact), friction_step(gran, st%v_impact))
+      dt_auto = min(dt_auto, torque_law_step(wall, .false.), torque_law_step(gran, .true.))
       st%dt = min(dt_auto, st%dt_stable, 0.5_wp*dt_near, period/2000.0_wp)
     else
       st%dt = min(period/2000.0_wp, 0.5_wp*dt_near)
@@ -319,6 +322,46 @@ contains
       dt = sgn_chatter*v*m_t/(cp%tangential%mu*f_peak)
     end select
   end function friction_step
+
+  !> sum(1/I) [1/(kg m^2)] over the two bodies of a contact of law `cp`, each turning about
+  !! its centre with I = m r^2/(d - 1) (d the tangential mass divisor, 1 + m r^2/I): at a
+  !! wall (`pair` false: r = R_eff, m = m_eff, the wall does not turn) 1/I, between two
+  !! equal granules (r = 2 R_eff, m = 2 m_eff) 2/I.
+  pure real(wp) function turning_compliance(cp, pair) result(s)
+    type(contact_t), intent(in) :: cp
+    logical, intent(in) :: pair
+    s = (cp%tangential%mass_divisor - 1.0_wp)/(cp%m_eff*cp%r_eff**2)
+    if (pair) s = 0.25_wp*s
+  end function turning_compliance
+
+  !> The step the torque laws of `cp` (rolling and twisting resistance, 'sds') allow the
+  !! automatic step [s] (huge without them).  Their springs turn the bodies at
+  !! w^2 = k_roll R_eff^2 sum(1/I) (the rolling spring at the lever R_eff) and
+  !! w^2 = k_twist sum(1/I), their dashpots relax that turning at lambda = gamma_roll
+  !! R_eff^2 sum(1/I) and gamma_twist sum(1/I) (turning_compliance); the step is 0.5/w, as
+  !! the slip springs' stable step, and 1/lambda, half the normal dashpot's bound near
+  !! RK4's.  They set no stable step: each law's cap bounds what a coarse step does to its
+  !! spring (spheres under a lid with k_roll = 1e9 N/m, w dt up to 3.9 under RK4 and
+  !! Verlet: no blow-up, the ledger closing to 2e-2 where it closes to 4e-4 at 0.5/w).
+  !! The 'marshall' twisting spring, k_t R_eff delta/2, is slower than the slip spring k_t
+  !! by about delta/R_eff and is left to it.
+  pure real(wp) function torque_law_step(cp, pair) result(dt)
+    type(contact_t), intent(in) :: cp
+    logical, intent(in) :: pair
+    real(wp) :: w2, lam
+    w2 = 0.0_wp; lam = 0.0_wp
+    if (cp%rolling%model == ROLLING_SDS) then
+      w2 = cp%rolling%k*cp%r_eff**2*turning_compliance(cp, pair)
+      lam = cp%rolling%gamma*cp%r_eff**2*turning_compliance(cp, pair)
+    end if
+    if (cp%twisting%model == TWISTING_SDS) then
+      w2 = max(w2, cp%twisting%k*turning_compliance(cp, pair))
+      lam = max(lam, cp%twisting%gamma*turning_compliance(cp, pair))
+    end if
+    dt = huge(1.0_wp)
+    if (w2 > 0.0_wp) dt = 0.5_wp/sqrt(w2)
+    if (lam > 0.0_wp) dt = min(dt, 1.0_wp/lam)
+  end function torque_law_step
 
   !> The step's derived quantities, in the order of `step_info_names` (SI).
   pure function step_info(st) result(info)
