@@ -240,11 +240,7 @@ subroutine gd_kinetic_ratio(handle, ny, y, ratio, ierr, msg)
   type(error_t) :: err
   ratio = 0
   m => lookup(handle)
-  if (associated(m)) then
-    call check_sizes(m, handle, ny, m%pl%cap, err)   ! (the state only: no pair list here)
-  else
-    call check_sizes(m, handle, ny, 0, err)
-  end if
+  call check_sizes(m, handle, ny, err=err)      ! (the state only: no pair list here)
   if (err%code == 0) ratio = kinetic_ratio(m%dyn, y)
   ierr = err%code; msg = err%message
 end subroutine gd_kinetic_ratio

@@ -65,13 +65,17 @@ contains
   end subroutine release
 
   !> Check that a model was found (m associated; `handle` names it in the message) and
-  !! the sizes of a state vector (ny) and pair list (cap) handed in for it.
+  !! the sizes of a state vector (ny) and, when given, pair list (cap) handed in for it.
   subroutine check_sizes(m, handle, ny, cap, err)
     type(model_t), pointer, intent(in) :: m
-    integer, intent(in) :: handle, ny, cap
+    integer, intent(in) :: handle, ny
+    integer, intent(in), optional :: cap
     type(error_t), intent(inout) :: err
     if (.not. associated(m)) then
       call set_error(err, GD_BAD_INPUT, 'no model is open under handle '//int_str(handle))
+    else if (.not. present(cap)) then
+      if (ny /= m%dyn%s%size) call set_error(err, GD_BAD_INPUT, 'the state vector has '// &
+        int_str(ny)//' entries, but this case needs '//int_str(m%dyn%s%size))
     else if (ny /= m%dyn%s%size .or. cap /= m%pl%cap) then
       call set_error(err, GD_BAD_INPUT, 'the state vector has '//int_str(ny)// &
         ' entries and the pair list '//int_str(cap)//' slots, but this case needs '// &

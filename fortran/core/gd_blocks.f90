@@ -16,7 +16,7 @@ module gd_blocks
   implicit none
   private
   public :: block_count, block_range, threads_on, PAIRS_PER_BLOCK, GRANULES_PER_BLOCK
-  public :: block_load_t, keep_loads, open_load, add_loads, add_loads_3d, MAX_BLOCKS
+  public :: block_load_t, keep_loads, open_load, add_loads, MAX_BLOCKS
   public :: copy_into, fill, sum_of_squares, shared, ENTRIES_SHARED
   public :: kept_axpy, axpy_drift
 
@@ -92,13 +92,15 @@ contains
     load%f = 0.0_wp
   end subroutine open_load
 
-  !> The loads of blocks 2, 3, ... added to the granules' x1, x2, x3 (their components
-  !! 1, 2, 3; block 1's already in them) [N] or [N m], block after block: the same order
-  !! for any number of threads, which share the granules out in stretches of
-  !! GRANULES_PER_BLOCK (any stretch gives the same sums).
-  subroutine add_loads(loads, x1, x2, x3)
+  !> The loads of blocks 2, 3, ... added to the granules' x1, x2, x3 (the loads'
+  !! components first, first + 1, first + 2; block 1's already in them) [N] or [N m],
+  !! block after block: the same order for any number of threads, which share the
+  !! granules out in stretches of GRANULES_PER_BLOCK (any stretch gives the same sums).
+  !! Discs: fx, fy, tq from components 1:3; spheres: f(:, 1:3) from 1:3, tq(:, 1:3) from 4:6.
+  subroutine add_loads(loads, x1, x2, x3, first)
     type(block_load_t), intent(in) :: loads(:)
     real(wp), intent(inout), contiguous :: x1(:), x2(:), x3(:)
+    integer, intent(in) :: first
     integer :: c, nc
     nc = (size(x1) + GRANULES_PER_BLOCK - 1)/GRANULES_PER_BLOCK
     if (threads_on()) then
@@ -120,48 +122,13 @@ contains
       lo = (c - 1)*GRANULES_PER_BLOCK + 1; hi = min(size(x1), c*GRANULES_PER_BLOCK)
       do b = 2, size(loads)
         do i = max(lo, loads(b)%lo), min(hi, loads(b)%hi)
-          x1(i) = x1(i) + loads(b)%f(i, 1)
-          x2(i) = x2(i) + loads(b)%f(i, 2)
-          x3(i) = x3(i) + loads(b)%f(i, 3)
+          x1(i) = x1(i) + loads(b)%f(i, first)
+          x2(i) = x2(i) + loads(b)%f(i, first + 1)
+          x3(i) = x3(i) + loads(b)%f(i, first + 2)
         end do
       end do
     end subroutine add_stretch
   end subroutine add_loads
-
-  !> As add_loads for spheres: components 1:3 of the loads into f (n, 3) [N], 4:6 into
-  !! tq (n, 3) [N m].
-  subroutine add_loads_3d(loads, f, tq)
-    type(block_load_t), intent(in) :: loads(:)
-    real(wp), intent(inout), contiguous :: f(:, :), tq(:, :)
-    integer :: c, nc
-    nc = (size(f, 1) + GRANULES_PER_BLOCK - 1)/GRANULES_PER_BLOCK
-    if (threads_on()) then
-      !$omp parallel do schedule(static)
-      do c = 1, nc
-        call add_stretch(c)
-      end do
-      !$omp end parallel do
-    else                               ! one thread: the stretches in turn, outside OpenMP
-      do c = 1, nc
-        call add_stretch(c)
-      end do
-    end if
-  contains
-    !> Stretch c of the spheres (GRANULES_PER_BLOCK of them), every later block's load in it.
-    subroutine add_stretch(c)
-      integer, intent(in) :: c
-      integer :: b, i, lo, hi, k
-      lo = (c - 1)*GRANULES_PER_BLOCK + 1; hi = min(size(f, 1), c*GRANULES_PER_BLOCK)
-      do b = 2, size(loads)
-        do k = 1, 3
-          do i = max(lo, loads(b)%lo), min(hi, loads(b)%hi)
-            f(i, k) = f(i, k) + loads(b)%f(i, k)
-            tq(i, k) = tq(i, k) + loads(b)%f(i, 3 + k)
-          end do
-        end do
-      end do
-    end subroutine add_stretch
-  end subroutine add_loads_3d
 
   !> y = y + a x and keep = x, entry by entry, in one pass (the same numbers however the
   !! entries are shared out).

@@ -348,15 +348,16 @@ contains
   pure real(wp) function torque_law_step(cp, pair) result(dt)
     type(contact_t), intent(in) :: cp
     logical, intent(in) :: pair
-    real(wp) :: w2, lam
+    real(wp) :: w2, lam, s
     w2 = 0.0_wp; lam = 0.0_wp
+    s = turning_compliance(cp, pair)
     if (cp%rolling%model == ROLLING_SDS) then
-      w2 = cp%rolling%k*cp%r_eff**2*turning_compliance(cp, pair)
-      lam = cp%rolling%gamma*cp%r_eff**2*turning_compliance(cp, pair)
+      w2 = cp%rolling%k*cp%r_eff**2*s
+      lam = cp%rolling%gamma*cp%r_eff**2*s
     end if
     if (cp%twisting%model == TWISTING_SDS) then
-      w2 = max(w2, cp%twisting%k*turning_compliance(cp, pair))
-      lam = max(lam, cp%twisting%gamma*turning_compliance(cp, pair))
+      w2 = max(w2, cp%twisting%k*s)
+      lam = max(lam, cp%twisting%gamma*s)
     end if
     dt = huge(1.0_wp)
     if (w2 > 0.0_wp) dt = 0.5_wp/sqrt(w2)

@@ -16,7 +16,7 @@ module gd_pair_contacts
   use gd_geometry, only: geometry_t, pair_geometry, reduced
   use gd_particles, only: particles_t
   use gd_blocks, only: block_count, block_range, threads_on, block_load_t, keep_loads, open_load, &
-    add_loads, add_loads_3d, PAIRS_PER_BLOCK, MAX_BLOCKS
+    add_loads, PAIRS_PER_BLOCK, MAX_BLOCKS
   implicit none
   private
   public :: pair_contacts, sphere_pair_contacts, pair_powers_at_end, sphere_pair_powers_at_end
@@ -77,7 +77,7 @@ contains
         call run_block(b)
       end do
     end if
-    call add_loads(loads, fx, fy, tq)
+    call add_loads(loads, fx, fy, tq, 1)
     do b = 2, nb
       call add_sums(sums(1), sums(b))
     end do
@@ -224,7 +224,8 @@ contains
         call run_block(b)
       end do
     end if
-    call add_loads_3d(loads, f, tq)
+    call add_loads(loads, f(:, 1), f(:, 2), f(:, 3), 1)
+    call add_loads(loads, tq(:, 1), tq(:, 2), tq(:, 3), 4)
     do b = 2, nb
       call add_sums(sums(1), sums(b))
     end do
