@@ -19,11 +19,17 @@ fc = meson.get_compiler('fortran')
 # large-function-*: rhs holds the cylinders' and the spheres' contact loops; with GCC's
 # default growth limits the inliner leaves the 2-D friction law called out of line again
 # (the default 5 kg case's force evaluation: 82M instructions against 74M at baeca7d,
-# callgrind); with these, 71M, the same numbers bit for bit
+# callgrind); with these, 71M, the same numbers bit for bit.  --param inline-unit-growth:
+# the kernel is one link-time unit, which GCC lets inlining grow by 40 % at most; at that
+# bound the spheres' friction law (capped_spring_force_3d) stays a call at every sphere
+# contact, and at 300 % it is inlined: the 1,000-sphere race bed's Verlet step takes 0.97
+# times the instructions and runs in 0.88-0.94 times the time (docs/performance.md, "The
+# build"), the extension grows from 0.9 to 1.7 MB, the same numbers bit for bit
 kernel_args = fc.get_supported_arguments(['-O3', '-fno-range-check',
                                           '-fno-semantic-interposition', '-finline-limit=2000',
                                           '--param=large-function-growth=400',
-                                          '--param=large-function-insns=8000'])
+                                          '--param=large-function-insns=8000',
+                                          '--param=inline-unit-growth=300'])
 
 # OpenMP: run.threads shares a step's contact loops and long array passes between threads
 # (core/gd_blocks.f90; gfortran's -fopenmp and libgomp, which come with the compiler)
