@@ -113,3 +113,31 @@ def test_a_spring_left_on_a_granule_far_from_the_walls_is_released_at_the_first_
     res = gd.simulate(cfg, st, progress=False)
     assert np.all(res.final_state.xi_wall == 0)
     assert res.energy["friction_wall"][-1] > 0
+
+
+@pytest.mark.parametrize("integrator", ["rk4", "verlet"])
+@pytest.mark.parametrize("shape, container", [("cylinder", "box"), ("sphere", "bore")])
+def test_a_wall_that_comes_to_a_granule_at_rest_meets_it(shape, container, integrator):
+    """The list is kept until some granule has moved by half the margin relative to the
+    container: a granule at rest far from the walls, in a container shaken by 4 radii
+    along x, moves only relative to the container, and the wall that sweeps over its
+    place must meet it (a list kept on the granules' own motion would never list it, and
+    it would pass through the wall)."""
+    cfg = single_granule_case(**{"granules.shape": shape, "container.shape": container,
+                                 "run.gravity": 0.0, "run.integrator": integrator,
+                                 "run.output_every": 5})
+    r = cfg.granules.radius
+    w = 20 * r
+    cfg.container.width = w
+    cfg.excitation.drive = "container"
+    omega = 2 * np.pi * cfg.excitation.frequency
+    cfg.excitation.acceleration = 4 * r * omega**2        # an amplitude of 4 radii
+    arrays = dict(z_h=[w - 3 * r], z_v=[12 * r])          # a gap of 2 radii, five skins
+    if shape == "sphere":
+        arrays["z_d"] = [0.5 * w]
+    cfg.run.cycles = 1
+    res = gd.simulate(cfg, state_of(cfg, **arrays), progress=False)
+    x_rel = res.z_h[:, 0] - res.series["x_m"][res.granule_index]
+    assert x_rel.max() < w - r + 0.03 * r      # it never went through the wall (Hertz: 1.4 %)
+    assert x_rel.max() > w - 1.1 * r                      # and the wall did reach it
+    assert np.abs(res.v_h[:, 0]).max() > 0.5 * 4 * r * omega   # struck, at the wall's speed

@@ -12,11 +12,16 @@
 !! container within one step to meet a wall: the pair list assumes as much of its
 !! cut-off within a step.
 !!
-!! The list is kept from step to step: a granule that was not listed holds no wall
-!! spring (nothing wrote one), so only the last list's springs are looked at (every
-!! granule's, the first time).  A list costs a pass over the positions per wall, where
-!! looking at every granule costs a pass per wall at each evaluation and a pass over
-!! every spring at each step (docs/performance.md, "Scaling").
+!! The list is kept from step to step, and made again only once some granule has moved
+!! by half the margin, relative to the container, since it was made: a granule not
+!! listed then had a gap of at least the margin to every wall and held no wall spring,
+!! so until it has moved by half the margin it can meet no wall, and nothing writes it
+!! a spring.  A granule listed stays listed until the list is made again, its contact
+!! closed or not: looking at it changes no number.  Each step costs one pass over the
+!! positions (their displacement); a new list costs a pass per wall, and its springs
+!! are those of the last list's granules (every granule's, the first time).  Looking at
+!! every granule would cost a pass per wall at each evaluation and a pass over every
+!! spring at each step (docs/performance.md, "Scaling").
 module gd_wall_list
   use gd_kinds, only: wp
   use gd_state, only: layout_t, view_t, view
@@ -32,13 +37,17 @@ module gd_wall_list
     integer :: count = -1                 !! granules listed; -1: no list yet
     integer, allocatable :: granule(:)    !! (n) the listed granules, increasing: 1:count
     logical, allocatable :: near(:)       !! (n) scratch: granule i is listed
+    !> (3, n) each granule's position less the container's offset when the list was
+    !! made [m] (3-D: x, y, z; 2-D: x, y, 0)
+    real(wp), allocatable :: made_at(:, :)
   end type wall_list_t
 
 contains
 
   !> List the granules p of state y (layout s) that may meet one of the walls in the
   !! next step, the container at offset c [m] (x, y, z): within `skin` [m] of a wall, or
-  !! holding a spring at one.
+  !! holding a spring at one, when the list was made; the list in hand is kept while no
+  !! granule has moved by skin/2 relative to the container since then.
   subroutine list_near_walls(walls, p, s, skin, c, y, list)
     type(walls_t), intent(in) :: walls
     type(particles_t), intent(in) :: p
@@ -52,11 +61,14 @@ contains
     integer :: i, k, q
     logical :: first, listed
     if (.not. allocated(list%granule)) then
-      allocate (list%granule(p%n), list%near(p%n))
+      allocate (list%granule(p%n), list%near(p%n), list%made_at(3, p%n))
       list%near = .false.
     end if
     call view(s, y, 0, st)
     first = list%count < 0            ! (else near holds the last list: near(i), i listed)
+    if (.not. first) then
+      if (.not. moved_half_margin()) return
+    end if
     if (shared(p%n*walls%count)) then  ! one pass over the granules, that threads share:
       !$omp parallel do schedule(static) private(k, pos, gap, normal, listed)
       do i = 1, p%n                    ! the springs held (of every granule the first
@@ -117,7 +129,41 @@ contains
         list%granule(list%count) = i
       end if
     end do
+    list%made_at(1, :) = st%z_h - c(1); list%made_at(2, :) = st%z_v - c(2)
+    if (s%dim == 3) then
+      list%made_at(3, :) = st%z_d - c(3)
+    else
+      list%made_at(3, :) = 0.0_wp
+    end if
   contains
+    !> Has some granule moved by skin/2 or more relative to the container since the
+    !! list was made?  (A largest value is the same in any order: threads may share it.)
+    logical function moved_half_margin() result(moved)
+      real(wp) :: far2                   ! the largest displacement, squared [m^2]
+      integer :: g
+      far2 = 0.0_wp
+      if (shared(s%dim*p%n)) then
+        !$omp parallel do schedule(static) reduction(max: far2)
+        do g = 1, p%n
+          far2 = max(far2, moved2(g))
+        end do
+        !$omp end parallel do
+      else                               ! one thread: outside OpenMP
+        do g = 1, p%n
+          far2 = max(far2, moved2(g))
+        end do
+      end if
+      moved = .not. (far2 < (0.5_wp*skin)**2)    ! (NaN: moved)
+    end function moved_half_margin
+
+    !> The squared displacement of granule g relative to the container since the list
+    !! was made [m^2].
+    real(wp) function moved2(g)
+      integer, intent(in) :: g
+      moved2 = (st%z_h(g) - c(1) - list%made_at(1, g))**2 + &
+               (st%z_v(g) - c(2) - list%made_at(2, g))**2
+      if (s%dim == 3) moved2 = moved2 + (st%z_d(g) - c(3) - list%made_at(3, g))**2
+    end function moved2
     !> Does granule g hold a spring (its slip spring or a torque law's) at some wall?
     logical function holds_spring(g)
       integer, intent(in) :: g
