@@ -142,7 +142,7 @@ contains
       real(wp) :: far2                   ! the largest displacement, squared [m^2]
       integer :: g
       far2 = 0.0_wp
-      if (shared(s%dim*p%n)) then
+      if (shared(size(list%made_at))) then   ! (3 entries a granule)
         !$omp parallel do schedule(static) reduction(max: far2)
         do g = 1, p%n
           far2 = max(far2, moved2(g))
