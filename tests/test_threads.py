@@ -2,7 +2,7 @@
 as on one thread, and the blocks the threads share lose no contact.
 
 The pair list is cut into blocks fixed by its length (1,024 pairs a block, one block below
-2,048), the granules of the wall contacts into blocks of 128; each block adds its contacts
+2,048), the granules into blocks of 128 for their wall contacts; each block adds its contacts
 in order into a load of its own, and the loads and the blocks' sums are added in block
 order.  Any thread may run any block, so a run on two threads must equal the run on one
 exactly: every series, ledger entry and the final state.  The beds here are cut into

@@ -8,6 +8,8 @@ import numpy as np
 import pytest
 
 import granudamp as gd
+from granudamp import kernel
+from beds import sphere_box
 from conftest import single_granule_case, state_of
 from granudamp.simulate import _to_cycles
 
@@ -122,7 +124,8 @@ def test_a_wall_that_comes_to_a_granule_at_rest_meets_it(shape, container, integ
     container: a granule at rest far from the walls, in a container shaken by 4 radii
     along x, moves only relative to the container, and the wall that sweeps over its
     place must meet it (a list kept on the granules' own motion would never list it, and
-    it would pass through the wall)."""
+    it would pass through the wall).  One kernel call for the whole cycle: no list made
+    anew at a call's start can stand in for the kept one."""
     cfg = single_granule_case(**{"granules.shape": shape, "container.shape": container,
                                  "run.gravity": 0.0, "run.integrator": integrator,
                                  "run.output_every": 5})
@@ -135,9 +138,70 @@ def test_a_wall_that_comes_to_a_granule_at_rest_meets_it(shape, container, integ
     arrays = dict(z_h=[w - 3 * r], z_v=[12 * r])          # a gap of 2 radii, five skins
     if shape == "sphere":
         arrays["z_d"] = [0.5 * w]
-    cfg.run.cycles = 1
-    res = gd.simulate(cfg, state_of(cfg, **arrays), progress=False)
-    x_rel = res.z_h[:, 0] - res.series["x_m"][res.granule_index]
+    info = cfg.validate()
+    samples = int(round(1 / (cfg.excitation.frequency * info["dt"] * 5)))   # a cycle
+    y, pairs, npairs = state_of(cfg, **arrays).pack(info)
+    columns = kernel.GRANULE_3D if shape == "sphere" else kernel.GRANULE
+    series, gran = _advance(cfg.to_namelist_text(), info, y, pairs, npairs, samples, 5, 1,
+                            columns, snapshots=True)
+    x_rel = gran[:, 0, columns.index("z_h")] - series[:, kernel.SERIES.index("x_m")]
+    v = gran[:, 0, columns.index("v_h")]
     assert x_rel.max() < w - r + 0.03 * r      # it never went through the wall (Hertz: 1.4 %)
-    assert x_rel.max() > w - 1.1 * r                      # and the wall did reach it
-    assert np.abs(res.v_h[:, 0]).max() > 0.5 * 4 * r * omega   # struck, at the wall's speed
+    assert x_rel.max() > w - 1.1 * r           # and the wall did reach it
+    assert np.abs(v).max() > 0.5 * 4 * r * omega   # struck, at the wall's speed
+
+
+def _advance(text, info, y, pairs, npairs, samples, every, calls, columns, snapshots):
+    """`samples` samples of `every` steps from the packed state (y, pairs, npairs), in
+    `calls` kernel calls of equal length (each makes its wall list anew); y in place.
+    Returns the series and, with `snapshots` (the case's output.granule_every = 1), a
+    snapshot of every granule at each sample (`columns`: the kernel's, by dimension)."""
+    istep = np.array(0, dtype=np.int64)
+    violations = np.array(0, dtype=np.int32)
+    m = samples // calls
+    out_s, out_g = [], []
+    for k in range(calls):
+        series = np.zeros((m, len(kernel.SERIES)), order="F")
+        energy = np.zeros((m, len(kernel.ENERGY)), order="F")
+        gran = np.zeros((m if snapshots else 0, info["number"], len(columns)), order="F")
+        got, ierr, msg = kernel.advance(text, y, pairs, npairs, istep, m, every, k * m,
+                                        series, energy, gran, violations)
+        assert ierr == 0 and got == m, msg
+        out_s.append(series); out_g.append(gran)
+    return np.concatenate(out_s), np.concatenate(out_g)
+
+
+@pytest.mark.parametrize("integrator", ["rk4", "verlet"])
+def test_a_bed_listing_many_blocks_of_granules_is_the_same_however_its_run_is_cut(integrator):
+    """A kept list holds granules that have left the walls' margin and lacks some that
+    have come into it (not yet within reach), and a list made anew (the first step of
+    every kernel call) does not: the wall loops' blocks are bounded by the granules'
+    numbers, not by their places in the list, so which granules are listed moves no block
+    and a run does not depend on where it is cut into kernel calls.  The bed lists over
+    256 granules (two blocks of 128 and more), its side rows at the margin of their
+    walls, stirred so that some cross it; one kernel call against twenty."""
+    cfg = sphere_box(1200, layers=3)                      # 400 spheres on the floor
+    cfg.run.integrator = integrator
+    cfg.excitation.ramp_cycles = 0.0
+    st = gd.initial_state(cfg, settle=False)
+    rng = np.random.default_rng(3)
+    n = len(st.v_h)
+    for k in ("v_h", "v_v", "v_d"):
+        setattr(st, k, getattr(st, k) + 0.3 * rng.uniform(-1, 1, n))
+    r, c = cfg.granules.radius, cfg.container
+    gaps = np.min([st.z_v, st.z_h, c.width - st.z_h, st.z_d, c.depth - st.z_d], axis=0) - r
+    assert np.sum(gaps < 0.4 * r) > 2 * 128
+    info = cfg.validate()
+    text = cfg.to_namelist_text()
+    finals = []
+    for calls in (1, 20):
+        y, pairs, npairs = st.pack(info)
+        _advance(text, info, y, pairs, npairs, 20, 20, calls, kernel.GRANULE_3D, False)
+        finals.append(gd.State.unpack(y, pairs, npairs, info, 400))
+    one, cut = finals
+    moved = np.min([one.z_v, one.z_h, c.width - one.z_h, one.z_d, c.depth - one.z_d],
+                   axis=0) - r
+    assert np.sum((gaps < 0.4 * r) != (moved < 0.4 * r)) > 10   # granules crossed the margin
+    assert np.sum(one.ledger[1:]) > 0                           # contacts dissipate
+    for k in ("z_h", "z_v", "z_d", "v_h", "v_v", "v_d", "omega", "ledger", "xi_wall"):
+        np.testing.assert_array_equal(getattr(cut, k), getattr(one, k), err_msg=k)

@@ -15,7 +15,7 @@ module gd_blocks
   !$ use omp_lib, only: omp_get_max_threads
   implicit none
   private
-  public :: block_count, block_range, threads_on, PAIRS_PER_BLOCK, GRANULES_PER_BLOCK
+  public :: block_count, block_range, listed_range, threads_on, PAIRS_PER_BLOCK, GRANULES_PER_BLOCK
   public :: block_load_t, keep_loads, open_load, add_loads, MAX_BLOCKS
   public :: copy_into, fill, sum_of_squares, shared, ENTRIES_SHARED
   public :: kept_axpy, axpy_drift
@@ -58,6 +58,35 @@ contains
     first = int(int(b - 1, 8)*n/nb) + 1
     last = int(int(b, 8)*n/nb)
   end subroutine block_range
+
+  !> Entries first:last of `listed` (granules, increasing) in block b of the granules 1:n
+  !! cut into nb blocks (block_range): a block of listed granules is bounded by the
+  !! granules' numbers, so that which other granules are listed moves no block's bounds
+  !! (the wall list keeps granules listed after they leave the walls, gd_wall_list).
+  pure subroutine listed_range(listed, n, nb, b, first, last)
+    integer, intent(in) :: listed(:), n, nb, b
+    integer, intent(out) :: first, last
+    integer :: g_first, g_last
+    call block_range(n, nb, b, g_first, g_last)
+    first = first_from(g_first)
+    last = first_from(g_last + 1) - 1
+  contains
+    !> The first entry of `listed` at granule g or above (size + 1 if none): bisection.
+    pure integer function first_from(g) result(q)
+      integer, intent(in) :: g
+      integer :: lo, hi, mid
+      lo = 1; hi = size(listed) + 1          ! listed(lo - 1) < g <= listed(hi)
+      do while (lo < hi)
+        mid = (lo + hi)/2
+        if (listed(mid) < g) then
+          lo = mid + 1
+        else
+          hi = mid
+        end if
+      end do
+      q = lo
+    end function first_from
+  end subroutine listed_range
 
   !> The loads of a loop's nb blocks, kept by the caller from call to call: made again
   !! only when the count changes (each load keeps its array too: open_load).

@@ -8,16 +8,19 @@
 !! opened).  The force evaluation
 !! looks at the listed granules only, and RK4 advances only their wall springs: the
 !! springs of the others are zero, their rates are zero, and leaving them out changes
-!! no number.  An unlisted granule would have to move by the skin relative to the
-!! container within one step to meet a wall: the pair list assumes as much of its
-!! cut-off within a step.
+!! no number.
 !!
 !! The list is kept from step to step, and made again only once some granule has moved
 !! by half the margin, relative to the container, since it was made: a granule not
 !! listed then had a gap of at least the margin to every wall and held no wall spring,
 !! so until it has moved by half the margin it can meet no wall, and nothing writes it
 !! a spring.  A granule listed stays listed until the list is made again, its contact
-!! closed or not: looking at it changes no number.  Each step costs one pass over the
+!! closed or not: looking at it changes no number, and the wall loops' blocks are
+!! bounded by the granules' numbers (gd_blocks's listed_range), so which granules are
+!! listed moves no block's sums either (a run does not depend on where it is cut into
+!! kernel calls, each of which makes its list anew).  Under RK4 a step's stages
+!! evaluate the forces up to a step's motion past the step's start, far below the half
+!! margin left.  Each step costs one pass over the
 !! positions (their displacement); a new list costs a pass per wall, and its springs
 !! are those of the last list's granules (every granule's, the first time).  Looking at
 !! every granule would cost a pass per wall at each evaluation and a pass over every
@@ -137,23 +140,27 @@ contains
     end if
   contains
     !> Has some granule moved by skin/2 or more relative to the container since the
-    !! list was made?  (A largest value is the same in any order: threads may share it.)
+    !! list was made (or is its displacement NaN)?  The same in any order: threads may
+    !! share it.
     logical function moved_half_margin() result(moved)
-      real(wp) :: far2                   ! the largest displacement, squared [m^2]
+      real(wp) :: reach2                 ! (skin/2)^2 [m^2]
       integer :: g
-      far2 = 0.0_wp
+      reach2 = (0.5_wp*skin)**2
+      moved = .false.
       if (shared(size(list%made_at))) then   ! (3 entries a granule)
-        !$omp parallel do schedule(static) reduction(max: far2)
+        !$omp parallel do schedule(static) reduction(.or.: moved)
         do g = 1, p%n
-          far2 = max(far2, moved2(g))
+          moved = moved .or. .not. (moved2(g) < reach2)
         end do
         !$omp end parallel do
-      else                               ! one thread: outside OpenMP
+      else                               ! one thread: outside OpenMP, to the first
         do g = 1, p%n
-          far2 = max(far2, moved2(g))
+          if (.not. (moved2(g) < reach2)) then
+            moved = .true.
+            return
+          end if
         end do
       end if
-      moved = .not. (far2 < (0.5_wp*skin)**2)    ! (NaN: moved)
     end function moved_half_margin
 
     !> The squared displacement of granule g relative to the container since the list

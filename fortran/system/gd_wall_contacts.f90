@@ -12,7 +12,7 @@ module gd_wall_contacts
     n_wall_slots_3d
   use gd_particles, only: particles_t
   use gd_pair_contacts, only: n_keep, cross
-  use gd_blocks, only: block_count, block_range, threads_on, GRANULES_PER_BLOCK, MAX_BLOCKS
+  use gd_blocks, only: block_count, listed_range, threads_on, GRANULES_PER_BLOCK, MAX_BLOCKS
   implicit none
   private
   public :: wall_contacts, sphere_wall_contacts, wall_powers_at_end, sphere_wall_powers_at_end
@@ -45,7 +45,7 @@ contains
     type(contact_sums_t) :: sums1                   !! (one block's)
     real(wp), allocatable :: fg(:, :)          !! (2, block) the container's force [N]
     integer :: nb, b
-    nb = block_count(size(near), GRANULES_PER_BLOCK)
+    nb = block_count(p%n, GRANULES_PER_BLOCK)
     if (nb == 1) then                  ! one block: the plain loop, nothing shared
       sums1 = start_sums(tally)
       fgx = 0.0_wp; fgy = 0.0_wp
@@ -79,7 +79,7 @@ contains
     subroutine run_block(b)
       integer, intent(in) :: b
       integer :: first, last
-      call block_range(size(near), nb, b, first, last)
+      call listed_range(near, p%n, nb, b, first, last)
       call disc_walls(law, walls, p, rad, near, first, last, zh, zv, vh, vv, om, xi, dxi, c, cv, &
                       project, h, fx, fy, tq, fg(1, b), fg(2, b), sums(b), f_keep)
     end subroutine run_block
@@ -180,7 +180,7 @@ contains
     type(contact_sums_t) :: sums1                   !! (one block's)
     real(wp), allocatable :: fgb(:, :)          !! (3, block) the container's force [N]
     integer :: nb, b
-    nb = block_count(size(near), GRANULES_PER_BLOCK)
+    nb = block_count(p%n, GRANULES_PER_BLOCK)
     if (nb == 1) then                  ! one block: the plain loop, nothing shared
       sums1 = start_sums(tally)
       fg = 0.0_wp
@@ -214,7 +214,7 @@ contains
     subroutine run_block(b)
       integer, intent(in) :: b
       integer :: first, last
-      call block_range(size(near), nb, b, first, last)
+      call listed_range(near, p%n, nb, b, first, last)
       call sphere_walls(law, walls, p, near, first, last, x, v, w, xi, dxi, c, cv, project, h, &
                         f, tq, fgb(:, b), sums(b), f_keep)
     end subroutine run_block
@@ -321,7 +321,7 @@ contains
     type(tally_t), intent(inout) :: tally
     real(wp) :: p_normal(MAX_BLOCKS), p_friction(MAX_BLOCKS)   !! of each block [W]
     integer :: nb, b
-    nb = block_count(size(near), GRANULES_PER_BLOCK)
+    nb = block_count(size(zh), GRANULES_PER_BLOCK)
     p_normal(1:nb) = 0.0_wp; p_friction(1:nb) = 0.0_wp
     if (threads_on()) then
       !$omp parallel do schedule(dynamic)
@@ -346,7 +346,7 @@ contains
       real(wp) :: arm, sa, da, acc(2)
       real(wp) :: pn, pf                 !! the block's powers [W], in registers
       integer :: i, k, q, first, last
-      call block_range(size(near), nb, b, first, last)
+      call listed_range(near, size(zh), nb, b, first, last)
       pn = 0.0_wp; pf = 0.0_wp
       do q = first, last
         i = near(q)
@@ -378,7 +378,7 @@ contains
     type(tally_t), intent(inout) :: tally
     real(wp) :: p_normal(MAX_BLOCKS), p_friction(MAX_BLOCKS)   !! of each block [W]
     integer :: nb, b
-    nb = block_count(size(near), GRANULES_PER_BLOCK)
+    nb = block_count(size(x, 1), GRANULES_PER_BLOCK)
     p_normal(1:nb) = 0.0_wp; p_friction(1:nb) = 0.0_wp
     if (threads_on()) then
       !$omp parallel do schedule(dynamic)
@@ -403,7 +403,7 @@ contains
       real(wp) :: nrm(3), da(3), sa(3), dn
       real(wp) :: pn, pf                 !! the block's powers [W], in registers
       integer :: i, k, q, slot, first, last
-      call block_range(size(near), nb, b, first, last)
+      call listed_range(near, size(x, 1), nb, b, first, last)
       pn = 0.0_wp; pf = 0.0_wp
       do q = first, last
         i = near(q)
