@@ -26,6 +26,7 @@ module gd_neighbours
   use gd_contact, only: contact_t, law_for, torque_energy
   use gd_geometry, only: reduced
   use gd_particles, only: particles_t, SHAPE_SPHERE, RADII_MONO, distributions
+  use, intrinsic :: ieee_arithmetic, only: ieee_is_nan
   implicit none
   private
   public :: pair_list_input_t, pair_list_t, pair_list_fields, pair_list_namelist
@@ -164,9 +165,14 @@ contains
       shift_v = shift_v + (zv(i) - rv(i))
     end do
     shift_h = shift_h/n; shift_v = shift_v/n
+    shift_d = 0.0_wp
+    if (present(zd)) shift_d = sum(zd - rd)/n
+    ! a NaN anywhere (an unset reference) is in the mean shift: the largest of the
+    ! displacements below would drop it (gfortran's max returns the number)
+    moved = ieee_is_nan(shift_h + shift_v + shift_d)
+    if (moved) return
     moved2 = 0.0_wp
     if (present(zd)) then
-      shift_d = sum(zd - rd)/n
       do i = 1, n
         moved2 = max(moved2, (zh(i) - rh(i) - shift_h)**2 + (zv(i) - rv(i) - shift_v)**2 + &
                      (zd(i) - rd(i) - shift_d)**2)
