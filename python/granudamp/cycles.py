@@ -204,7 +204,9 @@ def correlation_cycles(amps: np.ndarray, resid: np.ndarray) -> float:
     takes up part of the slow wander and the window cuts off the rest: a stationary
     series of correlation time 20 cycles, 229 cycles long, was then called drifting 27 %
     of the time by a test of two standard errors (10 % with both; tests/test_cycles.py)."""
-    return max(autocorrelation_time(resid), mean_error(amps)[1])
+    tau = autocorrelation_time(resid)
+    batches = mean_error(amps)[1]
+    return max(tau, batches) if np.isfinite(batches) else tau
 
 
 def steadiness(amps: np.ndarray) -> Steadiness:
