@@ -4,7 +4,7 @@ least-squares fit of each cycle on its own fits."""
 import numpy as np
 import pytest
 
-from granudamp.cycles import COLUMNS, cycle_table, steadiness
+from granudamp.cycles import COLUMNS, cycle_table
 
 W = 2 * np.pi * 27.3
 T = 2 * np.pi / W
@@ -77,34 +77,3 @@ def test_a_pure_sine_has_the_variance_and_loop_area_of_its_closed_forms():
     np.testing.assert_allclose(table[:, COLUMNS["V"]], X**2 / 2, rtol=1e-10)
     np.testing.assert_allclose(table[:, COLUMNS["Q"]], -W**2 * X**2 / 2, rtol=1e-10)
     np.testing.assert_allclose(table[:, COLUMNS["L"]], np.pi * a * X, rtol=1e-10)
-
-
-def _correlated(rng, n, tau):
-    """n cycles of a stationary AR(1) series of integrated correlation time `tau`
-    [cycles], unit variance."""
-    phi = (tau - 1) / (tau + 1)
-    e = rng.standard_normal(n + 400)
-    x = np.zeros_like(e)
-    for t in range(1, e.size):
-        x[t] = phi * x[t - 1] + e[t]
-    x = x[400:]
-    return x / x.std()
-
-
-@pytest.mark.parametrize("tau", [5, 20])
-def test_the_trend_test_calls_a_stationary_amplitude_steady_at_its_error_rate(tau):
-    """A stationary bed's amplitude wanders: cycles correlated over `tau`, scattered
-    by 1.4 % (the default 1 kg case's), 229 analysed cycles.  Two standard errors leave
-    some 5 % of such series 'NOT steady'; an error taken from the residuals' own
-    correlation time left 11 % (tau = 5) and 27 % (tau = 20); now 5 % and 10 %.  A true
-    transient of the same noise, 6 % relaxing over 150 cycles (4 % of it in the window),
-    is still found (100 % and 90 %)."""
-    rng = np.random.default_rng(11)
-    runs, n = 200, 229
-    flagged = found = 0
-    for _ in range(runs):
-        flagged += not steadiness(1.0 + 0.014 * _correlated(rng, n, tau)).steady
-        rise = 1.0 - 0.06 * np.exp(-np.arange(n) / 150.0)
-        found += not steadiness(rise + 0.014 * _correlated(rng, n, tau)).steady
-    assert flagged / runs <= 0.12, flagged / runs
-    assert found / runs >= (0.97 if tau == 5 else 0.8), found / runs

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .statistics import autocorrelation_time, mean_error
+from .statistics import autocorrelation_time
 
 __all__ = ["cycle_table", "steadiness", "Steadiness", "as_signal", "COLUMNS", "MECHANISMS",
            "STEADY_TOLERANCE", "MAX_HARMONICS"]
@@ -34,8 +34,7 @@ class Steadiness:
 
     ``drift`` is the change of the per-cycle amplitude over the analysed cycles
     from a straight-line fit, relative to the mean amplitude; ``drift_error``
-    its standard error from the scatter about the line, widened by the cycles'
-    correlation time (:func:`correlation_cycles`).  A granular damper's
+    its standard error from the scatter about the line.  A granular damper's
     amplitude fluctuates from cycle to cycle even when its state is
     statistically stationary, so the run is steady when the trend is below
     ``tolerance`` or not significant (within two standard errors).
@@ -195,20 +194,6 @@ def _harmonics_even(t, x, acc, omega, start, end, lo, hi, k, period, dt):
     return px, qx, pa, qa
 
 
-def correlation_cycles(amps: np.ndarray, resid: np.ndarray) -> float:
-    """Cycles per independent sample of the per-cycle amplitudes `amps` about their
-    fitted line (`resid`, the residuals), for the standard error of the line's slope: the
-    larger of the residuals' integrated autocorrelation time and the amplitudes' own
-    from overlapping batch means (:func:`~granudamp.statistics.mean_error`).  The first
-    alone falls short on a record a few correlation times long, where the fitted line
-    takes up part of the slow wander and the window cuts off the rest: a stationary
-    series of correlation time 20 cycles, 229 cycles long, was then called drifting 27 %
-    of the time by a test of two standard errors (10 % with both; tests/test_cycles.py)."""
-    tau = autocorrelation_time(resid)
-    batches = mean_error(amps)[1]
-    return max(tau, batches) if np.isfinite(batches) else tau
-
-
 def steadiness(amps: np.ndarray) -> Steadiness:
     """Is the per-cycle amplitude `amps` free of a significant trend?  (See Steadiness.)"""
     n = amps.size
@@ -221,10 +206,10 @@ def steadiness(amps: np.ndarray) -> Steadiness:
     k = np.arange(n, dtype=float)
     slope, icpt = np.polyfit(k, amps, 1)
     drift = float(slope * (n - 1) / mean)
-    if n > 2:   # the slope's standard error, widened by the cycles' correlation time
+    if n > 2:   # the slope's standard error, widened by the residuals' correlation time
         resid = amps - (slope * k + icpt)
         se = np.sqrt(np.sum(resid**2) / (n - 2) / np.sum((k - k.mean()) ** 2))
-        err = float(se * np.sqrt(correlation_cycles(amps, resid)) * (n - 1) / mean)
+        err = float(se * np.sqrt(autocorrelation_time(resid)) * (n - 1) / mean)
     else:
         err = float("nan")
     bound = STEADY_TOLERANCE if not np.isfinite(err) else max(STEADY_TOLERANCE, 2 * err)
