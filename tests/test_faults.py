@@ -131,6 +131,46 @@ def test_workers_end_when_their_parent_is_killed(tmp_path, command):
         proc.stdout.close()
 
 
+def _default_sigint():              # Ctrl-C as at a terminal, also under a background job
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+@pytest.mark.parametrize("command,how", [("sweep", signal.SIGINT), ("sweep", signal.SIGTERM),
+                                         ("frf", signal.SIGINT)])
+def test_a_signal_to_the_parent_alone_stops_its_computing_workers(tmp_path, command, how):
+    """kill -INT or kill -TERM of the sweep's process (a batch system's, or a user's who
+    is not at its terminal, so the workers get no signal of their own): the sweep stops
+    its running cases and exits at once with 130 / 143, not after they finish."""
+    out = tmp_path / f"{command}.h5"
+    common = ["--set", "run.settle_time=0", "--set", "excitation.ramp_cycles=0",
+              "--out", str(out), "--workers", "2"]
+    if command == "sweep":
+        cmd = [*GRANUDAMP, "sweep", "--masses", "0.3", "0.5", "--fixed-length",
+               "--set", "run.cycles=10000", *common]
+    else:
+        cmd = [*GRANUDAMP, "frf", "--masses", "0.3", "0.5", "--frequencies", "25",
+               "--cycles", "10000", "--max-cycles", "10000", *common]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_default_sigint)
+    try:
+        assert wait_for(lambda: len(_pids_of_workers(proc.pid)) >= 2, 60)
+        workers = _pids_of_workers(proc.pid)
+        time.sleep(1.0)                         # the workers are computing
+        os.kill(proc.pid, how)                  # the parent only
+        _, err = proc.communicate(timeout=20)   # each case needs minutes
+        assert proc.returncode == (130 if how == signal.SIGINT else 143), err[-2000:]
+        assert wait_for(lambda: not any(running(p) for p in workers), 5), workers
+        lines = error_lines(err)
+        assert len(lines) == 1 and "interrupted" in lines[0], lines
+        assert not parts_left(tmp_path)
+    finally:
+        for p in _pids_of_workers(proc.pid):
+            os.kill(p, signal.SIGKILL)
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
 @pytest.mark.parametrize("front", ["python", "solver"])
 def test_ctrl_c_exits_130_and_the_run_resumes(tmp_path, front):
     cfg = tiny_case(400, 0)

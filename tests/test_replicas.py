@@ -298,3 +298,26 @@ def test_cli_run_does_not_overwrite_an_existing_replica_file(tmp_path, capsys):
     assert "run.replica2.h5 exists" in capsys.readouterr().err
     assert kept.read_bytes() == b"an earlier result"
     assert not (tmp_path / "run.h5").exists()
+
+
+def test_replicas_run_by_workers_write_the_file_the_command_holds_locked(tmp_path):
+    """`granudamp run --replicas R --out F` locks F, and replica 0, run by a worker
+    process, writes F: the worker shares the lock (it is lent, not taken again), and
+    the lock is still the command's after the workers are done."""
+    import subprocess
+    import sys
+
+    from granudamp.safefile import FileLock
+
+    out = tmp_path / "run.h5"
+    lock = tmp_path / "run.h5.lock"
+    with FileLock(out):
+        rs = run_replicas(one_kg_case(cycles=10), 2, out=out, workers=2)
+        assert [gd.load(p).complete for p in rs.paths] == [True, True]
+        assert lock.exists()
+        other = subprocess.run(
+            [sys.executable, "-c", "import sys; from granudamp.safefile import FileLock; "
+             "FileLock(sys.argv[1]).acquire()", str(out)], capture_output=True, text=True)
+        assert other.returncode != 0 and "OutputBusy" in other.stderr
+    assert not lock.exists()
+    assert load_replicas(out)["replicas"] == 2

@@ -62,8 +62,8 @@ from .frffile import (KEPT_SCALARS, FrfResult, closed_form_amplitude, finished_s
                       last_analysis, last_state, load_frf, write_step)
 from .result import State
 from .simulate import simulate
-from .sweep import worker_pool
 from .sweepfile import atomic_update
+from .workers import stop_workers, worker_pool
 
 __all__ = ["frf", "run_step", "load_frf", "FrfResult", "closed_form_amplitude",
            "DEFAULT_FRF_PRECISION", "DEFAULT_FRF_MAX_CYCLES", "DEFAULT_FRF_CYCLES",
@@ -395,6 +395,9 @@ def _frf_locked(case, *, frequencies, masses, direction, out, figures, workers, 
                     bar.update(1, note=f"{name} {fs[k]:g} Hz: X = {1e6 * a['X']:.1f} um, "
                                        f"xi = {a['xi']:.4f}")
                 submit(name)
+    except BaseException:   # Ctrl-C, SIGTERM, an error: the running steps stop too
+        stop_workers(pool)
+        raise
     finally:
         pool.shutdown(wait=False, cancel_futures=True)
         if bar is not None:

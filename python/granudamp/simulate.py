@@ -11,7 +11,6 @@ import math
 import os
 import time
 import warnings
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Callable
 
@@ -22,8 +21,10 @@ from .config import Config
 from .errors import ConfigError
 from .result import Result, State, closure_warning, load, write_replicas
 from .resultfile import FileArray, ResultWriter, append_run, granule_columns
+from .safefile import lending_lock
 from .settling import settle as settle_bed
 from .signalfile import Signal, case_signal, check_resume
+from .workers import stop_workers, worker_pool
 
 __all__ = ["simulate", "initial_state", "resume", "run_replicas", "DEFAULT_MAX_CYCLES"]
 
@@ -779,40 +780,47 @@ def run_replicas(cfg: Config, replicas: int, *, precision: float | None = None,
     # each replica steps on the case's run.threads: as many processes as keep
     # processes x threads <= cores, unless `workers` says otherwise
     nproc = min(R, share_cores(cfg.run.threads, workers))
-    pool = ProcessPoolExecutor(max_workers=nproc) if nproc > 1 else None
+    pool = worker_pool(nproc) if nproc > 1 else None
     drive = "container" if cfg.excitation.drive == "container" else "base"
     here = cost if pool is None else None       # CPU time is seen only in this process
     checks = _CheckCost()
-    try:
-        cpu0 = time.process_time()
-        bed = settled_bed(cfg)          # settled once: every replica is thrown from it
-        if cost is not None:
-            cost["settle"] = cost.get("settle", 0.0) + time.process_time() - cpu0
-        cycles = _least_cycles(cfg)
-        text = (cfg if precision is None else _to_cycles(cfg, cycles)).to_namelist_text()
-        results = _map(pool, _start_replica,
-                       [(text, r, paths[r], here, bed) for r in range(R)])
-        with checks:
-            analyses = [analyze(res) for res in results]
-            pooled = pool_analyses(analyses)
-        reached = None
-        while precision is not None:
-            reached = bool(relative_pooled_error(pooled, drive) <= precision
-                           and all(bool(a.steady) for a in analyses))
-            if reached or cycles >= most:
-                break
-            cycles = min(most, cycles + max(5, int(np.ceil(0.1 * cycles))))
-            text = _to_cycles(cfg, cycles).to_namelist_text()
-            parts = _map(pool, _extend_replica,
-                         [(text, None if paths[r] else results[r].final_state, paths[r], here)
-                          for r in range(R)])
-            results = parts if out is not None else [a.then(b) for a, b in zip(results, parts)]
+    # replica 0 writes `out`, which the command may hold locked: its worker holds the lock too
+    with lending_lock(out if pool is not None else None):
+        try:
+            cpu0 = time.process_time()
+            bed = settled_bed(cfg)          # settled once: every replica is thrown from it
+            if cost is not None:
+                cost["settle"] = cost.get("settle", 0.0) + time.process_time() - cpu0
+            cycles = _least_cycles(cfg)
+            text = (cfg if precision is None else _to_cycles(cfg, cycles)).to_namelist_text()
+            results = _map(pool, _start_replica,
+                           [(text, r, paths[r], here, bed) for r in range(R)])
             with checks:
                 analyses = [analyze(res) for res in results]
                 pooled = pool_analyses(analyses)
-    finally:
-        if pool is not None:
-            pool.shutdown(wait=False, cancel_futures=True)
+            reached = None
+            while precision is not None:
+                reached = bool(relative_pooled_error(pooled, drive) <= precision
+                               and all(bool(a.steady) for a in analyses))
+                if reached or cycles >= most:
+                    break
+                cycles = min(most, cycles + max(5, int(np.ceil(0.1 * cycles))))
+                text = _to_cycles(cfg, cycles).to_namelist_text()
+                parts = _map(pool, _extend_replica,
+                             [(text, None if paths[r] else results[r].final_state, paths[r],
+                               here) for r in range(R)])
+                results = (parts if out is not None
+                           else [a.then(b) for a, b in zip(results, parts)])
+                with checks:
+                    analyses = [analyze(res) for res in results]
+                    pooled = pool_analyses(analyses)
+        except BaseException:   # Ctrl-C, SIGTERM, an error: the running replicas stop too
+            if pool is not None:
+                stop_workers(pool)
+            raise
+        finally:
+            if pool is not None:
+                pool.shutdown(wait=False, cancel_futures=True)
     if cost is not None:
         cost["checks"] = cost.get("checks", 0.0) + checks.cpu
         cost["check_count"] = cost.get("check_count", 0) + checks.count

@@ -22,20 +22,17 @@ them beside it.
 
 The file is kept by :mod:`granudamp.sweepfile`; the sweep holds its lock
 (``OUT.lock``) while it runs.  Worker processes end when the sweep's process ends,
-also when it is killed (``kill -9``): none is left computing or holding the terminal.
+also when it is killed (``kill -9``), and stop when it is interrupted: none is left
+computing or holding the terminal (:mod:`granudamp.workers`).
 """
 
 from __future__ import annotations
 
-import ctypes
 import itertools
-import multiprocessing
 import os
-import signal
-import sys
 import threading
 import time
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, wait
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable, Sequence
@@ -49,6 +46,7 @@ from .cores import check_threads, share_cores
 from .simulate import simulate
 from .sweepfile import (ANALYSIS_UNITS, HEADLINE_ESTIMATES, SUMMARY_COLUMNS, CaseStore,
                         SweepResult, finished_cases, init_file, load_sweep, remove)
+from .workers import stop_workers, worker_pool
 
 __all__ = ["sweep", "default_case_path", "load_sweep", "SweepResult", "SUMMARY_COLUMNS",
            "case_grid", "case_cost", "longest_first", "makespan", "case_threads",
@@ -102,44 +100,6 @@ def case_grid(base: Config, masses, accelerations, frequencies):
         fname = "auto" if f == 0 else f"{exact_number(f)}Hz"
         out.append((f"m{exact_number(m)}kg_a{exact_number(a)}_f{fname}", cfg))
     return out
-
-
-def die_with_parent(parent: int) -> None:
-    """Initializer of a worker process: end it when the process `parent` ends (on Linux
-    the kernel sends SIGKILL at once, PR_SET_PDEATHSIG; elsewhere a watch thread looks
-    every second)."""
-    if sys.platform.startswith("linux"):
-        try:
-            libc = ctypes.CDLL(None, use_errno=True)
-            libc.prctl(1, int(signal.SIGKILL), 0, 0, 0)         # PR_SET_PDEATHSIG
-        except (OSError, AttributeError):
-            pass
-
-    def alive() -> bool:
-        try:
-            os.kill(parent, 0)
-        except ProcessLookupError:
-            return False
-        except PermissionError:
-            pass
-        return True
-
-    forked = multiprocessing.get_start_method(allow_none=True) in (None, "fork")
-    if (forked and os.getppid() != parent) or not alive():   # it died before we got here
-        os._exit(1)
-
-    def watch():
-        while alive() and (not forked or os.getppid() == parent):
-            time.sleep(1.0)
-        os._exit(1)
-
-    threading.Thread(target=watch, name="granudamp-parent-watch", daemon=True).start()
-
-
-def worker_pool(workers: int) -> ProcessPoolExecutor:
-    """A process pool whose workers end with this process (see :func:`die_with_parent`)."""
-    return ProcessPoolExecutor(max_workers=workers, initializer=die_with_parent,
-                               initargs=(os.getpid(),))
 
 
 def run_case(name: str, text: str, analysis_cycles: int | None, precision: float | None,
@@ -677,7 +637,10 @@ def _execute(todo, texts, job, workers, scheduler):
                 name = running.pop(fut)
                 start()                 # the idle worker's next case before the record
                 yield name, _outcome(fut.result)
-    finally:  # on Ctrl-C or an error: drop what has not started, do not wait for it
+    except BaseException:   # Ctrl-C, SIGTERM, an error: the running cases stop too
+        stop_workers(pool)
+        raise
+    finally:
         pool.shutdown(wait=False, cancel_futures=True)
 
 
