@@ -97,3 +97,65 @@ def test_mser_cuts_a_decaying_transient_and_nothing_from_a_steady_record():
     decaying = steady + 2.0 * np.exp(-k / 8.0)      # settled after about 40 cycles
     d = mser_truncation(decaying)
     assert 25 <= d <= 60
+
+
+# ------------------------------------------------ the steady test on correlated cycles
+
+def _ar1_rows(rows, n, tau_int, seed, phi=None):
+    """`rows` stationary AR(1) records of unit variance, integrated autocorrelation time
+    tau_int = (1 + phi) / (1 - phi)."""
+    rng = np.random.default_rng(seed)
+    phi = (tau_int - 1) / (tau_int + 1) if phi is None else phi
+    z = rng.standard_normal((rows, n))
+    e = np.empty_like(z)
+    e[:, 0] = z[:, 0]
+    for k in range(1, n):
+        e[:, k] = phi * e[:, k - 1] + np.sqrt(1 - phi**2) * z[:, k]
+    return e
+
+
+def _not_steady_rate(series):
+    from granudamp.cycles import steadiness
+
+    return float(np.mean([not steadiness(a).steady for a in series]))
+
+
+def test_the_steady_test_holds_its_level_on_correlated_stationary_cycles():
+    """229 cycles of 3 % scatter correlated over tau = 20 cycles, no trend: a 95 % test
+    calls about 5 % of them drifting (7.25 % here); the residuals' autocorrelation time
+    with a factor 2 called 22.5 % (its error biased low, a fitted line removed and the
+    window cut short), which sends steady runs on to their max_cycles."""
+    amps = 1.0 + 0.03 * _ar1_rows(400, 229, 20.0, seed=12345)
+    assert _not_steady_rate(amps) < 0.12
+    white = 1.0 + 0.03 * _ar1_rows(1000, 120, 1.0, seed=12346)
+    assert 0.03 < _not_steady_rate(white) < 0.08          # the level itself (0.057), not 0
+
+
+def test_the_steady_test_still_sees_a_drift_in_correlated_cycles():
+    """The error bar comes from the residuals about the fitted line, so a real trend does
+    not widen its own error (the amplitudes' correlation time would: such a test found
+    this 5 % drift 67 % of the time); anticorrelated cycles are not taken as correlated."""
+    n = 229
+    drift = 1.0 + 0.05 * np.arange(n) / (n - 1) + 0.03 * _ar1_rows(400, n, 5.0, seed=54323)
+    assert _not_steady_rate(drift) > 0.80                 # 0.8575 (an oracle: 0.91)
+    m = 60
+    anti = (1.0 + 0.03 * np.arange(m) / (m - 1)
+            + 0.03 * _ar1_rows(400, m, None, seed=54321, phi=-0.5))
+    assert _not_steady_rate(anti) > 0.80                  # 0.8875; a factor 2 and tau >= 1: 0.65
+    white = 1.0 + 0.02 * np.arange(m) / (m - 1) + 0.01 * _ar1_rows(400, m, 1.0, seed=54324)
+    assert _not_steady_rate(white) > 0.95                 # 0.97
+
+
+def test_the_trend_error_is_the_textbook_one_on_white_noise():
+    """On white noise the slope's error is sigma / sqrt(Sxx) on average (unbiased long-run
+    variance), and a linear series has zero error and the exact slope."""
+    from granudamp.statistics import trend
+
+    n = 200
+    sxx = n * (n * n - 1) / 12.0
+    e = _ar1_rows(2000, n, 1.0, seed=7)
+    var = np.mean([trend(row).error ** 2 for row in e])
+    assert var * sxx == pytest.approx(1.0, rel=0.06)
+    fit = trend(3.0 + 0.25 * np.arange(n))
+    assert fit.slope == pytest.approx(0.25, rel=1e-12) and fit.error < 1e-12
+    assert np.isnan(trend([1.0, 2.0]).error) and np.isnan(trend([1.0]).slope)

@@ -16,7 +16,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .statistics import autocorrelation_time
+from scipy.stats import t as student_t
+
+from .statistics import trend
 
 __all__ = ["cycle_table", "steadiness", "Steadiness", "as_signal", "COLUMNS", "MECHANISMS",
            "STEADY_TOLERANCE", "MAX_HARMONICS"]
@@ -25,6 +27,8 @@ __all__ = ["cycle_table", "steadiness", "Steadiness", "as_signal", "COLUMNS", "M
 MECHANISMS = ("normal_wall", "normal_granule", "friction_wall", "friction_granule")
 #: relative change of the cycle amplitude over the analysed cycles below which a run is steady
 STEADY_TOLERANCE = 0.01
+#: one-sided quantile of the steady test's bound on a significant drift (two-sided 95 %)
+STEADY_LEVEL = 0.975
 MAX_HARMONICS = 20
 
 
@@ -37,13 +41,15 @@ class Steadiness:
     its standard error from the scatter about the line.  A granular damper's
     amplitude fluctuates from cycle to cycle even when its state is
     statistically stationary, so the run is steady when the trend is below
-    ``tolerance`` or not significant (within two standard errors).
+    ``tolerance`` or not significant: within ``t drift_error``, ``t`` the two-sided
+    95 % quantile of Student's t with the error's degrees of freedom
+    (:func:`granudamp.statistics.trend`; about 2 on a long record).
     ``fluctuation`` is the cycle-to-cycle scatter (standard deviation / mean).
 
     Attributes
     ----------
     steady : bool
-        True when the trend is below ``tolerance`` or within two standard errors of zero.
+        True when the trend is below ``tolerance`` or within its 95 % bound of zero.
     drift : float
         Fitted (last - first) / mean of the per-cycle amplitudes [-].
     tolerance : float
@@ -51,7 +57,7 @@ class Steadiness:
     amplitudes : numpy.ndarray
         Fundamental amplitude of ``x`` in each analysed cycle [m].
     drift_error : float
-        One standard error of ``drift`` [-].
+        One standard error of ``drift``, honest for correlated cycles [-].
     fluctuation : float
         Standard deviation over mean of the per-cycle amplitudes [-].
     """
@@ -203,14 +209,9 @@ def steadiness(amps: np.ndarray) -> Steadiness:
     fluct = float(np.std(amps) / mean) if n > 1 else float("nan")
     if n < 2:
         return Steadiness(False, float("nan"), STEADY_TOLERANCE, amps, float("nan"), fluct)
-    k = np.arange(n, dtype=float)
-    slope, icpt = np.polyfit(k, amps, 1)
-    drift = float(slope * (n - 1) / mean)
-    if n > 2:   # the slope's standard error, widened by the residuals' correlation time
-        resid = amps - (slope * k + icpt)
-        se = np.sqrt(np.sum(resid**2) / (n - 2) / np.sum((k - k.mean()) ** 2))
-        err = float(se * np.sqrt(autocorrelation_time(resid)) * (n - 1) / mean)
-    else:
-        err = float("nan")
-    bound = STEADY_TOLERANCE if not np.isfinite(err) else max(STEADY_TOLERANCE, 2 * err)
+    fit = trend(amps)         # the slope's error honest for correlated cycles
+    drift = float(fit.slope * (n - 1) / mean)
+    err = float(fit.error * (n - 1) / mean)
+    bound = (STEADY_TOLERANCE if not np.isfinite(err) else
+             max(STEADY_TOLERANCE, float(student_t.ppf(STEADY_LEVEL, fit.dof)) * err))
     return Steadiness(bool(abs(drift) <= bound), drift, STEADY_TOLERANCE, amps, err, fluct)

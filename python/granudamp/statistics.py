@@ -37,7 +37,7 @@ import numpy as np
 
 __all__ = ["autocorrelation_time", "mean_error", "delta_series", "estimate_with_error",
            "mser_truncation", "C_WINDOW", "Pooled", "pool_replicas", "pool_estimates",
-           "MIN_REPLICAS_BETWEEN"]
+           "MIN_REPLICAS_BETWEEN", "Trend", "trend"]
 
 #: Sokal's window constant: sum the autocorrelation out to C_WINDOW * tau
 C_WINDOW = 5.0
@@ -87,6 +87,56 @@ def mean_error(u) -> tuple[float, float]:
     sigma2 = n * b / ((n - b) * (n - b + 1)) * float(np.sum(batch**2)) if b > 1 else s2
     se = float(np.sqrt(sigma2 / n))
     return se, float(sigma2 / s2)
+
+
+@dataclass(frozen=True)
+class Trend:
+    """A straight line fitted to a correlated series against its index, with the
+    slope's standard error and the degrees of freedom of that error (see
+    :func:`trend`)."""
+
+    slope: float        #: fitted change per sample [units of the series]
+    error: float        #: standard error of the slope under correlation (nan: n < 3)
+    dof: float          #: degrees of freedom of `error` (for a Student-t bound)
+
+
+def trend(u) -> Trend:
+    """The least-squares slope of `u` against its index and its honest standard error.
+
+    The residuals ``r`` about the fitted line carry the noise without the trend (a
+    real trend does not lengthen their correlation time, as it would that of ``u``).
+    Their long-run variance ``s^2 tau`` comes from overlapping batch means of ``r``
+    (Meketon & Schmeiser 1984) of length ``b = C_WINDOW tau(r)`` (at most N/4),
+    divided by what those batch means give on white noise of unit variance once a
+    fitted line is removed, ``tr(B (I - H) B')`` (``B`` the batch-mean matrix, ``H``
+    the line's hat matrix), so that the variance is unbiased on white noise.  The
+    slope's variance is that long-run variance over ``sum (k - kbar)^2``.  The error
+    has ``1.5 (N/b - 1) - 1`` degrees of freedom (those of overlapping batch means,
+    less the slope's): a bound with Student's t quantile holds its level when the
+    error is itself uncertain (a few correlation times in the record; the fixed-b view
+    of Kiefer & Vogelsang 2005).  Rates measured on stationary AR(1) records with a
+    95 % two-sided bound: 5-7 % false alarms from 15 correlation times up, where the
+    residuals' integrated autocorrelation time with a factor 2 gave 9-25 %.
+    """
+    u = np.asarray(u, dtype=float)
+    n = u.size
+    if n < 2:
+        return Trend(float("nan"), float("nan"), float("nan"))
+    k = np.arange(n, dtype=float)
+    kc = k - k.mean()
+    sxx = float(np.dot(kc, kc))                     # n (n^2 - 1) / 12
+    slope = float(np.dot(kc, u - u.mean()) / sxx)
+    if n < 3:
+        return Trend(slope, float("nan"), float("nan"))
+    r = u - u.mean() - slope * kc
+    b = int(max(min(np.ceil(C_WINDOW * autocorrelation_time(r)), n // 4), 1))
+    c = np.concatenate([[0.0], np.cumsum(r)])
+    batch = (c[b:] - c[:-b]) / b                    # the n - b + 1 overlapping batch means
+    m = n - b + 1
+    centre = np.arange(m) + (b - 1) / 2.0 - (n - 1) / 2.0   # each batch's mean of k - kbar
+    white = m / b - m / n - float(np.dot(centre, centre)) / sxx
+    long_run = float(np.dot(batch, batch)) / white
+    return Trend(slope, float(np.sqrt(long_run / sxx)), max(1.5 * (n / b - 1) - 1, 1.0))
 
 
 def delta_series(g: Callable[[np.ndarray], float], q: np.ndarray) -> np.ndarray:
