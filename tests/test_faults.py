@@ -171,6 +171,31 @@ def test_a_signal_to_the_parent_alone_stops_its_computing_workers(tmp_path, comm
             proc.wait()
 
 
+def test_a_replica_set_stopped_by_its_parent_begins_no_queued_replica(tmp_path):
+    """Three replicas on two processes, SIGTERM to the command alone: the two running
+    replicas stop at their next kernel call, the third, queued, is not begun (it would
+    run until killed after the grace), and the files so far are whole and resumable."""
+    out = tmp_path / "run.h5"
+    cmd = [*GRANUDAMP, "run", "--mass", "0.5", "--replicas", "3", "--set", "run.cycles=3000",
+           "--set", "run.settle_time=0.02", "--out", str(out)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        assert wait_for(lambda: out.exists() and _committed(out) > 0, 60)
+        t0 = time.time()
+        os.kill(proc.pid, signal.SIGTERM)
+        _, err = proc.communicate(timeout=30)
+        took = time.time() - t0
+        assert proc.returncode == 143, err[-2000:]
+        assert took < 8, took                   # below the 10 s grace: nothing was killed
+        assert not parts_left(tmp_path)
+        assert gd.load(out).interrupted
+        assert not (tmp_path / "run.replica2.h5").exists()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
 @pytest.mark.parametrize("front", ["python", "solver"])
 def test_ctrl_c_exits_130_and_the_run_resumes(tmp_path, front):
     cfg = tiny_case(400, 0)

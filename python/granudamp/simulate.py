@@ -24,7 +24,7 @@ from .resultfile import FileArray, ResultWriter, append_run, granule_columns
 from .safefile import lending_lock
 from .settling import settle as settle_bed
 from .signalfile import Signal, case_signal, check_resume
-from .workers import stop_workers, worker_pool
+from .workers import note_stop, start_workers, stop_asked, stop_workers, worker_pool
 
 __all__ = ["simulate", "initial_state", "resume", "run_replicas", "DEFAULT_MAX_CYCLES"]
 
@@ -311,6 +311,8 @@ class _StopRequest:
         import signal
         import threading
 
+        if stop_asked():            # a worker whose parent asked it to stop: at once
+            self.signum = signal.SIGTERM
         if threading.current_thread() is not threading.main_thread():
             return
         for sig in (signal.SIGINT, signal.SIGTERM):
@@ -321,6 +323,7 @@ class _StopRequest:
 
     def _note(self, signum, frame) -> None:
         self.signum = signum
+        note_stop()                 # in a worker: no further task after this run
 
     def check(self) -> None:
         if self.signum is not None:
@@ -730,15 +733,15 @@ def _extend_replica(text: str, state: State | None, out: str | None,
 def _map(pool, fn, args_list):
     """fn over args_list, in `pool` if there is one; a replica cut short stops them all
     (its file, if any, keeps what it computed)."""
-    if pool is None:
-        results = [fn(*a) for a in args_list]
-    else:
-        futures = [pool.submit(fn, *a) for a in args_list]
-        results = [f.result() for f in futures]
-    for r, res in enumerate(results):
+    def checked(r, res):
         if res.interrupted or res.error:
             raise KeyboardInterrupt(f"replica {r} was interrupted")
-    return results
+        return res
+
+    if pool is None:            # one after another: the first cut short stops the rest
+        return [checked(r, fn(*a)) for r, a in enumerate(args_list)]
+    futures = [pool.submit(fn, *a) for a in args_list]
+    return [checked(r, f.result()) for r, f in enumerate(futures)]
 
 
 def run_replicas(cfg: Config, replicas: int, *, precision: float | None = None,
@@ -787,6 +790,8 @@ def run_replicas(cfg: Config, replicas: int, *, precision: float | None = None,
     # replica 0 writes `out`, which the command may hold locked: its worker holds the lock too
     with lending_lock(out if pool is not None else None):
         try:
+            if pool is not None:            # forked before this process's OpenMP threads
+                start_workers(pool)
             cpu0 = time.process_time()
             bed = settled_bed(cfg)          # settled once: every replica is thrown from it
             if cost is not None:

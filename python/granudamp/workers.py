@@ -7,6 +7,11 @@ process alone (``kill -INT``, a batch system's SIGTERM), ends its running cases 
 exits at once instead of waiting for them.  A worker keeps nothing of its own that
 a stop could lose: the parent writes every finished record, and a run that writes its
 own file (a replica's) closes it as an interrupted run does, ready to be resumed.
+
+In a worker, SIGTERM only notes that the parent asked it to stop (:func:`stop_asked`):
+a run acts on it at its next kernel call (:class:`granudamp.simulate._StopRequest`),
+one that starts afterwards stops at once, and a task not yet begun is not begun; a
+signal never lands in the middle of closing a file.
 """
 
 from __future__ import annotations
@@ -21,11 +26,48 @@ import time
 import warnings
 from concurrent.futures import ProcessPoolExecutor
 
-__all__ = ["worker_pool", "stop_workers", "die_with_parent", "STOP_GRACE"]
+__all__ = ["worker_pool", "start_workers", "stop_workers", "die_with_parent", "stop_asked",
+           "note_stop", "STOP_GRACE"]
 
 #: how long a stopped worker has to end its run cleanly before it is killed [s]; a run
 #: acts on SIGTERM between kernel calls of about 0.25 s and then closes its file
 STOP_GRACE = 10.0
+
+#: this process is a pool's worker, and it was asked to stop (by a signal); a worker
+#: is one process of one pool, so this is the process's own state, not shared
+_stop = {"worker": False, "asked": False}
+
+
+def stop_asked() -> bool:
+    """Has this process, a pool's worker, been asked to stop (SIGTERM from its parent,
+    or Ctrl-C at the terminal during a run)?"""
+    return _stop["asked"]
+
+
+def note_stop() -> None:
+    """A stop signal reached this process: in a worker, it does no more of its tasks
+    (a run's own handler calls this too).  Elsewhere nothing: a run that Ctrl-C stopped
+    in an interactive session leaves the next run free to start."""
+    if _stop["worker"]:
+        _stop["asked"] = True
+
+
+def _note_stop(signum, frame) -> None:
+    note_stop()
+
+
+def _unless_stopped(fn, *args, **kwargs):
+    """Run a task in a worker, unless the parent has asked it to stop."""
+    if _stop["asked"]:
+        raise KeyboardInterrupt("stopped by the parent process")
+    return fn(*args, **kwargs)
+
+
+class _Pool(ProcessPoolExecutor):
+    """A process pool whose tasks are not begun once their worker is asked to stop."""
+
+    def submit(self, fn, /, *args, **kwargs):
+        return super().submit(_unless_stopped, fn, *args, **kwargs)
 
 
 def die_with_parent(parent: int) -> None:
@@ -34,11 +76,13 @@ def die_with_parent(parent: int) -> None:
     every second).
 
     The worker leaves Ctrl-C to its parent (SIGINT ignored outside a run; a run still
-    stops on it, see :class:`granudamp.simulate._StopRequest`) and ends on SIGTERM: so
-    Ctrl-C at a terminal, which reaches the whole process group, is answered once, by
-    the parent, which then stops its workers (:func:`stop_workers`)."""
+    stops on it, see :class:`granudamp.simulate._StopRequest`) and notes SIGTERM
+    (:func:`stop_asked`): so Ctrl-C at a terminal, which reaches the whole process
+    group, is answered once, by the parent, which then stops its workers
+    (:func:`stop_workers`)."""
+    _stop.update(worker=True, asked=False)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGTERM, _note_stop)
     # a run cut short here is the parent's stop, which the parent reports in one line
     warnings.filterwarnings("ignore", message="interrupted at t = ", category=RuntimeWarning)
     if sys.platform.startswith("linux"):
@@ -76,25 +120,29 @@ def worker_pool(workers: int) -> ProcessPoolExecutor:
     # forked on Linux, whatever Python's default: a worker shares the locks its parent
     # lends it (granudamp.safefile.lending_lock) and knows its parent by getppid
     context = multiprocessing.get_context("fork") if sys.platform.startswith("linux") else None
-    return ProcessPoolExecutor(max_workers=workers, mp_context=context,
-                               initializer=die_with_parent, initargs=(os.getpid(),))
+    return _Pool(max_workers=workers, mp_context=context, initializer=die_with_parent,
+                 initargs=(os.getpid(),))
+
+
+def start_workers(pool: ProcessPoolExecutor) -> None:
+    """Start `pool`'s processes now (a forked pool starts them all at its first task):
+    before this process runs OpenMP threads of its own, which a forked child cannot
+    use, and inside a :func:`granudamp.safefile.lending_lock` block."""
+    pool.submit(int).result()
 
 
 def stop_workers(pool: ProcessPoolExecutor, grace: float = STOP_GRACE) -> None:
-    """Cut `pool`'s work short: drop the tasks not started, ask the running ones to stop
-    (SIGTERM: a run ends cleanly at its next kernel call, anything else at once), and
-    kill a worker still there after `grace` seconds.  Returns when no worker is left.
+    """Cut `pool`'s work short: drop the tasks not started, ask the workers to stop
+    (SIGTERM: a run ends cleanly at its next kernel call, a task handed to a worker but
+    not begun is refused), and kill a worker still there after `grace` seconds.
+    Returns when no worker is left.
 
     ``shutdown(cancel_futures=True)`` alone leaves a running task computing to its end,
     and the interpreter waits for it at exit."""
     processes = list((getattr(pool, "_processes", None) or {}).values())
     pool.shutdown(wait=False, cancel_futures=True)
     for p in processes:
-        if p.is_alive():
-            try:
-                os.kill(p.pid, signal.SIGTERM)
-            except ProcessLookupError:
-                pass
+        p.terminate()                   # SIGTERM, unless it has ended
     deadline = time.monotonic() + grace
     for p in processes:
         p.join(max(0.0, deadline - time.monotonic()))
