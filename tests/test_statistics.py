@@ -151,11 +151,13 @@ def test_the_trend_error_is_the_textbook_one_on_white_noise():
     variance), and a linear series has zero error and the exact slope."""
     from granudamp.statistics import trend
 
-    n = 200
-    sxx = n * (n * n - 1) / 12.0
-    e = _ar1_rows(2000, n, 1.0, seed=7)
-    var = np.mean([trend(row).error ** 2 for row in e])
-    assert var * sxx == pytest.approx(1.0, rel=0.06)
+    for n, seed in ((200, 7), (20, 8)):     # at n = 20 the removed line's share is large:
+        sxx = n * (n * n - 1) / 12.0        # without its correction 0.58, not 1
+        e = _ar1_rows(4000, n, 1.0, seed=seed)
+        var = np.mean([trend(row).error ** 2 for row in e])
+        assert var * sxx == pytest.approx(1.0, rel=0.08), n
     fit = trend(3.0 + 0.25 * np.arange(n))
     assert fit.slope == pytest.approx(0.25, rel=1e-12) and fit.error < 1e-12
     assert np.isnan(trend([1.0, 2.0]).error) and np.isnan(trend([1.0]).slope)
+    assert np.isnan(trend([1.0, np.nan, 2.0, 3.0]).error)     # not a number: no trend
+    assert trend(np.arange(5.0) ** 2).dof == 3                 # batches of one: n - 2

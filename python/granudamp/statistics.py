@@ -112,7 +112,7 @@ def trend(u) -> Trend:
     the line's hat matrix), so that the variance is unbiased on white noise.  The
     slope's variance is that long-run variance over ``sum (k - kbar)^2``.  The error
     has ``1.5 (N/b - 1) - 1`` degrees of freedom (those of overlapping batch means,
-    less the slope's): a bound with Student's t quantile holds its level when the
+    less the slope's; at least 1, and N - 2 for batches of one): a bound with Student's t quantile holds its level when the
     error is itself uncertain (a few correlation times in the record; the fixed-b view
     of Kiefer & Vogelsang 2005).  Rates measured on stationary AR(1) records with a
     95 % two-sided bound: 5-7 % false alarms from 15 correlation times up, where the
@@ -120,7 +120,7 @@ def trend(u) -> Trend:
     """
     u = np.asarray(u, dtype=float)
     n = u.size
-    if n < 2:
+    if n < 2 or not np.all(np.isfinite(u)):
         return Trend(float("nan"), float("nan"), float("nan"))
     k = np.arange(n, dtype=float)
     kc = k - k.mean()
@@ -136,7 +136,9 @@ def trend(u) -> Trend:
     centre = np.arange(m) + (b - 1) / 2.0 - (n - 1) / 2.0   # each batch's mean of k - kbar
     white = m / b - m / n - float(np.dot(centre, centre)) / sxx
     long_run = float(np.dot(batch, batch)) / white
-    return Trend(slope, float(np.sqrt(long_run / sxx)), max(1.5 * (n / b - 1) - 1, 1.0))
+    # batches of one are the residuals themselves: n - 2 degrees of freedom
+    dof = n - 2.0 if b == 1 else max(1.5 * (n / b - 1) - 1, 1.0)
+    return Trend(slope, float(np.sqrt(long_run / sxx)), float(dof))
 
 
 def delta_series(g: Callable[[np.ndarray], float], q: np.ndarray) -> np.ndarray:
