@@ -144,6 +144,13 @@ def test_the_steady_test_still_sees_a_drift_in_correlated_cycles():
     assert _not_steady_rate(anti) > 0.80                  # 0.8875; a factor 2 and tau >= 1: 0.65
     white = 1.0 + 0.02 * np.arange(m) / (m - 1) + 0.01 * _ar1_rows(400, m, 1.0, seed=54324)
     assert _not_steady_rate(white) > 0.95                 # 0.97
+    # each verdict is the drift against its bound, which the line states
+    from granudamp.cycles import STEADY_TOLERANCE, steadiness
+
+    for a in (drift[0], anti[0], white[0], 1.0 + 0.001 * white[1]):
+        s = steadiness(a)
+        assert s.steady == (abs(s.drift) <= s.bound) and s.bound >= STEADY_TOLERANCE
+        assert f"steady within {100 * s.bound:.1f} %" in str(s)
 
 
 def test_the_trend_error_is_the_textbook_one_on_white_noise():

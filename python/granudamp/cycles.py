@@ -60,6 +60,9 @@ class Steadiness:
         One standard error of ``drift``, honest for correlated cycles [-].
     fluctuation : float
         Standard deviation over mean of the per-cycle amplitudes [-].
+    bound : float
+        The largest ``|drift|`` that is steady: ``tolerance``, or the 95 % bound of a
+        drift the scatter explains where that is larger [-].
     """
 
     steady: bool
@@ -68,14 +71,17 @@ class Steadiness:
     amplitudes: np.ndarray  #: fundamental amplitude of x in each analysed cycle [m]
     drift_error: float = float("nan")   #: standard error of drift [-]
     fluctuation: float = float("nan")   #: std / mean of the per-cycle amplitudes [-]
+    bound: float = float("nan")         #: the largest |drift| that is steady [-]
 
     def __bool__(self) -> bool:
         return bool(self.steady)
 
     def __str__(self) -> str:
         word = "steady" if self.steady else "NOT steady"
+        within = (f" (steady within {100 * self.bound:.1f} %)" if np.isfinite(self.bound)
+                  else "")
         return (f"{word}: amplitude drift {100 * self.drift:+.1f} % +- "
-                f"{100 * self.drift_error:.1f} % over the analysed cycles, "
+                f"{100 * self.drift_error:.1f} % over the analysed cycles{within}, "
                 f"cycle-to-cycle scatter {100 * self.fluctuation:.1f} %")
 
 
@@ -205,7 +211,7 @@ def steadiness(amps: np.ndarray) -> Steadiness:
     n = amps.size
     mean = float(np.mean(amps))
     if n > 1 and not np.any(amps):          # nothing moves: steady, trivially
-        return Steadiness(True, 0.0, STEADY_TOLERANCE, amps, 0.0, 0.0)
+        return Steadiness(True, 0.0, STEADY_TOLERANCE, amps, 0.0, 0.0, STEADY_TOLERANCE)
     fluct = float(np.std(amps) / mean) if n > 1 else float("nan")
     if n < 2:
         return Steadiness(False, float("nan"), STEADY_TOLERANCE, amps, float("nan"), fluct)
@@ -214,4 +220,5 @@ def steadiness(amps: np.ndarray) -> Steadiness:
     err = float(fit.error * (n - 1) / mean)
     bound = (STEADY_TOLERANCE if not np.isfinite(err) else
              max(STEADY_TOLERANCE, float(student_t.ppf(STEADY_LEVEL, fit.dof)) * err))
-    return Steadiness(bool(abs(drift) <= bound), drift, STEADY_TOLERANCE, amps, err, fluct)
+    return Steadiness(bool(abs(drift) <= bound), drift, STEADY_TOLERANCE, amps, err, fluct,
+                      bound)
