@@ -105,17 +105,21 @@ def _pids_of_workers(parent: int) -> list[int]:
     return [p for p in children(parent) if running(p)]
 
 
-@pytest.mark.parametrize("command", ["sweep", "frf"])
-def test_workers_end_when_their_parent_is_killed(tmp_path, command):
-    out = tmp_path / f"{command}.h5"
+def _two_cases_on_two_workers(command: str, out, cycles: int) -> list[str]:
+    """A `sweep` or `frf` command of two short-lived beds (0.3 and 0.5 kg), each run for
+    `cycles` cycles on a worker of its own."""
     common = ["--set", "run.settle_time=0", "--set", "excitation.ramp_cycles=0",
               "--out", str(out), "--workers", "2"]
     if command == "sweep":
-        cmd = [*GRANUDAMP, "sweep", "--masses", "0.3", "0.5", "--fixed-length",
-               "--set", "run.cycles=400", *common]
-    else:
-        cmd = [*GRANUDAMP, "frf", "--masses", "0.3", "0.5", "--frequencies", "25",
-               "--cycles", "400", "--max-cycles", "400", *common]
+        return [*GRANUDAMP, "sweep", "--masses", "0.3", "0.5", "--fixed-length",
+                "--set", f"run.cycles={cycles}", *common]
+    return [*GRANUDAMP, "frf", "--masses", "0.3", "0.5", "--frequencies", "25",
+            "--cycles", str(cycles), "--max-cycles", str(cycles), *common]
+
+
+@pytest.mark.parametrize("command", ["sweep", "frf"])
+def test_workers_end_when_their_parent_is_killed(tmp_path, command):
+    cmd = _two_cases_on_two_workers(command, tmp_path / f"{command}.h5", cycles=400)
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
     try:
         assert wait_for(lambda: len(_pids_of_workers(proc.pid)) >= 2, 60)
@@ -141,15 +145,7 @@ def test_a_signal_to_the_parent_alone_stops_its_computing_workers(tmp_path, comm
     """kill -INT or kill -TERM of the sweep's process (a batch system's, or a user's who
     is not at its terminal, so the workers get no signal of their own): the sweep stops
     its running cases and exits at once with 130 / 143, not after they finish."""
-    out = tmp_path / f"{command}.h5"
-    common = ["--set", "run.settle_time=0", "--set", "excitation.ramp_cycles=0",
-              "--out", str(out), "--workers", "2"]
-    if command == "sweep":
-        cmd = [*GRANUDAMP, "sweep", "--masses", "0.3", "0.5", "--fixed-length",
-               "--set", "run.cycles=10000", *common]
-    else:
-        cmd = [*GRANUDAMP, "frf", "--masses", "0.3", "0.5", "--frequencies", "25",
-               "--cycles", "10000", "--max-cycles", "10000", *common]
+    cmd = _two_cases_on_two_workers(command, tmp_path / f"{command}.h5", cycles=10000)
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
                             preexec_fn=_default_sigint)
     try:
