@@ -172,8 +172,10 @@ def test_a_replica_set_stopped_by_its_parent_begins_no_queued_replica(tmp_path):
     replicas stop at their next kernel call, the third, queued, is not begun (it would
     run until killed after the grace), and the files so far are whole and resumable."""
     out = tmp_path / "run.h5"
-    cmd = [*GRANUDAMP, "run", "--mass", "0.5", "--replicas", "3", "--set", "run.cycles=3000",
-           "--set", "run.settle_time=0.02", "--out", str(out)]
+    two_cores = ("import os, sys; os.cpu_count = lambda: 2  # 2 processes on any machine\n"
+                 "from granudamp.cli import main; sys.exit(main(sys.argv[1:]))")
+    cmd = [sys.executable, "-c", two_cores, "run", "--mass", "0.5", "--replicas", "3",
+           "--set", "run.cycles=3000", "--set", "run.settle_time=0.02", "--out", str(out)]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     try:
         assert wait_for(lambda: out.exists() and _committed(out) > 0, 60)

@@ -206,34 +206,39 @@ def simulate(cfg: Config, state: State | None = None,
         warnings.warn(f"interrupted at t = {istep * info['dt']:.6g} s: returning the "
                       f"{samples.done} of {nsamp} samples computed", RuntimeWarning, stacklevel=2)
     except BaseException:
-        if writer is not None:
-            writer.abandon()        # the file keeps its samples, marked interrupted
+        try:
+            if writer is not None:
+                writer.abandon()    # the file keeps its samples, marked interrupted
+        finally:
+            stop.restore()
         raise
     finally:
-        stop.restore()
         if bar is not None:
             bar.close()
 
-    final_cfg = run_cfg
-    if precision is not None and not interrupted:
-        if reached is None:               # the maximum was reached before a check passed
-            with checks:
-                reached = bool(not error and _precise(run_cfg, info, samples, precision,
-                                                      history))
-        final_cfg = cfg.copy()            # the run as it was done: to its last step
-        final_cfg.run.duration = int(istep) * info["dt"]
-        info = kernel.prepare(final_cfg.to_namelist_text(), signal)
-    elif precision is not None:
-        final_cfg = cfg.copy()
-    if cost is not None:
-        for key, value in (("settle", cpu_settle), ("kernel", samples.kernel_cpu),
-                           ("checks", checks.cpu), ("check_count", checks.count)):
-            cost[key] = cost.get(key, 0) + value
-    series, energy, granules = samples.arrays()
-    if writer is not None:
-        writer.close(interrupted=interrupted, error=error, lattice_violations=int(violations),
-                     precision_reached=reached, namelist=final_cfg.to_namelist_text(),
-                     info=info)
+    try:   # the signals are only noted until the file is closed (a worker's stop too)
+        final_cfg = run_cfg
+        if precision is not None and not interrupted:
+            if reached is None:               # the maximum was reached before a check passed
+                with checks:
+                    reached = bool(not error and _precise(run_cfg, info, samples, precision,
+                                                          history))
+            final_cfg = cfg.copy()            # the run as it was done: to its last step
+            final_cfg.run.duration = int(istep) * info["dt"]
+            info = kernel.prepare(final_cfg.to_namelist_text(), signal)
+        elif precision is not None:
+            final_cfg = cfg.copy()
+        if cost is not None:
+            for key, value in (("settle", cpu_settle), ("kernel", samples.kernel_cpu),
+                               ("checks", checks.cpu), ("check_count", checks.count)):
+                cost[key] = cost.get(key, 0) + value
+        series, energy, granules = samples.arrays()
+        if writer is not None:
+            writer.close(interrupted=interrupted, error=error,
+                         lattice_violations=int(violations), precision_reached=reached,
+                         namelist=final_cfg.to_namelist_text(), info=info)
+    finally:
+        stop.restore()
     result = Result(
         config=final_cfg.copy(),
         series=series, granules=granules, energy=energy, info=info,
@@ -299,8 +304,8 @@ class _CheckCost:
 
 
 class _StopRequest:
-    """Ctrl-C (and SIGTERM) during a run: noted by the signal handler and acted on
-    between kernel chunks.  Raised where the signal lands, a KeyboardInterrupt could meet
+    """Ctrl-C (and SIGTERM) during a run, until its file is closed: noted by the signal
+    handler and acted on between kernel chunks.  Raised where the signal lands, a KeyboardInterrupt could meet
     the clean-up of an HDF5 object, which swallows it (the run then went on to its end)."""
 
     def __init__(self):
@@ -311,15 +316,14 @@ class _StopRequest:
         import signal
         import threading
 
-        if stop_asked():            # a worker whose parent asked it to stop: at once
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                try:
+                    self.previous[sig] = signal.signal(sig, self._note)
+                except (ValueError, OSError):
+                    pass
+        if stop_asked():            # a worker asked to stop before this run: at once
             self.signum = signal.SIGTERM
-        if threading.current_thread() is not threading.main_thread():
-            return
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            try:
-                self.previous[sig] = signal.signal(sig, self._note)
-            except (ValueError, OSError):
-                pass
 
     def _note(self, signum, frame) -> None:
         self.signum = signum

@@ -8,10 +8,10 @@ exits at once instead of waiting for them.  A worker keeps nothing of its own th
 a stop could lose: the parent writes every finished record, and a run that writes its
 own file (a replica's) closes it as an interrupted run does, ready to be resumed.
 
-In a worker, SIGTERM only notes that the parent asked it to stop (:func:`stop_asked`):
-a run acts on it at its next kernel call (:class:`granudamp.simulate._StopRequest`),
-one that starts afterwards stops at once, and a task not yet begun is not begun; a
-signal never lands in the middle of closing a file.
+In a worker, SIGTERM during a run, from its start to its file closed, is noted
+(:class:`granudamp.simulate._StopRequest`): the run stops at its next kernel call and
+closes its file, and the worker begins no further task (:func:`stop_asked`). Outside a
+run a worker holds nothing to lose, and SIGTERM ends it at once (settling included).
 """
 
 from __future__ import annotations
@@ -45,15 +45,11 @@ def stop_asked() -> bool:
 
 
 def note_stop() -> None:
-    """A stop signal reached this process: in a worker, it does no more of its tasks
-    (a run's own handler calls this too).  Elsewhere nothing: a run that Ctrl-C stopped
-    in an interactive session leaves the next run free to start."""
+    """A stop signal reached a run in this process (its handler calls this): in a
+    worker, it begins no further task.  Elsewhere nothing: a run that Ctrl-C stopped in
+    an interactive session leaves the next run free to start."""
     if _stop["worker"]:
         _stop["asked"] = True
-
-
-def _note_stop(signum, frame) -> None:
-    note_stop()
 
 
 def _unless_stopped(fn, *args, **kwargs):
@@ -76,13 +72,12 @@ def die_with_parent(parent: int) -> None:
     every second).
 
     The worker leaves Ctrl-C to its parent (SIGINT ignored outside a run; a run still
-    stops on it, see :class:`granudamp.simulate._StopRequest`) and notes SIGTERM
-    (:func:`stop_asked`): so Ctrl-C at a terminal, which reaches the whole process
-    group, is answered once, by the parent, which then stops its workers
-    (:func:`stop_workers`)."""
+    stops on it, see :class:`granudamp.simulate._StopRequest`) and ends on SIGTERM
+    outside a run: so Ctrl-C at a terminal, which reaches the whole process group, is
+    answered once, by the parent, which then stops its workers (:func:`stop_workers`)."""
     _stop.update(worker=True, asked=False)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, _note_stop)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     # a run cut short here is the parent's stop, which the parent reports in one line
     warnings.filterwarnings("ignore", message="interrupted at t = ", category=RuntimeWarning)
     if sys.platform.startswith("linux"):
