@@ -300,10 +300,11 @@ def test_cli_run_does_not_overwrite_an_existing_replica_file(tmp_path, capsys):
     assert not (tmp_path / "run.h5").exists()
 
 
-def test_replicas_run_by_workers_write_the_file_the_command_holds_locked(tmp_path):
+@pytest.mark.parametrize("start", ["fork", "spawn"])
+def test_replicas_run_by_workers_write_the_file_the_command_holds_locked(tmp_path, start):
     """`granudamp run --replicas R --out F` locks F, and replica 0, run by a worker
-    process, writes F: the worker shares the lock (it is lent, not taken again), and
-    the lock is still the command's after the workers are done."""
+    process, writes F: the worker borrows the lock (it is lent, not taken again), with
+    any start method, and the lock is still the command's after the workers are done."""
     import subprocess
     import sys
 
@@ -311,6 +312,25 @@ def test_replicas_run_by_workers_write_the_file_the_command_holds_locked(tmp_pat
 
     out = tmp_path / "run.h5"
     lock = tmp_path / "run.h5.lock"
+    if start == "spawn":        # workers that inherit nothing (macOS's default)
+        script = tmp_path / "spawned.py"
+        script.write_text(
+            "import multiprocessing, sys\n"
+            "import granudamp as gd\n"
+            "from granudamp.safefile import FileLock\n"
+            "from granudamp.simulate import run_replicas\n"
+            "if __name__ == '__main__':\n"
+            "    multiprocessing.set_start_method('spawn')\n"
+            "    cfg = gd.Config.from_namelist_text(open(sys.argv[2]).read())\n"
+            "    with FileLock(sys.argv[1]):\n"
+            "        rs = run_replicas(cfg, 2, out=sys.argv[1], workers=2)\n"
+            "    print([gd.load(p).complete for p in rs.paths])\n")
+        nml = one_kg_case(cycles=10).to_namelist(tmp_path / "case.nml")
+        done = subprocess.run([sys.executable, str(script), str(out), str(nml)],
+                              capture_output=True, text=True, timeout=300)
+        assert done.returncode == 0, done.stderr[-2000:]
+        assert done.stdout.split("\n")[-2] == "[True, True]" and not lock.exists()
+        return
     with FileLock(out):
         rs = run_replicas(one_kg_case(cycles=10), 2, out=out, workers=2)
         assert [gd.load(p).complete for p in rs.paths] == [True, True]

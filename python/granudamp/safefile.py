@@ -42,7 +42,7 @@ __all__ = ["OutputError", "OutputBusy", "OutputExists", "FileLock", "guard_outpu
            "replacing", "part_path", "remove_stale_parts", "io_reason", "same_file",
            "fsync_path", "EXIT_OUTPUT", "terminate_as_interrupt", "check_room",
            "keep_broken", "hdf5_replacing", "check_whole", "open_hdf5_read",
-           "check_within", "hdf5_extent", "lending_lock"]
+           "check_within", "hdf5_extent", "held_locks", "borrowed_locks"]
 
 #: exit status of the command line when an output cannot be written
 EXIT_OUTPUT = 3
@@ -209,43 +209,42 @@ def hdf5_replacing(path: str | Path, update: bool = False):
 _HELD: dict[str, list] = {}
 
 
-#: locks this process lends to the worker processes it forks (see :func:`lending_lock`)
-_LENT: set[str] = set()
-
-
 def _close_inherited_locks() -> None:          # in a forked child: the lock is the parent's
-    for key, (fd, _) in list(_HELD.items()):
-        if key in _LENT:         # lent: shared with the parent, never released here
-            continue
+    for fd, _ in list(_HELD.values()):
         try:
             os.close(fd)
         except OSError:
             pass
-        del _HELD[key]
-    _LENT.clear()
-
-
-@contextmanager
-def lending_lock(target: str | Path | None) -> Iterator[None]:
-    """Lend the lock of `target`, which this process holds, to the worker processes it
-    forks inside the block: one of them writes `target` (a replica set's first replica
-    goes to the file the command locked).  A flock belongs to the open file, which a
-    forked child shares, so the worker holds the same lock; its own acquire and release
-    of it are counted on top of the parent's and never remove it.  Nothing is lent when
-    this process does not hold the lock (None: nothing to lend)."""
-    key = None if target is None else FileLock(target).key
-    if key is None or key not in _HELD or key in _LENT:
-        yield
-        return
-    _LENT.add(key)
-    try:
-        yield
-    finally:
-        _LENT.discard(key)
+    _HELD.clear()
 
 
 if hasattr(os, "register_at_fork"):
     os.register_at_fork(after_in_child=_close_inherited_locks)
+
+
+def held_locks(targets: Iterable[str | Path | None]) -> tuple[str, ...]:
+    """The locks of `targets` (None skipped) that this process holds: what it may lend
+    to a worker process that writes one of them while this process waits for it
+    (:func:`borrowed_locks`)."""
+    keys = (FileLock(t).key for t in targets if t is not None)
+    return tuple(k for k in keys if k in _HELD)
+
+
+@contextmanager
+def borrowed_locks(keys: Iterable[str]) -> Iterator[None]:
+    """In a worker process, for the length of a task: take the locks `keys` as held.
+    The parent that gave the task holds them (:func:`held_locks`) and waits for it (a
+    replica set's first replica goes to the file the command locked).  The worker's own
+    acquire and release of such a lock are counted on top of the borrowed one and never
+    remove it; it works whatever the start method (fork, spawn, forkserver)."""
+    added = [k for k in keys if k not in _HELD]
+    for k in added:
+        _HELD[k] = [-1, 1]              # no file descriptor of its own: the parent's lock
+    try:
+        yield
+    finally:
+        for k in added:
+            _HELD.pop(k, None)
 
 
 class FileLock:

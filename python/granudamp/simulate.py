@@ -21,7 +21,7 @@ from .config import Config
 from .errors import ConfigError
 from .result import Result, State, closure_warning, load, write_replicas
 from .resultfile import FileArray, ResultWriter, append_run, granule_columns
-from .safefile import lending_lock
+from .safefile import borrowed_locks, held_locks
 from .settling import settle as settle_bed
 from .signalfile import Signal, case_signal, check_resume
 from .workers import note_stop, start_workers, stop_asked, stop_workers, worker_pool
@@ -699,9 +699,10 @@ def _to_cycles(cfg: Config, cycles: int) -> Config:
 
 
 def _start_replica(text: str, replica: int, out: str | None, cost: dict | None = None,
-                   settled: State | None = None) -> Result:
+                   settled: State | None = None, lent: tuple[str, ...] = ()) -> Result:
     """Replica `replica` of the case `text` from its own start (thrown from the case's
-    settled bed `settled`) to the case's end."""
+    settled bed `settled`) to the case's end; `lent`: the locks the caller holds for it
+    (replica 0's file, which the command locked)."""
     from .replicas import replica_state
 
     cfg = Config.from_namelist_text(text)
@@ -709,8 +710,9 @@ def _start_replica(text: str, replica: int, out: str | None, cost: dict | None =
     state = replica_state(cfg, replica, settled)
     if cost is not None:        # the throw's settling, by replica_state
         cost["settle"] = cost.get("settle", 0.0) + time.process_time() - cpu0
-    res = simulate(cfg, state, progress=False, out=out, cost=cost)
-    return load(out) if out is not None else res
+    with borrowed_locks(lent):
+        res = simulate(cfg, state, progress=False, out=out, cost=cost)
+        return load(out) if out is not None else res
 
 
 def _extend_replica(text: str, state: State | None, out: str | None,
@@ -791,45 +793,45 @@ def run_replicas(cfg: Config, replicas: int, *, precision: float | None = None,
     drive = "container" if cfg.excitation.drive == "container" else "base"
     here = cost if pool is None else None       # CPU time is seen only in this process
     checks = _CheckCost()
-    # replica 0 writes `out`, which the command may hold locked: its worker holds the lock too
-    with lending_lock(out if pool is not None else None):
-        try:
-            if pool is not None:            # forked before this process's OpenMP threads
-                start_workers(pool)
-            cpu0 = time.process_time()
-            bed = settled_bed(cfg)          # settled once: every replica is thrown from it
-            if cost is not None:
-                cost["settle"] = cost.get("settle", 0.0) + time.process_time() - cpu0
-            cycles = _least_cycles(cfg)
-            text = (cfg if precision is None else _to_cycles(cfg, cycles)).to_namelist_text()
-            results = _map(pool, _start_replica,
-                           [(text, r, paths[r], here, bed) for r in range(R)])
+    # replica 0 writes `out`, which the command may hold locked: lent to its worker
+    lent = held_locks([out]) if pool is not None else ()
+    try:
+        if pool is not None:            # forked before this process's OpenMP threads
+            start_workers(pool)
+        cpu0 = time.process_time()
+        bed = settled_bed(cfg)          # settled once: every replica is thrown from it
+        if cost is not None:
+            cost["settle"] = cost.get("settle", 0.0) + time.process_time() - cpu0
+        cycles = _least_cycles(cfg)
+        text = (cfg if precision is None else _to_cycles(cfg, cycles)).to_namelist_text()
+        results = _map(pool, _start_replica,
+                       [(text, r, paths[r], here, bed, lent) for r in range(R)])
+        with checks:
+            analyses = [analyze(res) for res in results]
+            pooled = pool_analyses(analyses)
+        reached = None
+        while precision is not None:
+            reached = bool(relative_pooled_error(pooled, drive) <= precision
+                           and all(bool(a.steady) for a in analyses))
+            if reached or cycles >= most:
+                break
+            cycles = min(most, cycles + max(5, int(np.ceil(0.1 * cycles))))
+            text = _to_cycles(cfg, cycles).to_namelist_text()
+            parts = _map(pool, _extend_replica,
+                         [(text, None if paths[r] else results[r].final_state, paths[r],
+                           here) for r in range(R)])
+            results = (parts if out is not None
+                       else [a.then(b) for a, b in zip(results, parts)])
             with checks:
                 analyses = [analyze(res) for res in results]
                 pooled = pool_analyses(analyses)
-            reached = None
-            while precision is not None:
-                reached = bool(relative_pooled_error(pooled, drive) <= precision
-                               and all(bool(a.steady) for a in analyses))
-                if reached or cycles >= most:
-                    break
-                cycles = min(most, cycles + max(5, int(np.ceil(0.1 * cycles))))
-                text = _to_cycles(cfg, cycles).to_namelist_text()
-                parts = _map(pool, _extend_replica,
-                             [(text, None if paths[r] else results[r].final_state, paths[r],
-                               here) for r in range(R)])
-                results = (parts if out is not None
-                           else [a.then(b) for a, b in zip(results, parts)])
-                with checks:
-                    analyses = [analyze(res) for res in results]
-                    pooled = pool_analyses(analyses)
-        except BaseException:   # Ctrl-C, SIGTERM, an error: the running replicas stop too
-            if pool is not None:
-                stop_workers(pool)
-            raise
-        finally:
-            if pool is not None:
-                pool.shutdown(wait=False, cancel_futures=True)
+    except BaseException:   # Ctrl-C, SIGTERM, an error: the running replicas stop too
+        if pool is not None:
+            stop_workers(pool)
+        raise
+    finally:
+        if pool is not None:
+            pool.shutdown(wait=False, cancel_futures=True)
     if cost is not None:
         cost["checks"] = cost.get("checks", 0.0) + checks.cpu
         cost["check_count"] = cost.get("check_count", 0) + checks.count

@@ -112,17 +112,13 @@ def worker_pool(workers: int) -> ProcessPoolExecutor:
     """A process pool of `workers` processes that end with this process
     (:func:`die_with_parent`); stop it with :func:`stop_workers` when its work is cut
     short."""
-    # forked on Linux, whatever Python's default: a worker shares the locks its parent
-    # lends it (granudamp.safefile.lending_lock) and knows its parent by getppid
-    context = multiprocessing.get_context("fork") if sys.platform.startswith("linux") else None
-    return _Pool(max_workers=workers, mp_context=context, initializer=die_with_parent,
-                 initargs=(os.getpid(),))
+    return _Pool(max_workers=workers, initializer=die_with_parent, initargs=(os.getpid(),))
 
 
 def start_workers(pool: ProcessPoolExecutor) -> None:
     """Start `pool`'s processes now (a forked pool starts them all at its first task):
     before this process runs OpenMP threads of its own, which a forked child cannot
-    use, and inside a :func:`granudamp.safefile.lending_lock` block."""
+    use."""
     pool.submit(int).result()
 
 
