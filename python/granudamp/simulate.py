@@ -142,28 +142,38 @@ def simulate(cfg: Config, state: State | None = None,
                else nsteps)
 
     particles = kernel.particles(text, signal)
-    writer = None
-    if out is not None:
-        writer = _open_writer(out, cfg, text, info, (settle_used, settle_moving), precision,
-                              max_cycles, history, signal, particles)
-    samples = _Samples(n, info["granule_every"], first, writer, skip=history is not None,
-                       signal=signal, columns=granule_columns(info))
-    istep = np.array(step0, dtype=np.int64)
-    violations = np.array(0, dtype=np.int32)
-    bar, callback = _progress(progress, nsamp, info, text)
-    interrupted, error, reached = False, "", None
-    checks = _CheckCost()
-    chunk = 1
-    period_steps = 2 * np.pi / info["omega"] / info["dt"]
-    next_check = _next_check(step0, end_min, period_steps)
-    strokes = None      # precision runs: the container's mid-strokes, found at the first check
-    if precision is not None and history is not None and step0 >= end_min:
-        strokes = _MidStroke.find({"t": np.zeros(0), "x_m": np.zeros(0)}, history, info,
-                                  end_min)
-        next_check = strokes.check_after(step0, end_min, period_steps, every, nsteps)
+    # from the file's opening to its closing, Ctrl-C and SIGTERM are noted and acted on
+    # between kernel chunks (in a worker, outside this window SIGTERM ends it at once)
     stop = _StopRequest()
+    stop.install()
+    writer = None
     try:
-        stop.install()
+        if out is not None:
+            writer = _open_writer(out, cfg, text, info, (settle_used, settle_moving), precision,
+                                  max_cycles, history, signal, particles)
+        samples = _Samples(n, info["granule_every"], first, writer, skip=history is not None,
+                           signal=signal, columns=granule_columns(info))
+        istep = np.array(step0, dtype=np.int64)
+        violations = np.array(0, dtype=np.int32)
+        bar, callback = _progress(progress, nsamp, info, text)
+        interrupted, error, reached = False, "", None
+        checks = _CheckCost()
+        chunk = 1
+        period_steps = 2 * np.pi / info["omega"] / info["dt"]
+        next_check = _next_check(step0, end_min, period_steps)
+        strokes = None      # precision runs: the container's mid-strokes, found at the first check
+        if precision is not None and history is not None and step0 >= end_min:
+            strokes = _MidStroke.find({"t": np.zeros(0), "x_m": np.zeros(0)}, history, info,
+                                      end_min)
+            next_check = strokes.check_after(step0, end_min, period_steps, every, nsteps)
+    except BaseException:
+        try:
+            if writer is not None:
+                writer.abandon()
+        finally:
+            stop.restore()
+        raise
+    try:
         if nsamp > 0:  # the starting sample, then chunks of `every` steps per sample
             ierr, msg = samples.advance(text, y, pairs, npairs, istep, 1, 0, violations)
             samples.checkpoint(y, pairs, npairs, istep)
@@ -304,9 +314,10 @@ class _CheckCost:
 
 
 class _StopRequest:
-    """Ctrl-C (and SIGTERM) during a run, until its file is closed: noted by the signal
-    handler and acted on between kernel chunks.  Raised where the signal lands, a KeyboardInterrupt could meet
-    the clean-up of an HDF5 object, which swallows it (the run then went on to its end)."""
+    """Ctrl-C (and SIGTERM) during a run, from its file's opening to its closing: noted
+    by the signal handler and acted on between kernel chunks.  Raised where the signal
+    lands, a KeyboardInterrupt could meet the clean-up of an HDF5 object, which swallows
+    it (the run then went on to its end)."""
 
     def __init__(self):
         self.signum = None
