@@ -63,7 +63,7 @@ from .frffile import (KEPT_SCALARS, FrfResult, closed_form_amplitude, finished_s
 from .result import State
 from .simulate import simulate
 from .sweepfile import atomic_update
-from .workers import stop_workers, worker_pool
+from .workers import worker_pool
 
 __all__ = ["frf", "run_step", "load_frf", "FrfResult", "closed_form_amplitude",
            "DEFAULT_FRF_PRECISION", "DEFAULT_FRF_MAX_CYCLES", "DEFAULT_FRF_CYCLES",
@@ -379,27 +379,24 @@ def _frf_locked(case, *, frequencies, masses, direction, out, figures, workers, 
         running[fut] = (name, k)
 
     try:
-        for name in todo:
-            submit(name)
-        while running:
-            finished, _ = wait(list(running), return_when=FIRST_COMPLETED)
-            for fut in finished:
-                name, k = running.pop(fut)
-                rec = fut.result()
-                m, way, fs = todo[name]
-                atomic_update(out, lambda f: write_step(f, name, m, way, k, rec, todo))
-                done.setdefault(name, []).append(k)
-                computed += 1
-                if bar is not None:
-                    a = rec["analysis"]
-                    bar.update(1, note=f"{name} {fs[k]:g} Hz: X = {1e6 * a['X']:.1f} um, "
-                                       f"xi = {a['xi']:.4f}")
+        with pool:  # Ctrl-C, SIGTERM, an error: the running steps stop too
+            for name in todo:
                 submit(name)
-    except BaseException:   # Ctrl-C, SIGTERM, an error: the running steps stop too
-        stop_workers(pool)
-        raise
+            while running:
+                finished, _ = wait(list(running), return_when=FIRST_COMPLETED)
+                for fut in finished:
+                    name, k = running.pop(fut)
+                    rec = fut.result()
+                    m, way, fs = todo[name]
+                    atomic_update(out, lambda f: write_step(f, name, m, way, k, rec, todo))
+                    done.setdefault(name, []).append(k)
+                    computed += 1
+                    if bar is not None:
+                        a = rec["analysis"]
+                        bar.update(1, note=f"{name} {fs[k]:g} Hz: X = {1e6 * a['X']:.1f} um, "
+                                           f"xi = {a['xi']:.4f}")
+                    submit(name)
     finally:
-        pool.shutdown(wait=False, cancel_futures=True)
         if bar is not None:
             bar.close()
     result = load_frf(out)

@@ -7,6 +7,7 @@ relative standard error and the run is steady (at most ``max_cycles``).
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import time
@@ -24,7 +25,7 @@ from .resultfile import FileArray, ResultWriter, append_run, granule_columns
 from .safefile import borrowed_locks, held_locks
 from .settling import settle as settle_bed
 from .signalfile import Signal, case_signal, check_resume
-from .workers import note_stop, start_workers, stop_asked, stop_workers, worker_pool
+from .workers import note_stop, start_workers, stop_asked, worker_pool
 
 __all__ = ["simulate", "initial_state", "resume", "run_replicas", "DEFAULT_MAX_CYCLES"]
 
@@ -146,7 +147,7 @@ def simulate(cfg: Config, state: State | None = None,
     # between kernel chunks (in a worker, outside this window SIGTERM ends it at once)
     stop = _StopRequest()
     stop.install()
-    writer = None
+    writer = bar = None
     try:
         if out is not None:
             writer = _open_writer(out, cfg, text, info, (settle_used, settle_moving), precision,
@@ -166,14 +167,6 @@ def simulate(cfg: Config, state: State | None = None,
             strokes = _MidStroke.find({"t": np.zeros(0), "x_m": np.zeros(0)}, history, info,
                                       end_min)
             next_check = strokes.check_after(step0, end_min, period_steps, every, nsteps)
-    except BaseException:
-        try:
-            if writer is not None:
-                writer.abandon()
-        finally:
-            stop.restore()
-        raise
-    try:
         if nsamp > 0:  # the starting sample, then chunks of `every` steps per sample
             ierr, msg = samples.advance(text, y, pairs, npairs, istep, 1, 0, violations)
             samples.checkpoint(y, pairs, npairs, istep)
@@ -806,7 +799,7 @@ def run_replicas(cfg: Config, replicas: int, *, precision: float | None = None,
     checks = _CheckCost()
     # replica 0 writes `out`, which the command may hold locked: lent to its worker
     lent = held_locks([out]) if pool is not None else ()
-    try:
+    with pool if pool is not None else contextlib.nullcontext():   # (stops them if cut short)
         if pool is not None:            # forked before this process's OpenMP threads
             start_workers(pool)
         cpu0 = time.process_time()
@@ -836,13 +829,6 @@ def run_replicas(cfg: Config, replicas: int, *, precision: float | None = None,
             with checks:
                 analyses = [analyze(res) for res in results]
                 pooled = pool_analyses(analyses)
-    except BaseException:   # Ctrl-C, SIGTERM, an error: the running replicas stop too
-        if pool is not None:
-            stop_workers(pool)
-        raise
-    finally:
-        if pool is not None:
-            pool.shutdown(wait=False, cancel_futures=True)
     if cost is not None:
         cost["checks"] = cost.get("checks", 0.0) + checks.cpu
         cost["check_count"] = cost.get("check_count", 0) + checks.count

@@ -46,7 +46,7 @@ from .cores import check_threads, share_cores
 from .simulate import simulate
 from .sweepfile import (ANALYSIS_UNITS, HEADLINE_ESTIMATES, SUMMARY_COLUMNS, CaseStore,
                         SweepResult, finished_cases, init_file, load_sweep, remove)
-from .workers import stop_workers, worker_pool
+from .workers import worker_pool
 
 __all__ = ["sweep", "default_case_path", "load_sweep", "SweepResult", "SUMMARY_COLUMNS",
            "case_grid", "case_cost", "longest_first", "makespan", "case_threads",
@@ -629,7 +629,7 @@ def _execute(todo, texts, job, workers, scheduler):
             running[pool.submit(run_case, n, texts[n], job.analysis_cycles, job.precision,
                                 job.max_cycles, job.replicas, threads)] = n
 
-    try:
+    with pool:      # Ctrl-C, SIGTERM, an error: the running cases stop too
         start()
         while running:
             finished, _ = wait(list(running), return_when=FIRST_COMPLETED)
@@ -637,11 +637,6 @@ def _execute(todo, texts, job, workers, scheduler):
                 name = running.pop(fut)
                 start()                 # the idle worker's next case before the record
                 yield name, _outcome(fut.result)
-    except BaseException:   # Ctrl-C, SIGTERM, an error: the running cases stop too
-        stop_workers(pool)
-        raise
-    finally:
-        pool.shutdown(wait=False, cancel_futures=True)
 
 
 def _outcome(get):

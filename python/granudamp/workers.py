@@ -8,7 +8,7 @@ exits at once instead of waiting for them.  A worker keeps nothing of its own th
 a stop could lose: the parent writes every finished record, and a run that writes its
 own file (a replica's) closes it as an interrupted run does, ready to be resumed.
 
-In a worker, SIGTERM during a run, from its start to its file closed, is noted
+In a worker, SIGTERM during a run, from its file's opening to its closing, is noted
 (:class:`granudamp.simulate._StopRequest`): the run stops at its next kernel call and
 closes its file, and the worker begins no further task (:func:`stop_asked`). Outside a
 run a worker holds nothing to lose, and SIGTERM ends it at once (settling included).
@@ -60,10 +60,19 @@ def _unless_stopped(fn, *args, **kwargs):
 
 
 class _Pool(ProcessPoolExecutor):
-    """A process pool whose tasks are not begun once their worker is asked to stop."""
+    """A process pool whose tasks are not begun once their worker is asked to stop.  As
+    a context manager it stops its workers on every way out of the block but its end
+    (Ctrl-C, SIGTERM, an error, a generator closed: :func:`stop_workers`)."""
 
     def submit(self, fn, /, *args, **kwargs):
         return super().submit(_unless_stopped, fn, *args, **kwargs)
+
+    def __exit__(self, exc_type, exc, tb):
+        if exc_type is None:            # every task done: nothing is running
+            self.shutdown(wait=False, cancel_futures=True)
+        else:
+            stop_workers(self)
+        return False
 
 
 def die_with_parent(parent: int) -> None:
@@ -110,8 +119,8 @@ def die_with_parent(parent: int) -> None:
 
 def worker_pool(workers: int) -> ProcessPoolExecutor:
     """A process pool of `workers` processes that end with this process
-    (:func:`die_with_parent`); stop it with :func:`stop_workers` when its work is cut
-    short."""
+    (:func:`die_with_parent`); used as ``with worker_pool(n) as pool:``, its workers stop
+    when the block's work is cut short (:func:`stop_workers`)."""
     return _Pool(max_workers=workers, initializer=die_with_parent, initargs=(os.getpid(),))
 
 
