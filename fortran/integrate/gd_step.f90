@@ -18,7 +18,8 @@ module gd_step
   use gd_contact, only: contact_t, contact_time, dashpot_time, peak_force
   use gd_damping, only: DAMPING_LINEAR
   use gd_tangential, only: has_history, FRICTION_REGULARIZED, FRICTION_SGN, FRICTION_MINDLIN
-  use gd_normal, only: static_overlap, stiffness_at
+  use gd_mindlin, only: mindlin_stiffness
+  use gd_normal, only: static_overlap, stiffness_at, peak_overlap
   use gd_rolling, only: ROLLING_SDS
   use gd_twisting, only: TWISTING_SDS
   use gd_primary, only: primary_t
@@ -62,6 +63,14 @@ module gd_step
   real(wp), parameter :: rk4_measured_steps_per_contact = 1.5_wp
   real(wp), parameter :: verlet_measured_steps_per_contact = 2.5_wp
   real(wp), parameter :: stable_margin = 2.0_wp
+  !> The slip springs' stable step (slip_stable_step): the densest packing of equal
+  !! granules, each touching this many (the kissing number of spheres, of discs), holds
+  !! the stiffest network of slip springs the bed can form
+  integer, parameter :: densest_neighbours_sphere = 12, densest_neighbours_disc = 6
+  !> and the step keeps this margin below that network's stable step: for what the
+  !! analysis leaves out (granules of a size spread, a granule at walls and granules at
+  !! once, a contact switching between stick and slip)
+  real(wp), parameter :: slip_margin = 1.25_wp
   !> Automatic time step: the dashpot's relaxation time m_eff/c_eff over this many steps.
   !! RK4 books the dashpot's power at its stages; once c dt/m_eff is near 1 (the stable
   !! limit is 2) that quadrature departs from the kinetic energy the step removes, and
@@ -184,17 +193,14 @@ contains
     rated = wall%tangential%model == FRICTION_MINDLIN .or. &
       gran%tangential%model == FRICTION_MINDLIN
     st%t_c = min(contact_time(wall, st%v_impact), contact_time(gran, st%v_impact))
-    ! limits with their own margin: the contacts (measured), the tangential springs
-    ! (0.5/w, where RK4 is stable to 2.8/w)
+    ! limits with their own margin: the contacts (measured), the slip springs (their
+    ! stiffest network, slip_stable_step)
     st%dt_stable = huge(1.0_wp)
     stable_divisor = merge(verlet_measured_steps_per_contact, rk4_measured_steps_per_contact, &
                      st%integrator == INTEGRATOR_VERLET)
     if (n > 0) st%dt_stable = st%t_c/(stable_divisor*stable_margin)
-    if (has_history(wall%tangential) .and. n > 0) then  ! tangential springs
-      st%dt_stable = min(st%dt_stable, 0.5_wp/sqrt(max( &
-        wall%tangential%kt*wall%tangential%mass_divisor/wall%m_eff, &
-        gran%tangential%kt*gran%tangential%mass_divisor/gran%m_eff)))
-    end if
+    if (has_history(wall%tangential) .and. n > 0) st%dt_stable = min(st%dt_stable, &
+      slip_stable_step(st%integrator, sphere, wall, gran, st%v_impact))
     ! limits near RK4's own bound: the automatic step keeps to half of them
     dt_near = huge(1.0_wp)
     if (wall%damping%model == DAMPING_LINEAR .and. n > 0) then
@@ -222,7 +228,7 @@ contains
           ' s (the Hertz contact time '//real_str(st%t_c)//' s / '// &
           real_str(stable_divisor*stable_margin)//': beds run stable to t_c/'// &
           real_str(stable_divisor)//' under '//trim(inp%integrator)//', kept with a margin of '// &
-          real_str(stable_margin)//'; or the damping and'// &
+          real_str(stable_margin)//'; or the slip springs'' limit, or the damping and'// &
           ' friction relaxation limits); use run.dt <= '// &
           real_str(st%dt_stable)//' or 0 for automatic')
         return
@@ -363,6 +369,107 @@ contains
     if (w2 > 0.0_wp) dt = 0.5_wp/sqrt(w2)
     if (lam > 0.0_wp) dt = min(dt, 1.0_wp/lam)
   end function torque_law_step
+
+  !> The slip springs' stable step [s] under `integrator` for the wall law `wall` and the
+  !! granules' `gran` in impacts at v [m/s] (docs/model.md, Sect. 5).  The stiffest
+  !! network of slip springs is the densest packing of equal granules, z neighbours each
+  !! (12 spheres, 6 discs); its fastest mode turns every granule the same way, each
+  !! contact's slip 2 r (theta x n), at f = sqrt(z (d - 1) c/d) times one contact's
+  !! omega_t = sqrt(k_t/m_t) (d = 1 + m r^2/I the tangential mass divisor, c the mean of
+  !! |u x n|^2 over the contacts for a unit axis u: 2/3 in 3-D, 1 in 2-D): 2.39 for
+  !! spheres, 2 for discs.  The dashpots are in proportion to the springs (c_t/k_t the
+  !! same at every contact), so that mode is damped at f zeta_t.  The integrator is stable
+  !! to omega dt below its interval at that damping (stability_interval); the step keeps
+  !! slip_margin below it, with the faster of the wall's and the granules' omega_t.
+  pure real(wp) function slip_stable_step(integrator, sphere, wall, gran, v) result(dt)
+    integer, intent(in) :: integrator
+    logical, intent(in) :: sphere
+    type(contact_t), intent(in) :: wall, gran
+    real(wp), intent(in) :: v
+    real(wp) :: f, w_wall, w_gran, zeta_wall, zeta_gran
+    f = network_factor(sphere, gran%tangential%mass_divisor)
+    call slip_mode(wall, v, w_wall, zeta_wall)
+    call slip_mode(gran, v, w_gran, zeta_gran)
+    dt = stability_interval(integrator, f*max(zeta_wall, zeta_gran))/ &
+         (f*max(w_wall, w_gran)*slip_margin)
+  end function slip_stable_step
+
+  !> The fastest mode of the densest network of slip springs over one contact's omega_t
+  !! [-] (slip_stable_step), for spheres or discs of tangential mass divisor d.
+  pure real(wp) function network_factor(sphere, d) result(f)
+    logical, intent(in) :: sphere
+    real(wp), intent(in) :: d
+    if (sphere) then
+      f = sqrt(densest_neighbours_sphere*(d - 1.0_wp)*(2.0_wp/3.0_wp)/d)
+    else
+      f = sqrt(densest_neighbours_disc*(d - 1.0_wp)/d)
+    end if
+  end function network_factor
+
+  !> One contact's slip spring-mass under law `cp` in impacts at v [m/s]: omega_t =
+  !! sqrt(k_t/m_t) [rad/s], m_t = m_eff/d, and its damping ratio c_t/(2 sqrt(k_t m_t))
+  !! [-].  'mindlin' at the peak of that impact (k_t grows as the square root of the
+  !! overlap), its dashpot x_t times the normal one's there; the other laws' constants.
+  pure subroutine slip_mode(cp, v, w, zeta)
+    type(contact_t), intent(in) :: cp
+    real(wp), intent(in) :: v
+    real(wp), intent(out) :: w, zeta
+    real(wp) :: kt, ct, m_t
+    m_t = cp%m_eff/cp%tangential%mass_divisor
+    if (cp%tangential%model == FRICTION_MINDLIN) then
+      kt = mindlin_stiffness(cp%tangential%k_mindlin, peak_overlap(cp%normal, cp%m_eff, v))
+      ct = cp%tangential%xt*cp%m_eff/dashpot_time(cp, v)
+    else
+      kt = cp%tangential%kt; ct = cp%tangential%ct
+    end if
+    w = sqrt(kt/m_t)
+    zeta = 0.0_wp
+    if (kt > 0.0_wp) zeta = ct/(2.0_wp*sqrt(kt*m_t))
+  end subroutine slip_mode
+
+  !> The largest omega dt [-] at which `integrator` keeps a linear oscillator of damping
+  !! ratio zeta from growing.  Velocity Verlet, its damping force at the half-step
+  !! velocity (gd_verlet): the step's matrix has trace 2 - 2 zeta w - w^2 and determinant
+  !! 1 - 2 zeta w (w = omega dt), stable to w = 2/(sqrt(1 + zeta^2) + zeta) (2 undamped).
+  !! RK4: where its amplification 1 + z + z^2/2 + z^3/6 + z^4/24 at z = w lambda first
+  !! reaches 1 in size, lambda = -zeta + sqrt(zeta^2 - 1) the faster root (2 sqrt(2)
+  !! undamped, 2.96 at zeta = 0.15, 2.79 at zeta = 1).
+  pure real(wp) function stability_interval(integrator, zeta) result(w)
+    integer, intent(in) :: integrator
+    real(wp), intent(in) :: zeta
+    complex(wp) :: lam
+    real(wp) :: lo, hi
+    integer :: k
+    if (integrator == INTEGRATOR_VERLET) then
+      w = 2.0_wp/(sqrt(1.0_wp + zeta**2) + zeta)
+      return
+    end if
+    if (zeta < 1.0_wp) then
+      lam = cmplx(-zeta, sqrt(1.0_wp - zeta**2), wp)
+    else
+      lam = cmplx(-zeta - sqrt(zeta**2 - 1.0_wp), 0.0_wp, wp)
+    end if
+    lo = 0.0_wp; hi = 0.0_wp
+    do k = 1, 4000                       ! the first w where it grows, to 1e-3 ...
+      hi = 1.0e-3_wp*k
+      if (abs(rk4_gain(hi*lam)) > 1.0_wp) exit
+      lo = hi
+    end do
+    do k = 1, 40                         ! ... then to 1e-12 by bisection
+      w = 0.5_wp*(lo + hi)
+      if (abs(rk4_gain(w*lam)) > 1.0_wp) then
+        hi = w
+      else
+        lo = w
+      end if
+    end do
+    w = lo
+  contains
+    pure complex(wp) function rk4_gain(z)
+      complex(wp), intent(in) :: z
+      rk4_gain = 1.0_wp + z*(1.0_wp + z*(0.5_wp + z*(1.0_wp/6.0_wp + z/24.0_wp)))
+    end function rk4_gain
+  end function stability_interval
 
   !> The step's derived quantities, in the order of `step_info_names` (SI).
   pure function step_info(st) result(info)
