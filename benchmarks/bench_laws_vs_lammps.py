@@ -49,7 +49,12 @@ from lammps_bed import (lammps_coefficients, lammps_executable, read_cycle_energ
                         read_timing, run_lammps, write_lammps_sphere_case)
 from sphere_runs import initial_spheres, run_spheres  # noqa: E402
 
-STEPS_PER_CYCLE = 12000   # dt = T/12000 = 3.09 us (granudamp allows 3.61 us here)
+# dt = T/12000 = 3.09 us, the step both codes run.  It is above granudamp's stable step
+# at x_t = 1 (2.42 us: the densest network of these slip springs, damped by dashpots as
+# heavy as the normal one, is that fast; 4.83 us at x_t = 0), and this bed, looser than
+# that network, holds there: the case allows it (run.allow_unstable_dt), as a user who has
+# measured a bed may
+STEPS_PER_CYCLE = 12000
 
 
 def laws_case(amplitude: float, xt: float, cycles: float, steps: int = STEPS_PER_CYCLE):
@@ -58,6 +63,7 @@ def laws_case(amplitude: float, xt: float, cycles: float, steps: int = STEPS_PER
     cfg.contact.normal_law = "hooke"
     cfg.contact.friction_law = "mindlin"
     cfg.contact.tangential_damping_factor = xt
+    cfg.run.allow_unstable_dt = True
     return cfg
 
 

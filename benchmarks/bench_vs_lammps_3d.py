@@ -18,8 +18,8 @@ run START cycles and CYCLES more, its E_d per cycle after the start and the MSER
 transient (at least 10 cycles) with its standard error, the seeds pooled; the
 needed step is the coarsest whose E_d, and every finer one's, agrees with the
 code's finest within 1 % or within two combined errors.  The 1,000 bed: 3 seeds,
-2 + 10 cycles, granudamp's Verlet and RK4 at T/8000 (the coarsest step granudamp
-allows these spheres; its stable step is 5.96 us) and T/16000, LAMMPS at T/4000,
+2 + 10 cycles, granudamp's Verlet and RK4 at T/8000 (the coarsest step granudamp's
+Verlet allows these spheres; its stable step is 5.48 us) and T/16000, LAMMPS at T/4000,
 T/8000 and T/16000.  The 20,000 bed, to keep the race to an hour of CPU: 1 seed,
 1 + 3 cycles (fewer than the protocol's 10: the run says so), Verlet and LAMMPS at
 T/8000 and T/16000, RK4 at T/8000 only.  Then `--repeat` timings at the needed
@@ -90,13 +90,16 @@ import granudamp as gd  # noqa: E402
 RK4, VERLET, LAMMPS = "granudamp (rk4)", "granudamp (verlet)", "LAMMPS (wiggle)"
 # the beds' plans (bench_vs_lammps.Plan): steps per cycle, start and measured cycles of
 # the accuracy runs, seeds, the timed runs' (start, cycles).  T/8000 = 4.63 us is the
-# coarsest step granudamp allows these spheres (its stable step 5.96 us); RK4, fourth
-# order, needs no step below T/16000 to show its error; LAMMPS runs at any step
+# coarsest step granudamp's Verlet allows these spheres (its stable step 5.48 us); RK4
+# allows T/4000 too (10.85 us), where a simulated second would still cost 1.4 times
+# Verlet's at T/8000 (an RK4 step costs 2.8 Verlet steps), and is raced at T/8000 and
+# T/16000; RK4, fourth order, needs no step below T/16000 to show its error; LAMMPS runs
+# at any step
 BEDS = {1000: Plan((8000, 16000), 2, 10, seeds=3, protocol="steady", timing=(1, 1),
                    code_steps={LAMMPS: (4000, 8000, 16000)}),
         20000: Plan((8000, 16000), 1, 3, seeds=1, protocol="steady", timing=(0, 0.05),
                     code_steps={RK4: (8000,)})}
-GRANUDAMP_COARSEST = 8000  # steps per cycle: granudamp's coarsest step for these spheres
+GRANUDAMP_COARSEST = 8000  # steps per cycle: granudamp Verlet's coarsest step for these spheres
 RACE_BED = 1000           # spheres of the smaller bed
 RACE_SIDE = 10            # its box: width = depth = 10 diameters
 SETTLE_TIME = 0.02        # settling of every bed [s] (velocity Verlet)

@@ -20,6 +20,7 @@ stable while its step matrix on that network has no eigenvalue above 1 in size.
   its margin of 1.25: the kernel's number is checked against it.
 """
 
+import functools
 import itertools
 import warnings
 
@@ -29,7 +30,6 @@ import pytest
 import granudamp as gd
 from test_spheres import sphere_case
 
-G = 9.81
 COLUMN = 4
 SLIP_MARGIN = 1.25
 
@@ -106,9 +106,9 @@ def column_network(info, r):
     springs k_n n n' + k_t (1 - n n') and dashpots c_n n n' + c_t (1 - n n') act on that
     motion, k_n = 1.5 k sqrt(delta) the Hertz spring's slope at the overlap that
     carries the spheres above."""
-    m, inertia = info["particle_mass"], info["particle_inertia"]
-    d_wall = (COLUMN * m * G / info["k_wall"]) ** (2 / 3)
-    d_pair = [((COLUMN - 1 - k) * m * G / info["k_granule"]) ** (2 / 3)
+    m, inertia, g = info["particle_mass"], info["particle_inertia"], info["gravity"]
+    d_wall = (COLUMN * m * g / info["k_wall"]) ** (2 / 3)
+    d_pair = [((COLUMN - 1 - k) * m * g / info["k_granule"]) ** (2 / 3)
               for k in range(COLUMN - 1)]
     heights = [r - d_wall]
     for d in d_pair:
@@ -157,7 +157,8 @@ def spin_growth(cfg, heights):
 @pytest.mark.parametrize("integrator", ["verlet", "rk4"])
 def test_a_column_of_spheres_holds_below_its_networks_critical_step_and_blows_up_above(integrator):
     cfg = column_case(integrator)
-    heights, A, B = column_network(cfg.validate(), cfg.granules.radius)
+    heights, A, B = column_network({**cfg.validate(), "gravity": cfg.run.gravity},
+                                   cfg.granules.radius)
     dt_c = critical_step(RADIUS[integrator], A, B)
     w_max = np.sqrt(np.linalg.eigvals(A).real.max())
     assert 1.0 < dt_c * w_max < 3.0          # a damped interval, Verlet's below 2, RK4's 2.8
@@ -203,6 +204,7 @@ def lattice_factor(points, wrap, lever, inertia_ratio):
     return np.sqrt(lam / (d / 0.5))
 
 
+@functools.cache
 def fcc_factor():
     """Spheres (I = 0.4 m r^2) in a periodic face-centred cubic lattice, 2 x 2 x 2 cells."""
     cells, a = 2, np.sqrt(2)
@@ -213,6 +215,7 @@ def fcc_factor():
     return lattice_factor(pts, lambda d: d - side * np.round(d / side), 0.5, 0.4)
 
 
+@functools.cache
 def hex_factor():
     """Discs (I = 0.5 m r^2) in a periodic hexagonal lattice, 6 x 6 in a rhombic cell."""
     cells = 6
@@ -232,30 +235,36 @@ def test_the_densest_packings_fastest_slip_mode_turns_every_granule_the_same_way
 
 
 def slip_cases():
-    """Cases whose stable step the slip springs set: the built-in sphere damper, and the
-    paper's discs with slip springs ten times stiffer than their default."""
-    from granudamp.builtin import builtin_case
-    spheres = builtin_case("spheres", 3.0)
+    """Cases whose stable step the slip springs set: the built-in sphere damper, the same
+    with walls that restitute 0.2 (their slip spring damped past critical in the densest
+    network), and the paper's discs with slip springs ten times stiffer than their
+    default."""
+    spheres = gd.builtin_case("spheres", 3.0)
+    soft_walls = gd.builtin_case("spheres", 3.0)
+    soft_walls.contact.restitution_wall = 0.2
     discs = gd.default_config(total_mass=3.0)
     discs.contact.tangential_stiffness_ratio = 10 * discs.contact.tangential_stiffness_ratio
-    return {"spheres": (spheres, fcc_factor(), 3.5), "discs": (discs, hex_factor(), 3.0)}
+    return {"spheres": (spheres, fcc_factor(), 3.5), "walls e = 0.2": (soft_walls, fcc_factor(), 3.5),
+            "discs": (discs, hex_factor(), 3.0)}
 
 
 @pytest.mark.parametrize("integrator", ["verlet", "rk4"])
-@pytest.mark.parametrize("bed", ["spheres", "discs"])
+@pytest.mark.parametrize("bed", ["spheres", "walls e = 0.2", "discs"])
 def test_the_kernels_stable_step_is_the_densest_networks_less_its_margin(bed, integrator):
+    """Each law's slip spring-mass (k_t, m_t = m_eff/d, c_t; m_eff = m at a wall, m/2
+    between equal granules) in the densest network: its mode f times faster and f times
+    more damped; the step the integrator allows the slowest-held of them, less 1.25."""
     cfg, f, d = slip_cases()[bed]
     cfg.run.integrator = integrator
     cfg.run.dt = 0.0
     info = cfg.validate()
     m = info["particle_mass"]
-    modes = []
+    steps = []
     for side, m_eff in (("wall", m), ("granule", m / 2)):
         kt, ct, m_t = info[f"kt_{side}"], info[f"ct_{side}"], m_eff / d
-        modes.append((np.sqrt(kt / m_t), ct / (2 * np.sqrt(kt * m_t))))
-    w_t = max(w for w, _ in modes)
-    zeta = f * max(z for _, z in modes)
-    expected = oscillator_interval(integrator, zeta) / (f * w_t) / SLIP_MARGIN
+        w, zeta = np.sqrt(kt / m_t), ct / (2 * np.sqrt(kt * m_t))
+        steps.append(oscillator_interval(integrator, f * zeta) / (f * w))
+    expected = min(steps) / SLIP_MARGIN
     contacts = info["contact_time"] / (3.0 if integrator == "rk4" else 5.0)
     assert expected < contacts                  # the slip springs set it here
     assert info["dt_stable"] == pytest.approx(expected, rel=1e-6)

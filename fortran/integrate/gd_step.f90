@@ -67,9 +67,9 @@ module gd_step
   !! granules, each touching this many (the kissing number of spheres, of discs), holds
   !! the stiffest network of slip springs the bed can form
   integer, parameter :: densest_neighbours_sphere = 12, densest_neighbours_disc = 6
-  !> and the step keeps this margin below that network's stable step: for what the
-  !! analysis leaves out (granules of a size spread, a granule at walls and granules at
-  !! once, a contact switching between stick and slip)
+  !> The slip springs' stable step keeps this margin below that network's: a judgement,
+  !! not a measurement, for what the analysis leaves out (granules of a size spread,
+  !! a contact switching between stick and slip)
   real(wp), parameter :: slip_margin = 1.25_wp
   !> Automatic time step: the dashpot's relaxation time m_eff/c_eff over this many steps.
   !! RK4 books the dashpot's power at its stages; once c dt/m_eff is near 1 (the stable
@@ -109,8 +109,8 @@ contains
       ' steps under a base drive of cylinders and 36 under a prescribed drive or for'// &
       ' spheres, capped by the dashpots, under RK4 by sgn and regularized friction, and by'// &
       ' the excitation period; at it the ledger closes to 1e-3'// &
-      ' (benchmarks/bench_autostep.py); refused above the stable step (t_c/3, or a lower'// &
-      ' relaxation limit)')
+      ' (benchmarks/bench_autostep.py); refused above the stable step (t_c/3 under RK4,'// &
+      ' t_c/5 under Verlet, or the slip springs'' or a relaxation limit where lower)')
     call describe(fl, 'run', 'settle_time', 's', '>= 0', '', &
       'longest settling under gravity before excitation; 0: none')
     call describe(fl, 'run', 'allow_unstable_dt', '-', 'logical', '', &
@@ -344,11 +344,11 @@ contains
   !! automatic step [s] (huge without them).  Their springs turn the bodies at
   !! w^2 = k_roll R_eff^2 sum(1/I) (the rolling spring at the lever R_eff) and
   !! w^2 = k_twist sum(1/I), their dashpots relax that turning at lambda = gamma_roll
-  !! R_eff^2 sum(1/I) and gamma_twist sum(1/I) (turning_compliance); the step is 0.5/w, as
-  !! the slip springs' stable step, and 1/lambda, half the normal dashpot's bound near
-  !! RK4's.  They set no stable step: each law's cap bounds what a coarse step does to its
-  !! spring (spheres under a lid with k_roll = 1e9 N/m, w dt up to 3.9 under RK4 and
-  !! Verlet: no blow-up, the ledger closing to 2e-2 where it closes to 4e-4 at 0.5/w).
+  !! R_eff^2 sum(1/I) and gamma_twist sum(1/I) (turning_compliance); the step is 0.5/w
+  !! and 1/lambda, half the normal dashpot's bound near RK4's.  They set no stable step:
+  !! each law's cap bounds what a coarse step does to its spring (spheres under a lid
+  !! with k_roll = 1e9 N/m, w dt up to 3.9 under RK4 and Verlet: no blow-up, the ledger
+  !! closing to 2e-2 where it closes to 4e-4 at 0.5/w).
   !! The 'marshall' twisting spring, k_t R_eff delta/2, is slower than the slip spring k_t
   !! by about delta/R_eff and is left to it.
   pure real(wp) function torque_law_step(cp, pair) result(dt)
@@ -380,18 +380,30 @@ contains
   !! spheres, 2 for discs.  The dashpots are in proportion to the springs (c_t/k_t the
   !! same at every contact), so that mode is damped at f zeta_t.  The integrator is stable
   !! to omega dt below its interval at that damping (stability_interval); the step keeps
-  !! slip_margin below it, with the faster of the wall's and the granules' omega_t.
+  !! slip_margin below it, for the wall's law and the granules' alike.  A 'mindlin'
+  !! spring stiffens with the overlap: the network is taken at the peak of the law's
+  !! reference impact (a bed's contacts hold the overlaps of its weight, far below an
+  !! impact's), one contact alone (f = 1) at the peak of the fastest impact, v.
   pure real(wp) function slip_stable_step(integrator, sphere, wall, gran, v) result(dt)
     integer, intent(in) :: integrator
     logical, intent(in) :: sphere
     type(contact_t), intent(in) :: wall, gran
     real(wp), intent(in) :: v
-    real(wp) :: f, w_wall, w_gran, zeta_wall, zeta_gran
+    real(wp) :: f
     f = network_factor(sphere, gran%tangential%mass_divisor)
-    call slip_mode(wall, v, w_wall, zeta_wall)
-    call slip_mode(gran, v, w_gran, zeta_gran)
-    dt = stability_interval(integrator, f*max(zeta_wall, zeta_gran))/ &
-         (f*max(w_wall, w_gran)*slip_margin)
+    dt = min(mode_step(wall, wall%v_ref, f), mode_step(gran, gran%v_ref, f), &
+             mode_step(wall, v, 1.0_wp), mode_step(gran, v, 1.0_wp))/slip_margin
+  contains
+    !> The step at which `integrator` holds the mode `factor` times faster than one slip
+    !! spring of law cp at the peak of an impact at speed u [m/s], and as many times more
+    !! damped.
+    pure real(wp) function mode_step(cp, u, factor) result(h)
+      type(contact_t), intent(in) :: cp
+      real(wp), intent(in) :: u, factor
+      real(wp) :: w, zeta
+      call slip_mode(cp, u, w, zeta)
+      h = stability_interval(integrator, factor*zeta)/(factor*w)
+    end function mode_step
   end function slip_stable_step
 
   !> The fastest mode of the densest network of slip springs over one contact's omega_t
@@ -432,8 +444,9 @@ contains
   !! velocity (gd_verlet): the step's matrix has trace 2 - 2 zeta w - w^2 and determinant
   !! 1 - 2 zeta w (w = omega dt), stable to w = 2/(sqrt(1 + zeta^2) + zeta) (2 undamped).
   !! RK4: where its amplification 1 + z + z^2/2 + z^3/6 + z^4/24 at z = w lambda first
-  !! reaches 1 in size, lambda = -zeta + sqrt(zeta^2 - 1) the faster root (2 sqrt(2)
-  !! undamped, 2.96 at zeta = 0.15, 2.79 at zeta = 1).
+  !! reaches 1 in size, lambda = -zeta + i sqrt(1 - zeta^2), or beyond critical damping
+  !! the faster root -zeta - sqrt(zeta^2 - 1) (2 sqrt(2) undamped, 2.96 at zeta = 0.15,
+  !! 2.79 at zeta = 1).
   pure real(wp) function stability_interval(integrator, zeta) result(w)
     integer, intent(in) :: integrator
     real(wp), intent(in) :: zeta
