@@ -10,7 +10,7 @@ analysed as the sweep analyses it (the paper's Sect. 4, every whole cycle after 
 transient); xi and m_eq carry their standard errors.
 
     python benchmarks/rolling_effect.py [--masses 1 2] [--mu-roll 0.05] [--cycles 120]
-        [--save rows.json] [--figure docs/figures/rolling_effect.png]
+        [--dt 6e-6] [--save rows.json] [--figure docs/figures/rolling_effect.png]
     python benchmarks/rolling_effect.py --plot a.json b.json --figure docs/figures/rolling_effect.png
 
 Prints one line a run and draws xi and m_eq against the mass, one curve a mu_roll (from
@@ -29,9 +29,11 @@ import warnings
 import granudamp as gd
 
 
-def run(mass: float, mu_roll: float | None, cycles: int):
+def run(mass: float, mu_roll: float | None, cycles: int, dt: float = 0.0):
     cfg = gd.builtin_case("spheres", total_mass=mass)
     cfg.run.cycles = cycles
+    if dt > 0:
+        cfg.run.dt = dt
     cfg.output.granule_every = 0
     if mu_roll is not None:
         info = cfg.validate()
@@ -53,6 +55,7 @@ def main(argv=None) -> int:
     ap.add_argument("--masses", type=float, nargs="+", default=[1.0, 2.0])
     ap.add_argument("--mu-roll", type=float, nargs="+", default=[0.05])
     ap.add_argument("--cycles", type=int, default=120)
+    ap.add_argument("--dt", type=float, default=0.0, help="run.dt [s] (default: the case's)")
     ap.add_argument("--save", default="", help="write the rows to this JSON file")
     ap.add_argument("--plot", nargs="+", default=[], help="draw the rows of these JSON files")
     ap.add_argument("--figure", default="")
@@ -67,7 +70,7 @@ def main(argv=None) -> int:
               f"{'cpu [s]':>8}  notes", flush=True)
         for mass in args.masses:
             for mu in [None, *args.mu_roll]:
-                a, closure, cpu, notes = run(mass, mu, args.cycles)
+                a, closure, cpu, notes = run(mass, mu, args.cycles, args.dt)
                 rows[mass, mu] = {"mass": mass, "mu_roll": mu, "xi": a.xi,
                                   "xi_error": a.xi_error, "m_eq": a.m_eq,
                                   "m_eq_error": a.m_eq_error, "closure": closure, "cpu": cpu,

@@ -52,13 +52,13 @@ def test_the_sphere_case_is_the_papers_primary_carrying_half_inch_steel_balls():
 
 @pytest.mark.parametrize("mass", [1.0, 4.0, 7.0])
 def test_the_sphere_cases_step_is_what_its_namelist_says_at_every_mass_of_the_sweep(mass):
-    """run.dt is t_c/7 at the automatic step's impact speed (t_c/7.0 to t_c/7.3 over the
-    sweep: t_c falls as the heavier charge lowers the drive frequency), coarser than the
-    automatic step and below the stable step."""
+    """run.dt is t_c/5.3 to t_c/5.4 at the automatic step's impact speed over the sweep
+    (t_c falls as the heavier charge lowers the drive frequency), coarser than the
+    automatic step and 0.58 of the stable step, the slip springs' limit."""
     cfg = builtin_case("spheres", mass)
     info = cfg.validate()
-    assert 7.0 <= info["contact_time"] / cfg.run.dt <= 7.3
-    assert info["dt"] == cfg.run.dt < info["dt_stable"]
+    assert 5.29 <= info["contact_time"] / cfg.run.dt <= 5.45
+    assert info["dt"] == cfg.run.dt == pytest.approx(0.58 * info["dt_stable"], rel=0.01)
     cfg.run.dt = 0.0
     assert cfg.validate()["dt"] < 0.7 * info["dt"]
 
