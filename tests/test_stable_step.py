@@ -268,3 +268,38 @@ def test_the_kernels_stable_step_is_the_densest_networks_less_its_margin(bed, in
     contacts = info["contact_time"] / (3.0 if integrator == "rk4" else 5.0)
     assert expected < contacts                  # the slip springs set it here
     assert info["dt_stable"] == pytest.approx(expected, rel=1e-6)
+
+
+@pytest.mark.parametrize("integrator", ["verlet", "rk4"])
+@pytest.mark.parametrize("xt", [0.0, 1.0])
+@pytest.mark.parametrize("v_ref", [0.1, 0.005])
+def test_a_mindlin_spring_sets_its_network_at_the_reference_impact_and_one_contact_at_the_fastest(
+        integrator, xt, v_ref):
+    """Hooke's normal spring, a linear dashpot c and Mindlin's slip spring k_t = 8 G*
+    sqrt(R delta), c_t = x_t c: k_t at the peak of the reference impact (info's k_t) in
+    the densest network, and alone (f = 1) at the peak of the fastest impact v*, where
+    Hooke's overlap is v* sqrt(m_eff/k), so k_t is sqrt(v*/v_ref) times stiffer.  Without
+    a dashpot, at the case's v_ref (0.1 m/s) the network binds; at 0.005 m/s, v*/v_ref >
+    f^4 and the lone contact at v* does."""
+    cfg = gd.builtin_case("spheres", 3.0)
+    cfg.contact.reference_velocity = v_ref
+    cfg.contact.normal_law = "hooke"
+    cfg.contact.friction_law = "mindlin"
+    cfg.contact.tangential_damping_factor = xt
+    cfg.run.integrator = integrator
+    cfg.run.dt = 0.0
+    info = cfg.validate()
+    f, d, m = fcc_factor(), 3.5, info["particle_mass"]
+    stiffer = np.sqrt(info["impact_velocity"] / cfg.contact.reference_velocity)
+    steps = {}
+    for side, m_eff in (("wall", m), ("granule", m / 2)):
+        m_t, c_t = m_eff / d, xt * info[f"c_{side}"]
+        for mode, factor, kt in (("network", f, info[f"kt_{side}"]),
+                                 ("alone", 1.0, stiffer * info[f"kt_{side}"])):
+            w, zeta = np.sqrt(kt / m_t), c_t / (2 * np.sqrt(kt * m_t))
+            steps[side, mode] = oscillator_interval(integrator, factor * zeta) / (factor * w)
+    expected = min(steps.values()) / SLIP_MARGIN
+    if xt == 0.0:                       # (heavy dashpots hold the network back more)
+        assert min(steps, key=steps.get)[1] == ("network" if v_ref == 0.1 else "alone")
+    assert expected < info["contact_time"] / (3.0 if integrator == "rk4" else 5.0)
+    assert info["dt_stable"] == pytest.approx(expected, rel=1e-6)
