@@ -98,15 +98,15 @@ def column_case(integrator):
                           "contact.mu_granule": 0.3, "output.granule_every": 0})
 
 
-def column_network(info, r):
+def column_network(info, r, g):
     """Rest heights [m] of the column's spheres, A = M^-1 K and B = M^-1 C on each
     sphere's (u_h, u_v, u_d, theta_h, theta_v, theta_d).  A contact of unit normal n
     (from the lower body to the upper) moves by u_i - u_j + r [n]x (theta_i + theta_j)
     between spheres i above and j below, by u + r [n]x theta against the floor; its
     springs k_n n n' + k_t (1 - n n') and dashpots c_n n n' + c_t (1 - n n') act on that
     motion, k_n = 1.5 k sqrt(delta) the Hertz spring's slope at the overlap that
-    carries the spheres above."""
-    m, inertia, g = info["particle_mass"], info["particle_inertia"], info["gravity"]
+    carries the spheres above under gravity g [m/s^2]."""
+    m, inertia = info["particle_mass"], info["particle_inertia"]
     d_wall = (COLUMN * m * g / info["k_wall"]) ** (2 / 3)
     d_pair = [((COLUMN - 1 - k) * m * g / info["k_granule"]) ** (2 / 3)
               for k in range(COLUMN - 1)]
@@ -122,8 +122,9 @@ def column_network(info, r):
         K[np.ix_(dofs, dofs)] += B.T @ (k_n * normal + k_t * tangent) @ B
         C[np.ix_(dofs, dofs)] += B.T @ (c_n * normal + c_t * tangent) @ B
 
-    contact(np.r_[0:6], np.hstack([np.eye(3), r * skew(up)]), 1.5 * info["k_wall"] * np.sqrt(d_wall),
-            info["c_wall"], info["kt_wall"], info["ct_wall"])
+    contact(np.r_[0:6], np.hstack([np.eye(3), r * skew(up)]),
+            1.5 * info["k_wall"] * np.sqrt(d_wall), info["c_wall"], info["kt_wall"],
+            info["ct_wall"])
     for j, d in enumerate(d_pair):
         i = j + 1
         contact(np.r_[6 * i:6 * i + 6, 6 * j:6 * j + 6],
@@ -157,8 +158,7 @@ def spin_growth(cfg, heights):
 @pytest.mark.parametrize("integrator", ["verlet", "rk4"])
 def test_a_column_of_spheres_holds_below_its_networks_critical_step_and_blows_up_above(integrator):
     cfg = column_case(integrator)
-    heights, A, B = column_network({**cfg.validate(), "gravity": cfg.run.gravity},
-                                   cfg.granules.radius)
+    heights, A, B = column_network(cfg.validate(), cfg.granules.radius, cfg.run.gravity)
     dt_c = critical_step(RADIUS[integrator], A, B)
     w_max = np.sqrt(np.linalg.eigvals(A).real.max())
     assert 1.0 < dt_c * w_max < 3.0          # a damped interval, Verlet's below 2, RK4's 2.8
@@ -244,7 +244,8 @@ def slip_cases():
     soft_walls.contact.restitution_wall = 0.2
     discs = gd.default_config(total_mass=3.0)
     discs.contact.tangential_stiffness_ratio = 10 * discs.contact.tangential_stiffness_ratio
-    return {"spheres": (spheres, fcc_factor(), 3.5), "walls e = 0.2": (soft_walls, fcc_factor(), 3.5),
+    return {"spheres": (spheres, fcc_factor(), 3.5),
+            "walls e = 0.2": (soft_walls, fcc_factor(), 3.5),
             "discs": (discs, hex_factor(), 3.0)}
 
 

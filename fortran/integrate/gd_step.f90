@@ -17,9 +17,9 @@ module gd_step
   use gd_fields, only: fields_t, describe, names_of, bad, check_nonneg
   use gd_contact, only: contact_t, contact_time, dashpot_time, peak_force
   use gd_damping, only: DAMPING_LINEAR
-  use gd_tangential, only: has_history, FRICTION_REGULARIZED, FRICTION_SGN, FRICTION_MINDLIN
-  use gd_mindlin, only: mindlin_stiffness
-  use gd_normal, only: static_overlap, stiffness_at, peak_overlap
+  use gd_tangential, only: has_history, slip_spring_at, FRICTION_REGULARIZED, FRICTION_SGN, &
+    FRICTION_MINDLIN
+  use gd_normal, only: static_overlap, stiffness_at
   use gd_rolling, only: ROLLING_SDS
   use gd_twisting, only: TWISTING_SDS
   use gd_primary, only: primary_t
@@ -418,22 +418,16 @@ contains
     end if
   end function network_factor
 
-  !> One contact's slip spring-mass under law `cp` in impacts at v [m/s]: omega_t =
-  !! sqrt(k_t/m_t) [rad/s], m_t = m_eff/d, and its damping ratio c_t/(2 sqrt(k_t m_t))
-  !! [-].  'mindlin' at the peak of that impact (k_t grows as the square root of the
-  !! overlap), its dashpot x_t times the normal one's there; the other laws' constants.
+  !> One contact's slip spring-mass under law `cp` at the peak of an impact at v [m/s]
+  !! (gd_tangential's slip_spring_at): omega_t = sqrt(k_t/m_t) [rad/s], m_t = m_eff/d,
+  !! and its damping ratio c_t/(2 sqrt(k_t m_t)) [-].
   pure subroutine slip_mode(cp, v, w, zeta)
     type(contact_t), intent(in) :: cp
     real(wp), intent(in) :: v
     real(wp), intent(out) :: w, zeta
     real(wp) :: kt, ct, m_t
     m_t = cp%m_eff/cp%tangential%mass_divisor
-    if (cp%tangential%model == FRICTION_MINDLIN) then
-      kt = mindlin_stiffness(cp%tangential%k_mindlin, peak_overlap(cp%normal, cp%m_eff, v))
-      ct = cp%tangential%xt*cp%m_eff/dashpot_time(cp, v)
-    else
-      kt = cp%tangential%kt; ct = cp%tangential%ct
-    end if
+    call slip_spring_at(cp%tangential, cp%normal, cp%m_eff, v, kt, cp%damping, ct)
     w = sqrt(kt/m_t)
     zeta = 0.0_wp
     if (kt > 0.0_wp) zeta = ct/(2.0_wp*sqrt(kt*m_t))

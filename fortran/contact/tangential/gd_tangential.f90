@@ -17,7 +17,7 @@ module gd_tangential
   use gd_fields, only: fields_t, describe, bad, check_nonneg
   use gd_materials, only: materials_t
   use gd_normal, only: normal_t, peak_overlap
-  use gd_damping, only: damping_t, damping_force
+  use gd_damping, only: damping_t, damping_force, dashpot_rate
   use gd_coulomb, only: coulomb_input_t, coulomb_fields, coulomb_namelist, check_coulomb, &
     coulomb_force, coulomb_force_3d
   use gd_cundall, only: cundall_input_t, cundall_fields, cundall_namelist, check_cundall, &
@@ -29,7 +29,7 @@ module gd_tangential
   implicit none
   private
   public :: tangential_input_t, tangential_t, tangential_fields, tangential_namelist
-  public :: tangential_model, prepare_tangential, scale_tangential, has_history
+  public :: tangential_model, prepare_tangential, scale_tangential, has_history, slip_spring_at
   public :: spring_energy, spring_energy_at, spring_energy_3d, stored_energy, contact_spring_energy
   public :: stored_energy_of
   public :: tangential_force, tangential_force_3d
@@ -187,13 +187,34 @@ contains
     real(wp), intent(in) :: r_eff, m_eff, v_ref
     if (tp%model == FRICTION_MINDLIN) then      ! its spring at the reference impact's peak
       tp%k_mindlin = mindlin_coefficient(tp%g_eff, r_eff)
-      tp%kt = mindlin_stiffness(tp%k_mindlin, peak_overlap(normal, m_eff, v_ref))
+      call slip_spring_at(tp, normal, m_eff, v_ref, tp%kt)
       tp%ct = 0.0_wp
     else
       call spring_constants(tp%ratio, tp%zeta, tp%mass_divisor, normal, m_eff, v_ref, tp%kt, &
                             tp%ct)
     end if
   end subroutine scale_tangential
+
+  !> The slip spring of law tp at the peak of an impact at v [m/s] on the spring `normal`
+  !! of a contact of reduced mass m_eff [kg]: its stiffness kt [N/m] and, given the
+  !! contact's dashpot dp, its dashpot ct [N s/m].  'mindlin' stiffens as the square root
+  !! of the overlap and damps at x_t times the normal dashpot's rate there; the other
+  !! laws' are constants.
+  pure subroutine slip_spring_at(tp, normal, m_eff, v, kt, dp, ct)
+    type(tangential_t), intent(in) :: tp
+    type(normal_t), intent(in) :: normal
+    real(wp), intent(in) :: m_eff, v
+    real(wp), intent(out) :: kt
+    type(damping_t), intent(in), optional :: dp
+    real(wp), intent(out), optional :: ct
+    if (tp%model == FRICTION_MINDLIN) then
+      kt = mindlin_stiffness(tp%k_mindlin, peak_overlap(normal, m_eff, v))
+      if (present(ct)) ct = tp%xt*dashpot_rate(dp, normal, m_eff, v)
+    else
+      kt = tp%kt
+      if (present(ct)) ct = tp%ct
+    end if
+  end subroutine slip_spring_at
 
   !> Does the law carry a slip spring (a contact history) between steps?
   pure logical function has_history(tp)
