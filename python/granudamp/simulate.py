@@ -145,81 +145,78 @@ def simulate(cfg: Config, state: State | None = None,
     particles = kernel.particles(text, signal)
     # from the file's opening to its closing, Ctrl-C and SIGTERM are noted and acted on
     # between kernel chunks (in a worker, outside this window SIGTERM ends it at once)
-    stop = _StopRequest()
-    stop.install()
-    writer = bar = None
-    try:
-        if out is not None:
-            writer = _open_writer(out, cfg, text, info, (settle_used, settle_moving), precision,
-                                  max_cycles, history, signal, particles)
-        samples = _Samples(n, info["granule_every"], first, writer, skip=history is not None,
-                           signal=signal, columns=granule_columns(info))
-        istep = np.array(step0, dtype=np.int64)
-        violations = np.array(0, dtype=np.int32)
-        bar, callback = _progress(progress, nsamp, info, text)
-        interrupted, error, reached = False, "", None
-        checks = _CheckCost()
-        chunk = 1
-        period_steps = 2 * np.pi / info["omega"] / info["dt"]
-        next_check = _next_check(step0, end_min, period_steps)
-        strokes = None      # precision runs: the container's mid-strokes, found at the first check
-        if precision is not None and history is not None and step0 >= end_min:
-            strokes = _MidStroke.find({"t": np.zeros(0), "x_m": np.zeros(0)}, history, info,
-                                      end_min)
-            next_check = strokes.check_after(step0, end_min, period_steps, every, nsteps)
-        if nsamp > 0:  # the starting sample, then chunks of `every` steps per sample
-            ierr, msg = samples.advance(text, y, pairs, npairs, istep, 1, 0, violations)
-            samples.checkpoint(y, pairs, npairs, istep)
-            error = msg if ierr else ""
-            if bar is not None:
-                bar.update(samples.done)
-        while samples.done < nsamp and not error:
-            stop.check()
-            m = min(chunk, nsamp - samples.done, samples.most)
-            if precision is not None:     # stop at the next precision check
-                m = max(1, min(m, -(-(next_check - int(istep)) // every)))
-            t0 = time.perf_counter()
-            before = samples.done
-            ierr, msg = samples.advance(text, y, pairs, npairs, istep, m, every, violations)
-            samples.checkpoint(y, pairs, npairs, istep)
-            elapsed = time.perf_counter() - t0
-            if ierr:
-                error = msg
-            if bar is not None:
-                bar.update(samples.done - before)
-            if callback is not None:
-                callback(samples.done, nsamp)
-            # aim each kernel call at _CHUNK_SECONDS of wall time
-            chunk = max(1, min(4 * chunk, int(chunk * _CHUNK_SECONDS / max(elapsed, 1e-6))))
-            if precision is not None and not error and int(istep) >= next_check:
-                if strokes is None:     # checks, and the run's end, at the container's mid-stroke
-                    strokes = _MidStroke.find(samples.series_so_far(), history, info, end_min)
-                    at = strokes.check_after(next_check, end_min, period_steps, every, nsteps)
-                    if at > int(istep):
-                        next_check = at
-                        continue
-                with checks:
-                    reached = _precise(run_cfg, info, samples, precision, history)
-                if reached or strokes.last(int(istep), every, nsteps):
-                    break
-                next_check = strokes.check_after(int(istep) + 1, end_min, period_steps, every,
-                                                 nsteps)
-    except KeyboardInterrupt:
-        interrupted = True
-        warnings.warn(f"interrupted at t = {istep * info['dt']:.6g} s: returning the "
-                      f"{samples.done} of {nsamp} samples computed", RuntimeWarning, stacklevel=2)
-    except BaseException:
+    with _StopRequest() as stop:
+        writer = bar = None
         try:
+            if out is not None:
+                writer = _open_writer(out, cfg, text, info, (settle_used, settle_moving),
+                                      precision, max_cycles, history, signal, particles)
+            samples = _Samples(n, info["granule_every"], first, writer, skip=history is not None,
+                               signal=signal, columns=granule_columns(info))
+            istep = np.array(step0, dtype=np.int64)
+            violations = np.array(0, dtype=np.int32)
+            bar, callback = _progress(progress, nsamp, info, text)
+            interrupted, error, reached = False, "", None
+            checks = _CheckCost()
+            chunk = 1
+            period_steps = 2 * np.pi / info["omega"] / info["dt"]
+            next_check = _next_check(step0, end_min, period_steps)
+            strokes = None  # precision runs: the container's mid-strokes, found at the first check
+            if precision is not None and history is not None and step0 >= end_min:
+                strokes = _MidStroke.find({"t": np.zeros(0), "x_m": np.zeros(0)}, history, info,
+                                          end_min)
+                next_check = strokes.check_after(step0, end_min, period_steps, every, nsteps)
+            if nsamp > 0:  # the starting sample, then chunks of `every` steps per sample
+                ierr, msg = samples.advance(text, y, pairs, npairs, istep, 1, 0, violations)
+                samples.checkpoint(y, pairs, npairs, istep)
+                error = msg if ierr else ""
+                if bar is not None:
+                    bar.update(samples.done)
+            while samples.done < nsamp and not error:
+                stop.check()
+                m = min(chunk, nsamp - samples.done, samples.most)
+                if precision is not None:     # stop at the next precision check
+                    m = max(1, min(m, -(-(next_check - int(istep)) // every)))
+                t0 = time.perf_counter()
+                before = samples.done
+                ierr, msg = samples.advance(text, y, pairs, npairs, istep, m, every, violations)
+                samples.checkpoint(y, pairs, npairs, istep)
+                elapsed = time.perf_counter() - t0
+                if ierr:
+                    error = msg
+                if bar is not None:
+                    bar.update(samples.done - before)
+                if callback is not None:
+                    callback(samples.done, nsamp)
+                # aim each kernel call at _CHUNK_SECONDS of wall time
+                chunk = max(1, min(4 * chunk, int(chunk * _CHUNK_SECONDS / max(elapsed, 1e-6))))
+                if precision is not None and not error and int(istep) >= next_check:
+                    if strokes is None:  # checks, and the run's end, at the container's mid-stroke
+                        strokes = _MidStroke.find(samples.series_so_far(), history, info, end_min)
+                        at = strokes.check_after(next_check, end_min, period_steps, every, nsteps)
+                        if at > int(istep):
+                            next_check = at
+                            continue
+                    with checks:
+                        reached = _precise(run_cfg, info, samples, precision, history)
+                    if reached or strokes.last(int(istep), every, nsteps):
+                        break
+                    next_check = strokes.check_after(int(istep) + 1, end_min, period_steps, every,
+                                                     nsteps)
+        except KeyboardInterrupt:
+            interrupted = True
+            warnings.warn(f"interrupted at t = {istep * info['dt']:.6g} s: returning the "
+                          f"{samples.done} of {nsamp} samples computed", RuntimeWarning,
+                          stacklevel=2)
+        except BaseException:
             if writer is not None:
-                writer.abandon()    # the file keeps its samples, marked interrupted
+                writer.abandon()        # the file keeps its samples, marked interrupted
+            raise
         finally:
-            stop.restore()
-        raise
-    finally:
-        if bar is not None:
-            bar.close()
+            if bar is not None:
+                bar.close()
 
-    try:   # the signals are only noted until the file is closed (a worker's stop too)
+        # the signals are only noted until the file is closed (a worker's stop too)
         final_cfg = run_cfg
         if precision is not None and not interrupted:
             if reached is None:               # the maximum was reached before a check passed
@@ -240,8 +237,6 @@ def simulate(cfg: Config, state: State | None = None,
             writer.close(interrupted=interrupted, error=error,
                          lattice_violations=int(violations), precision_reached=reached,
                          namelist=final_cfg.to_namelist_text(), info=info)
-    finally:
-        stop.restore()
     result = Result(
         config=final_cfg.copy(),
         series=series, granules=granules, energy=energy, info=info,
@@ -343,6 +338,14 @@ class _StopRequest:
         for sig, handler in self.previous.items():
             signal.signal(sig, handler if handler is not None else signal.SIG_DFL)
         self.previous = {}
+
+    def __enter__(self) -> "_StopRequest":
+        self.install()
+        return self
+
+    def __exit__(self, *exc) -> bool:
+        self.restore()
+        return False
 
 
 def _extended(cfg: Config, precision: float, max_cycles: int | None,

@@ -112,8 +112,8 @@ def trend(u) -> Trend:
     the line's hat matrix), so that the variance is unbiased on white noise.  The
     slope's variance is that long-run variance over ``sum (k - kbar)^2``.  The error
     has ``1.5 (N/b - 1) - 1`` degrees of freedom (those of overlapping batch means,
-    less the slope's; at least 1, and N - 2 for batches of one): a bound with Student's t quantile holds its level when the
-    error is itself uncertain (a few correlation times in the record; the fixed-b view
+    less the slope's; at least 1, and N - 2 for batches of one): a bound with Student's
+    t quantile holds its level when the error is itself uncertain (a few correlation times in the record; the fixed-b view
     of Kiefer & Vogelsang 2005).  Rates measured on stationary AR(1) records with a
     95 % two-sided bound: 5-7 % false alarms from 15 correlation times up, where the
     residuals' integrated autocorrelation time with a factor 2 gave 9-25 %.
