@@ -19,6 +19,7 @@ import pytest
 
 import granudamp as gd
 from beds import sphere_box, wide_bed
+from granudamp.workers import worker_pool
 
 PAIRS_PER_BLOCK = 1024         # fortran/core/gd_blocks.f90
 GRANULES_PER_BLOCK = 128
@@ -122,6 +123,34 @@ def test_the_blocks_keep_every_contact(shape):
     assert res.energy_closure < 1e-3
     scale = np.sum(m * np.abs(fin.v_h))
     assert abs(np.sum(m * fin.v_h) - np.sum(m * st.v_h)) < 1e-12 * scale
+
+
+def _numbers_of_run(cfg: gd.Config, st: gd.State) -> dict[str, np.ndarray]:
+    """(A worker's task.)"""
+    return _numbers(gd.simulate(cfg, st, progress=False))
+
+
+def test_a_worker_forked_after_this_process_ran_threads_runs_threads():
+    """GNU libgomp is not fork-safe: a process forked while its parent's OpenMP threads
+    are alive waits for them forever at its first parallel region on two threads.  A
+    worker pool releases this process's threads before it forks (kernel.release_threads),
+    so a worker runs a case on two threads after this process has, with the same
+    numbers, and this process's threads come back for its next run."""
+    cfg, st = _stirred(wide_bed(3000), 30)
+    cfg.run.threads = 2
+    here = _numbers_of_run(cfg, st)             # this process's threads are alive now
+    with worker_pool(1) as pool:
+        task = pool.submit(_numbers_of_run, cfg, st)
+        try:
+            there = task.result(timeout=120)
+        except TimeoutError:
+            pytest.fail("the worker did not finish a 30-step run in 120 s: it waits for "
+                        "threads forked away from it")
+    again = _numbers_of_run(cfg, st)
+    assert here.keys() == there.keys() == again.keys()
+    for k in here:
+        np.testing.assert_array_equal(there[k], here[k], err_msg=k)
+        np.testing.assert_array_equal(again[k], here[k], err_msg=k)
 
 
 def test_the_sizes_here_are_the_kernels():

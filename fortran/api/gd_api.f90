@@ -297,6 +297,15 @@ subroutine gd_threads(threads)
   threads = kernel_threads()
 end subroutine gd_threads
 
+!> End the kernel's OpenMP threads (gd_run's release_threads: before this process forks;
+!! its next parallel region starts them again).  status: 0, or OpenMP's refusal.
+subroutine gd_release_threads(status)
+  use gd_run, only: release_threads
+  implicit none
+  integer, intent(out) :: status
+  status = release_threads()
+end subroutine gd_release_threads
+
 !> Each granule's radius [m], mass [kg] and moment of inertia [kg m^2] of the model of a
 !! handle (n: its granules, info's 'number').
 subroutine gd_particles(handle, n, radius, mass, inertia, ierr, msg)

@@ -2,7 +2,8 @@
 !! advance a state by a number of samples, recording each one; and the threads a run's
 !! kernel uses (run.threads), set before any entry steps it.
 module gd_run
-  use omp_lib, only: omp_set_num_threads, omp_get_max_threads
+  use omp_lib, only: omp_set_num_threads, omp_get_max_threads, omp_pause_resource_all, &
+    omp_pause_hard
   use gd_kinds, only: wp, i8
   use gd_errors, only: error_t
   use gd_dynamics, only: dynamics_t
@@ -14,7 +15,7 @@ module gd_run
   use gd_plan, only: plan_t
   implicit none
   private
-  public :: advance, use_threads, kernel_threads
+  public :: advance, use_threads, kernel_threads, release_threads
 
 contains
 
@@ -31,6 +32,15 @@ contains
   integer function kernel_threads()
     kernel_threads = omp_get_max_threads()
   end function kernel_threads
+
+  !> End the threads the parallel regions of this thread have started (OpenMP's hard
+  !! pause of every resource); the next parallel region starts them again.  A process
+  !! about to fork must: GNU libgomp is not fork-safe, and a child forked while those
+  !! threads live waits for them forever at its first parallel region on two threads or
+  !! more.  Returns 0, or OpenMP's refusal (nonzero: inside a parallel region).
+  integer function release_threads()
+    release_threads = omp_pause_resource_all(omp_pause_hard)
+  end function release_threads
 
   !> Take `every` steps and record a sample, `nsamp` times (every = 0: record the current
   !! state once per sample).  The run ends at step plan%nsteps: the last interval is

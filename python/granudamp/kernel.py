@@ -36,7 +36,7 @@ from .errors import ConfigError, SimulationError
 
 __all__ = ["SimulationError", "Model", "model", "read_signal", "prepare", "plan", "names",
            "units", "granule_names", "granule_units", "particles", "fields", "result_format",
-           "Layout", "state_layout", "threads"]
+           "Layout", "state_layout", "threads", "release_threads"]
 
 N_LEDGER = 6  # input, primary_damper, normal_wall, normal_granule, friction_wall, friction_granule
 N_IMPULSE = 2  # int F cos(w t) dt, int F sin(w t) dt of the force on the container [N s]
@@ -297,6 +297,20 @@ def threads() -> int:
     """The OpenMP threads the kernel steps with now: the ``run.threads`` of the case whose
     state it last built, settled or advanced (each of these sets them first)."""
     return int(_k.gd_threads())
+
+
+def release_threads() -> None:
+    """End the kernel's OpenMP threads in this process (its next run starts them again).
+
+    A process must before it forks: GNU libgomp is not fork-safe, and a child forked while
+    the parent's threads live waits for them forever at its first run on two threads or
+    more (:func:`granudamp.workers.worker_pool` calls this before its workers start).
+    Releases the threads the calling thread's runs started: those of every run made from
+    this Python thread."""
+    status = int(_k.gd_release_threads())
+    if status != 0:
+        raise SimulationError(f"OpenMP did not release the kernel's threads (omp_pause_resource_all "
+                              f"returned {status}): a process forked now could wait for them forever")
 
 
 def advance(text, y, pairs, npairs, istep, nsamp, every, sample0, series, energy, gran,

@@ -25,7 +25,7 @@ from .resultfile import FileArray, ResultWriter, append_run, granule_columns
 from .safefile import borrowed_locks, held_locks
 from .settling import settle as settle_bed
 from .signalfile import Signal, case_signal, check_resume
-from .workers import note_stop, start_workers, stop_asked, worker_pool
+from .workers import note_stop, stop_asked, worker_pool
 
 __all__ = ["simulate", "initial_state", "resume", "run_replicas", "DEFAULT_MAX_CYCLES"]
 
@@ -803,8 +803,6 @@ def run_replicas(cfg: Config, replicas: int, *, precision: float | None = None,
     # replica 0 writes `out`, which the command may hold locked: lent to its worker
     lent = held_locks([out]) if pool is not None else ()
     with pool if pool is not None else contextlib.nullcontext():   # (stops them if cut short)
-        if pool is not None:            # forked before this process's OpenMP threads
-            start_workers(pool)
         cpu0 = time.process_time()
         bed = settled_bed(cfg)          # settled once: every replica is thrown from it
         if cost is not None:

@@ -26,7 +26,9 @@ import time
 import warnings
 from concurrent.futures import ProcessPoolExecutor
 
-__all__ = ["worker_pool", "start_workers", "stop_workers", "die_with_parent", "stop_asked",
+from .kernel import release_threads
+
+__all__ = ["worker_pool", "stop_workers", "die_with_parent", "stop_asked",
            "note_stop", "STOP_GRACE"]
 
 #: how long a stopped worker has to end its run cleanly before it is killed [s]; a run
@@ -62,9 +64,16 @@ def _unless_stopped(fn, *args, **kwargs):
 class _Pool(ProcessPoolExecutor):
     """A process pool whose tasks are not begun once their worker is asked to stop.  As
     a context manager it stops its workers on every way out of the block but its end
-    (Ctrl-C, SIGTERM, an error, a generator closed: :func:`stop_workers`)."""
+    (Ctrl-C, SIGTERM, an error, a generator closed: :func:`stop_workers`).
+
+    A task handed to it may fork its workers (a forked pool starts them all at its first
+    task), so this process's OpenMP threads are ended first
+    (:func:`granudamp.kernel.release_threads`): a worker forked while they live would
+    wait for them forever at its first run on two threads.  The next run here starts
+    them again."""
 
     def submit(self, fn, /, *args, **kwargs):
+        release_threads()
         return super().submit(_unless_stopped, fn, *args, **kwargs)
 
     def __exit__(self, exc_type, exc, tb):
@@ -122,13 +131,6 @@ def worker_pool(workers: int) -> ProcessPoolExecutor:
     (:func:`die_with_parent`); used as ``with worker_pool(n) as pool:``, its workers stop
     when the block's work is cut short (:func:`stop_workers`)."""
     return _Pool(max_workers=workers, initializer=die_with_parent, initargs=(os.getpid(),))
-
-
-def start_workers(pool: ProcessPoolExecutor) -> None:
-    """Start `pool`'s processes now (a forked pool starts them all at its first task):
-    before this process runs OpenMP threads of its own, which a forked child cannot
-    use."""
-    pool.submit(int).result()
 
 
 def stop_workers(pool: ProcessPoolExecutor, grace: float = STOP_GRACE) -> None:
