@@ -22,6 +22,7 @@ stable while its step matrix on that network has no eigenvalue above 1 in size.
 
 import functools
 import itertools
+import re
 import warnings
 
 import numpy as np
@@ -304,3 +305,27 @@ def test_a_mindlin_spring_sets_its_network_at_the_reference_impact_and_one_conta
         assert min(steps, key=steps.get)[1] == ("network" if v_ref == 0.1 else "alone")
     assert expected < info["contact_time"] / (3.0 if integrator == "rk4" else 5.0)
     assert info["dt_stable"] == pytest.approx(expected, rel=1e-6)
+
+
+@pytest.mark.parametrize("case, limit", [("paper", "the contacts' limit"),
+                                         ("spheres", "the slip springs' limit")])
+def test_a_refused_step_names_the_limit_that_sets_the_stable_step(case, limit):
+    """A run.dt above the stable step is refused with the stable step's number and the one
+    limit that sets it: the paper's discs by their contacts (t_c/3 under RK4, the number
+    the message gives equal to t_c over the divisor it names), the sphere damper by its
+    slip springs."""
+    cfg = gd.builtin_case(case, total_mass=2.0)
+    info = cfg.replace(run__dt=0.0).validate()
+    cfg.run.dt = 1.5 * info["dt_stable"]
+    with pytest.raises(gd.ConfigError) as caught:
+        cfg.validate()
+    text = str(caught.value)
+    assert f"set by {limit}:" in text, text
+    quoted = float(re.search(r"above the stable step (\S+) s,", text).group(1))
+    assert quoted == pytest.approx(info["dt_stable"], rel=1e-5)
+    assert text.count("limit") == 1 + text.count("limits")      # one limit named, no list
+    if limit == "the contacts' limit":
+        t_c, divisor = re.search(r"contact time (\S+) s at the impact speed \S+ m/s over (\S+) ",
+                                 text).groups()
+        assert float(t_c) / float(divisor) == pytest.approx(info["dt_stable"], rel=1e-5)
+        assert float(t_c) == pytest.approx(info["contact_time"], rel=1e-5)

@@ -174,6 +174,7 @@ contains
     real(wp) :: period, dt_near, lam, stable_divisor, delta, k_lin, dt_auto
     logical :: tight
     logical :: rated     !! a slip spring whose energy the ledger books as a rate (mindlin)
+    character(len=:), allocatable :: why   !! the limit that sets the stable step
     if (kind_only) then
       call check_nonneg(err, 'run.dt', inp%dt, 's (0: automatic)')
       call check_nonneg(err, 'run.settle_time', inp%settle_time, 's')
@@ -194,21 +195,30 @@ contains
       gran%tangential%model == FRICTION_MINDLIN
     st%t_c = min(contact_time(wall, st%v_impact), contact_time(gran, st%v_impact))
     ! limits with their own margin: the contacts (measured), the slip springs (their
-    ! stiffest network, slip_stable_step)
-    st%dt_stable = huge(1.0_wp)
+    ! stiffest network, slip_stable_step); `why` names the one that binds
+    st%dt_stable = huge(1.0_wp); why = ''
     stable_divisor = merge(verlet_measured_steps_per_contact, rk4_measured_steps_per_contact, &
                      st%integrator == INTEGRATOR_VERLET)
-    if (n > 0) st%dt_stable = st%t_c/(stable_divisor*stable_margin)
-    if (has_history(wall%tangential) .and. n > 0) st%dt_stable = min(st%dt_stable, &
-      slip_stable_step(st%integrator, sphere, wall, gran, st%v_impact))
+    if (n > 0) call bound_by(st%t_c/(stable_divisor*stable_margin), 'the contacts'' limit: '// &
+      'the Hertz contact time '//real_str(st%t_c)//' s at the impact speed '// &
+      real_str(st%v_impact)//' m/s over '//real_str(stable_divisor*stable_margin)// &
+      ' (beds run stable to t_c/'//real_str(stable_divisor)//' under '//trim(inp%integrator)// &
+      ', kept with a margin of '//real_str(stable_margin)//')')
+    if (has_history(wall%tangential) .and. n > 0) call bound_by( &
+      slip_stable_step(st%integrator, sphere, wall, gran, st%v_impact), 'the slip springs'' '// &
+      'limit: their stiffest network, granules in their densest packing, at '// &
+      trim(inp%integrator)//'''s stability interval, kept with a margin of '//real_str(slip_margin))
     ! limits near RK4's own bound: the automatic step keeps to half of them
     dt_near = huge(1.0_wp)
     if (wall%damping%model == DAMPING_LINEAR .and. n > 0) then
-      if (wall%damping%c > 0.0_wp) dt_near = min(dt_near, 2.0_wp*wall%m_eff/wall%damping%c)
-      if (gran%damping%c > 0.0_wp) dt_near = min(dt_near, 2.0_wp*gran%m_eff/gran%damping%c)
+      if (wall%damping%c > 0.0_wp) call near_by(2.0_wp*wall%m_eff/wall%damping%c, &
+        'the wall contacts'' dashpot: 2 m_eff/c')
+      if (gran%damping%c > 0.0_wp) call near_by(2.0_wp*gran%m_eff/gran%damping%c, &
+        'the granule contacts'' dashpot: 2 m_eff/c')
     end if
-    dt_near = min(dt_near, period/20.0_wp)                     ! excitation
-    if (drive%kind == DRIVE_BASE) dt_near = min(dt_near, 2.5_wp/sqrt(primary%K/primary%M))
+    call near_by(period/20.0_wp, 'the excitation: its period / 20')
+    if (drive%kind == DRIVE_BASE) call near_by(2.5_wp/sqrt(primary%K/primary%M), &
+      'the primary: 2.5/sqrt(K/M)')
     if (wall%tangential%model == FRICTION_REGULARIZED .and. n > 0) then
       ! tanh friction is a viscous law of slope mu*F_n/v_slip near stick; a granule pair
       ! under the weight of the rows above relaxes its slip at rate
@@ -217,20 +227,17 @@ contains
       ! lambda*dt < 2.78
       lam = 2.0_wp*wall%tangential%mass_divisor*max(wall%tangential%mu, gran%tangential%mu)* &
         rows*max(g, 1.0_wp)/wall%tangential%v_slip
-      if (lam > 0.0_wp) dt_near = min(dt_near, 2.5_wp/lam)
+      if (lam > 0.0_wp) call near_by(2.5_wp/lam, 'the regularized friction''s relaxation '// &
+        'under the bed''s weight: 2.5/lambda')
     end if
-    st%dt_stable = min(st%dt_stable, dt_near)
     if (inp%dt > 0.0_wp) then
       st%dt = inp%dt
       if (st%dt > st%dt_stable .and. .not. inp%allow_unstable_dt) then
         call set_error(err, GD_UNSTABLE, 'run.dt = '//real_str(inp%dt)// &
           ' s is not allowed: it is above the stable step '//real_str(st%dt_stable)// &
-          ' s (the Hertz contact time '//real_str(st%t_c)//' s / '// &
-          real_str(stable_divisor*stable_margin)//': beds run stable to t_c/'// &
-          real_str(stable_divisor)//' under '//trim(inp%integrator)//', kept with a margin of '// &
-          real_str(stable_margin)//'; or the slip springs'' limit, or the damping and'// &
-          ' friction relaxation limits); use run.dt <= '// &
-          real_str(st%dt_stable)//' or 0 for automatic')
+          ' s, set by '//why//'; use run.dt <= '//real_str(st%dt_stable)// &
+          ' or 0 for automatic (run.allow_unstable_dt = .true. steps past it, to measure'// &
+          ' where a bed blows up)')
         return
       end if
     else if (n > 0) then
@@ -254,6 +261,23 @@ contains
       st%settle_window = 2.0_wp*(2.0_wp*rows + 1.0_wp)*pi*sqrt(m_max/k_lin)
       st%settle_window = min(max(st%settle_window, 2.0e-3_wp), 0.25_wp*st%settle_time)
     end if
+  contains
+    !> A limit of the stable step [s] and what sets it (`why` names the lowest).
+    subroutine bound_by(dt_limit, text)
+      real(wp), intent(in) :: dt_limit
+      character(len=*), intent(in) :: text
+      if (dt_limit < st%dt_stable) then
+        st%dt_stable = dt_limit; why = text
+      end if
+    end subroutine bound_by
+    !> A limit near RK4's own bound [s]: one of the stable step's, and the automatic step
+    !! keeps to half of the lowest (dt_near).
+    subroutine near_by(dt_limit, text)
+      real(wp), intent(in) :: dt_limit
+      character(len=*), intent(in) :: text
+      dt_near = min(dt_near, dt_limit)
+      call bound_by(dt_limit, text)
+    end subroutine near_by
   end subroutine make_step
 
   !> The largest impact speed v* [m/s] the drive and gravity can produce against the
