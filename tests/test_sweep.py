@@ -47,6 +47,10 @@ def test_sweep_file_holds_every_case_and_a_summary_with_units(reference):
             cfg = gd.Config.from_namelist_text(g.attrs["namelist"])
             assert cfg.run.cycles == 6
             assert g.attrs["units:m_eq"] == "kg"
+            for k, v in g.attrs.items():       # every number of the case says its unit
+                if not k.startswith("units:") and np.issubdtype(np.asarray(v).dtype, np.number):
+                    assert f"units:{k}" in g.attrs, k
+            assert (g.attrs["units:frequency"], g.attrs["units:wall_time"]) == ("Hz", "s")
             assert len(g["series/t"]) > 3 * 50
             parts = sum(g["xi_by_mechanism"][k][()] for k in g["xi_by_mechanism"])
             assert parts == pytest.approx(g.attrs["xi"], rel=1e-12)

@@ -335,8 +335,9 @@ def write_case_file(path: Path, rec: dict) -> None:
     target.parent.mkdir(parents=True, exist_ok=True)
     with hdf5_replacing(target) as g:
         _write_case(g, rec)
-        for k, v in rec.get("settings", {}).items():
+        for k, v in rec.get("settings", {}).items():   # cycles, a relative precision: "-"
             g.attrs[f"setting:{k}"] = v
+            g.attrs[f"units:setting:{k}"] = "-"
 
 
 def rebuild_index(path: Path, order: list | None = None) -> None:
@@ -386,19 +387,21 @@ def _summary_rows(path: Path, attrs: dict) -> dict:
     return rows
 
 
+#: a case's own numbers (attributes of its group, beside the Analysis's) and their units
+CASE_ATTR_UNITS = {"wall_time": "s", "number": "-", "frequency": "Hz",
+                   "acceleration": "m/s^2",           # requested
+                   "frequency_requested": "Hz",       # 0: automatic
+                   "lattice_violations": "-", "energy_closure": "-",
+                   "precision_reached": "-", "cycles_run": "-"}
+
+
 def _write_case(g: h5py.Group, rec: dict) -> None:
     """One case's attributes, series and per-mechanism groups into `g`."""
     g.attrs["namelist"] = rec["namelist"]
-    g.attrs["wall_time"] = rec["wall_time"]
-    g.attrs["number"] = rec["number"]
-    g.attrs["frequency"] = rec["frequency"]
-    g.attrs["acceleration"] = rec["acceleration"]                      # requested [m/s^2]
-    g.attrs["frequency_requested"] = rec["frequency_requested"]        # [Hz], 0: automatic
-    g.attrs["lattice_violations"] = rec["lattice_violations"]
-    g.attrs["energy_closure"] = rec["energy_closure"]
     g.attrs["namelist_run"] = rec["namelist_run"]
-    g.attrs["precision_reached"] = rec["precision_reached"]
-    g.attrs["cycles_run"] = rec["cycles_run"]
+    for k, unit in CASE_ATTR_UNITS.items():
+        g.attrs[k] = rec[k]
+        g.attrs[f"units:{k}"] = unit
     for k in COST_COLUMNS:
         if k in rec:
             g.attrs[k] = rec[k]
@@ -406,6 +409,7 @@ def _write_case(g: h5py.Group, rec: dict) -> None:
     if "threads" in rec:
         g.attrs["threads"] = rec["threads"]
         g.attrs["checks"] = rec["checks"]
+        g.attrs["units:threads"] = g.attrs["units:checks"] = "-"
     if rec.get("precision_note"):
         g.attrs["precision_note"] = rec["precision_note"]
     for k, v in rec["analysis"].items():
@@ -419,6 +423,7 @@ def _write_case(g: h5py.Group, rec: dict) -> None:
         for k, v in values.items():
             sub.create_dataset(k, data=float(v)).attrs["units"] = unit
     g.attrs["replicas"] = len(rec["replicas"]["seed"]) if "replicas" in rec else 1
+    g.attrs["units:replicas"] = "-"
     if "replicas" in rec:
         _write_replicas(g, rec["replicas"])
 
