@@ -131,6 +131,36 @@ def one_kg_case(cycles=20):
     return cfg
 
 
+def test_a_replica_set_says_when_its_replicas_are_not_steady_and_gives_units():
+    """Pooling replicas that drift averages a transient: the set says so in one line (and
+    which replica, with its drift), and its table names each estimate's unit."""
+    from types import SimpleNamespace
+
+    from granudamp.cycles import Steadiness
+    from granudamp.replicas import ReplicaSet
+
+    def analysed(steady, drift):
+        return SimpleNamespace(steady=Steadiness(steady=steady, drift=drift, tolerance=0.05,
+                                                 amplitudes=np.ones(12), drift_error=0.02))
+
+    pooled = {"m_eq": pool_replicas([1.0, 1.1, 1.2], [0.1, 0.1, 0.1]),
+              "xi": pool_replicas([0.03, 0.031, 0.029], [0.001, 0.001, 0.001])}
+    drifting = ReplicaSet(results=[None] * 3, pooled=pooled, seeds=[1, 2, 3],
+                          analyses=[analysed(True, 0.01), analysed(False, 0.76),
+                                    analysed(False, 0.3)])
+    note = drifting.unsteady_note
+    assert note.startswith("2 of 3 replicas are not steady (replica 1: NOT steady: "
+                           "amplitude drift +76.0 %"), note
+    text = str(drifting)
+    assert f"note: {note}" in text
+    rows = {line.split()[0]: line.split()[-1] for line in text.splitlines()[2:]
+            if not line.startswith("note")}
+    assert rows == {"m_eq": "kg", "xi": "-"}
+    steady = ReplicaSet(results=[None] * 3, pooled=pooled, seeds=[1, 2, 3],
+                        analyses=[analysed(True, 0.01)] * 3)
+    assert steady.unsteady_note == "" and "note:" not in str(steady)
+
+
 def test_a_replica_starts_from_another_arrangement_repeatably():
     cfg = one_kg_case()
     base = gd.initial_state(cfg, settle=True)

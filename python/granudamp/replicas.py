@@ -34,6 +34,7 @@ from .errors import ConfigError
 from .result import State
 from .settling import settle
 from .statistics import Pooled, pool_estimates, pool_replicas
+from .units import estimate_units
 
 __all__ = ["ReplicaSet", "replica_state", "settled_bed", "replica_seed", "pool_analyses",
            "replica_path", "check_replicas", "relative_pooled_error", "KICK_HEIGHT", "RESETTLE_TIME"]
@@ -155,6 +156,18 @@ class ReplicaSet:
         """One line when the pooled errors may be unreliable (too few replicas), else ''."""
         return next((p.note for p in self.pooled.values() if p.note), "")
 
+    @property
+    def unsteady_note(self) -> str:
+        """One line when some replicas have not reached steady state (their analysed cycles
+        drift, so the pooled values average a transient), else ''."""
+        drifting = [r for r, a in enumerate(self.analyses) if not a.steady]
+        if not drifting:
+            return ""
+        first = drifting[0]
+        return (f"{len(drifting)} of {self.replicas} replicas are not steady (replica {first}: "
+                f"{self.analyses[first].steady}): the pooled values include their drift; "
+                f"run more cycles")
+
     def table(self) -> list[tuple[str, float, float, float, float]]:
         """(name, pooled value, pooled error, within-run error, between-run sd)."""
         return [(k, p.value, p.error, p.within_error, p.between_sd)
@@ -163,11 +176,13 @@ class ReplicaSet:
     def __str__(self) -> str:
         seeds = ", ".join(map(str, self.seeds))
         lines = [f"{self.replicas} replicas (throw seeds: {seeds}), pooled:",
-                 f"{'':>22s} {'value':>12s} {'error':>10s} {'within':>10s} {'between sd':>10s}"]
+                 f"{'':>22s} {'value':>12s} {'error':>10s} {'within':>10s} {'between sd':>10s}"
+                 f"  unit"]
         for k, v, e, w, b in self.table():
-            lines.append(f"{k:>22s} {v:12.6g} {e:10.3g} {w:10.3g} {b:10.3g}")
-        if self.note:
-            lines.append(f"note: {self.note}")
+            lines.append(f"{k:>22s} {v:12.6g} {e:10.3g} {w:10.3g} {b:10.3g}  {estimate_units(k)}")
+        for note in (self.note, self.unsteady_note):
+            if note:
+                lines.append(f"note: {note}")
         return "\n".join(lines)
 
 

@@ -837,8 +837,9 @@ def run_replicas(cfg: Config, replicas: int, *, precision: float | None = None,
                     seeds=[replica_seed(cfg, r) for r in range(R)],
                     precision=float("nan") if precision is None else float(precision),
                     precision_reached=reached, paths=[p for p in paths if p])
-    if rs.note:
-        warnings.warn(rs.note, RuntimeWarning, stacklevel=2)
+    for note in (rs.note, rs.unsteady_note):
+        if note:
+            warnings.warn(note, RuntimeWarning, stacklevel=2)
     if out is not None:
         write_replicas(out, rs)
     return rs
