@@ -530,6 +530,26 @@ def test_a_sphere_sliding_round_a_bore_ends_rolling_at_five_sevenths(law):
     assert angle[-1] - angle[0] > 2.5
 
 
+def test_a_bore_takes_its_diameter_from_width_and_refuses_another_depth():
+    """A bore's cross-section is a circle of diameter container.width: a depth that is
+    neither 0 nor the width is refused (not ignored), and a bore too narrow for a sphere
+    is refused by its diameter alone."""
+    cfg = gd.builtin_case("spheres", total_mass=1.0)
+    cfg.container.shape = "bore"
+    with pytest.raises(gd.ConfigError, match=r"container.depth = 0.0518 m is not allowed with "
+                                             r"container.shape = 'bore'.*use depth = 0"):
+        cfg.validate()
+    for depth in (0.0, cfg.container.width):
+        cfg.container.depth = depth
+        cfg.validate()
+    cfg.container.depth = 0.0
+    cfg.container.width = 0.012
+    with pytest.raises(gd.ConfigError) as caught:
+        cfg.validate()
+    assert "container.width = 0.012 m is not allowed: a bore" in str(caught.value)
+    assert "depth" not in str(caught.value)
+
+
 def test_cylinders_in_a_bore_are_refused():
     cfg = gd.default_config(total_mass=0.5)
     cfg.container.shape = "bore"

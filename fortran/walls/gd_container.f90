@@ -54,9 +54,10 @@ contains
       '''bore'' needs granules.shape = ''sphere''', '''box'' (walls at x = 0, width;'// &
       ' spheres also z = 0, depth) or ''bore'' (a vertical cylindrical hole of diameter'// &
       ' width; spheres only)')
-    call describe(fl, 'container', 'depth', 'm', '>= 0', '0: equal to width; cylinders need 0', &
+    call describe(fl, 'container', 'depth', 'm', '>= 0', &
+      '0: equal to width; cylinders need 0, a bore 0 or width', &
       'extent of a box of spheres along z; 0: equal to width (cylinders: 0, their length is'// &
-      ' granules.length)')
+      ' granules.length; a bore: its diameter is width)')
     call describe(fl, 'container', 'bore_contact', '-', "'flat', 'concave'", &
       '''concave'' needs shape = ''bore''', 'the bore wall''s contact with a sphere of'// &
       ' radius r: ''flat'' (as on a plane, R_eff = r) or ''concave'' (Hertz on the concave'// &
@@ -129,15 +130,26 @@ contains
     if (p%shape == SHAPE_CYLINDER .and. inp%depth /= 0.0_wp) call bad(err, 'container.depth = '// &
       real_str(inp%depth)//' m is not allowed with granules.shape = ''cylinder'': cylinders'// &
       ' move in the plane (their length is granules.length); use 0')
+    if (box%shape == CONTAINER_BORE .and. inp%depth /= 0.0_wp .and. inp%depth /= inp%width) &
+      call bad(err, 'container.depth = '//real_str(inp%depth)//' m is not allowed with'// &
+      ' container.shape = ''bore'': a bore''s cross-section is a circle of diameter'// &
+      ' container.width = '//real_str(inp%width)//' m; use depth = 0 (or equal to width)')
     if (err%code /= 0) return
     box%width = inp%width
     box%depth = merge(inp%depth, inp%width, inp%depth > 0.0_wp)
     if (box%shape == CONTAINER_BORE) box%depth = inp%width
     r = merge(p%r_max, p%radius_given, p%n > 0)
-    if (p%n > 0 .and. p%shape == SHAPE_SPHERE .and. min(box%width, box%depth) < 2.0_wp*r) &
-      call bad(err, 'container.width = '//real_str(box%width)//' m and depth = '// &
-      real_str(box%depth)//' m are not allowed: a sphere of radius '//real_str(r)// &
-      ' m needs both >= '//real_str(2.0_wp*r)//' m')
+    if (p%n > 0 .and. p%shape == SHAPE_SPHERE .and. min(box%width, box%depth) < 2.0_wp*r) then
+      if (box%shape == CONTAINER_BORE) then
+        call bad(err, 'container.width = '//real_str(box%width)//' m is not allowed: a bore'// &
+          ' of that diameter cannot hold a sphere of radius '//real_str(r)//' m; it needs'// &
+          ' width >= '//real_str(2.0_wp*r)//' m')
+      else
+        call bad(err, 'container.width = '//real_str(box%width)//' m and depth = '// &
+          real_str(box%depth)//' m are not allowed: a sphere of radius '//real_str(r)// &
+          ' m needs both >= '//real_str(2.0_wp*r)//' m')
+      end if
+    end if
     if (p%n > 0 .and. concave .and. 2.0_wp*r >= box%width) call bad(err, &
       'container.bore_contact = ''concave'' is not allowed with a sphere of radius '// &
       real_str(r)//' m in a bore of diameter '//real_str(box%width)//' m: the sphere fills'// &
