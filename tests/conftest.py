@@ -43,6 +43,12 @@ def state_of(cfg: gd.Config, **arrays) -> gd.State:
 
 
 def solver_path() -> str:
+    """The solver the tests run: $GRANUDAMP_SOLVE if set (a build elsewhere, e.g. one
+    installed with pip --target beside another checkout's environment), else the one next
+    to this Python, else the one on PATH."""
+    chosen = os.environ.get("GRANUDAMP_SOLVE")
+    if chosen:
+        return chosen
     exe = Path(sys.executable).parent / "granudamp-solve"
     if exe.exists():
         return str(exe)
