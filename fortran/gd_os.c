@@ -1,7 +1,20 @@
 /* The operating-system services granudamp-solve needs around its result file, called
  * from Fortran through bind(C) (gd_hdf5.f90): the output's advisory lock, the room left
- * for it, the reason of the last failed call, and an exit that skips HDF5's own
- * clean-up (which, for a file whose write failed, writes again and crashes).
+ * for it, the reason of the last failed call, an exit that skips HDF5's own clean-up
+ * (which, for a file whose write failed, writes again and crashes), and the signals
+ * that stop a run.
+ *
+ * Signals: SIGINT, SIGTERM and SIGHUP (one the solver was started with ignored, as
+ * under nohup, stays ignored).  From the lock's taking until the result file opens,
+ * one ends the process at once: the lock removed, one line said, status 128 + signal
+ * (nothing has been written).  From then on (gd_note_stop_signals) the handler only
+ * records the signal's number in `stop_signal`; the run loop reads it through
+ * gd_stop_signal() between two kernel chunks, writes what it has computed, closes the
+ * file and exits with 128 + signal.  `stop_signal` is process state, owned by this OS
+ * layer (a signal is delivered to the process, not to a run): the Fortran holds none.
+ * The noting handler is SA_RESETHAND: a second signal of the kind while the run stops
+ * takes the default action (a second Ctrl-C ends the process at once; the file keeps
+ * its last committed block, as after kill -9, and `granudamp run --resume` reads it).
  *
  * The lock is the one granudamp.safefile takes in Python: an exclusive, non-blocking
  * flock(2) on OUT.lock, whose content is the holder's pid; the holder removes it
@@ -21,29 +34,76 @@
 #include <unistd.h>
 
 static char held_lock[4096];         /* the lock held, removed if a signal ends the run */
+static char early_words[4200];       /* the line said by a signal before the file opens */
+static size_t early_len;
 
+/* The signal that asked the run to stop (0: none): set by on_stop_signal only. */
+static volatile sig_atomic_t stop_signal = 0;
+
+static const int stop_signals[] = {SIGINT, SIGTERM, SIGHUP};
+
+/* Before the result file opens: remove the lock, say so, end (async-signal-safe calls
+ * only: unlink, write, _exit). */
 static void on_signal(int sig)
 {
     if (held_lock[0] != '\0')
         unlink(held_lock);
-    _exit(128 + sig);                /* the file keeps its last committed block */
+    if (early_len > 0) {
+        ssize_t w = write(STDERR_FILENO, early_words, early_len);
+        (void)w;
+    }
+    _exit(128 + sig);
 }
 
-/* Ctrl-C, SIGTERM and SIGHUP end the run at once (status 128 + signal), the lock
- * file removed; what the file holds is what its last commit says (as after kill -9). */
+/* While the result file is open: note the signal, nothing else. */
+static void on_stop_signal(int sig)
+{
+    stop_signal = sig;
+}
+
+/* Install `handler` (flags `flags`) for the stop signals, except one inherited ignored. */
+static void handle_stop_signals(void (*handler)(int), int flags)
+{
+    struct sigaction sa, old;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = handler;
+    sa.sa_flags = flags;
+    sigemptyset(&sa.sa_mask);
+    for (size_t i = 0; i < sizeof stop_signals / sizeof stop_signals[0]; i++) {
+        if (sigaction(stop_signals[i], NULL, &old) == 0 && old.sa_handler == SIG_IGN)
+            continue;                /* nohup, or a background job's SIGINT: stays so */
+        sigaction(stop_signals[i], &sa, NULL);
+    }
+}
+
+/* Until the file opens, Ctrl-C, SIGTERM and SIGHUP end the run at once (status
+ * 128 + signal), the lock file removed. */
 static void end_on_signals(const char *lock_path)
 {
     size_t n = strlen(lock_path);
     if (n >= sizeof held_lock)
         return;
     memcpy(held_lock, lock_path, n + 1);
-    struct sigaction sa;
-    memset(&sa, 0, sizeof sa);
-    sa.sa_handler = on_signal;
-    sigemptyset(&sa.sa_mask);
-    sigaction(SIGINT, &sa, NULL);
-    sigaction(SIGTERM, &sa, NULL);
-    sigaction(SIGHUP, &sa, NULL);
+    int k = snprintf(early_words, sizeof early_words,
+                     "granudamp-solve: interrupted before the run's first sample; "
+                     "%.*s was not written\n", (int)(n > 5 ? n - 5 : n), lock_path);
+    early_len = k > 0 && (size_t)k < sizeof early_words ? (size_t)k : 0;
+    handle_stop_signals(on_signal, 0);
+}
+
+/* From now on (the result file about to open) a stop signal is only noted, for the run
+ * loop to read through gd_stop_signal(); a second one of the kind takes the default
+ * action.  SA_RESTART: no system call of HDF5 or of the Fortran runtime fails with
+ * EINTR because of it. */
+void gd_note_stop_signals(void)
+{
+    handle_stop_signals(on_stop_signal, SA_RESTART | SA_RESETHAND);
+}
+
+/* The signal that asked the run to stop, 0 if none has. */
+int gd_stop_signal(void)
+{
+    return (int)stop_signal;
 }
 
 /* Take the lock `lock_path`.  Returns its file descriptor (>= 0); -1 if another

@@ -16,7 +16,13 @@
 !! `granudamp run --resume FILE` continues it.  Exit status: 0 done; 1 the run failed (the
 !! samples computed so far are written); 2 bad input or usage (an existing output
 !! without --overwrite too); 3 the result file could not be written (a full disk, no
-!! permission, another process writing it); 130 after Ctrl-C (143 after SIGTERM).
+!! permission, another process writing it); 130 after Ctrl-C (143 after SIGTERM, 129
+!! after SIGHUP).
+!! Ctrl-C, SIGTERM or SIGHUP: the run stops at the end of the kernel chunk it is in
+!! (chunks of about 0.25 s of wall time; a block is several), writes the samples it has
+!! computed with the state they end at, closes the file cleanly (marked interrupted = 1,
+!! as `granudamp run` marks an interrupted run) and says so in one line with the command
+!! that continues it.  A second signal of the kind while it closes ends it at once.
 program granudamp_solve
   use, intrinsic :: iso_fortran_env, only: error_unit, output_unit
   use gd_kinds, only: wp, i8
@@ -29,7 +35,7 @@ program granudamp_solve
     granule_units, granule_names_3d, granule_units_3d, n_series, n_energy
   use gd_run, only: advance, use_threads
   use gd_hdf5, only: stream_t, open_stream, append_stream, close_stream, lock_output, &
-    release_output, exit_now, os_reason, path_exists, same_path
+    release_output, exit_now, os_reason, path_exists, same_path, note_stop_signals, stop_signal
   use gd_version, only: version
   use gd_format, only: state_units
   implicit none
@@ -46,8 +52,10 @@ program granudamp_solve
   integer :: np
   integer(i8) :: istep
   integer :: nviol, ndone, want, done, block, most, last_pct, pct
-  integer(i8) :: clock_rate, clock_start, clock_now
+  integer :: got, part, chunk, sig
+  integer(i8) :: clock_rate, clock_start, clock_now, clock_chunk
   real(wp) :: settle_used, settle_moving, seconds
+  real(wp), parameter :: chunk_seconds = 0.25_wp   ! a kernel call: how soon a signal is seen
   real(wp) :: checkpoint_seconds = 30.0_wp   ! GRANUDAMP_CHECKPOINT_SECONDS overrides
   real(wp), parameter :: buffer_bytes = 16.0_wp*2**20   ! granule snapshots held at once
   character(len=64) :: env
@@ -55,6 +63,7 @@ program granudamp_solve
   integer :: env_status
   integer :: lock_fd = -1, holder, iarg, npos
   logical :: ok, overwrite = .false.
+  logical :: stopped = .false.  ! a signal stopped the run before its end
   logical :: settle_rested     ! settling ended by its test of rest
 
   ! arguments: the namelist, the output (optional), --overwrite anywhere
@@ -129,6 +138,7 @@ program granudamp_solve
   if (m%dyn%p%dim == 3) then
     column_names = granule_names_3d; column_units = granule_units_3d
   end if
+  call note_stop_signals()      ! from here a signal stops the run between two chunks
   call open_stream(out, out_path, text, model_info(m), info_names, info_units, &
     series_names, series_units, column_names, column_units, energy_names, energy_units, &
     m%dyn%p%n, size(y), m%pl%cap, settle_used, settle_moving, trim(cfg%drive%drive), &
@@ -141,16 +151,33 @@ program granudamp_solve
                series(1:1, :), energy(1:1, :), gran(1:snapshots(1), :, :), nviol, ndone, err)
   call keep(0, ndone)
   done = ndone
+  stopped = stop_signal() /= 0 .and. done < m%plan%nsamples
   block = 1
+  chunk = 1
   last_pct = -1
   call system_clock(clock_start, clock_rate)
-  do while (done < m%plan%nsamples .and. err%code == 0)
+  do while (done < m%plan%nsamples .and. err%code == 0 .and. .not. stopped)
     want = min(m%plan%nsamples - done, block)
-    call advance(m%dyn, m%st, m%pl, m%plan, m%lattice_q, y, pairs, np, istep, want, &
-                 m%plan%every, done, series(1:want, :), energy(1:want, :), &
-                 gran(1:snapshots(done + want) - snapshots(done), :, :), nviol, ndone, err)
-    call keep(done, ndone)
-    done = done + ndone
+    ! the block (written at once) in kernel chunks of about chunk_seconds, a signal
+    ! looked at after each
+    got = 0
+    do while (got < want .and. err%code == 0)
+      part = min(want - got, chunk)
+      call system_clock(clock_chunk)
+      call advance(m%dyn, m%st, m%pl, m%plan, m%lattice_q, y, pairs, np, istep, part, &
+                   m%plan%every, done + got, series(got + 1:got + part, :), &
+                   energy(got + 1:got + part, :), &
+                   gran(snapshots(done + got) - snapshots(done) + 1: &
+                        snapshots(done + got + part) - snapshots(done), :, :), nviol, ndone, err)
+      got = got + ndone
+      call system_clock(clock_now)
+      seconds = max(real(clock_now - clock_chunk, wp)/real(clock_rate, wp), 1.0e-6_wp)
+      chunk = max(1, min(4*chunk, int(min(real(most, wp), chunk*chunk_seconds/seconds))))
+      if (ndone < part .or. stop_signal() /= 0) exit
+    end do
+    call keep(done, got)
+    done = done + got
+    stopped = stop_signal() /= 0 .and. done < m%plan%nsamples
     pct = 10*int(10.0_wp*done/m%plan%nsamples)   ! progress on stderr every 10 %
     if (pct /= last_pct) then
       write (error_unit, '(a,i3,a,es10.3,a)') 'granudamp-solve: ', pct, ' %  (t = ', &
@@ -163,13 +190,22 @@ program granudamp_solve
     seconds = max(real(clock_now - clock_start, wp)/real(clock_rate, wp), 1.0e-6_wp)
     block = max(1, min(most, int(min(real(most, wp), checkpoint_seconds*(done - 1)/seconds))))
   end do
-  call close_stream(out, nviol, err%code /= 0, trim(err%message), ok)
+  call close_stream(out, nviol, err%code /= 0 .or. stopped, trim(err%message), ok)
   if (.not. ok) call fail_output()
   call release_output(out_path, lock_fd)
   if (nviol > 0) write (error_unit, '(a,i0,a)') 'granudamp-solve: warning: ', nviol, &
     ' sampled overlaps between lattice non-neighbours: the lattice topology assumption failed'
   if (err%code /= 0) call fail(trim(err%message)//' (samples so far written to '// &
                                out_path//')', 1)
+  if (stopped) then
+    sig = stop_signal()
+    write (error_unit, '(a)') 'granudamp-solve: interrupted ('//signal_name(sig)// &
+      ') at t = '//ftoa(istep*m%st%dt)//' s, after '//itoa(done)//' of '// &
+      itoa(m%plan%nsamples)//' samples: '//out_path//' keeps them (closed, marked '// &
+      'interrupted); continue with granudamp run --resume '//out_path
+    flush (error_unit)
+    stop 128 + sig, quiet=.true.
+  end if
   write (output_unit, '(a)') out_path
 
 contains
@@ -226,6 +262,28 @@ contains
     allocate (character(len=n) :: value)
     if (n > 0) call get_command_argument(i, value)
   end subroutine argument
+
+  !> The name of signal `sig` (those the run stops on).
+  pure function signal_name(sig) result(s)
+    integer, intent(in) :: sig
+    character(len=:), allocatable :: s
+    select case (sig)
+    case (1); s = 'SIGHUP'
+    case (2); s = 'SIGINT'
+    case (15); s = 'SIGTERM'
+    case default; s = 'signal '//itoa(sig)
+    end select
+  end function signal_name
+
+  !> A time [s] to the microsecond, with its leading zero (0.476096).
+  pure function ftoa(x) result(s)
+    real(wp), intent(in) :: x
+    character(len=:), allocatable :: s
+    character(len=32) :: buf
+    write (buf, '(f0.6)') x
+    s = trim(adjustl(buf))
+    if (s(1:1) == '.') s = '0'//s
+  end function ftoa
 
   pure function itoa(i) result(s)
     integer, intent(in) :: i

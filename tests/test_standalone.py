@@ -1,6 +1,8 @@
 """granudamp-solve, the Python API and the HDF5 schema agree (docs/model.md, Sect. 10, item 7)."""
 
+import signal
 import subprocess
+import time
 
 import h5py
 import numpy as np
@@ -168,3 +170,88 @@ def test_killed_solver_keeps_its_checkpoint_and_python_resumes_it(tmp_path):
     np.testing.assert_allclose(full.x_m, ref.x_m, rtol=1e-12, atol=1e-18)
     np.testing.assert_allclose(full.energy["input"], ref.energy["input"], rtol=1e-11, atol=1e-18)
     assert gd.load(out).complete        # written back
+
+
+def _default_sigint():              # Ctrl-C as at a terminal, also under a background job
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+def _committed(path) -> int:
+    """Samples the solver's file holds so far (0 before its first commit)."""
+    try:
+        with gd.resultfile.open_result(path) as f:
+            k = int(f["state/current"][()])
+            return int(f["state/samples"][k]) if k >= 0 else 0
+    except (OSError, KeyError):
+        return 0
+
+
+def _stopped_solver(nml, out, how, later):
+    """Start granudamp-solve on `nml`, send `how` `later` seconds after its file holds
+    samples; return (exit status, stderr, seconds from the signal to the exit)."""
+    proc = subprocess.Popen([solver_path(), str(nml), str(out)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, preexec_fn=_default_sigint)
+    try:
+        deadline = time.time() + 60
+        while time.time() < deadline and proc.poll() is None and _committed(out) < 2:
+            time.sleep(0.05)
+        time.sleep(later)
+        assert proc.poll() is None, "the run ended before it could be interrupted"
+        t0 = time.time()
+        proc.send_signal(how)
+        _, err = proc.communicate(timeout=30)
+        return proc.returncode, err, time.time() - t0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
+@pytest.mark.parametrize("how, cycles", [(signal.SIGINT, 100), (signal.SIGTERM, 20000)],
+                         ids=["SIGINT", "SIGTERM"])
+def test_an_interrupted_solver_closes_its_file_says_so_and_resumes(tmp_path, how, cycles):
+    """Ctrl-C (or SIGTERM) while granudamp-solve runs: within a second it writes what it
+    has computed, closes the file cleanly (plain h5py opens it, no SWMR), marks it
+    interrupted as an interrupted `granudamp run` marks its own, says so in one line
+    naming the resume command, and exits 130 (143); `granudamp run --resume` completes
+    it to the numbers of an uninterrupted run, bit for bit.  The SIGTERM run is long
+    (10 min): its blocks (1 % of the run, about 6 s of wall time) are written whole, the
+    kernel chunks within them (0.25 s) are what the signal waits for."""
+    from faults import GRANUDAMP, error_lines, tiny_case
+
+    cfg = tiny_case(cycles, -1)                     # 100 cycles: about 5 s of wall time
+    nml = cfg.to_namelist(tmp_path / "case.nml")
+    out = tmp_path / "run.h5"
+    status, err, took = _stopped_solver(nml, out, how, later=0.0 if cycles < 1000 else 2.0)
+    assert status == (130 if how == signal.SIGINT else 143), err[-2000:]
+    assert took < 2, took                           # the chunk it was in, not its block
+    lines = error_lines(err)
+    assert len(lines) == 1, lines
+    name = "SIGINT" if how == signal.SIGINT else "SIGTERM"
+    assert lines[0].startswith(f"granudamp-solve: interrupted ({name}) at t = "), lines[0]
+    assert f"granudamp run --resume {out}" in lines[0], lines[0]
+    assert not (tmp_path / "run.h5.lock").exists()
+    with h5py.File(out, "r") as f:                  # closed cleanly: no SWMR needed
+        kept = len(f["series/t"])
+        assert f.attrs["interrupted"] == 1.0
+        assert _attr_str(f.attrs["error"]).strip() == ""
+    part = gd.load(out)
+    assert part.interrupted and not part.complete and part.error == ""
+    assert 2 <= len(part.t) == kept < part.info["nsamples"]
+    assert f"after {kept} of {part.info['nsamples']} samples" in lines[0], lines[0]
+    if how == signal.SIGTERM:
+        return                                      # the rest is the same as after Ctrl-C
+    a = subprocess.run([*GRANUDAMP, "analyze", str(out)], capture_output=True, text=True,
+                       timeout=60)
+    first = a.stdout.splitlines()[0] if a.stdout else a.stderr
+    assert "INCOMPLETE" in first and f"{kept} of {part.info['nsamples']}" in first, first
+    done = subprocess.run([*GRANUDAMP, "run", "--resume", str(out)], capture_output=True,
+                          text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+    full = gd.load(out)
+    assert full.complete and not full.interrupted
+    ref = gd.simulate(cfg, progress=False)
+    assert len(full.t) == len(ref.t)
+    for store in ("series", "energy", "granules"):
+        for k, v in getattr(ref, store).items():
+            np.testing.assert_array_equal(getattr(full, store)[k], v, err_msg=k)

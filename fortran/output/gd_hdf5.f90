@@ -15,6 +15,10 @@
 !! block current, so a full disk leaves every committed sample readable and resumable.
 !! After a failed write HDF5 cannot close the file (each try writes again; at exit it
 !! crashes): the solver then ends through `exit_now`, which skips HDF5's exit handlers.
+!! Signals (gd_os.c): `note_stop_signals` makes SIGINT, SIGTERM and SIGHUP only noted
+!! from the file's opening on; `stop_signal` tells the one noted (0: none), which the
+!! run loop reads between kernel chunks to stop, keep its samples and close the file.
+!! The note is the OS layer's process state; nothing of it is kept here.
 module gd_hdf5
   use hdf5
   use, intrinsic :: iso_c_binding, only: c_int, c_int64_t, c_char, c_double, c_null_char
@@ -25,6 +29,7 @@ module gd_hdf5
   private
   public :: stream_t, open_stream, append_stream, close_stream
   public :: lock_output, release_output, exit_now, os_reason, path_exists, same_path
+  public :: note_stop_signals, stop_signal
 
   !> An open result file and its growing datasets.
   type :: stream_t
@@ -82,6 +87,11 @@ module gd_hdf5
       import :: c_int
       integer(c_int), value :: status
     end subroutine gd_exit_now
+    subroutine gd_note_stop_signals() bind(c, name='gd_note_stop_signals')
+    end subroutine gd_note_stop_signals
+    integer(c_int) function gd_stop_signal() bind(c, name='gd_stop_signal')
+      import :: c_int
+    end function gd_stop_signal
   end interface
 
 contains
@@ -371,6 +381,17 @@ contains
     character(len=*), intent(in) :: a, b
     same_path = gd_same_file(a//c_null_char, b//c_null_char) /= 0
   end function same_path
+
+  !> From now on SIGINT, SIGTERM and SIGHUP are only noted (see the module), a second one
+  !! of the kind ends the process.
+  subroutine note_stop_signals()
+    call gd_note_stop_signals()
+  end subroutine note_stop_signals
+
+  !> The signal noted since note_stop_signals (2 SIGINT, 15 SIGTERM, 1 SIGHUP), 0 if none.
+  integer function stop_signal()
+    stop_signal = int(gd_stop_signal())
+  end function stop_signal
 
   !> End the process with `status` now, skipping HDF5's exit handlers (see the module).
   subroutine exit_now(status)
