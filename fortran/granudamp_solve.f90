@@ -63,7 +63,7 @@ program granudamp_solve
   integer :: env_status
   integer :: lock_fd = -1, holder, iarg, npos
   logical :: ok, overwrite = .false.
-  logical :: stopped = .false.  ! a signal stopped the run before its end
+  logical :: stopped            ! a signal stopped the run before its end
   logical :: settle_rested     ! settling ended by its test of rest
 
   ! arguments: the namelist, the output (optional), --overwrite anywhere
