@@ -82,6 +82,13 @@ def test_a_file_of_a_built_in_name_is_the_users_file(tmp_path, monkeypatch):
     assert gd.Config.from_namelist(case_path("spheres")).granules.shape == "cylinder"
 
 
+def test_a_directory_of_a_built_in_name_does_not_hide_the_built_in_case(tmp_path,
+                                                                         monkeypatch):
+    (tmp_path / "spheres").mkdir()
+    monkeypatch.chdir(tmp_path)
+    assert case_path("spheres") == builtin_case_path("spheres")
+
+
 def test_cases_lists_every_built_in_case_with_a_file_that_exists():
     proc = subprocess.run([sys.executable, "-m", "granudamp", "cases"], capture_output=True,
                           text=True, check=True)

@@ -50,14 +50,14 @@ def builtin_case_path(name: str) -> Path:
 def case_path(case: str | Path | None) -> Path:
     """The namelist file that `case` names: a file, or the name of a built-in case.
 
-    None is the default case (``paper``).  A file of that name in the working directory
-    is taken before a built-in case of the same name.  A name that is neither is an
-    error that lists the built-in cases.
+    None is the default case (``paper``).  A regular file of that name in the working
+    directory is taken before a built-in case of the same name (a directory of that name
+    is not).  A name that is neither is an error that lists the built-in cases.
     """
     if case is None:
         return builtin_case_path("paper")
     path = Path(case)
-    if path.exists():
+    if path.is_file() or (path.exists() and str(case) not in BUILTIN_CASES):
         return path
     if str(case) in BUILTIN_CASES:
         return builtin_case_path(str(case))
