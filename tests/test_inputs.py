@@ -133,3 +133,19 @@ def test_a_path_too_long_for_the_kernel_is_refused_not_cut(field):
     with pytest.raises(gd.ConfigError, match=f"{field} is not allowed: a path may have at "
                        "most 1023 bytes"):
         cfg.validate()
+
+
+@pytest.mark.parametrize("argv", [
+    ["sweep", "--workers", "-1"], ["sweep", "--workers", "0"], ["sweep", "--max-cycles", "0"],
+    ["sweep", "--analysis-cycles", "0"], ["frf", "--frequencies", "30", "--workers", "0"],
+    ["frf", "--frequencies", "30", "--max-cycles", "-2"],
+    ["frf", "--frequencies", "30", "--cycles", "0"], ["run", "--max-cycles", "0"],
+    ["analyze", "x.h5", "--cycles", "0"]])
+def test_a_count_option_below_one_is_refused_naming_it(argv, capsys):
+    option, value = next((a, b) for a, b in zip(argv, argv[1:])
+                         if a in ("--workers", "--max-cycles", "--analysis-cycles", "--cycles"))
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert f"argument {option}: '{value}' is not allowed" in err and ">= 1" in err

@@ -80,6 +80,23 @@ def _threads(text: str) -> int:
     return t
 
 
+def _positive(option: str, what: str):
+    """The argparse type of `option`: a whole number >= 1 (`what` says what it counts),
+    else an error (argparse puts the option's name before it) with the value and what is
+    allowed."""
+    def parse(text: str) -> int:
+        try:
+            n = int(text)
+        except ValueError:
+            n = 0
+        if n < 1:
+            raise argparse.ArgumentTypeError(
+                f"{text!r} is not allowed: it must be a whole number >= 1 ({what})")
+        return n
+    parse.__name__ = option
+    return parse
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="granudamp", description="Granular damper simulation "
                                 "and analysis (SI units). Commands: run, analyze, sweep, frf, predict, "
@@ -99,7 +116,7 @@ def _parser() -> argparse.ArgumentParser:
                    help="continue the interrupted run in FILE (of granudamp run or granudamp-solve)")
     r.add_argument("--precision", type=_precision, default=None, metavar="P",
                    help="run past run.cycles until xi_error/xi <= P (e.g. 0.03) and steady")
-    r.add_argument("--max-cycles", type=int, default=None,
+    r.add_argument("--max-cycles", type=_positive("--max-cycles", "cycles"), default=None,
                    help="longest run for --precision [cycles] (default 600)")
     r.add_argument("--replicas", type=_replicas, default=1, metavar="R",
                    help="run R independent starts of the case (in parallel) and pool them: "
@@ -114,7 +131,7 @@ def _parser() -> argparse.ArgumentParser:
 
     a = sub.add_parser("analyze", help="m_eq, m_rel, xi and the mechanism split of a result file")
     a.add_argument("file", help="HDF5 result of granudamp run, granudamp-solve or simulate")
-    a.add_argument("--cycles", type=int,
+    a.add_argument("--cycles", type=_positive("--cycles", "whole cycles to analyse"),
                    help="analyse the last N whole cycles (default: every cycle after the transient)")
     a.add_argument("--figures", help="folder for the Lissajous and time-history figures")
 
@@ -132,7 +149,7 @@ def _parser() -> argparse.ArgumentParser:
                         "frequency with rigid granules (default: the case's)")
     s.add_argument("--out", default="granudamp_sweep.h5", help="HDF5 sweep file")
     s.add_argument("--figures", default=None, help="folder for Figs. 5, 6 and xi by mechanism")
-    s.add_argument("--workers", type=int, default=None,
+    s.add_argument("--workers", type=_positive("--workers", "worker processes"), default=None,
                    help="local worker processes (default: cores, or cores // --threads)")
     s.add_argument("--threads", type=_threads, default=None, metavar="N",
                    help="OpenMP threads of each case (sets run.threads; the results do not "
@@ -142,12 +159,13 @@ def _parser() -> argparse.ArgumentParser:
                    help="Dask distributed scheduler address (tcp://host:port): run the cases there")
     s.add_argument("--set", action="append", default=[], metavar="SECTION.FIELD=VALUE",
                    help="override a case field, e.g. --set run.cycles=20 (repeatable)")
-    s.add_argument("--analysis-cycles", type=int, default=None,
+    s.add_argument("--analysis-cycles", type=_positive("--analysis-cycles", "whole cycles "
+                                                        "to analyse"), default=None,
                    help="analyse the last N whole cycles of each run (default: every cycle "
                         "after the transient)")
     s.add_argument("--precision", type=_precision, default=None, metavar="P",
                    help="run each case until xi_error/xi <= P and steady (default 0.03)")
-    s.add_argument("--max-cycles", type=int, default=None,
+    s.add_argument("--max-cycles", type=_positive("--max-cycles", "cycles"), default=None,
                    help="longest run of a case for its precision [cycles] (default 400)")
     s.add_argument("--fixed-length", action="store_true",
                    help="run each case exactly run.cycles, whatever its precision")
@@ -168,7 +186,8 @@ def _parser() -> argparse.ArgumentParser:
                     help="total granular masses [kg] (default 5)")
     fr.add_argument("--out", default="granudamp_frf.h5", help="HDF5 frequency-response file")
     fr.add_argument("--figures", default=None, help="folder for frf.png")
-    fr.add_argument("--workers", type=int, default=None,
+    fr.add_argument("--workers", type=_positive("--workers", "worker processes"),
+                    default=None,
                     help="local worker processes, one chain (mass x direction) each "
                          "(default: cores, or cores // --threads)")
     fr.add_argument("--threads", type=_threads, default=None, metavar="N",
@@ -176,11 +195,11 @@ def _parser() -> argparse.ArgumentParser:
                          "depend on it) (default: the case's run.threads)")
     fr.add_argument("--set", action="append", default=[], metavar="SECTION.FIELD=VALUE",
                     help="override a case field (repeatable)")
-    fr.add_argument("--cycles", type=int, default=None,
+    fr.add_argument("--cycles", type=_positive("--cycles", "cycles"), default=None,
                     help="least cycles of each step (default 30)")
     fr.add_argument("--precision", type=_precision, default=None, metavar="P",
                     help="run each step until xi_error/xi <= P and steady (default 0.05)")
-    fr.add_argument("--max-cycles", type=int, default=None,
+    fr.add_argument("--max-cycles", type=_positive("--max-cycles", "cycles"), default=None,
                     help="longest run of a step [cycles] (default 400)")
     fr.add_argument("--overwrite", action="store_true", help="start a new file instead of resuming")
 
