@@ -427,3 +427,41 @@ def test_a_damaged_result_is_refused_in_one_line_and_never_hangs(tmp_path, capsy
             refused += 1
             assert len(lines) == 1 and "Traceback" not in lines[0], lines
     assert refused >= 1
+
+
+def _interrupt(*args, **kwargs):
+    raise KeyboardInterrupt
+
+
+def test_ctrl_c_before_a_run_writes_says_nothing_was_written(tmp_path, capsys, monkeypatch):
+    from granudamp.cli import main
+
+    monkeypatch.setattr(gd, "simulate", _interrupt)        # as Ctrl-C while settling
+    out = tmp_path / "r.h5"
+    assert main(["run", "spheres", "--mass", "0.1", "--out", str(out)]) == 130
+    assert "interrupted while settling the bed: nothing was written" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_ctrl_c_after_a_run_wrote_says_its_work_is_kept(tmp_path, capsys, monkeypatch):
+    from granudamp.cli import main
+
+    def write_then_interrupt(cfg, *, out, **kwargs):
+        out.write_bytes(b"samples")
+        raise KeyboardInterrupt
+    monkeypatch.setattr(gd, "simulate", write_then_interrupt)
+    assert main(["run", "spheres", "--mass", "0.1", "--out", str(tmp_path / "r.h5")]) == 130
+    err = capsys.readouterr().err
+    assert "finished work is kept" in err and "nothing was written" not in err
+
+
+def test_ctrl_c_before_a_sweep_case_finished_says_no_case_was_written(tmp_path, capsys,
+                                                                      monkeypatch):
+    from granudamp.cli import main
+
+    monkeypatch.setattr(sys.modules["granudamp.sweep"], "run_case", _interrupt)
+    assert main(["sweep", "--case", "spheres", "--masses", "0.1", "--fixed-length",
+                 "--workers", "1", "--out", str(tmp_path / "s.h5")]) == 130
+    err = capsys.readouterr().err
+    assert "interrupted before a case finished: no case was written" in err
+    assert "finished work is kept" not in err

@@ -4,8 +4,8 @@ cases``.
 Exit status: 0 done; 1 a run failed (its samples so far are written) or a sweep case
 failed; 2 bad input or usage (also an output that exists, without ``--overwrite``, or
 that is an input of the command); 3 an output could not be written (a full disk, no
-permission, another process writing it); 130 after Ctrl-C, the finished work kept
-(SIGTERM stops the same clean way).
+permission, another process writing it); 130 after Ctrl-C, the finished work kept, or
+one line saying that nothing was written (SIGTERM stops the same clean way).
 """
 
 from __future__ import annotations
@@ -291,7 +291,8 @@ def _dispatch(args) -> int:
         print(f"granudamp {args.command}: error: {words}", file=sys.stderr)
         return 2
     except KeyboardInterrupt as exc:
-        print(f"granudamp {args.command}: interrupted; finished work is kept", file=sys.stderr)
+        said = getattr(exc, "granudamp_outcome", "interrupted; finished work is kept")
+        print(f"granudamp {args.command}: {said}", file=sys.stderr)
         return _interrupt_status(exc)
 
 
@@ -309,6 +310,7 @@ def _run(args) -> int:
     from .builtin import case_path
     from .sweep import _split_override
 
+    from .replicas import replica_path
     from .safefile import FileLock, guard_output
 
     if args.resume:
@@ -333,8 +335,6 @@ def _run(args) -> int:
         guard_output(out, inputs=(args.case, cfg.excitation.signal_file or None),
                      overwrite=args.overwrite, resume_hint=True)
         if args.replicas > 1:            # replica r >= 1 goes beside `out`: the same rule
-            from .replicas import replica_path
-
             for r in range(1, args.replicas):
                 guard_output(replica_path(out, r), overwrite=args.overwrite,
                              inputs=(args.case, cfg.excitation.signal_file or None))
@@ -351,8 +351,17 @@ def _run(args) -> int:
                   f"settled again) on "
                   f"{min(args.replicas, share_cores(cfg.run.threads, None))} processes",
                   file=sys.stderr, flush=True)
-        res = simulate(cfg, progress=True, precision=args.precision,
-                       max_cycles=args.max_cycles, out=out, replicas=args.replicas)
+        outputs = [out] + [replica_path(out, r) for r in range(1, args.replicas)]
+        before = _stamps(outputs)
+        try:
+            res = simulate(cfg, progress=True, precision=args.precision,
+                           max_cycles=args.max_cycles, out=out, replicas=args.replicas)
+        except KeyboardInterrupt as exc:
+            if _stamps(outputs) == before:
+                exc.granudamp_outcome = ("interrupted while settling the bed: nothing was "
+                                         "written" if cfg.run.settle_time > 0 else
+                                         "interrupted: nothing was written")
+            raise
     reached = "" if res.precision_reached is None else (
         ", precision reached" if res.precision_reached else ", precision NOT reached")
     print(f"wrote {out} ({len(res.t)} samples, {res.info['number']} granules"
@@ -373,6 +382,18 @@ def _run(args) -> int:
         for p in analysis_figures(a, args.figures, res):
             print(f"wrote {p}")
     return 0
+
+
+def _stamps(paths) -> list:
+    """What each file of `paths` is now: (size, modification time) or None when it is
+    not there; two equal lists mean nothing was written to them in between."""
+    def stamp(path):
+        try:
+            st = Path(path).stat()
+        except OSError:
+            return None
+        return st.st_size, st.st_mtime_ns
+    return [stamp(p) for p in paths]
 
 
 def _analyze(args) -> int:

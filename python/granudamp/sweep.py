@@ -381,6 +381,12 @@ def _sweep_locked(out: Path, base: Config, cases, job: "_Job", figures, workers,
                 _say(bar, f"granudamp sweep: case {name}: {note}")
             if bar is not None:
                 bar.update(1, note=_postfix(record))
+    except KeyboardInterrupt as exc:     # what the interruption kept, for the command's line
+        exc.granudamp_outcome = (
+            f"interrupted; the {len(computed)} case(s) finished are kept in {out}"
+            if computed else "interrupted before a case finished: no case was written"
+            + (f" ({len(done)} already in {out} are kept)" if done else ""))
+        raise
     finally:
         store.close()
         if bar is not None:
