@@ -112,3 +112,26 @@ def test_the_sphere_sweep_runs_from_its_name_with_the_sweeps_figures(tmp_path):
     assert base.granules.shape == "sphere" and base.granules.radius == 0.00635
     figures = sorted((tmp_path / "figs").iterdir())
     assert figures and all(p.stat().st_size > 0 for p in figures)
+
+
+def test_run_takes_the_case_as_case_option_too(tmp_path, monkeypatch):
+    from granudamp.cli import main
+
+    seen = []
+
+    def capture(cfg, **kwargs):
+        seen.append(cfg.granules.shape)
+        raise KeyboardInterrupt
+    monkeypatch.setattr(gd, "simulate", capture)
+    assert main(["run", "--case", "spheres", "--out", str(tmp_path / "r.h5")]) == 130
+    assert seen == ["sphere"]
+
+
+def test_run_refuses_a_case_given_both_ways_naming_both(capsys):
+    from granudamp.cli import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(["run", "paper", "--case", "spheres"])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "CASE 'paper'" in err and "--case 'spheres'" in err

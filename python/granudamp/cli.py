@@ -106,7 +106,10 @@ def _parser() -> argparse.ArgumentParser:
 
     r = sub.add_parser("run", help="simulate one case and write its HDF5 result")
     r.add_argument("case", nargs="?", help="namelist file or built-in case (paper, spheres; "
-                                           "default: paper)")
+                                           "default: paper); or --case")
+    r.add_argument("--case", dest="case_option", metavar="CASE",
+                   help="the same as the positional CASE, as sweep and frf take it")
+    r.set_defaults(run_parser=r)        # for an error about two arguments together
     r.add_argument("--out", help="HDF5 result file (default: &output file of the case)")
     r.add_argument("--mass", type=float, help="total granular mass [kg] (overrides the case)")
     r.add_argument("--set", action="append", default=[], metavar="SECTION.FIELD=VALUE",
@@ -256,6 +259,11 @@ def _parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
+    if args.command == "run" and args.case_option is not None:
+        if args.case is not None:
+            args.run_parser.error(f"the case is given twice, as CASE {args.case!r} and as "
+                                  f"--case {args.case_option!r}: give one of them")
+        args.case = args.case_option
     from .safefile import terminate_as_interrupt
 
     previous = terminate_as_interrupt()
