@@ -120,3 +120,34 @@ def test_a_run_to_a_precision_is_checked_and_ends_at_the_container_s_mid_stroke(
     fixed = gd.simulate(small_case(), progress=False)             # no precision: as set
     f = fixed.info["frequency"]
     assert fixed.t[-1] * f == pytest.approx(12, abs=2 * fixed.info["dt"] * f)
+
+
+def _row(xi_error, reached, steady):
+    import numpy as np
+
+    return {"xi": np.array([0.01]), "xi_error": np.array([xi_error]),
+            "precision_reached": np.array([reached]), "steady": np.array([steady])}
+
+
+def test_the_precision_cell_says_how_the_error_stands_to_the_target():
+    from granudamp.cli import _precision_cell
+
+    # --fixed-length: no target, the error alone, whatever precision_reached holds
+    assert _precision_cell(_row(0.00133, False, True), 0, "xi", "xi_error", None) == "13.3 %"
+    assert _precision_cell(_row(0.0003, True, True), 0, "xi", "xi_error", 0.1) == "3.0 %"
+    assert (_precision_cell(_row(0.0003, False, False), 0, "xi", "xi_error", 0.1)
+            == "3.0 % (within 10 %; not steady)")
+    assert (_precision_cell(_row(0.0013, False, True), 0, "xi", "xi_error", 0.1)
+            == "13.0 % (not reached)")
+
+
+def test_a_note_within_the_precision_but_not_steady_does_not_say_short_of_it():
+    from granudamp.sweep import _Job, precision_note
+
+    record = {"precision_reached": False, "drive": "base", "cycles_run": 29,
+              "analysis": {"xi": 0.01, "xi_error": 0.000295, "steady": False,
+                           "cycles_used": 20}}
+    note = precision_note(record, _Job(None, 0.1, 30))
+    assert note.startswith("xi known to 2.95 % (within 10 %) when the run reached "
+                           "max_cycles = 30 (29 whole cycles)")
+    assert "not 10 %" not in note and "the run is not steady" in note

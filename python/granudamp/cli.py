@@ -456,7 +456,7 @@ def _sweep(args) -> int:
     print(f"{res.path}: {len(res.names)} cases ({len(res.computed)} computed now, "
           f"{len(res.skipped)} already there, {len(res.failed)} failed)")
     if len(res.names):
-        print(summary_table(res.summary, res.drive))
+        print(summary_table(res.summary, res.drive, precision))
     if args.figures and len(res.names):
         print(f"figures in {args.figures}/")
     for name, msg in res.failed.items():
@@ -477,15 +477,40 @@ def _text_table(head, rows, footer=None) -> str:
                      + ([footer] if footer else []))
 
 
-def _precision_cell(s, i, value, error) -> str:
-    return (f"{100 * s[error][i] / abs(s[value][i]):.1f} %"
-            + ("" if s["precision_reached"][i] else " (not reached)"))
+#: the precision of a sweep summary's cases, read from their precision_reached column
+_RECORDED = "recorded"
 
 
-def summary_table(s, drive: str = "base") -> str:
-    """The sweep summary, each estimate with one standard error."""
+def _precision_cell(s, i, value, error, precision=_RECORDED) -> str:
+    """The relative error of row i's estimate, and how it stands to the sweep's precision:
+    nothing more when it was reached or the sweep had none (`precision` None), '(within
+    P %; not steady)' when the error is within it but the run drifts, else '(not
+    reached)'."""
+    rel = s[error][i] / abs(s[value][i])
+    cell = f"{100 * rel:.1f} %"
+    if precision is None or s["precision_reached"][i]:
+        return cell
+    if precision != _RECORDED and rel <= precision and not s["steady"][i]:
+        return f"{cell} (within {100 * precision:g} %; not steady)"
+    return f"{cell} (not reached)"
+
+
+def summary_table(s, drive: str = "base", precision=_RECORDED) -> str:
+    """The sweep summary, each estimate with one standard error.
+
+    Parameters
+    ----------
+    s : dict of numpy.ndarray
+        The summary columns (:attr:`granudamp.SweepResult.summary`).
+    drive : str
+        ``excitation.drive`` of the cases: 'base' or 'container'.
+    precision : float or None, optional
+        The relative error the cases ran to (None: ``--fixed-length``, no target: the
+        precision column shows the error alone).  Left out, the cases'
+        ``precision_reached`` column alone marks those short of it.
+    """
     if drive == "container":
-        return _drive_table(s)
+        return _drive_table(s, precision)
     head = ["m [kg]", "n", "a_b [m/s^2]", "f [Hz]", "m_eq [kg]", "m_rel [kg]", "xi [-]",
             "X [um]", "cycles", "steady", "precision", "rot. KE share", "closure"]
     rows = [[f"{s['total_mass'][i]:.3g}", f"{s['number'][i]:.0f}",
@@ -493,14 +518,15 @@ def summary_table(s, drive: str = "base") -> str:
              _pm(s, i, "m_eq", "{:.3f}"), _pm(s, i, "m_rel", "{:.3f}"),
              _pm(s, i, "xi", "{:.4f}"), _pm(s, i, "X", "{:.0f}", 1e6),
              f"{s['cycles_used'][i]:.0f}/{s['cycles_run'][i]:.0f}",
-             "yes" if s["steady"][i] else "NO", _precision_cell(s, i, "xi", "xi_error"),
+             "yes" if s["steady"][i] else "NO",
+             _precision_cell(s, i, "xi", "xi_error", precision),
              f"{s['rotational_share'][i]:.3f}", _closure_cell(s, i)]
             for i in range(len(s["total_mass"]))]
     return _text_table(head, rows, "(+- one standard error; cycles: analysed/run; "
                                    "precision: xi_error/xi; closure: the energy ledger's)")
 
 
-def _drive_table(s) -> str:
+def _drive_table(s, precision=_RECORDED) -> str:
     """The summary of a prescribed-drive sweep: effective mass and dissipation per cycle."""
     head = ["m [kg]", "n", "a_c [m/s^2]", "f [Hz]", "X_c [um]", "m_eff/m", "c_eff [N s/m]",
             "E_d [mJ/cycle]", "E_d/(m X^2 w^2)", "cycles", "steady", "precision", "closure"]
@@ -511,7 +537,8 @@ def _drive_table(s) -> str:
              _pm(s, i, "E_d_normalized", "{:.4f}"),
              f"{s['cycles_used'][i]:.0f}/{s['cycles_run'][i]:.0f}",
              "yes" if s["steady"][i] else "NO",
-             _precision_cell(s, i, "E_d_force", "E_d_force_error"), _closure_cell(s, i)]
+             _precision_cell(s, i, "E_d_force", "E_d_force_error", precision),
+             _closure_cell(s, i)]
             for i in range(len(s["total_mass"]))]
     return _text_table(head, rows, "(+- one standard error; cycles: analysed/run; "
                                    "precision: relative error of E_d; closure: the energy "

@@ -423,8 +423,11 @@ def precision_note(record: dict, job: "_Job") -> str:
     a = record["analysis"]
     key, what = (("E_d_force", "E_d") if record["drive"] == "container" else ("xi", "xi"))
     rel = abs(a[f"{key}_error"] / a[key]) if a[key] else float("nan")
-    head = (f"{what} known to {100 * rel:.3g} %, not {100 * job.precision:g} %, when the run "
-            f"reached max_cycles = {job.max_cycles or DEFAULT_SWEEP_MAX_CYCLES} "
+    within = bool(rel <= job.precision)
+    head = (f"{what} known to {100 * rel:.3g} %"
+            + (f" (within {100 * job.precision:g} %)" if within else
+               f", not {100 * job.precision:g} %,")
+            + f" when the run reached max_cycles = {job.max_cycles or DEFAULT_SWEEP_MAX_CYCLES} "
             f"({record['cycles_run']} whole cycles)")
     if not a["steady"]:
         return head + "; the run is not steady (its amplitude still drifts)"
