@@ -149,3 +149,18 @@ def test_a_count_option_below_one_is_refused_naming_it(argv, capsys):
     assert exc.value.code == 2
     err = capsys.readouterr().err
     assert f"argument {option}: '{value}' is not allowed" in err and ">= 1" in err
+
+
+def test_the_command_line_shows_a_warning_in_one_line(tmp_path, capsys, monkeypatch):
+    import warnings
+
+    def warn(*args, **kwargs):
+        warnings.warn("warning: the bed was still moving", RuntimeWarning)
+        raise KeyboardInterrupt
+    monkeypatch.setattr(gd, "simulate", warn)
+    shown = warnings.showwarning
+    assert main(["run", "spheres", "--out", str(tmp_path / "r.h5")]) == 130
+    err = capsys.readouterr().err.splitlines()
+    assert "granudamp: warning: the bed was still moving" in err
+    assert not any("RuntimeWarning" in line or ".py:" in line for line in err)
+    assert warnings.showwarning is shown            # the library's own is left as it was

@@ -320,3 +320,22 @@ def test_the_costliest_cases_start_first_and_a_lone_case_gets_the_cores(tmp_path
     # one thread a case while the cases fill the cores, the cores shared when fewer
     assert [case_threads(2, k) for k in (7, 2, 1)] == [1, 1, 2]
     assert [case_threads(8, k) for k in (9, 8, 4, 3, 1)] == [1, 1, 2, 2, 8]
+
+
+def test_a_warning_of_a_sweep_case_names_the_case(monkeypatch):
+    import warnings
+
+    sweep_module = sys.modules["granudamp.sweep"]     # granudamp.sweep is also the function
+
+    def warn_and_return(*args):
+        warnings.warn("warning: the bed was still moving", RuntimeWarning)
+        return {"name": args[0]}
+    monkeypatch.setattr(sweep_module, "_run_case", warn_and_return)
+    with warnings.catch_warnings(record=True) as caught:     # nothing leaks from the case
+        warnings.simplefilter("always")
+        record = sweep_module.run_case("m2kg_a1_fauto", "", None, None, None)
+    assert caught == []
+    assert record["warnings"] == [(RuntimeWarning, "warning: the bed was still moving")]
+    with pytest.warns(RuntimeWarning) as rec:
+        sweep_module._warn_for_case("m2kg_a1_fauto", record["warnings"])
+    assert str(rec[0].message) == "case m2kg_a1_fauto: the bed was still moving"

@@ -257,7 +257,28 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """A warning as the command line shows it: one line ``granudamp: warning: <message>``
+    (no file, line or source)."""
+    text = str(message).removeprefix("warning: ")
+    try:
+        print(f"granudamp: warning: {text}", file=file or sys.stderr, flush=True)
+    except OSError:             # a closed stderr: the warning cannot be shown
+        pass
+
+
 def main(argv=None) -> int:
+    import warnings
+
+    shown = warnings.showwarning
+    warnings.showwarning = _show_warning
+    try:
+        return _main(argv)
+    finally:
+        warnings.showwarning = shown
+
+
+def _main(argv) -> int:
     args = _parser().parse_args(argv)
     if args.command == "run" and args.case_option is not None:
         if args.case is not None:

@@ -115,8 +115,22 @@ def run_case(name: str, text: str, analysis_cycles: int | None, precision: float
     depend on it.
 
     The record holds the case's CPU time in this process [s] (``cpu_time``) and its
-    parts: the kernel's steps, the settling and the precision checks.
+    parts: the kernel's steps, the settling and the precision checks, and the warnings
+    the case raised (``warnings``: (category, message) pairs, in order and each once),
+    which the sweep shows under the case's name.
     """
+    import warnings
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        record = _run_case(name, text, analysis_cycles, precision, max_cycles, replicas,
+                           threads)
+    seen = dict.fromkeys((w.category, str(w.message)) for w in caught)
+    return record | {"warnings": list(seen)}
+
+
+def _run_case(name, text, analysis_cycles, precision, max_cycles, replicas, threads) -> dict:
+    """:func:`run_case` without its warnings' capture."""
     t0, cpu0 = time.perf_counter(), time.process_time()
     cfg = Config.from_namelist_text(text)
     cfg.run.threads = int(threads)
@@ -372,6 +386,7 @@ def _sweep_locked(out: Path, base: Config, cases, job: "_Job", figures, workers,
                     bar.write(f"granudamp sweep: case {name} failed: {record}")
                     bar.update(1)
                 continue
+            _warn_for_case(name, record.pop("warnings", ()))
             record["settings"] = job.attrs()
             note = precision_note(record, job)
             record["precision_note"] = note
@@ -400,6 +415,16 @@ def _sweep_locked(out: Path, base: Config, cases, job: "_Job", figures, workers,
 
         sweep_figures(out, figures)
     return result
+
+
+def _warn_for_case(name: str, caught) -> None:
+    """The warnings a case raised (in its worker: :func:`run_case` brings them back),
+    raised again here with the case's name before each."""
+    import warnings
+
+    for category, message in caught:
+        warnings.warn(f"case {name}: {str(message).removeprefix('warning: ')}", category,
+                      stacklevel=3)
 
 
 def _say(bar, line: str) -> None:
@@ -431,6 +456,8 @@ def precision_note(record: dict, job: "_Job") -> str:
             f"({record['cycles_run']} whole cycles)")
     if not a["steady"]:
         return head + "; the run is not steady (its amplitude still drifts)"
+    if within:
+        return head
     if not np.isfinite(rel):
         return head
     used = int(a["cycles_used"])
