@@ -191,3 +191,28 @@ def test_a_frequency_response_steps_on_its_threads(tmp_path):
         (chain,) = list(f["chains"])
         step = f["chains"][chain]["steps"]["0"]
         assert gd.Config.from_namelist_text(step.attrs["namelist"]).run.threads == 2
+
+
+def test_threads_beyond_the_cores_are_named_in_one_line():
+    from granudamp.cores import oversubscription
+
+    assert oversubscription(2, 1, cores=2) == "" and oversubscription(1, 2, cores=2) == ""
+    assert oversubscription(16, 1, cores=2).startswith("16 threads on 2 core(s)")
+    assert oversubscription(2, 2, cores=2).startswith(
+        "2 processes x 2 thread(s) = 4 threads on 2 core(s)")
+
+
+def test_the_command_line_warns_of_more_threads_than_cores(tmp_path, monkeypatch, capsys):
+    import sys
+
+    import granudamp as gd
+    from granudamp.cli import main
+
+    def stop(*args, **kwargs):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(gd, "simulate", stop)
+    monkeypatch.setattr(sys.modules["granudamp.cores"], "available_cores", lambda: 2)
+    assert main(["run", "spheres", "--threads", "16", "--out", str(tmp_path / "r.h5")]) == 130
+    assert "granudamp: warning: 16 threads on 2 core(s)" in capsys.readouterr().err
+    assert main(["run", "spheres", "--threads", "2", "--out", str(tmp_path / "r.h5")]) == 130
+    assert "core(s)" not in capsys.readouterr().err

@@ -373,13 +373,15 @@ def _run(args) -> int:
             f"{100 * args.precision:g} % (at most "
             f"{args.max_cycles or DEFAULT_MAX_CYCLES} cycles)"), file=sys.stderr, flush=True)
         if args.replicas > 1:
-            from .cores import share_cores
-
             print(f"granudamp run: {args.replicas} replicas (the settled bed thrown up with "
                   f"seeds {cfg.granules.seed}..{cfg.granules.seed + args.replicas - 1} and "
                   f"settled again) on "
                   f"{min(args.replicas, share_cores(cfg.run.threads, None))} processes",
                   file=sys.stderr, flush=True)
+        from .cores import share_cores
+
+        _warn_oversubscribed(cfg.run.threads, min(args.replicas, share_cores(cfg.run.threads,
+                                                                             None)))
         outputs = [out] + [replica_path(out, r) for r in range(1, args.replicas)]
         before = _stamps(outputs)
         try:
@@ -411,6 +413,18 @@ def _run(args) -> int:
         for p in analysis_figures(a, args.figures, res):
             print(f"wrote {p}")
     return 0
+
+
+def _warn_oversubscribed(threads, workers) -> None:
+    """A warning when `workers` processes of `threads` threads each outnumber the cores
+    (the work is done, slower)."""
+    from .cores import oversubscription
+
+    note = oversubscription(threads, workers)
+    if note:
+        import warnings
+
+        warnings.warn(note, RuntimeWarning, stacklevel=2)
 
 
 def _stamps(paths) -> list:
@@ -465,6 +479,14 @@ def _sweep(args) -> int:
     if args.fixed_length and args.precision is not None:
         raise ValueError("--fixed-length and --precision exclude each other")
     precision = None if args.fixed_length else (args.precision or DEFAULT_PRECISION)
+    if args.threads is not None or args.workers is not None:
+        from .cores import share_cores
+
+        cases = 1                       # a worker each at most
+        for values in (args.masses, args.accelerations, args.frequencies):
+            cases *= len(set(_flatten(values) or (0,)))
+        _warn_oversubscribed(args.threads or 1,
+                             min(share_cores(args.threads, args.workers), cases))
     res = sweep(args.case, masses=_flatten(args.masses) or DEFAULT_MASSES,
                 accelerations=_flatten(args.accelerations) or (1.0,),
                 frequencies=_flatten(args.frequencies),
@@ -579,6 +601,13 @@ def _closure_cell(s, i) -> str:
 def _frf(args) -> int:
     from .frf import DEFAULT_FRF_CYCLES, DEFAULT_FRF_MAX_CYCLES, DEFAULT_FRF_PRECISION, frf
 
+    if args.threads is not None or args.workers is not None:
+        from .cores import share_cores
+
+        chains = len(set(_flatten(args.masses) or (0,))) * (2 if args.direction == "both"
+                                                             else 1)
+        _warn_oversubscribed(args.threads or 1,
+                             min(share_cores(args.threads, args.workers), chains))
     res = frf(args.case, frequencies=_flatten(args.frequencies), masses=_flatten(args.masses)
               or (5.0,), direction=args.direction, out=args.out, figures=args.figures,
               workers=args.workers, overrides=args.set,

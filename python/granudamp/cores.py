@@ -12,7 +12,7 @@ import os
 
 from .errors import ConfigError
 
-__all__ = ["check_threads", "share_cores"]
+__all__ = ["available_cores", "check_threads", "oversubscription", "share_cores"]
 
 
 def check_threads(threads) -> int | None:
@@ -35,3 +35,26 @@ def share_cores(threads: int | None, workers: int | None, cores: int | None = No
     many as keep workers x threads <= cores (at least one); threads None: the cores."""
     cores = int(cores or os.cpu_count() or 1)
     return int(workers) if workers else max(1, cores // max(1, int(threads or 1)))
+
+
+def available_cores() -> int:
+    """The cores this process may run on: its affinity mask where the system has one
+    (a batch job's share of the machine), else the machine's."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return int(os.cpu_count() or 1)
+
+
+def oversubscription(threads: int, workers: int = 1, cores: int | None = None) -> str:
+    """One line when `workers` processes of `threads` threads each ask for more than the
+    `cores` (default: :func:`available_cores`), which they then take turns on; '' when
+    they fit."""
+    cores = int(cores or available_cores())
+    threads, workers = max(1, int(threads or 1)), max(1, int(workers or 1))
+    if threads * workers <= cores:
+        return ""
+    asked = (f"{threads} threads" if workers == 1 else
+             f"{workers} processes x {threads} thread(s) = {threads * workers} threads")
+    return (f"{asked} on {cores} core(s): they take turns on the cores and the work runs "
+            "slower than on as many threads as cores")
