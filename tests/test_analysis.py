@@ -93,3 +93,32 @@ def test_bad_signals_get_a_clear_error():
         analyze_signals(t, xb, xm, xddm, cycles=4, **kw)
     with pytest.raises(ValueError, match="omega"):
         analyze_signals(t, xb, xm, xddm, mass=M, stiffness=K, omega=0.0, total_mass=1.0)
+
+
+def _printed(cycles, **fields):
+    from dataclasses import replace
+
+    t, xb, xm, xddm, w, X = linear_sdof(1.7, 180.0, 1.0, cycles=12)
+    a = analyze_signals(t, xb, xm, xddm, mass=M, stiffness=K, omega=w, total_mass=7.0,
+                        cycles=cycles)
+    return str(replace(a, **fields)).splitlines()
+
+
+def test_the_printed_analysis_gives_each_estimate_with_its_error():
+    lines = _printed(12, xi_by_mechanism={"friction_wall": 0.01},
+                     xi_by_mechanism_error={"friction_wall": 0.002},
+                     dissipation_per_cycle={"friction_wall": 1.0}, xi_energy=0.02,
+                     xi_energy_error=0.003)
+    row = {line.split("=")[0].strip(): line for line in lines if " = " in line}
+    for k in ("m_eq", "xi", "W_f", "X", "xi[friction_wall]", "xi_energy"):
+        assert " +- " in row[k], row[k]
+    assert "xi_error" not in row and "+- 0.002 -" in row["xi[friction_wall]"]
+    assert not any("no error can be estimated" in line or "the errors are rough" in line
+                   for line in lines)
+
+
+def test_the_printed_analysis_says_when_its_cycles_are_too_few_for_errors():
+    one = _printed(1)
+    assert "1 analysed cycle: no error can be estimated (run more cycles)" in one
+    assert not any("nan" in line for line in one if line.lstrip().startswith("xi ="))
+    assert "only 5 analysed cycles: the errors are rough" in _printed(5)

@@ -45,7 +45,11 @@ if TYPE_CHECKING:
     from .result import Result
 
 __all__ = ["Analysis", "analyze", "analyze_signals", "mean_cycle", "MECHANISMS",
-           "STEADY_TOLERANCE", "Steadiness"]
+           "STEADY_TOLERANCE", "Steadiness", "FEW_CYCLES"]
+
+#: fewer analysed cycles than this and the errors are rough: the scatter of the
+#: per-cycle values and its correlation over cycles rest on a handful of values
+FEW_CYCLES = 10
 
 
 @dataclass
@@ -200,9 +204,37 @@ class Analysis:
             rows.append(("closure_ok", float(self.closure_ok), "-"))
         return rows
 
+    def errors(self) -> dict[str, float]:
+        """One standard error of each row of :meth:`table` that has one, by the row's name."""
+        rows = {k for k, _, _ in self.table()}
+        errors = {k.removesuffix("_error"): v for k, v, _ in self.table()
+                  if k.endswith("_error") and k.removesuffix("_error") in rows}
+        errors |= {"W_f": self.W_f_error, "X": self.X_error, "xi_energy": self.xi_energy_error}
+        errors |= {f"xi[{k}]": v for k, v in self.xi_by_mechanism_error.items()}
+        return errors
+
+    def cycles_note(self) -> str:
+        """One line when the analysed cycles are too few for the errors to be trusted
+        (fewer than :data:`FEW_CYCLES`), else ''."""
+        n = int(self.cycles_used)
+        if n <= 1:
+            return f"{n} analysed cycle: no error can be estimated (run more cycles)"
+        if n < FEW_CYCLES:
+            return f"only {n} analysed cycles: the errors are rough"
+        return ""
+
     def __str__(self) -> str:
-        lines = [f"{k:>26s} = {v:12.6g} {u}" for k, v, u in self.table()]
+        errors, note = self.errors(), self.cycles_note()
+        lines = []
+        for k, v, u in self.table():
+            if k.endswith("_error") and k.removesuffix("_error") in errors:
+                continue                    # shown beside its value
+            e = errors.get(k)
+            shown = "" if e is None or (note and not np.isfinite(e)) else f" +- {e:.3g}"
+            lines.append(f"{k:>26s} = {v:12.6g}{shown} {u}")
         lines.append(f"{'':>26s}   {self.steady}")
+        if note:
+            lines.append(note)
         if not self.closure_ok:
             lines.append(closure_warning(self.energy_closure))
         return "\n".join(lines)
