@@ -216,3 +216,8 @@ def test_the_command_line_warns_of_more_threads_than_cores(tmp_path, monkeypatch
     assert "granudamp: warning: 16 threads on 2 core(s)" in capsys.readouterr().err
     assert main(["run", "spheres", "--threads", "2", "--out", str(tmp_path / "r.h5")]) == 130
     assert "core(s)" not in capsys.readouterr().err
+    monkeypatch.setattr("os.cpu_count", lambda: 2)
+    assert main(["run", "spheres", "--threads", "2", "--replicas", "2",
+                 "--out", str(tmp_path / "r.h5")]) == 130      # one process of 2 threads
+    err = capsys.readouterr().err
+    assert "on 1 processes" in err and "core(s)" not in err

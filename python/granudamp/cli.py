@@ -339,6 +339,7 @@ def _run(args) -> int:
     from .builtin import case_path
     from .sweep import _split_override
 
+    from .cores import share_cores
     from .replicas import replica_path
     from .safefile import FileLock, guard_output
 
@@ -378,8 +379,6 @@ def _run(args) -> int:
                   f"settled again) on "
                   f"{min(args.replicas, share_cores(cfg.run.threads, None))} processes",
                   file=sys.stderr, flush=True)
-        from .cores import share_cores
-
         _warn_oversubscribed(cfg.run.threads, min(args.replicas, share_cores(cfg.run.threads,
                                                                              None)))
         outputs = [out] + [replica_path(out, r) for r in range(1, args.replicas)]
