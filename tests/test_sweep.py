@@ -339,3 +339,20 @@ def test_a_warning_of_a_sweep_case_names_the_case(monkeypatch):
     with pytest.warns(RuntimeWarning) as rec:
         sweep_module._warn_for_case("m2kg_a1_fauto", record["warnings"])
     assert str(rec[0].message) == "case m2kg_a1_fauto: the bed was still moving"
+
+
+def test_a_failed_sweep_case_keeps_its_warnings_with_its_error(monkeypatch):
+    import pickle
+    import warnings
+
+    sweep_module = sys.modules["granudamp.sweep"]
+
+    def warn_and_fail(*args):
+        warnings.warn("warning: the energy ledger closes only to 0.1", RuntimeWarning)
+        raise ValueError("the run blew up")
+    monkeypatch.setattr(sweep_module, "_run_case", warn_and_fail)
+    with pytest.raises(ValueError) as exc:
+        sweep_module.run_case("m2kg_a1_fauto", "", None, None, None)
+    back = pickle.loads(pickle.dumps(exc.value))           # as from a worker process
+    assert back.case_warnings == [(RuntimeWarning,
+                                   "warning: the energy ledger closes only to 0.1")]

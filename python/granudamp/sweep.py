@@ -117,14 +117,20 @@ def run_case(name: str, text: str, analysis_cycles: int | None, precision: float
     The record holds the case's CPU time in this process [s] (``cpu_time``) and its
     parts: the kernel's steps, the settling and the precision checks, and the warnings
     the case raised (``warnings``: (category, message) pairs, in order and each once),
-    which the sweep shows under the case's name.
+    which the sweep shows under the case's name; a case that fails carries them on its
+    exception (``case_warnings``).
     """
     import warnings
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        record = _run_case(name, text, analysis_cycles, precision, max_cycles, replicas,
-                           threads)
+        try:
+            record = _run_case(name, text, analysis_cycles, precision, max_cycles, replicas,
+                               threads)
+        except Exception as exc:        # a failed case's warnings travel with its error
+            exc.case_warnings = list(dict.fromkeys((w.category, str(w.message))
+                                                   for w in caught))
+            raise
     seen = dict.fromkeys((w.category, str(w.message)) for w in caught)
     return record | {"warnings": list(seen)}
 
@@ -381,6 +387,7 @@ def _sweep_locked(out: Path, base: Config, cases, job: "_Job", figures, workers,
         for name, record in _execute(todo, texts, job, workers, scheduler):
             warm.case_done(len(todo) - len(computed) - len(failed) - 1, nproc)
             if isinstance(record, Exception):   # one failed case does not stop the others
+                _warn_for_case(name, getattr(record, "case_warnings", ()))
                 failed[name] = f"{type(record).__name__}: {record}"
                 if bar is not None:
                     bar.write(f"granudamp sweep: case {name} failed: {record}")
