@@ -220,6 +220,23 @@ def test_ctrl_c_exits_130_and_the_run_resumes(tmp_path, front):
     assert len(gd.load(out).t) == len(part.t)
 
 
+def test_sigterm_stops_a_run_with_143_and_its_file_resumes(tmp_path):
+    """SIGTERM (a batch system's stop) ends `granudamp run` as Ctrl-C does, its file kept
+    and resumable, with 128 + 15 as its status, the documented one."""
+    cfg = tiny_case(400, 0)
+    nml = cfg.to_namelist(tmp_path / "case.nml")
+    out = tmp_path / "run.h5"
+    proc = subprocess.Popen([*GRANUDAMP, "run", str(nml), "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert wait_for(lambda: out.exists() and _committed(out) > 0, 60)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 143, err[-2000:]
+    assert "continue with granudamp run --resume" in err
+    part = gd.load(out)
+    assert part.interrupted and len(part.t) < part.info["nsamples"]
+
+
 def _committed(path) -> int:
     try:
         with gd.resultfile.open_result(path) as f:

@@ -325,6 +325,14 @@ def _dispatch(args) -> int:
         return _interrupt_status(exc)
 
 
+def _stopped_status(res) -> int:
+    """A run that a signal stopped and that returned its result: 128 + the signal (130
+    after Ctrl-C, 143 after SIGTERM; 130 when the signal is not known)."""
+    import signal
+
+    return 128 + (res.stopped_by or int(signal.SIGINT))
+
+
 def _interrupt_status(exc: BaseException | None = None) -> int:
     """130 after Ctrl-C, 143 after SIGTERM."""
     from .safefile import _Terminated
@@ -352,7 +360,7 @@ def _run(args) -> int:
         res = resume(args.resume, progress=True)
         print(f"wrote {args.resume} ({len(res.t)} samples, "
               f"{'complete' if res.complete else 'interrupted again'})")
-        return 0 if res.complete else 130
+        return 0 if res.complete else _stopped_status(res)
     cfg = Config.from_namelist(case_path(args.case))
     if args.mass is not None:
         cfg.granules.total_mass, cfg.granules.number = args.mass, -1
@@ -403,7 +411,7 @@ def _run(args) -> int:
     if res.interrupted:
         print(f"granudamp run: interrupted; continue with granudamp run --resume {out}",
               file=sys.stderr)
-        return 130
+        return _stopped_status(res)
     if args.figures:
         a = analyze(res)
         print(a)

@@ -372,6 +372,9 @@ class Result:
     lattice_violations: int = 0
     interrupted: bool = False
     error: str = ""
+    #: the signal that stopped the run in this process (2: SIGINT, 15: SIGTERM), 0 if
+    #: none did; the file records only that the run was interrupted
+    stopped_by: int = 0
     granule_index: np.ndarray | None = None   #: sample index of each granule snapshot
     precision: float = float("nan")           #: requested xi_error / xi (nan: fixed length) [-]
     precision_reached: bool | None = None     #: None: no precision was requested

@@ -257,6 +257,7 @@ def simulate(cfg: Config, state: State | None = None,
     )
     if writer is not None and history is not None:
         result = load(writer.path)          # the history and this run: the whole file
+    result.stopped_by = int(stop.signum or 0) if interrupted else 0
     if error:
         raise kernel.SimulationError(error, result)
     if not result.closure_ok:
