@@ -98,6 +98,10 @@ static void end_on_signals(const char *lock_path)
 void gd_note_stop_signals(void)
 {
     handle_stop_signals(on_stop_signal, SA_RESTART | SA_RESETHAND);
+    /* stderr through a pipe whose reader a Ctrl-C ended (`... 2>&1 | tee log`): a write
+     * fails with EPIPE, which the run's messages ignore, instead of SIGPIPE ending the
+     * run before its file is closed */
+    signal(SIGPIPE, SIG_IGN);
 }
 
 /* The signal that asked the run to stop, 0 if none has. */

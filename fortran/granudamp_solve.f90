@@ -22,7 +22,8 @@
 !! (chunks of about 0.25 s of wall time; a block is several), writes the samples it has
 !! computed with the state they end at, closes the file cleanly (marked interrupted = 1,
 !! as `granudamp run` marks an interrupted run) and says so in one line with the command
-!! that continues it.  A second signal of the kind while it closes ends it at once.
+!! that continues it.  A second signal of the kind, any time after the first, ends it at
+!! once (as kill -9: the committed blocks kept, a stale OUT.lock left).
 program granudamp_solve
   use, intrinsic :: iso_fortran_env, only: error_unit, output_unit
   use gd_kinds, only: wp, i8
@@ -53,6 +54,7 @@ program granudamp_solve
   integer(i8) :: istep
   integer :: nviol, ndone, want, done, block, most, last_pct, pct
   integer :: got, part, chunk, sig
+  integer :: ios                ! a write to stderr that failed (a closed pipe): not fatal
   integer(i8) :: clock_rate, clock_start, clock_now, clock_chunk
   real(wp) :: settle_used, settle_moving, seconds
   real(wp), parameter :: chunk_seconds = 0.25_wp   ! a kernel call: how soon a signal is seen
@@ -172,17 +174,19 @@ program granudamp_solve
       got = got + ndone
       call system_clock(clock_now)
       seconds = max(real(clock_now - clock_chunk, wp)/real(clock_rate, wp), 1.0e-6_wp)
-      chunk = max(1, min(4*chunk, int(min(real(most, wp), chunk*chunk_seconds/seconds))))
+      ! the next chunk from the samples this one timed (a block's tail may be shorter)
+      if (ndone > 0) chunk = max(1, min(4*chunk, int(min(real(most, wp), &
+                                       ndone*chunk_seconds/seconds))))
       if (ndone < part .or. stop_signal() /= 0) exit
     end do
     call keep(done, got)
     done = done + got
     stopped = stop_signal() /= 0 .and. done < m%plan%nsamples
     pct = 10*int(10.0_wp*done/m%plan%nsamples)   ! progress on stderr every 10 %
-    if (pct /= last_pct) then
-      write (error_unit, '(a,i3,a,es10.3,a)') 'granudamp-solve: ', pct, ' %  (t = ', &
-        istep*m%st%dt, ' s)'
-      flush (error_unit)
+    if (pct /= last_pct .and. .not. stopped) then   ! (stderr may be gone: not fatal)
+      write (error_unit, '(a,i3,a,es10.3,a)', iostat=ios) 'granudamp-solve: ', pct, &
+        ' %  (t = ', istep*m%st%dt, ' s)'
+      flush (error_unit, iostat=ios)
       last_pct = pct
     end if
     ! the next block: as many samples as checkpoint_seconds take at the rate so far
@@ -199,11 +203,11 @@ program granudamp_solve
                                out_path//')', 1)
   if (stopped) then
     sig = stop_signal()
-    write (error_unit, '(a)') 'granudamp-solve: interrupted ('//signal_name(sig)// &
-      ') at t = '//ftoa(istep*m%st%dt)//' s, after '//itoa(done)//' of '// &
-      itoa(m%plan%nsamples)//' samples: '//out_path//' keeps them (closed, marked '// &
-      'interrupted); continue with granudamp run --resume '//out_path
-    flush (error_unit)
+    write (error_unit, '(a)', iostat=ios) 'granudamp-solve: interrupted ('// &
+      signal_name(sig)//') at t = '//ftoa(istep*m%st%dt)//' s, after '//itoa(done)// &
+      ' of '//itoa(m%plan%nsamples)//' samples: '//out_path//' keeps them (closed, '// &
+      'marked interrupted); continue with granudamp run --resume '//out_path
+    flush (error_unit, iostat=ios)
     stop 128 + sig, quiet=.true.
   end if
   write (output_unit, '(a)') out_path

@@ -122,3 +122,19 @@ def test_the_printed_analysis_says_when_its_cycles_are_too_few_for_errors():
     assert "1 analysed cycle: no error can be estimated (run more cycles)" in one
     assert not any("nan" in line for line in one if line.lstrip().startswith("xi ="))
     assert "only 5 analysed cycles: the errors are rough" in _printed(5)
+
+
+def test_a_damper_driven_on_its_own_is_printed_with_its_errors_and_the_cycles_note():
+    """The apparent-mass analysis prints as the base drive's: m_eff, c_eff, E_d with their
+    errors beside them (their _error rows not repeated), and the few-cycles line."""
+    w, m, X = 2 * np.pi * 30.0, 0.5, 1e-3
+    t = np.linspace(0.0, 8 * 2 * np.pi / w, 8 * 400 + 1)
+    rng = np.random.default_rng(3)
+    a = -X * w**2 * np.sin(w * t)
+    F = 0.7 * m * a + 0.2 * m * w * X * w * np.cos(w * t) + 0.05 * rng.normal(size=t.size)
+    lines = str(gd.analyze_drive_signals(t, a, F, omega=w, total_mass=m, cycles=6)).splitlines()
+    row = {line.split("=")[0].strip(): line for line in lines if " = " in line}
+    for k in ("m_eff", "c_eff", "E_d_force"):   # (E_d is the ledger's: none from signals)
+        assert " +- " in row[k], row[k]
+    assert "m_eff_error" not in row and "E_d_force_error" not in row
+    assert "only 6 analysed cycles: the errors are rough" in lines

@@ -338,7 +338,15 @@ def test_a_warning_of_a_sweep_case_names_the_case(monkeypatch):
     assert record["warnings"] == [(RuntimeWarning, "warning: the bed was still moving")]
     with pytest.warns(RuntimeWarning) as rec:
         sweep_module._warn_for_case("m2kg_a1_fauto", record["warnings"])
-    assert str(rec[0].message) == "case m2kg_a1_fauto: the bed was still moving"
+    assert str(rec[0].message) == "the bed was still moving (case m2kg_a1_fauto)"
+    # a filter the user set on the message holds in the case and when it is raised again
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        warnings.filterwarnings("ignore", message="warning: the bed was still moving")
+        assert sweep_module.run_case("m2kg_a1_fauto", "", None, None, None)["warnings"] == []
+        warnings.filterwarnings("ignore", message="the bed was still moving")
+        sweep_module._warn_for_case("m2kg_a1_fauto", record["warnings"])
+    assert caught == []
 
 
 def test_a_failed_sweep_case_keeps_its_warnings_with_its_error(monkeypatch):

@@ -11,6 +11,7 @@ discs' passes over the state (32,768 entries or more) are long enough for thread
 them.
 """
 
+import concurrent.futures
 import re
 from pathlib import Path
 
@@ -143,7 +144,7 @@ def test_a_worker_forked_after_this_process_ran_threads_runs_threads():
         task = pool.submit(_numbers_of_run, cfg, st)
         try:
             there = task.result(timeout=120)
-        except TimeoutError:
+        except concurrent.futures.TimeoutError:    # (TimeoutError itself from 3.11 on)
             pytest.fail("the worker did not finish a 30-step run in 120 s: it waits for "
                         "threads forked away from it")
     again = _numbers_of_run(cfg, st)

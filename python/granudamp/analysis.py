@@ -37,7 +37,8 @@ from numpy.typing import ArrayLike
 from .apparent_mass import analyze_drive
 from .cycles import (COLUMNS as _COL, MECHANISMS, STEADY_TOLERANCE, Steadiness, as_signal,
                      cycle_table, steadiness)
-from .closure import CLOSURE_LIMIT, closure_warning
+from .closure import CLOSURE_LIMIT
+from .report import FEW_CYCLES, cycles_note, errors_of, report_text
 from .statistics import estimate_with_error, mser_truncation
 
 if TYPE_CHECKING:
@@ -47,9 +48,6 @@ if TYPE_CHECKING:
 __all__ = ["Analysis", "analyze", "analyze_signals", "mean_cycle", "MECHANISMS",
            "STEADY_TOLERANCE", "Steadiness", "FEW_CYCLES"]
 
-#: fewer analysed cycles than this and the errors are rough: the scatter of the
-#: per-cycle values and its correlation over cycles rest on a handful of values
-FEW_CYCLES = 10
 
 
 @dataclass
@@ -206,38 +204,19 @@ class Analysis:
 
     def errors(self) -> dict[str, float]:
         """One standard error of each row of :meth:`table` that has one, by the row's name."""
-        rows = {k for k, _, _ in self.table()}
-        errors = {k.removesuffix("_error"): v for k, v, _ in self.table()
-                  if k.endswith("_error") and k.removesuffix("_error") in rows}
+        errors = errors_of(self.table())
         errors |= {"W_f": self.W_f_error, "X": self.X_error, "xi_energy": self.xi_energy_error}
         errors |= {f"xi[{k}]": v for k, v in self.xi_by_mechanism_error.items()}
         return errors
 
     def cycles_note(self) -> str:
         """One line when the analysed cycles are too few for the errors to be trusted
-        (fewer than :data:`FEW_CYCLES`), else ''."""
-        n = int(self.cycles_used)
-        if n <= 1:
-            return f"{n} analysed cycle: no error can be estimated (run more cycles)"
-        if n < FEW_CYCLES:
-            return f"only {n} analysed cycles: the errors are rough"
-        return ""
+        (fewer than :data:`~granudamp.report.FEW_CYCLES`), else ''."""
+        return cycles_note(self.cycles_used)
 
     def __str__(self) -> str:
-        errors, note = self.errors(), self.cycles_note()
-        lines = []
-        for k, v, u in self.table():
-            if k.endswith("_error") and k.removesuffix("_error") in errors:
-                continue                    # shown beside its value
-            e = errors.get(k)
-            shown = "" if e is None or (note and not np.isfinite(e)) else f" +- {e:.3g}"
-            lines.append(f"{k:>26s} = {v:12.6g}{shown} {u}")
-        lines.append(f"{'':>26s}   {self.steady}")
-        if note:
-            lines.append(note)
-        if not self.closure_ok:
-            lines.append(closure_warning(self.energy_closure))
-        return "\n".join(lines)
+        return report_text(self.table(), self.errors(), self.steady, self.cycles_used,
+                           self.closure_ok, self.energy_closure)
 
 
 def analyze_signals(t: ArrayLike, x_b: ArrayLike, x_m: ArrayLike, xdd_m: ArrayLike, *,

@@ -38,7 +38,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .cycles import COLUMNS, MECHANISMS, Steadiness, as_signal, cycle_table, steadiness
-from .closure import CLOSURE_LIMIT, closure_warning
+from .closure import CLOSURE_LIMIT
+from .report import cycles_note, errors_of, report_text
 from .statistics import estimate_with_error, mser_truncation
 
 if TYPE_CHECKING:
@@ -183,12 +184,21 @@ class DriveAnalysis:
             rows.append(("closure_ok", float(self.closure_ok), "-"))
         return rows
 
+    def errors(self) -> dict[str, float]:
+        """One standard error of each row of :meth:`table` that has one, by the row's name."""
+        errors = errors_of(self.table())
+        errors |= {"m_eff/m": self.m_eff_ratio_error}
+        errors |= {f"E_d[{k}]": v for k, v in self.E_d_by_mechanism_error.items()}
+        return errors
+
+    def cycles_note(self) -> str:
+        """One line when the analysed cycles are too few for the errors to be trusted
+        (fewer than :data:`~granudamp.report.FEW_CYCLES`), else ''."""
+        return cycles_note(self.cycles_used)
+
     def __str__(self) -> str:
-        lines = [f"{k:>26s} = {v:12.6g} {u}" for k, v, u in self.table()]
-        lines.append(f"{'':>26s}   {self.steady}")
-        if not self.closure_ok:
-            lines.append(closure_warning(self.energy_closure))
-        return "\n".join(lines)
+        return report_text(self.table(), self.errors(), self.steady, self.cycles_used,
+                           self.closure_ok, self.energy_closure)
 
 
 #: per-cycle columns added to the cycle table: the two fundamental products and |F_1|

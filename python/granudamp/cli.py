@@ -486,12 +486,13 @@ def _sweep(args) -> int:
     if args.fixed_length and args.precision is not None:
         raise ValueError("--fixed-length and --precision exclude each other")
     precision = None if args.fixed_length else (args.precision or DEFAULT_PRECISION)
-    if args.threads is not None or args.workers is not None:
+    if (args.threads is not None or args.workers is not None) and not args.scheduler:
         from .cores import share_cores
 
-        cases = 1                       # a worker each at most
-        for values in (args.masses, args.accelerations, args.frequencies):
-            cases *= len(set(_flatten(values) or (0,)))
+        cases = 1                       # a worker each at most (the sweep's own defaults)
+        for values, default in ((args.masses, DEFAULT_MASSES), (args.accelerations, (1.0,)),
+                                (args.frequencies, (0.0,))):
+            cases *= len(set(_flatten(values) or default))
         _warn_oversubscribed(args.threads or 1,
                              min(share_cores(args.threads, args.workers), cases))
     res = sweep(args.case, masses=_flatten(args.masses) or DEFAULT_MASSES,
@@ -609,12 +610,20 @@ def _frf(args) -> int:
     from .frf import DEFAULT_FRF_CYCLES, DEFAULT_FRF_MAX_CYCLES, DEFAULT_FRF_PRECISION, frf
 
     if args.threads is not None or args.workers is not None:
+        from .builtin import case_path
+        from .config import Config
         from .cores import share_cores
+        from .sweep import _split_override
 
+        threads = args.threads
+        if threads is None:             # the case's own run.threads (frf's default)
+            cfg = Config.from_namelist(case_path(args.case))
+            for s in args.set:
+                cfg.set(*_split_override(s))
+            threads = cfg.run.threads
         chains = len(set(_flatten(args.masses) or (0,))) * (2 if args.direction == "both"
                                                              else 1)
-        _warn_oversubscribed(args.threads or 1,
-                             min(share_cores(args.threads, args.workers), chains))
+        _warn_oversubscribed(threads, min(share_cores(threads, args.workers), chains))
     res = frf(args.case, frequencies=_flatten(args.frequencies), masses=_flatten(args.masses)
               or (5.0,), direction=args.direction, out=args.out, figures=args.figures,
               workers=args.workers, overrides=args.set,

@@ -32,8 +32,9 @@ def check_threads(threads) -> int | None:
 
 def share_cores(threads: int | None, workers: int | None, cores: int | None = None) -> int:
     """Worker processes for runs of `threads` threads each: `workers` if given, else as
-    many as keep workers x threads <= cores (at least one); threads None: the cores."""
-    cores = int(cores or os.cpu_count() or 1)
+    many as keep workers x threads <= cores (at least one; cores by default the ones this
+    process may run on, :func:`available_cores`); threads None: the cores."""
+    cores = int(cores or available_cores())
     return int(workers) if workers else max(1, cores // max(1, int(threads or 1)))
 
 

@@ -304,7 +304,8 @@ def release_threads() -> None:
 
     A process must before it forks: GNU libgomp is not fork-safe, and a child forked while
     the parent's threads live waits for them forever at its first run on two threads or
-    more (:func:`granudamp.workers.worker_pool` calls this before its workers start).
+    more (the pools of :func:`granudamp.workers.worker_pool` call this before each task
+    they are handed, which may fork their workers).
     Releases the threads the calling thread's runs started: those of every run made from
     this Python thread."""
     status = int(_k.gd_release_threads())

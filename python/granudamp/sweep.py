@@ -29,7 +29,6 @@ computing or holding the terminal (:mod:`granudamp.workers`).
 from __future__ import annotations
 
 import itertools
-import os
 import threading
 import time
 from concurrent.futures import FIRST_COMPLETED, wait
@@ -42,7 +41,7 @@ import numpy as np
 from .analysis import analyze
 from .builtin import builtin_case_path, case_path
 from .config import Config, ConfigError
-from .cores import check_threads, share_cores
+from .cores import available_cores, check_threads, share_cores
 from .simulate import simulate
 from .sweepfile import (ANALYSIS_UNITS, HEADLINE_ESTIMATES, SUMMARY_COLUMNS, CaseStore,
                         SweepResult, finished_cases, init_file, load_sweep, remove)
@@ -122,8 +121,7 @@ def run_case(name: str, text: str, analysis_cycles: int | None, precision: float
     """
     import warnings
 
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
+    with warnings.catch_warnings(record=True) as caught:   # (under the filters in force)
         try:
             record = _run_case(name, text, analysis_cycles, precision, max_cycles, replicas,
                                threads)
@@ -426,11 +424,12 @@ def _sweep_locked(out: Path, base: Config, cases, job: "_Job", figures, workers,
 
 def _warn_for_case(name: str, caught) -> None:
     """The warnings a case raised (in its worker: :func:`run_case` brings them back),
-    raised again here with the case's name before each."""
+    raised again here with the case's name after each (a filter on a warning's message,
+    which matches its start, still applies)."""
     import warnings
 
     for category, message in caught:
-        warnings.warn(f"case {name}: {str(message).removeprefix('warning: ')}", category,
+        warnings.warn(f"{str(message).removeprefix('warning: ')} (case {name})", category,
                       stacklevel=3)
 
 
@@ -648,7 +647,7 @@ def _execute(todo, texts, job, workers, scheduler):
             finally:
                 client.cancel(list(futures))
         return
-    cores = os.cpu_count() or 1
+    cores = available_cores()
     nproc = share_cores(job.threads, workers, cores)
 
     def case_threads_of(unfinished: int) -> int:      # the sweep's, or the schedule's

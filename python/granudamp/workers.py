@@ -67,8 +67,9 @@ class _Pool(ProcessPoolExecutor):
     (Ctrl-C, SIGTERM, an error, a generator closed: :func:`stop_workers`).
 
     A task handed to it may fork its workers (a forked pool starts them all at its first
-    task), so this process's OpenMP threads are ended first
-    (:func:`granudamp.kernel.release_threads`): a worker forked while they live would
+    task), so the OpenMP threads of this thread's runs are ended first
+    (:func:`granudamp.kernel.release_threads`; the forking thread is the only one a
+    child keeps): a worker forked while they live would
     wait for them forever at its first run on two threads.  The next run here starts
     them again."""
 
