@@ -18,6 +18,17 @@ import granudamp as gd
 GRANUDAMP = [sys.executable, "-m", "granudamp"]
 
 
+def committed_samples(path) -> int:
+    """The samples a result file being written holds so far (0 before its first commit,
+    or while it cannot be read)."""
+    try:
+        with gd.resultfile.open_result(path) as f:
+            k = int(f["state/current"][()])
+            return int(f["state/samples"][k]) if k >= 0 else 0
+    except (OSError, KeyError):
+        return 0
+
+
 def tiny_case(cycles: float = 25, granule_every: int = 1) -> gd.Config:
     """32 granules, unsettled: about 100 samples a cycle, a second of wall time per 10
     cycles (with a snapshot at every sample, its file is :func:`half_its_file` x 2)."""

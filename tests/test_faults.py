@@ -16,8 +16,8 @@ import pytest
 
 import granudamp as gd
 from conftest import solver_path
-from faults import (GRANUDAMP, children, error_lines, half_its_file, parts_left, running,
-                    small_disk, tiny_case, wait_for)
+from faults import (GRANUDAMP, children, committed_samples, error_lines, half_its_file,
+                    parts_left, running, small_disk, tiny_case, wait_for)
 from granudamp.safefile import FileLock, OutputBusy, OutputExists
 
 
@@ -178,7 +178,7 @@ def test_a_replica_set_stopped_by_its_parent_begins_no_queued_replica(tmp_path):
            "--set", "run.cycles=3000", "--set", "run.settle_time=0.02", "--out", str(out)]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     try:
-        assert wait_for(lambda: out.exists() and _committed(out) > 0, 60)
+        assert wait_for(lambda: out.exists() and committed_samples(out) > 0, 60)
         t0 = time.time()
         os.kill(proc.pid, signal.SIGTERM)
         _, err = proc.communicate(timeout=30)
@@ -202,7 +202,7 @@ def test_ctrl_c_exits_130_and_the_run_resumes(tmp_path, front):
     cmd = ([*GRANUDAMP, "run", str(nml), "--out", str(out)] if front == "python"
            else [solver_path(), str(nml), str(out)])
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    assert wait_for(lambda: out.exists() and _committed(out) > 0, 60)
+    assert wait_for(lambda: out.exists() and committed_samples(out) > 0, 60)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err[-2000:]
@@ -228,22 +228,13 @@ def test_sigterm_stops_a_run_with_143_and_its_file_resumes(tmp_path):
     out = tmp_path / "run.h5"
     proc = subprocess.Popen([*GRANUDAMP, "run", str(nml), "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    assert wait_for(lambda: out.exists() and _committed(out) > 0, 60)
+    assert wait_for(lambda: out.exists() and committed_samples(out) > 0, 60)
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 143, err[-2000:]
     assert "continue with granudamp run --resume" in err
     part = gd.load(out)
     assert part.interrupted and len(part.t) < part.info["nsamples"]
-
-
-def _committed(path) -> int:
-    try:
-        with gd.resultfile.open_result(path) as f:
-            k = int(f["state/current"][()])
-            return int(f["state/samples"][k]) if k >= 0 else 0
-    except (OSError, KeyError):
-        return 0
 
 
 @pytest.fixture(scope="module")
@@ -350,7 +341,7 @@ def test_a_truncated_result_is_refused_at_once_naming_it(tmp_path, capsys):
     killed = tmp_path / "killed.h5"           # a file still flagged open by its writer
     proc = subprocess.Popen([solver_path(), str(nml), str(killed)], stderr=subprocess.DEVNULL,
                             env=dict(os.environ, GRANUDAMP_CHECKPOINT_SECONDS="0.05"))
-    assert wait_for(lambda: killed.exists() and _committed(killed) > 0, 60)
+    assert wait_for(lambda: killed.exists() and committed_samples(killed) > 0, 60)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     files.append(killed)
@@ -423,7 +414,7 @@ def test_a_damaged_result_is_refused_in_one_line_and_never_hangs(tmp_path, capsy
     killed = tmp_path / "killed.h5"
     proc = subprocess.Popen([solver_path(), str(nml), str(killed)], stderr=subprocess.DEVNULL,
                             env=dict(os.environ, GRANUDAMP_CHECKPOINT_SECONDS="0.05"))
-    assert wait_for(lambda: killed.exists() and _committed(killed) > 0, 60)
+    assert wait_for(lambda: killed.exists() and committed_samples(killed) > 0, 60)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     data = killed.read_bytes()

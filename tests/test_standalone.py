@@ -10,6 +10,7 @@ import pytest
 
 import granudamp as gd
 from conftest import killed_solver_run, solver_path
+from faults import committed_samples
 from granudamp.result import _attr_str
 
 
@@ -176,16 +177,6 @@ def _default_sigint():              # Ctrl-C as at a terminal, also under a back
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
-def _committed(path) -> int:
-    """Samples the solver's file holds so far (0 before its first commit)."""
-    try:
-        with gd.resultfile.open_result(path) as f:
-            k = int(f["state/current"][()])
-            return int(f["state/samples"][k]) if k >= 0 else 0
-    except (OSError, KeyError):
-        return 0
-
-
 def _stopped_solver(nml, out, how, later):
     """Start granudamp-solve on `nml`, send `how` `later` seconds after its file holds
     samples; return (exit status, stderr, seconds from the signal to the exit)."""
@@ -193,7 +184,7 @@ def _stopped_solver(nml, out, how, later):
                             stderr=subprocess.PIPE, text=True, preexec_fn=_default_sigint)
     try:
         deadline = time.time() + 60
-        while time.time() < deadline and proc.poll() is None and _committed(out) < 2:
+        while time.time() < deadline and proc.poll() is None and committed_samples(out) < 2:
             time.sleep(0.05)
         time.sleep(later)
         assert proc.poll() is None, "the run ended before it could be interrupted"
