@@ -290,7 +290,8 @@ def test_cli_refuses_a_bad_replica_count(capsys):
         with pytest.raises(SystemExit) as exc:
             main(["run", "--replicas", bad])
         assert exc.value.code == 2
-        assert "replicas is a whole number >= 1" in capsys.readouterr().err
+        err = capsys.readouterr().err
+        assert "--replicas" in err and "it must be a whole number >= 1 (independent" in err
     with pytest.raises(ConfigError, match="replicas = 0"):
         gd.sweep(masses=[0.4], replicas=0, progress=False)
 

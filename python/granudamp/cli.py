@@ -56,18 +56,6 @@ def _precision(text: str) -> float:
     return p
 
 
-def _replicas(text: str) -> int:
-    try:
-        r = int(text)
-    except ValueError:
-        r = 0
-    if r < 1:
-        raise argparse.ArgumentTypeError(
-            f"{text!r} is not allowed: replicas is a whole number >= 1 (independent starts "
-            "of the case), e.g. 3")
-    return r
-
-
 def _threads(text: str) -> int:
     try:
         t = int(text)
@@ -121,7 +109,8 @@ def _parser() -> argparse.ArgumentParser:
                    help="run past run.cycles until xi_error/xi <= P (e.g. 0.03) and steady")
     r.add_argument("--max-cycles", type=_positive("--max-cycles", "cycles"), default=None,
                    help="longest run for --precision [cycles] (default 600)")
-    r.add_argument("--replicas", type=_replicas, default=1, metavar="R",
+    r.add_argument("--replicas", type=_positive("--replicas", "independent starts of the case"),
+                   default=1, metavar="R",
                    help="run R independent starts of the case (in parallel) and pool them: "
                         "errors cover the scatter between runs too; replica r >= 1 goes to "
                         "OUT-stem.replica<r>.h5 (default 1)")
@@ -173,7 +162,8 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--fixed-length", action="store_true",
                    help="run each case exactly run.cycles, whatever its precision")
     s.add_argument("--overwrite", action="store_true", help="start a new file instead of resuming")
-    s.add_argument("--replicas", type=_replicas, default=1, metavar="R",
+    s.add_argument("--replicas", type=_positive("--replicas", "independent starts of the case"),
+                   default=1, metavar="R",
                    help="R independent starts of each case, pooled (errors cover the "
                         "scatter between runs; --precision tests the pooled error) (default 1)")
 
