@@ -4,6 +4,7 @@ file is left that cannot be opened, nothing hangs, crashes or answers in more th
 line (benchmarks/fault_inputs.py runs many random ones)."""
 
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -473,3 +474,26 @@ def test_ctrl_c_before_a_sweep_case_finished_says_no_case_was_written(tmp_path, 
     err = capsys.readouterr().err
     assert "interrupted before a case finished: no case was written" in err
     assert "finished work is kept" not in err
+
+
+def test_the_estimates_before_a_resume_and_a_replica_set_are_for_what_they_will_run(
+        tmp_path, caplog):
+    """A resumed run announces the samples it has left and their time, not the whole run's
+    alone; `run --replicas R` announces the wall time of its R runs on its processes."""
+    import logging
+
+    from granudamp.simulate import _progress
+
+    cfg = tiny_case(4, 0)
+    info = cfg.validate()
+    with caplog.at_level(logging.INFO, logger="granudamp"):
+        bar, _ = _progress(None, info["nsamples"] // 4, info, cfg.to_namelist_text())
+        bar.close()
+    first = caplog.records[0].getMessage()
+    assert f"{info['nsamples'] // 4} of its {info['nsamples']} samples left, about" in first
+    nml = cfg.replace(run__cycles=10).to_namelist(tmp_path / "case.nml")   # past its ramp
+    run = subprocess.run([*GRANUDAMP, "run", str(nml), "--replicas", "3", "--out",
+                          str(tmp_path / "r.h5")], capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr[-2000:]
+    line = next(x for x in run.stderr.splitlines() if "3 replicas" in x)
+    assert re.search(r"on \d processes: about \d+ (s|min \d+ s) of wall time$", line), line

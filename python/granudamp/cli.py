@@ -372,10 +372,16 @@ def _run(args) -> int:
             f"{100 * args.precision:g} % (at most "
             f"{args.max_cycles or DEFAULT_MAX_CYCLES} cycles)"), file=sys.stderr, flush=True)
         if args.replicas > 1:
+            from .progress import duration_text
+            from .sweep import makespan
+
+            procs = min(args.replicas, share_cores(cfg.run.threads, None))
+            one = cfg.validate()["wall_time_estimate"]          # a replica: the plan above
             print(f"granudamp run: {args.replicas} replicas (the settled bed thrown up with "
                   f"seeds {cfg.granules.seed}..{cfg.granules.seed + args.replicas - 1} and "
-                  f"settled again) on "
-                  f"{min(args.replicas, share_cores(cfg.run.threads, None))} processes",
+                  f"settled again) on {procs} processes: about "
+                  f"{duration_text(makespan([one] * args.replicas, procs))} of wall time"
+                  + ("" if args.precision is None else " to run.cycles"),
                   file=sys.stderr, flush=True)
         _warn_oversubscribed(cfg.run.threads, min(args.replicas, share_cores(cfg.run.threads,
                                                                              None)))

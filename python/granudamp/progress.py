@@ -19,7 +19,7 @@ import logging
 import sys
 import time
 
-__all__ = ["Progress", "LOG_SECONDS", "logger"]
+__all__ = ["Progress", "LOG_SECONDS", "logger", "duration_text"]
 
 #: seconds between two progress lines in a log [s]
 LOG_SECONDS = 5.0
@@ -59,7 +59,8 @@ def _ensure_handler() -> None:
         logger.setLevel(logging.INFO)
 
 
-def _seconds(t: float) -> str:
+def duration_text(t: float) -> str:
+    """A duration t [s] as a person reads it: "42 s", "3 min 05 s", "1.5 h"."""
     t = max(0.0, t)
     if t < 60:
         return f"{t:.0f} s"
@@ -136,15 +137,15 @@ class Progress:
             now = time.monotonic()
             state = "done" if self.done >= self.total else "stopped"
             logger.info(f"{self.what}: {state}, {self.done - self.initial} {self.unit}s in "
-                        f"{_seconds(now - self.t0)} ({self.done}/{self.total})")
+                        f"{duration_text(now - self.t0)} ({self.done}/{self.total})")
 
     def _status(self, now: float) -> str:
         elapsed = now - self.t0
         new = self.done - self.initial
         pct = 100.0 * self.done / self.total if self.total else 100.0
-        text = f"{self.done}/{self.total} {self.unit}s ({pct:.0f} %), {_seconds(elapsed)} elapsed"
+        text = f"{self.done}/{self.total} {self.unit}s ({pct:.0f} %), {duration_text(elapsed)} elapsed"
         if new > 0 and self.done < self.total:
-            text += f", about {_seconds(elapsed / new * (self.total - self.done))} left"
+            text += f", about {duration_text(elapsed / new * (self.total - self.done))} left"
         return text
 
     def __enter__(self) -> "Progress":

@@ -618,10 +618,15 @@ def _progress(progress, total, info, text):
         return None, progress
     if progress is False or total == 0:
         return None, None
-    from .progress import Progress
+    from .progress import Progress, duration_text
 
+    estimate = kernel.plan(text)
+    if total < info["nsamples"]:        # a run resumed: what is left of it
+        left = info["wall_time_estimate"] * total / max(info["nsamples"], 1)
+        estimate += (f"; {total} of its {info['nsamples']} samples left, about "
+                     f"{duration_text(left)}")
     return Progress(total, "sample", f"granudamp n={info['number']}", progress,
-                    estimate=kernel.plan(text), leave=False), None
+                    estimate=estimate, leave=False), None
 
 
 def resume(path: str | Path, progress: bool | None | Callable[[int, int], None] = None,
