@@ -476,6 +476,18 @@ def test_ctrl_c_before_a_sweep_case_finished_says_no_case_was_written(tmp_path, 
     assert "finished work is kept" not in err
 
 
+def test_ctrl_c_before_a_frequency_step_finished_says_no_step_was_written(tmp_path, capsys,
+                                                                        monkeypatch):
+    from granudamp.cli import main
+
+    monkeypatch.setattr(sys.modules["granudamp.frf"], "run_step", _interrupt)
+    assert main(["frf", "--masses", "0.3", "--frequencies", "25", "--workers", "1",
+                 "--out", str(tmp_path / "f.h5")]) == 130
+    err = capsys.readouterr().err
+    assert "interrupted before a frequency step finished: no step was written" in err
+    assert "finished work is kept" not in err
+
+
 def test_the_estimates_before_a_resume_and_a_replica_set_are_for_what_they_will_run(
         tmp_path, caplog):
     """A resumed run announces the samples it has left and their time, not the whole run's

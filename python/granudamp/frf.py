@@ -396,6 +396,13 @@ def _frf_locked(case, *, frequencies, masses, direction, out, figures, workers, 
                         bar.update(1, note=f"{name} {fs[k]:g} Hz: X = {1e6 * a['X']:.1f} um, "
                                            f"xi = {a['xi']:.4f}")
                     submit(name)
+    except KeyboardInterrupt as exc:     # what the interruption kept, for the command's line
+        before = sum(len(v) for v in done.values()) - computed    # (from the file)
+        exc.granudamp_outcome = (
+            f"interrupted; the {computed} frequency step(s) finished are kept in {out}"
+            if computed else "interrupted before a frequency step finished: no step was "
+            "written" + (f" ({before} already in {out} are kept)" if before else ""))
+        raise
     finally:
         if bar is not None:
             bar.close()
