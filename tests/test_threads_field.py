@@ -6,6 +6,7 @@ cores between their workers and the threads."""
 import os
 import subprocess
 import sys
+import warnings
 
 import h5py
 import pytest
@@ -221,3 +222,28 @@ def test_the_command_line_warns_of_more_threads_than_cores(tmp_path, monkeypatch
                  "--out", str(tmp_path / "r.h5")]) == 130      # one process of 2 threads
     err = capsys.readouterr().err
     assert "on 1 processes" in err and "core(s)" not in err
+
+
+def test_a_sweep_and_a_frequency_response_warn_of_more_threads_than_cores(tmp_path,
+                                                                          monkeypatch):
+    """The sweep and the frequency response count the processes they start: 2 of 2
+    threads on 2 cores are named, 2 of 1 thread are not (no case is run here)."""
+    import sys
+
+    import granudamp as gd
+
+    monkeypatch.setattr(sys.modules["granudamp.cores"], "available_cores", lambda: 2)
+    monkeypatch.setattr(sys.modules["granudamp.sweep"], "_execute", lambda *a: iter(()))
+    with pytest.warns(RuntimeWarning, match=r"2 processes x 2 thread\(s\) = 4 threads on 2"):
+        gd.sweep(masses=[0.2, 0.4], workers=2, threads=2, progress=False,
+                 out=tmp_path / "a.h5")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        gd.sweep(masses=[0.2, 0.4], workers=2, threads=1, progress=False,
+                 out=tmp_path / "b.h5")
+    monkeypatch.setattr(sys.modules["granudamp.frf"], "worker_pool",
+                        lambda n: (_ for _ in ()).throw(KeyboardInterrupt))
+    with pytest.warns(RuntimeWarning, match=r"2 processes x 2 thread\(s\)"):
+        with pytest.raises(KeyboardInterrupt):
+            gd.frf(frequencies=[25.0], masses=[0.3, 0.5], workers=2, threads=2,
+                   progress=False, out=tmp_path / "f.h5")

@@ -56,22 +56,10 @@ def _precision(text: str) -> float:
     return p
 
 
-def _threads(text: str) -> int:
-    try:
-        t = int(text)
-    except ValueError:
-        t = 0
-    if t < 1:
-        raise argparse.ArgumentTypeError(
-            f"run.threads = {text!r} is not allowed: it must be an integer >= 1 (the OpenMP "
-            "threads of each run), e.g. 2")
-    return t
-
-
-def _positive(option: str, what: str):
+def _positive(option: str, what: str, field: str | None = None):
     """The argparse type of `option`: a whole number >= 1 (`what` says what it counts),
     else an error (argparse puts the option's name before it) with the value and what is
-    allowed."""
+    allowed; `field`: the namelist field the option sets, named as the kernel names it."""
     def parse(text: str) -> int:
         try:
             n = int(text)
@@ -79,10 +67,16 @@ def _positive(option: str, what: str):
             n = 0
         if n < 1:
             raise argparse.ArgumentTypeError(
-                f"{text!r} is not allowed: it must be a whole number >= 1 ({what})")
+                f"{text!r} is not allowed: it must be a whole number >= 1 ({what})"
+                if field is None else
+                f"{field} = {text!r} is not allowed: it must be an integer >= 1 ({what}), "
+                "e.g. 2")
         return n
     parse.__name__ = option
     return parse
+
+
+_threads = _positive("--threads", "the OpenMP threads of each run", field="run.threads")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -315,19 +309,26 @@ def _dispatch(args) -> int:
         return _interrupt_status(exc)
 
 
-def _stopped_status(res) -> int:
-    """A run that a signal stopped and that returned its result: 128 + the signal (130
-    after Ctrl-C, 143 after SIGTERM; 130 when the signal is not known)."""
+def _signal_status(signum: int | None) -> int:
+    """The exit status after the signal `signum` stopped the work: 128 + it (130 after
+    Ctrl-C, 143 after SIGTERM; 130 when the signal is not known)."""
     import signal
 
-    return 128 + (res.stopped_by or int(signal.SIGINT))
+    return 128 + int(signum or signal.SIGINT)
+
+
+def _stopped_status(res) -> int:
+    """A run that a signal stopped and that returned its result (Result.stopped_by)."""
+    return _signal_status(res.stopped_by)
 
 
 def _interrupt_status(exc: BaseException | None = None) -> int:
-    """130 after Ctrl-C, 143 after SIGTERM."""
+    """An interruption raised out of the work: SIGTERM's, or Ctrl-C's."""
+    import signal
+
     from .safefile import _Terminated
 
-    return 143 if isinstance(exc, _Terminated) else 130
+    return _signal_status(signal.SIGTERM if isinstance(exc, _Terminated) else None)
 
 
 def _run(args) -> int:
@@ -337,7 +338,7 @@ def _run(args) -> int:
     from .builtin import case_path
     from .sweep import _split_override
 
-    from .cores import share_cores
+    from .cores import share_cores, warn_oversubscribed
     from .replicas import replica_path
     from .safefile import FileLock, guard_output
 
@@ -371,11 +372,11 @@ def _run(args) -> int:
             f"; then on to {'E_d' if cfg.excitation.drive == 'container' else 'xi'} within "
             f"{100 * args.precision:g} % (at most "
             f"{args.max_cycles or DEFAULT_MAX_CYCLES} cycles)"), file=sys.stderr, flush=True)
+        procs = min(args.replicas, share_cores(cfg.run.threads, None))   # (run_replicas')
         if args.replicas > 1:
             from .progress import duration_text
             from .sweep import makespan
 
-            procs = min(args.replicas, share_cores(cfg.run.threads, None))
             one = cfg.validate()["wall_time_estimate"]          # a replica: the plan above
             print(f"granudamp run: {args.replicas} replicas (the settled bed thrown up with "
                   f"seeds {cfg.granules.seed}..{cfg.granules.seed + args.replicas - 1} and "
@@ -383,8 +384,7 @@ def _run(args) -> int:
                   f"{duration_text(makespan([one] * args.replicas, procs))} of wall time"
                   + ("" if args.precision is None else " to run.cycles"),
                   file=sys.stderr, flush=True)
-        _warn_oversubscribed(cfg.run.threads, min(args.replicas, share_cores(cfg.run.threads,
-                                                                             None)))
+        warn_oversubscribed(cfg.run.threads, procs)
         outputs = [out] + [replica_path(out, r) for r in range(1, args.replicas)]
         before = _stamps(outputs)
         try:
@@ -416,18 +416,6 @@ def _run(args) -> int:
         for p in analysis_figures(a, args.figures, res):
             print(f"wrote {p}")
     return 0
-
-
-def _warn_oversubscribed(threads, workers) -> None:
-    """A warning when `workers` processes of `threads` threads each outnumber the cores
-    (the work is done, slower)."""
-    from .cores import oversubscription
-
-    note = oversubscription(threads, workers)
-    if note:
-        import warnings
-
-        warnings.warn(note, RuntimeWarning, stacklevel=2)
 
 
 def _stamps(paths) -> list:
@@ -482,15 +470,6 @@ def _sweep(args) -> int:
     if args.fixed_length and args.precision is not None:
         raise ValueError("--fixed-length and --precision exclude each other")
     precision = None if args.fixed_length else (args.precision or DEFAULT_PRECISION)
-    if (args.threads is not None or args.workers is not None) and not args.scheduler:
-        from .cores import share_cores
-
-        cases = 1                       # a worker each at most (the sweep's own defaults)
-        for values, default in ((args.masses, DEFAULT_MASSES), (args.accelerations, (1.0,)),
-                                (args.frequencies, (0.0,))):
-            cases *= len(set(_flatten(values) or default))
-        _warn_oversubscribed(args.threads or 1,
-                             min(share_cores(args.threads, args.workers), cases))
     res = sweep(args.case, masses=_flatten(args.masses) or DEFAULT_MASSES,
                 accelerations=_flatten(args.accelerations) or (1.0,),
                 frequencies=_flatten(args.frequencies),
@@ -605,21 +584,6 @@ def _closure_cell(s, i) -> str:
 def _frf(args) -> int:
     from .frf import DEFAULT_FRF_CYCLES, DEFAULT_FRF_MAX_CYCLES, DEFAULT_FRF_PRECISION, frf
 
-    if args.threads is not None or args.workers is not None:
-        from .builtin import case_path
-        from .config import Config
-        from .cores import share_cores
-        from .sweep import _split_override
-
-        threads = args.threads
-        if threads is None:             # the case's own run.threads (frf's default)
-            cfg = Config.from_namelist(case_path(args.case))
-            for s in args.set:
-                cfg.set(*_split_override(s))
-            threads = cfg.run.threads
-        chains = len(set(_flatten(args.masses) or (0,))) * (2 if args.direction == "both"
-                                                             else 1)
-        _warn_oversubscribed(threads, min(share_cores(threads, args.workers), chains))
     res = frf(args.case, frequencies=_flatten(args.frequencies), masses=_flatten(args.masses)
               or (5.0,), direction=args.direction, out=args.out, figures=args.figures,
               workers=args.workers, overrides=args.set,

@@ -59,3 +59,13 @@ def oversubscription(threads: int, workers: int = 1, cores: int | None = None) -
              f"{workers} processes x {threads} thread(s) = {threads * workers} threads")
     return (f"{asked} on {cores} core(s): they take turns on the cores and the work runs "
             "slower than on as many threads as cores")
+
+
+def warn_oversubscribed(threads: int, workers: int = 1) -> None:
+    """A RuntimeWarning of one line (:func:`oversubscription`) when `workers` processes of
+    `threads` threads each outnumber the cores: the work is done, slower."""
+    note = oversubscription(threads, workers)
+    if note:
+        import warnings
+
+        warnings.warn(note, RuntimeWarning, stacklevel=3)

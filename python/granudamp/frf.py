@@ -321,7 +321,7 @@ def frf(case: str | Path | Config | None = None, *, frequencies: Sequence[float]
 def _frf_locked(case, *, frequencies, masses, direction, out, figures, workers, overrides,
                 precision, max_cycles, cycles, overwrite, progress, threads) -> FrfResult:
     """The frequency response, its file locked."""
-    from .cores import check_threads, share_cores
+    from .cores import check_threads, share_cores, warn_oversubscribed
     from .sweep import _base_config
 
     base = _base_config(case, overrides)
@@ -362,6 +362,7 @@ def _frf_locked(case, *, frequencies, masses, direction, out, figures, workers, 
                        estimate=estimate if steps_left else "", announce=True)
     computed = 0
     nproc = max(1, min(share_cores(threads, workers), len(todo)))
+    warn_oversubscribed(threads, nproc)
     pool = worker_pool(nproc)
     running = {}
 

@@ -41,7 +41,7 @@ import numpy as np
 from .analysis import analyze
 from .builtin import builtin_case_path, case_path
 from .config import Config, ConfigError
-from .cores import available_cores, check_threads, share_cores
+from .cores import available_cores, check_threads, share_cores, warn_oversubscribed
 from .simulate import simulate
 from .sweepfile import (ANALYSIS_UNITS, HEADLINE_ESTIMATES, SUMMARY_COLUMNS, CaseStore,
                         SweepResult, finished_cases, init_file, load_sweep, remove)
@@ -376,6 +376,8 @@ def _sweep_locked(out: Path, base: Config, cases, job: "_Job", figures, workers,
     costs = {n: case_cost(configs[n], job) for n in todo}
     todo = longest_first(todo, costs)
     nproc = 1 if scheduler else min(share_cores(job.threads, workers), max(len(todo), 1))
+    if not scheduler:                   # (a cluster's cores are its own)
+        warn_oversubscribed(job.threads or 1, nproc)
     estimate = (_estimate(todo, configs, job, nproc, scheduler)
                 if progress is not False and todo else "")
     bar = _bar(len(order), len(done), progress, estimate)
