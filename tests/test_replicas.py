@@ -372,3 +372,40 @@ def test_replicas_run_by_workers_write_the_file_the_command_holds_locked(tmp_pat
         assert other.returncode != 0 and "OutputBusy" in other.stderr
     assert not lock.exists()
     assert load_replicas(out)["replicas"] == 2
+
+
+def _cli_replicas(tmp_path, capsys, replicas=2):
+    """`granudamp run --replicas R` of the small fast case: its file and what it printed
+    (stdout, stderr)."""
+    from granudamp.cli import main
+
+    out = tmp_path / "run.h5"
+    sets = [w for s in [*FAST, "output.granule_every=0"] for w in ("--set", s)]
+    assert main(["run", "--mass", "0.4", *sets, "--replicas", str(replicas),
+                 "--out", str(out)]) == 0
+    return out, capsys.readouterr()
+
+
+def test_cli_run_says_each_note_of_a_replica_set_once_beside_its_table(tmp_path, capsys):
+    """A replica set's note (two replicas: the between-run variance rests on one degree of
+    freedom) is a line of the printed table, under the numbers it qualifies, and is not
+    printed again as a warning; other warnings still are."""
+    import warnings
+
+    _, printed = _cli_replicas(tmp_path, capsys)
+    note = "the between-run variance rests on 1 degree of freedom"
+    both = printed.out + printed.err
+    assert both.count(note) == 1, both
+    line = next(x for x in printed.out.splitlines() if note in x)
+    assert line.startswith("note: 2 runs: ")
+    assert printed.out.index("2 replicas (throw seeds: 1, 2), pooled:") < printed.out.index(line)
+    # only the replica notes are left to the table: any other warning is shown
+    from granudamp.cli import _notes_in_the_table
+    from granudamp.replicas import ReplicaWarning
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        with _notes_in_the_table():
+            warnings.warn("a replica note", ReplicaWarning)
+            warnings.warn("another warning", RuntimeWarning)
+    assert [str(w.message) for w in caught] == ["another warning"]

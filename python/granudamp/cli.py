@@ -11,6 +11,7 @@ one line saying that nothing was written (SIGTERM stops the same clean way).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 from pathlib import Path
 
@@ -388,8 +389,9 @@ def _run(args) -> int:
         outputs = [out] + [replica_path(out, r) for r in range(1, args.replicas)]
         before = _stamps(outputs)
         try:
-            res = simulate(cfg, progress=True, precision=args.precision,
-                           max_cycles=args.max_cycles, out=out, replicas=args.replicas)
+            with _notes_in_the_table():
+                res = simulate(cfg, progress=True, precision=args.precision,
+                               max_cycles=args.max_cycles, out=out, replicas=args.replicas)
         except KeyboardInterrupt as exc:
             if _stamps(outputs) == before:
                 exc.granudamp_outcome = ("interrupted while settling the bed: nothing was "
@@ -416,6 +418,20 @@ def _run(args) -> int:
         for p in analysis_figures(a, args.figures, res):
             print(f"wrote {p}")
     return 0
+
+
+@contextlib.contextmanager
+def _notes_in_the_table():
+    """A context in which a replica set's notes are not shown as warnings: the command
+    prints the set's table, which ends with the same lines, beside the numbers they
+    qualify (every other warning is shown as it comes)."""
+    import warnings
+
+    from .replicas import ReplicaWarning
+
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", category=ReplicaWarning)
+        yield
 
 
 def _stamps(paths) -> list:

@@ -23,6 +23,7 @@ cycle means (:func:`granudamp.statistics.pool_estimates`).
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -36,7 +37,7 @@ from .settling import settle
 from .statistics import Pooled, pool_estimates, pool_replicas
 from .units import estimate_units
 
-__all__ = ["ReplicaSet", "replica_state", "settled_bed", "replica_seed", "pool_analyses",
+__all__ = ["ReplicaSet", "ReplicaWarning", "replica_state", "settled_bed", "replica_seed", "pool_analyses",
            "replica_path", "check_replicas", "relative_pooled_error", "KICK_HEIGHT", "RESETTLE_TIME"]
 
 #: height a replica's throw lifts each granule, in granule radii [-]
@@ -47,6 +48,13 @@ RESETTLE_TIME = 0.5
 _RATIO_KEYS = ("m_eq", "xi", "C_eq", "W_f", "X")
 #: the pooled estimate each drive's precision rule tests
 PRECISION_KEY = {"base": "xi", "container": "E_d_force"}
+
+
+class ReplicaWarning(RuntimeWarning):
+    """A replica set's note (:attr:`ReplicaSet.notes`): its pooled errors may be unreliable
+    (too few replicas) or its replicas are not steady.  The set's printed table ends with
+    the same lines, so the command line, which prints the table, does not show these
+    warnings again; a filter on this category silences them in the Python API."""
 
 
 def check_replicas(replicas) -> int:
@@ -168,6 +176,17 @@ class ReplicaSet:
                 f"{self.analyses[first].steady}): the pooled values include their drift; "
                 f"run more cycles")
 
+    @property
+    def notes(self) -> list[str]:
+        """The set's notes (:attr:`note`, :attr:`unsteady_note`) that apply, in that order."""
+        return [n for n in (self.note, self.unsteady_note) if n]
+
+    def warn(self, stacklevel: int = 2) -> None:
+        """Each of :attr:`notes` as a :class:`ReplicaWarning` (`stacklevel`: as for
+        :func:`warnings.warn`, counted from the caller of this method)."""
+        for note in self.notes:
+            warnings.warn(note, ReplicaWarning, stacklevel=stacklevel + 1)
+
     def table(self) -> list[tuple[str, float, float, float, float]]:
         """(name, pooled value, pooled error, within-run error, between-run sd)."""
         return [(k, p.value, p.error, p.within_error, p.between_sd)
@@ -180,9 +199,7 @@ class ReplicaSet:
                  f"  unit"]
         for k, v, e, w, b in self.table():
             lines.append(f"{k:>22s} {v:12.6g} {e:10.3g} {w:10.3g} {b:10.3g}  {estimate_units(k)}")
-        for note in (self.note, self.unsteady_note):
-            if note:
-                lines.append(f"note: {note}")
+        lines += [f"note: {note}" for note in self.notes]
         return "\n".join(lines)
 
 

@@ -843,9 +843,7 @@ def run_replicas(cfg: Config, replicas: int, *, precision: float | None = None,
                     seeds=[replica_seed(cfg, r) for r in range(R)],
                     precision=float("nan") if precision is None else float(precision),
                     precision_reached=reached, paths=[p for p in paths if p])
-    for note in (rs.note, rs.unsteady_note):
-        if note:
-            warnings.warn(note, RuntimeWarning, stacklevel=2)
+    rs.warn(stacklevel=2)
     if out is not None:
         write_replicas(out, rs)
     return rs
