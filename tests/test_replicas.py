@@ -409,3 +409,46 @@ def test_cli_run_says_each_note_of_a_replica_set_once_beside_its_table(tmp_path,
             warnings.warn("a replica note", ReplicaWarning)
             warnings.warn("another warning", RuntimeWarning)
     assert [str(w.message) for w in caught] == ["another warning"]
+
+
+def test_cli_analyze_of_a_replica_file_gives_the_pooled_table_run_printed(tmp_path, capsys):
+    """`analyze run.h5` of `run --replicas R --out run.h5` analyses every replica's file
+    and pools them as the run did: the same table, notes once, and the files named; a
+    file of one run is analysed as before; without a replica's file, the command says so
+    and which replica it shows."""
+    from granudamp.cli import main
+    from granudamp.replicas import ReplicaWarning, load_replica_set
+
+    out, printed = _cli_replicas(tmp_path, capsys)
+    table = printed.out[printed.out.index("2 replicas (throw seeds: 1, 2), pooled:"):]
+    assert main(["analyze", str(out)]) == 0
+    shown = capsys.readouterr()
+    head, rest = shown.out.split("\n", 1)
+    assert head.endswith("; replica 0 of 2 (files: run.h5, run.replica1.h5)"), head
+    assert rest == table
+    assert (shown.out + shown.err).count("rests on 1 degree of freedom") == 1
+    # the Python API: the same set, its notes as warnings a filter can silence
+    with pytest.warns(ReplicaWarning) as caught:
+        rs = load_replica_set(out)
+    assert [str(w.message) for w in caught] == rs.notes and "degree of freedom" in rs.note
+    assert str(rs) + "\n" == table
+    assert rs.pooled["xi"].value == pytest.approx(load_replicas(out)["pooled"]["xi"]["value"],
+                                                  rel=1e-12)
+    with pytest.warns(ReplicaWarning):
+        last = load_replica_set(out, cycles=4)
+    assert [a.cycles_used for a in last.analyses] == [4, 4]
+    # a file of one run: its analysis, as for any run
+    one = tmp_path / "run.replica1.h5"
+    assert load_replica_set(one) is None
+    assert main(["analyze", str(one)]) == 0
+    single = capsys.readouterr().out
+    assert single.split("\n", 1)[1] == f"{gd.analyze(gd.load(one))}\n"
+    assert "replica 0" not in single and "pooled" not in single
+    # a replica's file not there: said in one line, then replica 0 alone
+    one.rename(tmp_path / "elsewhere.h5")
+    assert main(["analyze", str(out)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith(f"{out} holds replica 0 of 2 replicas, and replica 1's file ")
+    assert lines[0].endswith("is not there: the pooled analysis needs every replica's file "
+                             "beside it; the analysis below is replica 0's alone")
+    assert "\n".join(lines[2:]) == str(gd.analyze(gd.load(out)))

@@ -116,7 +116,10 @@ def _parser() -> argparse.ArgumentParser:
                    help="replace an existing output file (an interrupted run in it is lost: "
                         "continue it with --resume instead)")
 
-    a = sub.add_parser("analyze", help="m_eq, m_rel, xi and the mechanism split of a result file")
+    a = sub.add_parser("analyze", help="m_eq, m_rel, xi and the mechanism split of a result file",
+                       description="The analysis of the run in FILE, each estimate with its "
+                       "standard error. FILE of a run with --replicas: every replica's file "
+                       "(beside FILE) analysed and pooled, the table run --replicas prints.")
     a.add_argument("file", help="HDF5 result of granudamp run, granudamp-solve or simulate")
     a.add_argument("--cycles", type=_positive("--cycles", "whole cycles to analyse"),
                    help="analyse the last N whole cycles (default: every cycle after the transient)")
@@ -447,20 +450,35 @@ def _stamps(paths) -> list:
 
 
 def _analyze(args) -> int:
+    """`analyze FILE`: the analysis of the run in FILE; of a run with replicas (FILE is
+    replica 0's, with ``/replicas``), each replica's file analysed and the set pooled,
+    the table `run --replicas` prints."""
     from . import analyze, load
+    from .replicas import load_replica_set
 
     res = load(args.file)
-    if not res.complete:
-        print(_incomplete_line(args.file, res), flush=True)
-    a = analyze(res, cycles=args.cycles)
+    try:
+        with _notes_in_the_table():
+            rs = load_replica_set(args.file, cycles=args.cycles)
+    except FileNotFoundError as exc:
+        rs = None
+        print(f"{exc}; the analysis below is replica 0's alone", flush=True)
+    for path, one in ([(args.file, res)] if rs is None else zip(rs.paths, rs.results)):
+        if not one.complete:
+            print(_incomplete_line(path, one), flush=True)
+    a = analyze(res, cycles=args.cycles) if rs is None else rs.analyses[0]
     drive = res.config.excitation.drive
     print(f"{args.file}: {res.info['number']} granules, m = {a.total_mass:.4g} kg, "
           f"f = {a.omega / 6.283185307179586:.4g} Hz, drive = '{drive}', "
-          f"direction = '{res.config.primary.direction}'")
-    print(a)
+          f"direction = '{res.config.primary.direction}'" + (
+              "" if rs is None else f"; replica 0 of {rs.replicas} (files: "
+              f"{', '.join(Path(p).name for p in rs.paths)})"))
+    print(a if rs is None else rs)
     if args.figures:
         from .plotting import analysis_figures
 
+        if rs is not None:
+            print(f"figures of replica 0 ({args.file}):")
         for p in analysis_figures(a, args.figures, res):
             print(f"wrote {p}")
     return 0

@@ -38,7 +38,7 @@ from .statistics import Pooled, pool_estimates, pool_replicas
 from .units import estimate_units
 
 __all__ = ["ReplicaSet", "ReplicaWarning", "replica_state", "settled_bed", "replica_seed", "pool_analyses",
-           "replica_path", "check_replicas", "relative_pooled_error", "KICK_HEIGHT", "RESETTLE_TIME"]
+           "load_replica_set", "replica_path", "check_replicas", "relative_pooled_error", "KICK_HEIGHT", "RESETTLE_TIME"]
 
 #: height a replica's throw lifts each granule, in granule radii [-]
 KICK_HEIGHT = 4.0
@@ -245,6 +245,59 @@ def pool_analyses(analyses) -> dict:
         pooled["m_rel"] = Pooled(a0.total_mass - m.value, m.error, m.within_error,
                                  m.between_sd, m.replicas, m.weights, m.note)
     return pooled
+
+
+def load_replica_set(path: str | Path, cycles: int | None = None) -> ReplicaSet | None:
+    """The replica set a result file of a run with replicas holds, analysed and pooled
+    as the run pooled it.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        Replica 0's result file, the one with the group ``/replicas``
+        (:func:`granudamp.result.write_replicas`); the other replicas' files are read
+        from beside it, by the names that group records.
+    cycles : int, optional
+        Analyse the last `cycles` whole cycles of each replica (as
+        :func:`granudamp.analyze`); by default every cycle after its transient.
+
+    Returns
+    -------
+    ReplicaSet or None
+        Every replica loaded and analysed, and the estimates pooled over them
+        (:func:`pool_analyses`); None for the file of a single run.
+
+    Raises
+    ------
+    FileNotFoundError
+        A replica's file is not beside `path` (the message names it).
+
+    Warns
+    -----
+    ReplicaWarning
+        Each of the set's :attr:`~ReplicaSet.notes`, as the run warned them.
+    """
+    from .analysis import analyze
+    from .result import load, load_replicas
+
+    path = Path(path)
+    d = load_replicas(path)
+    if d is None:
+        return None
+    paths = [path] + [path.parent / name for name in d["file"][1:]]
+    for r, p in enumerate(paths[1:], start=1):
+        if not p.is_file():
+            raise FileNotFoundError(
+                f"{path} holds replica 0 of {d['replicas']} replicas, and replica {r}'s "
+                f"file {p} is not there: the pooled analysis needs every replica's file "
+                "beside it")
+    results = [load(p) for p in paths]
+    analyses = [analyze(res, cycles=cycles) for res in results]
+    rs = ReplicaSet(results=results, analyses=analyses, pooled=pool_analyses(analyses),
+                    seeds=[int(s) for s in d["seed"]], precision=d["precision"],
+                    precision_reached=d["precision_reached"], paths=[str(p) for p in paths])
+    rs.warn(stacklevel=2)
+    return rs
 
 
 def relative_pooled_error(pooled: dict, drive: str) -> float:

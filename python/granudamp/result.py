@@ -712,10 +712,9 @@ def load_replicas(path: str | Path) -> dict | None:
     """The ``/replicas`` group of a result file as a dict (None for a single run):
     ``replicas``, ``seed``, ``file``, ``precision``, ``precision_reached``, ``note``,
     ``values``/``errors`` (name -> array over replicas) and ``pooled`` (name ->
-    dict of value, error, within_error, between_sd)."""
-    import h5py
-
-    with h5py.File(path, "r") as f:
+    dict of value, error, within_error, between_sd).  A file whose run is still being
+    written opens as :func:`load` opens it (it is a single run until its end)."""
+    with open_result(path) as f:
         if "replicas" not in f:
             return None
         g = f["replicas"]
