@@ -37,8 +37,9 @@ from .settling import settle
 from .statistics import Pooled, pool_estimates, pool_replicas
 from .units import estimate_units
 
-__all__ = ["ReplicaSet", "ReplicaWarning", "replica_state", "settled_bed", "replica_seed", "pool_analyses",
-           "load_replica_set", "replica_path", "check_replicas", "relative_pooled_error", "KICK_HEIGHT", "RESETTLE_TIME"]
+__all__ = ["ReplicaSet", "ReplicaWarning", "replica_state", "settled_bed", "replica_seed",
+           "pool_analyses", "load_replica_set", "replica_path", "check_replicas",
+           "relative_pooled_error", "KICK_HEIGHT", "RESETTLE_TIME"]
 
 #: height a replica's throw lifts each granule, in granule radii [-]
 KICK_HEIGHT = 4.0
