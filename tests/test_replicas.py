@@ -452,3 +452,28 @@ def test_cli_analyze_of_a_replica_file_gives_the_pooled_table_run_printed(tmp_pa
     assert lines[0].endswith("is not there: the pooled analysis needs every replica's file "
                              "beside it; the analysis below is replica 0's alone")
     assert "\n".join(lines[2:]) == str(gd.analyze(gd.load(out)))
+
+
+def test_cli_analyze_of_a_run_killed_while_writing_still_analyses_it(tmp_path, capsys):
+    """A run killed while writing leaves its file open for SWMR writing, which a plain HDF5
+    reader refuses: `analyze` looks for a replica set the way it reads the run, so it
+    still analyses what the file holds (and says the file is incomplete)."""
+    from conftest import killed_solver_run
+
+    from granudamp.cli import main
+
+    cfg = gd.Config.from_namelist(default_case_path())
+    for s in FAST:
+        cfg.set(*s.split("="))
+    cfg.granules.total_mass = 0.4
+    cfg.output.granule_every = 0
+    cfg.run.cycles = 400
+    out = tmp_path / "killed.h5"
+    part = killed_solver_run(cfg.to_namelist(tmp_path / "case.nml"), out, samples=600)
+    assert not part.complete
+    with pytest.raises(OSError):                # as a plain HDF5 reader finds it
+        h5py.File(out, "r")
+    assert load_replicas(out) is None
+    assert main(["analyze", str(out)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith(f"{out}: INCOMPLETE: ") and "m_eq =" in "\n".join(lines)
