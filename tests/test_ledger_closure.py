@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 import granudamp as gd
+from granudamp.closure import LedgerWarning
 from granudamp.result import CLOSURE_LIMIT
 
 
@@ -75,6 +76,7 @@ def test_a_step_too_coarse_for_the_dashpot_is_flagged_with_one_warning_line():
         res = gd.simulate(cfg, progress=False)
     ledger = [w for w in caught if "energy ledger" in str(w.message)]
     assert len(ledger) == 1 and "\n" not in str(ledger[0].message)
+    assert ledger[0].category is LedgerWarning and issubclass(LedgerWarning, RuntimeWarning)
     assert res.energy_closure > 10 * CLOSURE_LIMIT and not res.closure_ok
     a = gd.analyze(res)
     assert not a.closure_ok and dict((k, v) for k, v, _ in a.table())["closure_ok"] == 0.0
@@ -82,6 +84,48 @@ def test_a_step_too_coarse_for_the_dashpot_is_flagged_with_one_warning_line():
     assert text[-1].startswith("warning: the energy ledger closes only to")
     # the over-count: the ledger books more than the container put in
     assert a.E_d > a.input_per_cycle * (1 + 10 * CLOSURE_LIMIT)
+
+
+def _coarse_step_case(tmp_path):
+    """The namelist file of the bouncing granule at a step too coarse for its dashpot."""
+    cfg = bouncing_granule("linear", c_wall=2e4)
+    cfg.run.dt = 0.5 * cfg.validate()["dt_stable"]
+    case = tmp_path / "coarse.nml"
+    case.write_text(cfg.to_namelist_text())
+    return case
+
+
+def test_cli_says_an_open_ledger_once_beside_the_numbers_it_qualifies(tmp_path, capsys):
+    """`granudamp run` says that the ledger does not close in one line, once: the last line
+    of the analysis it prints (--figures), else, printing no analysis, a warning; `analyze`
+    says it as its analysis's last line.  The Python API warns a LedgerWarning."""
+    from granudamp.cli import main
+
+    case, said = _coarse_step_case(tmp_path), "the energy ledger closes only to"
+    out = tmp_path / "run.h5"
+    assert main(["run", str(case), "--out", str(out), "--figures", str(tmp_path / "f")]) == 0
+    shown = capsys.readouterr()
+    assert (shown.out + shown.err).count(said) == 1, shown
+    analysis = shown.out[shown.out.index("total_mass ="):].splitlines()
+    last = max(i for i, x in enumerate(analysis) if not x.startswith("wrote "))
+    assert analysis[last].startswith(f"warning: {said}")
+    # no analysis printed: the warning is where it is said
+    assert main(["run", str(case), "--out", str(tmp_path / "bare.h5")]) == 0
+    shown = capsys.readouterr()
+    assert (shown.out + shown.err).count(said) == 1
+    assert f"granudamp: warning: {said}" in shown.err
+    assert main(["analyze", str(out)]) == 0
+    shown = capsys.readouterr()
+    assert (shown.out + shown.err).count(said) == 1
+    assert shown.out.rstrip("\n").splitlines()[-1].startswith(f"warning: {said}")
+    # the Python API: a warning of its own category, which a filter silences
+    cfg = gd.Config.from_namelist(case)
+    with pytest.warns(LedgerWarning, match=said):
+        gd.simulate(cfg, progress=False)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        warnings.filterwarnings("ignore", category=LedgerWarning)
+        gd.simulate(cfg, progress=False)
 
 
 def test_a_closing_run_prints_its_closure_and_no_warning():

@@ -374,15 +374,15 @@ def test_replicas_run_by_workers_write_the_file_the_command_holds_locked(tmp_pat
     assert load_replicas(out)["replicas"] == 2
 
 
-def _cli_replicas(tmp_path, capsys, replicas=2):
-    """`granudamp run --replicas R` of the small fast case: its file and what it printed
-    (stdout, stderr)."""
+def _cli_replicas(tmp_path, capsys, replicas=2, options=()):
+    """`granudamp run --replicas R` of the small fast case (and `options`): its file and
+    what it printed (stdout, stderr)."""
     from granudamp.cli import main
 
     out = tmp_path / "run.h5"
     sets = [w for s in [*FAST, "output.granule_every=0"] for w in ("--set", s)]
     assert main(["run", "--mass", "0.4", *sets, "--replicas", str(replicas),
-                 "--out", str(out)]) == 0
+                 "--out", str(out), *options]) == 0
     return out, capsys.readouterr()
 
 
@@ -399,16 +399,46 @@ def test_cli_run_says_each_note_of_a_replica_set_once_beside_its_table(tmp_path,
     line = next(x for x in printed.out.splitlines() if note in x)
     assert line.startswith("note: 2 runs: ")
     assert printed.out.index("2 replicas (throw seeds: 1, 2), pooled:") < printed.out.index(line)
-    # only the replica notes are left to the table: any other warning is shown
-    from granudamp.cli import _notes_in_the_table
+    # only the categories the table says are left to it: any other warning is shown
+    from granudamp.cli import _said_beside_the_numbers, _show_held
+    from granudamp.closure import LedgerWarning
     from granudamp.replicas import ReplicaWarning
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        with _notes_in_the_table():
+        with _said_beside_the_numbers(ReplicaWarning, LedgerWarning) as held:
             warnings.warn("a replica note", ReplicaWarning)
+            warnings.warn("an open ledger", LedgerWarning)
             warnings.warn("another warning", RuntimeWarning)
-    assert [str(w.message) for w in caught] == ["another warning"]
+        assert [str(w.message) for w in caught] == ["another warning"]
+        assert [str(w.message) for w in held] == ["a replica note", "an open ledger"]
+        _show_held(held, LedgerWarning)         # what the command ends up not printing
+    assert [str(w.message) for w in caught] == ["another warning", "an open ledger"]
+
+
+def test_a_replica_sets_open_ledgers_are_one_note_of_its_table_not_a_warning_again():
+    """Replicas whose energy ledgers do not close: one note under the pooled numbers
+    (how many, the worst), not warned again by the set (each run warned its own)."""
+    import warnings
+    from types import SimpleNamespace
+
+    from granudamp.closure import CLOSURE_LIMIT
+    from granudamp.replicas import ReplicaSet
+
+    analyses = [SimpleNamespace(energy_closure=c, steady=True)
+                for c in (0.1 * CLOSURE_LIMIT, 5 * CLOSURE_LIMIT, 2 * CLOSURE_LIMIT)]
+    rs = ReplicaSet(results=[None] * 3, analyses=analyses, pooled={}, seeds=[1, 2, 3])
+    assert rs.ledger_note == ("the energy ledger of 2 of 3 replicas does not close within "
+                              "0.001 (replica 1: 0.005): the dissipation they book is off "
+                              "by as much; lower run.dt")
+    assert rs.notes == [rs.ledger_note]
+    assert str(rs).splitlines()[-1] == f"note: {rs.ledger_note}"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        rs.warn()
+    for a in analyses:
+        a.energy_closure = 0.5 * CLOSURE_LIMIT
+    assert rs.ledger_note == "" and rs.notes == []
 
 
 def test_cli_analyze_of_a_replica_file_gives_the_pooled_table_run_printed(tmp_path, capsys):

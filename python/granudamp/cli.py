@@ -342,8 +342,9 @@ def _run(args) -> int:
     from .builtin import case_path
     from .sweep import _split_override
 
+    from .closure import LedgerWarning
     from .cores import share_cores, warn_oversubscribed
-    from .replicas import replica_path
+    from .replicas import ReplicaWarning, replica_path
     from .safefile import FileLock, guard_output
 
     if args.resume:
@@ -392,7 +393,7 @@ def _run(args) -> int:
         outputs = [out] + [replica_path(out, r) for r in range(1, args.replicas)]
         before = _stamps(outputs)
         try:
-            with _notes_in_the_table():
+            with _said_beside_the_numbers(ReplicaWarning, LedgerWarning) as held:
                 res = simulate(cfg, progress=True, precision=args.precision,
                                max_cycles=args.max_cycles, out=out, replicas=args.replicas)
         except KeyboardInterrupt as exc:
@@ -401,6 +402,8 @@ def _run(args) -> int:
                                          "written" if cfg.run.settle_time > 0 else
                                          "interrupted: nothing was written")
             raise
+    if res.replicas is None and not (args.figures and not res.interrupted):
+        _show_held(held, LedgerWarning)     # no analysis printed: its one place
     reached = "" if res.precision_reached is None else (
         ", precision reached" if res.precision_reached else ", precision NOT reached")
     print(f"wrote {out} ({len(res.t)} samples, {res.info['number']} granules"
@@ -424,17 +427,45 @@ def _run(args) -> int:
 
 
 @contextlib.contextmanager
-def _notes_in_the_table():
-    """A context in which a replica set's notes are not shown as warnings: the command
-    prints the set's table, which ends with the same lines, beside the numbers they
-    qualify (every other warning is shown as it comes)."""
+def _said_beside_the_numbers(*categories):
+    """A context in which the warnings of `categories` are held back, not shown: the
+    command prints each beside the numbers it qualifies (a replica set's notes,
+    :class:`~granudamp.replicas.ReplicaWarning`, as lines of the set's table; a ledger
+    that does not close, :class:`~granudamp.closure.LedgerWarning`, as the last line of
+    the printed analysis).  Every other warning is shown as it comes.
+
+    Yields
+    ------
+    list of warnings.WarningMessage
+        The warnings held back, in order, for :func:`_show_held` to show those that the
+        command ends up not printing.  Those raised in worker processes started inside
+        the context are not held: their lines are the table's.
+    """
     import warnings
 
-    from .replicas import ReplicaWarning
-
+    held = []
     with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", category=ReplicaWarning)
-        yield
+        shown = warnings.showwarning
+
+        def hold(message, category, filename, lineno, file=None, line=None):
+            if issubclass(category, categories):
+                held.append(warnings.WarningMessage(message, category, filename, lineno,
+                                                    file, line))
+            else:
+                shown(message, category, filename, lineno, file, line)
+
+        warnings.showwarning = hold
+        yield held
+
+
+def _show_held(held, category=Warning) -> None:
+    """Show the warnings of `held` (of :func:`_said_beside_the_numbers`) that are of
+    `category`, as they would have been shown when raised."""
+    import warnings
+
+    for w in held:
+        if issubclass(w.category, category):
+            warnings.showwarning(w.message, w.category, w.filename, w.lineno, w.file, w.line)
 
 
 def _stamps(paths) -> list:
@@ -454,11 +485,11 @@ def _analyze(args) -> int:
     replica 0's, with ``/replicas``), each replica's file analysed and the set pooled,
     the table `run --replicas` prints."""
     from . import analyze, load
-    from .replicas import load_replica_set
+    from .replicas import ReplicaWarning, load_replica_set
 
     res = load(args.file)
     try:
-        with _notes_in_the_table():
+        with _said_beside_the_numbers(ReplicaWarning):
             rs = load_replica_set(args.file, cycles=args.cycles)
     except FileNotFoundError as exc:
         rs = None

@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from . import kernel
+from .closure import CLOSURE_LIMIT
 from .config import Config
 from .errors import ConfigError
 from .result import State
@@ -178,15 +179,33 @@ class ReplicaSet:
                 f"run more cycles")
 
     @property
+    def ledger_note(self) -> str:
+        """One line when the energy ledger of some replicas does not close within
+        :data:`~granudamp.closure.CLOSURE_LIMIT` (the dissipation they book, and so the
+        split by mechanism, is off by as much), else ''."""
+        closures = [float(getattr(a, "energy_closure", float("nan"))) for a in self.analyses]
+        open_ = [r for r, c in enumerate(closures) if c > CLOSURE_LIMIT]
+        if not open_:
+            return ""
+        worst = max(open_, key=lambda r: closures[r])
+        return (f"the energy ledger of {len(open_)} of {self.replicas} replicas does not "
+                f"close within {CLOSURE_LIMIT:g} (replica {worst}: {closures[worst]:.2g}): "
+                "the dissipation they book is off by as much; lower run.dt")
+
+    @property
     def notes(self) -> list[str]:
-        """The set's notes (:attr:`note`, :attr:`unsteady_note`) that apply, in that order."""
-        return [n for n in (self.note, self.unsteady_note) if n]
+        """The set's notes (:attr:`note`, :attr:`unsteady_note`, :attr:`ledger_note`) that
+        apply, in that order."""
+        return [n for n in (self.note, self.unsteady_note, self.ledger_note) if n]
 
     def warn(self, stacklevel: int = 2) -> None:
-        """Each of :attr:`notes` as a :class:`ReplicaWarning` (`stacklevel`: as for
-        :func:`warnings.warn`, counted from the caller of this method)."""
-        for note in self.notes:
-            warnings.warn(note, ReplicaWarning, stacklevel=stacklevel + 1)
+        """Each of :attr:`notes` but :attr:`ledger_note` as a :class:`ReplicaWarning`
+        (`stacklevel`: as for :func:`warnings.warn`, counted from the caller of this
+        method); the ledger's is not warned again: each replica's run warned its own, a
+        :class:`~granudamp.closure.LedgerWarning`."""
+        for note in (self.note, self.unsteady_note):
+            if note:
+                warnings.warn(note, ReplicaWarning, stacklevel=stacklevel + 1)
 
     def table(self) -> list[tuple[str, float, float, float, float]]:
         """(name, pooled value, pooled error, within-run error, between-run sd)."""
@@ -276,7 +295,8 @@ def load_replica_set(path: str | Path, cycles: int | None = None) -> ReplicaSet 
     Warns
     -----
     ReplicaWarning
-        Each of the set's :attr:`~ReplicaSet.notes`, as the run warned them.
+        The set's :attr:`~ReplicaSet.note` and :attr:`~ReplicaSet.unsteady_note`, as the
+        run warned them (its :attr:`~ReplicaSet.ledger_note` is a line of its table).
     """
     from .analysis import analyze
     from .result import load, load_replicas

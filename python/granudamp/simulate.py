@@ -20,6 +20,7 @@ import numpy as np
 from . import kernel
 from .config import Config
 from .errors import ConfigError
+from .closure import LedgerWarning
 from .result import Result, State, closure_warning, load, write_replicas
 from .resultfile import FileArray, ResultWriter, append_run, granule_columns
 from .safefile import borrowed_locks, held_locks
@@ -92,7 +93,9 @@ def simulate(cfg: Config, state: State | None = None,
 
     Ctrl-C stops the run between kernel chunks and returns the partial result
     (``result.interrupted``).  A blow-up raises :class:`SimulationError` whose
-    ``.result`` holds the samples computed before it.
+    ``.result`` holds the samples computed before it.  A run whose energy ledger does
+    not close within ``CLOSURE_LIMIT`` warns so in one line, a
+    :class:`granudamp.closure.LedgerWarning` (a ``RuntimeWarning``).
     """
     if not (isinstance(replicas, (int, np.integer)) and not isinstance(replicas, bool)
             and replicas == 1):
@@ -261,7 +264,7 @@ def simulate(cfg: Config, state: State | None = None,
     if error:
         raise kernel.SimulationError(error, result)
     if not result.closure_ok:
-        warnings.warn(closure_warning(result.energy_closure), RuntimeWarning, stacklevel=2)
+        warnings.warn(closure_warning(result.energy_closure), LedgerWarning, stacklevel=2)
     if result.lattice_violations:
         warnings.warn(f"{result.lattice_violations} sampled overlaps between lattice "
                       "non-neighbours: the lattice topology assumption failed in this run",
