@@ -441,6 +441,27 @@ def test_a_replica_sets_open_ledgers_are_one_note_of_its_table_not_a_warning_aga
     assert rs.ledger_note == "" and rs.notes == []
 
 
+def test_cli_run_with_replicas_labels_the_figures_as_replica_0s_as_analyze_does(tmp_path,
+                                                                                capsys):
+    """`run --replicas R --figures DIR`: the pooled table is the run's analysis; the figures
+    are replica 0's, said in one line as `analyze` of the file says it, not replica 0's
+    analysis printed unsaid."""
+    from granudamp.cli import main
+
+    figures = tmp_path / "figures"
+    out, printed = _cli_replicas(tmp_path, capsys, options=("--figures", str(figures)))
+    lines = printed.out.splitlines()
+    label = lines.index(f"figures of replica 0 ({out}):")
+    assert lines[label - 1].startswith("note: ")             # the pooled table's end
+    drawn = lines[label + 1:]
+    assert drawn and all(x.startswith(f"wrote {figures}") for x in drawn)
+    assert "cycles_used =" not in printed.out               # no analysis but the table's
+    assert main(["analyze", str(out), "--figures", str(tmp_path / "again")]) == 0
+    again = capsys.readouterr().out.splitlines()
+    assert again[again.index(f"figures of replica 0 ({out}):") + 1:] == [
+        x.replace(str(figures), str(tmp_path / "again")) for x in drawn]
+
+
 def test_cli_analyze_of_a_replica_file_gives_the_pooled_table_run_printed(tmp_path, capsys):
     """`analyze run.h5` of `run --replicas R --out run.h5` analyses every replica's file
     and pools them as the run did: the same table, notes once, and the files named; a

@@ -417,10 +417,14 @@ def _run(args) -> int:
               file=sys.stderr)
         return _stopped_status(res)
     if args.figures:
-        a = analyze(res)
-        print(a)
         from .plotting import analysis_figures
 
+        if res.replicas is None:
+            a = analyze(res)
+            print(a)
+        else:                           # the pooled table above is the run's analysis
+            a = res.replicas.analyses[0]
+            print(f"figures of replica 0 ({out}):")
         for p in analysis_figures(a, args.figures, res):
             print(f"wrote {p}")
     return 0
