@@ -337,7 +337,7 @@ def report_accuracy(args, integrator, rows):
     divisors = sorted({r["divisor"] for r in rows if r["mass"] in args.masses})
     best, reasons = verdict(rows, args.masses, divisors)
     print(f"\n{integrator}: accuracy")
-    print("N = t_c/dt | " + " | ".join(f"{m:g} kg: xi, m_eq [kg], E_d [mJ], closure"
+    print("N = t_c/dt | " + " | ".join(f"{m:g} kg: xi, m_eq [kg], E_d [mJ/cycle], closure"
                                        for m in args.masses))
     by = {(r["mass"], r["divisor"]): r for r in rows}
     for N in divisors:

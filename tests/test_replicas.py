@@ -528,3 +528,40 @@ def test_cli_analyze_of_a_run_killed_while_writing_still_analyses_it(tmp_path, c
     assert main(["analyze", str(out)]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert lines[0].startswith(f"{out}: INCOMPLETE: ") and "m_eq =" in "\n".join(lines)
+
+
+def test_an_energy_per_cycle_has_one_unit_printed_and_stored(tmp_path, capsys):
+    """W_f (and every other estimate) has the same unit in the printed analysis, in the
+    printed replica table and in the file's units attributes; an energy per cycle (W_f,
+    E_d and its parts, their errors) is in J/cycle."""
+    import h5py
+
+    from granudamp.apparent_mass import DriveAnalysis
+    from granudamp.cycles import Steadiness
+    from granudamp.sweepfile import DRIVE_SUMMARY_COLUMNS, SUMMARY_COLUMNS
+    from granudamp.units import ANALYSIS_UNITS, ENERGY_PER_CYCLE, estimate_units
+
+    assert ENERGY_PER_CYCLE == "J/cycle"
+    out, printed = _cli_replicas(tmp_path, capsys)
+    rows = printed.out[printed.out.index("2 replicas (throw seeds"):].splitlines()[2:]
+    table = {x[:22].strip(): x[70:] for x in rows if not x.startswith("note: ")}
+    analysis = gd.analyze(gd.load(out))
+    shown = {k: u for k, _, u in analysis.table()}
+    with h5py.File(out) as f:
+        stored = {k: f["replicas/pooled"][k].attrs["units"] for k in f["replicas/pooled"]}
+        assert f["replicas/values/W_f"].attrs["units"] == ENERGY_PER_CYCLE
+    assert table["W_f"] == shown["W_f"] == stored["W_f"] == SUMMARY_COLUMNS["W_f"] == "J/cycle"
+    assert all(table[k] == u for k, u in stored.items()), (table, stored)
+    assert all(u == ANALYSIS_UNITS[k] for k, u in shown.items() if k in ANALYSIS_UNITS)
+    # the damper driven on its own: E_d, its force's and its mechanisms' the same
+    steady = Steadiness(steady=True, drift=0.0, tolerance=0.05, amplitudes=np.ones(12),
+                        drift_error=0.01)
+    d = DriveAnalysis(m_eff=0.1, c_eff=1.0, apparent_mass=0.1 + 0.01j, E_d_force=1e-3,
+                      X_c=1e-4, A_c=3.0, omega=170.0, total_mass=0.4, cycles_used=12,
+                      steady=steady, E_d=1e-3, E_d_by_mechanism={"normal_wall": 1e-3})
+    for k, _, u in d.table():
+        name = k.replace("[", "_").rstrip("]")
+        if name in DRIVE_SUMMARY_COLUMNS and (name in ANALYSIS_UNITS or k.startswith("E_d")):
+            assert u == DRIVE_SUMMARY_COLUMNS[name] == estimate_units(name), k
+    assert {u for k, _, u in d.table() if k.startswith("E_d") and "/" not in k[3:]} == {
+        "J/cycle"}

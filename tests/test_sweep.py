@@ -54,8 +54,12 @@ def test_sweep_file_holds_every_case_and_a_summary_with_units(reference):
             assert len(g["series/t"]) > 3 * 50
             parts = sum(g["xi_by_mechanism"][k][()] for k in g["xi_by_mechanism"])
             assert parts == pytest.approx(g.attrs["xi"], rel=1e-12)
+            # an energy per cycle is in J/cycle, as the printed analysis says it
+            assert g.attrs["units:W_f"] == "J/cycle"
+            assert {d.attrs["units"] for d in g["dissipation_per_cycle"].values()} == {"J/cycle"}
         for k in f["summary"]:
             assert "units" in f["summary"][k].attrs
+        assert f["summary"]["W_f"].attrs["units"] == "J/cycle"
 
 
 def test_default_case_is_installed_and_readable_by_the_solver(tmp_path):

@@ -40,6 +40,7 @@ from .cycles import (COLUMNS as _COL, MECHANISMS, STEADY_TOLERANCE, Steadiness, 
 from .closure import CLOSURE_LIMIT
 from .report import FEW_CYCLES, cycles_note, errors_of, report_text
 from .statistics import estimate_with_error, mser_truncation
+from .units import ENERGY_PER_CYCLE
 
 if TYPE_CHECKING:
     from .apparent_mass import DriveAnalysis
@@ -71,7 +72,7 @@ class Analysis:
         Equivalent viscous damping coefficient, Eq. 11 [N s/m].
     W_f : float
         Area of the Lissajous loop of ``f_i`` against ``x``: energy lost per cycle,
-        Eq. 10 [J].
+        Eq. 10 [J/cycle].
     X : float
         Amplitude of the relative displacement ``x = x_m - x_b`` (fundamental, RMS over
         cycles) [m].
@@ -102,7 +103,7 @@ class Analysis:
     C_eq_error : float
         One standard error of ``C_eq`` [N s/m].
     W_f_error : float
-        One standard error of ``W_f`` [J].
+        One standard error of ``W_f`` [J/cycle].
     X_error : float
         One standard error of ``X`` [m].
     correlation_cycles : float
@@ -114,7 +115,7 @@ class Analysis:
         ``t`` [s], ``x`` [m], ``xdd_m`` [m/s^2], ``f_i`` [N] over the window, and
         ``fit_x``, ``fit_xdd_m``: each cycle's harmonic coefficients (cos_1, sin_1, ...).
     dissipation_per_cycle : dict
-        Energy dissipated per cycle by each mechanism of the ledger [J]; empty for
+        Energy dissipated per cycle by each mechanism of the ledger [J/cycle]; empty for
         measured signals.
     xi_by_mechanism, xi_by_mechanism_error : dict
         ``xi`` split by mechanism, and one standard error of each share [-]:
@@ -133,7 +134,7 @@ class Analysis:
     m_rel: float         #: relative motion mass m - m_eq [kg]
     xi: float            #: damping ratio, Eq. 12 [-]
     C_eq: float          #: equivalent viscous damping, Eq. 11 [N s/m]
-    W_f: float           #: loop area of f_i against x, energy lost per cycle, Eq. 10 [J]
+    W_f: float           #: loop area of f_i against x, energy lost per cycle, Eq. 10 [J/cycle]
     X: float             #: amplitude of x = x_m - x_b (fundamental) [m]
     A_m: float           #: amplitude of xdd_m (fundamental) [m/s^2]
     omega: float         #: excitation circular frequency [rad/s]
@@ -150,14 +151,14 @@ class Analysis:
     m_rel_error: float = float("nan")  #: [kg] (= m_eq_error: m is exact)
     xi_error: float = float("nan")     #: [-]
     C_eq_error: float = float("nan")   #: [N s/m]
-    W_f_error: float = float("nan")    #: [J]
+    W_f_error: float = float("nan")    #: [J/cycle]
     X_error: float = float("nan")      #: [m]
     correlation_cycles: float = float("nan")  #: integrated autocorrelation time of xi [cycles]
     transient_cycles: int = 0          #: leading whole cycles dropped as transient (MSER)
     #: t, x, xdd_m, f_i in the window; fit_x, fit_xdd_m: harmonic coefficients (cos_1, sin_1, ...)
     signals: dict = field(default_factory=dict, repr=False)
     # energy split, from a simulation's ledger (empty for measured signals)
-    dissipation_per_cycle: dict = field(default_factory=dict)  #: [J] by mechanism
+    dissipation_per_cycle: dict = field(default_factory=dict)  #: [J/cycle] by mechanism
     xi_by_mechanism: dict = field(default_factory=dict)        #: [-], sums to xi
     xi_by_mechanism_error: dict = field(default_factory=dict)  #: [-], one standard error each
     xi_energy: float = float("nan")   #: xi from the ledger's input per cycle (check) [-]
@@ -186,7 +187,7 @@ class Analysis:
                 ("m_rel_error", self.m_rel_error, "kg"), ("xi", self.xi, "-"),
                 ("xi_error", self.xi_error, "-"), ("C_eq", self.C_eq, "N s/m"),
                 ("C_eq_error", self.C_eq_error, "N s/m"),
-                ("W_f", self.W_f, "J/cycle"), ("X", self.X, "m"), ("A_m", self.A_m, "m/s^2"),
+                ("W_f", self.W_f, ENERGY_PER_CYCLE), ("X", self.X, "m"), ("A_m", self.A_m, "m/s^2"),
                 ("frequency", self.omega / (2 * np.pi), "Hz"), ("cycles_used", self.cycles_used, "-"),
                 ("transient_cycles", self.transient_cycles, "-"),
                 ("correlation_cycles", self.correlation_cycles, "cycles"),

@@ -41,6 +41,7 @@ from .cycles import COLUMNS, MECHANISMS, Steadiness, as_signal, cycle_table, ste
 from .closure import CLOSURE_LIMIT
 from .report import cycles_note, errors_of, report_text
 from .statistics import estimate_with_error, mser_truncation
+from .units import ENERGY_PER_CYCLE
 
 if TYPE_CHECKING:
     from .result import Result
@@ -168,9 +169,10 @@ class DriveAnalysis:
         rows = [("total_mass", self.total_mass, "kg"), ("m_eff", self.m_eff, "kg"),
                 ("m_eff_error", self.m_eff_error, "kg"), ("m_eff/m", self.m_eff_ratio, "-"),
                 ("c_eff", self.c_eff, "N s/m"), ("c_eff_error", self.c_eff_error, "N s/m"),
-                ("E_d", self.E_d, "J/cycle"), ("E_d_error", self.E_d_error, "J/cycle"),
-                ("E_d_force", self.E_d_force, "J/cycle"),
-                ("E_d_force_error", self.E_d_force_error, "J/cycle"),
+                ("E_d", self.E_d, ENERGY_PER_CYCLE),
+                ("E_d_error", self.E_d_error, ENERGY_PER_CYCLE),
+                ("E_d_force", self.E_d_force, ENERGY_PER_CYCLE),
+                ("E_d_force_error", self.E_d_force_error, ENERGY_PER_CYCLE),
                 ("E_d/(m X^2 w^2)", self.E_d_normalized, "-"),
                 ("X_c", self.X_c, "m"), ("A_c", self.A_c, "m/s^2"),
                 ("frequency", self.omega / (2 * np.pi), "Hz"),
@@ -178,7 +180,7 @@ class DriveAnalysis:
                 ("transient_cycles", self.transient_cycles, "-"),
                 ("correlation_cycles", self.correlation_cycles, "cycles")]
         for k, v in self.E_d_by_mechanism.items():
-            rows.append((f"E_d[{k}]", v, "J/cycle"))
+            rows.append((f"E_d[{k}]", v, ENERGY_PER_CYCLE))
         if self.energy_closure == self.energy_closure:
             rows.append(("energy_closure", self.energy_closure, "-"))
             rows.append(("closure_ok", float(self.closure_ok), "-"))

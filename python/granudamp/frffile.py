@@ -26,6 +26,7 @@ import h5py
 import numpy as np
 
 from .config import Config, ConfigError
+from .units import ENERGY_PER_CYCLE
 
 __all__ = ["FORMAT", "SUMMARY_UNITS", "FrfResult", "load_frf", "closed_form_amplitude"]
 
@@ -43,7 +44,8 @@ _UNITS = {"X": "m", "X_error": "m", "X_transient": "m", "A_m": "m/s^2", "m_eq": 
           "m_eq_error": "kg", "m_eff": "kg", "m_eff_error": "kg", "c_eff": "N s/m",
           "c_eff_error": "N s/m",
           "m_rel": "kg", "xi": "-", "xi_error": "-", "C_eq": "N s/m", "C_eq_error": "N s/m",
-          "W_f": "J", "cycles_used": "-", "transient_cycles": "-", "correlation_cycles": "cycles"}
+          "W_f": ENERGY_PER_CYCLE, "cycles_used": "-", "transient_cycles": "-",
+          "correlation_cycles": "cycles"}
 
 
 @dataclass

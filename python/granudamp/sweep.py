@@ -43,6 +43,7 @@ from .builtin import builtin_case_path, case_path
 from .config import Config, ConfigError
 from .cores import available_cores, check_threads, share_cores, warn_oversubscribed
 from .simulate import simulate
+from .units import ENERGY_PER_CYCLE
 from .sweepfile import (ANALYSIS_UNITS, HEADLINE_ESTIMATES, SUMMARY_COLUMNS, CaseStore,
                         SweepResult, finished_cases, init_file, load_sweep, remove)
 from .workers import worker_pool
@@ -179,16 +180,16 @@ def _case_record(name, text, cfg, res, a, whole, precision, t0) -> dict:
               "total_mass": a.total_mass}
     if cfg.excitation.drive == "container":
         analysis = common | {k: getattr(a, k) for k in _DRIVE_KEYS}
-        groups = {"E_d_by_mechanism": (a.E_d_by_mechanism, "J"),
-                  "E_d_by_mechanism_error": (a.E_d_by_mechanism_error, "J"),
-                  "dissipation_per_cycle": (a.E_d_by_mechanism, "J")}
+        groups = {"E_d_by_mechanism": (a.E_d_by_mechanism, ENERGY_PER_CYCLE),
+                  "E_d_by_mechanism_error": (a.E_d_by_mechanism_error, ENERGY_PER_CYCLE),
+                  "dissipation_per_cycle": (a.E_d_by_mechanism, ENERGY_PER_CYCLE)}
         relative = a.relative_error
     else:
         analysis = {k: getattr(a, k) for k in ANALYSIS_UNITS if hasattr(a, k)
                     and k not in ("drift", "drift_error", "fluctuation")} | common
         groups = {"xi_by_mechanism": (a.xi_by_mechanism, "-"),
                   "xi_by_mechanism_error": (a.xi_by_mechanism_error, "-"),
-                  "dissipation_per_cycle": (a.dissipation_per_cycle, "J")}
+                  "dissipation_per_cycle": (a.dissipation_per_cycle, ENERGY_PER_CYCLE)}
         relative = a.relative_xi_error
     return {
         "name": name, "namelist": text, "namelist_run": res.namelist,

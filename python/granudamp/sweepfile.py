@@ -60,7 +60,7 @@ import h5py
 import numpy as np
 
 from .analysis import MECHANISMS
-from .units import ANALYSIS_UNITS, estimate_units
+from .units import ANALYSIS_UNITS, ENERGY_PER_CYCLE, estimate_units
 from .config import Config, ConfigError
 from .safefile import FileLock, OutputBusy, check_whole, hdf5_replacing
 
@@ -73,7 +73,7 @@ SERIES_UNITS = {"t": "s", "x_b": "m", "x_m": "m", "xdd_m": "m/s^2", "F_gx": "N",
 _COMMON_COLUMNS = {
     "total_mass": "kg", "number": "-", "acceleration": "m/s^2", "frequency": "Hz",
     "frequency_requested": "Hz", "steady": "-", "precision_reached": "-", "cycles_used": "-",
-    "cycles_run": "-", "transient_cycles": "-", "correlation_cycles": "-",
+    "cycles_run": "-", "transient_cycles": "-", "correlation_cycles": "cycles",
     "drift": "-", "drift_error": "-", "fluctuation": "-", "energy_closure": "-",
     "wall_time": "s", "replicas": "-",
     "cpu_time": "s", "kernel_cpu_time": "s", "settle_cpu_time": "s", "check_cpu_time": "s",
@@ -86,7 +86,7 @@ SUMMARY_COLUMNS = {
     **_COMMON_COLUMNS,
     "m_eq": "kg", "m_eq_error": "kg", "m_rel": "kg", "m_rel_error": "kg", "xi": "-",
     "xi_error": "-", "C_eq": "N s/m", "C_eq_error": "N s/m", "X": "m", "X_error": "m",
-    "W_f": "J", "A_m": "m/s^2", "xi_energy": "-", "xi_energy_error": "-",
+    "W_f": ENERGY_PER_CYCLE, "A_m": "m/s^2", "xi_energy": "-", "xi_energy_error": "-",
     "rotational_share": "-", "xi_within_error": "-", "xi_between_sd": "-",
     "m_eq_within_error": "kg", "m_eq_between_sd": "kg",
     **{f"xi_{k}": "-" for k in ("primary_damper", *MECHANISMS)},
@@ -96,13 +96,15 @@ SUMMARY_COLUMNS = {
 DRIVE_SUMMARY_COLUMNS = {
     **_COMMON_COLUMNS,
     "m_eff": "kg", "m_eff_error": "kg", "m_eff_ratio": "-", "m_eff_ratio_error": "-",
-    "c_eff": "N s/m", "c_eff_error": "N s/m", "E_d": "J", "E_d_error": "J",
-    "E_d_force": "J", "E_d_force_error": "J", "E_d_normalized": "-",
+    "c_eff": "N s/m", "c_eff_error": "N s/m", "E_d": ENERGY_PER_CYCLE,
+    "E_d_error": ENERGY_PER_CYCLE, "E_d_force": ENERGY_PER_CYCLE,
+    "E_d_force_error": ENERGY_PER_CYCLE, "E_d_normalized": "-",
     "E_d_normalized_error": "-", "X_c": "m", "A_c": "m/s^2",
-    "E_d_force_within_error": "J", "E_d_force_between_sd": "J",
+    "E_d_force_within_error": ENERGY_PER_CYCLE,
+    "E_d_force_between_sd": ENERGY_PER_CYCLE,
     "m_eff_within_error": "kg", "m_eff_between_sd": "kg",
-    **{f"E_d_{k}": "J" for k in MECHANISMS},
-    **{f"E_d_{k}_error": "J" for k in MECHANISMS},
+    **{f"E_d_{k}": ENERGY_PER_CYCLE for k in MECHANISMS},
+    **{f"E_d_{k}_error": ENERGY_PER_CYCLE for k in MECHANISMS},
 }
 #: which case attributes (per-case Analysis scalars) feed the summary, per drive
 _CASE_KEYS = {
