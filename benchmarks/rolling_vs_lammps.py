@@ -147,7 +147,7 @@ def main(argv=None) -> int:
         diff = g["mean"] - lm["mean"]
         err = math.hypot(g["error"], lm["error"])
         print(f"{'sds' if rolling else 'none'}: granudamp - LAMMPS = {1e3 * diff:+.4f} +- "
-              f"{1e3 * err:.4f} mJ ({diff / lm['mean']:+.3f} of LAMMPS's)")
+              f"{1e3 * err:.4f} mJ/cycle ({diff / lm['mean']:+.3f} of LAMMPS's)")
     return 0
 
 
