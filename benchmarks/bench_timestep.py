@@ -317,7 +317,7 @@ def run_accuracy(args, integrator, pool, previous):
         rows.append(r)
         tag = r.get("refused", "")[:60] or (
             f"xi {r['xi']:.4f} +- {r['xi_error']:.4f}  m_eq {r['m_eq']:.3f} +- "
-            f"{r['m_eq_error']:.3f}  E_d {1e3 * r['W_f']:.3f} +- {1e3 * r['W_f_error']:.3f} mJ  "
+            f"{r['m_eq_error']:.3f}  E_d {1e3 * r['W_f']:.3f} +- {1e3 * r['W_f_error']:.3f} mJ/cycle  "
             f"closure {r['closure']:.1e}  {r['cycles']} cycles  "
             f"{r['wall_per_cycle']:.2f} s/cycle")
         print(f"  {integrator}: {r['mass']:g} kg  N = {r['divisor']:g} (replica {r['replica']}): "

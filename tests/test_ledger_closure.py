@@ -128,6 +128,28 @@ def test_cli_says_an_open_ledger_once_beside_the_numbers_it_qualifies(tmp_path, 
         gd.simulate(cfg, progress=False)
 
 
+def test_cli_says_an_open_ledger_once_when_its_analysis_fails(tmp_path, capsys, monkeypatch):
+    """`granudamp run --figures` holds the ledger's warning for the analysis it prints;
+    where that analysis fails, the command says the ledger's line as a warning before
+    it ends, not zero times."""
+    import granudamp.analysis
+    from granudamp.cli import main
+
+    case, said = _coarse_step_case(tmp_path), "the energy ledger closes only to"
+
+    def fails(*args, **kwargs):
+        raise ValueError("no whole cycle to analyse")
+
+    monkeypatch.setattr(granudamp.analysis, "analyze", fails)
+    monkeypatch.setattr(gd, "analyze", fails)
+    assert main(["run", str(case), "--out", str(tmp_path / "run.h5"),
+                 "--figures", str(tmp_path / "f")]) == 2
+    shown = capsys.readouterr()
+    assert "no whole cycle to analyse" in shown.err
+    assert (shown.out + shown.err).count(said) == 1, shown
+    assert f"granudamp: warning: {said}" in shown.err
+
+
 def test_a_closing_run_prints_its_closure_and_no_warning():
     res = gd.simulate(bouncing_granule("linear", c_wall=600.0), progress=False)
     a = gd.analyze(res)

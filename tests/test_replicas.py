@@ -503,6 +503,14 @@ def test_cli_analyze_of_a_replica_file_gives_the_pooled_table_run_printed(tmp_pa
     assert lines[0].endswith("is not there: the pooled analysis needs every replica's file "
                              "beside it; the analysis below is replica 0's alone")
     assert "\n".join(lines[2:]) == str(gd.analyze(gd.load(out)))
+    # a replica's file damaged: the same, the file named and why
+    damaged = tmp_path / "run.replica1.h5"
+    damaged.write_bytes((tmp_path / "elsewhere.h5").read_bytes()[:20000])
+    assert main(["analyze", str(out)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith(f"replica 1's file {damaged}: "), lines[0]
+    assert lines[0].endswith("; the analysis below is replica 0's alone")
+    assert "\n".join(lines[2:]) == str(gd.analyze(gd.load(out)))
 
 
 def test_cli_analyze_of_a_run_killed_while_writing_still_analyses_it(tmp_path, capsys):

@@ -336,7 +336,7 @@ def _interrupt_status(exc: BaseException | None = None) -> int:
 
 
 def _run(args) -> int:
-    from . import analyze, simulate
+    from . import simulate
     from .config import Config
     from .simulate import DEFAULT_MAX_CYCLES
     from .builtin import case_path
@@ -392,18 +392,35 @@ def _run(args) -> int:
         warn_oversubscribed(cfg.run.threads, procs)
         outputs = [out] + [replica_path(out, r) for r in range(1, args.replicas)]
         before = _stamps(outputs)
+        # a single run's open ledger is said by its printed analysis, or else once at the
+        # end, whatever ends the command; a replica set's notes are lines of its table,
+        # while each replica's run (in a worker process, maybe) says its own ledger
+        held, said = [], []
+        kinds = (ReplicaWarning,) if args.replicas > 1 else (LedgerWarning,)
         try:
-            with _said_beside_the_numbers(ReplicaWarning, LedgerWarning) as held:
-                res = simulate(cfg, progress=True, precision=args.precision,
-                               max_cycles=args.max_cycles, out=out, replicas=args.replicas)
-        except KeyboardInterrupt as exc:
-            if _stamps(outputs) == before:
-                exc.granudamp_outcome = ("interrupted while settling the bed: nothing was "
-                                         "written" if cfg.run.settle_time > 0 else
-                                         "interrupted: nothing was written")
-            raise
-    if res.replicas is None and not (args.figures and not res.interrupted):
-        _show_held(held, LedgerWarning)     # no analysis printed: its one place
+            try:
+                with _said_beside_the_numbers(*kinds) as held:
+                    res = simulate(cfg, progress=True, precision=args.precision,
+                                   max_cycles=args.max_cycles, out=out, replicas=args.replicas)
+            except KeyboardInterrupt as exc:
+                if _stamps(outputs) == before:
+                    exc.granudamp_outcome = ("interrupted while settling the bed: nothing was "
+                                             "written" if cfg.run.settle_time > 0 else
+                                             "interrupted: nothing was written")
+                raise
+            _report_run(args, out, res, said)
+        finally:
+            if not said:
+                _show_held(held, LedgerWarning)     # no analysis printed: said here
+        return _stopped_status(res) if res.interrupted else 0
+
+
+def _report_run(args, out, res, said: list) -> None:
+    """Print what `granudamp run` wrote, the replica set's table, and (with
+    ``--figures``) the analysis and its figures; `said` gains an entry once a single
+    run's analysis, which ends with its ledger's line, is printed."""
+    from . import analyze
+
     reached = "" if res.precision_reached is None else (
         ", precision reached" if res.precision_reached else ", precision NOT reached")
     print(f"wrote {out} ({len(res.t)} samples, {res.info['number']} granules"
@@ -415,19 +432,19 @@ def _run(args) -> int:
     if res.interrupted:
         print(f"granudamp run: interrupted; continue with granudamp run --resume {out}",
               file=sys.stderr)
-        return _stopped_status(res)
+        return
     if args.figures:
         from .plotting import analysis_figures
 
         if res.replicas is None:
             a = analyze(res)
             print(a)
+            said.append(True)
         else:                           # the pooled table above is the run's analysis
             a = res.replicas.analyses[0]
             print(f"figures of replica 0 ({out}):")
         for p in analysis_figures(a, args.figures, res):
             print(f"wrote {p}")
-    return 0
 
 
 @contextlib.contextmanager
@@ -442,8 +459,8 @@ def _said_beside_the_numbers(*categories):
     ------
     list of warnings.WarningMessage
         The warnings held back, in order, for :func:`_show_held` to show those that the
-        command ends up not printing.  Those raised in worker processes started inside
-        the context are not held: their lines are the table's.
+        command ends up not printing.  Hold only warnings raised in this process: a
+        worker forked inside the context holds its own in a list the command never sees.
     """
     import warnings
 
@@ -495,7 +512,7 @@ def _analyze(args) -> int:
     try:
         with _said_beside_the_numbers(ReplicaWarning):
             rs = load_replica_set(args.file, cycles=args.cycles)
-    except FileNotFoundError as exc:
+    except (OSError, ValueError) as exc:   # a replica's file missing, damaged or too short
         rs = None
         print(f"{exc}; the analysis below is replica 0's alone", flush=True)
     for path, one in ([(args.file, res)] if rs is None else zip(rs.paths, rs.results)):

@@ -291,6 +291,9 @@ def load_replica_set(path: str | Path, cycles: int | None = None) -> ReplicaSet 
     ------
     FileNotFoundError
         A replica's file is not beside `path` (the message names it).
+    OSError, ValueError
+        A replica's file cannot be read, or its run not analysed (the message names the
+        file and says why).
 
     Warns
     -----
@@ -312,8 +315,15 @@ def load_replica_set(path: str | Path, cycles: int | None = None) -> ReplicaSet 
                 f"{path} holds replica 0 of {d['replicas']} replicas, and replica {r}'s "
                 f"file {p} is not there: the pooled analysis needs every replica's file "
                 "beside it")
-    results = [load(p) for p in paths]
-    analyses = [analyze(res, cycles=cycles) for res in results]
+    results, analyses = [], []
+    for r, p in enumerate(paths):
+        try:
+            results.append(load(p))
+            analyses.append(analyze(results[-1], cycles=cycles))
+        except OSError as exc:           # a damaged or truncated file
+            raise OSError(f"replica {r}'s file {p}: {exc}") from exc
+        except ValueError as exc:        # a run too short to analyse
+            raise ValueError(f"replica {r}'s file {p}: {exc}") from exc
     rs = ReplicaSet(results=results, analyses=analyses, pooled=pool_analyses(analyses),
                     seeds=[int(s) for s in d["seed"]], precision=d["precision"],
                     precision_reached=d["precision_reached"], paths=[str(p) for p in paths])

@@ -547,7 +547,7 @@ def _postfix(record) -> str:
     a = record["analysis"]
     if record["drive"] == "container":
         head = (f"m_eff/m={a['m_eff_ratio']:.3f}+-{a['m_eff_ratio_error']:.3f} "
-                f"E_d={a['E_d']:.3g}+-{a['E_d_error']:.2g} J")
+                f"E_d={a['E_d']:.3g}+-{a['E_d_error']:.2g} J/cycle")
     else:
         head = (f"xi={a['xi']:.4f}+-{a['xi_error']:.4f} "
                 f"m_eq={a['m_eq']:.3f}+-{a['m_eq_error']:.3f} kg")

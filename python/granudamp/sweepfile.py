@@ -24,9 +24,9 @@ every dataset)::
         series/<name>      t x_b x_m xdd_m F_gx F_gy over the analysed cycles
         xi_by_mechanism/   base drive: one scalar dataset per mechanism [-]
         xi_by_mechanism_error/  its standard errors [-]
-        E_d_by_mechanism/  container drive: dissipation per cycle by mechanism [J]
-        E_d_by_mechanism_error/  its standard errors [J]
-        dissipation_per_cycle/  [J] per mechanism
+        E_d_by_mechanism/  container drive: dissipation per cycle by mechanism [J/cycle]
+        E_d_by_mechanism_error/  its standard errors [J/cycle]
+        dissipation_per_cycle/  [J/cycle] per mechanism
     /summary/<column>      1-D, one entry per finished case in grid order; the columns
                            of the drive (SUMMARY_COLUMNS or DRIVE_SUMMARY_COLUMNS)
 
