@@ -495,6 +495,16 @@ def test_cli_analyze_of_a_replica_file_gives_the_pooled_table_run_printed(tmp_pa
     single = capsys.readouterr().out
     assert single.split("\n", 1)[1] == f"{gd.analyze(gd.load(one))}\n"
     assert "replica 0" not in single and "pooled" not in single
+    # a replica's file replaced by another run: pooled as the files are, and said so
+    kept = one.read_bytes()
+    one.write_bytes(out.read_bytes())
+    assert main(["analyze", str(out)]) == 0
+    replaced = capsys.readouterr().out
+    assert replaced.count("note: replica 1's file (run.replica1.h5) gives ") == 1, replaced
+    assert "the file was replaced or continued since" in replaced
+    one.write_bytes(kept)
+    assert main(["analyze", str(out)]) == 0
+    assert "replaced or continued" not in capsys.readouterr().out
     # a replica's file not there: said in one line, then replica 0 alone
     one.rename(tmp_path / "elsewhere.h5")
     assert main(["analyze", str(out)]) == 0

@@ -151,6 +151,9 @@ class ReplicaSet:
     precision: float = float("nan")
     precision_reached: bool | None = None
     paths: list = field(default_factory=list)
+    #: one line when a replica's file, read back, gives other estimates than the set
+    #: recorded (:func:`load_replica_set`), else ''
+    recorded_note: str = ""
 
     @property
     def replicas(self) -> int:
@@ -196,14 +199,15 @@ class ReplicaSet:
     def notes(self) -> list[str]:
         """The set's notes (:attr:`note`, :attr:`unsteady_note`, :attr:`ledger_note`) that
         apply, in that order."""
-        return [n for n in (self.note, self.unsteady_note, self.ledger_note) if n]
+        return [n for n in (self.note, self.unsteady_note, self.ledger_note,
+                            self.recorded_note) if n]
 
     def warn(self, stacklevel: int = 2) -> None:
         """Each of :attr:`notes` but :attr:`ledger_note` as a :class:`ReplicaWarning`
         (`stacklevel`: as for :func:`warnings.warn`, counted from the caller of this
         method); the ledger's is not warned again: each replica's run warned its own, a
         :class:`~granudamp.closure.LedgerWarning`."""
-        for note in (self.note, self.unsteady_note):
+        for note in (self.note, self.unsteady_note, self.recorded_note):
             if note:
                 warnings.warn(note, ReplicaWarning, stacklevel=stacklevel + 1)
 
@@ -327,8 +331,29 @@ def load_replica_set(path: str | Path, cycles: int | None = None) -> ReplicaSet 
     rs = ReplicaSet(results=results, analyses=analyses, pooled=pool_analyses(analyses),
                     seeds=[int(s) for s in d["seed"]], precision=d["precision"],
                     precision_reached=d["precision_reached"], paths=[str(p) for p in paths])
+    if cycles is None:
+        rs.recorded_note = _recorded_note(rs, d.get("values", {}))
     rs.warn(stacklevel=2)
     return rs
+
+
+def _recorded_note(rs: ReplicaSet, recorded: dict) -> str:
+    """One line when a replica's estimates, from its file as it is now, differ from those
+    the set recorded when it ran (``/replicas/values``): the file was replaced by another
+    run or continued since; else ''."""
+    for r, now in enumerate(rs.estimates):
+        for name, (value, _) in now.items():
+            kept = recorded.get(name)
+            if kept is None or r >= len(kept):
+                continue
+            if not (np.isfinite(value) and np.isfinite(kept[r])):
+                continue
+            if not np.isclose(value, kept[r], rtol=1e-9, atol=0.0):
+                return (f"replica {r}'s file ({Path(rs.paths[r]).name}) gives {name} = "
+                        f"{value:.6g} where the set recorded {kept[r]:.6g}: the file was "
+                        "replaced or continued since, and the pooled values are of the files "
+                        "as they are now")
+    return ""
 
 
 def relative_pooled_error(pooled: dict, drive: str) -> float:
