@@ -119,6 +119,35 @@ def test_a_chain_carries_its_bed_from_step_to_step_and_resumes_where_it_stopped(
     assert np.abs(st.v_h).max() > 1e-6
 
 
+def test_a_file_is_resumed_only_along_the_frequencies_its_chains_were_stepped_through(
+        tmp_path):
+    """A file holding 28 and 30 Hz, asked for 28 and 29 Hz: its step at 30 Hz would stand
+    for 29 Hz, unasked and uncomputed; refused, with the frequencies held, exit status 2,
+    the file as it was."""
+    kw = dict(masses=[0.0], out=tmp_path / "c.h5", overrides={"run.settle_time": 0.0},
+              cycles=3, precision=None, progress=False, workers=1)
+    frf(frequencies=[28.0, 30.0], **kw)
+    before = (tmp_path / "c.h5").read_bytes()
+    with pytest.raises(gd.ConfigError, match=r"stepped through 28, 30 Hz.*28, 29 Hz"):
+        frf(frequencies=[28.0, 29.0], **kw)
+    with pytest.raises(gd.ConfigError, match="do not continue it"):
+        frf(frequencies=[27.0, 28.0, 30.0], **kw)
+    assert (tmp_path / "c.h5").read_bytes() == before
+
+    def cli(*freqs):
+        return subprocess.run([sys.executable, "-m", "granudamp", "frf", "--masses", "0",
+                               "--frequencies", *freqs, "--cycles", "3", "--max-cycles", "3",
+                               "--workers", "1", "--set", "run.settle_time=0",
+                               "--out", str(tmp_path / "cli.h5")], capture_output=True,
+                              text=True)
+    assert cli("28", "30").returncode == 0
+    proc = cli("28", "29")
+    assert proc.returncode == 2 and "28, 30 Hz" in proc.stderr, proc.stderr
+    # the frequencies held, and fewer of them, are the file as it is
+    again = frf(frequencies=[28.0], **kw)
+    assert again.computed == 0
+
+
 def test_frf_refuses_a_container_drive_and_a_bad_direction(tmp_path):
     with pytest.raises(gd.ConfigError, match="drive"):
         frf(frequencies=[30.0], out=tmp_path / "x.h5", progress=False,

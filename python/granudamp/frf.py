@@ -345,7 +345,7 @@ def _frf_locked(case, *, frequencies, masses, direction, out, figures, workers, 
                 "max_cycles": int(max_cycles or 0), "cycles": int(cycles)}
     if overwrite and out.exists():
         out.unlink()
-    done = finished_steps(out, base, settings)
+    done = finished_steps(out, base, settings, chains)
     if not out.exists():
         atomic_update(out, lambda f: init_file(f, base, settings))
     todo = {name: (m, way, [f for f in fs]) for name, m, way, fs in chains}

@@ -102,8 +102,10 @@ def init_file(f: h5py.File, base: Config, settings: dict) -> None:
     f.require_group("chains")
 
 
-def finished_steps(path: Path, base: Config, settings: dict) -> dict:
-    """{chain: [finished step indices]} of an existing file made with the same settings."""
+def finished_steps(path: Path, base: Config, settings: dict, chains=None) -> dict:
+    """{chain: [finished step indices]} of an existing file made with the same settings;
+    with `chains` (as :func:`granudamp.frf._chains` gives them), each chain held must
+    have been stepped through the first frequencies its chain asks for."""
     if not path.exists():
         return {}
     try:
@@ -119,10 +121,32 @@ def finished_steps(path: Path, base: Config, settings: dict) -> dict:
             if not same:
                 raise ConfigError(f"{path} holds a frequency response of another case or with "
                                   "other settings; use another --out, or --overwrite")
-            return {name: sorted(int(k) for k in g["steps"]) for name, g in f["chains"].items()}
+            done = {name: sorted(int(k) for k in g["steps"]) for name, g in f["chains"].items()}
+            held = {name: [float(g["steps"][str(k)].attrs["frequency"]) for k in ks]
+                    for name, ks in done.items() for g in (f["chains"][name],)}
     except OSError as exc:
         raise ConfigError(f"{path} exists but cannot be read ({exc}); move it away or use "
                           "--overwrite") from None
+    if chains is not None:
+        _check_chains_continue(path, held, chains)
+    return done
+
+
+def _check_chains_continue(path: Path, held: dict, chains) -> None:
+    """A chain in the file is resumed only along the frequencies it was stepped through:
+    its finished steps must be the first frequencies asked for (more may follow), else
+    the steps kept would stand for frequencies that were not asked for."""
+    for name, _, _, fs in chains:
+        old = held.get(name, [])
+        n = min(len(old), len(fs))
+        if not np.allclose(old[:n], fs[:n], rtol=1e-12, atol=0.0):
+            def hz(v):
+                return ", ".join(f"{x:g}" for x in v) + " Hz"
+            raise ConfigError(
+                f"{path} holds chain {name} stepped through {hz(old)}; the frequencies "
+                f"asked for, {hz(fs)} in this order, do not continue it (a resumed chain "
+                "starts with the frequencies it has): ask for those (more may follow), "
+                "use another --out, or --overwrite")
 
 
 def last_state(path: Path, chain: str):
