@@ -302,6 +302,28 @@ def test_a_damper_that_lets_go_above_an_acceleration_gives_a_jump(tmp_path):
     assert s["A_m"].max() == pytest.approx(10.3, rel=0.02)
 
 
+@pytest.mark.parametrize("field, value, allowed", [
+    ("primary.mass", -3, "> 0"), ("primary.stiffness", -5, "> 0"),
+    ("primary.damping", -10, ">= 0"), ("excitation.acceleration", -1, ">= 0"),
+    ("excitation.acceleration", 0, "> 0")])
+def test_a_prediction_refuses_a_primary_or_a_base_motion_out_of_range(tmp_path, field,
+                                                                        value, allowed):
+    """The case of a prediction is checked as a run's: a negative M or K gave 'no solution
+    within the map', a negative C a negative xi, a negative a_b the response to +|a_b|,
+    all with exit status 0.  Now one line naming the field, the value and what is allowed,
+    exit status 2, and no file."""
+    write_map(tmp_path / "map.h5", np.array([0.1, 1.0, 10.0, 100.0]),
+              np.array([25.0, 35.0]), 2.0, 50.0, 2.0)
+    with pytest.raises(gd.ConfigError, match=f"{field} = {value:g} is not allowed.*{allowed}"):
+        predict(tmp_path / "map.h5", frequencies=[28.0], out=tmp_path / "p.h5",
+                overrides={field: value})
+    proc = subprocess.run([sys.executable, "-m", "granudamp", "predict", str(tmp_path / "map.h5"),
+                           "--frequencies", "28", "--set", f"{field}={value}",
+                           "--out", str(tmp_path / "p.h5")], capture_output=True, text=True)
+    assert proc.returncode == 2 and field in proc.stderr, proc.stderr
+    assert not (tmp_path / "p.h5").exists()
+
+
 @pytest.mark.slow
 def test_granudamp_predict_runs_on_a_real_map(tmp_path):
     # One row of discs on the driven floor: rolling at 2 m/s^2, sliding at 20 m/s^2.

@@ -326,7 +326,11 @@ def _solve(dmap: "DamperMap", frequencies, case, overrides, seed):
 
     base = _base_config(case, overrides)
     base.granules.total_mass, base.granules.number = dmap.total_mass, -1
+    base.validate()      # the kernel's checks, as for a run: a negative M, K, C or a_b is refused
     p, a_b = base.primary, base.excitation.acceleration
+    if not a_b > 0:
+        raise ConfigError(f"excitation.acceleration = {a_b:g} is not allowed in a prediction: "
+                          "it must be > 0 [m/s^2] (a base at rest has no response to predict)")
     if p.direction != dmap.direction:
         raise ConfigError(f"the map was made with primary.direction = '{dmap.direction}', "
                           f"the case has '{p.direction}': the damper must be driven along "
