@@ -119,6 +119,30 @@ def test_a_changed_case_is_not_mixed_into_an_old_file(tmp_path, reference):
                  precision=0.05)
 
 
+@pytest.mark.parametrize("address", ["localhost", "http://127.0.0.1:8786"])
+def test_a_scheduler_that_cannot_be_reached_leaves_the_file_as_it_was(tmp_path, address):
+    """--overwrite with a mistyped --scheduler removed every finished case and then failed
+    to connect.  The scheduler is reached first: refused in one line naming --scheduler and
+    its value, exit status 2, every case file kept; a finished sweep is still read without
+    its cluster."""
+    out = tmp_path / "s.h5"
+    small_sweep(out, masses=[0.2], workers=1)
+    kept = sorted(p.name for p in (tmp_path / "s.cases").iterdir())
+    assert kept
+    with pytest.raises(gd.ConfigError, match=f"--scheduler '{address}': cannot connect"):
+        small_sweep(out, masses=[0.2], scheduler=address, overwrite=True)
+    assert sorted(p.name for p in (tmp_path / "s.cases").iterdir()) == kept
+    proc = subprocess.run([sys.executable, "-m", "granudamp", "sweep", "--masses", "0.2",
+                           "--fixed-length", "--analysis-cycles", "3",
+                           *[a for kv in FAST for a in ("--set", kv)], "--out", str(out),
+                           "--scheduler", address, "--overwrite"],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2 and "--scheduler" in proc.stderr, proc.stderr
+    assert sorted(p.name for p in (tmp_path / "s.cases").iterdir()) == kept
+    again = small_sweep(out, masses=[0.2], scheduler=address)      # nothing left to run
+    assert again.computed == [] and again.names == ["m0.2kg_a1_fauto"]
+
+
 @pytest.mark.slow
 def test_dask_cluster_gives_the_local_results(tmp_path, reference):
     distributed = pytest.importorskip("dask.distributed")

@@ -28,6 +28,7 @@ computing or holding the terminal (:mod:`granudamp.workers`).
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import threading
 import time
@@ -355,15 +356,43 @@ def sweep(case: str | Path | Config | None = None, *, masses: Sequence[float] = 
     try:
         guard_output(out, inputs=(case if isinstance(case, (str, Path)) else None,),
                      overwrite=True)
-        return _sweep_locked(out, base, cases, job, figures, workers, scheduler, overwrite,
-                             progress)
+        texts = {name: cfg.to_namelist_text() for name, cfg in cases}
+        pending = overwrite or any(n not in finished_cases(out, texts, job.attrs())
+                                   for n, _ in cases)
+        # the cluster is reached before --overwrite removes anything (and only if a case
+        # is left to run: a finished sweep is read without it)
+        with _connect(scheduler if pending else None) as client:
+            return _sweep_locked(out, base, cases, job, figures, workers, client,
+                                 scheduler is not None, overwrite, progress)
     finally:
         lock.release()
 
 
-def _sweep_locked(out: Path, base: Config, cases, job: "_Job", figures, workers, scheduler,
-                  overwrite: bool, progress) -> SweepResult:
-    """The sweep, its file locked."""
+@contextlib.contextmanager
+def _connect(scheduler: str | None):
+    """A Dask client of `scheduler` (None: no cluster, the cases run locally), connected
+    before the sweep touches its file: an address that is wrong or unreachable is refused
+    with the file as it was (also under --overwrite)."""
+    if not scheduler:
+        yield None
+        return
+    from dask.distributed import Client
+
+    try:
+        client = Client(scheduler)
+    except (OSError, ValueError, TypeError) as exc:
+        raise ConfigError(f"--scheduler {scheduler!r}: cannot connect to a Dask scheduler "
+                          f"there ({exc}); it must be the address a running `dask scheduler` "
+                          "prints, such as tcp://host:8786 (nothing was computed or removed)"
+                          ) from None
+    with client:
+        yield client
+
+
+def _sweep_locked(out: Path, base: Config, cases, job: "_Job", figures, workers, client,
+                  scheduler: bool, overwrite: bool, progress) -> SweepResult:
+    """The sweep, its file locked (`client`: the connected Dask client, or None; `scheduler`:
+    the cases are for a Dask cluster)."""
     texts = {name: cfg.to_namelist_text() for name, cfg in cases}
     order = [name for name, _ in cases]
     if overwrite:
@@ -385,7 +414,7 @@ def _sweep_locked(out: Path, base: Config, cases, job: "_Job", figures, workers,
     warm = _FigureWarmup(figures is not None and not scheduler and nproc > 1)
     computed, failed = [], {}
     try:
-        for name, record in _execute(todo, texts, job, workers, scheduler):
+        for name, record in _execute(todo, texts, job, workers, client):
             warm.case_done(len(todo) - len(computed) - len(failed) - 1, nproc)
             if isinstance(record, Exception):   # one failed case does not stop the others
                 _warn_for_case(name, getattr(record, "case_warnings", ()))
@@ -634,21 +663,21 @@ def _execute(todo, texts, job, workers, scheduler):
     started in the order of `todo`."""
     if not todo:
         return
-    if scheduler:
-        from dask.distributed import Client, as_completed as dask_completed
+    if scheduler:       # the connected Dask client (_connect)
+        from dask.distributed import as_completed as dask_completed
 
-        with Client(scheduler) as client:
-            # Dask starts the highest priority first: the order of `todo`
-            futures = {client.submit(run_case, n, texts[n], job.analysis_cycles, job.precision,
-                                     job.max_cycles, job.replicas, job.threads or 1,
-                                     key=f"granudamp-{n}", pure=False,
-                                     priority=len(todo) - i): n
-                       for i, n in enumerate(todo)}
-            try:
-                for fut in dask_completed(list(futures)):
-                    yield futures[fut], _outcome(fut.result)
-            finally:
-                client.cancel(list(futures))
+        client = scheduler
+        # Dask starts the highest priority first: the order of `todo`
+        futures = {client.submit(run_case, n, texts[n], job.analysis_cycles, job.precision,
+                                 job.max_cycles, job.replicas, job.threads or 1,
+                                 key=f"granudamp-{n}", pure=False,
+                                 priority=len(todo) - i): n
+                   for i, n in enumerate(todo)}
+        try:
+            for fut in dask_completed(list(futures)):
+                yield futures[fut], _outcome(fut.result)
+        finally:
+            client.cancel(list(futures))
         return
     cores = available_cores()
     nproc = share_cores(job.threads, workers, cores)
