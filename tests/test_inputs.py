@@ -79,6 +79,34 @@ def test_a_fraction_for_an_integer_field_is_named(tmp_path, text, field):
         gd.Config.from_namelist_text("&run cycles = 6, cycels = 6 /")
 
 
+@pytest.mark.parametrize("text, field, part", [
+    ("&primary mass = 20.0 kg /", "primary.mass = 20.0 kg", "kg"),
+    ("&granules total_mass = abc\n radius = 0.005 /", "granules.total_mass = abc", "abc"),
+    ("&granules radius = 0.005\n total_mass = 1..5 /", "granules.total_mass = 1..5", ".5"),
+    ("&contact friction_law = history\n mu_wall = 0.3 /", "contact.friction_law = history",
+     "history"),
+    ("&contact no_tension = 3 /", "contact.no_tension = 3", None),
+])
+def test_a_value_the_reader_cannot_read_is_named_with_its_field(tmp_path, text, field, part):
+    """A unit after a value, a word where a number goes, unquoted text: the reader takes
+    the rest for a name, and the message was 'unknown name 'kg'' with the fields of one
+    part of the group as the allowed names.  Now the field and its value, what cannot be
+    read and how values are written, in the API and the solver (exit status 2)."""
+    with pytest.raises(gd.ConfigError) as exc:
+        gd.Config.from_namelist_text(text)
+    msg = str(exc.value)
+    assert msg.startswith(f"{field} cannot be read"), msg
+    assert "unknown name" not in msg and "a number is written 20.0" in msg
+    if part is not None:
+        assert f"'{part}' is not part of a value" in msg
+    nml = tmp_path / "c.nml"
+    nml.write_text(text.replace("/", "\n/") + "\n")
+    proc = subprocess.run([solver_path(), str(nml), str(tmp_path / "o.h5")],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2 and f"{field} cannot be read" in proc.stderr, proc.stderr
+    assert not (tmp_path / "o.h5").exists()
+
+
 def test_set_refuses_a_fraction_for_an_integer_field(capsys):
     assert main(["run", "--set", "run.cycles=6.7", "--out", "never.h5"]) == 2
     assert "run.cycles = '6.7' is not allowed: it must be an integer" in capsys.readouterr().err

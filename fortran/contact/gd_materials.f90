@@ -64,7 +64,7 @@ contains
     call group_slice(nml, 'granules', names, lines)
     iomsg = ''
     read (lines, nml=granules, iostat=ios, iomsg=iomsg)
-    call nml_status('granules', names, ios, iomsg, err)
+    call nml_status('granules', names, ios, iomsg, err, lines)
     inp%e_granule = youngs_modulus; inp%nu_granule = poisson_ratio
   end subroutine granule_material_namelist
 
@@ -91,7 +91,7 @@ contains
     call group_slice(nml, 'container', names, lines)
     iomsg = ''
     read (lines, nml=container, iostat=ios, iomsg=iomsg)
-    call nml_status('container', names, ios, iomsg, err)
+    call nml_status('container', names, ios, iomsg, err, lines)
     inp%e_wall = youngs_modulus; inp%nu_wall = poisson_ratio
   end subroutine wall_material_namelist
 

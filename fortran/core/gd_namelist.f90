@@ -444,7 +444,9 @@ contains
     type(error_t), intent(inout) :: err
     character(len=*), intent(in), optional :: lines(:), integers
     integer :: i
-    character(len=:), allocatable :: names
+    character(len=:), allocatable :: names, field, value, part
+    character(len=*), parameter :: hint = ': a number is written 20.0 or 2e1, text in '// &
+      'quotes (''history''), a logical .true. or .false., a unit or a note after ''!'''
     if (ios <= 0) return   ! 0: read; < 0: group absent, defaults stand
     names = ''
     do i = 1, word_count(allowed)
@@ -457,13 +459,103 @@ contains
         call not_integer(group, lines, integers, err)
         if (err%code /= 0) return
       end if
+      if (present(lines)) then    ! the name is the rest of a value the reader cannot read
+        call item_holding(lines, allowed, trim(iomsg(i + 5:)), field, value, part)
+        if (len(field) > 0 .and. len(part) > 0) then
+          call set_error(err, GD_BAD_INPUT, group//'.'//field//' = '//value// &
+            ' cannot be read: '''//part//''' is not part of a value'//hint)
+          return
+        else if (len(field) > 0) then
+          call set_error(err, GD_BAD_INPUT, group//'.'//field//' = '//value// &
+            ' cannot be read'//hint)
+          return
+        end if
+      end if
       call set_error(err, GD_BAD_INPUT, 'unknown name '''//trim(iomsg(i + 5:))// &
         ''' in namelist group &'//group//' (allowed: '//names//')')
     else
+      if (present(lines)) then    ! a value of the wrong kind, in a slice of one item
+        call item_holding(lines, allowed, '', field, value, part)
+        if (len(field) > 0) then
+          call set_error(err, GD_BAD_INPUT, group//'.'//field//' = '//value// &
+            ' cannot be read ('//trim(iomsg)//')'//hint)
+          return
+        end if
+      end if
       call set_error(err, GD_BAD_INPUT, 'cannot read namelist group &'//group//': '// &
         trim(iomsg)//' (allowed names: '//names//')')
     end if
   end subroutine nml_status
+
+  !> The item of the slice `lines` ('&group', its items, '/'; each item begins a line
+  !! with `name =`, `name` one of `allowed`) whose value holds `bad`, the text the reader
+  !! took for a name: its field, its value as written and the part of it that is `bad`.
+  !! The reader joins a value's rest to the next item's name ('abc' then 'radius = ...'
+  !! gives 'abcradius') and drops commas and a leading '.', so an item also holds `bad`
+  !! when an end of its value, without blanks and commas, begins it.  When `bad` is
+  !! blank or in no value: the slice's only item (field blank: more than one).
+  subroutine item_holding(lines, allowed, bad, field, value, part)
+    character(len=*), intent(in) :: lines(:), allowed, bad
+    character(len=:), allocatable, intent(out) :: field, value, part
+    type :: one_t
+      character(len=:), allocatable :: f, v
+    end type one_t
+    type(one_t) :: it(size(lines))
+    character(len=:), allocatable :: t, b, v
+    integer :: k, j, e, items, p
+    field = ''; value = ''; part = ''; items = 0
+    b = lower(trim(adjustl(bad)))
+    do k = 2, size(lines) - 1
+      t = trim(adjustl(lines(k)))
+      if (len(t) == 0) cycle
+      j = verify(t//' ', name_chars) - 1        ! a leading name, then blanks and '='
+      e = 0
+      if (j > 0 .and. j < len(t)) then
+        e = j + verify(t(j + 1:)//'=', ' ')
+        if (e > len(t)) then
+          e = 0
+        else if (t(e:e) /= '=' .or. .not. has_word(allowed, lower(t(1:j)))) then
+          e = 0
+        end if
+      end if
+      if (e > 0) then                           ! an item begins
+        items = items + 1
+        it(items)%f = lower(t(1:j)); it(items)%v = trim(adjustl(t(e + 1:)))
+      else if (items > 0) then                  ! a line more of the current item
+        it(items)%v = it(items)%v//' '//t
+      end if
+    end do
+    if (len(b) > 0) then
+      do k = 1, items                           ! the value holds it as it stands
+        if (index(lower(it(k)%v), b) > 0) then
+          field = it(k)%f; value = it(k)%v; part = trim(adjustl(bad))
+          return
+        end if
+      end do
+      do k = 1, items                           ! or an end of the value begins it
+        v = squeezed(lower(it(k)%v))
+        do p = 1, len(v)
+          if (index(b, v(p:)) == 1) then
+            field = it(k)%f; value = it(k)%v; part = v(p:)
+            return
+          end if
+        end do
+      end do
+    end if
+    if (items == 1) then
+      field = it(1)%f; value = it(1)%v
+    end if
+  contains
+    function squeezed(s) result(r)               ! without blanks and commas
+      character(len=*), intent(in) :: s
+      character(len=:), allocatable :: r
+      integer :: i
+      r = ''
+      do i = 1, len(s)
+        if (s(i:i) /= ' ' .and. s(i:i) /= ',') r = r//s(i:i)
+      end do
+    end function squeezed
+  end subroutine item_holding
 
   !> The first of `integers` given a value in group &`group` of `lines` that is not a
   !! whole number: one sentence naming it (nothing when all are whole numbers).

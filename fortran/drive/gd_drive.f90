@@ -93,7 +93,7 @@ contains
     acceleration = unset; base_acceleration = unset
     iomsg = ''
     read (lines, nml=excitation, iostat=ios, iomsg=iomsg)
-    call nml_status('excitation', names, ios, iomsg, err)
+    call nml_status('excitation', names, ios, iomsg, err, lines)
     if (acceleration /= unset .and. base_acceleration /= unset .and. &
         .not. acceleration == base_acceleration .and. err%code == 0) then
       call set_error(err, GD_BAD_INPUT, 'excitation.base_acceleration = '// &

@@ -65,7 +65,7 @@ contains
     call group_slice(nml, 'primary', names, lines)
     iomsg = ''
     read (lines, nml=primary, iostat=ios, iomsg=iomsg)
-    call nml_status('primary', names, ios, iomsg, err)
+    call nml_status('primary', names, ios, iomsg, err, lines)
     inp%mass = mass; inp%stiffness = stiffness; inp%damping = damping
     inp%direction = lower(direction)
   end subroutine primary_namelist

@@ -148,7 +148,7 @@ contains
     call group_slice(nml, 'run', names, lines)
     iomsg = ''
     read (lines, nml=run, iostat=ios, iomsg=iomsg)
-    call nml_status('run', names, ios, iomsg, err)
+    call nml_status('run', names, ios, iomsg, err, lines)
     inp%dt = dt; inp%settle_time = settle_time; inp%allow_unstable_dt = allow_unstable_dt
     inp%integrator = lower(integrator)
   end subroutine step_namelist

@@ -73,7 +73,7 @@ contains
     call group_slice(nml, 'run', 'topology', lines)
     iomsg = ''
     read (lines, nml=run, iostat=ios, iomsg=iomsg)
-    call nml_status('run', 'topology', ios, iomsg, err)
+    call nml_status('run', 'topology', ios, iomsg, err, lines)
     inp%topology = lower(topology)
   end subroutine pair_list_namelist
 

@@ -88,7 +88,7 @@ contains
     call group_slice(nml, 'run', 'gravity', lines)
     iomsg = ''
     read (lines, nml=run, iostat=ios, iomsg=iomsg)
-    call nml_status('run', 'gravity', ios, iomsg, err)
+    call nml_status('run', 'gravity', ios, iomsg, err, lines)
     g = gravity
   end subroutine gravity_namelist
 

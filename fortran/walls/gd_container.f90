@@ -89,7 +89,7 @@ contains
     call group_slice(nml, 'container', names, lines)
     iomsg = ''
     read (lines, nml=container, iostat=ios, iomsg=iomsg)
-    call nml_status('container', names, ios, iomsg, err)
+    call nml_status('container', names, ios, iomsg, err, lines)
     inp%width = width; inp%lid_height = lid_height; inp%shape = lower(shape); inp%depth = depth
     inp%bore_contact = lower(bore_contact)
   end subroutine container_namelist

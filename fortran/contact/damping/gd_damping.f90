@@ -90,7 +90,7 @@ contains
     call group_slice(nml, 'contact', names, lines)
     iomsg = ''
     read (lines, nml=contact, iostat=ios, iomsg=iomsg)
-    call nml_status('contact', names, ios, iomsg, err)
+    call nml_status('contact', names, ios, iomsg, err, lines)
     inp%law = lower(damping_law)
     inp%restitution_wall = restitution_wall; inp%restitution_granule = restitution_granule
     call viscous_namelist(inp%viscous, err, nml=nml)

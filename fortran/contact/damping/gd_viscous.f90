@@ -54,7 +54,7 @@ contains
     call group_slice(nml, 'contact', names, lines)
     iomsg = ''
     read (lines, nml=contact, iostat=ios, iomsg=iomsg)
-    call nml_status('contact', names, ios, iomsg, err)
+    call nml_status('contact', names, ios, iomsg, err, lines)
     inp%c_wall = c_wall; inp%c_granule = c_granule
   end subroutine viscous_namelist
 

@@ -52,7 +52,7 @@ contains
     call group_slice(nml, 'contact', names, lines)
     iomsg = ''
     read (lines, nml=contact, iostat=ios, iomsg=iomsg)
-    call nml_status('contact', names, ios, iomsg, err)
+    call nml_status('contact', names, ios, iomsg, err, lines)
     inp%k_wall = k_wall; inp%k_granule = k_granule
   end subroutine hertz_namelist
 

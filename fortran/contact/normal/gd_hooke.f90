@@ -56,7 +56,7 @@ contains
     call group_slice(nml, 'contact', names, lines)
     iomsg = ''
     read (lines, nml=contact, iostat=ios, iomsg=iomsg)
-    call nml_status('contact', names, ios, iomsg, err)
+    call nml_status('contact', names, ios, iomsg, err, lines)
     inp%k_wall = hooke_k_wall; inp%k_granule = hooke_k_granule
   end subroutine hooke_namelist
 

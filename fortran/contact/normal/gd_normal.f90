@@ -78,7 +78,7 @@ contains
     call group_slice(nml, 'contact', 'normal_law', lines)
     iomsg = ''
     read (lines, nml=contact, iostat=ios, iomsg=iomsg)
-    call nml_status('contact', 'normal_law', ios, iomsg, err)
+    call nml_status('contact', 'normal_law', ios, iomsg, err, lines)
     inp%law = lower(normal_law)
     call hertz_namelist(inp%hertz, err, nml=nml)
     call hooke_namelist(inp%hooke, err, nml=nml)

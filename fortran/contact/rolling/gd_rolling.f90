@@ -89,7 +89,7 @@ contains
     call group_slice(nml, 'contact', names, lines)
     iomsg = ''
     read (lines, nml=contact, iostat=ios, iomsg=iomsg)
-    call nml_status('contact', names, ios, iomsg, err)
+    call nml_status('contact', names, ios, iomsg, err, lines)
     inp%law = lower(rolling_law); inp%k_roll = k_roll; inp%gamma_roll = gamma_roll
     inp%mu_roll = mu_roll
   end subroutine rolling_namelist

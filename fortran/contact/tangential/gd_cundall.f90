@@ -62,7 +62,7 @@ contains
     call group_slice(nml, 'contact', names, lines)
     iomsg = ''
     read (lines, nml=contact, iostat=ios, iomsg=iomsg)
-    call nml_status('contact', names, ios, iomsg, err)
+    call nml_status('contact', names, ios, iomsg, err, lines)
     inp%ratio = tangential_stiffness_ratio
   end subroutine cundall_namelist
 

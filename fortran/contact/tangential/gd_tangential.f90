@@ -121,7 +121,7 @@ contains
     call group_slice(nml, 'contact', names, lines)
     iomsg = ''
     read (lines, nml=contact, iostat=ios, iomsg=iomsg)
-    call nml_status('contact', names, ios, iomsg, err)
+    call nml_status('contact', names, ios, iomsg, err, lines)
     inp%law = lower(friction_law); inp%mu_wall = mu_wall; inp%mu_granule = mu_granule
     call coulomb_namelist(inp%coulomb, err, nml=nml)
     call cundall_namelist(inp%cundall, err, nml=nml)

@@ -98,7 +98,7 @@ contains
     call group_slice(nml, 'contact', names, lines)
     iomsg = ''
     read (lines, nml=contact, iostat=ios, iomsg=iomsg)
-    call nml_status('contact', names, ios, iomsg, err)
+    call nml_status('contact', names, ios, iomsg, err, lines)
     inp%law = lower(twisting_law); inp%k_twist = k_twist; inp%gamma_twist = gamma_twist
     inp%mu_twist = mu_twist
   end subroutine twisting_namelist
