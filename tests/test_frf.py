@@ -324,6 +324,26 @@ def test_a_prediction_refuses_a_primary_or_a_base_motion_out_of_range(tmp_path, 
     assert not (tmp_path / "p.h5").exists()
 
 
+def test_the_predicted_peak_says_when_frequencies_without_a_solution_may_hold_a_larger_one(
+        tmp_path):
+    """A map up to 5 m/s^2 of a rigid 2 kg: near the resonance (about 29 Hz) the container
+    would move harder than the map, so those frequencies have no solution.  The peak line
+    gave the largest solved amplitude as 'peak' with nothing said; it now says in the same
+    line that it is the largest of the frequencies solved and names the others."""
+    write_map(tmp_path / "map.h5", np.array([0.1, 1.0, 5.0]), np.array([25.0, 35.0]),
+              2.0, 0.0, 2.0)
+    proc = subprocess.run([sys.executable, "-m", "granudamp", "predict", str(tmp_path / "map.h5"),
+                           "--frequencies", "26:32:1", "--out", str(tmp_path / "p.h5")],
+                          capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    pred = load_frf(tmp_path / "p.h5")
+    assert pred.unresolved and len(pred.summary["X"])
+    peak = [line for line in proc.stdout.splitlines() if line.startswith("peak:")]
+    assert len(peak) == 1
+    missing = ", ".join(f"{f:g}" for f in pred.unresolved)
+    assert f"the largest at the frequencies solved only: at {missing} Hz" in peak[0], peak[0]
+
+
 @pytest.mark.slow
 def test_granudamp_predict_runs_on_a_real_map(tmp_path):
     # One row of discs on the driven floor: rolling at 2 m/s^2, sliding at 20 m/s^2.

@@ -703,7 +703,11 @@ def _predict(args) -> int:
         k = int(np.argmax(s["X"]))
         print(f"peak: X = {1e6 * s['X'][k]:.1f} um at {s['frequency'][k]:g} Hz, "
               f"+- {1e6 * s['X_error_map'][k]:.2g} um from the map's errors and "
-              f"+- {1e6 * s['X_error_interpolation'][k]:.2g} um from its interpolation")
+              f"+- {1e6 * s['X_error_interpolation'][k]:.2g} um from its interpolation"
+              + ("" if not res.unresolved else
+                 "; the largest at the frequencies solved only: at "
+                 + ", ".join(f"{f:g}" for f in res.unresolved)
+                 + " Hz the response is not known and may be larger"))
         if s["X_error_interpolation"][k] > s["X_error_map"][k]:
             from .prediction import DamperMap
 
