@@ -79,6 +79,11 @@ program granudamp_solve
     end if
     if (word_arg == '--overwrite') then
       overwrite = .true.
+    else if (len(word_arg) > 1 .and. word_arg(1:min(1, len(word_arg))) == '-') then
+      ! a misspelt option is not a file name (--overwrit would be written as the output)
+      call fail('unknown option '''//word_arg//''' (allowed: --overwrite, --help, '// &
+                '--version; a file whose name begins with - is given as ./'//word_arg// &
+                '): usage: granudamp-solve case.nml [result.h5] [--overwrite]', 2)
     else if (npos == 0) then
       arg = word_arg; npos = 1
     else if (npos == 1) then

@@ -157,6 +157,23 @@ def test_solver_rejects_bad_input_in_one_sentence(tmp_path, text, words):
     assert not (tmp_path / "x.h5").exists()
 
 
+@pytest.mark.parametrize("option", ["--overwrit", "-o", "--force"])
+def test_solver_refuses_an_unknown_option_instead_of_writing_a_file_of_its_name(tmp_path,
+                                                                                option):
+    """`granudamp-solve case.nml --overwrit` ran the case and wrote its result to a file
+    named '--overwrit' (exit status 0), the output meant left as it was.  An argument
+    that begins with '-' and is no option is refused in one line naming it and the
+    options (exit status 2), before the case is read."""
+    nml = small_case().to_namelist(tmp_path / "case.nml")
+    proc = subprocess.run([solver_path(), str(nml), option], capture_output=True, text=True,
+                          cwd=tmp_path)
+    assert proc.returncode == 2, proc.stderr
+    msg = proc.stderr.strip()
+    assert msg.count("\n") == 0 and msg.startswith("granudamp-solve: error: unknown option")
+    assert f"'{option}'" in msg and "--overwrite" in msg
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["case.nml"]
+
+
 def test_killed_solver_keeps_its_checkpoint_and_python_resumes_it(tmp_path):
     cfg = small_case()
     cfg.run.cycles = 36
