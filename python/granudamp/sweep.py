@@ -357,13 +357,14 @@ def sweep(case: str | Path | Config | None = None, *, masses: Sequence[float] = 
         guard_output(out, inputs=(case if isinstance(case, (str, Path)) else None,),
                      overwrite=True)
         texts = {name: cfg.to_namelist_text() for name, cfg in cases}
-        pending = overwrite or any(n not in finished_cases(out, texts, job.attrs())
-                                   for n, _ in cases)
+        # the finished cases, read once: reading may move a broken file aside
+        done = set() if overwrite else finished_cases(out, texts, job.attrs())
+        pending = overwrite or any(n not in done for n, _ in cases)
         # the cluster is reached before --overwrite removes anything (and only if a case
         # is left to run: a finished sweep is read without it)
         with _connect(scheduler if pending else None) as client:
             return _sweep_locked(out, base, cases, job, figures, workers, client,
-                                 scheduler is not None, overwrite, progress)
+                                 scheduler is not None, overwrite, done, progress)
     finally:
         lock.release()
 
@@ -390,14 +391,14 @@ def _connect(scheduler: str | None):
 
 
 def _sweep_locked(out: Path, base: Config, cases, job: "_Job", figures, workers, client,
-                  scheduler: bool, overwrite: bool, progress) -> SweepResult:
+                  scheduler: bool, overwrite: bool, done: set, progress) -> SweepResult:
     """The sweep, its file locked (`client`: the connected Dask client, or None; `scheduler`:
-    the cases are for a Dask cluster)."""
+    the cases are for a Dask cluster; `done`: the cases finished in the file, of
+    :func:`~granudamp.sweepfile.finished_cases`, none under `overwrite`)."""
     texts = {name: cfg.to_namelist_text() for name, cfg in cases}
     order = [name for name, _ in cases]
     if overwrite:
         remove(out)
-    done = finished_cases(out, texts, job.attrs())
     todo = [n for n in order if n not in done]
     if not out.exists():
         init_file(out, base, job.attrs(), order)
