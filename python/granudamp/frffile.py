@@ -121,9 +121,10 @@ def finished_steps(path: Path, base: Config, settings: dict, chains=None) -> dic
             if not same:
                 raise ConfigError(f"{path} holds a frequency response of another case or with "
                                   "other settings; use another --out, or --overwrite")
-            done = {name: sorted(int(k) for k in g["steps"]) for name, g in f["chains"].items()}
-            held = {name: [float(g["steps"][str(k)].attrs["frequency"]) for k in ks]
-                    for name, ks in done.items() for g in (f["chains"][name],)}
+            done, held = {}, {}      # each chain's finished steps, and their frequencies
+            for name, g in f["chains"].items():
+                done[name] = sorted(int(k) for k in g["steps"])
+                held[name] = [float(g["steps"][str(k)].attrs["frequency"]) for k in done[name]]
     except OSError as exc:
         raise ConfigError(f"{path} exists but cannot be read ({exc}); move it away or use "
                           "--overwrite") from None

@@ -197,8 +197,8 @@ class ReplicaSet:
 
     @property
     def notes(self) -> list[str]:
-        """The set's notes (:attr:`note`, :attr:`unsteady_note`, :attr:`ledger_note`) that
-        apply, in that order."""
+        """The set's notes (:attr:`note`, :attr:`unsteady_note`, :attr:`ledger_note`,
+        :attr:`recorded_note`) that apply, in that order."""
         return [n for n in (self.note, self.unsteady_note, self.ledger_note,
                             self.recorded_note) if n]
 
@@ -207,8 +207,9 @@ class ReplicaSet:
         (`stacklevel`: as for :func:`warnings.warn`, counted from the caller of this
         method); the ledger's is not warned again: each replica's run warned its own, a
         :class:`~granudamp.closure.LedgerWarning`."""
-        for note in (self.note, self.unsteady_note, self.recorded_note):
-            if note:
+        ledger = self.ledger_note
+        for note in self.notes:
+            if note != ledger:
                 warnings.warn(note, ReplicaWarning, stacklevel=stacklevel + 1)
 
     def table(self) -> list[tuple[str, float, float, float, float]]:

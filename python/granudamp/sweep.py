@@ -363,7 +363,7 @@ def sweep(case: str | Path | Config | None = None, *, masses: Sequence[float] = 
         # the cluster is reached before --overwrite removes anything (and only if a case
         # is left to run: a finished sweep is read without it)
         with _connect(scheduler if pending else None) as client:
-            return _sweep_locked(out, base, cases, job, figures, workers, client,
+            return _sweep_locked(out, base, cases, texts, job, figures, workers, client,
                                  scheduler is not None, overwrite, done, progress)
     finally:
         lock.release()
@@ -390,12 +390,12 @@ def _connect(scheduler: str | None):
         yield client
 
 
-def _sweep_locked(out: Path, base: Config, cases, job: "_Job", figures, workers, client,
-                  scheduler: bool, overwrite: bool, done: set, progress) -> SweepResult:
-    """The sweep, its file locked (`client`: the connected Dask client, or None; `scheduler`:
-    the cases are for a Dask cluster; `done`: the cases finished in the file, of
-    :func:`~granudamp.sweepfile.finished_cases`, none under `overwrite`)."""
-    texts = {name: cfg.to_namelist_text() for name, cfg in cases}
+def _sweep_locked(out: Path, base: Config, cases, texts: dict, job: "_Job", figures, workers,
+                  client, scheduler: bool, overwrite: bool, done: set, progress) -> SweepResult:
+    """The sweep, its file locked (`texts`: each case's namelist; `client`: the connected
+    Dask client, or None; `scheduler`: the cases are for a Dask cluster; `done`: the cases
+    finished in the file, of :func:`~granudamp.sweepfile.finished_cases`, none under
+    `overwrite`)."""
     order = [name for name, _ in cases]
     if overwrite:
         remove(out)
