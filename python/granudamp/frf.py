@@ -31,9 +31,12 @@ A step is steady when (each failure is named in the step's ``reason``):
 * X and xi are known to ``precision`` (``X_error/X``, ``xi_error/xi``);
 * the per-cycle amplitude has no trend (:func:`granudamp.cycles.steadiness`).
 
-A step that is not steady runs again from the same bed for longer (a longer
-wait, more analysed cycles) while ``max_cycles`` allows; with ``precision = None`` a step
-runs ``cycles`` cycles only and says whether that was enough.
+A step that is not steady runs on for longer (a longer wait, more analysed cycles)
+while ``max_cycles`` allows: the longer run continues the one the step has, from its
+last state, so no cycle is computed twice, and it gives the numbers one run of the
+whole length would, bit for bit (each run ends on a whole output interval).  With
+``precision = None`` a step runs ``cycles`` cycles only and says whether that was
+enough.
 
 At a step the clock restarts (t = 0) with the base at the same place: x_b is
 continuous, and the base velocity changes from -a/w_1 to -a/w_2, by
@@ -60,8 +63,8 @@ from .cycles import cycle_table
 from .config import Config, ConfigError
 from .frffile import (KEPT_SCALARS, FrfResult, closed_form_amplitude, finished_steps, init_file,
                       last_analysis, last_state, load_frf, write_step)
-from .result import State
-from .simulate import simulate
+from .result import Result, State
+from .simulate import _to_cycles, simulate
 from .sweepfile import atomic_update
 from .workers import worker_pool
 
@@ -182,12 +185,88 @@ def damper_in_step(res, window: int) -> dict:
             "c_eff_error": d.c_eff_error}
 
 
+class _StepRun:
+    """The run of one frequency step so far, made longer by continuing it.
+
+    A step that is not yet steady needs a longer run.  The longer run continues the one
+    the step has, from its last state, and is joined to it (:meth:`Result.then`): no
+    cycle is computed twice.  Each run ends on a whole output interval
+    (:func:`granudamp.simulate._to_cycles`), so that its continuation samples the same
+    steps as one run of the whole length would, and gives the same numbers, bit for
+    bit.
+
+    Parameters
+    ----------
+    cfg : Config
+        The step's case (its length is set here).
+    start : State or None
+        The bed the step starts from, at the step's t = 0; None: the case's own bed,
+        settled (a chain's first step).
+
+    Attributes
+    ----------
+    result : Result or None
+        The step's run so far, from the step's start (None before the first run).
+    computed : float
+        The excitation cycles this object had the kernel compute [cycles].
+    """
+
+    def __init__(self, cfg: Config, start: State | None):
+        self.cfg, self.start = cfg, start
+        self.ramp = int(np.ceil(cfg.excitation.ramp_cycles))   # the ramp's cycles [-]
+        self.frequency = float(cfg.excitation.frequency)        # [Hz]
+        self.result = None
+        self.computed = 0.0
+
+    def to(self, cycles: int) -> Result:
+        """The step's run to `cycles` cycles after the ramp (rounded up to a whole output
+        interval), continuing the run so far; KeyboardInterrupt if it is cut short."""
+        run_cfg = _to_cycles(self.cfg, int(cycles) + self.ramp)
+        if self.result is None:
+            piece = simulate(run_cfg, self.start, progress=False)
+            whole = piece
+        else:
+            piece = simulate(run_cfg, self.result.final_state, progress=False,
+                             history=self.result)
+            whole = self.result.then(piece)
+        if len(piece.t):
+            self.computed += float((piece.t[-1] - piece.t[0]) * self.frequency)
+        if not whole.complete:
+            raise KeyboardInterrupt("a frequency step was interrupted")
+        self.result = whole
+        return whole
+
+
 def run_step(text: str, state_arrays, precision, max_cycles, prior: dict | None = None) -> dict:
     """One step (in a worker process): simulate from the previous step's bed, analyse
-    the cycles after the free response has decayed, run on while not steady.
+    the cycles after the free response has decayed, run on while not steady (each
+    longer run continues the one before, :class:`_StepRun`).
 
-    prior: the previous step's analysis (xi, X, X_error, m_eq), None for a chain's first
-    step."""
+    Parameters
+    ----------
+    text : str
+        The step's namelist (its case at this frequency, :func:`_step_case`).
+    state_arrays : tuple of numpy.ndarray or None
+        ``(y, pairs)``: the bed the previous step left (kernel state vector, 1-based pair
+        list); None for a chain's first step (the case's bed, settled).
+    precision : float or None
+        The relative standard error of X and xi the step runs to [-]; None: ``cycles``
+        cycles only.
+    max_cycles : int or None
+        The longest the step may run [cycles] (None: ``DEFAULT_FRF_MAX_CYCLES``).
+    prior : dict or None
+        The previous step's analysis (xi [-], X [m], X_error [m], m_eq [kg]); None for a
+        chain's first step.
+
+    Returns
+    -------
+    dict
+        ``analysis`` (the kept scalars, ``steady``, ``frequency`` [Hz], ``X_transient``
+        [m], the damper's apparent mass), ``precision_reached``, ``reason``, ``state``
+        (the bed after the step), ``namelist`` (of the run as done), ``cycles_run``
+        (whole cycles after the ramp) [cycles], ``cycles_computed`` (the cycles the
+        kernel computed for it, the ramp's included) [cycles] and ``wall_time`` [s].
+    """
     t0 = time.perf_counter()
     cfg = Config.from_namelist_text(text)
     f = float(cfg.excitation.frequency)
@@ -216,6 +295,7 @@ def run_step(text: str, state_arrays, precision, max_cycles, prior: dict | None 
         most = least
     analysed = MIN_ANALYSED_CYCLES
     done, tried, res = 0, set(), None
+    step_run = _StepRun(cfg, state)
     while True:
         n_wait = int(np.ceil(wait)) if np.isfinite(wait) else most
         run = min(max(least, n_wait + analysed), most)
@@ -223,10 +303,7 @@ def run_step(text: str, state_arrays, precision, max_cycles, prior: dict | None 
             break                                # nothing more to try within max_cycles
         tried.add((max(run, done), n_wait))
         if run > done:                           # a longer run (a shorter one is re-analysed)
-            cfg.run.cycles = run + ramp
-            res = simulate(cfg, state, progress=False)
-            if not res.complete:
-                raise KeyboardInterrupt("a frequency step was interrupted")
+            res = step_run.to(run)
             done = run
         whole = int(np.floor((res.t[-1] * f - ramp) * (1 + 1e-12)))
         # capped by max_cycles, the wait gives way to the least analysed window (and says so)
@@ -280,6 +357,7 @@ def run_step(text: str, state_arrays, precision, max_cycles, prior: dict | None 
             "reason": "; ".join(reasons),
             "state": (y, np.asarray(pairs)[:, :int(npairs)].copy()),
             "namelist": res.namelist, "cycles_run": whole,
+            "cycles_computed": step_run.computed,
             "wall_time": time.perf_counter() - t0}
 
 

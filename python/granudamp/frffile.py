@@ -7,7 +7,10 @@ File layout (HDF5, SI units, a ``units`` attribute on every dataset)::
     /chains/<chain>        one mass and one direction: attrs total_mass, direction
         steps/<k>          attrs: frequency and every Analysis scalar with its error
                            (units in attrs "units:<name>"), namelist, wall_time,
-                           steady and reason (why not steady; "" when it is)
+                           steady and reason (why not steady; "" when it is),
+                           cycles_run (whole cycles after the ramp) and
+                           cycles_computed (the cycles the kernel computed for the step
+                           in the call that finished it, the ramp's included)
             state/y, state/pairs   the bed after the step (the next step starts there)
     /summary/<column>      one entry per finished step (SUMMARY_UNITS), direction, reason
 
@@ -180,6 +183,7 @@ def write_step(f: h5py.File, chain: str, mass: float, way: str, k: int, rec: dic
     s.attrs["namelist"] = rec["namelist"]
     s.attrs["precision_reached"] = rec["precision_reached"]
     s.attrs["cycles_run"] = rec["cycles_run"]
+    s.attrs["cycles_computed"] = rec.get("cycles_computed", np.nan)
     s.attrs["wall_time"] = rec["wall_time"]
     s.attrs["reason"] = rec.get("reason", "")
     st = s.create_group("state")
