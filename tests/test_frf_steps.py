@@ -2,13 +2,22 @@
 computed twice), and an interrupted step keeps its cycles and is continued."""
 
 import importlib
+import os
+import re
+import signal
+import subprocess
+import threading
+import time
 
+import h5py
 import numpy as np
 import pytest
 
 import granudamp as gd
+from faults import GRANUDAMP, children, committed_samples, parts_left, running, wait_for
 from granudamp.config import Config
-from granudamp.frf import _step_case, run_step
+from granudamp.frf import _step_case, frf, run_step
+from granudamp.frffile import load_frf
 from granudamp.sweep import _base_config
 
 frf_module = importlib.import_module("granudamp.frf")    # (granudamp.frf is the function)
@@ -86,3 +95,161 @@ def test_a_step_that_runs_on_computes_each_cycle_once(monkeypatch):
     one = real(Config.from_namelist_text(rec["namelist"]), None, progress=False)
     np.testing.assert_array_equal(one.final_state.pack(one.info, one.config)[0],
                                   rec["state"][0])
+
+
+# ------------------------------------------------------------ a step cut short
+
+#: a 0.3 kg bed at 26 Hz: its one step runs on to about 240 cycles, in pieces
+CUT = dict(masses=[0.3], frequencies=[26.0], overrides=BED, cycles=10, workers=1,
+           progress=False)
+CUT_CLI = ["frf", "--masses", "0.3", "--frequencies", "26", "--cycles", "10", "--workers",
+           "1", "--set", "run.settle_time=0.02", "--set", "excitation.acceleration=3.0"]
+CHAIN = "m0.3kg_up"
+
+
+def steps_folder(out):
+    """Where the running steps of the frequency response `out` keep their runs, as the
+    guide names it: ``<stem>.steps`` beside it."""
+    return out.with_name(f"{out.stem}.steps")
+
+
+def _step(path) -> dict:
+    """The attributes of the chain's step and the bed it left."""
+    with h5py.File(path, "r") as f:
+        s = f[f"chains/{CHAIN}/steps/0"]
+        return dict(s.attrs) | {"y": s["state/y"][()], "pairs": s["state/pairs"][()]}
+
+
+@pytest.fixture(scope="module")
+def uncut(tmp_path_factory):
+    """The step run in one go: its file's summary and step."""
+    out = tmp_path_factory.mktemp("uncut") / "uncut.h5"
+    res = frf(out=out, **CUT)
+    step = _step(out)
+    assert step["cycles_run"] > 100
+    return res, step
+
+
+def _length(uncut) -> float:
+    """The cycles of the step run in one go (the ramp's included) [cycles]."""
+    cfg = _step_case(_base_config(None, BED), 0.3, 26.0, True, 10)
+    return uncut[1]["cycles_run"] + np.ceil(cfg.excitation.ramp_cycles)
+
+
+def _kept_samples(folder) -> int:
+    """The most samples a step's scratch file (or its part) in `folder` holds so far."""
+    if not folder.is_dir():
+        return 0
+    return max([committed_samples(p) for p in folder.iterdir() if ".h5" in p.name
+                and not p.name.endswith(".lock")] or [0])
+
+
+def _samples_per_cycle() -> float:
+    cfg = _step_case(_base_config(None, BED), 0.3, 26.0, True, 10)
+    return (cfg.validate()["nsamples"] - 1) / cfg.run.cycles
+
+
+def _continues_the_cut_step(out, uncut, kept_at_least: float) -> None:
+    """The same call again continues the step from the cycles kept: it computes only the
+    rest, its numbers are those of the step run in one go, bit for bit, and the
+    scratch file is gone."""
+    ref, ref_step = uncut
+    res = frf(out=out, **CUT)
+    assert res.computed == 1
+    step = _step(out)
+    assert ref_step["cycles_kept"] == 0
+    assert kept_at_least <= step["cycles_kept"] < ref_step["cycles_computed"]
+    assert step["cycles_computed"] + step["cycles_kept"] == pytest.approx(
+        ref_step["cycles_computed"], rel=1e-12)             # the rest only
+    for k, v in ref.summary.items():
+        if k != "wall_time":
+            np.testing.assert_array_equal(res.summary[k], v, err_msg=k)
+    assert res.reasons == ref.reasons
+    np.testing.assert_array_equal(step["y"], ref_step["y"])
+    np.testing.assert_array_equal(step["pairs"], ref_step["pairs"])
+    assert step["namelist"] == ref_step["namelist"]
+    assert not steps_folder(out).exists()
+    assert not parts_left(out.parent)
+
+
+def test_an_interrupted_step_keeps_its_cycles_and_the_same_call_continues_it(tmp_path,
+                                                                             uncut):
+    """Ctrl-C while the step runs on (well into it): the interruption says what it kept,
+    the running step's cycles in out.steps, and the same call continues the step from
+    them to the numbers of the step run in one go."""
+    out = tmp_path / "cut.h5"
+    folder = steps_folder(out)
+    enough = 0.4 * _length(uncut) * _samples_per_cycle()
+    done = threading.Event()
+
+    def ctrl_c_mid_step():
+        t0 = time.monotonic()
+        while not done.is_set():
+            # (a call that keeps no scratch folder is cut after 3 s, to fail below)
+            if _kept_samples(folder) > enough or (not folder.exists()
+                                                  and time.monotonic() - t0 > 3):
+                os.kill(os.getpid(), signal.SIGINT)
+                return
+            time.sleep(0.01)
+
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    watcher = threading.Thread(target=ctrl_c_mid_step, daemon=True)
+    try:
+        with pytest.raises(KeyboardInterrupt) as cut:
+            watcher.start()
+            frf(out=out, **CUT)
+            time.sleep(30)          # (not reached: the signal comes while it runs)
+    finally:
+        done.set()
+        watcher.join()
+        signal.signal(signal.SIGINT, previous)
+    said = getattr(cut.value, "granudamp_outcome", "")
+    assert said.startswith("interrupted before a frequency step finished"), said
+    m = re.search(rf"the running steps' cycles are kept in {re.escape(str(folder))} "
+                  rf"\({CHAIN} at 26 Hz: (\d+) cycles\) and the same command continues them",
+                  said)
+    assert m, said
+    kept = int(m.group(1))
+    assert 0.3 * _length(uncut) < kept < _length(uncut), said
+    assert not parts_left(tmp_path)         # the file closed, its part renamed over it
+    _continues_the_cut_step(out, uncut, kept - 1)
+
+
+def test_a_killed_step_leaves_a_file_the_same_call_continues(tmp_path, uncut):
+    """kill -9 of `granudamp frf` while its step runs on (its worker dies with it, in
+    the middle of a write): the scratch file keeps the cycles committed, and the same
+    call continues the step from them to the numbers of the step run in one go."""
+    out = tmp_path / "killed.h5"
+    folder = steps_folder(out)
+    enough = 0.4 * _length(uncut) * _samples_per_cycle()
+    proc = subprocess.Popen([*GRANUDAMP, *CUT_CLI, "--out", str(out)],
+                            stdout=subprocess.DEVNULL, stderr=open(tmp_path / "err", "w"))
+    try:
+        assert wait_for(lambda: _kept_samples(folder) > enough or proc.poll() is not None,
+                        180)
+        assert proc.poll() is None, (tmp_path / "err").read_text()
+        workers = children(proc.pid)
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+        assert wait_for(lambda: not any(running(p) for p in workers), 10)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert not out.exists() or load_frf(out).summary["frequency"].size == 0
+    kept = _kept_samples(folder) / _samples_per_cycle()
+    assert kept > 0.3 * _length(uncut)
+    _continues_the_cut_step(out, uncut, 0.9 * kept)
+
+
+def test_overwrite_removes_the_kept_steps_with_the_file(tmp_path):
+    """--overwrite starts again: the frequency-response file and the running steps'
+    scratch files go (only those: a file of the user's in the folder stays)."""
+    out = tmp_path / "o.h5"
+    folder = steps_folder(out)
+    folder.mkdir()
+    (folder / f"{CHAIN}.step0.0123456789abcdef.h5").write_bytes(b"a step's run")
+    (folder / "notes.txt").write_text("mine")
+    frf(out=out, masses=[0.0], frequencies=[28.0], overrides=LIGHT, cycles=3,
+        precision=None, workers=1, progress=False, overwrite=True)
+    assert sorted(p.name for p in folder.iterdir()) == ["notes.txt"]

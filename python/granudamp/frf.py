@@ -45,6 +45,12 @@ the granules' state are continuous.  The first step ramps the excitation in
 over ``excitation.ramp_cycles``; the later ones do not.
 
 The file is kept by :mod:`granudamp.frffile` (resumable, complete at every moment).
+A running step streams its run to a scratch result file, ``<out stem>.steps/<chain>.
+step<k>.<key>.h5`` (the key a digest of the step's case, the bed it starts from and what
+steers it), readable and resumable after Ctrl-C, SIGTERM or ``kill -9``; the next
+identical call continues the step from it (its loop takes the runs it asked for before
+from the file's first cycles, the same numbers bit for bit, and goes on where the file
+ends), and the file goes when the step is written to the frequency-response file.
 """
 
 from __future__ import annotations
@@ -57,14 +63,17 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
+from . import kernel
 from .analysis import analyze
 from .apparent_mass import analyze_drive_signals, granule_force, granule_impulse
 from .cycles import cycle_table
 from .config import Config, ConfigError
 from .frffile import (KEPT_SCALARS, FrfResult, closed_form_amplitude, finished_steps, init_file,
-                      last_analysis, last_state, load_frf, write_step)
+                      last_analysis, last_state, load_frf, remove_scratch, steps_folder,
+                      write_step)
 from .result import Result, State
-from .simulate import _to_cycles, simulate
+from .simulate import _keep_longer, _to_cycles, simulate
+from .safefile import glob_escape
 from .sweepfile import atomic_update
 from .workers import worker_pool
 
@@ -186,7 +195,8 @@ def damper_in_step(res, window: int) -> dict:
 
 
 class _StepRun:
-    """The run of one frequency step so far, made longer by continuing it.
+    """The run of one frequency step so far, made longer by continuing it, and kept in
+    a scratch file while the step runs.
 
     A step that is not yet steady needs a longer run.  The longer run continues the one
     the step has, from its last state, and is joined to it (:meth:`Result.then`): no
@@ -195,6 +205,14 @@ class _StepRun:
     steps as one run of the whole length would, and gives the same numbers, bit for
     bit.
 
+    With `scratch` the run is streamed to that result file (:mod:`granudamp.resultfile`:
+    readable at every moment, also after ``kill -9``) and a longer run is written beside
+    it (``NAME.<pid>.part``, its samples so far first) and renamed over it, also when it
+    is interrupted.  A file found there when the step starts (of an interrupted call;
+    the longer of it and a part a kill left) is the step's run so far: the step's loop
+    takes its first cycles for the runs it holds (a prefix of one run is that run, bit
+    for bit) and continues it where it ends, so an interrupted step loses nothing.
+
     Parameters
     ----------
     cfg : Config
@@ -202,6 +220,10 @@ class _StepRun:
     start : State or None
         The bed the step starts from, at the step's t = 0; None: the case's own bed,
         settled (a chain's first step).
+    scratch : Path or None
+        The step's scratch file (None: the run is held in memory only).  The caller
+        names it after everything the step depends on (:func:`_scratch_path`): a file of
+        that name is this step's.
 
     Attributes
     ----------
@@ -209,35 +231,190 @@ class _StepRun:
         The step's run so far, from the step's start (None before the first run).
     computed : float
         The excitation cycles this object had the kernel compute [cycles].
+    kept : float
+        The cycles of the run found in the scratch file when the step started, the
+        ramp's included [cycles] (0: none).
     """
 
-    def __init__(self, cfg: Config, start: State | None):
+    def __init__(self, cfg: Config, start: State | None, scratch: str | Path | None = None):
         self.cfg, self.start = cfg, start
+        self.scratch = None if scratch is None else Path(scratch)
         self.ramp = int(np.ceil(cfg.excitation.ramp_cycles))   # the ramp's cycles [-]
         self.frequency = float(cfg.excitation.frequency)        # [Hz]
         self.result = None
         self.computed = 0.0
+        self.kept = 0.0
+        if self.scratch is not None:
+            self.result = _kept_run(self.scratch, cfg)
+            if self.result is not None:
+                self.kept = float(self.result.t[-1] * self.frequency)
 
     def to(self, cycles: int) -> Result:
         """The step's run to `cycles` cycles after the ramp (rounded up to a whole output
         interval), continuing the run so far; KeyboardInterrupt if it is cut short."""
         run_cfg = _to_cycles(self.cfg, int(cycles) + self.ramp)
+        info = kernel.prepare(run_cfg.to_namelist_text())
+        if self.result is not None and len(self.result.t) >= info["nsamples"]:
+            return _first_samples(self.result, run_cfg, info)      # a kept run holds it
         if self.result is None:
-            piece = simulate(run_cfg, self.start, progress=False)
+            piece = simulate(run_cfg, self.start, progress=False, out=self.scratch)
             whole = piece
-        else:
+        elif self.scratch is None:
             piece = simulate(run_cfg, self.result.final_state, progress=False,
                              history=self.result)
             whole = self.result.then(piece)
+        else:
+            piece = whole = self._continue_file(run_cfg)
         if len(piece.t):
-            self.computed += float((piece.t[-1] - piece.t[0]) * self.frequency)
+            first = self.result.t[-1] if self.result is not None and len(self.result.t) \
+                else piece.t[0]
+            self.computed += float((piece.t[-1] - first) * self.frequency)
         if not whole.complete:
             raise KeyboardInterrupt("a frequency step was interrupted")
         self.result = whole
         return whole
 
+    def _continue_file(self, run_cfg: Config) -> Result:
+        """The scratch file's run continued to the end of `run_cfg`: written beside it and
+        renamed over it, also when interrupted (it then holds more); the whole run."""
+        from .result import load
+        from .safefile import part_path
 
-def run_step(text: str, state_arrays, precision, max_cycles, prior: dict | None = None) -> dict:
+        part = part_path(self.scratch)
+        try:
+            simulate(run_cfg, self.result.final_state, progress=False, history=self.result,
+                     out=part)
+        except KeyboardInterrupt:       # the longer of the two is kept (a stop may come
+            _keep_longer(part, self.scratch, len(self.result.t))   # while it copies)
+            raise
+        except BaseException:
+            part.unlink(missing_ok=True)        # the file still holds the run so far
+            raise
+        part.replace(self.scratch)      # also when interrupted: it holds more
+        return load(self.scratch)
+
+    def whole(self, res: Result, cycles: int) -> Result:
+        """`res` with its final state: a run taken from a kept file longer than the step
+        turned out to need has none, and is run again to `cycles` cycles (not expected:
+        the loop asks for the lengths it asked for before)."""
+        if res.final_state is not None:
+            return res
+        self.result = None
+        if self.scratch is not None:
+            self.scratch.unlink(missing_ok=True)
+        return self.to(cycles)
+
+
+def _kept_run(path: Path, cfg: Config) -> Result | None:
+    """The run a step's scratch file `path` keeps (the longer of it and a part of it a
+    killed writer left, which then takes its place), or None: no file, none that can be
+    read, one that ended in an error, or one of another case than `cfg` (its run's
+    length and threads aside); such a file, and stale parts, are removed."""
+    from .result import load
+    from .safefile import PART_SUFFIX, glob_escape
+
+    best, best_samples = None, -1
+    candidates = [path] + sorted(path.parent.glob(f"{glob_escape(path.name)}.*{PART_SUFFIX}"))
+    for p in candidates:
+        if p != path and _writer_alive(p):
+            continue
+        try:
+            res = load(p) if p.exists() else None
+        except (OSError, ValueError, KeyError, RuntimeError):
+            res = None
+        if res is not None and (res.error or not len(res.t) or res.t[0] != 0.0
+                                or not _same_step(res.config, cfg)):
+            res = None
+        if res is not None and len(res.t) > best_samples:
+            best, best_samples = p, len(res.t)
+    for p in candidates:
+        if p != best and (p == path or not _writer_alive(p)):
+            p.unlink(missing_ok=True)
+    if best is None:
+        return None
+    if best != path:
+        best.replace(path)
+    return load(path)
+
+
+def _writer_alive(part: Path) -> bool:
+    """Is `part` being written (its writer holds its lock; a killed one holds none, also
+    while it is a process that has not been reaped)?"""
+    from .safefile import FileLock, OutputBusy
+
+    try:
+        FileLock(part).acquire().release()
+    except OutputBusy:
+        return True
+    except OSError:         # (no lock can be made here: nor by a writer)
+        return False
+    return False
+
+
+def _same_step(a: Config, b: Config) -> bool:
+    """The same step's case, but for the run's length and threads."""
+    def bare(cfg):
+        c = cfg.copy()
+        c.run.cycles, c.run.duration, c.run.threads = 0, 0.0, 1
+        return c.to_namelist_text()
+    return bare(a) == bare(b)
+
+
+def _first_samples(res: Result, run_cfg: Config, info: dict) -> Result:
+    """The run `run_cfg` (of `info`) as the first samples of the longer run `res` (the
+    same steps, so the same numbers); its final state only if it is all of `res`."""
+    import dataclasses
+
+    n = int(info["nsamples"])
+    whole = n == len(res.t)
+    return dataclasses.replace(
+        res, config=run_cfg.copy(), namelist=run_cfg.to_namelist_text(), info=info,
+        series={k: np.asarray(v[:n]) for k, v in res.series.items()},
+        energy={k: np.asarray(v[:n]) for k, v in res.energy.items()},
+        granules={k: np.zeros((0, res.n)) for k in res.granules},
+        granule_index=np.zeros(0, dtype=np.int64),
+        final_state=res.final_state if whole else None, interrupted=False, error="")
+
+
+def _scratch_path(folder: Path, chain: str, k: int, text: str, state_arrays, precision,
+                  max_cycles, prior: dict | None) -> Path:
+    """The scratch file of step `k` of `chain` in `folder`: ``<chain>.step<k>.<key>.h5``,
+    the key a digest of everything the step's run depends on (its namelist, the bed it
+    starts from, the settings and the previous step's analysis it is steered by), so a
+    file of this name is this step's, from this bed."""
+    import hashlib
+
+    h = hashlib.sha256()
+    h.update(text.encode())
+    h.update(repr((precision, max_cycles, None if prior is None else
+                   sorted((k_, float(v)) for k_, v in prior.items()))).encode())
+    if state_arrays is not None:
+        for a in state_arrays:
+            a = np.ascontiguousarray(a)
+            h.update(repr((a.dtype.str, a.shape)).encode())
+            h.update(a.tobytes())
+    return Path(folder) / f"{chain}.step{k}.{h.hexdigest()[:16]}.h5"
+
+
+def _kept_cycles(path: Path, frequency: float) -> float:
+    """The cycles a step's scratch file holds (the longer of it and its parts) [cycles];
+    0 if none can be read."""
+    from .result import load
+    from .safefile import PART_SUFFIX, glob_escape
+
+    most = 0.0
+    for p in [path] + list(path.parent.glob(f"{glob_escape(path.name)}.*{PART_SUFFIX}")):
+        try:
+            res = load(p)
+        except (OSError, ValueError, KeyError, RuntimeError):
+            continue
+        if len(res.t):
+            most = max(most, float(res.t[-1] * frequency))
+    return most
+
+
+def run_step(text: str, state_arrays, precision, max_cycles, prior: dict | None = None,
+             scratch: str | None = None) -> dict:
     """One step (in a worker process): simulate from the previous step's bed, analyse
     the cycles after the free response has decayed, run on while not steady (each
     longer run continues the one before, :class:`_StepRun`).
@@ -257,6 +434,9 @@ def run_step(text: str, state_arrays, precision, max_cycles, prior: dict | None 
     prior : dict or None
         The previous step's analysis (xi [-], X [m], X_error [m], m_eq [kg]); None for a
         chain's first step.
+    scratch : str or None
+        The step's scratch file (:class:`_StepRun`): its run is streamed there, and a
+        run kept there by an interrupted call is continued; None: held in memory.
 
     Returns
     -------
@@ -265,7 +445,8 @@ def run_step(text: str, state_arrays, precision, max_cycles, prior: dict | None 
         [m], the damper's apparent mass), ``precision_reached``, ``reason``, ``state``
         (the bed after the step), ``namelist`` (of the run as done), ``cycles_run``
         (whole cycles after the ramp) [cycles], ``cycles_computed`` (the cycles the
-        kernel computed for it, the ramp's included) [cycles] and ``wall_time`` [s].
+        kernel computed for it in this call, the ramp's included), ``cycles_kept`` (those
+        a scratch file kept from an interrupted call) [cycles] and ``wall_time`` [s].
     """
     t0 = time.perf_counter()
     cfg = Config.from_namelist_text(text)
@@ -295,7 +476,7 @@ def run_step(text: str, state_arrays, precision, max_cycles, prior: dict | None 
         most = least
     analysed = MIN_ANALYSED_CYCLES
     done, tried, res = 0, set(), None
-    step_run = _StepRun(cfg, state)
+    step_run = _StepRun(cfg, state, scratch)
     while True:
         n_wait = int(np.ceil(wait)) if np.isfinite(wait) else most
         run = min(max(least, n_wait + analysed), most)
@@ -347,6 +528,7 @@ def run_step(text: str, state_arrays, precision, max_cycles, prior: dict | None 
             analysed = int(np.ceil(window * min(max((worst / precision) ** 2, 1.5), 4.0)))
         if not a.steady:
             analysed = max(analysed, 2 * window)
+    res = step_run.whole(res, done)
     y, pairs, npairs = res.final_state.pack(res.info, res.config)
     steady = not reasons
     return {"analysis": {k: float(getattr(a, k)) for k in KEPT_SCALARS} | {
@@ -357,7 +539,7 @@ def run_step(text: str, state_arrays, precision, max_cycles, prior: dict | None 
             "reason": "; ".join(reasons),
             "state": (y, np.asarray(pairs)[:, :int(npairs)].copy()),
             "namelist": res.namelist, "cycles_run": whole,
-            "cycles_computed": step_run.computed,
+            "cycles_computed": step_run.computed, "cycles_kept": step_run.kept,
             "wall_time": time.perf_counter() - t0}
 
 
@@ -377,10 +559,13 @@ def frf(case: str | Path | Config | None = None, *, frequencies: Sequence[float]
     starts after the free response of the step change has decayed, X and xi are
     known to `precision` (X_error/X, xi_error/xi) and the amplitude has no trend
     (precision None: `cycles` cycles only); the summary's ``steady`` and the
-    result's ``reasons`` say which steps are not steady and why.  Chains (mass x direction) run in parallel on `workers`
-    processes; a chain's steps run in order, each from the bed the last one left.
-    Killed at any moment, the same call continues every chain from its last
-    finished step.  `figures`: write frf.png there.  `threads`: the OpenMP threads of
+    result's ``reasons`` say which steps are not steady and why.  Chains (mass x
+    direction) run in parallel on `workers` processes; a chain's steps run in order,
+    each from the bed the last one left.  Interrupted or killed at any moment, the same
+    call continues every chain from its last finished step, and each running step from
+    the cycles it kept: a running step streams its run to a scratch file in
+    ``<out stem>.steps/`` beside `out` (:func:`granudamp.frffile.steps_folder`), which
+    goes when the step is written to `out`; `overwrite` removes them with `out`.  `figures`: write frf.png there.  `threads`: the OpenMP threads of
     each step (its ``run.threads``; None: the case's), with `workers` = cores // threads
     unless `workers` is given; the numbers do not depend on them, and the file names its
     case without them (a run resumed on other threads goes on).
@@ -394,6 +579,22 @@ def frf(case: str | Path | Config | None = None, *, frequencies: Sequence[float]
                            out=out, figures=figures, workers=workers, overrides=overrides,
                            precision=precision, max_cycles=max_cycles, cycles=cycles,
                            overwrite=overwrite, progress=progress, threads=threads)
+
+
+def _kept_steps_note(running, todo: dict, folder: Path) -> str:
+    """What the running steps' scratch files keep, for the interruption's line: "; the
+    running steps' cycles are kept in FOLDER (CHAIN at F Hz: N cycles, ...) and the
+    same command continues them" ("" when none kept any)."""
+    kept = []
+    for name, k, scratch in running:
+        f = todo[name][2][k]
+        cycles = _kept_cycles(scratch, f)
+        if cycles > 0:
+            kept.append(f"{name} at {f:g} Hz: {cycles:.0f} cycles")
+    if not kept:
+        return ""
+    return (f"; the running steps' cycles are kept in {folder} ({', '.join(kept)}) and the "
+            "same command continues them")
 
 
 def _frf_locked(case, *, frequencies, masses, direction, out, figures, workers, overrides,
@@ -421,8 +622,10 @@ def _frf_locked(case, *, frequencies, masses, direction, out, figures, workers, 
     out = Path(out)
     settings = {"precision": float("nan") if precision is None else float(precision),
                 "max_cycles": int(max_cycles or 0), "cycles": int(cycles)}
-    if overwrite and out.exists():
-        out.unlink()
+    folder = steps_folder(out)          # the running steps' scratch files
+    if overwrite:
+        out.unlink(missing_ok=True)
+        remove_scratch(folder)
     done = finished_steps(out, base, settings, chains)
     if not out.exists():
         atomic_update(out, lambda f: init_file(f, base, settings))
@@ -448,14 +651,19 @@ def _frf_locked(case, *, frequencies, masses, direction, out, figures, workers, 
         m, way, fs = todo[name]
         k = len(done.get(name, []))
         if k >= len(fs):
+            remove_scratch(folder, f"{glob_escape(name)}.step*")   # (a kill left them)
             return
         state = last_state(out, name) if k else None
         prior = last_analysis(out, name) if k else None
         cfg = _step_case(base, m, fs[k], k == 0, cycles)
+        scratch = _scratch_path(folder, name, k, cfg.to_namelist_text(), state, precision,
+                                max_cycles, prior)
+        remove_scratch(folder, f"{glob_escape(name)}.step*", keep=scratch)   # others'
+        folder.mkdir(exist_ok=True)
         cfg.run.threads = threads
         fut = pool.submit(run_step, cfg.to_namelist_text(), state, precision, max_cycles,
-                          prior)
-        running[fut] = (name, k)
+                          prior, str(scratch))
+        running[fut] = (name, k, scratch)
 
     try:
         with pool:  # Ctrl-C, SIGTERM, an error: the running steps stop too
@@ -464,10 +672,12 @@ def _frf_locked(case, *, frequencies, masses, direction, out, figures, workers, 
             while running:
                 finished, _ = wait(list(running), return_when=FIRST_COMPLETED)
                 for fut in finished:
-                    name, k = running.pop(fut)
-                    rec = fut.result()
+                    name, k, scratch = running[fut]
+                    rec = fut.result()      # (a step cut short stays among the running)
+                    del running[fut]
                     m, way, fs = todo[name]
                     atomic_update(out, lambda f: write_step(f, name, m, way, k, rec, todo))
+                    remove_scratch(folder, f"{glob_escape(scratch.name)}*")
                     done.setdefault(name, []).append(k)
                     computed += 1
                     if bar is not None:
@@ -481,10 +691,12 @@ def _frf_locked(case, *, frequencies, masses, direction, out, figures, workers, 
             f"interrupted; the {computed} frequency step(s) finished are kept in {out}"
             if computed else "interrupted before a frequency step finished: no step was "
             "written" + (f" ({before} already in {out} are kept)" if before else ""))
+        exc.granudamp_outcome += _kept_steps_note(running.values(), todo, folder)
         raise
     finally:
         if bar is not None:
             bar.close()
+        remove_scratch(folder, None)    # the folder, if no step kept a file in it
     result = load_frf(out)
     result.computed = computed
     if figures is not None and len(result.summary["frequency"]):

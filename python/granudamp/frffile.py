@@ -8,15 +8,20 @@ File layout (HDF5, SI units, a ``units`` attribute on every dataset)::
         steps/<k>          attrs: frequency and every Analysis scalar with its error
                            (units in attrs "units:<name>"), namelist, wall_time,
                            steady and reason (why not steady; "" when it is),
-                           cycles_run (whole cycles after the ramp) and
+                           cycles_run (whole cycles after the ramp),
                            cycles_computed (the cycles the kernel computed for the step
-                           in the call that finished it, the ramp's included)
+                           in the call that finished it, the ramp's included) and
+                           cycles_kept (those it continued from the scratch file of an
+                           interrupted call, :func:`steps_folder`)
             state/y, state/pairs   the bed after the step (the next step starts there)
     /summary/<column>      one entry per finished step (SUMMARY_UNITS), direction, reason
 
 Each finished step is written by copying the file and renaming the copy over
 it (:func:`granudamp.sweepfile.atomic_update`), so a killed run keeps every
-finished step and resumes each chain from its last one.  ``granudamp predict``
+finished step and resumes each chain from its last one.  A running step streams its
+run to a scratch result file in the folder :func:`steps_folder` (``<stem>.steps``
+beside the file), so an interrupted or killed step keeps its cycles and the next call
+continues it; the file goes when the step is written here.  ``granudamp predict``
 writes the same summary layout (format "granudamp-prediction").
 """
 
@@ -31,7 +36,8 @@ import numpy as np
 from .config import Config, ConfigError
 from .units import ENERGY_PER_CYCLE
 
-__all__ = ["FORMAT", "SUMMARY_UNITS", "FrfResult", "load_frf", "closed_form_amplitude"]
+__all__ = ["FORMAT", "SUMMARY_UNITS", "FrfResult", "load_frf", "closed_form_amplitude",
+           "steps_folder"]
 
 FORMAT = "granudamp-frf"
 #: summary columns and their units
@@ -95,6 +101,36 @@ def closed_form_amplitude(M, K, C, a, frequencies, added_mass=0.0) -> np.ndarray
     w = 2 * np.pi * np.asarray(frequencies, dtype=float)
     Mt = M + added_mass
     return Mt * a / np.abs(K - Mt * w**2 + 1j * C * w)
+
+
+def steps_folder(path: str | Path) -> Path:
+    """The folder of the running steps' scratch files of the frequency-response file
+    `path`: ``<stem>.steps`` beside it (``frf5.h5``: ``frf5.steps``).
+
+    A step streams its run to ``<chain>.step<k>.<key>.h5`` there while it runs (a
+    result file, readable and resumable after a kill); the next call of the same
+    frequency response continues it, and a step written to `path` removes its file.
+    The folder is removed once it is empty."""
+    path = Path(path)
+    return path.with_name(f"{path.stem if path.suffix else path.name}.steps")
+
+
+def remove_scratch(folder: Path, pattern: str | None = "*", keep: Path | None = None) -> None:
+    """Remove the scratch files in `folder` whose names match `pattern` (a step's file,
+    its parts and its lock; a glob pattern, escaped by the caller; None: none), but for
+    those of the file `keep`; then the folder if it is empty."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        return
+    for p in folder.glob(pattern) if pattern else ():
+        if keep is not None and p.name.startswith(keep.name):
+            continue
+        if p.is_file() and ".step" in p.name:
+            p.unlink(missing_ok=True)
+    try:
+        folder.rmdir()
+    except OSError:         # not empty (another step's file, or something not ours)
+        pass
 
 
 def init_file(f: h5py.File, base: Config, settings: dict) -> None:
@@ -184,6 +220,7 @@ def write_step(f: h5py.File, chain: str, mass: float, way: str, k: int, rec: dic
     s.attrs["precision_reached"] = rec["precision_reached"]
     s.attrs["cycles_run"] = rec["cycles_run"]
     s.attrs["cycles_computed"] = rec.get("cycles_computed", np.nan)
+    s.attrs["cycles_kept"] = rec.get("cycles_kept", 0.0)
     s.attrs["wall_time"] = rec["wall_time"]
     s.attrs["reason"] = rec.get("reason", "")
     st = s.create_group("state")
