@@ -253,3 +253,33 @@ def test_overwrite_removes_the_kept_steps_with_the_file(tmp_path):
     frf(out=out, masses=[0.0], frequencies=[28.0], overrides=LIGHT, cycles=3,
         precision=None, workers=1, progress=False, overwrite=True)
     assert sorted(p.name for p in folder.iterdir()) == ["notes.txt"]
+
+
+def test_a_scratch_file_is_named_after_its_step_and_bed_and_used_only_by_its_case(tmp_path):
+    """The scratch file's name changes with the step's case, the bed it starts from and
+    the previous step's analysis (not with the threads, which change no number); a file
+    under the right name that holds a run of another case is not continued but removed."""
+    name = frf_module._scratch_path
+    base = _base_config(None, LIGHT)
+    cfg = _step_case(base, 0.0, 28.0, False, 3)
+    bed = (np.arange(6.0), np.array([[1], [2]], dtype=np.int32))
+    prior = {"xi": 0.005, "X": 1e-3, "X_error": 1e-6, "m_eq": 0.0}
+    one = name(tmp_path, CHAIN, 1, cfg.to_namelist_text(), bed, 0.05, 400, prior)
+    assert one == name(tmp_path, CHAIN, 1, cfg.to_namelist_text(), bed, 0.05, 400, dict(prior))
+    assert one.name.startswith(f"{CHAIN}.step1.") and one.suffix == ".h5"
+    other_bed = (bed[0] + 1e-12, bed[1])
+    other = _step_case(base, 0.0, 29.0, False, 3)
+    assert len({one, name(tmp_path, CHAIN, 1, cfg.to_namelist_text(), other_bed, 0.05, 400,
+                          prior),
+                name(tmp_path, CHAIN, 1, other.to_namelist_text(), bed, 0.05, 400, prior),
+                name(tmp_path, CHAIN, 1, cfg.to_namelist_text(), bed, 0.05, 400,
+                     prior | {"xi": 0.006}),
+                name(tmp_path, CHAIN, 1, cfg.to_namelist_text(), bed, 0.03, 400, prior)}) == 5
+    run = frf_module._StepRun(cfg.copy(), None, one)
+    run.to(2)
+    assert one.exists() and run.kept == 0
+    threads = cfg.copy()
+    threads.run.threads = 2
+    assert frf_module._StepRun(threads, None, one).kept >= 2         # the same case
+    assert frf_module._StepRun(other, None, one).result is None       # another case
+    assert not one.exists()

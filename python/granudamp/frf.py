@@ -565,8 +565,9 @@ def frf(case: str | Path | Config | None = None, *, frequencies: Sequence[float]
     call continues every chain from its last finished step, and each running step from
     the cycles it kept: a running step streams its run to a scratch file in
     ``<out stem>.steps/`` beside `out` (:func:`granudamp.frffile.steps_folder`), which
-    goes when the step is written to `out`; `overwrite` removes them with `out`.  `figures`: write frf.png there.  `threads`: the OpenMP threads of
-    each step (its ``run.threads``; None: the case's), with `workers` = cores // threads
+    goes when the step is written to `out`; `overwrite` removes them with `out`.
+    `figures`: write frf.png there.  `threads`: the OpenMP threads of each step (its
+    ``run.threads``; None: the case's), with `workers` = cores // threads
     unless `workers` is given; the numbers do not depend on them, and the file names its
     case without them (a run resumed on other threads goes on).
     """
