@@ -1,0 +1,285 @@
+"""Frequency steps that run on: a longer run continues the one a step has (no cycle is
+computed twice), and an interrupted step keeps its cycles and is continued."""
+
+import importlib
+import os
+import re
+import signal
+import subprocess
+import threading
+import time
+
+import h5py
+import numpy as np
+import pytest
+
+import granudamp as gd
+from faults import GRANUDAMP, children, committed_samples, parts_left, running, wait_for
+from granudamp.config import Config
+from granudamp.frf import _step_case, frf, run_step
+from granudamp.frffile import load_frf
+from granudamp.sweep import _base_config
+
+frf_module = importlib.import_module("granudamp.frf")    # (granudamp.frf is the function)
+
+LIGHT = {"primary.damping": 37.7, "run.settle_time": 0.0}   # 0.5 %: decay time 32 cycles
+BED = {"run.settle_time": 0.02, "excitation.acceleration": 3.0}
+
+
+def _same_run(a, b) -> None:
+    """Two results hold the same samples and end in the same state, bit for bit."""
+    assert len(a.t) == len(b.t)
+    for k in b.series:
+        np.testing.assert_array_equal(a.series[k], b.series[k], err_msg=k)
+    for k in b.energy:
+        np.testing.assert_array_equal(a.energy[k], b.energy[k], err_msg=k)
+    ya = a.final_state.pack(a.info, a.config)
+    yb = b.final_state.pack(b.info, b.config)
+    np.testing.assert_array_equal(ya[0], yb[0])
+    np.testing.assert_array_equal(np.asarray(ya[1])[:, :int(ya[2])],
+                                  np.asarray(yb[1])[:, :int(yb[2])])
+
+
+@pytest.mark.parametrize("first", [True, False], ids=["first step", "later step"])
+def test_a_step_run_made_longer_in_pieces_is_one_run_of_its_whole_length(first):
+    """A chain's first step (its bed settled, the ramp) and a later one (from the bed
+    the step before left, the clock restarted): run to 3, then 7, then 12 cycles, each
+    piece continuing the last, the step holds the samples and the state of one run of
+    12 cycles, bit for bit, and the kernel computed each cycle once."""
+    StepRun = frf_module._StepRun
+    base = _base_config(None, BED)
+    start = None
+    if not first:
+        before = StepRun(_step_case(base, 0.3, 26.0, True, 3), None).to(3)
+        y, pairs, npairs = before.final_state.pack(before.info, before.config)
+        cfg = _step_case(base, 0.3, 28.0, False, 3)
+        start = gd.State.unpack(y, pairs, npairs, cfg.validate())
+    cfg = _step_case(base, 0.3, 28.0, first, 3)
+    ramp = int(np.ceil(cfg.excitation.ramp_cycles)) if first else 0
+    pieces = StepRun(cfg.copy(), start)
+    for cycles in (3, 7, 12):
+        joined = pieces.to(cycles)
+    whole = StepRun(cfg.copy(), start)
+    one = whole.to(12)
+    _same_run(joined, one)
+    assert joined.namelist == one.namelist
+    assert pieces.computed == pytest.approx(whole.computed, rel=1e-12)
+    assert 12 + ramp <= pieces.computed < 12 + ramp + 1     # to a whole output interval
+
+
+def test_a_step_that_runs_on_computes_each_cycle_once(monkeypatch):
+    """A step off a lightly damped resonance (0.5 %) is not steady after its first run
+    and runs on in pieces: each piece starts where the last ended (before, each one ran
+    again from the step's start), the cycles computed are the step's length, and the
+    bed it leaves is that of one run of that length, bit for bit."""
+    real = frf_module.simulate
+    pieces = []
+
+    def counted(cfg, state=None, *args, **kwargs):
+        res = real(cfg, state, *args, **kwargs)
+        pieces.append((float(res.t[0]), float(res.t[-1])))
+        return res
+
+    monkeypatch.setattr(frf_module, "simulate", counted)
+    base = _base_config(None, LIGHT)
+    cfg = _step_case(base, 0.0, 28.0, True, 10)
+    rec = run_step(cfg.to_namelist_text(), None, 0.05, 200)
+    assert len(pieces) >= 3, pieces
+    assert pieces[0][0] == 0.0
+    for (_, end), (start, _) in zip(pieces, pieces[1:]):
+        assert start == end                     # a continuation, not a new run
+    f = cfg.excitation.frequency
+    ramp = int(np.ceil(cfg.excitation.ramp_cycles))
+    assert rec["cycles_computed"] == pytest.approx(pieces[-1][1] * f, rel=1e-12)
+    assert rec["cycles_run"] + ramp <= rec["cycles_computed"] < rec["cycles_run"] + ramp + 1
+    one = real(Config.from_namelist_text(rec["namelist"]), None, progress=False)
+    np.testing.assert_array_equal(one.final_state.pack(one.info, one.config)[0],
+                                  rec["state"][0])
+
+
+# ------------------------------------------------------------ a step cut short
+
+#: a 0.3 kg bed at 26 Hz: its one step runs on to about 240 cycles, in pieces
+CUT = dict(masses=[0.3], frequencies=[26.0], overrides=BED, cycles=10, workers=1,
+           progress=False)
+CUT_CLI = ["frf", "--masses", "0.3", "--frequencies", "26", "--cycles", "10", "--workers",
+           "1", "--set", "run.settle_time=0.02", "--set", "excitation.acceleration=3.0"]
+CHAIN = "m0.3kg_up"
+
+
+def steps_folder(out):
+    """Where the running steps of the frequency response `out` keep their runs, as the
+    guide names it: ``<stem>.steps`` beside it."""
+    return out.with_name(f"{out.stem}.steps")
+
+
+def _step(path) -> dict:
+    """The attributes of the chain's step and the bed it left."""
+    with h5py.File(path, "r") as f:
+        s = f[f"chains/{CHAIN}/steps/0"]
+        return dict(s.attrs) | {"y": s["state/y"][()], "pairs": s["state/pairs"][()]}
+
+
+@pytest.fixture(scope="module")
+def uncut(tmp_path_factory):
+    """The step run in one go: its file's summary and step."""
+    out = tmp_path_factory.mktemp("uncut") / "uncut.h5"
+    res = frf(out=out, **CUT)
+    step = _step(out)
+    assert step["cycles_run"] > 100
+    return res, step
+
+
+def _length(uncut) -> float:
+    """The cycles of the step run in one go (the ramp's included) [cycles]."""
+    cfg = _step_case(_base_config(None, BED), 0.3, 26.0, True, 10)
+    return uncut[1]["cycles_run"] + np.ceil(cfg.excitation.ramp_cycles)
+
+
+def _kept_samples(folder) -> int:
+    """The most samples a step's scratch file (or its part) in `folder` holds so far."""
+    if not folder.is_dir():
+        return 0
+    return max([committed_samples(p) for p in folder.iterdir() if ".h5" in p.name
+                and not p.name.endswith(".lock")] or [0])
+
+
+def _samples_per_cycle() -> float:
+    cfg = _step_case(_base_config(None, BED), 0.3, 26.0, True, 10)
+    return (cfg.validate()["nsamples"] - 1) / cfg.run.cycles
+
+
+def _continues_the_cut_step(out, uncut, kept_at_least: float) -> None:
+    """The same call again continues the step from the cycles kept: it computes only the
+    rest, its numbers are those of the step run in one go, bit for bit, and the
+    scratch file is gone."""
+    ref, ref_step = uncut
+    res = frf(out=out, **CUT)
+    assert res.computed == 1
+    step = _step(out)
+    assert ref_step["cycles_kept"] == 0
+    assert kept_at_least <= step["cycles_kept"] < ref_step["cycles_computed"]
+    assert step["cycles_computed"] + step["cycles_kept"] == pytest.approx(
+        ref_step["cycles_computed"], rel=1e-12)             # the rest only
+    for k, v in ref.summary.items():
+        if k != "wall_time":
+            np.testing.assert_array_equal(res.summary[k], v, err_msg=k)
+    assert res.reasons == ref.reasons
+    np.testing.assert_array_equal(step["y"], ref_step["y"])
+    np.testing.assert_array_equal(step["pairs"], ref_step["pairs"])
+    assert step["namelist"] == ref_step["namelist"]
+    assert not steps_folder(out).exists()
+    assert not parts_left(out.parent)
+
+
+def test_an_interrupted_step_keeps_its_cycles_and_the_same_call_continues_it(tmp_path,
+                                                                             uncut):
+    """Ctrl-C while the step runs on (well into it): the interruption says what it kept,
+    the running step's cycles in out.steps, and the same call continues the step from
+    them to the numbers of the step run in one go."""
+    out = tmp_path / "cut.h5"
+    folder = steps_folder(out)
+    enough = 0.4 * _length(uncut) * _samples_per_cycle()
+    done = threading.Event()
+
+    def ctrl_c_mid_step():
+        t0 = time.monotonic()
+        while not done.is_set():
+            # (a call that keeps no scratch folder is cut after 3 s, to fail below)
+            if _kept_samples(folder) > enough or (not folder.exists()
+                                                  and time.monotonic() - t0 > 3):
+                os.kill(os.getpid(), signal.SIGINT)
+                return
+            time.sleep(0.01)
+
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    watcher = threading.Thread(target=ctrl_c_mid_step, daemon=True)
+    try:
+        with pytest.raises(KeyboardInterrupt) as cut:
+            watcher.start()
+            frf(out=out, **CUT)
+            time.sleep(30)          # (not reached: the signal comes while it runs)
+    finally:
+        done.set()
+        watcher.join()
+        signal.signal(signal.SIGINT, previous)
+    said = getattr(cut.value, "granudamp_outcome", "")
+    assert said.startswith("interrupted before a frequency step finished"), said
+    m = re.search(rf"the running steps' cycles are kept in {re.escape(str(folder))} "
+                  rf"\({CHAIN} at 26 Hz: (\d+) cycles\) and the same command continues them",
+                  said)
+    assert m, said
+    kept = int(m.group(1))
+    assert 0.3 * _length(uncut) < kept < _length(uncut), said
+    assert not parts_left(tmp_path)         # the file closed, its part renamed over it
+    _continues_the_cut_step(out, uncut, kept - 1)
+
+
+def test_a_killed_step_leaves_a_file_the_same_call_continues(tmp_path, uncut):
+    """kill -9 of `granudamp frf` while its step runs on (its worker dies with it, in
+    the middle of a write): the scratch file keeps the cycles committed, and the same
+    call continues the step from them to the numbers of the step run in one go."""
+    out = tmp_path / "killed.h5"
+    folder = steps_folder(out)
+    enough = 0.4 * _length(uncut) * _samples_per_cycle()
+    proc = subprocess.Popen([*GRANUDAMP, *CUT_CLI, "--out", str(out)],
+                            stdout=subprocess.DEVNULL, stderr=open(tmp_path / "err", "w"))
+    try:
+        assert wait_for(lambda: _kept_samples(folder) > enough or proc.poll() is not None,
+                        180)
+        assert proc.poll() is None, (tmp_path / "err").read_text()
+        workers = children(proc.pid)
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+        assert wait_for(lambda: not any(running(p) for p in workers), 10)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert not out.exists() or load_frf(out).summary["frequency"].size == 0
+    kept = _kept_samples(folder) / _samples_per_cycle()
+    assert kept > 0.3 * _length(uncut)
+    _continues_the_cut_step(out, uncut, 0.9 * kept)
+
+
+def test_overwrite_removes_the_kept_steps_with_the_file(tmp_path):
+    """--overwrite starts again: the frequency-response file and the running steps'
+    scratch files go (only those: a file of the user's in the folder stays)."""
+    out = tmp_path / "o.h5"
+    folder = steps_folder(out)
+    folder.mkdir()
+    (folder / f"{CHAIN}.step0.0123456789abcdef.h5").write_bytes(b"a step's run")
+    (folder / "notes.txt").write_text("mine")
+    frf(out=out, masses=[0.0], frequencies=[28.0], overrides=LIGHT, cycles=3,
+        precision=None, workers=1, progress=False, overwrite=True)
+    assert sorted(p.name for p in folder.iterdir()) == ["notes.txt"]
+
+
+def test_a_scratch_file_is_named_after_its_step_and_bed_and_used_only_by_its_case(tmp_path):
+    """The scratch file's name changes with the step's case, the bed it starts from and
+    the previous step's analysis (not with the threads, which change no number); a file
+    under the right name that holds a run of another case is not continued but removed."""
+    name = frf_module._scratch_path
+    base = _base_config(None, LIGHT)
+    cfg = _step_case(base, 0.0, 28.0, False, 3)
+    bed = (np.arange(6.0), np.array([[1], [2]], dtype=np.int32))
+    prior = {"xi": 0.005, "X": 1e-3, "X_error": 1e-6, "m_eq": 0.0}
+    one = name(tmp_path, CHAIN, 1, cfg.to_namelist_text(), bed, 0.05, 400, prior)
+    assert one == name(tmp_path, CHAIN, 1, cfg.to_namelist_text(), bed, 0.05, 400, dict(prior))
+    assert one.name.startswith(f"{CHAIN}.step1.") and one.suffix == ".h5"
+    other_bed = (bed[0] + 1e-12, bed[1])
+    other = _step_case(base, 0.0, 29.0, False, 3)
+    assert len({one, name(tmp_path, CHAIN, 1, cfg.to_namelist_text(), other_bed, 0.05, 400,
+                          prior),
+                name(tmp_path, CHAIN, 1, other.to_namelist_text(), bed, 0.05, 400, prior),
+                name(tmp_path, CHAIN, 1, cfg.to_namelist_text(), bed, 0.05, 400,
+                     prior | {"xi": 0.006}),
+                name(tmp_path, CHAIN, 1, cfg.to_namelist_text(), bed, 0.03, 400, prior)}) == 5
+    run = frf_module._StepRun(cfg.copy(), None, one)
+    run.to(2)
+    assert one.exists() and run.kept == 0
+    threads = cfg.copy()
+    threads.run.threads = 2
+    assert frf_module._StepRun(threads, None, one).kept >= 2         # the same case
+    assert frf_module._StepRun(other, None, one).result is None       # another case
+    assert not one.exists()
