@@ -31,6 +31,7 @@
 #include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/statvfs.h>
+#include <time.h>
 #include <unistd.h>
 
 static char held_lock[4096];         /* the lock held, removed if a signal ends the run */
@@ -211,6 +212,23 @@ double gd_free_bytes(const char *path)
 int gd_errno(void)
 {
     return errno;
+}
+
+/* After an open that failed: 1 if it failed because another process holds the file
+ * open (HDF5's lock: EAGAIN) and *waited [s] is still below `limit` [s], after a sleep
+ * of 10 ms added to *waited (try again); 0 otherwise, errno kept.  A reader that looks
+ * into a run's file (granudamp analyze, a notebook) holds it for milliseconds; the
+ * solver's reopen at the end of a run waits for it rather than fail. */
+int gd_retry_while_held(double *waited, double limit)
+{
+    int e = errno;
+    if ((e != EAGAIN && e != EWOULDBLOCK) || *waited >= limit)
+        return 0;
+    struct timespec pause = {0, 10000000L};
+    nanosleep(&pause, NULL);
+    *waited += 0.01;
+    errno = e;
+    return 1;
 }
 
 /* The words for error number `e` into buf[0:n) (blank padded, for Fortran). */

@@ -126,3 +126,58 @@ def test_a_run_too_big_to_hold_is_refused_unless_streamed(tmp_path):
     cfg.run.output_every = 1
     with pytest.raises(gd.ConfigError, match="out="):
         gd.simulate(cfg, progress=False)
+
+
+@pytest.mark.parametrize("front", ["solver", "python"])
+def test_a_reader_looking_in_as_the_run_ends_does_not_make_it_fail(tmp_path, front):
+    """The final attributes are set by reopening the file once the SWMR writer has
+    closed it; a reader that has it open just then (HDF5's shared lock) made that reopen
+    fail with EAGAIN, and the run exit 3 with its file marked interrupted, in 6 runs of
+    10.  The writer now waits for the reader.  Four short runs, read in a tight loop."""
+    from granudamp.resultfile import open_result
+
+    cfg = gd.default_config(total_mass=0.3)
+    cfg.run.cycles, cfg.run.settle_time = 3, 0.0
+    nml = cfg.to_namelist(tmp_path / "c.nml")
+    for i in range(4):
+        out = tmp_path / f"r{i}.h5"
+        cmd = ([solver_path(), str(nml), str(out)] if front == "solver" else
+               [sys.executable, "-m", "granudamp", "run", str(nml), "--out", str(out)])
+        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                                text=True)
+        reads = 0
+        while proc.poll() is None:
+            try:
+                with open_result(out) as f:
+                    reads += "format" in f.attrs
+            except (OSError, KeyError):        # not yet made, or being made
+                pass
+        err = proc.stderr.read()
+        assert proc.returncode == 0, err
+        assert reads > 0
+        assert gd.load(out).complete
+
+
+def test_a_reader_that_keeps_the_file_open_is_named_when_the_wait_runs_out(tmp_path):
+    """A reader in another process holding the file open longer than the writer waits
+    (a notebook's open h5py.File): the reopen says what holds it, in one line."""
+    from granudamp import safefile
+
+    cfg = gd.default_config(total_mass=0.3)
+    cfg.run.cycles, cfg.run.settle_time = 1, 0.0
+    out = tmp_path / "held.h5"
+    assert gd.simulate(cfg, progress=False, out=out).complete
+    reader = subprocess.Popen([sys.executable, "-c", "import h5py, sys, time; "
+                               "f = h5py.File(sys.argv[1], 'r'); print('open', flush=True); "
+                               "time.sleep(60)", str(out)], stdout=subprocess.PIPE, text=True)
+    try:
+        assert reader.stdout.readline().strip() == "open"
+        with pytest.raises(OSError, match=r"another process has held .*held\.h5 open to "
+                                          r"read for over 0\.2 s \(HDF5's lock\): close it"):
+            with safefile.open_hdf5_update(out, wait=0.2):
+                pass
+    finally:
+        reader.kill()
+        reader.wait()
+    with safefile.open_hdf5_update(out, wait=0.2) as f:     # let go of: at once
+        assert f.attrs["interrupted"] == 0.0

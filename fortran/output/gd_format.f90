@@ -29,7 +29,7 @@ module gd_format
   implicit none
   private
   public :: format_name, format_version, chunk_bytes, compressed_snapshot_bytes, gzip_level
-  public :: margin_bytes, particle_names, particle_units, state_units, format_text
+  public :: margin_bytes, reader_wait, particle_names, particle_units, state_units, format_text
   public :: estimated_file_size
 
   character(len=*), parameter :: format_name = 'granudamp-result'
@@ -39,6 +39,9 @@ module gd_format
   integer, parameter :: compressed_snapshot_bytes = 1024
   integer, parameter :: gzip_level = 1         !! (9 shrinks DEM doubles 1 % more, slower)
   real(wp), parameter :: margin_bytes = 1048576.0_wp  !! room kept for metadata [B]
+  !> longest the reopen at a run's end waits for readers holding the file open [s]
+  !! (granudamp.safefile.READER_WAIT)
+  real(wp), parameter :: reader_wait = 10.0_wp
   !> the type of the integers in /state (pairs, npairs, samples, snapshots, current): the
   !! kernel's default integer, H5T_NATIVE_INTEGER
   character(len=*), parameter :: state_integers = 'int32'

@@ -24,7 +24,7 @@ module gd_hdf5
   use, intrinsic :: iso_c_binding, only: c_int, c_int64_t, c_char, c_double, c_null_char
   use gd_kinds, only: wp
   use gd_format, only: format_name, format_version, chunk_bytes, compressed_snapshot_bytes, &
-    gzip_level, margin_bytes
+    gzip_level, margin_bytes, reader_wait
   implicit none
   private
   public :: stream_t, open_stream, append_stream, close_stream
@@ -70,6 +70,11 @@ module gd_hdf5
     integer(c_int) function gd_errno() bind(c, name='gd_errno')
       import :: c_int
     end function gd_errno
+    integer(c_int) function gd_retry_while_held(waited, limit) bind(c, name='gd_retry_while_held')
+      import :: c_int, c_double
+      real(c_double), intent(inout) :: waited
+      real(c_double), value :: limit
+    end function gd_retry_while_held
     subroutine gd_strerror(e, buf, n) bind(c, name='gd_strerror')
       import :: c_int, c_char
       integer(c_int), value :: e, n
@@ -267,7 +272,8 @@ contains
     end function failed
   end subroutine append_stream
 
-  !> Close the file, reopen it and set the final attributes.
+  !> Close the file, reopen it and set the final attributes (a reader that holds the
+  !! file open meanwhile is waited for, up to reader_wait).
   subroutine close_stream(st, violations, interrupted, error_text, ok)
     type(stream_t), intent(inout) :: st
     integer, intent(in) :: violations
@@ -275,6 +281,7 @@ contains
     character(len=*), intent(in) :: error_text
     logical, intent(out) :: ok
     integer :: i, h
+    real(c_double) :: waited
     ok = room(st, margin_bytes)
     if (.not. ok) return
     do i = 1, size(st%series)
@@ -294,7 +301,12 @@ contains
     if (h /= 0) then
       st%os_error = gd_errno(); ok = .false.; return
     end if
-    call h5fopen_f(st%path, H5F_ACC_RDWR_F, st%fid, h)
+    waited = 0.0_c_double           ! a reader holding the file (HDF5's lock) is waited for
+    do
+      call h5fopen_f(st%path, H5F_ACC_RDWR_F, st%fid, h)
+      if (h == 0) exit
+      if (gd_retry_while_held(waited, real(reader_wait, c_double)) == 0) exit
+    end do
     ok = h == 0
     if (.not. ok) then
       st%os_error = gd_errno(); return

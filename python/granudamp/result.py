@@ -675,9 +675,11 @@ def write_replicas(path: str | Path, replicas) -> None:
 
     import h5py
 
+    from .safefile import open_hdf5_update
+
     path = Path(path)
     rs = replicas
-    with h5py.File(path, "a") as f:
+    with open_hdf5_update(path, "a") as f:
         if "replicas" in f:
             del f["replicas"]
         g = f.create_group("replicas")

@@ -67,7 +67,7 @@ import numpy as np
 
 from . import kernel
 from .safefile import (FileLock, OutputError, check_room, check_whole, io_reason,
-                       keep_broken, open_hdf5_read)
+                       keep_broken, open_hdf5_read, open_hdf5_update)
 
 __all__ = ["ResultWriter", "FileArray", "open_result", "append_run", "read_state", "FORMAT",
            "PARTICLES", "PARTICLE_UNITS", "granule_columns", "read_particles",
@@ -389,7 +389,7 @@ class ResultWriter:
         if namelist is not None:
             final["namelist"] = namelist
         try:
-            with h5py.File(self.path, "r+") as f:
+            with open_hdf5_update(self.path) as f:   # (waits for readers)
                 for k, v in final.items():
                     f.attrs[k] = v
                 if info is not None:

@@ -42,7 +42,8 @@ __all__ = ["OutputError", "OutputBusy", "OutputExists", "FileLock", "guard_outpu
            "replacing", "part_path", "remove_stale_parts", "io_reason", "same_file",
            "fsync_path", "EXIT_OUTPUT", "terminate_as_interrupt", "check_room",
            "keep_broken", "hdf5_replacing", "check_whole", "open_hdf5_read",
-           "check_within", "hdf5_extent", "held_locks", "borrowed_locks"]
+           "check_within", "hdf5_extent", "held_locks", "borrowed_locks",
+           "open_hdf5_update", "READER_WAIT"]
 
 #: exit status of the command line when an output cannot be written
 EXIT_OUTPUT = 3
@@ -523,6 +524,42 @@ def check_within(path: str | Path, dataset, rows: int) -> None:
         if info.chunk_offset[0] < rows and info.byte_offset + info.size > size:
             raise OSError(errno.EIO, f"{path} is truncated: the samples of {dataset.name} "
                           f"from row {info.chunk_offset[0]} lie beyond its end ({size} bytes)")
+
+
+#: longest a writer waits for readers to let go of a file it must reopen [s]
+READER_WAIT = 10.0
+
+
+def open_hdf5_update(path: str | Path, mode: str = "r+", wait: float = READER_WAIT):
+    """The HDF5 file `path` opened to write (h5py.File in `mode`), waiting up to `wait`
+    [s] while readers hold it open.
+
+    HDF5 locks a file it opens: a reader holds a shared lock while the file is open, and
+    opening it to write then fails with EAGAIN ("Resource temporarily unavailable").  A
+    run's file is written in SWMR mode, which readers do not block, but the final
+    attributes are set by reopening it after the SWMR writer closes: a reader that looks
+    in between (``granudamp analyze`` on a running file, a notebook that polls it) must
+    not make the run fail.  Readers open and close within milliseconds, so the reopen
+    is tried again every 10 ms; a file held open for longer than `wait` raises the
+    error, with what holds it said.  Our own lock (:class:`FileLock`) keeps other
+    writers out meanwhile."""
+    import time
+
+    import h5py
+
+    deadline = time.monotonic() + wait
+    while True:
+        try:
+            return h5py.File(path, mode)
+        except OSError as exc:
+            held = exc.errno in (errno.EAGAIN, errno.EWOULDBLOCK) or \
+                "unable to lock file" in str(exc)
+            if not held:
+                raise
+            if time.monotonic() >= deadline:
+                raise OSError(errno.EAGAIN, f"another process has held {path} open to read "
+                              f"for over {wait:g} s (HDF5's lock): close it") from None
+            time.sleep(0.01)
 
 
 def open_hdf5_read(path: str | Path):
