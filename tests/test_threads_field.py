@@ -198,9 +198,12 @@ def test_threads_beyond_the_cores_are_named_in_one_line():
     from granudamp.cores import oversubscription
 
     assert oversubscription(2, 1, cores=2) == "" and oversubscription(1, 2, cores=2) == ""
-    assert oversubscription(16, 1, cores=2).startswith("16 threads on 2 core(s)")
+    assert oversubscription(16, 1, cores=2).startswith("16 threads on 2 cores:")
     assert oversubscription(2, 2, cores=2).startswith(
-        "2 processes x 2 thread(s) = 4 threads on 2 core(s)")
+        "2 processes x 2 threads = 4 threads on 2 cores:")
+    assert oversubscription(2, 1, cores=1).startswith("2 threads on 1 core:")
+    assert oversubscription(1, 2, cores=1).startswith(
+        "2 processes x 1 thread = 2 threads on 1 core:")
 
 
 def test_the_command_line_warns_of_more_threads_than_cores(tmp_path, monkeypatch, capsys):
@@ -214,14 +217,14 @@ def test_the_command_line_warns_of_more_threads_than_cores(tmp_path, monkeypatch
     monkeypatch.setattr(gd, "simulate", stop)
     monkeypatch.setattr(sys.modules["granudamp.cores"], "available_cores", lambda: 2)
     assert main(["run", "spheres", "--threads", "16", "--out", str(tmp_path / "r.h5")]) == 130
-    assert "granudamp: warning: 16 threads on 2 core(s)" in capsys.readouterr().err
+    assert "granudamp: warning: 16 threads on 2 cores:" in capsys.readouterr().err
     assert main(["run", "spheres", "--threads", "2", "--out", str(tmp_path / "r.h5")]) == 130
-    assert "core(s)" not in capsys.readouterr().err
+    assert "take turns" not in capsys.readouterr().err
     monkeypatch.setattr("os.cpu_count", lambda: 2)
     assert main(["run", "spheres", "--threads", "2", "--replicas", "2",
                  "--out", str(tmp_path / "r.h5")]) == 130      # one process of 2 threads
     err = capsys.readouterr().err
-    assert "on 1 processes" in err and "core(s)" not in err
+    assert "on 1 process:" in err and "take turns" not in err
 
 
 def test_a_sweep_and_a_frequency_response_warn_of_more_threads_than_cores(tmp_path,
@@ -234,7 +237,7 @@ def test_a_sweep_and_a_frequency_response_warn_of_more_threads_than_cores(tmp_pa
 
     monkeypatch.setattr(sys.modules["granudamp.cores"], "available_cores", lambda: 2)
     monkeypatch.setattr(sys.modules["granudamp.sweep"], "_execute", lambda *a: iter(()))
-    with pytest.warns(RuntimeWarning, match=r"2 processes x 2 thread\(s\) = 4 threads on 2"):
+    with pytest.warns(RuntimeWarning, match=r"2 processes x 2 threads = 4 threads on 2 cores"):
         gd.sweep(masses=[0.2, 0.4], workers=2, threads=2, progress=False,
                  out=tmp_path / "a.h5")
     with warnings.catch_warnings():
@@ -243,7 +246,7 @@ def test_a_sweep_and_a_frequency_response_warn_of_more_threads_than_cores(tmp_pa
                  out=tmp_path / "b.h5")
     monkeypatch.setattr(sys.modules["granudamp.frf"], "worker_pool",
                         lambda n: (_ for _ in ()).throw(KeyboardInterrupt))
-    with pytest.warns(RuntimeWarning, match=r"2 processes x 2 thread\(s\)"):
+    with pytest.warns(RuntimeWarning, match=r"2 processes x 2 threads = "):
         with pytest.raises(KeyboardInterrupt):
             gd.frf(frequencies=[25.0], masses=[0.3, 0.5], workers=2, threads=2,
                    progress=False, out=tmp_path / "f.h5")

@@ -34,6 +34,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .progress import counted
 from .apparent_mass import analyze_drive
 from .cycles import (COLUMNS as _COL, MECHANISMS, STEADY_TOLERANCE, Steadiness, as_signal,
                      cycle_table, steadiness)
@@ -238,7 +239,7 @@ def analyze_signals(t: ArrayLike, x_b: ArrayLike, x_m: ArrayLike, xdd_m: ArrayLi
     arrays = {"x_b": as_signal("x_b", x_b), "x_m": as_signal("x_m", x_m), "xdd_m": as_signal("xdd_m", xdd_m)}
     for name, a in arrays.items():
         if a.shape != t.shape:
-            raise ValueError(f"{name} has {a.size} samples but t has {t.size}")
+            raise ValueError(f"{name} has {counted(a.size, 'sample')} but t has {t.size}")
     for name, v in (("mass", mass), ("stiffness", stiffness), ("omega", omega)):
         if not (np.isfinite(v) and v > 0):
             raise ValueError(f"{name} = {v!r} is not allowed: it must be a finite number > 0")
@@ -264,7 +265,7 @@ def analyze_signals(t: ArrayLike, x_b: ArrayLike, x_m: ArrayLike, xdd_m: ArrayLi
             raise ValueError(f"cycles = {cycles!r} is not allowed: it must be an integer >= 1")
         if n_cyc > available:
             raise ValueError(f"cycles = {n_cyc} is not allowed: the signals hold only "
-                             f"{available} whole cycles")
+                             f"{counted(available, 'whole cycle')}")
     t1 = t[-1]
     t0 = t1 - n_cyc * period
     x_all = arrays["x_m"] - arrays["x_b"]

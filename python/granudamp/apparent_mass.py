@@ -37,6 +37,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .progress import counted
 from .cycles import COLUMNS, MECHANISMS, Steadiness, as_signal, cycle_table, steadiness
 from .closure import CLOSURE_LIMIT
 from .report import cycles_note, errors_of, report_text
@@ -230,7 +231,7 @@ def analyze_drive_signals(t: ArrayLike, a_c: ArrayLike, F: ArrayLike, *, omega: 
     a_c, F = as_signal("a_c", a_c), as_signal("F", F)
     for name, a in (("a_c", a_c), ("F", F)):
         if a.shape != t.shape:
-            raise ValueError(f"{name} has {a.size} samples but t has {t.size}")
+            raise ValueError(f"{name} has {counted(a.size, 'sample')} but t has {t.size}")
     if not (np.isfinite(omega) and omega > 0):
         raise ValueError(f"omega = {omega!r} is not allowed: it must be a finite number > 0")
     if t.size < 2 or np.any(np.diff(t) <= 0):
@@ -252,7 +253,7 @@ def analyze_drive_signals(t: ArrayLike, a_c: ArrayLike, F: ArrayLike, *, omega: 
         for key, J in zip(("ac", "as"), impulse):
             J = as_signal("impulse", J)
             if J.shape != t.shape:
-                raise ValueError(f"impulse has {J.size} samples but t has {t.size}")
+                raise ValueError(f"impulse has {counted(J.size, 'sample')} but t has {t.size}")
             base[:, COLUMNS[key]] = 2.0 / period * np.diff(np.interp(edges, t, J))
     table = _with_products(base)
     transient = 0

@@ -16,6 +16,7 @@ import sys
 from pathlib import Path
 
 from ._version import __version__
+from .progress import counted
 
 __all__ = ["main"]
 
@@ -354,7 +355,7 @@ def _run(args) -> int:
             raise ValueError("--threads does not apply to --resume: the run continues on "
                              "the run.threads it was started with")
         res = resume(args.resume, progress=True)
-        print(f"wrote {args.resume} ({len(res.t)} samples, "
+        print(f"wrote {args.resume} ({counted(len(res.t), 'sample')}, "
               f"{'complete' if res.complete else 'interrupted again'})")
         return 0 if res.complete else _stopped_status(res)
     cfg = Config.from_namelist(case_path(args.case))
@@ -383,9 +384,9 @@ def _run(args) -> int:
             from .sweep import makespan
 
             one = cfg.validate()["wall_time_estimate"]          # a replica: the plan above
-            print(f"granudamp run: {args.replicas} replicas (the settled bed thrown up with "
+            print(f"granudamp run: {counted(args.replicas, 'replica')} (the settled bed thrown up with "
                   f"seeds {cfg.granules.seed}..{cfg.granules.seed + args.replicas - 1} and "
-                  f"settled again) on {procs} processes: about "
+                  f"settled again) on {counted(procs, 'process')}: about "
                   f"{duration_text(makespan([one] * args.replicas, procs))} of wall time"
                   + ("" if args.precision is None else " to run.cycles"),
                   file=sys.stderr, flush=True)
@@ -423,7 +424,7 @@ def _report_run(args, out, res, said: list) -> None:
 
     reached = "" if res.precision_reached is None else (
         ", precision reached" if res.precision_reached else ", precision NOT reached")
-    print(f"wrote {out} ({len(res.t)} samples, {res.info['number']} granules"
+    print(f"wrote {out} ({counted(len(res.t), 'sample')}, {counted(res.info['number'], 'granule')}"
           f"{', interrupted' if res.interrupted else ''}{reached})")
     if res.replicas is not None:
         for p in res.replicas.paths[1:]:
@@ -520,7 +521,7 @@ def _analyze(args) -> int:
             print(_incomplete_line(path, one), flush=True)
     a = analyze(res, cycles=args.cycles) if rs is None else rs.analyses[0]
     drive = res.config.excitation.drive
-    print(f"{args.file}: {res.info['number']} granules, m = {a.total_mass:.4g} kg, "
+    print(f"{args.file}: {counted(res.info['number'], 'granule')}, m = {a.total_mass:.4g} kg, "
           f"f = {a.omega / 6.283185307179586:.4g} Hz, drive = '{drive}', "
           f"direction = '{res.config.primary.direction}'" + (
               "" if rs is None else f"; replica 0 of {rs.replicas} (files: "
@@ -546,7 +547,7 @@ def _incomplete_line(path, res) -> str:
         why = f"the run was interrupted; granudamp run --resume {path} continues it"
     else:
         why = "the file ends early"
-    return (f"{path}: INCOMPLETE: {len(res.t)} of {total} samples ({share:.0f} %), "
+    return (f"{path}: INCOMPLETE: {len(res.t)} of {counted(total, 'sample')} ({share:.0f} %), "
             f"t = {res.t[-1] if len(res.t) else 0.0:.6g} s: {why}")
 
 
@@ -565,7 +566,7 @@ def _sweep(args) -> int:
                 max_cycles=args.max_cycles or DEFAULT_SWEEP_MAX_CYCLES,
                 overwrite=args.overwrite, progress=True, replicas=args.replicas,
                 threads=args.threads)
-    print(f"{res.path}: {len(res.names)} cases ({len(res.computed)} computed now, "
+    print(f"{res.path}: {counted(len(res.names), 'case')} ({len(res.computed)} computed now, "
           f"{len(res.skipped)} already there, {len(res.failed)} failed)")
     if len(res.names):
         print(summary_table(res.summary, res.drive, precision))
@@ -677,7 +678,8 @@ def _frf(args) -> int:
               max_cycles=args.max_cycles or DEFAULT_FRF_MAX_CYCLES,
               cycles=args.cycles or DEFAULT_FRF_CYCLES, overwrite=args.overwrite, progress=True,
               threads=args.threads)
-    print(f"{res.path}: {len(res.summary['frequency'])} steps ({res.computed} computed now)")
+    print(f"{res.path}: {counted(len(res.summary['frequency']), 'step')} "
+          f"({res.computed} computed now)")
     print(frf_table(res.summary, res.direction))
     for i, why in enumerate(res.reasons):
         if why:
@@ -695,8 +697,8 @@ def _predict(args) -> int:
     res = predict(args.map, frequencies=_flatten(args.frequencies), case=args.case,
                   overrides=args.set, out=args.out, figures=args.figures,
                   overwrite=args.overwrite)
-    print(f"{res.path}: {len(res.summary['frequency'])} solutions at "
-          f"{len(set(res.summary['frequency']))} frequencies")
+    print(f"{res.path}: {counted(len(res.summary['frequency']), 'solution')} at "
+          f"{counted(len(set(res.summary['frequency'])), 'frequency')}")
     print(frf_table(res.summary, res.direction))
     s = res.summary
     if len(s["X"]):

@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 
 from .errors import ConfigError
+from .progress import counted
 
 __all__ = ["available_cores", "check_threads", "oversubscription", "share_cores"]
 
@@ -55,9 +56,10 @@ def oversubscription(threads: int, workers: int = 1, cores: int | None = None) -
     threads, workers = max(1, int(threads or 1)), max(1, int(workers or 1))
     if threads * workers <= cores:
         return ""
-    asked = (f"{threads} threads" if workers == 1 else
-             f"{workers} processes x {threads} thread(s) = {threads * workers} threads")
-    return (f"{asked} on {cores} core(s): they take turns on the cores and the work runs "
+    asked = (counted(threads, "thread") if workers == 1 else
+             f"{counted(workers, 'process')} x {counted(threads, 'thread')} = "
+             f"{counted(threads * workers, 'thread')}")
+    return (f"{asked} on {counted(cores, 'core')}: they take turns on the cores and the work runs "
             "slower than on as many threads as cores")
 
 

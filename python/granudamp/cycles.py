@@ -18,6 +18,7 @@ import numpy as np
 
 from scipy.stats import t as student_t
 
+from .progress import counted
 from .statistics import trend
 
 __all__ = ["cycle_table", "steadiness", "Steadiness", "as_signal", "COLUMNS", "MECHANISMS",
@@ -118,7 +119,7 @@ def cycle_table(t, x, acc, omega, t0, n_cyc):
     n_min = int((hi - lo).min())
     H = int(min(MAX_HARMONICS, np.floor((n_min / 2 - 2) / 2)))
     if H < 1:
-        raise ValueError(f"only {n_min} samples in a cycle: at least 8 are needed to fit "
+        raise ValueError(f"only {counted(n_min, 'sample')} in a cycle: at least 8 are needed to fit "
                          "the fundamental of every cycle")
     k = np.arange(1, H + 1)
     even, dt = _evenly_spaced(t, lo, hi)

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .progress import counted
 from .analysis import MECHANISMS, mean_cycle
 
 __all__ = ["analysis_figures", "drive_figures", "sweep_figures", "case_figures", "frf_figure"]
@@ -74,7 +75,7 @@ def analysis_figures(a, directory, result=None) -> list[Path]:
     xm = xm * 1e6
     fig, axes = plt.subplots(1, 2, figsize=(11, 5.2), layout="constrained")
     ax = axes[0]
-    ax.plot(x, fi, lw=0.5, color="0.6", label=f"{a.cycles_used} analysed cycles")
+    ax.plot(x, fi, lw=0.5, color="0.6", label=counted(a.cycles_used, "analysed cycle"))
     ax.fill(xm, fm, alpha=0.3, color="C0", label=f"mean loop, area W_f = {a.W_f:.4g} J/cycle")
     ax.plot(xm, fm, lw=1.5, color="C0")
     ax.set(xlabel="x = x_m - x_b [um]", ylabel="f_i = -(M + m_eq) xdd_m [N]",

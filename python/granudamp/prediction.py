@@ -53,6 +53,7 @@ import h5py
 import numpy as np
 from scipy.optimize import brentq
 
+from .progress import counted
 from .config import Config, ConfigError
 from .frffile import SUMMARY_UNITS, FrfResult, load_frf
 from .sweepfile import load_sweep
@@ -91,7 +92,7 @@ class DamperMap:
         s = res.summary
         masses = np.unique(np.round(s["total_mass"], 9))
         if masses.size != 1:
-            raise ConfigError(f"{path} holds {masses.size} granular masses "
+            raise ConfigError(f"{path} holds {counted(masses.size, 'granular mass')} "
                               f"({', '.join(f'{m:g}' for m in masses)} kg); a map is of one mass")
         self.total_mass = float(masses[0])
         A = np.unique(np.round(s["A_c"], 9))
@@ -123,7 +124,7 @@ class DamperMap:
         every frequency, and how the damper changes with frequency is not known)."""
         out = []
         if self.A.size < 3:
-            out.append(f"{self.A.size} accelerations")
+            out.append(counted(self.A.size, "acceleration"))
         if self.f.size == 2:
             out.append("2 frequencies")
         if self.f.size == 1:

@@ -19,7 +19,7 @@ import logging
 import sys
 import time
 
-__all__ = ["Progress", "LOG_SECONDS", "logger", "duration_text"]
+__all__ = ["Progress", "LOG_SECONDS", "logger", "duration_text", "counted"]
 
 #: seconds between two progress lines in a log [s]
 LOG_SECONDS = 5.0
@@ -57,6 +57,27 @@ def _ensure_handler() -> None:
     logger.addHandler(handler)
     if logger.level == logging.NOTSET:
         logger.setLevel(logging.INFO)
+
+
+def counted(n: int, noun: str, plural: str | None = None) -> str:
+    """A count and its noun as a person reads them: "1 case", "3 cases", "0 cases".
+
+    `noun` is the singular; its plural is `plural` where given (``"degrees of
+    freedom"``), else the noun's last word with ``-s`` (``-es`` after s, x, ch or sh,
+    ``-ies`` for a consonant and y: "1 frequency", "2 frequencies"). Every count that
+    granudamp prints beside a noun goes through this, so that one is never "1 cases".
+    """
+    n = int(n)
+    if n == 1:
+        return f"1 {noun}"
+    if plural is None:
+        if noun.endswith(("s", "x", "ch", "sh")):
+            plural = noun + "es"
+        elif noun.endswith("y") and noun[-2:-1] not in ("a", "e", "i", "o", "u", ""):
+            plural = noun[:-1] + "ies"
+        else:
+            plural = noun + "s"
+    return f"{n} {plural}"
 
 
 def duration_text(t: float) -> str:
@@ -99,7 +120,7 @@ class Progress:
             return
         self.log = True
         _ensure_handler()
-        head = f"{what}: started, {self.total} {unit}s"
+        head = f"{what}: started, {counted(self.total, unit)}"
         if self.initial:
             head += f" ({self.initial} done before)"
         logger.info(head + (f"; {estimate}" if estimate else ""))
@@ -136,14 +157,15 @@ class Progress:
             self.log = False
             now = time.monotonic()
             state = "done" if self.done >= self.total else "stopped"
-            logger.info(f"{self.what}: {state}, {self.done - self.initial} {self.unit}s in "
+            logger.info(f"{self.what}: {state}, {counted(self.done - self.initial, self.unit)} in "
                         f"{duration_text(now - self.t0)} ({self.done}/{self.total})")
 
     def _status(self, now: float) -> str:
         elapsed = now - self.t0
         new = self.done - self.initial
         pct = 100.0 * self.done / self.total if self.total else 100.0
-        text = f"{self.done}/{self.total} {self.unit}s ({pct:.0f} %), {duration_text(elapsed)} elapsed"
+        text = (f"{self.done}/{counted(self.total, self.unit)} ({pct:.0f} %), "
+                f"{duration_text(elapsed)} elapsed")
         if new > 0 and self.done < self.total:
             text += f", about {duration_text(elapsed / new * (self.total - self.done))} left"
         return text

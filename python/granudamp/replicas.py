@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .progress import counted
 from . import kernel
 from .closure import CLOSURE_LIMIT
 from .config import Config
@@ -177,7 +178,7 @@ class ReplicaSet:
         if not drifting:
             return ""
         first = drifting[0]
-        return (f"{len(drifting)} of {self.replicas} replicas are not steady (replica {first}: "
+        return (f"{len(drifting)} of {counted(self.replicas, 'replica')} are not steady (replica {first}: "
                 f"{self.analyses[first].steady}): the pooled values include their drift; "
                 f"run more cycles")
 
@@ -191,7 +192,7 @@ class ReplicaSet:
         if not open_:
             return ""
         worst = max(open_, key=lambda r: closures[r])
-        return (f"the energy ledger of {len(open_)} of {self.replicas} replicas does not "
+        return (f"the energy ledger of {len(open_)} of {counted(self.replicas, 'replica')} does not "
                 f"close within {CLOSURE_LIMIT:g} (replica {worst}: {closures[worst]:.2g}): "
                 "the dissipation they book is off by as much; lower run.dt")
 
@@ -219,7 +220,7 @@ class ReplicaSet:
 
     def __str__(self) -> str:
         seeds = ", ".join(map(str, self.seeds))
-        lines = [f"{self.replicas} replicas (throw seeds: {seeds}), pooled:",
+        lines = [f"{counted(self.replicas, 'replica')} (throw seeds: {seeds}), pooled:",
                  f"{'':>22s} {'value':>12s} {'error':>10s} {'within':>10s} {'between sd':>10s}"
                  f"  unit"]
         for k, v, e, w, b in self.table():
@@ -317,7 +318,7 @@ def load_replica_set(path: str | Path, cycles: int | None = None) -> ReplicaSet 
     for r, p in enumerate(paths[1:], start=1):
         if not p.is_file():
             raise FileNotFoundError(
-                f"{path} holds replica 0 of {d['replicas']} replicas, and replica {r}'s "
+                f"{path} holds replica 0 of {counted(d['replicas'], 'replica')}, and replica {r}'s "
                 f"file {p} is not there: the pooled analysis needs every replica's file "
                 "beside it")
     results, analyses = [], []

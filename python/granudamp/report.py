@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .progress import counted
 from .closure import closure_warning
 
 __all__ = ["FEW_CYCLES", "cycles_note", "report_text"]
@@ -23,10 +24,10 @@ def cycles_note(n: int) -> str:
     than :data:`FEW_CYCLES`), else ''."""
     n = int(n)
     if n <= 1:
-        return (f"{n} analysed cycle{'s' if n == 0 else ''}: no error can be estimated "
+        return (f"{counted(n, 'analysed cycle')}: no error can be estimated "
                 "(run more cycles)")
     if n < FEW_CYCLES:
-        return f"only {n} analysed cycles: the errors are rough"
+        return f"only {counted(n, 'analysed cycle')}: the errors are rough"
     return ""
 
 

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .progress import counted
 from . import kernel
 from .closure import CLOSURE_LIMIT, closure_warning
 from .units import estimate_units
@@ -161,7 +162,7 @@ class State:
             raise ValueError(f"State.{missing[0]} is None: a sphere's state needs z_d, v_d, "
                              "omega_h and omega_v (one entry per granule)")
         if n != info["number"]:
-            raise ValueError(f"the state has {n} granules but the case needs {info['number']}")
+            raise ValueError(f"the state has {counted(n, 'granule')} but the case needs {info['number']}")
         at = kernel.state_layout(info)
         cap, hist, slots = at.capacity, at.hist, at.wall_slots
         y = np.zeros(at.size)
@@ -170,12 +171,12 @@ class State:
         for name in kernel.granule_names(dim):
             p = np.atleast_1d(np.asarray(getattr(self, name), dtype=float)).ravel()
             if p.size != n:
-                raise ValueError(f"State.{name} has {p.size} entries, expected {n} (one per granule)")
+                raise ValueError(f"State.{name} has {counted(p.size, 'entry')}, expected {n} (one per granule)")
             y[at[name]] = p
         for name, size in (("ledger", kernel.N_LEDGER), ("impulse", kernel.N_IMPULSE)):
             v = np.asarray(getattr(self, name), dtype=float).ravel()
             if v.size != size:
-                raise ValueError(f"State.{name} has {v.size} entries, expected {size}")
+                raise ValueError(f"State.{name} has {counted(v.size, 'entry')}, expected {size}")
             y[at[name]] = v
         wall_shape = (n, slots) if dim == 2 else (n, slots, hist)
         xw = (np.zeros(wall_shape) if self.xi_wall is None
@@ -207,7 +208,7 @@ class State:
             pr = np.asarray(self.pairs, dtype=np.int64).reshape(-1, 2)
             npairs = len(pr)
             if npairs > cap:
-                raise ValueError(f"State.pairs has {npairs} pairs, more than the capacity {cap}")
+                raise ValueError(f"State.pairs has {counted(npairs, 'pair')}, more than the capacity {cap}")
             if npairs and (pr.min() < 0 or pr.max() >= n or np.any(pr[:, 0] >= pr[:, 1])):
                 raise ValueError("State.pairs must hold 0-based granule pairs (i, j) with i < j < n")
             order = np.lexsort((pr[:, 1], pr[:, 0]))
@@ -232,10 +233,10 @@ class State:
             kick = (np.full(k_size, np.nan) if self.kick is None
                     else np.asarray(self.kick, dtype=float).ravel())
             if kick.size != k_size:
-                raise ValueError(f"State.kick has {kick.size} entries, expected {k_size}")
+                raise ValueError(f"State.kick has {counted(kick.size, 'entry')}, expected {k_size}")
             y[at["kick"]] = kick
         if y.size != info["state_size"]:
-            raise ValueError(f"the state has {y.size} entries but the case needs "
+            raise ValueError(f"the state has {counted(y.size, 'entry')} but the case needs "
                              f"{info['state_size']}")
         return y, pairs, np.array(npairs, dtype=np.int32)
 
@@ -249,7 +250,7 @@ class State:
         npairs = int(npairs)
         at = kernel.state_layout(info)
         if y.size != at.size:
-            raise ValueError(f"the state vector has {y.size} entries but the case's layout "
+            raise ValueError(f"the state vector has {counted(y.size, 'entry')} but the case's layout "
                              f"{at.size}")
         n, cap, hist, slots, dim = at.n, at.capacity, at.hist, at.wall_slots, at.dimension
         kick = y[at["kick"]].copy() if at["kick"].stop > at["kick"].start else None
@@ -568,7 +569,7 @@ def _load(path: Path) -> Result:
 
             size, end, writing = hdf5_extent(path)
             if writing or (end is not None and size < end):   # its writer wrote this first
-                raise OSError(errno.EIO, f"{path} is truncated ({size} bytes): its root "
+                raise OSError(errno.EIO, f"{path} is truncated ({counted(size, 'byte')}): its root "
                               "attributes are not in it (a copy cut short?)")
             raise ValueError(f"{path} is not a granudamp result file (format attribute {fmt!r})")
         text = _attr_str(f.attrs["namelist"])

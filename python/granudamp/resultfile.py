@@ -65,6 +65,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from .progress import counted
 from . import kernel
 from .safefile import (FileLock, OutputError, check_room, check_whole, io_reason,
                        keep_broken, open_hdf5_read)
@@ -199,7 +200,7 @@ class ResultWriter:
                           for k in PARTICLES}
         for k, v in self.particles.items():
             if v.size != self.n:
-                raise ValueError(f"particles[{k!r}] has {v.size} entries, expected "
+                raise ValueError(f"particles[{k!r}] has {counted(v.size, 'entry')}, expected "
                                  f"{self.n} (one per granule)")
         state_size, capacity = int(info["state_size"]), int(info["pair_capacity"])
         attrs = {"namelist": namelist, "writer": "granudamp (Python)",
@@ -283,7 +284,7 @@ class ResultWriter:
     def _kept(self) -> str:
         """What the failure leaves: the committed samples, or (none yet) no file."""
         if self.committed:
-            return (f"; its {self.committed} samples before the failure are kept "
+            return (f"; its {counted(self.committed, 'sample')} before the failure are kept "
                     f"(granudamp run --resume {self.path} continues from them)")
         try:
             self.path.unlink()

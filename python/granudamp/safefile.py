@@ -36,6 +36,7 @@ import struct
 import sys
 from contextlib import contextmanager
 from pathlib import Path
+from .progress import counted
 from typing import Iterable, Iterator
 
 __all__ = ["OutputError", "OutputBusy", "OutputExists", "FileLock", "guard_output",
@@ -428,7 +429,7 @@ def check_room(path: str | Path, nbytes: float) -> None:
             size = 0
         if size + nbytes > soft:
             raise OutputError(errno.EFBIG, f"cannot write {path}: {os.strerror(errno.EFBIG)} "
-                              f"(the process may write files of at most {soft} bytes)")
+                              f"(the process may write files of at most {counted(soft, 'byte')})")
 
 
 _BROKEN: list = []
@@ -472,7 +473,7 @@ def hdf5_extent(path: str | Path) -> tuple[int, int | None, bool]:
         size = os.fstat(fh.fileno()).st_size
     if not head.startswith(_SIGNATURE) or len(head) < 12:
         if len(head) < 8 and _SIGNATURE.startswith(head) and head:
-            raise OSError(errno.EIO, f"{path} is truncated ({size} bytes): not a whole HDF5 file")
+            raise OSError(errno.EIO, f"{path} is truncated ({counted(size, 'byte')}): not a whole HDF5 file")
         return size, None, False     # not HDF5 at offset 0: h5py says what it is
     version = head[8]
     if version in (0, 1):
@@ -500,7 +501,7 @@ def check_whole(path: str | Path) -> None:
     (:func:`granudamp.result.load`)."""
     size, end, writing = hdf5_extent(path)
     if end is not None and size < end and not writing:
-        raise OSError(errno.EIO, f"{path} is truncated: {size} bytes of the {end} its "
+        raise OSError(errno.EIO, f"{path} is truncated: {size} of the {counted(end, 'byte')} its "
                       "HDF5 header records (cut short by a full disk or an unfinished copy?)")
 
 
@@ -516,13 +517,13 @@ def check_within(path: str | Path, dataset, rows: int) -> None:
         offset = d.get_offset()
         if offset is not None and offset + d.get_storage_size() > size:
             raise OSError(errno.EIO, f"{path} is truncated: {dataset.name} lies beyond its "
-                          f"end ({size} bytes)")
+                          f"end ({counted(size, 'byte')})")
         return
     for i in range(d.get_num_chunks()):
         info = d.get_chunk_info(i)
         if info.chunk_offset[0] < rows and info.byte_offset + info.size > size:
             raise OSError(errno.EIO, f"{path} is truncated: the samples of {dataset.name} "
-                          f"from row {info.chunk_offset[0]} lie beyond its end ({size} bytes)")
+                          f"from row {info.chunk_offset[0]} lie beyond its end ({counted(size, 'byte')})")
 
 
 def open_hdf5_read(path: str | Path):

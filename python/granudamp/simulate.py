@@ -17,6 +17,7 @@ from typing import Callable
 
 import numpy as np
 
+from .progress import counted
 from . import kernel
 from .config import Config
 from .errors import ConfigError
@@ -130,7 +131,7 @@ def simulate(cfg: Config, state: State | None = None,
         step0 = 0
     else:
         if state.n != n:
-            raise ValueError(f"the state has {state.n} granules but the case has {n}")
+            raise ValueError(f"the state has {counted(state.n, 'granule')} but the case has {n}")
         if state.pairs is None and cfg.run.topology == "lattice":
             state = state.copy()
             _, p0, n0 = kernel.initial_state(text, info, signal)
@@ -209,7 +210,7 @@ def simulate(cfg: Config, state: State | None = None,
         except KeyboardInterrupt:
             interrupted = True
             warnings.warn(f"interrupted at t = {istep * info['dt']:.6g} s: returning the "
-                          f"{samples.done} of {nsamp} samples computed", RuntimeWarning,
+                          f"{samples.done} of {counted(nsamp, 'sample')} computed", RuntimeWarning,
                           stacklevel=2)
         except BaseException:
             if writer is not None:
@@ -266,7 +267,7 @@ def simulate(cfg: Config, state: State | None = None,
     if not result.closure_ok:
         warnings.warn(closure_warning(result.energy_closure), LedgerWarning, stacklevel=2)
     if result.lattice_violations:
-        warnings.warn(f"{result.lattice_violations} sampled overlaps between lattice "
+        warnings.warn(f"{counted(result.lattice_violations, 'sampled overlap')} between lattice "
                       "non-neighbours: the lattice topology assumption failed in this run",
                       RuntimeWarning, stacklevel=2)
     return result
@@ -586,7 +587,7 @@ def _check_held_snapshots(info: dict) -> None:
         avail = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
     if held > 0.8 * avail:
         raise ConfigError(f"this run would hold {held / 2**30:.1f} GB of granule snapshots "
-                          f"({info['granule_samples']} of {info['number']} granules) in "
+                          f"({info['granule_samples']} of {counted(info['number'], 'granule')}) in "
                           f"memory and this machine has {avail / 2**30:.1f} GB available: "
                           "stream them to a file with simulate(..., out='run.h5'), or raise "
                           "output.granule_every (0: none)")
@@ -626,7 +627,7 @@ def _progress(progress, total, info, text):
     estimate = kernel.plan(text)
     if total < info["nsamples"]:        # a run resumed: what is left of it
         left = info["wall_time_estimate"] * total / max(info["nsamples"], 1)
-        estimate += (f"; {total} of its {info['nsamples']} samples left, about "
+        estimate += (f"; {total} of its {counted(info['nsamples'], 'sample')} left, about "
                      f"{duration_text(left)}")
     return Progress(total, "sample", f"granudamp n={info['number']}", progress,
                     estimate=estimate, leave=False), None

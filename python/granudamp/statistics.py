@@ -33,6 +33,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable, Sequence
 
+from .progress import counted
 import numpy as np
 
 __all__ = ["autocorrelation_time", "mean_error", "delta_series", "estimate_with_error",
@@ -235,8 +236,8 @@ def pool_replicas(values: Sequence[float], errors: Sequence[float]) -> Pooled:
     theta = np.asarray(values, dtype=float).ravel()
     s = np.asarray(errors, dtype=float).ravel()
     if theta.size == 0 or theta.size != s.size:
-        raise ValueError(f"pool_replicas needs one error per value, got {theta.size} values "
-                         f"and {s.size} errors")
+        raise ValueError(f"pool_replicas needs one error per value, got "
+                         f"{counted(theta.size, 'value')} and {counted(s.size, 'error')}")
     R = theta.size
     if R == 1:
         return Pooled(float(theta[0]), float(s[0]), float(s[0]), float("nan"), 1, np.ones(1),
@@ -244,8 +245,8 @@ def pool_replicas(values: Sequence[float], errors: Sequence[float]) -> Pooled:
                       "arrangements (use replicas >= 3)")
     ok = np.isfinite(theta)
     if not ok.all():
-        raise ValueError(f"pool_replicas: run(s) {np.flatnonzero(~ok).tolist()} have a "
-                         "non-finite estimate")
+        raise ValueError(f"pool_replicas: {counted((~ok).sum(), 'run')} "
+                         f"({np.flatnonzero(~ok).tolist()}) with a non-finite estimate")
     if np.all(theta == theta[0]) and np.all(s == 0):      # exact and equal (e.g. zero)
         return Pooled(float(theta[0]), 0.0, 0.0, 0.0, R, np.full(R, 1.0 / R))
     if not np.all(np.isfinite(s) & (s >= 0)) or not np.any(s > 0):
@@ -270,7 +271,8 @@ def pool_replicas(values: Sequence[float], errors: Sequence[float]) -> Pooled:
     err = float(np.sqrt(max(1.0, q) / ws.sum()))
     note = ""
     if R < MIN_REPLICAS_BETWEEN:
-        note = (f"{R} runs: the between-run variance rests on {R - 1} degree of freedom, "
+        note = (f"{counted(R, 'run')}: the between-run variance rests on "
+                f"{counted(R - 1, 'degree of freedom', 'degrees of freedom')}, "
                 "so the pooled error is itself uncertain by a factor of about 2 "
                 f"(use replicas >= {MIN_REPLICAS_BETWEEN})")
     return Pooled(mu, err, float(1.0 / np.sqrt(S1)), float(np.sqrt(tau2)), R,

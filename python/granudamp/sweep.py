@@ -42,6 +42,7 @@ import numpy as np
 from .analysis import analyze
 from .builtin import builtin_case_path, case_path
 from .config import Config, ConfigError
+from .progress import counted
 from .cores import available_cores, check_threads, share_cores, warn_oversubscribed
 from .simulate import simulate
 from .units import ENERGY_PER_CYCLE
@@ -436,9 +437,10 @@ def _sweep_locked(out: Path, base: Config, cases, texts: dict, job: "_Job", figu
                 bar.update(1, note=_postfix(record))
     except KeyboardInterrupt as exc:     # what the interruption kept, for the command's line
         exc.granudamp_outcome = (
-            f"interrupted; the {len(computed)} case(s) finished are kept in {out}"
+            f"interrupted; {out} keeps the {counted(len(computed), 'case')} finished"
+            + (f" and the {len(done)} already there" if done else "")
             if computed else "interrupted before a case finished: no case was written"
-            + (f" ({len(done)} already in {out} are kept)" if done else ""))
+            + (f" ({out} keeps the {counted(len(done), 'case')} already there)" if done else ""))
         raise
     finally:
         store.close()
@@ -492,7 +494,7 @@ def precision_note(record: dict, job: "_Job") -> str:
             + (f" (within {100 * job.precision:g} %)" if within else
                f", not {100 * job.precision:g} %,")
             + f" when the run reached max_cycles = {job.max_cycles or DEFAULT_SWEEP_MAX_CYCLES} "
-            f"({record['cycles_run']} whole cycles)")
+            f"({counted(record['cycles_run'], 'whole cycle')})")
     if not a["steady"]:
         return head + "; the run is not steady (its amplitude still drifts)"
     if within:
@@ -581,7 +583,8 @@ def _postfix(record) -> str:
     else:
         head = (f"xi={a['xi']:.4f}+-{a['xi_error']:.4f} "
                 f"m_eq={a['m_eq']:.3f}+-{a['m_eq_error']:.3f} kg")
-    return f"{record['name']}: {head} ({record['cycles_run']} cycles, {record['wall_time']:.0f} s)"
+    return (f"{record['name']}: {head} ({counted(record['cycles_run'], 'cycle')}, "
+            f"{record['wall_time']:.0f} s)")
 
 
 def _base_config(case, overrides) -> Config:
@@ -634,8 +637,8 @@ def _estimate(todo, cases, job, nproc, scheduler) -> str:
             ext = _extended(cfg, job.precision, job.max_cycles)
             most.append(job.replicas
                         * kernel.prepare(ext.to_namelist_text())["wall_time_estimate"])
-    where = "on the Dask cluster" if scheduler else f"on {nproc} worker(s)" + (
-        "" if job.threads is None else f" of {job.threads} thread(s)")
+    where = "on the Dask cluster" if scheduler else f"on {counted(nproc, 'worker')}" + (
+        "" if job.threads is None else f" of {counted(job.threads, 'thread')}")
     span = _duration(sum(least)) if job.precision is None else (
         f"{_duration(sum(least))} (run.cycles) to {_duration(sum(most))} (max_cycles = "
         f"{job.max_cycles or DEFAULT_SWEEP_MAX_CYCLES})")
@@ -645,9 +648,9 @@ def _estimate(todo, cases, job, nproc, scheduler) -> str:
     what = "E_d" if any(c.excitation.drive == "container" for c in cases.values()) else "xi"
     prec = "" if job.precision is None else f" each to {what} within {100 * job.precision:g} %,"
     if job.replicas > 1:
-        prec = f", {job.replicas} replicas each" + (prec.replace(" each to", " pooled to")
+        prec = f", {counted(job.replicas, 'replica')} each" + (prec.replace(" each to", " pooled to")
                                                     if prec else ",")
-    return (f"granudamp sweep: {len(todo)} cases to compute{prec} estimated {span} of CPU "
+    return (f"granudamp sweep: {counted(len(todo), 'case')} to compute{prec} estimated {span} of CPU "
             f"time {where}{wall}")
 
 

@@ -59,6 +59,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from .progress import counted
 from .analysis import MECHANISMS
 from .units import ANALYSIS_UNITS, ENERGY_PER_CYCLE, estimate_units
 from .config import Config, ConfigError
@@ -520,7 +521,7 @@ def load_sweep(path: str | Path) -> SweepResult:
 
         raise ValueError(f"{path}: the sweep index cannot be read ({io_reason(broken)}); "
                          f"running the same sweep again rebuilds it from its "
-                         f"{len(_case_files(path))} case files")
+                         f"{counted(len(_case_files(path)), 'case file')}")
     with h5py.File(path, "r") as f:
         if f.attrs.get("format") != FORMAT:
             raise ValueError(f"{path} is not a granudamp sweep file")
@@ -532,7 +533,7 @@ def load_sweep(path: str | Path) -> SweepResult:
         except OutputBusy:      # a sweep is writing it: read its case files, write nothing
             return _read_cases(path)
         except OSError as exc:
-            warnings.warn(f"{path}: the index lacks {len(stale)} finished case(s) and cannot "
+            warnings.warn(f"{path}: the index lacks {counted(len(stale), 'finished case')} and cannot "
                           f"be rebuilt here ({exc}); reading it as it is", RuntimeWarning,
                           stacklevel=2)
     with h5py.File(path, "r") as f:
