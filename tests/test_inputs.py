@@ -107,6 +107,38 @@ def test_a_value_the_reader_cannot_read_is_named_with_its_field(tmp_path, text, 
     assert not (tmp_path / "o.h5").exists()
 
 
+@pytest.mark.parametrize("text, field", [
+    ("&granules total_mass = 1e, number = 10 /", "granules.total_mass = 1e"),
+    ("&granules number = 10, total_mass = 1e, seed = 3 /", "granules.total_mass = 1e"),
+    ("&granules total_mass = 1e\n number = 10 /", "granules.total_mass = 1e"),
+    ("&primary mass = 20.0, stiffness = 1e /", "primary.stiffness = 1e"),
+    ("&contact mu_wall = 0.3, no_tension = 3 /", "contact.no_tension = 3"),
+])
+def test_a_value_the_reader_cannot_read_among_other_fields_is_named(tmp_path, text, field):
+    """A value of the wrong kind in a group of several fields: the reader's message
+    ('Bad real number in item 1 of list input', the item counted in the slice one part
+    of the model reads) went out with the slice's names; now the field and its value,
+    as for a group of one field, in the API (at reading and at validate) and the solver."""
+    from granudamp import kernel
+
+    for read in (lambda: gd.Config.from_namelist_text(text),
+                 lambda: kernel.prepare(text)):     # what validate() hands the kernel
+        with pytest.raises(gd.ConfigError) as exc:
+            read()
+        msg = str(exc.value)
+        assert msg.startswith(f"{field} cannot be read ("), msg
+        assert "in item" not in msg and "allowed names" not in msg, msg
+        assert "a number is written 20.0" in msg
+    nml = tmp_path / "c.nml"
+    nml.write_text(text.replace("/", "\n/") + "\n")
+    proc = subprocess.run([solver_path(), str(nml), str(tmp_path / "o.h5")],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2, proc.stderr
+    assert f"{field} cannot be read (" in proc.stderr and "in item" not in proc.stderr, \
+        proc.stderr
+    assert not (tmp_path / "o.h5").exists()
+
+
 def test_set_refuses_a_fraction_for_an_integer_field(capsys):
     assert main(["run", "--set", "run.cycles=6.7", "--out", "never.h5"]) == 2
     assert "run.cycles = '6.7' is not allowed: it must be an integer" in capsys.readouterr().err

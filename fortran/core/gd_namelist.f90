@@ -474,11 +474,11 @@ contains
       call set_error(err, GD_BAD_INPUT, 'unknown name '''//trim(iomsg(i + 5:))// &
         ''' in namelist group &'//group//' (allowed: '//names//')')
     else
-      if (present(lines)) then    ! a value of the wrong kind, in a slice of one item
-        call item_holding(lines, allowed, '', field, value, part)
+      if (present(lines)) then    ! a value of the wrong kind: the item the reader names
+        call item_holding(lines, allowed, '', field, value, part, reader_item(iomsg))
         if (len(field) > 0) then
           call set_error(err, GD_BAD_INPUT, group//'.'//field//' = '//value// &
-            ' cannot be read ('//trim(iomsg)//')'//hint)
+            ' cannot be read ('//reader_reason(iomsg)//')'//hint)
           return
         end if
       end if
@@ -487,16 +487,47 @@ contains
     end if
   end subroutine nml_status
 
+  !> The item the reader's message names ('Bad real number in item 2 of list input':
+  !! the slice's second item, counted as the reader reads them, one a name); 0: none.
+  integer function reader_item(iomsg)
+    character(len=*), intent(in) :: iomsg
+    integer :: i, j, ios
+    reader_item = 0
+    i = index(iomsg, ' in item ')
+    if (i == 0) return
+    i = i + len(' in item ')
+    j = verify(iomsg(i:)//' ', '0123456789') + i - 2
+    if (j < i) return
+    read (iomsg(i:j), *, iostat=ios) reader_item
+    if (ios /= 0) reader_item = 0
+  end function reader_item
+
+  !> The reader's message without where in the slice it was ('Bad real number'): the
+  !! item it counts is one of the slice, not of the group as the case writes it.
+  function reader_reason(iomsg) result(s)
+    character(len=*), intent(in) :: iomsg
+    character(len=:), allocatable :: s
+    integer :: i
+    i = index(iomsg, ' in item ')
+    if (i == 0) then
+      s = trim(iomsg)
+    else
+      s = iomsg(1:i - 1)
+    end if
+  end function reader_reason
+
   !> The item of the slice `lines` ('&group', its items, '/'; each item begins a line
   !! with `name =`, `name` one of `allowed`) whose value holds `bad`, the text the reader
   !! took for a name: its field, its value as written and the part of it that is `bad`.
   !! The reader joins a value's rest to the next item's name ('abc' then 'radius = ...'
   !! gives 'abcradius') and drops commas and a leading '.', so an item also holds `bad`
   !! when an end of its value, without blanks and commas, begins it.  When `bad` is
-  !! blank or in no value: the slice's only item (field blank: more than one).
-  subroutine item_holding(lines, allowed, bad, field, value, part)
+  !! blank or in no value: the slice's only item, or its item `nth` (counted from 1, as
+  !! the reader counts them) where given and there (field blank: none of these).
+  subroutine item_holding(lines, allowed, bad, field, value, part, nth)
     character(len=*), intent(in) :: lines(:), allowed, bad
     character(len=:), allocatable, intent(out) :: field, value, part
+    integer, intent(in), optional :: nth
     type :: one_t
       character(len=:), allocatable :: f, v
     end type one_t
@@ -544,6 +575,10 @@ contains
     end if
     if (items == 1) then
       field = it(1)%f; value = it(1)%v
+    else if (present(nth)) then
+      if (nth >= 1 .and. nth <= items) then
+        field = it(nth)%f; value = it(nth)%v
+      end if
     end if
   contains
     function squeezed(s) result(r)               ! without blanks and commas
