@@ -41,7 +41,7 @@ program granudamp_solve
   use gd_format, only: state_units
   implicit none
 
-  character(len=:), allocatable :: arg, out_path, text
+  character(len=:), allocatable :: arg, out_path, text, notes
   character(len=:), allocatable :: word_arg
   character(len=:), allocatable :: column_names, column_units   ! the granule snapshots' columns
   type(case_input_t) :: cfg
@@ -95,7 +95,8 @@ program granudamp_solve
   end do
   if (npos == 0) call usage(2)
   call read_text(arg, text)
-  call read_case(text, cfg, err)
+  call read_case(text, cfg, err, notes)
+  if (err%code == 0) call say_notes(notes)
   if (err%code == 0) call build_model(cfg, m, err)
   if (err%code /= 0) call fail(arg//': '//trim(err%message), 2)
   if (npos < 2) out_path = m%plan%file
@@ -304,6 +305,20 @@ contains
 
   !> The whole file as text, lines joined by newlines.  Read line by line with
   !! non-advancing input, so a pipe or a FIFO (no size to ask for) reads as a file does.
+  !> Each line of `notes` (joined by new_line) as a warning of one line.
+  subroutine say_notes(notes)
+    character(len=*), intent(in) :: notes
+    integer :: a, b
+    a = 1
+    do while (a <= len(notes))
+      b = index(notes(a:), new_line('a'))
+      b = merge(len(notes), a + b - 2, b == 0)
+      if (b >= a) write (error_unit, '(a)') 'granudamp-solve: warning: '//notes(a:b)
+      a = b + 2
+    end do
+    flush (error_unit)
+  end subroutine say_notes
+
   subroutine read_text(path, text)
     character(len=*), intent(in) :: path
     character(len=:), allocatable, intent(out) :: text

@@ -1,7 +1,9 @@
 """Inputs read as written: UTF-8 text and paths in every front end, integer fields,
 run lengths and sweep case names."""
 
+import re
 import subprocess
+import warnings
 
 import numpy as np
 import pytest
@@ -224,3 +226,51 @@ def test_the_command_line_shows_a_warning_in_one_line(tmp_path, capsys, monkeypa
     assert "granudamp: warning: the bed was still moving" in err
     assert not any("RuntimeWarning" in line or ".py:" in line for line in err)
     assert warnings.showwarning is shown            # the library's own is left as it was
+
+
+DUPLICATED = "&run dt = 1e-6, cycles = 2, dt = 2e-6 /\n&granules total_mass = 0.2, number = 10 /\n"
+DUP_NOTE = ("namelist group &run gives dt twice (dt = 1e-6, then dt = 2e-6): the last, "
+            "dt = 2e-6, holds (give each field once)")
+
+
+def test_a_field_given_twice_in_a_group_is_warned_of_in_one_line(tmp_path, capsys):
+    """The reader takes `dt = 1e-6, dt = 2e-6` with the last value, silently; a case
+    rarely means that.  One warning line naming the group, the field, both values and the
+    one that holds: in the API, on the command line and in the solver."""
+    with pytest.warns(UserWarning) as caught:
+        cfg = gd.Config.from_namelist_text(DUPLICATED)
+    assert [str(w.message) for w in caught] == [DUP_NOTE]
+    assert cfg.run.dt == 2e-6
+    with pytest.warns(UserWarning) as caught:      # three times, names in any case
+        gd.Config.from_namelist_text("&granules total_mass = 0.2\n number = 10, "
+                                     "Total_Mass = 0.3 ! a note\n total_mass=0.4 /")
+    assert [str(w.message) for w in caught] == [
+        "namelist group &granules gives total_mass 3 times (total_mass = 0.2, then "
+        "total_mass = 0.3, then total_mass = 0.4): the last, total_mass = 0.4, holds "
+        "(give each field once)"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")             # each field once: no warning
+        gd.Config.from_namelist_text("&run dt = 1e-6, cycles = 2 /")
+        gd.Config.from_namelist_text("&run dt = 1e-6 /\n&primary mass = 20.0 /")
+    nml = tmp_path / "c.nml"
+    nml.write_text(DUPLICATED)
+    with pytest.warns(UserWarning, match=rf"^{re.escape(str(nml))}: namelist group &run"):
+        gd.Config.from_namelist(nml)
+
+    import granudamp as gdmod
+
+    def stop(*args, **kwargs):
+        raise KeyboardInterrupt
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(gdmod, "simulate", stop)
+        assert main(["run", "--case", str(nml), "--out", str(tmp_path / "r.h5")]) == 130
+    err = capsys.readouterr().err
+    assert f"granudamp: warning: {nml}: {DUP_NOTE}\n" in err, err
+
+    proc = subprocess.run([solver_path(), str(nml), str(tmp_path / "o.h5")],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr.splitlines()[0] == f"granudamp-solve: warning: {DUP_NOTE}"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")             # warned of when it ran, not at loading
+        assert gd.load(tmp_path / "o.h5").config.run.dt == 2e-6

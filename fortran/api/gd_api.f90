@@ -107,20 +107,23 @@ subroutine gd_format(out)
   out = format_text()
 end subroutine gd_format
 
-!> Every field with its value after reading `text` (defaults where absent).
-subroutine gd_echo(text, out, ierr, msg)
+!> Every field with its value after reading `text` (defaults where absent), and in
+!! `notes` a line for each field `text` gives more than once in its group.
+subroutine gd_echo(text, out, notes, ierr, msg)
   use gd_errors, only: error_t
   use gd_model, only: case_input_t, read_case, write_case
   implicit none
   character(len=*), intent(in) :: text
   character(len=16384), intent(out) :: out
+  character(len=4096), intent(out) :: notes
   integer, intent(out) :: ierr
   character(len=512), intent(out) :: msg
   type(case_input_t) :: inp
   type(error_t) :: err
-  character(len=:), allocatable :: buf
+  character(len=:), allocatable :: buf, said
   out = ''
-  call read_case(text, inp, err)
+  call read_case(text, inp, err, said)
+  notes = said
   if (err%code == 0) then
     call write_case(inp, buf)
     out = buf

@@ -18,6 +18,7 @@ module gd_namelist
   implicit none
   private
   public :: namelist_t, read_namelist, group_slice, claim_check, nml_status, path_fits
+  public :: repeated_fields
   public :: echo_t, echo_group, echo_text, name_len, path_len
 
   integer, parameter :: name_len = 32
@@ -115,6 +116,72 @@ contains
       return
     end do
   end subroutine claim_check
+
+  !> A field given more than once in one group (`&run dt = 1e-6, dt = 2e-6 /`): the
+  !! reader takes each in turn and the last holds, and a case rarely means that.  One
+  !! line a field so given, naming the group, the field, every value and the one that
+  !! holds; the lines joined by new_line ('' when every field is given once).  A field
+  !! is its name with its subscript (`x(1)` and `x(2)` are two).
+  function repeated_fields(nml) result(notes)
+    type(namelist_t), intent(in) :: nml
+    character(len=:), allocatable :: notes
+    character(len=:), allocatable :: key, values, last
+    integer :: k, j, times
+    logical :: said
+    notes = ''
+    do k = 1, nml%count
+      key = item_key(nml%items(k)%text)
+      said = .false.
+      do j = 1, k - 1                     ! said with the first time it is given
+        if (nml%items(j)%group == nml%items(k)%group) then
+          if (item_key(nml%items(j)%text) == key) said = .true.
+        end if
+        if (said) exit
+      end do
+      if (said) cycle
+      times = 1; values = key//' = '//item_value(nml%items(k)%text)
+      last = item_value(nml%items(k)%text)
+      do j = k + 1, nml%count
+        if (nml%items(j)%group /= nml%items(k)%group) cycle
+        if (item_key(nml%items(j)%text) /= key) cycle
+        times = times + 1
+        last = item_value(nml%items(j)%text)
+        values = values//', then '//key//' = '//last
+      end do
+      if (times == 1) cycle
+      if (len(notes) > 0) notes = notes//new_line('a')
+      notes = notes//'namelist group &'//trim(nml%items(k)%group)//' gives '//key
+      if (times == 2) then
+        notes = notes//' twice'
+      else
+        notes = notes//' '//int_str(times)//' times'
+      end if
+      notes = notes//' ('//values//'): the last, '//key//' = '//last// &
+        ', holds (give each field once)'
+    end do
+  contains
+    function item_key(text) result(s)     ! the name and subscript, lower case, no blanks
+      character(len=*), intent(in) :: text
+      character(len=:), allocatable :: s
+      integer :: i, e
+      e = index(text, '=')
+      s = ''
+      do i = 1, e - 1
+        if (text(i:i) /= ' ' .and. text(i:i) /= new_line('a')) s = s//text(i:i)
+      end do
+      s = lower(s)
+    end function item_key
+    function item_value(text) result(s)   ! as written, on one line
+      character(len=*), intent(in) :: text
+      character(len=:), allocatable :: s
+      integer :: i
+      s = text(index(text, '=') + 1:)
+      do i = 1, len(s)
+        if (s(i:i) == new_line('a')) s(i:i) = ' '
+      end do
+      s = trim(adjustl(s))
+    end function item_value
+  end function repeated_fields
 
   !> The fields asked for in `group`, comma-separated.
   function allowed_names(nml, group) result(s)

@@ -9,7 +9,8 @@ module gd_model
   use gd_errors, only: error_t
   use gd_text, only: real_str, int_str, bytes_text, duration_text
   use gd_machine, only: available_memory
-  use gd_namelist, only: namelist_t, echo_t, read_namelist, claim_check, echo_text
+  use gd_namelist, only: namelist_t, echo_t, read_namelist, claim_check, echo_text, &
+    repeated_fields
   use gd_fields, only: fields_t, bad, check_nonneg
   use gd_particles, only: particles_input_t, particles_t, particle_fields, particles_namelist, &
     make_particles, particle_info_names, particle_info_units, particle_info, granule_mass, &
@@ -111,14 +112,19 @@ contains
 
   !> Read a case from namelist text (lines separated by newline characters): each group
   !! by the parts that own its fields, in the groups' order; absent groups and fields
-  !! keep their defaults; an unknown group or name is an error.
-  subroutine read_case(text, inp, err)
+  !! keep their defaults; an unknown group or name is an error.  `notes`: a line for each
+  !! field given more than once in its group, the last value holding (gd_namelist's
+  !! `repeated_fields`; '' if none), for the caller to warn of.
+  subroutine read_case(text, inp, err, notes)
     character(len=*), intent(in) :: text
     type(case_input_t), intent(out) :: inp
     type(error_t), intent(inout) :: err
+    character(len=:), allocatable, intent(out), optional :: notes
     type(namelist_t) :: nml
+    if (present(notes)) notes = ''
     call read_namelist(text, groups, nml, err)
     if (err%code /= 0) return
+    if (present(notes)) notes = repeated_fields(nml)
     call primary_namelist(inp%primary, err, nml=nml)
     call claim_check(nml, 'primary', err)
     call container_namelist(inp%container, err, nml=nml)

@@ -19,6 +19,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import io
+import warnings
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
@@ -157,11 +158,21 @@ class Config(_Group):
         return cfg
 
     @classmethod
-    def from_namelist_text(cls, text: str) -> "Config":
-        """Read namelist text with the kernel's Fortran reader (as granudamp-solve does)."""
+    def from_namelist_text(cls, text: str, *, warn: bool = True,
+                           source: str | Path | None = None) -> "Config":
+        """Read namelist text with the kernel's Fortran reader (as granudamp-solve does).
+
+        A field given more than once in a group (``&run dt = 1e-6, dt = 2e-6 /``), which
+        the reader takes with its last value, is warned of in one line (a UserWarning
+        naming the group, the field, its values and the one that holds); `warn` False:
+        not (a result file's namelist, warned of when it was run); `source`: the file the
+        text is from, named at the warning's head."""
         if "\x00" in text:
             raise ConfigError("the text holds NUL bytes: a namelist is plain text")
-        full = kernel.echo(text)            # every field, as the Fortran reader sees them
+        full, notes = kernel.echo_notes(text)   # every field, as the Fortran reader sees them
+        for note in notes if warn else ():
+            warnings.warn(note if source is None else f"{source}: {note}", UserWarning,
+                          stacklevel=2 if source is None else 3)
         data = {group: dict(values) for group, values in f90nml.reads(full).items()}
         return cls.from_dict(data)
 
@@ -179,7 +190,7 @@ class Config(_Group):
             raise ConfigError(f"{path}: not a text file (byte {exc.start} is not UTF-8): "
                               "a namelist is plain text") from None
         try:
-            return cls.from_namelist_text(text)
+            return cls.from_namelist_text(text, source=path)
         except ConfigError as exc:
             raise ConfigError(f"{path}: {exc}") from None
 

@@ -258,9 +258,15 @@ def particles(text: str, signal=None) -> dict[str, np.ndarray]:
 
 def echo(text: str) -> str:
     """The full namelist the kernel reads from `text` (defaults where absent)."""
-    out, ierr, msg = _k.gd_echo(_bytes(text))
+    return echo_notes(text)[0]
+
+
+def echo_notes(text: str) -> tuple[str, list[str]]:
+    """:func:`echo`, and a line for each field `text` gives more than once in its group
+    (the last value holds; a case rarely means that)."""
+    out, notes, ierr, msg = _k.gd_echo(_bytes(text))
     _check(ierr, msg)
-    return _text(out)
+    return _text(out), [line for line in _text(notes).splitlines() if line.strip()]
 
 
 def initial_state(text: str, info: dict, signal=None):

@@ -581,7 +581,7 @@ def _load(path: Path) -> Result:
         if samples is None:             # the older layout: every dataset whole
             samples = len(f["series"]["t"])
             snapshots = len(f["granules"]["z_h"]) if "z_h" in f["granules"] else 0
-        config = Config.from_namelist_text(text)
+        config = Config.from_namelist_text(text, warn=False)    # warned of when it ran
         if any(k not in info for k in ("wall_slots", "contact_history", "kick_size",
                                        "rolling_history", "twisting_history")):
             for k, v in kernel.prepare(text).items():    # a file written before them
