@@ -248,6 +248,12 @@ def test_a_field_given_twice_in_a_group_is_warned_of_in_one_line(tmp_path, capsy
         "namelist group &granules gives total_mass 3 times (total_mass = 0.2, then "
         "total_mass = 0.3, then total_mass = 0.4): the last, total_mass = 0.4, holds "
         "(give each field once)"]
+    with pytest.warns(UserWarning) as caught:      # an empty value keeps the one before
+        assert gd.Config.from_namelist_text("&run dt = 1e-6, dt = , cycles = 2 /").run.dt \
+            == 1e-6
+    assert [str(w.message) for w in caught] == [
+        "namelist group &run gives dt twice (dt = 1e-6, then dt = ): dt = 1e-6 holds, an "
+        "empty value keeping the one before (give each field once)"]
     with warnings.catch_warnings():
         warnings.simplefilter("error")             # each field once: no warning
         gd.Config.from_namelist_text("&run dt = 1e-6, cycles = 2 /")

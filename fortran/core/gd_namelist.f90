@@ -120,12 +120,13 @@ contains
   !> A field given more than once in one group (`&run dt = 1e-6, dt = 2e-6 /`): the
   !! reader takes each in turn and the last holds, and a case rarely means that.  One
   !! line a field so given, naming the group, the field, every value and the one that
-  !! holds; the lines joined by new_line ('' when every field is given once).  A field
-  !! is its name with its subscript (`x(1)` and `x(2)` are two).
+  !! holds (the last that is not a null value, `dt = ,`); the lines joined by new_line
+  !! ('' when every field is given once).  A field is its name with its subscript
+  !! (`x(1)` and `x(2)` are two).
   function repeated_fields(nml) result(notes)
     type(namelist_t), intent(in) :: nml
     character(len=:), allocatable :: notes
-    character(len=:), allocatable :: key, values, last
+    character(len=:), allocatable :: key, values, last, given
     integer :: k, j, times
     logical :: said
     notes = ''
@@ -145,10 +146,11 @@ contains
         if (nml%items(j)%group /= nml%items(k)%group) cycle
         if (item_key(nml%items(j)%text) /= key) cycle
         times = times + 1
-        last = item_value(nml%items(j)%text)
-        values = values//', then '//key//' = '//last
+        given = item_value(nml%items(j)%text)
+        values = values//', then '//key//' = '//given
+        if (len(given) > 0) last = given   ! a null value keeps the one before
       end do
-      if (times == 1) cycle
+      if (times == 1 .or. len(last) == 0) cycle     ! (no value at all: the default stands)
       if (len(notes) > 0) notes = notes//new_line('a')
       notes = notes//'namelist group &'//trim(nml%items(k)%group)//' gives '//key
       if (times == 2) then
@@ -156,8 +158,13 @@ contains
       else
         notes = notes//' '//int_str(times)//' times'
       end if
-      notes = notes//' ('//values//'): the last, '//key//' = '//last// &
-        ', holds (give each field once)'
+      if (len(given) > 0) then
+        notes = notes//' ('//values//'): the last, '//key//' = '//last// &
+          ', holds (give each field once)'
+      else
+        notes = notes//' ('//values//'): '//key//' = '//last//' holds, an empty value '// &
+          'keeping the one before (give each field once)'
+      end if
     end do
   contains
     function item_key(text) result(s)     ! the name and subscript, lower case, no blanks
