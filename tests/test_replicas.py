@@ -118,7 +118,7 @@ import granudamp as gd  # noqa: E402
 from granudamp.errors import ConfigError  # noqa: E402
 from granudamp.replicas import replica_path, replica_state, settled_bed  # noqa: E402
 from granudamp.simulate import run_replicas  # noqa: E402
-from granudamp.result import load_replicas  # noqa: E402
+from granudamp.result import load_replicas, replica_of  # noqa: E402
 from granudamp.sweep import default_case_path  # noqa: E402
 
 
@@ -311,6 +311,7 @@ def test_replica_files_are_continued_in_place_to_the_pooled_precision(tmp_path):
         assert done.complete and path == str(replica_path(out, r))
         assert 0 <= done.t[-1] - 14 / done.info["frequency"] < (
             done.info["output_every"] * done.info["dt"])
+        assert replica_of(path) == (None if r == 0 else (out, r))   # kept as continued
     assert not list(tmp_path.glob("*.part"))
     d = load_replicas(out)
     assert d["precision"] == 1e-5 and d["precision_reached"] is False
@@ -488,13 +489,20 @@ def test_cli_analyze_of_a_replica_file_gives_the_pooled_table_run_printed(tmp_pa
     with pytest.warns(ReplicaWarning):
         last = load_replica_set(out, cycles=4)
     assert [a.cycles_used for a in last.analyses] == [4, 4]
-    # a file of one run: its analysis, as for any run
+    # a replica r >= 1's file: one line naming its set and where the pooled table is,
+    # then its own analysis
     one = tmp_path / "run.replica1.h5"
     assert load_replica_set(one) is None
+    assert replica_of(one) == (out, 1) and replica_of(out) is None
+    with h5py.File(one, "r") as f:
+        assert f.attrs["replica_of"] == "run.h5" and f.attrs["replica"] == 1
     assert main(["analyze", str(one)]) == 0
     single = capsys.readouterr().out
-    assert single.split("\n", 1)[1] == f"{gd.analyze(gd.load(one))}\n"
-    assert "replica 0" not in single and "pooled" not in single
+    line, head, rest = single.split("\n", 2)
+    assert line == (f"{one} is replica 1 of the replica set in {out}: granudamp analyze "
+                    f"{out} gives the pooled table; replica 1's own analysis follows")
+    assert head.startswith(f"{one}: ") and rest == f"{gd.analyze(gd.load(one))}\n"
+    assert "replica 0" not in single and "pooled:" not in single
     # a replica's file replaced by another run: pooled as the files are, and said so
     kept = one.read_bytes()
     one.write_bytes(out.read_bytes())
@@ -583,3 +591,33 @@ def test_an_energy_per_cycle_has_one_unit_printed_and_stored(tmp_path, capsys):
             assert u == DRIVE_SUMMARY_COLUMNS[name] == estimate_units(name), k
     assert {u for k, _, u in d.table() if k.startswith("E_d") and "/" not in k[3:]} == {
         "J/cycle"}
+
+
+def test_a_replica_file_names_its_set_from_its_start(tmp_path):
+    """A replica r >= 1's file records its set and r as soon as its run ends, finished
+    or cut short (a set interrupted before its /replicas group is written), and keeps
+    them when it is resumed."""
+    from granudamp.simulate import _start_replica, resume
+
+    cfg = gd.Config.from_namelist(default_case_path())
+    for s in FAST:
+        cfg.set(*s.split("="))
+    cfg.granules.total_mass = 0.2
+    cfg.output.granule_every = 0
+    main_file, mine = tmp_path / "run.h5", tmp_path / "run.replica2.h5"
+    res = _start_replica(cfg.to_namelist_text(), 2, str(mine), main=str(main_file))
+    assert replica_of(mine) == (main_file, 2) and res.complete
+    calls = {"n": 0}
+
+    def stop_soon(done, total):
+        calls["n"] += 1
+        if calls["n"] == 2:
+            raise KeyboardInterrupt
+    cut = tmp_path / "cut.replica1.h5"
+    gd.simulate(cfg, progress=stop_soon, out=cut)
+    from granudamp.result import mark_replica
+
+    mark_replica(cut, tmp_path / "cut.h5", 1)
+    assert not gd.load(cut).complete
+    assert resume(cut, progress=False).complete
+    assert replica_of(cut) == (tmp_path / "cut.h5", 1)

@@ -508,8 +508,14 @@ def _analyze(args) -> int:
     the table `run --replicas` prints."""
     from . import analyze, load
     from .replicas import ReplicaWarning, load_replica_set
+    from .result import replica_of
 
     res = load(args.file)
+    mark = replica_of(args.file)
+    if mark is not None:         # a replica r >= 1: its own analysis, and where the set's is
+        print(f"{args.file} is replica {mark[1]} of the replica set in {mark[0]}: "
+              f"granudamp analyze {mark[0]} gives the pooled table; replica {mark[1]}'s "
+              "own analysis follows", flush=True)
     try:
         with _said_beside_the_numbers(ReplicaWarning):
             rs = load_replica_set(args.file, cycles=args.cycles)

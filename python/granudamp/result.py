@@ -22,7 +22,7 @@ from .resultfile import (FORMAT, FileArray, ResultWriter, append_run, case_parti
                          granule_columns, open_result, read_particles, read_state)
 
 __all__ = ["State", "Result", "load", "FORMAT", "write_replicas", "load_replicas",
-           "CLOSURE_LIMIT", "closure_warning"]
+           "mark_replica", "replica_of", "CLOSURE_LIMIT", "closure_warning"]
 
 @dataclass
 class State:
@@ -668,6 +668,8 @@ def write_replicas(path: str | Path, replicas) -> None:
                            precision_reached (-1: no precision), note
             seed [R]       seed of each replica's throw (granules.seed + r)
             file [R]       each replica's result file, relative to this file's folder
+                           (each of r >= 1 records ``replica_of``, this file's name,
+                           and ``replica``, r: :func:`mark_replica`)
             values/<name>  [R] each replica's estimate (units attribute)
             errors/<name>  [R] its standard error from within that run
             pooled/<name>  scalar, the pooled estimate; attrs error (within and between
@@ -678,6 +680,8 @@ def write_replicas(path: str | Path, replicas) -> None:
 
     path = Path(path)
     rs = replicas
+    for r, p in enumerate(rs.paths[1:], start=1):   # each replica's file names the set's
+        mark_replica(p, path, r)
     with h5py.File(path, "a") as f:
         if "replicas" in f:
             del f["replicas"]
@@ -707,6 +711,38 @@ def write_replicas(path: str | Path, replicas) -> None:
             d.attrs["error"] = float(p.error)
             d.attrs["within_error"] = float(p.within_error)
             d.attrs["between_sd"] = float(p.between_sd)
+
+
+def mark_replica(path: str | Path, main: str | Path, replica: int) -> None:
+    """Record in the result file `path` of replica `replica` (>= 1) that it belongs to
+    the replica set whose main file (replica 0's, with ``/replicas`` once the set is
+    done) is `main`, beside it: root attributes ``replica_of`` (`main`'s name) and
+    ``replica``."""
+    import h5py
+
+    with h5py.File(path, "a") as f:
+        f.attrs["replica_of"] = Path(main).name
+        f.attrs["replica"] = int(replica)
+
+
+def replica_of(path: str | Path) -> tuple[Path, int] | None:
+    """(the set's main file, r) when the result file `path` is replica r >= 1 of a
+    replica set (:func:`mark_replica`), else None."""
+    with open_result(path) as f:
+        if "replica_of" not in f.attrs:
+            return None
+        return Path(path).parent / _attr_str(f.attrs["replica_of"]), int(f.attrs["replica"])
+
+
+def carry_replica_mark(old: str | Path, new: str | Path) -> None:
+    """The new file `new` that is to replace `old` (a replica continued or resumed beside
+    itself) keeps `old`'s mark as a replica, if it has one."""
+    try:
+        mark = replica_of(old)
+        if mark is not None:
+            mark_replica(new, *mark)
+    except (OSError, ValueError, KeyError):     # unreadable, or a full disk: no mark
+        pass
 
 
 def load_replicas(path: str | Path) -> dict | None:

@@ -10,7 +10,9 @@ module takes from the kernel; SI units, a ``units`` attribute on every dataset):
                       sum(m_i g r_i): above 0.1 the bed was still moving), interrupted (1
                       until the run has ended), error, lattice_violations, precision, precision_reached,
                       max_cycles; signal_file, signal_sha256 (the absolute path and
-                      SHA-256 of the measured drive read, when the case has one)
+                      SHA-256 of the measured drive read, when the case has one);
+                      replica_of, replica (replica r >= 1 of a replica set: the name of
+                      the set's main file, beside it, and r; granudamp.result.mark_replica)
     /info/<name>      scalar derived quantities
     /series/<name>    1-D [sample], extendible
     /energy/<name>    1-D [sample], extendible [J]

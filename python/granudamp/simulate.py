@@ -22,7 +22,8 @@ from . import kernel
 from .config import Config
 from .errors import ConfigError
 from .closure import LedgerWarning
-from .result import Result, State, closure_warning, load, write_replicas
+from .result import (Result, State, carry_replica_mark, closure_warning, load, mark_replica,
+                     write_replicas)
 from .resultfile import FileArray, ResultWriter, append_run, granule_columns
 from .safefile import borrowed_locks, held_locks
 from .settling import settle as settle_bed
@@ -669,11 +670,13 @@ def resume(path: str | Path, progress: bool | None | Callable[[int, int], None] 
             simulate(done.config, done.final_state, progress=progress, precision=precision,
                      max_cycles=done.max_cycles, history=done, out=part, signal=signal)
         except OutputError:
+            carry_replica_mark(path, part)
             _keep_longer(part, path, len(done.t))
             raise
         except BaseException:
             part.unlink(missing_ok=True)
             raise
+        carry_replica_mark(path, part)     # a replica's file stays one of its set
         part.replace(path)
     return load(path)
 
@@ -716,10 +719,12 @@ def _to_cycles(cfg: Config, cycles: int) -> Config:
 
 
 def _start_replica(text: str, replica: int, out: str | None, cost: dict | None = None,
-                   settled: State | None = None, lent: tuple[str, ...] = ()) -> Result:
+                   settled: State | None = None, lent: tuple[str, ...] = (),
+                   main: str | None = None) -> Result:
     """Replica `replica` of the case `text` from its own start (thrown from the case's
     settled bed `settled`) to the case's end; `lent`: the locks the caller holds for it
-    (replica 0's file, which the command locked)."""
+    (replica 0's file, which the command locked); `main`: replica 0's file, which the
+    file `out` of a replica >= 1 names as its set's (also when the run is cut short)."""
     from .replicas import replica_state
 
     cfg = Config.from_namelist_text(text)
@@ -729,6 +734,8 @@ def _start_replica(text: str, replica: int, out: str | None, cost: dict | None =
         cost["settle"] = cost.get("settle", 0.0) + time.process_time() - cpu0
     with borrowed_locks(lent):
         res = simulate(cfg, state, progress=False, out=out, cost=cost)
+        if out is not None and replica > 0 and main is not None:
+            mark_replica(out, main, replica)
         return load(out) if out is not None else res
 
 
@@ -749,6 +756,7 @@ def _extend_replica(text: str, state: State | None, out: str | None,
     except Exception:
         part.unlink(missing_ok=True)       # `path` still holds the replica so far
         raise
+    carry_replica_mark(path, part)         # still a replica of its set
     part.replace(path)                     # also when interrupted: then resumable
     return load(path)
 
@@ -820,7 +828,7 @@ def run_replicas(cfg: Config, replicas: int, *, precision: float | None = None,
         cycles = _least_cycles(cfg)
         text = (cfg if precision is None else _to_cycles(cfg, cycles)).to_namelist_text()
         results = _map(pool, _start_replica,
-                       [(text, r, paths[r], here, bed, lent) for r in range(R)])
+                       [(text, r, paths[r], here, bed, lent, paths[0]) for r in range(R)])
         with checks:
             analyses = [analyze(res) for res in results]
             pooled = pool_analyses(analyses)
