@@ -61,10 +61,27 @@ def _unless_stopped(fn, *args, **kwargs):
     return fn(*args, **kwargs)
 
 
+def _recording(ctx, started: list):
+    """The multiprocessing context `ctx`, whose processes are also appended to `started`
+    as they are made: a pool given it (``mp_context``) records every worker it starts,
+    with any start method, through the pool's public interface alone."""
+    class Recording(type(ctx)):
+        def Process(self, *args, **kwargs):     # noqa: N802 - the context's own name
+            p = ctx.Process(*args, **kwargs)
+            started.append(p)
+            return p
+
+    return Recording()
+
+
 class _Pool(ProcessPoolExecutor):
     """A process pool whose tasks are not begun once their worker is asked to stop.  As
     a context manager it stops its workers on every way out of the block but its end
     (Ctrl-C, SIGTERM, an error, a generator closed: :func:`stop_workers`).
+
+    :attr:`started` is every worker process it has started (its multiprocessing
+    context records them as they are made, :func:`_recording`), which
+    :func:`stop_workers` stops.
 
     A task handed to it may fork its workers (a forked pool starts them all at its first
     task), so the OpenMP threads of this thread's runs are ended first
@@ -72,6 +89,11 @@ class _Pool(ProcessPoolExecutor):
     child keeps): a worker forked while they live would
     wait for them forever at its first run on two threads.  The next run here starts
     them again."""
+
+    def __init__(self, max_workers: int, context, **kwargs):
+        self.started: list = []
+        super().__init__(max_workers=max_workers, mp_context=_recording(context, self.started),
+                         **kwargs)
 
     def submit(self, fn, /, *args, **kwargs):
         release_threads()
@@ -85,7 +107,7 @@ class _Pool(ProcessPoolExecutor):
         return False
 
 
-def die_with_parent(parent: int) -> None:
+def die_with_parent(parent: int, forked: bool | None = None) -> None:
     """Initializer of a worker process: end it when the process `parent` ends (on Linux
     the kernel sends SIGKILL at once, PR_SET_PDEATHSIG; elsewhere a watch thread looks
     every second).
@@ -93,7 +115,9 @@ def die_with_parent(parent: int) -> None:
     The worker leaves Ctrl-C to its parent (SIGINT ignored outside a run; a run still
     stops on it, see :class:`granudamp.simulate._StopRequest`) and ends on SIGTERM
     outside a run: so Ctrl-C at a terminal, which reaches the whole process group, is
-    answered once, by the parent, which then stops its workers (:func:`stop_workers`)."""
+    answered once, by the parent, which then stops its workers (:func:`stop_workers`).
+    `forked`: the worker was forked from `parent` (None: multiprocessing's start method
+    says)."""
     _stop.update(worker=True, asked=False)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
@@ -115,7 +139,8 @@ def die_with_parent(parent: int) -> None:
             pass
         return True
 
-    forked = multiprocessing.get_start_method(allow_none=True) in (None, "fork")
+    if forked is None:
+        forked = multiprocessing.get_start_method(allow_none=True) in (None, "fork")
     if (forked and os.getppid() != parent) or not alive():   # it died before we got here
         os._exit(1)
 
@@ -127,11 +152,18 @@ def die_with_parent(parent: int) -> None:
     threading.Thread(target=watch, name="granudamp-parent-watch", daemon=True).start()
 
 
-def worker_pool(workers: int) -> ProcessPoolExecutor:
+def worker_pool(workers: int, context=None) -> ProcessPoolExecutor:
     """A process pool of `workers` processes that end with this process
     (:func:`die_with_parent`); used as ``with worker_pool(n) as pool:``, its workers stop
-    when the block's work is cut short (:func:`stop_workers`)."""
-    return _Pool(max_workers=workers, initializer=die_with_parent, initargs=(os.getpid(),))
+    when the block's work is cut short (:func:`stop_workers`).
+
+    context: the multiprocessing context (or start method, "fork", "spawn",
+    "forkserver") the workers are started with; default: multiprocessing's."""
+    if context is None or isinstance(context, str):
+        context = multiprocessing.get_context(context)
+    forked = context.get_start_method() == "fork"
+    return _Pool(workers, context, initializer=die_with_parent,
+                 initargs=(os.getpid(), forked))
 
 
 def stop_workers(pool: ProcessPoolExecutor, grace: float = STOP_GRACE) -> None:
@@ -142,7 +174,7 @@ def stop_workers(pool: ProcessPoolExecutor, grace: float = STOP_GRACE) -> None:
 
     ``shutdown(cancel_futures=True)`` alone leaves a running task computing to its end,
     and the interpreter waits for it at exit."""
-    processes = list((getattr(pool, "_processes", None) or {}).values())
+    processes = [p for p in getattr(pool, "started", ()) if _started(p)]
     pool.shutdown(wait=False, cancel_futures=True)
     for p in processes:
         p.terminate()                   # SIGTERM, unless it has ended
@@ -152,3 +184,11 @@ def stop_workers(pool: ProcessPoolExecutor, grace: float = STOP_GRACE) -> None:
         if p.is_alive():
             p.kill()
             p.join()
+
+
+def _started(p) -> bool:
+    """Has the process `p` been started (and not closed)?"""
+    try:
+        return p.pid is not None
+    except ValueError:                  # closed: it has ended and been released
+        return False
