@@ -256,14 +256,27 @@ def _show_warning(message, category, filename, lineno, file=None, line=None) -> 
         pass
 
 
+#: commands running here (main), while which warnings are shown as :func:`_show_warning`
+_RUNNING = [0]
+
+
+def warning_format():
+    """The command line's way of showing a warning (:func:`_show_warning`) while a
+    command runs here, else None: worker processes started by spawn or forkserver
+    inherit nothing of it, and install it themselves (granudamp.workers)."""
+    return _show_warning if _RUNNING[0] else None
+
+
 def main(argv=None) -> int:
     import warnings
 
     shown = warnings.showwarning
     warnings.showwarning = _show_warning
+    _RUNNING[0] += 1
     try:
         return _main(argv)
     finally:
+        _RUNNING[0] -= 1
         warnings.showwarning = shown
 
 

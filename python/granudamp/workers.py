@@ -107,7 +107,7 @@ class _Pool(ProcessPoolExecutor):
         return False
 
 
-def die_with_parent(parent: int, forked: bool | None = None) -> None:
+def die_with_parent(parent: int, forked: bool | None = None, show=None) -> None:
     """Initializer of a worker process: end it when the process `parent` ends (on Linux
     the kernel sends SIGKILL at once, PR_SET_PDEATHSIG; elsewhere a watch thread looks
     every second).
@@ -117,12 +117,16 @@ def die_with_parent(parent: int, forked: bool | None = None) -> None:
     outside a run: so Ctrl-C at a terminal, which reaches the whole process group, is
     answered once, by the parent, which then stops its workers (:func:`stop_workers`).
     `forked`: the worker was forked from `parent` (None: multiprocessing's start method
-    says)."""
+    says).  `show`: the parent's way of showing a warning (the command line's one line,
+    ``granudamp: warning: ...``), installed here for a worker that was not forked and so
+    inherits nothing of it."""
     _stop.update(worker=True, asked=False)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     # a run cut short here is the parent's stop, which the parent reports in one line
     warnings.filterwarnings("ignore", message="interrupted at t = ", category=RuntimeWarning)
+    if show is not None:
+        warnings.showwarning = show
     if sys.platform.startswith("linux"):
         try:
             libc = ctypes.CDLL(None, use_errno=True)
@@ -161,9 +165,17 @@ def worker_pool(workers: int, context=None) -> ProcessPoolExecutor:
     "forkserver") the workers are started with; default: multiprocessing's."""
     if context is None or isinstance(context, str):
         context = multiprocessing.get_context(context)
-    forked = context.get_start_method() == "fork"
+    forked = context.get_start_method() == "fork"     # (a forked worker inherits it all)
     return _Pool(workers, context, initializer=die_with_parent,
-                 initargs=(os.getpid(), forked))
+                 initargs=(os.getpid(), forked, None if forked else _warning_format()))
+
+
+def _warning_format():
+    """How this process shows a warning, for workers that do not inherit it: the
+    command line's one line while a command runs (granudamp.cli.warning_format), else
+    None (Python's own)."""
+    cli = sys.modules.get("granudamp.cli")
+    return None if cli is None else cli.warning_format()
 
 
 def stop_workers(pool: ProcessPoolExecutor, grace: float = STOP_GRACE) -> None:
