@@ -503,6 +503,13 @@ def test_cli_analyze_of_a_replica_file_gives_the_pooled_table_run_printed(tmp_pa
                     f"{out} gives the pooled table; replica 1's own analysis follows")
     assert head.startswith(f"{one}: ") and rest == f"{gd.analyze(gd.load(one))}\n"
     assert "replica 0" not in single and "pooled:" not in single
+    kept = out.read_bytes()              # a set that did not finish: no table to point to
+    out.unlink()
+    assert main(["analyze", str(one)]) == 0
+    assert capsys.readouterr().out.split("\n", 1)[0] == (
+        f"{one} is replica 1 of the replica set in {out}: {out} holds no pooled table (it "
+        "is not there, or the set did not finish); replica 1's own analysis follows")
+    out.write_bytes(kept)
     # a replica's file replaced by another run: pooled as the files are, and said so
     kept = one.read_bytes()
     one.write_bytes(out.read_bytes())

@@ -521,14 +521,20 @@ def _analyze(args) -> int:
     the table `run --replicas` prints."""
     from . import analyze, load
     from .replicas import ReplicaWarning, load_replica_set
-    from .result import replica_of
+    from .result import load_replicas, replica_of
 
     res = load(args.file)
     mark = replica_of(args.file)
     if mark is not None:         # a replica r >= 1: its own analysis, and where the set's is
-        print(f"{args.file} is replica {mark[1]} of the replica set in {mark[0]}: "
-              f"granudamp analyze {mark[0]} gives the pooled table; replica {mark[1]}'s "
-              "own analysis follows", flush=True)
+        set_file, r = mark
+        try:
+            pooled = load_replicas(set_file) is not None
+        except (OSError, ValueError, KeyError):
+            pooled = False
+        print(f"{args.file} is replica {r} of the replica set in {set_file}: " + (
+            f"granudamp analyze {set_file} gives the pooled table" if pooled else
+            f"{set_file} holds no pooled table (it is not there, or the set did not finish)")
+            + f"; replica {r}'s own analysis follows", flush=True)
     try:
         with _said_beside_the_numbers(ReplicaWarning):
             rs = load_replica_set(args.file, cycles=args.cycles)
