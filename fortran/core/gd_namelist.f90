@@ -18,6 +18,7 @@ module gd_namelist
   implicit none
   private
   public :: namelist_t, read_namelist, group_slice, claim_check, nml_status, path_fits
+  public :: repeated_fields
   public :: echo_t, echo_group, echo_text, name_len, path_len
 
   integer, parameter :: name_len = 32
@@ -115,6 +116,79 @@ contains
       return
     end do
   end subroutine claim_check
+
+  !> A field given more than once in one group (`&run dt = 1e-6, dt = 2e-6 /`): the
+  !! reader takes each in turn and the last holds, and a case rarely means that.  One
+  !! line a field so given, naming the group, the field, every value and the one that
+  !! holds (the last that is not a null value, `dt = ,`); the lines joined by new_line
+  !! ('' when every field is given once).  A field is its name with its subscript
+  !! (`x(1)` and `x(2)` are two).
+  function repeated_fields(nml) result(notes)
+    type(namelist_t), intent(in) :: nml
+    character(len=:), allocatable :: notes
+    character(len=:), allocatable :: key, values, last, given
+    integer :: k, j, times
+    logical :: said
+    notes = ''
+    do k = 1, nml%count
+      key = item_key(nml%items(k)%text)
+      said = .false.
+      do j = 1, k - 1                     ! said with the first time it is given
+        if (nml%items(j)%group == nml%items(k)%group) then
+          if (item_key(nml%items(j)%text) == key) said = .true.
+        end if
+        if (said) exit
+      end do
+      if (said) cycle
+      times = 1; values = key//' = '//item_value(nml%items(k)%text)
+      last = item_value(nml%items(k)%text)
+      do j = k + 1, nml%count
+        if (nml%items(j)%group /= nml%items(k)%group) cycle
+        if (item_key(nml%items(j)%text) /= key) cycle
+        times = times + 1
+        given = item_value(nml%items(j)%text)
+        values = values//', then '//key//' = '//given
+        if (len(given) > 0) last = given   ! a null value keeps the one before
+      end do
+      if (times == 1 .or. len(last) == 0) cycle     ! (no value at all: the default stands)
+      if (len(notes) > 0) notes = notes//new_line('a')
+      notes = notes//'namelist group &'//trim(nml%items(k)%group)//' gives '//key
+      if (times == 2) then
+        notes = notes//' twice'
+      else
+        notes = notes//' '//int_str(times)//' times'
+      end if
+      if (len(given) > 0) then
+        notes = notes//' ('//values//'): the last, '//key//' = '//last// &
+          ', holds (give each field once)'
+      else
+        notes = notes//' ('//values//'): '//key//' = '//last//' holds, an empty value '// &
+          'keeping the one before (give each field once)'
+      end if
+    end do
+  contains
+    function item_key(text) result(s)     ! the name and subscript, lower case, no blanks
+      character(len=*), intent(in) :: text
+      character(len=:), allocatable :: s
+      integer :: i, e
+      e = index(text, '=')
+      s = ''
+      do i = 1, e - 1
+        if (text(i:i) /= ' ' .and. text(i:i) /= new_line('a')) s = s//text(i:i)
+      end do
+      s = lower(s)
+    end function item_key
+    function item_value(text) result(s)   ! as written, on one line
+      character(len=*), intent(in) :: text
+      character(len=:), allocatable :: s
+      integer :: i
+      s = text(index(text, '=') + 1:)
+      do i = 1, len(s)
+        if (s(i:i) == new_line('a')) s(i:i) = ' '
+      end do
+      s = trim(adjustl(s))
+    end function item_value
+  end function repeated_fields
 
   !> The fields asked for in `group`, comma-separated.
   function allowed_names(nml, group) result(s)
@@ -474,11 +548,11 @@ contains
       call set_error(err, GD_BAD_INPUT, 'unknown name '''//trim(iomsg(i + 5:))// &
         ''' in namelist group &'//group//' (allowed: '//names//')')
     else
-      if (present(lines)) then    ! a value of the wrong kind, in a slice of one item
-        call item_holding(lines, allowed, '', field, value, part)
+      if (present(lines)) then    ! a value of the wrong kind: the item the reader names
+        call item_holding(lines, allowed, '', field, value, part, reader_item(iomsg))
         if (len(field) > 0) then
           call set_error(err, GD_BAD_INPUT, group//'.'//field//' = '//value// &
-            ' cannot be read ('//trim(iomsg)//')'//hint)
+            ' cannot be read ('//reader_reason(iomsg)//')'//hint)
           return
         end if
       end if
@@ -487,16 +561,47 @@ contains
     end if
   end subroutine nml_status
 
+  !> The item the reader's message names ('Bad real number in item 2 of list input':
+  !! the slice's second item, counted as the reader reads them, one a name); 0: none.
+  integer function reader_item(iomsg)
+    character(len=*), intent(in) :: iomsg
+    integer :: i, j, ios
+    reader_item = 0
+    i = index(iomsg, ' in item ')
+    if (i == 0) return
+    i = i + len(' in item ')
+    j = verify(iomsg(i:)//' ', '0123456789') + i - 2
+    if (j < i) return
+    read (iomsg(i:j), *, iostat=ios) reader_item
+    if (ios /= 0) reader_item = 0
+  end function reader_item
+
+  !> The reader's message without where in the slice it was ('Bad real number'): the
+  !! item it counts is one of the slice, not of the group as the case writes it.
+  function reader_reason(iomsg) result(s)
+    character(len=*), intent(in) :: iomsg
+    character(len=:), allocatable :: s
+    integer :: i
+    i = index(iomsg, ' in item ')
+    if (i == 0) then
+      s = trim(iomsg)
+    else
+      s = iomsg(1:i - 1)
+    end if
+  end function reader_reason
+
   !> The item of the slice `lines` ('&group', its items, '/'; each item begins a line
   !! with `name =`, `name` one of `allowed`) whose value holds `bad`, the text the reader
   !! took for a name: its field, its value as written and the part of it that is `bad`.
   !! The reader joins a value's rest to the next item's name ('abc' then 'radius = ...'
   !! gives 'abcradius') and drops commas and a leading '.', so an item also holds `bad`
   !! when an end of its value, without blanks and commas, begins it.  When `bad` is
-  !! blank or in no value: the slice's only item (field blank: more than one).
-  subroutine item_holding(lines, allowed, bad, field, value, part)
+  !! blank or in no value: the slice's only item, or its item `nth` (counted from 1, as
+  !! the reader counts them) where given and there (field blank: none of these).
+  subroutine item_holding(lines, allowed, bad, field, value, part, nth)
     character(len=*), intent(in) :: lines(:), allowed, bad
     character(len=:), allocatable, intent(out) :: field, value, part
+    integer, intent(in), optional :: nth
     type :: one_t
       character(len=:), allocatable :: f, v
     end type one_t
@@ -544,6 +649,10 @@ contains
     end if
     if (items == 1) then
       field = it(1)%f; value = it(1)%v
+    else if (present(nth)) then
+      if (nth >= 1 .and. nth <= items) then
+        field = it(nth)%f; value = it(nth)%v
+      end if
     end if
   contains
     function squeezed(s) result(r)               ! without blanks and commas

@@ -10,7 +10,9 @@ module takes from the kernel; SI units, a ``units`` attribute on every dataset):
                       sum(m_i g r_i): above 0.1 the bed was still moving), interrupted (1
                       until the run has ended), error, lattice_violations, precision, precision_reached,
                       max_cycles; signal_file, signal_sha256 (the absolute path and
-                      SHA-256 of the measured drive read, when the case has one)
+                      SHA-256 of the measured drive read, when the case has one);
+                      replica_of, replica (replica r >= 1 of a replica set: the name of
+                      the set's main file, beside it, and r; granudamp.result.mark_replica)
     /info/<name>      scalar derived quantities
     /series/<name>    1-D [sample], extendible
     /energy/<name>    1-D [sample], extendible [J]
@@ -65,6 +67,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from .progress import counted
 from . import kernel
 from .safefile import (FileLock, OutputError, check_room, check_whole, io_reason,
                        keep_broken, open_hdf5_read, open_hdf5_update)
@@ -199,7 +202,7 @@ class ResultWriter:
                           for k in PARTICLES}
         for k, v in self.particles.items():
             if v.size != self.n:
-                raise ValueError(f"particles[{k!r}] has {v.size} entries, expected "
+                raise ValueError(f"particles[{k!r}] has {counted(v.size, 'entry')}, expected "
                                  f"{self.n} (one per granule)")
         state_size, capacity = int(info["state_size"]), int(info["pair_capacity"])
         attrs = {"namelist": namelist, "writer": "granudamp (Python)",
@@ -283,7 +286,7 @@ class ResultWriter:
     def _kept(self) -> str:
         """What the failure leaves: the committed samples, or (none yet) no file."""
         if self.committed:
-            return (f"; its {self.committed} samples before the failure are kept "
+            return (f"; its {counted(self.committed, 'sample')} before the failure are kept "
                     f"(granudamp run --resume {self.path} continues from them)")
         try:
             self.path.unlink()
