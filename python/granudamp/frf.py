@@ -75,6 +75,7 @@ from .result import Result, State
 from .simulate import _keep_longer, _to_cycles, simulate
 from .safefile import glob_escape
 from .sweepfile import atomic_update
+from .progress import counted
 from .workers import worker_pool
 
 __all__ = ["frf", "run_step", "load_frf", "FrfResult", "closed_form_amplitude",
@@ -506,7 +507,7 @@ def run_step(text: str, state_arrays, precision, max_cycles, prior: dict | None 
             floor = (f"the standard error {1e6 * scatter:.3g} um" if scatter >= target else
                      f"{TRANSIENT_RESOLUTION:g} of X, {1e6 * target:.3g} um")
             reasons.append(f"the free response of the step change has not decayed: "
-                           f"{waited} cycles waited of the {np.ceil(needed):.0f} needed "
+                           f"{counted(waited, 'cycle')} waited of the {np.ceil(needed):.0f} needed "
                            f"(decay time {tau:.3g} cycles); {1e6 * left:.3g} um of it is "
                            f"left in the window, against {floor}")
         errors = {"X": a.X_error / a.X if a.X > 0 else np.inf,
@@ -515,7 +516,7 @@ def run_step(text: str, state_arrays, precision, max_cycles, prior: dict | None 
             reasons += [f"{k} known to {v:.2g}, not {precision:g}" for k, v in errors.items()
                         if not v <= precision]
         if window < MIN_ANALYSED_CYCLES:
-            reasons.append(f"{window} cycles analysed, fewer than {MIN_ANALYSED_CYCLES}")
+            reasons.append(f"{counted(window, 'cycle')} analysed, fewer than {MIN_ANALYSED_CYCLES}")
         if not a.steady:
             reasons.append(f"the amplitude drifts by {a.steady.drift:+.2g} over the window"
                            if np.isfinite(a.steady.drift) else "too few cycles for a trend")
@@ -636,7 +637,7 @@ def _frf_locked(case, *, frequencies, masses, direction, out, figures, workers, 
     if progress is not False:       # a bar on a terminal or in Jupyter, else log lines
         from .progress import Progress
 
-        estimate = (f"{steps_left} frequency steps in {len(todo)} chain(s), each "
+        estimate = (f"{counted(steps_left, 'frequency step')} in {counted(len(todo), 'chain')}, each "
                     f"{cycles} to {max_cycles} cycles"
                     + ("" if precision is None else f" (xi within {100 * precision:g} %)"))
         total = sum(len(fs) for _, (_, _, fs) in todo.items())
@@ -689,9 +690,10 @@ def _frf_locked(case, *, frequencies, masses, direction, out, figures, workers, 
     except KeyboardInterrupt as exc:     # what the interruption kept, for the command's line
         before = sum(len(v) for v in done.values()) - computed    # (from the file)
         exc.granudamp_outcome = (
-            f"interrupted; the {computed} frequency step(s) finished are kept in {out}"
+            f"interrupted; the {counted(computed, 'frequency step')} finished "
+            f"{'is' if computed == 1 else 'are'} kept in {out}"
             if computed else "interrupted before a frequency step finished: no step was "
-            "written" + (f" ({before} already in {out} are kept)" if before else ""))
+            "written" + (f" ({counted(before, 'step')} already in {out} kept)" if before else ""))
         exc.granudamp_outcome += _kept_steps_note(running.values(), todo, folder)
         raise
     finally:
