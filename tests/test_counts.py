@@ -68,3 +68,17 @@ def test_a_frequency_response_of_one_step_says_so_in_the_singular(tmp_path):
                      "--out", str(tmp_path / "f.h5"))
     assert f"{tmp_path / 'f.h5'}: 1 step (1 computed now)" in out, out
     assert "started, 1 step;" in out and "done, 1 step in" in out, out
+
+
+def test_the_kernels_plan_counts_one_granule_as_one():
+    """The plan line (run's and granudamp-solve's, made in the kernel) counts as the
+    Python lines do."""
+    import granudamp as gd
+    from granudamp import kernel
+
+    cfg = gd.default_config(total_mass=1.0)
+    cfg.granules.number, cfg.run.cycles = 1, 1
+    plan = kernel.plan(cfg.to_namelist_text())
+    assert plan.startswith("1 granule, ") and not WRONG.search(plan), plan
+    cfg.granules.number = 3
+    assert kernel.plan(cfg.to_namelist_text()).startswith("3 granules, ")

@@ -5,7 +5,7 @@ module gd_text
   implicit none
   private
   public :: lower, real_str, int_str, bytes_text, duration_text, word_count, word, has_word
-  public :: choice_text
+  public :: choice_text, counted
 
 contains
 
@@ -108,6 +108,22 @@ contains
     write (buf, '(i0)') i
     s = trim(buf)
   end function int_str
+
+  !> A count and its noun as a person reads them: "1 granule", "3 granules" (`plural`
+  !! where given, else `noun`//'s'; granudamp.progress.counted says the same in Python).
+  function counted(n, noun, plural) result(s)
+    integer, intent(in) :: n
+    character(len=*), intent(in) :: noun
+    character(len=*), intent(in), optional :: plural
+    character(len=:), allocatable :: s
+    if (n == 1) then
+      s = '1 '//noun
+    else if (present(plural)) then
+      s = int_str(n)//' '//plural
+    else
+      s = int_str(n)//' '//noun//'s'
+    end if
+  end function counted
 
   !> Words (separated by blanks) in `list`.
   pure integer function word_count(list) result(n)

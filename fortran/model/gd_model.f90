@@ -7,7 +7,7 @@
 module gd_model
   use gd_kinds, only: wp, i8, pi
   use gd_errors, only: error_t
-  use gd_text, only: real_str, int_str, bytes_text, duration_text
+  use gd_text, only: real_str, int_str, bytes_text, duration_text, counted
   use gd_machine, only: available_memory
   use gd_namelist, only: namelist_t, echo_t, read_namelist, claim_check, echo_text, &
     repeated_fields
@@ -247,7 +247,7 @@ contains
       m%memory = 8.0_wp*(8.0_wp*ny + 2.0_wp*m%pl%cap + 2.0_wp*samples*(n_series + n_energy)) + &
         2.0_wp*min(8.0_wp*dyn%s%columns*p%n*snapshots, 16.0_wp*2**20)
       if (m%memory > available_memory()) then
-        what = int_str(p%n)//' granules, '//real_str(samples)//' samples, '// &
+        what = counted(p%n, 'granule')//', '//real_str(samples)//' samples, '// &
           real_str(snapshots)//' granule snapshots'
         call bad(err, 'this case needs about '//trim(bytes_text(m%memory))//' of memory ('// &
           what//') and this machine has '//trim(bytes_text(available_memory()))// &
@@ -290,10 +290,10 @@ contains
     character(len=:), allocatable :: s, scheme
     scheme = 'RK4'
     if (m%st%integrator == INTEGRATOR_VERLET) scheme = 'Verlet'
-    s = int_str(m%dyn%p%n)//' granules, '//real_str(real(m%plan%nsteps, wp))//' '//scheme// &
+    s = counted(m%dyn%p%n, 'granule')//', '//real_str(real(m%plan%nsteps, wp))//' '//scheme// &
       ' steps of '//real_str(m%st%dt)//' s ('//real_str(m%plan%nsteps*m%st%dt)//' s at '// &
-      real_str(m%dyn%drive%omega/(2.0_wp*pi))//' Hz), '//int_str(m%plan%nsamples)// &
-      ' samples, '//int_str(m%plan%granule_samples)//' granule snapshots, memory about '// &
+      real_str(m%dyn%drive%omega/(2.0_wp*pi))//' Hz), '//counted(m%plan%nsamples, 'sample')// &
+      ', '//counted(m%plan%granule_samples, 'granule snapshot')//', memory about '// &
       bytes_text(m%memory)//', result file about '//bytes_text(m%file_size)// &
       '; estimated wall time '//duration_text(m%wall_estimate)//' on one core'
   end function plan_text
