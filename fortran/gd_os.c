@@ -214,19 +214,35 @@ int gd_errno(void)
     return errno;
 }
 
+/* Set errno to 0: before a call whose failure's errno is to be read. */
+void gd_clear_errno(void)
+{
+    errno = 0;
+}
+
 /* After an open that failed: 1 if it failed because another process holds the file
- * open (HDF5's lock: EAGAIN) and *waited [s] is still below `limit` [s], after a sleep
- * of 10 ms added to *waited (try again); 0 otherwise, errno kept.  A reader that looks
- * into a run's file (granudamp analyze, a notebook) holds it for milliseconds; the
- * solver's reopen at the end of a run waits for it rather than fail. */
-int gd_retry_while_held(double *waited, double limit)
+ * open (HDF5's lock: EAGAIN from flock, EACCES from fcntl locks) and less than `limit`
+ * [s] has passed since the first call of this wait (*since < 0 on that call: set to
+ * now), after a sleep of 10 ms (try again); 2 if it is so held and the wait is over;
+ * 0 if it failed for another reason.  errno is kept.  A reader that
+ * looks into a run's file (granudamp analyze, a notebook) holds it for milliseconds;
+ * the solver's reopen at the end of a run waits for it rather than fail. */
+int gd_retry_while_held(double *since, double limit)
 {
     int e = errno;
-    if ((e != EAGAIN && e != EWOULDBLOCK) || *waited >= limit)
+    struct timespec now;
+    if (e != EAGAIN && e != EWOULDBLOCK && e != EACCES)
         return 0;
+    clock_gettime(CLOCK_MONOTONIC, &now);
+    double t = (double)now.tv_sec + 1e-9 * (double)now.tv_nsec;
+    if (*since < 0.0)
+        *since = t;
+    if (t - *since >= limit) {
+        errno = e;
+        return 2;
+    }
     struct timespec pause = {0, 10000000L};
     nanosleep(&pause, NULL);
-    *waited += 0.01;
     errno = e;
     return 1;
 }

@@ -38,7 +38,7 @@ program granudamp_solve
   use gd_hdf5, only: stream_t, open_stream, append_stream, close_stream, lock_output, &
     release_output, exit_now, os_reason, path_exists, same_path, note_stop_signals, stop_signal
   use gd_version, only: version
-  use gd_format, only: state_units
+  use gd_format, only: state_units, reader_wait
   implicit none
 
   character(len=:), allocatable :: arg, out_path, text, notes
@@ -244,6 +244,8 @@ contains
     character(len=:), allocatable :: why, kept
     integer :: u, ios
     why = os_reason(out%os_error)
+    if (out%held_by_reader) why = 'another process has held it open to read for over '// &
+      itoa(nint(reader_wait))//' s (HDF5''s lock): close that reader'
     if (len(why) == 0) why = 'the HDF5 library failed to write it'
     if (out%committed > 0) then
       kept = '; its '//itoa(int(out%committed))//' samples before the failure are kept '// &

@@ -48,9 +48,12 @@ def test_the_readme_is_short_and_keeps_the_two_commands():
     assert len(readme.splitlines()) <= 150
     assert ("./scripts/setup.sh && .venv/bin/granudamp sweep --out granudamp_sweep.h5 "
             "--figures figures") in readme
-    assert "./scripts/setup.sh && .venv/bin/python -m pytest -q tests" in readme
-    assert "./scripts/setup.sh && .venv/bin/python -m pytest -q tests" in (
-        ROOT / ".ci" / "run").read_text()
+    # the tests' command, as the README writes it, is the one CI runs
+    tests = re.findall(r"`(\./scripts/setup\.sh && \.venv/bin/python -m pytest [^`]*tests)`",
+                       readme)
+    assert len(tests) == 1, tests
+    assert tests[0] in (ROOT / ".ci" / "run").read_text()
+    assert " -n auto " in tests[0]          # on every core (pytest-xdist, a test extra)
 
 
 def test_the_generated_reference_holds_every_field_and_unit(tmp_path):

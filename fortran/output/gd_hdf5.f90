@@ -43,6 +43,7 @@ module gd_hdf5
     integer(hsize_t) :: samples = 0, snapshots = 0
     integer(hsize_t) :: committed = 0         !! samples up to the current slot
     integer :: os_error = 0                   !! errno of the failure (0: none known)
+    logical :: held_by_reader = .false.       !! the failure: a reader held the file open
   end type stream_t
 
   interface
@@ -70,11 +71,13 @@ module gd_hdf5
     integer(c_int) function gd_errno() bind(c, name='gd_errno')
       import :: c_int
     end function gd_errno
-    integer(c_int) function gd_retry_while_held(waited, limit) bind(c, name='gd_retry_while_held')
+    integer(c_int) function gd_retry_while_held(since, limit) bind(c, name='gd_retry_while_held')
       import :: c_int, c_double
-      real(c_double), intent(inout) :: waited
+      real(c_double), intent(inout) :: since
       real(c_double), value :: limit
     end function gd_retry_while_held
+    subroutine gd_clear_errno() bind(c, name='gd_clear_errno')
+    end subroutine gd_clear_errno
     subroutine gd_strerror(e, buf, n) bind(c, name='gd_strerror')
       import :: c_int, c_char
       integer(c_int), value :: e, n
@@ -122,6 +125,8 @@ contains
     integer :: h, i, ns, ne, ng
     integer(hsize_t) :: rows
     logical :: compress
+    real(c_double) :: since
+    integer(c_int) :: held
     ns = words(series_names); ne = words(energy_names); ng = words(gran_names)
     allocate (st%series(ns), st%energy(ne), st%gran(ng))
     st%path = path; st%n = n
@@ -132,8 +137,17 @@ contains
     call h5pcreate_f(H5P_FILE_ACCESS_F, fapl, h)
     ! HDF5 1.10's objects (SWMR needs them), which ParaView's and VTK's HDF5 read
     call h5pset_libver_bounds_f(fapl, H5F_LIBVER_V110_F, H5F_LIBVER_LATEST_F, h)
-    call h5fcreate_f(path, H5F_ACC_TRUNC_F, st%fid, h, access_prp=fapl)
-    if (h /= 0) st%os_error = gd_errno()
+    since = -1.0_c_double   ! a reader that opened the new file before HDF5 locked it
+    do
+      call gd_clear_errno()
+      call h5fcreate_f(path, H5F_ACC_TRUNC_F, st%fid, h, access_prp=fapl)
+      if (h == 0) exit
+      held = gd_retry_while_held(since, real(reader_wait, c_double))
+      if (held /= 1) exit
+    end do
+    if (h /= 0) then
+      st%os_error = gd_errno(); st%held_by_reader = held == 2
+    end if
     call h5pclose_f(fapl, i)
     ok = h == 0
     if (.not. ok) return
@@ -281,7 +295,8 @@ contains
     character(len=*), intent(in) :: error_text
     logical, intent(out) :: ok
     integer :: i, h
-    real(c_double) :: waited
+    real(c_double) :: since
+    integer(c_int) :: held
     ok = room(st, margin_bytes)
     if (.not. ok) return
     do i = 1, size(st%series)
@@ -301,15 +316,18 @@ contains
     if (h /= 0) then
       st%os_error = gd_errno(); ok = .false.; return
     end if
-    waited = 0.0_c_double           ! a reader holding the file (HDF5's lock) is waited for
+    since = -1.0_c_double           ! a reader holding the file (HDF5's lock) is waited for
     do
+      call gd_clear_errno()
       call h5fopen_f(st%path, H5F_ACC_RDWR_F, st%fid, h)
       if (h == 0) exit
-      if (gd_retry_while_held(waited, real(reader_wait, c_double)) == 0) exit
+      held = gd_retry_while_held(since, real(reader_wait, c_double))
+      if (held /= 1) exit
     end do
     ok = h == 0
     if (.not. ok) then
-      st%os_error = gd_errno(); return
+      st%os_error = gd_errno(); st%held_by_reader = held == 2
+      return
     end if
     call attr_real(st%fid, 'interrupted', merge(1.0_wp, 0.0_wp, interrupted))
     call attr_real(st%fid, 'lattice_violations', real(violations, wp))

@@ -678,13 +678,13 @@ def write_replicas(path: str | Path, replicas) -> None:
 
     import h5py
 
-    from .safefile import open_hdf5_update
+    from .safefile import open_hdf5_write
 
     path = Path(path)
     rs = replicas
     for r, p in enumerate(rs.paths[1:], start=1):   # each replica's file names the set's
         mark_replica(p, path, r)
-    with open_hdf5_update(path, "a") as f:
+    with open_hdf5_write(path, "a") as f:
         if "replicas" in f:
             del f["replicas"]
         g = f.create_group("replicas")
@@ -720,9 +720,9 @@ def mark_replica(path: str | Path, main: str | Path, replica: int) -> None:
     the replica set whose main file (replica 0's, with ``/replicas`` once the set is
     done) is `main`, beside it: root attributes ``replica_of`` (`main`'s name) and
     ``replica``."""
-    from .safefile import open_hdf5_update
+    from .safefile import open_hdf5_write
 
-    with open_hdf5_update(path, "a") as f:
+    with open_hdf5_write(path, "a") as f:
         f.attrs["replica_of"] = Path(main).name
         f.attrs["replica"] = int(replica)
 

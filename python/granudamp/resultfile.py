@@ -70,7 +70,7 @@ import numpy as np
 from .progress import counted
 from . import kernel
 from .safefile import (FileLock, OutputError, check_room, check_whole, io_reason,
-                       keep_broken, open_hdf5_read, open_hdf5_update)
+                       keep_broken, open_hdf5_read, open_hdf5_write)
 
 __all__ = ["ResultWriter", "FileArray", "open_result", "append_run", "read_state", "FORMAT",
            "PARTICLES", "PARTICLE_UNITS", "granule_columns", "read_particles",
@@ -220,7 +220,7 @@ class ResultWriter:
         self.lock = FileLock(self.path).acquire()
         try:
             check_room(self.path, _MARGIN)
-            self.f = h5py.File(self.path, "w", libver=LIBVER)
+            self.f = open_hdf5_write(self.path, "w", libver=LIBVER)   # (waits for readers)
         except (OSError, RuntimeError) as exc:
             self.lock.release()
             if isinstance(exc, OutputError):
@@ -392,18 +392,19 @@ class ResultWriter:
         if namelist is not None:
             final["namelist"] = namelist
         try:
-            with open_hdf5_update(self.path) as f:   # (waits for readers)
+            with open_hdf5_write(self.path) as f:   # (waits for readers)
                 for k, v in final.items():
                     f.attrs[k] = v
                 if info is not None:
                     del f["info"]
                     _write_info(f, info)
         except (OSError, RuntimeError) as exc:
-            self.lock.release()
             raise OutputError(getattr(exc, "errno", None) or errno.EIO,
                               f"cannot write {self.path}: {io_reason(exc)} (its samples are "
-                              "kept, marked interrupted)") from None
-        self.lock.release()
+                              "kept, marked interrupted: granudamp run --resume "
+                              f"{self.path} completes it)") from None
+        finally:                # also when Ctrl-C comes while it waits for a reader
+            self.lock.release()
         return self.path
 
     def abandon(self) -> None:

@@ -44,7 +44,7 @@ __all__ = ["OutputError", "OutputBusy", "OutputExists", "FileLock", "guard_outpu
            "fsync_path", "EXIT_OUTPUT", "terminate_as_interrupt", "check_room",
            "keep_broken", "hdf5_replacing", "check_whole", "open_hdf5_read",
            "check_within", "hdf5_extent", "held_locks", "borrowed_locks",
-           "open_hdf5_update", "READER_WAIT"]
+           "open_hdf5_write", "READER_WAIT"]
 
 #: exit status of the command line when an output cannot be written
 EXIT_OUTPUT = 3
@@ -531,35 +531,37 @@ def check_within(path: str | Path, dataset, rows: int) -> None:
 READER_WAIT = 10.0
 
 
-def open_hdf5_update(path: str | Path, mode: str = "r+", wait: float = READER_WAIT):
-    """The HDF5 file `path` opened to write (h5py.File in `mode`), waiting up to `wait`
-    [s] while readers hold it open.
+def open_hdf5_write(path: str | Path, mode: str = "r+", wait: float | None = None, **kwargs):
+    """The HDF5 file `path` opened to write (h5py.File in `mode`, with `kwargs`), waiting
+    up to `wait` [s] (None: :data:`READER_WAIT`) while readers hold it open.
 
     HDF5 locks a file it opens: a reader holds a shared lock while the file is open, and
     opening it to write then fails with EAGAIN ("Resource temporarily unavailable").  A
     run's file is written in SWMR mode, which readers do not block, but the final
     attributes are set by reopening it after the SWMR writer closes: a reader that looks
     in between (``granudamp analyze`` on a running file, a notebook that polls it) must
-    not make the run fail.  Readers open and close within milliseconds, so the reopen
-    is tried again every 10 ms; a file held open for longer than `wait` raises the
-    error, with what holds it said.  Our own lock (:class:`FileLock`) keeps other
-    writers out meanwhile."""
+    not make the run fail.  A file created anew has the same window: between its
+    creation and HDF5's lock on it, a reader polling for it can open it first.  Readers
+    open and close within milliseconds, so the open is tried again every 10 ms; a file
+    held open for longer than `wait` raises the error, with what holds it said.  Our own
+    lock (:class:`FileLock`) keeps other writers out meanwhile."""
     import time
 
     import h5py
 
+    wait = READER_WAIT if wait is None else wait
     deadline = time.monotonic() + wait
     while True:
         try:
-            return h5py.File(path, mode)
+            return h5py.File(path, mode, **kwargs)
         except OSError as exc:
             held = exc.errno in (errno.EAGAIN, errno.EWOULDBLOCK) or \
                 "unable to lock file" in str(exc)
             if not held:
                 raise
             if time.monotonic() >= deadline:
-                raise OSError(errno.EAGAIN, f"another process has held {path} open to read "
-                              f"for over {wait:g} s (HDF5's lock): close it") from None
+                raise OSError(errno.EAGAIN, f"another process has held it open to read for "
+                              f"over {wait:g} s (HDF5's lock): close that reader") from None
             time.sleep(0.01)
 
 

@@ -649,7 +649,7 @@ def resume(path: str | Path, progress: bool | None | Callable[[int, int], None] 
     name resolved to the same absolute path, its contents of the same SHA-256 (else
     :class:`ConfigError`).
     """
-    from .safefile import FileLock, OutputError, part_path, remove_stale_parts
+    from .safefile import FileLock, OutputError, open_hdf5_write, part_path, remove_stale_parts
 
     path = Path(path)
     done = load(path)
@@ -665,6 +665,10 @@ def resume(path: str | Path, progress: bool | None | Callable[[int, int], None] 
                                   history=done, signal=signal))
     with FileLock(path):
         remove_stale_parts(path)
+        if _only_its_end_missing(done):
+            with open_hdf5_write(path) as f:    # every sample is there: it is complete
+                f.attrs["interrupted"] = 0.0
+            return load(path)
         part = part_path(path)
         try:
             simulate(done.config, done.final_state, progress=progress, precision=precision,
@@ -679,6 +683,17 @@ def resume(path: str | Path, progress: bool | None | Callable[[int, int], None] 
         carry_replica_mark(path, part)     # a replica's file stays one of its set
         part.replace(path)
     return load(path)
+
+
+def _only_its_end_missing(done: Result) -> bool:
+    """Does the interrupted run `done` hold every sample of its fixed length, so that only
+    its ending is missing (a stop after the last chunk, a reader that held the file when
+    the run set its final attributes)?  Not for a run to a precision (its length was
+    being decided) nor on a lattice (its count of lattice violations is set at the end)."""
+    return (np.isnan(done.precision) and done.config.run.topology != "lattice"
+            and not done.error and done.final_state is not None
+            and len(done.t) == done.info["nsamples"]
+            and int(done.final_state.step) >= int(done.info["nsteps"]))
 
 
 def _keep_longer(part: Path, path: Path, samples: int) -> None:
