@@ -283,3 +283,15 @@ def test_a_scratch_file_is_named_after_its_step_and_bed_and_used_only_by_its_cas
     assert frf_module._StepRun(threads, None, one).kept >= 2         # the same case
     assert frf_module._StepRun(other, None, one).result is None       # another case
     assert not one.exists()
+
+
+def test_more_chains_than_workers_each_step_makes_its_scratch_file(tmp_path):
+    """Two chains on one worker: the first chain's step written removes its scratch file,
+    and the folder must stay for the second chain's step, queued meanwhile (the folder
+    was removed when empty, and the second step could not create its file: exit 3)."""
+    for i in range(4):              # (it failed on most, not every, call)
+        out = tmp_path / f"w{i}.h5"
+        res = frf(out=out, masses=[0.0, 1.0], frequencies=[28.0], overrides=BED,
+                  cycles=3, precision=None, workers=1, progress=False)
+        assert res.computed == 2
+        assert not steps_folder(out).exists()

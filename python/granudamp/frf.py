@@ -69,8 +69,8 @@ from .apparent_mass import analyze_drive_signals, granule_force, granule_impulse
 from .cycles import cycle_table
 from .config import Config, ConfigError
 from .frffile import (KEPT_SCALARS, FrfResult, closed_form_amplitude, finished_steps, init_file,
-                      last_analysis, last_state, load_frf, remove_scratch, steps_folder,
-                      write_step)
+                      last_analysis, last_state, load_frf, remove_empty_folder, remove_scratch,
+                      steps_folder, write_step)
 from .result import Result, State
 from .simulate import _keep_longer, _to_cycles, simulate
 from .safefile import glob_escape
@@ -246,6 +246,7 @@ class _StepRun:
         self.computed = 0.0
         self.kept = 0.0
         if self.scratch is not None:
+            self.scratch.parent.mkdir(parents=True, exist_ok=True)   # (the step's own)
             self.result = _kept_run(self.scratch, cfg)
             if self.result is not None:
                 self.kept = float(self.result.t[-1] * self.frequency)
@@ -661,7 +662,6 @@ def _frf_locked(case, *, frequencies, masses, direction, out, figures, workers, 
         scratch = _scratch_path(folder, name, k, cfg.to_namelist_text(), state, precision,
                                 max_cycles, prior)
         remove_scratch(folder, f"{glob_escape(name)}.step*", keep=scratch)   # others'
-        folder.mkdir(exist_ok=True)
         cfg.run.threads = threads
         fut = pool.submit(run_step, cfg.to_namelist_text(), state, precision, max_cycles,
                           prior, str(scratch))
@@ -699,7 +699,7 @@ def _frf_locked(case, *, frequencies, masses, direction, out, figures, workers, 
     finally:
         if bar is not None:
             bar.close()
-        remove_scratch(folder, None)    # the folder, if no step kept a file in it
+        remove_empty_folder(folder)     # no step runs now: the folder, if none kept a file
     result = load_frf(out)
     result.computed = computed
     if figures is not None and len(result.summary["frequency"]):

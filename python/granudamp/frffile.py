@@ -110,26 +110,32 @@ def steps_folder(path: str | Path) -> Path:
     A step streams its run to ``<chain>.step<k>.<key>.h5`` there while it runs (a
     result file, readable and resumable after a kill); the next call of the same
     frequency response continues it, and a step written to `path` removes its file.
-    The folder is removed once it is empty."""
+    The call removes the folder when it ends (no step runs then), if it is empty."""
     path = Path(path)
     return path.with_name(f"{path.stem if path.suffix else path.name}.steps")
 
 
-def remove_scratch(folder: Path, pattern: str | None = "*", keep: Path | None = None) -> None:
+def remove_scratch(folder: Path, pattern: str = "*", keep: Path | None = None) -> None:
     """Remove the scratch files in `folder` whose names match `pattern` (a step's file,
-    its parts and its lock; a glob pattern, escaped by the caller; None: none), but for
-    those of the file `keep`; then the folder if it is empty."""
+    its parts and its lock; a glob pattern, escaped by the caller), but for those of the
+    file `keep`.  The folder stays (other chains' steps, queued or running, write there):
+    :func:`remove_empty_folder` removes it once no step runs."""
     folder = Path(folder)
     if not folder.is_dir():
         return
-    for p in folder.glob(pattern) if pattern else ():
+    for p in folder.glob(pattern):
         if keep is not None and p.name.startswith(keep.name):
             continue
         if p.is_file() and ".step" in p.name:
             p.unlink(missing_ok=True)
+
+
+def remove_empty_folder(folder: Path) -> None:
+    """Remove the scratch folder if it is empty (call it only when no step runs: a step
+    makes the folder when it starts, and a step queued meanwhile would find it gone)."""
     try:
-        folder.rmdir()
-    except OSError:         # not empty (another step's file, or something not ours)
+        Path(folder).rmdir()
+    except OSError:         # not there, or not empty (a step's file, or something not ours)
         pass
 
 
