@@ -109,8 +109,8 @@ CHAIN = "m0.3kg_up"
 
 def steps_folder(out):
     """Where the running steps of the frequency response `out` keep their runs, as the
-    guide names it: ``<stem>.steps`` beside it."""
-    return out.with_name(f"{out.stem}.steps")
+    guide names it: ``<name>.steps`` beside it (``cut.h5.steps``)."""
+    return out.with_name(f"{out.name}.steps")
 
 
 def _step(path) -> dict:
@@ -175,7 +175,7 @@ def _continues_the_cut_step(out, uncut, kept_at_least: float) -> None:
 def test_an_interrupted_step_keeps_its_cycles_and_the_same_call_continues_it(tmp_path,
                                                                              uncut):
     """Ctrl-C while the step runs on (well into it): the interruption says what it kept,
-    the running step's cycles in out.steps, and the same call continues the step from
+    the running step's cycles in cut.h5.steps, and the same call continues the step from
     them to the numbers of the step run in one go."""
     out = tmp_path / "cut.h5"
     folder = steps_folder(out)
@@ -295,3 +295,22 @@ def test_more_chains_than_workers_each_step_makes_its_scratch_file(tmp_path):
                   cycles=3, precision=None, workers=1, progress=False)
         assert res.computed == 2
         assert not steps_folder(out).exists()
+
+
+@pytest.mark.parametrize("overwrite", [False, True], ids=["resumed", "overwritten"])
+def test_the_kept_steps_of_x_h5_stay_through_an_frf_on_x_hdf5(tmp_path, overwrite):
+    """x.h5, x.hdf5 and x are three outputs, with three scratch folders: an frf on x.hdf5
+    (resumed or overwritten) leaves the step x.h5 kept (x.h5 and x.hdf5 shared x.steps,
+    and the frf on x.hdf5 removed the other step's file of its chain, or all of them)."""
+    from granudamp.frffile import steps_folder as folder_of
+
+    kept = folder_of(tmp_path / "x.h5") / "m0kg_up.step0.0123456789abcdef.h5"
+    kept.parent.mkdir()
+    kept.write_bytes(b"x.h5's step")
+    res = frf(out=tmp_path / "x.hdf5", masses=[0.0], frequencies=[28.0], overrides=LIGHT,
+              cycles=3, precision=None, workers=1, progress=False, overwrite=overwrite)
+    assert res.computed == 1
+    assert kept.read_bytes() == b"x.h5's step"
+    assert not folder_of(tmp_path / "x.hdf5").exists()
+    names = {folder_of(tmp_path / n).name for n in ("x.h5", "x.hdf5", "x")}
+    assert names == {"x.h5.steps", "x.hdf5.steps", "x.steps"}

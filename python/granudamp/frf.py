@@ -45,7 +45,7 @@ the granules' state are continuous.  The first step ramps the excitation in
 over ``excitation.ramp_cycles``; the later ones do not.
 
 The file is kept by :mod:`granudamp.frffile` (resumable, complete at every moment).
-A running step streams its run to a scratch result file, ``<out stem>.steps/<chain>.
+A running step streams its run to a scratch result file, ``<out>.steps/<chain>.
 step<k>.<key>.h5`` (the key a digest of the step's case, the bed it starts from and what
 steers it), readable and resumable after Ctrl-C, SIGTERM or ``kill -9``; the next
 identical call continues the step from it (its loop takes the runs it asked for before
@@ -566,8 +566,9 @@ def frf(case: str | Path | Config | None = None, *, frequencies: Sequence[float]
     each from the bed the last one left.  Interrupted or killed at any moment, the same
     call continues every chain from its last finished step, and each running step from
     the cycles it kept: a running step streams its run to a scratch file in
-    ``<out stem>.steps/`` beside `out` (:func:`granudamp.frffile.steps_folder`), which
-    goes when the step is written to `out`; `overwrite` removes them with `out`.
+    ``<out>.steps/`` beside `out` (``frf5.h5.steps/``,
+    :func:`granudamp.frffile.steps_folder`), which goes when the step is written to
+    `out`; `overwrite` removes them with `out`.
     `figures`: write frf.png there.  `threads`: the OpenMP threads of each step (its
     ``run.threads``; None: the case's), with `workers` = cores // threads
     unless `workers` is given; the numbers do not depend on them, and the file names its

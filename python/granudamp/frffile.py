@@ -19,8 +19,8 @@ File layout (HDF5, SI units, a ``units`` attribute on every dataset)::
 Each finished step is written by copying the file and renaming the copy over
 it (:func:`granudamp.sweepfile.atomic_update`), so a killed run keeps every
 finished step and resumes each chain from its last one.  A running step streams its
-run to a scratch result file in the folder :func:`steps_folder` (``<stem>.steps``
-beside the file), so an interrupted or killed step keeps its cycles and the next call
+run to a scratch result file in the folder :func:`steps_folder` (``<name>.steps``
+beside the file, ``frf5.h5.steps``), so an interrupted or killed step keeps its cycles and the next call
 continues it; the file goes when the step is written here.  ``granudamp predict``
 writes the same summary layout (format "granudamp-prediction").
 """
@@ -105,14 +105,15 @@ def closed_form_amplitude(M, K, C, a, frequencies, added_mass=0.0) -> np.ndarray
 
 def steps_folder(path: str | Path) -> Path:
     """The folder of the running steps' scratch files of the frequency-response file
-    `path`: ``<stem>.steps`` beside it (``frf5.h5``: ``frf5.steps``).
+    `path`: its whole name and ``.steps``, beside it (``frf5.h5``: ``frf5.h5.steps``; so
+    ``x.h5``, ``x.hdf5`` and ``x``, three outputs, have three folders).
 
     A step streams its run to ``<chain>.step<k>.<key>.h5`` there while it runs (a
     result file, readable and resumable after a kill); the next call of the same
     frequency response continues it, and a step written to `path` removes its file.
     The call removes the folder when it ends (no step runs then), if it is empty."""
     path = Path(path)
-    return path.with_name(f"{path.stem if path.suffix else path.name}.steps")
+    return path.with_name(f"{path.name}.steps")
 
 
 def remove_scratch(folder: Path, pattern: str = "*", keep: Path | None = None) -> None:
