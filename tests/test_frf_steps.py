@@ -314,3 +314,35 @@ def test_the_kept_steps_of_x_h5_stay_through_an_frf_on_x_hdf5(tmp_path, overwrit
     assert not folder_of(tmp_path / "x.hdf5").exists()
     names = {folder_of(tmp_path / n).name for n in ("x.h5", "x.hdf5", "x")}
     assert names == {"x.h5.steps", "x.hdf5.steps", "x.steps"}
+
+
+@pytest.mark.parametrize("case", ["same case", "other case"])
+def test_a_scratch_file_another_call_still_writes_is_refused_not_removed(tmp_path, case):
+    """The worker of an earlier call still writes the step's scratch file (its lock is
+    held): the step refuses to start, with OutputBusy naming the file, rather than take
+    a run that is still growing, or remove it as another case's (it was not probed: only
+    its parts were)."""
+    import sys
+
+    from granudamp.safefile import OutputBusy
+
+    base = _base_config(None, LIGHT)
+    cfg = _step_case(base, 0.0, 28.0, False, 3)
+    scratch = tmp_path / f"{CHAIN}.step1.0123456789abcdef.h5"
+    frf_module._StepRun(cfg.copy(), None, scratch).to(2)
+    before = scratch.read_bytes()
+    holder = subprocess.Popen(
+        [sys.executable, "-c", "import sys, time; from granudamp.safefile import FileLock; "
+         "FileLock(sys.argv[1]).acquire(); print('held', flush=True); time.sleep(60)",
+         str(scratch)], stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline() == "held\n"
+        step = cfg if case == "same case" else _step_case(base, 0.0, 29.0, False, 3)
+        with pytest.raises(OutputBusy) as busy:
+            frf_module._StepRun(step.copy(), None, scratch)
+    finally:
+        holder.kill()
+        holder.wait()
+    said = str(busy.value)
+    assert str(scratch) in said and "another frf call" in said and "\n" not in said, said
+    assert scratch.read_bytes() == before

@@ -311,15 +311,24 @@ def _kept_run(path: Path, cfg: Config) -> Result | None:
     """The run a step's scratch file `path` keeps (the longer of it and a part of it a
     killed writer left, which then takes its place), or None: no file, none that can be
     read, one that ended in an error, or one of another case than `cfg` (its run's
-    length and threads aside); such a file, and stale parts, are removed."""
-    from .result import load
-    from .safefile import PART_SUFFIX, glob_escape
+    length and threads aside); such a file, and stale parts, are removed.
 
-    best, best_samples = None, -1
+    :class:`granudamp.safefile.OutputBusy` if the file or a part of it is still being
+    written (the worker of an earlier call, still alive): neither is taken or removed."""
+    import errno
+
+    from .result import load
+    from .safefile import PART_SUFFIX, OutputBusy
+
     candidates = [path] + sorted(path.parent.glob(f"{glob_escape(path.name)}.*{PART_SUFFIX}"))
     for p in candidates:
-        if p != path and _writer_alive(p):
-            continue
+        writer = _writer_alive(p)
+        if writer:
+            raise OutputBusy(errno.EBUSY, f"{path} is still being written by a step of "
+                             f"another frf call ({writer}, lock {p.name}.lock): wait for it "
+                             "to end or stop it, then run this call again")
+    best, best_samples = None, -1
+    for p in candidates:
         try:
             res = load(p) if p.exists() else None
         except (OSError, ValueError, KeyError, RuntimeError):
@@ -330,7 +339,7 @@ def _kept_run(path: Path, cfg: Config) -> Result | None:
         if res is not None and len(res.t) > best_samples:
             best, best_samples = p, len(res.t)
     for p in candidates:
-        if p != best and (p == path or not _writer_alive(p)):
+        if p != best:
             p.unlink(missing_ok=True)
     if best is None:
         return None
@@ -339,18 +348,24 @@ def _kept_run(path: Path, cfg: Config) -> Result | None:
     return load(path)
 
 
-def _writer_alive(part: Path) -> bool:
-    """Is `part` being written (its writer holds its lock; a killed one holds none, also
-    while it is a process that has not been reaped)?"""
+def _writer_alive(part: Path) -> str:
+    """Who writes `part`, if it is being written (its writer holds its lock; a killed one
+    holds none, also while it is a process that has not been reaped): "process PID"
+    ("another process" if its lock names none); "" if none does."""
     from .safefile import FileLock, OutputBusy
 
+    lock = FileLock(part)
     try:
-        FileLock(part).acquire().release()
+        lock.acquire().release()
     except OutputBusy:
-        return True
+        try:
+            pid = int(lock.path.read_text().split()[0])
+        except (OSError, ValueError, IndexError):
+            return "another process"
+        return f"process {pid}"
     except OSError:         # (no lock can be made here: nor by a writer)
-        return False
-    return False
+        return ""
+    return ""
 
 
 def _same_step(a: Config, b: Config) -> bool:
