@@ -346,3 +346,24 @@ def test_a_scratch_file_another_call_still_writes_is_refused_not_removed(tmp_pat
     said = str(busy.value)
     assert str(scratch) in said and "another frf call" in said and "\n" not in said, said
     assert scratch.read_bytes() == before
+
+
+def test_the_interruptions_line_counts_only_the_cycles_the_next_call_keeps(tmp_path):
+    """The line names the cycles of a running step's scratch file only if the step would
+    continue from them: a file under the step's name of another case (it is removed
+    when the step starts again) keeps nothing (the line counted any file's cycles)."""
+    base = _base_config(None, LIGHT)
+    cfg = _step_case(base, 0.0, 28.0, False, 3)
+    other = _step_case(base, 0.0, 29.0, False, 3)
+    todo = {CHAIN: (0.0, "up", [27.0, 28.0])}
+    scratch = tmp_path / f"{CHAIN}.step1.0123456789abcdef.h5"
+    note = frf_module._kept_steps_note
+    frf_module._StepRun(other.copy(), None, scratch).to(2)
+    assert note([(CHAIN, 1, scratch, cfg)], todo, tmp_path) == ""
+    assert scratch.exists()                  # (read only)
+    kept = frf_module._StepRun(cfg.copy(), None, scratch)
+    assert kept.result is None              # what the next call keeps: nothing
+    kept.to(2)
+    said = note([(CHAIN, 1, scratch, cfg)], todo, tmp_path)
+    assert f"({CHAIN} at 28 Hz: {frf_module._StepRun(cfg, None, scratch).kept:.0f} cycles)" \
+        in said, said

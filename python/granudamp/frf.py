@@ -307,27 +307,31 @@ class _StepRun:
         return self.to(cycles)
 
 
-def _kept_run(path: Path, cfg: Config) -> Result | None:
-    """The run a step's scratch file `path` keeps (the longer of it and a part of it a
-    killed writer left, which then takes its place), or None: no file, none that can be
-    read, one that ended in an error, or one of another case than `cfg` (its run's
-    length and threads aside); such a file, and stale parts, are removed.
+def _kept_run(path: Path, cfg: Config, tidy: bool = True) -> Result | None:
+    """The run a step's scratch file `path` keeps for the step `cfg`: the longest of the
+    file and the parts of it a killed writer left that can be read, did not end in an
+    error, start at the step's start (t = 0) and are of the step's case (its run's
+    length and threads aside); None if none is.  The step takes this run
+    (:class:`_StepRun`), and the interruption's line counts it (:func:`_kept_cycles`):
+    one function, so the line says the cycles the next call keeps.
 
-    :class:`granudamp.safefile.OutputBusy` if the file or a part of it is still being
-    written (the worker of an earlier call, still alive): neither is taken or removed."""
+    With `tidy` (the step, as it starts): the run kept takes the file's place, and the
+    others are removed; :class:`granudamp.safefile.OutputBusy` if the file or a part of
+    it is still being written (the worker of an earlier call, still alive), and nothing
+    is taken or removed.  Without (the interruption's line): nothing is touched."""
     import errno
 
     from .result import load
     from .safefile import PART_SUFFIX, OutputBusy
 
     candidates = [path] + sorted(path.parent.glob(f"{glob_escape(path.name)}.*{PART_SUFFIX}"))
-    for p in candidates:
+    for p in candidates if tidy else ():
         writer = _writer_alive(p)
         if writer:
             raise OutputBusy(errno.EBUSY, f"{path} is still being written by a step of "
                              f"another frf call ({writer}, lock {p.name}.lock): wait for it "
                              "to end or stop it, then run this call again")
-    best, best_samples = None, -1
+    best, best_run = None, None
     for p in candidates:
         try:
             res = load(p) if p.exists() else None
@@ -336,8 +340,10 @@ def _kept_run(path: Path, cfg: Config) -> Result | None:
         if res is not None and (res.error or not len(res.t) or res.t[0] != 0.0
                                 or not _same_step(res.config, cfg)):
             res = None
-        if res is not None and len(res.t) > best_samples:
-            best, best_samples = p, len(res.t)
+        if res is not None and (best_run is None or len(res.t) > len(best_run.t)):
+            best, best_run = p, res
+    if not tidy:
+        return best_run
     for p in candidates:
         if p != best:
             p.unlink(missing_ok=True)
@@ -413,21 +419,12 @@ def _scratch_path(folder: Path, chain: str, k: int, text: str, state_arrays, pre
     return Path(folder) / f"{chain}.step{k}.{h.hexdigest()[:16]}.h5"
 
 
-def _kept_cycles(path: Path, frequency: float) -> float:
-    """The cycles a step's scratch file holds (the longer of it and its parts) [cycles];
-    0 if none can be read."""
-    from .result import load
-    from .safefile import PART_SUFFIX, glob_escape
-
-    most = 0.0
-    for p in [path] + list(path.parent.glob(f"{glob_escape(path.name)}.*{PART_SUFFIX}")):
-        try:
-            res = load(p)
-        except (OSError, ValueError, KeyError, RuntimeError):
-            continue
-        if len(res.t):
-            most = max(most, float(res.t[-1] * frequency))
-    return most
+def _kept_cycles(path: Path, cfg: Config) -> float:
+    """The cycles of the run the step `cfg`'s scratch file keeps, the ramp's included
+    (:func:`_kept_run`, read only: what the next call continues from) [cycles]; 0 if
+    none."""
+    res = _kept_run(path, cfg, tidy=False)
+    return float(res.t[-1] * cfg.excitation.frequency) if res is not None else 0.0
 
 
 def run_step(text: str, state_arrays, precision, max_cycles, prior: dict | None = None,
@@ -603,11 +600,12 @@ def frf(case: str | Path | Config | None = None, *, frequencies: Sequence[float]
 def _kept_steps_note(running, todo: dict, folder: Path) -> str:
     """What the running steps' scratch files keep, for the interruption's line: "; the
     running steps' cycles are kept in FOLDER (CHAIN at F Hz: N cycles, ...) and the
-    same command continues them" ("" when none kept any)."""
+    same command continues them" ("" when none kept any); `running`: (chain, step,
+    scratch file, the step's case) of each running step."""
     kept = []
-    for name, k, scratch in running:
+    for name, k, scratch, cfg in running:
         f = todo[name][2][k]
-        cycles = _kept_cycles(scratch, f)
+        cycles = _kept_cycles(scratch, cfg)
         if cycles > 0:
             kept.append(f"{name} at {f:g} Hz: {cycles:.0f} cycles")
     if not kept:
@@ -681,7 +679,7 @@ def _frf_locked(case, *, frequencies, masses, direction, out, figures, workers, 
         cfg.run.threads = threads
         fut = pool.submit(run_step, cfg.to_namelist_text(), state, precision, max_cycles,
                           prior, str(scratch))
-        running[fut] = (name, k, scratch)
+        running[fut] = (name, k, scratch, cfg)
 
     try:
         with pool:  # Ctrl-C, SIGTERM, an error: the running steps stop too
@@ -690,7 +688,7 @@ def _frf_locked(case, *, frequencies, masses, direction, out, figures, workers, 
             while running:
                 finished, _ = wait(list(running), return_when=FIRST_COMPLETED)
                 for fut in finished:
-                    name, k, scratch = running[fut]
+                    name, k, scratch, _ = running[fut]
                     rec = fut.result()      # (a step cut short stays among the running)
                     del running[fut]
                     m, way, fs = todo[name]
