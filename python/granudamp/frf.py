@@ -71,9 +71,10 @@ from .config import Config, ConfigError
 from .frffile import (KEPT_SCALARS, FrfResult, closed_form_amplitude, finished_steps, init_file,
                       last_analysis, last_state, load_frf, remove_empty_folder, remove_scratch,
                       steps_folder, write_step)
-from .result import Result, State
-from .simulate import _keep_longer, _to_cycles, simulate
-from .safefile import glob_escape
+from .result import Result, State, load
+from .simulate import keep_longer, simulate, to_cycles
+from .safefile import (PART_SUFFIX, FileLock, OutputBusy, glob_escape, guard_output,
+                       part_path)
 from .sweepfile import atomic_update
 from .progress import counted
 from .workers import worker_pool
@@ -202,7 +203,7 @@ class _StepRun:
     A step that is not yet steady needs a longer run.  The longer run continues the one
     the step has, from its last state, and is joined to it (:meth:`Result.then`): no
     cycle is computed twice.  Each run ends on a whole output interval
-    (:func:`granudamp.simulate._to_cycles`), so that its continuation samples the same
+    (:func:`granudamp.simulate.to_cycles`), so that its continuation samples the same
     steps as one run of the whole length would, and gives the same numbers, bit for
     bit.
 
@@ -254,7 +255,7 @@ class _StepRun:
     def to(self, cycles: int) -> Result:
         """The step's run to `cycles` cycles after the ramp (rounded up to a whole output
         interval), continuing the run so far; KeyboardInterrupt if it is cut short."""
-        run_cfg = _to_cycles(self.cfg, int(cycles) + self.ramp)
+        run_cfg = to_cycles(self.cfg, int(cycles) + self.ramp)
         info = kernel.prepare(run_cfg.to_namelist_text())
         if self.result is not None and len(self.result.t) >= info["nsamples"]:
             return _first_samples(self.result, run_cfg, info)      # a kept run holds it
@@ -279,15 +280,12 @@ class _StepRun:
     def _continue_file(self, run_cfg: Config) -> Result:
         """The scratch file's run continued to the end of `run_cfg`: written beside it and
         renamed over it, also when interrupted (it then holds more); the whole run."""
-        from .result import load
-        from .safefile import part_path
-
         part = part_path(self.scratch)
         try:
             simulate(run_cfg, self.result.final_state, progress=False, history=self.result,
                      out=part)
         except KeyboardInterrupt:       # the longer of the two is kept (a stop may come
-            _keep_longer(part, self.scratch, len(self.result.t))   # while it copies)
+            keep_longer(part, self.scratch, len(self.result.t))    # while it copies)
             raise
         except BaseException:
             part.unlink(missing_ok=True)        # the file still holds the run so far
@@ -320,9 +318,6 @@ def _kept_run(path: Path, cfg: Config, tidy: bool = True) -> Result | None:
     it is still being written (the worker of an earlier call, still alive), and nothing
     is taken or removed.  Without (the interruption's line): nothing is touched."""
     import errno
-
-    from .result import load
-    from .safefile import PART_SUFFIX, OutputBusy
 
     candidates = [path] + sorted(path.parent.glob(f"{glob_escape(path.name)}.*{PART_SUFFIX}"))
     for p in candidates if tidy else ():
@@ -358,8 +353,6 @@ def _writer_alive(part: Path) -> str:
     """Who writes `part`, if it is being written (its writer holds its lock; a killed one
     holds none, also while it is a process that has not been reaped): "process PID"
     ("another process" if its lock names none); "" if none does."""
-    from .safefile import FileLock, OutputBusy
-
     lock = FileLock(part)
     try:
         lock.acquire().release()
@@ -586,8 +579,6 @@ def frf(case: str | Path | Config | None = None, *, frequencies: Sequence[float]
     unless `workers` is given; the numbers do not depend on them, and the file names its
     case without them (a run resumed on other threads goes on).
     """
-    from .safefile import FileLock, guard_output
-
     with FileLock(out):                  # a second writer of `out` is refused here
         guard_output(out, inputs=(case if isinstance(case, (str, Path)) else None,),
                      overwrite=True)

@@ -30,7 +30,8 @@ from .settling import settle as settle_bed
 from .signalfile import Signal, case_signal, check_resume
 from .workers import note_stop, stop_asked, worker_pool
 
-__all__ = ["simulate", "initial_state", "resume", "run_replicas", "DEFAULT_MAX_CYCLES"]
+__all__ = ["simulate", "initial_state", "resume", "run_replicas", "keep_longer", "to_cycles",
+           "DEFAULT_MAX_CYCLES"]
 
 _CHUNK_SECONDS = 0.25  # wall time per kernel call: keeps Ctrl-C and the progress bar responsive
 _SNAPSHOT_BYTES = 16 * 2**20   # granule snapshots a kernel call may hand over at once [B]
@@ -671,7 +672,7 @@ def resume(path: str | Path, progress: bool | None | Callable[[int, int], None] 
                      max_cycles=done.max_cycles, history=done, out=part, signal=signal)
         except OutputError:
             carry_replica_mark(path, part)
-            _keep_longer(part, path, len(done.t))
+            keep_longer(part, path, len(done.t))
             raise
         except BaseException:
             part.unlink(missing_ok=True)
@@ -681,8 +682,9 @@ def resume(path: str | Path, progress: bool | None | Callable[[int, int], None] 
     return load(path)
 
 
-def _keep_longer(part: Path, path: Path, samples: int) -> None:
-    """After a failed resume: the new file replaces `path` if it holds more samples."""
+def keep_longer(part: Path, path: Path, samples: int) -> None:
+    """After a continuation written to `part` failed or was interrupted: `part` replaces
+    `path` if it holds more samples than `samples` (those of `path`), else it goes."""
     try:
         longer = len(load(part).t) > samples
     except (OSError, ValueError, KeyError, RuntimeError):
@@ -702,7 +704,7 @@ def _least_cycles(cfg: Config) -> int:
     return int(cfg.run.cycles)
 
 
-def _to_cycles(cfg: Config, cycles: int) -> Config:
+def to_cycles(cfg: Config, cycles: int) -> Config:
     """The case run for `cycles` cycles, rounded up to whole output intervals (as
     ``run.duration``), so that a replica can be continued from its end."""
     c = cfg.copy()
@@ -716,6 +718,10 @@ def _to_cycles(cfg: Config, cycles: int) -> Config:
     if int(info["nsteps"]) != steps or int(info["output_every"]) != every:
         raise RuntimeError(f"cannot align the run to {steps} steps of output_every = {every}")
     return c
+
+
+# the names these had before they were public (kept for code that imports them)
+_keep_longer, _to_cycles = keep_longer, to_cycles
 
 
 def _start_replica(text: str, replica: int, out: str | None, cost: dict | None = None,
@@ -826,7 +832,7 @@ def run_replicas(cfg: Config, replicas: int, *, precision: float | None = None,
         if cost is not None:
             cost["settle"] = cost.get("settle", 0.0) + time.process_time() - cpu0
         cycles = _least_cycles(cfg)
-        text = (cfg if precision is None else _to_cycles(cfg, cycles)).to_namelist_text()
+        text = (cfg if precision is None else to_cycles(cfg, cycles)).to_namelist_text()
         results = _map(pool, _start_replica,
                        [(text, r, paths[r], here, bed, lent, paths[0]) for r in range(R)])
         with checks:
@@ -839,7 +845,7 @@ def run_replicas(cfg: Config, replicas: int, *, precision: float | None = None,
             if reached or cycles >= most:
                 break
             cycles = min(most, cycles + max(5, int(np.ceil(0.1 * cycles))))
-            text = _to_cycles(cfg, cycles).to_namelist_text()
+            text = to_cycles(cfg, cycles).to_namelist_text()
             parts = _map(pool, _extend_replica,
                          [(text, None if paths[r] else results[r].final_state, paths[r],
                            here) for r in range(R)])
