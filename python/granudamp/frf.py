@@ -45,12 +45,14 @@ the granules' state are continuous.  The first step ramps the excitation in
 over ``excitation.ramp_cycles``; the later ones do not.
 
 The file is kept by :mod:`granudamp.frffile` (resumable, complete at every moment).
-A running step streams its run to a scratch result file, ``<out>.steps/<chain>.
-step<k>.<key>.h5`` (the key a digest of the step's case, the bed it starts from and what
-steers it), readable and resumable after Ctrl-C, SIGTERM or ``kill -9``; the next
-identical call continues the step from it (its loop takes the runs it asked for before
-from the file's first cycles, the same numbers bit for bit, and goes on where the file
-ends), and the file goes when the step is written to the frequency-response file.
+A running step streams its run to a scratch result file,
+``<out>.steps/<chain>.step<k>.<key>.h5`` (the key a digest of the step's case, the bed
+it starts from and what steers it), readable and resumable after Ctrl-C, SIGTERM or
+``kill -9``; the next identical call continues the step from it (its loop takes the
+runs it asked for before from the file's first cycles, the same numbers bit for bit, and
+goes on where the file ends), and the file goes when the step is written to the
+frequency-response file.  A continued step's ``wall_time`` is that of the call that
+finished it (its ``cycles_kept`` came from the calls before).
 """
 
 from __future__ import annotations
@@ -453,7 +455,8 @@ def run_step(text: str, state_arrays, precision, max_cycles, prior: dict | None 
         (the bed after the step), ``namelist`` (of the run as done), ``cycles_run``
         (whole cycles after the ramp) [cycles], ``cycles_computed`` (the cycles the
         kernel computed for it in this call, the ramp's included), ``cycles_kept`` (those
-        a scratch file kept from an interrupted call) [cycles] and ``wall_time`` [s].
+        a scratch file kept from an interrupted call) [cycles] and ``wall_time`` (of this
+        call) [s].
     """
     t0 = time.perf_counter()
     cfg = Config.from_namelist_text(text)

@@ -6,7 +6,8 @@ File layout (HDF5, SI units, a ``units`` attribute on every dataset)::
                            max_cycles, cycles
     /chains/<chain>        one mass and one direction: attrs total_mass, direction
         steps/<k>          attrs: frequency and every Analysis scalar with its error
-                           (units in attrs "units:<name>"), namelist, wall_time,
+                           (units in attrs "units:<name>"), namelist, wall_time
+                           (of the call that finished the step),
                            steady and reason (why not steady; "" when it is),
                            cycles_run (whole cycles after the ramp),
                            cycles_computed (the cycles the kernel computed for the step
