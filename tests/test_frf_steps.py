@@ -367,3 +367,21 @@ def test_the_interruptions_line_counts_only_the_cycles_the_next_call_keeps(tmp_p
     said = note([(CHAIN, 1, scratch, cfg)], todo, tmp_path)
     assert f"({CHAIN} at 28 Hz: {frf_module._StepRun(cfg, None, scratch).kept:.0f} cycles)" \
         in said, said
+
+
+def test_a_kept_run_run_again_is_not_counted_as_kept(tmp_path):
+    """A kept run longer than the step turned out to need has no final state at the
+    step's end, and the step is run again from its start (not expected): its cycles
+    are then all computed, none kept (they were counted twice, kept and computed)."""
+    base = _base_config(None, LIGHT)
+    cfg = _step_case(base, 0.0, 28.0, False, 3)
+    scratch = tmp_path / f"{CHAIN}.step1.0123456789abcdef.h5"
+    frf_module._StepRun(cfg.copy(), None, scratch).to(7)
+    step = frf_module._StepRun(cfg.copy(), None, scratch)
+    assert step.kept > 6.9
+    short = step.to(3)
+    assert short.final_state is None and step.computed == 0      # the kept run's start
+    res = step.whole(short, 3)
+    assert res.final_state is not None
+    assert step.kept == 0
+    assert 3 <= step.computed < 4                  # (to a whole output interval)

@@ -298,10 +298,12 @@ class _StepRun:
     def whole(self, res: Result, cycles: int) -> Result:
         """`res` with its final state: a run taken from a kept file longer than the step
         turned out to need has none, and is run again to `cycles` cycles (not expected:
-        the loop asks for the lengths it asked for before)."""
+        the loop asks for the lengths it asked for before); its cycles are then all
+        computed, none kept."""
         if res.final_state is not None:
             return res
         self.result = None
+        self.kept = 0.0         # (else the kept cycles would count as kept and computed)
         if self.scratch is not None:
             self.scratch.unlink(missing_ok=True)
         return self.to(cycles)
