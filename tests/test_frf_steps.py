@@ -109,8 +109,8 @@ CHAIN = "m0.3kg_up"
 
 def steps_folder(out):
     """Where the running steps of the frequency response `out` keep their runs, as the
-    guide names it: ``<stem>.steps`` beside it."""
-    return out.with_name(f"{out.stem}.steps")
+    guide names it: ``<name>.steps`` beside it (``cut.h5.steps``)."""
+    return out.with_name(f"{out.name}.steps")
 
 
 def _step(path) -> dict:
@@ -175,7 +175,7 @@ def _continues_the_cut_step(out, uncut, kept_at_least: float) -> None:
 def test_an_interrupted_step_keeps_its_cycles_and_the_same_call_continues_it(tmp_path,
                                                                              uncut):
     """Ctrl-C while the step runs on (well into it): the interruption says what it kept,
-    the running step's cycles in out.steps, and the same call continues the step from
+    the running step's cycles in cut.h5.steps, and the same call continues the step from
     them to the numbers of the step run in one go."""
     out = tmp_path / "cut.h5"
     folder = steps_folder(out)
@@ -283,3 +283,105 @@ def test_a_scratch_file_is_named_after_its_step_and_bed_and_used_only_by_its_cas
     assert frf_module._StepRun(threads, None, one).kept >= 2         # the same case
     assert frf_module._StepRun(other, None, one).result is None       # another case
     assert not one.exists()
+
+
+def test_more_chains_than_workers_each_step_makes_its_scratch_file(tmp_path):
+    """Two chains on one worker: the first chain's step written removes its scratch file,
+    and the folder must stay for the second chain's step, queued meanwhile (the folder
+    was removed when empty, and the second step could not create its file: exit 3)."""
+    for i in range(4):              # (it failed on most, not every, call)
+        out = tmp_path / f"w{i}.h5"
+        res = frf(out=out, masses=[0.0, 1.0], frequencies=[28.0], overrides=BED,
+                  cycles=3, precision=None, workers=1, progress=False)
+        assert res.computed == 2
+        assert not steps_folder(out).exists()
+
+
+@pytest.mark.parametrize("overwrite", [False, True], ids=["resumed", "overwritten"])
+def test_the_kept_steps_of_x_h5_stay_through_an_frf_on_x_hdf5(tmp_path, overwrite):
+    """x.h5, x.hdf5 and x are three outputs, with three scratch folders: an frf on x.hdf5
+    (resumed or overwritten) leaves the step x.h5 kept (x.h5 and x.hdf5 shared x.steps,
+    and the frf on x.hdf5 removed the other step's file of its chain, or all of them)."""
+    from granudamp.frffile import steps_folder as folder_of
+
+    kept = folder_of(tmp_path / "x.h5") / "m0kg_up.step0.0123456789abcdef.h5"
+    kept.parent.mkdir()
+    kept.write_bytes(b"x.h5's step")
+    res = frf(out=tmp_path / "x.hdf5", masses=[0.0], frequencies=[28.0], overrides=LIGHT,
+              cycles=3, precision=None, workers=1, progress=False, overwrite=overwrite)
+    assert res.computed == 1
+    assert kept.read_bytes() == b"x.h5's step"
+    assert not folder_of(tmp_path / "x.hdf5").exists()
+    names = {folder_of(tmp_path / n).name for n in ("x.h5", "x.hdf5", "x")}
+    assert names == {"x.h5.steps", "x.hdf5.steps", "x.steps"}
+
+
+@pytest.mark.parametrize("case", ["same case", "other case"])
+def test_a_scratch_file_another_call_still_writes_is_refused_not_removed(tmp_path, case):
+    """The worker of an earlier call still writes the step's scratch file (its lock is
+    held): the step refuses to start, with OutputBusy naming the file, rather than take
+    a run that is still growing, or remove it as another case's (it was not probed: only
+    its parts were)."""
+    import sys
+
+    from granudamp.safefile import OutputBusy
+
+    base = _base_config(None, LIGHT)
+    cfg = _step_case(base, 0.0, 28.0, False, 3)
+    scratch = tmp_path / f"{CHAIN}.step1.0123456789abcdef.h5"
+    frf_module._StepRun(cfg.copy(), None, scratch).to(2)
+    before = scratch.read_bytes()
+    holder = subprocess.Popen(
+        [sys.executable, "-c", "import sys, time; from granudamp.safefile import FileLock; "
+         "FileLock(sys.argv[1]).acquire(); print('held', flush=True); time.sleep(60)",
+         str(scratch)], stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline() == "held\n"
+        step = cfg if case == "same case" else _step_case(base, 0.0, 29.0, False, 3)
+        with pytest.raises(OutputBusy) as busy:
+            frf_module._StepRun(step.copy(), None, scratch)
+    finally:
+        holder.kill()
+        holder.wait()
+    said = str(busy.value)
+    assert str(scratch) in said and "another frf call" in said and "\n" not in said, said
+    assert scratch.read_bytes() == before
+
+
+def test_the_interruptions_line_counts_only_the_cycles_the_next_call_keeps(tmp_path):
+    """The line names the cycles of a running step's scratch file only if the step would
+    continue from them: a file under the step's name of another case (it is removed
+    when the step starts again) keeps nothing (the line counted any file's cycles)."""
+    base = _base_config(None, LIGHT)
+    cfg = _step_case(base, 0.0, 28.0, False, 3)
+    other = _step_case(base, 0.0, 29.0, False, 3)
+    todo = {CHAIN: (0.0, "up", [27.0, 28.0])}
+    scratch = tmp_path / f"{CHAIN}.step1.0123456789abcdef.h5"
+    note = frf_module._kept_steps_note
+    frf_module._StepRun(other.copy(), None, scratch).to(2)
+    assert note([(CHAIN, 1, scratch, cfg)], todo, tmp_path) == ""
+    assert scratch.exists()                  # (read only)
+    kept = frf_module._StepRun(cfg.copy(), None, scratch)
+    assert kept.result is None              # what the next call keeps: nothing
+    kept.to(2)
+    said = note([(CHAIN, 1, scratch, cfg)], todo, tmp_path)
+    assert f"({CHAIN} at 28 Hz: {frf_module._StepRun(cfg, None, scratch).kept:.0f} cycles)" \
+        in said, said
+
+
+def test_a_kept_run_run_again_is_not_counted_as_kept(tmp_path):
+    """A kept run longer than the step turned out to need has no final state at the
+    step's end, and the step is run again from its start (not expected): its cycles
+    are then all computed, none kept (they were counted twice, kept and computed)."""
+    base = _base_config(None, LIGHT)
+    cfg = _step_case(base, 0.0, 28.0, False, 3)
+    scratch = tmp_path / f"{CHAIN}.step1.0123456789abcdef.h5"
+    frf_module._StepRun(cfg.copy(), None, scratch).to(7)
+    step = frf_module._StepRun(cfg.copy(), None, scratch)
+    assert step.kept > 6.9
+    short = step.to(3)
+    assert short.final_state is None and step.computed == 0      # the kept run's start
+    res = step.whole(short, 3)
+    assert res.final_state is not None
+    assert step.kept == 0
+    assert 3 <= step.computed < 4                  # (to a whole output interval)

@@ -14,7 +14,7 @@ import granudamp as gd
 from conftest import killed_solver_run, solver_path
 from granudamp import kernel
 from granudamp.export import container_depth
-from granudamp.simulate import _to_cycles
+from granudamp.simulate import to_cycles
 
 NAMES_2D = "z_h z_v theta v_h v_v omega".split()
 NAMES_3D = "z_h z_v z_d v_h v_v v_d omega_h omega_v omega".split()
@@ -155,7 +155,7 @@ def test_a_sphere_run_continued_from_its_state_is_the_run_in_one_go(name, integr
     """State packs and unpacks the spheres' state vector whole: slip vectors, references,
     the Verlet kick block."""
     case = small(**CASES[name], **{"run.integrator": integrator})
-    whole, half = _to_cycles(case, 2), _to_cycles(case, 1)    # whole output intervals
+    whole, half = to_cycles(case, 2), to_cycles(case, 1)    # whole output intervals
     one = gd.simulate(whole, progress=False)
     first = gd.simulate(half, progress=False)
     st = first.final_state

@@ -11,7 +11,7 @@ import granudamp as gd
 from granudamp import kernel
 from beds import sphere_box
 from conftest import single_granule_case, state_of
-from granudamp.simulate import _to_cycles
+from granudamp.simulate import to_cycles
 
 E_WALL = 0.5
 
@@ -80,7 +80,7 @@ def _wide_bed(integrator):
 @pytest.mark.parametrize("integrator", ["rk4", "verlet"])
 def test_a_wide_bed_continued_from_its_state_is_the_run_in_one_go(integrator):
     cfg = _wide_bed(integrator)
-    whole, half = _to_cycles(cfg, 2), _to_cycles(cfg, 1)    # whole output intervals
+    whole, half = to_cycles(cfg, 2), to_cycles(cfg, 1)    # whole output intervals
     one = gd.simulate(whole, progress=False)
     first = gd.simulate(half, progress=False)
     st = first.final_state

@@ -45,12 +45,14 @@ the granules' state are continuous.  The first step ramps the excitation in
 over ``excitation.ramp_cycles``; the later ones do not.
 
 The file is kept by :mod:`granudamp.frffile` (resumable, complete at every moment).
-A running step streams its run to a scratch result file, ``<out stem>.steps/<chain>.
-step<k>.<key>.h5`` (the key a digest of the step's case, the bed it starts from and what
-steers it), readable and resumable after Ctrl-C, SIGTERM or ``kill -9``; the next
-identical call continues the step from it (its loop takes the runs it asked for before
-from the file's first cycles, the same numbers bit for bit, and goes on where the file
-ends), and the file goes when the step is written to the frequency-response file.
+A running step streams its run to a scratch result file,
+``<out>.steps/<chain>.step<k>.<key>.h5`` (the key a digest of the step's case, the bed
+it starts from and what steers it), readable and resumable after Ctrl-C, SIGTERM or
+``kill -9``; the next identical call continues the step from it (its loop takes the
+runs it asked for before from the file's first cycles, the same numbers bit for bit, and
+goes on where the file ends), and the file goes when the step is written to the
+frequency-response file.  A continued step's ``wall_time`` is that of the call that
+finished it (its ``cycles_kept`` came from the calls before).
 """
 
 from __future__ import annotations
@@ -69,11 +71,12 @@ from .apparent_mass import analyze_drive_signals, granule_force, granule_impulse
 from .cycles import cycle_table
 from .config import Config, ConfigError
 from .frffile import (KEPT_SCALARS, FrfResult, closed_form_amplitude, finished_steps, init_file,
-                      last_analysis, last_state, load_frf, remove_scratch, steps_folder,
-                      write_step)
-from .result import Result, State
-from .simulate import _keep_longer, _to_cycles, simulate
-from .safefile import glob_escape
+                      last_analysis, last_state, load_frf, remove_empty_folder, remove_scratch,
+                      steps_folder, write_step)
+from .result import Result, State, load
+from .simulate import keep_longer, simulate, to_cycles
+from .safefile import (PART_SUFFIX, FileLock, OutputBusy, glob_escape, guard_output,
+                       part_path)
 from .sweepfile import atomic_update
 from .progress import counted
 from .workers import worker_pool
@@ -202,7 +205,7 @@ class _StepRun:
     A step that is not yet steady needs a longer run.  The longer run continues the one
     the step has, from its last state, and is joined to it (:meth:`Result.then`): no
     cycle is computed twice.  Each run ends on a whole output interval
-    (:func:`granudamp.simulate._to_cycles`), so that its continuation samples the same
+    (:func:`granudamp.simulate.to_cycles`), so that its continuation samples the same
     steps as one run of the whole length would, and gives the same numbers, bit for
     bit.
 
@@ -246,6 +249,7 @@ class _StepRun:
         self.computed = 0.0
         self.kept = 0.0
         if self.scratch is not None:
+            self.scratch.parent.mkdir(parents=True, exist_ok=True)   # (the step's own)
             self.result = _kept_run(self.scratch, cfg)
             if self.result is not None:
                 self.kept = float(self.result.t[-1] * self.frequency)
@@ -253,7 +257,7 @@ class _StepRun:
     def to(self, cycles: int) -> Result:
         """The step's run to `cycles` cycles after the ramp (rounded up to a whole output
         interval), continuing the run so far; KeyboardInterrupt if it is cut short."""
-        run_cfg = _to_cycles(self.cfg, int(cycles) + self.ramp)
+        run_cfg = to_cycles(self.cfg, int(cycles) + self.ramp)
         info = kernel.prepare(run_cfg.to_namelist_text())
         if self.result is not None and len(self.result.t) >= info["nsamples"]:
             return _first_samples(self.result, run_cfg, info)      # a kept run holds it
@@ -278,15 +282,12 @@ class _StepRun:
     def _continue_file(self, run_cfg: Config) -> Result:
         """The scratch file's run continued to the end of `run_cfg`: written beside it and
         renamed over it, also when interrupted (it then holds more); the whole run."""
-        from .result import load
-        from .safefile import part_path
-
         part = part_path(self.scratch)
         try:
             simulate(run_cfg, self.result.final_state, progress=False, history=self.result,
                      out=part)
         except KeyboardInterrupt:       # the longer of the two is kept (a stop may come
-            _keep_longer(part, self.scratch, len(self.result.t))   # while it copies)
+            keep_longer(part, self.scratch, len(self.result.t))    # while it copies)
             raise
         except BaseException:
             part.unlink(missing_ok=True)        # the file still holds the run so far
@@ -297,28 +298,40 @@ class _StepRun:
     def whole(self, res: Result, cycles: int) -> Result:
         """`res` with its final state: a run taken from a kept file longer than the step
         turned out to need has none, and is run again to `cycles` cycles (not expected:
-        the loop asks for the lengths it asked for before)."""
+        the loop asks for the lengths it asked for before); its cycles are then all
+        computed, none kept."""
         if res.final_state is not None:
             return res
         self.result = None
+        self.kept = 0.0         # (else the kept cycles would count as kept and computed)
         if self.scratch is not None:
             self.scratch.unlink(missing_ok=True)
         return self.to(cycles)
 
 
-def _kept_run(path: Path, cfg: Config) -> Result | None:
-    """The run a step's scratch file `path` keeps (the longer of it and a part of it a
-    killed writer left, which then takes its place), or None: no file, none that can be
-    read, one that ended in an error, or one of another case than `cfg` (its run's
-    length and threads aside); such a file, and stale parts, are removed."""
-    from .result import load
-    from .safefile import PART_SUFFIX, glob_escape
+def _kept_run(path: Path, cfg: Config, tidy: bool = True) -> Result | None:
+    """The run a step's scratch file `path` keeps for the step `cfg`: the longest of the
+    file and the parts of it a killed writer left that can be read, did not end in an
+    error, start at the step's start (t = 0) and are of the step's case (its run's
+    length and threads aside); None if none is.  The step takes this run
+    (:class:`_StepRun`), and the interruption's line counts it (:func:`_kept_cycles`):
+    one function, so the line says the cycles the next call keeps.
 
-    best, best_samples = None, -1
+    With `tidy` (the step, as it starts): the run kept takes the file's place, and the
+    others are removed; :class:`granudamp.safefile.OutputBusy` if the file or a part of
+    it is still being written (the worker of an earlier call, still alive), and nothing
+    is taken or removed.  Without (the interruption's line): nothing is touched."""
+    import errno
+
     candidates = [path] + sorted(path.parent.glob(f"{glob_escape(path.name)}.*{PART_SUFFIX}"))
+    for p in candidates if tidy else ():
+        writer = _writer_alive(p)
+        if writer:
+            raise OutputBusy(errno.EBUSY, f"{path} is still being written by a step of "
+                             f"another frf call ({writer}, lock {p.name}.lock): wait for it "
+                             "to end or stop it, then run this call again")
+    best, best_run = None, None
     for p in candidates:
-        if p != path and _writer_alive(p):
-            continue
         try:
             res = load(p) if p.exists() else None
         except (OSError, ValueError, KeyError, RuntimeError):
@@ -326,10 +339,12 @@ def _kept_run(path: Path, cfg: Config) -> Result | None:
         if res is not None and (res.error or not len(res.t) or res.t[0] != 0.0
                                 or not _same_step(res.config, cfg)):
             res = None
-        if res is not None and len(res.t) > best_samples:
-            best, best_samples = p, len(res.t)
+        if res is not None and (best_run is None or len(res.t) > len(best_run.t)):
+            best, best_run = p, res
+    if not tidy:
+        return best_run
     for p in candidates:
-        if p != best and (p == path or not _writer_alive(p)):
+        if p != best:
             p.unlink(missing_ok=True)
     if best is None:
         return None
@@ -338,18 +353,22 @@ def _kept_run(path: Path, cfg: Config) -> Result | None:
     return load(path)
 
 
-def _writer_alive(part: Path) -> bool:
-    """Is `part` being written (its writer holds its lock; a killed one holds none, also
-    while it is a process that has not been reaped)?"""
-    from .safefile import FileLock, OutputBusy
-
+def _writer_alive(part: Path) -> str:
+    """Who writes `part`, if it is being written (its writer holds its lock; a killed one
+    holds none, also while it is a process that has not been reaped): "process PID"
+    ("another process" if its lock names none); "" if none does."""
+    lock = FileLock(part)
     try:
-        FileLock(part).acquire().release()
+        lock.acquire().release()
     except OutputBusy:
-        return True
+        try:
+            pid = int(lock.path.read_text().split()[0])
+        except (OSError, ValueError, IndexError):
+            return "another process"
+        return f"process {pid}"
     except OSError:         # (no lock can be made here: nor by a writer)
-        return False
-    return False
+        return ""
+    return ""
 
 
 def _same_step(a: Config, b: Config) -> bool:
@@ -397,21 +416,12 @@ def _scratch_path(folder: Path, chain: str, k: int, text: str, state_arrays, pre
     return Path(folder) / f"{chain}.step{k}.{h.hexdigest()[:16]}.h5"
 
 
-def _kept_cycles(path: Path, frequency: float) -> float:
-    """The cycles a step's scratch file holds (the longer of it and its parts) [cycles];
-    0 if none can be read."""
-    from .result import load
-    from .safefile import PART_SUFFIX, glob_escape
-
-    most = 0.0
-    for p in [path] + list(path.parent.glob(f"{glob_escape(path.name)}.*{PART_SUFFIX}")):
-        try:
-            res = load(p)
-        except (OSError, ValueError, KeyError, RuntimeError):
-            continue
-        if len(res.t):
-            most = max(most, float(res.t[-1] * frequency))
-    return most
+def _kept_cycles(path: Path, cfg: Config) -> float:
+    """The cycles of the run the step `cfg`'s scratch file keeps, the ramp's included
+    (:func:`_kept_run`, read only: what the next call continues from) [cycles]; 0 if
+    none."""
+    res = _kept_run(path, cfg, tidy=False)
+    return float(res.t[-1] * cfg.excitation.frequency) if res is not None else 0.0
 
 
 def run_step(text: str, state_arrays, precision, max_cycles, prior: dict | None = None,
@@ -447,7 +457,8 @@ def run_step(text: str, state_arrays, precision, max_cycles, prior: dict | None 
         (the bed after the step), ``namelist`` (of the run as done), ``cycles_run``
         (whole cycles after the ramp) [cycles], ``cycles_computed`` (the cycles the
         kernel computed for it in this call, the ramp's included), ``cycles_kept`` (those
-        a scratch file kept from an interrupted call) [cycles] and ``wall_time`` [s].
+        a scratch file kept from an interrupted call) [cycles] and ``wall_time`` (of this
+        call) [s].
     """
     t0 = time.perf_counter()
     cfg = Config.from_namelist_text(text)
@@ -565,15 +576,14 @@ def frf(case: str | Path | Config | None = None, *, frequencies: Sequence[float]
     each from the bed the last one left.  Interrupted or killed at any moment, the same
     call continues every chain from its last finished step, and each running step from
     the cycles it kept: a running step streams its run to a scratch file in
-    ``<out stem>.steps/`` beside `out` (:func:`granudamp.frffile.steps_folder`), which
-    goes when the step is written to `out`; `overwrite` removes them with `out`.
+    ``<out>.steps/`` beside `out` (``frf5.h5.steps/``,
+    :func:`granudamp.frffile.steps_folder`), which goes when the step is written to
+    `out`; `overwrite` removes them with `out`.
     `figures`: write frf.png there.  `threads`: the OpenMP threads of each step (its
     ``run.threads``; None: the case's), with `workers` = cores // threads
     unless `workers` is given; the numbers do not depend on them, and the file names its
     case without them (a run resumed on other threads goes on).
     """
-    from .safefile import FileLock, guard_output
-
     with FileLock(out):                  # a second writer of `out` is refused here
         guard_output(out, inputs=(case if isinstance(case, (str, Path)) else None,),
                      overwrite=True)
@@ -586,11 +596,12 @@ def frf(case: str | Path | Config | None = None, *, frequencies: Sequence[float]
 def _kept_steps_note(running, todo: dict, folder: Path) -> str:
     """What the running steps' scratch files keep, for the interruption's line: "; the
     running steps' cycles are kept in FOLDER (CHAIN at F Hz: N cycles, ...) and the
-    same command continues them" ("" when none kept any)."""
+    same command continues them" ("" when none kept any); `running`: (chain, step,
+    scratch file, the step's case) of each running step."""
     kept = []
-    for name, k, scratch in running:
+    for name, k, scratch, cfg in running:
         f = todo[name][2][k]
-        cycles = _kept_cycles(scratch, f)
+        cycles = _kept_cycles(scratch, cfg)
         if cycles > 0:
             kept.append(f"{name} at {f:g} Hz: {cycles:.0f} cycles")
     if not kept:
@@ -661,11 +672,10 @@ def _frf_locked(case, *, frequencies, masses, direction, out, figures, workers, 
         scratch = _scratch_path(folder, name, k, cfg.to_namelist_text(), state, precision,
                                 max_cycles, prior)
         remove_scratch(folder, f"{glob_escape(name)}.step*", keep=scratch)   # others'
-        folder.mkdir(exist_ok=True)
         cfg.run.threads = threads
         fut = pool.submit(run_step, cfg.to_namelist_text(), state, precision, max_cycles,
                           prior, str(scratch))
-        running[fut] = (name, k, scratch)
+        running[fut] = (name, k, scratch, cfg)
 
     try:
         with pool:  # Ctrl-C, SIGTERM, an error: the running steps stop too
@@ -674,7 +684,7 @@ def _frf_locked(case, *, frequencies, masses, direction, out, figures, workers, 
             while running:
                 finished, _ = wait(list(running), return_when=FIRST_COMPLETED)
                 for fut in finished:
-                    name, k, scratch = running[fut]
+                    name, k, scratch, _ = running[fut]
                     rec = fut.result()      # (a step cut short stays among the running)
                     del running[fut]
                     m, way, fs = todo[name]
@@ -699,7 +709,7 @@ def _frf_locked(case, *, frequencies, masses, direction, out, figures, workers, 
     finally:
         if bar is not None:
             bar.close()
-        remove_scratch(folder, None)    # the folder, if no step kept a file in it
+        remove_empty_folder(folder)     # no step runs now: the folder, if none kept a file
     result = load_frf(out)
     result.computed = computed
     if figures is not None and len(result.summary["frequency"]):

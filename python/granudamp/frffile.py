@@ -6,7 +6,8 @@ File layout (HDF5, SI units, a ``units`` attribute on every dataset)::
                            max_cycles, cycles
     /chains/<chain>        one mass and one direction: attrs total_mass, direction
         steps/<k>          attrs: frequency and every Analysis scalar with its error
-                           (units in attrs "units:<name>"), namelist, wall_time,
+                           (units in attrs "units:<name>"), namelist, wall_time
+                           (of the call that finished the step),
                            steady and reason (why not steady; "" when it is),
                            cycles_run (whole cycles after the ramp),
                            cycles_computed (the cycles the kernel computed for the step
@@ -19,8 +20,8 @@ File layout (HDF5, SI units, a ``units`` attribute on every dataset)::
 Each finished step is written by copying the file and renaming the copy over
 it (:func:`granudamp.sweepfile.atomic_update`), so a killed run keeps every
 finished step and resumes each chain from its last one.  A running step streams its
-run to a scratch result file in the folder :func:`steps_folder` (``<stem>.steps``
-beside the file), so an interrupted or killed step keeps its cycles and the next call
+run to a scratch result file in the folder :func:`steps_folder` (``<name>.steps``
+beside the file, ``frf5.h5.steps``), so an interrupted or killed step keeps its cycles and the next call
 continues it; the file goes when the step is written here.  ``granudamp predict``
 writes the same summary layout (format "granudamp-prediction").
 """
@@ -105,31 +106,38 @@ def closed_form_amplitude(M, K, C, a, frequencies, added_mass=0.0) -> np.ndarray
 
 def steps_folder(path: str | Path) -> Path:
     """The folder of the running steps' scratch files of the frequency-response file
-    `path`: ``<stem>.steps`` beside it (``frf5.h5``: ``frf5.steps``).
+    `path`: its whole name and ``.steps``, beside it (``frf5.h5``: ``frf5.h5.steps``; so
+    ``x.h5``, ``x.hdf5`` and ``x``, three outputs, have three folders).
 
     A step streams its run to ``<chain>.step<k>.<key>.h5`` there while it runs (a
     result file, readable and resumable after a kill); the next call of the same
     frequency response continues it, and a step written to `path` removes its file.
-    The folder is removed once it is empty."""
+    The call removes the folder when it ends (no step runs then), if it is empty."""
     path = Path(path)
-    return path.with_name(f"{path.stem if path.suffix else path.name}.steps")
+    return path.with_name(f"{path.name}.steps")
 
 
-def remove_scratch(folder: Path, pattern: str | None = "*", keep: Path | None = None) -> None:
+def remove_scratch(folder: Path, pattern: str = "*", keep: Path | None = None) -> None:
     """Remove the scratch files in `folder` whose names match `pattern` (a step's file,
-    its parts and its lock; a glob pattern, escaped by the caller; None: none), but for
-    those of the file `keep`; then the folder if it is empty."""
+    its parts and its lock; a glob pattern, escaped by the caller), but for those of the
+    file `keep`.  The folder stays (other chains' steps, queued or running, write there):
+    :func:`remove_empty_folder` removes it once no step runs."""
     folder = Path(folder)
     if not folder.is_dir():
         return
-    for p in folder.glob(pattern) if pattern else ():
+    for p in folder.glob(pattern):
         if keep is not None and p.name.startswith(keep.name):
             continue
         if p.is_file() and ".step" in p.name:
             p.unlink(missing_ok=True)
+
+
+def remove_empty_folder(folder: Path) -> None:
+    """Remove the scratch folder if it is empty (call it only when no step runs: a step
+    makes the folder when it starts, and a step queued meanwhile would find it gone)."""
     try:
-        folder.rmdir()
-    except OSError:         # not empty (another step's file, or something not ours)
+        Path(folder).rmdir()
+    except OSError:         # not there, or not empty (a step's file, or something not ours)
         pass
 
 
