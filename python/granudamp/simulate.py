@@ -735,7 +735,6 @@ def to_cycles(cfg: Config, cycles: int) -> Config:
     return c
 
 
-
 def _start_replica(text: str, replica: int, out: str | None, cost: dict | None = None,
                    settled: State | None = None, lent: tuple[str, ...] = (),
                    main: str | None = None) -> Result:
