@@ -220,19 +220,24 @@ void gd_clear_errno(void)
     errno = 0;
 }
 
-/* After an open that failed: 1 if it failed because another process holds the file
- * open (HDF5's lock: EAGAIN from flock, EACCES from fcntl locks) and less than `limit`
- * [s] has passed since the first call of this wait (*since < 0 on that call: set to
- * now), after a sleep of 10 ms (try again); 2 if it is so held and the wait is over;
- * 0 if it failed for another reason.  errno is kept.  A reader that
- * looks into a run's file (granudamp analyze, a notebook) holds it for milliseconds;
- * the solver's reopen at the end of a run waits for it rather than fail. */
-int gd_retry_while_held(double *since, double limit)
+/* After an open of `path` that failed: 1 if it failed because another process holds
+ * the file open (HDF5's lock: EAGAIN from flock; EACCES from fcntl locks, when the file
+ * is there and writable, so that EACCES is not the file's permission) and less than
+ * `limit` [s] has passed since the first call of this wait (*since < 0 on that call:
+ * set to now), after a sleep of 10 ms (try again); 2 if it is so held and the wait is
+ * over; 0 if it failed for another reason.  errno is kept.  A reader that looks into a
+ * run's file (granudamp analyze, a notebook) holds it for milliseconds; the solver waits
+ * for it rather than fail. */
+int gd_retry_while_held(const char *path, double *since, double limit)
 {
     int e = errno;
     struct timespec now;
-    if (e != EAGAIN && e != EWOULDBLOCK && e != EACCES)
+    int locked = e == EAGAIN || e == EWOULDBLOCK ||
+                 (e == EACCES && access(path, W_OK) == 0);
+    if (!locked) {
+        errno = e;
         return 0;
+    }
     clock_gettime(CLOCK_MONOTONIC, &now);
     double t = (double)now.tv_sec + 1e-9 * (double)now.tv_nsec;
     if (*since < 0.0)

@@ -280,3 +280,28 @@ def test_a_field_given_twice_in_a_group_is_warned_of_in_one_line(tmp_path, capsy
     with warnings.catch_warnings():
         warnings.simplefilter("error")             # warned of when it ran, not at loading
         assert gd.load(tmp_path / "o.h5").config.run.dt == 2e-6
+
+
+def test_many_fields_given_twice_are_warned_of_in_whole_lines_and_counted():
+    """More repeated fields than the kernel's buffer of notes holds: the lines that fit,
+    whole, then one line counting the rest (not a line cut in the middle of a word)."""
+    import re
+    import warnings
+
+    text = gd.default_config().to_namelist_text()
+    doubled = []
+    for line in text.splitlines():
+        doubled.append(line)
+        if re.match(r"\s*\w+\s*=", line):
+            doubled.append(line)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        gd.Config.from_namelist_text("\n".join(doubled))
+    said = [str(w.message) for w in caught]
+    fields = sum(bool(re.match(r"\s*\w+\s*=", line)) for line in text.splitlines())
+    whole = [s for s in said if re.fullmatch(r"namelist group &\w+ gives \w+ twice \(.*\): "
+                                             r"the last, .* holds \(give each field once\)", s)]
+    rest = re.fullmatch(r"(\d+) more fields are given more than once \(the last value of "
+                        r"each holds\)", said[-1])
+    assert rest and len(whole) == len(said) - 1, said[-3:]
+    assert len(whole) + int(rest.group(1)) == fields

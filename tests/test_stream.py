@@ -178,8 +178,9 @@ def test_a_reader_that_keeps_the_file_open_is_named_when_the_wait_runs_out(tmp_p
                                "time.sleep(60)", str(out)], stdout=subprocess.PIPE, text=True)
     try:
         assert reader.stdout.readline().strip() == "open"
-        with pytest.raises(OSError, match=r"another process has held it open to read for "
-                                          r"over 0\.2 s \(HDF5's lock\): close that reader"):
+        with pytest.raises(safefile.OutputError,
+                           match=r"cannot write .*held\.h5: another process has held it open "
+                                 r"to read for over 0\.2 s \(HDF5's lock\): close that reader"):
             with safefile.open_hdf5_write(out, wait=0.2):
                 pass
     finally:
@@ -198,7 +199,7 @@ def test_a_run_whose_end_a_reader_blocked_says_so_and_resume_completes_it(tmp_pa
 
     monkeypatch.setattr(safefile, "READER_WAIT", 0.3)
     cfg = gd.default_config(total_mass=0.3)
-    cfg.run.cycles, cfg.run.settle_time = 40, 0.0
+    cfg.run.cycles, cfg.run.settle_time = 150, 0.0     # (a few s: the reader starts first)
     out = tmp_path / "blocked.h5"
     reader = subprocess.Popen([sys.executable, "-c", "import h5py, os, sys, time\n"
                                "while True:\n"
@@ -224,3 +225,29 @@ def test_a_run_whose_end_a_reader_blocked_says_so_and_resume_completes_it(tmp_pa
     assert done.complete and gd.load(out).complete
     np.testing.assert_array_equal(done.x_m, kept.x_m)
     assert not list(tmp_path.glob("*.part")) and not list(tmp_path.glob("*.lock"))
+
+
+def test_a_replicas_mark_is_not_cut_by_a_stop_signal(tmp_path):
+    """A worker writes a replica's mark into its finished file after its run, where
+    SIGTERM (a stopped set) would end it at once, in the middle of HDF5's write: a file
+    cut there is marked open for write and every later read refuses it.  The write holds
+    the signal back and lets it act after: the process still ends by it, the file whole."""
+    cfg = gd.default_config(total_mass=0.3)
+    cfg.run.cycles, cfg.run.settle_time = 1, 0.0
+    out = tmp_path / "run.replica1.h5"
+    assert gd.simulate(cfg, progress=False, out=out).complete
+    code = ("import os, signal, sys\n"
+            "import h5py\n"
+            "from granudamp import safefile\n"
+            "signal.signal(signal.SIGTERM, signal.SIG_DFL)\n"
+            "with safefile.stop_signals_deferred(), h5py.File(sys.argv[1], 'a') as f:\n"
+            "    os.kill(os.getpid(), signal.SIGTERM)\n"
+            "    f.attrs['replica'] = 1\n"
+            "    print('written', flush=True)\n"
+            "print('not reached', flush=True)\n")
+    proc = subprocess.run([sys.executable, "-c", code, str(out)], capture_output=True,
+                          text=True, timeout=60)
+    assert proc.returncode == -signal.SIGTERM, proc.stderr
+    assert proc.stdout.split() == ["written"]
+    done = gd.load(out)                      # readable: the write was not cut
+    assert done.complete

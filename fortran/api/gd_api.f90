@@ -112,6 +112,7 @@ end subroutine gd_format
 subroutine gd_echo(text, out, notes, ierr, msg)
   use gd_errors, only: error_t
   use gd_model, only: case_input_t, read_case, write_case
+  use gd_text, only: int_str
   implicit none
   character(len=*), intent(in) :: text
   character(len=16384), intent(out) :: out
@@ -121,9 +122,20 @@ subroutine gd_echo(text, out, notes, ierr, msg)
   type(case_input_t) :: inp
   type(error_t) :: err
   character(len=:), allocatable :: buf, said
+  integer :: cut, more, i
   out = ''
   call read_case(text, inp, err, said)
-  notes = said
+  if (len(said) <= len(notes)) then
+    notes = said
+  else                        ! whole lines that fit, and how many more there are
+    cut = index(said(1:len(notes) - 80), new_line('a'), back=.true.)
+    more = 1
+    do i = cut + 1, len(said)
+      if (said(i:i) == new_line('a')) more = more + 1
+    end do
+    notes = said(1:cut)//int_str(more)//' more fields are given more than once (the last '// &
+      'value of each holds)'
+  end if
   if (err%code == 0) then
     call write_case(inp, buf)
     out = buf

@@ -71,8 +71,10 @@ module gd_hdf5
     integer(c_int) function gd_errno() bind(c, name='gd_errno')
       import :: c_int
     end function gd_errno
-    integer(c_int) function gd_retry_while_held(since, limit) bind(c, name='gd_retry_while_held')
-      import :: c_int, c_double
+    integer(c_int) function gd_retry_while_held(path, since, limit) &
+        bind(c, name='gd_retry_while_held')
+      import :: c_int, c_double, c_char
+      character(kind=c_char), intent(in) :: path(*)
       real(c_double), intent(inout) :: since
       real(c_double), value :: limit
     end function gd_retry_while_held
@@ -142,7 +144,7 @@ contains
       call gd_clear_errno()
       call h5fcreate_f(path, H5F_ACC_TRUNC_F, st%fid, h, access_prp=fapl)
       if (h == 0) exit
-      held = gd_retry_while_held(since, real(reader_wait, c_double))
+      held = gd_retry_while_held(path//c_null_char, since, real(reader_wait, c_double))
       if (held /= 1) exit
     end do
     if (h /= 0) then
@@ -321,7 +323,7 @@ contains
       call gd_clear_errno()
       call h5fopen_f(st%path, H5F_ACC_RDWR_F, st%fid, h)
       if (h == 0) exit
-      held = gd_retry_while_held(since, real(reader_wait, c_double))
+      held = gd_retry_while_held(st%path//c_null_char, since, real(reader_wait, c_double))
       if (held /= 1) exit
     end do
     ok = h == 0

@@ -603,7 +603,7 @@ def _kept_steps_note(running, todo: dict, folder: Path) -> str:
         f = todo[name][2][k]
         cycles = _kept_cycles(scratch, cfg)
         if cycles > 0:
-            kept.append(f"{name} at {f:g} Hz: {cycles:.0f} cycles")
+            kept.append(f"{name} at {f:g} Hz: {counted(round(cycles), 'cycle')}")
     if not kept:
         return ""
     return (f"; the running steps' cycles are kept in {folder} ({', '.join(kept)}) and the "

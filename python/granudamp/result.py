@@ -720,10 +720,10 @@ def mark_replica(path: str | Path, main: str | Path, replica: int) -> None:
     the replica set whose main file (replica 0's, with ``/replicas`` once the set is
     done) is `main`, beside it: root attributes ``replica_of`` (`main`'s name) and
     ``replica``."""
-    from .safefile import open_hdf5_write
+    from .safefile import open_hdf5_write, stop_signals_deferred
 
-    with open_hdf5_write(path, "a") as f:
-        f.attrs["replica_of"] = Path(main).name
+    with stop_signals_deferred(), open_hdf5_write(path, "a") as f:   # (a cut leaves it
+        f.attrs["replica_of"] = Path(main).name                      # unreadable)
         f.attrs["replica"] = int(replica)
 
 

@@ -399,10 +399,11 @@ class ResultWriter:
                     del f["info"]
                     _write_info(f, info)
         except (OSError, RuntimeError) as exc:
+            said = exc.strerror if isinstance(exc, OutputError) else \
+                f"cannot write {self.path}: {io_reason(exc)}"
             raise OutputError(getattr(exc, "errno", None) or errno.EIO,
-                              f"cannot write {self.path}: {io_reason(exc)} (its samples are "
-                              "kept, marked interrupted: granudamp run --resume "
-                              f"{self.path} completes it)") from None
+                              f"{said} (its samples are kept, marked interrupted: granudamp "
+                              f"run --resume {self.path} completes it)") from None
         finally:                # also when Ctrl-C comes while it waits for a reader
             self.lock.release()
         return self.path

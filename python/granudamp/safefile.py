@@ -44,7 +44,7 @@ __all__ = ["OutputError", "OutputBusy", "OutputExists", "FileLock", "guard_outpu
            "fsync_path", "EXIT_OUTPUT", "terminate_as_interrupt", "check_room",
            "keep_broken", "hdf5_replacing", "check_whole", "open_hdf5_read",
            "check_within", "hdf5_extent", "held_locks", "borrowed_locks",
-           "open_hdf5_write", "READER_WAIT"]
+           "open_hdf5_write", "READER_WAIT", "stop_signals_deferred"]
 
 #: exit status of the command line when an output cannot be written
 EXIT_OUTPUT = 3
@@ -409,6 +409,30 @@ def terminate_as_interrupt():
         return None
 
 
+@contextmanager
+def stop_signals_deferred() -> Iterator[None]:
+    """SIGINT, SIGTERM and SIGHUP noted while inside and delivered on leaving: a short
+    write that must not be cut in the middle (HDF5 leaves a file cut during a write
+    marked open for write, and every later read refuses it).  In a worker process
+    SIGTERM otherwise ends the process at once.  Outside the main thread, where no
+    handler can be set, it does nothing."""
+    noted: list = []
+    kinds = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+    try:
+        before = {k: signal.signal(k, lambda signum, frame: noted.append(signum))
+                  for k in kinds if signal.getsignal(k) is not signal.SIG_IGN}
+    except ValueError:          # not the main thread
+        yield
+        return
+    try:
+        yield
+    finally:
+        for k, handler in before.items():
+            signal.signal(k, handler)
+        for k in dict.fromkeys(noted):       # each kind once, in the order it came
+            os.kill(os.getpid(), k)
+
+
 def check_room(path: str | Path, nbytes: float) -> None:
     """Refuse (:class:`OutputError`) to write `nbytes` more to the file `path` when the
     file system lacks the room or the process's file-size limit (RLIMIT_FSIZE) would be
@@ -543,7 +567,8 @@ def open_hdf5_write(path: str | Path, mode: str = "r+", wait: float | None = Non
     not make the run fail.  A file created anew has the same window: between its
     creation and HDF5's lock on it, a reader polling for it can open it first.  Readers
     open and close within milliseconds, so the open is tried again every 10 ms; a file
-    held open for longer than `wait` raises the error, with what holds it said.  Our own
+    held open for longer than `wait` raises :class:`OutputError` (exit 3), naming the
+    file and what holds it.  Our own
     lock (:class:`FileLock`) keeps other writers out meanwhile."""
     import time
 
@@ -560,8 +585,9 @@ def open_hdf5_write(path: str | Path, mode: str = "r+", wait: float | None = Non
             if not held:
                 raise
             if time.monotonic() >= deadline:
-                raise OSError(errno.EAGAIN, f"another process has held it open to read for "
-                              f"over {wait:g} s (HDF5's lock): close that reader") from None
+                raise OutputError(errno.EAGAIN, f"cannot write {path}: another process has "
+                                  f"held it open to read for over {wait:g} s (HDF5's lock): "
+                                  "close that reader") from None
             time.sleep(0.01)
 
 
