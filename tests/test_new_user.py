@@ -37,6 +37,10 @@ def test_lists_and_ranges_are_given_the_argparse_way(capsys):
     with pytest.raises(SystemExit) as exc:
         _parser().parse_args(["sweep", "--masses", "1:7:-1"])
     assert exc.value.code == 2 and "START:STOP:STEP" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exc:      # downward: the range the other way round
+        _parser().parse_args(["frf", "--frequencies", "31:24:0.5"])
+    said = capsys.readouterr().err
+    assert exc.value.code == 2 and "give 24:31:0.5" in said and "--direction down" in said
 
 
 def test_a_file_without_a_namelist_group_is_refused_by_both_front_doors(tmp_path):

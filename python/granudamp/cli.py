@@ -35,6 +35,11 @@ def _values(text: str) -> list[float]:
             f"{text!r} is not a number or a range START:STOP:STEP (e.g. 1:7:0.5)") from None
     if len(parts) == 1:
         return nums
+    if len(parts) == 3 and nums[2] > 0 and nums[1] < nums[0]:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not a range START:STOP:STEP: STOP must be >= START; give "
+            f"{parts[1]}:{parts[0]}:{parts[2]} (`granudamp frf "
+            "--direction down` steps its frequencies downward)")
     if len(parts) != 3 or not nums[2] > 0 or nums[1] < nums[0]:
         raise argparse.ArgumentTypeError(
             f"{text!r} is not a range START:STOP:STEP with STEP > 0 and STOP >= START (e.g. 1:7:0.5)")
