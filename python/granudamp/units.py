@@ -29,7 +29,9 @@ ANALYSIS_UNITS = {"m_eq": "kg", "m_rel": "kg", "xi": "-", "C_eq": "N s/m", "W_f"
                   "xi_within_error": "-", "xi_between_sd": "-", "m_eq_within_error": "kg",
                   "m_eq_between_sd": "kg", "E_d_force_within_error": _J,
                   "E_d_force_between_sd": _J, "m_eff_within_error": "kg",
-                  "m_eff_between_sd": "kg"}
+                  "m_eff_between_sd": "kg",
+                  # a frequency step of a frequency response
+                  "frequency": "Hz", "X_transient": "m"}
 
 
 def estimate_units(name: str) -> str:
