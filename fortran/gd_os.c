@@ -214,6 +214,18 @@ int gd_errno(void)
     return errno;
 }
 
+/* The process's id. */
+int gd_pid(void)
+{
+    return (int)getpid();
+}
+
+/* rename(2): 0, or -1 with errno set. */
+int gd_rename(const char *from, const char *to)
+{
+    return rename(from, to);
+}
+
 /* Set errno to 0: before a call whose failure's errno is to be read. */
 void gd_clear_errno(void)
 {

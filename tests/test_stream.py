@@ -251,3 +251,33 @@ def test_a_replicas_mark_is_not_cut_by_a_stop_signal(tmp_path):
     assert proc.stdout.split() == ["written"]
     done = gd.load(out)                      # readable: the write was not cut
     assert done.complete
+
+
+@pytest.mark.parametrize("front", ["solver", "python"])
+def test_a_result_file_is_readable_from_the_moment_it_has_its_name(tmp_path, front):
+    """The file is made under a part name and renamed into place once SWMR writing has
+    begun.  Made under its own name, a reader that found it in its first milliseconds
+    held HDF5's lock where the writer had to take it (at the creation, and as HDF5 1.10
+    starts SWMR writing), and the run failed with exit 3 in about 1 run of 25; and it
+    found a file not yet readable.  Now the first look at the name finds the file whole
+    and the run ends well."""
+    from granudamp.resultfile import open_result
+
+    cfg = gd.default_config(total_mass=0.3)
+    cfg.run.cycles, cfg.run.settle_time = 1, 0.0
+    nml = cfg.to_namelist(tmp_path / "c.nml")
+    for i in range(3):
+        out = tmp_path / f"r{i}.h5"
+        cmd = ([solver_path(), str(nml), str(out)] if front == "solver" else
+               [sys.executable, "-m", "granudamp", "run", str(nml), "--out", str(out)])
+        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                                text=True)
+        while not out.exists() and proc.poll() is None:
+            pass
+        assert out.exists(), proc.stderr.read()
+        with open_result(out) as f:              # the first look: whole, SWMR
+            assert f.attrs["format"] and "state/current" in f
+        proc.wait(timeout=120)
+        assert proc.returncode == 0, proc.stderr.read()
+        assert gd.load(out).complete
+        assert not list(tmp_path.glob("*.part"))

@@ -80,6 +80,13 @@ module gd_hdf5
     end function gd_retry_while_held
     subroutine gd_clear_errno() bind(c, name='gd_clear_errno')
     end subroutine gd_clear_errno
+    integer(c_int) function gd_pid() bind(c, name='gd_pid')
+      import :: c_int
+    end function gd_pid
+    integer(c_int) function gd_rename(from, to) bind(c, name='gd_rename')
+      import :: c_int, c_char
+      character(kind=c_char), intent(in) :: from(*), to(*)
+    end function gd_rename
     subroutine gd_strerror(e, buf, n) bind(c, name='gd_strerror')
       import :: c_int, c_char
       integer(c_int), value :: e, n
@@ -127,8 +134,8 @@ contains
     integer :: h, i, ns, ne, ng
     integer(hsize_t) :: rows
     logical :: compress
-    real(c_double) :: since
-    integer(c_int) :: held
+    character(len=:), allocatable :: made
+    character(len=24) :: pid
     ns = words(series_names); ne = words(energy_names); ng = words(gran_names)
     allocate (st%series(ns), st%energy(ne), st%gran(ng))
     st%path = path; st%n = n
@@ -139,20 +146,19 @@ contains
     call h5pcreate_f(H5P_FILE_ACCESS_F, fapl, h)
     ! HDF5 1.10's objects (SWMR needs them), which ParaView's and VTK's HDF5 read
     call h5pset_libver_bounds_f(fapl, H5F_LIBVER_V110_F, H5F_LIBVER_LATEST_F, h)
-    since = -1.0_c_double   ! a reader that opened the new file before HDF5 locked it
-    do
-      call gd_clear_errno()
-      call h5fcreate_f(path, H5F_ACC_TRUNC_F, st%fid, h, access_prp=fapl)
-      if (h == 0) exit
-      held = gd_retry_while_held(path//c_null_char, since, real(reader_wait, c_double))
-      if (held /= 1) exit
-    end do
-    if (h /= 0) then
-      st%os_error = gd_errno(); st%held_by_reader = held == 2
-    end if
+    ! made under a part name and renamed into place once SWMR writing has begun: a reader
+    ! that opened the file in between would hold HDF5's lock where the writer must take
+    ! it (at the creation, and as HDF5 1.10 starts SWMR writing, unlocking and locking)
+    write (pid, '(i0)') gd_pid()
+    made = path//'.'//trim(pid)//'.part'
+    call h5fcreate_f(made, H5F_ACC_TRUNC_F, st%fid, h, access_prp=fapl)
+    if (h /= 0) st%os_error = gd_errno()
     call h5pclose_f(fapl, i)
     ok = h == 0
-    if (.not. ok) return
+    if (.not. ok) then
+      call into_place()
+      return
+    end if
     call attr_string(st%fid, 'namelist', namelist_text)
     call attr_string(st%fid, 'format', format_name)
     call attr_string(st%fid, 'writer', 'granudamp-solve')
@@ -212,10 +218,22 @@ contains
     call h5gclose_f(gid, h)
     call h5fflush_f(st%fid, H5F_SCOPE_GLOBAL_F, h)
     if (h /= 0) then
-      st%os_error = gd_errno(); ok = .false.; return
+      st%os_error = gd_errno(); ok = .false.
+      call into_place()
+      return
     end if
     ok = h5f_start_swmr_write(int(st%fid, c_int64_t)) >= 0
     if (.not. ok) st%os_error = gd_errno()
+    call into_place()
+  contains
+    !> The file made under its part name takes its own name (also after a failure, which
+    !! is then said of that name).
+    subroutine into_place()
+      if (.not. path_exists(made)) return
+      if (gd_rename(made//c_null_char, path//c_null_char) /= 0 .and. ok) then
+        st%os_error = gd_errno(); ok = .false.
+      end if
+    end subroutine into_place
   end subroutine open_stream
 
   !> Append a block of samples and the granule snapshots among them, write the state

@@ -62,6 +62,7 @@ short (its size below the end its HDF5 superblock records) is refused at once by
 from __future__ import annotations
 
 import errno
+import os
 from pathlib import Path
 
 import h5py
@@ -70,7 +71,7 @@ import numpy as np
 from .progress import counted
 from . import kernel
 from .safefile import (FileLock, OutputError, check_room, check_whole, io_reason,
-                       keep_broken, open_hdf5_read, open_hdf5_write)
+                       keep_broken, open_hdf5_read, open_hdf5_write, part_path)
 
 __all__ = ["ResultWriter", "FileArray", "open_result", "append_run", "read_state", "FORMAT",
            "PARTICLES", "PARTICLE_UNITS", "granule_columns", "read_particles",
@@ -218,18 +219,26 @@ class ResultWriter:
         self.committed = 0          #: samples up to the last commit (what a reader gets)
         self.broken = False
         self.lock = FileLock(self.path).acquire()
+        # made under a part name and renamed into place once SWMR writing has begun: a
+        # reader that opened the file in between would hold HDF5's lock where the writer
+        # must take it (at the creation, and as HDF5 starts SWMR writing)
+        made = part_path(self.path)
         try:
             check_room(self.path, _MARGIN)
-            self.f = open_hdf5_write(self.path, "w", libver=LIBVER)   # (waits for readers)
+            self.f = open_hdf5_write(made, "w", libver=LIBVER)
         except (OSError, RuntimeError) as exc:
             self.lock.release()
+            made.unlink(missing_ok=True)
             if isinstance(exc, OutputError):
                 raise
             raise OutputError(getattr(exc, "errno", None) or errno.EIO,
                               f"cannot write {self.path}: {io_reason(exc)}") from None
         try:
             self._create(config, namelist, info, attrs, state_size, capacity)
+            os.replace(made, self.path)
         except (OSError, RuntimeError) as exc:
+            if made.exists():           # the failure is said of the file's own name
+                os.replace(made, self.path)
             self._fail(exc)
 
     def _create(self, config, namelist, info, attrs, state_size, capacity) -> None:
