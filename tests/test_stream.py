@@ -133,6 +133,19 @@ def test_a_run_too_big_to_hold_is_refused_unless_streamed(tmp_path):
         gd.simulate(cfg, progress=False)
 
 
+def _short_run(front, cycles, tmp_path, i):
+    """A short run of a small bed by `front` (the solver or `granudamp run`), started:
+    its process and its file."""
+    cfg = gd.default_config(total_mass=0.3)
+    cfg.run.cycles, cfg.run.settle_time = cycles, 0.0
+    nml = cfg.to_namelist(tmp_path / "c.nml")
+    out = tmp_path / f"r{i}.h5"
+    cmd = ([solver_path(), str(nml), str(out)] if front == "solver" else
+           [sys.executable, "-m", "granudamp", "run", str(nml), "--out", str(out)])
+    return subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            text=True), out
+
+
 @pytest.mark.parametrize("front", ["solver", "python"])
 def test_a_reader_looking_in_as_the_run_ends_does_not_make_it_fail(tmp_path, front):
     """The final attributes are set by reopening the file once the SWMR writer has
@@ -142,15 +155,8 @@ def test_a_reader_looking_in_as_the_run_ends_does_not_make_it_fail(tmp_path, fro
     the moment they hold a sample (a running file, as a user looks at it)."""
     from granudamp.resultfile import open_result
 
-    cfg = gd.default_config(total_mass=0.3)
-    cfg.run.cycles, cfg.run.settle_time = 3, 0.0
-    nml = cfg.to_namelist(tmp_path / "c.nml")
     for i in range(4):
-        out = tmp_path / f"r{i}.h5"
-        cmd = ([solver_path(), str(nml), str(out)] if front == "solver" else
-               [sys.executable, "-m", "granudamp", "run", str(nml), "--out", str(out)])
-        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                                text=True)
+        proc, out = _short_run(front, 3, tmp_path, i)
         reads = 0
         while proc.poll() is None:              # (from its first sample: a running file)
             try:
@@ -263,15 +269,8 @@ def test_a_result_file_is_readable_from_the_moment_it_has_its_name(tmp_path, fro
     and the run ends well."""
     from granudamp.resultfile import open_result
 
-    cfg = gd.default_config(total_mass=0.3)
-    cfg.run.cycles, cfg.run.settle_time = 1, 0.0
-    nml = cfg.to_namelist(tmp_path / "c.nml")
     for i in range(3):
-        out = tmp_path / f"r{i}.h5"
-        cmd = ([solver_path(), str(nml), str(out)] if front == "solver" else
-               [sys.executable, "-m", "granudamp", "run", str(nml), "--out", str(out)])
-        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                                text=True)
+        proc, out = _short_run(front, 1, tmp_path, i)
         while not out.exists() and proc.poll() is None:
             pass
         assert out.exists(), proc.stderr.read()
