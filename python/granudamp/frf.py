@@ -74,9 +74,8 @@ from .frffile import (KEPT_SCALARS, FrfResult, closed_form_amplitude, finished_s
                       last_analysis, last_state, load_frf, remove_empty_folder, remove_scratch,
                       steps_folder, write_step)
 from .result import Result, State, load
-from .simulate import keep_longer, simulate, to_cycles
-from .safefile import (PART_SUFFIX, FileLock, OutputBusy, glob_escape, guard_output,
-                       part_path)
+from .simulate import continue_beside, simulate, to_cycles
+from .safefile import PART_SUFFIX, FileLock, OutputBusy, glob_escape, guard_output
 from .sweepfile import atomic_update
 from .progress import counted
 from .workers import worker_pool
@@ -282,17 +281,7 @@ class _StepRun:
     def _continue_file(self, run_cfg: Config) -> Result:
         """The scratch file's run continued to the end of `run_cfg`: written beside it and
         renamed over it, also when interrupted (it then holds more); the whole run."""
-        part = part_path(self.scratch)
-        try:
-            simulate(run_cfg, self.result.final_state, progress=False, history=self.result,
-                     out=part)
-        except KeyboardInterrupt:       # the longer of the two is kept (a stop may come
-            keep_longer(part, self.scratch, len(self.result.t))    # while it copies)
-            raise
-        except BaseException:
-            part.unlink(missing_ok=True)        # the file still holds the run so far
-            raise
-        part.replace(self.scratch)      # also when interrupted: it holds more
+        continue_beside(self.scratch, run_cfg, self.result, progress=False)
         return load(self.scratch)
 
     def whole(self, res: Result, cycles: int) -> Result:

@@ -225,7 +225,7 @@ class ResultWriter:
         made = part_path(self.path)
         try:
             check_room(self.path, _MARGIN)
-            self.f = open_hdf5_write(made, "w", libver=LIBVER)
+            self.f = h5py.File(made, "w", libver=LIBVER)    # (a name no reader opens)
         except (OSError, RuntimeError) as exc:
             self.lock.release()
             made.unlink(missing_ok=True)

@@ -555,21 +555,21 @@ def check_within(path: str | Path, dataset, rows: int) -> None:
 READER_WAIT = 10.0
 
 
-def open_hdf5_write(path: str | Path, mode: str = "r+", wait: float | None = None, **kwargs):
-    """The HDF5 file `path` opened to write (h5py.File in `mode`, with `kwargs`), waiting
-    up to `wait` [s] (None: :data:`READER_WAIT`) while readers hold it open.
+def open_hdf5_write(path: str | Path, mode: str = "r+", wait: float | None = None):
+    """The HDF5 file `path` opened to write (h5py.File in `mode`), waiting up to `wait`
+    [s] (None: :data:`READER_WAIT`) while readers hold it open.
 
     HDF5 locks a file it opens: a reader holds a shared lock while the file is open, and
     opening it to write then fails with EAGAIN ("Resource temporarily unavailable").  A
     run's file is written in SWMR mode, which readers do not block, but the final
     attributes are set by reopening it after the SWMR writer closes: a reader that looks
     in between (``granudamp analyze`` on a running file, a notebook that polls it) must
-    not make the run fail.  A file created anew has the same window: between its
-    creation and HDF5's lock on it, a reader polling for it can open it first.  Readers
-    open and close within milliseconds, so the open is tried again every 10 ms; a file
-    held open for longer than `wait` raises :class:`OutputError` (exit 3), naming the
-    file and what holds it.  Our own
-    lock (:class:`FileLock`) keeps other writers out meanwhile."""
+    not make the run fail.  (A new file is made under a part name no reader opens, and
+    renamed into place once SWMR writing has begun: ``resultfile.ResultWriter``.)
+    Readers open and close within milliseconds, so the open is tried again every 10 ms;
+    a file held open for longer than `wait` raises :class:`OutputError` (exit 3), naming
+    the file and what holds it.  Our own lock (:class:`FileLock`) keeps other writers
+    out meanwhile."""
     import time
 
     import h5py
@@ -578,7 +578,7 @@ def open_hdf5_write(path: str | Path, mode: str = "r+", wait: float | None = Non
     deadline = time.monotonic() + wait
     while True:
         try:
-            return h5py.File(path, mode, **kwargs)
+            return h5py.File(path, mode)
         except OSError as exc:
             held = exc.errno in (errno.EAGAIN, errno.EWOULDBLOCK) or \
                 "unable to lock file" in str(exc)

@@ -30,8 +30,8 @@ from .settling import settle as settle_bed
 from .signalfile import Signal, case_signal, check_resume
 from .workers import note_stop, stop_asked, worker_pool
 
-__all__ = ["simulate", "initial_state", "resume", "run_replicas", "keep_longer", "to_cycles",
-           "DEFAULT_MAX_CYCLES"]
+__all__ = ["simulate", "initial_state", "resume", "run_replicas", "continue_beside",
+           "keep_longer", "to_cycles", "DEFAULT_MAX_CYCLES"]
 
 _CHUNK_SECONDS = 0.25  # wall time per kernel call: keeps Ctrl-C and the progress bar responsive
 _SNAPSHOT_BYTES = 16 * 2**20   # granule snapshots a kernel call may hand over at once [B]
@@ -650,7 +650,7 @@ def resume(path: str | Path, progress: bool | None | Callable[[int, int], None] 
     name resolved to the same absolute path, its contents of the same SHA-256 (else
     :class:`ConfigError`).
     """
-    from .safefile import FileLock, OutputError, open_hdf5_write, part_path, remove_stale_parts
+    from .safefile import FileLock, open_hdf5_write, remove_stale_parts
 
     path = Path(path)
     done = load(path)
@@ -670,20 +670,33 @@ def resume(path: str | Path, progress: bool | None | Callable[[int, int], None] 
             with open_hdf5_write(path) as f:    # every sample is there: it is complete
                 f.attrs["interrupted"] = 0.0
             return load(path)
-        part = part_path(path)
-        try:
-            simulate(done.config, done.final_state, progress=progress, precision=precision,
-                     max_cycles=done.max_cycles, history=done, out=part, signal=signal)
-        except OutputError:
-            carry_replica_mark(path, part)
-            keep_longer(part, path, len(done.t))
-            raise
-        except BaseException:
-            part.unlink(missing_ok=True)
-            raise
-        carry_replica_mark(path, part)     # a replica's file stays one of its set
-        part.replace(path)
+        continue_beside(path, done.config, done, progress=progress, precision=precision,
+                        max_cycles=done.max_cycles, signal=signal)
     return load(path)
+
+
+def continue_beside(path: Path, cfg: Config, done: Result, **kwargs) -> None:
+    """Continue the run `done` of the file `path` to the end of `cfg`, streamed with its
+    samples so far into ``NAME.<pid>.part`` beside it and renamed over it, also when it
+    is interrupted (it then holds more): nothing computed is lost.  If it cannot be
+    written to its end (a full disk) or a stop cuts it short, the part replaces `path`
+    only if it holds more samples, and the error is raised; after another error the part
+    goes and `path` holds the run so far.  A replica's file keeps its mark.  `kwargs`
+    go to :func:`simulate`."""
+    from .safefile import OutputError, part_path
+
+    part = part_path(path)
+    try:
+        simulate(cfg, done.final_state, history=done, out=part, **kwargs)
+    except (OutputError, KeyboardInterrupt):
+        carry_replica_mark(path, part)
+        keep_longer(part, path, len(done.t))
+        raise
+    except BaseException:
+        part.unlink(missing_ok=True)
+        raise
+    carry_replica_mark(path, part)         # a replica's file stays one of its set
+    part.replace(path)
 
 
 def _only_its_end_missing(done: Result) -> bool:
