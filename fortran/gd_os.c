@@ -1,8 +1,8 @@
 /* The operating-system services granudamp-solve needs around its result file, called
  * from Fortran through bind(C) (gd_hdf5.f90): the output's advisory lock, the room left
- * for it, the reason of the last failed call, an exit that skips HDF5's own clean-up
- * (which, for a file whose write failed, writes again and crashes), and the signals
- * that stop a run.
+ * for it, the part files killed writers left beside it, the reason of the last failed
+ * call, an exit that skips HDF5's own clean-up (which, for a file whose write failed,
+ * writes again and crashes), and the signals that stop a run.
  *
  * Signals: SIGINT, SIGTERM and SIGHUP (one the solver was started with ignored, as
  * under nohup, stays ignored).  From the lock's taking until the result file opens,
@@ -21,6 +21,7 @@
  * while still holding it; a taker checks that the file it locked is still the one of
  * that name (its last holder may have removed it in between). */
 #define _GNU_SOURCE
+#include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
 #include <signal.h>
@@ -224,6 +225,51 @@ int gd_pid(void)
 int gd_rename(const char *from, const char *to)
 {
     return rename(from, to);
+}
+
+/* Does process `pid` run?  kill(pid, 0) succeeds, or fails only for want of permission. */
+static int pid_alive(long pid)
+{
+    return kill((pid_t)pid, 0) == 0 || errno == EPERM;
+}
+
+/* Remove the parts `path`.<pid>.part (beside `path`) that a writer killed before it
+ * renamed its new file into place left: those whose pid no longer runs.  A live
+ * writer's part and this process's own stay; errno is kept. */
+void gd_remove_stale_parts(const char *path)
+{
+    int e = errno;
+    const char *slash = strrchr(path, '/');
+    const char *base = slash != NULL ? slash + 1 : path;
+    size_t nbase = strlen(base);
+    char dir[4096];
+    size_t ndir = slash == NULL ? 1 : slash == path ? 1 : (size_t)(slash - path);
+    if (ndir >= sizeof dir)
+        return;
+    memcpy(dir, slash == NULL ? "." : path, ndir);
+    dir[ndir] = '\0';
+    DIR *d = opendir(dir);
+    if (d == NULL) {
+        errno = e;
+        return;
+    }
+    struct dirent *entry;
+    while ((entry = readdir(d)) != NULL) {
+        const char *name = entry->d_name;
+        size_t n = strlen(name);
+        if (n <= nbase + 6 || strncmp(name, base, nbase) != 0 || name[nbase] != '.' ||
+            strcmp(name + n - 5, ".part") != 0)
+            continue;
+        size_t digits = n - nbase - 6;           /* between NAME. and .part */
+        const char *pid = name + nbase + 1;
+        if (digits > 9 || strspn(pid, "0123456789") != digits)
+            continue;
+        long p = strtol(pid, NULL, 10);
+        if (p > 0 && p != (long)getpid() && !pid_alive(p))
+            unlinkat(dirfd(d), name, 0);
+    }
+    closedir(d);
+    errno = e;
 }
 
 /* Set errno to 0: before a call whose failure's errno is to be read. */

@@ -280,3 +280,32 @@ def test_a_result_file_is_readable_from_the_moment_it_has_its_name(tmp_path, fro
         assert proc.returncode == 0, proc.stderr.read()
         assert gd.load(out).complete
         assert not list(tmp_path.glob("*.part"))
+
+
+def _ended_pid() -> int:
+    """The id of a process that has ended and been reaped: no process runs under it."""
+    proc = subprocess.Popen(["true"])
+    proc.wait()
+    return proc.pid
+
+
+@pytest.mark.parametrize("front", ["solver", "python"])
+def test_a_new_result_file_removes_the_parts_killed_writers_left(tmp_path, front):
+    """A writer killed (kill -9) between making NAME.<pid>.part and renaming it to NAME
+    leaves the part, with no sample; a new run of NAME did not look for it, and such parts
+    piled up.  It now removes those whose writer no longer runs, and keeps a live one's."""
+    dead = tmp_path / f"r0.h5.{_ended_pid()}.part"
+    dead.write_bytes(b"")
+    with subprocess.Popen(["sleep", "60"]) as writer:       # a live process's part
+        live = tmp_path / f"r0.h5.{writer.pid}.part"
+        live.write_bytes(b"a live writer's")
+        try:
+            proc, out = _short_run(front, 1, tmp_path, 0)
+            proc.wait(timeout=120)
+        finally:
+            writer.kill()
+    assert proc.returncode == 0, proc.stderr.read()
+    assert gd.load(out).complete
+    assert not dead.exists()
+    assert live.read_bytes() == b"a live writer's"
+    assert sorted(p.name for p in tmp_path.glob("*.part")) == [live.name]

@@ -87,6 +87,10 @@ module gd_hdf5
       import :: c_int, c_char
       character(kind=c_char), intent(in) :: from(*), to(*)
     end function gd_rename
+    subroutine gd_remove_stale_parts(path) bind(c, name='gd_remove_stale_parts')
+      import :: c_char
+      character(kind=c_char), intent(in) :: path(*)
+    end subroutine gd_remove_stale_parts
     subroutine gd_strerror(e, buf, n) bind(c, name='gd_strerror')
       import :: c_int, c_char
       integer(c_int), value :: e, n
@@ -148,7 +152,9 @@ contains
     call h5pset_libver_bounds_f(fapl, H5F_LIBVER_V110_F, H5F_LIBVER_LATEST_F, h)
     ! made under a part name and renamed into place once SWMR writing has begun: a reader
     ! that opened the file in between would hold HDF5's lock where the writer must take
-    ! it (at the creation, and as HDF5 1.10 starts SWMR writing, unlocking and locking)
+    ! it (at the creation, and as HDF5 1.10 starts SWMR writing, unlocking and locking);
+    ! the parts a writer killed before its rename left go now (a live writer's stay)
+    call gd_remove_stale_parts(path//c_null_char)
     write (pid, '(i0)') gd_pid()
     made = path//'.'//trim(pid)//'.part'
     call h5fcreate_f(made, H5F_ACC_TRUNC_F, st%fid, h, access_prp=fapl)

@@ -71,7 +71,8 @@ import numpy as np
 from .progress import counted
 from . import kernel
 from .safefile import (FileLock, OutputError, check_room, check_whole, io_reason,
-                       keep_broken, open_hdf5_read, open_hdf5_write, part_path)
+                       keep_broken, open_hdf5_read, open_hdf5_write, part_path,
+                       remove_stale_parts)
 
 __all__ = ["ResultWriter", "FileArray", "open_result", "append_run", "read_state", "FORMAT",
            "PARTICLES", "PARTICLE_UNITS", "granule_columns", "read_particles",
@@ -221,7 +222,9 @@ class ResultWriter:
         self.lock = FileLock(self.path).acquire()
         # made under a part name and renamed into place once SWMR writing has begun: a
         # reader that opened the file in between would hold HDF5's lock where the writer
-        # must take it (at the creation, and as HDF5 starts SWMR writing)
+        # must take it (at the creation, and as HDF5 starts SWMR writing); the parts a
+        # writer killed before its rename left go now (a live writer's stay)
+        remove_stale_parts(self.path)
         made = part_path(self.path)
         try:
             check_room(self.path, _MARGIN)
