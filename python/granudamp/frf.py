@@ -75,7 +75,7 @@ from .frffile import (KEPT_SCALARS, FrfResult, closed_form_amplitude, finished_s
                       steps_folder, write_step)
 from .result import Result, State, load
 from .simulate import continue_beside, simulate, to_cycles
-from .safefile import PART_SUFFIX, FileLock, OutputBusy, glob_escape, guard_output
+from .safefile import PART_SUFFIX, FileLock, OutputBusy, glob_escape, guard_output, live_writer
 from .sweepfile import atomic_update
 from .progress import counted
 from .workers import worker_pool
@@ -314,7 +314,7 @@ def _kept_run(path: Path, cfg: Config, tidy: bool = True) -> Result | None:
 
     candidates = [path] + sorted(path.parent.glob(f"{glob_escape(path.name)}.*{PART_SUFFIX}"))
     for p in candidates if tidy else ():
-        writer = _writer_alive(p)
+        writer = live_writer(p)
         if writer:
             raise OutputBusy(errno.EBUSY, f"{path} is still being written by a step of "
                              f"another frf call ({writer}, lock {p.name}.lock): wait for it "
@@ -340,24 +340,6 @@ def _kept_run(path: Path, cfg: Config, tidy: bool = True) -> Result | None:
     if best != path:
         best.replace(path)
     return load(path)
-
-
-def _writer_alive(part: Path) -> str:
-    """Who writes `part`, if it is being written (its writer holds its lock; a killed one
-    holds none, also while it is a process that has not been reaped): "process PID"
-    ("another process" if its lock names none); "" if none does."""
-    lock = FileLock(part)
-    try:
-        lock.acquire().release()
-    except OutputBusy:
-        try:
-            pid = int(lock.path.read_text().split()[0])
-        except (OSError, ValueError, IndexError):
-            return "another process"
-        return f"process {pid}"
-    except OSError:         # (no lock can be made here: nor by a writer)
-        return ""
-    return ""
 
 
 def _same_step(a: Config, b: Config) -> bool:

@@ -44,7 +44,7 @@ __all__ = ["OutputError", "OutputBusy", "OutputExists", "FileLock", "guard_outpu
            "fsync_path", "EXIT_OUTPUT", "terminate_as_interrupt", "check_room",
            "keep_broken", "hdf5_replacing", "check_whole", "open_hdf5_read",
            "check_within", "hdf5_extent", "held_locks", "borrowed_locks",
-           "open_hdf5_write", "READER_WAIT", "stop_signals_deferred"]
+           "open_hdf5_write", "READER_WAIT", "stop_signals_deferred", "live_writer"]
 
 #: exit status of the command line when an output cannot be written
 EXIT_OUTPUT = 3
@@ -337,6 +337,24 @@ class FileLock:
 
     def __exit__(self, *exc) -> None:
         self.release()
+
+
+def live_writer(path: str | Path) -> str:
+    """Who writes `path`, if it is being written (its writer holds its lock; a killed one
+    holds none, also while it is a process that has not been reaped): "process PID"
+    ("another process" if its lock names none); "" if none does (or this process)."""
+    lock = FileLock(path)
+    try:
+        lock.acquire().release()
+    except OutputBusy:
+        try:
+            pid = int(lock.path.read_text().split()[0])
+        except (OSError, ValueError, IndexError):
+            return "another process"
+        return f"process {pid}"
+    except OSError:         # (no lock can be made here: nor by a writer)
+        return ""
+    return ""
 
 
 def _read_pid(fd: int) -> int | None:
