@@ -348,6 +348,43 @@ def test_a_scratch_file_another_call_still_writes_is_refused_not_removed(tmp_pat
     assert scratch.read_bytes() == before
 
 
+def test_a_scratch_file_of_another_key_still_being_written_is_kept_not_removed(tmp_path):
+    """A step removes its chain's scratch files of other keys (left by a kill); one whose
+    lock a live process holds (the worker of a killed call, not ended yet) was removed
+    under its writer.  It now stays, its lock too, with a one-line warning naming it; a
+    file of another key that no process writes still goes."""
+    import sys
+    import warnings
+
+    out = tmp_path / "busy.h5"
+    folder = steps_folder(out)
+    folder.mkdir()
+    written = folder / "m0kg_up.step0.0123456789abcdef.h5"
+    written.write_bytes(b"a step's run, growing")
+    left = folder / "m0kg_up.step0.fedcba9876543210.h5"
+    left.write_bytes(b"a killed step's run")
+    holder = subprocess.Popen(
+        [sys.executable, "-c", "import sys, time; from granudamp.safefile import FileLock; "
+         "FileLock(sys.argv[1]).acquire(); print('held', flush=True); time.sleep(60)",
+         str(written)], stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline() == "held\n"
+        with warnings.catch_warnings(record=True) as said:
+            warnings.simplefilter("always")
+            res = frf(out=out, masses=[0.0], frequencies=[28.0], overrides=LIGHT, cycles=3,
+                      precision=None, workers=1, progress=False)
+        assert res.computed == 1
+        assert written.read_bytes() == b"a step's run, growing"
+        assert written.with_name(written.name + ".lock").exists()    # the holder's lock
+    finally:
+        holder.kill()
+        holder.wait()
+    assert not left.exists()
+    lines = [str(w.message) for w in said if str(written) in str(w.message)]
+    assert lines and all("\n" not in t and f"process {holder.pid}" in t and "kept" in t
+                         for t in lines), [str(w.message) for w in said]
+
+
 def test_the_interruptions_line_counts_only_the_cycles_the_next_call_keeps(tmp_path):
     """The line names the cycles of a running step's scratch file only if the step would
     continue from them: a file under the step's name of another case (it is removed

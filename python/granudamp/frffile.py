@@ -28,6 +28,7 @@ writes the same summary layout (format "granudamp-prediction").
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -121,15 +122,42 @@ def remove_scratch(folder: Path, pattern: str = "*", keep: Path | None = None) -
     """Remove the scratch files in `folder` whose names match `pattern` (a step's file,
     its parts and its lock; a glob pattern, escaped by the caller), but for those of the
     file `keep`.  The folder stays (other chains' steps, queued or running, write there):
-    :func:`remove_empty_folder` removes it once no step runs."""
+    :func:`remove_empty_folder` removes it once no step runs.
+
+    A step's file that a live process still writes (the file or one of its parts: its
+    lock is held, by the worker of an earlier call that has not ended yet) is not removed
+    under its writer: it stays, with its parts and locks, and a one-line warning names
+    it."""
+    import warnings
+
+    from .safefile import LOCK_SUFFIX, live_writer
+
     folder = Path(folder)
     if not folder.is_dir():
         return
-    for p in folder.glob(pattern):
-        if keep is not None and p.name.startswith(keep.name):
-            continue
-        if p.is_file() and ".step" in p.name:
+    files = [p for p in folder.glob(pattern) if p.is_file() and ".step" in p.name
+             and not (keep is not None and p.name.startswith(keep.name))]
+    written = {}                # step file -> who still writes it (or one of its parts)
+    for p in files:
+        step = _step_file(p)
+        if step not in written and not p.name.endswith(LOCK_SUFFIX):
+            writer = live_writer(p)
+            if writer:
+                written[step] = writer
+    for step, writer in written.items():
+        warnings.warn(f"{folder / step} is still being written by {writer} (a step of an "
+                      "earlier frf call, not ended): kept; the next call removes it once that "
+                      "process has ended", stacklevel=2)
+    for p in files:
+        if _step_file(p) not in written:
             p.unlink(missing_ok=True)
+
+
+def _step_file(p: Path) -> str:
+    """The name of the step's file whose scratch file (itself, a part or a lock) `p` is:
+    ``<chain>.step<k>.<key>.h5``."""
+    m = re.match(r".*?\.step\d+\.[0-9a-f]+\.h5", p.name)
+    return m.group(0) if m else p.name
 
 
 def remove_empty_folder(folder: Path) -> None:
