@@ -255,6 +255,37 @@ def test_overwrite_removes_the_kept_steps_with_the_file(tmp_path):
     assert sorted(p.name for p in folder.iterdir()) == ["notes.txt"]
 
 
+@pytest.mark.parametrize("stop", ["full disk", "Ctrl-C"])
+def test_a_call_that_fails_before_its_steps_leaves_no_empty_steps_folder(tmp_path,
+                                                                         monkeypatch, stop):
+    """--overwrite empties the steps folder; a call that then failed before its step loop
+    (here the new file's first write: a full disk, or Ctrl-C) left the folder, empty.  The
+    call removes it however it ends, if empty; a folder holding a file of the user's
+    stays, and so does that file."""
+    from granudamp.safefile import OutputError
+
+    def fails(path, write):
+        if stop == "Ctrl-C":
+            raise KeyboardInterrupt
+        raise OutputError(28, f"cannot write {path}: No space left on device")
+
+    monkeypatch.setattr(frf_module, "atomic_update", fails)
+    for mine in (False, True):
+        out = tmp_path / f"e{mine:d}.h5"
+        folder = steps_folder(out)
+        folder.mkdir()
+        (folder / f"{CHAIN}.step0.0123456789abcdef.h5").write_bytes(b"a step's run")
+        if mine:
+            (folder / "notes.txt").write_text("mine")
+        with pytest.raises((OutputError, KeyboardInterrupt)):
+            frf(out=out, masses=[0.0], frequencies=[28.0], overrides=LIGHT, cycles=3,
+                precision=None, workers=1, progress=False, overwrite=True)
+        if mine:
+            assert sorted(p.name for p in folder.iterdir()) == ["notes.txt"]
+        else:
+            assert not folder.exists()
+
+
 def test_a_scratch_file_is_named_after_its_step_and_bed_and_used_only_by_its_case(tmp_path):
     """The scratch file's name changes with the step's case, the bed it starts from and
     the previous step's analysis (not with the threads, which change no number); a file

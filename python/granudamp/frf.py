@@ -558,10 +558,14 @@ def frf(case: str | Path | Config | None = None, *, frequencies: Sequence[float]
     with FileLock(out):                  # a second writer of `out` is refused here
         guard_output(out, inputs=(case if isinstance(case, (str, Path)) else None,),
                      overwrite=True)
-        return _frf_locked(case, frequencies=frequencies, masses=masses, direction=direction,
-                           out=out, figures=figures, workers=workers, overrides=overrides,
-                           precision=precision, max_cycles=max_cycles, cycles=cycles,
-                           overwrite=overwrite, progress=progress, threads=threads)
+        try:
+            return _frf_locked(case, frequencies=frequencies, masses=masses,
+                               direction=direction, out=out, figures=figures, workers=workers,
+                               overrides=overrides, precision=precision,
+                               max_cycles=max_cycles, cycles=cycles, overwrite=overwrite,
+                               progress=progress, threads=threads)
+        finally:    # however the call ends (no step runs now): the folder, if none kept a file
+            remove_empty_folder(steps_folder(out))
 
 
 def _kept_steps_note(running, todo: dict, folder: Path) -> str:
@@ -680,7 +684,6 @@ def _frf_locked(case, *, frequencies, masses, direction, out, figures, workers, 
     finally:
         if bar is not None:
             bar.close()
-        remove_empty_folder(folder)     # no step runs now: the folder, if none kept a file
     result = load_frf(out)
     result.computed = computed
     if figures is not None and len(result.summary["frequency"]):
