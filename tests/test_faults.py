@@ -438,6 +438,69 @@ def test_a_damaged_result_is_refused_in_one_line_and_never_hangs(tmp_path, capsy
     assert refused >= 1
 
 
+def _interrupted_file(cfg, path, callbacks):
+    """The run of `cfg` streamed to `path` and stopped by Ctrl-C at its `callbacks`-th
+    progress call (its kernel calls lengthen, so a later stop holds more samples)."""
+    seen = []
+
+    def stop(done, total):
+        seen.append(done)
+        if len(seen) == callbacks:
+            raise KeyboardInterrupt
+
+    with pytest.warns(RuntimeWarning, match="interrupted"):
+        gd.simulate(cfg, out=path, progress=stop)
+    return gd.load(path)
+
+
+def test_a_resume_killed_as_it_wrote_is_continued_from_the_part_it_left(tmp_path,
+                                                                        monkeypatch):
+    """kill -9 during a resume of F leaves F.<pid>.part: F's samples and those the resume
+    computed after them.  The next resume takes that part's run, computes only the rest,
+    and ends as the run in one go (it used to remove the part and compute them again)."""
+    sim = sys.modules["granudamp.simulate"]
+    cfg = tiny_case(4)
+    path = tmp_path / "run.h5"
+    short = _interrupted_file(cfg, path, 2)
+    longer = _interrupted_file(cfg, tmp_path / "longer.h5", 4)
+    assert len(short.t) < len(longer.t) < longer.info["nsamples"]
+    dead = subprocess.Popen(["true"])
+    dead.wait()
+    part = tmp_path / f"run.h5.{dead.pid}.part"          # as the killed resume left it
+    shutil.move(tmp_path / "longer.h5", part)
+    started, real = [], sim.simulate
+
+    def recording(cfg, state=None, *args, history=None, **kwargs):
+        started.append(len(history.t))
+        return real(cfg, state, *args, history=history, **kwargs)
+
+    monkeypatch.setattr(sim, "simulate", recording)
+    full = gd.resume(path, progress=False)
+    assert started == [len(longer.t)]
+    assert full.complete and not part.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.h5"]
+    np.testing.assert_array_equal(full.x_m, real(cfg, progress=False).x_m)
+
+
+def test_a_part_that_does_not_continue_the_file_is_not_taken_for_its_run(tmp_path):
+    """A dead writer's part of another run (another case written to the same name) is
+    removed, and the resume continues the file's own samples."""
+    cfg = tiny_case(4)
+    path = tmp_path / "run.h5"
+    short = _interrupted_file(cfg, path, 2)
+    other = cfg.copy()
+    other.primary.mass *= 1.5
+    _interrupted_file(other, tmp_path / "other.h5", 4)
+    dead = subprocess.Popen(["true"])
+    dead.wait()
+    part = tmp_path / f"run.h5.{dead.pid}.part"
+    shutil.move(tmp_path / "other.h5", part)
+    full = gd.resume(path, progress=False)
+    assert full.complete and not part.exists()
+    np.testing.assert_array_equal(full.x_m[:len(short.t)], short.x_m)
+    np.testing.assert_array_equal(full.x_m, gd.simulate(cfg, progress=False).x_m)
+
+
 def _interrupt(*args, **kwargs):
     raise KeyboardInterrupt
 

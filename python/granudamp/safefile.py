@@ -40,7 +40,7 @@ from .progress import counted
 from typing import Iterable, Iterator
 
 __all__ = ["OutputError", "OutputBusy", "OutputExists", "FileLock", "guard_output",
-           "replacing", "part_path", "remove_stale_parts", "io_reason", "same_file",
+           "replacing", "part_path", "remove_stale_parts", "stale_parts", "io_reason", "same_file",
            "fsync_path", "EXIT_OUTPUT", "terminate_as_interrupt", "check_room",
            "keep_broken", "hdf5_replacing", "check_whole", "open_hdf5_read",
            "check_within", "hdf5_extent", "held_locks", "borrowed_locks",
@@ -109,8 +109,21 @@ def part_path(path: str | Path, keep_suffix: bool = False) -> Path:
 
 def remove_stale_parts(path: str | Path) -> list[Path]:
     """Remove the ``.part`` files of `path` whose writer no longer runs; returns them."""
-    path = Path(path)
     removed = []
+    for p in stale_parts(path):
+        try:
+            p.unlink()
+            removed.append(p)
+        except OSError:
+            pass
+    return removed
+
+
+def stale_parts(path: str | Path) -> list[Path]:
+    """The ``.part`` files of `path` whose writer no longer runs (a killed process), in
+    the order of their names."""
+    path = Path(path)
+    stale = []
     patterns = [(f"{glob_escape(path.name)}.*{PART_SUFFIX}", len(path.name) + 1,
                  len(PART_SUFFIX))]
     if path.suffix:
@@ -119,17 +132,12 @@ def remove_stale_parts(path: str | Path) -> list[Path]:
     try:
         candidates = [(p, a, b) for pat, a, b in patterns for p in path.parent.glob(pat)]
     except OSError:
-        return removed
-    for p, a, b in candidates:
+        return stale
+    for p, a, b in sorted(candidates):
         pid = p.name[a:-b]
-        if not pid.isdigit() or int(pid) == os.getpid() or _pid_alive(int(pid)):
-            continue
-        try:
-            p.unlink()
-            removed.append(p)
-        except OSError:
-            pass
-    return removed
+        if pid.isdigit() and int(pid) != os.getpid() and not _pid_alive(int(pid)):
+            stale.append(p)
+    return stale
 
 
 def glob_escape(name: str) -> str:

@@ -665,7 +665,10 @@ def resume(path: str | Path, progress: bool | None | Callable[[int, int], None] 
                                   precision=precision, max_cycles=done.max_cycles,
                                   history=done, signal=signal))
     with FileLock(path):
+        done = _longest_of_its_parts(path, done)
         remove_stale_parts(path)
+        if done.complete:
+            return done
         if _only_its_end_missing(done):
             with open_hdf5_write(path) as f:    # every sample is there: it is complete
                 f.attrs["interrupted"] = 0.0
@@ -697,6 +700,31 @@ def continue_beside(path: Path, cfg: Config, done: Result, **kwargs) -> None:
         raise
     carry_replica_mark(path, part)         # a replica's file stays one of its set
     part.replace(path)
+
+
+def _longest_of_its_parts(path: Path, done: Result) -> Result:
+    """The run of `path`, or the longer one a killed resume of it left: a resume streams
+    its continuation into ``NAME.<pid>.part`` with the samples of `path` first
+    (:func:`continue_beside`), so after a ``kill -9`` that part holds more.  The longest
+    part that continues `done` sample for sample takes the file's place (the replica mark
+    of `path` carried over); `path` is left as it is if none does."""
+    from .safefile import stale_parts
+
+    best, best_part = done, None
+    k = len(done.t)
+    for part in stale_parts(path):
+        try:
+            run = load(part)
+        except (OSError, ValueError, KeyError, RuntimeError):
+            continue
+        if (not run.error and run.final_state is not None and len(run.t) > len(best.t)
+                and np.array_equal(run.t[:k], done.t) and np.array_equal(run.x_m[:k], done.x_m)):
+            best, best_part = run, part
+    if best_part is None:
+        return done
+    carry_replica_mark(path, best_part)
+    best_part.replace(path)
+    return load(path)
 
 
 def _only_its_end_missing(done: Result) -> bool:
