@@ -255,6 +255,37 @@ def test_overwrite_removes_the_kept_steps_with_the_file(tmp_path):
     assert sorted(p.name for p in folder.iterdir()) == ["notes.txt"]
 
 
+@pytest.mark.parametrize("stop", ["full disk", "Ctrl-C"])
+def test_a_call_that_fails_before_its_steps_leaves_no_empty_steps_folder(tmp_path,
+                                                                         monkeypatch, stop):
+    """--overwrite empties the steps folder; a call that then failed before its step loop
+    (here the new file's first write: a full disk, or Ctrl-C) left the folder, empty.  The
+    call removes it however it ends, if empty; a folder holding a file of the user's
+    stays, and so does that file."""
+    from granudamp.safefile import OutputError
+
+    def fails(path, write):
+        if stop == "Ctrl-C":
+            raise KeyboardInterrupt
+        raise OutputError(28, f"cannot write {path}: No space left on device")
+
+    monkeypatch.setattr(frf_module, "atomic_update", fails)
+    for mine in (False, True):
+        out = tmp_path / f"e{mine:d}.h5"
+        folder = steps_folder(out)
+        folder.mkdir()
+        (folder / f"{CHAIN}.step0.0123456789abcdef.h5").write_bytes(b"a step's run")
+        if mine:
+            (folder / "notes.txt").write_text("mine")
+        with pytest.raises((OutputError, KeyboardInterrupt)):
+            frf(out=out, masses=[0.0], frequencies=[28.0], overrides=LIGHT, cycles=3,
+                precision=None, workers=1, progress=False, overwrite=True)
+        if mine:
+            assert sorted(p.name for p in folder.iterdir()) == ["notes.txt"]
+        else:
+            assert not folder.exists()
+
+
 def test_a_scratch_file_is_named_after_its_step_and_bed_and_used_only_by_its_case(tmp_path):
     """The scratch file's name changes with the step's case, the bed it starts from and
     the previous step's analysis (not with the threads, which change no number); a file
@@ -346,6 +377,43 @@ def test_a_scratch_file_another_call_still_writes_is_refused_not_removed(tmp_pat
     said = str(busy.value)
     assert str(scratch) in said and "another frf call" in said and "\n" not in said, said
     assert scratch.read_bytes() == before
+
+
+def test_a_scratch_file_of_another_key_still_being_written_is_kept_not_removed(tmp_path):
+    """A step removes its chain's scratch files of other keys (left by a kill); one whose
+    lock a live process holds (the worker of a killed call, not ended yet) was removed
+    under its writer.  It now stays, its lock too, with a one-line warning naming it; a
+    file of another key that no process writes still goes."""
+    import sys
+    import warnings
+
+    out = tmp_path / "busy.h5"
+    folder = steps_folder(out)
+    folder.mkdir()
+    written = folder / "m0kg_up.step0.0123456789abcdef.h5"
+    written.write_bytes(b"a step's run, growing")
+    left = folder / "m0kg_up.step0.fedcba9876543210.h5"
+    left.write_bytes(b"a killed step's run")
+    holder = subprocess.Popen(
+        [sys.executable, "-c", "import sys, time; from granudamp.safefile import FileLock; "
+         "FileLock(sys.argv[1]).acquire(); print('held', flush=True); time.sleep(60)",
+         str(written)], stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline() == "held\n"
+        with warnings.catch_warnings(record=True) as said:
+            warnings.simplefilter("always")
+            res = frf(out=out, masses=[0.0], frequencies=[28.0], overrides=LIGHT, cycles=3,
+                      precision=None, workers=1, progress=False)
+        assert res.computed == 1
+        assert written.read_bytes() == b"a step's run, growing"
+        assert written.with_name(written.name + ".lock").exists()    # the holder's lock
+    finally:
+        holder.kill()
+        holder.wait()
+    assert not left.exists()
+    lines = [str(w.message) for w in said if str(written) in str(w.message)]
+    assert lines and all("\n" not in t and f"process {holder.pid}" in t and "kept" in t
+                         for t in lines), [str(w.message) for w in said]
 
 
 def test_the_interruptions_line_counts_only_the_cycles_the_next_call_keeps(tmp_path):

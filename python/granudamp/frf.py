@@ -75,7 +75,7 @@ from .frffile import (KEPT_SCALARS, FrfResult, closed_form_amplitude, finished_s
                       steps_folder, write_step)
 from .result import Result, State, load
 from .simulate import continue_beside, simulate, to_cycles
-from .safefile import PART_SUFFIX, FileLock, OutputBusy, glob_escape, guard_output
+from .safefile import PART_SUFFIX, FileLock, OutputBusy, glob_escape, guard_output, live_writer
 from .sweepfile import atomic_update
 from .progress import counted
 from .workers import worker_pool
@@ -314,7 +314,7 @@ def _kept_run(path: Path, cfg: Config, tidy: bool = True) -> Result | None:
 
     candidates = [path] + sorted(path.parent.glob(f"{glob_escape(path.name)}.*{PART_SUFFIX}"))
     for p in candidates if tidy else ():
-        writer = _writer_alive(p)
+        writer = live_writer(p)
         if writer:
             raise OutputBusy(errno.EBUSY, f"{path} is still being written by a step of "
                              f"another frf call ({writer}, lock {p.name}.lock): wait for it "
@@ -340,24 +340,6 @@ def _kept_run(path: Path, cfg: Config, tidy: bool = True) -> Result | None:
     if best != path:
         best.replace(path)
     return load(path)
-
-
-def _writer_alive(part: Path) -> str:
-    """Who writes `part`, if it is being written (its writer holds its lock; a killed one
-    holds none, also while it is a process that has not been reaped): "process PID"
-    ("another process" if its lock names none); "" if none does."""
-    lock = FileLock(part)
-    try:
-        lock.acquire().release()
-    except OutputBusy:
-        try:
-            pid = int(lock.path.read_text().split()[0])
-        except (OSError, ValueError, IndexError):
-            return "another process"
-        return f"process {pid}"
-    except OSError:         # (no lock can be made here: nor by a writer)
-        return ""
-    return ""
 
 
 def _same_step(a: Config, b: Config) -> bool:
@@ -576,10 +558,14 @@ def frf(case: str | Path | Config | None = None, *, frequencies: Sequence[float]
     with FileLock(out):                  # a second writer of `out` is refused here
         guard_output(out, inputs=(case if isinstance(case, (str, Path)) else None,),
                      overwrite=True)
-        return _frf_locked(case, frequencies=frequencies, masses=masses, direction=direction,
-                           out=out, figures=figures, workers=workers, overrides=overrides,
-                           precision=precision, max_cycles=max_cycles, cycles=cycles,
-                           overwrite=overwrite, progress=progress, threads=threads)
+        try:
+            return _frf_locked(case, frequencies=frequencies, masses=masses,
+                               direction=direction, out=out, figures=figures, workers=workers,
+                               overrides=overrides, precision=precision,
+                               max_cycles=max_cycles, cycles=cycles, overwrite=overwrite,
+                               progress=progress, threads=threads)
+        finally:    # however the call ends (no step runs now): the folder, if none kept a file
+            remove_empty_folder(steps_folder(out))
 
 
 def _kept_steps_note(running, todo: dict, folder: Path) -> str:
@@ -698,7 +684,6 @@ def _frf_locked(case, *, frequencies, masses, direction, out, figures, workers, 
     finally:
         if bar is not None:
             bar.close()
-        remove_empty_folder(folder)     # no step runs now: the folder, if none kept a file
     result = load_frf(out)
     result.computed = computed
     if figures is not None and len(result.summary["frequency"]):
