@@ -282,6 +282,72 @@ def test_a_field_given_twice_in_a_group_is_warned_of_in_one_line(tmp_path, capsy
         assert gd.load(tmp_path / "o.h5").config.run.dt == 2e-6
 
 
+@pytest.mark.parametrize("text", [
+    "&run dt = 1e-6,\n dt\n = 2e-6 /",                   # the name and its '=' on two lines
+    "&run dt = 1e-6,\n dt ! the step\n = 2e-6 /",        # a comment between them
+    "&run dt = 1e-6,\n dt\n\n   ! the step\n   = 2e-6 /",  # a blank line and a comment line
+    "&run DT = 1e-6, Dt = 2e-6 /",                         # names in any case
+    "&run dt = 1e-6,\n DT\n = 2e-6 /",                     # both
+], ids=["line-break", "comment", "blank-and-comment-lines", "case", "case-and-line-break"])
+def test_a_field_given_twice_is_warned_of_however_its_name_and_equals_are_written(
+        tmp_path, text):
+    """gfortran's reader allows blanks, line breaks and comments between a name and its
+    '=' and takes names in any case; the second dt is a repeat however it is written:
+    the same one line in the API and in the solver, and the last value holds."""
+    with pytest.warns(UserWarning) as caught:
+        cfg = gd.Config.from_namelist_text(text)
+    assert [str(w.message) for w in caught] == [DUP_NOTE]
+    assert cfg.run.dt == 2e-6
+    nml, out = tmp_path / "c.nml", tmp_path / "o.h5"
+    nml.write_text(text + "\n")
+    out.write_bytes(b"")            # the solver says its notes, then refuses the output
+    proc = subprocess.run([solver_path(), str(nml), str(out)], capture_output=True,
+                          text=True, timeout=60)
+    assert proc.returncode == 2 and "exists" in proc.stderr, proc.stderr
+    assert proc.stderr.splitlines()[0] == f"granudamp-solve: warning: {DUP_NOTE}"
+
+
+@pytest.mark.parametrize("text, dt, cycles", [
+    ("&run dt\n = 2e-6 /", 2e-6, 120),                   # the group's first item
+    ("&run dt ! the step\n = 2e-6, cycles = 3 /", 2e-6, 3),
+    ("&run cycles = 3,\n dt\n = 2e-6 /", 2e-6, 3),       # after another part's field
+])
+def test_a_field_whose_equals_is_on_the_next_line_is_read_once(text, dt, cycles):
+    """A field written with its '=' on the next line is one item: read, once, with no
+    warning (it was dropped as the group's first item, or taken as part of the value
+    before it, which another part of the model could not read)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        cfg = gd.Config.from_namelist_text(text)
+    assert (cfg.run.dt, cfg.run.cycles) == (dt, cycles)
+
+
+def test_a_string_holding_a_field_and_equals_is_a_value_not_a_repeat(tmp_path):
+    """A string value that holds "dt = 1" or its own group's "file = " is a value: no
+    warning in the API or the solver; and elements of an array, x(1) and x(2), are two
+    fields (the reader's notes, before the model refuses a subscript on a scalar)."""
+    text = ("&run dt = 1e-6 /\n&output file = 'run dt = 1, file = b.h5' /\n"
+            "&excitation signal_file = \"it's dt = 1e-6, dt = 2e-6.csv\" /\n")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        cfg = gd.Config.from_namelist_text(text)
+    assert cfg.output.file == "run dt = 1, file = b.h5" and cfg.run.dt == 1e-6
+    nml, out = tmp_path / "c.nml", tmp_path / "o.h5"
+    nml.write_text(text)
+    out.write_bytes(b"")
+    proc = subprocess.run([solver_path(), str(nml), str(out)], capture_output=True,
+                          text=True, timeout=60)
+    assert proc.returncode == 2 and "warning" not in proc.stderr, proc.stderr
+    from granudamp import kernel
+
+    def notes(text):
+        return kernel._text(kernel._k.gd_echo(kernel._bytes(text))[1])
+    assert notes("&run dt(1) = 1e-6, dt(2) = 2e-6 /") == ""
+    assert notes("&run dt(1) = 1e-6,\n DT (1) ! again\n = 2e-6 /") == (
+        "namelist group &run gives dt(1) twice (dt(1) = 1e-6, then dt(1) = 2e-6): the "
+        "last, dt(1) = 2e-6, holds (give each field once)")
+
+
 def test_many_fields_given_twice_are_warned_of_in_whole_lines_and_counted():
     """More repeated fields than the kernel's buffer of notes holds: the lines that fit,
     whole, then one line counting the rest (not a line cut in the middle of a word)."""

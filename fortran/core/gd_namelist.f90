@@ -122,7 +122,9 @@ contains
   !! line a field so given, naming the group, the field, every value and the one that
   !! holds (the last that is not a null value, `dt = ,`); the lines joined by new_line
   !! ('' when every field is given once).  A field is its name with its subscript
-  !! (`x(1)` and `x(2)` are two).
+  !! (`x(1)` and `x(2)` are two), in any case and whatever blanks, line breaks or
+  !! comments stand before its '=' (`DT` on one line and `= 2e-6` on the next is dt);
+  !! a string value holding `dt = 1` is a value (items_of).
   function repeated_fields(nml) result(notes)
     type(namelist_t), intent(in) :: nml
     character(len=:), allocatable :: notes
@@ -411,14 +413,17 @@ contains
   !> Cut the text `body` of group `group` into its items: an item begins where a name
   !! (a letter, then letters, digits or _; an optional subscript or %component) followed
   !! by '=' stands after a blank, comma or line break, outside quotes and parentheses.
+  !! As gfortran reads it, blanks and line breaks (and so comments, removed before) may
+  !! stand between the name, its subscript and the '='; an item keeps that part on one
+  !! line (`dt` and `= 2e-6` on two lines are the item `dt  = 2e-6`).
   subroutine items_of(group, body, nml)
     character(len=*), intent(in) :: group, body
     type(namelist_t), intent(inout) :: nml
-    integer :: i, start, name_end, depth
+    integer :: i, start, name_end, depth, eq
     character :: quote
     character(len=name_len) :: name, next_name
     logical :: begins
-    start = 0; name = ''; quote = ' '; depth = 0
+    start = 0; name = ''; quote = ' '; depth = 0; eq = 0
     i = 1
     do while (i <= len(body))
       associate (c => body(i:i))
@@ -436,8 +441,8 @@ contains
           if (begins) then
             call item_name(i, next_name, name_end)
             if (name_end > 0) then
-              if (start > 0) call add_item(start, i - 1, name)
-              start = i; name = next_name
+              if (start > 0) call add_item(start, i - 1, name, eq)
+              start = i; name = next_name; eq = name_end
               i = name_end
             end if
           end if
@@ -445,7 +450,7 @@ contains
       end associate
       i = i + 1
     end do
-    if (start > 0) call add_item(start, len(body), name)
+    if (start > 0) call add_item(start, len(body), name, eq)
   contains
     !> The name of an item beginning at `at`, and where its '=' is (0: not an item).
     subroutine item_name(at, nm, eq)
@@ -457,8 +462,8 @@ contains
       j = at + verify(body(at:)//'=', name_chars) - 1     ! past the name
       nm = lower(body(at:min(j - 1, at + name_len - 1)))
       do                                                  ! subscripts and %components
-        do while (j <= len(body))
-          if (body(j:j) /= ' ') exit
+        do while (j <= len(body))                         ! (blanks and line breaks between)
+          if (body(j:j) /= ' ' .and. body(j:j) /= new_line('a')) exit
           j = j + 1
         end do
         if (j > len(body)) return
@@ -484,11 +489,11 @@ contains
       end if
       eq = j
     end subroutine item_name
-    subroutine add_item(a, b, nm)
-      integer, intent(in) :: a, b
+    subroutine add_item(a, b, nm, at)      ! body(a:b), its '=' at `at`
+      integer, intent(in) :: a, b, at
       character(len=*), intent(in) :: nm
       type(item_t), allocatable :: grown(:)
-      integer :: last
+      integer :: last, p
       last = b
       do while (last >= a)
         if (index(' ,'//new_line('a'), body(last:last)) == 0) exit
@@ -503,6 +508,9 @@ contains
       nml%items(nml%count)%group = group
       nml%items(nml%count)%name = nm
       nml%items(nml%count)%text = body(a:last)
+      do p = 1, at - a                    ! the name, subscript and '=' on one line
+        if (nml%items(nml%count)%text(p:p) == new_line('a')) nml%items(nml%count)%text(p:p) = ' '
+      end do
       nml%items(nml%count)%claimed = .false.
     end subroutine add_item
   end subroutine items_of
