@@ -143,6 +143,55 @@ def test_a_scheduler_that_cannot_be_reached_leaves_the_file_as_it_was(tmp_path, 
     assert again.computed == [] and again.names == ["m0.2kg_a1_fauto"]
 
 
+def _closed_port() -> int:
+    """A local port where nothing listens (bound, then closed)."""
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_a_scheduler_that_does_not_answer_is_refused_within_seconds(tmp_path):
+    """Where nothing listens, Dask waits its 30 s connect timeout: the sweep waits 5 s
+    (--connect-timeout), then one line naming the address and what to check, and the
+    exit status of a resource that cannot be used (3), not of bad input; nothing is
+    written."""
+    pytest.importorskip("dask.distributed")
+    from granudamp.errors import UnreachableError
+
+    address = f"tcp://127.0.0.1:{_closed_port()}"
+    out = tmp_path / "s.h5"
+    t0 = time.monotonic()
+    with pytest.raises(UnreachableError, match=rf"^--scheduler '{address}': no Dask "
+                       r"scheduler answered there within 5 s; check that `dask scheduler` "
+                       r"is running"):
+        small_sweep(out, masses=[0.2], scheduler=address)
+    assert time.monotonic() - t0 < 15
+    assert list(tmp_path.iterdir()) == []
+    t0 = time.monotonic()
+    proc = subprocess.run([sys.executable, "-m", "granudamp", "sweep", "--masses", "0.2",
+                           "--out", str(out), "--scheduler", address,
+                           "--connect-timeout", "1"], capture_output=True, text=True,
+                          timeout=30)
+    assert time.monotonic() - t0 < 15
+    assert proc.returncode == 3, proc.stderr
+    assert proc.stderr.splitlines() == [
+        f"granudamp sweep: error: --scheduler '{address}': no Dask scheduler answered there "
+        "within 1 s; check that `dask scheduler` is running on that host and printed this "
+        "address (its port too) and that this machine can reach it (a firewall, a VPN), or "
+        "give --connect-timeout a longer wait (nothing was computed or removed)"]
+    assert list(tmp_path.iterdir()) == []
+    with pytest.raises(gd.ConfigError, match=r"connect_timeout = 0 is not allowed: it must "
+                       r"be a number of seconds > 0"):
+        small_sweep(out, masses=[0.2], scheduler=address, connect_timeout=0)
+    from granudamp.cli import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(["sweep", "--scheduler", address, "--connect-timeout", "-1"])
+    assert exc.value.code == 2
+
+
 @pytest.mark.slow
 def test_dask_cluster_gives_the_local_results(tmp_path, reference):
     distributed = pytest.importorskip("dask.distributed")

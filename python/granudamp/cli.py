@@ -4,8 +4,9 @@ cases``.
 Exit status: 0 done; 1 a run failed (its samples so far are written) or a sweep case
 failed; 2 bad input or usage (also an output that exists, without ``--overwrite``, or
 that is an input of the command); 3 an output could not be written (a full disk, no
-permission, another process writing it); 130 after Ctrl-C, the finished work kept, or
-one line saying that nothing was written (SIGTERM stops the same clean way).
+permission, another process writing it) or a service the command needs does not answer
+(``sweep --scheduler`` where no Dask scheduler answers); 130 after Ctrl-C, the finished
+work kept, or one line saying that nothing was written (SIGTERM stops the same clean way).
 """
 
 from __future__ import annotations
@@ -61,6 +62,21 @@ def _precision(text: str) -> float:
         raise argparse.ArgumentTypeError(
             f"{text!r} is not allowed: the precision is a relative standard error in (0, 1), e.g. 0.03")
     return p
+
+
+def _seconds(option: str):
+    """The argparse type of `option`: a number of seconds > 0, else an error (argparse
+    puts the option's name before it) with the value and what is allowed."""
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            value = float("nan")
+        if not (value > 0 and value != float("inf")):
+            raise argparse.ArgumentTypeError(
+                f"{text!r} is not allowed: it must be a number of seconds > 0, e.g. 5")
+        return value
+    return parse
 
 
 def _positive(option: str, what: str, field: str | None = None):
@@ -153,6 +169,9 @@ def _parser() -> argparse.ArgumentParser:
                         "last cases)")
     s.add_argument("--scheduler", default=None,
                    help="Dask distributed scheduler address (tcp://host:port): run the cases there")
+    s.add_argument("--connect-timeout", type=_seconds("--connect-timeout"), default=None,
+                   metavar="SECONDS",
+                   help="how long to wait for --scheduler to answer [s] (default 5)")
     s.add_argument("--set", action="append", default=[], metavar="SECTION.FIELD=VALUE",
                    help="override a case field, e.g. --set run.cycles=20 (repeatable)")
     s.add_argument("--analysis-cycles", type=_positive("--analysis-cycles", "whole cycles "
@@ -305,7 +324,7 @@ def _main(argv) -> int:
 
 
 def _dispatch(args) -> int:
-    from .errors import ConfigError, SimulationError
+    from .errors import ConfigError, SimulationError, UnreachableError
     from .safefile import EXIT_OUTPUT, OutputError, OutputExists
 
     try:
@@ -315,6 +334,9 @@ def _dispatch(args) -> int:
     except SimulationError as exc:        # the input was fine, the run failed (as the solver: 1)
         print(f"granudamp {args.command}: error: {exc}", file=sys.stderr)
         return 1
+    except UnreachableError as exc:       # a service it needs does not answer (as an output: 3)
+        print(f"granudamp {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_OUTPUT
     except OutputError as exc:            # an output cannot be written (as the solver: 3)
         print(f"granudamp {args.command}: error: {exc.strerror or exc}", file=sys.stderr)
         return EXIT_OUTPUT
@@ -582,7 +604,8 @@ def _incomplete_line(path, res) -> str:
 
 
 def _sweep(args) -> int:
-    from .sweep import DEFAULT_MASSES, DEFAULT_PRECISION, DEFAULT_SWEEP_MAX_CYCLES, sweep
+    from .sweep import (DEFAULT_CONNECT_TIMEOUT, DEFAULT_MASSES, DEFAULT_PRECISION,
+                        DEFAULT_SWEEP_MAX_CYCLES, sweep)
 
     if args.fixed_length and args.precision is not None:
         raise ValueError("--fixed-length and --precision exclude each other")
@@ -595,7 +618,8 @@ def _sweep(args) -> int:
                 analysis_cycles=args.analysis_cycles, precision=precision,
                 max_cycles=args.max_cycles or DEFAULT_SWEEP_MAX_CYCLES,
                 overwrite=args.overwrite, progress=True, replicas=args.replicas,
-                threads=args.threads)
+                threads=args.threads, connect_timeout=args.connect_timeout or
+                DEFAULT_CONNECT_TIMEOUT)
     print(f"{res.path}: {counted(len(res.names), 'case')} ({len(res.computed)} computed now, "
           f"{len(res.skipped)} already there, {len(res.failed)} failed)")
     if len(res.names):

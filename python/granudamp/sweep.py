@@ -42,6 +42,7 @@ import numpy as np
 from .analysis import analyze
 from .builtin import builtin_case_path, case_path
 from .config import Config, ConfigError
+from .errors import UnreachableError
 from .progress import counted
 from .cores import available_cores, check_threads, share_cores, warn_oversubscribed
 from .simulate import simulate
@@ -64,6 +65,10 @@ DEFAULT_SWEEP_MAX_CYCLES = 400
 #: 3 % in the pooled xi took 165 s of CPU against about 83 s for the single run, so
 #: replicas would more than double the overshoot; ask for them with replicas=3.
 DEFAULT_SWEEP_REPLICAS = 1
+#: how long a sweep waits for its Dask scheduler to answer [s] (Dask's own default, its
+#: ``distributed.comm.timeouts.connect``, is 30 s); a scheduler on a network that needs
+#: longer is given ``connect_timeout`` (``--connect-timeout``)
+DEFAULT_CONNECT_TIMEOUT = 5.0
 SERIES_KEPT = ("t", "x_b", "x_m", "xdd_m", "F_gx", "F_gy")
 def default_case_path() -> Path:
     """The built-in default case ``cases/paper_sweep.nml`` (installed with the package)."""
@@ -271,7 +276,8 @@ def sweep(case: str | Path | Config | None = None, *, masses: Sequence[float] = 
           precision: float | None = DEFAULT_PRECISION,
           max_cycles: int | None = DEFAULT_SWEEP_MAX_CYCLES,
           overwrite: bool = False, progress: bool | None = None,
-          replicas: int = DEFAULT_SWEEP_REPLICAS, threads: int | None = None) -> SweepResult:
+          replicas: int = DEFAULT_SWEEP_REPLICAS, threads: int | None = None,
+          connect_timeout: float = DEFAULT_CONNECT_TIMEOUT) -> SweepResult:
     """Run the grid masses x accelerations x frequencies on a case and keep it in `out`.
 
     Parameters
@@ -294,7 +300,10 @@ def sweep(case: str | Path | Config | None = None, *, masses: Sequence[float] = 
         Local worker processes (default: the number of cores, divided by `threads` when
         it is given).
     scheduler : str or None
-        Address of a Dask distributed scheduler: the cases run on its workers.
+        Address of a Dask distributed scheduler: the cases run on its workers.  It is
+        reached before the file is touched; one that does not answer within
+        `connect_timeout` raises :class:`~granudamp.errors.UnreachableError`, a malformed
+        address ConfigError.
     overrides : iterable of str, or dict
         ``section.field=value`` strings (or a dict) applied to the case.
     analysis_cycles : int or None
@@ -320,6 +329,9 @@ def sweep(case: str | Path | Config | None = None, *, masses: Sequence[float] = 
         more than 1, else one thread a case while the cases fill the cores and the cores
         shared among the last ones (:func:`case_threads`).  On a Dask cluster a case
         runs on `threads` (default 1).
+    connect_timeout : float
+        How long to wait for `scheduler` to answer [s] (Dask's ``Client(timeout=...)``;
+        default 5).
 
     Returns
     -------
@@ -327,6 +339,7 @@ def sweep(case: str | Path | Config | None = None, *, masses: Sequence[float] = 
         The summary of every finished case in the file.
     """
     base = _base_config(case, overrides)
+    connect_timeout = check_connect_timeout(connect_timeout)
     threads = check_threads(threads)
     own = check_threads(base.run.threads)      # the case's own (--set run.threads=N)
     if threads is None and own > 1:
@@ -363,30 +376,51 @@ def sweep(case: str | Path | Config | None = None, *, masses: Sequence[float] = 
         pending = overwrite or any(n not in done for n, _ in cases)
         # the cluster is reached before --overwrite removes anything (and only if a case
         # is left to run: a finished sweep is read without it)
-        with _connect(scheduler if pending else None) as client:
+        with _connect(scheduler if pending else None, connect_timeout) as client:
             return _sweep_locked(out, base, cases, texts, job, figures, workers, client,
                                  scheduler is not None, overwrite, done, progress)
     finally:
         lock.release()
 
 
+def check_connect_timeout(seconds) -> float:
+    """`seconds` as a connect timeout [s]: a finite number > 0, else ConfigError naming it."""
+    try:
+        value = float(seconds)
+    except (TypeError, ValueError):
+        value = float("nan")
+    if not (np.isfinite(value) and value > 0):
+        raise ConfigError(f"connect_timeout = {seconds!r} is not allowed: it must be a "
+                          "number of seconds > 0, e.g. 5")
+    return value
+
+
 @contextlib.contextmanager
-def _connect(scheduler: str | None):
+def _connect(scheduler: str | None, timeout: float = DEFAULT_CONNECT_TIMEOUT):
     """A Dask client of `scheduler` (None: no cluster, the cases run locally), connected
-    before the sweep touches its file: an address that is wrong or unreachable is refused
-    with the file as it was (also under --overwrite)."""
+    before the sweep touches its file: an address that is wrong (ConfigError) or does
+    not answer within `timeout` seconds (UnreachableError) is refused with the file as
+    it was (also under --overwrite)."""
     if not scheduler:
         yield None
         return
     from dask.distributed import Client
 
     try:
-        client = Client(scheduler)
-    except (OSError, ValueError, TypeError) as exc:
+        client = Client(scheduler, timeout=timeout)
+    except (ValueError, TypeError) as exc:
         raise ConfigError(f"--scheduler {scheduler!r}: cannot connect to a Dask scheduler "
                           f"there ({exc}); it must be the address a running `dask scheduler` "
                           "prints, such as tcp://host:8786 (nothing was computed or removed)"
                           ) from None
+    except OSError as exc:              # refused or timed out (Dask retries until then)
+        reason = "" if str(exc).startswith("Timed out") else f" ({exc})"
+        raise UnreachableError(
+            f"--scheduler {scheduler!r}: no Dask scheduler answered there within "
+            f"{timeout:g} s{reason}; check that `dask scheduler` is running on that host "
+            "and printed this address (its port too) and that this machine can reach it "
+            "(a firewall, a VPN), or give --connect-timeout a longer wait (nothing was "
+            "computed or removed)") from None
     with client:
         yield client
 
