@@ -108,6 +108,96 @@ def test_killed_sweep_keeps_finished_cases_and_resumes_only_the_missing(tmp_path
         np.testing.assert_array_equal(again.summary[k], reference.summary[k])
 
 
+def _as_written_before_the_units_changed(out):
+    """Give the sweep at `out` the units attributes granudamp wrote before 74b61a0 (a
+    case's own numbers, its counts and settings without a unit) and 4b8aa2e (an energy
+    per cycle in 'J'; the summary's correlation_cycles in '-'), with h5py, as those
+    versions wrote them: only attributes, the numbers as they are."""
+    own = ("wall_time", "number", "frequency", "acceleration", "frequency_requested",
+           "lattice_violations", "energy_closure", "precision_reached", "cycles_run",
+           "threads", "checks", "replicas")
+
+    def older(name, obj):
+        if obj.attrs.get("units") == "J/cycle":
+            obj.attrs["units"] = "J"
+    for case in (out.parent / (out.stem + ".cases")).glob("*.h5"):
+        with h5py.File(case, "r+") as g:
+            for k in list(g.attrs):
+                if k.removeprefix("units:") in own or k.startswith("units:setting:"):
+                    if k.startswith("units:"):
+                        del g.attrs[k]
+                elif k.startswith("units:") and g.attrs[k] == "J/cycle":
+                    g.attrs[k] = "J"
+            g.visititems(older)
+    with h5py.File(out, "r+") as f:
+        f["summary"].visititems(older)
+        f["summary/correlation_cycles"].attrs["units"] = "-"
+
+
+def _units_and_numbers(case):
+    """Every units attribute of a case file, and every other attribute and dataset."""
+    units, numbers = {}, {}
+
+    def visit(name, obj):
+        for k, v in obj.attrs.items():
+            (units if k == "units" or k.startswith("units:") else numbers)[f"{name}@{k}"] = v
+        if isinstance(obj, h5py.Dataset):
+            numbers[name] = obj[()]
+    with h5py.File(case, "r") as g:
+        visit("/", g)
+        g.visititems(visit)
+    return units, numbers
+
+
+def test_a_sweep_resumed_on_an_older_file_brings_its_units_up_to_date(tmp_path):
+    """A sweep resumed on a file of an older version added its new cases in J/cycle, with
+    every number's unit, beside old cases in J and without them: one file said two
+    things. The old cases' units attributes become those of the new cases (their numbers
+    as they were), said in one line; a unit no version wrote for the quantity is refused."""
+    import re
+    import warnings
+
+    out = tmp_path / "s.h5"
+    small_sweep(out, masses=[0.2], workers=1)
+    _as_written_before_the_units_changed(out)
+    old = tmp_path / "s.cases" / "m0.2kg_a1_fauto.h5"
+    units_before, numbers_before = _units_and_numbers(old)
+    assert units_before["/@units:W_f"] == "J" and "/@units:wall_time" not in units_before
+    with pytest.warns(RuntimeWarning) as caught:
+        res = small_sweep(out, masses=[0.2, 0.4], workers=1)
+    assert res.computed == ["m0.4kg_a1_fauto"] and res.skipped == ["m0.2kg_a1_fauto"]
+    said = [str(w.message) for w in caught if "units" in str(w.message)]
+    assert len(said) == 1 and said[0].startswith(
+        f"{out}: 1 finished case written by an older granudamp had older units attributes, "
+        "now those of the new cases ('J' of an energy per cycle is 'J/cycle' in "), said
+    assert re.search(r" in \d+ of them, \d+ numbers without a unit are given theirs\); no "
+                     r"number was changed$", said[0]), said
+    units_after, numbers_after = _units_and_numbers(old)
+    new_units, _ = _units_and_numbers(tmp_path / "s.cases" / "m0.4kg_a1_fauto.h5")
+    assert units_after == new_units                   # the file says one thing
+    assert units_after["/@units:W_f"] == "J/cycle" and units_after["/@units:wall_time"] == "s"
+    assert numbers_after.keys() == numbers_before.keys()
+    for k, v in numbers_before.items():               # and no number changed
+        np.testing.assert_array_equal(numbers_after[k], v, err_msg=k)
+    with h5py.File(out) as f:
+        assert f["summary/W_f"].attrs["units"] == "J/cycle"
+        assert f["summary/correlation_cycles"].attrs["units"] == "cycles"
+    with warnings.catch_warnings():                   # once: nothing is left to say
+        warnings.simplefilter("error")
+        small_sweep(out, masses=[0.2, 0.4], workers=1)
+
+    with h5py.File(old, "r+") as g:                   # a unit of another quantity
+        g.attrs["units:W_f"] = "kg"
+    before = old.read_bytes()
+    with pytest.raises(gd.ConfigError, match=rf"^{out}: case m0.2kg_a1_fauto gives W_f in "
+                       r"'kg', where its cases are now written in 'J/cycle', and no version "
+                       r"of granudamp wrote 'kg' for it \(allowed: 'J', 'J/cycle'\); use "
+                       r"another --out, or --overwrite to start again$"):
+        small_sweep(out, masses=[0.2, 0.4, 0.6], workers=1)
+    assert old.read_bytes() == before
+    assert not (tmp_path / "s.cases" / "m0.6kg_a1_fauto.h5").exists()
+
+
 def test_a_changed_case_is_not_mixed_into_an_old_file(tmp_path, reference):
     out = tmp_path / "s.h5"
     small_sweep(out, masses=[0.2], workers=1)

@@ -48,7 +48,8 @@ from .cores import available_cores, check_threads, share_cores, warn_oversubscri
 from .simulate import simulate
 from .units import ENERGY_PER_CYCLE
 from .sweepfile import (ANALYSIS_UNITS, HEADLINE_ESTIMATES, SUMMARY_COLUMNS, CaseStore,
-                        SweepResult, finished_cases, init_file, load_sweep, remove)
+                        SweepResult, finished_cases, init_file, load_sweep, remove,
+                        update_units)
 from .workers import worker_pool
 
 __all__ = ["sweep", "default_case_path", "load_sweep", "SweepResult", "SUMMARY_COLUMNS",
@@ -434,6 +435,12 @@ def _sweep_locked(out: Path, base: Config, cases, texts: dict, job: "_Job", figu
     order = [name for name, _ in cases]
     if overwrite:
         remove(out)
+    elif done:              # cases of an older version, in its units: they and the new say one
+        note = update_units(out)
+        if note:
+            import warnings
+
+            warnings.warn(note, RuntimeWarning, stacklevel=3)
     todo = [n for n in order if n not in done]
     if not out.exists():
         init_file(out, base, job.attrs(), order)

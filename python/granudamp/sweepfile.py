@@ -44,7 +44,9 @@ Faults: a sweep holds the lock ``sweep.h5.lock`` while it runs (a second sweep o
 the same file is refused at once); a case file that cannot be read is named, moved
 aside to ``<name>.h5.broken`` and computed again; an index that cannot be read is
 rebuilt from the case files (each case file records the run settings it was made
-with, so a case of other settings is still refused).  Every file is written to
+with, so a case of other settings is still refused); the units attributes of cases
+an older version wrote are brought up to the present ones when a sweep resumes
+(:func:`update_units`; the numbers as they are).  Every file is written to
 ``NAME.<pid>.part`` and renamed (:mod:`granudamp.safefile`), the ``.part`` removed
 on every way out.
 """
@@ -396,6 +398,131 @@ CASE_ATTR_UNITS = {"wall_time": "s", "number": "-", "frequency": "Hz",
                    "frequency_requested": "Hz",       # 0: automatic
                    "lattice_violations": "-", "energy_closure": "-",
                    "precision_reached": "-", "cycles_run": "-"}
+
+
+#: a unit an older granudamp wrote, and the unit that replaced it for the same quantity
+#: and the same numbers: an energy per cycle was labelled 'J' until every one became
+#: ENERGY_PER_CYCLE (CHANGELOG: "An energy per cycle had two units").  A number without
+#: a unit (before every number of a case carried one) is given its unit too.
+RELABELLED_UNITS = {"J": ENERGY_PER_CYCLE}
+
+
+def _case_attr_unit(key: str) -> str | None:
+    """The unit :func:`_write_case` gives a case's number `key` (an attribute of its
+    root); None for a name it does not know."""
+    if key.startswith("setting:") or key in ("threads", "checks", "replicas"):
+        return "-"
+    if key in COST_COLUMNS:
+        return "s"
+    return ANALYSIS_UNITS.get(key, CASE_ATTR_UNITS.get(key))
+
+
+def _dataset_unit(name: str) -> str | None:
+    """The unit :func:`_write_case` gives a case's dataset `name` (a path in its file);
+    None for one it does not write."""
+    parts = name.split("/")
+    if parts[0] == "series" and len(parts) == 2:
+        return SERIES_UNITS.get(parts[1])
+    if parts[0] in ("xi_by_mechanism", "xi_by_mechanism_error") and len(parts) == 2:
+        return "-"
+    if parts[0] in ("E_d_by_mechanism", "E_d_by_mechanism_error",
+                    "dissipation_per_cycle") and len(parts) == 2:
+        return ENERGY_PER_CYCLE
+    if parts == ["replicas", "seed"]:
+        return "-"
+    if parts[0] == "replicas" and len(parts) == 3 and parts[1] in ("values", "errors",
+                                                                   "pooled"):
+        return estimate_units(parts[2])
+    return None
+
+
+def _unit_text(v) -> str | None:
+    return v.decode() if isinstance(v, bytes) else None if v is None else str(v)
+
+
+def stale_units(g: h5py.Group) -> list:
+    """The units of the case file `g` that are not what a case is written with now:
+    (object, its units attribute, the unit it has or None, the unit now), the object '/'
+    for the root's numbers (attributes ``units:<name>``), else a dataset's path."""
+    stale = []
+    for k, v in g.attrs.items():
+        value = np.asarray(v)
+        if k.startswith("units:") or not (np.issubdtype(value.dtype, np.number)
+                                          or value.dtype == bool):
+            continue
+        unit = _unit_text(g.attrs.get(f"units:{k}"))
+        now = _case_attr_unit(k)
+        if now is None:                 # a number of an older version: '-' if it had none
+            now = unit or "-"
+        if unit != now:
+            stale.append(("/", f"units:{k}", unit, now))
+
+    def visit(name, obj):
+        now = _dataset_unit(name) if isinstance(obj, h5py.Dataset) else None
+        if now is not None and _unit_text(obj.attrs.get("units")) != now:
+            stale.append((name, "units", _unit_text(obj.attrs.get("units")), now))
+    g.visititems(visit)
+    return stale
+
+
+def update_units(path: Path) -> str:
+    """Bring the units attributes of the finished cases of the sweep at `path` to those
+    a case is written with now, so that the cases an older granudamp wrote and those
+    written now say the same (``'J'`` of an energy per cycle becomes ``'J/cycle'``, a
+    number without a unit is given its unit; :data:`RELABELLED_UNITS`).  Only the
+    attributes change, never a number; each case file is rewritten aside and renamed.
+
+    Returns
+    -------
+    str
+        One line saying what was brought up to date ('' when nothing was).
+
+    Raises
+    ------
+    ConfigError
+        A case file gives a unit that is neither the one now nor one an older version
+        wrote for the same quantity (nothing is changed then).
+    """
+    path = Path(path)
+    inline = False
+    if path.is_file():                  # (an index that could not be read is gone)
+        with h5py.File(path, "r") as f:
+            inline = any(not _is_link(f["cases"], n) for n in f.get("cases", {}))
+    if inline:                          # the older one-file layout: its cases moved out
+        rebuild_index(path)
+    todo = {}
+    for n, p in sorted(_case_files(path).items()):
+        try:
+            with h5py.File(p, "r") as g:
+                stale = stale_units(g)
+        except (OSError, KeyError, RuntimeError):
+            continue                    # (finished_cases has moved such a file aside)
+        for where, key, unit, now in stale:
+            if unit is not None and RELABELLED_UNITS.get(unit) != now:
+                what = key.removeprefix("units:") if where == "/" else where
+                raise ConfigError(
+                    f"{path}: case {n} gives {what} in {unit!r}, where its cases are now "
+                    f"written in {now!r}, and no version of granudamp wrote {unit!r} for it "
+                    "(allowed: " + ", ".join(repr(u) for u in sorted(
+                        {now, *(o for o, u in RELABELLED_UNITS.items() if u == now)})) +
+                    "); use another --out, or --overwrite to start again")
+        if stale:
+            todo[n] = (p, stale)
+    relabelled = added = 0
+    for n, (p, stale) in todo.items():
+        with hdf5_replacing(p, update=True) as g:
+            for where, key, unit, now in stale:
+                (g if where == "/" else g[where]).attrs[key] = now
+                relabelled += unit is not None
+                added += unit is None
+    if not todo:
+        return ""
+    said = ([f"'J' of an energy per cycle is 'J/cycle' in {relabelled} of them"]
+            if relabelled else []) + (
+        [f"{counted(added, 'number')} without a unit are given theirs"] if added else [])
+    return (f"{path}: {counted(len(todo), 'finished case')} written by an older granudamp "
+            f"had older units attributes, now those of the new cases ({', '.join(said)}); "
+            "no number was changed")
 
 
 def _write_case(g: h5py.Group, rec: dict) -> None:
