@@ -25,11 +25,33 @@ fc = meson.get_compiler('fortran')
 # contact, and at 300 % it is inlined: the 1,000-sphere race bed's Verlet step takes 0.97
 # times the instructions and runs in 0.88-0.94 times the time (docs/performance.md, "The
 # build"), the extension grows from 0.9 to 1.7 MB, the same numbers bit for bit
-kernel_args = fc.get_supported_arguments(['-O3', '-fno-range-check',
+kernel_args = fc.get_supported_arguments(['-O3', '-ffp-contract=off', '-fno-range-check',
                                           '-fno-semantic-interposition', '-finline-limit=2000',
                                           '--param=large-function-growth=400',
                                           '--param=large-function-insns=8000',
                                           '--param=inline-unit-growth=300'])
+# -ffp-contract=off: no multiply and add fused into one rounding (an FMA), which -march=native
+# would allow: whether GCC fuses one depends on what it has inlined around it, so the solver
+# and the Python extension, inlined differently, would differ in the last bits, and a native
+# build would round otherwise than a portable one.  Unfused, both builds and both front ends
+# give the same numbers bit for bit (benchmarks/reference_runs.py, 21 of 21).
+# -march=native with -Dcpu=native (meson.options): this machine's instruction set; the build
+# records which (granudamp --version, gd_version.build_cpu)
+build_cpu = 'portable'
+if get_option('cpu') == 'native'
+  native_args = fc.get_supported_arguments(['-march=native'])
+  if native_args.length() > 0
+    kernel_args += native_args
+    build_cpu = 'native'
+    probe = run_command(fc.cmd_array() + ['-march=native', '-Q', '--help=target'], check: false)
+    foreach line : probe.stdout().split('\n')
+      words = line.strip().split()
+      if words.length() == 2 and words[0] == '-march='
+        build_cpu = 'native, ' + words[1]
+      endif
+    endforeach
+  endif
+endif
 
 # OpenMP: run.threads shares a step's contact loops and long array passes between threads
 # (core/gd_blocks.f90; gfortran's -fopenmp and libgomp, which come with the compiler)
@@ -134,8 +156,9 @@ if not hdf5_dep.found()
   error('granudamp-solve needs the HDF5 Fortran library. On Debian/Ubuntu: ' +
         'apt-get install gfortran libhdf5-dev pkg-config (or run ./scripts/setup.sh)')
 endif
-# the version, from project() above: one place for the package and both command lines
-version_conf = configuration_data({'VERSION': meson.project_version()})
+# the version, from project() above, and the kernel's CPU: one place for the package and both
+# command lines
+version_conf = configuration_data({'VERSION': meson.project_version(), 'CPU': build_cpu})
 gd_version_f90 = configure_file(input: 'fortran/gd_version.f90.in', output: 'gd_version.f90',
   configuration: version_conf)
 executable('granudamp-solve',

@@ -13,7 +13,11 @@ prints a SHA-256 of each run's series, energies, granule snapshots and final sta
     python benchmarks/reference_runs.py --check benchmarks/reference_runs.json [--cases a b]
 
 ``--check`` exits 1 and names the cases whose numbers changed.  The hashes hold for one
-compiler and one set of build flags (the file records the compiler's version): a new
+compiler and one set of build flags (the file records the compiler's version and the
+kernel's CPU, meson.options ``cpu``; a native and a portable build give the same
+numbers, as no multiply-add is fused).  ``GRANUDAMP_SOLVE`` names the solver to run
+(else the one beside this Python), to check a build installed elsewhere (``pip install
+--target DIR``: ``PYTHONPATH=DIR GRANUDAMP_SOLVE=DIR/bin/granudamp-solve``).  A new
 compiler may round differently, and the file is then recorded again from the build before
 the change.  A change that means to round differently (a product by a stored reciprocal
 for a division) records it again after itself, having shown the difference is rounding
@@ -26,6 +30,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
+import os
 import subprocess
 import sys
 import tempfile
@@ -35,6 +40,7 @@ import h5py
 import numpy as np
 
 import granudamp as gd
+from granudamp._version import kernel_cpu
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -160,7 +166,8 @@ def run_api(cfg: gd.Config) -> dict:
 def run_solver(cfg: gd.Config, directory: Path, name: str) -> dict:
     """One case through granudamp-solve: the hash of each floating-point dataset it writes
     (a file format that gains a dataset keeps the others' hashes)."""
-    solver = Path(sys.executable).with_name("granudamp-solve")
+    solver = Path(os.environ.get("GRANUDAMP_SOLVE")
+                  or Path(sys.executable).with_name("granudamp-solve"))
     out = directory / f"{name}.h5"
     cfg = cfg.replace(output__file=str(out))
     nml = cfg.to_namelist(directory / f"{name}.nml")
@@ -205,13 +212,16 @@ def main(argv=None) -> int:
             print(f"{name:30s} {entry['sha256'][:16]}  samples {entry['samples']:5d}  "
                   f"closure {entry['closure']:.1e}", flush=True)
     if args.record:
-        Path(args.record).write_text(json.dumps({"compiler": compiler(), "cases": got},
-                                                indent=1) + "\n")
+        Path(args.record).write_text(json.dumps({"compiler": compiler(), "cpu": kernel_cpu,
+                                                 "cases": got}, indent=1) + "\n")
         print(f"recorded {len(got)} cases in {args.record}")
         return 0
     ref = json.loads(Path(args.check).read_text())
     if ref.get("compiler") != compiler():
         print(f"note: recorded with {ref.get('compiler')}, checked with {compiler()}")
+    if ref.get("cpu", "portable") != kernel_cpu:
+        print(f"note: recorded on a kernel built for cpu={ref.get('cpu', 'portable')}, checked "
+              f"on one built for cpu={kernel_cpu} (the same numbers are expected: meson.options)")
     changed = []
     for name, entry in got.items():
         old = ref["cases"].get(name)

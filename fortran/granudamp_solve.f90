@@ -37,7 +37,7 @@ program granudamp_solve
   use gd_run, only: advance, use_threads
   use gd_hdf5, only: stream_t, open_stream, append_stream, close_stream, lock_output, &
     release_output, exit_now, os_reason, path_exists, same_path, note_stop_signals, stop_signal
-  use gd_version, only: version
+  use gd_version, only: version, build_cpu
   use gd_format, only: state_units, reader_wait
   implicit none
 
@@ -74,7 +74,8 @@ program granudamp_solve
     call argument(iarg, word_arg)
     if (word_arg == '-h' .or. word_arg == '--help') call usage(0)
     if (word_arg == '-V' .or. word_arg == '--version') then
-      write (output_unit, '(a)') 'granudamp-solve '//version
+      write (output_unit, '(a)') 'granudamp-solve '//version//' (kernel built for cpu='// &
+                                 build_cpu//')'
       stop 0, quiet=.true.
     end if
     if (word_arg == '--overwrite') then

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 from pathlib import Path
 
 import granudamp as gd
+from granudamp._version import kernel_cpu as CPU
 
 from conftest import solver_path
 
@@ -18,7 +20,12 @@ def test_both_programs_report_the_package_version():
                       ([solver_path(), "--version"], "granudamp-solve")):
         out = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
         assert out.returncode == 0, out.stderr
-        assert out.stdout.strip() == f"{name} {gd.__version__}"
+        assert out.stdout.strip() == f"{name} {gd.__version__} (kernel built for cpu={CPU})"
+
+
+def test_the_build_records_the_cpu_its_kernel_was_compiled_for():
+    # meson.options `cpu`: 'native' compiles with -march=native and names the target
+    assert CPU == "portable" or re.fullmatch(r"native(, [\w.-]+)?", CPU), CPU
 
 
 def test_the_solver_usage_names_version():

@@ -15,7 +15,7 @@ import contextlib
 import sys
 from pathlib import Path
 
-from ._version import __version__
+from ._version import __version__, kernel_cpu
 from .progress import counted
 
 __all__ = ["main"]
@@ -90,7 +90,7 @@ def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="granudamp", description="Granular damper simulation "
                                 "and analysis (SI units). Commands: run, analyze, sweep, frf, predict, "
                                 "export, animate, plot, cases.")
-    p.add_argument("--version", action="version", version=f"granudamp {__version__}")
+    p.add_argument("--version", action="version", version=f"granudamp {__version__} (kernel built for cpu={kernel_cpu})")
     sub = p.add_subparsers(dest="command", required=True)
 
     r = sub.add_parser("run", help="simulate one case and write its HDF5 result")
