@@ -37,19 +37,37 @@ kernel_args = fc.get_supported_arguments(['-O3', '-ffp-contract=off', '-fno-rang
 # give the same numbers bit for bit (benchmarks/reference_runs.py, 21 of 21).
 # -march=native with -Dcpu=native (meson.options): this machine's instruction set; the build
 # records which (granudamp --version, gd_version.build_cpu)
+# (not in a cross build, which compiles for another machine; nor where the compiler cannot
+# keep multiply-adds unfused, whose numbers would then depend on the CPU).  The record names
+# GCC's -march and the widest vectors it enabled: GCC may name an older CPU than this one
 build_cpu = 'portable'
 if get_option('cpu') == 'native'
   native_args = fc.get_supported_arguments(['-march=native'])
-  if native_args.length() > 0
+  if meson.is_cross_build()
+    warning('cpu=native: a cross build compiles for another machine; built portable')
+  elif not kernel_args.contains('-ffp-contract=off')
+    warning('cpu=native: the compiler has no -ffp-contract=off; built portable')
+  elif native_args.length() > 0
     kernel_args += native_args
     build_cpu = 'native'
+    arch = ''
+    enabled = []
     probe = run_command(fc.cmd_array() + ['-march=native', '-Q', '--help=target'], check: false)
     foreach line : probe.stdout().split('\n')
       words = line.strip().split()
       if words.length() == 2 and words[0] == '-march='
-        build_cpu = 'native, ' + words[1]
+        arch = ', ' + words[1]
+      elif words.length() == 2 and words[1] == '[enabled]'
+        enabled += words[0]
       endif
     endforeach
+    vectors = ''
+    foreach isa : ['-mavx512f', '-mavx2', '-mavx', '-msse4.2']
+      if vectors == '' and enabled.contains(isa)
+        vectors = ', ' + isa.substring(2)
+      endif
+    endforeach
+    build_cpu = 'native' + arch + vectors
   endif
 endif
 

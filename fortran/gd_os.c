@@ -242,6 +242,8 @@ void gd_remove_stale_parts(const char *path)
     const char *slash = strrchr(path, '/');
     const char *base = slash != NULL ? slash + 1 : path;
     size_t nbase = strlen(base);
+    if (nbase == 0)                              /* a folder, not a file: nothing is its part */
+        return;
     char dir[4096];
     size_t ndir = slash == NULL ? 1 : slash == path ? 1 : (size_t)(slash - path);
     if (ndir >= sizeof dir)

@@ -455,19 +455,32 @@ def _interrupted_file(cfg, path, callbacks):
 
 def test_a_resume_killed_as_it_wrote_is_continued_from_the_part_it_left(tmp_path,
                                                                         monkeypatch):
-    """kill -9 during a resume of F leaves F.<pid>.part: F's samples and those the resume
-    computed after them.  The next resume takes that part's run, computes only the rest,
-    and ends as the run in one go (it used to remove the part and compute them again)."""
+    """kill -9 during a resume of F leaves F.<pid>.part (still marked open for writing by
+    its killed writer) and its lock: F's samples and those the resume computed after
+    them.  The next resume continues from that part's run, computes only the rest, keeps
+    F's replica mark, leaves no part or lock, and ends as the run in one go."""
+    from granudamp.result import mark_replica, replica_of
+
     sim = sys.modules["granudamp.simulate"]
-    cfg = tiny_case(4)
+    cfg = tiny_case(40, granule_every=50)
     path = tmp_path / "run.h5"
     short = _interrupted_file(cfg, path, 2)
-    longer = _interrupted_file(cfg, tmp_path / "longer.h5", 4)
-    assert len(short.t) < len(longer.t) < longer.info["nsamples"]
-    dead = subprocess.Popen(["true"])
-    dead.wait()
-    part = tmp_path / f"run.h5.{dead.pid}.part"          # as the killed resume left it
-    shutil.move(tmp_path / "longer.h5", part)
+    mark_replica(path, tmp_path / "main.h5", 3)
+    proc = subprocess.Popen([sys.executable, "-c", "import granudamp as gd, sys; "
+                             "gd.resume(sys.argv[1], progress=False)", str(path)])
+    part = tmp_path / f"run.h5.{proc.pid}.part"
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        time.sleep(0.1)
+        try:
+            if len(gd.load(part).t) > len(short.t) + 300:
+                break
+        except (OSError, ValueError, KeyError, RuntimeError):
+            continue
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    left = gd.load(part)
+    assert len(short.t) + 300 < len(left.t) < left.info["nsamples"]
     started, real = [], sim.simulate
 
     def recording(cfg, state=None, *args, history=None, **kwargs):
@@ -476,8 +489,8 @@ def test_a_resume_killed_as_it_wrote_is_continued_from_the_part_it_left(tmp_path
 
     monkeypatch.setattr(sim, "simulate", recording)
     full = gd.resume(path, progress=False)
-    assert started == [len(longer.t)]
-    assert full.complete and not part.exists()
+    assert started == [len(left.t)]
+    assert full.complete and replica_of(path) == (tmp_path / "main.h5", 3)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run.h5"]
     np.testing.assert_array_equal(full.x_m, real(cfg, progress=False).x_m)
 

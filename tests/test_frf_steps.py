@@ -416,6 +416,38 @@ def test_a_scratch_file_of_another_key_still_being_written_is_kept_not_removed(t
                          for t in lines), [str(w.message) for w in said]
 
 
+def test_a_step_file_being_made_under_its_part_name_is_not_removed(tmp_path):
+    """A writer makes a step's file as <step>.<pid>.part while it holds the step's own lock
+    (<step>.lock), before the file has its name: the clean-up of other keys' files must
+    see that lock and keep the part and the lock (it checked each file's own lock only)."""
+    import sys
+    import warnings
+
+    from granudamp.frffile import remove_scratch
+
+    folder = tmp_path / "f.h5.steps"
+    folder.mkdir()
+    step = folder / "m0kg_up.step0.0123456789abcdef.h5"
+    holder = subprocess.Popen(
+        [sys.executable, "-c", "import os, sys, time; from granudamp.safefile import FileLock; "
+         "FileLock(sys.argv[1]).acquire(); "
+         "open(f'{sys.argv[1]}.{os.getpid()}.part', 'wb').write(b'new'); "
+         "print('made', flush=True); time.sleep(60)", str(step)],
+        stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline() == "made\n"
+        part = folder / f"{step.name}.{holder.pid}.part"
+        with warnings.catch_warnings(record=True) as said:
+            warnings.simplefilter("always")
+            remove_scratch(folder, "m0kg_up.step*")
+        assert part.read_bytes() == b"new"
+        assert step.with_name(step.name + ".lock").exists()
+        assert any(f"process {holder.pid}" in str(w.message) for w in said)
+    finally:
+        holder.kill()
+        holder.wait()
+
+
 def test_the_interruptions_line_counts_only_the_cycles_the_next_call_keeps(tmp_path):
     """The line names the cycles of a running step's scratch file only if the step would
     continue from them: a file under the step's name of another case (it is removed

@@ -25,7 +25,7 @@ def test_both_programs_report_the_package_version():
 
 def test_the_build_records_the_cpu_its_kernel_was_compiled_for():
     # meson.options `cpu`: 'native' compiles with -march=native and names the target
-    assert CPU == "portable" or re.fullmatch(r"native(, [\w.-]+)?", CPU), CPU
+    assert CPU == "portable" or re.fullmatch(r"native(, [\w.+-]+)*", CPU), CPU
 
 
 def test_the_solver_usage_names_version():

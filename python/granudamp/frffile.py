@@ -140,10 +140,15 @@ def remove_scratch(folder: Path, pattern: str = "*", keep: Path | None = None) -
     written = {}                # step file -> who still writes it (or one of its parts)
     for p in files:
         step = _step_file(p)
-        if step not in written and not p.name.endswith(LOCK_SUFFIX):
-            writer = live_writer(p)
+        if step in written:
+            continue
+        # the step's own lock too: a writer holds it while it makes the file under a part
+        # name, before the file has its name
+        for target in {folder / step, p}:
+            writer = "" if target.name.endswith(LOCK_SUFFIX) else live_writer(target)
             if writer:
                 written[step] = writer
+                break
     for step, writer in written.items():
         warnings.warn(f"{folder / step} is still being written by {writer} (a step of an "
                       "earlier frf call, not ended): kept; the next call removes it once that "

@@ -499,36 +499,49 @@ class Result:
         """Write the result (granudamp.resultfile's layout, as granudamp-solve writes it),
         aside (``PATH.<pid>.part``, removed if anything fails) and renamed over `path`,
         which is locked meanwhile; returns the path."""
-        from .safefile import FileLock, part_path, remove_stale_parts
+        from .safefile import FileLock, remove_stale_parts
 
         path = Path(path)
         with FileLock(path):
             remove_stale_parts(path)
-            tmp = part_path(path)
-            try:
-                w = ResultWriter(tmp, self.config,
-                                 self.namelist or self.config.to_namelist_text(), self.info,
-                                 settle_time_used=self.settle_time_used,
-                                 settle_kinetic_ratio=self.settle_kinetic_ratio,
-                                 precision=None if np.isnan(self.precision) else self.precision,
-                                 max_cycles=self.max_cycles, particles=self.particles,
-                                 signal=(self.signal_file, self.signal_sha256)
-                                 if self.signal_sha256 else None)
-                try:
-                    append_run(w, self.series, self.energy, self.granules)
-                    y, pairs, npairs = self.final_state.pack(self.info, self.config)
-                    w.checkpoint(y, pairs, int(npairs), self.final_state.step)
-                except BaseException:
-                    w.abandon()
-                    raise
-                w.close(interrupted=self.interrupted, error=self.error,
-                        lattice_violations=self.lattice_violations,
-                        precision_reached=self.precision_reached)
-                tmp.replace(path)
-            except BaseException:
-                tmp.unlink(missing_ok=True)
-                raise
+            self.write_over(path)
         return path
+
+    def write_over(self, path: str | Path, complete: bool = False,
+                   keep_mark: bool = False) -> None:
+        """The body of :meth:`to_hdf5` for a caller that holds the lock of `path`: the
+        result written aside (``PATH.<pid>.part``) and renamed over `path`; with
+        `complete` a run that holds every sample is marked complete (one whose ending
+        alone was cut off), with `keep_mark` the replica mark of `path` is kept."""
+        from .safefile import part_path
+
+        path = Path(path)
+        tmp = part_path(path)
+        try:
+            w = ResultWriter(tmp, self.config,
+                             self.namelist or self.config.to_namelist_text(), self.info,
+                             settle_time_used=self.settle_time_used,
+                             settle_kinetic_ratio=self.settle_kinetic_ratio,
+                             precision=None if np.isnan(self.precision) else self.precision,
+                             max_cycles=self.max_cycles, particles=self.particles,
+                             signal=(self.signal_file, self.signal_sha256)
+                             if self.signal_sha256 else None)
+            try:
+                append_run(w, self.series, self.energy, self.granules)
+                y, pairs, npairs = self.final_state.pack(self.info, self.config)
+                w.checkpoint(y, pairs, int(npairs), self.final_state.step)
+            except BaseException:
+                w.abandon()
+                raise
+            w.close(interrupted=self.interrupted and not complete, error=self.error,
+                    lattice_violations=self.lattice_violations,
+                    precision_reached=self.precision_reached)
+            if keep_mark:
+                carry_replica_mark(path, tmp)
+            tmp.replace(path)
+        except BaseException:
+            tmp.unlink(missing_ok=True)
+            raise
 
 
 def _attr_str(v) -> str:

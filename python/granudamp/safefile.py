@@ -107,14 +107,21 @@ def part_path(path: str | Path, keep_suffix: bool = False) -> Path:
     return path.with_name(f"{path.name}.{os.getpid()}{PART_SUFFIX}")
 
 
-def remove_stale_parts(path: str | Path) -> list[Path]:
-    """Remove the ``.part`` files of `path` whose writer no longer runs; returns them."""
+def remove_stale_parts(path: str | Path, keep: Path | None = None) -> list[Path]:
+    """Remove the ``.part`` files of `path` whose writer no longer runs, but `keep`, and
+    the locks those writers left on them; returns the parts removed."""
     removed = []
     for p in stale_parts(path):
+        if keep is not None and p == Path(keep):
+            continue
         try:
             p.unlink()
             removed.append(p)
         except OSError:
+            pass
+        try:                   # its dead writer's lock: free, so taken and removed
+            FileLock(p).acquire().release()
+        except OSError:        # (OutputBusy, OutputError: held, or not to be touched)
             pass
     return removed
 
@@ -135,7 +142,8 @@ def stale_parts(path: str | Path) -> list[Path]:
         return stale
     for p, a, b in sorted(candidates):
         pid = p.name[a:-b]
-        if pid.isdigit() and int(pid) != os.getpid() and not _pid_alive(int(pid)):
+        if (re.fullmatch("[0-9]{1,9}", pid) and int(pid) != os.getpid()
+                and not _pid_alive(int(pid))):
             stale.append(p)
     return stale
 

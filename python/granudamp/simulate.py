@@ -665,16 +665,24 @@ def resume(path: str | Path, progress: bool | None | Callable[[int, int], None] 
                                   precision=precision, max_cycles=done.max_cycles,
                                   history=done, signal=signal))
     with FileLock(path):
-        done = _longest_of_its_parts(path, done)
-        remove_stale_parts(path)
+        done = load(path)                # again, under the lock: another resume may have ended
         if done.complete:
             return done
-        if _only_its_end_missing(done):
+        longer, its_part = _longest_of_its_parts(path, done)
+        remove_stale_parts(path, keep=its_part)
+        if its_part is not None:         # a killed resume's run: continued, then its part goes
+            if longer.complete or _only_its_end_missing(longer):
+                longer.write_over(path, complete=True, keep_mark=True)
+            else:
+                continue_beside(path, done.config, longer, progress=progress,
+                                precision=precision, max_cycles=done.max_cycles, signal=signal)
+            remove_stale_parts(path)
+        elif _only_its_end_missing(done):
             with open_hdf5_write(path) as f:    # every sample is there: it is complete
                 f.attrs["interrupted"] = 0.0
-            return load(path)
-        continue_beside(path, done.config, done, progress=progress, precision=precision,
-                        max_cycles=done.max_cycles, signal=signal)
+        else:
+            continue_beside(path, done.config, done, progress=progress, precision=precision,
+                            max_cycles=done.max_cycles, signal=signal)
     return load(path)
 
 
@@ -702,12 +710,13 @@ def continue_beside(path: Path, cfg: Config, done: Result, **kwargs) -> None:
     part.replace(path)
 
 
-def _longest_of_its_parts(path: Path, done: Result) -> Result:
-    """The run of `path`, or the longer one a killed resume of it left: a resume streams
-    its continuation into ``NAME.<pid>.part`` with the samples of `path` first
+def _longest_of_its_parts(path: Path, done: Result) -> tuple[Result, Path | None]:
+    """The longer run a killed resume of `path` left, and its part: a resume streams its
+    continuation into ``NAME.<pid>.part`` with the samples of `path` first
     (:func:`continue_beside`), so after a ``kill -9`` that part holds more.  The longest
-    part that continues `done` sample for sample takes the file's place (the replica mark
-    of `path` carried over); `path` is left as it is if none does."""
+    dead writer's part of the same case that continues `done` sample for sample; (`done`,
+    None) if none does.  Nothing is touched: the part, still marked as open for writing
+    by its killed writer, is read, never renamed into place."""
     from .safefile import stale_parts
 
     best, best_part = done, None
@@ -718,13 +727,10 @@ def _longest_of_its_parts(path: Path, done: Result) -> Result:
         except (OSError, ValueError, KeyError, RuntimeError):
             continue
         if (not run.error and run.final_state is not None and len(run.t) > len(best.t)
+                and run.config.to_namelist_text() == done.config.to_namelist_text()
                 and np.array_equal(run.t[:k], done.t) and np.array_equal(run.x_m[:k], done.x_m)):
             best, best_part = run, part
-    if best_part is None:
-        return done
-    carry_replica_mark(path, best_part)
-    best_part.replace(path)
-    return load(path)
+    return best, best_part
 
 
 def _only_its_end_missing(done: Result) -> bool:
