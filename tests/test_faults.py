@@ -495,6 +495,18 @@ def test_a_resume_killed_as_it_wrote_is_continued_from_the_part_it_left(tmp_path
     np.testing.assert_array_equal(full.x_m, real(cfg, progress=False).x_m)
 
 
+def test_a_part_name_with_other_digits_than_ascii_is_left_alone(tmp_path):
+    """str.isdigit() takes '²' for a digit and int() then fails: a file named like a part
+    with such a pid made every new result file in its folder fail."""
+    from granudamp.safefile import remove_stale_parts
+
+    odd = tmp_path / "run.h5.\u00b23.part"
+    odd.write_bytes(b"not a part")
+    assert remove_stale_parts(tmp_path / "run.h5") == []
+    gd.simulate(tiny_case(1), out=tmp_path / "run.h5", progress=False)
+    assert odd.read_bytes() == b"not a part"
+
+
 def test_a_part_that_does_not_continue_the_file_is_not_taken_for_its_run(tmp_path):
     """A dead writer's part of another run (another case written to the same name) is
     removed, and the resume continues the file's own samples."""
