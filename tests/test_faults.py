@@ -10,6 +10,7 @@ import signal
 import subprocess
 import sys
 import time
+import warnings
 
 import h5py
 import numpy as np
@@ -438,9 +439,10 @@ def test_a_damaged_result_is_refused_in_one_line_and_never_hangs(tmp_path, capsy
     assert refused >= 1
 
 
-def _interrupted_file(cfg, path, callbacks):
+def _interrupted_file(cfg, path, callbacks, **kwargs):
     """The run of `cfg` streamed to `path` and stopped by Ctrl-C at its `callbacks`-th
-    progress call (its kernel calls lengthen, so a later stop holds more samples)."""
+    progress call (its kernel calls lengthen, so a later stop holds more samples);
+    `kwargs` go to simulate."""
     seen = []
 
     def stop(done, total):
@@ -449,22 +451,26 @@ def _interrupted_file(cfg, path, callbacks):
             raise KeyboardInterrupt
 
     with pytest.warns(RuntimeWarning, match="interrupted"):
-        gd.simulate(cfg, out=path, progress=stop)
+        gd.simulate(cfg, out=path, progress=stop, **kwargs)
     return gd.load(path)
 
 
+@pytest.mark.parametrize("precision", [None, 1e-9])
 def test_a_resume_killed_as_it_wrote_is_continued_from_the_part_it_left(tmp_path,
-                                                                        monkeypatch):
+                                                                        monkeypatch, precision):
     """kill -9 during a resume of F leaves F.<pid>.part (still marked open for writing by
     its killed writer) and its lock: F's samples and those the resume computed after
     them.  The next resume continues from that part's run, computes only the rest, keeps
-    F's replica mark, leaves no part or lock, and ends as the run in one go."""
+    F's replica mark, leaves no part or lock, and ends as the run in one go.  Also for a
+    run to a precision (never reached here: it runs to its longest), whose killed part
+    records its case lengthened to its longest and the file the case as given."""
     from granudamp.result import mark_replica, replica_of
 
     sim = sys.modules["granudamp.simulate"]
-    cfg = tiny_case(40, granule_every=50)
+    cfg = tiny_case(40 if precision is None else 10, granule_every=50)
+    longest = {} if precision is None else {"precision": precision, "max_cycles": 40}
     path = tmp_path / "run.h5"
-    short = _interrupted_file(cfg, path, 2)
+    short = _interrupted_file(cfg, path, 2, **longest)
     mark_replica(path, tmp_path / "main.h5", 3)
     proc = subprocess.Popen([sys.executable, "-c", "import granudamp as gd, sys; "
                              "gd.resume(sys.argv[1], progress=False)", str(path)])
@@ -492,7 +498,10 @@ def test_a_resume_killed_as_it_wrote_is_continued_from_the_part_it_left(tmp_path
     assert started == [len(left.t)]
     assert full.complete and replica_of(path) == (tmp_path / "main.h5", 3)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run.h5"]
-    np.testing.assert_array_equal(full.x_m, real(cfg, progress=False).x_m)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")          # (a precision not reached: it says so)
+        whole = real(cfg, progress=False, **longest)
+    np.testing.assert_array_equal(full.x_m, whole.x_m)
 
 
 def test_a_part_name_with_other_digits_than_ascii_is_left_alone(tmp_path):

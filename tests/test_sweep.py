@@ -169,9 +169,9 @@ def test_a_sweep_resumed_on_an_older_file_brings_its_units_up_to_date(tmp_path):
     said = [str(w.message) for w in caught if "units" in str(w.message)]
     assert len(said) == 1 and said[0].startswith(
         f"{out}: 1 finished case written by an older granudamp had older units attributes, "
-        "now those of the new cases ('J' of an energy per cycle is 'J/cycle' in "), said
-    assert re.search(r" in \d+ of them, \d+ numbers without a unit are given theirs\); no "
-                     r"number was changed$", said[0]), said
+        "now those of the new cases ("), said
+    assert re.search(r"\(\d+ energies per cycle from 'J' to 'J/cycle', \d+ numbers without a "
+                     r"unit are given theirs\); no number was changed$", said[0]), said
     units_after, numbers_after = _units_and_numbers(old)
     new_units, _ = _units_and_numbers(tmp_path / "s.cases" / "m0.4kg_a1_fauto.h5")
     assert units_after == new_units                   # the file says one thing
@@ -254,8 +254,8 @@ def test_a_scheduler_that_does_not_answer_is_refused_within_seconds(tmp_path):
     out = tmp_path / "s.h5"
     t0 = time.monotonic()
     with pytest.raises(UnreachableError, match=rf"^--scheduler '{address}': no Dask "
-                       r"scheduler answered there within 5 s; check that `dask scheduler` "
-                       r"is running"):
+                       r"scheduler answered there within 5 s \(Connection refused\); check "
+                       r"that `dask scheduler` is running"):
         small_sweep(out, masses=[0.2], scheduler=address)
     assert time.monotonic() - t0 < 15
     assert list(tmp_path.iterdir()) == []
@@ -268,7 +268,7 @@ def test_a_scheduler_that_does_not_answer_is_refused_within_seconds(tmp_path):
     assert proc.returncode == 3, proc.stderr
     assert proc.stderr.splitlines() == [
         f"granudamp sweep: error: --scheduler '{address}': no Dask scheduler answered there "
-        "within 1 s; check that `dask scheduler` is running on that host and printed this "
+        "within 1 s (Connection refused); check that `dask scheduler` is running on that host and printed this "
         "address (its port too) and that this machine can reach it (a firewall, a VPN), or "
         "give --connect-timeout a longer wait (nothing was computed or removed)"]
     assert list(tmp_path.iterdir()) == []
@@ -280,6 +280,23 @@ def test_a_scheduler_that_does_not_answer_is_refused_within_seconds(tmp_path):
     with pytest.raises(SystemExit) as exc:
         main(["sweep", "--scheduler", address, "--connect-timeout", "-1"])
     assert exc.value.code == 2
+
+
+def test_a_scheduler_host_without_an_address_is_bad_input(tmp_path, monkeypatch):
+    """A host name that does not resolve is a typo more often than a service down: it is
+    refused as bad input (ConfigError, exit 2) naming the host, before Dask is asked."""
+    import socket
+
+    pytest.importorskip("dask.distributed")
+
+    def no_address(*args, **kwargs):
+        raise socket.gaierror(socket.EAI_NONAME, "Name or service not known")
+
+    monkeypatch.setattr(socket, "getaddrinfo", no_address)
+    with pytest.raises(gd.ConfigError, match=r"^--scheduler 'tcp://no-such-host:8786': the "
+                       r"host 'no-such-host' has no address \(Name or service not known\)"):
+        small_sweep(tmp_path / "s.h5", masses=[0.2], scheduler="tcp://no-such-host:8786")
+    assert list(tmp_path.iterdir()) == []
 
 
 @pytest.mark.slow

@@ -727,10 +727,23 @@ def _longest_of_its_parts(path: Path, done: Result) -> tuple[Result, Path | None
         except (OSError, ValueError, KeyError, RuntimeError):
             continue
         if (not run.error and run.final_state is not None and len(run.t) > len(best.t)
-                and run.config.to_namelist_text() == done.config.to_namelist_text()
+                and _same_case(run, done)
                 and np.array_equal(run.t[:k], done.t) and np.array_equal(run.x_m[:k], done.x_m)):
             best, best_part = run, part
     return best, best_part
+
+
+def _same_case(a: Result, b: Result) -> bool:
+    """Are the runs `a` and `b` of one case?  A run to a precision records the case it
+    was opened with, lengthened to its longest (``run.cycles``), until it closes, and the
+    case as given after: their lengths are not compared."""
+    ca, cb = a.config.copy(), b.config.copy()
+    if not (np.isnan(a.precision) or np.isnan(b.precision)):
+        if a.precision != b.precision:
+            return False
+        for c in (ca, cb):
+            c.run.cycles, c.run.duration = 1, 0.0
+    return ca.to_namelist_text() == cb.to_namelist_text()
 
 
 def _only_its_end_missing(done: Result) -> bool:

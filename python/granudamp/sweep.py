@@ -396,6 +396,41 @@ def check_connect_timeout(seconds) -> float:
     return value
 
 
+def _answers(scheduler: str, timeout: float) -> None:
+    """Refuse a tcp:// `scheduler` whose host has no address (ConfigError) or where
+    nothing answers within `timeout` seconds (UnreachableError), before Dask's client
+    is made: Dask's own `timeout` would also bound its reconnections and its close.
+    Other schemes (tls://, inproc://) are left to Dask."""
+    import socket
+    from urllib.parse import urlsplit
+
+    if not scheduler.startswith("tcp://"):
+        return
+    try:
+        where = urlsplit(scheduler)
+        host, port = where.hostname, where.port
+    except ValueError:
+        return                              # Dask names what is wrong with it
+    if not host or port is None:
+        return
+    try:
+        socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)
+    except socket.gaierror as exc:
+        raise ConfigError(f"--scheduler {scheduler!r}: the host {host!r} has no address "
+                          f"({exc.strerror}); check its name (nothing was computed or "
+                          "removed)") from None
+    try:
+        socket.create_connection((host, port), timeout=timeout).close()
+    except OSError as exc:
+        reason = "" if isinstance(exc, TimeoutError) else f" ({exc.strerror or exc})"
+        raise UnreachableError(
+            f"--scheduler {scheduler!r}: no Dask scheduler answered there within "
+            f"{timeout:g} s{reason}; check that `dask scheduler` is running on that host "
+            "and printed this address (its port too) and that this machine can reach it "
+            "(a firewall, a VPN), or give --connect-timeout a longer wait (nothing was "
+            "computed or removed)") from None
+
+
 @contextlib.contextmanager
 def _connect(scheduler: str | None, timeout: float = DEFAULT_CONNECT_TIMEOUT):
     """A Dask client of `scheduler` (None: no cluster, the cases run locally), connected
@@ -407,8 +442,9 @@ def _connect(scheduler: str | None, timeout: float = DEFAULT_CONNECT_TIMEOUT):
         return
     from dask.distributed import Client
 
+    _answers(scheduler, timeout)
     try:
-        client = Client(scheduler, timeout=timeout)
+        client = Client(scheduler)
     except (ValueError, TypeError) as exc:
         raise ConfigError(f"--scheduler {scheduler!r}: cannot connect to a Dask scheduler "
                           f"there ({exc}); it must be the address a running `dask scheduler` "

@@ -517,8 +517,8 @@ def update_units(path: Path) -> str:
                 added += unit is None
     if not todo:
         return ""
-    said = ([f"'J' of an energy per cycle is 'J/cycle' in {relabelled} of them"]
-            if relabelled else []) + (
+    energies = counted(relabelled, "energy per cycle", "energies per cycle")
+    said = ([f"{energies} from 'J' to 'J/cycle'"] if relabelled else []) + (
         [f"{counted(added, 'number')} without a unit are given theirs"] if added else [])
     return (f"{path}: {counted(len(todo), 'finished case')} written by an older granudamp "
             f"had older units attributes, now those of the new cases ({', '.join(said)}); "
