@@ -331,8 +331,8 @@ def sweep(case: str | Path | Config | None = None, *, masses: Sequence[float] = 
         shared among the last ones (:func:`case_threads`).  On a Dask cluster a case
         runs on `threads` (default 1).
     connect_timeout : float
-        How long to wait for `scheduler` to answer [s] (Dask's ``Client(timeout=...)``;
-        default 5).
+        How long to wait for a ``tcp://`` `scheduler` to answer its first connection [s]
+        (default 5; Dask's client keeps its own timeouts after it).
 
     Returns
     -------
