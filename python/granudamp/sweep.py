@@ -423,12 +423,16 @@ def _answers(scheduler: str, timeout: float) -> None:
         socket.create_connection((host, port), timeout=timeout).close()
     except OSError as exc:
         reason = "" if isinstance(exc, TimeoutError) else f" ({exc.strerror or exc})"
-        raise UnreachableError(
-            f"--scheduler {scheduler!r}: no Dask scheduler answered there within "
-            f"{timeout:g} s{reason}; check that `dask scheduler` is running on that host "
-            "and printed this address (its port too) and that this machine can reach it "
-            "(a firewall, a VPN), or give --connect-timeout a longer wait (nothing was "
-            "computed or removed)") from None
+        raise _unreachable(scheduler, f" within {timeout:g} s{reason}") from None
+
+
+def _unreachable(scheduler: str, how: str) -> UnreachableError:
+    """The one line of a scheduler that did not answer (`how`: within what, and why)."""
+    return UnreachableError(
+        f"--scheduler {scheduler!r}: no Dask scheduler answered there{how}; check that "
+        "`dask scheduler` is running on that host and printed this address (its port too) "
+        "and that this machine can reach it (a firewall, a VPN), or give --connect-timeout "
+        "a longer wait (nothing was computed or removed)")
 
 
 @contextlib.contextmanager
@@ -450,14 +454,8 @@ def _connect(scheduler: str | None, timeout: float = DEFAULT_CONNECT_TIMEOUT):
                           f"there ({exc}); it must be the address a running `dask scheduler` "
                           "prints, such as tcp://host:8786 (nothing was computed or removed)"
                           ) from None
-    except OSError as exc:              # refused or timed out (Dask retries until then)
-        reason = "" if str(exc).startswith("Timed out") else f" ({exc})"
-        raise UnreachableError(
-            f"--scheduler {scheduler!r}: no Dask scheduler answered there within "
-            f"{timeout:g} s{reason}; check that `dask scheduler` is running on that host "
-            "and printed this address (its port too) and that this machine can reach it "
-            "(a firewall, a VPN), or give --connect-timeout a longer wait (nothing was "
-            "computed or removed)") from None
+    except OSError as exc:              # (another scheme, or gone since the probe: Dask's wait)
+        raise _unreachable(scheduler, f" ({exc})") from None
     with client:
         yield client
 
