@@ -1,13 +1,16 @@
 """Frequency steps that run on: a longer run continues the one a step has (no cycle is
 computed twice), and an interrupted step keeps its cycles and is continued."""
 
+import contextlib
 import importlib
 import os
 import re
 import signal
 import subprocess
+import sys
 import threading
 import time
+from pathlib import Path
 
 import h5py
 import numpy as np
@@ -25,6 +28,24 @@ frf_module = importlib.import_module("granudamp.frf")    # (granudamp.frf is the
 LIGHT = {"primary.damping": 37.7, "run.settle_time": 0.0}   # 0.5 %: decay time 32 cycles
 BED = {"run.settle_time": 0.02, "excitation.acceleration": 3.0}
 
+
+
+@contextlib.contextmanager
+def lock_held(path: Path, part: bool = False):
+    """A process that holds the lock of `path` (granudamp's FileLock) until the block
+    ends, as a writer of another call does; with `part`, also its part file
+    ``PATH.<pid>.part`` written, as a writer that is making the file.  Yields it."""
+    make = "open(f'{sys.argv[1]}.{os.getpid()}.part', 'wb').write(b'new'); " if part else ""
+    holder = subprocess.Popen(
+        [sys.executable, "-c", "import os, sys, time; from granudamp.safefile import FileLock; "
+         f"FileLock(sys.argv[1]).acquire(); {make}print('held', flush=True); time.sleep(60)",
+         str(path)], stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline() == "held\n"
+        yield holder
+    finally:
+        holder.kill()
+        holder.wait()
 
 def _same_run(a, b) -> None:
     """Two results hold the same samples and end in the same state, bit for bit."""
@@ -362,18 +383,10 @@ def test_a_scratch_file_another_call_still_writes_is_refused_not_removed(tmp_pat
     scratch = tmp_path / f"{CHAIN}.step1.0123456789abcdef.h5"
     frf_module._StepRun(cfg.copy(), None, scratch).to(2)
     before = scratch.read_bytes()
-    holder = subprocess.Popen(
-        [sys.executable, "-c", "import sys, time; from granudamp.safefile import FileLock; "
-         "FileLock(sys.argv[1]).acquire(); print('held', flush=True); time.sleep(60)",
-         str(scratch)], stdout=subprocess.PIPE, text=True)
-    try:
-        assert holder.stdout.readline() == "held\n"
+    with lock_held(scratch):
         step = cfg if case == "same case" else _step_case(base, 0.0, 29.0, False, 3)
         with pytest.raises(OutputBusy) as busy:
             frf_module._StepRun(step.copy(), None, scratch)
-    finally:
-        holder.kill()
-        holder.wait()
     said = str(busy.value)
     assert str(scratch) in said and "another frf call" in said and "\n" not in said, said
     assert scratch.read_bytes() == before
@@ -394,12 +407,7 @@ def test_a_scratch_file_of_another_key_still_being_written_is_kept_not_removed(t
     written.write_bytes(b"a step's run, growing")
     left = folder / "m0kg_up.step0.fedcba9876543210.h5"
     left.write_bytes(b"a killed step's run")
-    holder = subprocess.Popen(
-        [sys.executable, "-c", "import sys, time; from granudamp.safefile import FileLock; "
-         "FileLock(sys.argv[1]).acquire(); print('held', flush=True); time.sleep(60)",
-         str(written)], stdout=subprocess.PIPE, text=True)
-    try:
-        assert holder.stdout.readline() == "held\n"
+    with lock_held(written) as holder:
         with warnings.catch_warnings(record=True) as said:
             warnings.simplefilter("always")
             res = frf(out=out, masses=[0.0], frequencies=[28.0], overrides=LIGHT, cycles=3,
@@ -407,9 +415,6 @@ def test_a_scratch_file_of_another_key_still_being_written_is_kept_not_removed(t
         assert res.computed == 1
         assert written.read_bytes() == b"a step's run, growing"
         assert written.with_name(written.name + ".lock").exists()    # the holder's lock
-    finally:
-        holder.kill()
-        holder.wait()
     assert not left.exists()
     lines = [str(w.message) for w in said if str(written) in str(w.message)]
     assert lines and all("\n" not in t and f"process {holder.pid}" in t and "kept" in t
@@ -428,14 +433,7 @@ def test_a_step_file_being_made_under_its_part_name_is_not_removed(tmp_path):
     folder = tmp_path / "f.h5.steps"
     folder.mkdir()
     step = folder / "m0kg_up.step0.0123456789abcdef.h5"
-    holder = subprocess.Popen(
-        [sys.executable, "-c", "import os, sys, time; from granudamp.safefile import FileLock; "
-         "FileLock(sys.argv[1]).acquire(); "
-         "open(f'{sys.argv[1]}.{os.getpid()}.part', 'wb').write(b'new'); "
-         "print('made', flush=True); time.sleep(60)", str(step)],
-        stdout=subprocess.PIPE, text=True)
-    try:
-        assert holder.stdout.readline() == "made\n"
+    with lock_held(step, part=True) as holder:
         part = folder / f"{step.name}.{holder.pid}.part"
         with warnings.catch_warnings(record=True) as said:
             warnings.simplefilter("always")
@@ -443,9 +441,6 @@ def test_a_step_file_being_made_under_its_part_name_is_not_removed(tmp_path):
         assert part.read_bytes() == b"new"
         assert step.with_name(step.name + ".lock").exists()
         assert any(f"process {holder.pid}" in str(w.message) for w in said)
-    finally:
-        holder.kill()
-        holder.wait()
 
 
 def test_the_interruptions_line_counts_only_the_cycles_the_next_call_keeps(tmp_path):
