@@ -1,5 +1,7 @@
 """Bad input gets one clear sentence; failures and interruptions lose nothing."""
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -122,6 +124,34 @@ def test_interrupted_run_returns_its_samples_and_resumes_to_the_same_numbers():
     np.testing.assert_array_equal(joined.granule_index, full.granule_index)
     np.testing.assert_array_equal(joined.z_v, full.z_v)
     np.testing.assert_array_equal(rest.energy["friction_granule"][-1], full.energy["friction_granule"][-1])
+
+
+def test_a_resumed_lattice_run_counts_its_violations_as_the_run_in_one_go(tmp_path):
+    """The file of a resumed lattice run recorded only the continuation's count of
+    lattice violations, and the continuation counted its starting sample (the history's
+    last) a second time, in memory too."""
+    cfg = gd.default_config(total_mass=1.0)       # 20 + 12 granules: the partial row rolls off
+    cfg.run.topology = "lattice"
+    cfg.run.cycles = 15
+    with pytest.warns(RuntimeWarning, match="lattice topology assumption failed"):
+        whole = gd.simulate(cfg, progress=False)
+
+    def stop(done, total):
+        if done >= 700:
+            raise KeyboardInterrupt
+
+    path = tmp_path / "lattice.h5"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        gd.simulate(cfg, out=path, progress=stop)
+        part = gd.load(path)
+        assert 0 < part.lattice_violations < whole.lattice_violations
+        in_memory = part.then(gd.simulate(cfg, part.final_state, progress=False, history=part))
+        resumed = gd.resume(path, progress=False)
+    assert resumed.complete and len(resumed.t) == len(whole.t)
+    assert resumed.lattice_violations == whole.lattice_violations
+    assert gd.load(path).lattice_violations == whole.lattice_violations
+    assert in_memory.lattice_violations == whole.lattice_violations
 
 
 def test_lattice_topology_reports_when_its_assumption_fails():

@@ -282,6 +282,18 @@ def test_a_scheduler_that_does_not_answer_is_refused_within_seconds(tmp_path):
     assert exc.value.code == 2
 
 
+def test_a_connect_timeout_without_a_scheduler_is_refused(tmp_path, capsys):
+    """--connect-timeout waits for --scheduler: given alone it was accepted and ignored."""
+    from granudamp.cli import main
+
+    out = tmp_path / "s.h5"
+    assert main(["sweep", "--masses", "0.2", "--out", str(out), "--connect-timeout", "3"]) == 2
+    assert capsys.readouterr().err.splitlines() == [
+        "granudamp sweep: error: --connect-timeout 3 is the wait for a Dask scheduler: give it "
+        "with --scheduler ADDRESS, or leave it out"]
+    assert not out.exists()
+
+
 def test_a_scheduler_host_without_an_address_is_bad_input(tmp_path, monkeypatch):
     """A host name that does not resolve is a typo more often than a service down: it is
     refused as bad input (ConfigError, exit 2) naming the host, before Dask is asked."""

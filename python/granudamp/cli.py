@@ -609,6 +609,9 @@ def _sweep(args) -> int:
 
     if args.fixed_length and args.precision is not None:
         raise ValueError("--fixed-length and --precision exclude each other")
+    if args.connect_timeout is not None and not args.scheduler:
+        raise ValueError(f"--connect-timeout {args.connect_timeout:g} is the wait for a Dask "
+                         "scheduler: give it with --scheduler ADDRESS, or leave it out")
     precision = None if args.fixed_length else (args.precision or DEFAULT_PRECISION)
     res = sweep(args.case, masses=_flatten(args.masses) or DEFAULT_MASSES,
                 accelerations=_flatten(args.accelerations) or (1.0,),

@@ -174,6 +174,8 @@ def simulate(cfg: Config, state: State | None = None,
                 next_check = strokes.check_after(step0, end_min, period_steps, every, nsteps)
             if nsamp > 0:  # the starting sample, then chunks of `every` steps per sample
                 ierr, msg = samples.advance(text, y, pairs, npairs, istep, 1, 0, violations)
+                if history is not None:   # its last sample, counted there already
+                    violations.fill(0)
                 samples.checkpoint(y, pairs, npairs, istep)
                 error = msg if ierr else ""
                 if bar is not None:
@@ -239,9 +241,11 @@ def simulate(cfg: Config, state: State | None = None,
                                ("checks", checks.cpu), ("check_count", checks.count)):
                 cost[key] = cost.get(key, 0) + value
         series, energy, granules = samples.arrays()
-        if writer is not None:
+        if writer is not None:       # (the file holds the history's samples too)
+            counted_before = history.lattice_violations if history is not None else 0
             writer.close(interrupted=interrupted, error=error,
-                         lattice_violations=int(violations), precision_reached=reached,
+                         lattice_violations=counted_before + int(violations),
+                         precision_reached=reached,
                          namelist=final_cfg.to_namelist_text(), info=info)
     result = Result(
         config=final_cfg.copy(),
