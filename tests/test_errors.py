@@ -1,5 +1,6 @@
 """Bad input gets one clear sentence; failures and interruptions lose nothing."""
 
+import sys
 import warnings
 
 import numpy as np
@@ -126,10 +127,13 @@ def test_interrupted_run_returns_its_samples_and_resumes_to_the_same_numbers():
     np.testing.assert_array_equal(rest.energy["friction_granule"][-1], full.energy["friction_granule"][-1])
 
 
-def test_a_resumed_lattice_run_counts_its_violations_as_the_run_in_one_go(tmp_path):
+def test_a_resumed_lattice_run_counts_its_violations_as_the_run_in_one_go(tmp_path,
+                                                                          monkeypatch):
     """The file of a resumed lattice run recorded only the continuation's count of
     lattice violations, and the continuation counted its starting sample (the history's
-    last) a second time, in memory too."""
+    last) a second time, in memory too.  (Kernel calls of one sample each, so that the
+    stop falls at 1,300 of 1,502 samples, after the first violations at 934-1,346.)"""
+    monkeypatch.setattr(sys.modules["granudamp.simulate"], "_CHUNK_SECONDS", 1e-12)
     cfg = gd.default_config(total_mass=1.0)       # 20 + 12 granules: the partial row rolls off
     cfg.run.topology = "lattice"
     cfg.run.cycles = 15
@@ -137,7 +141,7 @@ def test_a_resumed_lattice_run_counts_its_violations_as_the_run_in_one_go(tmp_pa
         whole = gd.simulate(cfg, progress=False)
 
     def stop(done, total):
-        if done >= 700:
+        if done >= 1300:
             raise KeyboardInterrupt
 
     path = tmp_path / "lattice.h5"
@@ -145,7 +149,7 @@ def test_a_resumed_lattice_run_counts_its_violations_as_the_run_in_one_go(tmp_pa
         warnings.simplefilter("ignore")
         gd.simulate(cfg, out=path, progress=stop)
         part = gd.load(path)
-        assert 0 < part.lattice_violations < whole.lattice_violations
+        assert len(part.t) == 1300 and 0 < part.lattice_violations < whole.lattice_violations
         in_memory = part.then(gd.simulate(cfg, part.final_state, progress=False, history=part))
         resumed = gd.resume(path, progress=False)
     assert resumed.complete and len(resumed.t) == len(whole.t)
