@@ -97,8 +97,9 @@ def short_case_and_its_full_run():
     return cfg, gd.simulate(cfg, progress=False)
 
 
-def interrupted_run(cfg, after_chunks):
-    """The run as Ctrl-C leaves it after `after_chunks` kernel chunks (a progress callback raises)."""
+def interrupted_run(cfg, after_chunks, **kwargs):
+    """The run as Ctrl-C leaves it after `after_chunks` kernel chunks (a progress callback
+    raises); `kwargs` go to simulate (out= streams it to a file)."""
     calls = []
 
     def stop(done, total):
@@ -107,7 +108,7 @@ def interrupted_run(cfg, after_chunks):
             raise KeyboardInterrupt
 
     with pytest.warns(RuntimeWarning, match="interrupted"):
-        return gd.simulate(cfg, progress=stop)
+        return gd.simulate(cfg, progress=stop, **kwargs)
 
 
 def test_interrupted_run_returns_its_samples_and_resumes_to_the_same_numbers():

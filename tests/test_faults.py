@@ -18,6 +18,7 @@ import pytest
 
 import granudamp as gd
 from conftest import solver_path
+from test_errors import interrupted_run
 from faults import (GRANUDAMP, children, committed_samples, error_lines, half_its_file,
                     parts_left, running, small_disk, tiny_case, wait_for)
 from granudamp.safefile import FileLock, OutputBusy, OutputExists
@@ -441,17 +442,9 @@ def test_a_damaged_result_is_refused_in_one_line_and_never_hangs(tmp_path, capsy
 
 def _interrupted_file(cfg, path, callbacks, **kwargs):
     """The run of `cfg` streamed to `path` and stopped by Ctrl-C at its `callbacks`-th
-    progress call (its kernel calls lengthen, so a later stop holds more samples);
-    `kwargs` go to simulate."""
-    seen = []
-
-    def stop(done, total):
-        seen.append(done)
-        if len(seen) == callbacks:
-            raise KeyboardInterrupt
-
-    with pytest.warns(RuntimeWarning, match="interrupted"):
-        gd.simulate(cfg, out=path, progress=stop, **kwargs)
+    progress call (its kernel calls lengthen, so a later stop holds more samples), as
+    the file holds it; `kwargs` go to simulate."""
+    interrupted_run(cfg, callbacks, out=path, **kwargs)
     return gd.load(path)
 
 
